@@ -1,0 +1,178 @@
+//! Bandit policy improvement (paper §5.1, Figure 1).
+//!
+//! `π(a) = π₀(a) f*'_+((Q(a) − λ)/η)` with λ fixed by `Σ π = 1`: the maximiser
+//! of `E_π[Q] − η D_α(π‖π₀)` over the simplex. Arms with `π₀(a) = 0` stay at 0.
+
+use crate::error::{check_alpha, check_distribution, check_eta, check_finite_vec, Error};
+use crate::lambda;
+
+/// One improvement step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Update {
+    /// The new policy π.
+    pub policy: Vec<f64>,
+    /// The normalising multiplier λ.
+    pub lambda: f64,
+    /// The dual value `η Σ π₀ f*_+((Q − λ)/η) + λ`, equal to
+    /// `E_π[Q] − η D_α(π‖π₀)` at the optimum (strong duality).
+    pub dual: f64,
+}
+
+/// The most iterations [`iterate`] runs.
+pub const MAX_ITERATIONS: usize = 100_000;
+
+/// The uniform policy over `k` arms.
+pub fn uniform(k: usize) -> Vec<f64> {
+    vec![1.0 / k as f64; k]
+}
+
+fn check_inputs(pi0: &[f64], q: &[f64], alpha: f64, eta: f64) -> Result<(), Error> {
+    check_alpha(alpha)?;
+    check_eta(eta)?;
+    check_finite_vec("q", q)?;
+    check_distribution("pi0", pi0)?;
+    if pi0.len() != q.len() {
+        return Err(Error::Vector {
+            name: "pi0",
+            reason: format!("has {} entries but q has {}", pi0.len(), q.len()),
+        });
+    }
+    Ok(())
+}
+
+/// Writes the improved policy into `out` without validation; `pi0` must sum to 1.
+pub(crate) fn improve_into(
+    pi0: &[f64],
+    q: &[f64],
+    alpha: f64,
+    eta: f64,
+    out: &mut [f64],
+) -> lambda::Lambda {
+    lambda::solve(pi0, q, alpha, eta, out)
+}
+
+/// The policy improvement step from `pi0` with values `q`.
+///
+/// # Errors
+/// α outside [−1000, 1000], η outside [1e-9, 1e9], `q` empty or non-finite,
+/// `pi0` not a distribution or of another length than `q`.
+///
+/// # Examples
+/// ```
+/// let u = eppo::bandit::improve(&[0.5, 0.5], &[1.0, 0.0], 1.0, 1.0).unwrap();
+/// let e = 1f64.exp();
+/// assert!((u.policy[0] - e / (e + 1.0)).abs() < 1e-15);
+/// ```
+pub fn improve(pi0: &[f64], q: &[f64], alpha: f64, eta: f64) -> Result<Update, Error> {
+    check_inputs(pi0, q, alpha, eta)?;
+    let total: f64 = pi0.iter().sum();
+    let base: Vec<f64> = pi0.iter().map(|p| p / total).collect();
+    let mut policy = vec![0.0; q.len()];
+    let l = improve_into(&base, q, alpha, eta, &mut policy);
+    Ok(Update {
+        policy,
+        lambda: l.lambda,
+        dual: l.dual,
+    })
+}
+
+/// `[π₀, π₁, …, π_N]`: `iterations` improvement steps with fixed `q` and η,
+/// from `pi0` (uniform when `None`).
+///
+/// # Errors
+/// As [`improve`], and `iterations` above [`MAX_ITERATIONS`].
+pub fn iterate(
+    pi0: Option<&[f64]>,
+    q: &[f64],
+    alpha: f64,
+    eta: f64,
+    iterations: usize,
+) -> Result<Vec<Vec<f64>>, Error> {
+    if iterations > MAX_ITERATIONS {
+        return Err(Error::Parameter {
+            name: "iterations",
+            value: iterations as f64,
+            allowed: "at most 100000",
+        });
+    }
+    let start = pi0.map_or_else(|| uniform(q.len()), <[f64]>::to_vec);
+    check_inputs(&start, q, alpha, eta)?;
+    let total: f64 = start.iter().sum();
+    let mut current: Vec<f64> = start.iter().map(|p| p / total).collect();
+    let mut out = Vec::with_capacity(iterations + 1);
+    out.push(start);
+    for _ in 0..iterations {
+        let mut next = vec![0.0; q.len()];
+        improve_into(&current, q, alpha, eta, &mut next);
+        current.clone_from(&next);
+        out.push(next);
+    }
+    Ok(out)
+}
+
+/// The shape of a policy, read from its probabilities alone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Regime {
+    /// One arm dominates; the others share nearly equal small mass.
+    EpsilonGreedy,
+    /// Some arms are exactly 0; the survivors share nearly equal mass.
+    EpsilonElimination,
+    /// Probabilities follow the values: neither of the above.
+    ValueWeighted,
+    /// All arms equal (e.g. the uniform start).
+    Uniform,
+}
+
+impl Regime {
+    /// A label for people.
+    pub fn label(self) -> &'static str {
+        match self {
+            Regime::EpsilonGreedy => "ε-greedy-like",
+            Regime::EpsilonElimination => "ε-elimination-like",
+            Regime::ValueWeighted => "value-weighted",
+            Regime::Uniform => "uniform",
+        }
+    }
+}
+
+/// Survivors whose spread `(max − min)` is within this fraction of the largest
+/// survivor count as equal (ε-elimination).
+const SURVIVOR_SPREAD: f64 = 0.25;
+/// The non-dominant arms count as equal (ε-greedy) when their spread is
+/// within this fraction of the dominant arm's probability.
+const GREEDY_SPREAD: f64 = 0.1;
+/// All arms within this relative spread: uniform.
+const UNIFORM_SPREAD: f64 = 0.01;
+
+/// Classifies a policy by shape: ε-elimination if some arms are exactly 0 and
+/// the survivors (but for the smallest, which may be leaving) are nearly equal; uniform if all are nearly equal; ε-greedy if
+/// the largest arm is at least twice the next and the rest are nearly equal
+/// relative to it; value-weighted otherwise.
+pub fn regime(policy: &[f64]) -> Regime {
+    let spread = |v: &[f64]| {
+        let max = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let min = v.iter().cloned().fold(f64::INFINITY, f64::min);
+        (max - min, max)
+    };
+    let mut sorted: Vec<f64> = policy.iter().copied().filter(|&p| p > 0.0).collect();
+    sorted.sort_by(|a, b| b.total_cmp(a));
+    if sorted.is_empty() {
+        return Regime::ValueWeighted;
+    }
+    let (s, max) = spread(&sorted);
+    // The smallest survivor may be on its way out: elimination is one by one.
+    let (core, _) = spread(&sorted[..sorted.len().saturating_sub(1).max(1)]);
+    if sorted.len() < policy.len() && core <= SURVIVOR_SPREAD * max {
+        return Regime::EpsilonElimination;
+    }
+    if s <= UNIFORM_SPREAD * max {
+        return Regime::Uniform;
+    }
+    if sorted.len() >= 3 && sorted[0] >= 2.0 * sorted[1] {
+        let (rest, _) = spread(&sorted[1..]);
+        if rest <= GREEDY_SPREAD * sorted[0] {
+            return Regime::EpsilonGreedy;
+        }
+    }
+    Regime::ValueWeighted
+}

@@ -1,0 +1,351 @@
+//! The normalising multiplier λ: the one-dimensional solve shared by the bandit
+//! update and the MDP dual.
+//!
+//! Given base weights `b_i ≥ 0` with `Σ b_i = 1`, advantages `A_i`, α and η,
+//! find λ with
+//!
+//! `Σ_i b_i f*'_+((A_i − λ)/η) = 1`,
+//!
+//! and return the new weights `w_i = b_i f*'_+((A_i − λ)/η)`. The left side is
+//! non-increasing in λ and crosses 1 in `[min A, max A]` (over the support), so a
+//! bracketed Newton step on `H = ln Σ w` with a bisection fallback converges to
+//! machine precision. Two parametrisations, chosen by `c = α − 1`:
+//!
+//! * `c ≥ −10⁻³` (α near 1 and above): the unknown is λ itself and
+//!   `ln w_i = ln b_i + ln1p(c y_i)/c` with `y_i = (A_i − λ)/η`;
+//! * `c < −10⁻³`: λ may sit closer to the domain edge `λ_e = max A − η/(1−α)`
+//!   than its own float spacing (DESIGN.md, "a trap seen in practice"), so the
+//!   unknown is `t = ln(λ − λ_e)` and each base is formed without cancellation as
+//!   `1 + c y_i = (1−α)(max A − A_i + e^t)/η`.
+//!
+//! α = 1 (`λ = η ln Σ b e^{A/η}`) and α = 2 without clamping (`λ = E_b[A]`) use
+//! their closed forms.
+
+use crate::divergence::{expm1_over, log1p_over};
+
+/// Below this `c = α − 1` the gap parametrisation is used.
+const GAP_MODE_C: f64 = -1e-3;
+/// Stop when `|ln Σ w| ≤ ROOT_TOL`.
+const ROOT_TOL: f64 = 1e-15;
+/// Newton steps plus bisections before giving up (bisection alone halves a
+/// bracket of width 10⁴ to 10⁻¹⁶ relative in well under 100 steps).
+const MAX_ITER: u32 = 120;
+/// The smallest base `1 + c y` used when forming a curvature `1/(1 + c y)`.
+const MIN_BASE: f64 = 1e-200;
+
+/// The solved multiplier, and what is needed to evaluate the weights' curvature.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lambda {
+    /// λ itself.
+    pub lambda: f64,
+    /// The dual value `g(λ) = η Σ b_i f*_+((A_i − λ)/η) + λ`.
+    pub dual: f64,
+    /// Newton steps and bisections taken (0 for a closed form).
+    pub iterations: u32,
+    c: f64,
+    eta: f64,
+    /// `(max A, t = ln(λ − λ_e))` in the gap parametrisation.
+    gap: Option<(f64, f64)>,
+}
+
+impl Lambda {
+    /// `1/(1 + c y)` at advantage `a`: the factor with `f*'' = f*'/(1 + c y)`.
+    /// 0 where the weight is clamped.
+    pub fn inv_base(&self, a: f64) -> f64 {
+        let base = match self.gap {
+            Some((amax, t)) => -self.c * ((amax - a) + t.exp()) / self.eta,
+            None => 1.0 + self.c * (a - self.lambda) / self.eta,
+        };
+        if base <= 0.0 {
+            0.0
+        } else {
+            1.0 / base.max(MIN_BASE)
+        }
+    }
+}
+
+/// Solves for λ and writes the normalised new weights into `w` (same length as
+/// `base`). Entries with `base_i = 0` get weight 0.
+///
+/// The caller guarantees finite `adv`, `base_i ≥ 0` with `Σ base = 1` and a
+/// non-empty support, α and η finite with η > 0.
+pub fn solve(base: &[f64], adv: &[f64], alpha: f64, eta: f64, w: &mut [f64]) -> Lambda {
+    debug_assert_eq!(base.len(), adv.len());
+    debug_assert_eq!(base.len(), w.len());
+    let c = alpha - 1.0;
+    let (mut amin, mut amax, mut mean) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
+    for (&b, &a) in base.iter().zip(adv) {
+        if b > 0.0 {
+            amin = amin.min(a);
+            amax = amax.max(a);
+            mean += b * a;
+        }
+    }
+    let mut out = Lambda {
+        lambda: amax,
+        dual: amax,
+        iterations: 0,
+        c,
+        eta,
+        gap: None,
+    };
+    // All advantages equal: nothing moves.
+    if amax <= amin {
+        w.copy_from_slice(base);
+        return out;
+    }
+    if c == 0.0 {
+        closed_form_kl(base, adv, eta, w, &mut out);
+        return out;
+    }
+    if c == 1.0 && amin - mean >= -eta {
+        out.lambda = mean;
+        let mut dual = 0.0;
+        for ((wi, &b), &a) in w.iter_mut().zip(base).zip(adv) {
+            let y = (a - mean) / eta;
+            *wi = b * (1.0 + y);
+            dual += b * 0.5 * ((1.0 + y) * (1.0 + y) - 1.0);
+        }
+        out.dual = eta * dual + mean;
+        return out;
+    }
+    // ln b_i, kept in w while iterating.
+    for (wi, &b) in w.iter_mut().zip(base) {
+        *wi = if b > 0.0 { b.ln() } else { f64::NEG_INFINITY };
+    }
+    if c < GAP_MODE_C {
+        solve_gap(adv, alpha, eta, amin, amax, mean, w, &mut out);
+    } else {
+        solve_direct(adv, alpha, eta, amin, amax, mean, w, &mut out);
+    }
+    out
+}
+
+/// α = 1: `λ = η ln Σ b e^{A/η}` (log-sum-exp), `w = softmax(ln b + A/η)`.
+fn closed_form_kl(base: &[f64], adv: &[f64], eta: f64, w: &mut [f64], out: &mut Lambda) {
+    let mut m = f64::NEG_INFINITY;
+    for ((wi, &b), &a) in w.iter_mut().zip(base).zip(adv) {
+        *wi = if b > 0.0 {
+            b.ln() + a / eta
+        } else {
+            f64::NEG_INFINITY
+        };
+        m = m.max(*wi);
+    }
+    let mut s = 0.0;
+    for wi in w.iter_mut() {
+        *wi = (*wi - m).exp();
+        s += *wi;
+    }
+    for wi in w.iter_mut() {
+        *wi /= s;
+    }
+    out.lambda = eta * (m + s.ln());
+    out.dual = out.lambda;
+}
+
+/// Online log-sum-exp of `ℓ_i` together with `Σ softmax_i · g_i`.
+struct Lse {
+    m: f64,
+    s: f64,
+    g: f64,
+}
+
+impl Lse {
+    fn new() -> Self {
+        Lse {
+            m: f64::NEG_INFINITY,
+            s: 0.0,
+            g: 0.0,
+        }
+    }
+    /// Adds `e^l` (with `l` not NaN; `−∞` adds nothing).
+    #[inline]
+    fn add(&mut self, l: f64, g: f64) {
+        if l == f64::NEG_INFINITY {
+            return;
+        }
+        if l > self.m {
+            let r = (self.m - l).exp();
+            self.s = self.s * r + 1.0;
+            self.g = self.g * r + g;
+            self.m = l;
+        } else {
+            let e = (l - self.m).exp();
+            self.s += e;
+            self.g += e * g;
+        }
+    }
+    /// `(ln Σ e^ℓ, Σ softmax·g)`.
+    fn finish(&self) -> (f64, f64) {
+        (self.m + self.s.ln(), self.g / self.s)
+    }
+}
+
+/// Safeguarded Newton on a decreasing `h(x)` bracketed by `[lo, hi]`.
+/// `eval` returns `(h, h')`; `h = +∞` means "x is too small".
+fn newton(
+    mut lo: f64,
+    mut hi: f64,
+    mut x: f64,
+    mut eval: impl FnMut(f64) -> (f64, f64),
+) -> (f64, u32) {
+    let mut it = 0;
+    while it < MAX_ITER {
+        it += 1;
+        let (h, dh) = eval(x);
+        if h.abs() <= ROOT_TOL {
+            break;
+        }
+        // h is non-increasing in x: a positive h means the root lies above x.
+        if h > 0.0 {
+            lo = x;
+        } else {
+            hi = x;
+        }
+        let step = x - h / dh;
+        let next = if step.is_finite() && step > lo && step < hi {
+            step
+        } else {
+            0.5 * (lo + hi)
+        };
+        if (next - x).abs() <= 2.0 * f64::EPSILON * x.abs().max(f64::MIN_POSITIVE)
+            || hi - lo <= 2.0 * f64::EPSILON * lo.abs().max(hi.abs())
+        {
+            x = next;
+            break;
+        }
+        x = next;
+    }
+    (x, it)
+}
+
+/// Writes `w_i = exp(ℓ_i − ln Σ e^ℓ)` given `ℓ_i = ln b_i + ψ_i` (ln b in `w`),
+/// and returns `Σ b_i f*_+(y_i) = Σ b_i expm1_over(ψ_i, α)`.
+fn finalize(w: &mut [f64], alpha: f64, psi: impl Fn(usize) -> f64) -> f64 {
+    let mut lse = Lse::new();
+    for (i, &lb) in w.iter().enumerate() {
+        if lb > f64::NEG_INFINITY {
+            lse.add(lb + psi(i), 0.0);
+        }
+    }
+    let (h, _) = lse.finish();
+    let mut conj_sum = 0.0;
+    for (i, wi) in w.iter_mut().enumerate() {
+        let lb = *wi;
+        if lb == f64::NEG_INFINITY {
+            *wi = 0.0;
+            continue;
+        }
+        let p = psi(i);
+        *wi = (lb + p - h).exp();
+        conj_sum += lb.exp() * expm1_over(p, alpha);
+    }
+    conj_sum
+}
+
+#[allow(clippy::too_many_arguments)]
+fn solve_direct(
+    adv: &[f64],
+    alpha: f64,
+    eta: f64,
+    amin: f64,
+    amax: f64,
+    mean: f64,
+    w: &mut [f64],
+    out: &mut Lambda,
+) {
+    let c = alpha - 1.0;
+    // For c < 0 the domain edge may cut the bracket; h = +∞ below it.
+    let lo = amin;
+    let hi = amax;
+    let x0 = mean.clamp(lo, hi);
+    let lnb: &[f64] = w;
+    let (lambda, it) = newton(lo, hi, x0, |lam| {
+        let mut lse = Lse::new();
+        for (&lb, &a) in lnb.iter().zip(adv) {
+            if lb == f64::NEG_INFINITY {
+                continue; // outside the support
+            }
+            let z = c * (a - lam) / eta;
+            if z <= -1.0 {
+                if c < 0.0 {
+                    return (f64::INFINITY, f64::NAN);
+                }
+                continue; // clamped: weight 0
+            }
+            lse.add(lb + z.ln_1p() / c, 1.0 / (1.0 + z));
+        }
+        let (h, g) = lse.finish();
+        (h, -g / eta)
+    });
+    out.lambda = lambda;
+    out.iterations = it;
+    let conj_sum = finalize(w, alpha, |i| log1p_over((adv[i] - lambda) / eta, c));
+    out.dual = eta * conj_sum + lambda;
+}
+
+#[allow(clippy::too_many_arguments)]
+fn solve_gap(
+    adv: &[f64],
+    alpha: f64,
+    eta: f64,
+    amin: f64,
+    amax: f64,
+    mean: f64,
+    w: &mut [f64],
+    out: &mut Lambda,
+) {
+    let c = alpha - 1.0;
+    let k = -c; // 1 − α > 0
+    let ln_k_eta = (k / eta).ln();
+    let edge = amax - eta / k;
+    // ln(1 + c y_i) = ln(k/η) + ln(Δ_i + d), Δ_i = max A − A_i, d = e^t.
+    let ln_base = move |a: f64, t: f64, d: f64| {
+        let delta = amax - a;
+        ln_k_eta + if delta == 0.0 { t } else { (delta + d).ln() }
+    };
+    let lnb: &[f64] = w;
+    // The largest-advantage arm with the largest base bounds t from below:
+    // there ℓ ≥ 1, so h > 0.
+    let lb_max = lnb
+        .iter()
+        .zip(adv)
+        .filter(|&(_, &a)| a == amax)
+        .map(|(&lb, _)| lb)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let t_hi = (eta / k).ln();
+    let t_floor = c * (1.0 - lb_max) - ln_k_eta - 1.0;
+    let t_lo = if amin > edge {
+        (amin - edge).ln().max(t_floor)
+    } else {
+        t_floor
+    }
+    .min(t_hi);
+    let t0 = if mean > edge {
+        (mean - edge).ln().clamp(t_lo, t_hi)
+    } else {
+        0.5 * (t_lo + t_hi)
+    };
+    let (t, it) = newton(t_lo, t_hi, t0, |t| {
+        let d = t.exp();
+        let inv_d = (-t).exp();
+        let mut lse = Lse::new();
+        for (&lb, &a) in lnb.iter().zip(adv) {
+            if lb == f64::NEG_INFINITY {
+                continue; // outside the support
+            }
+            // d/(η b_i) = 1/(k (1 + Δ_i/d))
+            let g = 1.0 / (k * (1.0 + (amax - a) * inv_d));
+            lse.add(lb + ln_base(a, t, d) / c, g);
+        }
+        let (h, g) = lse.finish();
+        (h, -g)
+    });
+    let d = t.exp();
+    out.lambda = edge + d;
+    out.iterations = it;
+    out.gap = Some((amax, t));
+    let conj_sum = finalize(w, alpha, |i| ln_base(adv[i], t, d) / c);
+    out.dual = eta * conj_sum + out.lambda;
+}

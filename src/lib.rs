@@ -1,0 +1,26 @@
+//! # eppo — entropic proximal policy optimization with α-divergences
+//!
+//! Policy updates penalised by an α-divergence (Belousov & Peters, "Entropic
+//! Regularization of Markov Decision Processes", Entropy 2019): α moves the
+//! update from ε-greedy (α → −∞) through KL (α = 1) and Pearson χ² (α = 2) to
+//! ε-elimination (α → +∞); η is the step size.
+//!
+//! * [`divergence`]: `f_α`, its derivatives and conjugate, `D_α(p‖q)`;
+//! * [`lambda`]: the normalising multiplier λ shared by all updates;
+//! * [`bandit`]: the bandit policy improvement and its iteration;
+//! * [`regret`]: the paper's regret experiment and UCB1;
+//! * [`sampling`]: seeded portable randomness.
+//!
+//! The maths is pure Rust; only the `wasm` module (built for wasm32) touches JS.
+
+pub mod bandit;
+pub mod divergence;
+pub mod error;
+pub mod lambda;
+pub mod regret;
+pub mod sampling;
+
+#[cfg(target_arch = "wasm32")]
+mod wasm;
+
+pub use error::Error;

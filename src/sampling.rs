@@ -1,0 +1,68 @@
+//! Portable seeded randomness: ChaCha8 streams (the same numbers natively, under
+//! Node and in the browser), standard normals, and categorical draws.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// The generator for stream `stream` of experiment `seed`.
+pub fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(stream);
+    rng
+}
+
+/// A fresh seed from the operating system (or the browser's crypto).
+pub fn os_seed() -> u64 {
+    let mut b = [0u8; 8];
+    // An unavailable entropy source leaves a fixed, still valid seed.
+    let _ = getrandom::fill(&mut b);
+    u64::from_le_bytes(b)
+}
+
+/// Standard normal draws by the Box–Muller transform, caching the second value.
+#[derive(Debug, Default, Clone)]
+pub struct Gauss {
+    spare: Option<f64>,
+}
+
+impl Gauss {
+    pub fn sample(&mut self, rng: &mut impl Rng) -> f64 {
+        if let Some(z) = self.spare.take() {
+            return z;
+        }
+        // u1 in (0, 1] so that ln u1 is finite.
+        let u1 = 1.0 - rng.random::<f64>();
+        let u2 = rng.random::<f64>();
+        let r = (-2.0 * u1.ln()).sqrt();
+        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
+        self.spare = Some(r * s);
+        r * c
+    }
+}
+
+/// Index drawn from the cumulative weights `cdf` (non-decreasing, last > 0).
+/// Entries of zero weight are never drawn.
+pub fn categorical(cdf: &[f64], rng: &mut impl Rng) -> usize {
+    let total = cdf[cdf.len() - 1];
+    let u = rng.random::<f64>() * total;
+    match cdf.iter().position(|&c| c > u) {
+        Some(i) => i,
+        // u rounded up to the total: take the last entry with weight.
+        None => {
+            let mut i = cdf.len() - 1;
+            while i > 0 && cdf[i - 1] >= cdf[i] {
+                i -= 1;
+            }
+            i
+        }
+    }
+}
+
+/// Fills `cdf` with the running sums of `p`.
+pub fn cumulative(p: &[f64], cdf: &mut [f64]) {
+    let mut s = 0.0;
+    for (c, &x) in cdf.iter_mut().zip(p) {
+        s += x;
+        *c = s;
+    }
+}

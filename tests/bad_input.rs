@@ -1,0 +1,168 @@
+//! Bad input: each case asserts its error, natively and under Node.
+
+use eppo::bandit::{improve, iterate};
+use eppo::divergence::divergence;
+use eppo::regret::{regret, Config, Learner};
+use eppo::Error;
+use wasm_bindgen_test::wasm_bindgen_test;
+
+fn names(e: &Error) -> String {
+    e.to_string()
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn bandit_step_rejects_bad_input() {
+    let q = [1.0, 0.0];
+    let u = [0.5, 0.5];
+    /// (pi0, q, alpha, eta, expected message)
+    type Case<'a> = (&'a [f64], &'a [f64], f64, f64, &'a str);
+    let cases: &[Case] = &[
+        (&u, &q, f64::NAN, 1.0, "alpha = NaN"),
+        (&u, &q, f64::INFINITY, 1.0, "alpha = inf"),
+        (&u, &q, -1e4, 1.0, "alpha = -10000"),
+        (&u, &q, 1.0, 0.0, "eta = 0"),
+        (&u, &q, 1.0, -1.0, "eta = -1"),
+        (&u, &q, 1.0, f64::NAN, "eta = NaN"),
+        (&u, &q, 1.0, f64::INFINITY, "eta = inf"),
+        (&u, &[], 1.0, 1.0, "q: must not be empty"),
+        (&u, &[1.0, f64::NAN], 1.0, 1.0, "q: entry 1 is NaN"),
+        (
+            &u,
+            &[1.0, f64::NEG_INFINITY],
+            1.0,
+            1.0,
+            "q: entry 1 is -inf",
+        ),
+        (&[0.5, 0.5, 0.0], &q, 1.0, 1.0, "has 3 entries but q has 2"),
+        (
+            &[0.7, 0.7],
+            &q,
+            1.0,
+            1.0,
+            "pi0 is not a probability distribution: entries sum to",
+        ),
+        (
+            &[1.5, -0.5],
+            &q,
+            1.0,
+            1.0,
+            "pi0 is not a probability distribution: entry 1",
+        ),
+        (&[], &q, 1.0, 1.0, "pi0: must not be empty"),
+        (&[0.5, f64::NAN], &q, 1.0, 1.0, "pi0: entry 1 is NaN"),
+    ];
+    for &(pi0, q, alpha, eta, msg) in cases {
+        let e = improve(pi0, q, alpha, eta).unwrap_err();
+        assert!(names(&e).contains(msg), "expected '{msg}', got '{e}'");
+    }
+    let e = iterate(None, &q, 1.0, 1.0, 1_000_000).unwrap_err();
+    assert!(names(&e).contains("iterations"), "{e}");
+    let e = iterate(None, &[], 1.0, 1.0, 0).unwrap_err();
+    assert!(names(&e).contains("q: must not be empty"), "{e}");
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn divergence_rejects_bad_input() {
+    let p = [0.5, 0.5];
+    let cases: &[(f64, &[f64], &[f64], &str)] = &[
+        (f64::NAN, &p, &p, "alpha = NaN"),
+        (1.0, &[], &p, "p: must not be empty"),
+        (1.0, &p, &[0.2, 0.3], "q is not a probability distribution"),
+        (1.0, &p, &[0.25, 0.25, 0.5], "has 2 entries but q has 3"),
+        (1.0, &[f64::INFINITY, 0.0], &p, "p: entry 0 is inf"),
+        (
+            1.0,
+            &[-0.5, 1.5],
+            &p,
+            "p is not a probability distribution: entry 0",
+        ),
+    ];
+    for &(alpha, p, q, msg) in cases {
+        let e = divergence(alpha, p, q).unwrap_err();
+        assert!(names(&e).contains(msg), "expected '{msg}', got '{e}'");
+    }
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn regret_rejects_bad_config() {
+    let d = Config::default();
+    let cases = [
+        (
+            Config {
+                arms: 1,
+                ..d.clone()
+            },
+            "arms",
+        ),
+        (
+            Config {
+                horizon: 0,
+                ..d.clone()
+            },
+            "horizon",
+        ),
+        (
+            Config {
+                runs: 0,
+                ..d.clone()
+            },
+            "runs",
+        ),
+        (
+            Config {
+                update_every: 0,
+                ..d.clone()
+            },
+            "update_every",
+        ),
+        (
+            Config {
+                eta0: 0.0,
+                ..d.clone()
+            },
+            "eta0",
+        ),
+        (
+            Config {
+                eta0: f64::NAN,
+                ..d.clone()
+            },
+            "eta0",
+        ),
+        (
+            Config {
+                decay: 1.5,
+                ..d.clone()
+            },
+            "decay",
+        ),
+        (
+            Config {
+                noise: -1.0,
+                ..d.clone()
+            },
+            "noise",
+        ),
+        (
+            Config {
+                noise: f64::INFINITY,
+                ..d.clone()
+            },
+            "noise",
+        ),
+        (
+            Config {
+                runs: 100_000,
+                horizon: 100_000,
+                ..d.clone()
+            },
+            "horizon × runs",
+        ),
+    ];
+    for (cfg, msg) in cases {
+        let e = regret(&cfg, Learner::Ucb).unwrap_err();
+        assert!(names(&e).contains(msg), "expected '{msg}', got '{e}'");
+    }
+    let e = regret(&d, Learner::Alpha(f64::NAN)).unwrap_err();
+    assert!(names(&e).contains("alpha"), "{e}");
+}

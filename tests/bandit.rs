@@ -1,0 +1,286 @@
+//! The bandit policy improvement and the regret experiment, natively and under Node.
+
+use eppo::bandit::{improve, iterate, regime, uniform, Regime};
+use eppo::divergence::{conj_prime, divergence_unchecked};
+use eppo::regret::{regret, Config, Learner};
+use wasm_bindgen_test::wasm_bindgen_test;
+
+/// Ten arm values in the spirit of Figure 1 (a fixed draw of N(0, 1)).
+const Q10: [f64; 10] = [0.3, -1.2, 1.5, 0.1, -0.4, 0.9, -2.0, 0.5, 1.1, -0.7];
+const ALPHAS: &[f64] = &[
+    -100.0,
+    -10.0,
+    -1.0,
+    -1e-6,
+    0.0,
+    0.5,
+    1.0,
+    1.0 + 1e-7,
+    1.5,
+    2.0,
+    3.0,
+    10.0,
+    100.0,
+];
+
+fn argmax(v: &[f64]) -> usize {
+    (0..v.len()).max_by(|&a, &b| v[a].total_cmp(&v[b])).unwrap()
+}
+
+fn expected(p: &[f64], q: &[f64]) -> f64 {
+    p.iter().zip(q).map(|(p, q)| p * q).sum()
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn update_is_a_distribution_and_satisfies_stationarity() {
+    let pi0 = [0.05, 0.2, 0.1, 0.15, 0.1, 0.05, 0.1, 0.1, 0.1, 0.05];
+    for &a in ALPHAS {
+        for &eta in &[1e-3, 0.1, 1.0, 2.0, 50.0, 1e3] {
+            let u = improve(&pi0, &Q10, a, eta).unwrap();
+            let s: f64 = u.policy.iter().sum();
+            assert!((s - 1.0).abs() < 1e-12, "alpha {a} eta {eta}: sum {s}");
+            assert!(u.policy.iter().all(|&p| p >= 0.0 && p.is_finite()));
+            // Direct check of the dual's stationarity with the formula itself,
+            // where the arguments are well inside the domain.
+            let w: Vec<f64> = pi0
+                .iter()
+                .zip(&Q10)
+                .map(|(p, q)| p * conj_prime(a, (q - u.lambda) / eta))
+                .collect();
+            let sw: f64 = w.iter().sum();
+            if eta >= 0.1 && a.abs() <= 10.0 {
+                assert!(
+                    (sw - 1.0).abs() < 1e-9,
+                    "alpha {a} eta {eta}: sum pi0 f*' = {sw}"
+                );
+                for (x, y) in w.iter().zip(&u.policy) {
+                    assert!((x - y).abs() < 1e-9, "alpha {a} eta {eta}: {x} vs {y}");
+                }
+            }
+        }
+    }
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn closed_forms_for_kl_and_pearson() {
+    let pi0 = uniform(10);
+    for &eta in &[0.5, 2.0, 10.0] {
+        // alpha = 1: lambda = eta log sum pi0 e^{Q/eta}, pi = softmax.
+        let z: f64 = Q10.iter().map(|q| 0.1 * (q / eta).exp()).sum();
+        for a in [1.0, 1.0 + 1e-9, 1.0 - 1e-9] {
+            let u = improve(&pi0, &Q10, a, eta).unwrap();
+            assert!(
+                (u.lambda - eta * z.ln()).abs() < 1e-7,
+                "KL lambda at alpha {a}"
+            );
+            for (p, q) in u.policy.iter().zip(&Q10) {
+                assert!((p - 0.1 * (q / eta).exp() / z).abs() < 1e-8);
+            }
+        }
+    }
+    // alpha = 2 with eta large enough that nothing clamps: lambda = E_pi0[Q].
+    let eta = 5.0;
+    let mean = expected(&pi0, &Q10);
+    for a in [2.0, 2.0 + 1e-9] {
+        let u = improve(&pi0, &Q10, a, eta).unwrap();
+        assert!(
+            (u.lambda - mean).abs() < 1e-7,
+            "Pearson lambda at alpha {a}"
+        );
+        for (p, q) in u.policy.iter().zip(&Q10) {
+            assert!((p - 0.1 * (1.0 + (q - mean) / eta)).abs() < 1e-8);
+        }
+    }
+    // With clamping (small eta) the general solver takes over: still a distribution.
+    let u = improve(&pi0, &Q10, 2.0, 0.5).unwrap();
+    assert!(u.policy.contains(&0.0));
+    assert!((u.policy.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn strong_duality() {
+    let pi0 = [0.3, 0.1, 0.2, 0.1, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05];
+    for &a in ALPHAS.iter().filter(|a| a.abs() <= 10.0) {
+        for &eta in &[0.3, 1.0, 2.0, 20.0] {
+            let u = improve(&pi0, &Q10, a, eta).unwrap();
+            let primal = expected(&u.policy, &Q10) - eta * divergence_unchecked(a, &u.policy, &pi0);
+            assert!(
+                (primal - u.dual).abs() < 1e-9 * (1.0 + primal.abs()),
+                "alpha {a} eta {eta}: primal {primal} dual {}",
+                u.dual
+            );
+        }
+    }
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn high_temperature_approaches_pearson_like_one_over_eta_squared() {
+    let pi0 = uniform(10);
+    for &a in &[-10.0, -1.0, 0.0, 0.5, 1.0, 3.0, 10.0] {
+        let err = |eta: f64| {
+            let u = improve(&pi0, &Q10, a, eta).unwrap().policy;
+            let p = improve(&pi0, &Q10, 2.0, eta).unwrap().policy;
+            u.iter()
+                .zip(&p)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max)
+        };
+        let (e1, e2) = (err(100.0), err(1000.0));
+        let ratio = e1 / e2;
+        assert!(
+            (70.0..140.0).contains(&ratio),
+            "alpha {a}: errors {e1}, {e2}, ratio {ratio}"
+        );
+    }
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn low_temperature_approaches_the_argmax() {
+    let pi0 = uniform(10);
+    let best = argmax(&Q10);
+    for &a in &[-1.0, 0.0, 0.5, 1.0, 2.0, 3.0] {
+        let mut last = 0.0;
+        for &eta in &[1.0, 0.1, 0.01, 1e-3] {
+            let p = improve(&pi0, &Q10, a, eta).unwrap().policy[best];
+            assert!(
+                p >= last - 1e-12,
+                "alpha {a}: pi(best) fell to {p} at eta {eta}"
+            );
+            last = p;
+        }
+        assert!(last > 0.95, "alpha {a}: pi(best) = {last} at eta 1e-3");
+    }
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn extreme_alpha_gives_epsilon_greedy_and_epsilon_elimination() {
+    let runs = iterate(None, &Q10, -50.0, 2.0, 8).unwrap();
+    let last = runs.last().unwrap();
+    let best = argmax(&Q10);
+    let rest: Vec<f64> = (0..10).filter(|&i| i != best).map(|i| last[i]).collect();
+    let (lo, hi) = rest
+        .iter()
+        .fold((1.0f64, 0.0f64), |(l, h), &x| (l.min(x), h.max(x)));
+    assert!(last[best] > 5.0 * hi, "one arm dominates: {last:?}");
+    assert!(
+        hi - lo < 0.05 * last[best],
+        "the rest nearly equal: {last:?}"
+    );
+    assert_eq!(regime(last), Regime::EpsilonGreedy);
+
+    let runs = iterate(None, &Q10, 50.0, 2.0, 8).unwrap();
+    let last = runs.last().unwrap();
+    let zeros = last.iter().filter(|&&p| p == 0.0).count();
+    assert!(zeros >= 3, "arms eliminated exactly: {last:?}");
+    // Survivors are nearly equal, but for the smallest one, which may be on its
+    // way out: which iteration removes an arm sitting at the kink depends on
+    // the last bit of lambda (b^(1/49) is vertical at 0), so it differs
+    // between native and wasm floating point libraries.
+    let mut surv: Vec<f64> = last.iter().copied().filter(|&p| p > 0.0).collect();
+    surv.sort_by(f64::total_cmp);
+    let (lo, hi) = (surv[1], surv[surv.len() - 1]);
+    assert!(hi - lo < 0.25 * hi, "survivors nearly equal: {last:?}");
+    assert_eq!(regime(last), Regime::EpsilonElimination);
+    // Eliminated arms never come back.
+    for w in runs.windows(2) {
+        for (a, b) in w[0].iter().zip(&w[1]) {
+            assert!(*a > 0.0 || *b == 0.0);
+        }
+    }
+    assert_eq!(regime(&uniform(10)), Regime::Uniform);
+    let soft = improve(&uniform(10), &Q10, 1.0, 1.0).unwrap().policy;
+    assert_eq!(regime(&soft), Regime::ValueWeighted);
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn arms_with_zero_mass_stay_at_zero() {
+    let pi0 = [0.5, 0.0, 0.5];
+    for &a in ALPHAS {
+        let u = improve(&pi0, &[0.0, 10.0, 1.0], a, 1.0).unwrap();
+        assert_eq!(u.policy[1], 0.0, "alpha {a}");
+        assert!((u.policy[0] + u.policy[2] - 1.0).abs() < 1e-12);
+    }
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn barely_visited_best_arm_near_the_domain_edge() {
+    // DESIGN.md's trap: the largest advantage on a pair of mass ~1e-18.
+    let pi0 = [1.0 - 2e-18, 1e-18, 1e-18];
+    for &a in &[-100.0, -10.0, -1.0, -0.5, 0.0, 0.5, 0.999] {
+        for &eta in &[1e-3, 1.0, 1e3] {
+            let u = improve(&pi0, &[0.0, 5.0, -1.0], a, eta).unwrap();
+            assert!(
+                u.policy.iter().all(|p| p.is_finite() && *p >= 0.0),
+                "alpha {a}: {:?}",
+                u.policy
+            );
+            assert!((u.policy.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+            assert!(u.lambda.is_finite());
+        }
+    }
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn continuity_of_the_update_in_alpha() {
+    let pi0 = uniform(10);
+    for &a0 in &[0.0, 1.0, 2.0] {
+        let at = improve(&pi0, &Q10, a0, 2.0).unwrap();
+        for da in [-1e-6, 1e-6] {
+            let near = improve(&pi0, &Q10, a0 + da, 2.0).unwrap();
+            assert!((near.lambda - at.lambda).abs() < 1e-6);
+            for (x, y) in near.policy.iter().zip(&at.policy) {
+                assert!((x - y).abs() < 1e-6, "alpha {}: {x} vs {y}", a0 + da);
+            }
+        }
+    }
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn regret_is_reproducible_and_ucb_is_sublinear() {
+    let cfg = Config {
+        runs: 40,
+        seed: 7,
+        ..Config::default()
+    };
+    let a = regret(&cfg, Learner::Alpha(0.5)).unwrap();
+    let b = regret(&cfg, Learner::Alpha(0.5)).unwrap();
+    assert_eq!(a, b);
+    assert_eq!(a.mean.len(), 1000);
+    assert!(
+        a.mean.windows(2).all(|w| w[1] >= w[0]),
+        "pseudo-regret is non-decreasing"
+    );
+    assert!(a.ci95.iter().all(|c| c.is_finite() && *c >= 0.0));
+    let other = regret(
+        &Config {
+            seed: 8,
+            ..cfg.clone()
+        },
+        Learner::Alpha(0.5),
+    )
+    .unwrap();
+    assert_ne!(a.mean, other.mean);
+
+    let u = regret(&cfg, Learner::Ucb).unwrap();
+    let c = |n: usize| u.mean[n - 1];
+    // Sub-linear: the second half adds far less than the first.
+    assert!(
+        c(1000) - c(500) < 0.6 * c(500),
+        "UCB1: C500 {} C1000 {}",
+        c(500),
+        c(1000)
+    );
+    assert!(c(1000) / 1000.0 < 0.5 * c(100) / 100.0);
+    // Every learner sees the same arms: a learner that always plays uniformly
+    // (eta huge, no decay) has regret Q_max − mean(Q) per step on average.
+    let flat = regret(
+        &Config {
+            eta0: 1e3,
+            decay: 1.0,
+            ..cfg.clone()
+        },
+        Learner::Alpha(1.0),
+    )
+    .unwrap();
+    assert!(flat.mean[999] > 3.0 * a.mean[999]);
+}
