@@ -9,14 +9,23 @@
 //! * [`lambda`]: the normalising multiplier λ shared by all updates;
 //! * [`bandit`]: the bandit policy improvement and its iteration;
 //! * [`regret`]: the paper's regret experiment and UCB1;
-//! * [`sampling`]: seeded portable randomness.
+//! * [`mdp`]: tabular MDPs, long-run distributions, gains, the optimal gain;
+//! * [`envs`]: the paper's chain, cliffwalking and frozenlake, and grid worlds;
+//! * [`dual`]: the MDP dual in V with λ eliminated, and its Newton solver;
+//! * [`policy_iteration`]: exact and sampled policy iteration with temperature control;
+//! * [`sampling`]: seeded portable randomness; [`linalg`]: dense solves.
 //!
 //! The maths is pure Rust; only the `wasm` module (built for wasm32) touches JS.
 
 pub mod bandit;
 pub mod divergence;
+pub mod dual;
+pub mod envs;
 pub mod error;
 pub mod lambda;
+pub mod linalg;
+pub mod mdp;
+pub mod policy_iteration;
 pub mod regret;
 pub mod sampling;
 

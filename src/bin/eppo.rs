@@ -1,6 +1,8 @@
 //! `eppo`: the solver from the command line. Each subcommand prints one JSON
 //! object on stdout; bad input exits with code 2 and one `error: …` line.
 
+use eppo::envs::EnvName;
+use eppo::policy_iteration::{self, Mode, Temperature};
 use eppo::{bandit, divergence, regret};
 use serde_json::{json, Value};
 use std::collections::HashMap;
@@ -67,6 +69,49 @@ const COMMANDS: &[Command] = &[
             ("--seed", "S", "random", "seed (printed back)"),
         ],
         run: cmd_regret,
+    },
+    Command {
+        name: "env",
+        about: "an environment's transition table",
+        opts: &[("--name", "NAME", "", "chain, cliffwalking or frozenlake")],
+        run: cmd_env,
+    },
+    Command {
+        name: "mdp",
+        about: "entropic proximal policy iteration on an environment (paper Fig. 4)",
+        opts: &[
+            ("--env", "NAME", "", "chain, cliffwalking or frozenlake"),
+            ("--alpha", "A", "", "the divergence's alpha"),
+            ("--mode", "MODE", "exact", "exact or sampled"),
+            (
+                "--eta0",
+                "E",
+                "preset",
+                "initial temperature of eta_i = eta0 * decay^i",
+            ),
+            ("--decay", "D", "preset", "temperature decay (1: fixed eta)"),
+            (
+                "--epsilon",
+                "EPS",
+                "",
+                "trust region D(rho||rho0) <= EPS instead of a schedule",
+            ),
+            ("--iterations", "N", "preset", "policy iterations"),
+            (
+                "--samples",
+                "N",
+                "preset",
+                "transitions per iteration (sampled mode)",
+            ),
+            (
+                "--runs",
+                "R",
+                "1",
+                "independent runs (mean and 95% band when > 1)",
+            ),
+            ("--seed", "S", "0", "seed of the sampled mode"),
+        ],
+        run: cmd_mdp,
     },
 ];
 
@@ -210,6 +255,88 @@ fn cmd_regret(a: &Args) -> Result<Value, String> {
     };
     let c = regret::regret(&cfg, learner).map_err(|e| e.to_string())?;
     Ok(json!({ "seed": seed, "mean": c.mean, "ci95": c.ci95 }))
+}
+
+fn cmd_env(a: &Args) -> Result<Value, String> {
+    let name = EnvName::parse(a.raw("--name")?).map_err(|e| e.to_string())?;
+    let m = name.build();
+    Ok(json!({
+        "name": name.as_str(),
+        "states": m.states(),
+        "actions": m.actions(),
+        "start": m.start(),
+        "transitions": m.transitions(),
+    }))
+}
+
+/// Rows of a flat `S × A` table.
+fn rows(flat: &[f64], actions: usize) -> Vec<&[f64]> {
+    flat.chunks(actions).collect()
+}
+
+fn cmd_mdp(a: &Args) -> Result<Value, String> {
+    let name = EnvName::parse(a.raw("--env")?).map_err(|e| e.to_string())?;
+    let preset = name.preset();
+    let mdp = name.build();
+    let mode = match a.values.get("--mode").map_or("exact", String::as_str) {
+        "exact" => Mode::Exact,
+        "sampled" => Mode::Sampled {
+            samples: a.usize_or("--samples", preset.samples)?,
+        },
+        other => return Err(format!("--mode: expected exact or sampled, got '{other}'")),
+    };
+    let temperature = if a.has("--epsilon") {
+        if a.has("--eta0") || a.has("--decay") {
+            return Err("give either --epsilon or --eta0/--decay, not both".into());
+        }
+        Temperature::TrustRegion {
+            epsilon: a.f64("--epsilon")?,
+        }
+    } else {
+        Temperature::Schedule {
+            eta0: a.f64_or("--eta0", preset.eta0)?,
+            decay: a.f64_or("--decay", preset.decay)?,
+        }
+    };
+    let cfg = policy_iteration::Config {
+        alpha: a.f64("--alpha")?,
+        temperature,
+        mode,
+        seed: a.uint_or("--seed", 0)?,
+    };
+    let iterations = a.usize_or("--iterations", preset.iterations)?;
+    let runs = a.usize_or("--runs", 1)?;
+    let optimum = mdp.optimal().map_err(|e| e.to_string())?;
+    let out = policy_iteration::run(&mdp, cfg, iterations, runs).map_err(|e| e.to_string())?;
+    let k = mdp.actions();
+    let iters: Vec<Value> = out
+        .first
+        .iter()
+        .enumerate()
+        .map(|(i, it)| {
+            let mut v = json!({
+                "eta": it.eta,
+                "lambda": it.lambda,
+                "values": it.values,
+                "policy": rows(&it.policy, k),
+                "average_reward": it.average_reward,
+                "newton_steps": it.newton_steps,
+                "flow_residual": it.flow_residual,
+                "normalization_residual": it.normalization_residual,
+                "converged": it.converged,
+            });
+            if runs > 1 {
+                v["mean_average_reward"] = json!(out.mean_average_reward[i]);
+                v["ci95"] = json!(out.ci95[i]);
+            }
+            v
+        })
+        .collect();
+    Ok(json!({
+        "optimal_average_reward": optimum.gain,
+        "initial_policy": rows(&mdp.uniform_policy(), k),
+        "iterations": iters,
+    }))
 }
 
 fn help(cmd: &Command) -> String {

@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Sets up what is missing, builds the wasm package and serves the explorer.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/setup.sh
+wasm-pack build --target web --release
+port="${PORT:-8000}"
+echo "eppo explorer: http://127.0.0.1:$port/  (Ctrl-C stops)"
+exec python3 -m http.server "$port" --bind 127.0.0.1

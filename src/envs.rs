@@ -1,0 +1,411 @@
+//! The paper's three environments (Figure 4, Appendix B) and the grid builder
+//! behind two of them, which also builds user-edited grids.
+//!
+//! Episodes end by restart: a transition that ends an episode yields its
+//! reward and lands in the start state. Cells that end episodes (holes, cliff,
+//! goal) and walls keep their place in the state indexing but are never
+//! occupied; their rows lead to the start with reward 0.
+
+use crate::error::{check_range, Error};
+use crate::mdp::{Mdp, Outcome};
+use serde::{Deserialize, Serialize};
+
+/// A named environment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EnvName {
+    Chain,
+    Cliffwalking,
+    Frozenlake,
+}
+
+impl EnvName {
+    pub const ALL: [EnvName; 3] = [EnvName::Chain, EnvName::Cliffwalking, EnvName::Frozenlake];
+
+    /// # Errors
+    /// An unknown name.
+    pub fn parse(s: &str) -> Result<EnvName, Error> {
+        match s {
+            "chain" => Ok(EnvName::Chain),
+            "cliffwalking" => Ok(EnvName::Cliffwalking),
+            "frozenlake" => Ok(EnvName::Frozenlake),
+            _ => Err(Error::Mdp(format!(
+                "unknown environment '{s}': expected chain, cliffwalking or frozenlake"
+            ))),
+        }
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EnvName::Chain => "chain",
+            EnvName::Cliffwalking => "cliffwalking",
+            EnvName::Frozenlake => "frozenlake",
+        }
+    }
+
+    /// The environment with the paper's parameters.
+    pub fn build(self) -> Mdp {
+        match self {
+            EnvName::Chain => chain(&ChainParams::default()),
+            EnvName::Cliffwalking => Grid::cliffwalking().build(),
+            EnvName::Frozenlake => Grid::frozenlake().build(),
+        }
+        .expect("the default environments are valid")
+    }
+
+    /// The grid behind the environment (`None` for the chain).
+    pub fn grid(self) -> Option<Grid> {
+        match self {
+            EnvName::Chain => None,
+            EnvName::Cliffwalking => Some(Grid::cliffwalking()),
+            EnvName::Frozenlake => Some(Grid::frozenlake()),
+        }
+    }
+}
+
+/// gym's NChain: states in a row, start 0; action 0 moves forward (reward 0,
+/// or `large` for staying at the end), action 1 returns to 0 with `small`;
+/// the chosen action happens with probability `success`, the other otherwise.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ChainParams {
+    pub states: usize,
+    pub success: f64,
+    pub small: f64,
+    pub large: f64,
+}
+
+impl Default for ChainParams {
+    fn default() -> Self {
+        ChainParams {
+            states: 8,
+            success: 0.9,
+            small: 2.0,
+            large: 10.0,
+        }
+    }
+}
+
+/// Builds the chain.
+///
+/// # Errors
+/// `states` outside [2, 256], `success` outside [0, 1], non-finite rewards.
+pub fn chain(p: &ChainParams) -> Result<Mdp, Error> {
+    if !(2..=256).contains(&p.states) {
+        return Err(Error::Parameter {
+            name: "states",
+            value: p.states as f64,
+            allowed: "an integer in [2, 256]",
+        });
+    }
+    check_range("success", p.success, 0.0, 1.0, "in [0, 1]")?;
+    check_range("small", p.small, -1e6, 1e6, "finite, |small| ≤ 1e6")?;
+    check_range("large", p.large, -1e6, 1e6, "finite, |large| ≤ 1e6")?;
+    let n = p.states;
+    let forward = |s: usize| {
+        if s + 1 < n {
+            (s + 1, 0.0)
+        } else {
+            (s, p.large)
+        }
+    };
+    let back = (0, p.small);
+    let rows = (0..n)
+        .map(|s| {
+            let f = forward(s);
+            [(f, back), (back, f)]
+                .iter()
+                .map(|&(chosen, other)| {
+                    merge(vec![
+                        Outcome {
+                            p: p.success,
+                            next: chosen.0,
+                            reward: chosen.1,
+                        },
+                        Outcome {
+                            p: 1.0 - p.success,
+                            next: other.0,
+                            reward: other.1,
+                        },
+                    ])
+                })
+                .collect()
+        })
+        .collect();
+    Mdp::new(0, rows)
+}
+
+/// What a grid cell is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cell {
+    Start,
+    Free,
+    Wall,
+    Hole,
+    Cliff,
+    Goal,
+}
+
+impl Cell {
+    fn parse(c: char) -> Option<Cell> {
+        Some(match c {
+            'S' => Cell::Start,
+            'F' | '.' => Cell::Free,
+            '#' | 'W' => Cell::Wall,
+            'H' => Cell::Hole,
+            'C' => Cell::Cliff,
+            'G' => Cell::Goal,
+            _ => return None,
+        })
+    }
+    /// Whether entering the cell ends the episode.
+    pub fn ends_episode(self) -> bool {
+        matches!(self, Cell::Hole | Cell::Cliff | Cell::Goal)
+    }
+}
+
+/// A grid world: a map of cells (`S` start, `F`/`.` free, `#` wall, `H` hole,
+/// `C` cliff, `G` goal), four moves, and rewards for entering each kind of cell.
+/// `rewards`, when given, overrides the reward for entering each cell (row-major).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Grid {
+    pub map: Vec<String>,
+    /// The moves `(row, column)` in action order.
+    pub moves: [(i32, i32); 4],
+    /// Probability of the intended move; the two perpendicular ones share the rest.
+    pub success: f64,
+    pub step_reward: f64,
+    pub hole_reward: f64,
+    pub cliff_reward: f64,
+    pub goal_reward: f64,
+    #[serde(default)]
+    pub rewards: Option<Vec<f64>>,
+}
+
+const UP: (i32, i32) = (-1, 0);
+const DOWN: (i32, i32) = (1, 0);
+const LEFT: (i32, i32) = (0, -1);
+const RIGHT: (i32, i32) = (0, 1);
+
+impl Grid {
+    /// gymnasium's CliffWalking: 4×12, start (3,0), goal (3,11), cliff between;
+    /// actions up, right, down, left; −1 a step, −10 into the cliff, +100 at the goal.
+    pub fn cliffwalking() -> Grid {
+        let mut map = vec!["F".repeat(12); 3];
+        map.push(format!("S{}G", "C".repeat(10)));
+        Grid {
+            map,
+            moves: [UP, RIGHT, DOWN, LEFT],
+            success: 1.0,
+            step_reward: -1.0,
+            hole_reward: -10.0,
+            cliff_reward: -10.0,
+            goal_reward: 100.0,
+            rewards: None,
+        }
+    }
+
+    /// gymnasium's FrozenLake 4×4 (`SFFF/FHFH/FFFH/HFFG`): actions left, down,
+    /// right, up; the intended move with probability 0.8, each perpendicular 0.1;
+    /// +1 on entering G.
+    pub fn frozenlake() -> Grid {
+        Grid {
+            map: ["SFFF", "FHFH", "FFFH", "HFFG"].map(String::from).to_vec(),
+            moves: [LEFT, DOWN, RIGHT, UP],
+            success: 0.8,
+            step_reward: 0.0,
+            hole_reward: 0.0,
+            cliff_reward: 0.0,
+            goal_reward: 1.0,
+            rewards: None,
+        }
+    }
+
+    pub fn height(&self) -> usize {
+        self.map.len()
+    }
+    pub fn width(&self) -> usize {
+        self.map.first().map_or(0, |r| r.chars().count())
+    }
+
+    /// The cells, row-major.
+    ///
+    /// # Errors
+    /// An empty or ragged map, an unknown character, or not exactly one start.
+    pub fn cells(&self) -> Result<Vec<Cell>, Error> {
+        let w = self.width();
+        if self.map.is_empty() || w == 0 {
+            return Err(Error::Mdp("the map is empty".into()));
+        }
+        let mut cells = Vec::with_capacity(w * self.height());
+        for (r, row) in self.map.iter().enumerate() {
+            if row.chars().count() != w {
+                return Err(Error::Mdp(format!(
+                    "map row {r} has {} cells, row 0 has {w}",
+                    row.chars().count()
+                )));
+            }
+            for (c, ch) in row.chars().enumerate() {
+                cells.push(Cell::parse(ch).ok_or_else(|| {
+                    Error::Mdp(format!(
+                        "map cell ({r}, {c}) is '{ch}': expected one of S F . # H C G"
+                    ))
+                })?);
+            }
+        }
+        let starts = cells.iter().filter(|&&c| c == Cell::Start).count();
+        if starts != 1 {
+            return Err(Error::Mdp(format!(
+                "the map has {starts} start cells, expected 1"
+            )));
+        }
+        Ok(cells)
+    }
+
+    /// Builds the MDP: state index = row·width + column.
+    ///
+    /// # Errors
+    /// As [`Grid::cells`]; `success` outside [0, 1]; non-finite rewards; a
+    /// `rewards` list of the wrong length.
+    pub fn build(&self) -> Result<Mdp, Error> {
+        let cells = self.cells()?;
+        check_range("success", self.success, 0.0, 1.0, "in [0, 1]")?;
+        for (name, v) in [
+            ("step_reward", self.step_reward),
+            ("hole_reward", self.hole_reward),
+            ("cliff_reward", self.cliff_reward),
+            ("goal_reward", self.goal_reward),
+        ] {
+            check_range(name, v, -1e6, 1e6, "finite, |reward| ≤ 1e6")?;
+        }
+        if let Some(r) = &self.rewards {
+            if r.len() != cells.len() {
+                return Err(Error::Mdp(format!(
+                    "rewards has {} entries for {} cells",
+                    r.len(),
+                    cells.len()
+                )));
+            }
+            crate::error::check_finite_vec("rewards", r)?;
+        }
+        let (h, w) = (self.height() as i32, self.width() as i32);
+        let start = cells
+            .iter()
+            .position(|&c| c == Cell::Start)
+            .expect("checked");
+        let entering = |i: usize| -> f64 {
+            if let Some(r) = &self.rewards {
+                return r[i];
+            }
+            match cells[i] {
+                Cell::Hole => self.hole_reward,
+                Cell::Cliff => self.cliff_reward,
+                Cell::Goal => self.goal_reward,
+                _ => self.step_reward,
+            }
+        };
+        let target = |s: usize, m: (i32, i32)| -> Outcome {
+            let (r, c) = (s as i32 / w + m.0, s as i32 % w + m.1);
+            let t = if r < 0
+                || r >= h
+                || c < 0
+                || c >= w
+                || cells[(r * w + c) as usize] == Cell::Wall
+            {
+                s
+            } else {
+                (r * w + c) as usize
+            };
+            let next = if cells[t].ends_episode() { start } else { t };
+            Outcome {
+                p: 0.0,
+                next,
+                reward: entering(t),
+            }
+        };
+        let side = (1.0 - self.success) / 2.0;
+        let rows = (0..cells.len())
+            .map(|s| {
+                (0..4)
+                    .map(|a| {
+                        if cells[s].ends_episode() || cells[s] == Cell::Wall {
+                            return vec![Outcome {
+                                p: 1.0,
+                                next: start,
+                                reward: 0.0,
+                            }];
+                        }
+                        let m = self.moves[a];
+                        let perp = [(m.1, m.0), (-m.1, -m.0)];
+                        let mut outs = vec![Outcome {
+                            p: self.success,
+                            ..target(s, m)
+                        }];
+                        for q in perp {
+                            outs.push(Outcome {
+                                p: side,
+                                ..target(s, q)
+                            });
+                        }
+                        merge(outs)
+                    })
+                    .collect()
+            })
+            .collect();
+        Mdp::new(start, rows)
+    }
+}
+
+/// Drops zero-probability outcomes and merges those with the same next state
+/// and reward.
+fn merge(outs: Vec<Outcome>) -> Vec<Outcome> {
+    let mut merged: Vec<Outcome> = Vec::with_capacity(outs.len());
+    for o in outs.into_iter().filter(|o| o.p > 0.0) {
+        match merged
+            .iter_mut()
+            .find(|m| m.next == o.next && m.reward == o.reward)
+        {
+            Some(m) => m.p += o.p,
+            None => merged.push(o),
+        }
+    }
+    merged
+}
+
+/// The paper's Appendix B settings for an environment.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Preset {
+    pub samples: usize,
+    pub iterations: usize,
+    pub eta0: f64,
+    pub decay: f64,
+    pub runs: usize,
+}
+
+impl EnvName {
+    pub fn preset(self) -> Preset {
+        match self {
+            EnvName::Chain => Preset {
+                samples: 800,
+                iterations: 30,
+                eta0: 15.0,
+                decay: 0.9,
+                runs: 10,
+            },
+            EnvName::Cliffwalking => Preset {
+                samples: 1500,
+                iterations: 40,
+                eta0: 50.0,
+                decay: 0.9,
+                runs: 10,
+            },
+            EnvName::Frozenlake => Preset {
+                samples: 2000,
+                iterations: 50,
+                eta0: 1.0,
+                decay: 0.8,
+                runs: 10,
+            },
+        }
+    }
+}

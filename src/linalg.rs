@@ -1,0 +1,65 @@
+//! Dense linear solves for the small systems here (≤ a few hundred unknowns).
+
+/// Solves `A x = b` in place by LU with partial pivoting; `a` is row-major
+/// `n × n` and is overwritten, `b` becomes `x`. Returns `false` when a pivot
+/// is below `tol` times the largest entry of `A` (numerically singular).
+pub fn lu_solve(a: &mut [f64], b: &mut [f64], n: usize, tol: f64) -> bool {
+    debug_assert_eq!(a.len(), n * n);
+    let scale = a
+        .iter()
+        .fold(0.0f64, |m, x| m.max(x.abs()))
+        .max(f64::MIN_POSITIVE);
+    for k in 0..n {
+        let (p, pv) = (k..n)
+            .map(|r| (r, a[r * n + k].abs()))
+            .fold((k, -1.0), |best, c| if c.1 > best.1 { c } else { best });
+        if pv <= tol * scale {
+            return false;
+        }
+        if p != k {
+            for j in 0..n {
+                a.swap(k * n + j, p * n + j);
+            }
+            b.swap(k, p);
+        }
+        let inv = 1.0 / a[k * n + k];
+        for r in k + 1..n {
+            let f = a[r * n + k] * inv;
+            if f != 0.0 {
+                for j in k + 1..n {
+                    a[r * n + j] -= f * a[k * n + j];
+                }
+                b[r] -= f * b[k];
+            }
+        }
+    }
+    for k in (0..n).rev() {
+        let mut s = b[k];
+        for j in k + 1..n {
+            s -= a[k * n + j] * b[j];
+        }
+        b[k] = s / a[k * n + k];
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wasm_bindgen_test::wasm_bindgen_test;
+
+    #[wasm_bindgen_test(unsupported = test)]
+    fn solves_and_detects_singularity() {
+        let mut a = vec![0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0];
+        let mut b = vec![5.0, 3.0, 6.0];
+        assert!(lu_solve(&mut a, &mut b, 3, 1e-14));
+        // x = (1.5, 1.5, 1.5)? check against A x = b directly.
+        let a0 = [0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0];
+        for r in 0..3 {
+            let s: f64 = (0..3).map(|j| a0[r * 3 + j] * b[j]).sum();
+            assert!((s - [5.0, 3.0, 6.0][r]).abs() < 1e-14);
+        }
+        let mut s = vec![1.0, 2.0, 2.0, 4.0];
+        assert!(!lu_solve(&mut s, &mut [1.0, 2.0], 2, 1e-12));
+    }
+}

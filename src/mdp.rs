@@ -1,0 +1,426 @@
+//! Tabular MDPs in the average-reward setting: validation, the long-run state
+//! distribution of a policy from the start state, its gain, and the optimal gain.
+//!
+//! A policy is a flat row-major `S × A` table, `π[s·A + a] = π(a|s)`.
+
+use crate::error::Error;
+use crate::linalg::lu_solve;
+use serde::{Deserialize, Serialize};
+
+/// Tolerance on `|Σ p − 1|` of a transition row.
+pub const ROW_TOL: f64 = 1e-12;
+/// The largest MDP accepted (states × actions), so that dense solves stay fast.
+pub const MAX_PAIRS: usize = 1024;
+
+/// One outcome of an action: with probability `p`, reward `reward` and next state `next`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Outcome {
+    pub p: f64,
+    pub next: usize,
+    pub reward: f64,
+}
+
+/// A validated tabular MDP.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Mdp {
+    states: usize,
+    actions: usize,
+    start: usize,
+    transitions: Vec<Vec<Vec<Outcome>>>,
+    #[serde(skip)]
+    reward: Vec<f64>,
+}
+
+impl Mdp {
+    /// Builds an MDP from `transitions[s][a]`, a list of outcomes per pair.
+    ///
+    /// # Errors
+    /// `Error::Mdp` naming the offending row: wrong counts, an index out of
+    /// range, a non-finite or negative probability, a non-finite reward, or a
+    /// row not summing to 1 within 1e-12.
+    pub fn new(start: usize, transitions: Vec<Vec<Vec<Outcome>>>) -> Result<Mdp, Error> {
+        let states = transitions.len();
+        if states == 0 {
+            return Err(Error::Mdp("there must be at least one state".into()));
+        }
+        let actions = transitions[0].len();
+        if actions == 0 {
+            return Err(Error::Mdp("there must be at least one action".into()));
+        }
+        if states * actions > MAX_PAIRS {
+            return Err(Error::Mdp(format!(
+                "{states} states × {actions} actions exceeds {MAX_PAIRS} pairs"
+            )));
+        }
+        if start >= states {
+            return Err(Error::Mdp(format!(
+                "start state {start} is not below {states}"
+            )));
+        }
+        let mut reward = Vec::with_capacity(states * actions);
+        for (s, row) in transitions.iter().enumerate() {
+            if row.len() != actions {
+                return Err(Error::Mdp(format!(
+                    "state {s} has {} actions, state 0 has {actions}",
+                    row.len()
+                )));
+            }
+            for (a, outs) in row.iter().enumerate() {
+                if outs.is_empty() {
+                    return Err(Error::Mdp(format!(
+                        "row (state {s}, action {a}) has no outcome"
+                    )));
+                }
+                let mut total = 0.0;
+                let mut r = 0.0;
+                for o in outs {
+                    if !o.p.is_finite() || o.p < 0.0 {
+                        return Err(Error::Mdp(format!(
+                            "row (state {s}, action {a}): probability {} must be finite and ≥ 0",
+                            o.p
+                        )));
+                    }
+                    if o.next >= states {
+                        return Err(Error::Mdp(format!(
+                            "row (state {s}, action {a}): next state {} is not below {states}",
+                            o.next
+                        )));
+                    }
+                    if !o.reward.is_finite() {
+                        return Err(Error::Mdp(format!(
+                            "row (state {s}, action {a}): reward {} must be finite",
+                            o.reward
+                        )));
+                    }
+                    total += o.p;
+                    r += o.p * o.reward;
+                }
+                if (total - 1.0).abs() > ROW_TOL {
+                    return Err(Error::Mdp(format!(
+                        "row (state {s}, action {a}) sums to {total}, not 1"
+                    )));
+                }
+                reward.push(r);
+            }
+        }
+        Ok(Mdp {
+            states,
+            actions,
+            start,
+            transitions,
+            reward,
+        })
+    }
+
+    pub fn states(&self) -> usize {
+        self.states
+    }
+    pub fn actions(&self) -> usize {
+        self.actions
+    }
+    pub fn start(&self) -> usize {
+        self.start
+    }
+    /// The outcomes of action `a` in state `s`.
+    pub fn outcomes(&self, s: usize, a: usize) -> &[Outcome] {
+        &self.transitions[s][a]
+    }
+    pub fn transitions(&self) -> &[Vec<Vec<Outcome>>] {
+        &self.transitions
+    }
+    /// Expected rewards `R(s, a) = Σ p·r`, flat `S × A`.
+    pub fn rewards(&self) -> &[f64] {
+        &self.reward
+    }
+
+    /// The uniform policy.
+    pub fn uniform_policy(&self) -> Vec<f64> {
+        vec![1.0 / self.actions as f64; self.states * self.actions]
+    }
+
+    /// Checks that `policy` is an `S × A` table of distributions.
+    ///
+    /// # Errors
+    /// Wrong length, or a row that is not a distribution (names the state).
+    pub fn check_policy(&self, policy: &[f64]) -> Result<(), Error> {
+        if policy.len() != self.states * self.actions {
+            return Err(Error::Vector {
+                name: "policy",
+                reason: format!(
+                    "has {} entries, expected {} states × {} actions",
+                    policy.len(),
+                    self.states,
+                    self.actions
+                ),
+            });
+        }
+        for (s, row) in policy.chunks(self.actions).enumerate() {
+            let ok = row.iter().all(|p| p.is_finite() && *p >= 0.0)
+                && (row.iter().sum::<f64>() - 1.0).abs() <= crate::error::DISTRIBUTION_TOL;
+            if !ok {
+                return Err(Error::NotDistribution {
+                    name: "policy",
+                    reason: format!("row of state {s} is {row:?}"),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The state-to-state matrix `P_π(s'|s)`, row-major `S × S`.
+    fn chain(&self, policy: &[f64]) -> Vec<f64> {
+        let n = self.states;
+        let mut p = vec![0.0; n * n];
+        for s in 0..n {
+            for a in 0..self.actions {
+                let pa = policy[s * self.actions + a];
+                if pa > 0.0 {
+                    for o in &self.transitions[s][a] {
+                        p[s * n + o.next] += pa * o.p;
+                    }
+                }
+            }
+        }
+        p
+    }
+
+    /// The long-run (Cesàro) state distribution of `policy` started in the
+    /// start state: `μ = lim (1/N) Σ_n e_start P_πⁿ`. For a unichain policy this
+    /// is its stationary distribution. In general it mixes the stationary
+    /// distributions of the closed classes reachable from the start, weighted
+    /// by the probability of ending in each.
+    ///
+    /// # Errors
+    /// An invalid policy; a numerically singular class (does not happen for
+    /// row-stochastic chains, but is reported rather than returned as NaN).
+    pub fn stationary(&self, policy: &[f64]) -> Result<Vec<f64>, Error> {
+        self.check_policy(policy)?;
+        long_run(&self.chain(policy), self.states, self.start)
+    }
+
+    /// The gain `J(π) = Σ_s μ(s) Σ_a π(a|s) R(s, a)`.
+    ///
+    /// # Errors
+    /// As [`Mdp::stationary`].
+    pub fn gain(&self, policy: &[f64]) -> Result<f64, Error> {
+        let mu = self.stationary(policy)?;
+        Ok(self.gain_with(&mu, policy))
+    }
+
+    /// `Σ_s μ(s) Σ_a π(a|s) R(s, a)` for a given `μ`.
+    pub fn gain_with(&self, mu: &[f64], policy: &[f64]) -> f64 {
+        let mut j = 0.0;
+        for (s, &m) in mu.iter().enumerate() {
+            if m > 0.0 {
+                for a in 0..self.actions {
+                    let i = s * self.actions + a;
+                    j += m * policy[i] * self.reward[i];
+                }
+            }
+        }
+        j
+    }
+
+    /// The optimal average reward by relative value iteration on the
+    /// aperiodic transform `P' = (P + I)/2` (same gains), stopped when the
+    /// span of `T h − h` (which brackets the optimal gain for a communicating
+    /// MDP) is below `1e-10·(1 + |J|)`.
+    ///
+    /// # Errors
+    /// `NoConvergence` after 10⁶ sweeps (e.g. a multichain MDP whose optimal
+    /// gain depends on the state).
+    pub fn optimal(&self) -> Result<Optimum, Error> {
+        let (n, k) = (self.states, self.actions);
+        let mut h = vec![0.0; n];
+        let mut th = vec![0.0; n];
+        let mut best = vec![0usize; n];
+        for sweep in 1..=1_000_000 {
+            for s in 0..n {
+                let mut m = f64::NEG_INFINITY;
+                for a in 0..k {
+                    let ev: f64 = self.transitions[s][a].iter().map(|o| o.p * h[o.next]).sum();
+                    let q = self.reward[s * k + a] + 0.5 * (ev + h[s]);
+                    // Ties (within rounding) keep the lower action.
+                    if a == 0 || q > m + 1e-13 * (1.0 + m.abs()) {
+                        m = q;
+                        best[s] = a;
+                    }
+                }
+                th[s] = m;
+            }
+            let (lo, hi) = th
+                .iter()
+                .zip(&h)
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (t, h)| {
+                    (lo.min(t - h), hi.max(t - h))
+                });
+            let gain = 0.5 * (lo + hi);
+            if hi - lo <= 1e-10 * (1.0 + gain.abs()) {
+                let mut policy = vec![0.0; n * k];
+                for (s, &a) in best.iter().enumerate() {
+                    policy[s * k + a] = 1.0;
+                }
+                return Ok(Optimum {
+                    gain,
+                    policy,
+                    sweeps: sweep,
+                });
+            }
+            let shift = th[self.start];
+            for (h, t) in h.iter_mut().zip(&th) {
+                *h = t - shift;
+            }
+        }
+        Err(Error::NoConvergence(
+            "relative value iteration did not settle in 10^6 sweeps (is the MDP multichain?)"
+                .into(),
+        ))
+    }
+}
+
+/// The optimal gain and a greedy optimal policy.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Optimum {
+    pub gain: f64,
+    pub policy: Vec<f64>,
+    pub sweeps: usize,
+}
+
+/// The Cesàro limit of `e_start Pⁿ` for a row-stochastic `n × n` matrix.
+fn long_run(p: &[f64], n: usize, start: usize) -> Result<Vec<f64>, Error> {
+    let reach = reachable(p, n, start);
+    let classes = closed_classes(p, n, &reach);
+    let mut in_class = vec![usize::MAX; n];
+    for (c, class) in classes.iter().enumerate() {
+        for &s in class {
+            in_class[s] = c;
+        }
+    }
+    // Probability of ending in each class, from the transient reachable states.
+    let transient: Vec<usize> = (0..n)
+        .filter(|&s| reach[s] && in_class[s] == usize::MAX)
+        .collect();
+    let mut weight = vec![0.0; classes.len()];
+    if in_class[start] != usize::MAX {
+        weight[in_class[start]] = 1.0;
+    } else {
+        let m = transient.len();
+        let pos: Vec<usize> = {
+            let mut pos = vec![usize::MAX; n];
+            for (i, &s) in transient.iter().enumerate() {
+                pos[s] = i;
+            }
+            pos
+        };
+        let i0 = pos[start];
+        for (c, w) in weight.iter_mut().enumerate() {
+            // (I − P_TT) x = P_T→c, then weight = x[start].
+            let mut a = vec![0.0; m * m];
+            let mut b = vec![0.0; m];
+            for (i, &s) in transient.iter().enumerate() {
+                a[i * m + i] += 1.0;
+                for t in 0..n {
+                    let q = p[s * n + t];
+                    if q == 0.0 {
+                        continue;
+                    }
+                    if pos[t] != usize::MAX {
+                        a[i * m + pos[t]] -= q;
+                    } else if in_class[t] == c {
+                        b[i] += q;
+                    }
+                }
+            }
+            if !lu_solve(&mut a, &mut b, m, 1e-14) {
+                return Err(Error::NoConvergence(
+                    "absorption probabilities are singular".into(),
+                ));
+            }
+            *w = b[i0];
+        }
+    }
+    let mut mu = vec![0.0; n];
+    for (class, &w) in classes.iter().zip(&weight) {
+        if w <= 0.0 {
+            continue;
+        }
+        let pi = class_stationary(p, n, class)?;
+        for (&s, x) in class.iter().zip(pi) {
+            mu[s] += w * x;
+        }
+    }
+    let total: f64 = mu.iter().sum();
+    for x in &mut mu {
+        *x /= total;
+    }
+    Ok(mu)
+}
+
+/// Stationary distribution of an irreducible closed class: `π(P − I) = 0`,
+/// `Σ π = 1` (the last balance equation replaced by the normalisation).
+fn class_stationary(p: &[f64], n: usize, class: &[usize]) -> Result<Vec<f64>, Error> {
+    let m = class.len();
+    let mut a = vec![0.0; m * m];
+    for (j, &sj) in class.iter().enumerate() {
+        for (i, &si) in class.iter().enumerate() {
+            // row j of (P − I)ᵀ
+            a[j * m + i] = p[si * n + sj] - if i == j { 1.0 } else { 0.0 };
+        }
+    }
+    for i in 0..m {
+        a[(m - 1) * m + i] = 1.0;
+    }
+    let mut b = vec![0.0; m];
+    b[m - 1] = 1.0;
+    if !lu_solve(&mut a, &mut b, m, 1e-14) {
+        return Err(Error::NoConvergence(
+            "stationary distribution is singular".into(),
+        ));
+    }
+    Ok(b.into_iter().map(|x| x.max(0.0)).collect())
+}
+
+fn reachable(p: &[f64], n: usize, start: usize) -> Vec<bool> {
+    let mut seen = vec![false; n];
+    let mut stack = vec![start];
+    seen[start] = true;
+    while let Some(s) = stack.pop() {
+        for t in 0..n {
+            if p[s * n + t] > 0.0 && !seen[t] {
+                seen[t] = true;
+                stack.push(t);
+            }
+        }
+    }
+    seen
+}
+
+/// The closed communicating classes among the `reach`able states: a state is
+/// in one when every state it reaches also reaches it back.
+fn closed_classes(p: &[f64], n: usize, reach: &[bool]) -> Vec<Vec<usize>> {
+    let from: Vec<Vec<bool>> = (0..n)
+        .map(|s| {
+            if reach[s] {
+                reachable(p, n, s)
+            } else {
+                Vec::new()
+            }
+        })
+        .collect();
+    let mut assigned = vec![false; n];
+    let mut classes = Vec::new();
+    for s in 0..n {
+        if !reach[s] || assigned[s] {
+            continue;
+        }
+        let closed = (0..n).all(|t| !from[s][t] || from[t][s]);
+        if closed {
+            let class: Vec<usize> = (0..n).filter(|&t| from[s][t]).collect();
+            for &t in &class {
+                assigned[t] = true;
+            }
+            classes.push(class);
+        }
+    }
+    classes
+}
