@@ -76,8 +76,15 @@ pub fn improve(pi0: &[f64], q: &[f64], alpha: f64, eta: f64) -> Result<Update, E
     })
 }
 
-/// `[π₀, π₁, …, π_N]`: `iterations` improvement steps with fixed `q` and η,
-/// from `pi0` (uniform when `None`).
+/// Policies `[π₀, π₁, …, π_N]` and the multipliers `[λ₁, …, λ_N]` of the steps.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    pub policies: Vec<Vec<f64>>,
+    pub lambdas: Vec<f64>,
+}
+
+/// `iterations` improvement steps with fixed `q` and η, from `pi0` (uniform
+/// when `None`).
 ///
 /// # Errors
 /// As [`improve`], and `iterations` above [`MAX_ITERATIONS`].
@@ -87,7 +94,7 @@ pub fn iterate(
     alpha: f64,
     eta: f64,
     iterations: usize,
-) -> Result<Vec<Vec<f64>>, Error> {
+) -> Result<Trajectory, Error> {
     if iterations > MAX_ITERATIONS {
         return Err(Error::Parameter {
             name: "iterations",
@@ -99,15 +106,16 @@ pub fn iterate(
     check_inputs(&start, q, alpha, eta)?;
     let total: f64 = start.iter().sum();
     let mut current: Vec<f64> = start.iter().map(|p| p / total).collect();
-    let mut out = Vec::with_capacity(iterations + 1);
-    out.push(start);
+    let mut policies = Vec::with_capacity(iterations + 1);
+    let mut lambdas = Vec::with_capacity(iterations);
+    policies.push(start);
     for _ in 0..iterations {
         let mut next = vec![0.0; q.len()];
-        improve_into(&current, q, alpha, eta, &mut next);
+        lambdas.push(improve_into(&current, q, alpha, eta, &mut next).lambda);
         current.clone_from(&next);
-        out.push(next);
+        policies.push(next);
     }
-    Ok(out)
+    Ok(Trajectory { policies, lambdas })
 }
 
 /// The shape of a policy, read from its probabilities alone.

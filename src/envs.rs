@@ -166,7 +166,7 @@ impl Cell {
 
 /// A grid world: a map of cells (`S` start, `F`/`.` free, `#` wall, `H` hole,
 /// `C` cliff, `G` goal), four moves, and rewards for entering each kind of cell.
-/// `rewards`, when given, overrides the reward for entering each cell (row-major).
+/// `rewards` overrides the reward for entering single cells: `(row·width + column, reward)`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Grid {
     pub map: Vec<String>,
@@ -179,7 +179,7 @@ pub struct Grid {
     pub cliff_reward: f64,
     pub goal_reward: f64,
     #[serde(default)]
-    pub rewards: Option<Vec<f64>>,
+    pub rewards: Vec<(usize, f64)>,
 }
 
 const UP: (i32, i32) = (-1, 0);
@@ -201,7 +201,7 @@ impl Grid {
             hole_reward: -10.0,
             cliff_reward: -10.0,
             goal_reward: 100.0,
-            rewards: None,
+            rewards: Vec::new(),
         }
     }
 
@@ -217,7 +217,7 @@ impl Grid {
             hole_reward: 0.0,
             cliff_reward: 0.0,
             goal_reward: 1.0,
-            rewards: None,
+            rewards: Vec::new(),
         }
     }
 
@@ -278,15 +278,16 @@ impl Grid {
         ] {
             check_range(name, v, -1e6, 1e6, "finite, |reward| ≤ 1e6")?;
         }
-        if let Some(r) = &self.rewards {
-            if r.len() != cells.len() {
+        let mut entering_override = vec![None; cells.len()];
+        for &(i, r) in &self.rewards {
+            if i >= cells.len() {
                 return Err(Error::Mdp(format!(
-                    "rewards has {} entries for {} cells",
-                    r.len(),
+                    "reward for cell {i}: the map has {} cells",
                     cells.len()
                 )));
             }
-            crate::error::check_finite_vec("rewards", r)?;
+            check_range("reward", r, -1e6, 1e6, "finite, |reward| ≤ 1e6")?;
+            entering_override[i] = Some(r);
         }
         let (h, w) = (self.height() as i32, self.width() as i32);
         let start = cells
@@ -294,8 +295,8 @@ impl Grid {
             .position(|&c| c == Cell::Start)
             .expect("checked");
         let entering = |i: usize| -> f64 {
-            if let Some(r) = &self.rewards {
-                return r[i];
+            if let Some(r) = entering_override[i] {
+                return r;
             }
             match cells[i] {
                 Cell::Hole => self.hole_reward,

@@ -40,6 +40,13 @@ impl Gauss {
     }
 }
 
+/// `k` standard normals from stream 0 of `seed`.
+pub fn normals(k: usize, seed: u64) -> Vec<f64> {
+    let mut rng = stream(seed, 0);
+    let mut g = Gauss::default();
+    (0..k).map(|_| g.sample(&mut rng)).collect()
+}
+
 /// Index drawn from the cumulative weights `cdf` (non-decreasing, last > 0).
 /// Entries of zero weight are never drawn.
 pub fn categorical(cdf: &[f64], rng: &mut impl Rng) -> usize {

@@ -154,7 +154,7 @@ fn low_temperature_approaches_the_argmax() {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn extreme_alpha_gives_epsilon_greedy_and_epsilon_elimination() {
-    let runs = iterate(None, &Q10, -50.0, 2.0, 8).unwrap();
+    let runs = iterate(None, &Q10, -50.0, 2.0, 8).unwrap().policies;
     let last = runs.last().unwrap();
     let best = argmax(&Q10);
     let rest: Vec<f64> = (0..10).filter(|&i| i != best).map(|i| last[i]).collect();
@@ -168,7 +168,7 @@ fn extreme_alpha_gives_epsilon_greedy_and_epsilon_elimination() {
     );
     assert_eq!(regime(last), Regime::EpsilonGreedy);
 
-    let runs = iterate(None, &Q10, 50.0, 2.0, 8).unwrap();
+    let runs = iterate(None, &Q10, 50.0, 2.0, 8).unwrap().policies;
     let last = runs.last().unwrap();
     let zeros = last.iter().filter(|&&p| p == 0.0).count();
     assert!(zeros >= 3, "arms eliminated exactly: {last:?}");

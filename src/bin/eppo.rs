@@ -230,9 +230,9 @@ fn cmd_bandit_run(a: &Args) -> Result<Value, String> {
     let pi0 = a.list_opt("--pi0")?;
     a.raw("--iterations")?;
     let n = a.usize_or("--iterations", 0)?;
-    let runs = bandit::iterate(pi0.as_deref(), &q, a.f64("--alpha")?, a.f64("--eta")?, n)
+    let t = bandit::iterate(pi0.as_deref(), &q, a.f64("--alpha")?, a.f64("--eta")?, n)
         .map_err(|e| e.to_string())?;
-    Ok(json!({ "policies": runs }))
+    Ok(json!({ "policies": t.policies }))
 }
 
 fn cmd_regret(a: &Args) -> Result<Value, String> {

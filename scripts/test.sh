@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Sets up what is missing, then runs every check: formatting, clippy (native
+# and wasm32), the test suite natively and under Node, and the page in
+# headless Chromium. Prints the count of tests each runner ran.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/setup.sh --browser
+log=$(mktemp -d)
+
+echo "== cargo fmt --check"
+cargo fmt --check
+echo "== cargo clippy (native, wasm32)"
+cargo clippy --all-targets -- -D warnings
+cargo clippy --all-targets --target wasm32-unknown-unknown -- -D warnings
+
+echo "== cargo test (native)"
+cargo test --release 2>&1 | tee "$log/native.txt"
+echo "== wasm-pack test --node"
+wasm-pack test --node --release 2>&1 | tee "$log/node.txt"
+echo "== the page in headless Chromium"
+wasm-pack build --target web --release
+node --test tests/browser/ 2>&1 | tee "$log/browser.txt"
+
+count() { # sums "test result: ok. N passed" lines of the wasm-bindgen/cargo runners
+  grep -Eo 'test result: ok\. [0-9]+ passed' "$1" | awk '{ s += $4 } END { print s + 0 }'
+}
+native=$(count "$log/native.txt")
+# wasm-pack also runs the doctests natively; count only the wasm runs (no "measured").
+node=$(grep -E 'test result: ok\. [0-9]+ passed; 0 failed; [0-9]+ ignored; [0-9]+ filtered out' "$log/node.txt" \
+  | grep -v measured | grep -Eo 'ok\. [0-9]+' | awk '{ s += $2 } END { print s + 0 }')
+browser=$(grep -Eo '^# pass [0-9]+' "$log/browser.txt" | awk '{ print $3 }')
+echo
+echo "tests run: native $native, wasm under Node $node, browser $browser"
+if [ "$native" -eq 0 ] || [ "$node" -eq 0 ] || [ "${browser:-0}" -eq 0 ]; then
+  echo "error: a runner ran no test" >&2
+  exit 1
+fi
+echo "$((native + node + browser)) passed, 0 failed"

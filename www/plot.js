@@ -1,0 +1,232 @@
+// Small SVG plotting: a chart with axes, lines, bands, bars and markers, in a
+// <figure> with PNG / SVG / CSV export. Styles are attributes, not CSS, so an
+// exported SVG looks the same outside the page.
+
+const NS = 'http://www.w3.org/2000/svg';
+export const PALETTE = ['#1f77b4', '#d62728', '#2ca02c', '#9467bd', '#ff7f0e', '#17becf',
+  '#8c564b', '#e377c2', '#7f7f7f', '#bcbd22', '#393b79', '#637939', '#843c39'];
+
+function el(name, attrs = {}, parent = null) {
+  const e = document.createElementNS(NS, name);
+  for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
+  if (parent) parent.appendChild(e);
+  return e;
+}
+
+/** Round, human ticks covering [lo, hi]. */
+export function ticks(lo, hi, count = 5) {
+  if (!(hi > lo)) return [lo];
+  const step0 = (hi - lo) / count;
+  const mag = 10 ** Math.floor(Math.log10(step0));
+  const step = [1, 2, 2.5, 5, 10].map((m) => m * mag).find((s) => s >= step0) ?? 10 * mag;
+  const out = [];
+  for (let t = Math.ceil(lo / step) * step; t <= hi + step * 1e-9; t += step) out.push(+t.toPrecision(12));
+  return out;
+}
+
+export function fmt(v, digits = 3) {
+  if (!Number.isFinite(v)) return v > 0 ? '∞' : v < 0 ? '−∞' : '–';
+  if (v === 0) return '0';
+  const a = Math.abs(v);
+  if (a >= 1e4 || a < 1e-3) return v.toExponential(Math.max(0, digits - 1)).replace('-', '−');
+  return (+v.toPrecision(digits)).toString().replace('-', '−');
+}
+
+/** A chart: `new Chart(figure, {width, height, x: {min, max, label}, y: {...}})`. */
+export class Chart {
+  constructor(opts) {
+    const { width = 380, height = 230, title = '', x, y, margin } = opts;
+    this.w = width;
+    this.h = height;
+    this.m = { l: 52, r: 12, t: title ? 24 : 10, b: 40, ...margin };
+    this.x = x;
+    this.y = y;
+    this.svg = el('svg', {
+      xmlns: NS, viewBox: `0 0 ${width} ${height}`, width, height,
+      'font-family': 'system-ui, sans-serif', 'font-size': 12, role: 'img', 'aria-label': title,
+    });
+    el('rect', { x: 0, y: 0, width, height, fill: '#fff' }, this.svg);
+    if (title) {
+      el('text', { x: width / 2, y: 16, 'text-anchor': 'middle', 'font-weight': 600 }, this.svg).textContent = title;
+    }
+    this.axes();
+    this.plot = el('g', {}, this.svg);
+  }
+
+  sx(v) {
+    const { min, max } = this.x;
+    return this.m.l + ((v - min) / (max - min)) * (this.w - this.m.l - this.m.r);
+  }
+
+  sy(v) {
+    const { min, max } = this.y;
+    const c = Math.min(max, Math.max(min, v));
+    return this.h - this.m.b - ((c - min) / (max - min)) * (this.h - this.m.t - this.m.b);
+  }
+
+  axes() {
+    const g = el('g', { stroke: '#333', 'stroke-width': 1 }, this.svg);
+    const [x0, x1, y0, y1] = [this.m.l, this.w - this.m.r, this.h - this.m.b, this.m.t];
+    el('line', { x1: x0, y1: y0, x2: x1, y2: y0 }, g);
+    el('line', { x1: x0, y1: y0, x2: x0, y2: y1 }, g);
+    const label = (txt, attrs) => { el('text', { fill: '#222', stroke: 'none', ...attrs }, this.svg).textContent = txt; };
+    if (!this.x.hideTicks) {
+      for (const t of this.x.ticks ?? ticks(this.x.min, this.x.max)) {
+        const px = this.sx(t);
+        el('line', { x1: px, y1: y0, x2: px, y2: y0 + 4 }, g);
+        label(this.x.tickFormat ? this.x.tickFormat(t) : fmt(t), { x: px, y: y0 + 16, 'text-anchor': 'middle' });
+      }
+    }
+    for (const t of this.y.ticks ?? ticks(this.y.min, this.y.max, 4)) {
+      const py = this.sy(t);
+      el('line', { x1: x0 - 4, y1: py, x2: x0, y2: py }, g);
+      el('line', { x1: x0, y1: py, x2: x1, y2: py, stroke: '#eee' }, g);
+      label(fmt(t), { x: x0 - 6, y: py + 4, 'text-anchor': 'end' });
+    }
+    if (this.x.label) label(this.x.label, { x: (x0 + x1) / 2, y: this.h - 6, 'text-anchor': 'middle' });
+    if (this.y.label) {
+      label(this.y.label, { x: 12, y: (y0 + y1) / 2, 'text-anchor': 'middle', transform: `rotate(-90 12 ${(y0 + y1) / 2})` });
+    }
+  }
+
+  path(points) {
+    let d = '';
+    let pen = false;
+    for (const [x, y] of points) {
+      if (!Number.isFinite(x) || !Number.isFinite(y)) { pen = false; continue; }
+      d += `${pen ? 'L' : 'M'}${this.sx(x).toFixed(1)},${this.sy(y).toFixed(1)}`;
+      pen = true;
+    }
+    return d;
+  }
+
+  line(points, { color = PALETTE[0], width = 2, dash = '' } = {}) {
+    el('path', { d: this.path(points), fill: 'none', stroke: color, 'stroke-width': width, 'stroke-dasharray': dash }, this.plot);
+  }
+
+  /** A filled band between `lo` and `hi` over `xs`. */
+  band(xs, lo, hi, color = PALETTE[0]) {
+    const up = xs.map((x, i) => [x, hi[i]]);
+    const down = xs.map((x, i) => [x, lo[i]]).reverse();
+    const d = this.path(up) + this.path(down).replace(/^M/, 'L') + 'Z';
+    el('path', { d, fill: color, 'fill-opacity': 0.18, stroke: 'none' }, this.plot);
+  }
+
+  hline(y, { color = '#444', dash = '6 4', label = '' } = {}) {
+    const py = this.sy(y);
+    el('line', { x1: this.m.l, x2: this.w - this.m.r, y1: py, y2: py, stroke: color, 'stroke-dasharray': dash, 'stroke-width': 1.5 }, this.plot);
+    if (label) el('text', { x: this.w - this.m.r - 4, y: py - 4, 'text-anchor': 'end', fill: color }, this.plot).textContent = label;
+  }
+
+  /** Bars at x = 0..n-1 (x axis from -0.5 to n-0.5). */
+  bars(values, { color = PALETTE[0], zeroColor = '#d62728' } = {}) {
+    const bw = (this.sx(1) - this.sx(0)) * 0.8;
+    const base = this.sy(Math.max(this.y.min, Math.min(this.y.max, 0)));
+    const rects = [];
+    values.forEach((v, i) => {
+      const top = this.sy(v);
+      const r = el('rect', {
+        x: this.sx(i) - bw / 2, y: Math.min(top, base), width: bw, height: Math.max(Math.abs(base - top), v === 0 ? 0 : 0.5),
+        fill: color,
+      }, this.plot);
+      if (v === 0 && zeroColor) {
+        el('line', { x1: this.sx(i) - bw / 2, x2: this.sx(i) + bw / 2, y1: base, y2: base, stroke: zeroColor, 'stroke-width': 3 }, this.plot);
+      }
+      rects.push(r);
+    });
+    return rects;
+  }
+
+  point(x, y, { color = PALETTE[1], r = 4, label = '', dy = -8 } = {}) {
+    el('circle', { cx: this.sx(x), cy: this.sy(y), r, fill: color }, this.plot);
+    if (label) el('text', { x: this.sx(x), y: this.sy(y) + dy, 'text-anchor': 'middle', fill: '#222' }, this.plot).textContent = label;
+  }
+
+  text(x, y, txt, attrs = {}) {
+    el('text', { x, y, fill: '#222', ...attrs }, this.svg).textContent = txt;
+  }
+
+  /** Legend entries `[name, colour]`, inside the plot's top left, or in the
+   * right margin when the chart was made with a wide `margin.r`. */
+  legend(entries) {
+    const g = el('g', {}, this.svg);
+    const outside = this.m.r >= 80;
+    entries.forEach(([name, color], i) => {
+      const y = this.m.t + 6 + 15 * i;
+      const x = outside ? this.w - this.m.r + 8 : this.m.l + 8;
+      el('line', { x1: x, x2: x + 16, y1: y, y2: y, stroke: color, 'stroke-width': 3 }, g);
+      el('text', { x: x + 20, y: y + 4, fill: '#222' }, g).textContent = name;
+    });
+  }
+
+  /** A group for raw SVG drawing in pixel coordinates. */
+  layer() {
+    return el('g', {}, this.plot);
+  }
+}
+
+export { el as svgEl };
+
+function download(name, blob) {
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(blob);
+  a.download = name;
+  a.click();
+  setTimeout(() => URL.revokeObjectURL(a.href), 1000);
+}
+
+function svgText(svg) {
+  return new XMLSerializer().serializeToString(svg);
+}
+
+async function pngBlob(svg) {
+  const scale = 2;
+  const img = new Image();
+  const url = URL.createObjectURL(new Blob([svgText(svg)], { type: 'image/svg+xml' }));
+  await new Promise((ok, fail) => { img.onload = ok; img.onerror = fail; img.src = url; });
+  const c = document.createElement('canvas');
+  c.width = svg.viewBox.baseVal.width * scale;
+  c.height = svg.viewBox.baseVal.height * scale;
+  const g = c.getContext('2d');
+  g.scale(scale, scale);
+  g.drawImage(img, 0, 0);
+  URL.revokeObjectURL(url);
+  return new Promise((ok) => c.toBlob(ok, 'image/png'));
+}
+
+function csvText(rows) {
+  return rows.map((r) => r.map((v) => (typeof v === 'number' ? String(v) : `"${String(v).replace(/"/g, '""')}"`)).join(',')).join('\n') + '\n';
+}
+
+/**
+ * A figure slot inside `container` with id `id`: `slot.show(svg, rows)` puts a
+ * chart in it; its buttons save the current chart as PNG or SVG and `rows`
+ * (header first) as CSV.
+ */
+export function figure(container, id, caption) {
+  let fig = container.querySelector(`#${id}`);
+  if (!fig) {
+    fig = document.createElement('figure');
+    fig.id = id;
+    fig.innerHTML = `<div class="plot"></div><figcaption><span></span>
+      <button data-x="png">PNG</button><button data-x="svg">SVG</button><button data-x="csv">CSV</button></figcaption>`;
+    container.appendChild(fig);
+    fig.querySelector('figcaption').addEventListener('click', async (ev) => {
+      const kind = ev.target.dataset?.x;
+      const svg = fig.querySelector('svg');
+      if (!kind || !svg) return;
+      if (kind === 'svg') download(`${id}.svg`, new Blob([svgText(svg)], { type: 'image/svg+xml' }));
+      if (kind === 'png') download(`${id}.png`, await pngBlob(svg));
+      if (kind === 'csv') download(`${id}.csv`, new Blob([csvText(fig.rows ?? [])], { type: 'text/csv' }));
+    });
+  }
+  fig.querySelector('figcaption span').textContent = caption;
+  return {
+    element: fig,
+    show(svg, rows) {
+      const box = fig.querySelector('.plot');
+      box.replaceChildren(svg);
+      fig.rows = rows;
+    },
+  };
+}

@@ -1,0 +1,147 @@
+// Regret view (paper Figs. 2 and 3), computed in a Web Worker.
+import { Chart, figure, fmt, PALETTE } from './plot.js';
+import { createJobs } from './jobs.js';
+
+const $ = (id) => document.getElementById(id);
+
+const FIELDS = [
+  ['ralphas', 'regret-alphas'], ['rarms', 'regret-arms'], ['runs', 'regret-runs'], ['horizon', 'regret-horizon'],
+  ['every', 'regret-every'], ['reta0', 'regret-eta0'], ['rdecay', 'regret-decay'], ['noise', 'regret-noise'],
+  ['rseed', 'regret-seed'], ['at', 'regret-at'],
+];
+
+export function parseAlphas(text) {
+  const list = text.split(/[,\s]+/).filter(Boolean).map(Number);
+  if (!list.length || list.length > 40 || !list.every((a) => Number.isFinite(a) && Math.abs(a) <= 100)) return null;
+  return [...new Set(list)].sort((a, b) => a - b);
+}
+
+export function createRegret(ctx) {
+  const { state } = ctx;
+  const jobs = createJobs();
+  const box = $('regret-charts');
+  const progress = $('regret-progress');
+  const runBtn = $('regret-run'), cancelBtn = $('regret-cancel');
+  let curves = []; // {alpha, mean, ci95, ms}
+  const panel = { timings: [] };
+
+  function sync() {
+    for (const [k, id] of FIELDS) $(id).value = state[k];
+    $('regret-ucb').checked = state.ucb;
+  }
+  for (const [k, id] of FIELDS) {
+    $(id).addEventListener('change', () => {
+      const v = k === 'ralphas' ? $(id).value : Number($(id).value);
+      if (k !== 'ralphas' && !Number.isFinite(v)) { ctx.setStatus(`${id.replace('regret-', '')} must be a number`, 'error'); sync(); return; }
+      state[k] = v;
+      ctx.changed();
+    });
+  }
+  $('regret-ucb').addEventListener('change', () => { state.ucb = $('regret-ucb').checked; ctx.changed(); });
+
+  panel.run = () => {
+    const alphas = parseAlphas(state.ralphas);
+    if (!alphas) { ctx.setStatus('α values: 1 to 40 numbers in [−100, 100], separated by commas', 'error'); return; }
+    const config = {
+      arms: state.rarms, horizon: state.horizon, runs: state.runs, update_every: state.every,
+      eta0: state.reta0, decay: state.rdecay, noise: state.noise, seed: state.rseed,
+    };
+    if (![config.arms, config.horizon, config.runs, config.update_every, config.seed].every((v) => Number.isInteger(v) && v >= 0)) {
+      ctx.setStatus('arms, runs, horizon, update every and seed must be non-negative integers', 'error');
+      return;
+    }
+    const requests = [...alphas.map((alpha) => ({ ...config, alpha })), ...(state.ucb ? [{ ...config, alpha: null }] : [])];
+    curves = [];
+    panel.timings = [];
+    runBtn.disabled = true;
+    cancelBtn.disabled = false;
+    progress.value = 0;
+    ctx.setStatus(`Regret: running ${requests.length} learners × ${config.runs} runs in a worker…`, 'busy');
+    const t0 = performance.now();
+    jobs.start({ job: 'regret', requests }, (m) => {
+      if (m.type === 'progress') progress.value = m.done / m.total;
+      if (m.type === 'curve') {
+        curves.push(m);
+        panel.timings.push({ alpha: m.alpha, ms: m.ms });
+        panel.render();
+      }
+      if (m.type === 'done' || m.type === 'error') {
+        runBtn.disabled = false;
+        cancelBtn.disabled = true;
+        if (m.type === 'done') {
+          progress.value = 1;
+          ctx.setStatus(`Regret: done in ${((performance.now() - t0) / 1000).toFixed(1)} s.`);
+        } else {
+          ctx.setStatus(`Regret: ${m.message}`, 'error');
+        }
+      }
+    });
+  };
+  runBtn.addEventListener('click', () => panel.run());
+  cancelBtn.addEventListener('click', () => {
+    jobs.cancel();
+    runBtn.disabled = false;
+    cancelBtn.disabled = true;
+    progress.value = 0;
+    ctx.setStatus(`Regret: cancelled (${curves.length} curve${curves.length === 1 ? '' : 's'} finished).`);
+  });
+
+  const label = (a) => (a === null ? 'UCB1' : `α = ${fmt(a)}`);
+
+  let drawn = '';
+  panel.render = () => {
+    // Redraw only when the data or what is shown of it changed.
+    const key = JSON.stringify([curves.length, state.at, state.horizon, state.projector, state.alpha]);
+    if (key === drawn) return;
+    drawn = key;
+    const big = state.projector ? 1.3 : 1;
+    const size = { width: 560 * big, height: 320 * big };
+    if (!curves.length) {
+      const c = new Chart({ ...size, title: 'Mean pseudo-regret (press Run)', x: { min: 0, max: state.horizon, label: 'step n' }, y: { min: 0, max: 1, label: 'regret Cₙ' } });
+      figure(box, 'fig-regret', 'Regret over time with 95% bands').show(c.svg, []);
+      return;
+    }
+    const T = curves[0].mean.length;
+    const ymax = Math.max(...curves.map((c) => c.mean[T - 1] + c.ci95[T - 1])) * 1.05 || 1;
+    const c = new Chart({ ...size, margin: { r: 96 * big }, title: 'Mean pseudo-regret, 95% bands', x: { min: 1, max: T, label: 'step n' }, y: { min: 0, max: ymax, label: 'regret Cₙ' } });
+    const xs = Array.from({ length: T }, (_, i) => i + 1);
+    const stride = Math.max(1, Math.floor(T / 400));
+    const sub = (v) => v.filter((_, i) => i % stride === 0 || i === T - 1);
+    const sx = sub(xs);
+    const colour = (c2, i) => (c2.alpha === null ? '#000' : PALETTE[i % PALETTE.length]);
+    curves.forEach((cv, i) => {
+      const m = sub(cv.mean), h = sub(cv.ci95);
+      c.band(sx, m.map((v, j) => v - h[j]), m.map((v, j) => v + h[j]), colour(cv, i));
+      c.line(sx.map((x, j) => [x, m[j]]), { color: colour(cv, i), dash: cv.alpha === null ? '6 3' : '' });
+    });
+    c.legend(curves.map((cv, i) => [label(cv.alpha), colour(cv, i)]));
+    const header = ['step', ...curves.flatMap((cv) => [`mean ${label(cv.alpha)}`, `ci95 ${label(cv.alpha)}`])];
+    const rows = xs.map((x, i) => [x, ...curves.flatMap((cv) => [cv.mean[i], cv.ci95[i]])]);
+    figure(box, 'fig-regret', 'Regret over time with 95% bands').show(c.svg, [header, ...rows]);
+
+    const at = Math.min(T, Math.max(1, Math.round(state.at))) - 1;
+    const pts = curves.filter((cv) => cv.alpha !== null);
+    const ucb = curves.find((cv) => cv.alpha === null);
+    if (pts.length) {
+      const amin = Math.min(...pts.map((p) => p.alpha)), amax = Math.max(...pts.map((p) => p.alpha));
+      const top = Math.max(...curves.map((cv) => cv.mean[at] + cv.ci95[at])) * 1.1 || 1;
+      const pad = (amax - amin) * 0.05 || 1;
+      const r = new Chart({ ...size, title: `Regret after ${at + 1} steps against α`, x: { min: amin - pad, max: amax + pad, label: 'α' }, y: { min: 0, max: top, label: `regret C${at + 1}` } });
+      r.line(pts.map((p) => [p.alpha, p.mean[at]]), { color: PALETTE[0] });
+      for (const p of pts) {
+        r.line([[p.alpha, p.mean[at] - p.ci95[at]], [p.alpha, p.mean[at] + p.ci95[at]]], { color: PALETTE[0], width: 1.5 });
+        r.point(p.alpha, p.mean[at], { color: PALETTE[0], r: 3.5 });
+      }
+      if (ucb) r.hline(ucb.mean[at], { label: `UCB1 ${fmt(ucb.mean[at])}` });
+      if (state.alpha >= amin - pad && state.alpha <= amax + pad) {
+        r.line([[state.alpha, 0], [state.alpha, top]], { color: PALETTE[1], width: 1.5, dash: '3 3' });
+        r.text(r.sx(state.alpha) + 4, r.m.t + 12, `current α`, { fill: PALETTE[1] });
+      }
+      figure(box, 'fig-regret-alpha', 'Regret at a fixed horizon as a function of α').show(r.svg,
+        [['alpha', 'mean', 'ci95'], ...curves.map((cv) => [cv.alpha ?? 'UCB1', cv.mean[at], cv.ci95[at]])]);
+    }
+  };
+  panel.sync = sync;
+  sync();
+  return panel;
+}
