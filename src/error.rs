@@ -21,6 +21,8 @@ pub enum Error {
     Mdp(String),
     /// A numerical method did not reach its tolerance.
     NoConvergence(String),
+    /// Writing a file or drawing a figure failed.
+    Output(String),
 }
 
 impl fmt::Display for Error {
@@ -40,6 +42,7 @@ impl fmt::Display for Error {
             }
             Error::Mdp(msg) => write!(f, "invalid MDP: {msg}"),
             Error::NoConvergence(msg) => write!(f, "no convergence: {msg}"),
+            Error::Output(msg) => write!(f, "output failed: {msg}"),
         }
     }
 }

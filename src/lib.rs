@@ -13,15 +13,20 @@
 //! * [`envs`]: the paper's chain, cliffwalking and frozenlake, and grid worlds;
 //! * [`dual`]: the MDP dual in V with λ eliminated, and its Newton solver;
 //! * [`policy_iteration`]: exact and sampled policy iteration with temperature control;
-//! * [`sampling`]: seeded portable randomness; [`linalg`]: dense solves.
+//! * [`sampling`]: seeded portable randomness; [`linalg`]: dense solves;
+//! * `figures` (native only): the paper's figures as SVG.
 //!
 //! The maths is pure Rust; only the `wasm` module (built for wasm32) touches JS.
 
 pub mod bandit;
+#[cfg(feature = "bench")]
+pub mod bench;
 pub mod divergence;
 pub mod dual;
 pub mod envs;
 pub mod error;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod figures;
 pub mod lambda;
 pub mod linalg;
 pub mod mdp;

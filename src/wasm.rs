@@ -281,3 +281,33 @@ pub fn learning_curve(spec: JsValue, progress: &js_sys::Function) -> Result<JsVa
         ci95: out.ci95,
     })
 }
+
+/// The benchmark workloads: `[{name, ops, unit, target_ms}]`.
+#[cfg(feature = "bench")]
+#[wasm_bindgen(js_name = benchWorkloads)]
+pub fn bench_workloads() -> Result<JsValue, JsError> {
+    #[derive(Serialize)]
+    struct W {
+        name: &'static str,
+        ops: u32,
+        unit: &'static str,
+        target_ms: f64,
+    }
+    let list: Vec<W> = crate::bench::WORKLOADS
+        .iter()
+        .map(|w| W {
+            name: w.name,
+            ops: w.ops,
+            unit: w.unit,
+            target_ms: w.target_ms,
+        })
+        .collect();
+    to_js(&list)
+}
+
+/// Runs benchmark workload `index` once and returns its checksum.
+#[cfg(feature = "bench")]
+#[wasm_bindgen(js_name = benchRun)]
+pub fn bench_run(index: usize) -> Result<f64, JsError> {
+    crate::bench::run_workload(index).ok_or_else(|| JsError::new("unknown workload"))
+}

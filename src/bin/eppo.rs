@@ -113,6 +113,26 @@ const COMMANDS: &[Command] = &[
         ],
         run: cmd_mdp,
     },
+    Command {
+        name: "figures",
+        about: "the paper's figures as SVG files (Figs. 1-4, A1)",
+        opts: &[
+            (
+                "--out",
+                "DIR",
+                "",
+                "folder to write into (created if missing)",
+            ),
+            (
+                "--quick",
+                "",
+                "",
+                "40 regret runs and 3 policy-iteration runs instead of 400 and 10",
+            ),
+            ("--seed", "S", "1", "seed of arms, rewards and samples"),
+        ],
+        run: cmd_figures,
+    },
 ];
 
 /// Parsed options of one subcommand.
@@ -336,6 +356,18 @@ fn cmd_mdp(a: &Args) -> Result<Value, String> {
         "optimal_average_reward": optimum.gain,
         "initial_policy": rows(&mdp.uniform_policy(), k),
         "iterations": iters,
+    }))
+}
+
+fn cmd_figures(a: &Args) -> Result<Value, String> {
+    let dir = std::path::PathBuf::from(a.raw("--out")?);
+    let figs = eppo::figures::compute(a.has("--quick"), a.uint_or("--seed", 1)?)
+        .map_err(|e| e.to_string())?;
+    let files = eppo::figures::write(&figs, &dir).map_err(|e| e.to_string())?;
+    Ok(json!({
+        "files": files.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+        "regret_runs": figs.runs.0,
+        "policy_iteration_runs": figs.runs.1,
     }))
 }
 

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Runs the benchmark workloads natively and in wasm under Node in one go and
+# prints a table (medians; the wasm/native ratio of one run is the figure
+# that counts on a noisy machine). Benchmarks print; they never fail CI.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/setup.sh
+out=$(mktemp -d)
+cargo build --release --features bench --bin eppo-bench
+wasm-pack build --target nodejs --release --out-dir target/bench-pkg --out-name eppo -- --features bench >/dev/null 2>&1
+wasm-pack build --target web --release >/dev/null 2>&1
+echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'); single-threaded"
+target/release/eppo-bench > "$out/native.json"
+node scripts/bench.mjs "$out/native.json" "$PWD/target/bench-pkg" "$PWD/pkg/eppo_bg.wasm"

@@ -1,0 +1,152 @@
+//! Benchmark workloads (feature `bench`), the same code natively and in wasm:
+//! the harness around them (`src/bin/eppo-bench.rs`, `scripts/bench.mjs`)
+//! times each call and takes medians. Each returns a checksum so that the
+//! work is not optimised away and native and wasm can be compared.
+
+use crate::bandit::{improve_into, uniform};
+use crate::envs::EnvName;
+use crate::policy_iteration::{run, Config, Mode, Temperature};
+use crate::regret::{self, Learner};
+use crate::sampling::normals;
+
+/// A workload: its name, how many operations one call does (figures are per
+/// operation), the unit of an operation, and the target per operation in ms.
+pub struct Workload {
+    pub name: &'static str,
+    pub ops: u32,
+    pub unit: &'static str,
+    pub target_ms: f64,
+}
+
+/// Bandit updates per call of a `bandit` workload.
+const UPDATES: u32 = 20_000;
+const SWEEP: [f64; 13] = [
+    -10.0, -5.0, -3.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 10.0,
+];
+const BANDIT_ALPHAS: [f64; 6] = [-10.0, 0.0, 0.5, 1.0, 2.0, 10.0];
+
+const fn bandit_row(name: &'static str) -> Workload {
+    Workload {
+        name,
+        ops: UPDATES,
+        unit: "update",
+        target_ms: 2e-3,
+    }
+}
+
+pub const WORKLOADS: &[Workload] = &[
+    bandit_row("bandit update, K=20, alpha=-10"),
+    bandit_row("bandit update, K=20, alpha=0"),
+    bandit_row("bandit update, K=20, alpha=0.5"),
+    bandit_row("bandit update, K=20, alpha=1"),
+    bandit_row("bandit update, K=20, alpha=2"),
+    bandit_row("bandit update, K=20, alpha=10"),
+    Workload {
+        name: "regret protocol, alpha=0.5 (20 arms, 400 runs, T=1000)",
+        ops: 1,
+        unit: "run",
+        target_ms: 100.0,
+    },
+    Workload {
+        name: "regret sweep, 13 alphas + UCB1",
+        ops: 1,
+        unit: "sweep",
+        target_ms: 1500.0,
+    },
+    Workload {
+        name: "exact step, cliffwalking, warm-started (a 40-step run / 40)",
+        ops: 40,
+        unit: "step",
+        target_ms: 0.5,
+    },
+    Workload {
+        name: "exact run, chain (30 iterations)",
+        ops: 1,
+        unit: "run",
+        target_ms: 30.0,
+    },
+    Workload {
+        name: "exact run, cliffwalking (40 iterations)",
+        ops: 1,
+        unit: "run",
+        target_ms: 30.0,
+    },
+    Workload {
+        name: "exact run, frozenlake (50 iterations)",
+        ops: 1,
+        unit: "run",
+        target_ms: 30.0,
+    },
+    Workload {
+        name: "sampled frozenlake, 10 runs x 50 iterations x 2000 samples",
+        ops: 1,
+        unit: "run",
+        target_ms: 150.0,
+    },
+];
+
+fn bandit(alpha: f64) -> f64 {
+    // 100 value vectors Q ~ N(0, 1), cycled; each update starts from uniform.
+    let qs: Vec<Vec<f64>> = (0..100).map(|s| normals(20, s)).collect();
+    let pi0 = uniform(20);
+    let mut out = vec![0.0; 20];
+    let mut check = 0.0;
+    for i in 0..UPDATES as usize {
+        check += improve_into(&pi0, &qs[i % 100], alpha, 1.0, &mut out).lambda;
+    }
+    check
+}
+
+fn exact(name: EnvName) -> f64 {
+    let p = name.preset();
+    let cfg = Config {
+        alpha: 0.5,
+        temperature: Temperature::Schedule {
+            eta0: p.eta0,
+            decay: p.decay,
+        },
+        mode: Mode::Exact,
+        seed: 0,
+    };
+    let out = run(&name.build(), cfg, p.iterations, 1).expect("valid preset");
+    out.first.last().map_or(0.0, |it| it.average_reward)
+}
+
+fn regret_curve(learner: Learner) -> f64 {
+    let c = regret::regret(&regret::Config::default(), learner).expect("valid defaults");
+    c.mean[c.mean.len() - 1]
+}
+
+/// Runs workload `index` once; `None` for an unknown index.
+pub fn run_workload(index: usize) -> Option<f64> {
+    Some(match index {
+        0..=5 => bandit(BANDIT_ALPHAS[index]),
+        6 => regret_curve(Learner::Alpha(0.5)),
+        7 => {
+            SWEEP
+                .iter()
+                .map(|&a| regret_curve(Learner::Alpha(a)))
+                .sum::<f64>()
+                + regret_curve(Learner::Ucb)
+        }
+        8 | 10 => exact(EnvName::Cliffwalking),
+        9 => exact(EnvName::Chain),
+        11 => exact(EnvName::Frozenlake),
+        12 => {
+            let p = EnvName::Frozenlake.preset();
+            let cfg = Config {
+                alpha: 0.5,
+                temperature: Temperature::Schedule {
+                    eta0: p.eta0,
+                    decay: p.decay,
+                },
+                mode: Mode::Sampled { samples: p.samples },
+                seed: 0,
+            };
+            let out =
+                run(&EnvName::Frozenlake.build(), cfg, p.iterations, p.runs).expect("valid preset");
+            out.mean_average_reward[p.iterations - 1]
+        }
+        _ => return None,
+    })
+}
