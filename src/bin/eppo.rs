@@ -359,6 +359,12 @@ fn cmd_mdp(a: &Args) -> Result<Value, String> {
     }))
 }
 
+#[cfg(target_arch = "wasm32")]
+fn cmd_figures(_: &Args) -> Result<Value, String> {
+    Err("figures are drawn by the native build only".into())
+}
+
+#[cfg(not(target_arch = "wasm32"))]
 fn cmd_figures(a: &Args) -> Result<Value, String> {
     let dir = std::path::PathBuf::from(a.raw("--out")?);
     let figs = eppo::figures::compute(a.has("--quick"), a.uint_or("--seed", 1)?)
