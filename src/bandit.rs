@@ -149,13 +149,16 @@ const SURVIVOR_SPREAD: f64 = 0.25;
 /// The non-dominant arms count as equal (ε-greedy) when their spread is
 /// within this fraction of the dominant arm's probability.
 const GREEDY_SPREAD: f64 = 0.1;
+/// ... and the largest of them is at most this multiple of the smallest.
+const GREEDY_RATIO: f64 = 3.0;
 /// All arms within this relative spread: uniform.
 const UNIFORM_SPREAD: f64 = 0.01;
 
 /// Classifies a policy by shape: ε-elimination if some arms are exactly 0 and
-/// the survivors (but for the smallest, which may be leaving) are nearly equal; uniform if all are nearly equal; ε-greedy if
-/// the largest arm is at least twice the next and the rest are nearly equal
-/// relative to it; value-weighted otherwise.
+/// the survivors (but for the smallest, which may be leaving) are nearly equal;
+/// uniform if all are nearly equal; ε-greedy if no arm is 0, the largest arm is
+/// at least twice the next, and the rest are nearly equal (spread small
+/// against the largest, ratio within 3); value-weighted otherwise.
 pub fn regime(policy: &[f64]) -> Regime {
     let spread = |v: &[f64]| {
         let max = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
@@ -176,9 +179,10 @@ pub fn regime(policy: &[f64]) -> Regime {
     if s <= UNIFORM_SPREAD * max {
         return Regime::Uniform;
     }
-    if sorted.len() >= 3 && sorted[0] >= 2.0 * sorted[1] {
-        let (rest, _) = spread(&sorted[1..]);
-        if rest <= GREEDY_SPREAD * sorted[0] {
+    if sorted.len() == policy.len() && sorted.len() >= 3 && sorted[0] >= 2.0 * sorted[1] {
+        let rest = &sorted[1..];
+        let (s, max) = spread(rest);
+        if s <= GREEDY_SPREAD * sorted[0] && max <= GREEDY_RATIO * rest[rest.len() - 1] {
             return Regime::EpsilonGreedy;
         }
     }
