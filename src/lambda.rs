@@ -8,7 +8,7 @@
 //!
 //! and return the new weights `w_i = b_i f*'_+((A_i − λ)/η)`. The left side is
 //! non-increasing in λ and crosses 1 in `[min A, max A]` (over the support), so a
-//! bracketed Newton step on `H = ln Σ w` with a bisection fallback converges to
+//! bracketed Halley (or Newton) step on `H = ln Σ w` with a bisection fallback converges to
 //! machine precision. Two parametrisations, chosen by `c = α − 1`:
 //!
 //! * `c ≥ −10⁻³` (α near 1 and above): the unknown is λ itself and
@@ -18,8 +18,8 @@
 //!   unknown is `t = ln(λ − λ_e)` and each base is formed without cancellation as
 //!   `1 + c y_i = (1−α)(max A − A_i + e^t)/η`.
 //!
-//! α = 1 (`λ = η ln Σ b e^{A/η}`) and α = 2 without clamping (`λ = E_b[A]`) use
-//! their closed forms.
+//! α = 1 (`λ = η ln Σ b e^{A/η}`) and α = 2 (piecewise linear: exact by
+//! sorting) use closed forms.
 
 use crate::divergence::{expm1_over, log1p_over};
 
@@ -98,15 +98,8 @@ pub fn solve(base: &[f64], adv: &[f64], alpha: f64, eta: f64, w: &mut [f64]) -> 
         closed_form_kl(base, adv, eta, w, &mut out);
         return out;
     }
-    if c == 1.0 && amin - mean >= -eta {
-        out.lambda = mean;
-        let mut dual = 0.0;
-        for ((wi, &b), &a) in w.iter_mut().zip(base).zip(adv) {
-            let y = (a - mean) / eta;
-            *wi = b * (1.0 + y);
-            dual += b * 0.5 * ((1.0 + y) * (1.0 + y) - 1.0);
-        }
-        out.dual = eta * dual + mean;
+    if c == 1.0 {
+        pearson(base, adv, eta, w, &mut out);
         return out;
     }
     // ln b_i, kept in w while iterating.
@@ -144,11 +137,45 @@ fn closed_form_kl(base: &[f64], adv: &[f64], eta: f64, w: &mut [f64], out: &mut 
     out.dual = out.lambda;
 }
 
-/// Online log-sum-exp of `ℓ_i` together with `Σ softmax_i · g_i`.
+/// α = 2: `Σ b_i max(0, 1 + (A_i − λ)/η) = 1` is piecewise linear in λ, so it
+/// is solved exactly: with the arms sorted by advantage, the active set is the
+/// largest prefix S whose `λ_S = (η(B_S − 1) + M_S)/B_S` (`B_S = Σ_S b`,
+/// `M_S = Σ_S b A`) keeps every member's weight positive (`λ = E_b[A]` when
+/// nothing clamps).
+fn pearson(base: &[f64], adv: &[f64], eta: f64, w: &mut [f64], out: &mut Lambda) {
+    let mut order: Vec<usize> = (0..base.len()).filter(|&i| base[i] > 0.0).collect();
+    order.sort_by(|&i, &j| adv[j].total_cmp(&adv[i]));
+    let (mut b, mut m) = (0.0, 0.0);
+    let mut lambda = adv[order[0]];
+    for (k, &i) in order.iter().enumerate() {
+        b += base[i];
+        m += base[i] * adv[i];
+        lambda = (eta * (b - 1.0) + m) / b;
+        if order
+            .get(k + 1)
+            .is_none_or(|&next| adv[next] - lambda <= -eta)
+        {
+            break;
+        }
+    }
+    let mut dual = 0.0;
+    for ((wi, &bi), &a) in w.iter_mut().zip(base).zip(adv) {
+        let g = (1.0 + (a - lambda) / eta).max(0.0);
+        *wi = if bi > 0.0 { bi * g } else { 0.0 };
+        dual += bi * 0.5 * (g * g - 1.0);
+    }
+    out.lambda = lambda;
+    out.dual = eta * dual + lambda;
+}
+
+/// Online log-sum-exp of `ℓ_i` with the first two derivatives of
+/// `H = ln Σ e^{ℓ_i}`: given `ℓ_i'` and `ℓ_i'' + ℓ_i'²` per term,
+/// `H' = Σ softmax·ℓ'` and `H'' = Σ softmax·(ℓ'' + ℓ'²) − H'²`.
 struct Lse {
     m: f64,
     s: f64,
-    g: f64,
+    d1: f64,
+    d2: f64,
 }
 
 impl Lse {
@@ -156,44 +183,51 @@ impl Lse {
         Lse {
             m: f64::NEG_INFINITY,
             s: 0.0,
-            g: 0.0,
+            d1: 0.0,
+            d2: 0.0,
         }
     }
     /// Adds `e^l` (with `l` not NaN; `−∞` adds nothing).
     #[inline]
-    fn add(&mut self, l: f64, g: f64) {
+    fn add(&mut self, l: f64, d1: f64, d2: f64) {
         if l == f64::NEG_INFINITY {
             return;
         }
         if l > self.m {
             let r = (self.m - l).exp();
             self.s = self.s * r + 1.0;
-            self.g = self.g * r + g;
+            self.d1 = self.d1 * r + d1;
+            self.d2 = self.d2 * r + d2;
             self.m = l;
         } else {
             let e = (l - self.m).exp();
             self.s += e;
-            self.g += e * g;
+            self.d1 += e * d1;
+            self.d2 += e * d2;
         }
     }
-    /// `(ln Σ e^ℓ, Σ softmax·g)`.
-    fn finish(&self) -> (f64, f64) {
-        (self.m + self.s.ln(), self.g / self.s)
+    /// `(H, H', H'')`.
+    fn finish(&self) -> (f64, f64, f64) {
+        let d1 = self.d1 / self.s;
+        (self.m + self.s.ln(), d1, self.d2 / self.s - d1 * d1)
     }
 }
 
-/// Safeguarded Newton on a decreasing `h(x)` bracketed by `[lo, hi]`.
-/// `eval` returns `(h, h')`; `h = +∞` means "x is too small".
+/// Safeguarded Halley iteration on a decreasing `h(x)` bracketed by
+/// `[lo, hi]`: the step `−2hh'/(2h'² − hh'')` (cubic convergence), Newton's
+/// `−h/h'` where that denominator is not positive, and bisection whenever a
+/// step leaves the bracket. `eval` returns `(h, h', h'')`; `h = +∞` means
+/// "x is too small".
 fn newton(
     mut lo: f64,
     mut hi: f64,
     mut x: f64,
-    mut eval: impl FnMut(f64) -> (f64, f64),
+    mut eval: impl FnMut(f64) -> (f64, f64, f64),
 ) -> (f64, u32) {
     let mut it = 0;
     while it < MAX_ITER {
         it += 1;
-        let (h, dh) = eval(x);
+        let (h, dh, d2h) = eval(x);
         if h.abs() <= ROOT_TOL {
             break;
         }
@@ -203,7 +237,12 @@ fn newton(
         } else {
             hi = x;
         }
-        let step = x - h / dh;
+        let denom = 2.0 * dh * dh - h * d2h;
+        let step = if denom > 0.0 {
+            x - 2.0 * h * dh / denom
+        } else {
+            x - h / dh
+        };
         let next = if step.is_finite() && step > lo && step < hi {
             step
         } else {
@@ -226,10 +265,10 @@ fn finalize(w: &mut [f64], alpha: f64, psi: impl Fn(usize) -> f64) -> f64 {
     let mut lse = Lse::new();
     for (i, &lb) in w.iter().enumerate() {
         if lb > f64::NEG_INFINITY {
-            lse.add(lb + psi(i), 0.0);
+            lse.add(lb + psi(i), 0.0, 0.0);
         }
     }
-    let (h, _) = lse.finish();
+    let (h, _, _) = lse.finish();
     let mut conj_sum = 0.0;
     for (i, wi) in w.iter_mut().enumerate() {
         let lb = *wi;
@@ -270,14 +309,19 @@ fn solve_direct(
             let z = c * (a - lam) / eta;
             if z <= -1.0 {
                 if c < 0.0 {
-                    return (f64::INFINITY, f64::NAN);
+                    return (f64::INFINITY, f64::NAN, f64::NAN);
                 }
                 continue; // clamped: weight 0
             }
-            lse.add(lb + z.ln_1p() / c, 1.0 / (1.0 + z));
+            // ℓ' = −r/η and ℓ'' + ℓ'² = (1 − c) r²/η² with r = 1/(1 + cy).
+            let r = 1.0 / (1.0 + z);
+            lse.add(
+                lb + z.ln_1p() / c,
+                -r / eta,
+                (1.0 - c) * r * r / (eta * eta),
+            );
         }
-        let (h, g) = lse.finish();
-        (h, -g / eta)
+        lse.finish()
     });
     out.lambda = lambda;
     out.iterations = it;
@@ -335,12 +379,15 @@ fn solve_gap(
             if lb == f64::NEG_INFINITY {
                 continue; // outside the support
             }
-            // d/(η b_i) = 1/(k (1 + Δ_i/d))
-            let g = 1.0 / (k * (1.0 + (amax - a) * inv_d));
-            lse.add(lb + ln_base(a, t, d) / c, g);
+            // In t: ℓ' = −u/k and ℓ'' = −u(1 − u)/k with u = 1/(1 + Δ_i/d).
+            let u = 1.0 / (1.0 + (amax - a) * inv_d);
+            lse.add(
+                lb + ln_base(a, t, d) / c,
+                -u / k,
+                u * u / (k * k) - u * (1.0 - u) / k,
+            );
         }
-        let (h, g) = lse.finish();
-        (h, -g)
+        lse.finish()
     });
     let d = t.exp();
     out.lambda = edge + d;

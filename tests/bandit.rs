@@ -91,10 +91,23 @@ fn closed_forms_for_kl_and_pearson() {
             assert!((p - 0.1 * (1.0 + (q - mean) / eta)).abs() < 1e-8);
         }
     }
-    // With clamping (small eta) the general solver takes over: still a distribution.
-    let u = improve(&pi0, &Q10, 2.0, 0.5).unwrap();
-    assert!(u.policy.contains(&0.0));
-    assert!((u.policy.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    // With clamping (small eta) the exact sorted solve agrees with the
+    // general solver just beside alpha = 2.
+    for eta in [0.05, 0.5, 1.0] {
+        let u = improve(&pi0, &Q10, 2.0, eta).unwrap();
+        assert!(u.policy.contains(&0.0));
+        assert!((u.policy.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        let g = improve(&pi0, &Q10, 2.0 + 1e-9, eta).unwrap();
+        assert!(
+            (u.lambda - g.lambda).abs() < 1e-7,
+            "eta {eta}: {} vs {}",
+            u.lambda,
+            g.lambda
+        );
+        for (x, y) in u.policy.iter().zip(&g.policy) {
+            assert!((x - y).abs() < 1e-7, "eta {eta}: {x} vs {y}");
+        }
+    }
 }
 
 #[wasm_bindgen_test(unsupported = test)]
