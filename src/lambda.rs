@@ -23,10 +23,15 @@
 
 use crate::divergence::{expm1_over, log1p_over};
 
+/// Above this `c = α − 1` (α > 5) the weights `b^{1/c}` are so steep at the
+/// clamping kinks that the kinks are bracketed first and the root solved in
+/// the distance to the upper one; below it Halley on λ is faster.
+const KINK_MODE_C: f64 = 4.0;
 /// Below this `c = α − 1` the gap parametrisation is used.
 const GAP_MODE_C: f64 = -1e-3;
-/// Stop when `|ln Σ w| ≤ ROOT_TOL`.
-const ROOT_TOL: f64 = 1e-15;
+/// Stop when `|ln Σ w| ≤ ROOT_TOL` (a few ulps of the sum; the weights are
+/// normalised exactly afterwards).
+const ROOT_TOL: f64 = 1e-14;
 /// Newton steps plus bisections before giving up (bisection alone halves a
 /// bracket of width 10⁴ to 10⁻¹⁶ relative in well under 100 steps).
 const MAX_ITER: u32 = 120;
@@ -44,16 +49,36 @@ pub struct Lambda {
     pub iterations: u32,
     c: f64,
     eta: f64,
-    /// `(max A, t = ln(λ − λ_e))` in the gap parametrisation.
-    gap: Option<(f64, f64)>,
+    /// The distance parametrisation, when it was used.
+    near: Option<Near>,
+}
+
+/// λ written as its distance to a singular point: `λ = anchor + s·e^t`, with
+/// `1 + c y_i = |c|(Δ_i + e^t)/η` and `Δ_i = −s(A_i − a_ref)` (an arm with
+/// `Δ_i < 0` is clamped). For α < 1 the anchor is the domain edge
+/// `max A − η/(1 − α)` and `s = +1`; for α > 1 it is the kink `A_m + η/c` of
+/// the arm m about to be clamped and `s = −1`. Each base is then formed
+/// without cancellation, however close λ is to the anchor.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Near {
+    a_ref: f64,
+    anchor: f64,
+    s: f64,
+    t: f64,
+}
+
+impl Near {
+    fn delta(&self, a: f64) -> f64 {
+        -self.s * (a - self.a_ref)
+    }
 }
 
 impl Lambda {
     /// `1/(1 + c y)` at advantage `a`: the factor with `f*'' = f*'/(1 + c y)`.
     /// 0 where the weight is clamped.
     pub fn inv_base(&self, a: f64) -> f64 {
-        let base = match self.gap {
-            Some((amax, t)) => -self.c * ((amax - a) + t.exp()) / self.eta,
+        let base = match self.near {
+            Some(n) => self.c.abs() * (n.delta(a) + n.t.exp()) / self.eta,
             None => 1.0 + self.c * (a - self.lambda) / self.eta,
         };
         if base <= 0.0 {
@@ -87,7 +112,7 @@ pub fn solve(base: &[f64], adv: &[f64], alpha: f64, eta: f64, w: &mut [f64]) -> 
         iterations: 0,
         c,
         eta,
-        gap: None,
+        near: None,
     };
     // All advantages equal: nothing moves.
     if amax <= amin {
@@ -216,7 +241,7 @@ impl Lse {
 /// Safeguarded Halley iteration on a decreasing `h(x)` bracketed by
 /// `[lo, hi]`: the step `−2hh'/(2h'² − hh'')` (cubic convergence), Newton's
 /// `−h/h'` where that denominator is not positive, and bisection whenever a
-/// step leaves the bracket. `eval` returns `(h, h', h'')`; `h = +∞` means
+/// step would leave the bracket or the last step did not halve `|h|`. `eval` returns `(h, h', h'')`; `h = +∞` means
 /// "x is too small".
 fn newton(
     mut lo: f64,
@@ -225,12 +250,17 @@ fn newton(
     mut eval: impl FnMut(f64) -> (f64, f64, f64),
 ) -> (f64, u32) {
     let mut it = 0;
+    let mut last = f64::INFINITY;
     while it < MAX_ITER {
         it += 1;
         let (h, dh, d2h) = eval(x);
         if h.abs() <= ROOT_TOL {
             break;
         }
+        // Steps that do not halve |h| (oscillation across a clamping kink)
+        // give way to a bisection.
+        let stalled = h.abs() > 0.5 * last;
+        last = h.abs();
         // h is non-increasing in x: a positive h means the root lies above x.
         if h > 0.0 {
             lo = x;
@@ -243,18 +273,19 @@ fn newton(
         } else {
             x - h / dh
         };
-        let next = if step.is_finite() && step > lo && step < hi {
+        // A step below the float spacing of x: x is the root to machine precision
+        // (checked before the bracket, which may end at x itself).
+        if (step - x).abs() <= 2.0 * f64::EPSILON * x.abs().max(f64::MIN_POSITIVE) {
+            break;
+        }
+        x = if !stalled && step.is_finite() && step > lo && step < hi {
             step
         } else {
             0.5 * (lo + hi)
         };
-        if (next - x).abs() <= 2.0 * f64::EPSILON * x.abs().max(f64::MIN_POSITIVE)
-            || hi - lo <= 2.0 * f64::EPSILON * lo.abs().max(hi.abs())
-        {
-            x = next;
+        if hi - lo <= 2.0 * f64::EPSILON * lo.abs().max(hi.abs()) {
             break;
         }
-        x = next;
     }
     (x, it)
 }
@@ -295,12 +326,8 @@ fn solve_direct(
     out: &mut Lambda,
 ) {
     let c = alpha - 1.0;
-    // For c < 0 the domain edge may cut the bracket; h = +∞ below it.
-    let lo = amin;
-    let hi = amax;
-    let x0 = mean.clamp(lo, hi);
     let lnb: &[f64] = w;
-    let (lambda, it) = newton(lo, hi, x0, |lam| {
+    let h = |lam: f64| {
         let mut lse = Lse::new();
         for (&lb, &a) in lnb.iter().zip(adv) {
             if lb == f64::NEG_INFINITY {
@@ -309,6 +336,7 @@ fn solve_direct(
             let z = c * (a - lam) / eta;
             if z <= -1.0 {
                 if c < 0.0 {
+                    // Below the domain edge: the root lies above.
                     return (f64::INFINITY, f64::NAN, f64::NAN);
                 }
                 continue; // clamped: weight 0
@@ -322,9 +350,65 @@ fn solve_direct(
             );
         }
         lse.finish()
-    });
+    };
+    let (mut lo, mut hi) = (amin, amax);
+    if c > KINK_MODE_C {
+        // h is smooth between the kinks κ_i = A_i + η/c where arms clamp:
+        // bisect over the kinks for the pair around the root, then solve in
+        // the distance to the upper kink, where h is steep (b^{1/c} at b → 0).
+        let mut kinks: Vec<(f64, f64)> = lnb
+            .iter()
+            .zip(adv)
+            .filter(|&(&lb, _)| lb > f64::NEG_INFINITY)
+            .map(|(_, &a)| (a + eta / c, a))
+            .filter(|&(k, _)| k > lo && k < hi)
+            .collect();
+        kinks.sort_by(|x, y| x.0.total_cmp(&y.0));
+        // h at arm m's kink, with m and every arm below it clamped exactly
+        // (evaluating h at the rounded kink could leave m a weight b^{1/c} > 0).
+        let ln_c_eta = (c / eta).ln();
+        let h_at_kink = |a_m: f64| {
+            let mut lse = Lse::new();
+            for (&lb, &a) in lnb.iter().zip(adv) {
+                if lb > f64::NEG_INFINITY && a > a_m {
+                    lse.add(lb + (ln_c_eta + (a - a_m).ln()) / c, 0.0, 0.0);
+                }
+            }
+            lse.finish().0
+        };
+        let (mut i, mut j) = (0, kinks.len());
+        let mut upper = None;
+        while i < j {
+            let m = (i + j) / 2;
+            out.iterations += 1;
+            if h_at_kink(kinks[m].1) > 0.0 {
+                lo = kinks[m].0;
+                i = m + 1;
+            } else {
+                hi = kinks[m].0;
+                upper = Some(kinks[m]);
+                j = m;
+            }
+        }
+        if let Some((kink, a_m)) = upper {
+            let lb_m = largest_base_at(lnb, adv, a_m);
+            let t_hi = (kink - lo).ln();
+            let t_lo = (c * (-700.0 - lb_m) - (c / eta).ln()).min(t_hi - 1.0);
+            // Start halfway between the kinks, where h has its ordinary scale.
+            let t0 = t_hi - std::f64::consts::LN_2;
+            let near = Near {
+                a_ref: a_m,
+                anchor: kink,
+                s: -1.0,
+                t: t0,
+            };
+            solve_near(adv, alpha, eta, near, (t_lo, t_hi), w, out);
+            return;
+        }
+    }
+    let (lambda, it) = newton(lo, hi, mean.clamp(lo, hi), h);
     out.lambda = lambda;
-    out.iterations = it;
+    out.iterations += it;
     let conj_sum = finalize(w, alpha, |i| log1p_over((adv[i] - lambda) / eta, c));
     out.dual = eta * conj_sum + lambda;
 }
@@ -342,24 +426,12 @@ fn solve_gap(
 ) {
     let c = alpha - 1.0;
     let k = -c; // 1 − α > 0
-    let ln_k_eta = (k / eta).ln();
     let edge = amax - eta / k;
-    // ln(1 + c y_i) = ln(k/η) + ln(Δ_i + d), Δ_i = max A − A_i, d = e^t.
-    let ln_base = move |a: f64, t: f64, d: f64| {
-        let delta = amax - a;
-        ln_k_eta + if delta == 0.0 { t } else { (delta + d).ln() }
-    };
-    let lnb: &[f64] = w;
     // The largest-advantage arm with the largest base bounds t from below:
     // there ℓ ≥ 1, so h > 0.
-    let lb_max = lnb
-        .iter()
-        .zip(adv)
-        .filter(|&(_, &a)| a == amax)
-        .map(|(&lb, _)| lb)
-        .fold(f64::NEG_INFINITY, f64::max);
+    let lb_max = largest_base_at(w, adv, amax);
     let t_hi = (eta / k).ln();
-    let t_floor = c * (1.0 - lb_max) - ln_k_eta - 1.0;
+    let t_floor = c * (1.0 - lb_max) - (k / eta).ln() - 1.0;
     let t_lo = if amin > edge {
         (amin - edge).ln().max(t_floor)
     } else {
@@ -371,28 +443,80 @@ fn solve_gap(
     } else {
         0.5 * (t_lo + t_hi)
     };
-    let (t, it) = newton(t_lo, t_hi, t0, |t| {
+    let near = Near {
+        a_ref: amax,
+        anchor: edge,
+        s: 1.0,
+        t: t0,
+    };
+    solve_near(adv, alpha, eta, near, (t_lo, t_hi), w, out);
+}
+
+/// `max ln b_i` over the arms with advantage `a` (ln b in `lnb`).
+fn largest_base_at(lnb: &[f64], adv: &[f64], a: f64) -> f64 {
+    lnb.iter()
+        .zip(adv)
+        .filter(|&(_, &x)| x == a)
+        .map(|(&lb, _)| lb)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Solves in `x = s·t` (so that h decreases in x) over `t ∈ [t_lo, t_hi]`,
+/// starting from `near.t`, with ln b in `w`; writes the weights and `out`.
+fn solve_near(
+    adv: &[f64],
+    alpha: f64,
+    eta: f64,
+    near: Near,
+    (t_lo, t_hi): (f64, f64),
+    w: &mut [f64],
+    out: &mut Lambda,
+) {
+    let c = alpha - 1.0;
+    let ln_k_eta = (c.abs() / eta).ln();
+    let s = near.s;
+    // ψ_i = ln(1 + c y_i)/c = (ln(|c|/η) + ln(Δ_i + d))/c, d = e^t; −∞ if clamped.
+    let psi = move |a: f64, t: f64, d: f64| {
+        let delta = near.delta(a);
+        let ln = if delta == 0.0 {
+            t
+        } else if delta > 0.0 {
+            (delta + d).ln()
+        } else {
+            return f64::NEG_INFINITY;
+        };
+        (ln_k_eta + ln) / c
+    };
+    let lnb: &[f64] = w;
+    let (lo, hi) = if s > 0.0 {
+        (t_lo, t_hi)
+    } else {
+        (-t_hi, -t_lo)
+    };
+    let (x, it) = newton(lo, hi, s * near.t, |x| {
+        let t = s * x;
         let d = t.exp();
         let inv_d = (-t).exp();
         let mut lse = Lse::new();
         for (&lb, &a) in lnb.iter().zip(adv) {
-            if lb == f64::NEG_INFINITY {
-                continue; // outside the support
+            if lb == f64::NEG_INFINITY || near.delta(a) < 0.0 {
+                continue; // outside the support, or clamped
             }
-            // In t: ℓ' = −u/k and ℓ'' = −u(1 − u)/k with u = 1/(1 + Δ_i/d).
-            let u = 1.0 / (1.0 + (amax - a) * inv_d);
+            // dψ/dx = s·u/c and d²ψ/dx² = u(1 − u)/c with u = 1/(1 + Δ_i/d).
+            let u = 1.0 / (1.0 + near.delta(a) * inv_d);
             lse.add(
-                lb + ln_base(a, t, d) / c,
-                -u / k,
-                u * u / (k * k) - u * (1.0 - u) / k,
+                lb + psi(a, t, d),
+                s * u / c,
+                u * u / (c * c) + u * (1.0 - u) / c,
             );
         }
         lse.finish()
     });
+    let t = s * x;
     let d = t.exp();
-    out.lambda = edge + d;
-    out.iterations = it;
-    out.gap = Some((amax, t));
-    let conj_sum = finalize(w, alpha, |i| ln_base(adv[i], t, d) / c);
+    out.lambda = near.anchor + s * d;
+    out.iterations += it;
+    out.near = Some(Near { t, ..near });
+    let conj_sum = finalize(w, alpha, |i| psi(adv[i], t, d));
     out.dual = eta * conj_sum + out.lambda;
 }
