@@ -9,6 +9,7 @@ use crate::error::Error;
 use crate::policy_iteration::{run, Config, Mode, Temperature};
 use crate::regret::{self, Curve, Learner};
 use crate::sampling::normals;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -276,6 +277,25 @@ fn band_and_line<DB: DrawingBackend>(
     Ok(())
 }
 
+type Chart2d<'a, 'b> =
+    ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The series legend, boxed, at `pos`.
+fn legend<'a, 'b: 'a>(
+    chart: &mut Chart2d<'a, 'b>,
+    pos: SeriesLabelPosition,
+    size: u32,
+) -> Result<(), Error> {
+    chart
+        .configure_series_labels()
+        .position(pos)
+        .label_font(("sans-serif", size))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(out_err)
+}
+
 fn draw_fig2(f: &Figures, root: &Area) -> Result<(), Error> {
     let t = f.ucb.mean.len();
     let shown: Vec<(f64, &Curve)> = SWEEP_ALPHAS
@@ -332,14 +352,7 @@ fn draw_fig2(f: &Figures, root: &Area) -> Result<(), Error> {
         "UCB1".into(),
         true,
     )?;
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .label_font(("sans-serif", 18))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(out_err)?;
+    legend(&mut chart, SeriesLabelPosition::LowerRight, 18)?;
     Ok(())
 }
 
@@ -409,14 +422,7 @@ fn draw_fig3(f: &Figures, root: &Area) -> Result<(), Error> {
             ))
             .map_err(out_err)?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperMiddle)
-        .label_font(("sans-serif", 18))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(out_err)?;
+    legend(&mut chart, SeriesLabelPosition::UpperMiddle, 18)?;
     Ok(())
 }
 
@@ -469,14 +475,7 @@ fn draw_fig4(f: &Figures, root: &Area) -> Result<(), Error> {
             .map_err(out_err)?
             .label(format!("optimum {opt:.4}"))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .label_font(("sans-serif", 16))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(out_err)?;
+        legend(&mut chart, SeriesLabelPosition::LowerRight, 16)?;
     }
     Ok(())
 }

@@ -131,10 +131,19 @@ pub fn solve(base: &[f64], adv: &[f64], alpha: f64, eta: f64, w: &mut [f64]) -> 
     for (wi, &b) in w.iter_mut().zip(base) {
         *wi = if b > 0.0 { b.ln() } else { f64::NEG_INFINITY };
     }
+    let p = Problem {
+        adv,
+        alpha,
+        eta,
+        c,
+        amin,
+        amax,
+        mean,
+    };
     if c < GAP_MODE_C {
-        solve_gap(adv, alpha, eta, amin, amax, mean, w, &mut out);
+        solve_gap(&p, w, &mut out);
     } else {
-        solve_direct(adv, alpha, eta, amin, amax, mean, w, &mut out);
+        solve_direct(&p, w, &mut out);
     }
     out
 }
@@ -314,18 +323,29 @@ fn finalize(w: &mut [f64], alpha: f64, psi: impl Fn(usize) -> f64) -> f64 {
     conj_sum
 }
 
-#[allow(clippy::too_many_arguments)]
-fn solve_direct(
-    adv: &[f64],
+/// The inputs of a solve with their summary over the support.
+struct Problem<'a> {
+    adv: &'a [f64],
     alpha: f64,
     eta: f64,
+    /// `α − 1`.
+    c: f64,
     amin: f64,
     amax: f64,
+    /// `E_b[A]`.
     mean: f64,
-    w: &mut [f64],
-    out: &mut Lambda,
-) {
-    let c = alpha - 1.0;
+}
+
+fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
+    let Problem {
+        adv,
+        alpha,
+        eta,
+        c,
+        amin,
+        amax,
+        mean,
+    } = *p;
     let lnb: &[f64] = w;
     let h = |lam: f64| {
         let mut lse = Lse::new();
@@ -402,7 +422,7 @@ fn solve_direct(
                 s: -1.0,
                 t: t0,
             };
-            solve_near(adv, alpha, eta, near, (t_lo, t_hi), w, out);
+            solve_near(p, near, (t_lo, t_hi), w, out);
             return;
         }
     }
@@ -413,18 +433,16 @@ fn solve_direct(
     out.dual = eta * conj_sum + lambda;
 }
 
-#[allow(clippy::too_many_arguments)]
-fn solve_gap(
-    adv: &[f64],
-    alpha: f64,
-    eta: f64,
-    amin: f64,
-    amax: f64,
-    mean: f64,
-    w: &mut [f64],
-    out: &mut Lambda,
-) {
-    let c = alpha - 1.0;
+fn solve_gap(p: &Problem, w: &mut [f64], out: &mut Lambda) {
+    let Problem {
+        adv,
+        eta,
+        c,
+        amin,
+        amax,
+        mean,
+        ..
+    } = *p;
     let k = -c; // 1 − α > 0
     let edge = amax - eta / k;
     // The largest-advantage arm with the largest base bounds t from below:
@@ -449,7 +467,7 @@ fn solve_gap(
         s: 1.0,
         t: t0,
     };
-    solve_near(adv, alpha, eta, near, (t_lo, t_hi), w, out);
+    solve_near(p, near, (t_lo, t_hi), w, out);
 }
 
 /// `max ln b_i` over the arms with advantage `a` (ln b in `lnb`).
@@ -463,16 +481,10 @@ fn largest_base_at(lnb: &[f64], adv: &[f64], a: f64) -> f64 {
 
 /// Solves in `x = s·t` (so that h decreases in x) over `t ∈ [t_lo, t_hi]`,
 /// starting from `near.t`, with ln b in `w`; writes the weights and `out`.
-fn solve_near(
-    adv: &[f64],
-    alpha: f64,
-    eta: f64,
-    near: Near,
-    (t_lo, t_hi): (f64, f64),
-    w: &mut [f64],
-    out: &mut Lambda,
-) {
-    let c = alpha - 1.0;
+fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], out: &mut Lambda) {
+    let Problem {
+        adv, alpha, eta, c, ..
+    } = *p;
     let ln_k_eta = (c.abs() / eta).ln();
     let s = near.s;
     // ψ_i = ln(1 + c y_i)/c = (ln(|c|/η) + ln(Δ_i + d))/c, d = e^t; −∞ if clamped.
