@@ -96,8 +96,7 @@ export function createBandit(ctx) {
     if (!run) return;
     const k = q.length;
     const qlim = Math.max(1, ...q.map(Math.abs)) * 1.1;
-    const small = state.projector ? 1.25 : 1;
-    const size = { width: 300 * small, height: 190 * small };
+    const size = { width: 300, height: 190 };
     const qc = new Chart({
       ...size, title: 'Q (drag the bars)',
       x: { min: -0.5, max: k - 0.5, label: 'arm', ticks: k <= 12 ? [...Array(k).keys()] : undefined },

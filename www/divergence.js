@@ -13,11 +13,10 @@ export function createDivergence(ctx) {
   let last = '';
 
   panel.render = () => {
-    const key = JSON.stringify([state.alpha, state.projector]);
+    const key = JSON.stringify(state.alpha);
     if (key === last) return;
     last = key;
-    const big = state.projector ? 1.3 : 1;
-    const size = { width: 460 * big, height: 300 * big };
+    const size = { width: 460, height: 300 };
     const f = guard(() => api.generatorCurve(state.alpha, Float64Array.from(xs)));
     const kl = guard(() => api.generatorCurve(1, Float64Array.from(xs)));
     if (!f || !kl) return;

@@ -34,7 +34,6 @@ export function createGrid(ctx) {
   let kept = []; // {label, mean, ci95?}
   let playing = false;
   let lastKey = '';
-  let lastProjector = state.projector;
 
   const envSpec = () => ({ name: state.env, map: state.map, rewards: parseRewards(state.rw) });
   function runSpec() {
@@ -194,12 +193,11 @@ export function createGrid(ctx) {
     const policy = last ? last.policy : Array(view.states * k).fill(1 / k);
     const values = last ? last.values : Array(view.states).fill(0);
     const rho = last ? last.rho : null;
-    const big = state.projector ? 1.3 : 1;
     const isGrid = !!view.map;
     const rows = isGrid ? view.map.length : 1;
     const cols = isGrid ? view.map[0].length : view.states;
-    const cell = Math.min(56, Math.floor(520 / cols)) * big;
-    const W = Math.max(cols * cell + 20, 340 * big), H = rows * cell + 44;
+    const cell = Math.min(56, Math.floor(520 / cols));
+    const W = Math.max(cols * cell + 20, 340), H = rows * cell + 44;
     const chart = new Chart({ width: W, height: H, title: `${state.env}: values (colour), policy (arrows)`, x: { min: 0, max: 1, hideTicks: true }, y: { min: 0, max: 1, ticks: [] }, margin: { l: 10, r: 10, t: 26, b: 18 } });
     const g = chart.layer();
     const marks = svgEl('g', { 'pointer-events': 'none' });
@@ -215,7 +213,7 @@ export function createGrid(ctx) {
       const rect = svgEl('rect', { x, y, width: cell - 2, height: cell - 2, fill, stroke: kind === 'S' ? '#2e7d32' : '#fff', 'stroke-width': kind === 'S' ? 3 : 1 }, g);
       rect.dataset.cell = s;
       if (kind in CELL_NAME && kind !== 'S') {
-        svgEl('text', { x: x + cell / 2 - 1, y: y + cell / 2 + 4, 'text-anchor': 'middle', fill: kind === 'G' ? '#000' : '#fff', 'font-size': 11 * big }, marks).textContent = kind;
+        svgEl('text', { x: x + cell / 2 - 1, y: y + cell / 2 + 4, 'text-anchor': 'middle', fill: kind === 'G' ? '#000' : '#fff', 'font-size': 11 }, marks).textContent = kind;
         continue;
       }
       const cx = x + cell / 2 - 1, cy = y + cell / 2 - 1;
@@ -245,14 +243,13 @@ export function createGrid(ctx) {
   }
 
   function drawCurve() {
-    const big = state.projector ? 1.3 : 1;
     const opt = view.optimal_average_reward;
     const cur = history.map((h) => h.average_reward);
     const all = [opt, ...cur, ...kept.flatMap((c) => c.mean.map((m, i) => m + (c.ci95?.[i] ?? 0))), ...kept.flatMap((c) => c.mean.map((m, i) => m - (c.ci95?.[i] ?? 0)))];
     const lo = Math.min(...all), hi = Math.max(...all);
-    const pad = (hi - lo) * 0.08 || 1;
+    const pad = (hi - lo) * 0.08 || Math.abs(hi) * 0.5 || 1;
     const n = Math.max(state.iters, ...kept.map((c) => c.mean.length));
-    const c = new Chart({ width: 520 * big, height: 300 * big, title: 'Average reward per iteration', x: { min: 0, max: n, label: 'iteration' }, y: { min: lo - pad, max: hi + pad, label: 'average reward J(π)' } });
+    const c = new Chart({ width: 520, height: 300, title: 'Average reward per iteration', x: { min: 0, max: n, label: 'iteration' }, y: { min: lo - pad, max: hi + pad, label: 'average reward J(π)' } });
     c.hline(opt, { label: `optimum ${fmt(opt, 4)}` });
     kept.forEach((kc, i) => {
       const xs = kc.mean.map((_, j) => j + 1);
@@ -289,10 +286,7 @@ export function createGrid(ctx) {
     if (key !== lastKey || !runner) {
       lastKey = key;
       replay();
-    } else if (state.projector !== lastProjector) {
-      draw();
     }
-    lastProjector = state.projector;
   };
   panel.sync = sync;
   sync();

@@ -91,11 +91,10 @@ export function createRegret(ctx) {
   let drawn = '';
   panel.render = () => {
     // Redraw only when the data or what is shown of it changed.
-    const key = JSON.stringify([curves.length, state.at, state.horizon, state.projector, state.alpha]);
+    const key = JSON.stringify([curves.length, state.at, state.horizon, state.alpha]);
     if (key === drawn) return;
     drawn = key;
-    const big = state.projector ? 1.3 : 1;
-    const size = { width: 560 * big, height: 320 * big };
+    const size = { width: 560, height: 320 };
     if (!curves.length) {
       const c = new Chart({ ...size, title: 'Mean pseudo-regret (press Run)', x: { min: 0, max: state.horizon, label: 'step n' }, y: { min: 0, max: 1, label: 'regret Cₙ' } });
       figure(box, 'fig-regret', 'Regret over time with 95% bands').show(c.svg, []);
@@ -103,7 +102,7 @@ export function createRegret(ctx) {
     }
     const T = curves[0].mean.length;
     const ymax = Math.max(...curves.map((c) => c.mean[T - 1] + c.ci95[T - 1])) * 1.05 || 1;
-    const c = new Chart({ ...size, margin: { r: 96 * big }, title: 'Mean pseudo-regret, 95% bands', x: { min: 1, max: T, label: 'step n' }, y: { min: 0, max: ymax, label: 'regret Cₙ' } });
+    const c = new Chart({ ...size, margin: { r: 96 }, title: 'Mean pseudo-regret, 95% bands', x: { min: 1, max: T, label: 'step n' }, y: { min: 0, max: ymax, label: 'regret Cₙ' } });
     const xs = Array.from({ length: T }, (_, i) => i + 1);
     const stride = Math.max(1, Math.floor(T / 400));
     const sub = (v) => v.filter((_, i) => i % stride === 0 || i === T - 1);

@@ -234,7 +234,9 @@ test('every view renders, in normal and projector mode; no console errors or war
   await page.click('#projector');
   await frames(page);
   await page.setViewportSize({ width: 1920, height: 1080 });
+  await page.evaluate(() => window.scrollTo(0, 0));
   await page.screenshot({ path: path.join(SHOTS, 'projector-1920x1080.png') });
+  await page.locator('#grid').screenshot({ path: path.join(SHOTS, 'projector-grid.png') });
   await page.click('#projector');
   for (const id of ['fig-bandit-later', 'fig-regret', 'fig-regret-alpha', 'fig-grid-world', 'fig-grid-curve', 'fig-generator', 'fig-parabola']) {
     assert.ok(await page.$(`#${id} svg`), id);
