@@ -8,8 +8,8 @@ const $ = (id) => document.getElementById(id);
 const NUMBERS = [['eta0', 'eta0'], ['decay', 'decay'], ['epsilon', 'epsilon'], ['samples', 'samples'], ['gseed', 'grid-seed'], ['iters', 'iterations']];
 const CELL_FILL = { S: '#c7e9c0', G: '#fdd835', H: '#1a237e', C: '#6d2c1c', '#': '#9e9e9e' };
 const CELL_NAME = { S: 'start', G: 'goal', H: 'hole', C: 'cliff', '#': 'wall' };
-/** Time budget for replaying iterations after a slider move, in ms. */
-const REPLAY_BUDGET = 30;
+/** Time per animation frame for replaying iterations after a change, in ms. */
+const REPLAY_BUDGET = 12;
 
 /** Parses the reward overrides "cell:reward,…". */
 function parseRewards(text) {
@@ -109,13 +109,19 @@ export function createGrid(ctx) {
   panel.stepOnce = () => { setPlaying(false); if (stepOnce()) draw(); };
   panel.reset = () => { setPlaying(false); rebuild(); draw(); };
 
-  /** Settings changed: rebuild and replay to the same iteration within a budget. */
-  function replay() {
-    const n = history.length;
+  /** Settings changed: rebuild and replay to iteration `n`, a few per frame. */
+  let replaying = 0;
+  function replay(n = history.length) {
+    const token = ++replaying;
     if (!rebuild()) { draw(); return; }
-    const t0 = performance.now();
-    while (history.length < n && performance.now() - t0 < REPLAY_BUDGET) if (!stepOnce()) break;
-    draw();
+    const chunk = () => {
+      if (token !== replaying) return;
+      const t0 = performance.now();
+      while (history.length < n && performance.now() - t0 < REPLAY_BUDGET) if (!stepOnce()) break;
+      draw();
+      if (history.length < n && token === replaying && history.length < state.iters) requestAnimationFrame(chunk);
+    };
+    chunk();
   }
 
   // Settings only change the state; render() sees the new run spec and replays.
@@ -265,6 +271,10 @@ export function createGrid(ctx) {
 
   function draw() {
     if (!view) return;
+    if (state.gi !== history.length) {
+      state.gi = history.length; // the iteration reached is part of the link
+      ctx.saveUrl();
+    }
     const last = history[history.length - 1];
     const set = (id, v) => { $(id).textContent = v; };
     set('grid-iteration', history.length);
@@ -284,8 +294,10 @@ export function createGrid(ctx) {
     // α, the fixed η and the settings restart the run and replay it.
     const key = JSON.stringify(runSpec());
     if (key !== lastKey || !runner) {
+      // The first run replays to the iteration in the link.
+      const n = runner ? history.length : state.gi;
       lastKey = key;
-      replay();
+      replay(n);
     }
   };
   panel.sync = sync;

@@ -62,6 +62,10 @@ async function main() {
           renderAll();
         });
       }
+      ctx.saveUrl();
+    },
+    /** Writes the state into the URL (throttled). */
+    saveUrl() {
       clearTimeout(urlTimer);
       urlTimer = setTimeout(() => history.replaceState(null, '', toUrl(state)), 150);
     },

@@ -9,7 +9,7 @@ export const DEFAULTS = {
   every: 20, reta0: 1, rdecay: 0.8, noise: 0.5, rseed: 0, at: 1000,
   // grid
   env: 'cliffwalking', mode: 'exact', temp: 'schedule', eta0: 50, decay: 0.9, epsilon: 0.1,
-  samples: 1500, gseed: 0, iters: 40, speed: 20, map: null, rw: '',
+  samples: 1500, gseed: 0, iters: 40, speed: 20, map: null, rw: '', gi: 0,
   projector: false,
 };
 

@@ -154,15 +154,19 @@ test('the URL restores the state', async () => {
   await set(page, 'later', '30');
   await set(page, 'env', 'frozenlake');
   await set(page, 'regret-alphas', '0,1');
+  for (let i = 0; i < 7; i++) await page.click('#step');
   await page.waitForTimeout(400);
   const url = page.url();
   assert.ok(url.includes('#'), url);
-  const before = { policy: await later(page), regime: await page.textContent('#regime') };
+  const before = { policy: await later(page), regime: await page.textContent('#regime'), reward: await page.textContent('#grid-reward') };
   const p2 = await open(url);
   for (const [id, v] of [['alpha-number', '0.37'], ['eta-number', '0.8'], ['arms', '7'], ['later', '30'], ['env', 'frozenlake'], ['regret-alphas', '0,1']]) {
     assert.equal(await p2.$eval(`#${id}`, (el) => el.value), v, id);
   }
   assert.deepEqual(await later(p2), before.policy);
+  // The grid run is replayed to the same iteration with the same result.
+  await p2.waitForFunction(() => document.getElementById('grid-iteration').textContent === '7');
+  assert.equal(await p2.textContent('#grid-reward'), before.reward);
   assert.equal(await p2.textContent('#regime'), before.regime);
   await p2.close();
 });
