@@ -18,6 +18,19 @@ fn paper(name: EnvName, alpha: f64, mode: Mode) -> Config {
     }
 }
 
+/// Exact mode with a fixed η.
+fn fixed_eta(alpha: f64, eta: f64) -> Config {
+    Config {
+        alpha,
+        temperature: Temperature::Schedule {
+            eta0: eta,
+            decay: 1.0,
+        },
+        mode: Mode::Exact,
+        seed: 0,
+    }
+}
+
 fn exact_run(name: EnvName, alpha: f64) -> (Mdp, Vec<Iteration>) {
     let mdp = name.build();
     let n = name.preset().iterations;
@@ -216,16 +229,7 @@ fn moderate_alpha_reaches_the_optimum_with_the_paper_schedules() {
 fn high_temperature_steps_approach_pearson() {
     let mdp = EnvName::Frozenlake.build();
     let step = |alpha: f64, eta: f64| {
-        let cfg = Config {
-            alpha,
-            temperature: Temperature::Schedule {
-                eta0: eta,
-                decay: 1.0,
-            },
-            mode: Mode::Exact,
-            seed: 0,
-        };
-        let mut r = Runner::new(mdp.clone(), cfg).unwrap();
+        let mut r = Runner::new(mdp.clone(), fixed_eta(alpha, eta)).unwrap();
         r.step().unwrap().policy
     };
     for alpha in [-1.0, 0.0, 0.5, 1.0, 3.0] {
@@ -298,16 +302,7 @@ fn extreme_parameters_never_give_nan() {
     for name in EnvName::ALL {
         for alpha in [-100.0, -1.0, 0.0, 1.0, 2.0, 100.0] {
             for eta in [1e-6, 1e-3, 1e3] {
-                let cfg = Config {
-                    alpha,
-                    temperature: Temperature::Schedule {
-                        eta0: eta,
-                        decay: 1.0,
-                    },
-                    mode: Mode::Exact,
-                    seed: 0,
-                };
-                let mut r = Runner::new(name.build(), cfg).unwrap();
+                let mut r = Runner::new(name.build(), fixed_eta(alpha, eta)).unwrap();
                 for _ in 0..3 {
                     let it = r.step().unwrap();
                     let at = format!("{name:?} alpha {alpha} eta {eta}");
