@@ -221,21 +221,25 @@ impl Mdp {
         j
     }
 
-    /// The optimal average reward by relative value iteration on the
-    /// aperiodic transform `P' = (P + I)/2` (same gains), stopped when the
-    /// span of `T h − h` (which brackets the optimal gain for a communicating
-    /// MDP) is below `1e-10·(1 + |J|)`.
+    /// The optimal average reward from the start state, by relative value
+    /// iteration on the aperiodic transform `P' = (P + I)/2` (same gains) over
+    /// the states reachable from the start, stopped when the span of `T h − h`
+    /// (which brackets the optimal gain for a communicating MDP) is below
+    /// `1e-10·(1 + |J|)`. Unreachable states get action 0.
     ///
     /// # Errors
-    /// `NoConvergence` after 10⁶ sweeps (e.g. a multichain MDP whose optimal
-    /// gain depends on the state).
+    /// `NoConvergence` after 10⁵ sweeps (a multichain MDP whose optimal gain
+    /// depends on the state).
     pub fn optimal(&self) -> Result<Optimum, Error> {
         let (n, k) = (self.states, self.actions);
+        let any_action = vec![1.0 / k as f64; n * k];
+        let reach = reachable(&self.chain(&any_action), n, self.start);
+        let live: Vec<usize> = (0..n).filter(|&s| reach[s]).collect();
         let mut h = vec![0.0; n];
         let mut th = vec![0.0; n];
         let mut best = vec![0usize; n];
-        for sweep in 1..=1_000_000 {
-            for s in 0..n {
+        for sweep in 1..=100_000 {
+            for &s in &live {
                 let mut m = f64::NEG_INFINITY;
                 for a in 0..k {
                     let ev: f64 = self.transitions[s][a].iter().map(|o| o.p * h[o.next]).sum();
@@ -248,11 +252,10 @@ impl Mdp {
                 }
                 th[s] = m;
             }
-            let (lo, hi) = th
+            let (lo, hi) = live
                 .iter()
-                .zip(&h)
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (t, h)| {
-                    (lo.min(t - h), hi.max(t - h))
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &s| {
+                    (lo.min(th[s] - h[s]), hi.max(th[s] - h[s]))
                 });
             let gain = 0.5 * (lo + hi);
             if hi - lo <= 1e-10 * (1.0 + gain.abs()) {
@@ -267,12 +270,12 @@ impl Mdp {
                 });
             }
             let shift = th[self.start];
-            for (h, t) in h.iter_mut().zip(&th) {
-                *h = t - shift;
+            for &s in &live {
+                h[s] = th[s] - shift;
             }
         }
         Err(Error::NoConvergence(
-            "relative value iteration did not settle in 10^6 sweeps (is the MDP multichain?)"
+            "relative value iteration did not settle in 10^5 sweeps (is the MDP multichain?)"
                 .into(),
         ))
     }

@@ -150,6 +150,19 @@ fn optimal_gain_matches_closed_forms() {
     let f = EnvName::Frozenlake.build();
     let o = f.optimal().unwrap();
     assert!((f.gain(&o.policy).unwrap() - o.gain).abs() < 1e-8);
+    // A walled-off pocket (unreachable from the start, gain 0 there) does not
+    // change the optimum from the start.
+    let mut g = Grid::frozenlake();
+    g.map = ["SFFF", "FHFH", "FFFH", "HFFG", "####", "FFFF"]
+        .map(String::from)
+        .to_vec();
+    let pocket = g.build().unwrap().optimal().unwrap();
+    assert!(
+        (pocket.gain - o.gain).abs() < 1e-8,
+        "{} vs {}",
+        pocket.gain,
+        o.gain
+    );
 }
 
 #[wasm_bindgen_test(unsupported = test)]
