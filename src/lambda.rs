@@ -132,6 +132,7 @@ pub fn solve(base: &[f64], adv: &[f64], alpha: f64, eta: f64, w: &mut [f64]) -> 
         *wi = if b > 0.0 { b.ln() } else { f64::NEG_INFINITY };
     }
     let p = Problem {
+        base,
         adv,
         alpha,
         eta,
@@ -299,16 +300,50 @@ fn newton(
     (x, it)
 }
 
-/// Writes `w_i = exp(ℓ_i − ln Σ e^ℓ)` given `ℓ_i = ln b_i + ψ_i` (ln b in `w`),
-/// and returns `Σ b_i f*_+(y_i) = Σ b_i expm1_over(ψ_i, α)`.
-fn finalize(w: &mut [f64], alpha: f64, psi: impl Fn(usize) -> f64) -> f64 {
-    let mut lse = Lse::new();
-    for (i, &lb) in w.iter().enumerate() {
-        if lb > f64::NEG_INFINITY {
-            lse.add(lb + psi(i), 0.0, 0.0);
+/// The `ℓ_i = ln b_i + ψ_i` and `H = ln Σ e^ℓ` of the last evaluation, so
+/// that the final pass need not recompute them when the root is that point.
+struct Last {
+    x: f64,
+    h: f64,
+    ell: Vec<f64>,
+}
+
+impl Last {
+    fn new(n: usize) -> Last {
+        Last {
+            x: f64::NAN,
+            h: f64::NAN,
+            ell: vec![f64::NEG_INFINITY; n],
         }
     }
-    let (h, _, _) = lse.finish();
+    /// `(ℓ, H)` if the last evaluation was at `x`.
+    fn at(&self, x: f64) -> Option<(&[f64], f64)> {
+        (self.x == x).then_some((&self.ell[..], self.h))
+    }
+}
+
+/// Writes `w_i = exp(ℓ_i − H)` (ln b in `w` on entry) and returns
+/// `Σ b_i f*_+(y_i) = Σ b_i expm1_over(ψ_i, α)`; ℓ and H come from `known`
+/// or are recomputed with `psi`.
+fn finalize(
+    w: &mut [f64],
+    p: &Problem,
+    known: Option<(&[f64], f64)>,
+    psi: impl Fn(usize) -> f64,
+) -> f64 {
+    let ell = |i: usize, lb: f64| known.map_or_else(|| lb + psi(i), |(e, _)| e[i]);
+    let h = known.map_or_else(
+        || {
+            let mut lse = Lse::new();
+            for (i, &lb) in w.iter().enumerate() {
+                if lb > f64::NEG_INFINITY {
+                    lse.add(ell(i, lb), 0.0, 0.0);
+                }
+            }
+            lse.finish().0
+        },
+        |(_, h)| h,
+    );
     let mut conj_sum = 0.0;
     for (i, wi) in w.iter_mut().enumerate() {
         let lb = *wi;
@@ -316,15 +351,16 @@ fn finalize(w: &mut [f64], alpha: f64, psi: impl Fn(usize) -> f64) -> f64 {
             *wi = 0.0;
             continue;
         }
-        let p = psi(i);
-        *wi = (lb + p - h).exp();
-        conj_sum += lb.exp() * expm1_over(p, alpha);
+        let l = ell(i, lb);
+        *wi = (l - h).exp();
+        conj_sum += p.base[i] * expm1_over(l - lb, p.alpha);
     }
     conj_sum
 }
 
 /// The inputs of a solve with their summary over the support.
 struct Problem<'a> {
+    base: &'a [f64],
     adv: &'a [f64],
     alpha: f64,
     eta: f64,
@@ -339,17 +375,20 @@ struct Problem<'a> {
 fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
     let Problem {
         adv,
-        alpha,
         eta,
         c,
         amin,
         amax,
         mean,
+        ..
     } = *p;
     let lnb: &[f64] = w;
+    let mut last = Last::new(lnb.len());
     let h = |lam: f64| {
         let mut lse = Lse::new();
-        for (&lb, &a) in lnb.iter().zip(adv) {
+        last.x = f64::NAN;
+        for ((&lb, &a), l) in lnb.iter().zip(adv).zip(last.ell.iter_mut()) {
+            *l = f64::NEG_INFINITY;
             if lb == f64::NEG_INFINITY {
                 continue; // outside the support
             }
@@ -363,13 +402,12 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
             }
             // ℓ' = −r/η and ℓ'' + ℓ'² = (1 − c) r²/η² with r = 1/(1 + cy).
             let r = 1.0 / (1.0 + z);
-            lse.add(
-                lb + z.ln_1p() / c,
-                -r / eta,
-                (1.0 - c) * r * r / (eta * eta),
-            );
+            *l = lb + z.ln_1p() / c;
+            lse.add(*l, -r / eta, (1.0 - c) * r * r / (eta * eta));
         }
-        lse.finish()
+        let out = lse.finish();
+        (last.x, last.h) = (lam, out.0);
+        out
     };
     let (mut lo, mut hi) = (amin, amax);
     if c > KINK_MODE_C {
@@ -429,7 +467,9 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
     let (lambda, it) = newton(lo, hi, mean.clamp(lo, hi), h);
     out.lambda = lambda;
     out.iterations += it;
-    let conj_sum = finalize(w, alpha, |i| log1p_over((adv[i] - lambda) / eta, c));
+    let conj_sum = finalize(w, p, last.at(lambda), |i| {
+        log1p_over((adv[i] - lambda) / eta, c)
+    });
     out.dual = eta * conj_sum + lambda;
 }
 
@@ -482,9 +522,7 @@ fn largest_base_at(lnb: &[f64], adv: &[f64], a: f64) -> f64 {
 /// Solves in `x = s·t` (so that h decreases in x) over `t ∈ [t_lo, t_hi]`,
 /// starting from `near.t`, with ln b in `w`; writes the weights and `out`.
 fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], out: &mut Lambda) {
-    let Problem {
-        adv, alpha, eta, c, ..
-    } = *p;
+    let Problem { adv, eta, c, .. } = *p;
     let ln_k_eta = (c.abs() / eta).ln();
     let s = near.s;
     // ψ_i = ln(1 + c y_i)/c = (ln(|c|/η) + ln(Δ_i + d))/c, d = e^t; −∞ if clamped.
@@ -500,6 +538,7 @@ fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], 
         (ln_k_eta + ln) / c
     };
     let lnb: &[f64] = w;
+    let mut last = Last::new(lnb.len());
     let (lo, hi) = if s > 0.0 {
         (t_lo, t_hi)
     } else {
@@ -510,25 +549,25 @@ fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], 
         let d = t.exp();
         let inv_d = (-t).exp();
         let mut lse = Lse::new();
-        for (&lb, &a) in lnb.iter().zip(adv) {
+        for ((&lb, &a), l) in lnb.iter().zip(adv).zip(last.ell.iter_mut()) {
+            *l = f64::NEG_INFINITY;
             if lb == f64::NEG_INFINITY || near.delta(a) < 0.0 {
                 continue; // outside the support, or clamped
             }
             // dψ/dx = s·u/c and d²ψ/dx² = u(1 − u)/c with u = 1/(1 + Δ_i/d).
             let u = 1.0 / (1.0 + near.delta(a) * inv_d);
-            lse.add(
-                lb + psi(a, t, d),
-                s * u / c,
-                u * u / (c * c) + u * (1.0 - u) / c,
-            );
+            *l = lb + psi(a, t, d);
+            lse.add(*l, s * u / c, u * u / (c * c) + u * (1.0 - u) / c);
         }
-        lse.finish()
+        let out = lse.finish();
+        (last.x, last.h) = (x, out.0);
+        out
     });
     let t = s * x;
     let d = t.exp();
     out.lambda = near.anchor + s * d;
     out.iterations += it;
     out.near = Some(Near { t, ..near });
-    let conj_sum = finalize(w, alpha, |i| psi(adv[i], t, d));
+    let conj_sum = finalize(w, p, last.at(x), |i| psi(adv[i], t, d));
     out.dual = eta * conj_sum + out.lambda;
 }
