@@ -56,13 +56,17 @@ export function createGrid(ctx) {
     $('samples').disabled = state.mode !== 'sampled';
   }
 
-  /** Rebuilds the environment and the run; false (with a message) if invalid. */
+  /** Rebuilds the run, and the environment view (with its optimal gain) only
+   * when the environment changed; false (with a message) if invalid. */
+  let viewKey = '';
   function rebuild() {
-    const v = guard(() => api.envView(envSpec()));
+    const key = JSON.stringify(envSpec());
+    const v = key === viewKey ? view : guard(() => api.envView(envSpec()));
     if (!v) return false;
     const r = guard(() => new api.PolicyIteration(runSpec()));
     if (!r) return false;
     view = v;
+    viewKey = key;
     runner?.free();
     runner = r;
     history = [];
