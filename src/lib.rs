@@ -14,6 +14,7 @@
 //! * [`dual`]: the MDP dual in V with λ eliminated, and its Newton solver;
 //! * [`policy_iteration`]: exact and sampled policy iteration with temperature control;
 //! * [`sampling`]: seeded portable randomness; [`linalg`]: dense solves;
+//! * [`termination`]: why a solver stopped;
 //! * `figures` (native only): the paper's figures as SVG.
 //!
 //! The maths is pure Rust; only the `wasm` module (built for wasm32) touches JS.
@@ -33,6 +34,7 @@ pub mod mdp;
 pub mod policy_iteration;
 pub mod regret;
 pub mod sampling;
+pub mod termination;
 
 #[cfg(target_arch = "wasm32")]
 mod wasm;
