@@ -107,6 +107,7 @@ fn exact(name: EnvName) -> f64 {
         },
         mode: Mode::Exact,
         seed: 0,
+        fit: Default::default(),
     };
     let out = run(&name.build(), cfg, p.iterations, 1).expect("valid preset");
     out.first.last().map_or(0.0, |it| it.average_reward)
@@ -142,6 +143,7 @@ pub fn run_workload(index: usize) -> Option<f64> {
                 },
                 mode: Mode::Sampled { samples: p.samples },
                 seed: 0,
+                fit: Default::default(),
             };
             let out =
                 run(&EnvName::Frozenlake.build(), cfg, p.iterations, p.runs).expect("valid preset");

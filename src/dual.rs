@@ -16,6 +16,7 @@
 use crate::divergence::divergence_unchecked;
 use crate::lambda;
 use crate::linalg::lu_solve;
+use crate::termination::Termination;
 
 /// One state-action pair of the dual.
 #[derive(Debug, Clone, PartialEq)]
@@ -32,8 +33,15 @@ pub struct Pair {
 
 /// Stop when the flow residual `max |∂G/∂V|` is below this.
 pub const FLOW_TOL: f64 = 1e-12;
+/// A residual below this also counts as converged once Newton can no longer
+/// improve it: the floor set by rounding (the weights' sensitivity
+/// `∂ρ/∂A = ρ/(η(1 + (α−1)y))` times the rounding of A) can sit above
+/// [`FLOW_TOL`] when η is small or a weight is near its kink or domain edge.
+pub const FLOW_ACCEPT: f64 = 1e-9;
 /// Newton steps before the solve is reported as not converged.
 pub const MAX_NEWTON: u32 = 200;
+/// Inner solves of one trust-region search before it reports `IterationCap`.
+pub const MAX_TRUST_EVALS: u32 = 60;
 
 /// A solved (or best-effort) dual.
 #[derive(Debug, Clone, PartialEq)]
@@ -46,9 +54,17 @@ pub struct Solution {
     /// ρ per pair, summing to 1.
     pub rho: Vec<f64>,
     pub newton_steps: u32,
-    /// `max |∂G/∂V|` at the returned V.
+    /// `max |∂G/∂V|` at the returned V (NaN if the gradient is not finite).
     pub flow_residual: f64,
-    pub converged: bool,
+    /// Why the solve stopped; only `Converged` certifies the result.
+    pub termination: Termination,
+}
+
+impl Solution {
+    /// Whether the solve is certified: converged, and every number finite.
+    pub fn converged(&self) -> bool {
+        self.termination.converged()
+    }
 }
 
 /// The dual problem over a fixed list of pairs.
@@ -161,12 +177,17 @@ impl Dual {
         let mut d = vec![0.0; m];
         let mut vt = v.clone();
         let mut steps = 0;
-        let mut converged = false;
-        while steps < MAX_NEWTON {
+        let mut stalls = 0;
+        let termination = loop {
             let gnorm = max_abs(&cur.grad);
+            if !gnorm.is_finite() || !cur.lam.dual.is_finite() {
+                break Termination::NotFinite;
+            }
             if gnorm <= FLOW_TOL {
-                converged = true;
-                break;
+                break Termination::Converged;
+            }
+            if steps >= MAX_NEWTON {
+                break Termination::IterationCap;
             }
             steps += 1;
             self.hessian(&cur, eta, &mut h);
@@ -212,10 +233,37 @@ impl Dual {
                 }
                 t *= 0.5;
             }
-            let Some(next) = accepted else { break };
+            let Some(next) = accepted else {
+                break if gnorm <= FLOW_ACCEPT {
+                    Termination::Converged
+                } else {
+                    Termination::LineSearchFailed
+                };
+            };
+            // At the rounding floor: G no longer moves and the residual no
+            // longer halves.
+            let new_norm = max_abs(&next.grad);
+            let still = (cur.lam.dual - next.lam.dual).abs() <= 1e-14 * (1.0 + cur.lam.dual.abs());
+            let at_floor = still && new_norm > 0.5 * gnorm && gnorm.min(new_norm) <= FLOW_ACCEPT;
             std::mem::swap(&mut v, &mut vt);
             cur = next;
-        }
+            if at_floor {
+                stalls += 1;
+                if stalls >= 3 {
+                    break Termination::Converged;
+                }
+            } else {
+                stalls = 0;
+            }
+        };
+        let finite = cur.lam.lambda.is_finite()
+            && cur.w.iter().all(|x| x.is_finite())
+            && v.iter().all(|x| x.is_finite());
+        let termination = if finite {
+            termination
+        } else {
+            Termination::NotFinite
+        };
         Solution {
             values: v,
             lambda: cur.lam.lambda,
@@ -223,33 +271,59 @@ impl Dual {
             flow_residual: max_abs(&cur.grad),
             rho: cur.w,
             newton_steps: steps,
-            converged,
+            termination,
         }
     }
 
+    /// The Hessian `Σ uᵢ aᵢaᵢᵀ − (Σ uᵢaᵢ)(Σ uᵢaᵢ)ᵀ/Σ uᵢ`, formed about the
+    /// pair k of largest curvature weight: with `dᵢ = aᵢ − a_k` it equals
+    /// `Σ uᵢ dᵢdᵢᵀ − (Σ uᵢdᵢ)(Σ uᵢdᵢ)ᵀ/Σ uᵢ`, where pair k contributes nothing
+    /// and the subtracted term is at most `(U − u_k)²/U · max|d|²`. Formed
+    /// directly, one pair near its domain edge (α ≪ 0) or kink (α > 2) with
+    /// `u_k ~ 10¹⁷` made both terms ~u_k and their difference pure rounding:
+    /// an indefinite "Hessian", an ascent direction, and a line search that
+    /// failed after one step (α = −10 on cliffwalking stopped at −1.57 of 6.77).
     fn hessian(&self, e: &Eval, eta: f64, h: &mut [f64]) {
         let m = self.unknowns;
         h.fill(0.0);
+        let u: Vec<f64> =
+            e.w.iter()
+                .zip(&e.adv)
+                .map(|(&w, &a)| w * e.lam.inv_base(a) / eta)
+                .collect();
+        let Some(k) = (0..u.len()).max_by(|&i, &j| u[i].total_cmp(&u[j])) else {
+            return;
+        };
+        let total: f64 = u.iter().sum();
+        if total.is_nan() || total <= 0.0 {
+            return;
+        }
+        // d_i = a_i − a_k as a sparse row.
+        let gk = &self.grads[k];
         let mut mean = vec![0.0; m];
-        let mut total = 0.0;
-        for ((g, &w), &a) in self.grads.iter().zip(&e.w).zip(&e.adv) {
-            let u = w * e.lam.inv_base(a) / eta;
-            if u == 0.0 {
+        let mut d: Vec<(usize, f64)> = Vec::new();
+        for (i, (g, &ui)) in self.grads.iter().zip(&u).enumerate() {
+            if ui == 0.0 || i == k {
                 continue;
             }
-            total += u;
-            for &(j, cj) in g {
-                mean[j] += u * cj;
-                for &(k, ck) in g {
-                    h[j * m + k] += u * cj * ck;
+            d.clear();
+            d.extend_from_slice(g);
+            for &(j, c) in gk {
+                match d.iter_mut().find(|e| e.0 == j) {
+                    Some(e) => e.1 -= c,
+                    None => d.push((j, -c)),
+                }
+            }
+            for &(j, cj) in &d {
+                mean[j] += ui * cj;
+                for &(l, cl) in &d {
+                    h[j * m + l] += ui * cj * cl;
                 }
             }
         }
-        if total > 0.0 {
-            for j in 0..m {
-                for k in 0..m {
-                    h[j * m + k] -= mean[j] * mean[k] / total;
-                }
+        for j in 0..m {
+            for l in 0..m {
+                h[j * m + l] -= mean[j] * mean[l] / total;
             }
         }
     }
@@ -261,70 +335,110 @@ impl Dual {
 
     /// The η whose solution has `D_α(ρ_η‖ρ₀) = ε` (the trust-region form: the
     /// dual gains `+ηε` and η ≥ 0 is optimised; `∂/∂η = ε − D`, D falls as η
-    /// grows). Regula falsi (Illinois) on `ln D − ln ε` over `ln η` in
-    /// `[ln η_min, ln η_max]`; if even `η_min` keeps D below ε, `η_min` is taken.
+    /// grows). From `eta_start` the bracket is widened by factors of 10 within
+    /// `eta_range`, then regula falsi (Illinois) on `ln D − ln ε` over `ln η`.
+    /// If even `η_min` keeps D below ε, `η_min` is taken; if `η_max` still has
+    /// D above ε, `η_max`. The search stops at the first inner solve that does
+    /// not converge (its D is not a certified value) and returns it with its
+    /// termination; after [`MAX_TRUST_EVALS`] solves it reports `IterationCap`.
+    /// The work is thus bounded by `MAX_TRUST_EVALS × MAX_NEWTON` Newton steps.
     pub fn solve_trust_region(
         &self,
         alpha: f64,
         epsilon: f64,
         v0: &[f64],
         eta_range: (f64, f64),
+        eta_start: f64,
     ) -> (f64, Solution) {
         let mut warm = v0.to_vec();
-        let mut newton = 0;
+        let newton = std::cell::Cell::new(0u32);
+        let evals = std::cell::Cell::new(0u32);
         let mut at = |x: f64| {
+            evals.set(evals.get() + 1);
             let sol = self.solve(alpha, x.exp(), &warm);
-            newton += sol.newton_steps;
-            warm.clone_from(&sol.values);
+            newton.set(newton.get() + sol.newton_steps);
+            if sol.converged() {
+                warm.clone_from(&sol.values);
+            }
             let d = self.divergence(alpha, &sol.rho);
             (d.max(1e-300).ln() - epsilon.ln(), sol)
         };
-        let (mut lo, mut hi) = (eta_range.0.ln(), eta_range.1.ln());
-        let (mut flo, sol_lo) = at(lo);
-        let (x, best) = if flo <= 0.0 {
-            (lo, sol_lo)
-        } else {
-            let (mut fhi, sol_hi) = at(hi);
-            if fhi >= 0.0 {
-                (hi, sol_hi)
-            } else {
-                let (mut x, mut best) = (hi, sol_hi);
-                let mut side = 0;
-                for _ in 0..100 {
-                    x = (lo * fhi - hi * flo) / (fhi - flo);
-                    let (fx, sol) = at(x);
-                    best = sol;
-                    if fx.abs() < 1e-10 || hi - lo < 1e-12 {
-                        break;
-                    }
-                    // Illinois: halve the stale end's value when a side repeats.
-                    if fx > 0.0 {
-                        (lo, flo) = (x, fx);
-                        if side == 1 {
-                            fhi *= 0.5;
-                        }
-                        side = 1;
-                    } else {
-                        (hi, fhi) = (x, fx);
-                        if side == -1 {
-                            flo *= 0.5;
-                        }
-                        side = -1;
-                    }
-                }
-                (x, best)
+        let (lo_end, hi_end) = (eta_range.0.ln(), eta_range.1.ln());
+        let x0 = eta_start.clamp(eta_range.0, eta_range.1).ln();
+        let (f0, s0) = at(x0);
+        let (x, mut best) = 'search: {
+            if !s0.converged() || f0 == 0.0 {
+                break 'search (x0, s0);
             }
+            // Widen from x0 towards the side of the root until the sign changes.
+            let dir = if f0 > 0.0 { 1.0 } else { -1.0 };
+            let (mut xa, mut fa) = (x0, f0);
+            let (mut xb, mut fb, mut sb) = (x0, f0, s0);
+            while fb.signum() == f0.signum() {
+                let end = if dir > 0.0 { hi_end } else { lo_end };
+                if xb == end {
+                    break 'search (xb, sb);
+                }
+                (xa, fa) = (xb, fb);
+                xb = if dir > 0.0 {
+                    (xb + std::f64::consts::LN_10).min(hi_end)
+                } else {
+                    (xb - std::f64::consts::LN_10).max(lo_end)
+                };
+                let (f, s) = at(xb);
+                if !s.converged() {
+                    break 'search (xb, s);
+                }
+                (fb, sb) = (f, s);
+            }
+            // Now f(lo) > 0 > f(hi).
+            let (mut lo, mut flo, mut hi, mut fhi) = if dir > 0.0 {
+                (xa, fa, xb, fb)
+            } else {
+                (xb, fb, xa, fa)
+            };
+            let (mut x, mut best) = (xb, sb);
+            let mut side = 0;
+            loop {
+                if evals.get() >= MAX_TRUST_EVALS {
+                    best.termination = Termination::IterationCap;
+                    break;
+                }
+                x = (lo * fhi - hi * flo) / (fhi - flo);
+                let (fx, sol) = at(x);
+                best = sol;
+                if !best.converged() || fx.abs() < 1e-10 || hi - lo < 1e-12 {
+                    break;
+                }
+                // Illinois: halve the stale end's value when a side repeats.
+                if fx > 0.0 {
+                    (lo, flo) = (x, fx);
+                    if side == 1 {
+                        fhi *= 0.5;
+                    }
+                    side = 1;
+                } else {
+                    (hi, fhi) = (x, fx);
+                    if side == -1 {
+                        flo *= 0.5;
+                    }
+                    side = -1;
+                }
+            }
+            (x, best)
         };
-        (
-            x.exp(),
-            Solution {
-                newton_steps: newton,
-                ..best
-            },
-        )
+        best.newton_steps = newton.get();
+        (x.exp(), best)
     }
 }
 
-fn max_abs(v: &[f64]) -> f64 {
-    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+/// `max |v_i|`, NaN if any entry is NaN (`f64::max` would drop it).
+pub fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m: f64, x| {
+        if x.is_nan() || m.is_nan() {
+            f64::NAN
+        } else {
+            m.max(x.abs())
+        }
+    })
 }

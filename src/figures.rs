@@ -93,6 +93,7 @@ pub fn compute(quick: bool, seed: u64) -> Result<Figures, Error> {
                         },
                         mode: Mode::Sampled { samples: p.samples },
                         seed,
+                        fit: Default::default(),
                     };
                     let r = run(&mdp, c, p.iterations, pi_runs)?;
                     Ok((r.mean_average_reward, r.ci95))

@@ -359,28 +359,51 @@ fn long_run(p: &[f64], n: usize, start: usize) -> Result<Vec<f64>, Error> {
     Ok(mu)
 }
 
-/// Stationary distribution of an irreducible closed class: `π(P − I) = 0`,
-/// `Σ π = 1` (the last balance equation replaced by the normalisation).
+/// Stationary distribution of an irreducible closed class by the
+/// Grassmann–Taksar–Heyman elimination: states are censored out one at a time
+/// from the last, `P_ij += P_ik P_kj / s_k` with `s_k = Σ_{j<k} P_kj`, and π is
+/// rebuilt forwards, `π_k = Σ_{i<k} π_i P_ik / s_k`. It only adds and divides
+/// positive numbers (`s_k` is the probability of leaving k downwards, not
+/// `1 − P_kk`), so it keeps full relative accuracy when the class is nearly
+/// decomposable: a policy that gives an action probability 1e-200 links two
+/// parts of the class by such a transition, and the Gaussian elimination of
+/// `π(P − I) = 0` used before lost that link to cancellation and reported the
+/// class as singular.
 fn class_stationary(p: &[f64], n: usize, class: &[usize]) -> Result<Vec<f64>, Error> {
     let m = class.len();
     let mut a = vec![0.0; m * m];
-    for (j, &sj) in class.iter().enumerate() {
-        for (i, &si) in class.iter().enumerate() {
-            // row j of (P − I)ᵀ
-            a[j * m + i] = p[si * n + sj] - if i == j { 1.0 } else { 0.0 };
+    for (i, &si) in class.iter().enumerate() {
+        for (j, &sj) in class.iter().enumerate() {
+            if i != j {
+                a[i * m + j] = p[si * n + sj];
+            }
         }
     }
-    for i in 0..m {
-        a[(m - 1) * m + i] = 1.0;
+    let mut out = vec![0.0; m];
+    for k in (1..m).rev() {
+        let s: f64 = a[k * m..k * m + k].iter().sum();
+        if s.is_nan() || s <= 0.0 {
+            return Err(Error::NoConvergence(
+                "stationary distribution is singular (a transition underflowed to 0)".into(),
+            ));
+        }
+        out[k] = s;
+        for i in 0..k {
+            let f = a[i * m + k] / s;
+            if f != 0.0 {
+                for j in 0..k {
+                    a[i * m + j] += f * a[k * m + j];
+                }
+            }
+        }
     }
-    let mut b = vec![0.0; m];
-    b[m - 1] = 1.0;
-    if !lu_solve(&mut a, &mut b, m, 1e-14) {
-        return Err(Error::NoConvergence(
-            "stationary distribution is singular".into(),
-        ));
+    let mut pi = vec![0.0; m];
+    pi[0] = 1.0;
+    for k in 1..m {
+        pi[k] = (0..k).map(|i| pi[i] * a[i * m + k]).sum::<f64>() / out[k];
     }
-    Ok(b.into_iter().map(|x| x.max(0.0)).collect())
+    let total: f64 = pi.iter().sum();
+    Ok(pi.into_iter().map(|x| x / total).collect())
 }
 
 fn reachable(p: &[f64], n: usize, start: usize) -> Vec<bool> {

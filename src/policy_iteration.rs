@@ -5,15 +5,22 @@
 //! * exact mode: ρ₀ = μ₀(s)π₀(a|s) with μ₀ the long-run distribution of π₀ and
 //!   the true model; at the optimum ρ is stationary (the flow certificate);
 //! * sampled mode: N transitions from the start state under π₀, the empirical
-//!   model of the batch, and the weighted maximum-likelihood fit
-//!   `π(a|s) ∝ Σ_{t: s_t = s, a_t = a} w_t`; states without samples keep π₀.
+//!   model of the batch, and a policy fit chosen by [`Fit`]: the proximal
+//!   update `π(a|s) ∝ π₀(a|s) w(s, a)` with the known π₀ (the default), or the
+//!   weighted maximum-likelihood fit `π(a|s) ∝ Σ_{t: s_t = s, a_t = a} w_t` of
+//!   Algorithm 1; states without samples keep π₀.
+//!
+//! A step whose dual solve did not converge is not applied: the policy stays
+//! the last certified one and the [`Iteration`] says so (`applied: false` and
+//! the solver's [`Termination`]).
 //!
 //! `average_reward` is always the exact gain of the new policy under the true model.
 
-use crate::dual::{Dual, Pair};
+use crate::dual::{max_abs, Dual, Pair, Solution};
 use crate::error::{check_alpha, check_range, Error};
 use crate::mdp::{Mdp, Outcome};
 use crate::sampling::{categorical, stream};
+use crate::termination::Termination;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -36,6 +43,33 @@ pub enum Mode {
     Sampled { samples: usize },
 }
 
+/// How the sampled mode turns the dual's weights into a policy.
+///
+/// The dual of a batch gives, for each sampled pair, the weight
+/// `w(s, a) = ρ(s, a)/ρ₀(s, a) = f*'_+((A_V(s, a) − λ)/η)` (paper §3, the
+/// closed form of ρ).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Fit {
+    /// The proximal update itself, `π(a|s) ∝ π₀(a|s) w(s, a)`, with the known
+    /// π₀ rather than its empirical estimate. An action not sampled in a
+    /// visited state gets the π₀-weighted mean weight of the state's sampled
+    /// actions, `w̄(s) = Σ_{a sampled} π₀(a|s) w(s, a) / Σ_{a sampled} π₀(a|s)`.
+    /// With it the unsampled action keeps exactly its prior probability
+    /// `π(a|s) = π₀(a|s)`, and the sampled actions share the rest in
+    /// proportion to `π₀ w`: the batch says nothing about that action, and the
+    /// proximal step with no evidence is no step. (An unweighted mean would
+    /// move its probability by an amount set by which other actions happened
+    /// to be sampled.) States with no samples keep π₀.
+    #[default]
+    Proximal,
+    /// The weighted maximum-likelihood fit of Algorithm 1,
+    /// `π(a|s) ∝ Σ_{t: s_t = s, a_t = a} w_t`: it multiplies the weights by the
+    /// batch's empirical action frequencies, so an action not sampled in a
+    /// visited state gets probability 0 for good.
+    Ml,
+}
+
 /// The range η may take, in schedules and in the trust-region search.
 pub const ETA_RANGE: (f64, f64) = (1e-6, 1e6);
 
@@ -46,6 +80,9 @@ pub struct Config {
     pub temperature: Temperature,
     pub mode: Mode,
     pub seed: u64,
+    /// The sampled mode's policy fit (ignored in exact mode).
+    #[serde(default)]
+    pub fit: Fit,
 }
 
 impl Config {
@@ -81,7 +118,10 @@ impl Config {
     }
 }
 
-/// What one iteration did.
+/// What one iteration did. When the step was not applied (`applied: false`),
+/// the policy, ρ (the current ρ₀), values, λ and residuals are those of the
+/// policy kept in force, the divergence is 0, and `termination` says why the
+/// solve failed.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Iteration {
     pub eta: f64,
@@ -101,7 +141,12 @@ pub struct Iteration {
     pub flow_residual: f64,
     /// `|Σ ρ − 1|`.
     pub normalization_residual: f64,
+    /// `termination.converged()`.
     pub converged: bool,
+    /// Why the dual solve stopped.
+    pub termination: Termination,
+    /// Whether the new policy replaced the old one (only a converged solve is applied).
+    pub applied: bool,
 }
 
 /// A running policy iteration: state that lives across animation frames.
@@ -111,6 +156,10 @@ pub struct Runner {
     cfg: Config,
     policy: Vec<f64>,
     values: Vec<f64>,
+    /// λ of the last applied step.
+    lambda: f64,
+    /// η of the last trust-region search (its next search starts there).
+    eta: f64,
     iteration: usize,
     rng: ChaCha8Rng,
 }
@@ -125,6 +174,8 @@ impl Runner {
         Ok(Runner {
             policy: mdp.uniform_policy(),
             values: vec![0.0; mdp.states()],
+            lambda: 0.0,
+            eta: 1.0,
             iteration: 0,
             rng: stream(cfg.seed, 0),
             mdp,
@@ -168,48 +219,94 @@ impl Runner {
                 (eta, dual.solve(alpha, eta, &self.values))
             }
             Temperature::TrustRegion { epsilon } => {
-                dual.solve_trust_region(alpha, epsilon, &self.values, ETA_RANGE)
+                dual.solve_trust_region(alpha, epsilon, &self.values, ETA_RANGE, self.eta)
             }
+        };
+        self.iteration += 1;
+        let applied = sol.converged() && !dual.pairs().is_empty();
+        let (rho_pairs, divergence) = if applied {
+            self.apply(&dual, &sol);
+            self.values.clone_from(&sol.values);
+            self.lambda = sol.lambda;
+            self.eta = eta;
+            (sol.rho.clone(), dual.divergence(alpha, &sol.rho))
+        } else {
+            let base: Vec<f64> = dual.pairs().iter().map(|p| p.base).collect();
+            (base, 0.0)
         };
         let (s_n, a_n) = (self.mdp.states(), self.mdp.actions());
         let mut rho = vec![0.0; s_n * a_n];
-        for (p, &r) in dual.pairs().iter().zip(&sol.rho) {
+        for (p, &r) in dual.pairs().iter().zip(&rho_pairs) {
             rho[p.state * a_n + p.action] = r;
         }
         // Flow balance of ρ under the dual's model, recomputed from ρ itself.
         let mut flow = vec![0.0; s_n];
-        for (p, &r) in dual.pairs().iter().zip(&sol.rho) {
+        for (p, &r) in dual.pairs().iter().zip(&rho_pairs) {
             flow[p.state] += r;
             for &(q, t) in &p.next {
                 flow[t] -= r * q;
             }
         }
-        let flow_residual = flow.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        let normalization_residual = (sol.rho.iter().sum::<f64>() - 1.0).abs();
-        for s in 0..s_n {
-            let row = &rho[s * a_n..(s + 1) * a_n];
-            let total: f64 = row.iter().sum();
-            if total > 0.0 {
-                for a in 0..a_n {
-                    self.policy[s * a_n + a] = rho[s * a_n + a] / total;
-                }
-            }
-        }
-        self.values = sol.values;
-        self.iteration += 1;
         Ok(Iteration {
             eta,
-            lambda: sol.lambda,
+            lambda: self.lambda,
             values: self.values.clone(),
             policy: self.policy.clone(),
-            divergence: dual.divergence(alpha, &sol.rho),
+            divergence,
             rho,
             average_reward: self.mdp.gain(&self.policy)?,
             newton_steps: sol.newton_steps,
-            flow_residual,
-            normalization_residual,
-            converged: sol.converged,
+            flow_residual: max_abs(&flow),
+            normalization_residual: (rho_pairs.iter().sum::<f64>() - 1.0).abs(),
+            converged: applied,
+            termination: sol.termination,
+            applied,
         })
+    }
+
+    /// The new policy from a converged solve: ρ's rows in exact mode (where
+    /// ρ = ρ₀ w over every pair with π₀ > 0), the chosen [`Fit`] in sampled mode.
+    fn apply(&mut self, dual: &Dual, sol: &Solution) {
+        let a_n = self.mdp.actions();
+        let proximal =
+            matches!(self.cfg.mode, Mode::Sampled { .. }) && self.cfg.fit == Fit::Proximal;
+        // Per pair: the weight to multiply π₀ by (proximal) or ρ itself.
+        let mut score = vec![f64::NAN; self.policy.len()];
+        for (p, &r) in dual.pairs().iter().zip(&sol.rho) {
+            score[p.state * a_n + p.action] = if proximal { r / p.base } else { r };
+        }
+        for (s, row) in self.policy.chunks_mut(a_n).enumerate() {
+            let sc = &mut score[s * a_n..(s + 1) * a_n];
+            if sc.iter().all(|x| x.is_nan()) {
+                continue; // no sample in s: keep π₀
+            }
+            if proximal {
+                // Unsampled actions: the π₀-weighted mean weight of the sampled ones.
+                let (mut num, mut den) = (0.0, 0.0);
+                for (&w, &p0) in sc.iter().zip(row.iter()) {
+                    if !w.is_nan() {
+                        num += p0 * w;
+                        den += p0;
+                    }
+                }
+                let mean = num / den;
+                for (w, &p0) in sc.iter_mut().zip(row.iter()) {
+                    *w = p0 * if w.is_nan() { mean } else { *w };
+                }
+            } else {
+                for w in sc.iter_mut() {
+                    if w.is_nan() {
+                        *w = 0.0;
+                    }
+                }
+            }
+            let total: f64 = sc.iter().sum();
+            if total > 0.0 {
+                for (x, &w) in row.iter_mut().zip(sc.iter()) {
+                    *x = w / total;
+                }
+            }
+        }
     }
 
     /// ρ₀ = μ₀ π₀ with the true model.
@@ -278,8 +375,41 @@ impl Runner {
                 });
             }
         }
+        close(&mut pairs, s_n);
         normalise(&mut pairs);
         Dual::new(s_n, pairs)
+    }
+}
+
+/// Makes the empirical model closed: an outcome into a state with no sampled
+/// pair of its own (the batch's last state, when it is new) is dropped and its
+/// pair's outcomes renormalised, and a pair left with no outcome is dropped,
+/// until every next state has pairs. Such a state would be a sink of the dual:
+/// `∂G/∂V(s) = inflow > 0` for ever, so G has no minimiser and V(s) → −∞
+/// (α ≤ 1), which is how long sampled runs reached −1.8e308 and then NaN.
+/// Batches whose last state was visited before are left unchanged.
+fn close(pairs: &mut Vec<Pair>, states: usize) {
+    loop {
+        let mut has = vec![false; states];
+        for p in pairs.iter() {
+            has[p.state] = true;
+        }
+        let mut changed = false;
+        for p in pairs.iter_mut() {
+            let before = p.next.len();
+            p.next.retain(|&(_, t)| has[t]);
+            if p.next.len() != before {
+                changed = true;
+                let total: f64 = p.next.iter().map(|e| e.0).sum();
+                for e in &mut p.next {
+                    e.0 /= total;
+                }
+            }
+        }
+        pairs.retain(|p| !p.next.is_empty());
+        if !changed {
+            return;
+        }
     }
 }
 

@@ -207,6 +207,7 @@ impl RunSpec {
             temperature,
             mode,
             seed: self.seed,
+            fit: Default::default(),
         };
         cfg.validate()?;
         Ok(cfg)

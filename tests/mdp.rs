@@ -15,6 +15,7 @@ fn paper(name: EnvName, alpha: f64, mode: Mode) -> Config {
         },
         mode,
         seed: 1,
+        fit: Default::default(),
     }
 }
 
@@ -28,6 +29,7 @@ fn fixed_eta(alpha: f64, eta: f64) -> Config {
         },
         mode: Mode::Exact,
         seed: 0,
+        fit: Default::default(),
     }
 }
 
@@ -296,6 +298,7 @@ fn trust_region_steps_have_the_requested_size() {
             temperature: Temperature::TrustRegion { epsilon: 0.05 },
             mode: Mode::Exact,
             seed: 0,
+            fit: Default::default(),
         };
         let mut r = Runner::new(mdp.clone(), cfg).unwrap();
         for _ in 0..5 {

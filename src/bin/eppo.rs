@@ -110,6 +110,12 @@ const COMMANDS: &[Command] = &[
                 "independent runs (mean and 95% band when > 1)",
             ),
             ("--seed", "S", "0", "seed of the sampled mode"),
+            (
+                "--fit",
+                "FIT",
+                "proximal",
+                "sampled-mode policy fit: proximal or ml",
+            ),
         ],
         run: cmd_mdp,
     },
@@ -323,6 +329,11 @@ fn cmd_mdp(a: &Args) -> Result<Value, String> {
         temperature,
         mode,
         seed: a.uint_or("--seed", 0)?,
+        fit: match a.values.get("--fit").map_or("proximal", String::as_str) {
+            "proximal" => policy_iteration::Fit::Proximal,
+            "ml" => policy_iteration::Fit::Ml,
+            other => return Err(format!("--fit: expected proximal or ml, got '{other}'")),
+        },
     };
     let iterations = a.usize_or("--iterations", preset.iterations)?;
     let runs = a.usize_or("--runs", 1)?;
@@ -344,6 +355,8 @@ fn cmd_mdp(a: &Args) -> Result<Value, String> {
                 "flow_residual": it.flow_residual,
                 "normalization_residual": it.normalization_residual,
                 "converged": it.converged,
+                "termination": it.termination,
+                "applied": it.applied,
             });
             if runs > 1 {
                 v["mean_average_reward"] = json!(out.mean_average_reward[i]);
