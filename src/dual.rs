@@ -37,7 +37,7 @@ pub const FLOW_TOL: f64 = 1e-12;
 /// improve it: the floor set by rounding (the weights' sensitivity
 /// `∂ρ/∂A = ρ/(η(1 + (α−1)y))` times the rounding of A) can sit above
 /// [`FLOW_TOL`] when η is small or a weight is near its kink or domain edge.
-pub const FLOW_ACCEPT: f64 = 1e-9;
+pub const FLOW_ACCEPT: f64 = 5e-10;
 /// Newton steps before the solve is reported as not converged.
 pub const MAX_NEWTON: u32 = 200;
 /// Inner solves of one trust-region search before it reports `IterationCap`.
@@ -54,7 +54,8 @@ pub struct Solution {
     /// ρ per pair, summing to 1.
     pub rho: Vec<f64>,
     pub newton_steps: u32,
-    /// `max |∂G/∂V|` at the returned V (NaN if the gradient is not finite).
+    /// The largest flow imbalance over all states (the unknowns' `|∂G/∂V|`
+    /// and the pinned state's) at the returned V; NaN if not finite.
     pub flow_residual: f64,
     /// Why the solve stopped; only `Converged` certifies the result.
     pub termination: Termination,
@@ -65,6 +66,19 @@ impl Solution {
     pub fn converged(&self) -> bool {
         self.termination.converged()
     }
+}
+
+/// G and its derivatives at one V (see [`Dual::derivatives`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Derivatives {
+    /// `G(V)`.
+    pub value: f64,
+    /// `∂G/∂V` over the unknown states.
+    pub gradient: Vec<f64>,
+    /// `∂²G/∂V²`, row-major over the unknown states.
+    pub hessian: Vec<f64>,
+    /// `ρ_i = ρ₀ᵢ f*'_+((A_V(i) − λ)/η)` at V, per pair.
+    pub rho: Vec<f64>,
 }
 
 /// The dual problem over a fixed list of pairs.
@@ -179,7 +193,7 @@ impl Dual {
         let mut steps = 0;
         let mut stalls = 0;
         let termination = loop {
-            let gnorm = max_abs(&cur.grad);
+            let gnorm = flow_norm(&cur.grad);
             if !gnorm.is_finite() || !cur.lam.dual.is_finite() {
                 break Termination::NotFinite;
             }
@@ -226,7 +240,7 @@ impl Dual {
                 let g0 = cur.lam.dual;
                 let g1 = trial.lam.dual;
                 let armijo = g1 <= g0 + 1e-4 * t * slope;
-                let flat = g1 <= g0 + 1e-12 * (1.0 + g0.abs()) && max_abs(&trial.grad) < gnorm;
+                let flat = g1 <= g0 + 1e-12 * (1.0 + g0.abs()) && flow_norm(&trial.grad) < gnorm;
                 if g1.is_finite() && (armijo || flat) {
                     accepted = Some(trial);
                     break;
@@ -242,7 +256,7 @@ impl Dual {
             };
             // At the rounding floor: G no longer moves and the residual no
             // longer halves.
-            let new_norm = max_abs(&next.grad);
+            let new_norm = flow_norm(&next.grad);
             let still = (cur.lam.dual - next.lam.dual).abs() <= 1e-14 * (1.0 + cur.lam.dual.abs());
             let at_floor = still && new_norm > 0.5 * gnorm && gnorm.min(new_norm) <= FLOW_ACCEPT;
             std::mem::swap(&mut v, &mut vt);
@@ -268,7 +282,7 @@ impl Dual {
             values: v,
             lambda: cur.lam.lambda,
             dual: cur.lam.dual,
-            flow_residual: max_abs(&cur.grad),
+            flow_residual: flow_norm(&cur.grad),
             rho: cur.w,
             newton_steps: steps,
             termination,
@@ -325,6 +339,33 @@ impl Dual {
             for l in 0..m {
                 h[j * m + l] -= mean[j] * mean[l] / total;
             }
+        }
+    }
+
+    /// The states that are unknowns of the solve (every state in some pair but
+    /// the pinned first one), in the order of [`Dual::derivatives`].
+    pub fn unknown_states(&self) -> Vec<usize> {
+        let mut out = vec![0; self.unknowns];
+        for (s, &j) in self.unknown.iter().enumerate() {
+            if j != usize::MAX {
+                out[j] = s;
+            }
+        }
+        out
+    }
+
+    /// G, its gradient and Hessian at V (per state) over
+    /// [`Dual::unknown_states`]: what Newton uses, exposed so that tests can
+    /// check it against finite differences.
+    pub fn derivatives(&self, alpha: f64, eta: f64, v: &[f64]) -> Derivatives {
+        let e = self.evaluate(v, alpha, eta);
+        let mut hessian = vec![0.0; self.unknowns * self.unknowns];
+        self.hessian(&e, eta, &mut hessian);
+        Derivatives {
+            value: e.lam.dual,
+            gradient: e.grad,
+            hessian,
+            rho: e.w,
         }
     }
 
@@ -429,6 +470,18 @@ impl Dual {
         };
         best.newton_steps = newton.get();
         (x.exp(), best)
+    }
+}
+
+/// The flow residual over every state from the gradient over the unknowns:
+/// the pinned state's balance is `−Σ_j ∂G/∂V_j` (the balances sum to 0).
+fn flow_norm(grad: &[f64]) -> f64 {
+    let pinned = grad.iter().sum::<f64>().abs();
+    let m = max_abs(grad);
+    if pinned.is_nan() {
+        f64::NAN
+    } else {
+        m.max(pinned)
     }
 }
 

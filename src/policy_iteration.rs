@@ -158,6 +158,9 @@ pub struct Runner {
     values: Vec<f64>,
     /// λ of the last applied step.
     lambda: f64,
+    /// Where the next dual solve starts: the last solve's V, converged or not
+    /// (a start is not a result: an unconverged solve's progress is kept).
+    warm: Vec<f64>,
     /// η of the last trust-region search (its next search starts there).
     eta: f64,
     iteration: usize,
@@ -175,6 +178,7 @@ impl Runner {
             policy: mdp.uniform_policy(),
             values: vec![0.0; mdp.states()],
             lambda: 0.0,
+            warm: vec![0.0; mdp.states()],
             eta: 1.0,
             iteration: 0,
             rng: stream(cfg.seed, 0),
@@ -216,13 +220,16 @@ impl Runner {
         let (eta, sol) = match self.cfg.temperature {
             Temperature::Schedule { eta0, decay } => {
                 let eta = (eta0 * decay.powi(self.iteration as i32)).max(ETA_RANGE.0);
-                (eta, dual.solve(alpha, eta, &self.values))
+                (eta, dual.solve(alpha, eta, &self.warm))
             }
             Temperature::TrustRegion { epsilon } => {
-                dual.solve_trust_region(alpha, epsilon, &self.values, ETA_RANGE, self.eta)
+                dual.solve_trust_region(alpha, epsilon, &self.warm, ETA_RANGE, self.eta)
             }
         };
         self.iteration += 1;
+        if sol.values.iter().all(|v| v.is_finite()) {
+            self.warm.clone_from(&sol.values);
+        }
         let applied = sol.converged() && !dual.pairs().is_empty();
         let (rho_pairs, divergence) = if applied {
             self.apply(&dual, &sol);

@@ -1,0 +1,395 @@
+//! The exact dual's derivatives, the certificates of exact policy iteration
+//! over the α slider, the sampled fits against the paper's Fig. 4, and the
+//! regressions of issue 13 (natively and under Node).
+
+use eppo::dual::{Dual, Pair, MAX_NEWTON, MAX_TRUST_EVALS};
+use eppo::envs::EnvName;
+use eppo::mdp::Mdp;
+use eppo::policy_iteration::{run, Config, Fit, Iteration, Mode, Runner, Temperature};
+use eppo::termination::Termination;
+use wasm_bindgen_test::wasm_bindgen_test;
+
+/// The exact dual of `policy` on `mdp` (ρ₀ = μπ), as policy iteration builds it.
+fn dual_of(mdp: &Mdp, policy: &[f64]) -> Dual {
+    let mu = mdp.stationary(policy).unwrap();
+    let k = mdp.actions();
+    let mut pairs = Vec::new();
+    for (s, &m) in mu.iter().enumerate() {
+        for a in 0..k {
+            if m * policy[s * k + a] > 0.0 {
+                pairs.push(Pair {
+                    state: s,
+                    action: a,
+                    base: m * policy[s * k + a],
+                    reward: mdp.rewards()[s * k + a],
+                    next: mdp.outcomes(s, a).iter().map(|o| (o.p, o.next)).collect(),
+                });
+            }
+        }
+    }
+    let total: f64 = pairs.iter().map(|p| p.base).sum();
+    for p in &mut pairs {
+        p.base /= total;
+    }
+    Dual::new(mdp.states(), pairs)
+}
+
+fn schedule(name: EnvName, alpha: f64, mode: Mode, fit: Fit) -> Config {
+    let p = name.preset();
+    Config {
+        alpha,
+        temperature: Temperature::Schedule {
+            eta0: p.eta0,
+            decay: p.decay,
+        },
+        mode,
+        seed: 0,
+        fit,
+    }
+}
+
+/// Central differences of G and of ∂G/∂V match the analytic gradient and
+/// Hessian, for α on both sides of 1 and for α > 1 with clamped pairs.
+#[wasm_bindgen_test(unsupported = test)]
+fn dual_gradient_and_hessian_match_finite_differences() {
+    for name in [EnvName::Chain, EnvName::Frozenlake] {
+        let mdp = name.build();
+        let dual = dual_of(&mdp, &mdp.uniform_policy());
+        let unknown = dual.unknown_states();
+        // A V away from 0 so that advantages differ and (α > 1) some pairs clamp.
+        let v: Vec<f64> = (0..mdp.states())
+            .map(|s| 0.7 * ((s * 37 % 11) as f64 / 11.0 - 0.5))
+            .collect();
+        for (alpha, eta) in [
+            (-5.0, 2.0),
+            (-1.0, 1.0),
+            (0.0, 1.0),
+            (0.5, 0.7),
+            (1.0, 1.0),
+            (1.7, 0.5),
+            (3.0, 0.3),
+            (10.0, 0.2),
+        ] {
+            let at = dual.derivatives(alpha, eta, &v);
+            let (g, h) = (&at.gradient, &at.hessian);
+            if alpha >= 3.0 {
+                assert!(
+                    at.rho.iter().any(|&r| r == 0.0),
+                    "α={alpha}: no clamped pair at V"
+                );
+            }
+            let m = unknown.len();
+            let step = 1e-5;
+            for (j, &s) in unknown.iter().enumerate() {
+                let (mut vp, mut vm) = (v.clone(), v.clone());
+                vp[s] += step;
+                vm[s] -= step;
+                let p = dual.derivatives(alpha, eta, &vp);
+                let n = dual.derivatives(alpha, eta, &vm);
+                let (gp, dp, gm, dm) = (p.value, &p.gradient, n.value, &n.gradient);
+                let fd = (gp - gm) / (2.0 * step);
+                assert!(
+                    (fd - g[j]).abs() < 1e-7,
+                    "{name:?} α={alpha}: ∂G/∂V({s}) {} vs {fd}",
+                    g[j]
+                );
+                for k in 0..m {
+                    let fd2 = (dp[k] - dm[k]) / (2.0 * step);
+                    let an = h[j * m + k];
+                    assert!(
+                        (fd2 - an).abs() < 1e-5 * (1.0 + an.abs()),
+                        "{name:?} α={alpha}: H[{j},{k}] {an} vs {fd2}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// Checks the certificate of every applied iteration and that the gain never
+/// falls; returns the number of applied iterations.
+fn certified(label: &str, its: &[Iteration], tol: f64) -> usize {
+    let mut prev = f64::NEG_INFINITY;
+    let mut applied = 0;
+    for (i, it) in its.iter().enumerate() {
+        assert_eq!(it.converged, it.termination.converged(), "{label} it {i}");
+        assert!(
+            !it.applied || it.converged,
+            "{label} it {i}: applied unconverged"
+        );
+        assert!(it.flow_residual.is_finite() && it.normalization_residual.is_finite());
+        if it.applied {
+            applied += 1;
+            assert!(
+                it.flow_residual <= tol && it.normalization_residual <= tol,
+                "{label} it {i}: residuals {} {}",
+                it.flow_residual,
+                it.normalization_residual
+            );
+        } else {
+            assert_eq!(it.divergence, 0.0, "{label} it {i}");
+        }
+        assert!(it.policy.iter().all(|p| p.is_finite() && *p >= 0.0));
+        assert!(
+            it.average_reward >= prev - 1e-9,
+            "{label} it {i}: gain {} after {prev}",
+            it.average_reward
+        );
+        prev = it.average_reward;
+    }
+    applied
+}
+
+/// Every α on the slider gives certified steps or says it did not apply one,
+/// and the gain never decreases. Where the solver does converge on every
+/// iteration today (|α| ≤ 10 except as listed) that is asserted too; the
+/// extremes run 5 iterations to keep the suite short.
+#[wasm_bindgen_test(unsupported = test)]
+fn exact_steps_over_the_alpha_slider_are_certified_or_not_applied() {
+    let alphas = [
+        -100.0, -50.0, -20.0, -10.0, -5.0, -3.0, 3.0, 5.0, 10.0, 20.0, 50.0, 100.0,
+    ];
+    for name in EnvName::ALL {
+        let mdp = name.build();
+        for alpha in alphas {
+            let n = if f64::abs(alpha) >= 20.0 {
+                5
+            } else {
+                name.preset().iterations
+            };
+            let tol = if f64::abs(alpha) <= 20.0 { 1e-9 } else { 1e-7 };
+            let cfg = schedule(name, alpha, Mode::Exact, Fit::Proximal);
+            let its = run(&mdp, cfg, n, 1).unwrap().first;
+            let label = format!("{name:?} α={alpha}");
+            let applied = certified(&label, &its, tol);
+            // Known to converge on every iteration (see the report of issue 9).
+            let all = match name {
+                EnvName::Chain => (-20.0..=20.0).contains(&alpha),
+                EnvName::Cliffwalking => (-5.0..=3.0).contains(&alpha) || alpha == 10.0,
+                EnvName::Frozenlake => (-10.0..=10.0).contains(&alpha),
+            };
+            if all {
+                assert_eq!(applied, n, "{label}: {applied} of {n} applied");
+            }
+        }
+    }
+}
+
+/// Issue 13 (5): a trust region so wide that η reaches its floor, and a
+/// sampled run with η → 1e-6, give no NaN and never `converged` on NaN.
+#[wasm_bindgen_test(unsupported = test)]
+fn tiny_temperatures_give_no_nan_and_no_false_convergence() {
+    let cliff = EnvName::Cliffwalking.build();
+    let wide = Config {
+        alpha: 0.0,
+        temperature: Temperature::TrustRegion { epsilon: 100.0 },
+        mode: Mode::Exact,
+        seed: 0,
+        fit: Fit::Proximal,
+    };
+    let chain = EnvName::Chain.build();
+    let sampled = Config {
+        alpha: 1.0,
+        temperature: Temperature::Schedule {
+            eta0: 15.0,
+            decay: 0.5,
+        },
+        mode: Mode::Sampled { samples: 10 },
+        seed: 0,
+        fit: Fit::Proximal,
+    };
+    for (mdp, cfg, n) in [(&cliff, wide, 3), (&chain, sampled, 80)] {
+        let its = run(mdp, cfg, n, 1).unwrap().first;
+        for it in &its {
+            let numbers = [
+                it.eta,
+                it.lambda,
+                it.divergence,
+                it.average_reward,
+                it.flow_residual,
+                it.normalization_residual,
+            ];
+            assert!(numbers.iter().all(|x| x.is_finite()), "{it:?}");
+            assert!(it
+                .values
+                .iter()
+                .chain(&it.policy)
+                .chain(&it.rho)
+                .all(|x| x.is_finite()));
+            if it.converged {
+                assert!(it.flow_residual <= 1e-9);
+            }
+        }
+        certified("tiny η", &its, 1e-9);
+    }
+}
+
+/// Issue 13 (6): at α = 0.5 with 60 iterations the gain stays at the optimum
+/// (an unconverged step used to be applied and lost it).
+#[wasm_bindgen_test(unsupported = test)]
+fn an_unconverged_step_is_not_applied() {
+    let mdp = EnvName::Cliffwalking.build();
+    let best = mdp.optimal().unwrap().gain;
+    let its = run(
+        &mdp,
+        schedule(EnvName::Cliffwalking, 0.5, Mode::Exact, Fit::Proximal),
+        60,
+        1,
+    )
+    .unwrap()
+    .first;
+    certified("α=0.5 ×60", &its, 1e-9);
+    assert!(
+        (its[59].average_reward - best).abs() < 1e-6,
+        "{}",
+        its[59].average_reward
+    );
+}
+
+/// Issue 13 (7): the trust-region run at α = −1, ε = 0.1 used to abort with
+/// "stationary distribution is singular" (GTH now keeps the 1e-200 links).
+#[wasm_bindgen_test(unsupported = test)]
+fn nearly_decomposable_policies_have_a_stationary_distribution() {
+    let mdp = EnvName::Cliffwalking.build();
+    let cfg = Config {
+        alpha: -1.0,
+        temperature: Temperature::TrustRegion { epsilon: 0.1 },
+        mode: Mode::Exact,
+        seed: 0,
+        fit: Fit::Proximal,
+    };
+    let its = run(&mdp, cfg, 12, 1).unwrap().first;
+    certified("α=−1 ε=0.1", &its, 1e-9);
+    assert!(its.iter().any(|it| it.applied));
+    // A two-state chain linked by 1e-200 both ways: π = (1/2, 1/2).
+    let m = eppo::mdp::Mdp::new(
+        0,
+        vec![
+            vec![vec![
+                eppo::mdp::Outcome {
+                    p: 1.0 - 1e-200,
+                    next: 0,
+                    reward: 0.0,
+                },
+                eppo::mdp::Outcome {
+                    p: 1e-200,
+                    next: 1,
+                    reward: 1.0,
+                },
+            ]],
+            vec![vec![
+                eppo::mdp::Outcome {
+                    p: 1e-200,
+                    next: 0,
+                    reward: 0.0,
+                },
+                eppo::mdp::Outcome {
+                    p: 1.0 - 1e-200,
+                    next: 1,
+                    reward: 1.0,
+                },
+            ]],
+        ],
+    )
+    .unwrap();
+    let mu = m.stationary(&[1.0, 1.0]).unwrap();
+    assert!(
+        (mu[0] - 0.5).abs() < 1e-15 && (mu[1] - 0.5).abs() < 1e-15,
+        "{mu:?}"
+    );
+}
+
+/// Issue 13 (9): |α| ≳ 100 with a trust region does bounded work per step.
+#[wasm_bindgen_test(unsupported = test)]
+fn trust_region_work_is_bounded() {
+    let mdp = EnvName::Cliffwalking.build();
+    let cfg = Config {
+        alpha: -508.56,
+        temperature: Temperature::TrustRegion { epsilon: 0.0097 },
+        mode: Mode::Exact,
+        seed: 0,
+        fit: Fit::Proximal,
+    };
+    let mut r = Runner::new(mdp, cfg).unwrap();
+    let it = r.step().unwrap();
+    assert!(it.newton_steps <= MAX_TRUST_EVALS * MAX_NEWTON);
+    assert!(it.average_reward.is_finite());
+    if !it.applied {
+        assert_ne!(it.termination, Termination::Converged);
+    }
+}
+
+/// The final gain of each of the paper's 10 runs (seed 0, runs from streams 0..10).
+fn sampled_finals(name: EnvName, alpha: f64, fit: Fit) -> Vec<f64> {
+    let p = name.preset();
+    let cfg = schedule(name, alpha, Mode::Sampled { samples: p.samples }, fit);
+    (0..10)
+        .map(|r| {
+            let mut runner = Runner::for_run(name.build(), cfg, r).unwrap();
+            let mut last = 0.0;
+            for _ in 0..p.iterations {
+                last = runner.step().unwrap().average_reward;
+            }
+            last
+        })
+        .collect()
+}
+
+fn mean(x: &[f64]) -> f64 {
+    x.iter().sum::<f64>() / x.len() as f64
+}
+
+/// Fig. 4 with the proximal fit (seed 0, the paper's settings, 10 runs).
+/// Chain: α ∈ {0, 0.5, 1} end at a mean ≥ 97% of the optimum. Frozenlake:
+/// α = 0.5 (Hellinger) too. Cliffwalking: 9 of the 10 runs do for each of
+/// α ∈ {0, 0.5, 1}; run 8 never samples the goal in any of its 40 batches of
+/// 1500 transitions, learns to avoid the cliff and ends at −1 (an exploration
+/// failure of the sampled algorithm, not of the fit), which puts the mean at
+/// 88%. Frozenlake α = 0: 8 of 10 runs; runs 4 and 5 lose the optimal policy
+/// to a noisy batch in the last iterations (η ≈ 1e-5, the step is nearly greedy
+/// on the batch's empirical model). α = 10 ends below 90% on chain and cliffwalking.
+#[wasm_bindgen_test(unsupported = test)]
+fn proximal_fit_reproduces_figure_4() {
+    let best = |name: EnvName| name.build().optimal().unwrap().gain;
+    for alpha in [0.0, 0.5, 1.0] {
+        let g = mean(&sampled_finals(EnvName::Chain, alpha, Fit::Proximal));
+        assert!(g >= 0.97 * best(EnvName::Chain), "chain α={alpha}: {g}");
+    }
+    let g = mean(&sampled_finals(EnvName::Frozenlake, 0.5, Fit::Proximal));
+    assert!(
+        g >= 0.97 * best(EnvName::Frozenlake),
+        "frozenlake α=0.5: {g}"
+    );
+    for (name, alpha) in [
+        (EnvName::Cliffwalking, 0.0),
+        (EnvName::Cliffwalking, 0.5),
+        (EnvName::Cliffwalking, 1.0),
+    ] {
+        let finals = sampled_finals(name, alpha, Fit::Proximal);
+        let good = finals.iter().filter(|&&g| g >= 0.97 * best(name)).count();
+        assert!(good >= 9, "{name:?} α={alpha}: {finals:?}");
+    }
+    let finals = sampled_finals(EnvName::Frozenlake, 0.0, Fit::Proximal);
+    let good = finals
+        .iter()
+        .filter(|&&g| g >= 0.97 * best(EnvName::Frozenlake))
+        .count();
+    assert!(good >= 8, "frozenlake α=0: {finals:?}");
+    for name in [EnvName::Chain, EnvName::Cliffwalking] {
+        let g = mean(&sampled_finals(name, 10.0, Fit::Proximal));
+        assert!(g < 0.9 * best(name), "{name:?} α=10: {g}");
+    }
+}
+
+/// The ML fit loses actions for good: on the chain it ends far below the
+/// proximal fit at α = 0.5 (58% against 99.9% of the optimum).
+#[wasm_bindgen_test(unsupported = test)]
+fn ml_fit_loses_unsampled_actions() {
+    let best = EnvName::Chain.build().optimal().unwrap().gain;
+    let ml = mean(&sampled_finals(EnvName::Chain, 0.5, Fit::Ml));
+    let prox = mean(&sampled_finals(EnvName::Chain, 0.5, Fit::Proximal));
+    assert!(
+        ml < 0.7 * best && prox > 0.99 * best,
+        "ml {ml}, proximal {prox}"
+    );
+}
