@@ -83,7 +83,16 @@ pub const WORKLOADS: &[Workload] = &[
         unit: "run",
         target_ms: 150.0,
     },
+    Workload {
+        name: "exact step, cliffwalking, alpha in {-100, -50, 50, 100} (4 x 40-step runs / 160)",
+        ops: 160,
+        unit: "step",
+        target_ms: 20.0,
+    },
 ];
+
+/// The ends of the α slider, where exact steps are slowest.
+const EXTREME_ALPHAS: [f64; 4] = [-100.0, -50.0, 50.0, 100.0];
 
 fn bandit(alpha: f64) -> f64 {
     // 100 value vectors Q ~ N(0, 1), cycled; each update starts from uniform.
@@ -98,9 +107,13 @@ fn bandit(alpha: f64) -> f64 {
 }
 
 fn exact(name: EnvName) -> f64 {
+    exact_at(name, 0.5)
+}
+
+fn exact_at(name: EnvName, alpha: f64) -> f64 {
     let p = name.preset();
     let cfg = Config {
-        alpha: 0.5,
+        alpha,
         temperature: Temperature::Schedule {
             eta0: p.eta0,
             decay: p.decay,
@@ -149,6 +162,10 @@ pub fn run_workload(index: usize) -> Option<f64> {
                 run(&EnvName::Frozenlake.build(), cfg, p.iterations, p.runs).expect("valid preset");
             out.mean_average_reward[p.iterations - 1]
         }
+        13 => EXTREME_ALPHAS
+            .iter()
+            .map(|&a| exact_at(EnvName::Cliffwalking, a))
+            .sum(),
         _ => return None,
     })
 }

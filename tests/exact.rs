@@ -73,10 +73,7 @@ fn dual_gradient_and_hessian_match_finite_differences() {
             let at = dual.derivatives(alpha, eta, &v);
             let (g, h) = (&at.gradient, &at.hessian);
             if alpha >= 3.0 {
-                assert!(
-                    at.rho.iter().any(|&r| r == 0.0),
-                    "α={alpha}: no clamped pair at V"
-                );
+                assert!(at.rho.contains(&0.0), "α={alpha}: no clamped pair at V");
             }
             let m = unknown.len();
             let step = 1e-5;
