@@ -40,6 +40,12 @@ pub const FLOW_TOL: f64 = 1e-12;
 pub const FLOW_ACCEPT: f64 = 5e-10;
 /// Newton steps before the solve is reported as not converged.
 pub const MAX_NEWTON: u32 = 200;
+/// Evaluations of G (Newton steps and line-search trials) before a solve is
+/// reported as `IterationCap`: bounds the work of one solve to about 2000
+/// λ-solves over the pairs, whatever α and η.
+pub const MAX_EVALUATIONS: u32 = 2000;
+/// Evaluations of G in one trust-region search before it reports `IterationCap`.
+pub const MAX_TRUST_EVALUATIONS: u32 = 3 * MAX_EVALUATIONS;
 /// Inner solves of one trust-region search before it reports `IterationCap`.
 pub const MAX_TRUST_EVALS: u32 = 60;
 
@@ -54,6 +60,8 @@ pub struct Solution {
     /// ρ per pair, summing to 1.
     pub rho: Vec<f64>,
     pub newton_steps: u32,
+    /// Evaluations of G (each a λ-solve over the pairs).
+    pub evaluations: u32,
     /// The largest flow imbalance over all states (the unknowns' `|∂G/∂V|`
     /// and the pinned state's) at the returned V; NaN if not finite.
     pub flow_residual: f64,
@@ -191,6 +199,7 @@ impl Dual {
         let mut d = vec![0.0; m];
         let mut vt = v.clone();
         let mut steps = 0;
+        let mut evaluations = 1;
         let mut stalls = 0;
         let termination = loop {
             let gnorm = flow_norm(&cur.grad);
@@ -200,7 +209,7 @@ impl Dual {
             if gnorm <= FLOW_TOL {
                 break Termination::Converged;
             }
-            if steps >= MAX_NEWTON {
+            if steps >= MAX_NEWTON || evaluations >= MAX_EVALUATIONS {
                 break Termination::IterationCap;
             }
             steps += 1;
@@ -222,6 +231,17 @@ impl Dual {
                     break;
                 }
             }
+            // A nearly singular H (all mass on a few pairs, from a warm start
+            // that is far off at small η) gives steps of 1e20 and more, beyond
+            // the reach of 60 halvings: cap the step at a length that still
+            // moves every advantage by 10³η (or by 1).
+            let cap = 1.0 + 1e3 * eta;
+            let len = max_abs(&d);
+            if len > cap {
+                for x in &mut d {
+                    *x *= cap / len;
+                }
+            }
             let slope: f64 = d.iter().zip(&cur.grad).map(|(a, b)| a * b).sum();
             // Backtracking line search: Armijo, or no worse in G (within its
             // rounding) with a smaller flow residual.
@@ -236,6 +256,10 @@ impl Dual {
                         v[s] + t * d[j]
                     };
                 }
+                if evaluations >= MAX_EVALUATIONS {
+                    break;
+                }
+                evaluations += 1;
                 let trial = self.evaluate(&vt, alpha, eta);
                 let g0 = cur.lam.dual;
                 let g1 = trial.lam.dual;
@@ -258,7 +282,7 @@ impl Dual {
             // longer halves.
             let new_norm = flow_norm(&next.grad);
             let still = (cur.lam.dual - next.lam.dual).abs() <= 1e-14 * (1.0 + cur.lam.dual.abs());
-            let at_floor = still && new_norm > 0.5 * gnorm && gnorm.min(new_norm) <= FLOW_ACCEPT;
+            let at_floor = still && new_norm > 0.5 * gnorm && new_norm <= FLOW_ACCEPT;
             std::mem::swap(&mut v, &mut vt);
             cur = next;
             if at_floor {
@@ -285,6 +309,7 @@ impl Dual {
             flow_residual: flow_norm(&cur.grad),
             rho: cur.w,
             newton_steps: steps,
+            evaluations,
             termination,
         }
     }
@@ -381,8 +406,9 @@ impl Dual {
     /// If even `η_min` keeps D below ε, `η_min` is taken; if `η_max` still has
     /// D above ε, `η_max`. The search stops at the first inner solve that does
     /// not converge (its D is not a certified value) and returns it with its
-    /// termination; after [`MAX_TRUST_EVALS`] solves it reports `IterationCap`.
-    /// The work is thus bounded by `MAX_TRUST_EVALS × MAX_NEWTON` Newton steps.
+    /// termination; after [`MAX_TRUST_EVALS`] solves or [`MAX_TRUST_EVALUATIONS`]
+    /// evaluations of G it reports `IterationCap`, so the work of one search is
+    /// bounded by `MAX_TRUST_EVALUATIONS + MAX_EVALUATIONS` evaluations.
     pub fn solve_trust_region(
         &self,
         alpha: f64,
@@ -393,11 +419,13 @@ impl Dual {
     ) -> (f64, Solution) {
         let mut warm = v0.to_vec();
         let newton = std::cell::Cell::new(0u32);
+        let work = std::cell::Cell::new(0u32);
         let evals = std::cell::Cell::new(0u32);
         let mut at = |x: f64| {
             evals.set(evals.get() + 1);
             let sol = self.solve(alpha, x.exp(), &warm);
             newton.set(newton.get() + sol.newton_steps);
+            work.set(work.get() + sol.evaluations);
             if sol.converged() {
                 warm.clone_from(&sol.values);
             }
@@ -418,6 +446,10 @@ impl Dual {
             while fb.signum() == f0.signum() {
                 let end = if dir > 0.0 { hi_end } else { lo_end };
                 if xb == end {
+                    break 'search (xb, sb);
+                }
+                if work.get() >= MAX_TRUST_EVALUATIONS {
+                    sb.termination = Termination::IterationCap;
                     break 'search (xb, sb);
                 }
                 (xa, fa) = (xb, fb);
@@ -441,7 +473,7 @@ impl Dual {
             let (mut x, mut best) = (xb, sb);
             let mut side = 0;
             loop {
-                if evals.get() >= MAX_TRUST_EVALS {
+                if evals.get() >= MAX_TRUST_EVALS || work.get() >= MAX_TRUST_EVALUATIONS {
                     best.termination = Termination::IterationCap;
                     break;
                 }
@@ -469,6 +501,7 @@ impl Dual {
             (x, best)
         };
         best.newton_steps = newton.get();
+        best.evaluations = work.get();
         (x.exp(), best)
     }
 }

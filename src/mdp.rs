@@ -4,7 +4,6 @@
 //! A policy is a flat row-major `S × A` table, `π[s·A + a] = π(a|s)`.
 
 use crate::error::Error;
-use crate::linalg::lu_solve;
 use serde::{Deserialize, Serialize};
 
 /// Tolerance on `|Σ p − 1|` of a transition row.
@@ -307,39 +306,49 @@ fn long_run(p: &[f64], n: usize, start: usize) -> Result<Vec<f64>, Error> {
     if in_class[start] != usize::MAX {
         weight[in_class[start]] = 1.0;
     } else {
-        let m = transient.len();
-        let pos: Vec<usize> = {
-            let mut pos = vec![usize::MAX; n];
-            for (i, &s) in transient.iter().enumerate() {
-                pos[s] = i;
+        // State reduction (the GTH idea for absorption): censor the transient
+        // states other than the start one by one, `P_ij += P_ik P_kj / s_k`
+        // with `s_k = Σ_{j≠k} P_kj` the probability of leaving k; then the
+        // start's remaining transitions, normalised, are the probabilities of
+        // ending in each class. Only positive numbers are added, so a class
+        // reached with probability 1e-200 is not lost to cancellation, which
+        // made the solve of `(I − P_TT) x = P_T→c` report "singular".
+        let mut a = p.to_vec();
+        for k in 0..n {
+            a[k * n + k] = 0.0;
+        }
+        for &k in transient.iter().filter(|&&k| k != start) {
+            let leave: f64 = a[k * n..(k + 1) * n].iter().sum();
+            if leave.is_nan() || leave <= 0.0 {
+                return Err(Error::NoConvergence(
+                    "absorption probabilities are singular (a transition underflowed to 0)".into(),
+                ));
             }
-            pos
-        };
-        let i0 = pos[start];
-        for (c, w) in weight.iter_mut().enumerate() {
-            // (I − P_TT) x = P_T→c, then weight = x[start].
-            let mut a = vec![0.0; m * m];
-            let mut b = vec![0.0; m];
-            for (i, &s) in transient.iter().enumerate() {
-                a[i * m + i] += 1.0;
-                for t in 0..n {
-                    let q = p[s * n + t];
-                    if q == 0.0 {
-                        continue;
-                    }
-                    if pos[t] != usize::MAX {
-                        a[i * m + pos[t]] -= q;
-                    } else if in_class[t] == c {
-                        b[i] += q;
+            for i in 0..n {
+                let f = a[i * n + k] / leave;
+                if i == k || f == 0.0 {
+                    continue;
+                }
+                a[i * n + k] = 0.0;
+                for j in 0..n {
+                    if j != i && j != k {
+                        a[i * n + j] += f * a[k * n + j];
                     }
                 }
             }
-            if !lu_solve(&mut a, &mut b, m, 1e-14) {
-                return Err(Error::NoConvergence(
-                    "absorption probabilities are singular".into(),
-                ));
+            a[k * n..(k + 1) * n].fill(0.0);
+        }
+        let row = &a[start * n..(start + 1) * n];
+        let total: f64 = row.iter().sum();
+        if total.is_nan() || total <= 0.0 {
+            return Err(Error::NoConvergence(
+                "absorption probabilities are singular (a transition underflowed to 0)".into(),
+            ));
+        }
+        for (t, &q) in row.iter().enumerate() {
+            if in_class[t] != usize::MAX {
+                weight[in_class[t]] += q / total;
             }
-            *w = b[i0];
         }
     }
     let mut mu = vec![0.0; n];

@@ -137,6 +137,8 @@ pub struct Iteration {
     /// The exact gain of the new policy under the true model.
     pub average_reward: f64,
     pub newton_steps: u32,
+    /// Evaluations of the dual (λ-solves over the pairs): the work of the step.
+    pub evaluations: u32,
     /// `max_s |Σ_a ρ(s, a) − Σ_{s', a} ρ(s', a) P(s|s', a)|` under the dual's model.
     pub flow_residual: f64,
     /// `|Σ ρ − 1|`.
@@ -263,6 +265,7 @@ impl Runner {
             rho,
             average_reward: self.mdp.gain(&self.policy)?,
             newton_steps: sol.newton_steps,
+            evaluations: sol.evaluations,
             flow_residual: max_abs(&flow),
             normalization_residual: (rho_pairs.iter().sum::<f64>() - 1.0).abs(),
             converged: applied,

@@ -2,7 +2,7 @@
 //! over the α slider, the sampled fits against the paper's Fig. 4, and the
 //! regressions of issue 13 (natively and under Node).
 
-use eppo::dual::{Dual, Pair, MAX_NEWTON, MAX_TRUST_EVALS};
+use eppo::dual::{Dual, Pair, MAX_EVALUATIONS, MAX_NEWTON, MAX_TRUST_EVALS, MAX_TRUST_EVALUATIONS};
 use eppo::envs::EnvName;
 use eppo::mdp::Mdp;
 use eppo::policy_iteration::{run, Config, Fit, Iteration, Mode, Runner, Temperature};
@@ -310,6 +310,7 @@ fn trust_region_work_is_bounded() {
     let mut r = Runner::new(mdp, cfg).unwrap();
     let it = r.step().unwrap();
     assert!(it.newton_steps <= MAX_TRUST_EVALS * MAX_NEWTON);
+    assert!(it.evaluations <= MAX_TRUST_EVALUATIONS + MAX_EVALUATIONS);
     assert!(it.average_reward.is_finite());
     if !it.applied {
         assert_ne!(it.termination, Termination::Converged);
