@@ -15,6 +15,7 @@
 //! * [`policy_iteration`]: exact and sampled policy iteration with temperature control;
 //! * [`sampling`]: seeded portable randomness; [`linalg`]: dense solves;
 //! * [`termination`]: why a solver stopped;
+//! * [`parallel`]: independent runs over threads, merged in run order;
 //! * `figures` (native only): the paper's figures as SVG.
 //!
 //! The maths is pure Rust; only the `wasm` module (built for wasm32) touches JS.
@@ -31,6 +32,7 @@ pub mod figures;
 pub mod lambda;
 pub mod linalg;
 pub mod mdp;
+pub mod parallel;
 pub mod policy_iteration;
 pub mod regret;
 pub mod sampling;
