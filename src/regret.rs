@@ -112,49 +112,158 @@ pub fn regret(cfg: &Config, learner: Learner) -> Result<Curve, Error> {
 }
 
 /// As [`regret`], calling `progress(runs_done)` after each run; returning
-/// `false` stops early with an error.
+/// `false` stops early with an error. One thread (see [`regret_threads`]).
 ///
 /// # Errors
 /// As [`regret`], or `NoConvergence("cancelled")` when `progress` says stop.
 pub fn regret_with_progress(
     cfg: &Config,
     learner: Learner,
+    progress: impl FnMut(usize) -> bool,
+) -> Result<Curve, Error> {
+    regret_threads(cfg, learner, 1, progress)
+}
+
+/// As [`regret_with_progress`], with the runs spread over `threads` threads
+/// (0: all cores). Per-run curves are merged in run order, so the result is
+/// bit-identical for every thread count.
+///
+/// # Errors
+/// As [`regret_with_progress`].
+pub fn regret_threads(
+    cfg: &Config,
+    learner: Learner,
+    threads: usize,
     mut progress: impl FnMut(usize) -> bool,
 ) -> Result<Curve, Error> {
+    check(cfg, learner)?;
+    let mut acc = CurveAccumulator::new(cfg.horizon);
+    // About 1 M values of C_n in flight per thread.
+    let block = (1 << 20) / cfg.horizon;
+    crate::parallel::fold_runs(
+        cfg.runs,
+        threads,
+        block.clamp(1, 8),
+        |r| play_one(cfg, learner, r),
+        |r, c| {
+            acc.push(&c);
+            progress(r + 1)
+        },
+    )
+    .map_err(|_| Error::NoConvergence("cancelled".into()))?;
+    Ok(acc.finish())
+}
+
+/// The pseudo-regret curves `C_1 … C_T` of runs `runs` (a sub-range of
+/// `0..cfg.runs`), one vector per run in run order: the piece of the
+/// experiment one worker computes. [`CurveAccumulator`] merges them.
+///
+/// # Errors
+/// As [`regret`], or `runs` not inside `0..cfg.runs`.
+pub fn regret_runs(
+    cfg: &Config,
+    learner: Learner,
+    runs: std::ops::Range<usize>,
+) -> Result<Vec<Vec<f64>>, Error> {
+    check(cfg, learner)?;
+    if runs.start > runs.end || runs.end > cfg.runs {
+        return Err(Error::Parameter {
+            name: "runs",
+            value: runs.end as f64,
+            allowed: "a range start..end with start ≤ end ≤ runs",
+        });
+    }
+    Ok(runs.map(|r| play_one(cfg, learner, r)).collect())
+}
+
+/// The mean and band of per-run curves given flat, run after run
+/// (`runs × horizon` values in run order, as [`regret_runs`] makes them):
+/// the merge of the pieces the page's workers compute.
+///
+/// # Errors
+/// A configuration out of range, or `flat` not `runs × horizon` long.
+pub fn curve_from_runs(cfg: &Config, flat: &[f64]) -> Result<Curve, Error> {
+    cfg.validate()?;
+    if flat.len() != cfg.runs * cfg.horizon {
+        return Err(Error::Parameter {
+            name: "runs",
+            value: (flat.len() / cfg.horizon) as f64,
+            allowed: "exactly runs × horizon regret values",
+        });
+    }
+    let mut acc = CurveAccumulator::new(cfg.horizon);
+    for c in flat.chunks_exact(cfg.horizon) {
+        acc.push(c);
+    }
+    Ok(acc.finish())
+}
+
+fn check(cfg: &Config, learner: Learner) -> Result<(), Error> {
     cfg.validate()?;
     if let Learner::Alpha(a) = learner {
         check_alpha(a)?;
     }
-    let t_max = cfg.horizon;
-    // Welford accumulators of C_n over runs.
-    let mut mean = vec![0.0; t_max];
-    let mut m2 = vec![0.0; t_max];
-    let mut run = Run::new(cfg.arms);
-    let mut regret = vec![0.0; t_max];
-    for r in 0..cfg.runs {
-        run.play(cfg, learner, r as u64, &mut regret);
-        let k = (r + 1) as f64;
-        for ((m, s), &c) in mean.iter_mut().zip(m2.iter_mut()).zip(&regret) {
+    Ok(())
+}
+
+/// Run `r` alone.
+fn play_one(cfg: &Config, learner: Learner, r: usize) -> Vec<f64> {
+    let mut regret = vec![0.0; cfg.horizon];
+    Run::new(cfg.arms).play(cfg, learner, r as u64, &mut regret);
+    regret
+}
+
+/// Welford's running mean and sum of squared deviations of `C_n` over runs,
+/// fed run after run: `m_k = m_{k−1} + (c − m_{k−1})/k`,
+/// `M_k = M_{k−1} + (c − m_{k−1})(c − m_k)`. Fed in run order it is the same
+/// floating-point computation however the runs were computed.
+#[derive(Debug, Clone)]
+pub struct CurveAccumulator {
+    mean: Vec<f64>,
+    m2: Vec<f64>,
+    runs: usize,
+}
+
+impl CurveAccumulator {
+    pub fn new(horizon: usize) -> Self {
+        CurveAccumulator {
+            mean: vec![0.0; horizon],
+            m2: vec![0.0; horizon],
+            runs: 0,
+        }
+    }
+
+    /// Adds the next run's `C_1 … C_T`.
+    pub fn push(&mut self, regret: &[f64]) {
+        self.runs += 1;
+        let k = self.runs as f64;
+        for ((m, s), &c) in self.mean.iter_mut().zip(self.m2.iter_mut()).zip(regret) {
             let d = c - *m;
             *m += d / k;
             *s += d * (c - *m);
         }
-        if !progress(r + 1) {
-            return Err(Error::NoConvergence("cancelled".into()));
+    }
+
+    /// The mean and `1.96·sd/√runs` (0 for one run).
+    pub fn finish(self) -> Curve {
+        let n = self.runs as f64;
+        let runs = self.runs;
+        let ci95 = self
+            .m2
+            .iter()
+            .map(|&s| {
+                if runs > 1 {
+                    1.96 * (s / (n - 1.0) / n).sqrt()
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        Curve {
+            mean: self.mean,
+            ci95,
         }
     }
-    let n = cfg.runs as f64;
-    let ci95 = m2
-        .iter()
-        .map(|&s| {
-            if cfg.runs > 1 {
-                1.96 * (s / (n - 1.0) / n).sqrt()
-            } else {
-                0.0
-            }
-        })
-        .collect();
-    Ok(Curve { mean, ci95 })
 }
 
 /// Buffers reused across runs.
