@@ -64,7 +64,12 @@ pub fn resolve_threads(threads: usize) -> usize {
 ///
 /// # Errors
 /// [`Cancelled`] when `control` was cancelled before every run finished.
-pub fn map_runs<T, F>(n: usize, threads: usize, control: &Control, f: F) -> Result<Vec<T>, Cancelled>
+pub fn map_runs<T, F>(
+    n: usize,
+    threads: usize,
+    control: &Control,
+    f: F,
+) -> Result<Vec<T>, Cancelled>
 where
     T: Send,
     F: Fn(usize) -> T + Sync,
@@ -188,10 +193,16 @@ mod tests {
         c.cancel();
         assert_eq!(map_runs(5, 2, &c, |r| r), Err(Cancelled));
         let mut seen = Vec::new();
-        let r = fold_runs(10, 2, 1, |r| r, |r, _| {
-            seen.push(r);
-            r < 3
-        });
+        let r = fold_runs(
+            10,
+            2,
+            1,
+            |r| r,
+            |r, _| {
+                seen.push(r);
+                r < 3
+            },
+        );
         assert_eq!(r, Err(Cancelled));
         assert_eq!(seen, [0, 1, 2, 3]);
     }
@@ -199,10 +210,16 @@ mod tests {
     #[test]
     fn fold_sees_every_run_in_order_across_blocks() {
         let mut seen = Vec::new();
-        fold_runs(23, 2, 3, |r| 2 * r, |r, t| {
-            seen.push((r, t));
-            true
-        })
+        fold_runs(
+            23,
+            2,
+            3,
+            |r| 2 * r,
+            |r, t| {
+                seen.push((r, t));
+                true
+            },
+        )
         .unwrap();
         assert_eq!(seen, (0..23).map(|r| (r, 2 * r)).collect::<Vec<_>>());
     }
