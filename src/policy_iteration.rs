@@ -329,6 +329,7 @@ pub fn run(mdp: &Mdp, cfg: Config, iterations: usize, runs: usize) -> Result<Run
 }
 
 /// As [`run`], calling `progress(runs_done)` after each run; `false` cancels.
+/// One thread (see [`run_threads`]).
 ///
 /// # Errors
 /// As [`run`], or `NoConvergence("cancelled")`.
@@ -337,6 +338,22 @@ pub fn run_with_progress(
     cfg: Config,
     iterations: usize,
     runs: usize,
+    progress: impl FnMut(usize) -> bool,
+) -> Result<Runs, Error> {
+    run_threads(mdp, cfg, iterations, runs, 1, progress)
+}
+
+/// As [`run_with_progress`], with the runs spread over `threads` threads (0:
+/// all cores), merged in run order: bit-identical for every thread count.
+///
+/// # Errors
+/// As [`run_with_progress`]; of several failing runs, the first in run order.
+pub fn run_threads(
+    mdp: &Mdp,
+    cfg: Config,
+    iterations: usize,
+    runs: usize,
+    threads: usize,
     mut progress: impl FnMut(usize) -> bool,
 ) -> Result<Runs, Error> {
     if !(1..=10_000).contains(&iterations) {
@@ -353,20 +370,44 @@ pub fn run_with_progress(
             allowed: "an integer in [1, 1000]",
         });
     }
-    let mut first = Vec::new();
-    let mut gains = vec![Vec::with_capacity(runs); iterations];
-    for r in 0..runs {
+    cfg.validate()?;
+    // Run r: its gain per iteration, and every iteration for run 0.
+    let one = |r: usize| -> Result<(Vec<f64>, Vec<Iteration>), Error> {
         let mut runner = Runner::for_run(mdp.clone(), cfg, r as u64)?;
-        for g in gains.iter_mut() {
+        let mut gains = Vec::with_capacity(iterations);
+        let mut its = Vec::new();
+        for _ in 0..iterations {
             let it = runner.step()?;
-            g.push(it.average_reward);
+            gains.push(it.average_reward);
             if r == 0 {
-                first.push(it);
+                its.push(it);
             }
         }
-        if !progress(r + 1) {
-            return Err(Error::NoConvergence("cancelled".into()));
+        Ok((gains, its))
+    };
+    let mut first = Vec::new();
+    let mut gains = vec![Vec::with_capacity(runs); iterations];
+    let mut failed = None;
+    let outcome = crate::parallel::fold_runs(runs, threads, 1, one, |r, result| match result {
+        Ok((g, its)) => {
+            for (column, v) in gains.iter_mut().zip(g) {
+                column.push(v);
+            }
+            if r == 0 {
+                first = its;
+            }
+            progress(r + 1)
         }
+        Err(e) => {
+            failed = Some(e);
+            false
+        }
+    });
+    if let Some(e) = failed {
+        return Err(e);
+    }
+    if outcome.is_err() {
+        return Err(Error::NoConvergence("cancelled".into()));
     }
     let (mean, ci95) = gains.iter().map(|g| mean_ci95(g)).unzip();
     Ok(Runs {
