@@ -16,6 +16,7 @@
 //! * [`sampling`]: seeded portable randomness; [`linalg`]: dense solves;
 //! * [`termination`]: why a solver stopped;
 //! * [`parallel`]: independent runs over threads, merged in run order;
+//! * [`sweep`]: grids of settings as JSON Lines, split into shards;
 //! * `figures` (native only): the paper's figures as SVG.
 //!
 //! The maths is pure Rust; only the `wasm` module (built for wasm32) touches JS.
@@ -36,6 +37,7 @@ pub mod parallel;
 pub mod policy_iteration;
 pub mod regret;
 pub mod sampling;
+pub mod sweep;
 pub mod termination;
 
 #[cfg(target_arch = "wasm32")]

@@ -1,0 +1,383 @@
+//! Sweeps over a grid of settings, one JSON Lines record per grid cell, and
+//! shards of the grid for a batch system's job array.
+//!
+//! A [`Grid`] lists values per axis (α, the η schedule or temperature,
+//! environment, seed); [`Grid::cells`] expands it into [`Cell`]s in a fixed
+//! order, and cell `k` belongs to shard `k mod n` of `n` ([`Shard`]), so that
+//! the shards are of similar cost even when neighbouring cells differ (the
+//! round-robin split interleaves the kinds of cell). Every cell's result
+//! depends only on its settings (each run draws from its own stream of the
+//! cell's seed), so the union of the `n` shards' lines equals the unsharded
+//! output line for line; sorting by the `cell` field restores its order.
+//!
+//! Expansion order: first the regret cells (seed, then η schedule, then α, the
+//! innermost axis; then UCB1 once per seed, as it has no η), then the
+//! policy-iteration cells (environment, mode, temperature, seed, α).
+//! A later kind of cell (function approximation) is one more [`Cell`] variant,
+//! one more optional axis block in [`Grid`] expanded after these, and one arm
+//! in [`Cell::evaluate`]; the existing cells keep their indices.
+
+use crate::envs::EnvName;
+use crate::error::Error;
+use crate::policy_iteration::{self, Mode, Temperature};
+use crate::regret::{self, Learner};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
+
+/// At most this many cells per grid.
+pub const MAX_CELLS: usize = 1_000_000;
+
+/// A grid of settings. Axes shared by every kind of cell sit at the top.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Grid {
+    pub alphas: Vec<f64>,
+    pub seeds: Vec<u64>,
+    /// Bandit regret cells, if any.
+    #[serde(default)]
+    pub regret: Option<RegretAxes>,
+    /// Policy-iteration cells, if any.
+    #[serde(default)]
+    pub policy_iteration: Option<PolicyIterationAxes>,
+}
+
+/// The regret experiment's axes: the protocol (its `eta0`, `decay` and `seed`
+/// are replaced per cell) and the η schedules.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RegretAxes {
+    #[serde(default)]
+    pub protocol: regret::Config,
+    pub schedules: Vec<Schedule>,
+    /// Adds a UCB1 cell per seed.
+    #[serde(default)]
+    pub ucb: bool,
+}
+
+/// `η_i = eta0 · decayⁱ`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Schedule {
+    pub eta0: f64,
+    pub decay: f64,
+}
+
+/// Policy iteration's axes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PolicyIterationAxes {
+    pub envs: Vec<EnvName>,
+    pub modes: Vec<Mode>,
+    pub temperatures: Vec<Temperature>,
+    pub iterations: usize,
+    pub runs: usize,
+}
+
+/// One grid cell: the full settings of one experiment.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Cell {
+    /// A regret curve; `alpha: None` is UCB1.
+    Regret {
+        alpha: Option<f64>,
+        config: regret::Config,
+    },
+    /// Mean gain per iteration over `runs` runs.
+    PolicyIteration {
+        env: EnvName,
+        config: policy_iteration::Config,
+        iterations: usize,
+        runs: usize,
+    },
+}
+
+/// What a cell computed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Outcome {
+    Regret(regret::Curve),
+    PolicyIteration {
+        mean_average_reward: Vec<f64>,
+        ci95: Vec<f64>,
+        optimal_average_reward: f64,
+        /// Iterations of run 0 whose dual solve did not converge (the
+        /// statistic to distrust if non-empty).
+        first_run_unconverged: Vec<usize>,
+    },
+    /// The cell failed (for example a singular long-run distribution).
+    Error {
+        error: String,
+    },
+}
+
+/// One line of the output.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Record {
+    /// The cell's index in the expansion order.
+    pub cell: usize,
+    /// Cells in the whole grid.
+    pub of: usize,
+    pub settings: Cell,
+    pub result: Outcome,
+}
+
+impl Grid {
+    /// The cells in expansion order (see the module docs).
+    pub fn cells(&self) -> Vec<Cell> {
+        let mut out = Vec::new();
+        if let Some(r) = &self.regret {
+            for &seed in &self.seeds {
+                for s in &r.schedules {
+                    for &alpha in &self.alphas {
+                        out.push(Cell::Regret {
+                            alpha: Some(alpha),
+                            config: regret::Config {
+                                eta0: s.eta0,
+                                decay: s.decay,
+                                seed,
+                                ..r.protocol.clone()
+                            },
+                        });
+                    }
+                }
+            }
+            if r.ucb {
+                for &seed in &self.seeds {
+                    out.push(Cell::Regret {
+                        alpha: None,
+                        config: regret::Config {
+                            seed,
+                            ..r.protocol.clone()
+                        },
+                    });
+                }
+            }
+        }
+        if let Some(p) = &self.policy_iteration {
+            for &env in &p.envs {
+                for &mode in &p.modes {
+                    for &temperature in &p.temperatures {
+                        for &seed in &self.seeds {
+                            for &alpha in &self.alphas {
+                                out.push(Cell::PolicyIteration {
+                                    env,
+                                    config: policy_iteration::Config {
+                                        alpha,
+                                        temperature,
+                                        mode,
+                                        seed,
+                                    },
+                                    iterations: p.iterations,
+                                    runs: p.runs,
+                                });
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The number of cells, without expanding them.
+    fn count(&self) -> usize {
+        let (a, s) = (self.alphas.len(), self.seeds.len());
+        let r = self.regret.as_ref().map_or(0, |r| {
+            s.saturating_mul(r.schedules.len()).saturating_mul(a) + if r.ucb { s } else { 0 }
+        });
+        let p = self.policy_iteration.as_ref().map_or(0, |p| {
+            [p.envs.len(), p.modes.len(), p.temperatures.len(), s, a]
+                .iter()
+                .fold(1usize, |x, &y| x.saturating_mul(y))
+        });
+        r.saturating_add(p)
+    }
+
+    /// Validates every cell's settings up front, so a shard never fails half
+    /// way on a setting (runs can still fail, and say so in their line).
+    ///
+    /// # Errors
+    /// No cell, more than [`MAX_CELLS`], or the first invalid cell's error.
+    pub fn check(&self) -> Result<(), Error> {
+        let n = self.count();
+        if n == 0 || n > MAX_CELLS {
+            return Err(Error::Parameter {
+                name: "cells",
+                value: n as f64,
+                allowed: "between 1 and 1000000 grid cells (give alphas, seeds and at least one experiment)",
+            });
+        }
+        for cell in self.cells() {
+            match &cell {
+                Cell::Regret { alpha, config } => {
+                    config.validate()?;
+                    if let Some(a) = alpha {
+                        crate::error::check_alpha(*a)?;
+                    }
+                }
+                Cell::PolicyIteration {
+                    config,
+                    iterations,
+                    runs,
+                    ..
+                } => {
+                    config.validate()?;
+                    // The same bounds as `policy_iteration::run`.
+                    if !(1..=10_000).contains(iterations) || !(1..=1000).contains(runs) {
+                        return Err(Error::Parameter {
+                            name: "iterations",
+                            value: *iterations as f64,
+                            allowed: "iterations in [1, 10000] and runs in [1, 1000]",
+                        });
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Cell {
+    /// Computes the cell, its runs on `threads` threads (0: all cores).
+    pub fn evaluate(&self, threads: usize) -> Outcome {
+        let failed = |e: Error| Outcome::Error {
+            error: e.to_string(),
+        };
+        match self {
+            Cell::Regret { alpha, config } => {
+                let learner = alpha.map_or(Learner::Ucb, Learner::Alpha);
+                regret::regret_threads(config, learner, threads, |_| true)
+                    .map_or_else(failed, Outcome::Regret)
+            }
+            Cell::PolicyIteration {
+                env,
+                config,
+                iterations,
+                runs,
+            } => {
+                let mdp = env.build();
+                let optimum = match mdp.optimal() {
+                    Ok(o) => o.gain,
+                    Err(e) => return failed(e),
+                };
+                match policy_iteration::run_threads(
+                    &mdp,
+                    *config,
+                    *iterations,
+                    *runs,
+                    threads,
+                    |_| true,
+                ) {
+                    Ok(out) => Outcome::PolicyIteration {
+                        first_run_unconverged: out
+                            .first
+                            .iter()
+                            .enumerate()
+                            .filter(|(_, it)| !it.converged)
+                            .map(|(i, _)| i)
+                            .collect(),
+                        mean_average_reward: out.mean_average_reward,
+                        ci95: out.ci95,
+                        optimal_average_reward: optimum,
+                    },
+                    Err(e) => failed(e),
+                }
+            }
+        }
+    }
+}
+
+/// Shard `index` of `count` (0-based, `index < count`): cells `k` with
+/// `k mod count = index`. Written `index/count`, e.g. `--shard 2/3`; with a
+/// Slurm job array `--array=0-2` it is `$SLURM_ARRAY_TASK_ID/3`, with
+/// HTCondor `$(Process)/3`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    /// The whole grid.
+    pub const ALL: Shard = Shard { index: 0, count: 1 };
+
+    pub fn contains(self, cell: usize) -> bool {
+        cell % self.count == self.index
+    }
+}
+
+/// Why a shard string was refused.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ParseShardError(String);
+
+impl fmt::Display for ParseShardError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "invalid shard: {}", self.0)
+    }
+}
+
+impl std::error::Error for ParseShardError {}
+
+impl FromStr for Shard {
+    type Err = ParseShardError;
+
+    /// Parses `i/n` with `0 ≤ i < n`.
+    fn from_str(s: &str) -> Result<Shard, ParseShardError> {
+        let bad = |why: String| ParseShardError(format!("'{s}' {why}"));
+        let (i, n) = s
+            .split_once('/')
+            .ok_or_else(|| bad("is not of the form i/n (e.g. 0/3)".into()))?;
+        let parse = |t: &str, what| {
+            t.trim()
+                .parse::<usize>()
+                .map_err(|_| bad(format!("has {what} '{t}', not a non-negative integer")))
+        };
+        let (index, count) = (parse(i, "index")?, parse(n, "count")?);
+        if count == 0 {
+            return Err(bad("has count 0: there must be at least one shard".into()));
+        }
+        if index >= count {
+            return Err(bad(format!(
+                "has index {index} ≥ count {count}: shards are numbered 0 to {}",
+                count - 1
+            )));
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+/// Runs the cells of `shard` in order, each on `threads` threads (0: all
+/// cores), and hands each record as one JSON line (no newline) to
+/// `write_line`. Returns the number of lines written.
+///
+/// # Errors
+/// An invalid grid ([`Grid::check`]), or `write_line` failing
+/// ([`Error::Output`]). A failing cell is a line with an `error` field.
+pub fn run_lines(
+    grid: &Grid,
+    shard: Shard,
+    threads: usize,
+    mut write_line: impl FnMut(&str) -> std::io::Result<()>,
+) -> Result<usize, Error> {
+    grid.check()?;
+    let cells = grid.cells();
+    let of = cells.len();
+    let mut written = 0;
+    for (cell, settings) in cells.into_iter().enumerate() {
+        if !shard.contains(cell) {
+            continue;
+        }
+        let result = settings.evaluate(threads);
+        let record = Record {
+            cell,
+            of,
+            settings,
+            result,
+        };
+        let line = serde_json::to_string(&record).map_err(|e| Error::Output(e.to_string()))?;
+        write_line(&line).map_err(|e| Error::Output(e.to_string()))?;
+        written += 1;
+    }
+    Ok(written)
+}
