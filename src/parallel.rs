@@ -114,7 +114,7 @@ where
 }
 
 /// One run, unless cancelled.
-fn one<T>(r: usize, control: &Control, f: &(impl Fn(usize) -> T + Sync)) -> Option<T> {
+fn one<T>(r: usize, control: &Control, f: &impl Fn(usize) -> T) -> Option<T> {
     if control.is_cancelled() {
         return None;
     }
