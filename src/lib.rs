@@ -13,6 +13,7 @@
 //! * [`envs`]: the paper's chain, cliffwalking and frozenlake, and grid worlds;
 //! * [`dual`]: the MDP dual in V with λ eliminated, and its Newton solver;
 //! * [`policy_iteration`]: exact and sampled policy iteration with temperature control;
+//! * [`fastmath`]: table-driven `exp`, `ln`, `ln_1p`, `exp_m1`, the same on every target;
 //! * [`sampling`]: seeded portable randomness; [`linalg`]: dense solves;
 //! * [`termination`]: why a solver stopped;
 //! * [`parallel`]: independent runs over threads, merged in run order;
@@ -28,6 +29,7 @@ pub mod divergence;
 pub mod dual;
 pub mod envs;
 pub mod error;
+pub mod fastmath;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod figures;
 pub mod lambda;

@@ -1,0 +1,270 @@
+//! The table-driven `exp`, `ln`, `ln_1p` and `exp_m1` against the standard
+//! library over the whole double range: within 1 ulp everywhere (natively the
+//! reference is glibc, itself within about 0.5 ulp; under Node it is Rust's
+//! libm), with the IEEE special values exact.
+
+use eppo::fastmath;
+use wasm_bindgen_test::wasm_bindgen_test;
+
+/// Points per function and family: millions natively, fewer under Node.
+#[cfg(not(target_arch = "wasm32"))]
+const N: usize = 1 << 20;
+#[cfg(target_arch = "wasm32")]
+const N: usize = 1 << 15;
+
+/// The distance in ulps between two doubles (0 for two NaNs; the ordering
+/// of the bit patterns makes −0 and +0 one apart).
+fn ulps(a: f64, b: f64) -> u64 {
+    if a.is_nan() || b.is_nan() {
+        return if a.is_nan() && b.is_nan() {
+            0
+        } else {
+            u64::MAX
+        };
+    }
+    let key = |x: f64| {
+        let i = x.to_bits() as i64;
+        if i < 0 {
+            i64::MIN - i
+        } else {
+            i
+        }
+    };
+    key(a).abs_diff(key(b))
+}
+
+/// splitmix64: a fixed, fast stream of test points.
+struct Points(u64);
+
+impl Points {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    /// Uniform in `[lo, hi)`.
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * ((self.next() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+    /// A random bit pattern with the sign bit cleared: every positive double,
+    /// subnormals included, by exponent.
+    fn positive(&mut self) -> f64 {
+        f64::from_bits(self.next() >> 1)
+    }
+}
+
+/// The worst distance of `fast` from `reference` over `xs`, and the
+/// fraction of identical results.
+fn worst(
+    xs: impl Iterator<Item = f64>,
+    fast: fn(f64) -> f64,
+    reference: fn(f64) -> f64,
+) -> (u64, f64, f64) {
+    let (mut max, mut at, mut same, mut n) = (0, f64::NAN, 0usize, 0usize);
+    for x in xs {
+        let d = ulps(fast(x), reference(x));
+        if d > max {
+            max = d;
+            at = x;
+        }
+        same += usize::from(d == 0);
+        n += 1;
+    }
+    (max, at, same as f64 / n as f64)
+}
+
+fn check(
+    name: &str,
+    xs: impl Iterator<Item = f64>,
+    fast: fn(f64) -> f64,
+    reference: fn(f64) -> f64,
+) {
+    let (max, at, same) = worst(xs, fast, reference);
+    println!(
+        "{name}: max {max} ulp (at {at:e}), identical {:.2}%",
+        100.0 * same
+    );
+    assert!(max <= 1, "{name}: {max} ulps at {at:e}");
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn exp_is_within_one_ulp_over_its_whole_range() {
+    let mut p = Points(1);
+    check(
+        "exp, [-746, 710]",
+        (0..N).map(|_| p.uniform(-746.0, 710.0)),
+        fastmath::exp,
+        f64::exp,
+    );
+    check(
+        "exp, [-1, 1]",
+        (0..N).map(|_| p.uniform(-1.0, 1.0)),
+        fastmath::exp,
+        f64::exp,
+    );
+    check(
+        "exp, subnormal results",
+        (0..N / 4).map(|_| p.uniform(-745.2, -708.0)),
+        fastmath::exp,
+        f64::exp,
+    );
+    check(
+        "exp, tiny and huge |x|",
+        (0..N).map(|_| {
+            let x = p.positive();
+            if p.next() & 1 == 0 {
+                x
+            } else {
+                -x
+            }
+        }),
+        fastmath::exp,
+        f64::exp,
+    );
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn ln_is_within_one_ulp_for_every_positive_double() {
+    let mut p = Points(2);
+    check(
+        "ln, all positive bit patterns",
+        (0..N).map(|_| p.positive()),
+        fastmath::ln,
+        f64::ln,
+    );
+    check(
+        "ln, [0.5, 2]",
+        (0..N).map(|_| p.uniform(0.5, 2.0)),
+        fastmath::ln,
+        f64::ln,
+    );
+    check(
+        "ln, 1 ± 2^-20",
+        (0..N / 4).map(|_| p.uniform(1.0 - 1e-6, 1.0 + 1e-6)),
+        fastmath::ln,
+        f64::ln,
+    );
+    check(
+        "ln, subnormals",
+        (0..N / 4).map(|_| f64::from_bits(p.next() >> 12)),
+        fastmath::ln,
+        f64::ln,
+    );
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn ln_1p_is_within_one_ulp_from_minus_one_up() {
+    let mut p = Points(3);
+    check(
+        "ln_1p, (-1, 1)",
+        (0..N).map(|_| p.uniform(-1.0, 1.0)),
+        fastmath::ln_1p,
+        f64::ln_1p,
+    );
+    check(
+        "ln_1p, ±every magnitude",
+        (0..N).map(|_| {
+            let x = p.positive();
+            if p.next() & 1 == 0 {
+                x
+            } else {
+                -x.min(1.0)
+            }
+        }),
+        fastmath::ln_1p,
+        f64::ln_1p,
+    );
+    check(
+        "ln_1p, near -1",
+        (0..N / 4).map(|_| -1.0 + p.uniform(0.0, 1e-3)),
+        fastmath::ln_1p,
+        f64::ln_1p,
+    );
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn exp_m1_is_within_one_ulp_over_its_whole_range() {
+    let mut p = Points(4);
+    check(
+        "exp_m1, [-40, 710]",
+        (0..N).map(|_| p.uniform(-40.0, 710.0)),
+        fastmath::exp_m1,
+        f64::exp_m1,
+    );
+    check(
+        "exp_m1, [-1, 1]",
+        (0..N).map(|_| p.uniform(-1.0, 1.0)),
+        fastmath::exp_m1,
+        f64::exp_m1,
+    );
+    check(
+        "exp_m1, ±every magnitude",
+        (0..N).map(|_| {
+            let x = p.positive();
+            if p.next() & 1 == 0 {
+                x
+            } else {
+                -x
+            }
+        }),
+        fastmath::exp_m1,
+        f64::exp_m1,
+    );
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn the_special_values_are_exact() {
+    let (inf, nan) = (f64::INFINITY, f64::NAN);
+    type Case = (fn(f64) -> f64, f64, f64);
+    let cases: [Case; 25] = [
+        (fastmath::exp, 0.0, 1.0),
+        (fastmath::exp, -0.0, 1.0),
+        (fastmath::exp, inf, inf),
+        (fastmath::exp, -inf, 0.0),
+        (fastmath::exp, 710.0, inf),
+        (fastmath::exp, -746.0, 0.0),
+        (fastmath::exp, 1.0, std::f64::consts::E),
+        (fastmath::ln, 1.0, 0.0),
+        (fastmath::ln, 0.0, -inf),
+        (fastmath::ln, -0.0, -inf),
+        (fastmath::ln, inf, inf),
+        (fastmath::ln, -1.0, nan),
+        (fastmath::ln, -inf, nan),
+        (fastmath::ln, 2.0, std::f64::consts::LN_2),
+        (fastmath::ln_1p, 0.0, 0.0),
+        (fastmath::ln_1p, -1.0, -inf),
+        (fastmath::ln_1p, -2.0, nan),
+        (fastmath::ln_1p, inf, inf),
+        (fastmath::ln_1p, -inf, nan),
+        (fastmath::exp_m1, 0.0, 0.0),
+        (fastmath::exp_m1, inf, inf),
+        (fastmath::exp_m1, -inf, -1.0),
+        (fastmath::exp_m1, -50.0, -1.0),
+        (fastmath::exp_m1, 1e-300, 1e-300),
+        (
+            fastmath::exp_m1,
+            f64::MIN_POSITIVE / 8.0,
+            f64::MIN_POSITIVE / 8.0,
+        ),
+    ];
+    for (i, (f, x, want)) in cases.into_iter().enumerate() {
+        let got = f(x);
+        assert!(
+            ulps(got, want) == 0,
+            "case {i}: f({x}) = {got}, want {want}"
+        );
+    }
+    for f in [
+        fastmath::exp,
+        fastmath::ln,
+        fastmath::ln_1p,
+        fastmath::exp_m1,
+    ] {
+        assert!(f(f64::NAN).is_nan());
+    }
+    // The sign of zero survives where it should.
+    assert!(fastmath::ln_1p(-0.0).is_sign_negative());
+    assert!(fastmath::exp_m1(-0.0).is_sign_negative());
+}
