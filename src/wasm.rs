@@ -104,6 +104,41 @@ pub fn regret(request: JsValue, progress: &js_sys::Function) -> Result<JsValue, 
     to_js(&curve)
 }
 
+/// Runs `start..end` of the regret experiment (for the page's worker pool):
+/// their curves `C_1 … C_T`, run after run, flat (`(end − start) × horizon`
+/// values); `progress(runsDone)` is called after each run.
+#[wasm_bindgen(js_name = regretRuns)]
+pub fn regret_runs(
+    request: JsValue,
+    start: usize,
+    end: usize,
+    progress: &js_sys::Function,
+) -> Result<Vec<f64>, JsError> {
+    let r: RegretRequest = from_js(request)?;
+    let learner = r.alpha.map_or(Learner::Ucb, Learner::Alpha);
+    if start > end {
+        return Err(JsError::new("regretRuns: start must not exceed end"));
+    }
+    // Validates the settings and `end ≤ runs` before the first run.
+    regret::regret_runs(&r.config, learner, end..end)?;
+    let mut flat = Vec::with_capacity((end - start) * r.config.horizon);
+    for run in start..end {
+        for c in regret::regret_runs(&r.config, learner, run..run + 1)? {
+            flat.extend(c);
+        }
+        let _ = progress.call1(&JsValue::NULL, &JsValue::from((run + 1 - start) as u32));
+    }
+    Ok(flat)
+}
+
+/// The mean and band of all runs' curves, given flat in run order as
+/// [`regret_runs`] returns them: `{mean, ci95}`, the same bits as `regret`.
+#[wasm_bindgen(js_name = regretMerge)]
+pub fn regret_merge(request: JsValue, runs: &[f64]) -> Result<JsValue, JsError> {
+    let r: RegretRequest = from_js(request)?;
+    to_js(&regret::curve_from_runs(&r.config, runs)?)
+}
+
 /// What the page draws an environment from.
 #[derive(Serialize)]
 struct EnvView {
