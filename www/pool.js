@@ -1,0 +1,123 @@
+// A pool of Web Workers, each with its own instance of the wasm module (no
+// SharedArrayBuffer, so no cross-origin isolation needed), splitting the runs
+// of regret experiments by run-index ranges. Each worker returns its runs'
+// curves C_1 … C_T in run order; the pool concatenates the ranges in run order
+// and one worker merges them (wasm `regretMerge`), so every curve has the same
+// bits as one worker computing all runs (`regret`).
+//
+// const pool = createPool();                       // navigator.hardwareConcurrency, at most 8
+// const curves = await pool.regret(requests, { onProgress, onCurve });
+// pool.cancel();                                   // terminates every worker; pending calls reject
+
+/** Workers for this machine: its logical cores, between 1 and `cap`. */
+export function defaultSize(cap = 8) {
+  const n = Number(globalThis.navigator?.hardwareConcurrency) || 1;
+  return Math.max(1, Math.min(cap, Math.floor(n)));
+}
+
+/** Contiguous ranges [start, end) covering 0..runs in order, `parts` of them at most, sizes differing by ≤ 1. */
+export function splitRuns(runs, parts) {
+  const k = Math.max(1, Math.min(parts, runs));
+  const out = [];
+  for (let i = 0, start = 0; i < k; i++) {
+    const end = start + Math.floor(runs / k) + (i < runs % k ? 1 : 0);
+    out.push([start, end]);
+    start = end;
+  }
+  return out;
+}
+
+export class Cancelled extends Error {
+  constructor() { super('cancelled'); this.name = 'Cancelled'; }
+}
+
+export function createPool({ size = defaultSize(), url = new URL('./pool-worker.js', import.meta.url) } = {}) {
+  let workers = [];      // {worker, busy}
+  let queue = [];        // {msg, transfer, onProgress, resolve, reject}
+  const pending = new Map(); // id -> the job running on a worker
+  let nextId = 1;
+
+  function spawn() {
+    const w = { worker: new Worker(url, { type: 'module' }), job: null };
+    w.worker.onmessage = ({ data }) => {
+      const job = pending.get(data.id);
+      if (!job) return;
+      if (data.type === 'progress') { job.onProgress?.(data.done); return; }
+      pending.delete(data.id);
+      w.job = null;
+      if (data.type === 'result') job.resolve(data.value); else job.reject(new Error(data.message));
+      pump();
+    };
+    w.worker.onerror = (e) => {
+      e.preventDefault?.();
+      const job = w.job;
+      if (job) { pending.delete(job.id); job.reject(new Error(e.message || 'a worker failed')); }
+      w.job = null;
+      pump();
+    };
+    return w;
+  }
+
+  /** Hands queued jobs to idle workers. */
+  function pump() {
+    if (!workers.length && queue.length) workers = Array.from({ length: size }, spawn);
+    for (const w of workers) {
+      if (w.job || !queue.length) continue;
+      const job = queue.shift();
+      w.job = job;
+      pending.set(job.id, job);
+      w.worker.postMessage(job.msg, job.transfer ?? []);
+    }
+  }
+
+  /** Runs one message on the next idle worker; resolves with its result. */
+  function submit(msg, { transfer, onProgress } = {}) {
+    return new Promise((resolve, reject) => {
+      const id = nextId++;
+      queue.push({ id, msg: { ...msg, id }, transfer, onProgress, resolve, reject });
+      pump();
+    });
+  }
+
+  /**
+   * The regret curves of `requests` ({...config, alpha}; alpha null for UCB1), each split
+   * into ranges of runs over the workers. `onProgress(done, total)` counts runs over all
+   * requests and workers; `onCurve(index, curve)` fires as each curve is merged.
+   * Resolves with the curves {mean, ci95} in request order.
+   */
+  async function regret(requests, { onProgress, onCurve } = {}) {
+    const total = requests.reduce((s, r) => s + r.runs, 0);
+    let done = 0;
+    const tick = (d) => { done += d; onProgress?.(done, total); };
+    // Enough pieces per request that a worker finishing early finds more work.
+    const pieces = requests.length >= size ? 1 : Math.ceil((2 * size) / requests.length);
+    return Promise.all(requests.map(async (request, index) => {
+      const ranges = splitRuns(request.runs, pieces);
+      const parts = await Promise.all(ranges.map(([start, end]) =>
+        submit({ op: 'runs', request, start, end }, { onProgress: tick })));
+      const flat = new Float64Array(request.runs * request.horizon);
+      let at = 0;
+      for (const part of parts) { flat.set(part, at); at += part.length; }
+      const curve = await submit({ op: 'merge', request, runs: flat }, { transfer: [flat.buffer] });
+      onCurve?.(index, curve);
+      return curve;
+    }));
+  }
+
+  /** Terminates every worker; every pending or queued call rejects with Cancelled. */
+  function cancel() {
+    for (const w of workers) w.worker.terminate();
+    workers = [];
+    const jobs = [...pending.values(), ...queue];
+    pending.clear();
+    queue = [];
+    for (const job of jobs) job.reject(new Cancelled());
+  }
+
+  return {
+    regret,
+    cancel,
+    get size() { return size; },
+    get running() { return pending.size + queue.length > 0; },
+  };
+}
