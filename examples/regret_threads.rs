@@ -1,0 +1,52 @@
+//! Times the benchmark regret sweep (13 α + UCB1, the paper's protocol of 400
+//! runs, T = 1000) on 1, 2 and all threads, and checks that every thread count
+//! gives the same bits. `cargo run --release --example regret_threads`
+//! (a measurement, not a test: on a loaded machine the times are noisy).
+
+use eppo::parallel::resolve_threads;
+use eppo::regret::{regret_threads, Config, Curve, Learner};
+use std::time::Instant;
+
+const SWEEP: [f64; 13] = [
+    -10.0, -5.0, -3.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 10.0,
+];
+
+fn sweep(threads: usize) -> Vec<Curve> {
+    let cfg = Config::default();
+    SWEEP
+        .iter()
+        .map(|&a| Learner::Alpha(a))
+        .chain([Learner::Ucb])
+        .map(|l| regret_threads(&cfg, l, threads, |_| true).expect("valid defaults"))
+        .collect()
+}
+
+fn main() {
+    let all = resolve_threads(0);
+    let mut counts = vec![1, 2];
+    if all > 2 {
+        counts.push(all);
+    }
+    let mut reference: Option<Vec<Curve>> = None;
+    let mut one = f64::NAN;
+    println!("| threads | sweep (best of 3) | speed-up | same bits as 1 thread |");
+    println!("|---|---|---|---|");
+    for &t in &counts {
+        let mut best = f64::INFINITY;
+        let mut curves = Vec::new();
+        for _ in 0..3 {
+            let start = Instant::now();
+            curves = sweep(t);
+            best = best.min(start.elapsed().as_secs_f64());
+        }
+        if t == 1 {
+            one = best;
+        }
+        let same = reference.get_or_insert_with(|| curves.clone()) == &curves;
+        println!(
+            "| {t} | {:.0} ms | {:.2}× | {same} |",
+            best * 1e3,
+            one / best
+        );
+    }
+}
