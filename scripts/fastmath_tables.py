@@ -6,10 +6,13 @@ exp: 2^(j/128) = H_j (1 + T_j) for j = 0..127, H_j the nearest double, T_j the
 nearest double to the relative remainder.
 ln: for bucket b = 0..127 of the top 7 mantissa bits of m (m in [1, 1.4140625)
 for b < 53, m/2 for b >= 53), J_b = round(128 / centre), so that 1/c = J_b/128
-has 8 bits, and -ln(J_b/128) as a double-double hi + lo.
+has 8 bits, and -ln(J_b/128) as hi + lo with hi on the grid of 2^-43 (so that
+k ln2_hi + hi is exact); rows are in the order i = (b - 53) mod 128 that the
+bits of x minus those of 0.70703125 give.
 Run: python3 scripts/fastmath_tables.py > /tmp/tables.rs
 """
 from decimal import Decimal, getcontext
+import math
 import struct
 
 getcontext().prec = 60
@@ -61,14 +64,24 @@ def exp_table():
 
 
 def ln_table():
-    print("/// `(J_b / 128, bits(hi), bits(lo))` with `hi + lo = −ln(J_b / 128)`.")
+    print("/// `(J / 128, bits(hi), bits(lo))` for row `i` (mantissa bucket `b = (i + 53) mod 128`),")
+    print("/// `hi + lo = −ln(J / 128)`, `hi` a multiple of 2⁻⁴³.")
     print("const LN_TABLE: [(f64, u64, u64); 128] = [")
-    for b in range(128):
+    for i in range(128):
+        b = (i + 53) % 128
         c = 1 + (Decimal(b) + Decimal("0.5")) / 128
         if b >= 53:
             c /= 2
         j = int((128 / c).to_integral_value())
-        hi, lo = split(-(Decimal(j) / 128).ln())
+        v = -(Decimal(j) / 128).ln()
+        # For k = 0, ln_core's FastTwoSum(hi, r) needs exponent(hi) >= exponent(r).
+        lo_m, hi_m = 1 + Decimal(b) / 128, 1 + Decimal(b + 1) / 128
+        if b >= 53:
+            lo_m, hi_m = lo_m / 2, hi_m / 2
+        r_max = max(abs(lo_m * j / 128 - 1), abs(hi_m * j / 128 - 1))
+        assert j == 128 or math.frexp(float(v))[1] >= math.frexp(float(r_max))[1], b
+        hi = float((v * 2**43).to_integral_value() / Decimal(2**43))
+        lo = float(v - Decimal(hi))
         print(f"    ({j / 128!r}, {bits(hi):#018x}, {bits(lo):#018x}),")
     print("];")
 

@@ -20,8 +20,9 @@
 //!   `r = (m_h J/128 − 1) + m_l J/128` is a sum of two exact terms whose exact
 //!   sum is representable (a multiple of 2⁻⁶⁰ below 2⁻⁶). `ln(1 + r)` is
 //!   Taylor's polynomial of degree 9 (error below 2⁻⁶⁷), `−ln(J/128)` and `ln2`
-//!   are double-doubles, and the head sums are error-free (TwoSum), so the one
-//!   rounding that matters is the last addition.
+//!   are double-doubles with heads on the grid of 2⁻⁴³ (so `k ln2_hi +
+//!   (−ln(J/128))_hi` is exact), the addition of `r` is error-free
+//!   (FastTwoSum), and the one rounding that matters is the last addition.
 //! * **ln_1p.** For `|z| < 2⁻⁷` the same polynomial in `z` (exact argument);
 //!   otherwise `1 + z = u + e` exactly (TwoSum) and `ln(u + e)` is the `ln`
 //!   above with `e/u` added to `r` to first order (`r_e (1 − r)`).
@@ -34,7 +35,7 @@
 //! it (natively glibc, itself within about 0.5 ulp for exp and ln) over
 //! millions of points covering the whole range, subnormals, ±∞ and NaN. Against
 //! a 50-digit decimal reference on 10 000 points per function the largest
-//! errors seen were 0.73 ulp (exp, near x = −707), 0.64 (exp_m1) and 0.50
+//! errors seen were 0.73 ulp (exp, near x = −707), 0.72 (exp_m1) and 0.50
 //! (ln, ln_1p). The tables are printed by `scripts/fastmath_tables.py`
 //! (60-digit decimal arithmetic); `scripts/fastmath-bench` times the functions.
 
@@ -174,141 +175,141 @@ const EXP_TABLE: [(u64, u64); 128] = [
     (0x3fffa7c1819e90d8, 0x3c77893b4d91cd9d),
     (0x3fffd3c22b8f71f1, 0x3c5305c14160cc89),
 ];
-/// `(J_b / 128, bits(hi), bits(lo))` with `hi + lo = −ln(J_b / 128)`.
+/// `(J / 128, bits(hi), bits(lo))` for row `i` (mantissa bucket `b = (i + 53) mod 128`),
+/// `hi + lo = −ln(J / 128)`, `hi` a multiple of 2⁻⁴³.
 const LN_TABLE: [(f64, u64, u64); 128] = [
+    (1.4140625, 0xbfd62c82f2b9c800, 0x3cfab42428375680),
+    (1.40625, 0xbfd5d1bdbf580800, 0xbd1ca508d8e0f720),
+    (1.3984375, 0xbfd5767717455800, 0xbd2362a4d5b6506d),
+    (1.390625, 0xbfd51aad872df800, 0xbce684e49eb067d5),
+    (1.3828125, 0xbfd4be5f95777800, 0xbd041b6993293ee0),
+    (1.375, 0xbfd4618bc21c6000, 0x3d13d82f484c84cc),
+    (1.3671875, 0xbfd404308686a800, 0x3cdc42f3ed820b3a),
+    (1.359375, 0xbfd3a64c55694800, 0x3d20b1c686519460),
+    (1.3515625, 0xbfd347dd9a988000, 0x3d25594dd4c58092),
+    (1.34375, 0xbfd2e8e2bae12000, 0x3d267b1e99b72bd8),
+    (1.3359375, 0xbfd2895a13de8800, 0x3d15ca14b6cfb03f),
+    (1.328125, 0xbfd22941fbcf7800, 0xbd165a242853da76),
+    (1.3203125, 0xbfd1c898c1699800, 0xbd1fafbc68e75404),
+    (1.3125, 0xbfd1675cababa800, 0x3d1f1fc63382a8f0),
+    (1.3125, 0xbfd1675cababa800, 0x3d1f1fc63382a8f0),
+    (1.3046875, 0xbfd1058bf9ae4800, 0xbd26a8c4fd055a66),
+    (1.296875, 0xbfd0a324e2739000, 0xbd0c6bee7ef4030e),
+    (1.2890625, 0xbfd0402594b4d000, 0xbcf036b89ef42d7f),
+    (1.28125, 0xbfcfb9186d5e4000, 0x3d0d572aab993c87),
+    (1.2734375, 0xbfcef0adcbdc6000, 0x3d2b26b79c86af24),
+    (1.2734375, 0xbfcef0adcbdc6000, 0x3d2b26b79c86af24),
+    (1.265625, 0xbfce27076e2af000, 0xbd172f4f543fff10),
+    (1.2578125, 0xbfcd5c216b4fc000, 0x3d21ba91bbca681b),
+    (1.25, 0xbfcc8ff7c79aa000, 0x3d27794f689f8434),
+    (1.2421875, 0xbfcbc286742d9000, 0x3d194eb0318bb78f),
+    (1.2421875, 0xbfcbc286742d9000, 0x3d194eb0318bb78f),
+    (1.234375, 0xbfcaf3c94e80c000, 0x3cba4e633fcd9066),
+    (1.2265625, 0xbfca23bc1fe2b000, 0xbd258c64dc46c1ea),
+    (1.21875, 0xbfc9525a9cf45000, 0xbd2ad1d904c1d4e3),
+    (1.21875, 0xbfc9525a9cf45000, 0xbd2ad1d904c1d4e3),
+    (1.2109375, 0xbfc87fa06520d000, 0x3d2bbdbf7fdbfa09),
+    (1.203125, 0xbfc7ab890210e000, 0x3d2bdb9072534a58),
+    (1.1953125, 0xbfc6d60fe719d000, 0xbd10e46aa3b2e266),
+    (1.1953125, 0xbfc6d60fe719d000, 0xbd10e46aa3b2e266),
+    (1.1875, 0xbfc5ff3070a79000, 0xbd1e9e439f105039),
+    (1.1796875, 0xbfc526e5e3a1b000, 0xbd20de8b90075b8f),
+    (1.1796875, 0xbfc526e5e3a1b000, 0xbd20de8b90075b8f),
+    (1.171875, 0xbfc44d2b6ccb8000, 0x3d170cc16135783c),
+    (1.1640625, 0xbfc371fc201e9000, 0x3cf178864d27543a),
+    (1.1640625, 0xbfc371fc201e9000, 0x3cf178864d27543a),
+    (1.15625, 0xbfc29552f81ff000, 0xbd248d301771c408),
+    (1.1484375, 0xbfc1b72ad52f6000, 0xbd2e80a41811a396),
+    (1.1484375, 0xbfc1b72ad52f6000, 0xbd2e80a41811a396),
+    (1.140625, 0xbfc0d77e7cd09000, 0x3d0a699688e85bf4),
+    (1.1328125, 0xbfbfec9131dbe000, 0xbd2575545ca333f2),
+    (1.1328125, 0xbfbfec9131dbe000, 0xbd2575545ca333f2),
+    (1.125, 0xbfbe27076e2b0000, 0x3d2a342c2af0003c),
+    (1.1171875, 0xbfbc5e548f5bc000, 0xbd1d0c57585fbe06),
+    (1.1171875, 0xbfbc5e548f5bc000, 0xbd1d0c57585fbe06),
+    (1.109375, 0xbfba926d3a4ae000, 0x3d253935e85baac8),
+    (1.109375, 0xbfba926d3a4ae000, 0x3d253935e85baac8),
+    (1.1015625, 0xbfb8c345d631a000, 0x3d137c294d2f5668),
+    (1.09375, 0xbfb6f0d28ae56000, 0xbd269737c93373da),
+    (1.09375, 0xbfb6f0d28ae56000, 0xbd269737c93373da),
+    (1.0859375, 0xbfb51b073f062000, 0x3d1f025b61c65e57),
+    (1.0859375, 0xbfb51b073f062000, 0x3d1f025b61c65e57),
+    (1.078125, 0xbfb341d7961be000, 0x3d2c5edaccf913df),
+    (1.0703125, 0xbfb16536eea38000, 0x3d147c5e768fa309),
+    (1.0703125, 0xbfb16536eea38000, 0x3d147c5e768fa309),
+    (1.0625, 0xbfaf0a30c0118000, 0x3d2d599e83368e91),
+    (1.0625, 0xbfaf0a30c0118000, 0x3d2d599e83368e91),
+    (1.0546875, 0xbfab42dd71198000, 0x3d1c827ae5d6704c),
+    (1.0546875, 0xbfab42dd71198000, 0x3d1c827ae5d6704c),
+    (1.046875, 0xbfa77458f632c000, 0xbd2cfc4634f2a1ee),
+    (1.0390625, 0xbfa39e87b9fec000, 0x3cf502b7f526feaa),
+    (1.0390625, 0xbfa39e87b9fec000, 0x3cf502b7f526feaa),
+    (1.03125, 0xbf9f829b0e780000, 0xbd2980267c7e09e4),
+    (1.03125, 0xbf9f829b0e780000, 0xbd2980267c7e09e4),
+    (1.0234375, 0xbf97b91b07d58000, 0xbd288d5493faa639),
+    (1.0234375, 0xbf97b91b07d58000, 0xbd288d5493faa639),
+    (1.015625, 0xbf8fc0a8b0fc0000, 0xbcdf1e7cf6d3a69c),
+    (1.015625, 0xbf8fc0a8b0fc0000, 0xbcdf1e7cf6d3a69c),
+    (1.0078125, 0xbf7fe02a6b100000, 0xbd19e23f0dda40e4),
+    (1.0078125, 0xbf7fe02a6b100000, 0xbd19e23f0dda40e4),
     (1.0, 0x0000000000000000, 0x0000000000000000),
-    (0.9921875, 0x3f8010157588de71, 0x3c146662d417ced0),
-    (0.984375, 0x3f90205658935847, 0x3c327c8e8416e71f),
-    (0.9765625, 0x3f98492528c8cabf, 0xbc3d192d0619fa67),
-    (0.96875, 0x3fa0415d89e74444, 0x3c4c05cf1d753622),
-    (0.9609375, 0x3fa466aed42de3ea, 0xbc4cdd6f7f4a137e),
-    (0.953125, 0x3fa894aa149fb343, 0x3c3a8be97660a23d),
-    (0.9453125, 0x3faccb73cdddb2cc, 0xbc4e48fb0500efd4),
-    (0.9375, 0x3fb08598b59e3a07, 0xbc5dd7009902bf32),
-    (0.9296875, 0x3fb2aa04a44717a5, 0xbc5d15d38d2fa3f7),
-    (0.921875, 0x3fb4d3115d207eac, 0x3c5769f42c7842cc),
-    (0.9140625, 0x3fb700d30aeac0e1, 0xbc272566212cdd05),
-    (0.9140625, 0x3fb700d30aeac0e1, 0xbc272566212cdd05),
-    (0.90625, 0x3fb9335e5d594989, 0xbc5478a85704ccb7),
-    (0.8984375, 0x3fbb6ac88dad5b1c, 0xbc40057eed1ca59f),
-    (0.890625, 0x3fbda727638446a2, 0x3c5401fa71733019),
-    (0.8828125, 0x3fbfe89139dbd566, 0xbc5ac9f4215f9393),
-    (0.8828125, 0x3fbfe89139dbd566, 0xbc5ac9f4215f9393),
-    (0.875, 0x3fc1178e8227e47c, 0xbc50e63a5f01c691),
-    (0.8671875, 0x3fc23d712a49c202, 0xbc66e38161051d69),
-    (0.859375, 0x3fc365fcb0159016, 0x3c57d411a5b944ad),
-    (0.859375, 0x3fc365fcb0159016, 0x3c57d411a5b944ad),
-    (0.8515625, 0x3fc4913d8333b561, 0xbc50d5604930f135),
-    (0.84375, 0x3fc5bf406b543db2, 0xbc21f5b44c0df7e7),
-    (0.8359375, 0x3fc6f0128b756abc, 0xbc68de59c21e166c),
-    (0.8359375, 0x3fc6f0128b756abc, 0xbc68de59c21e166c),
-    (0.828125, 0x3fc823c16551a3c2, 0xbc61232ce70be781),
-    (0.8203125, 0x3fc95a5adcf7017f, 0x3c5142c507fb7a3d),
-    (0.8203125, 0x3fc95a5adcf7017f, 0x3c5142c507fb7a3d),
-    (0.8125, 0x3fca93ed3c8ad9e3, 0x3c6bcafa9de97203),
-    (0.8046875, 0x3fcbd087383bd8ad, 0x3c3dd355f6a516d7),
-    (0.8046875, 0x3fcbd087383bd8ad, 0x3c3dd355f6a516d7),
-    (0.796875, 0x3fcd1037f2655e7b, 0x3c660629242471a2),
-    (0.7890625, 0x3fce530effe71012, 0x3c42276041f43042),
-    (0.7890625, 0x3fce530effe71012, 0x3c42276041f43042),
-    (0.78125, 0x3fcf991c6cb3b379, 0x3c6f665066f980a2),
-    (0.78125, 0x3fcf991c6cb3b379, 0x3c6f665066f980a2),
-    (0.7734375, 0x3fd07138604d5862, 0x3c7cdb16ed4e9138),
-    (0.765625, 0x3fd1178e8227e47c, 0xbc60e63a5f01c691),
-    (0.765625, 0x3fd1178e8227e47c, 0xbc60e63a5f01c691),
-    (0.7578125, 0x3fd1bf99635a6b95, 0xbc612aeb84249223),
-    (0.7578125, 0x3fd1bf99635a6b95, 0xbc612aeb84249223),
-    (0.75, 0x3fd269621134db92, 0x3c7e0efadd9db02b),
-    (0.75, 0x3fd269621134db92, 0x3c7e0efadd9db02b),
-    (0.7421875, 0x3fd314f1e1d35ce4, 0xbc73d69909e5c3dc),
-    (0.734375, 0x3fd3c25277333184, 0xbc72ad27e50a8ec6),
-    (0.734375, 0x3fd3c25277333184, 0xbc72ad27e50a8ec6),
-    (0.7265625, 0x3fd4718dc271c41b, 0x3c38fb4c14c56eef),
-    (0.7265625, 0x3fd4718dc271c41b, 0x3c38fb4c14c56eef),
-    (0.71875, 0x3fd522ae0738a3d8, 0xbc68f7e9b38a6979),
-    (0.71875, 0x3fd522ae0738a3d8, 0xbc68f7e9b38a6979),
-    (0.7109375, 0x3fd5d5bddf595f30, 0xbc76541148cbb8a2),
-    (0.7109375, 0x3fd5d5bddf595f30, 0xbc76541148cbb8a2),
-    (1.4140625, 0xbfd62c82f2b9c795, 0xbc67b7af915300e5),
-    (1.40625, 0xbfd5d1bdbf5809ca, 0xbc74236383dc7fe1),
-    (1.3984375, 0xbfd5767717455a6c, 0xbc7526adb283660c),
-    (1.390625, 0xbfd51aad872df82d, 0xbc43927ac19f55e3),
-    (1.3828125, 0xbfd4be5f957778a1, 0x3c6259b35b04813d),
-    (1.375, 0xbfd4618bc21c5ec2, 0xbc7f42decdeccf1d),
-    (1.3671875, 0xbfd404308686a7e4, 0x3c70bcfb6082ce6d),
-    (1.359375, 0xbfd3a64c556945ea, 0x3c6c68651945f97c),
-    (1.3515625, 0xbfd347dd9a987d55, 0x3c64dd4c580919f8),
-    (1.34375, 0xbfd2e8e2bae11d31, 0x3c78f4cdb95ebdf9),
-    (1.3359375, 0xbfd2895a13de86a3, 0xbc77ad24c13f040e),
-    (1.328125, 0xbfd22941fbcf7966, 0x3c776f5eb09628af),
-    (1.3203125, 0xbfd1c898c16999fb, 0x3c30e5c62aff1c44),
-    (1.3125, 0xbfd1675cababa60e, 0xbc2ce63eab883717),
-    (1.3125, 0xbfd1675cababa60e, 0xbc2ce63eab883717),
-    (1.3046875, 0xbfd1058bf9ae4ad5, 0xbc589fa0ab4cb31d),
-    (1.296875, 0xbfd0a324e27390e3, 0xbc77dcfde8061c03),
-    (1.2890625, 0xbfd0402594b4d041, 0x3c628ec217a5022d),
-    (1.28125, 0xbfcfb9186d5e3e2b, 0x3c6caaae64f21acb),
-    (1.2734375, 0xbfcef0adcbdc5936, 0xbc648637950dc20d),
-    (1.2734375, 0xbfcef0adcbdc5936, 0xbc648637950dc20d),
-    (1.265625, 0xbfce27076e2af2e6, 0x3c461578001e0162),
-    (1.2578125, 0xbfcd5c216b4fbb91, 0xbc66e443597e4d40),
-    (1.25, 0xbfcc8ff7c79a9a22, 0x3c64f689f8434012),
-    (1.2421875, 0xbfcbc286742d8cd6, 0xbc54fce744870f55),
-    (1.2421875, 0xbfcbc286742d8cd6, 0xbc54fce744870f55),
-    (1.234375, 0xbfcaf3c94e80bff3, 0x3c5398cff3641985),
-    (1.2265625, 0xbfca23bc1fe2b563, 0xbc493711b07a998c),
-    (1.21875, 0xbfc9525a9cf456b4, 0xbc6d904c1d4e2e26),
-    (1.21875, 0xbfc9525a9cf456b4, 0xbc6d904c1d4e2e26),
-    (1.2109375, 0xbfc87fa06520c911, 0x3c6bf7fdbfa08d9a),
-    (1.203125, 0xbfc7ab890210d909, 0xbc4be36b2d6a0608),
-    (1.1953125, 0xbfc6d60fe719d21d, 0x3c6caae268ecd179),
-    (1.1953125, 0xbfc6d60fe719d21d, 0x3c6caae268ecd179),
-    (1.1875, 0xbfc5ff3070a793d4, 0x3c5bc60efafc6f6e),
-    (1.1796875, 0xbfc526e5e3a1b438, 0x3c6746ff8a470d3a),
-    (1.1796875, 0xbfc526e5e3a1b438, 0x3c6746ff8a470d3a),
-    (1.171875, 0xbfc44d2b6ccb7d1e, 0xbc69f4f6543e1f88),
-    (1.1640625, 0xbfc371fc201e8f74, 0xbc5de6cb62af18a0),
-    (1.1640625, 0xbfc371fc201e8f74, 0xbc5de6cb62af18a0),
-    (1.15625, 0xbfc29552f81ff523, 0xbc6301771c407dbf),
-    (1.1484375, 0xbfc1b72ad52f67a0, 0xbc5483023472cd74),
-    (1.1484375, 0xbfc1b72ad52f67a0, 0xbc5483023472cd74),
-    (1.140625, 0xbfc0d77e7cd08e59, 0xbc69a5dc5e9030ac),
-    (1.1328125, 0xbfbfec9131dbeabb, 0x3c55746b9981b36c),
-    (1.1328125, 0xbfbfec9131dbeabb, 0x3c55746b9981b36c),
-    (1.125, 0xbfbe27076e2af2e6, 0x3c361578001e0162),
-    (1.1171875, 0xbfbc5e548f5bc743, 0xbc35d617ef8161b1),
-    (1.1171875, 0xbfbc5e548f5bc743, 0xbc35d617ef8161b1),
-    (1.109375, 0xbfba926d3a4ad563, 0xbc5942f48aa70ea9),
-    (1.109375, 0xbfba926d3a4ad563, 0xbc5942f48aa70ea9),
-    (1.1015625, 0xbfb8c345d6319b21, 0x3c24a697ab3424a9),
-    (1.09375, 0xbfb6f0d28ae56b4c, 0x3c5906d99184b992),
-    (1.09375, 0xbfb6f0d28ae56b4c, 0x3c5906d99184b992),
-    (1.0859375, 0xbfb51b073f06183f, 0xbc5a49e39a1a8be4),
-    (1.0859375, 0xbfb51b073f06183f, 0xbc5a49e39a1a8be4),
-    (1.078125, 0xbfb341d7961bd1d1, 0x3c5b599f227becbb),
-    (1.0703125, 0xbfb16536eea37ae1, 0x3c379da3e8c22cda),
-    (1.0703125, 0xbfb16536eea37ae1, 0x3c379da3e8c22cda),
-    (1.0625, 0xbfaf0a30c01162a6, 0xbc485f325c5bbacd),
-    (1.0625, 0xbfaf0a30c01162a6, 0xbc485f325c5bbacd),
-    (1.0546875, 0xbfab42dd711971bf, 0x3c3eb9759c130499),
-    (1.0546875, 0xbfab42dd711971bf, 0x3c3eb9759c130499),
-    (1.046875, 0xbfa77458f632dcfc, 0xbc418d3ca87b9296),
-    (1.0390625, 0xbfa39e87b9febd60, 0x3c45bfa937f551bb),
-    (1.0390625, 0xbfa39e87b9febd60, 0x3c45bfa937f551bb),
-    (1.03125, 0xbf9f829b0e783300, 0xbc333e3f04f1ef23),
-    (1.03125, 0xbf9f829b0e783300, 0xbc333e3f04f1ef23),
-    (1.0234375, 0xbf97b91b07d5b11b, 0x3c35b602ace3a510),
-    (1.0234375, 0xbf97b91b07d5b11b, 0x3c35b602ace3a510),
-    (1.015625, 0xbf8fc0a8b0fc03e4, 0x3c183092c59642a1),
-    (1.015625, 0xbf8fc0a8b0fc03e4, 0x3c183092c59642a1),
-    (1.0078125, 0xbf7fe02a6b106789, 0x3bce44b7e3711ebf),
-    (1.0078125, 0xbf7fe02a6b106789, 0x3bce44b7e3711ebf),
     (1.0, 0x0000000000000000, 0x0000000000000000),
+    (0.9921875, 0x3f80101575890000, 0xbd10c76b999d2be8),
+    (0.984375, 0x3f90205658938000, 0xbd23dc5b06e2f7d2),
+    (0.9765625, 0x3f98492528c90000, 0xbd2aa0ba325a0c34),
+    (0.96875, 0x3fa0415d89e74000, 0x3d0111c05cf1d753),
+    (0.9609375, 0x3fa466aed42e0000, 0xbd2c167375bdfd28),
+    (0.953125, 0x3fa894aa149fc000, 0xbd197995d05a267d),
+    (0.9453125, 0x3faccb73cdddc000, 0xbd1a68f247d82807),
+    (0.9375, 0x3fb08598b59e4000, 0xbd17e5dd7009902c),
+    (0.9296875, 0x3fb2aa04a4472000, 0xbd20b6e8ae9c697d),
+    (0.921875, 0x3fb4d3115d208000, 0xbcf53a2582f4e1ef),
+    (0.9140625, 0x3fb700d30aeac000, 0x3cec1e8da99ded32),
+    (0.9140625, 0x3fb700d30aeac000, 0x3cec1e8da99ded32),
+    (0.90625, 0x3fb9335e5d594000, 0x3d23115c3abd47da),
+    (0.8984375, 0x3fbb6ac88dad6000, 0xbd1390802bf768e5),
+    (0.890625, 0x3fbda72763844000, 0x3d1a89401fa71733),
+    (0.8828125, 0x3fbfe89139dbe000, 0xbd2534d64fa10afd),
+    (0.8828125, 0x3fbfe89139dbe000, 0xbd2534d64fa10afd),
+    (0.875, 0x3fc1178e8227e000, 0x3d21ef78ce2d07f2),
+    (0.8671875, 0x3fc23d712a49c000, 0x3d100d238fd3df5c),
+    (0.859375, 0x3fc365fcb0159000, 0x3cc62fa8234b7289),
+    (0.859375, 0x3fc365fcb0159000, 0x3cc62fa8234b7289),
+    (0.8515625, 0x3fc4913d8333b000, 0x3d25837954fdb678),
+    (0.84375, 0x3fc5bf406b544000, 0xbd127023eb68981c),
+    (0.8359375, 0x3fc6f0128b757000, 0xbd25118de59c21e1),
+    (0.8359375, 0x3fc6f0128b757000, 0xbd25118de59c21e1),
+    (0.828125, 0x3fc823c16551a000, 0x3d1e0ddb9a631e83),
+    (0.8203125, 0x3fc95a5adcf70000, 0x3d07f22858a0ff6f),
+    (0.8203125, 0x3fc95a5adcf70000, 0x3d07f22858a0ff6f),
+    (0.8125, 0x3fca93ed3c8ae000, 0xbd28724350562169),
+    (0.8046875, 0x3fcbd087383be000, 0xbd2d4bc4595412b6),
+    (0.8046875, 0x3fcbd087383be000, 0xbd2d4bc4595412b6),
+    (0.796875, 0x3fcd1037f2656000, 0xbd084a7e75b6f6e4),
+    (0.7890625, 0x3fce530effe71000, 0x3cc212276041f430),
+    (0.7890625, 0x3fce530effe71000, 0x3cc212276041f430),
+    (0.78125, 0x3fcf991c6cb3b000, 0x3d1bcbecca0cdf30),
+    (0.78125, 0x3fcf991c6cb3b000, 0x3d1bcbecca0cdf30),
+    (0.7734375, 0x3fd07138604d5800, 0x3cf89cdb16ed4e91),
+    (0.765625, 0x3fd1178e8227e800, 0xbd2c210e63a5f01c),
+    (0.765625, 0x3fd1178e8227e800, 0xbd2c210e63a5f01c),
+    (0.7578125, 0x3fd1bf99635a6800, 0x3d2ca6ed5147bdb7),
+    (0.7578125, 0x3fd1bf99635a6800, 0x3d2ca6ed5147bdb7),
+    (0.75, 0x3fd269621134d800, 0x3d2c93c1df5bb3b6),
+    (0.75, 0x3fd269621134d800, 0x3d2c93c1df5bb3b6),
+    (0.7421875, 0x3fd314f1e1d36000, 0xbd28e27ad3213cb8),
+    (0.734375, 0x3fd3c25277333000, 0x3d183b54b606bd5c),
+    (0.734375, 0x3fd3c25277333000, 0x3d183b54b606bd5c),
+    (0.7265625, 0x3fd4718dc271c800, 0xbd2f27ce0967d675),
+    (0.7265625, 0x3fd4718dc271c800, 0xbd2f27ce0967d675),
+    (0.71875, 0x3fd522ae0738a000, 0x3d2ebe708164c759),
+    (0.71875, 0x3fd522ae0738a000, 0x3d2ebe708164c759),
+    (0.7109375, 0x3fd5d5bddf596000, 0xbd0a0b2a08a465dc),
+    (0.7109375, 0x3fd5d5bddf596000, 0xbd0a0b2a08a465dc),
 ];
 
 /// `1.5 · 2⁵²`: adding it rounds to an integer held in the low mantissa bits.
 const SHIFT: f64 = 6_755_399_441_055_744.0;
-const MANTISSA: u64 = (1 << 52) - 1;
 
 /// `2ⁿ` for `n ∈ [−1022, 1023]`.
 #[inline]
@@ -421,20 +422,19 @@ fn ln1p_tail(r: f64) -> f64 {
     r2 * (a + r2 * b + r4 * (c + r2 * d))
 }
 
+/// The bits of 0.70703125: `x − OFFSET` (as bits) splits `x = 2^k m` with
+/// `m ∈ [0.70703125, 1.4140625)` and gives the table row in its top mantissa bits.
+const OFFSET: u64 = 0x3fe6_a000_0000_0000;
+
 /// `ln(2^(e_adj) · x + e)` for a positive normal `x` given by its bits and
 /// `|e| ≤ ulp(x)/2` scaled likewise (see the module docs).
 #[inline]
 fn ln_core(bits: u64, e_adj: i64, e: f64) -> f64 {
-    let mant = bits & MANTISSA;
-    let b = (mant >> 45) as usize;
-    let mut k = (bits >> 52) as i64 - 1023 + e_adj;
-    let mbits = if b >= 53 {
-        k += 1;
-        mant | (0x3fe << 52)
-    } else {
-        mant | (0x3ff << 52)
-    };
-    let (invc, logc_hi, logc_lo) = LN_TABLE[b];
+    let tmp = bits.wrapping_sub(OFFSET);
+    let row = ((tmp >> 45) & 127) as usize;
+    let k = (tmp as i64 >> 52) + e_adj;
+    let mbits = bits.wrapping_sub(tmp & (0xfff << 52));
+    let (invc, logc_hi, logc_lo) = LN_TABLE[row];
     let (logc_hi, logc_lo) = (f64::from_bits(logc_hi), f64::from_bits(logc_lo));
     let m = f64::from_bits(mbits);
     let mh = f64::from_bits(mbits & !0xff);
@@ -447,9 +447,12 @@ fn ln_core(bits: u64, e_adj: i64, e: f64) -> f64 {
         0.0
     };
     let kd = k as f64;
-    let (t, e1) = fast_two_sum(kd * LN2_HI, logc_hi);
-    let (s, e2) = two_sum(t, r);
-    s + (((kd * LN2_LO + logc_lo) + (e1 + e2)) + (ln1p_tail(r) + re))
+    // Exact: both terms are multiples of 2⁻⁴³ and |t| < 2¹⁰.
+    let t = kd * LN2_HI + logc_hi;
+    // Exact: t = 0, or the exponent of t is at least that of r (|t| > 0.3
+    // for k ≠ 0; for k = 0 checked bucket by bucket when the table was made).
+    let (s, e2) = fast_two_sum(t, r);
+    s + (((kd * LN2_LO + logc_lo) + e2) + (ln1p_tail(r) + re))
 }
 
 /// `ln x`, below 1 ulp; `ln 0 = −∞`, `ln(x < 0) = NaN`.
