@@ -13,8 +13,11 @@
 //! * [`envs`]: the paper's chain, cliffwalking and frozenlake, and grid worlds;
 //! * [`dual`]: the MDP dual in V with λ eliminated, and its Newton solver;
 //! * [`policy_iteration`]: exact and sampled policy iteration with temperature control;
+//! * [`fastmath`]: table-driven `exp`, `ln`, `ln_1p`, `exp_m1`, the same on every target;
 //! * [`sampling`]: seeded portable randomness; [`linalg`]: dense solves;
 //! * [`termination`]: why a solver stopped;
+//! * [`parallel`]: independent runs over threads, merged in run order;
+//! * [`sweep`]: grids of settings as JSON Lines, split into shards;
 //! * `figures` (native only): the paper's figures as SVG.
 //!
 //! The maths is pure Rust; only the `wasm` module (built for wasm32) touches JS.
@@ -26,14 +29,17 @@ pub mod divergence;
 pub mod dual;
 pub mod envs;
 pub mod error;
+pub mod fastmath;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod figures;
 pub mod lambda;
 pub mod linalg;
 pub mod mdp;
+pub mod parallel;
 pub mod policy_iteration;
 pub mod regret;
 pub mod sampling;
+pub mod sweep;
 pub mod termination;
 
 #[cfg(target_arch = "wasm32")]
