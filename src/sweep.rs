@@ -12,14 +12,14 @@
 //!
 //! Expansion order: first the regret cells (seed, then η schedule, then α, the
 //! innermost axis; then UCB1 once per seed, as it has no η), then the
-//! policy-iteration cells (environment, mode, temperature, seed, α).
+//! policy-iteration cells (environment, mode, fit, temperature, seed, α).
 //! A later kind of cell (function approximation) is one more [`Cell`] variant,
 //! one more optional axis block in [`Grid`] expanded after these, and one arm
 //! in [`Cell::evaluate`]; the existing cells keep their indices.
 
 use crate::envs::EnvName;
 use crate::error::Error;
-use crate::policy_iteration::{self, Mode, Temperature};
+use crate::policy_iteration::{self, Fit, Mode, Temperature};
 use crate::regret::{self, Learner};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -70,8 +70,15 @@ pub struct PolicyIterationAxes {
     pub envs: Vec<EnvName>,
     pub modes: Vec<Mode>,
     pub temperatures: Vec<Temperature>,
+    /// Policy fits for sampled runs (default: the proximal fit alone).
+    #[serde(default = "default_fits")]
+    pub fits: Vec<Fit>,
     pub iterations: usize,
     pub runs: usize,
+}
+
+fn default_fits() -> Vec<Fit> {
+    vec![Fit::default()]
 }
 
 /// One grid cell: the full settings of one experiment.
@@ -157,20 +164,23 @@ impl Grid {
         if let Some(p) = &self.policy_iteration {
             for &env in &p.envs {
                 for &mode in &p.modes {
-                    for &temperature in &p.temperatures {
-                        for &seed in &self.seeds {
-                            for &alpha in &self.alphas {
-                                out.push(Cell::PolicyIteration {
-                                    env,
-                                    config: policy_iteration::Config {
-                                        alpha,
-                                        temperature,
-                                        mode,
-                                        seed,
-                                    },
-                                    iterations: p.iterations,
-                                    runs: p.runs,
-                                });
+                    for &fit in &p.fits {
+                        for &temperature in &p.temperatures {
+                            for &seed in &self.seeds {
+                                for &alpha in &self.alphas {
+                                    out.push(Cell::PolicyIteration {
+                                        env,
+                                        config: policy_iteration::Config {
+                                            alpha,
+                                            temperature,
+                                            mode,
+                                            fit,
+                                            seed,
+                                        },
+                                        iterations: p.iterations,
+                                        runs: p.runs,
+                                    });
+                                }
                             }
                         }
                     }
@@ -187,9 +197,16 @@ impl Grid {
             s.saturating_mul(r.schedules.len()).saturating_mul(a) + if r.ucb { s } else { 0 }
         });
         let p = self.policy_iteration.as_ref().map_or(0, |p| {
-            [p.envs.len(), p.modes.len(), p.temperatures.len(), s, a]
-                .iter()
-                .fold(1usize, |x, &y| x.saturating_mul(y))
+            [
+                p.envs.len(),
+                p.modes.len(),
+                p.fits.len(),
+                p.temperatures.len(),
+                s,
+                a,
+            ]
+            .iter()
+            .fold(1usize, |x, &y| x.saturating_mul(y))
         });
         r.saturating_add(p)
     }

@@ -2,7 +2,7 @@
 //! serial code before the runs were parallelised.
 
 use eppo::envs::EnvName;
-use eppo::policy_iteration::{self, Mode, Temperature};
+use eppo::policy_iteration::{self, Fit, Mode, Temperature};
 use eppo::regret::{self, Learner};
 use wasm_bindgen_test::wasm_bindgen_test;
 
@@ -44,6 +44,9 @@ fn sampled_frozenlake() -> policy_iteration::Config {
             decay: p.decay,
         },
         mode: Mode::Sampled { samples: 300 },
+        // The fit the digests were taken with (the sampled mode before the
+        // proximal fit became the default).
+        fit: Fit::Ml,
         seed: 3,
     }
 }
@@ -141,9 +144,10 @@ fn policy_iteration_runs_are_bit_identical_for_one_two_and_four_threads() {
     assert_eq!(seen, [1, 2]);
 }
 
-/// The digests of the serial code on main before the runs loops were
-/// parallelised (commit 82566e6), natively (glibc's exp/ln; wasm's libm may
-/// differ in the last bit).
+/// The digests of the serial code before the runs loops were parallelised,
+/// natively (glibc's exp/ln; wasm's libm may differ in the last bit): the
+/// regret curves from commit 82566e6; the policy-iteration runs re-pinned when
+/// the exact-mode fixes changed the sampled solver's path (the ml fit).
 #[cfg(not(target_arch = "wasm32"))]
 #[test]
 fn results_equal_the_serial_code_before_parallelisation() {
@@ -168,9 +172,9 @@ fn results_equal_the_serial_code_before_parallelisation() {
         assert_eq!(
             pi_digests(&out),
             [
-                0x975f_7de5_b06a_70e4,
-                0xbcd2_5019_3990_7023,
-                0xcba4_06f9_aed8_4fc6
+                0x500c_fae6_809e_2c30,
+                0x4936_95b7_544f_7356,
+                0xc0e3_2b60_6c69_0c36
             ]
         );
     }
