@@ -7,7 +7,7 @@ use crate::error::{check_alpha, check_distribution, check_eta, check_finite_vec,
 use crate::lambda;
 
 /// One improvement step.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Update {
     /// The new policy π.
     pub policy: Vec<f64>,
@@ -77,7 +77,7 @@ pub fn improve(pi0: &[f64], q: &[f64], alpha: f64, eta: f64) -> Result<Update, E
 }
 
 /// Policies `[π₀, π₁, …, π_N]` and the multipliers `[λ₁, …, λ_N]` of the steps.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Trajectory {
     pub policies: Vec<Vec<f64>>,
     pub lambdas: Vec<f64>,

@@ -29,9 +29,11 @@ impl EnvName {
             "chain" => Ok(EnvName::Chain),
             "cliffwalking" => Ok(EnvName::Cliffwalking),
             "frozenlake" => Ok(EnvName::Frozenlake),
-            _ => Err(Error::Mdp(format!(
-                "unknown environment '{s}': expected chain, cliffwalking or frozenlake"
-            ))),
+            _ => Err(Error::UnknownName {
+                kind: "environment",
+                name: s.escape_debug().to_string(),
+                expected: "chain, cliffwalking or frozenlake".into(),
+            }),
         }
     }
 

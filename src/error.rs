@@ -9,14 +9,54 @@ use std::fmt;
 pub enum Error {
     /// A scalar parameter is NaN, infinite or outside its range.
     Parameter {
+        /// The parameter, as the user spells it.
         name: &'static str,
+        /// The value given.
         value: f64,
+        /// What it may be (from the range table of [`crate::ranges`]).
         allowed: &'static str,
     },
     /// A vector is empty, has a non-finite entry, or has the wrong length.
-    Vector { name: &'static str, reason: String },
+    Vector {
+        /// The vector, as the user spells it.
+        name: &'static str,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// A probability vector does not sum to 1 or has a negative entry.
-    NotDistribution { name: &'static str, reason: String },
+    NotDistribution {
+        /// The vector, as the user spells it.
+        name: &'static str,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A name (environment, mode, learner, setting) that is not one of the known ones.
+    UnknownName {
+        /// What kind of name ("environment", "mode", "setting").
+        kind: &'static str,
+        /// The name given, printable (control characters escaped).
+        name: String,
+        /// The names accepted.
+        expected: String,
+    },
+    /// An accepted-looking input whose work or output exceeds a documented budget
+    /// ([`crate::ranges::BUDGETS`]), refused before anything is allocated.
+    Budget {
+        /// The budget's name, e.g. "bandit-run output".
+        name: &'static str,
+        /// The product that was computed, e.g. "arms × (iterations + 1)".
+        product: &'static str,
+        /// Its value for this input.
+        value: u64,
+        /// The limit.
+        limit: u64,
+    },
+    /// A settings object (JSON or JS) that does not have the expected shape.
+    Settings(String),
+    /// The caller cancelled the run (a progress callback returned `false`).
+    Cancelled,
+    /// A progress callback failed (threw); the run was stopped.
+    Callback(String),
     /// An MDP row or field is malformed.
     Mdp(String),
     /// A numerical method did not reach its tolerance.
@@ -40,6 +80,23 @@ impl fmt::Display for Error {
             Error::NotDistribution { name, reason } => {
                 write!(f, "{name} is not a probability distribution: {reason}")
             }
+            Error::UnknownName {
+                kind,
+                name,
+                expected,
+            } => write!(f, "unknown {kind} '{name}': expected {expected}"),
+            Error::Budget {
+                name,
+                product,
+                value,
+                limit,
+            } => write!(
+                f,
+                "{name} too large: {product} = {value} exceeds the limit of {limit}; lower one of them"
+            ),
+            Error::Settings(msg) => write!(f, "invalid settings: {msg}"),
+            Error::Cancelled => write!(f, "cancelled"),
+            Error::Callback(msg) => write!(f, "the progress callback failed: {msg}"),
             Error::Mdp(msg) => write!(f, "invalid MDP: {msg}"),
             Error::NoConvergence(msg) => write!(f, "no convergence: {msg}"),
             Error::Output(msg) => write!(f, "output failed: {msg}"),
@@ -107,10 +164,13 @@ pub(crate) fn check_distribution(name: &'static str, p: &[f64]) -> Result<(), Er
     Ok(())
 }
 
-/// The α range the solvers accept.
+/// The α domain of the maths functions (`divergence`, `bandit::improve`). The
+/// experiments accept the narrower [`crate::ranges::ALPHA`].
 pub const ALPHA_MAX: f64 = 1000.0;
-/// The η range the solvers accept.
+/// The lower end of the η domain of the maths functions; also the floor of
+/// decaying schedules. The experiments accept the narrower [`crate::ranges::ETA`].
 pub const ETA_MIN: f64 = 1e-9;
+/// The upper end of the η domain of the maths functions.
 pub const ETA_MAX: f64 = 1e9;
 
 pub(crate) fn check_alpha(alpha: f64) -> Result<f64, Error> {

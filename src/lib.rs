@@ -15,25 +15,37 @@
 //! * [`policy_iteration`]: exact and sampled policy iteration with temperature control;
 //! * [`sampling`]: seeded portable randomness; [`linalg`]: dense solves;
 //! * [`termination`]: why a solver stopped;
-//! * `figures` (native only): the paper's figures as SVG.
+//! * [`ranges`]: the one table of accepted ranges and work budgets;
+//! * [`settings`]: one typed settings struct per experiment, shared by the CLI,
+//!   the wasm boundary, the figures and the benchmarks, and its [`settings::catalog`].
 //!
 //! The maths is pure Rust; only the `wasm` module (built for wasm32) touches JS.
+//! The figures (plotting) live in the `eppo` binary, not in this library.
+#![forbid(unsafe_code)]
+#![deny(clippy::float_cmp)]
+#![warn(missing_docs)]
 
+#[allow(missing_docs)] // documented by its owner at merge
 pub mod bandit;
 #[cfg(feature = "bench")]
 pub mod bench;
 pub mod divergence;
+#[allow(missing_docs)] // documented by its owner at merge
 pub mod dual;
+#[allow(missing_docs)] // documented by its owner at merge
 pub mod envs;
 pub mod error;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod figures;
 pub mod lambda;
 pub mod linalg;
+#[allow(missing_docs)] // documented by its owner at merge
 pub mod mdp;
+#[allow(missing_docs)] // documented by its owner at merge
 pub mod policy_iteration;
+pub mod ranges;
 pub mod regret;
+#[allow(missing_docs)] // documented by its owner at merge
 pub mod sampling;
+pub mod settings;
 pub mod termination;
 
 #[cfg(target_arch = "wasm32")]

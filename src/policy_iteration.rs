@@ -331,7 +331,7 @@ pub fn run(mdp: &Mdp, cfg: Config, iterations: usize, runs: usize) -> Result<Run
 /// As [`run`], calling `progress(runs_done)` after each run; `false` cancels.
 ///
 /// # Errors
-/// As [`run`], or `NoConvergence("cancelled")`.
+/// As [`run`], or [`Error::Cancelled`].
 pub fn run_with_progress(
     mdp: &Mdp,
     cfg: Config,
@@ -365,7 +365,7 @@ pub fn run_with_progress(
             }
         }
         if !progress(r + 1) {
-            return Err(Error::NoConvergence("cancelled".into()));
+            return Err(Error::Cancelled);
         }
     }
     let (mean, ci95) = gains.iter().map(|g| mean_ci95(g)).unzip();

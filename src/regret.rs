@@ -9,7 +9,8 @@
 //! of the seed, so every learner sees the same arms.
 
 use crate::bandit::improve_into;
-use crate::error::{check_alpha, check_range, Error, ETA_MIN};
+use crate::error::{check_alpha, Error, ETA_MIN};
+use crate::ranges::{self, product};
 use crate::sampling::{categorical, cumulative, stream, Gauss};
 use serde::{Deserialize, Serialize};
 
@@ -26,13 +27,21 @@ pub enum Learner {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct Config {
+    /// Number of arms K.
     pub arms: usize,
+    /// Steps per run T.
     pub horizon: usize,
+    /// Independent runs.
     pub runs: usize,
+    /// Steps between policy updates.
     pub update_every: usize,
+    /// Initial temperature η₀.
     pub eta0: f64,
+    /// η multiplier after each update.
     pub decay: f64,
+    /// Reward standard deviation.
     pub noise: f64,
+    /// Seed of arms and pulls.
     pub seed: u64,
 }
 
@@ -52,46 +61,22 @@ impl Default for Config {
 }
 
 impl Config {
+    /// Checks the table of [`crate::ranges`], budgets included.
+    ///
     /// # Errors
-    /// Names the first parameter out of range.
+    /// Names the first parameter out of range or budget exceeded.
     pub fn validate(&self) -> Result<(), Error> {
-        let count = |name, v: usize, lo: usize, hi: usize, allowed| {
-            if v < lo || v > hi {
-                Err(Error::Parameter {
-                    name,
-                    value: v as f64,
-                    allowed,
-                })
-            } else {
-                Ok(())
-            }
-        };
-        count("arms", self.arms, 2, 1000, "an integer in [2, 1000]")?;
-        count(
-            "horizon",
-            self.horizon,
-            1,
-            1_000_000,
-            "an integer in [1, 1000000]",
-        )?;
-        count("runs", self.runs, 1, 100_000, "an integer in [1, 100000]")?;
-        count(
-            "update_every",
-            self.update_every,
-            1,
-            1_000_000,
-            "an integer in [1, 1000000]",
-        )?;
-        if self.horizon.saturating_mul(self.runs) > 100_000_000 {
-            return Err(Error::Parameter {
-                name: "runs",
-                value: self.runs as f64,
-                allowed: "such that horizon × runs ≤ 1e8",
-            });
-        }
-        check_range("eta0", self.eta0, 1e-3, 1e3, "finite, in [1e-3, 1e3]")?;
-        check_range("decay", self.decay, 0.01, 1.0, "finite, in [0.01, 1]")?;
-        check_range("noise", self.noise, 0.0, 100.0, "finite, in [0, 100]")?;
+        ranges::REGRET_ARMS.check(self.arms)?;
+        ranges::HORIZON.check(self.horizon)?;
+        ranges::REGRET_RUNS.check(self.runs)?;
+        ranges::UPDATE_EVERY.check(self.update_every)?;
+        let (runs, horizon) = (self.runs as u64, self.horizon as u64);
+        ranges::REGRET_PULLS.check(product(&[runs, horizon]))?;
+        let updates = horizon / self.update_every as u64;
+        ranges::REGRET_UPDATES.check(product(&[runs, updates, self.arms as u64]))?;
+        ranges::ETA0.check(self.eta0)?;
+        ranges::DECAY.check(self.decay)?;
+        ranges::NOISE.check(self.noise)?;
         Ok(())
     }
 }
@@ -99,7 +84,9 @@ impl Config {
 /// Mean pseudo-regret `C_1 … C_T` over runs and its 95% half-width.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Curve {
+    /// Mean of `C_n` over runs, n = 1 … T.
     pub mean: Vec<f64>,
+    /// `1.96·sd/√runs` of `C_n`.
     pub ci95: Vec<f64>,
 }
 
@@ -115,7 +102,7 @@ pub fn regret(cfg: &Config, learner: Learner) -> Result<Curve, Error> {
 /// `false` stops early with an error.
 ///
 /// # Errors
-/// As [`regret`], or `NoConvergence("cancelled")` when `progress` says stop.
+/// As [`regret`], or [`Error::Cancelled`] when `progress` says stop.
 pub fn regret_with_progress(
     cfg: &Config,
     learner: Learner,
@@ -140,7 +127,7 @@ pub fn regret_with_progress(
             *s += d * (c - *m);
         }
         if !progress(r + 1) {
-            return Err(Error::NoConvergence("cancelled".into()));
+            return Err(Error::Cancelled);
         }
     }
     let n = cfg.runs as f64;

@@ -1,30 +1,22 @@
-//! The paper's figures regenerated as SVG (native only; `eppo figures`).
+//! The paper's figures regenerated as SVG (`eppo figures`; part of the binary,
+//! so that the library stays the maths).
 //!
 //! [`compute`] produces the data behind each figure with the paper's settings
 //! (fewer runs with `quick`), and [`write`] draws it with plotters' SVG backend.
 
-use crate::bandit::{iterate, Regime};
-use crate::envs::EnvName;
-use crate::error::Error;
-use crate::policy_iteration::{run, Config, Mode, Temperature};
-use crate::regret::{self, Curve, Learner};
-use crate::sampling::normals;
+use eppo::bandit::Regime;
+use eppo::envs::EnvName;
+use eppo::regret::Curve;
+use eppo::sampling::normals;
+use eppo::settings::{BanditRun, PolicyIteration, Regret};
+pub use eppo::settings::{
+    FIG1_ALPHAS, FIG1_ITERATIONS, FIG2_ALPHAS, FIG3_HORIZONS, FIG4_ALPHAS, SWEEP_ALPHAS,
+};
+use eppo::Error;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
-
-/// Figure 1: α per row, iterations per column, 10 arms, η = 2.
-pub const FIG1_ALPHAS: [f64; 9] = [-50.0, -10.0, -1.0, 0.0, 0.5, 1.0, 2.0, 10.0, 50.0];
-pub const FIG1_ITERATIONS: [usize; 5] = [1, 2, 3, 4, 10];
-/// Figures 2 and 3: the α sweep (Fig. 2 draws [`FIG2_ALPHAS`] of it).
-pub const SWEEP_ALPHAS: [f64; 13] = [
-    -10.0, -5.0, -3.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 10.0,
-];
-pub const FIG2_ALPHAS: [f64; 7] = [-10.0, -1.0, 0.0, 0.5, 1.0, 2.0, 10.0];
-pub const FIG3_HORIZONS: [usize; 4] = [50, 200, 500, 1000];
-/// Figure 4: α per curve, sampled mode, the paper's Appendix B settings.
-pub const FIG4_ALPHAS: [f64; 6] = [-1.0, 0.0, 0.5, 1.0, 2.0, 10.0];
 
 pub struct Fig1 {
     pub q: Vec<f64>,
@@ -59,48 +51,46 @@ pub fn compute(quick: bool, seed: u64) -> Result<Figures, Error> {
     let policies = FIG1_ALPHAS
         .iter()
         .map(|&a| {
-            let t = iterate(None, &q, a, 2.0, FIG1_ITERATIONS[4])?;
+            let t = BanditRun {
+                q: q.clone(),
+                ..BanditRun::fig1(a)
+            }
+            .run()?;
             Ok(FIG1_ITERATIONS
                 .iter()
-                .map(|&n| t.policies[n].clone())
+                .map(|&n| t.trajectory.policies[n].clone())
                 .collect())
         })
         .collect::<Result<Vec<_>, Error>>()?;
     let (regret_runs, pi_runs) = if quick { (40, 3) } else { (400, 10) };
-    let cfg = regret::Config {
-        runs: regret_runs,
-        seed,
-        ..regret::Config::default()
+    let curve = |alpha| -> Result<Curve, Error> {
+        Ok(Regret::paper(alpha, regret_runs, seed).run(|_| true)?.curve)
     };
     let regret = SWEEP_ALPHAS
         .iter()
-        .map(|&a| regret::regret(&cfg, Learner::Alpha(a)))
+        .map(|&a| curve(Some(a)))
         .collect::<Result<Vec<_>, Error>>()?;
-    let ucb = regret::regret(&cfg, Learner::Ucb)?;
+    let ucb = curve(None)?;
     let fig4 = EnvName::ALL
         .iter()
         .map(|&env| {
-            let mdp = env.build();
-            let p = env.preset();
+            let mut optimum = 0.0;
             let curves = FIG4_ALPHAS
                 .iter()
                 .map(|&alpha| {
-                    let c = Config {
-                        alpha,
-                        temperature: Temperature::Schedule {
-                            eta0: p.eta0,
-                            decay: p.decay,
-                        },
-                        mode: Mode::Sampled { samples: p.samples },
+                    let r = PolicyIteration {
+                        runs: pi_runs,
                         seed,
-                    };
-                    let r = run(&mdp, c, p.iterations, pi_runs)?;
+                        ..PolicyIteration::fig4(env, alpha)
+                    }
+                    .run(|_| true)?;
+                    optimum = r.optimal_average_reward;
                     Ok((r.mean_average_reward, r.ci95))
                 })
                 .collect::<Result<Vec<_>, Error>>()?;
             Ok(Fig4Panel {
                 env,
-                optimum: mdp.optimal()?.gain,
+                optimum,
                 curves,
             })
         })
@@ -182,7 +172,7 @@ fn draw_fig1(f: &Figures, root: &Area) -> Result<(), Error> {
             .fold(0.0, f64::max)
             .max(0.15)
             * 1.05;
-        let shape = crate::bandit::regime(p);
+        let shape = eppo::bandit::regime(p);
         let caption = format!(
             "α = {}, iteration {}{}",
             FIG1_ALPHAS[row],

@@ -1,0 +1,338 @@
+//! The one table of what every experiment accepts: the range of each
+//! parameter and the budgets that bound the work and the output of an
+//! accepted input. [`crate::settings`] checks settings against it, the CLI's
+//! help and the page's sliders read it (the page through `catalog()`).
+//!
+//! ## How the old disagreements were resolved
+//! * α: the experiments accept `[−100, 100]` (the page's range). Beyond it the
+//!   updates are ε-greedy / ε-elimination to machine precision and the
+//!   trust-region search costs seconds per iteration; the maths functions
+//!   themselves (`divergence`, `bandit::improve`) keep their wider domain
+//!   `[−1000, 1000]` ([`crate::error::ALPHA_MAX`]).
+//! * η, η₀: one range `[1e-6, 1e6]` for the bandit step, the regret schedule and
+//!   policy iteration (the policy-iteration solver's range, which the
+//!   trust-region search also uses). The λ solve's own domain `[1e-9, 1e9]`
+//!   ([`crate::error::ETA_MIN`]) stays wider so that decaying schedules, floored
+//!   there, never leave it.
+//!
+//! ## Budgets
+//! | budget | product | limit |
+//! |---|---|---|
+//! | bandit-run output | arms × (iterations + 1) | 2 000 000 numbers |
+//! | regret pulls | runs × horizon | 10⁸ |
+//! | regret updates | runs × (horizon / update-every) × arms | 10⁸ |
+//! | sampled transitions | runs × iterations × samples | 2·10⁸ |
+//! | policy-iteration work | runs × iterations × states³ | 10¹⁰ |
+//! | policy-iteration output | iterations × states × actions | 2 000 000 |
+//! | map size | rows × columns | 256 cells (1024 state-action pairs) |
+
+use crate::error::Error;
+use serde::Serialize;
+
+/// The range of a real parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Real {
+    /// The parameter, as the user spells it.
+    pub name: &'static str,
+    /// Smallest accepted value.
+    pub min: f64,
+    /// Largest accepted value.
+    pub max: f64,
+    /// The range in words, for messages.
+    pub allowed: &'static str,
+}
+
+impl Real {
+    /// `v` if it is finite and in `[min, max]`.
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] naming the parameter and its range.
+    pub fn check(&self, v: f64) -> Result<f64, Error> {
+        crate::error::check_range(self.name, v, self.min, self.max, self.allowed)
+    }
+}
+
+/// The range of an integer parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Count {
+    /// The parameter, as the user spells it.
+    pub name: &'static str,
+    /// Smallest accepted value.
+    pub min: u64,
+    /// Largest accepted value.
+    pub max: u64,
+    /// The range in words, for messages.
+    pub allowed: &'static str,
+}
+
+impl Count {
+    /// `v` if it is in `[min, max]`.
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] naming the parameter and its range.
+    pub fn check(&self, v: usize) -> Result<usize, Error> {
+        if (self.min..=self.max).contains(&(v as u64)) {
+            Ok(v)
+        } else {
+            Err(Error::Parameter {
+                name: self.name,
+                value: v as f64,
+                allowed: self.allowed,
+            })
+        }
+    }
+}
+
+/// A bound on a product of sizes, checked before anything is allocated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Budget {
+    /// What is bounded.
+    pub name: &'static str,
+    /// The product, in the user's names.
+    pub product: &'static str,
+    /// The largest accepted value of the product.
+    pub limit: u64,
+}
+
+impl Budget {
+    /// Checks `value` (computed with saturating arithmetic) against the limit.
+    ///
+    /// # Errors
+    /// [`Error::Budget`] naming the budget, the product and the limit.
+    pub fn check(&self, value: u64) -> Result<(), Error> {
+        if value <= self.limit {
+            Ok(())
+        } else {
+            Err(Error::Budget {
+                name: self.name,
+                product: self.product,
+                value,
+                limit: self.limit,
+            })
+        }
+    }
+}
+
+/// The divergence's α in every experiment.
+pub const ALPHA: Real = Real {
+    name: "alpha",
+    min: -100.0,
+    max: 100.0,
+    allowed: "finite, in [-100, 100]",
+};
+/// The bandit step size η.
+pub const ETA: Real = Real {
+    name: "eta",
+    min: 1e-6,
+    max: 1e6,
+    allowed: "finite, in [1e-6, 1e6]",
+};
+/// The initial temperature η₀ of a schedule `η_i = η₀ aⁱ`.
+pub const ETA0: Real = Real {
+    name: "eta0",
+    min: 1e-6,
+    max: 1e6,
+    allowed: "finite, in [1e-6, 1e6]",
+};
+/// The schedule's decay `a`.
+pub const DECAY: Real = Real {
+    name: "decay",
+    min: 0.01,
+    max: 1.0,
+    allowed: "finite, in [0.01, 1]",
+};
+/// The trust region's ε in `D_α(ρ‖ρ₀) ≤ ε`.
+pub const EPSILON: Real = Real {
+    name: "epsilon",
+    min: 1e-9,
+    max: 100.0,
+    allowed: "finite, in [1e-9, 100]",
+};
+/// The regret experiment's reward noise (standard deviation).
+pub const NOISE: Real = Real {
+    name: "noise",
+    min: 0.0,
+    max: 100.0,
+    allowed: "finite, in [0, 100]",
+};
+/// Arms of a bandit (the length of Q).
+pub const ARMS: Count = Count {
+    name: "arms",
+    min: 1,
+    max: 1000,
+    allowed: "an integer in [1, 1000]",
+};
+/// Arms of the regret experiment (a single arm has no regret).
+pub const REGRET_ARMS: Count = Count {
+    name: "arms",
+    min: 2,
+    max: 1000,
+    allowed: "an integer in [2, 1000]",
+};
+/// Length of a distribution given to `divergence`.
+pub const LENGTH: Count = Count {
+    name: "length",
+    min: 1,
+    max: 1_000_000,
+    allowed: "an integer in [1, 1000000]",
+};
+/// Steps of `bandit-run`.
+pub const BANDIT_ITERATIONS: Count = Count {
+    name: "iterations",
+    min: 0,
+    max: 100_000,
+    allowed: "an integer in [0, 100000]",
+};
+/// Steps per regret run.
+pub const HORIZON: Count = Count {
+    name: "horizon",
+    min: 1,
+    max: 1_000_000,
+    allowed: "an integer in [1, 1000000]",
+};
+/// Independent regret runs.
+pub const REGRET_RUNS: Count = Count {
+    name: "runs",
+    min: 1,
+    max: 100_000,
+    allowed: "an integer in [1, 100000]",
+};
+/// Steps between the regret learner's policy updates.
+pub const UPDATE_EVERY: Count = Count {
+    name: "update-every",
+    min: 1,
+    max: 1_000_000,
+    allowed: "an integer in [1, 1000000]",
+};
+/// Policy iterations per run.
+pub const ITERATIONS: Count = Count {
+    name: "iterations",
+    min: 1,
+    max: 10_000,
+    allowed: "an integer in [1, 10000]",
+};
+/// Independent policy-iteration runs.
+pub const RUNS: Count = Count {
+    name: "runs",
+    min: 1,
+    max: 1000,
+    allowed: "an integer in [1, 1000]",
+};
+/// Transitions per sampled policy iteration.
+pub const SAMPLES: Count = Count {
+    name: "samples",
+    min: 10,
+    max: 10_000_000,
+    allowed: "an integer in [10, 10000000]",
+};
+
+/// `bandit-run` prints every policy.
+pub const BANDIT_OUTPUT: Budget = Budget {
+    name: "bandit-run output",
+    product: "arms × (iterations + 1)",
+    limit: 2_000_000,
+};
+/// Pulls of the regret experiment.
+pub const REGRET_PULLS: Budget = Budget {
+    name: "regret experiment",
+    product: "runs × horizon",
+    limit: 100_000_000,
+};
+/// Policy updates of the regret experiment, each `O(arms)`.
+pub const REGRET_UPDATES: Budget = Budget {
+    name: "regret experiment",
+    product: "runs × (horizon / update-every) × arms",
+    limit: 100_000_000,
+};
+/// Transitions drawn by sampled policy iteration.
+pub const SAMPLED_TRANSITIONS: Budget = Budget {
+    name: "sampled policy iteration",
+    product: "runs × iterations × samples",
+    limit: 200_000_000,
+};
+/// Dense solves of policy iteration, each `O(states³)`.
+pub const PI_WORK: Budget = Budget {
+    name: "policy iteration",
+    product: "runs × iterations × states³",
+    limit: 10_000_000_000,
+};
+/// The first run is printed in full: policy, ρ and V per iteration.
+pub const PI_OUTPUT: Budget = Budget {
+    name: "policy-iteration output",
+    product: "iterations × states × actions",
+    limit: 2_000_000,
+};
+/// A grid map, checked before it is parsed (4 actions per cell, at most
+/// [`crate::mdp::MAX_PAIRS`] pairs).
+pub const MAP_CELLS: Budget = Budget {
+    name: "map",
+    product: "rows × columns",
+    limit: (crate::mdp::MAX_PAIRS / 4) as u64,
+};
+
+/// Every budget, for the catalog and the README.
+pub const BUDGETS: [Budget; 7] = [
+    BANDIT_OUTPUT,
+    REGRET_PULLS,
+    REGRET_UPDATES,
+    SAMPLED_TRANSITIONS,
+    PI_WORK,
+    PI_OUTPUT,
+    MAP_CELLS,
+];
+
+/// Every range, for the catalog.
+pub const REALS: [Real; 6] = [ALPHA, ETA, ETA0, DECAY, EPSILON, NOISE];
+/// Every integer range, for the catalog (keyed by purpose, since names repeat).
+pub const COUNTS: [(&str, Count); 10] = [
+    ("arms", ARMS),
+    ("regret_arms", REGRET_ARMS),
+    ("length", LENGTH),
+    ("bandit_iterations", BANDIT_ITERATIONS),
+    ("horizon", HORIZON),
+    ("regret_runs", REGRET_RUNS),
+    ("update_every", UPDATE_EVERY),
+    ("iterations", ITERATIONS),
+    ("runs", RUNS),
+    ("samples", SAMPLES),
+];
+
+/// Saturating product of sizes.
+pub fn product(factors: &[u64]) -> u64 {
+    factors.iter().fold(1u64, |p, &f| p.saturating_mul(f))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The words of each range say the numbers of the range.
+    #[test]
+    fn allowed_texts_match_the_numbers() {
+        for r in REALS {
+            let (lo, hi) = (format!("{:e}", r.min), format!("{:e}", r.max));
+            let text = r.allowed.replace(' ', "");
+            let parse = |s: &str| s.parse::<f64>().unwrap();
+            let inner = text.split('[').nth(1).unwrap().trim_end_matches(']');
+            let (a, b) = inner.split_once(',').unwrap();
+            assert_eq!(format!("{:e}", parse(a)), lo, "{}", r.name);
+            assert_eq!(format!("{:e}", parse(b)), hi, "{}", r.name);
+        }
+        for (_, c) in COUNTS {
+            assert_eq!(c.allowed, format!("an integer in [{}, {}]", c.min, c.max));
+        }
+    }
+
+    #[test]
+    fn budgets_refuse_past_the_limit() {
+        assert!(BANDIT_OUTPUT.check(2_000_000).is_ok());
+        assert!(matches!(
+            BANDIT_OUTPUT.check(product(&[1000, 100_001])),
+            Err(Error::Budget {
+                limit: 2_000_000,
+                ..
+            })
+        ));
+        assert_eq!(product(&[u64::MAX, 2]), u64::MAX);
+    }
+}

@@ -1,0 +1,897 @@
+//! One typed settings struct per experiment, shared by the CLI (clap derive),
+//! the wasm boundary (serde), the figures, the benchmarks and the tests.
+//!
+//! Each struct is `Serialize + Deserialize` (unknown fields refused) with a
+//! [`Default`], the paper's presets as constructors, one `check()` against the
+//! table of [`crate::ranges`] (ranges and work budgets, checked before anything
+//! is allocated), and a `run()` returning the serialisable result that the CLI
+//! prints and the page receives. [`catalog`] gathers the defaults, presets,
+//! ranges and budgets for the page.
+//!
+//! A new option is one field here (with its doc comment, which is also the
+//! CLI's help) plus its use.
+
+use crate::bandit::{self, regime, Trajectory, Update};
+use crate::envs::{chain, ChainParams, EnvName, Grid, Preset};
+use crate::error::Error;
+use crate::mdp::Mdp;
+use crate::policy_iteration::{self as pi, Iteration, Mode, Runner, Temperature};
+use crate::ranges::{self, product};
+use crate::regret::{self, Curve, Learner};
+use crate::sampling::normals;
+use clap::{Args, ValueEnum};
+use serde::{Deserialize, Serialize};
+
+/// A list of numbers, given on the command line as `1,2,3`. (A type alias so
+/// that clap reads it as one value.)
+pub type Numbers = Vec<f64>;
+
+/// Parses `1, 2,3` into numbers.
+///
+/// # Errors
+/// A message naming the entry that is not a number.
+pub fn parse_numbers(s: &str) -> Result<Numbers, String> {
+    s.split(',')
+        .map(|x| {
+            x.trim().parse::<f64>().map_err(|_| {
+                format!(
+                    "expected comma-separated numbers, got '{}'",
+                    x.escape_debug()
+                )
+            })
+        })
+        .collect()
+}
+
+fn check_len(name: &'static str, v: &[f64], count: ranges::Count) -> Result<(), Error> {
+    if v.len() as u64 > count.max {
+        return Err(Error::Vector {
+            name,
+            reason: format!("has {} entries, at most {} are allowed", v.len(), count.max),
+        });
+    }
+    Ok(())
+}
+
+/// `D_α(p‖q)` between two distributions (`eppo divergence`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Args)]
+#[serde(default, deny_unknown_fields)]
+pub struct Divergence {
+    /// The divergence's alpha.
+    #[arg(long, allow_negative_numbers = true)]
+    pub alpha: f64,
+    /// Comma-separated distribution p.
+    #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
+    pub p: Numbers,
+    /// Comma-separated distribution q.
+    #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
+    pub q: Numbers,
+}
+
+impl Default for Divergence {
+    fn default() -> Self {
+        Divergence {
+            alpha: 0.5,
+            p: vec![0.5, 0.5],
+            q: vec![0.25, 0.75],
+        }
+    }
+}
+
+/// What `divergence` returns.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DivergenceValue {
+    /// α, echoed.
+    pub alpha: f64,
+    /// `D_α(p‖q)`; `null` (JSON) only where it is truly +∞.
+    pub value: f64,
+}
+
+impl Divergence {
+    /// # Errors
+    /// α outside [`ranges::ALPHA`], vectors longer than [`ranges::LENGTH`].
+    pub fn check(&self) -> Result<(), Error> {
+        ranges::ALPHA.check(self.alpha)?;
+        check_len("p", &self.p, ranges::LENGTH)?;
+        check_len("q", &self.q, ranges::LENGTH)
+    }
+
+    /// # Errors
+    /// As [`Divergence::check`] and [`crate::divergence::divergence`].
+    pub fn run(&self) -> Result<DivergenceValue, Error> {
+        self.check()?;
+        Ok(DivergenceValue {
+            alpha: self.alpha,
+            value: crate::divergence::divergence(self.alpha, &self.p, &self.q)?,
+        })
+    }
+}
+
+/// Arm values `Q(a) ~ N(0, 1)` drawn from a seed (the page's bandit).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, Args)]
+#[serde(default, deny_unknown_fields)]
+pub struct Arms {
+    /// Number of arms.
+    #[arg(long, default_value_t = Arms::default().arms)]
+    pub arms: usize,
+    /// Seed of the values (stream 0).
+    #[arg(long, default_value_t = Arms::default().seed)]
+    pub seed: u64,
+}
+
+impl Default for Arms {
+    /// Figure 1's ten arms.
+    fn default() -> Self {
+        Arms { arms: 10, seed: 1 }
+    }
+}
+
+impl Arms {
+    /// # Errors
+    /// `arms` outside [`ranges::ARMS`].
+    pub fn check(&self) -> Result<(), Error> {
+        ranges::ARMS.check(self.arms).map(drop)
+    }
+
+    /// # Errors
+    /// As [`Arms::check`].
+    pub fn values(&self) -> Result<Vec<f64>, Error> {
+        self.check()?;
+        Ok(normals(self.arms, self.seed))
+    }
+}
+
+/// One bandit policy improvement step (`eppo bandit-step`, paper §5.1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Args)]
+#[serde(default, deny_unknown_fields)]
+pub struct BanditStep {
+    /// The divergence's alpha.
+    #[arg(long, allow_negative_numbers = true)]
+    pub alpha: f64,
+    /// Temperature eta > 0.
+    #[arg(long, allow_negative_numbers = true)]
+    pub eta: f64,
+    /// Comma-separated arm values.
+    #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
+    pub q: Numbers,
+    /// Comma-separated current policy [default: uniform].
+    #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
+    pub pi0: Option<Numbers>,
+}
+
+impl Default for BanditStep {
+    fn default() -> Self {
+        BanditStep {
+            alpha: 1.0,
+            eta: 2.0,
+            q: normals(Arms::default().arms, Arms::default().seed),
+            pi0: None,
+        }
+    }
+}
+
+impl BanditStep {
+    /// # Errors
+    /// α, η out of range, more than [`ranges::ARMS`] arms.
+    pub fn check(&self) -> Result<(), Error> {
+        ranges::ALPHA.check(self.alpha)?;
+        ranges::ETA.check(self.eta)?;
+        check_len("q", &self.q, ranges::ARMS)
+    }
+
+    /// # Errors
+    /// As [`BanditStep::check`] and [`bandit::improve`].
+    pub fn run(&self) -> Result<Update, Error> {
+        self.check()?;
+        let pi0 = self
+            .pi0
+            .clone()
+            .unwrap_or_else(|| bandit::uniform(self.q.len()));
+        bandit::improve(&pi0, &self.q, self.alpha, self.eta)
+    }
+}
+
+/// Improvement steps with fixed values (`eppo bandit-run`, paper Fig. 1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Args)]
+#[serde(default, deny_unknown_fields)]
+pub struct BanditRun {
+    /// The divergence's alpha.
+    #[arg(long, allow_negative_numbers = true)]
+    pub alpha: f64,
+    /// Temperature eta > 0.
+    #[arg(long, allow_negative_numbers = true)]
+    pub eta: f64,
+    /// Comma-separated arm values.
+    #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
+    pub q: Numbers,
+    /// Comma-separated initial policy [default: uniform].
+    #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
+    pub pi0: Option<Numbers>,
+    /// Number of steps.
+    #[arg(long)]
+    pub iterations: usize,
+}
+
+impl Default for BanditRun {
+    fn default() -> Self {
+        let s = BanditStep::default();
+        BanditRun {
+            alpha: s.alpha,
+            eta: s.eta,
+            q: s.q,
+            pi0: None,
+            iterations: 20,
+        }
+    }
+}
+
+/// What `bandit-run` returns: `π_0 … π_N`, λ of each step and the shape of each policy.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BanditRunReport {
+    /// The trajectory.
+    #[serde(flatten)]
+    pub trajectory: Trajectory,
+    /// [`bandit::Regime`] label of each policy.
+    pub regimes: Vec<&'static str>,
+}
+
+impl BanditRun {
+    /// Figure 1: ten arms from seed 1, η = 2, ten steps.
+    pub fn fig1(alpha: f64) -> BanditRun {
+        BanditRun {
+            alpha,
+            eta: 2.0,
+            iterations: FIG1_ITERATIONS[FIG1_ITERATIONS.len() - 1],
+            ..BanditRun::default()
+        }
+    }
+
+    /// # Errors
+    /// α, η, iterations out of range; the output budget [`ranges::BANDIT_OUTPUT`].
+    pub fn check(&self) -> Result<(), Error> {
+        BanditStep {
+            alpha: self.alpha,
+            eta: self.eta,
+            q: Vec::new(),
+            pi0: None,
+        }
+        .check()?;
+        check_len("q", &self.q, ranges::ARMS)?;
+        ranges::BANDIT_ITERATIONS.check(self.iterations)?;
+        ranges::BANDIT_OUTPUT.check(product(&[self.q.len() as u64, self.iterations as u64 + 1]))
+    }
+
+    /// # Errors
+    /// As [`BanditRun::check`] and [`bandit::iterate`].
+    pub fn run(&self) -> Result<BanditRunReport, Error> {
+        self.check()?;
+        let t = bandit::iterate(
+            self.pi0.as_deref(),
+            &self.q,
+            self.alpha,
+            self.eta,
+            self.iterations,
+        )?;
+        let regimes = t.policies.iter().map(|p| regime(p).label()).collect();
+        Ok(BanditRunReport {
+            trajectory: t,
+            regimes,
+        })
+    }
+}
+
+/// Parses a seed, or `random` for one from the operating system.
+///
+/// # Errors
+/// Not a non-negative integer.
+pub fn parse_seed(s: &str) -> Result<u64, String> {
+    if s == "random" {
+        return Ok(crate::sampling::os_seed());
+    }
+    s.trim().parse().map_err(|_| {
+        format!(
+            "expected a non-negative integer or 'random', got '{}'",
+            s.escape_debug()
+        )
+    })
+}
+
+/// The regret experiment (`eppo regret`, paper Figs. 2 and 3); `alpha: null` is UCB1.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Args)]
+#[serde(default, deny_unknown_fields)]
+pub struct Regret {
+    /// Alpha of the learner (or --ucb; in JSON, null for UCB1).
+    #[arg(long, allow_negative_numbers = true, required_unless_present = "ucb")]
+    pub alpha: Option<f64>,
+    /// Run UCB1 instead.
+    #[arg(long, conflicts_with = "alpha")]
+    #[serde(skip)]
+    pub ucb: bool,
+    /// Number of arms.
+    #[arg(long, default_value_t = Regret::default().arms)]
+    pub arms: usize,
+    /// Steps per run.
+    #[arg(long, default_value_t = Regret::default().horizon)]
+    pub horizon: usize,
+    /// Independent runs.
+    #[arg(long, default_value_t = Regret::default().runs)]
+    pub runs: usize,
+    /// Steps between policy updates.
+    #[arg(long, default_value_t = Regret::default().update_every)]
+    pub update_every: usize,
+    /// Initial temperature.
+    #[arg(long, default_value_t = Regret::default().eta0, allow_negative_numbers = true)]
+    pub eta0: f64,
+    /// Eta multiplier after each update.
+    #[arg(long, default_value_t = Regret::default().decay, allow_negative_numbers = true)]
+    pub decay: f64,
+    /// Reward standard deviation.
+    #[arg(long, default_value_t = Regret::default().noise, allow_negative_numbers = true)]
+    pub noise: f64,
+    /// Seed (printed back).
+    #[arg(long, default_value = "random", value_parser = parse_seed)]
+    pub seed: u64,
+}
+
+impl Default for Regret {
+    /// The paper's protocol (Fig. 2) with the KL learner.
+    fn default() -> Self {
+        let c = regret::Config::default();
+        Regret {
+            alpha: Some(1.0),
+            ucb: false,
+            arms: c.arms,
+            horizon: c.horizon,
+            runs: c.runs,
+            update_every: c.update_every,
+            eta0: c.eta0,
+            decay: c.decay,
+            noise: c.noise,
+            seed: c.seed,
+        }
+    }
+}
+
+/// What `regret` returns.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RegretReport {
+    /// The seed used.
+    pub seed: u64,
+    /// The curve.
+    #[serde(flatten)]
+    pub curve: Curve,
+}
+
+impl Regret {
+    /// The paper's protocol for learner `alpha` (`None`: UCB1) with `runs` runs.
+    pub fn paper(alpha: Option<f64>, runs: usize, seed: u64) -> Regret {
+        Regret {
+            alpha,
+            runs,
+            seed,
+            ..Regret::default()
+        }
+    }
+
+    /// The learner.
+    pub fn learner(&self) -> Learner {
+        match self.alpha {
+            Some(a) if !self.ucb => Learner::Alpha(a),
+            _ => Learner::Ucb,
+        }
+    }
+
+    /// The protocol's parameters.
+    pub fn config(&self) -> regret::Config {
+        regret::Config {
+            arms: self.arms,
+            horizon: self.horizon,
+            runs: self.runs,
+            update_every: self.update_every,
+            eta0: self.eta0,
+            decay: self.decay,
+            noise: self.noise,
+            seed: self.seed,
+        }
+    }
+
+    /// # Errors
+    /// A parameter out of range, or a budget exceeded.
+    pub fn check(&self) -> Result<(), Error> {
+        if let Some(a) = self.alpha {
+            ranges::ALPHA.check(a)?;
+        }
+        self.config().validate()
+    }
+
+    /// Runs it, calling `progress(runs_done)` after each run (`false` cancels).
+    ///
+    /// # Errors
+    /// As [`Regret::check`]; [`Error::Cancelled`].
+    pub fn run(&self, progress: impl FnMut(usize) -> bool) -> Result<RegretReport, Error> {
+        self.check()?;
+        Ok(RegretReport {
+            seed: self.seed,
+            curve: regret::regret_with_progress(&self.config(), self.learner(), progress)?,
+        })
+    }
+}
+
+/// The environment: a named one, optionally with an edited grid.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Args)]
+#[serde(default, deny_unknown_fields)]
+pub struct Env {
+    /// chain, cliffwalking or frozenlake.
+    #[arg(long = "env", value_parser = EnvName::parse)]
+    pub name: EnvName,
+    /// Edited map rows (grid environments only).
+    #[arg(skip)]
+    pub map: Option<Vec<String>>,
+    /// Entering-reward overrides `(row·width + column, reward)`.
+    #[arg(skip)]
+    pub rewards: Vec<(usize, f64)>,
+}
+
+impl Default for Env {
+    fn default() -> Self {
+        Env {
+            name: EnvName::Cliffwalking,
+            map: None,
+            rewards: Vec::new(),
+        }
+    }
+}
+
+/// What the page draws an environment from.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EnvView {
+    /// Number of states.
+    pub states: usize,
+    /// Number of actions.
+    pub actions: usize,
+    /// The start state.
+    pub start: usize,
+    /// Grid rows, or `None` for the chain.
+    pub map: Option<Vec<String>>,
+    /// The moves `(row, column)` in action order (grids only).
+    pub moves: Option<[(i32, i32); 4]>,
+    /// The optimal gain.
+    pub optimal_average_reward: f64,
+    /// The environment's Appendix B settings.
+    pub preset: Preset,
+}
+
+impl Env {
+    /// The grid, if any, with the edits applied.
+    ///
+    /// # Errors
+    /// A map beyond [`ranges::MAP_CELLS`] (checked before it is parsed), or
+    /// a map or reward list given for the chain.
+    pub fn grid(&self) -> Result<Option<Grid>, Error> {
+        match self.name.grid() {
+            None if self.map.is_some() || !self.rewards.is_empty() => Err(Error::Mdp(
+                "the chain has no map: give map and rewards for grid environments only".into(),
+            )),
+            None => Ok(None),
+            Some(mut g) => {
+                if let Some(m) = &self.map {
+                    let rows = m.len() as u64;
+                    ranges::MAP_CELLS.check(rows)?;
+                    let width = m.first().map_or(0, |r| r.chars().take(1 << 20).count());
+                    ranges::MAP_CELLS.check(product(&[rows, width as u64]))?;
+                    g.map.clone_from(m);
+                }
+                g.rewards.clone_from(&self.rewards);
+                Ok(Some(g))
+            }
+        }
+    }
+
+    /// Builds the MDP.
+    ///
+    /// # Errors
+    /// As [`Env::grid`]; a malformed map.
+    pub fn build(&self) -> Result<Mdp, Error> {
+        match self.grid()? {
+            None => chain(&ChainParams::default()),
+            Some(g) => g.build(),
+        }
+    }
+
+    /// The environment for drawing, with its optimal gain.
+    ///
+    /// # Errors
+    /// As [`Env::build`]; the optimal gain's solver failing.
+    pub fn view(&self) -> Result<EnvView, Error> {
+        let grid = self.grid()?;
+        let mdp = self.build()?;
+        Ok(EnvView {
+            states: mdp.states(),
+            actions: mdp.actions(),
+            start: mdp.start(),
+            map: grid.as_ref().map(|g| g.map.clone()),
+            moves: grid.as_ref().map(|g| g.moves),
+            optimal_average_reward: mdp.optimal()?.gain,
+            preset: self.name.preset(),
+        })
+    }
+}
+
+/// Exact (model known) or sampled (Algorithm 1 as written).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ValueEnum, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum ModeName {
+    /// ρ₀ from the long-run distribution under the true model.
+    #[default]
+    Exact,
+    /// ρ₀ from `samples` transitions.
+    Sampled,
+}
+
+/// Entropic proximal policy iteration (`eppo mdp`, paper §3, Fig. 4). Fields
+/// left out (`null`) take the environment's Appendix B preset.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Args)]
+#[serde(default, deny_unknown_fields)]
+pub struct PolicyIteration {
+    /// The environment.
+    #[command(flatten)]
+    pub env: Env,
+    /// The divergence's alpha.
+    #[arg(long, allow_negative_numbers = true)]
+    pub alpha: f64,
+    /// exact or sampled.
+    #[arg(long, value_enum, default_value_t = ModeName::Exact)]
+    pub mode: ModeName,
+    /// Initial temperature of eta_i = eta0 * decay^i [default: the environment's preset].
+    #[arg(long, allow_negative_numbers = true)]
+    pub eta0: Option<f64>,
+    /// Temperature decay (1: fixed eta) [default: the environment's preset].
+    #[arg(long, allow_negative_numbers = true)]
+    pub decay: Option<f64>,
+    /// Trust region D(rho||rho0) <= EPS instead of a schedule.
+    #[arg(long, allow_negative_numbers = true, conflicts_with_all = ["eta0", "decay"])]
+    pub epsilon: Option<f64>,
+    /// Policy iterations [default: the environment's preset].
+    #[arg(long)]
+    pub iterations: Option<usize>,
+    /// Transitions per iteration, sampled mode [default: the environment's preset].
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// Independent runs (mean and 95% band when > 1).
+    #[arg(long, default_value_t = 1)]
+    pub runs: usize,
+    /// Seed of the sampled mode.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    // `fit` (policy_iteration::Fit, the "exact" branch) goes here as
+    // `#[serde(default)] #[arg(long, value_enum, default_value_t)] pub fit: pi::Fit`,
+    // passed on in `PolicyIteration::config` below.
+}
+
+impl Default for PolicyIteration {
+    fn default() -> Self {
+        PolicyIteration {
+            env: Env::default(),
+            alpha: 0.5,
+            mode: ModeName::Exact,
+            eta0: None,
+            decay: None,
+            epsilon: None,
+            iterations: None,
+            samples: None,
+            runs: 1,
+            seed: 0,
+        }
+    }
+}
+
+/// What policy iteration returns: the first run in full, and per iteration
+/// the mean gain over runs and its 95% half-width.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PolicyIterationReport {
+    /// The optimal gain of the environment.
+    pub optimal_average_reward: f64,
+    /// Number of states.
+    pub states: usize,
+    /// Number of actions.
+    pub actions: usize,
+    /// The uniform starting policy, flat `S × A`.
+    pub initial_policy: Vec<f64>,
+    /// Every iteration of the first run.
+    pub iterations: Vec<Iteration>,
+    /// Mean gain over runs per iteration.
+    pub mean_average_reward: Vec<f64>,
+    /// Its 95% half-width (0 for one run).
+    pub ci95: Vec<f64>,
+}
+
+impl PolicyIteration {
+    /// Figure 4: the environment's Appendix B preset in sampled mode.
+    pub fn fig4(name: EnvName, alpha: f64) -> PolicyIteration {
+        let p = name.preset();
+        PolicyIteration {
+            env: Env {
+                name,
+                ..Env::default()
+            },
+            alpha,
+            mode: ModeName::Sampled,
+            eta0: Some(p.eta0),
+            decay: Some(p.decay),
+            iterations: Some(p.iterations),
+            samples: Some(p.samples),
+            runs: p.runs,
+            ..PolicyIteration::default()
+        }
+    }
+
+    /// The environment's Appendix B schedule in exact mode, one run.
+    pub fn exact(name: EnvName, alpha: f64) -> PolicyIteration {
+        PolicyIteration {
+            mode: ModeName::Exact,
+            samples: None,
+            runs: 1,
+            ..PolicyIteration::fig4(name, alpha)
+        }
+    }
+
+    /// Iterations, with the preset filled in.
+    pub fn iterations(&self) -> usize {
+        self.iterations.unwrap_or(self.env.name.preset().iterations)
+    }
+
+    /// The solver's configuration, with the preset filled in.
+    ///
+    /// # Errors
+    /// Both a trust region and a schedule given.
+    pub fn config(&self) -> Result<pi::Config, Error> {
+        let p = self.env.name.preset();
+        let temperature = match (self.epsilon, self.eta0.or(self.decay)) {
+            (Some(_), Some(_)) => {
+                return Err(Error::Settings(
+                    "give either epsilon (trust region) or eta0/decay (schedule), not both".into(),
+                ))
+            }
+            (Some(epsilon), None) => Temperature::TrustRegion { epsilon },
+            (None, _) => Temperature::Schedule {
+                eta0: self.eta0.unwrap_or(p.eta0),
+                decay: self.decay.unwrap_or(p.decay),
+            },
+        };
+        let mode = match self.mode {
+            ModeName::Exact => Mode::Exact,
+            ModeName::Sampled => Mode::Sampled {
+                samples: self.samples.unwrap_or(p.samples),
+            },
+        };
+        Ok(pi::Config {
+            alpha: self.alpha,
+            temperature,
+            mode,
+            seed: self.seed,
+        })
+    }
+
+    /// Checks every range and budget, and builds the environment.
+    ///
+    /// # Errors
+    /// The first parameter out of range or budget exceeded.
+    pub fn check(&self) -> Result<(pi::Config, Mdp), Error> {
+        let cfg = self.config()?;
+        ranges::ALPHA.check(cfg.alpha)?;
+        match cfg.temperature {
+            Temperature::Schedule { eta0, decay } => {
+                ranges::ETA0.check(eta0)?;
+                ranges::DECAY.check(decay)?;
+            }
+            Temperature::TrustRegion { epsilon } => {
+                ranges::EPSILON.check(epsilon)?;
+            }
+        }
+        let iterations = ranges::ITERATIONS.check(self.iterations())? as u64;
+        let runs = ranges::RUNS.check(self.runs)? as u64;
+        if let Mode::Sampled { samples } = cfg.mode {
+            ranges::SAMPLES.check(samples)?;
+            ranges::SAMPLED_TRANSITIONS.check(product(&[runs, iterations, samples as u64]))?;
+        }
+        let mdp = self.env.build()?;
+        let (s, a) = (mdp.states() as u64, mdp.actions() as u64);
+        ranges::PI_WORK.check(product(&[runs, iterations, s, s, s]))?;
+        ranges::PI_OUTPUT.check(product(&[iterations, s, a]))?;
+        cfg.validate()?;
+        Ok((cfg, mdp))
+    }
+
+    /// A runner for stepping one run (the page's animation).
+    ///
+    /// # Errors
+    /// As [`PolicyIteration::check`].
+    pub fn runner(&self) -> Result<Runner, Error> {
+        let (cfg, mdp) = self.check()?;
+        Runner::new(mdp, cfg)
+    }
+
+    /// Runs it, calling `progress(runs_done)` after each run (`false` cancels).
+    ///
+    /// # Errors
+    /// As [`PolicyIteration::check`]; a solver's error; [`Error::Cancelled`].
+    pub fn run(&self, progress: impl FnMut(usize) -> bool) -> Result<PolicyIterationReport, Error> {
+        let (cfg, mdp) = self.check()?;
+        let optimum = mdp.optimal()?;
+        let out = pi::run_with_progress(&mdp, cfg, self.iterations(), self.runs, progress)?;
+        Ok(PolicyIterationReport {
+            optimal_average_reward: optimum.gain,
+            states: mdp.states(),
+            actions: mdp.actions(),
+            initial_policy: mdp.uniform_policy(),
+            iterations: out.first,
+            mean_average_reward: out.mean_average_reward,
+            ci95: out.ci95,
+        })
+    }
+}
+
+/// Figure 1: α per row.
+pub const FIG1_ALPHAS: [f64; 9] = [-50.0, -10.0, -1.0, 0.0, 0.5, 1.0, 2.0, 10.0, 50.0];
+/// Figure 1: iterations per column.
+pub const FIG1_ITERATIONS: [usize; 5] = [1, 2, 3, 4, 10];
+/// Figures 2 and 3: the α sweep (Fig. 2 draws [`FIG2_ALPHAS`] of it).
+pub const SWEEP_ALPHAS: [f64; 13] = [
+    -10.0, -5.0, -3.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 10.0,
+];
+/// Figure 2's learners (with UCB1).
+pub const FIG2_ALPHAS: [f64; 7] = [-10.0, -1.0, 0.0, 0.5, 1.0, 2.0, 10.0];
+/// Figure 3: the horizons at which regret is read.
+pub const FIG3_HORIZONS: [usize; 4] = [50, 200, 500, 1000];
+/// Figure 4: α per curve, sampled mode, the paper's Appendix B settings.
+pub const FIG4_ALPHAS: [f64; 6] = [-1.0, 0.0, 0.5, 1.0, 2.0, 10.0];
+/// Figure A1's α.
+pub const FIGA1_ALPHA: f64 = 0.5;
+
+/// Every experiment's defaults.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Defaults {
+    /// `divergence`.
+    pub divergence: Divergence,
+    /// `armValues`.
+    pub arms: Arms,
+    /// `banditStep`.
+    pub bandit_step: BanditStep,
+    /// `banditRun`.
+    pub bandit_run: BanditRun,
+    /// `regret`.
+    pub regret: Regret,
+    /// `PolicyIteration`, `learningCurve`.
+    pub policy_iteration: PolicyIteration,
+}
+
+/// Figure 2's preset: the learners and the protocol.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Fig2 {
+    /// α of each α-learner.
+    pub alphas: Vec<f64>,
+    /// Whether UCB1 is drawn too.
+    pub ucb: bool,
+    /// The protocol.
+    pub regret: Regret,
+}
+
+/// The paper's presets.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Presets {
+    /// Figure 1 (at α = −10, as the page opens it).
+    pub fig1: BanditRun,
+    /// Figure 2.
+    pub fig2: Fig2,
+    /// Figure 4, per environment (α = 0.5).
+    pub fig4: Vec<PolicyIteration>,
+    /// Figure A1's α.
+    pub fig_a1_alpha: f64,
+    /// Appendix B, per environment name.
+    pub appendix_b: std::collections::BTreeMap<&'static str, Preset>,
+}
+
+/// Ranges and budgets.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Limits {
+    /// Real parameters, by name.
+    pub reals: std::collections::BTreeMap<&'static str, ranges::Real>,
+    /// Integer parameters, by purpose.
+    pub counts: std::collections::BTreeMap<&'static str, ranges::Count>,
+    /// The work and output budgets.
+    pub budgets: Vec<ranges::Budget>,
+}
+
+/// Everything the page reads instead of copying: defaults, presets, ranges.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Catalog {
+    /// Every experiment's defaults.
+    pub defaults: Defaults,
+    /// The paper's presets.
+    pub presets: Presets,
+    /// Ranges and budgets.
+    pub ranges: Limits,
+}
+
+/// The catalog.
+pub fn catalog() -> Catalog {
+    Catalog {
+        defaults: Defaults {
+            divergence: Divergence::default(),
+            arms: Arms::default(),
+            bandit_step: BanditStep::default(),
+            bandit_run: BanditRun::default(),
+            regret: Regret::default(),
+            policy_iteration: PolicyIteration::default(),
+        },
+        presets: Presets {
+            fig1: BanditRun::fig1(-10.0),
+            fig2: Fig2 {
+                alphas: FIG2_ALPHAS.to_vec(),
+                ucb: true,
+                regret: Regret::paper(Some(1.0), regret::Config::default().runs, 0),
+            },
+            fig4: EnvName::ALL
+                .iter()
+                .map(|&n| PolicyIteration::fig4(n, FIGA1_ALPHA))
+                .collect(),
+            fig_a1_alpha: FIGA1_ALPHA,
+            appendix_b: EnvName::ALL
+                .iter()
+                .map(|&n| (n.as_str(), n.preset()))
+                .collect(),
+        },
+        ranges: Limits {
+            reals: ranges::REALS.iter().map(|r| (r.name, *r)).collect(),
+            counts: ranges::COUNTS.into_iter().collect(),
+            budgets: ranges::BUDGETS.to_vec(),
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_and_presets_pass_their_checks() {
+        Divergence::default().check().unwrap();
+        Arms::default().check().unwrap();
+        BanditStep::default().check().unwrap();
+        BanditRun::default().check().unwrap();
+        BanditRun::fig1(-50.0).check().unwrap();
+        Regret::default().check().unwrap();
+        PolicyIteration::default().check().unwrap();
+        for n in EnvName::ALL {
+            PolicyIteration::fig4(n, 0.5).check().unwrap();
+            PolicyIteration::exact(n, 0.5).check().unwrap();
+        }
+    }
+
+    #[test]
+    fn budgets_are_checked_before_allocating() {
+        let big = BanditRun {
+            q: vec![0.0; 1000],
+            iterations: 100_000,
+            ..BanditRun::default()
+        };
+        assert!(matches!(big.check(), Err(Error::Budget { .. })));
+        let map = PolicyIteration {
+            env: Env {
+                map: Some(vec!["F".repeat(2000); 2000]),
+                ..Env::default()
+            },
+            ..PolicyIteration::default()
+        };
+        assert!(matches!(
+            map.check(),
+            Err(Error::Budget { name: "map", .. })
+        ));
+    }
+
+    #[test]
+    fn unknown_fields_are_refused() {
+        let e = serde_json::from_str::<Regret>(r#"{"alhpa": 0.5}"#).unwrap_err();
+        assert!(e.to_string().contains("alhpa"));
+    }
+}
