@@ -5,24 +5,25 @@
 
 use crate::bandit::{improve_into, uniform};
 use crate::envs::EnvName;
-use crate::policy_iteration::{run, Config, Mode, Temperature};
-use crate::regret::{self, Learner};
+use crate::policy_iteration::{run, Runs};
 use crate::sampling::normals;
+use crate::settings::{PolicyIteration, Regret, SWEEP_ALPHAS as SWEEP};
 
 /// A workload: its name, how many operations one call does (figures are per
 /// operation), the unit of an operation, and the target per operation in ms.
 pub struct Workload {
+    /// What it runs.
     pub name: &'static str,
+    /// Operations per call.
     pub ops: u32,
+    /// The unit of an operation.
     pub unit: &'static str,
+    /// The target time per operation, in ms.
     pub target_ms: f64,
 }
 
 /// Bandit updates per call of a `bandit` workload.
 const UPDATES: u32 = 20_000;
-const SWEEP: [f64; 13] = [
-    -10.0, -5.0, -3.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 10.0,
-];
 const BANDIT_ALPHAS: [f64; 6] = [-10.0, 0.0, 0.5, 1.0, 2.0, 10.0];
 
 const fn bandit_row(name: &'static str) -> Workload {
@@ -34,6 +35,7 @@ const fn bandit_row(name: &'static str) -> Workload {
     }
 }
 
+/// Every workload, in the order of `run_workload`'s index.
 pub const WORKLOADS: &[Workload] = &[
     bandit_row("bandit update, K=20, alpha=-10"),
     bandit_row("bandit update, K=20, alpha=0"),
@@ -97,23 +99,24 @@ fn bandit(alpha: f64) -> f64 {
     check
 }
 
-fn exact(name: EnvName) -> f64 {
-    let p = name.preset();
-    let cfg = Config {
-        alpha: 0.5,
-        temperature: Temperature::Schedule {
-            eta0: p.eta0,
-            decay: p.decay,
-        },
-        mode: Mode::Exact,
-        seed: 0,
-    };
-    let out = run(&name.build(), cfg, p.iterations, 1).expect("valid preset");
-    out.first.last().map_or(0.0, |it| it.average_reward)
+/// The runs of `s`, without the optimal gain that `settings::PolicyIteration::run`
+/// also computes (not part of the timed work).
+fn out(s: &PolicyIteration) -> Runs {
+    let (cfg, mdp) = s.check().expect("valid preset");
+    run(&mdp, cfg, s.iterations(), s.runs).expect("valid preset")
 }
 
-fn regret_curve(learner: Learner) -> f64 {
-    let c = regret::regret(&regret::Config::default(), learner).expect("valid defaults");
+fn exact(name: EnvName) -> f64 {
+    let s = PolicyIteration::exact(name, 0.5);
+    out(&s).first.last().map_or(0.0, |it| it.average_reward)
+}
+
+fn regret_curve(alpha: Option<f64>) -> f64 {
+    let s = Regret {
+        alpha,
+        ..Regret::default()
+    };
+    let c = s.run(|_| true).expect("valid defaults").curve;
     c.mean[c.mean.len() - 1]
 }
 
@@ -121,31 +124,17 @@ fn regret_curve(learner: Learner) -> f64 {
 pub fn run_workload(index: usize) -> Option<f64> {
     Some(match index {
         0..=5 => bandit(BANDIT_ALPHAS[index]),
-        6 => regret_curve(Learner::Alpha(0.5)),
-        7 => {
-            SWEEP
-                .iter()
-                .map(|&a| regret_curve(Learner::Alpha(a)))
-                .sum::<f64>()
-                + regret_curve(Learner::Ucb)
-        }
+        6 => regret_curve(Some(0.5)),
+        7 => SWEEP.iter().map(|&a| regret_curve(Some(a))).sum::<f64>() + regret_curve(None),
         8 | 10 => exact(EnvName::Cliffwalking),
         9 => exact(EnvName::Chain),
         11 => exact(EnvName::Frozenlake),
         12 => {
-            let p = EnvName::Frozenlake.preset();
-            let cfg = Config {
-                alpha: 0.5,
-                temperature: Temperature::Schedule {
-                    eta0: p.eta0,
-                    decay: p.decay,
-                },
-                mode: Mode::Sampled { samples: p.samples },
+            let s = PolicyIteration {
                 seed: 0,
+                ..PolicyIteration::fig4(EnvName::Frozenlake, 0.5)
             };
-            let out =
-                run(&EnvName::Frozenlake.build(), cfg, p.iterations, p.runs).expect("valid preset");
-            out.mean_average_reward[p.iterations - 1]
+            out(&s).mean_average_reward[s.iterations() - 1]
         }
         _ => return None,
     })

@@ -361,6 +361,7 @@ impl Grid {
 
 /// Drops zero-probability outcomes and merges those with the same next state
 /// and reward.
+#[allow(clippy::float_cmp)] // only bit-identical rewards merge
 fn merge(outs: Vec<Outcome>) -> Vec<Outcome> {
     let mut merged: Vec<Outcome> = Vec::with_capacity(outs.len());
     for o in outs.into_iter().filter(|o| o.p > 0.0) {

@@ -29,12 +29,16 @@
 pub mod bandit;
 #[cfg(feature = "bench")]
 pub mod bench;
+#[allow(clippy::float_cmp)] // exact values asserted in its unit tests
 pub mod divergence;
 #[allow(missing_docs)] // documented by its owner at merge
 pub mod dual;
 #[allow(missing_docs)] // documented by its owner at merge
 pub mod envs;
 pub mod error;
+// Exact comparisons by design (c == 1 picks the closed form, a cache hit on the
+// same point); the owner annotates each one at merge.
+#[allow(clippy::float_cmp)]
 pub mod lambda;
 pub mod linalg;
 #[allow(missing_docs)] // documented by its owner at merge
@@ -49,6 +53,6 @@ pub mod settings;
 pub mod termination;
 
 #[cfg(target_arch = "wasm32")]
-mod wasm;
+pub mod wasm;
 
 pub use error::Error;

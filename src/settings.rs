@@ -731,6 +731,158 @@ impl PolicyIteration {
     }
 }
 
+/// `f_α(x)` at each x ≥ 0 (the page's generator plot, paper Fig. A1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GeneratorCurve {
+    /// The divergence's alpha.
+    pub alpha: f64,
+    /// Points x ≥ 0 (`Infinity` allowed: f_α(∞) = ∞ for every α).
+    pub xs: Numbers,
+}
+
+impl Default for GeneratorCurve {
+    fn default() -> Self {
+        GeneratorCurve {
+            alpha: FIGA1_ALPHA,
+            xs: (0..=40).map(|i| f64::from(i) / 10.0).collect(),
+        }
+    }
+}
+
+impl GeneratorCurve {
+    /// # Errors
+    /// α out of range; more than [`ranges::LENGTH`] points; a point NaN or negative.
+    pub fn check(&self) -> Result<(), Error> {
+        ranges::ALPHA.check(self.alpha)?;
+        check_len("xs", &self.xs, ranges::LENGTH)?;
+        if let Some(i) = self.xs.iter().position(|x| x.is_nan() || *x < 0.0) {
+            return Err(Error::Vector {
+                name: "xs",
+                reason: format!("entry {i} is {}, points must be ≥ 0", self.xs[i]),
+            });
+        }
+        Ok(())
+    }
+
+    /// # Errors
+    /// As [`GeneratorCurve::check`].
+    pub fn run(&self) -> Result<Vec<f64>, Error> {
+        self.check()?;
+        Ok(self
+            .xs
+            .iter()
+            .map(|&x| {
+                if x.is_infinite() {
+                    f64::INFINITY
+                } else {
+                    crate::divergence::f(self.alpha, x)
+                }
+            })
+            .collect())
+    }
+}
+
+/// Reads settings from any serde deserializer (a JS object at the wasm
+/// boundary, JSON in tests), refusing unknown fields, and says what is wrong in
+/// the page's words: the field's path and what it should be, without Rust or
+/// serde type names.
+///
+/// # Errors
+/// [`Error::Settings`].
+pub fn read<'de, T: Deserialize<'de>, D: serde::Deserializer<'de>>(d: D) -> Result<T, Error>
+where
+    D::Error: std::fmt::Display,
+{
+    serde_path_to_error::deserialize(d).map_err(|e| {
+        let path = e.path().to_string();
+        let msg = plain(&e.inner().to_string());
+        Error::Settings(if path == "." || path.is_empty() {
+            msg
+        } else {
+            format!("{path}: {msg}")
+        })
+    })
+}
+
+/// `` `a`, `b` `` → `a, b`.
+fn unquote(s: &str) -> String {
+    s.replace('`', "")
+}
+
+/// serde's name of an expected type → the page's.
+fn kind(expected: &str) -> String {
+    let e = expected.trim();
+    match e {
+        "usize" | "u64" | "u32" | "u16" | "u8" => "a whole number ≥ 0".into(),
+        "f64" | "f32" => "a number".into(),
+        "a sequence" | "a list" => "a list".into(),
+        "a boolean" | "bool" => "true or false".into(),
+        "a string" => "text".into(),
+        "a tuple of size 2" => "a pair [cell, reward]".into(),
+        "a map" => "an object".into(),
+        _ if e.starts_with("struct ") => "an object".into(),
+        _ if e.starts_with("enum ") || e.starts_with("variant") => "a name".into(),
+        _ => unquote(e),
+    }
+}
+
+/// serde's description of a value received → the page's.
+fn received(got: &str) -> String {
+    let g = got.trim();
+    if g == "unit value" || g == "null" {
+        return "nothing (null or undefined)".into();
+    }
+    for prefix in ["floating point ", "integer ", "boolean ", "string "] {
+        if let Some(v) = g.strip_prefix(prefix) {
+            return unquote(v);
+        }
+    }
+    match g {
+        "map" => "an object".into(),
+        "sequence" => "a list".into(),
+        _ => unquote(g),
+    }
+}
+
+/// serde's message → the page's words.
+fn plain(msg: &str) -> String {
+    let msg = msg.split(" at line ").next().unwrap_or(msg);
+    if let Some(rest) = msg.strip_prefix("unknown field ") {
+        let (name, known) = rest.split_once(", expected ").unwrap_or((rest, ""));
+        let known = known.trim_start_matches("one of ");
+        return format!(
+            "unknown setting '{}' (is it misspelt?); the settings are {}",
+            unquote(name),
+            unquote(known)
+        );
+    }
+    if let Some(rest) = msg.strip_prefix("unknown variant ") {
+        let (name, known) = rest.split_once(", expected ").unwrap_or((rest, ""));
+        return format!(
+            "unknown value '{}'; expected {}",
+            unquote(name),
+            unquote(known.trim_start_matches("one of "))
+        );
+    }
+    if let Some(rest) = msg.strip_prefix("missing field ") {
+        return format!("'{}' is required", unquote(rest));
+    }
+    if let Some(rest) = msg.strip_prefix("invalid length ") {
+        let (n, expected) = rest.split_once(", expected ").unwrap_or((rest, ""));
+        return format!("expected {}, got {n} entries", kind(expected));
+    }
+    for prefix in ["invalid type: ", "invalid value: "] {
+        if let Some(rest) = msg.strip_prefix(prefix) {
+            let (got, expected) = rest
+                .split_once(", expected ")
+                .unwrap_or((rest, "another value"));
+            return format!("expected {}, got {}", kind(expected), received(got));
+        }
+    }
+    unquote(msg)
+}
+
 /// Figure 1: α per row.
 pub const FIG1_ALPHAS: [f64; 9] = [-50.0, -10.0, -1.0, 0.0, 0.5, 1.0, 2.0, 10.0, 50.0];
 /// Figure 1: iterations per column.
@@ -889,9 +1041,50 @@ mod tests {
         ));
     }
 
+    fn read_json<T: for<'de> Deserialize<'de>>(s: &str) -> Result<T, Error> {
+        read(&mut serde_json::Deserializer::from_str(s))
+    }
+
     #[test]
-    fn unknown_fields_are_refused() {
-        let e = serde_json::from_str::<Regret>(r#"{"alhpa": 0.5}"#).unwrap_err();
-        assert!(e.to_string().contains("alhpa"));
+    fn settings_errors_are_in_the_pages_words() {
+        let cases: [(&str, Error); 6] = [
+            (
+                r#"{"alhpa": 0.5}"#,
+                read_json::<Regret>(r#"{"alhpa": 0.5}"#).unwrap_err(),
+            ),
+            (
+                "1.5 arms",
+                read_json::<Arms>(r#"{"arms": 1.5}"#).unwrap_err(),
+            ),
+            ("-1 arms", read_json::<Arms>(r#"{"arms": -1}"#).unwrap_err()),
+            (
+                "mode",
+                read_json::<PolicyIteration>(r#"{"mode": "fast"}"#).unwrap_err(),
+            ),
+            (
+                "env",
+                read_json::<PolicyIteration>(r#"{"env": {"name": "taxi"}}"#).unwrap_err(),
+            ),
+            (
+                "q",
+                read_json::<BanditRun>(r#"{"q": {"length": -1}}"#).unwrap_err(),
+            ),
+        ];
+        let expected = [
+            "unknown setting 'alhpa' (is it misspelt?)",
+            "arms: expected a whole number ≥ 0, got 1.5",
+            "arms: expected a whole number ≥ 0, got -1",
+            "mode: unknown value 'fast'; expected exact or sampled",
+            "env.name: unknown value 'taxi'",
+            "q: expected a list, got an object",
+        ];
+        for ((what, e), want) in cases.iter().zip(expected) {
+            assert!(matches!(e, Error::Settings(_)), "{what}: {e:?}");
+            let text = e.to_string();
+            assert!(text.contains(want), "{what}: {text}");
+            for leak in ["usize", "f64", "struct", "`", "serde", "invalid type"] {
+                assert!(!text.contains(leak), "{what}: {text}");
+            }
+        }
     }
 }

@@ -1,24 +1,95 @@
-//! The wasm boundary: plain objects in (serde-wasm-bindgen), plain objects out,
-//! errors thrown as JS `Error`s carrying the crate's message. The only module
-//! that names `wasm_bindgen` or `js_sys`.
+//! The wasm boundary: every export takes one settings object of
+//! [`crate::settings`] (read with [`settings::read`]: unknown fields refused,
+//! exact integer types, messages in the page's words), runs it and returns
+//! what the result type serialises to — the same object the CLI prints.
+//! Errors are thrown as JS `Error`s carrying the crate's message. The only
+//! module that names `wasm_bindgen` or `js_sys`.
 
-use crate::bandit::{self, regime};
-use crate::divergence;
-use crate::envs::{chain, ChainParams, EnvName, Grid};
-use crate::mdp::Mdp;
-use crate::policy_iteration::{self, Mode, Runner, Temperature};
-use crate::regret::{self, Learner};
+use crate::policy_iteration::Runner;
+use crate::settings::{self, Arms, BanditRun, BanditStep, Divergence, Env, GeneratorCurve};
+use crate::settings::{PolicyIteration as Settings, Regret};
 use crate::Error;
 use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
 use wasm_bindgen::prelude::*;
+use wasm_bindgen::JsCast;
+
+/// Installs the panic hook (feature `panic-hook`), so that a panic is logged
+/// with its message rather than only "unreachable".
+#[wasm_bindgen(start)]
+pub fn start() {
+    #[cfg(feature = "panic-hook")]
+    console_error_panic_hook::set_once();
+}
 
 fn to_js<T: Serialize>(v: &T) -> Result<JsValue, JsError> {
     v.serialize(&serde_wasm_bindgen::Serializer::json_compatible())
         .map_err(|e| JsError::new(&e.to_string()))
 }
 
-fn from_js<T: for<'de> Deserialize<'de>>(v: JsValue) -> Result<T, JsError> {
-    serde_wasm_bindgen::from_value(v).map_err(|e| JsError::new(&format!("invalid settings: {e}")))
+/// Reads the settings object `v` of the export `what`.
+fn from_js<T: for<'de> Deserialize<'de>>(what: &str, v: JsValue) -> Result<T, Error> {
+    if v.is_undefined() || v.is_null() {
+        return Err(Error::Settings(format!(
+            "{what} needs a settings object, got nothing"
+        )));
+    }
+    if !v.is_object() || js_sys::Array::is_array(&v) {
+        return Err(Error::Settings(format!(
+            "{what} needs a settings object {{…}}, got {}",
+            v.js_typeof().as_string().unwrap_or_default()
+        )));
+    }
+    settings::read(serde_wasm_bindgen::Deserializer::from(v))
+}
+
+/// The message of a thrown JS value.
+fn thrown(e: &JsValue) -> String {
+    if let Some(err) = e.dyn_ref::<js_sys::Error>() {
+        return String::from(err.message());
+    }
+    e.as_string()
+        .unwrap_or_else(|| "it threw a value that is not an Error".into())
+}
+
+/// Runs `f` with a progress callback built from the JS value `progress`
+/// (`undefined` for none): the callback returning `false` cancels
+/// ([`Error::Cancelled`]); throwing stops the run with [`Error::Callback`].
+fn with_progress<T>(
+    progress: &JsValue,
+    f: impl FnOnce(&mut dyn FnMut(usize) -> bool) -> Result<T, Error>,
+) -> Result<T, Error> {
+    let callback = if progress.is_undefined() || progress.is_null() {
+        None
+    } else {
+        Some(
+            progress
+                .dyn_ref::<js_sys::Function>()
+                .ok_or_else(|| Error::Settings("progress must be a function".into()))?,
+        )
+    };
+    let failure = RefCell::new(None);
+    let mut report = |done: usize| match callback {
+        None => true,
+        Some(cb) => match cb.call1(&JsValue::NULL, &JsValue::from(done as u32)) {
+            Ok(v) => v.as_bool() != Some(false),
+            Err(e) => {
+                *failure.borrow_mut() = Some(thrown(&e));
+                false
+            }
+        },
+    };
+    let out = f(&mut report);
+    match (out, failure.into_inner()) {
+        (Err(Error::Cancelled), Some(msg)) => Err(Error::Callback(msg)),
+        (out, _) => out,
+    }
+}
+
+/// Defaults, presets, ranges and budgets: see [`settings::catalog`].
+#[wasm_bindgen]
+pub fn catalog() -> Result<JsValue, JsError> {
+    to_js(&settings::catalog())
 }
 
 /// A seed from the browser's crypto.
@@ -27,190 +98,50 @@ pub fn random_seed() -> u32 {
     crate::sampling::os_seed() as u32
 }
 
-/// `k` arm values `Q(a) ~ N(0, 1)` from `seed` (stream 0 of the seed).
+/// `{arms, seed}` → `arms` values `Q(a) ~ N(0, 1)` (stream 0 of the seed).
 #[wasm_bindgen(js_name = armValues)]
-pub fn arm_values(k: usize, seed: u32) -> Result<Vec<f64>, JsError> {
-    if !(1..=1000).contains(&k) {
-        return Err(JsError::new("arms must be an integer in [1, 1000]"));
-    }
-    Ok(crate::sampling::normals(k, u64::from(seed)))
+pub fn arm_values(settings: JsValue) -> Result<Vec<f64>, JsError> {
+    Ok(from_js::<Arms>("armValues", settings)?.values()?)
 }
 
-/// `D_α(p‖q)`.
+/// `{alpha, p, q}` → `{alpha, value}` with `value = D_α(p‖q)`.
 #[wasm_bindgen]
-pub fn divergence(alpha: f64, p: Vec<f64>, q: Vec<f64>) -> Result<f64, JsError> {
-    Ok(divergence::divergence(alpha, &p, &q)?)
+pub fn divergence(settings: JsValue) -> Result<JsValue, JsError> {
+    to_js(&from_js::<Divergence>("divergence", settings)?.run()?)
 }
 
-/// `f_α(x)` at each x (for plotting; `Infinity` where it is infinite).
+/// `{alpha, xs}` → `f_α(x)` at each x ≥ 0 (`Infinity` where it is infinite).
 #[wasm_bindgen(js_name = generatorCurve)]
-pub fn generator_curve(alpha: f64, xs: Vec<f64>) -> Result<Vec<f64>, JsError> {
-    crate::error::check_alpha(alpha)?;
-    Ok(xs
-        .iter()
-        .map(|&x| {
-            if x >= 0.0 {
-                divergence::f(alpha, x)
-            } else {
-                f64::NAN
-            }
-        })
-        .collect())
+pub fn generator_curve(settings: JsValue) -> Result<Vec<f64>, JsError> {
+    Ok(from_js::<GeneratorCurve>("generatorCurve", settings)?.run()?)
 }
 
-#[derive(Serialize)]
-struct BanditRun {
-    policies: Vec<Vec<f64>>,
-    lambdas: Vec<f64>,
-    regimes: Vec<&'static str>,
+/// `{alpha, eta, q, pi0?}` → `{policy, lambda, dual}`.
+#[wasm_bindgen(js_name = banditStep)]
+pub fn bandit_step(settings: JsValue) -> Result<JsValue, JsError> {
+    to_js(&from_js::<BanditStep>("banditStep", settings)?.run()?)
 }
 
-/// `iterations` bandit improvement steps from the uniform policy, with λ and
-/// the shape label of each policy.
+/// `{alpha, eta, q, pi0?, iterations}` → `{policies, lambdas, regimes}`.
 #[wasm_bindgen(js_name = banditRun)]
-pub fn bandit_run(
-    alpha: f64,
-    eta: f64,
-    q: Vec<f64>,
-    iterations: usize,
-) -> Result<JsValue, JsError> {
-    let t = bandit::iterate(None, &q, alpha, eta, iterations)?;
-    let regimes = t.policies.iter().map(|p| regime(p).label()).collect();
-    to_js(&BanditRun {
-        policies: t.policies,
-        lambdas: t.lambdas,
-        regimes,
-    })
+pub fn bandit_run(settings: JsValue) -> Result<JsValue, JsError> {
+    to_js(&from_js::<BanditRun>("banditRun", settings)?.run()?)
 }
 
-#[derive(Deserialize)]
-struct RegretRequest {
-    #[serde(flatten)]
-    config: regret::Config,
-    /// `null` for UCB1.
-    alpha: Option<f64>,
-}
-
-/// The regret experiment; `progress(runsDone)` is called after each run.
+/// The regret experiment `{alpha (null: UCB1), arms, horizon, runs,
+/// update_every, eta0, decay, noise, seed}` → `{seed, mean, ci95}`;
+/// `progress(runsDone)` after each run, `false` cancels.
 #[wasm_bindgen]
-pub fn regret(request: JsValue, progress: &js_sys::Function) -> Result<JsValue, JsError> {
-    let r: RegretRequest = from_js(request)?;
-    let learner = r.alpha.map_or(Learner::Ucb, Learner::Alpha);
-    let curve = regret::regret_with_progress(&r.config, learner, |done| {
-        progress
-            .call1(&JsValue::NULL, &JsValue::from(done as u32))
-            .is_ok()
-    })?;
-    to_js(&curve)
+pub fn regret(settings: JsValue, progress: JsValue) -> Result<JsValue, JsError> {
+    let s: Regret = from_js("regret", settings)?;
+    to_js(&with_progress(&progress, |p| s.run(p))?)
 }
 
-/// What the page draws an environment from.
-#[derive(Serialize)]
-struct EnvView {
-    states: usize,
-    actions: usize,
-    start: usize,
-    /// Grid rows, or `None` for the chain.
-    map: Option<Vec<String>>,
-    moves: Option<[(i32, i32); 4]>,
-    optimal_average_reward: f64,
-    preset: crate::envs::Preset,
-}
-
-/// An environment: a named one, optionally with an edited grid.
-#[derive(Deserialize)]
-struct EnvSpec {
-    name: EnvName,
-    /// Edited map rows (grid environments only).
-    #[serde(default)]
-    map: Option<Vec<String>>,
-    /// Entering-reward overrides `(cell, reward)`.
-    #[serde(default)]
-    rewards: Vec<(usize, f64)>,
-}
-
-impl EnvSpec {
-    fn build(&self) -> Result<(Mdp, Option<Grid>), Error> {
-        match self.name.grid() {
-            None => Ok((chain(&ChainParams::default())?, None)),
-            Some(mut g) => {
-                if let Some(m) = &self.map {
-                    g.map.clone_from(m);
-                }
-                g.rewards.clone_from(&self.rewards);
-                Ok((g.build()?, Some(g)))
-            }
-        }
-    }
-}
-
-/// Builds an environment for drawing, with its optimal gain.
+/// `{name, map?, rewards?}` → `{states, actions, start, map, moves,
+/// optimal_average_reward, preset}`.
 #[wasm_bindgen(js_name = envView)]
-pub fn env_view(spec: JsValue) -> Result<JsValue, JsError> {
-    let spec: EnvSpec = from_js(spec)?;
-    let (mdp, grid) = spec.build()?;
-    let optimum = mdp.optimal()?;
-    to_js(&EnvView {
-        states: mdp.states(),
-        actions: mdp.actions(),
-        start: mdp.start(),
-        map: grid.as_ref().map(|g| g.map.clone()),
-        moves: grid.as_ref().map(|g| g.moves),
-        optimal_average_reward: optimum.gain,
-        preset: spec.name.preset(),
-    })
-}
-
-#[derive(Deserialize)]
-struct RunSpec {
-    env: EnvSpec,
-    alpha: f64,
-    /// "exact" or "sampled".
-    mode: String,
-    #[serde(default)]
-    samples: Option<usize>,
-    #[serde(default)]
-    eta0: Option<f64>,
-    #[serde(default)]
-    decay: Option<f64>,
-    /// When given, the trust-region form replaces the schedule.
-    #[serde(default)]
-    epsilon: Option<f64>,
-    #[serde(default)]
-    seed: u64,
-}
-
-impl RunSpec {
-    fn config(&self) -> Result<policy_iteration::Config, Error> {
-        let preset = self.env.name.preset();
-        let mode = match self.mode.as_str() {
-            "exact" => Mode::Exact,
-            "sampled" => Mode::Sampled {
-                samples: self.samples.unwrap_or(preset.samples),
-            },
-            _ => {
-                return Err(Error::Mdp(format!(
-                    "mode '{}' is not exact or sampled",
-                    self.mode
-                )))
-            }
-        };
-        let temperature = match self.epsilon {
-            Some(epsilon) => Temperature::TrustRegion { epsilon },
-            None => Temperature::Schedule {
-                eta0: self.eta0.unwrap_or(preset.eta0),
-                decay: self.decay.unwrap_or(preset.decay),
-            },
-        };
-        let cfg = policy_iteration::Config {
-            alpha: self.alpha,
-            temperature,
-            mode,
-            seed: self.seed,
-        };
-        cfg.validate()?;
-        Ok(cfg)
-    }
+pub fn env_view(settings: JsValue) -> Result<JsValue, JsError> {
+    to_js(&from_js::<Env>("envView", settings)?.view()?)
 }
 
 /// A running policy iteration, stepped by the page once per animation frame.
@@ -221,20 +152,18 @@ pub struct PolicyIteration {
 
 #[wasm_bindgen]
 impl PolicyIteration {
+    /// `{env: {name, map?, rewards?}, alpha, mode, eta0?, decay?, epsilon?,
+    /// samples?, seed}` (see [`settings::PolicyIteration`]).
+    ///
     /// # Errors
     /// An invalid environment or setting, with the parameter named.
     #[wasm_bindgen(constructor)]
-    pub fn new(spec: JsValue) -> Result<PolicyIteration, JsError> {
-        let spec: RunSpec = from_js(spec)?;
-        let cfg = spec.config()?;
-        let (mdp, _) = spec.env.build()?;
-        Ok(PolicyIteration {
-            inner: Runner::new(mdp, cfg)?,
-        })
+    pub fn new(settings: JsValue) -> Result<PolicyIteration, JsError> {
+        let s: Settings = from_js("PolicyIteration", settings)?;
+        Ok(PolicyIteration { inner: s.runner()? })
     }
 
-    /// One iteration: `{eta, lambda, values, policy, rho, average_reward,
-    /// newton_steps, flow_residual, normalization_residual, divergence, converged}`.
+    /// One iteration: what [`crate::policy_iteration::Iteration`] serialises to.
     pub fn step(&mut self) -> Result<JsValue, JsError> {
         let it = self.inner.step()?;
         to_js(&it)
@@ -252,34 +181,14 @@ impl PolicyIteration {
     }
 }
 
-#[derive(Deserialize)]
-struct LearningCurveSpec {
-    #[serde(flatten)]
-    run: RunSpec,
-    iterations: usize,
-    runs: usize,
-}
-
-/// Several runs of policy iteration: mean gain per iteration and its band.
+/// Several runs of policy iteration (the settings of `PolicyIteration` with
+/// `iterations` and `runs`) → `{optimal_average_reward, states, actions,
+/// initial_policy, iterations, mean_average_reward, ci95}`;
+/// `progress(runsDone)` after each run, `false` cancels.
 #[wasm_bindgen(js_name = learningCurve)]
-pub fn learning_curve(spec: JsValue, progress: &js_sys::Function) -> Result<JsValue, JsError> {
-    let spec: LearningCurveSpec = from_js(spec)?;
-    let cfg = spec.run.config()?;
-    let (mdp, _) = spec.run.env.build()?;
-    let out = policy_iteration::run_with_progress(&mdp, cfg, spec.iterations, spec.runs, |done| {
-        progress
-            .call1(&JsValue::NULL, &JsValue::from(done as u32))
-            .is_ok()
-    })?;
-    #[derive(Serialize)]
-    struct Curve {
-        mean: Vec<f64>,
-        ci95: Vec<f64>,
-    }
-    to_js(&Curve {
-        mean: out.mean_average_reward,
-        ci95: out.ci95,
-    })
+pub fn learning_curve(settings: JsValue, progress: JsValue) -> Result<JsValue, JsError> {
+    let s: Settings = from_js("learningCurve", settings)?;
+    to_js(&with_progress(&progress, |p| s.run(p))?)
 }
 
 /// The benchmark workloads: `[{name, ops, unit, target_ms}]`.

@@ -113,7 +113,7 @@ fn regret_rejects_bad_config() {
                 update_every: 0,
                 ..d.clone()
             },
-            "update_every",
+            "update-every",
         ),
         (
             Config {
@@ -156,13 +156,16 @@ fn regret_rejects_bad_config() {
                 horizon: 100_000,
                 ..d.clone()
             },
-            "horizon × runs",
+            "runs × horizon",
         ),
     ];
-    for (cfg, msg) in cases {
-        let e = regret(&cfg, Learner::Ucb).unwrap_err();
-        assert!(names(&e).contains(msg), "expected '{msg}', got '{e}'");
+    for (cfg, which) in cases {
+        match regret(&cfg, Learner::Ucb).unwrap_err() {
+            Error::Parameter { name, .. } => assert_eq!(name, which),
+            Error::Budget { product, .. } => assert_eq!(product, which),
+            e => panic!("{which}: {e:?}"),
+        }
     }
     let e = regret(&d, Learner::Alpha(f64::NAN)).unwrap_err();
-    assert!(names(&e).contains("alpha"), "{e}");
+    assert!(matches!(e, Error::Parameter { name: "alpha", .. }), "{e}");
 }

@@ -127,7 +127,13 @@ fn mdp_cliffwalking_reaches_the_optimum_with_certificates() {
     for it in its {
         assert!(it["flow_residual"].as_f64().unwrap() < 1e-9);
     }
-    assert_eq!(m["initial_policy"].as_array().unwrap().len(), 48);
+    // The CLI prints settings::PolicyIterationReport, as the page receives it:
+    // policies flat S × A.
+    assert_eq!(
+        (m["states"].as_u64(), m["actions"].as_u64()),
+        (Some(48), Some(4))
+    );
+    assert_eq!(m["initial_policy"].as_array().unwrap().len(), 48 * 4);
     let s = json(&[
         "mdp",
         "--env",
@@ -141,8 +147,12 @@ fn mdp_cliffwalking_reaches_the_optimum_with_certificates() {
         "--iterations",
         "4",
     ]);
-    assert!(s["iterations"][3]["mean_average_reward"].is_f64());
-    assert!(s["iterations"][3]["ci95"].is_f64());
+    assert!(s["mean_average_reward"][3].is_f64());
+    assert!(s["ci95"][3].is_f64());
+    // Nothing the library reports is dropped on the way out.
+    for key in ["rho", "divergence"] {
+        assert!(!s["iterations"][0][key].is_null(), "{key}");
+    }
     let t = json(&[
         "mdp",
         "--env",

@@ -3,7 +3,10 @@
 #![cfg(not(target_arch = "wasm32"))]
 
 use eppo::bandit::{regime, Regime};
-use eppo::figures::{compute, write, FIG1_ALPHAS, FIG4_ALPHAS, SWEEP_ALPHAS};
+// The figures are part of the binary; the test compiles the same module.
+#[path = "../src/bin/eppo/figures.rs"]
+mod figures;
+use figures::{compute, write, FIG1_ALPHAS, FIG4_ALPHAS, SWEEP_ALPHAS};
 use std::process::Command;
 
 /// A minimal well-formedness check: one root <svg>, every tag closed in order.

@@ -19,6 +19,8 @@ use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
 pub struct Fig1 {
+    /// The arm values (read by tests/figures.rs, not drawn).
+    #[allow(dead_code)]
     pub q: Vec<f64>,
     /// `policies[row][column]`.
     pub policies: Vec<Vec<Vec<f64>>>,

@@ -3,6 +3,7 @@
 //! what the library's result type serialises to: the same object the wasm
 //! boundary hands the page. Bad input exits with code 2 and one `error: …` line.
 
+#[cfg(not(target_arch = "wasm32"))]
 mod figures;
 
 use clap::{Parser, Subcommand};
@@ -65,6 +66,7 @@ struct EnvTable<'a> {
 }
 
 /// `eppo figures`' output.
+#[cfg(not(target_arch = "wasm32"))]
 #[derive(Serialize)]
 struct Written {
     files: Vec<String>,
@@ -98,15 +100,26 @@ fn run(command: Command) -> Result<String, String> {
             if out.as_os_str().is_empty() {
                 return Err("--out must name a folder".into());
             }
-            let figs = figures::compute(quick, seed).map_err(|e| e.to_string())?;
-            let files = figures::write(&figs, &out).map_err(|e| e.to_string())?;
-            json(Ok(Written {
-                files: files.iter().map(|p| p.display().to_string()).collect(),
-                regret_runs: figs.runs.0,
-                policy_iteration_runs: figs.runs.1,
-            }))
+            figures_to(out, quick, seed)
         }
     }
+}
+
+#[cfg(target_arch = "wasm32")]
+fn figures_to(_: PathBuf, _: bool, _: u64) -> Result<String, String> {
+    Err("figures are drawn by the native build only".into())
+}
+
+/// Computes and writes the figures.
+#[cfg(not(target_arch = "wasm32"))]
+fn figures_to(out: PathBuf, quick: bool, seed: u64) -> Result<String, String> {
+    let figs = figures::compute(quick, seed).map_err(|e| e.to_string())?;
+    let files = figures::write(&figs, &out).map_err(|e| e.to_string())?;
+    json(Ok(Written {
+        files: files.iter().map(|p| p.display().to_string()).collect(),
+        regret_runs: figs.runs.0,
+        policy_iteration_runs: figs.runs.1,
+    }))
 }
 
 /// clap's message on one line: its first paragraph, lines joined.
