@@ -899,6 +899,8 @@ pub const FIG3_HORIZONS: [usize; 4] = [50, 200, 500, 1000];
 pub const FIG4_ALPHAS: [f64; 6] = [-1.0, 0.0, 0.5, 1.0, 2.0, 10.0];
 /// Figure A1's α.
 pub const FIGA1_ALPHA: f64 = 0.5;
+/// The trust region `D_α(ρ‖ρ₀) ≤ ε` the page offers first.
+pub const TRUST_REGION_EPSILON: f64 = 0.1;
 
 /// Every experiment's defaults.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -939,6 +941,8 @@ pub struct Presets {
     pub fig4: Vec<PolicyIteration>,
     /// Figure A1's α.
     pub fig_a1_alpha: f64,
+    /// The trust region's ε that the page offers first.
+    pub epsilon: f64,
     /// Appendix B, per environment name.
     pub appendix_b: std::collections::BTreeMap<&'static str, Preset>,
 }
@@ -988,6 +992,7 @@ pub fn catalog() -> Catalog {
                 .map(|&n| PolicyIteration::fig4(n, FIGA1_ALPHA))
                 .collect(),
             fig_a1_alpha: FIGA1_ALPHA,
+            epsilon: TRUST_REGION_EPSILON,
             appendix_b: EnvName::ALL
                 .iter()
                 .map(|&n| (n.as_str(), n.preset()))

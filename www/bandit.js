@@ -9,7 +9,7 @@ export function createBandit(ctx) {
   const inputs = { arms: $('arms'), seed: $('bandit-seed'), later: $('later'), q: $('q-text') };
   const panel = { lastRenderMs: 0 };
 
-  const qValues = () => state.q ?? api.armValues(state.arms, state.seed);
+  const qValues = () => state.q ?? api.armValues({ arms: state.arms, seed: state.seed });
 
   function sync() {
     inputs.arms.value = state.q ? state.q.length : state.arms;
@@ -92,7 +92,7 @@ export function createBandit(ctx) {
   panel.render = () => {
     const t0 = performance.now();
     const q = qValues();
-    const run = guard(() => api.banditRun(state.alpha, state.eta, Float64Array.from(q), state.later));
+    const run = guard(() => api.banditRun({ alpha: state.alpha, eta: state.eta, q: Array.from(q), iterations: state.later }));
     if (!run) return;
     const k = q.length;
     const qlim = Math.max(1, ...q.map(Math.abs)) * 1.1;

@@ -2,7 +2,7 @@
 // API to the panels. Every input is read with Number(), recomputed once per
 // animation frame, and every error lands in the status line.
 import init, * as api from '../pkg/eppo.js';
-import { fromUrl, toUrl, PRESETS } from './state.js';
+import { fromUrl, toUrl, loadCatalog, PRESETS, RANGES } from './state.js';
 import { createBandit } from './bandit.js';
 import { createRegret } from './regret.js';
 import { createGrid } from './grid.js';
@@ -14,16 +14,17 @@ const status = $('status');
 
 
 // The α slider: positions 150…850 are α = −3…4 in steps of 0.01; the outer
-// 150 positions on each side reach ±100 quadratically.
+// 150 positions on each side reach the range's ends (±100, RANGES.alpha) quadratically.
 const A_LO = -3, A_HI = 4, U_LO = 150, U_HI = 850, U_MAX = 1000;
+const aMin = () => RANGES.alpha?.min ?? -100, aMax = () => RANGES.alpha?.max ?? 100;
 export function alphaFromSlider(u) {
-  if (u < U_LO) return -(3 + 97 * ((U_LO - u) / U_LO) ** 2);
-  if (u > U_HI) return 4 + 96 * ((u - U_HI) / (U_MAX - U_HI)) ** 2;
+  if (u < U_LO) return A_LO + (aMin() - A_LO) * ((U_LO - u) / U_LO) ** 2;
+  if (u > U_HI) return A_HI + (aMax() - A_HI) * ((u - U_HI) / (U_MAX - U_HI)) ** 2;
   return Math.round((A_LO + (u - U_LO) * 0.01) * 100) / 100;
 }
 export function sliderFromAlpha(a) {
-  if (a < A_LO) return Math.round(U_LO - U_LO * Math.sqrt((-a - 3) / 97));
-  if (a > A_HI) return Math.round(U_HI + (U_MAX - U_HI) * Math.sqrt((a - 4) / 96));
+  if (a < A_LO) return Math.round(U_LO - U_LO * Math.sqrt((a - A_LO) / (aMin() - A_LO)));
+  if (a > A_HI) return Math.round(U_HI + (U_MAX - U_HI) * Math.sqrt((a - A_HI) / (aMax() - A_HI)));
   return Math.round(U_LO + (a - A_LO) * 100);
 }
 const etaFromSlider = (u) => +(10 ** (-3 + u / 100)).toPrecision(3);
@@ -46,6 +47,7 @@ export function guard(f) {
 
 async function main() {
   await init();
+  loadCatalog(api.catalog());
   const state = fromUrl(location.hash);
   const panels = [];
   let dirty = false;
@@ -94,8 +96,8 @@ async function main() {
   etaRange.addEventListener('input', () => { state.eta = etaFromSlider(Number(etaRange.value)); syncGlobal(); ctx.changed(); });
   alphaNumber.addEventListener('change', () => {
     const a = Number(alphaNumber.value);
-    if (alphaNumber.value === '' || !Number.isFinite(a) || Math.abs(a) > 100) {
-      setStatus('α must be a number in [−100, 100]', 'error');
+    if (alphaNumber.value === '' || !Number.isFinite(a) || a < RANGES.alpha.min || a > RANGES.alpha.max) {
+      setStatus(`α must be ${RANGES.alpha.allowed}`, 'error');
       syncGlobal();
       return;
     }
@@ -105,8 +107,8 @@ async function main() {
   });
   etaNumber.addEventListener('change', () => {
     const e = Number(etaNumber.value);
-    if (etaNumber.value === '' || !(e >= 1e-3 && e <= 1e3)) {
-      setStatus('η must be a number in [0.001, 1000]', 'error');
+    if (etaNumber.value === '' || !(e >= RANGES.eta.min && e <= RANGES.eta.max)) {
+      setStatus(`η must be ${RANGES.eta.allowed}`, 'error');
       syncGlobal();
       return;
     }

@@ -1,17 +1,49 @@
-// The page's whole state, its defaults, and its round trip through the URL hash.
+// The page's whole state and its round trip through the URL hash. The
+// defaults, the paper's presets and the ranges come from the wasm module's
+// catalog() (src/settings.rs): loadCatalog() fills the objects below, which
+// main.js calls once after init(), before anything reads them.
 
-export const DEFAULTS = {
-  alpha: 1, eta: 2,
-  // bandit
-  arms: 10, seed: 1, later: 20, q: null,
-  // regret
-  ralphas: '-10,-3,-1,0,0.5,1,2,3,10', ucb: true, rarms: 20, runs: 400, horizon: 1000,
-  every: 20, reta0: 1, rdecay: 0.8, noise: 0.5, rseed: 0, at: 1000,
-  // grid
-  env: 'cliffwalking', mode: 'exact', temp: 'schedule', eta0: 50, decay: 0.9, epsilon: 0.1,
-  samples: 1500, gseed: 0, iters: 40, speed: 20, map: null, rw: '', gi: 0,
-  projector: false,
-};
+/** The page's state keys and their defaults. */
+export const DEFAULTS = {};
+/** The paper's figures as partial states. */
+export const PRESETS = {};
+/** The paper's Appendix B settings per environment. */
+export const ENV_PRESETS = {};
+/** The accepted ranges, by parameter name ({min, max, allowed}). */
+export const RANGES = {};
+
+/** Fills DEFAULTS, PRESETS, ENV_PRESETS and RANGES from `catalog()`. */
+export function loadCatalog(cat) {
+  const d = cat.defaults, p = cat.presets, r = d.regret, pi = d.policy_iteration;
+  const envPreset = (b) => ({ eta0: b.eta0, decay: b.decay, samples: b.samples, iters: b.iterations });
+  for (const [name, b] of Object.entries(p.appendix_b)) ENV_PRESETS[name] = envPreset(b);
+  const regretState = (g) => ({
+    rarms: g.arms, runs: g.runs, horizon: g.horizon, every: g.update_every,
+    reta0: g.eta0, rdecay: g.decay, noise: g.noise, at: g.horizon,
+  });
+  Object.assign(DEFAULTS, {
+    alpha: d.bandit_run.alpha, eta: d.bandit_run.eta,
+    // bandit
+    arms: d.arms.arms, seed: d.arms.seed, later: d.bandit_run.iterations, q: null,
+    // regret
+    ralphas: p.fig2.alphas.join(','), ucb: p.fig2.ucb, ...regretState(r), rseed: r.seed,
+    // grid
+    env: pi.env.name, mode: pi.mode, temp: 'schedule', ...ENV_PRESETS[pi.env.name], epsilon: p.epsilon,
+    gseed: pi.seed, speed: 20, map: null, rw: '', gi: 0,
+    projector: false,
+  });
+  Object.assign(PRESETS, {
+    fig1: { alpha: p.fig1.alpha, eta: p.fig1.eta, arms: d.arms.arms, seed: d.arms.seed, later: p.fig1.iterations, q: null },
+    fig2: { ralphas: p.fig2.alphas.join(','), ucb: p.fig2.ucb, ...regretState(p.fig2.regret) },
+    figA1: { alpha: p.fig_a1_alpha },
+  });
+  for (const f of p.fig4) {
+    PRESETS[`fig4-${f.env.name}`] = {
+      env: f.env.name, mode: f.mode, ...envPreset(f), temp: 'schedule', map: null, rw: '', alpha: f.alpha,
+    };
+  }
+  Object.assign(RANGES, cat.ranges.reals);
+}
 
 /** Parses the hash `#k=v&…` over the defaults; unknown keys and bad values are ignored. */
 export function fromUrl(hash) {
@@ -49,20 +81,3 @@ export function toUrl(s) {
   }
   return '#' + p.toString();
 }
-
-/** The paper's figures as partial states. */
-export const PRESETS = {
-  fig1: { alpha: -10, eta: 2, arms: 10, seed: 1, later: 20, q: null },
-  fig2: { ralphas: '-10,-3,-1,0,0.5,1,2,3,10', ucb: true, rarms: 20, runs: 400, horizon: 1000, every: 20, reta0: 1, rdecay: 0.8, noise: 0.5, at: 1000 },
-  'fig4-chain': { env: 'chain', mode: 'sampled', eta0: 15, decay: 0.9, samples: 800, iters: 30, temp: 'schedule', map: null, rw: '', alpha: 0.5 },
-  'fig4-cliffwalking': { env: 'cliffwalking', mode: 'sampled', eta0: 50, decay: 0.9, samples: 1500, iters: 40, temp: 'schedule', map: null, rw: '', alpha: 0.5 },
-  'fig4-frozenlake': { env: 'frozenlake', mode: 'sampled', eta0: 1, decay: 0.8, samples: 2000, iters: 50, temp: 'schedule', map: null, rw: '', alpha: 0.5 },
-  figA1: { alpha: 0.5 },
-};
-
-/** The paper's Appendix B settings per environment. */
-export const ENV_PRESETS = {
-  chain: { eta0: 15, decay: 0.9, samples: 800, iters: 30 },
-  cliffwalking: { eta0: 50, decay: 0.9, samples: 1500, iters: 40 },
-  frozenlake: { eta0: 1, decay: 0.8, samples: 2000, iters: 50 },
-};

@@ -24,7 +24,7 @@ self.onmessage = async ({ data }) => {
         self.postMessage({ type: 'progress', done, total: data.spec.runs });
         return true;
       });
-      self.postMessage({ type: 'learning', ...curve });
+      self.postMessage({ type: 'learning', mean: curve.mean_average_reward, ci95: curve.ci95 });
     }
     self.postMessage({ type: 'done' });
   } catch (e) {

@@ -1,0 +1,743 @@
+//! A seeded adversarial fuzz of the `eppo` binary (issue 13, "Fuzzing in the
+//! suite"): every category of the issue, plus random flag soups, each
+//! invocation spawned and checked against the invariants
+//! * the exit code is 0 or 2; on 2, stderr is one `error: …` line, never a panic;
+//! * on 0, stdout is one JSON value with no `null` where a number is required
+//!   (the only `null` allowed is a divergence that is truly +∞: p > 0 where q = 0, α ≥ 1);
+//! * every policy is non-negative and sums to 1 within [`SIMPLEX_TOL`];
+//! * `converged: true` only with finite residuals below [`CERT_TOL`];
+//! * no gain above the optimal gain.
+//!
+//! Native only (it runs the built executable). `EPPO_FUZZ_CASES` scales the
+//! random part (default 1500) for a long run.
+#![cfg(not(target_arch = "wasm32"))]
+
+use serde_json::Value;
+use std::ffi::OsString;
+use std::process::Command;
+
+/// `|Σπ − 1|` allowed for a printed policy.
+const SIMPLEX_TOL: f64 = 1e-12;
+/// Flow and normalisation residuals below which `converged: true` is believable.
+const CERT_TOL: f64 = 1e-9;
+/// Slack on `gain ≤ optimum` (the optimum is itself computed to ~1e-10 relative).
+const GAIN_TOL: f64 = 1e-9;
+
+/// Issue 13 items whose fix belongs to another branch (numerics, exact). Every
+/// case runs; a violation of the kind an item describes (by command and
+/// invariant, see [`item_of`]) is reported but fails the test only once the
+/// item is removed from this list at merge. Exit codes, error lines, panics and
+/// non-JSON output are never pending. Remove an entry when its fix lands.
+const PENDING: &[(&str, &str)] = &[
+    (
+        "2",
+        "α = 2 policies not normalised (numerics: lambda.rs renormalisation)",
+    ),
+    (
+        "3",
+        "large finite Q gives NaN (numerics: scale-invariant λ)",
+    ),
+    ("4", "wrong λ for Q ≈ −1e100 (numerics: scale-invariant λ)"),
+    (
+        "5",
+        "converged: true on NaN (exact: NaN-aware norms, Termination)",
+    ),
+    (
+        "6",
+        "an unconverged step applied anyway (exact: keep the certified policy)",
+    ),
+    ("7", "stationary distribution singular aborts a run (exact)"),
+    (
+        "8",
+        "finite divergence printed as infinite (numerics: divergence overflow)",
+    ),
+];
+
+/// A small seeded generator (SplitMix64), so the cases are reproducible.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+    fn pick<'a>(&mut self, xs: &[&'a str]) -> &'a str {
+        xs[self.below(xs.len())]
+    }
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+const ALPHAS: &[&str] = &[
+    "-100",
+    "-50",
+    "-10",
+    "-3",
+    "-1",
+    "-0.5",
+    "0",
+    "1e-9",
+    "0.5",
+    "0.999999",
+    "1",
+    "1.000000001",
+    "2",
+    "3",
+    "10",
+    "50",
+    "100",
+    "-101",
+    "1000",
+    "nan",
+    "inf",
+    "-inf",
+    "x",
+    "",
+    "1e400",
+];
+const ETAS: &[&str] = &[
+    "1e-6", "1e-3", "0.1", "1", "2", "10", "1e3", "1e6", "0", "-1", "1e-9", "1e9", "nan", "inf",
+];
+const QS: &[&str] = &[
+    "0,1",
+    "1,0,-1",
+    "0.3,-1.2,1.5,0.1",
+    "5",
+    "0,1e7",
+    "1e11,0",
+    "1e300,0",
+    "1e308,-1e308",
+    "1e200,1e200,0",
+    "0,-1e100",
+    "1,nan",
+    "1,,2",
+    "",
+    "1,inf",
+    "-1e-300,1e-300",
+];
+const COUNTS: &[&str] = &[
+    "0",
+    "1",
+    "2",
+    "3",
+    "5",
+    "10",
+    "20",
+    "-1",
+    "1.5",
+    "1e3",
+    "4294967301",
+    "18446744073709551616",
+    "99999999999",
+    "x",
+    "",
+];
+const ENVS: &[&str] = &[
+    "chain",
+    "cliffwalking",
+    "frozenlake",
+    "taxi",
+    "chain\n",
+    "",
+    "CHAIN",
+];
+
+/// One invocation and the issue-13 item it exercises ("0": none in particular).
+struct Case {
+    item: &'static str,
+    args: Vec<OsString>,
+}
+
+fn case(item: &'static str, args: &[&str]) -> Case {
+    Case {
+        item,
+        args: args.iter().map(OsString::from).collect(),
+    }
+}
+
+/// The regression cases of issue 13, one or more per item.
+fn regressions() -> Vec<Case> {
+    use std::os::unix::ffi::OsStringExt;
+    let bad = OsString::from_vec(vec![0xff]);
+    vec![
+        Case {
+            item: "1",
+            args: vec![
+                "divergence".into(),
+                "--alpha".into(),
+                bad.clone(),
+                "--p".into(),
+                "1".into(),
+                "--q".into(),
+                "1".into(),
+            ],
+        },
+        Case {
+            item: "1",
+            args: vec![bad],
+        },
+        case(
+            "2",
+            &[
+                "bandit-step",
+                "--alpha",
+                "2",
+                "--eta",
+                "1e-6",
+                "--q",
+                "0,1e7",
+            ],
+        ),
+        case(
+            "2",
+            &[
+                "bandit-step",
+                "--alpha",
+                "2",
+                "--eta",
+                "1e-6",
+                "--q",
+                "1,0,-1",
+            ],
+        ),
+        case(
+            "2",
+            &[
+                "bandit-step",
+                "--alpha",
+                "2",
+                "--eta",
+                "1e-6",
+                "--q",
+                "1e11,0",
+            ],
+        ),
+        case(
+            "3",
+            &[
+                "bandit-step",
+                "--alpha",
+                "1",
+                "--eta",
+                "1e-6",
+                "--q",
+                "1e300,0",
+            ],
+        ),
+        case(
+            "3",
+            &[
+                "bandit-step",
+                "--alpha",
+                "3",
+                "--eta",
+                "1",
+                "--q",
+                "1e308,-1e308",
+            ],
+        ),
+        case(
+            "3",
+            &[
+                "bandit-step",
+                "--alpha",
+                "1.000000001",
+                "--eta",
+                "1",
+                "--q",
+                "1e200,1e200,0",
+            ],
+        ),
+        case(
+            "4",
+            &[
+                "bandit-step",
+                "--alpha",
+                "3",
+                "--eta",
+                "1",
+                "--q",
+                "0,-1e100",
+            ],
+        ),
+        case(
+            "5",
+            &[
+                "mdp",
+                "--env",
+                "cliffwalking",
+                "--alpha",
+                "0",
+                "--epsilon",
+                "100",
+            ],
+        ),
+        case(
+            "5",
+            &[
+                "mdp",
+                "--env",
+                "chain",
+                "--mode",
+                "sampled",
+                "--alpha",
+                "1",
+                "--decay",
+                "0.5",
+                "--iterations",
+                "80",
+                "--samples",
+                "10",
+                "--seed",
+                "0",
+            ],
+        ),
+        case(
+            "6",
+            &[
+                "mdp",
+                "--env",
+                "cliffwalking",
+                "--alpha",
+                "0.5",
+                "--iterations",
+                "60",
+            ],
+        ),
+        case(
+            "7",
+            &[
+                "mdp",
+                "--env",
+                "cliffwalking",
+                "--alpha",
+                "-1",
+                "--epsilon",
+                "0.1",
+            ],
+        ),
+        case(
+            "8",
+            &[
+                "divergence",
+                "--alpha",
+                "2",
+                "--p",
+                "1,0",
+                "--q",
+                "1e-200,1",
+            ],
+        ),
+        case(
+            "9",
+            &[
+                "mdp",
+                "--env",
+                "cliffwalking",
+                "--alpha",
+                "-508.56",
+                "--epsilon",
+                "0.0097",
+                "--iterations",
+                "5",
+            ],
+        ),
+        case(
+            "9",
+            &[
+                "bandit-run",
+                "--alpha",
+                "1",
+                "--eta",
+                "1",
+                "--q",
+                &vec!["0"; 1000].join(","),
+                "--iterations",
+                "100000",
+            ],
+        ),
+        case(
+            "9",
+            &[
+                "regret",
+                "--alpha",
+                "1",
+                "--runs",
+                "100000",
+                "--horizon",
+                "1000000",
+            ],
+        ),
+        case(
+            "9",
+            &[
+                "mdp",
+                "--env",
+                "frozenlake",
+                "--alpha",
+                "1",
+                "--mode",
+                "sampled",
+                "--samples",
+                "10000000",
+                "--iterations",
+                "10000",
+            ],
+        ),
+        case("11", &["env", "--name", "chain\n"]),
+        case("11", &["figures", "--out", ""]),
+        case("11", &["regret", "--ucb", "--update-every", "0"]),
+        case("11", &["env", "--name", "taxi"]),
+    ]
+}
+
+/// A random flag soup for a random subcommand, drawn from adversarial pools.
+fn random(r: &mut Rng) -> Case {
+    let mut a: Vec<String> = Vec::new();
+    let flag = |a: &mut Vec<String>, f: &str, v: &str| {
+        a.push(f.into());
+        a.push(v.into());
+    };
+    let cmd = r.pick(&[
+        "divergence",
+        "bandit-step",
+        "bandit-run",
+        "regret",
+        "env",
+        "mdp",
+        "bogus",
+    ]);
+    a.push(cmd.into());
+    let item = match cmd {
+        "divergence" => {
+            flag(&mut a, "--alpha", r.pick(ALPHAS));
+            let k = 1 + r.below(4);
+            let dist = |r: &mut Rng| {
+                let w: Vec<f64> = (0..k)
+                    .map(|_| if r.below(4) == 0 { 0.0 } else { r.unit() })
+                    .collect();
+                let s: f64 = w.iter().sum();
+                if s > 0.0 {
+                    w.iter()
+                        .map(|x| (x / s).to_string())
+                        .collect::<Vec<_>>()
+                        .join(",")
+                } else {
+                    "1".into()
+                }
+            };
+            let (p, q) = (dist(r), dist(r));
+            flag(&mut a, "--p", &p);
+            flag(&mut a, "--q", if r.below(5) == 0 { r.pick(QS) } else { &q });
+            "8"
+        }
+        "bandit-step" | "bandit-run" => {
+            flag(&mut a, "--alpha", r.pick(ALPHAS));
+            flag(&mut a, "--eta", r.pick(ETAS));
+            let q = r.pick(QS);
+            flag(&mut a, "--q", q);
+            if r.below(4) == 0 {
+                let k = q.split(',').count().max(1);
+                flag(
+                    &mut a,
+                    "--pi0",
+                    &vec![format!("{}", 1.0 / k as f64); k].join(","),
+                );
+            }
+            if cmd == "bandit-run" && r.below(10) > 0 {
+                flag(&mut a, "--iterations", r.pick(COUNTS));
+            }
+            // Extreme Q or α = 2 with tiny η are items 2–4.
+            if q.contains("e1") || q.contains("e2") || q.contains("e3") || q.contains("e7") {
+                "3"
+            } else {
+                "2"
+            }
+        }
+        "regret" => {
+            if r.below(2) == 0 {
+                flag(&mut a, "--alpha", r.pick(ALPHAS));
+            } else {
+                a.push("--ucb".into());
+            }
+            for f in ["--arms", "--horizon", "--runs", "--update-every"] {
+                if r.below(2) == 0 {
+                    flag(
+                        &mut a,
+                        f,
+                        r.pick(&["0", "1", "2", "5", "20", "-1", "1.5", "x", "1e9"]),
+                    );
+                }
+            }
+            for f in ["--eta0", "--decay", "--noise"] {
+                if r.below(3) == 0 {
+                    flag(&mut a, f, r.pick(ETAS));
+                }
+            }
+            flag(&mut a, "--runs", r.pick(&["1", "3", "5"]));
+            flag(&mut a, "--horizon", r.pick(&["10", "100", "300"]));
+            flag(&mut a, "--seed", r.pick(&["0", "1", "random", "-1", "x"]));
+            "0"
+        }
+        "env" => {
+            flag(&mut a, "--name", r.pick(ENVS));
+            "11"
+        }
+        "mdp" => {
+            flag(&mut a, "--env", r.pick(ENVS));
+            flag(&mut a, "--alpha", r.pick(ALPHAS));
+            if r.below(2) == 0 {
+                flag(&mut a, "--mode", r.pick(&["exact", "sampled", "fast"]));
+            }
+            match r.below(3) {
+                0 => flag(
+                    &mut a,
+                    "--epsilon",
+                    r.pick(&["1e-9", "0.01", "0.1", "1", "100", "0", "-1", "nan"]),
+                ),
+                1 => {
+                    flag(&mut a, "--eta0", r.pick(ETAS));
+                    flag(
+                        &mut a,
+                        "--decay",
+                        r.pick(&["0.01", "0.5", "0.9", "1", "0", "2", "nan"]),
+                    );
+                }
+                _ => {}
+            }
+            flag(
+                &mut a,
+                "--iterations",
+                r.pick(&["1", "3", "10", "30", "0", "-1", "1.5", "10001"]),
+            );
+            if r.below(2) == 0 {
+                flag(
+                    &mut a,
+                    "--samples",
+                    r.pick(&["10", "100", "1000", "9", "-1", "1e9"]),
+                );
+            }
+            if r.below(3) == 0 {
+                flag(&mut a, "--runs", r.pick(&["1", "2", "3", "0", "1001"]));
+            }
+            flag(&mut a, "--seed", r.pick(&["0", "1", "7", "-1"]));
+            "5"
+        }
+        _ => "11",
+    };
+    // Sometimes a bogus, repeated or valueless flag.
+    match r.below(12) {
+        0 => a.push("--bogus".into()),
+        1 => a.push("--alpha".into()),
+        2 => a.push("--help".into()),
+        _ => {}
+    }
+    Case {
+        item,
+        args: a.into_iter().map(OsString::from).collect(),
+    }
+}
+
+/// The issue-13 item a violation of a successful output belongs to.
+fn item_of(cmd: &str, violation: &str) -> &'static str {
+    match cmd {
+        "bandit-step" | "bandit-run" if violation.contains("nulls") => "3",
+        "bandit-step" | "bandit-run" => "2",
+        "divergence" => "8",
+        "mdp" if violation.contains("above the optimum") => "6",
+        "mdp" => "5",
+        _ => "0",
+    }
+}
+
+/// Checks one successful output; returns the violations.
+fn check_json(cmd: &str, v: &Value, args: &str, out: &mut Vec<String>) {
+    let mut nulls = Vec::new();
+    find_nulls(v, "", &mut nulls);
+    nulls.retain(|path| !(cmd == "divergence" && path == ".value" && support_mismatch(args)));
+    if let Some(first) = nulls.first() {
+        out.push(format!(
+            "{} nulls where numbers belong, first at {first}",
+            nulls.len()
+        ));
+    }
+    let simplex = |p: &[Value], what: &str, out: &mut Vec<String>| {
+        let xs: Vec<f64> = p.iter().filter_map(Value::as_f64).collect();
+        if xs.len() != p.len() {
+            return; // already reported as null
+        }
+        let s: f64 = xs.iter().sum();
+        if xs.iter().any(|&x| !(x >= 0.0)) || (s - 1.0).abs() > SIMPLEX_TOL {
+            out.push(format!("{what} not on the simplex: sum {s}, {xs:?}"));
+        }
+    };
+    match cmd {
+        "bandit-step" => simplex(v["policy"].as_array().unwrap(), "policy", out),
+        "bandit-run" => {
+            let ps = v["policies"].as_array().unwrap();
+            // π₀ is the user's (checked to 1e-9); the solver's policies follow.
+            for (i, p) in ps.iter().enumerate().skip(1) {
+                simplex(p.as_array().unwrap(), &format!("policies[{i}]"), out);
+            }
+        }
+        "mdp" => {
+            let k = v["actions"].as_u64().unwrap() as usize;
+            let opt = v["optimal_average_reward"].as_f64().unwrap_or(f64::NAN);
+            for (i, it) in v["iterations"].as_array().unwrap().iter().enumerate() {
+                for (s, row) in it["policy"].as_array().unwrap().chunks(k).enumerate() {
+                    simplex(row, &format!("iteration {i} state {s}"), out);
+                }
+                let converged = it["converged"].as_bool() == Some(true);
+                let flow = it["flow_residual"].as_f64().unwrap_or(f64::NAN);
+                let norm = it["normalization_residual"].as_f64().unwrap_or(f64::NAN);
+                if converged && !(flow <= CERT_TOL && norm <= CERT_TOL) {
+                    out.push(format!(
+                        "iteration {i}: converged with residuals {flow}, {norm}"
+                    ));
+                }
+                let g = it["average_reward"].as_f64().unwrap_or(f64::NAN);
+                if !(g <= opt + GAIN_TOL * (1.0 + opt.abs())) {
+                    out.push(format!("iteration {i}: gain {g} above the optimum {opt}"));
+                }
+            }
+            for (i, m) in v["mean_average_reward"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .enumerate()
+            {
+                let g = m.as_f64().unwrap_or(f64::NAN);
+                if !(g <= opt + GAIN_TOL * (1.0 + opt.abs())) {
+                    out.push(format!("mean gain {i}: {g} above the optimum {opt}"));
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
+fn find_nulls(v: &Value, path: &str, out: &mut Vec<String>) {
+    match v {
+        Value::Null => out.push(path.to_string()),
+        Value::Array(xs) => xs
+            .iter()
+            .enumerate()
+            .for_each(|(i, x)| find_nulls(x, &format!("{path}[{i}]"), out)),
+        Value::Object(m) => m
+            .iter()
+            .for_each(|(k, x)| find_nulls(x, &format!("{path}.{k}"), out)),
+        _ => {}
+    }
+}
+
+/// Whether `divergence` args have p > 0 where q = 0 with α ≥ 1 (D = +∞ truly).
+fn support_mismatch(args: &str) -> bool {
+    let get = |flag: &str| -> Vec<f64> {
+        let w: Vec<&str> = args.split(' ').collect();
+        w.iter()
+            .position(|x| *x == flag)
+            .and_then(|i| w.get(i + 1))
+            .map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect())
+            .unwrap_or_default()
+    };
+    let alpha = get("--alpha").first().copied().unwrap_or(0.0);
+    let (p, q) = (get("--p"), get("--q"));
+    (alpha >= 1.0 && p.iter().zip(&q).any(|(&p, &q)| p > 0.0 && q <= 0.0))
+        || (alpha <= 0.0 && p.iter().zip(&q).any(|(&p, &q)| q > 0.0 && p <= 0.0))
+}
+
+/// Runs one case; returns its violations, each with its issue-13 item.
+fn run(c: &Case) -> Vec<(&'static str, String)> {
+    let out = Command::new(env!("CARGO_BIN_EXE_eppo"))
+        .args(&c.args)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let shown = c
+        .args
+        .iter()
+        .map(|a| a.to_string_lossy().into_owned())
+        .collect::<Vec<_>>()
+        .join(" ");
+    // (item, violation)
+    let mut bad: Vec<(&'static str, String)> = Vec::new();
+    match out.status.code() {
+        Some(0) => {
+            let help = c.args.iter().any(|a| a == "--help");
+            if !help {
+                match serde_json::from_str::<Value>(&stdout) {
+                    Ok(v) => {
+                        let cmd = c.args[0].to_string_lossy();
+                        let mut found = Vec::new();
+                        check_json(&cmd, &v, &shown, &mut found);
+                        bad.extend(found.into_iter().map(|x| (item_of(&cmd, &x), x)));
+                    }
+                    Err(e) => bad.push(("0", format!("stdout is not JSON ({e}): {stdout:.200}"))),
+                }
+            }
+        }
+        Some(2) => {
+            let lines: Vec<&str> = stderr.lines().collect();
+            if lines.len() != 1 || !lines[0].starts_with("error: ") {
+                bad.push((
+                    "0",
+                    format!("error output is not one 'error:' line: {stderr:?}"),
+                ));
+            }
+            if stderr.contains("panicked") || stderr.contains("internal error") {
+                bad.push(("0", format!("panic: {stderr}")));
+            }
+        }
+        code => bad.push(("0", format!("exit code {code:?}: {stderr}"))),
+    }
+    bad.into_iter()
+        .map(|(item, b)| (item, format!("[{shown:.160}] {b}")))
+        .collect()
+}
+
+#[test]
+fn adversarial_invocations_keep_every_invariant() {
+    let n: usize = std::env::var("EPPO_FUZZ_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1500);
+    let mut r = Rng(0x5EED_0013);
+    let mut cases = regressions();
+    cases.extend((0..n).map(|_| random(&mut r)));
+    let (mut failing, mut pending) = (Vec::new(), Vec::new());
+    for c in &cases {
+        for (item, x) in run(c) {
+            let line = format!("item {item} (case of item {}): {x}", c.item);
+            if PENDING.iter().any(|(p, _)| *p == item) {
+                pending.push(line);
+            } else {
+                failing.push(line);
+            }
+        }
+    }
+    eprintln!(
+        "{} invocations, {} violations in items pending another branch's fix, {} failing",
+        cases.len(),
+        pending.len(),
+        failing.len()
+    );
+    for (item, what) in PENDING {
+        let n = pending
+            .iter()
+            .filter(|p| p.starts_with(&format!("item {item} ")))
+            .count();
+        eprintln!("  pending item {item}: {n} violations ({what})");
+    }
+    for p in pending.iter().take(40) {
+        eprintln!("pending {p}");
+    }
+    assert!(failing.is_empty(), "{}", failing.join("\n"));
+}
