@@ -574,7 +574,7 @@ fn check_json(cmd: &str, v: &Value, args: &str, out: &mut Vec<String>) {
             return; // already reported as null
         }
         let s: f64 = xs.iter().sum();
-        if xs.iter().any(|&x| !(x >= 0.0)) || (s - 1.0).abs() > SIMPLEX_TOL {
+        if xs.iter().any(|&x| x.is_nan() || x < 0.0) || (s - 1.0).abs() > SIMPLEX_TOL {
             out.push(format!("{what} not on the simplex: sum {s}, {xs:?}"));
         }
     };
@@ -597,13 +597,13 @@ fn check_json(cmd: &str, v: &Value, args: &str, out: &mut Vec<String>) {
                 let converged = it["converged"].as_bool() == Some(true);
                 let flow = it["flow_residual"].as_f64().unwrap_or(f64::NAN);
                 let norm = it["normalization_residual"].as_f64().unwrap_or(f64::NAN);
-                if converged && !(flow <= CERT_TOL && norm <= CERT_TOL) {
+                if converged && !(at_most(flow, CERT_TOL) && at_most(norm, CERT_TOL)) {
                     out.push(format!(
                         "iteration {i}: converged with residuals {flow}, {norm}"
                     ));
                 }
                 let g = it["average_reward"].as_f64().unwrap_or(f64::NAN);
-                if !(g <= opt + GAIN_TOL * (1.0 + opt.abs())) {
+                if !at_most(g, opt + GAIN_TOL * (1.0 + opt.abs())) {
                     out.push(format!("iteration {i}: gain {g} above the optimum {opt}"));
                 }
             }
@@ -614,13 +614,18 @@ fn check_json(cmd: &str, v: &Value, args: &str, out: &mut Vec<String>) {
                 .enumerate()
             {
                 let g = m.as_f64().unwrap_or(f64::NAN);
-                if !(g <= opt + GAIN_TOL * (1.0 + opt.abs())) {
+                if !at_most(g, opt + GAIN_TOL * (1.0 + opt.abs())) {
                     out.push(format!("mean gain {i}: {g} above the optimum {opt}"));
                 }
             }
         }
         _ => {}
     }
+}
+
+/// `x ≤ bound`, false for NaN.
+fn at_most(x: f64, bound: f64) -> bool {
+    x <= bound
 }
 
 fn find_nulls(v: &Value, path: &str, out: &mut Vec<String>) {
