@@ -805,6 +805,76 @@ where
     })
 }
 
+/// The field names of a settings struct, as serde derives them (for readers,
+/// such as serde-wasm-bindgen, that look up the known fields only and so never
+/// see an unknown one).
+pub fn fields<'de, T: Deserialize<'de>>() -> &'static [&'static str] {
+    use serde::de::{self, Visitor};
+    #[derive(Debug)]
+    struct Stop;
+    impl std::fmt::Display for Stop {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("stop")
+        }
+    }
+    impl std::error::Error for Stop {}
+    impl de::Error for Stop {
+        fn custom<M: std::fmt::Display>(_: M) -> Self {
+            Stop
+        }
+    }
+    struct Probe<'a>(&'a mut &'static [&'static str]);
+    impl<'de> de::Deserializer<'de> for Probe<'_> {
+        type Error = Stop;
+        fn deserialize_any<V: Visitor<'de>>(self, _: V) -> Result<V::Value, Stop> {
+            Err(Stop)
+        }
+        fn deserialize_struct<V: Visitor<'de>>(
+            self,
+            _: &'static str,
+            fields: &'static [&'static str],
+            _: V,
+        ) -> Result<V::Value, Stop> {
+            *self.0 = fields;
+            Err(Stop)
+        }
+        serde::forward_to_deserialize_any! {
+            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes
+            byte_buf option unit unit_struct newtype_struct seq tuple tuple_struct map enum
+            identifier ignored_any
+        }
+    }
+    let mut found: &'static [&'static str] = &[];
+    let _ = T::deserialize(Probe(&mut found));
+    found
+}
+
+/// Refuses a key that is not one of `known` (`path` is the object's place, "" at the top).
+///
+/// # Errors
+/// [`Error::Settings`] naming the key and the known ones.
+pub fn known_keys<'a>(
+    path: &str,
+    keys: impl IntoIterator<Item = &'a str>,
+    known: &[&str],
+) -> Result<(), Error> {
+    for k in keys {
+        if !known.contains(&k) {
+            let at = if path.is_empty() {
+                String::new()
+            } else {
+                format!("{path}: ")
+            };
+            return Err(Error::Settings(format!(
+                "{at}unknown setting '{}' (is it misspelt?); the settings are {}",
+                k.escape_debug(),
+                known.join(", ")
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// `` `a`, `b` `` → `a, b`.
 fn unquote(s: &str) -> String {
     s.replace('`', "")
@@ -830,6 +900,18 @@ fn kind(expected: &str) -> String {
 /// serde's description of a value received → the page's.
 fn received(got: &str) -> String {
     let g = got.trim();
+    // serde-wasm-bindgen shows JS values it cannot read as `JsValue(…)`.
+    if let Some(inner) = g.strip_prefix("JsValue(") {
+        return if inner.starts_with("Object(") {
+            "an object".into()
+        } else if inner.starts_with("Array(") {
+            "a list".into()
+        } else if inner.starts_with("Function(") {
+            "a function".into()
+        } else {
+            inner.trim_end_matches(')').replace('"', "'")
+        };
+    }
     if g == "unit value" || g == "null" {
         return "nothing (null or undefined)".into();
     }
@@ -848,6 +930,7 @@ fn received(got: &str) -> String {
 /// serde's message → the page's words.
 fn plain(msg: &str) -> String {
     let msg = msg.split(" at line ").next().unwrap_or(msg);
+    let msg = msg.strip_prefix("Error: ").unwrap_or(msg);
     if let Some(rest) = msg.strip_prefix("unknown field ") {
         let (name, known) = rest.split_once(", expected ").unwrap_or((rest, ""));
         let known = known.trim_start_matches("one of ");
@@ -864,6 +947,9 @@ fn plain(msg: &str) -> String {
             unquote(name),
             unquote(known.trim_start_matches("one of "))
         );
+    }
+    if msg.contains("called on non-object") {
+        return "has the wrong shape: expected a list or an object".into();
     }
     if let Some(rest) = msg.strip_prefix("missing field ") {
         return format!("'{}' is required", unquote(rest));
@@ -1048,6 +1134,18 @@ mod tests {
 
     fn read_json<T: for<'de> Deserialize<'de>>(s: &str) -> Result<T, Error> {
         read(&mut serde_json::Deserializer::from_str(s))
+    }
+
+    #[test]
+    fn fields_are_those_serde_reads() {
+        assert_eq!(fields::<Arms>(), ["arms", "seed"]);
+        assert!(!fields::<Regret>().contains(&"ucb"));
+        assert!(fields::<PolicyIteration>().contains(&"env"));
+        let e = known_keys("", ["arms", "alhpa"], fields::<Arms>()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "invalid settings: unknown setting 'alhpa' (is it misspelt?); the settings are arms, seed"
+        );
     }
 
     #[test]

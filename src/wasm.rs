@@ -27,7 +27,17 @@ fn to_js<T: Serialize>(v: &T) -> Result<JsValue, JsError> {
         .map_err(|e| JsError::new(&e.to_string()))
 }
 
-/// Reads the settings object `v` of the export `what`.
+/// The own keys of a JS object.
+fn keys(v: &JsValue) -> Vec<String> {
+    js_sys::Object::keys(v.unchecked_ref::<js_sys::Object>())
+        .iter()
+        .filter_map(|k| k.as_string())
+        .collect()
+}
+
+/// Reads the settings object `v` of the export `what`. serde-wasm-bindgen
+/// looks up the known fields only, so unknown keys are refused here first, at
+/// the top and in the nested `env` object.
 fn from_js<T: for<'de> Deserialize<'de>>(what: &str, v: JsValue) -> Result<T, Error> {
     if v.is_undefined() || v.is_null() {
         return Err(Error::Settings(format!(
@@ -39,6 +49,19 @@ fn from_js<T: for<'de> Deserialize<'de>>(what: &str, v: JsValue) -> Result<T, Er
             "{what} needs a settings object {{…}}, got {}",
             v.js_typeof().as_string().unwrap_or_default()
         )));
+    }
+    let known = settings::fields::<T>();
+    settings::known_keys("", keys(&v).iter().map(String::as_str), known)?;
+    if known.contains(&"env") {
+        let env = js_sys::Reflect::get(&v, &"env".into()).unwrap_or(JsValue::UNDEFINED);
+        if env.is_object() && !js_sys::Array::is_array(&env) {
+            let env_keys = keys(&env);
+            settings::known_keys(
+                "env",
+                env_keys.iter().map(String::as_str),
+                settings::fields::<Env>(),
+            )?;
+        }
     }
     settings::read(serde_wasm_bindgen::Deserializer::from(v))
 }

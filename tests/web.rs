@@ -1,0 +1,319 @@
+//! The wasm boundary under Node (`wasm-pack test --node`): every export with
+//! good settings (the catalog's own defaults and presets) and bad ones (wrong
+//! types, NaN, negative lengths, huge sizes, unknown fields), and a seeded
+//! fuzz. A bad call must throw a JS `Error` whose message reads in the page's
+//! words; a trap ("unreachable") fails the run.
+#![cfg(target_arch = "wasm32")]
+
+use eppo::wasm::{self, PolicyIteration};
+use js_sys::{Function, Reflect};
+use wasm_bindgen::prelude::*;
+use wasm_bindgen_test::wasm_bindgen_test;
+
+/// Evaluates a JS expression.
+fn js(src: &str) -> JsValue {
+    Function::new_no_args(&format!("return ({src});"))
+        .call0(&JsValue::NULL)
+        .unwrap()
+}
+
+fn get(v: &JsValue, path: &str) -> JsValue {
+    path.split('.')
+        .fold(v.clone(), |o, k| Reflect::get(&o, &k.into()).unwrap())
+}
+
+/// `{...base, key: value}`.
+fn with(base: &JsValue, key: &str, value: JsValue) -> JsValue {
+    let o = js_sys::Object::assign(&js_sys::Object::new(), base.unchecked_ref());
+    Reflect::set(&o, &key.into(), &value).unwrap();
+    o.into()
+}
+
+fn message(e: JsError) -> String {
+    let v: JsValue = e.into();
+    let err: &js_sys::Error = v.dyn_ref().expect("a thrown Error");
+    String::from(err.message())
+}
+
+/// Words that only a Rust or serde reader would understand.
+const LEAKS: [&str; 12] = [
+    "usize",
+    "u64",
+    "u32",
+    "f64",
+    "struct ",
+    "serde",
+    "`",
+    "invalid type",
+    "unreachable",
+    "Reflect",
+    "JsValue",
+    "no convergence",
+];
+
+fn readable(what: &str, msg: &str) {
+    wasm_bindgen_test::console_log!("{what}: {msg}");
+    assert!(msg.len() > 8, "{what}: '{msg}'");
+    for leak in LEAKS {
+        assert!(!msg.contains(leak), "{what}: '{msg}' contains {leak}");
+    }
+}
+
+/// Calls `f`, which must fail with a readable message containing `want`.
+fn refuses<T: std::fmt::Debug>(what: &str, r: Result<T, JsError>, want: &str) {
+    let msg = message(r.expect_err(what));
+    readable(what, &msg);
+    assert!(msg.contains(want), "{what}: '{msg}' lacks '{want}'");
+}
+
+fn defaults(name: &str) -> JsValue {
+    get(&wasm::catalog().unwrap(), &format!("defaults.{name}"))
+}
+
+#[wasm_bindgen_test]
+fn every_export_runs_its_catalog_defaults() {
+    let cat = wasm::catalog().unwrap();
+    assert_eq!(get(&cat, "ranges.reals.alpha.max").as_f64(), Some(100.0));
+    assert_eq!(
+        get(&cat, "presets.appendix_b.chain.samples").as_f64(),
+        Some(800.0)
+    );
+
+    let d = wasm::divergence(defaults("divergence")).unwrap();
+    assert!(get(&d, "value").as_f64().unwrap() > 0.0);
+    let q = wasm::arm_values(defaults("arms")).unwrap();
+    assert_eq!(q.len(), 10);
+    let f = wasm::generator_curve(js("{alpha: 0.5, xs: [0, 1, Infinity]}")).unwrap();
+    assert_eq!(f[1], 0.0);
+    assert_eq!(f[2], f64::INFINITY);
+    let s = wasm::bandit_step(defaults("bandit_step")).unwrap();
+    assert_eq!(js_sys::Array::from(&get(&s, "policy")).length(), 10);
+    let r = wasm::bandit_run(get(&cat, "presets.fig1")).unwrap();
+    assert_eq!(js_sys::Array::from(&get(&r, "policies")).length(), 11);
+    assert_eq!(js_sys::Array::from(&get(&r, "regimes")).length(), 11);
+    let small = with(
+        &with(&defaults("regret"), "runs", 3.into()),
+        "horizon",
+        50.into(),
+    );
+    let g = wasm::regret(small.clone(), JsValue::UNDEFINED).unwrap();
+    assert_eq!(js_sys::Array::from(&get(&g, "mean")).length(), 50);
+    let ucb = wasm::regret(with(&small, "alpha", JsValue::NULL), JsValue::UNDEFINED).unwrap();
+    assert!(get(&ucb, "mean").is_object());
+    let view = wasm::env_view(defaults("policy_iteration.env")).unwrap();
+    assert_eq!(get(&view, "states").as_f64(), Some(48.0));
+
+    let mut p = PolicyIteration::new(defaults("policy_iteration")).unwrap();
+    let it = p.step().unwrap();
+    assert!(get(&it, "average_reward").as_f64().is_some());
+    assert_eq!(p.iteration(), 1);
+    assert_eq!(p.policy().len(), 48 * 4);
+
+    let chain = js_sys::Array::from(&get(&cat, "presets.fig4")).get(0);
+    let spec = with(&with(&chain, "runs", 2.into()), "iterations", 3.into());
+    let calls = js("[]");
+    let progress = Function::new_with_args("done", "this.push(done); return true;").bind(&calls);
+    let c = wasm::learning_curve(spec, progress.into()).unwrap();
+    assert_eq!(
+        js_sys::Array::from(&get(&c, "mean_average_reward")).length(),
+        3
+    );
+    assert_eq!(js_sys::Array::from(&calls).length(), 2);
+}
+
+#[wasm_bindgen_test]
+fn bad_settings_throw_readable_errors() {
+    let run = defaults("bandit_run");
+    refuses(
+        "negative length",
+        wasm::bandit_run(with(&run, "q", js("{length: -1}"))),
+        "q: expected a list",
+    );
+    for (v, what) in [
+        ("NaN", "NaN"),
+        ("undefined", "nothing"),
+        ("{}", "an object"),
+    ] {
+        refuses(
+            v,
+            wasm::bandit_run(with(&run, "iterations", js(v))),
+            &format!("iterations: expected a whole number ≥ 0, got {what}"),
+        );
+    }
+    refuses(
+        "2**32 + 5 arms",
+        wasm::arm_values(js("{arms: 2**32 + 5}")),
+        "arms",
+    );
+    refuses("1.5 arms", wasm::arm_values(js("{arms: 1.5}")), "got 1.5");
+    refuses(
+        "0 arms",
+        wasm::arm_values(js("{arms: 0}")),
+        "arms = 0 is not allowed",
+    );
+    refuses(
+        "misspelt field",
+        wasm::regret(js("{alhpa: 0.5}"), JsValue::UNDEFINED),
+        "unknown setting 'alhpa'",
+    );
+    refuses(
+        "nothing",
+        wasm::env_view(JsValue::UNDEFINED),
+        "needs a settings object",
+    );
+    refuses(
+        "a number",
+        wasm::env_view(js("3")),
+        "needs a settings object",
+    );
+    refuses(
+        "unknown env",
+        wasm::env_view(js("{name: 'taxi'}")),
+        "unknown value 'taxi'",
+    );
+    refuses(
+        "2000 × 2000 map",
+        wasm::env_view(js(
+            "{name: 'cliffwalking', map: Array(2000).fill('F'.repeat(2000))}",
+        )),
+        "map too large",
+    );
+    refuses(
+        "NaN alpha",
+        wasm::divergence(js("{alpha: NaN, p: [1], q: [1]}")),
+        "alpha = NaN",
+    );
+    refuses(
+        "negative x",
+        wasm::generator_curve(js("{alpha: 1, xs: [-1]}")),
+        "points must be ≥ 0",
+    );
+    refuses(
+        "mode",
+        PolicyIteration::new(js("{mode: 'fast'}")).map(drop),
+        "mode: unknown value 'fast'",
+    );
+    refuses(
+        "huge budget",
+        wasm::learning_curve(
+            js("{env: {name: 'frozenlake'}, alpha: 1, mode: 'sampled', samples: 10000000, iterations: 10000}"),
+            JsValue::UNDEFINED,
+        ),
+        "too large",
+    );
+}
+
+#[wasm_bindgen_test]
+fn progress_false_cancels_and_a_throwing_callback_is_its_own_error() {
+    let small = with(&defaults("regret"), "horizon", 20.into());
+    refuses(
+        "false",
+        wasm::regret(small.clone(), js("() => false")),
+        "cancelled",
+    );
+    let msg =
+        message(wasm::regret(small.clone(), js("() => { throw new Error('boom'); }")).unwrap_err());
+    assert_eq!(msg, "the progress callback failed: boom");
+    refuses(
+        "not a function",
+        wasm::regret(small, js("3")),
+        "progress must be a function",
+    );
+}
+
+/// SplitMix64, for reproducible fuzz cases.
+struct Rng(u64);
+impl Rng {
+    fn below(&mut self, n: usize) -> usize {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) % n as u64) as usize
+    }
+}
+
+/// Values a page (or a careless caller) might put in any field.
+const ODD: [&str; 22] = [
+    "NaN",
+    "-1",
+    "0",
+    "1.5",
+    "2**32 + 5",
+    "1e308",
+    "-1e308",
+    "Infinity",
+    "undefined",
+    "null",
+    "{}",
+    "[]",
+    "'x'",
+    "true",
+    "{length: -1}",
+    "[NaN]",
+    "[1e300, 0]",
+    "1e9",
+    "[[0, 1]]",
+    "-0",
+    "[1, 2, 3]",
+    "'exact'",
+];
+
+#[wasm_bindgen_test]
+fn fuzzed_settings_never_trap() {
+    let cat = wasm::catalog().unwrap();
+    let exports: [(&str, &str); 8] = [
+        ("divergence", "defaults.divergence"),
+        ("armValues", "defaults.arms"),
+        ("banditStep", "defaults.bandit_step"),
+        ("banditRun", "defaults.bandit_run"),
+        ("regret", "defaults.regret"),
+        ("envView", "defaults.policy_iteration.env"),
+        ("PolicyIteration", "defaults.policy_iteration"),
+        ("generatorCurve", "{alpha: 0.5, xs: [0, 1, 2]}"),
+    ];
+    let mut r = Rng(13);
+    let (mut ok, mut refused) = (0, 0);
+    for _ in 0..600 {
+        let (name, path) = exports[r.below(exports.len())];
+        let base = if path.starts_with('{') {
+            js(path)
+        } else {
+            get(&cat, path)
+        };
+        let keys = js_sys::Object::keys(base.unchecked_ref::<js_sys::Object>());
+        let mut s = base.clone();
+        for _ in 0..1 + r.below(2) {
+            let key = if r.below(8) == 0 {
+                "bogus".into()
+            } else {
+                keys.get(r.below(keys.length() as usize) as u32)
+                    .as_string()
+                    .unwrap()
+            };
+            s = with(&s, &key, js(ODD[r.below(ODD.len())]));
+        }
+        // Keep accepted runs small.
+        if name == "regret" {
+            s = with(&with(&s, "runs", 2.into()), "horizon", 30.into());
+        }
+        let out = match name {
+            "divergence" => wasm::divergence(s).map(drop),
+            "armValues" => wasm::arm_values(s).map(drop),
+            "banditStep" => wasm::bandit_step(s).map(drop),
+            "banditRun" => wasm::bandit_run(s).map(drop),
+            "regret" => wasm::regret(s, JsValue::UNDEFINED).map(drop),
+            "envView" => wasm::env_view(s).map(drop),
+            "PolicyIteration" => PolicyIteration::new(s).map(drop),
+            _ => wasm::generator_curve(s).map(drop),
+        };
+        match out {
+            Ok(()) => ok += 1,
+            Err(e) => {
+                refused += 1;
+                readable(name, &message(e));
+            }
+        }
+    }
+    assert!(ok > 20 && refused > 300, "{ok} accepted, {refused} refused");
+}
