@@ -111,14 +111,15 @@ fn every_export_runs_its_catalog_defaults() {
 
     let chain = js_sys::Array::from(&get(&cat, "presets.fig4")).get(0);
     let spec = with(&with(&chain, "runs", 2.into()), "iterations", 3.into());
-    let calls = js("[]");
-    let progress = Function::new_with_args("done", "this.push(done); return true;").bind(&calls);
-    let c = wasm::learning_curve(spec, progress.into()).unwrap();
+    let progress = js(
+        "(() => { const f = (done) => { f.calls.push(done); return true; }; f.calls = []; return f; })()",
+    );
+    let c = wasm::learning_curve(spec, progress.clone()).unwrap();
     assert_eq!(
         js_sys::Array::from(&get(&c, "mean_average_reward")).length(),
         3
     );
-    assert_eq!(js_sys::Array::from(&calls).length(), 2);
+    assert_eq!(js_sys::Array::from(&get(&progress, "calls")).length(), 2);
 }
 
 #[wasm_bindgen_test]
