@@ -41,6 +41,8 @@ enum Command {
     },
     /// Entropic proximal policy iteration on an environment (paper Fig. 4)
     Mdp(PolicyIteration),
+    /// Defaults, presets, ranges and budgets of every experiment (what the page reads)
+    Catalog,
     /// The paper's figures as SVG files (Figs. 1-4, A1)
     Figures {
         /// Folder to write into (created if missing)
@@ -86,6 +88,7 @@ fn run(command: Command) -> Result<String, String> {
         Command::BanditRun(s) => json(s.run()),
         Command::Regret(s) => json(s.run(|_| true)),
         Command::Mdp(s) => json(s.run(|_| true)),
+        Command::Catalog => json(Ok(eppo::settings::catalog())),
         Command::Env { name } => {
             let m = name.build();
             json(Ok(EnvTable {
