@@ -113,162 +113,96 @@ impl Budget {
     }
 }
 
+const fn real(name: &'static str, min: f64, max: f64, allowed: &'static str) -> Real {
+    Real {
+        name,
+        min,
+        max,
+        allowed,
+    }
+}
+
+const fn count(name: &'static str, min: u64, max: u64, allowed: &'static str) -> Count {
+    Count {
+        name,
+        min,
+        max,
+        allowed,
+    }
+}
+
+const fn budget(name: &'static str, product: &'static str, limit: u64) -> Budget {
+    Budget {
+        name,
+        product,
+        limit,
+    }
+}
+
 /// The divergence's α in every experiment.
-pub const ALPHA: Real = Real {
-    name: "alpha",
-    min: -100.0,
-    max: 100.0,
-    allowed: "finite, in [-100, 100]",
-};
+pub const ALPHA: Real = real("alpha", -100.0, 100.0, "finite, in [-100, 100]");
 /// The bandit step size η.
-pub const ETA: Real = Real {
-    name: "eta",
-    min: 1e-6,
-    max: 1e6,
-    allowed: "finite, in [1e-6, 1e6]",
-};
+pub const ETA: Real = real("eta", 1e-6, 1e6, "finite, in [1e-6, 1e6]");
 /// The initial temperature η₀ of a schedule `η_i = η₀ aⁱ`.
-pub const ETA0: Real = Real {
-    name: "eta0",
-    min: 1e-6,
-    max: 1e6,
-    allowed: "finite, in [1e-6, 1e6]",
-};
+pub const ETA0: Real = real("eta0", 1e-6, 1e6, "finite, in [1e-6, 1e6]");
 /// The schedule's decay `a`.
-pub const DECAY: Real = Real {
-    name: "decay",
-    min: 0.01,
-    max: 1.0,
-    allowed: "finite, in [0.01, 1]",
-};
+pub const DECAY: Real = real("decay", 0.01, 1.0, "finite, in [0.01, 1]");
 /// The trust region's ε in `D_α(ρ‖ρ₀) ≤ ε`.
-pub const EPSILON: Real = Real {
-    name: "epsilon",
-    min: 1e-9,
-    max: 100.0,
-    allowed: "finite, in [1e-9, 100]",
-};
+pub const EPSILON: Real = real("epsilon", 1e-9, 100.0, "finite, in [1e-9, 100]");
 /// The regret experiment's reward noise (standard deviation).
-pub const NOISE: Real = Real {
-    name: "noise",
-    min: 0.0,
-    max: 100.0,
-    allowed: "finite, in [0, 100]",
-};
+pub const NOISE: Real = real("noise", 0.0, 100.0, "finite, in [0, 100]");
 /// Arms of a bandit (the length of Q).
-pub const ARMS: Count = Count {
-    name: "arms",
-    min: 1,
-    max: 1000,
-    allowed: "an integer in [1, 1000]",
-};
+pub const ARMS: Count = count("arms", 1, 1000, "an integer in [1, 1000]");
 /// Arms of the regret experiment (a single arm has no regret).
-pub const REGRET_ARMS: Count = Count {
-    name: "arms",
-    min: 2,
-    max: 1000,
-    allowed: "an integer in [2, 1000]",
-};
+pub const REGRET_ARMS: Count = count("arms", 2, 1000, "an integer in [2, 1000]");
 /// Length of a distribution given to `divergence`.
-pub const LENGTH: Count = Count {
-    name: "length",
-    min: 1,
-    max: 1_000_000,
-    allowed: "an integer in [1, 1000000]",
-};
+pub const LENGTH: Count = count("length", 1, 1_000_000, "an integer in [1, 1000000]");
 /// Steps of `bandit-run`.
-pub const BANDIT_ITERATIONS: Count = Count {
-    name: "iterations",
-    min: 0,
-    max: 100_000,
-    allowed: "an integer in [0, 100000]",
-};
+pub const BANDIT_ITERATIONS: Count = count("iterations", 0, 100_000, "an integer in [0, 100000]");
 /// Steps per regret run.
-pub const HORIZON: Count = Count {
-    name: "horizon",
-    min: 1,
-    max: 1_000_000,
-    allowed: "an integer in [1, 1000000]",
-};
+pub const HORIZON: Count = count("horizon", 1, 1_000_000, "an integer in [1, 1000000]");
 /// Independent regret runs.
-pub const REGRET_RUNS: Count = Count {
-    name: "runs",
-    min: 1,
-    max: 100_000,
-    allowed: "an integer in [1, 100000]",
-};
+pub const REGRET_RUNS: Count = count("runs", 1, 100_000, "an integer in [1, 100000]");
 /// Steps between the regret learner's policy updates.
-pub const UPDATE_EVERY: Count = Count {
-    name: "update-every",
-    min: 1,
-    max: 1_000_000,
-    allowed: "an integer in [1, 1000000]",
-};
+pub const UPDATE_EVERY: Count = count("update-every", 1, 1_000_000, "an integer in [1, 1000000]");
 /// Policy iterations per run.
-pub const ITERATIONS: Count = Count {
-    name: "iterations",
-    min: 1,
-    max: 10_000,
-    allowed: "an integer in [1, 10000]",
-};
+pub const ITERATIONS: Count = count("iterations", 1, 10_000, "an integer in [1, 10000]");
 /// Independent policy-iteration runs.
-pub const RUNS: Count = Count {
-    name: "runs",
-    min: 1,
-    max: 1000,
-    allowed: "an integer in [1, 1000]",
-};
+pub const RUNS: Count = count("runs", 1, 1000, "an integer in [1, 1000]");
 /// Transitions per sampled policy iteration.
-pub const SAMPLES: Count = Count {
-    name: "samples",
-    min: 10,
-    max: 10_000_000,
-    allowed: "an integer in [10, 10000000]",
-};
+pub const SAMPLES: Count = count("samples", 10, 10_000_000, "an integer in [10, 10000000]");
 
 /// `bandit-run` prints every policy.
-pub const BANDIT_OUTPUT: Budget = Budget {
-    name: "bandit-run output",
-    product: "arms × (iterations + 1)",
-    limit: 2_000_000,
-};
+pub const BANDIT_OUTPUT: Budget = budget("bandit-run output", "arms × (iterations + 1)", 2_000_000);
 /// Pulls of the regret experiment.
-pub const REGRET_PULLS: Budget = Budget {
-    name: "regret experiment",
-    product: "runs × horizon",
-    limit: 100_000_000,
-};
+pub const REGRET_PULLS: Budget = budget("regret experiment", "runs × horizon", 100_000_000);
 /// Policy updates of the regret experiment, each `O(arms)`.
-pub const REGRET_UPDATES: Budget = Budget {
-    name: "regret experiment",
-    product: "runs × (horizon / update-every) × arms",
-    limit: 100_000_000,
-};
+pub const REGRET_UPDATES: Budget = budget(
+    "regret experiment",
+    "runs × (horizon / update-every) × arms",
+    100_000_000,
+);
 /// Transitions drawn by sampled policy iteration.
-pub const SAMPLED_TRANSITIONS: Budget = Budget {
-    name: "sampled policy iteration",
-    product: "runs × iterations × samples",
-    limit: 200_000_000,
-};
+pub const SAMPLED_TRANSITIONS: Budget = budget(
+    "sampled policy iteration",
+    "runs × iterations × samples",
+    200_000_000,
+);
 /// Dense solves of policy iteration, each `O(states³)`.
-pub const PI_WORK: Budget = Budget {
-    name: "policy iteration",
-    product: "runs × iterations × states³",
-    limit: 10_000_000_000,
-};
+pub const PI_WORK: Budget = budget(
+    "policy iteration",
+    "runs × iterations × states³",
+    10_000_000_000,
+);
 /// The first run is printed in full: policy, ρ and V per iteration.
-pub const PI_OUTPUT: Budget = Budget {
-    name: "policy-iteration output",
-    product: "iterations × states × actions",
-    limit: 2_000_000,
-};
+pub const PI_OUTPUT: Budget = budget(
+    "policy-iteration output",
+    "iterations × states × actions",
+    2_000_000,
+);
 /// A grid map, checked before it is parsed (4 actions per cell, at most
 /// [`crate::mdp::MAX_PAIRS`] pairs).
-pub const MAP_CELLS: Budget = Budget {
-    name: "map",
-    product: "rows × columns",
-    limit: (crate::mdp::MAX_PAIRS / 4) as u64,
-};
+pub const MAP_CELLS: Budget = budget("map", "rows × columns", (crate::mdp::MAX_PAIRS / 4) as u64);
 
 /// Every budget, for the catalog and the README.
 pub const BUDGETS: [Budget; 7] = [
