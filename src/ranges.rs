@@ -151,6 +151,8 @@ pub const DECAY: Real = real("decay", 0.01, 1.0, "finite, in [0.01, 1]");
 pub const EPSILON: Real = real("epsilon", 1e-9, 100.0, "finite, in [1e-9, 100]");
 /// The regret experiment's reward noise (standard deviation).
 pub const NOISE: Real = real("noise", 0.0, 100.0, "finite, in [0, 100]");
+/// Probability that an environment's intended move happens.
+pub const SUCCESS: Real = real("success", 0.0, 1.0, "finite, in [0, 1]");
 /// Arms of a bandit (the length of Q).
 pub const ARMS: Count = count("arms", 1, 1000, "an integer in [1, 1000]");
 /// Arms of the regret experiment (a single arm has no regret).
@@ -216,7 +218,7 @@ pub const BUDGETS: [Budget; 7] = [
 ];
 
 /// Every range, for the catalog.
-pub const REALS: [Real; 6] = [ALPHA, ETA, ETA0, DECAY, EPSILON, NOISE];
+pub const REALS: [Real; 7] = [ALPHA, ETA, ETA0, DECAY, EPSILON, NOISE, SUCCESS];
 /// Every integer range, for the catalog (keyed by purpose, since names repeat).
 pub const COUNTS: [(&str, Count); 10] = [
     ("arms", ARMS),

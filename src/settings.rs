@@ -112,10 +112,10 @@ impl Divergence {
 #[serde(default, deny_unknown_fields)]
 pub struct Arms {
     /// Number of arms.
-    #[arg(long, default_value_t = Arms::default().arms)]
+    #[arg(long, default_value_t = Arms::default().arms, allow_negative_numbers = true)]
     pub arms: usize,
     /// Seed of the values (stream 0).
-    #[arg(long, default_value_t = Arms::default().seed)]
+    #[arg(long, default_value_t = Arms::default().seed, allow_negative_numbers = true)]
     pub seed: u64,
 }
 
@@ -208,7 +208,7 @@ pub struct BanditRun {
     #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
     pub pi0: Option<Numbers>,
     /// Number of steps.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub iterations: usize,
 }
 
@@ -308,16 +308,16 @@ pub struct Regret {
     #[serde(skip)]
     pub ucb: bool,
     /// Number of arms.
-    #[arg(long, default_value_t = Regret::default().arms)]
+    #[arg(long, default_value_t = Regret::default().arms, allow_negative_numbers = true)]
     pub arms: usize,
     /// Steps per run.
-    #[arg(long, default_value_t = Regret::default().horizon)]
+    #[arg(long, default_value_t = Regret::default().horizon, allow_negative_numbers = true)]
     pub horizon: usize,
     /// Independent runs.
-    #[arg(long, default_value_t = Regret::default().runs)]
+    #[arg(long, default_value_t = Regret::default().runs, allow_negative_numbers = true)]
     pub runs: usize,
     /// Steps between policy updates.
-    #[arg(long, default_value_t = Regret::default().update_every)]
+    #[arg(long, default_value_t = Regret::default().update_every, allow_negative_numbers = true)]
     pub update_every: usize,
     /// Initial temperature.
     #[arg(long, default_value_t = Regret::default().eta0, allow_negative_numbers = true)]
@@ -329,7 +329,7 @@ pub struct Regret {
     #[arg(long, default_value_t = Regret::default().noise, allow_negative_numbers = true)]
     pub noise: f64,
     /// Seed (printed back).
-    #[arg(long, default_value = "random", value_parser = parse_seed)]
+    #[arg(long, default_value = "random", value_parser = parse_seed, allow_negative_numbers = true)]
     pub seed: u64,
 }
 
@@ -430,6 +430,9 @@ pub struct Env {
     /// Entering-reward overrides `(row·width + column, reward)`.
     #[arg(skip)]
     pub rewards: Vec<(usize, f64)>,
+    /// Probability that the intended move happens [default: the environment's].
+    #[arg(long, allow_negative_numbers = true)]
+    pub success: Option<f64>,
 }
 
 impl Default for Env {
@@ -438,6 +441,7 @@ impl Default for Env {
             name: EnvName::Cliffwalking,
             map: None,
             rewards: Vec::new(),
+            success: None,
         }
     }
 }
@@ -482,6 +486,7 @@ impl Env {
                     g.map.clone_from(m);
                 }
                 g.rewards.clone_from(&self.rewards);
+                g.success = self.success.unwrap_or(g.success);
                 Ok(Some(g))
             }
         }
@@ -492,8 +497,14 @@ impl Env {
     /// # Errors
     /// As [`Env::grid`]; a malformed map.
     pub fn build(&self) -> Result<Mdp, Error> {
+        if let Some(p) = self.success {
+            ranges::SUCCESS.check(p)?;
+        }
         match self.grid()? {
-            None => chain(&ChainParams::default()),
+            None => chain(&ChainParams {
+                success: self.success.unwrap_or(ChainParams::default().success),
+                ..ChainParams::default()
+            }),
             Some(g) => g.build(),
         }
     }
@@ -552,16 +563,16 @@ pub struct PolicyIteration {
     #[arg(long, allow_negative_numbers = true, conflicts_with_all = ["eta0", "decay"])]
     pub epsilon: Option<f64>,
     /// Policy iterations [default: the environment's preset].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub iterations: Option<usize>,
     /// Transitions per iteration, sampled mode [default: the environment's preset].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub samples: Option<usize>,
     /// Independent runs (mean and 95% band when > 1).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub runs: usize,
     /// Seed of the sampled mode.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub seed: u64,
     // `fit` (policy_iteration::Fit, the "exact" branch) goes here as
     // `#[serde(default)] #[arg(long, value_enum, default_value_t)] pub fit: pi::Fit`,

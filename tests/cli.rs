@@ -165,6 +165,18 @@ fn mdp_cliffwalking_reaches_the_optimum_with_certificates() {
         "3",
     ]);
     assert_eq!(t["iterations"].as_array().unwrap().len(), 3);
+    // A deterministic frozenlake reaches the goal with certainty: gain 1/6 (6 moves).
+    let d = json(&[
+        "mdp",
+        "--env",
+        "frozenlake",
+        "--success",
+        "1",
+        "--alpha",
+        "1",
+    ]);
+    let opt = d["optimal_average_reward"].as_f64().unwrap();
+    assert!((opt - 1.0 / 6.0).abs() < 1e-9, "{opt}");
 }
 
 #[test]

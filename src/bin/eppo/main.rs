@@ -155,6 +155,9 @@ fn main() -> ExitCode {
     }));
     let cli = match Cli::try_parse_from(std::env::args_os()) {
         Ok(c) => c,
+        Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            return fail("no command given; try 'eppo --help'");
+        }
         Err(e) if !e.use_stderr() => {
             // --help and --version.
             emit(e.render().to_string().trim_end());
