@@ -195,18 +195,9 @@ impl BanditStep {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Args)]
 #[serde(default, deny_unknown_fields)]
 pub struct BanditRun {
-    /// The divergence's alpha.
-    #[arg(long, allow_negative_numbers = true)]
-    pub alpha: f64,
-    /// Temperature eta > 0.
-    #[arg(long, allow_negative_numbers = true)]
-    pub eta: f64,
-    /// Comma-separated arm values.
-    #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
-    pub q: Numbers,
-    /// Comma-separated initial policy [default: uniform].
-    #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
-    pub pi0: Option<Numbers>,
+    /// The step repeated (`pi0` is the initial policy).
+    #[command(flatten)]
+    pub step: BanditStep,
     /// Number of steps.
     #[arg(long, allow_negative_numbers = true)]
     pub iterations: usize,
@@ -214,12 +205,8 @@ pub struct BanditRun {
 
 impl Default for BanditRun {
     fn default() -> Self {
-        let s = BanditStep::default();
         BanditRun {
-            alpha: s.alpha,
-            eta: s.eta,
-            q: s.q,
-            pi0: None,
+            step: BanditStep::default(),
             iterations: 20,
         }
     }
@@ -239,39 +226,30 @@ impl BanditRun {
     /// Figure 1: ten arms from seed 1, η = 2, ten steps.
     pub fn fig1(alpha: f64) -> BanditRun {
         BanditRun {
-            alpha,
-            eta: 2.0,
+            step: BanditStep {
+                alpha,
+                eta: 2.0,
+                ..BanditStep::default()
+            },
             iterations: FIG1_ITERATIONS[FIG1_ITERATIONS.len() - 1],
-            ..BanditRun::default()
         }
     }
 
     /// # Errors
     /// α, η, iterations out of range; the output budget [`ranges::BANDIT_OUTPUT`].
     pub fn check(&self) -> Result<(), Error> {
-        BanditStep {
-            alpha: self.alpha,
-            eta: self.eta,
-            q: Vec::new(),
-            pi0: None,
-        }
-        .check()?;
-        check_len("q", &self.q, ranges::ARMS)?;
+        self.step.check()?;
         ranges::BANDIT_ITERATIONS.check(self.iterations)?;
-        ranges::BANDIT_OUTPUT.check(product(&[self.q.len() as u64, self.iterations as u64 + 1]))
+        let arms = self.step.q.len() as u64;
+        ranges::BANDIT_OUTPUT.check(product(&[arms, self.iterations as u64 + 1]))
     }
 
     /// # Errors
     /// As [`BanditRun::check`] and [`bandit::iterate`].
     pub fn run(&self) -> Result<BanditRunReport, Error> {
         self.check()?;
-        let t = bandit::iterate(
-            self.pi0.as_deref(),
-            &self.q,
-            self.alpha,
-            self.eta,
-            self.iterations,
-        )?;
+        let s = &self.step;
+        let t = bandit::iterate(s.pi0.as_deref(), &s.q, s.alpha, s.eta, self.iterations)?;
         let regimes = t.policies.iter().map(|p| regime(p).label()).collect();
         Ok(BanditRunReport {
             trajectory: t,
@@ -1124,11 +1102,11 @@ mod tests {
 
     #[test]
     fn budgets_are_checked_before_allocating() {
-        let big = BanditRun {
-            q: vec![0.0; 1000],
+        let mut big = BanditRun {
             iterations: 100_000,
             ..BanditRun::default()
         };
+        big.step.q = vec![0.0; 1000];
         assert!(matches!(big.check(), Err(Error::Budget { .. })));
         let map = PolicyIteration {
             env: Env {
@@ -1181,7 +1159,7 @@ mod tests {
             ),
             (
                 "q",
-                read_json::<BanditRun>(r#"{"q": {"length": -1}}"#).unwrap_err(),
+                read_json::<BanditStep>(r#"{"q": {"length": -1}}"#).unwrap_err(),
             ),
         ];
         let expected = [

@@ -37,7 +37,7 @@ fn keys(v: &JsValue) -> Vec<String> {
 
 /// Reads the settings object `v` of the export `what`. serde-wasm-bindgen
 /// looks up the known fields only, so unknown keys are refused here first, at
-/// the top and in the nested `env` object.
+/// the top and in the nested `env` and `step` objects.
 fn from_js<T: for<'de> Deserialize<'de>>(what: &str, v: JsValue) -> Result<T, Error> {
     if v.is_undefined() || v.is_null() {
         return Err(Error::Settings(format!(
@@ -52,15 +52,15 @@ fn from_js<T: for<'de> Deserialize<'de>>(what: &str, v: JsValue) -> Result<T, Er
     }
     let known = settings::fields::<T>();
     settings::known_keys("", keys(&v).iter().map(String::as_str), known)?;
-    if known.contains(&"env") {
-        let env = js_sys::Reflect::get(&v, &"env".into()).unwrap_or(JsValue::UNDEFINED);
-        if env.is_object() && !js_sys::Array::is_array(&env) {
-            let env_keys = keys(&env);
-            settings::known_keys(
-                "env",
-                env_keys.iter().map(String::as_str),
-                settings::fields::<Env>(),
-            )?;
+    let nested = [
+        ("env", settings::fields::<Env>()),
+        ("step", settings::fields::<BanditStep>()),
+    ];
+    for (name, fields) in nested.into_iter().filter(|(n, _)| known.contains(n)) {
+        let inner = js_sys::Reflect::get(&v, &name.into()).unwrap_or(JsValue::UNDEFINED);
+        if inner.is_object() && !js_sys::Array::is_array(&inner) {
+            let inner_keys = keys(&inner);
+            settings::known_keys(name, inner_keys.iter().map(String::as_str), fields)?;
         }
     }
     settings::read(serde_wasm_bindgen::Deserializer::from(v))
@@ -145,7 +145,7 @@ pub fn bandit_step(settings: JsValue) -> Result<JsValue, JsError> {
     to_js(&from_js::<BanditStep>("banditStep", settings)?.run()?)
 }
 
-/// `{alpha, eta, q, pi0?, iterations}` → `{policies, lambdas, regimes}`.
+/// `{step: {alpha, eta, q, pi0?}, iterations}` → `{policies, lambdas, regimes}`.
 #[wasm_bindgen(js_name = banditRun)]
 pub fn bandit_run(settings: JsValue) -> Result<JsValue, JsError> {
     to_js(&from_js::<BanditRun>("banditRun", settings)?.run()?)

@@ -127,8 +127,15 @@ fn bad_settings_throw_readable_errors() {
     let run = defaults("bandit_run");
     refuses(
         "negative length",
-        wasm::bandit_run(with(&run, "q", js("{length: -1}"))),
-        "q: expected a list",
+        wasm::bandit_run(js(
+            "{step: {alpha: 0.5, eta: 1, q: {length: -1}}, iterations: 2}",
+        )),
+        "step.q: expected a list",
+    );
+    refuses(
+        "misspelt nested field",
+        wasm::bandit_run(js("{step: {alhpa: 0.5}, iterations: 2}")),
+        "step: unknown setting 'alhpa'",
     );
     for (v, what) in [
         ("NaN", "NaN"),

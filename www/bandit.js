@@ -92,7 +92,7 @@ export function createBandit(ctx) {
   panel.render = () => {
     const t0 = performance.now();
     const q = qValues();
-    const run = guard(() => api.banditRun({ alpha: state.alpha, eta: state.eta, q: Array.from(q), iterations: state.later }));
+    const run = guard(() => api.banditRun({ step: { alpha: state.alpha, eta: state.eta, q: Array.from(q) }, iterations: state.later }));
     if (!run) return;
     const k = q.length;
     const qlim = Math.max(1, ...q.map(Math.abs)) * 1.1;

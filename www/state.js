@@ -22,7 +22,7 @@ export function loadCatalog(cat) {
     reta0: g.eta0, rdecay: g.decay, noise: g.noise, at: g.horizon,
   });
   Object.assign(DEFAULTS, {
-    alpha: d.bandit_run.alpha, eta: d.bandit_run.eta,
+    alpha: d.bandit_run.step.alpha, eta: d.bandit_run.step.eta,
     // bandit
     arms: d.arms.arms, seed: d.arms.seed, later: d.bandit_run.iterations, q: null,
     // regret
@@ -33,7 +33,7 @@ export function loadCatalog(cat) {
     projector: false,
   });
   Object.assign(PRESETS, {
-    fig1: { alpha: p.fig1.alpha, eta: p.fig1.eta, arms: d.arms.arms, seed: d.arms.seed, later: p.fig1.iterations, q: null },
+    fig1: { alpha: p.fig1.step.alpha, eta: p.fig1.step.eta, arms: d.arms.arms, seed: d.arms.seed, later: p.fig1.iterations, q: null },
     fig2: { ralphas: p.fig2.alphas.join(','), ucb: p.fig2.ucb, ...regretState(p.fig2.regret) },
     figA1: { alpha: p.fig_a1_alpha },
   });

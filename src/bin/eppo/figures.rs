@@ -53,11 +53,9 @@ pub fn compute(quick: bool, seed: u64) -> Result<Figures, Error> {
     let policies = FIG1_ALPHAS
         .iter()
         .map(|&a| {
-            let t = BanditRun {
-                q: q.clone(),
-                ..BanditRun::fig1(a)
-            }
-            .run()?;
+            let mut s = BanditRun::fig1(a);
+            s.step.q.clone_from(&q);
+            let t = s.run()?;
             Ok(FIG1_ITERATIONS
                 .iter()
                 .map(|&n| t.trajectory.policies[n].clone())
