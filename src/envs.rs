@@ -29,9 +29,11 @@ impl EnvName {
             "chain" => Ok(EnvName::Chain),
             "cliffwalking" => Ok(EnvName::Cliffwalking),
             "frozenlake" => Ok(EnvName::Frozenlake),
-            _ => Err(Error::Mdp(format!(
-                "unknown environment '{s}': expected chain, cliffwalking or frozenlake"
-            ))),
+            _ => Err(Error::UnknownName {
+                kind: "environment",
+                name: s.escape_debug().to_string(),
+                expected: "chain, cliffwalking or frozenlake".into(),
+            }),
         }
     }
 
@@ -359,6 +361,7 @@ impl Grid {
 
 /// Drops zero-probability outcomes and merges those with the same next state
 /// and reward.
+#[allow(clippy::float_cmp)] // only bit-identical rewards merge
 fn merge(outs: Vec<Outcome>) -> Vec<Outcome> {
     let mut merged: Vec<Outcome> = Vec::with_capacity(outs.len());
     for o in outs.into_iter().filter(|o| o.p > 0.0) {

@@ -3,7 +3,7 @@
 //! Policy updates penalised by an α-divergence (Belousov & Peters, "Entropic
 //! Regularization of Markov Decision Processes", Entropy 2019): α moves the
 //! update from ε-greedy (α → −∞) through KL (α = 1) and Pearson χ² (α = 2) to
-//! ε-elimination (α → +∞); η is the step size.
+//! ε-elimination (α → +∞); η is the temperature.
 //!
 //! * [`divergence`]: `f_α`, its derivatives and conjugate, `D_α(p‖q)`;
 //! * [`lambda`]: the normalising multiplier λ shared by all updates;
@@ -13,36 +13,52 @@
 //! * [`envs`]: the paper's chain, cliffwalking and frozenlake, and grid worlds;
 //! * [`dual`]: the MDP dual in V with λ eliminated, and its Newton solver;
 //! * [`policy_iteration`]: exact and sampled policy iteration with temperature control;
-//! * [`fastmath`]: table-driven `exp`, `ln`, `ln_1p`, `exp_m1`, the same on every target;
 //! * [`sampling`]: seeded portable randomness; [`linalg`]: dense solves;
+//! * [`fastmath`]: table-driven `exp`, `ln`, `ln_1p`, `exp_m1`, the same on every target;
 //! * [`termination`]: why a solver stopped;
 //! * [`parallel`]: independent runs over threads, merged in run order;
 //! * [`sweep`]: grids of settings as JSON Lines, split into shards;
-//! * `figures` (native only): the paper's figures as SVG.
+//! * [`ranges`]: the one table of accepted ranges and work budgets;
+//! * [`settings`]: one typed settings struct per experiment, shared by the CLI,
+//!   the wasm boundary, the figures and the benchmarks, and its [`settings::catalog`].
 //!
 //! The maths is pure Rust; only the `wasm` module (built for wasm32) touches JS.
+//! The figures (plotting) live in the `eppo` binary, not in this library.
+#![forbid(unsafe_code)]
+#![deny(clippy::float_cmp)]
+#![warn(missing_docs)]
 
+#[allow(missing_docs)] // documented by its owner at merge
 pub mod bandit;
 #[cfg(feature = "bench")]
 pub mod bench;
+#[allow(clippy::float_cmp)] // exact values asserted in its unit tests
 pub mod divergence;
+#[allow(missing_docs)] // documented by its owner at merge
 pub mod dual;
+#[allow(missing_docs)] // documented by its owner at merge
 pub mod envs;
 pub mod error;
 pub mod fastmath;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod figures;
+// Exact comparisons by design (c == 1 picks the closed form, a cache hit on the
+// same point); the owner annotates each one at merge.
+#[allow(clippy::float_cmp)]
 pub mod lambda;
 pub mod linalg;
+#[allow(missing_docs)] // documented by its owner at merge
 pub mod mdp;
 pub mod parallel;
+#[allow(missing_docs)] // documented by its owner at merge
 pub mod policy_iteration;
+pub mod ranges;
 pub mod regret;
+#[allow(missing_docs)] // documented by its owner at merge
 pub mod sampling;
+pub mod settings;
 pub mod sweep;
 pub mod termination;
 
 #[cfg(target_arch = "wasm32")]
-mod wasm;
+pub mod wasm;
 
 pub use error::Error;

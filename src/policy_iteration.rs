@@ -48,7 +48,7 @@ pub enum Mode {
 /// The dual of a batch gives, for each sampled pair, the weight
 /// `w(s, a) = ρ(s, a)/ρ₀(s, a) = f*'_+((A_V(s, a) − λ)/η)` (paper §3, the
 /// closed form of ρ).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum Fit {
     /// The proximal update itself, `π(a|s) ∝ π₀(a|s) w(s, a)`, with the known
@@ -472,7 +472,7 @@ pub fn run(mdp: &Mdp, cfg: Config, iterations: usize, runs: usize) -> Result<Run
 /// One thread (see [`run_threads`]).
 ///
 /// # Errors
-/// As [`run`], or `NoConvergence("cancelled")`.
+/// As [`run`], or [`Error::Cancelled`].
 pub fn run_with_progress(
     mdp: &Mdp,
     cfg: Config,
@@ -547,7 +547,7 @@ pub fn run_threads(
         return Err(e);
     }
     if outcome.is_err() {
-        return Err(Error::NoConvergence("cancelled".into()));
+        return Err(Error::Cancelled);
     }
     let (mean, ci95) = gains.iter().map(|g| mean_ci95(g)).unzip();
     Ok(Runs {
