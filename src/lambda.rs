@@ -19,9 +19,21 @@
 //!   `1 + c y_i = (1−α)(max A − A_i + e^t)/η`.
 //!
 //! α = 1 (`λ = η ln Σ b e^{A/η}`) and α = 2 (piecewise linear: exact by
-//! sorting) use closed forms.
+//! sorting) use closed forms, renormalised afterwards.
+//!
+//! **Scale invariance.** Every parametrisation measures λ from a point of the
+//! data (`max A`, the domain edge, or a kink) in units of η, never as a bare
+//! number: the direct mode solves for `μ = (λ − max A)/σ` with `σ = η` unless
+//! the range of A in units of η would overflow (then `σ = range/10³⁰⁰`), so
+//! `y_i = (σ/η)(e_i − μ)` with `e_i = (A_i − max A)/σ` loses nothing when
+//! `|A| ≫ η`. Differences such as `10³⁰⁸ − (−10³⁰⁸)` and bases beyond `f64::MAX`
+//! are taken in logarithms ([`ln_sub`]), so no input with finite A, α and η
+//! yields NaN.
 
-use crate::divergence::{expm1_over, log1p_over};
+use std::f64::consts::LN_2;
+
+use crate::divergence::expm1_over;
+use crate::termination::Termination;
 
 /// Above this `c = α − 1` (α > 5) the weights `b^{1/c}` are so steep at the
 /// clamping kinks that the kinks are bracketed first and the root solved in
@@ -35,8 +47,17 @@ const ROOT_TOL: f64 = 1e-14;
 /// Newton steps plus bisections before giving up (bisection alone halves a
 /// bracket of width 10⁴ to 10⁻¹⁶ relative in well under 100 steps).
 const MAX_ITER: u32 = 120;
+/// A bracket whose ends differ by more than this factor is split
+/// geometrically.
+const SPLIT_RATIO: f64 = 1e6;
 /// The smallest base `1 + c y` used when forming a curvature `1/(1 + c y)`.
 const MIN_BASE: f64 = 1e-200;
+/// The largest `(max A − min A)/σ` of the direct mode: σ grows beyond η so
+/// that scaled advantages and the bracket stay finite.
+const SCALED_RANGE_MAX: f64 = 1e300;
+/// The bound `ν_b` on `−μ` is widened by this relative slack so that rounding
+/// cannot put the root outside the bracket.
+const BOUND_SLACK: f64 = 1e-9;
 
 /// The solved multiplier, and what is needed to evaluate the weights' curvature.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,10 +68,23 @@ pub struct Lambda {
     pub dual: f64,
     /// Newton steps and bisections taken (0 for a closed form).
     pub iterations: u32,
+    /// Why the solve stopped: [`Termination::Converged`] (closed forms
+    /// included), [`Termination::IterationCap`] when the Halley/Newton loop ran
+    /// out of steps, [`Termination::NotFinite`] when λ or a weight is not finite.
+    pub termination: Termination,
     c: f64,
     eta: f64,
-    /// The distance parametrisation, when it was used.
-    near: Option<Near>,
+    /// How λ is parametrised, to form `1 + c y` without cancellation.
+    param: Param,
+}
+
+/// The parametrisation λ was solved in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Param {
+    /// `λ = a_max + σ μ` (direct mode and the closed forms).
+    Scaled { amax: f64, sigma: f64, mu: f64 },
+    /// λ written as its distance to a singular point.
+    Near(Near),
 }
 
 /// λ written as its distance to a singular point: `λ = anchor + s·e^t`, with
@@ -71,17 +105,69 @@ impl Near {
     fn delta(&self, a: f64) -> f64 {
         -self.s * (a - self.a_ref)
     }
+    /// `ln(Δ + e^t)` for an arm with `Δ ≥ 0` (`None` when `Δ < 0`: clamped),
+    /// in logarithms when `Δ` overflows.
+    fn ln_gap(&self, a: f64, t: f64, d: f64) -> Option<f64> {
+        let delta = self.delta(a);
+        if delta.is_nan() || delta < 0.0 {
+            None
+        } else if delta == 0.0 {
+            Some(t)
+        } else if delta.is_finite() {
+            Some((delta + d).ln())
+        } else {
+            let (hi, lo) = if self.s > 0.0 {
+                (self.a_ref, a)
+            } else {
+                (a, self.a_ref)
+            };
+            let ln_delta = ln_sub(hi, lo);
+            Some(ln_delta + (t - ln_delta).exp().ln_1p())
+        }
+    }
+}
+
+/// `ln(x − y)` for `x ≥ y`, halving first when `x − y` overflows.
+pub(crate) fn ln_sub(x: f64, y: f64) -> f64 {
+    let d = x - y;
+    if d.is_finite() {
+        d.ln()
+    } else {
+        (0.5 * x - 0.5 * y).ln() + LN_2
+    }
+}
+
+/// `(a − a_max)/σ` without overflow in the difference.
+fn scaled(a: f64, amax: f64, sigma: f64) -> f64 {
+    let d = a - amax;
+    if d.is_finite() {
+        d / sigma
+    } else {
+        2.0 * ((0.5 * a - 0.5 * amax) / sigma)
+    }
+}
+
+/// `a_max + σ μ` without overflow in the product.
+fn unscaled(amax: f64, sigma: f64, mu: f64) -> f64 {
+    let d = sigma * mu;
+    if d.is_finite() {
+        amax + d
+    } else {
+        2.0 * (0.5 * amax + (0.5 * sigma) * mu)
+    }
 }
 
 impl Lambda {
     /// `1/(1 + c y)` at advantage `a`: the factor with `f*'' = f*'/(1 + c y)`.
     /// 0 where the weight is clamped.
     pub fn inv_base(&self, a: f64) -> f64 {
-        let base = match self.near {
-            Some(n) => self.c.abs() * (n.delta(a) + n.t.exp()) / self.eta,
-            None => 1.0 + self.c * (a - self.lambda) / self.eta,
+        let base = match self.param {
+            Param::Near(n) => self.c.abs() * (n.delta(a) + n.t.exp()) / self.eta,
+            Param::Scaled { amax, sigma, mu } => {
+                1.0 + self.c * ((sigma / self.eta) * (scaled(a, amax, sigma) - mu))
+            }
         };
-        if base <= 0.0 {
+        if base.is_nan() || base <= 0.0 {
             0.0
         } else {
             1.0 / base.max(MIN_BASE)
@@ -92,27 +178,41 @@ impl Lambda {
 /// Solves for λ and writes the normalised new weights into `w` (same length as
 /// `base`). Entries with `base_i = 0` get weight 0.
 ///
-/// The caller guarantees finite `adv`, `base_i ≥ 0` with `Σ base = 1` and a
-/// non-empty support, α and η finite with η > 0.
-pub fn solve(base: &[f64], adv: &[f64], alpha: f64, eta: f64, w: &mut [f64]) -> Lambda {
+/// Unchecked (crate-internal): the caller guarantees finite `adv`, `base_i ≥ 0`
+/// with `Σ base = 1` and a non-empty support, α and η finite with η > 0
+/// ([`crate::bandit::improve`] is the validating entry point).
+pub(crate) fn solve(base: &[f64], adv: &[f64], alpha: f64, eta: f64, w: &mut [f64]) -> Lambda {
     debug_assert_eq!(base.len(), adv.len());
     debug_assert_eq!(base.len(), w.len());
     let c = alpha - 1.0;
-    let (mut amin, mut amax, mut mean) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
+    let (mut amin, mut amax) = (f64::INFINITY, f64::NEG_INFINITY);
     for (&b, &a) in base.iter().zip(adv) {
         if b > 0.0 {
             amin = amin.min(a);
             amax = amax.max(a);
-            mean += b * a;
+        }
+    }
+    // The unit of μ: η, unless the range in units of η would overflow.
+    let sigma = eta.max((0.5 * amax - 0.5 * amin) / SCALED_RANGE_MAX);
+    let (mut mean, mut mean_adv) = (0.0, 0.0);
+    for (&b, &a) in base.iter().zip(adv) {
+        if b > 0.0 {
+            mean += b * scaled(a, amax, sigma);
+            mean_adv += b * a;
         }
     }
     let mut out = Lambda {
         lambda: amax,
         dual: amax,
         iterations: 0,
+        termination: Termination::Converged,
         c,
         eta,
-        near: None,
+        param: Param::Scaled {
+            amax,
+            sigma,
+            mu: 0.0,
+        },
     };
     // All advantages equal: nothing moves.
     if amax <= amin {
@@ -120,12 +220,11 @@ pub fn solve(base: &[f64], adv: &[f64], alpha: f64, eta: f64, w: &mut [f64]) -> 
         return out;
     }
     if c == 0.0 {
-        closed_form_kl(base, adv, eta, w, &mut out);
-        return out;
+        closed_form_kl(base, adv, amax, eta, w, &mut out);
+        return checked(out, w);
     }
-    if c == 1.0 {
-        pearson(base, adv, eta, w, &mut out);
-        return out;
+    if c == 1.0 && pearson(base, adv, amax, eta, w, &mut out) {
+        return checked(out, w);
     }
     // ln b_i, kept in w while iterating.
     for (wi, &b) in w.iter_mut().zip(base) {
@@ -139,22 +238,41 @@ pub fn solve(base: &[f64], adv: &[f64], alpha: f64, eta: f64, w: &mut [f64]) -> 
         c,
         amin,
         amax,
+        sigma,
         mean,
+        mean_adv,
     };
     if c < GAP_MODE_C {
         solve_gap(&p, w, &mut out);
     } else {
         solve_direct(&p, w, &mut out);
     }
+    checked(out, w)
+}
+
+/// Marks a result whose λ or weights are not finite as [`Termination::NotFinite`].
+fn checked(mut out: Lambda, w: &[f64]) -> Lambda {
+    if !out.lambda.is_finite() || w.iter().any(|x| !x.is_finite()) {
+        out.termination = Termination::NotFinite;
+    }
     out
 }
 
-/// α = 1: `λ = η ln Σ b e^{A/η}` (log-sum-exp), `w = softmax(ln b + A/η)`.
-fn closed_form_kl(base: &[f64], adv: &[f64], eta: f64, w: &mut [f64], out: &mut Lambda) {
+/// Divides `w` by its sum (a closed form's weights sum to 1 only up to rounding).
+fn renormalise(w: &mut [f64]) {
+    let s: f64 = w.iter().sum();
+    for wi in w.iter_mut() {
+        *wi /= s;
+    }
+}
+
+/// α = 1: `λ = η ln Σ b e^{A/η} = max A + η ln Σ b e^{e_i}` with
+/// `e_i = (A_i − max A)/η ≤ 0` (log-sum-exp), `w = softmax(ln b + e)`.
+fn closed_form_kl(base: &[f64], adv: &[f64], amax: f64, eta: f64, w: &mut [f64], out: &mut Lambda) {
     let mut m = f64::NEG_INFINITY;
     for ((wi, &b), &a) in w.iter_mut().zip(base).zip(adv) {
         *wi = if b > 0.0 {
-            b.ln() + a / eta
+            b.ln() + scaled(a, amax, eta)
         } else {
             f64::NEG_INFINITY
         };
@@ -168,39 +286,66 @@ fn closed_form_kl(base: &[f64], adv: &[f64], eta: f64, w: &mut [f64], out: &mut 
     for wi in w.iter_mut() {
         *wi /= s;
     }
-    out.lambda = eta * (m + s.ln());
+    let mu = m + s.ln();
+    out.lambda = unscaled(amax, eta, mu);
     out.dual = out.lambda;
+    out.param = Param::Scaled {
+        amax,
+        sigma: eta,
+        mu,
+    };
 }
 
-/// α = 2: `Σ b_i max(0, 1 + (A_i − λ)/η) = 1` is piecewise linear in λ, so it
-/// is solved exactly: with the arms sorted by advantage, the active set is the
-/// largest prefix S whose `λ_S = (η(B_S − 1) + M_S)/B_S` (`B_S = Σ_S b`,
-/// `M_S = Σ_S b A`) keeps every member's weight positive (`λ = E_b[A]` when
-/// nothing clamps).
-fn pearson(base: &[f64], adv: &[f64], eta: f64, w: &mut [f64], out: &mut Lambda) {
+/// α = 2: `Σ b_i max(0, 1 + e_i − μ) = 1` (`e_i = (A_i − max A)/η`,
+/// `λ = max A + η μ`) is piecewise linear in μ, so it is solved exactly: with
+/// the arms sorted by advantage, the active set is the largest prefix S whose
+/// `μ_S = (B_S − 1 + M_S)/B_S` (`B_S = Σ_S b`, `M_S = Σ_S b e`) keeps every
+/// member's weight positive (`λ = E_b[A]` when nothing clamps). The weights
+/// are renormalised. Returns false (nothing written to `out`) if μ is not
+/// finite (a support mass below `1/f64::MAX`), for the iterative solver.
+fn pearson(
+    base: &[f64],
+    adv: &[f64],
+    amax: f64,
+    eta: f64,
+    w: &mut [f64],
+    out: &mut Lambda,
+) -> bool {
+    let e = |i: usize| scaled(adv[i], amax, eta);
     let mut order: Vec<usize> = (0..base.len()).filter(|&i| base[i] > 0.0).collect();
     order.sort_by(|&i, &j| adv[j].total_cmp(&adv[i]));
     let (mut b, mut m) = (0.0, 0.0);
-    let mut lambda = adv[order[0]];
+    let mut mu = 0.0;
     for (k, &i) in order.iter().enumerate() {
         b += base[i];
-        m += base[i] * adv[i];
-        lambda = (eta * (b - 1.0) + m) / b;
-        if order
-            .get(k + 1)
-            .is_none_or(|&next| adv[next] - lambda <= -eta)
-        {
+        m += base[i] * e(i);
+        mu = (b - 1.0 + m) / b;
+        if order.get(k + 1).is_none_or(|&next| e(next) - mu <= -1.0) {
             break;
         }
     }
-    let mut dual = 0.0;
-    for ((wi, &bi), &a) in w.iter_mut().zip(base).zip(adv) {
-        let g = (1.0 + (a - lambda) / eta).max(0.0);
-        *wi = if bi > 0.0 { bi * g } else { 0.0 };
-        dual += bi * 0.5 * (g * g - 1.0);
+    if !mu.is_finite() {
+        return false;
     }
-    out.lambda = lambda;
-    out.dual = eta * dual + lambda;
+    let mut dual = 0.0;
+    for (i, (wi, &bi)) in w.iter_mut().zip(base).enumerate() {
+        if bi > 0.0 {
+            let g = (1.0 + e(i) - mu).max(0.0);
+            *wi = bi * g;
+            dual += bi * 0.5 * (g * g - 1.0);
+        } else {
+            *wi = 0.0;
+        }
+    }
+    renormalise(w);
+    out.lambda = unscaled(amax, eta, mu);
+    out.dual = out.lambda + eta * dual;
+    out.param = Param::Scaled {
+        amax,
+        sigma: eta,
+        mu,
+    };
+    true
 }
 
 /// Online log-sum-exp of `ℓ_i` with the first two derivatives of
@@ -250,22 +395,28 @@ impl Lse {
 
 /// Safeguarded Halley iteration on a decreasing `h(x)` bracketed by
 /// `[lo, hi]`: the step `−2hh'/(2h'² − hh'')` (cubic convergence), Newton's
-/// `−h/h'` where that denominator is not positive, and bisection whenever a
-/// step would leave the bracket or the last step did not halve `|h|`. `eval` returns `(h, h', h'')`; `h = +∞` means
-/// "x is too small".
+/// `−h/h'` where that denominator is not positive, and bisection ([`split`])
+/// whenever a step would leave the bracket or the last step did not halve
+/// `|h|`. `eval` returns `(h, h', h'')`; `h = +∞` means "x is too small".
+/// Converged when `|h| ≤ ROOT_TOL`, the step or the bracket is below the float
+/// spacing of x; [`Termination::IterationCap`] after `MAX_ITER` evaluations;
+/// [`Termination::NotFinite`] if h is NaN (no side of the bracket to keep).
 fn newton(
     mut lo: f64,
     mut hi: f64,
     mut x: f64,
     mut eval: impl FnMut(f64) -> (f64, f64, f64),
-) -> (f64, u32) {
+) -> (f64, u32, Termination) {
     let mut it = 0;
     let mut last = f64::INFINITY;
     while it < MAX_ITER {
         it += 1;
         let (h, dh, d2h) = eval(x);
         if h.abs() <= ROOT_TOL {
-            break;
+            return (x, it, Termination::Converged);
+        }
+        if h.is_nan() {
+            return (x, it, Termination::NotFinite);
         }
         // Steps that do not halve |h| (oscillation across a clamping kink)
         // give way to a bisection.
@@ -286,18 +437,46 @@ fn newton(
         // A step below the float spacing of x: x is the root to machine precision
         // (checked before the bracket, which may end at x itself).
         if (step - x).abs() <= 2.0 * f64::EPSILON * x.abs().max(f64::MIN_POSITIVE) {
-            break;
+            return (x, it, Termination::Converged);
         }
         x = if !stalled && step.is_finite() && step > lo && step < hi {
             step
         } else {
-            0.5 * (lo + hi)
+            split(lo, hi)
         };
         if hi - lo <= 2.0 * f64::EPSILON * lo.abs().max(hi.abs()) {
-            break;
+            return (x, it, Termination::Converged);
         }
     }
-    (x, it)
+    (x, it, Termination::IterationCap)
+}
+
+/// A bisection point of `[lo, hi]`: the midpoint, or, when the bracket spans
+/// orders of magnitude (one end more than `SPLIT_RATIO` times the other, or 0
+/// inside and one end beyond `SPLIT_RATIO`), the geometric mean of the ends'
+/// magnitudes on the wider side, so that a bracket of width `10³⁰⁰` around a
+/// root of order 1 takes tens of halvings, not a thousand.
+fn split(lo: f64, hi: f64) -> f64 {
+    let mid = 0.5 * (lo + hi);
+    if lo > 0.0 && hi > SPLIT_RATIO * lo {
+        (lo * hi).sqrt()
+    } else if hi < 0.0 && lo < SPLIT_RATIO * hi {
+        -(lo * hi).sqrt()
+    } else if lo <= 0.0 && hi >= 0.0 {
+        let (big, small) = (lo.abs().max(hi), lo.abs().min(hi));
+        let g = big.sqrt();
+        if big > SPLIT_RATIO && small < g {
+            if hi > -lo {
+                g
+            } else {
+                -g
+            }
+        } else {
+            mid
+        }
+    } else {
+        mid
+    }
 }
 
 /// The `ℓ_i = ln b_i + ψ_i` and `H = ln Σ e^ℓ` of the last evaluation, so
@@ -368,10 +547,18 @@ struct Problem<'a> {
     c: f64,
     amin: f64,
     amax: f64,
-    /// `E_b[A]`.
+    /// The unit of the direct mode's μ (η unless the range overflows it).
+    sigma: f64,
+    /// `E_b[e]` with `e_i = (A_i − max A)/σ`.
     mean: f64,
+    /// `E_b[A]`.
+    mean_adv: f64,
 }
 
+/// Direct mode (`c ≥ −10⁻³`): Halley on `μ = (λ − max A)/σ` over
+/// `[max(e_lo, −ν_b), 0]`, where `−ν_b` (in units of σ) is where the
+/// largest-advantage arm alone has weight 1, `b_top f*'(ν) = 1`, so the root
+/// cannot lie below it. For `c > KINK_MODE_C` the kinks are bracketed first.
 fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
     let Problem {
         adv,
@@ -379,37 +566,13 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
         c,
         amin,
         amax,
+        sigma,
         mean,
         ..
     } = *p;
     let lnb: &[f64] = w;
-    let mut last = Last::new(lnb.len());
-    let h = |lam: f64| {
-        let mut lse = Lse::new();
-        last.x = f64::NAN;
-        for ((&lb, &a), l) in lnb.iter().zip(adv).zip(last.ell.iter_mut()) {
-            *l = f64::NEG_INFINITY;
-            if lb == f64::NEG_INFINITY {
-                continue; // outside the support
-            }
-            let z = c * (a - lam) / eta;
-            if z <= -1.0 {
-                if c < 0.0 {
-                    // Below the domain edge: the root lies above.
-                    return (f64::INFINITY, f64::NAN, f64::NAN);
-                }
-                continue; // clamped: weight 0
-            }
-            // ℓ' = −r/η and ℓ'' + ℓ'² = (1 − c) r²/η² with r = 1/(1 + cy).
-            let r = 1.0 / (1.0 + z);
-            *l = lb + z.ln_1p() / c;
-            lse.add(*l, -r / eta, (1.0 - c) * r * r / (eta * eta));
-        }
-        let out = lse.finish();
-        (last.x, last.h) = (lam, out.0);
-        out
-    };
-    let (mut lo, mut hi) = (amin, amax);
+    // The λ bracket of the kink search.
+    let (mut lo, hi) = (amin, amax);
     if c > KINK_MODE_C {
         // h is smooth between the kinks κ_i = A_i + η/c where arms clamp:
         // bisect over the kinks for the pair around the root, then solve in
@@ -429,7 +592,7 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
             let mut lse = Lse::new();
             for (&lb, &a) in lnb.iter().zip(adv) {
                 if lb > f64::NEG_INFINITY && a > a_m {
-                    lse.add(lb + (ln_c_eta + (a - a_m).ln()) / c, 0.0, 0.0);
+                    lse.add(lb + (ln_c_eta + ln_sub(a, a_m)) / c, 0.0, 0.0);
                 }
             }
             lse.finish().0
@@ -443,17 +606,16 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
                 lo = kinks[m].0;
                 i = m + 1;
             } else {
-                hi = kinks[m].0;
                 upper = Some(kinks[m]);
                 j = m;
             }
         }
         if let Some((kink, a_m)) = upper {
             let lb_m = largest_base_at(lnb, adv, a_m);
-            let t_hi = (kink - lo).ln();
+            let t_hi = ln_sub(kink, lo);
             let t_lo = (c * (-700.0 - lb_m) - (c / eta).ln()).min(t_hi - 1.0);
             // Start halfway between the kinks, where h has its ordinary scale.
-            let t0 = t_hi - std::f64::consts::LN_2;
+            let t0 = t_hi - LN_2;
             let near = Near {
                 a_ref: a_m,
                 anchor: kink,
@@ -464,13 +626,61 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
             return;
         }
     }
-    let (lambda, it) = newton(lo, hi, mean.clamp(lo, hi), h);
-    out.lambda = lambda;
+    let rho = sigma / eta;
+    // ψ_i = ln(1 + c y_i)/c with y_i = ρ(e_i − μ), and q_i = ρ/(1 + c y_i);
+    // ψ = −∞ where clamped, +∞ beyond the domain edge (c < 0). A base beyond
+    // f64::MAX is taken in logarithms.
+    let psi = move |a: f64, mu: f64| {
+        let x = scaled(a, amax, sigma) - mu;
+        let z = c * (rho * x);
+        if z <= -1.0 {
+            let edge = if c < 0.0 {
+                f64::INFINITY
+            } else {
+                f64::NEG_INFINITY
+            };
+            (edge, 0.0)
+        } else if z.is_finite() {
+            (z.ln_1p() / c, rho / (1.0 + z))
+        } else {
+            ((c.abs().ln() + rho.ln() + x.abs().ln()) / c, 1.0 / (c * x))
+        }
+    };
+    let mut last = Last::new(lnb.len());
+    let h = |mu: f64| {
+        let mut lse = Lse::new();
+        last.x = f64::NAN;
+        for ((&lb, &a), l) in lnb.iter().zip(adv).zip(last.ell.iter_mut()) {
+            *l = f64::NEG_INFINITY;
+            if lb == f64::NEG_INFINITY {
+                continue; // outside the support
+            }
+            let (ps, q) = psi(a, mu);
+            if ps == f64::INFINITY {
+                // Below the domain edge: the root lies above.
+                return (f64::INFINITY, f64::NAN, f64::NAN);
+            }
+            if ps == f64::NEG_INFINITY {
+                continue; // clamped: weight 0
+            }
+            // ℓ' = −q and ℓ'' + ℓ'² = (1 − c) q².
+            *l = lb + ps;
+            lse.add(*l, -q, (1.0 - c) * q * q);
+        }
+        let out = lse.finish();
+        (last.x, last.h) = (mu, out.0);
+        out
+    };
+    let lb_top = largest_base_at(lnb, adv, amax);
+    let nu_b = expm1_over(-lb_top, c) * (1.0 + BOUND_SLACK) / rho;
+    let mu_lo = scaled(lo, amax, sigma).max(-nu_b);
+    let (mu, it, termination) = newton(mu_lo, 0.0, mean.clamp(mu_lo, 0.0), h);
+    out.lambda = unscaled(amax, sigma, mu);
     out.iterations += it;
-    let conj_sum = finalize(w, p, last.at(lambda), |i| {
-        log1p_over((adv[i] - lambda) / eta, c)
-    });
-    out.dual = eta * conj_sum + lambda;
+    out.termination = termination;
+    out.param = Param::Scaled { amax, sigma, mu };
+    let conj_sum = finalize(w, p, last.at(mu), |i| psi(adv[i], mu).0);
+    out.dual = eta * conj_sum + out.lambda;
 }
 
 fn solve_gap(p: &Problem, w: &mut [f64], out: &mut Lambda) {
@@ -480,7 +690,7 @@ fn solve_gap(p: &Problem, w: &mut [f64], out: &mut Lambda) {
         c,
         amin,
         amax,
-        mean,
+        mean_adv: mean,
         ..
     } = *p;
     let k = -c; // 1 − α > 0
@@ -527,15 +737,8 @@ fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], 
     let s = near.s;
     // ψ_i = ln(1 + c y_i)/c = (ln(|c|/η) + ln(Δ_i + d))/c, d = e^t; −∞ if clamped.
     let psi = move |a: f64, t: f64, d: f64| {
-        let delta = near.delta(a);
-        let ln = if delta == 0.0 {
-            t
-        } else if delta > 0.0 {
-            (delta + d).ln()
-        } else {
-            return f64::NEG_INFINITY;
-        };
-        (ln_k_eta + ln) / c
+        near.ln_gap(a, t, d)
+            .map_or(f64::NEG_INFINITY, |ln| (ln_k_eta + ln) / c)
     };
     let lnb: &[f64] = w;
     let mut last = Last::new(lnb.len());
@@ -544,7 +747,7 @@ fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], 
     } else {
         (-t_hi, -t_lo)
     };
-    let (x, it) = newton(lo, hi, s * near.t, |x| {
+    let (x, it, termination) = newton(lo, hi, s * near.t, |x| {
         let t = s * x;
         let d = t.exp();
         let inv_d = (-t).exp();
@@ -567,7 +770,8 @@ fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], 
     let d = t.exp();
     out.lambda = near.anchor + s * d;
     out.iterations += it;
-    out.near = Some(Near { t, ..near });
+    out.termination = termination;
+    out.param = Param::Near(Near { t, ..near });
     let conj_sum = finalize(w, p, last.at(x), |i| psi(adv[i], t, d));
     out.dual = eta * conj_sum + out.lambda;
 }
