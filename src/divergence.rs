@@ -134,31 +134,120 @@ fn slope_at_infinity(alpha: f64) -> f64 {
     }
 }
 
+/// One term `q f_α(p/q)` (always ≥ 0, as `f_α ≥ 0`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Term {
+    /// A finite value.
+    Finite(f64),
+    /// A finite value beyond `f64::MAX`, given by its natural logarithm.
+    Ln(f64),
+    /// A true infinity (mass where the other distribution has none).
+    Infinite,
+}
+
+/// `q f_α(p/q)` with the limits `0·f(0/0) = 0` and `0·f(p/0) = p·lim f(x)/x`.
+///
+/// The ordinary form `q·f(p/q)` is kept where it is finite. Where it is not
+/// (`f(p/q)` or `p/q` overflows although `q f(p/q)` need not), the factor q is
+/// taken inside with `L = ln p − ln q`:
+/// `q f = (p·expm1_over(L, α−1) − (p − q))/α` (or, for |α| < ½,
+/// `(q·expm1_over(L, α) − (p − q))/(α − 1)`), and if that still overflows, the
+/// power term alone, whose logarithm is `α ln p + (1 − α) ln q − ln(α(α − 1))`
+/// (the others are below `(|α| + 1)/|α(α−1)|`, nothing beside 10³⁰⁸).
+fn term(alpha: f64, p: f64, q: f64) -> Term {
+    if q > 0.0 {
+        let v = q * f(alpha, p / q);
+        if v.is_finite() {
+            return Term::Finite(v);
+        }
+        if p == 0.0 {
+            // f(0) = +∞ for α ≤ 0: q puts mass where p has none.
+            return Term::Infinite;
+        }
+        let l = p.ln() - q.ln();
+        let v = if alpha.abs() < 0.5 {
+            (q * expm1_over(l, alpha) - (p - q)) / (alpha - 1.0)
+        } else {
+            (p * expm1_over(l, alpha - 1.0) - (p - q)) / alpha
+        };
+        if v.is_finite() {
+            Term::Finite(v)
+        } else {
+            Term::Ln(alpha * p.ln() + (1.0 - alpha) * q.ln() - (alpha * (alpha - 1.0)).ln())
+        }
+    } else if p > 0.0 {
+        let s = slope_at_infinity(alpha);
+        if s.is_finite() {
+            Term::Finite(p * s)
+        } else {
+            Term::Infinite
+        }
+    } else {
+        Term::Finite(0.0)
+    }
+}
+
+/// A divergence: finite, finite but beyond `f64::MAX` (as its logarithm), or
+/// truly infinite.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Sum {
+    Finite(f64),
+    Overflow { ln: f64 },
+    Infinite,
+}
+
+/// `Σ_i q_i f_α(p_i/q_i)`, summed in logarithms when a term or the sum
+/// overflows (all terms are non-negative).
+fn sum(alpha: f64, p: &[f64], q: &[f64]) -> Sum {
+    let terms = || p.iter().zip(q).map(|(&pi, &qi)| term(alpha, pi, qi));
+    let mut plain = 0.0;
+    for t in terms() {
+        match t {
+            Term::Finite(v) => plain += v,
+            Term::Ln(_) => plain = f64::INFINITY,
+            Term::Infinite => return Sum::Infinite,
+        }
+    }
+    if plain.is_finite() {
+        return Sum::Finite(plain);
+    }
+    let ln = |t: Term| match t {
+        Term::Finite(v) => v.ln(),
+        Term::Ln(l) => l,
+        Term::Infinite => f64::INFINITY,
+    };
+    let m = terms().map(ln).fold(f64::NEG_INFINITY, f64::max);
+    let ln_sum = m + terms().map(|t| (ln(t) - m).exp()).sum::<f64>().ln();
+    let v = ln_sum.exp();
+    if v.is_finite() {
+        Sum::Finite(v)
+    } else {
+        Sum::Overflow { ln: ln_sum }
+    }
+}
+
 /// `Σ_i q_i f_α(p_i/q_i)` without validation, with the limits `0·f(0/0) = 0`
-/// and `0·f(p/0) = p·lim f(x)/x`. Inputs may be unnormalised.
-pub fn divergence_unchecked(alpha: f64, p: &[f64], q: &[f64]) -> f64 {
-    p.iter()
-        .zip(q)
-        .map(|(&pi, &qi)| {
-            if qi > 0.0 {
-                qi * f(alpha, pi / qi)
-            } else if pi > 0.0 {
-                pi * slope_at_infinity(alpha)
-            } else {
-                0.0
-            }
-        })
-        .sum()
+/// and `0·f(p/0) = p·lim f(x)/x`. Inputs may be unnormalised. A finite value
+/// beyond `f64::MAX` is returned as `+∞` here (crate-internal; the public
+/// [`divergence`] reports it as [`Error::Overflow`]).
+pub(crate) fn divergence_unchecked(alpha: f64, p: &[f64], q: &[f64]) -> f64 {
+    match sum(alpha, p, q) {
+        Sum::Finite(v) => v,
+        Sum::Overflow { .. } | Sum::Infinite => f64::INFINITY,
+    }
 }
 
 /// The α-divergence `D_α(p‖q) = Σ q f_α(p/q)` between two distributions.
 ///
-/// May be `+∞` (p puts mass where q has none and α ≥ 1, or q puts mass where
-/// p has none and α ≤ 0).
+/// `+∞` means a true infinity: p puts mass where q has none and α ≥ 1, or q
+/// puts mass where p has none and α ≤ 0. A finite divergence is returned as
+/// such however large (`D₂([1, 0]‖[10⁻²⁰⁰, 1]) = 5·10¹⁹⁹`, found in
+/// logarithms where `f(p/q)` overflows).
 ///
 /// # Errors
 /// α non-finite or outside [−1000, 1000]; p or q empty, of different lengths,
-/// or not a probability distribution.
+/// or not a probability distribution; [`Error::Overflow`] when the divergence
+/// is finite but exceeds `f64::MAX` (the error carries its natural logarithm).
 ///
 /// # Examples
 /// ```
@@ -175,7 +264,14 @@ pub fn divergence(alpha: f64, p: &[f64], q: &[f64]) -> Result<f64, Error> {
             reason: format!("has {} entries but q has {}", p.len(), q.len()),
         });
     }
-    Ok(divergence_unchecked(alpha, p, q))
+    match sum(alpha, p, q) {
+        Sum::Finite(v) => Ok(v),
+        Sum::Infinite => Ok(f64::INFINITY),
+        Sum::Overflow { ln } => Err(Error::Overflow {
+            quantity: "the divergence",
+            ln_value: ln,
+        }),
+    }
 }
 
 #[cfg(test)]

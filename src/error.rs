@@ -23,6 +23,12 @@ pub enum Error {
     NoConvergence(String),
     /// Writing a file or drawing a figure failed.
     Output(String),
+    /// A result is finite but exceeds `f64::MAX`; `ln_value` is its natural
+    /// logarithm (a true infinity is returned as `+∞`, not as this error).
+    Overflow {
+        quantity: &'static str,
+        ln_value: f64,
+    },
 }
 
 impl fmt::Display for Error {
@@ -43,6 +49,11 @@ impl fmt::Display for Error {
             Error::Mdp(msg) => write!(f, "invalid MDP: {msg}"),
             Error::NoConvergence(msg) => write!(f, "no convergence: {msg}"),
             Error::Output(msg) => write!(f, "output failed: {msg}"),
+            Error::Overflow { quantity, ln_value } => write!(
+                f,
+                "{quantity} is finite but too large for a double: about 1e{:.0}",
+                ln_value / std::f64::consts::LN_10
+            ),
         }
     }
 }

@@ -1,7 +1,7 @@
 //! The bandit policy improvement and the regret experiment, natively and under Node.
 
 use eppo::bandit::{improve, iterate, regime, uniform, Regime};
-use eppo::divergence::{conj_prime, divergence_unchecked};
+use eppo::divergence::{conj_prime, divergence};
 use eppo::regret::{regret, Config, Learner};
 use wasm_bindgen_test::wasm_bindgen_test;
 
@@ -116,7 +116,7 @@ fn strong_duality() {
     for &a in ALPHAS.iter().filter(|a| a.abs() <= 10.0) {
         for &eta in &[0.3, 1.0, 2.0, 20.0] {
             let u = improve(&pi0, &Q10, a, eta).unwrap();
-            let primal = expected(&u.policy, &Q10) - eta * divergence_unchecked(a, &u.policy, &pi0);
+            let primal = expected(&u.policy, &Q10) - eta * divergence(a, &u.policy, &pi0).unwrap();
             assert!(
                 (primal - u.dual).abs() < 1e-9 * (1.0 + primal.abs()),
                 "alpha {a} eta {eta}: primal {primal} dual {}",
