@@ -51,11 +51,25 @@ pub(crate) fn improve_into(
     lambda::solve(pi0, q, alpha, eta, out)
 }
 
+/// A step whose λ solve did not converge is an error, never a policy.
+fn certified(l: lambda::Lambda) -> Result<(), Error> {
+    if l.termination.converged() {
+        Ok(())
+    } else {
+        Err(Error::NoConvergence(format!(
+            "the normalising multiplier lambda: {:?}",
+            l.termination
+        )))
+    }
+}
+
 /// The policy improvement step from `pi0` with values `q`.
 ///
 /// # Errors
 /// α outside [−1000, 1000], η outside [1e-9, 1e9], `q` empty or non-finite,
-/// `pi0` not a distribution or of another length than `q`.
+/// `pi0` not a distribution or of another length than `q`;
+/// [`Error::NoConvergence`] if the λ solve did not converge (not seen for any
+/// accepted input; the property tests look for it).
 ///
 /// # Examples
 /// ```
@@ -69,6 +83,7 @@ pub fn improve(pi0: &[f64], q: &[f64], alpha: f64, eta: f64) -> Result<Update, E
     let base: Vec<f64> = pi0.iter().map(|p| p / total).collect();
     let mut policy = vec![0.0; q.len()];
     let l = improve_into(&base, q, alpha, eta, &mut policy);
+    certified(l)?;
     Ok(Update {
         policy,
         lambda: l.lambda,
@@ -87,7 +102,7 @@ pub struct Trajectory {
 /// when `None`).
 ///
 /// # Errors
-/// As [`improve`], and `iterations` above [`MAX_ITERATIONS`].
+/// As [`improve`] (for any step), and `iterations` above [`MAX_ITERATIONS`].
 pub fn iterate(
     pi0: Option<&[f64]>,
     q: &[f64],
@@ -111,7 +126,9 @@ pub fn iterate(
     policies.push(start);
     for _ in 0..iterations {
         let mut next = vec![0.0; q.len()];
-        lambdas.push(improve_into(&current, q, alpha, eta, &mut next).lambda);
+        let l = improve_into(&current, q, alpha, eta, &mut next);
+        certified(l)?;
+        lambdas.push(l.lambda);
         current.clone_from(&next);
         policies.push(next);
     }

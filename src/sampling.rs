@@ -4,6 +4,8 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::error::{check_finite_vec, Error};
+
 /// The generator for stream `stream` of experiment `seed`.
 pub fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -48,8 +50,9 @@ pub fn normals(k: usize, seed: u64) -> Vec<f64> {
 }
 
 /// Index drawn from the cumulative weights `cdf` (non-decreasing, last > 0).
-/// Entries of zero weight are never drawn.
-pub fn categorical(cdf: &[f64], rng: &mut impl Rng) -> usize {
+/// Entries of zero weight are never drawn. Unchecked (crate-internal, it panics
+/// on an empty slice): [`Categorical`] is the validated form.
+pub(crate) fn categorical(cdf: &[f64], rng: &mut impl Rng) -> usize {
     let total = cdf[cdf.len() - 1];
     let u = rng.random::<f64>() * total;
     match cdf.iter().position(|&c| c > u) {
@@ -62,6 +65,51 @@ pub fn categorical(cdf: &[f64], rng: &mut impl Rng) -> usize {
             }
             i
         }
+    }
+}
+
+/// A categorical distribution over `0..k` with validated weights (statrs'
+/// `Categorical::new`).
+///
+/// # Examples
+/// ```
+/// let c = eppo::sampling::Categorical::new(&[0.0, 3.0, 1.0]).unwrap();
+/// let mut rng = eppo::sampling::stream(1, 0);
+/// assert_ne!(c.sample(&mut rng), 0);
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct Categorical {
+    cdf: Vec<f64>,
+}
+
+impl Categorical {
+    /// The distribution with probabilities proportional to `weights`.
+    ///
+    /// # Errors
+    /// `weights` empty, with a non-finite or negative entry, or all zero.
+    pub fn new(weights: &[f64]) -> Result<Categorical, Error> {
+        check_finite_vec("weights", weights)?;
+        if let Some(i) = weights.iter().position(|&w| w < 0.0) {
+            return Err(Error::NotDistribution {
+                name: "weights",
+                reason: format!("entry {i} is {} < 0", weights[i]),
+            });
+        }
+        let mut cdf = vec![0.0; weights.len()];
+        cumulative(weights, &mut cdf);
+        let total = cdf[cdf.len() - 1];
+        if !(total > 0.0 && total.is_finite()) {
+            return Err(Error::NotDistribution {
+                name: "weights",
+                reason: format!("entries sum to {total}, need a positive finite sum"),
+            });
+        }
+        Ok(Categorical { cdf })
+    }
+
+    /// One index, drawn with probability `weights[i] / Σ weights`.
+    pub fn sample(&self, rng: &mut impl Rng) -> usize {
+        categorical(&self.cdf, rng)
     }
 }
 

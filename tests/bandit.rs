@@ -1,5 +1,6 @@
 //! The bandit policy improvement and the regret experiment, natively and under Node.
 
+use approx::{abs_diff_eq, assert_relative_eq};
 use eppo::bandit::{improve, iterate, regime, uniform, Regime};
 use eppo::divergence::{conj_prime, divergence};
 use eppo::regret::{regret, Config, Learner};
@@ -296,4 +297,83 @@ fn regret_is_reproducible_and_ucb_is_sublinear() {
     )
     .unwrap();
     assert!(flat.mean[999] > 3.0 * a.mean[999]);
+}
+
+/// `|Σπ − 1|` allowed for every update (issue 13: policies sum to 1 within 1e-12).
+const NORMALISATION_TOL: f64 = 1e-12;
+/// Relative error allowed on a λ or a probability with a closed form.
+const CLOSED_FORM_TOL: f64 = 1e-14;
+
+fn assert_distribution(p: &[f64], what: &str) {
+    assert!(
+        p.iter().all(|&x| x.is_finite() && x >= 0.0),
+        "{what}: {p:?}"
+    );
+    let s: f64 = p.iter().sum();
+    assert!(
+        abs_diff_eq!(s, 1.0, epsilon = NORMALISATION_TOL),
+        "{what}: sums to {s}"
+    );
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn pearson_closed_form_is_normalised_at_any_scale() {
+    // Issue 13, item 2: the alpha = 2 closed form summed to 1.43, 1 + 1.8e-8, 0.8.
+    let u = improve(&uniform(2), &[0.0, 1e7], 2.0, 1e-9).unwrap();
+    assert_distribution(&u.policy, "q = 0, 1e7");
+    assert_eq!(u.policy, vec![0.0, 1.0]);
+    // 0.5 (1 + y) = 1: y = 1, lambda = 1e7 - eta.
+    assert_relative_eq!(u.lambda, 1e7 - 1e-9, max_relative = CLOSED_FORM_TOL);
+    let u = improve(&uniform(3), &[1.0, 0.0, -1.0], 2.0, 1e-9).unwrap();
+    assert_distribution(&u.policy, "q = 1, 0, -1");
+    assert_eq!(u.policy, vec![1.0, 0.0, 0.0]);
+    // Q ~ 1e11 with differences of order eta: nothing clamps, e = (0, -0.5,
+    // -0.75), mu = E[e] = -5/12, pi = (1 + e - mu)/3.
+    let q = [1e11 + 0.5, 1e11, 1e11 - 0.25];
+    let u = improve(&uniform(3), &q, 2.0, 1.0).unwrap();
+    assert_distribution(&u.policy, "q ~ 1e11");
+    let mu = -5.0 / 12.0;
+    for (p, e) in u.policy.iter().zip([0.0, -0.5, -0.75]) {
+        assert_relative_eq!(*p, (1.0 + e - mu) / 3.0, max_relative = CLOSED_FORM_TOL);
+    }
+    assert_relative_eq!(u.lambda, 1e11 + 0.5 + mu, max_relative = CLOSED_FORM_TOL);
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn huge_values_give_finite_normalised_updates() {
+    // Issue 13, item 3: these printed null (NaN) or summed to 0.99997.
+    let u = improve(&uniform(2), &[1e300, 0.0], 1.0, 1e-9).unwrap();
+    assert_relative_eq!(u.lambda, 1e300, max_relative = CLOSED_FORM_TOL);
+    assert_eq!(u.policy, vec![1.0, 0.0]);
+    // alpha = 3: the second arm clamps, 0.5 sqrt(1 + 2y) = 1 at y = 1.5.
+    let u = improve(&uniform(2), &[1e308, -1e308], 3.0, 1.0).unwrap();
+    assert_relative_eq!(u.lambda, 1e308, max_relative = CLOSED_FORM_TOL);
+    assert_eq!(u.policy, vec![1.0, 0.0]);
+    // Two tied arms at 1e200: each gets one half, the third is clamped.
+    let u = improve(&uniform(3), &[1e200, 1e200, 0.0], 1.000000001, 1.0).unwrap();
+    assert_distribution(&u.policy, "ties at 1e200");
+    assert_relative_eq!(u.policy[0], 0.5, max_relative = CLOSED_FORM_TOL);
+    assert_relative_eq!(u.policy[1], 0.5, max_relative = CLOSED_FORM_TOL);
+    assert_relative_eq!(u.lambda, 1e200, max_relative = CLOSED_FORM_TOL);
+    // alpha < 1 keeps mass on an arm 2e308 away: alpha = -100, k = 101,
+    // pi_2 = 0.5 (k (2e308 + d)/eta)^(-1/k) with d ~ 1 negligible, about 4.2e-4.
+    let u = improve(&uniform(2), &[1e308, -1e308], -100.0, 1.0).unwrap();
+    assert_distribution(&u.policy, "alpha -100, q = +-1e308");
+    let ln_gap = 101f64.ln() + 2f64.ln() + 1e308f64.ln();
+    let expected = 0.5 * (-ln_gap / 101.0).exp();
+    assert_relative_eq!(u.policy[1], expected, max_relative = 1e-12);
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn lambda_is_right_when_the_other_arms_are_far() {
+    // Issue 13, item 4: lambda was -3.76e63. The second arm clamps and
+    // 0.5 (1 + 2(0 - lambda))^(1/2) = 1 gives lambda = -1.5.
+    let u = improve(&uniform(2), &[0.0, -1e100], 3.0, 1.0).unwrap();
+    assert_relative_eq!(u.lambda, -1.5, max_relative = CLOSED_FORM_TOL);
+    assert_eq!(u.policy, vec![1.0, 0.0]);
+    // The same structure at every scale of eta.
+    for eta in [1e-9, 1e-3, 1.0, 1e3, 1e9] {
+        let u = improve(&uniform(2), &[0.0, -1e100], 3.0, eta).unwrap();
+        assert_relative_eq!(u.lambda, -1.5 * eta, max_relative = CLOSED_FORM_TOL);
+    }
 }

@@ -1,6 +1,7 @@
 //! The α-divergence family against closed forms, limits and identities.
 //! Runs natively (`cargo test`) and under Node (`wasm-pack test --node`).
 
+use approx::assert_relative_eq;
 use eppo::divergence::*;
 use wasm_bindgen_test::wasm_bindgen_test;
 
@@ -252,4 +253,41 @@ fn divergence_closed_forms_and_limits() {
         let d = divergence(a, &[0.3, 0.7], &[0.4, 0.6]).unwrap();
         assert!(d.is_finite() && d > 0.0, "alpha {a}: {d}");
     }
+}
+
+/// Relative error allowed on a divergence evaluated through logarithms
+/// (`exp` of a logarithm near 460 loses about 460 ulps).
+const LOG_PATH_TOL: f64 = 1e-12;
+
+#[wasm_bindgen_test(unsupported = test)]
+fn large_finite_divergences_are_finite_and_overflow_is_an_error() {
+    // Issue 13, item 8: D_2([1, 0] || [1e-200, 1]) = 1e-200 (1e200 - 1)^2 / 2
+    // + 1 * f_2(0) = 5e199 (+ 0.5 - 1 + ...), printed as null.
+    let d = divergence(2.0, &[1.0, 0.0], &[1e-200, 1.0]).unwrap();
+    assert_relative_eq!(d, 5e199, max_relative = LOG_PATH_TOL);
+    // D_-1 mirrors it (the symmetry about 1/2 with p and q swapped).
+    let m = divergence(-1.0, &[1e-200, 1.0], &[1.0, 0.0]).unwrap();
+    assert_relative_eq!(m, d, max_relative = LOG_PATH_TOL);
+    // D_3 = 1e-200 * 1e600 / 6 + ... exceeds f64::MAX: an error carrying its
+    // logarithm, not an infinity.
+    match divergence(3.0, &[1.0, 0.0], &[1e-200, 1.0]) {
+        Err(eppo::Error::Overflow { ln_value, .. }) => assert_relative_eq!(
+            ln_value,
+            400.0 * std::f64::consts::LN_10 - 6f64.ln(),
+            max_relative = LOG_PATH_TOL
+        ),
+        other => panic!("expected an overflow error, got {other:?}"),
+    }
+    // A true infinity stays +inf.
+    assert_eq!(
+        divergence(1.0, &[1.0, 0.0], &[0.0, 1.0]).unwrap(),
+        f64::INFINITY
+    );
+    // p/q overflows (q subnormal) but q f(p/q) does not: KL = ln(1/q) - 1 + q
+    // plus f_1(0) = 1 for the second entry; alpha = 1/2 tends to 4 - 4 sqrt(q).
+    let q = 5e-324;
+    let kl = divergence(1.0, &[1.0, 0.0], &[q, 1.0]).unwrap();
+    assert_relative_eq!(kl, -q.ln(), max_relative = LOG_PATH_TOL);
+    let h = divergence(0.5, &[1.0, 0.0], &[q, 1.0]).unwrap();
+    assert_relative_eq!(h, 4.0, max_relative = LOG_PATH_TOL);
 }
