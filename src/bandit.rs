@@ -3,6 +3,8 @@
 //! `π(a) = π₀(a) f*'_+((Q(a) − λ)/η)` with λ fixed by `Σ π = 1`: the maximiser
 //! of `E_π[Q] − η D_α(π‖π₀)` over the simplex. Arms with `π₀(a) = 0` stay at 0.
 
+#![deny(clippy::float_cmp)]
+
 use crate::error::{check_alpha, check_distribution, check_eta, check_finite_vec, Error};
 use crate::lambda;
 

@@ -13,6 +13,8 @@
 //! there (that is the true conjugate of `f_α` on `x ≥ 0`); for α ≤ 1 both are
 //! `+∞` outside the domain `y(1 − α) < 1`.
 
+#![deny(clippy::float_cmp)]
+
 use crate::error::{check_alpha, check_distribution, Error};
 
 /// `(e^{c t} − 1)/c`, equal to `t` at `c = 0` and accurate for small `c`.
@@ -26,7 +28,8 @@ pub fn expm1_over(t: f64, c: f64) -> f64 {
 }
 
 /// `ln(1 + c y)/c`, equal to `y` at `c = 0`; when `1 + cy ≤ 0` it is `−∞` for
-/// `c > 0` (a clamped weight) and `+∞` for `c < 0` (outside the domain).
+/// `c > 0` (a clamped weight) and `+∞` for `c < 0` (outside the domain). When
+/// `c y` overflows (to `+∞`), `ln(1 + c y) = ln|c| + ln|y|` to within 10⁻³⁰⁸.
 #[inline]
 pub fn log1p_over(y: f64, c: f64) -> f64 {
     if c == 0.0 {
@@ -40,8 +43,10 @@ pub fn log1p_over(y: f64, c: f64) -> f64 {
             } else {
                 f64::INFINITY
             }
-        } else {
+        } else if z.is_finite() {
             z.ln_1p() / c
+        } else {
+            (c.abs().ln() + y.abs().ln()) / c
         }
     }
 }
@@ -277,14 +282,29 @@ pub fn divergence(alpha: f64, p: &[f64], q: &[f64]) -> Result<f64, Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::{assert_abs_diff_eq, assert_relative_eq};
     use wasm_bindgen_test::wasm_bindgen_test;
 
     #[wasm_bindgen_test(unsupported = test)]
     fn helpers_are_continuous_at_zero() {
-        assert_eq!(expm1_over(0.3, 0.0), 0.3);
-        assert!((expm1_over(0.3, 1e-12) - 0.3).abs() < 1e-12);
-        assert!((log1p_over(0.3, -1e-12) - 0.3).abs() < 1e-12);
-        assert_eq!(log1p_over(-2.0, 1.0), f64::NEG_INFINITY);
-        assert_eq!(log1p_over(2.0, -1.0), f64::INFINITY);
+        // Exactly t at c = 0 (the same bits, not a rounding of it).
+        assert_eq!(expm1_over(0.3, 0.0).to_bits(), 0.3f64.to_bits());
+        assert_abs_diff_eq!(expm1_over(0.3, 1e-12), 0.3, epsilon = 1e-12);
+        assert_abs_diff_eq!(log1p_over(0.3, -1e-12), 0.3, epsilon = 1e-12);
+        assert!(log1p_over(-2.0, 1.0).is_infinite() && log1p_over(-2.0, 1.0) < 0.0);
+        assert!(log1p_over(2.0, -1.0).is_infinite() && log1p_over(2.0, -1.0) > 0.0);
+    }
+
+    #[wasm_bindgen_test(unsupported = test)]
+    fn log1p_over_survives_an_overflowing_base() {
+        // c y = -101 * -1e307 overflows; ln(1 + c y) = ln 101 + ln 1e307.
+        let v = log1p_over(-1e307, -101.0);
+        assert_relative_eq!(
+            v,
+            (101f64.ln() + 1e307f64.ln()) / -101.0,
+            max_relative = 1e-15
+        );
+        // f*'(y) there is about 8.6e-4, not 0.
+        assert!(conj_prime(-100.0, -1e307) > 1e-4);
     }
 }

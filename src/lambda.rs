@@ -30,6 +30,8 @@
 //! are taken in logarithms ([`ln_sub`]), so no input with finite A, α and η
 //! yields NaN.
 
+#![deny(clippy::float_cmp)]
+
 use std::f64::consts::LN_2;
 
 use crate::divergence::expm1_over;
@@ -55,6 +57,9 @@ const MIN_BASE: f64 = 1e-200;
 /// The largest `(max A − min A)/σ` of the direct mode: σ grows beyond η so
 /// that scaled advantages and the bracket stay finite.
 const SCALED_RANGE_MAX: f64 = 1e300;
+/// The direct mode re-anchors at its heaviest arm j when `(A_j − max A)/σ`
+/// is below `−POLISH_MIN` (the cancellation in `e_j − μ` then loses bits).
+const POLISH_MIN: f64 = 1.0;
 /// The bound `ν_b` on `−μ` is widened by this relative slack so that rounding
 /// cannot put the root outside the bracket.
 const BOUND_SLACK: f64 = 1e-9;
@@ -219,12 +224,21 @@ pub(crate) fn solve(base: &[f64], adv: &[f64], alpha: f64, eta: f64, w: &mut [f6
         w.copy_from_slice(base);
         return out;
     }
+    // The root lies in [min A, max A]; an anchor far from it (max A or the
+    // domain edge η/(1−α) away) can round λ just outside.
+    let clamped = |mut out: Lambda, w: &[f64]| {
+        out.lambda = out.lambda.clamp(amin, amax);
+        checked(out, w)
+    };
     if c == 0.0 {
         closed_form_kl(base, adv, amax, eta, w, &mut out);
-        return checked(out, w);
+        return clamped(out, w);
     }
-    if c == 1.0 && pearson(base, adv, amax, eta, w, &mut out) {
-        return checked(out, w);
+    // Exactly α = 2 (α − 1 is exact there): the closed form is for that α alone.
+    #[allow(clippy::float_cmp)]
+    let is_pearson = c == 1.0;
+    if is_pearson && pearson(base, adv, amax, eta, w, &mut out) {
+        return clamped(out, w);
     }
     // ln b_i, kept in w while iterating.
     for (wi, &b) in w.iter_mut().zip(base) {
@@ -247,7 +261,7 @@ pub(crate) fn solve(base: &[f64], adv: &[f64], alpha: f64, eta: f64, w: &mut [f6
     } else {
         solve_direct(&p, w, &mut out);
     }
-    checked(out, w)
+    clamped(out, w)
 }
 
 /// Marks a result whose λ or weights are not finite as [`Termination::NotFinite`].
@@ -269,24 +283,31 @@ fn renormalise(w: &mut [f64]) {
 /// α = 1: `λ = η ln Σ b e^{A/η} = max A + η ln Σ b e^{e_i}` with
 /// `e_i = (A_i − max A)/η ≤ 0` (log-sum-exp), `w = softmax(ln b + e)`.
 fn closed_form_kl(base: &[f64], adv: &[f64], amax: f64, eta: f64, w: &mut [f64], out: &mut Lambda) {
-    let mut m = f64::NEG_INFINITY;
-    for ((wi, &b), &a) in w.iter_mut().zip(base).zip(adv) {
+    let (mut m, mut top) = (f64::NEG_INFINITY, 0);
+    for (i, ((wi, &b), &a)) in w.iter_mut().zip(base).zip(adv).enumerate() {
         *wi = if b > 0.0 {
             b.ln() + scaled(a, amax, eta)
         } else {
             f64::NEG_INFINITY
         };
-        m = m.max(*wi);
+        if *wi > m {
+            (m, top) = (*wi, i);
+        }
     }
-    let mut s = 0.0;
-    for wi in w.iter_mut() {
+    // s = 1 + rest, with the largest term left out of `rest` so that
+    // ln s = ln1p(rest) keeps its digits when rest is tiny.
+    let mut rest = 0.0;
+    for (i, wi) in w.iter_mut().enumerate() {
         *wi = (*wi - m).exp();
-        s += *wi;
+        if i != top {
+            rest += *wi;
+        }
     }
+    let s = 1.0 + rest;
     for wi in w.iter_mut() {
         *wi /= s;
     }
-    let mu = m + s.ln();
+    let mu = m + rest.ln_1p();
     out.lambda = unscaled(amax, eta, mu);
     out.dual = out.lambda;
     out.param = Param::Scaled {
@@ -497,7 +518,8 @@ impl Last {
     }
     /// `(ℓ, H)` if the last evaluation was at `x`.
     fn at(&self, x: f64) -> Option<(&[f64], f64)> {
-        (self.x == x).then_some((&self.ell[..], self.h))
+        // The same bits: the final pass is at the very point last evaluated.
+        (!x.is_nan() && self.x.to_bits() == x.to_bits()).then_some((&self.ell[..], self.h))
     }
 }
 
@@ -599,11 +621,14 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
         };
         let (mut i, mut j) = (0, kinks.len());
         let mut upper = None;
+        // The advantage whose kink is `lo` (None while lo = min A).
+        let mut lo_arm = None;
         while i < j {
             let m = (i + j) / 2;
             out.iterations += 1;
             if h_at_kink(kinks[m].1) > 0.0 {
                 lo = kinks[m].0;
+                lo_arm = Some(kinks[m].1);
                 i = m + 1;
             } else {
                 upper = Some(kinks[m]);
@@ -612,7 +637,19 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
         }
         if let Some((kink, a_m)) = upper {
             let lb_m = largest_base_at(lnb, adv, a_m);
-            let t_hi = ln_sub(kink, lo);
+            // ln(κ_m − lo), from the advantages: κ_m − κ_l = A_m − A_l and
+            // κ_m − min A = (A_m − min A) + η/c, free of the kinks' rounding.
+            let t_hi = match lo_arm {
+                Some(a_l) => ln_sub(a_m, a_l),
+                None => {
+                    let gap = (a_m - amin) + eta / c;
+                    if gap.is_finite() {
+                        gap.ln()
+                    } else {
+                        ln_sub(a_m, amin)
+                    }
+                }
+            };
             let t_lo = (c * (-700.0 - lb_m) - (c / eta).ln()).min(t_hi - 1.0);
             // Start halfway between the kinks, where h has its ordinary scale.
             let t0 = t_hi - LN_2;
@@ -627,11 +664,11 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
         }
     }
     let rho = sigma / eta;
-    // ψ_i = ln(1 + c y_i)/c with y_i = ρ(e_i − μ), and q_i = ρ/(1 + c y_i);
-    // ψ = −∞ where clamped, +∞ beyond the domain edge (c < 0). A base beyond
-    // f64::MAX is taken in logarithms.
-    let psi = move |a: f64, mu: f64| {
-        let x = scaled(a, amax, sigma) - mu;
+    // ψ_i = ln(1 + c y_i)/c with y_i = ρ(e_i − μ), e_i = (A_i − anchor)/σ, and
+    // q_i = ρ/(1 + c y_i); ψ = −∞ where clamped, +∞ beyond the domain edge
+    // (c < 0). A base beyond f64::MAX is taken in logarithms.
+    let psi = move |a: f64, anchor: f64, mu: f64| {
+        let x = scaled(a, anchor, sigma) - mu;
         let z = c * (rho * x);
         if z <= -1.0 {
             let edge = if c < 0.0 {
@@ -647,7 +684,7 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
         }
     };
     let mut last = Last::new(lnb.len());
-    let h = |mu: f64| {
+    let h = |last: &mut Last, anchor: f64, mu: f64| {
         let mut lse = Lse::new();
         last.x = f64::NAN;
         for ((&lb, &a), l) in lnb.iter().zip(adv).zip(last.ell.iter_mut()) {
@@ -655,7 +692,7 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
             if lb == f64::NEG_INFINITY {
                 continue; // outside the support
             }
-            let (ps, q) = psi(a, mu);
+            let (ps, q) = psi(a, anchor, mu);
             if ps == f64::INFINITY {
                 // Below the domain edge: the root lies above.
                 return (f64::INFINITY, f64::NAN, f64::NAN);
@@ -674,13 +711,44 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
     let lb_top = largest_base_at(lnb, adv, amax);
     let nu_b = expm1_over(-lb_top, c) * (1.0 + BOUND_SLACK) / rho;
     let mu_lo = scaled(lo, amax, sigma).max(-nu_b);
-    let (mu, it, termination) = newton(mu_lo, 0.0, mean.clamp(mu_lo, 0.0), h);
-    out.lambda = unscaled(amax, sigma, mu);
+    let (mut mu, it, mut termination) = newton(mu_lo, 0.0, mean.clamp(mu_lo, 0.0), |m| {
+        h(&mut last, amax, m)
+    });
     out.iterations += it;
+    let mut anchor = amax;
+    // Polish: y_i = ρ(e_i − μ) cancels for the heaviest arm j when e_j ≪ −1,
+    // and its weight sets every other through the normalisation; re-solve
+    // with μ measured from A_j, starting at the root found.
+    let heaviest = (0..lnb.len())
+        .filter(|&i| lnb[i] > f64::NEG_INFINITY)
+        .max_by(|&i, &j| heavy(&last, lnb, i, mu).total_cmp(&heavy(&last, lnb, j, mu)));
+    if let Some(j) = heaviest {
+        let e_j = scaled(adv[j], amax, sigma);
+        if termination.converged() && e_j < -POLISH_MIN {
+            let widen = |x: f64| 4.0 * f64::EPSILON * x.abs() + f64::MIN_POSITIVE;
+            let (lo2, hi2) = (mu_lo - e_j, -e_j);
+            let (lo2, hi2) = (lo2 - widen(lo2), hi2 + widen(hi2));
+            let (mu2, it2, term2) = newton(lo2, hi2, (mu - e_j).clamp(lo2, hi2), |m| {
+                h(&mut last, adv[j], m)
+            });
+            out.iterations += it2;
+            (mu, anchor, termination) = (mu2, adv[j], term2);
+        }
+    }
+    out.lambda = unscaled(anchor, sigma, mu);
     out.termination = termination;
-    out.param = Param::Scaled { amax, sigma, mu };
-    let conj_sum = finalize(w, p, last.at(mu), |i| psi(adv[i], mu).0);
+    out.param = Param::Scaled {
+        amax: anchor,
+        sigma,
+        mu,
+    };
+    let conj_sum = finalize(w, p, last.at(mu), |i| psi(adv[i], anchor, mu).0);
     out.dual = eta * conj_sum + out.lambda;
+}
+
+/// `ℓ_i` of the last evaluation when it was at `mu` (else `ln b_i`, a proxy).
+fn heavy(last: &Last, lnb: &[f64], i: usize, mu: f64) -> f64 {
+    last.at(mu).map_or(lnb[i], |(ell, _)| ell[i])
 }
 
 fn solve_gap(p: &Problem, w: &mut [f64], out: &mut Lambda) {
@@ -721,6 +789,8 @@ fn solve_gap(p: &Problem, w: &mut [f64], out: &mut Lambda) {
 }
 
 /// `max ln b_i` over the arms with advantage `a` (ln b in `lnb`).
+// Exact ties are meant: the arms whose advantage is the maximum itself.
+#[allow(clippy::float_cmp)]
 fn largest_base_at(lnb: &[f64], adv: &[f64], a: f64) -> f64 {
     lnb.iter()
         .zip(adv)
@@ -774,4 +844,53 @@ fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], 
     out.param = Param::Near(Near { t, ..near });
     let conj_sum = finalize(w, p, last.at(x), |i| psi(adv[i], t, d));
     out.dual = eta * conj_sum + out.lambda;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use wasm_bindgen_test::wasm_bindgen_test;
+
+    #[wasm_bindgen_test(unsupported = test)]
+    fn newton_reports_its_iteration_cap_and_nan() {
+        // A root at 1e-310 of a linear h seen without derivatives: bisection
+        // from [-1, 2] needs about 1000 halvings, beyond MAX_ITER.
+        let (_, it, t) = newton(-1.0, 2.0, 0.5, |x| {
+            ((1e-310 - x) * 1e300, f64::NAN, f64::NAN)
+        });
+        assert_eq!((it, t), (MAX_ITER, Termination::IterationCap));
+        let (_, _, t) = newton(0.0, 1.0, 0.5, |_| (f64::NAN, f64::NAN, f64::NAN));
+        assert_eq!(t, Termination::NotFinite);
+        let (x, _, t) = newton(0.0, 4.0, 1.0, |x| (2.0 - x, -1.0, 0.0));
+        assert_eq!(t, Termination::Converged);
+        assert_relative_eq!(x, 2.0, max_relative = 1e-15);
+    }
+
+    #[wasm_bindgen_test(unsupported = test)]
+    fn every_mode_converges_and_says_so() {
+        let base = [0.1, 0.2, 0.3, 0.4];
+        let adv = [0.3, -1.2, 1.5, 0.1];
+        let mut w = [0.0; 4];
+        for alpha in [-50.0, -1.0, 0.0, 0.9995, 1.0, 1.5, 2.0, 3.0, 50.0] {
+            let l = solve(&base, &adv, alpha, 0.5, &mut w);
+            assert_eq!(l.termination, Termination::Converged, "alpha {alpha}");
+            assert_relative_eq!(w.iter().sum::<f64>(), 1.0, max_relative = 1e-12);
+        }
+        // Extreme values take the overflow-safe paths, and still converge.
+        let adv = [1e308, -1e308, 0.0, 1e308];
+        for alpha in [-100.0, 0.5, 1.0, 1.5, 2.0, 100.0] {
+            let l = solve(&base, &adv, alpha, 1e-9, &mut w);
+            assert_eq!(l.termination, Termination::Converged, "alpha {alpha}");
+            assert!(l.lambda.is_finite());
+        }
+    }
+
+    #[wasm_bindgen_test(unsupported = test)]
+    fn split_is_geometric_across_magnitudes() {
+        assert_relative_eq!(split(1.0, 1e300), 1e150, max_relative = 1e-15);
+        assert_relative_eq!(split(-1e300, -1.0), -1e150, max_relative = 1e-15);
+        assert_relative_eq!(split(-1e300, 0.0), -1e150, max_relative = 1e-15);
+        assert_relative_eq!(split(-1.0, 3.0), 1.0, max_relative = 1e-15);
+    }
 }

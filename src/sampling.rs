@@ -1,6 +1,8 @@
 //! Portable seeded randomness: ChaCha8 streams (the same numbers natively, under
 //! Node and in the browser), standard normals, and categorical draws.
 
+#![deny(clippy::float_cmp)]
+
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
