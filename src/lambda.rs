@@ -9,10 +9,14 @@
 //! and return the new weights `w_i = b_i f*'_+((A_i − λ)/η)`. The left side is
 //! non-increasing in λ and crosses 1 in `[min A, max A]` (over the support), so a
 //! bracketed Halley (or Newton) step on `H = ln Σ w` with a bisection fallback converges to
-//! machine precision. Two parametrisations, chosen by `c = α − 1`:
+//! machine precision. The parametrisation is chosen by `c = α − 1`:
 //!
-//! * `c ≥ −10⁻³` (α near 1 and above): the unknown is λ itself and
-//!   `ln w_i = ln b_i + ln1p(c y_i)/c` with `y_i = (A_i − λ)/η`;
+//! * `c ≥ −10⁻³` (α near 1 and above): the unknown is `μ = (λ − max A)/σ`
+//!   (below) and `ln w_i = ln b_i + ln1p(c y_i)/c` with `y_i = (A_i − λ)/η`;
+//!   once converged, μ is re-measured from the heaviest arm and polished, so
+//!   that the weight which sets all others through `Σ w = 1` has no
+//!   cancellation. For α > 5 the clamping kinks `A_i + η/c` are bracketed
+//!   first and the root is solved in its distance to the upper kink;
 //! * `c < −10⁻³`: λ may sit closer to the domain edge `λ_e = max A − η/(1−α)`
 //!   than its own float spacing (DESIGN.md, "a trap seen in practice"), so the
 //!   unknown is `t = ln(λ − λ_e)` and each base is formed without cancellation as
@@ -27,8 +31,9 @@
 //! the range of A in units of η would overflow (then `σ = range/10³⁰⁰`), so
 //! `y_i = (σ/η)(e_i − μ)` with `e_i = (A_i − max A)/σ` loses nothing when
 //! `|A| ≫ η`. Differences such as `10³⁰⁸ − (−10³⁰⁸)` and bases beyond `f64::MAX`
-//! are taken in logarithms ([`ln_sub`]), so no input with finite A, α and η
-//! yields NaN.
+//! are taken in logarithms (`ln_sub`), so no input with finite A, α and η
+//! yields NaN. The returned λ is clamped to `[min A, max A]`, where the root
+//! lies, and carries a [`Termination`].
 
 #![deny(clippy::float_cmp)]
 

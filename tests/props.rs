@@ -125,12 +125,21 @@ fn weight(alpha: f64, b: f64, d: f64, eta: f64) -> f64 {
     b * (ln_base / c).exp()
 }
 
+fn cases() -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(20_000)
+}
+
 fn expected(p: &[f64], q: &[f64]) -> f64 {
     p.iter().zip(q).map(|(p, q)| p * q).sum()
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 3000, ..ProptestConfig::default() })]
+    // 20 000 cases by default (about a second in release); PROPTEST_CASES
+    // sets another count for a long run.
+    #![proptest_config(ProptestConfig { cases: cases(), ..ProptestConfig::default() })]
 
     #[test]
     fn update_is_a_stationary_distribution((alpha, eta, q, pi0) in case()) {
