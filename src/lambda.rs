@@ -54,6 +54,10 @@ const ROOT_TOL: f64 = 1e-14;
 /// Newton steps plus bisections before giving up (bisection alone halves a
 /// bracket of width 10⁴ to 10⁻¹⁶ relative in well under 100 steps).
 const MAX_ITER: u32 = 120;
+/// A step below the float spacing of x ends the iteration only where
+/// `|h| ≤ STEP_ROOT_TOL` (a root that the float grid of x cannot resolve
+/// further); elsewhere it gives way to a bisection.
+const STEP_ROOT_TOL: f64 = 1e-8;
 /// A bracket whose ends differ by more than this factor is split
 /// geometrically.
 const SPLIT_RATIO: f64 = 1e6;
@@ -326,7 +330,8 @@ fn closed_form_kl(base: &[f64], adv: &[f64], amax: f64, eta: f64, w: &mut [f64],
 /// `λ = max A + η μ`) is piecewise linear in μ, so it is solved exactly: with
 /// the arms sorted by advantage, the active set is the largest prefix S whose
 /// `μ_S = (B_S − 1 + M_S)/B_S` (`B_S = Σ_S b`, `M_S = Σ_S b e`) keeps every
-/// member's weight positive (`λ = E_b[A]` when nothing clamps). The weights
+/// member's weight positive (`λ = E_b[A]` when nothing clamps). μ is then
+/// recomputed with e measured from the heaviest active arm, and the weights
 /// are renormalised. Returns false (nothing written to `out`) if μ is not
 /// finite (a support mass below `1/f64::MAX`), for the iterative solver.
 fn pearson(
@@ -342,14 +347,30 @@ fn pearson(
     order.sort_by(|&i, &j| adv[j].total_cmp(&adv[i]));
     let (mut b, mut m) = (0.0, 0.0);
     let mut mu = 0.0;
+    let mut active = order.len();
     for (k, &i) in order.iter().enumerate() {
         b += base[i];
         m += base[i] * e(i);
         mu = (b - 1.0 + m) / b;
         if order.get(k + 1).is_none_or(|&next| e(next) - mu <= -1.0) {
+            active = k + 1;
             break;
         }
     }
+    if !mu.is_finite() {
+        return false;
+    }
+    // Re-anchor at the heaviest active arm j, so that its 1 + e_j − μ, which
+    // sets every other weight through the normalisation, has no cancellation.
+    let j = order[..active]
+        .iter()
+        .copied()
+        .max_by(|&i, &k| (base[i] * (1.0 + e(i) - mu)).total_cmp(&(base[k] * (1.0 + e(k) - mu))))
+        .unwrap_or(order[0]);
+    let anchor = adv[j];
+    let e = |i: usize| scaled(adv[i], anchor, eta);
+    let m: f64 = order[..active].iter().map(|&i| base[i] * e(i)).sum();
+    let mu = (b - 1.0 + m) / b;
     if !mu.is_finite() {
         return false;
     }
@@ -364,10 +385,10 @@ fn pearson(
         }
     }
     renormalise(w);
-    out.lambda = unscaled(amax, eta, mu);
+    out.lambda = unscaled(anchor, eta, mu);
     out.dual = out.lambda + eta * dual;
     out.param = Param::Scaled {
-        amax,
+        amax: anchor,
         sigma: eta,
         mu,
     };
@@ -424,8 +445,8 @@ impl Lse {
 /// `−h/h'` where that denominator is not positive, and bisection ([`split`])
 /// whenever a step would leave the bracket or the last step did not halve
 /// `|h|`. `eval` returns `(h, h', h'')`; `h = +∞` means "x is too small".
-/// Converged when `|h| ≤ ROOT_TOL`, the step or the bracket is below the float
-/// spacing of x; [`Termination::IterationCap`] after `MAX_ITER` evaluations;
+/// Converged when `|h| ≤ ROOT_TOL`, the bracket is below the float spacing of
+/// x, or the step is (with `|h| ≤ STEP_ROOT_TOL`); [`Termination::IterationCap`] after `MAX_ITER` evaluations;
 /// [`Termination::NotFinite`] if h is NaN (no side of the bracket to keep).
 fn newton(
     mut lo: f64,
@@ -460,16 +481,22 @@ fn newton(
         } else {
             x - h / dh
         };
-        // A step below the float spacing of x: x is the root to machine precision
-        // (checked before the bracket, which may end at x itself).
-        if (step - x).abs() <= 2.0 * f64::EPSILON * x.abs().max(f64::MIN_POSITIVE) {
+        // A step below the float spacing of x: x is the root to machine
+        // precision (checked before the bracket, which may end at x itself) —
+        // if h is small too; far out on a flat power law a local step can be
+        // that small with h of order 1, and a bisection is due instead.
+        let tiny_step = (step - x).abs() <= 2.0 * f64::EPSILON * x.abs().max(f64::MIN_POSITIVE);
+        if tiny_step && h.abs() <= STEP_ROOT_TOL {
             return (x, it, Termination::Converged);
         }
-        x = if !stalled && step.is_finite() && step > lo && step < hi {
+        x = if !stalled && !tiny_step && step.is_finite() && step > lo && step < hi {
             step
         } else {
             split(lo, hi)
         };
+        if !x.is_finite() {
+            return (x, it, Termination::NotFinite);
+        }
         if hi - lo <= 2.0 * f64::EPSILON * lo.abs().max(hi.abs()) {
             return (x, it, Termination::Converged);
         }
@@ -483,11 +510,12 @@ fn newton(
 /// magnitudes on the wider side, so that a bracket of width `10³⁰⁰` around a
 /// root of order 1 takes tens of halvings, not a thousand.
 fn split(lo: f64, hi: f64) -> f64 {
-    let mid = 0.5 * (lo + hi);
+    let mid = 0.5 * lo + 0.5 * hi;
+    // √a·√b: the product a·b may overflow.
     if lo > 0.0 && hi > SPLIT_RATIO * lo {
-        (lo * hi).sqrt()
+        lo.sqrt() * hi.sqrt()
     } else if hi < 0.0 && lo < SPLIT_RATIO * hi {
-        -(lo * hi).sqrt()
+        -((-lo).sqrt() * (-hi).sqrt())
     } else if lo <= 0.0 && hi >= 0.0 {
         let (big, small) = (lo.abs().max(hi), lo.abs().min(hi));
         let g = big.sqrt();
@@ -609,9 +637,11 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
             .zip(adv)
             .filter(|&(&lb, _)| lb > f64::NEG_INFINITY)
             .map(|(_, &a)| (a + eta / c, a))
-            .filter(|&(k, _)| k > lo && k < hi)
+            // κ_i > min A always; κ_i < max A iff max A − A_i > η/c. Decided
+            // from the advantages, not the kinks, which may round onto A_i.
+            .filter(|&(_, a)| hi - a > eta / c)
             .collect();
-        kinks.sort_by(|x, y| x.0.total_cmp(&y.0));
+        kinks.sort_by(|x, y| x.1.total_cmp(&y.1));
         // h at arm m's kink, with m and every arm below it clamped exactly
         // (evaluating h at the rounded kink could leave m a weight b^{1/c} > 0).
         let ln_c_eta = (c / eta).ln();
@@ -716,28 +746,38 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
     let lb_top = largest_base_at(lnb, adv, amax);
     let nu_b = expm1_over(-lb_top, c) * (1.0 + BOUND_SLACK) / rho;
     let mu_lo = scaled(lo, amax, sigma).max(-nu_b);
-    let (mut mu, it, mut termination) = newton(mu_lo, 0.0, mean.clamp(mu_lo, 0.0), |m| {
+    let (mut mu, it, termination) = newton(mu_lo, 0.0, mean.clamp(mu_lo, 0.0), |m| {
         h(&mut last, amax, m)
     });
     out.iterations += it;
     let mut anchor = amax;
     // Polish: y_i = ρ(e_i − μ) cancels for the heaviest arm j when e_j ≪ −1,
     // and its weight sets every other through the normalisation; re-solve
-    // with μ measured from A_j, starting at the root found.
-    let heaviest = (0..lnb.len())
-        .filter(|&i| lnb[i] > f64::NEG_INFINITY)
-        .max_by(|&i, &j| heavy(&last, lnb, i, mu).total_cmp(&heavy(&last, lnb, j, mu)));
-    if let Some(j) = heaviest {
-        let e_j = scaled(adv[j], amax, sigma);
-        if termination.converged() && e_j < -POLISH_MIN {
-            let widen = |x: f64| 4.0 * f64::EPSILON * x.abs() + f64::MIN_POSITIVE;
-            let (lo2, hi2) = (mu_lo - e_j, -e_j);
-            let (lo2, hi2) = (lo2 - widen(lo2), hi2 + widen(hi2));
-            let (mu2, it2, term2) = newton(lo2, hi2, (mu - e_j).clamp(lo2, hi2), |m| {
-                h(&mut last, adv[j], m)
-            });
-            out.iterations += it2;
-            (mu, anchor, termination) = (mu2, adv[j], term2);
+    // with μ measured from A_j, starting at the root found. Kept only if it
+    // converges too.
+    if termination.converged() && scaled(lo, amax, sigma) < -POLISH_MIN {
+        if last.at(mu).is_none() {
+            h(&mut last, amax, mu);
+        }
+        let heaviest = (0..lnb.len())
+            .filter(|&i| last.ell[i] > f64::NEG_INFINITY)
+            .max_by(|&i, &j| last.ell[i].total_cmp(&last.ell[j]));
+        if let Some(j) = heaviest {
+            let e_j = scaled(adv[j], amax, sigma);
+            if e_j < -POLISH_MIN {
+                let widen = |x: f64| 4.0 * f64::EPSILON * x.abs() + f64::MIN_POSITIVE;
+                let (lo2, hi2) = (mu_lo - e_j, -e_j);
+                let (lo2, hi2) = (lo2 - widen(lo2), hi2 + widen(hi2));
+                let (mu2, it2, term2) = newton(lo2, hi2, (mu - e_j).clamp(lo2, hi2), |m| {
+                    h(&mut last, adv[j], m)
+                });
+                out.iterations += it2;
+                if term2.converged() && mu2.is_finite() {
+                    (mu, anchor) = (mu2, adv[j]);
+                } else {
+                    last.x = f64::NAN; // its values are in the other frame
+                }
+            }
         }
     }
     out.lambda = unscaled(anchor, sigma, mu);
@@ -749,11 +789,6 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
     };
     let conj_sum = finalize(w, p, last.at(mu), |i| psi(adv[i], anchor, mu).0);
     out.dual = eta * conj_sum + out.lambda;
-}
-
-/// `ℓ_i` of the last evaluation when it was at `mu` (else `ln b_i`, a proxy).
-fn heavy(last: &Last, lnb: &[f64], i: usize, mu: f64) -> f64 {
-    last.at(mu).map_or(lnb[i], |(ell, _)| ell[i])
 }
 
 fn solve_gap(p: &Problem, w: &mut [f64], out: &mut Lambda) {
@@ -897,5 +932,7 @@ mod tests {
         assert_relative_eq!(split(-1e300, -1.0), -1e150, max_relative = 1e-15);
         assert_relative_eq!(split(-1e300, 0.0), -1e150, max_relative = 1e-15);
         assert_relative_eq!(split(-1.0, 3.0), 1.0, max_relative = 1e-15);
+        // No overflow in the product of the ends.
+        assert_relative_eq!(split(-1e300, -1e200), -1e250, max_relative = 1e-15);
     }
 }
