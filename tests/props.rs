@@ -22,7 +22,8 @@ const LAMBDA_ULPS: f64 = 8.0;
 const IMPROVEMENT_TOL: f64 = 1e-12;
 /// Strong duality on moderate inputs (relative).
 const DUALITY_TOL: f64 = 1e-8;
-/// Policies at α₀ and α₀ ± 1e-7 (moderate inputs) differ by at most this.
+/// Policies at α₀ ∈ {0, 1, 2} and α₀ ± 1e-7 (moderate inputs) differ by at
+/// most this.
 const CONTINUITY_TOL: f64 = 1e-5;
 
 fn alpha() -> impl Strategy<Value = f64> {
@@ -180,7 +181,7 @@ proptest! {
     }
 
     #[test]
-    fn strong_duality_and_continuity_on_moderate_inputs(
+    fn strong_duality_on_moderate_inputs(
         alpha in prop_oneof![-10.0..10.0f64, prop::sample::select(vec![0.0, 1.0, 2.0])],
         eta in 0.1..10.0f64,
         q in prop::collection::vec(-10.0..10.0f64, 2..8),
@@ -191,6 +192,19 @@ proptest! {
         let primal = expected(&u.policy, &q) - eta * divergence(alpha, &u.policy, &pi0).unwrap();
         prop_assert!(relative_eq!(primal, u.dual, epsilon = DUALITY_TOL, max_relative = DUALITY_TOL),
             "primal {} dual {}", primal, u.dual);
+    }
+
+    /// Continuity through the closed forms and the c → 0 limits. (Elsewhere an
+    /// arm at its clamping kink moves like (Δα)^{1/(α−1)}: Hölder, not Lipschitz.)
+    #[test]
+    fn update_is_continuous_through_zero_one_and_two(
+        alpha in prop::sample::select(vec![0.0, 1.0, 2.0]),
+        eta in 0.1..10.0f64,
+        q in prop::collection::vec(-10.0..10.0f64, 2..8),
+    ) {
+        let k = q.len();
+        let pi0: Vec<f64> = (0..k).map(|i| (1 + i) as f64 / (k * (k + 1) / 2) as f64).collect();
+        let u = improve(&pi0, &q, alpha, eta).unwrap();
         for da in [-1e-7, 1e-7] {
             let near = improve(&pi0, &q, alpha + da, eta).unwrap();
             for (x, y) in near.policy.iter().zip(&u.policy) {
