@@ -32,7 +32,6 @@
 pub mod bandit;
 #[cfg(feature = "bench")]
 pub mod bench;
-#[allow(clippy::float_cmp)] // exact values asserted in its unit tests
 pub mod divergence;
 #[allow(missing_docs)] // documented by its owner at merge
 pub mod dual;
@@ -40,9 +39,6 @@ pub mod dual;
 pub mod envs;
 pub mod error;
 pub mod fastmath;
-// Exact comparisons by design (c == 1 picks the closed form, a cache hit on the
-// same point); the owner annotates each one at merge.
-#[allow(clippy::float_cmp)]
 pub mod lambda;
 pub mod linalg;
 #[allow(missing_docs)] // documented by its owner at merge
