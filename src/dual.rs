@@ -445,7 +445,8 @@ impl Dual {
             let (mut xb, mut fb, mut sb) = (x0, f0, s0);
             while fb.signum() == f0.signum() {
                 let end = if dir > 0.0 { hi_end } else { lo_end };
-                if xb == end {
+                // xb is clamped to the end, so reaching it is exact.
+                if xb.to_bits() == end.to_bits() {
                     break 'search (xb, sb);
                 }
                 if work.get() >= MAX_TRUST_EVALUATIONS {

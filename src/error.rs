@@ -66,7 +66,9 @@ pub enum Error {
     /// A result is finite but exceeds `f64::MAX`; `ln_value` is its natural
     /// logarithm (a true infinity is returned as `+∞`, not as this error).
     Overflow {
+        /// What overflowed.
         quantity: &'static str,
+        /// Its natural logarithm.
         ln_value: f64,
     },
 }

@@ -487,7 +487,7 @@ pub fn ln_1p(z: f64) -> f64 {
         return z + ln1p_tail(z);
     }
     if z.is_nan() || z <= -1.0 || z == f64::INFINITY {
-        return if z == -1.0 {
+        return if z.to_bits() == (-1.0f64).to_bits() {
             f64::NEG_INFINITY
         } else if z == f64::INFINITY {
             z

@@ -212,6 +212,7 @@ pub struct CurveAccumulator {
 }
 
 impl CurveAccumulator {
+    /// An empty accumulator of curves of length `horizon`.
     pub fn new(horizon: usize) -> Self {
         CurveAccumulator {
             mean: vec![0.0; horizon],

@@ -32,7 +32,9 @@ pub const MAX_CELLS: usize = 1_000_000;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Grid {
+    /// The α of every learner (policy-iteration α and regret learners).
     pub alphas: Vec<f64>,
+    /// The seeds; each gives its own cells.
     pub seeds: Vec<u64>,
     /// Bandit regret cells, if any.
     #[serde(default)]
@@ -47,8 +49,11 @@ pub struct Grid {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RegretAxes {
+    /// The protocol (arms, horizon, runs, …); its η schedule and seed are
+    /// replaced per cell.
     #[serde(default)]
     pub protocol: regret::Config,
+    /// The η schedules to sweep.
     pub schedules: Vec<Schedule>,
     /// Adds a UCB1 cell per seed.
     #[serde(default)]
@@ -59,7 +64,9 @@ pub struct RegretAxes {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Schedule {
+    /// Initial temperature η₀.
     pub eta0: f64,
+    /// η multiplier after each update.
     pub decay: f64,
 }
 
@@ -67,13 +74,18 @@ pub struct Schedule {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PolicyIterationAxes {
+    /// The environments.
     pub envs: Vec<EnvName>,
+    /// Exact and/or sampled modes.
     pub modes: Vec<Mode>,
+    /// Schedules and/or trust regions.
     pub temperatures: Vec<Temperature>,
     /// Policy fits for sampled runs (default: the proximal fit alone).
     #[serde(default = "default_fits")]
     pub fits: Vec<Fit>,
+    /// Iterations per run.
     pub iterations: usize,
+    /// Runs per cell (mean and 95% band).
     pub runs: usize,
 }
 
@@ -87,14 +99,20 @@ fn default_fits() -> Vec<Fit> {
 pub enum Cell {
     /// A regret curve; `alpha: None` is UCB1.
     Regret {
+        /// The learner's α; `None` for UCB1.
         alpha: Option<f64>,
+        /// The protocol.
         config: regret::Config,
     },
     /// Mean gain per iteration over `runs` runs.
     PolicyIteration {
+        /// The environment.
         env: EnvName,
+        /// The solver's settings.
         config: policy_iteration::Config,
+        /// Iterations per run.
         iterations: usize,
+        /// Runs.
         runs: usize,
     },
 }
@@ -103,10 +121,15 @@ pub enum Cell {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum Outcome {
+    /// The mean regret curve and its band.
     Regret(regret::Curve),
+    /// The mean learning curve.
     PolicyIteration {
+        /// Mean gain per iteration.
         mean_average_reward: Vec<f64>,
+        /// Its 95% half-width.
         ci95: Vec<f64>,
+        /// The environment's optimal gain.
         optimal_average_reward: f64,
         /// Iterations of run 0 whose dual solve did not converge (the
         /// statistic to distrust if non-empty).
@@ -114,6 +137,7 @@ pub enum Outcome {
     },
     /// The cell failed (for example a singular long-run distribution).
     Error {
+        /// What went wrong.
         error: String,
     },
 }
@@ -125,7 +149,9 @@ pub struct Record {
     pub cell: usize,
     /// Cells in the whole grid.
     pub of: usize,
+    /// The cell's settings.
     pub settings: Cell,
+    /// What it computed.
     pub result: Outcome,
 }
 
@@ -311,7 +337,9 @@ impl Cell {
 /// HTCondor `$(Process)/3`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Shard {
+    /// This shard, `0 ≤ index < count`.
     pub index: usize,
+    /// Shards in all.
     pub count: usize,
 }
 
@@ -319,6 +347,7 @@ impl Shard {
     /// The whole grid.
     pub const ALL: Shard = Shard { index: 0, count: 1 };
 
+    /// Whether cell `cell` belongs to this shard.
     pub fn contains(self, cell: usize) -> bool {
         cell % self.count == self.index
     }
