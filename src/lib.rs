@@ -19,6 +19,7 @@
 //!
 //! The maths is pure Rust; only the `wasm` module (built for wasm32) touches JS.
 
+pub mod approx;
 pub mod bandit;
 #[cfg(feature = "bench")]
 pub mod bench;

@@ -1,0 +1,667 @@
+//! Algorithm 1 of the paper ("primal-dual entropic proximal policy
+//! optimization with function approximation", §3.3–3.6): per iteration,
+//! sample N one-step transitions under π_θ₀, evaluate the policy by
+//! minimising the sample-based dual over the critic weights w
+//! ([`crate::approx::critic`]), and improve it by the weighted ML fit
+//! ([`crate::approx::actor`]).
+//!
+//! **Restarts.** The tasks are made ergodic by restarting from the initial
+//! distribution μ₀ with probability p after every step (as the
+//! average-reward REPS implementations do): the chain's kernel is
+//! `(1 − p)P(s′|s, a) + p μ₀(s′)`. Its average reward is what the dual sees,
+//! and the restart enters the feature difference in expectation,
+//! `Δφ_t = (1 − p) φ(s′_t) + p E_μ₀[φ] − φ(s_t)`, with `s′_t` the dynamics'
+//! next state (drawn whether or not the chain then restarts) and `E_μ₀[φ]`
+//! the mean over [`MU0_DRAWS`] seeded draws from μ₀ (exact for the tabular
+//! tasks, whose μ₀ is their start state). The tabular tasks already restart
+//! where an episode ends, so their default p is 0.
+//!
+//! **Temperature.** A fixed η, the schedule `η_i = η₀ aⁱ` of §3.5, or the
+//! trust region `D_α(ρ‖ρ₀) ≤ ε_i`, `ε_i = max(ε aⁱ, ε_min)`, with η optimised
+//! jointly with w.
+//!
+//! **An unconverged critic is never used.** If the dual's Newton solve does
+//! not converge, the iteration keeps the old policy and says so
+//! (`policy_updated = false` with the critic's termination).
+
+use crate::approx::actor::{Fit, Gaussian, Softmax};
+use crate::approx::critic::{self, SampleDual};
+use crate::approx::features::Features;
+use crate::approx::tasks::{ActionSpace, Riccati, Task, TaskName};
+use crate::error::{check_alpha, check_range, Error};
+use crate::sampling::{categorical, cumulative, stream, Gauss};
+use crate::termination::Termination;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// Draws from μ₀ that estimate `E_μ₀[φ]`.
+pub const MU0_DRAWS: usize = 2000;
+
+/// How η is chosen at iteration i.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Temperature {
+    /// A fixed η.
+    Fixed { eta: f64 },
+    /// `η_i = η₀ aⁱ`.
+    Schedule { eta0: f64, decay: f64 },
+    /// `D_α(ρ‖ρ₀) ≤ ε_i = max(ε aⁱ, ε_min)`, η optimised.
+    TrustRegion {
+        epsilon: f64,
+        decay: f64,
+        epsilon_min: f64,
+    },
+}
+
+/// Every setting of a run. Missing fields in JSON take the task's published
+/// defaults ([`Settings::for_task`]); unknown fields are an error.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(from = "PartialSettings")]
+pub struct Settings {
+    pub task: TaskName,
+    pub alpha: f64,
+    pub temperature: Temperature,
+    /// The number of critic (and pendulum actor) features: random Fourier
+    /// features on the pendulum; fixed by the task elsewhere (LQR: the
+    /// quadratic features, `n(n+1)/2 + n`; tabular: one-hot, one per state).
+    pub features: usize,
+    /// Fourier bandwidths per observation dimension (pendulum only).
+    pub bandwidth: Vec<f64>,
+    pub samples: usize,
+    pub iterations: usize,
+    pub runs: usize,
+    pub seed: u64,
+    /// The restart probability p per step.
+    pub restart: f64,
+    /// The Gaussian actor's initial `Σ = v·I`.
+    pub initial_variance: f64,
+    /// The floor on Σ's eigenvalues.
+    pub variance_floor: f64,
+}
+
+/// [`Settings`] as read from JSON: every field optional.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PartialSettings {
+    task: Option<TaskName>,
+    alpha: Option<f64>,
+    temperature: Option<Temperature>,
+    features: Option<usize>,
+    bandwidth: Option<Vec<f64>>,
+    samples: Option<usize>,
+    iterations: Option<usize>,
+    runs: Option<usize>,
+    seed: Option<u64>,
+    restart: Option<f64>,
+    initial_variance: Option<f64>,
+    variance_floor: Option<f64>,
+}
+
+impl From<PartialSettings> for Settings {
+    fn from(p: PartialSettings) -> Settings {
+        let d = Settings::for_task(p.task.unwrap_or(TaskName::Pendulum));
+        Settings {
+            task: d.task,
+            alpha: p.alpha.unwrap_or(d.alpha),
+            temperature: p.temperature.unwrap_or(d.temperature),
+            features: p.features.unwrap_or(d.features),
+            bandwidth: p.bandwidth.unwrap_or(d.bandwidth),
+            samples: p.samples.unwrap_or(d.samples),
+            iterations: p.iterations.unwrap_or(d.iterations),
+            runs: p.runs.unwrap_or(d.runs),
+            seed: p.seed.unwrap_or(d.seed),
+            restart: p.restart.unwrap_or(d.restart),
+            initial_variance: p.initial_variance.unwrap_or(d.initial_variance),
+            variance_floor: p.variance_floor.unwrap_or(d.variance_floor),
+        }
+    }
+}
+
+impl Default for Settings {
+    /// The pendulum's defaults.
+    fn default() -> Settings {
+        Settings::for_task(TaskName::Pendulum)
+    }
+}
+
+/// The ranges [`Settings::check`] enforces.
+pub const SAMPLES_RANGE: (usize, usize) = (10, 1_000_000);
+pub const ITERATIONS_RANGE: (usize, usize) = (1, 10_000);
+pub const RUNS_RANGE: (usize, usize) = (1, 1000);
+pub const ETA_RANGE: (f64, f64) = (1e-6, 1e6);
+
+fn check_count(
+    name: &'static str,
+    v: usize,
+    (lo, hi): (usize, usize),
+    allowed: &'static str,
+) -> Result<(), Error> {
+    if (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(Error::Parameter {
+            name,
+            value: v as f64,
+            allowed,
+        })
+    }
+}
+
+impl Settings {
+    /// The published defaults of a task (the settings the tests certify).
+    pub fn for_task(task: TaskName) -> Settings {
+        let tr = |epsilon, decay, epsilon_min| Temperature::TrustRegion {
+            epsilon,
+            decay,
+            epsilon_min,
+        };
+        let base = Settings {
+            task,
+            alpha: 1.0,
+            temperature: tr(0.1, 1.0, 0.1),
+            features: 100,
+            bandwidth: vec![0.5, 0.5, 4.0],
+            samples: 5000,
+            iterations: 30,
+            runs: 10,
+            seed: 0,
+            restart: 0.01,
+            initial_variance: 8.0,
+            variance_floor: 0.01,
+        };
+        match task {
+            TaskName::Pendulum => base,
+            TaskName::Lqr1 => Settings {
+                features: 2,
+                bandwidth: vec![],
+                samples: 1000,
+                restart: 0.05,
+                initial_variance: 1.0,
+                variance_floor: 0.01,
+                ..base
+            },
+            TaskName::Lqr2 => Settings {
+                features: 5,
+                bandwidth: vec![],
+                temperature: tr(0.1, 0.95, 0.01),
+                iterations: 80,
+                restart: 0.01,
+                initial_variance: 1.0,
+                variance_floor: 0.1,
+                ..base
+            },
+            _ => {
+                let env = task.env().expect("tabular");
+                let p = env.preset();
+                Settings {
+                    features: env.build().states(),
+                    bandwidth: vec![],
+                    temperature: Temperature::Schedule {
+                        eta0: p.eta0,
+                        decay: p.decay,
+                    },
+                    samples: p.samples,
+                    iterations: p.iterations,
+                    runs: p.runs,
+                    restart: 0.0,
+                    ..base
+                }
+            }
+        }
+    }
+
+    /// # Errors
+    /// Names the first field out of its range.
+    pub fn check(&self) -> Result<(), Error> {
+        check_alpha(self.alpha)?;
+        match self.temperature {
+            Temperature::Fixed { eta } => {
+                check_range(
+                    "eta",
+                    eta,
+                    ETA_RANGE.0,
+                    ETA_RANGE.1,
+                    "finite, in [1e-6, 1e6]",
+                )?;
+            }
+            Temperature::Schedule { eta0, decay } => {
+                check_range(
+                    "eta0",
+                    eta0,
+                    ETA_RANGE.0,
+                    ETA_RANGE.1,
+                    "finite, in [1e-6, 1e6]",
+                )?;
+                check_range("decay", decay, 0.01, 1.0, "finite, in [0.01, 1]")?;
+            }
+            Temperature::TrustRegion {
+                epsilon,
+                decay,
+                epsilon_min,
+            } => {
+                check_range("epsilon", epsilon, 1e-6, 10.0, "finite, in [1e-6, 10]")?;
+                check_range("decay", decay, 0.01, 1.0, "finite, in [0.01, 1]")?;
+                check_range(
+                    "epsilon_min",
+                    epsilon_min,
+                    1e-6,
+                    epsilon,
+                    "finite, in [1e-6, epsilon]",
+                )?;
+            }
+        }
+        check_count(
+            "samples",
+            self.samples,
+            SAMPLES_RANGE,
+            "an integer in [10, 1000000]",
+        )?;
+        check_count(
+            "iterations",
+            self.iterations,
+            ITERATIONS_RANGE,
+            "an integer in [1, 10000]",
+        )?;
+        check_count("runs", self.runs, RUNS_RANGE, "an integer in [1, 1000]")?;
+        check_range("restart", self.restart, 0.0, 0.5, "finite, in [0, 0.5]")?;
+        check_range(
+            "initial_variance",
+            self.initial_variance,
+            1e-6,
+            1e6,
+            "finite, in [1e-6, 1e6]",
+        )?;
+        check_range(
+            "variance_floor",
+            self.variance_floor,
+            1e-9,
+            1e3,
+            "finite, in [1e-9, 1e3]",
+        )?;
+        let fixed = Settings::for_task(self.task).features;
+        match self.task {
+            TaskName::Pendulum => {
+                check_count(
+                    "features",
+                    self.features,
+                    (1, 1000),
+                    "an integer in [1, 1000]",
+                )?;
+                if self.bandwidth.len() != 3
+                    || self.bandwidth.iter().any(|b| !(b.is_finite() && *b > 0.0))
+                {
+                    return Err(Error::Vector {
+                        name: "bandwidth",
+                        reason: "the pendulum needs 3 positive bandwidths, on (cos θ, sin θ, θ̇)"
+                            .into(),
+                    });
+                }
+            }
+            _ if self.features != fixed => {
+                return Err(Error::Parameter {
+                    name: "features",
+                    value: self.features as f64,
+                    allowed: "the task's own count (LQR: its quadratic features, 2 or 5; tabular: one per state)",
+                });
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
+/// The actor's parameters.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Actor {
+    Gaussian(Gaussian),
+    Softmax(Softmax),
+}
+
+/// What one iteration did.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Iteration {
+    pub eta: f64,
+    pub lambda: f64,
+    /// `D_α(ρ‖b)` over the batch: the size of the step.
+    pub divergence: f64,
+    /// The trust region's ε at this iteration (`None` for η given).
+    pub epsilon: Option<f64>,
+    /// The mean reward of the batch (sampled under the old policy).
+    pub batch_average_reward: f64,
+    pub effective_sample_size: f64,
+    /// Samples whose weight κ clamped to 0 (α > 1).
+    pub clamped: usize,
+    pub critic_newton_steps: u32,
+    pub critic_gradient_norm: f64,
+    pub critic_termination: Termination,
+    /// The fit's outcome (`None` when the critic did not converge and no fit was made).
+    pub actor_fit: Option<Fit>,
+    /// Whether the policy changed: only after a converged critic and a successful fit.
+    pub policy_updated: bool,
+    /// The actor after the iteration.
+    pub actor: Actor,
+    /// LQR: the exact average reward of the new policy with its noise;
+    /// tabular: the exact gain of the new policy. `None` if unstable or not
+    /// available (pendulum).
+    pub exact_average_reward: Option<f64>,
+    /// LQR: the exact average reward of the new mean policy (Σ = 0).
+    pub exact_average_reward_mean: Option<f64>,
+}
+
+/// One running instance of Algorithm 1.
+#[derive(Debug, Clone)]
+pub struct Runner {
+    settings: Settings,
+    task: Task,
+    critic_features: Features,
+    actor: Actor,
+    w: Vec<f64>,
+    eta: Option<f64>,
+    phi0: Vec<f64>,
+    iteration: usize,
+    rng: ChaCha8Rng,
+    gauss: Gauss,
+    riccati: Option<Riccati>,
+}
+
+impl Runner {
+    /// Run `run` of the settings (its samples from stream `run + 1` of the seed).
+    ///
+    /// # Errors
+    /// Invalid settings; a Riccati solve that fails (LQR).
+    pub fn new(settings: &Settings, run: u64) -> Result<Runner, Error> {
+        settings.check()?;
+        let task = settings.task.build();
+        let obs = task.obs_dim();
+        // The actor's ψ is the critic's φ, except on LQR where it is x itself.
+        let critic_features = match &task {
+            Task::Lqr(l) => Features::quadratic(l.n)?,
+            Task::Pendulum(_) => Features::fourier(
+                &settings.bandwidth,
+                settings.features,
+                settings.seed.wrapping_add(run),
+            )?,
+            Task::Tabular(_, m) => Features::one_hot(m.states())?,
+        };
+        // LQR's actor is linear in x: ψ(x) = x (the quadratic map's tail).
+        let psi_len = match &task {
+            Task::Lqr(l) => l.n,
+            _ => critic_features.len(),
+        };
+        let actor = match task.action_space() {
+            ActionSpace::Continuous(m) => {
+                Actor::Gaussian(Gaussian::isotropic(m, psi_len, settings.initial_variance)?)
+            }
+            ActionSpace::Discrete(k) => Actor::Softmax(Softmax::uniform(k, psi_len)?),
+        };
+        let riccati = match &task {
+            Task::Lqr(l) => Some(l.riccati()?),
+            _ => None,
+        };
+        let mut rng = stream(settings.seed, run + 1);
+        let mut gauss = Gauss::default();
+        let d = critic_features.len();
+        let mut phi0 = vec![0.0; d];
+        let mut s = vec![0.0; task.state_dim()];
+        let mut o = vec![0.0; obs];
+        let mut f = vec![0.0; d];
+        let draws = if matches!(task, Task::Tabular(..)) {
+            1
+        } else {
+            MU0_DRAWS
+        };
+        for _ in 0..draws {
+            task.reset(&mut rng, &mut gauss, &mut s);
+            task.observe(&s, &mut o);
+            critic_features.eval(&o, &mut f);
+            for (a, b) in phi0.iter_mut().zip(&f) {
+                *a += b / draws as f64;
+            }
+        }
+        Ok(Runner {
+            settings: settings.clone(),
+            task,
+            critic_features,
+            actor,
+            w: vec![0.0; d],
+            eta: None,
+            phi0,
+            iteration: 0,
+            rng,
+            gauss,
+            riccati,
+        })
+    }
+
+    pub fn task(&self) -> &Task {
+        &self.task
+    }
+    pub fn actor(&self) -> &Actor {
+        &self.actor
+    }
+    pub fn critic_weights(&self) -> &[f64] {
+        &self.w
+    }
+    pub fn iteration(&self) -> usize {
+        self.iteration
+    }
+    /// The DARE's solution (LQR only).
+    pub fn riccati(&self) -> Option<&Riccati> {
+        self.riccati.as_ref()
+    }
+
+    /// ψ(s) of an observation into `out` (the critic's features, or for LQR
+    /// the state itself).
+    fn psi(&self, o: &[f64], phi: &[f64], out: &mut [f64]) {
+        match self.task {
+            Task::Lqr(_) => out.copy_from_slice(o),
+            _ => out.copy_from_slice(phi),
+        }
+    }
+
+    fn psi_len(&self) -> usize {
+        match &self.actor {
+            Actor::Gaussian(g) => g.inputs(),
+            Actor::Softmax(_) => self.critic_features.len(),
+        }
+    }
+
+    /// The critic's value `V^w(s)`.
+    pub fn value(&self, s: &[f64]) -> f64 {
+        let mut o = vec![0.0; self.task.obs_dim()];
+        self.task.observe(s, &mut o);
+        let mut f = vec![0.0; self.critic_features.len()];
+        self.critic_features.eval(&o, &mut f);
+        f.iter().zip(&self.w).map(|(a, b)| a * b).sum()
+    }
+
+    /// The mean action of the current policy at state s (Gaussian: `Kψ + k`;
+    /// softmax: the most probable action's index).
+    pub fn mean_action(&self, s: &[f64]) -> Vec<f64> {
+        let mut o = vec![0.0; self.task.obs_dim()];
+        self.task.observe(s, &mut o);
+        let mut f = vec![0.0; self.critic_features.len()];
+        self.critic_features.eval(&o, &mut f);
+        let mut psi = vec![0.0; self.psi_len()];
+        self.psi(&o, &f, &mut psi);
+        match &self.actor {
+            Actor::Gaussian(g) => {
+                let mut out = vec![0.0; g.actions()];
+                g.mean(&psi, &mut out);
+                out
+            }
+            Actor::Softmax(sm) => {
+                let mut p = vec![0.0; sm.actions()];
+                sm.probs(&psi, &mut p);
+                let best = (0..p.len()).fold(0, |b, i| if p[i] > p[b] { i } else { b });
+                vec![best as f64]
+            }
+        }
+    }
+
+    /// The tabular policy `π(a|s)`, flat `S × A` (tabular tasks only).
+    pub fn tabular_policy(&self) -> Option<Vec<f64>> {
+        let (Task::Tabular(_, m), Actor::Softmax(sm)) = (&self.task, &self.actor) else {
+            return None;
+        };
+        let (s_n, a_n) = (m.states(), m.actions());
+        let mut pol = vec![0.0; s_n * a_n];
+        let mut f = vec![0.0; s_n];
+        for s in 0..s_n {
+            self.critic_features.eval(&[s as f64], &mut f);
+            sm.probs(&f, &mut pol[s * a_n..(s + 1) * a_n]);
+        }
+        Some(pol)
+    }
+
+    /// The temperature of iteration i.
+    fn temperature(&self) -> (critic::Temperature, Option<f64>) {
+        let i = self.iteration as i32;
+        match self.settings.temperature {
+            Temperature::Fixed { eta } => (critic::Temperature::Fixed(eta), None),
+            Temperature::Schedule { eta0, decay } => (
+                critic::Temperature::Fixed((eta0 * decay.powi(i)).max(ETA_RANGE.0)),
+                None,
+            ),
+            Temperature::TrustRegion {
+                epsilon,
+                decay,
+                epsilon_min,
+            } => {
+                let e = (epsilon * decay.powi(i)).max(epsilon_min);
+                (critic::Temperature::TrustRegion(e), Some(e))
+            }
+        }
+    }
+
+    /// One iteration of Algorithm 1.
+    ///
+    /// # Errors
+    /// A batch the dual cannot be built from (non-finite rewards).
+    pub fn step(&mut self) -> Result<Iteration, Error> {
+        let n = self.settings.samples;
+        let d = self.critic_features.len();
+        let dp = self.psi_len();
+        let (obs, sd) = (self.task.obs_dim(), self.task.state_dim());
+        let am = match self.task.action_space() {
+            ActionSpace::Continuous(m) => m,
+            ActionSpace::Discrete(_) => 1,
+        };
+        let p = self.settings.restart;
+        let mut dphi = vec![0.0; n * d];
+        let mut psi = vec![0.0; n * dp];
+        let mut actions = vec![0.0; n * am];
+        let mut rewards = vec![0.0; n];
+        let (mut s, mut s2) = (vec![0.0; sd], vec![0.0; sd]);
+        let mut o = vec![0.0; obs];
+        let (mut phi, mut phi2) = (vec![0.0; d], vec![0.0; d]);
+        let mut probs = vec![
+            0.0;
+            if let Actor::Softmax(sm) = &self.actor {
+                sm.actions()
+            } else {
+                0
+            }
+        ];
+        let mut cdf = probs.clone();
+        let mut rng = self.rng.clone();
+        let mut gauss = self.gauss.clone();
+        self.task.reset(&mut rng, &mut gauss, &mut s);
+        self.task.observe(&s, &mut o);
+        self.critic_features.eval(&o, &mut phi);
+        for t in 0..n {
+            let psi_t = &mut psi[t * dp..(t + 1) * dp];
+            self.psi(&o, &phi, psi_t);
+            let a_t = &mut actions[t * am..(t + 1) * am];
+            match &self.actor {
+                Actor::Gaussian(g) => g.sample(psi_t, &mut rng, &mut gauss, a_t),
+                Actor::Softmax(sm) => {
+                    sm.probs(psi_t, &mut probs);
+                    cumulative(&probs, &mut cdf);
+                    a_t[0] = categorical(&cdf, &mut rng) as f64;
+                }
+            }
+            rewards[t] = self.task.step(&s, a_t, &mut rng, &mut gauss, &mut s2);
+            self.task.observe(&s2, &mut o);
+            self.critic_features.eval(&o, &mut phi2);
+            for (((x, &f2), &f0), &f1) in dphi[t * d..(t + 1) * d]
+                .iter_mut()
+                .zip(&phi2)
+                .zip(&self.phi0)
+                .zip(&phi)
+            {
+                *x = (1.0 - p) * f2 + p * f0 - f1;
+            }
+            if p > 0.0 && rng.random::<f64>() < p {
+                self.task.reset(&mut rng, &mut gauss, &mut s);
+                self.task.observe(&s, &mut o);
+                self.critic_features.eval(&o, &mut phi);
+            } else {
+                std::mem::swap(&mut s, &mut s2);
+                std::mem::swap(&mut phi, &mut phi2);
+            }
+        }
+        self.rng = rng;
+        self.gauss = gauss;
+        let batch_average_reward = rewards.iter().sum::<f64>() / n as f64;
+        let alpha = self.settings.alpha;
+        let (temp, epsilon) = self.temperature();
+        let mut dual = SampleDual::new(&dphi, &rewards, d)?;
+        let sol = dual.solve(alpha, temp, &self.w, self.eta);
+        let converged = sol.termination.converged();
+        let mut actor_fit = None;
+        let mut policy_updated = false;
+        if converged {
+            let fit = match &mut self.actor {
+                Actor::Gaussian(g) => g.fit(&psi, &actions, &sol.rho, self.settings.variance_floor),
+                Actor::Softmax(sm) => {
+                    let idx: Vec<usize> = actions.iter().map(|&a| a as usize).collect();
+                    sm.fit(&psi, &idx, &sol.rho)
+                }
+            };
+            policy_updated = fit.termination.converged();
+            actor_fit = Some(fit);
+            self.w.clone_from(&sol.w);
+            self.eta = Some(sol.eta);
+        }
+        self.iteration += 1;
+        let (exact, exact_mean) = self.exact_average_rewards()?;
+        Ok(Iteration {
+            eta: sol.eta,
+            lambda: sol.lambda,
+            divergence: sol.divergence,
+            epsilon,
+            batch_average_reward,
+            effective_sample_size: sol.effective_sample_size,
+            clamped: sol.clamped,
+            critic_newton_steps: sol.newton_steps,
+            critic_gradient_norm: sol.gradient_norm,
+            critic_termination: sol.termination,
+            actor_fit,
+            policy_updated,
+            actor: self.actor.clone(),
+            exact_average_reward: exact,
+            exact_average_reward_mean: exact_mean,
+        })
+    }
+
+    /// The exact average rewards of the current policy (with noise, and of its mean).
+    fn exact_average_rewards(&self) -> Result<(Option<f64>, Option<f64>), Error> {
+        match (&self.task, &self.actor) {
+            (Task::Lqr(l), Actor::Gaussian(g)) => {
+                let zero = vec![0.0; g.actions() * g.actions()];
+                Ok((
+                    l.average_reward(&g.gain, &g.offset, &g.cov),
+                    l.average_reward(&g.gain, &g.offset, &zero),
+                ))
+            }
+            (Task::Tabular(_, m), _) => {
+                let pol = self.tabular_policy().expect("tabular");
+                Ok((Some(m.gain(&pol)?), None))
+            }
+            _ => Ok((None, None)),
+        }
+    }
+}

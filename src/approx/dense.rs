@@ -1,0 +1,260 @@
+//! Dense symmetric helpers for the critic and the actors: the rank-one
+//! accumulation `H += Σ_t u_t v_t v_tᵀ`, Cholesky solves with damping, and the
+//! eigenvalue floor of a small covariance (cyclic Jacobi).
+
+/// Adds `Σ_t u_t v_t v_tᵀ` to the upper triangle of the `m × m` row-major `h`,
+/// where `v` holds the rows `v_t` (length `m` each) and `u` the weights.
+/// Four samples are folded into each pass over `h`, so that `h` is read and
+/// written a quarter as often as the samples are; nothing is allocated.
+pub fn rank_one_upper(v: &[f64], m: usize, u: &[f64], h: &mut [f64]) {
+    debug_assert_eq!(v.len(), m * u.len());
+    debug_assert_eq!(h.len(), m * m);
+    let n = u.len();
+    let mut t = 0;
+    while t + 4 <= n {
+        let r0 = &v[t * m..(t + 1) * m];
+        let r1 = &v[(t + 1) * m..(t + 2) * m];
+        let r2 = &v[(t + 2) * m..(t + 3) * m];
+        let r3 = &v[(t + 3) * m..(t + 4) * m];
+        let (u0, u1, u2, u3) = (u[t], u[t + 1], u[t + 2], u[t + 3]);
+        for j in 0..m {
+            let (a0, a1, a2, a3) = (u0 * r0[j], u1 * r1[j], u2 * r2[j], u3 * r3[j]);
+            let row = &mut h[j * m + j..(j + 1) * m];
+            let (s0, s1, s2, s3) = (&r0[j..], &r1[j..], &r2[j..], &r3[j..]);
+            for (k, hk) in row.iter_mut().enumerate() {
+                *hk += a0 * s0[k] + a1 * s1[k] + a2 * s2[k] + a3 * s3[k];
+            }
+        }
+        t += 4;
+    }
+    for t in t..n {
+        let r = &v[t * m..(t + 1) * m];
+        for j in 0..m {
+            let a = u[t] * r[j];
+            if a == 0.0 {
+                continue;
+            }
+            for (hk, &x) in h[j * m + j..(j + 1) * m].iter_mut().zip(&r[j..]) {
+                *hk += a * x;
+            }
+        }
+    }
+}
+
+/// Copies the upper triangle of `h` into its lower triangle.
+pub fn mirror_upper(h: &mut [f64], m: usize) {
+    for j in 0..m {
+        for k in j + 1..m {
+            h[k * m + j] = h[j * m + k];
+        }
+    }
+}
+
+/// In-place Cholesky `A = L Lᵀ` of a symmetric `n × n` row-major matrix (the
+/// lower triangle of `a` becomes L). `false` if a pivot is not positive.
+pub fn cholesky(a: &mut [f64], n: usize) -> bool {
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[j * n + k] * a[j * n + k];
+        }
+        if !(d > 0.0) || !d.is_finite() {
+            return false;
+        }
+        let d = d.sqrt();
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s -= a[i * n + k] * a[j * n + k];
+            }
+            a[i * n + j] = s / d;
+        }
+    }
+    true
+}
+
+/// Solves `L Lᵀ x = b` in place with the factor from [`cholesky`].
+pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i * n + k] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= l[k * n + i] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+}
+
+/// Factors `H + δI = LLᵀ` into `factor` (resized to `n²`) for the smallest δ
+/// in `{0, 10⁻¹²d, 10⁻⁹d, …, 10³d}` (`d` the largest diagonal entry) whose
+/// matrix factors. Returns δ, or `None` if none does (H not finite).
+pub fn factor_damped(h: &[f64], n: usize, factor: &mut Vec<f64>) -> Option<f64> {
+    let diag = (0..n).fold(0.0f64, |m, j| m.max(h[j * n + j].abs()));
+    let diag = diag.max(f64::MIN_POSITIVE);
+    let mut damp = 0.0;
+    for _ in 0..6 {
+        factor.clear();
+        factor.extend_from_slice(h);
+        for j in 0..n {
+            factor[j * n + j] += damp;
+        }
+        if cholesky(factor, n) {
+            return Some(damp);
+        }
+        damp = if damp == 0.0 {
+            1e-12 * diag
+        } else {
+            damp * 1e3
+        };
+    }
+    None
+}
+
+/// Solves `(H + δI) x = b` with δ from [`factor_damped`]; `x` holds `b` on
+/// entry. `None` if H does not factor or the solution is not finite.
+pub fn solve_damped(h: &[f64], n: usize, x: &mut [f64], scratch: &mut Vec<f64>) -> Option<f64> {
+    let damp = factor_damped(h, n, scratch)?;
+    cholesky_solve(scratch, n, x);
+    x.iter().all(|v| v.is_finite()).then_some(damp)
+}
+
+/// Eigenvalues and eigenvectors (columns of the row-major `vectors`) of a
+/// symmetric `n × n` matrix by cyclic Jacobi rotations.
+pub fn symmetric_eigen(a: &[f64], n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut m = a.to_vec();
+    let mut v = vec![0.0; n * n];
+    for i in 0..n {
+        v[i * n + i] = 1.0;
+    }
+    for _sweep in 0..64 {
+        let off: f64 = (0..n)
+            .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
+            .map(|(i, j)| m[i * n + j] * m[i * n + j])
+            .sum();
+        let scale: f64 = m.iter().map(|x| x * x).sum();
+        if off <= 1e-30 * scale.max(f64::MIN_POSITIVE) {
+            break;
+        }
+        for p in 0..n {
+            for q in p + 1..n {
+                let apq = m[p * n + q];
+                if apq == 0.0 {
+                    continue;
+                }
+                let theta = (m[q * n + q] - m[p * n + p]) / (2.0 * apq);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let t = if theta == 0.0 { 1.0 } else { t };
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for k in 0..n {
+                    let (mkp, mkq) = (m[k * n + p], m[k * n + q]);
+                    m[k * n + p] = c * mkp - s * mkq;
+                    m[k * n + q] = s * mkp + c * mkq;
+                }
+                for k in 0..n {
+                    let (mpk, mqk) = (m[p * n + k], m[q * n + k]);
+                    m[p * n + k] = c * mpk - s * mqk;
+                    m[q * n + k] = s * mpk + c * mqk;
+                }
+                for k in 0..n {
+                    let (vkp, vkq) = (v[k * n + p], v[k * n + q]);
+                    v[k * n + p] = c * vkp - s * vkq;
+                    v[k * n + q] = s * vkp + c * vkq;
+                }
+            }
+        }
+    }
+    ((0..n).map(|i| m[i * n + i]).collect(), v)
+}
+
+/// Raises every eigenvalue of the symmetric `a` to at least `floor`:
+/// `A ← V max(Λ, floor) Vᵀ`.
+pub fn floor_eigenvalues(a: &mut [f64], n: usize, floor: f64) {
+    let (vals, vecs) = symmetric_eigen(a, n);
+    for i in 0..n {
+        for j in 0..n {
+            a[i * n + j] = (0..n)
+                .map(|k| vecs[i * n + k] * vals[k].max(floor) * vecs[j * n + k])
+                .sum();
+        }
+    }
+}
+
+/// `C = A B` for row-major `A (r × k)`, `B (k × c)`.
+pub fn matmul(a: &[f64], b: &[f64], r: usize, k: usize, c: usize) -> Vec<f64> {
+    let mut out = vec![0.0; r * c];
+    for i in 0..r {
+        for l in 0..k {
+            let x = a[i * k + l];
+            for j in 0..c {
+                out[i * c + j] += x * b[l * c + j];
+            }
+        }
+    }
+    out
+}
+
+/// The transpose of a row-major `r × c` matrix.
+pub fn transpose(a: &[f64], r: usize, c: usize) -> Vec<f64> {
+    let mut out = vec![0.0; r * c];
+    for i in 0..r {
+        for j in 0..c {
+            out[j * r + i] = a[i * c + j];
+        }
+    }
+    out
+}
+
+/// The trace of a square `n × n` matrix.
+pub fn trace(a: &[f64], n: usize) -> f64 {
+    (0..n).map(|i| a[i * n + i]).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wasm_bindgen_test::wasm_bindgen_test;
+
+    #[wasm_bindgen_test(unsupported = test)]
+    fn rank_one_sum_matches_the_naive_sum() {
+        let m = 3;
+        let v: Vec<f64> = (0..7 * m).map(|i| ((i * 37 % 11) as f64) - 5.0).collect();
+        let u: Vec<f64> = (0..7).map(|i| 0.1 + i as f64).collect();
+        let mut h = vec![0.0; m * m];
+        rank_one_upper(&v, m, &u, &mut h);
+        mirror_upper(&mut h, m);
+        for j in 0..m {
+            for k in 0..m {
+                let s: f64 = (0..7).map(|t| u[t] * v[t * m + j] * v[t * m + k]).sum();
+                assert!((h[j * m + k] - s).abs() < 1e-12 * s.abs().max(1.0));
+            }
+        }
+    }
+
+    #[wasm_bindgen_test(unsupported = test)]
+    fn cholesky_solves_and_eigen_floor_holds() {
+        let a = [4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0];
+        let mut x = vec![1.0, 2.0, 3.0];
+        let mut s = Vec::new();
+        assert_eq!(solve_damped(&a, 3, &mut x, &mut s), Some(0.0));
+        for i in 0..3 {
+            let r: f64 = (0..3).map(|j| a[i * 3 + j] * x[j]).sum();
+            assert!((r - [1.0, 2.0, 3.0][i]).abs() < 1e-13);
+        }
+        let (vals, _) = symmetric_eigen(&[2.0, 1.0, 1.0, 2.0], 2);
+        let mut sorted = vals.clone();
+        sorted.sort_by(f64::total_cmp);
+        assert!((sorted[0] - 1.0).abs() < 1e-14 && (sorted[1] - 3.0).abs() < 1e-14);
+        let mut c = vec![2.0, 1.0, 1.0, 2.0];
+        floor_eigenvalues(&mut c, 2, 2.0);
+        // Eigenvalues become (2, 3): C = [[2.5, 0.5], [0.5, 2.5]].
+        assert!((c[0] - 2.5).abs() < 1e-13 && (c[1] - 0.5).abs() < 1e-13);
+    }
+}
