@@ -350,6 +350,23 @@ pub struct Iteration {
     pub exact_average_reward_mean: Option<f64>,
 }
 
+/// One batch of transitions (row-major, one row per sample).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Batch {
+    /// `Δφ_t = (1 − p) φ(s′_t) + p E_μ₀[φ] − φ(s_t)`, `N × d`.
+    pub dphi: Vec<f64>,
+    /// The actor's inputs ψ(s_t), `N × d_ψ`.
+    pub psi: Vec<f64>,
+    /// The actions taken (as sampled, before any clipping; an index for
+    /// discrete actions), `N × m`.
+    pub actions: Vec<f64>,
+    pub rewards: Vec<f64>,
+    /// `s_t` and the dynamics' `s′_t` (the chain continues from `s′_t`
+    /// unless it restarts), `N × state_dim`.
+    pub states: Vec<f64>,
+    pub next_states: Vec<f64>,
+}
+
 /// One running instance of Algorithm 1.
 #[derive(Debug, Clone)]
 pub struct Runner {
@@ -536,11 +553,18 @@ impl Runner {
         }
     }
 
-    /// One iteration of Algorithm 1.
+    /// One iteration of Algorithm 1: [`Runner::sample`] then [`Runner::improve`].
     ///
     /// # Errors
     /// A batch the dual cannot be built from (non-finite rewards).
     pub fn step(&mut self) -> Result<Iteration, Error> {
+        let batch = self.sample();
+        self.improve(&batch)
+    }
+
+    /// N transitions under the current policy, from a fresh draw of μ₀ and
+    /// restarting with probability p after each step.
+    pub fn sample(&mut self) -> Batch {
         let n = self.settings.samples;
         let d = self.critic_features.len();
         let dp = self.psi_len();
@@ -554,6 +578,8 @@ impl Runner {
         let mut psi = vec![0.0; n * dp];
         let mut actions = vec![0.0; n * am];
         let mut rewards = vec![0.0; n];
+        let mut states = vec![0.0; n * sd];
+        let mut next_states = vec![0.0; n * sd];
         let (mut s, mut s2) = (vec![0.0; sd], vec![0.0; sd]);
         let mut o = vec![0.0; obs];
         let (mut phi, mut phi2) = (vec![0.0; d], vec![0.0; d]);
@@ -584,6 +610,8 @@ impl Runner {
                 }
             }
             rewards[t] = self.task.step(&s, a_t, &mut rng, &mut gauss, &mut s2);
+            states[t * sd..(t + 1) * sd].copy_from_slice(&s);
+            next_states[t * sd..(t + 1) * sd].copy_from_slice(&s2);
             self.task.observe(&s2, &mut o);
             self.critic_features.eval(&o, &mut phi2);
             for (((x, &f2), &f0), &f1) in dphi[t * d..(t + 1) * d]
@@ -605,20 +633,43 @@ impl Runner {
         }
         self.rng = rng;
         self.gauss = gauss;
-        let batch_average_reward = rewards.iter().sum::<f64>() / n as f64;
+        Batch {
+            dphi,
+            psi,
+            actions,
+            rewards,
+            states,
+            next_states,
+        }
+    }
+
+    /// Policy evaluation (the critic's dual) and improvement (the WML fit) on a batch.
+    ///
+    /// # Errors
+    /// A batch the dual cannot be built from (non-finite rewards).
+    pub fn improve(&mut self, batch: &Batch) -> Result<Iteration, Error> {
+        let d = self.critic_features.len();
+        let Batch {
+            dphi,
+            psi,
+            actions,
+            rewards,
+            ..
+        } = batch;
+        let batch_average_reward = rewards.iter().sum::<f64>() / rewards.len() as f64;
         let alpha = self.settings.alpha;
         let (temp, epsilon) = self.temperature();
-        let mut dual = SampleDual::new(&dphi, &rewards, d)?;
+        let mut dual = SampleDual::new(dphi, rewards, d)?;
         let sol = dual.solve(alpha, temp, &self.w, self.eta);
         let converged = sol.termination.converged();
         let mut actor_fit = None;
         let mut policy_updated = false;
         if converged {
             let fit = match &mut self.actor {
-                Actor::Gaussian(g) => g.fit(&psi, &actions, &sol.rho, self.settings.variance_floor),
+                Actor::Gaussian(g) => g.fit(psi, actions, &sol.rho, self.settings.variance_floor),
                 Actor::Softmax(sm) => {
                     let idx: Vec<usize> = actions.iter().map(|&a| a as usize).collect();
-                    sm.fit(&psi, &idx, &sol.rho)
+                    sm.fit(psi, &idx, &sol.rho)
                 }
             };
             policy_updated = fit.termination.converged();

@@ -222,6 +222,11 @@ impl SampleDual {
         lam.dual + ridge + tr
     }
 
+    /// The weights `ρ_t` at the last evaluated point (0 where κ clamps).
+    pub fn weights(&self) -> &[f64] {
+        &self.rho
+    }
+
     /// `D_α(ρ‖b)` at the last evaluated point.
     pub fn divergence(&self, alpha: f64) -> f64 {
         divergence_unchecked(alpha, &self.rho, &self.base)

@@ -1,0 +1,455 @@
+//! Algorithm 1 with function approximation (paper §3.3–3.6), natively and
+//! under Node: the critic's dual against finite differences, the WML fits
+//! against known parameters, the LQR certificates against closed forms, and
+//! the learning results the defaults are published with.
+
+use eppo::approx::actor::{Gaussian, Softmax};
+use eppo::approx::critic::{SampleDual, Temperature as CriticTemperature, Unknowns};
+use eppo::approx::tasks::{angle_normalize, lyapunov, Lqr, Pendulum};
+use eppo::approx::{Runner, Settings, TaskName, Temperature};
+use eppo::policy_iteration::{self, mean_ci95, Config, Mode};
+use eppo::sampling::{stream, Gauss};
+use rand::Rng;
+use wasm_bindgen_test::wasm_bindgen_test;
+
+/// A synthetic batch: `Δφ ~ N(0, 1)` (d = 4) and rewards depending on it.
+fn batch(n: usize, d: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
+    let mut rng = stream(seed, 0);
+    let mut g = Gauss::default();
+    let dphi: Vec<f64> = (0..n * d).map(|_| g.sample(&mut rng)).collect();
+    let rewards = (0..n)
+        .map(|t| dphi[t * d] - 0.5 * dphi[t * d + 1] + g.sample(&mut rng))
+        .collect();
+    (dphi, rewards)
+}
+
+const ALPHAS: [f64; 6] = [-2.0, 0.0, 0.5, 1.0, 2.0, 5.0];
+
+#[wasm_bindgen_test(unsupported = test)]
+fn dual_gradient_and_hessian_match_central_differences() {
+    let (d, n) = (4, 300);
+    let (dphi, rewards) = batch(n, d, 7);
+    for &alpha in &ALPHAS {
+        for unknowns in [
+            Unknowns::Weights { eta: 0.4 },
+            Unknowns::WeightsAndEta { epsilon: 0.2 },
+        ] {
+            let mut dual = SampleDual::new(&dphi, &rewards, d).unwrap();
+            let k = dual.unknowns(unknowns);
+            let mut z = vec![0.3, -0.2, 0.1, 0.05];
+            if k > d {
+                z.push(0.4);
+            }
+            dual.value(&z, alpha, unknowns);
+            if alpha > 1.0 {
+                let clamped = dual.weights().iter().filter(|&&w| w == 0.0).count();
+                assert!(clamped > 10, "alpha {alpha}: only {clamped} samples clamped by κ");
+            }
+            let mut g = vec![0.0; k];
+            let mut h = vec![0.0; k * k];
+            dual.gradient(&z, alpha, unknowns, &mut g);
+            dual.hessian(unknowns, &mut h);
+            let step = 1e-5;
+            let mut gp = vec![0.0; k];
+            let mut gm = vec![0.0; k];
+            for i in 0..k {
+                let mut zp = z.clone();
+                let mut zm = z.clone();
+                zp[i] += step;
+                zm[i] -= step;
+                let fp = dual.value(&zp, alpha, unknowns);
+                dual.gradient(&zp, alpha, unknowns, &mut gp);
+                let fm = dual.value(&zm, alpha, unknowns);
+                dual.gradient(&zm, alpha, unknowns, &mut gm);
+                let fd = (fp - fm) / (2.0 * step);
+                assert!(
+                    (fd - g[i]).abs() <= 1e-7 * (1.0 + g[i].abs()),
+                    "alpha {alpha} {unknowns:?}: dG/dz{i} = {} vs finite difference {fd}",
+                    g[i]
+                );
+                for j in 0..k {
+                    let fd = (gp[j] - gm[j]) / (2.0 * step);
+                    let an = h[j * k + i];
+                    // Clamped samples make the Hessian jump at their kinks:
+                    // a few samples within the step of a kink cost ~1e-4.
+                    let tol = if alpha > 1.0 { 2e-3 } else { 1e-5 };
+                    assert!(
+                        (fd - an).abs() <= tol * (1.0 + an.abs()),
+                        "alpha {alpha} {unknowns:?}: H[{j},{i}] = {an} vs finite difference {fd}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn critic_solve_reaches_the_trust_region_and_stationarity() {
+    let (d, n) = (4, 500);
+    let (dphi, rewards) = batch(n, d, 3);
+    for &alpha in &ALPHAS {
+        let mut dual = SampleDual::new(&dphi, &rewards, d).unwrap();
+        let sol = dual.solve(alpha, CriticTemperature::TrustRegion(0.1), &[0.0; 4], None);
+        assert!(sol.termination.converged(), "alpha {alpha}: {sol:?}");
+        assert!((sol.divergence - 0.1).abs() < 1e-7, "alpha {alpha}: D = {}", sol.divergence);
+        assert!((sol.rho.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        // ∂G/∂w = Σ ρ Δφ + νw = 0: the ρ-weighted flow balance of the features.
+        for j in 0..d {
+            let flow: f64 = (0..n).map(|t| sol.rho[t] * dphi[t * d + j]).sum();
+            assert!(flow.abs() < 1e-5, "alpha {alpha}: flow {j} = {flow}");
+        }
+        let fixed = dual.solve(alpha, CriticTemperature::Fixed(sol.eta), &sol.w, None);
+        assert!(fixed.termination.converged());
+        // At the trust region's η, the fixed-η solve is the same point.
+        for (a, b) in fixed.w.iter().zip(&sol.w) {
+            assert!((a - b).abs() < 1e-5 * (1.0 + b.abs()), "alpha {alpha}: {a} vs {b}");
+        }
+    }
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn gaussian_fit_recovers_known_parameters() {
+    let (n, d, m) = (20_000, 3, 2);
+    let gain = [0.5, -1.0, 2.0, 0.0, 0.3, -0.7];
+    let offset = [0.2, -0.4];
+    let chol = [0.5, 0.0, 0.2, 0.3]; // Σ = LLᵀ = [[0.25, 0.1], [0.1, 0.13]]
+    let mut rng = stream(11, 0);
+    let mut g = Gauss::default();
+    let mut psi = vec![0.0; n * d];
+    let mut act = vec![0.0; n * m];
+    let mut noiseless = vec![0.0; n * m];
+    let mut w = vec![0.0; n];
+    for t in 0..n {
+        for j in 0..d {
+            psi[t * d + j] = g.sample(&mut rng);
+        }
+        let (x0, x1) = (g.sample(&mut rng), g.sample(&mut rng));
+        for i in 0..m {
+            let mean = offset[i] + (0..d).map(|j| gain[i * d + j] * psi[t * d + j]).sum::<f64>();
+            noiseless[t * m + i] = mean;
+            act[t * m + i] = mean + chol[i * 2] * x0 + chol[i * 2 + 1] * x1;
+        }
+        w[t] = rng.random::<f64>();
+    }
+    // Noise-free data: the mean exactly (up to the ridge), Σ at its floor.
+    let mut pol = Gaussian::isotropic(m, d, 1.0).unwrap();
+    assert!(pol.fit(&psi, &noiseless, &w, 1e-3).termination.converged());
+    for (a, b) in pol.gain.iter().zip(&gain) {
+        assert!((a - b).abs() < 1e-5, "{a} vs {b}");
+    }
+    assert!((pol.cov[0] - 1e-3).abs() < 1e-9 && (pol.cov[3] - 1e-3).abs() < 1e-9);
+    // Noisy data: within sampling error (≈ 0.5/√N per entry).
+    let mut pol = Gaussian::isotropic(m, d, 1.0).unwrap();
+    assert!(pol.fit(&psi, &act, &w, 1e-3).termination.converged());
+    for (a, b) in pol.gain.iter().zip(&gain) {
+        assert!((a - b).abs() < 0.02, "K: {a} vs {b}");
+    }
+    for (a, b) in pol.offset.iter().zip(&offset) {
+        assert!((a - b).abs() < 0.02, "k: {a} vs {b}");
+    }
+    for (a, b) in pol.cov.iter().zip(&[0.25, 0.1, 0.1, 0.13]) {
+        assert!((a - b).abs() < 0.01, "Sigma: {a} vs {b}");
+    }
+    // Σ is floored: a floor above the noise lifts both eigenvalues.
+    let mut pol = Gaussian::isotropic(m, d, 1.0).unwrap();
+    pol.fit(&psi, &act, &w, 1.0);
+    assert!((pol.cov[0] - 1.0).abs() < 1e-9 && pol.cov[1].abs() < 1e-9);
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn softmax_fit_recovers_known_parameters() {
+    // Dense inputs (a constant and two normals), three actions.
+    let (n, d, k) = (20_000, 3, 3);
+    let theta = [0.0, 0.0, 0.0, 0.5, 1.0, -1.0, -0.5, -1.0, 2.0];
+    let mut rng = stream(5, 0);
+    let mut g = Gauss::default();
+    let mut psi = vec![0.0; n * d];
+    let mut act = vec![0usize; n];
+    let w = vec![1.0 / n as f64; n];
+    for t in 0..n {
+        psi[t * d] = 1.0;
+        psi[t * d + 1] = g.sample(&mut rng);
+        psi[t * d + 2] = g.sample(&mut rng);
+        let logits: Vec<f64> = (0..k)
+            .map(|a| (0..d).map(|j| theta[a * d + j] * psi[t * d + j]).sum())
+            .collect();
+        let z: f64 = logits.iter().map(|l| l.exp()).sum();
+        let u = rng.random::<f64>() * z;
+        let mut acc = 0.0;
+        act[t] = k - 1;
+        for (a, l) in logits.iter().enumerate() {
+            acc += l.exp();
+            if u < acc {
+                act[t] = a;
+                break;
+            }
+        }
+    }
+    let mut pol = Softmax::uniform(k, d).unwrap();
+    let fit = pol.fit(&psi, &act, &w);
+    assert!(fit.termination.converged(), "{fit:?}");
+    // θ is identified up to a common shift: compare θ_a − θ_0.
+    for a in 1..k {
+        for j in 0..d {
+            let est = pol.theta[a * d + j] - pol.theta[j];
+            let truth = theta[a * d + j] - theta[j];
+            assert!((est - truth).abs() < 0.1, "theta[{a},{j}]: {est} vs {truth}");
+        }
+    }
+    // One-hot inputs: the fit is the tabular π(a|s) ∝ Σ_{t: s, a} w_t.
+    let (s_n, k) = (3, 2);
+    let states = [0, 0, 0, 1, 1, 2];
+    let acts = [0, 1, 1, 0, 1, 0];
+    let wts = [0.1, 0.2, 0.3, 0.15, 0.05, 0.2];
+    let mut psi = vec![0.0; 6 * s_n];
+    for (t, &s) in states.iter().enumerate() {
+        psi[t * s_n + s] = 1.0;
+    }
+    let mut pol = Softmax::uniform(k, s_n).unwrap();
+    assert!(pol.fit(&psi, &acts, &wts).termination.converged());
+    let mut p = [0.0; 2];
+    pol.probs(&[1.0, 0.0, 0.0], &mut p);
+    assert!((p[0] - 0.1 / 0.6).abs() < 1e-5, "{p:?}");
+    pol.probs(&[0.0, 1.0, 0.0], &mut p);
+    assert!((p[0] - 0.75).abs() < 1e-5, "{p:?}");
+    // Only action 0 seen in state 2: action 1 all but vanishes.
+    pol.probs(&[0.0, 0.0, 1.0], &mut p);
+    assert!(p[1] < 1e-4, "{p:?}");
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn riccati_and_lyapunov_match_the_scalar_closed_forms() {
+    for (a, b, q, r, w) in [(0.9, 1.0, 1.0, 0.1, 0.01), (1.1, 0.5, 2.0, 1.0, 0.3)] {
+        let lqr = Lqr::new(1, 1, vec![a], vec![b], vec![q], vec![r], vec![w], 1.0).unwrap();
+        let ric = lqr.riccati().unwrap();
+        assert!(ric.termination.converged());
+        // B²P² + (R − QB² − A²R)P − QR = 0, positive root.
+        let c1 = r - q * b * b - a * a * r;
+        let p = (-c1 + (c1 * c1 + 4.0 * b * b * q * r).sqrt()) / (2.0 * b * b);
+        assert!((ric.p[0] - p).abs() < 1e-12 * p, "{} vs {p}", ric.p[0]);
+        let k = b * p * a / (r + b * b * p);
+        assert!((ric.gain[0] + k).abs() < 1e-12);
+        assert!((ric.optimal_average_reward + p * w).abs() < 1e-12);
+        // Lyapunov: X = F²X + C.
+        let f = a - b * k;
+        let ly = lyapunov(&[f], &[0.7], 1);
+        assert!(ly.termination.converged());
+        assert!((ly.x[0] - 0.7 / (1.0 - f * f)).abs() < 1e-13);
+        // J of u = −K*x is J*; with noise Σ it loses (R + B²P)Σ... exactly −tr(QX) − R(K²X + Σ).
+        let j = lqr.average_reward(&ric.gain, &[0.0], &[0.0]).unwrap();
+        assert!((j - ric.optimal_average_reward).abs() < 1e-12);
+        let sigma = 0.2;
+        let x = (b * b * sigma + w) / (1.0 - f * f);
+        let js = lqr.average_reward(&ric.gain, &[0.0], &[sigma]).unwrap();
+        assert!((js + q * x + r * (k * k * x + sigma)).abs() < 1e-12);
+        // An offset k0 adds the mean's cost: x̄ = B k0/(1 − F), ū = −K x̄ + k0.
+        let k0 = 0.3;
+        let xb = b * k0 / (1.0 - f);
+        let ub = -k * xb + k0;
+        let jo = lqr.average_reward(&ric.gain, &[k0], &[0.0]).unwrap();
+        assert!((jo - (ric.optimal_average_reward - q * xb * xb - r * ub * ub)).abs() < 1e-12);
+    }
+    // An unstable closed loop has no average reward; an unstable F no Lyapunov solution.
+    let lqr = Lqr::one_d();
+    assert_eq!(lqr.average_reward(&[0.5], &[0.0], &[0.1]), None);
+    assert!(!lyapunov(&[1.01], &[1.0], 1).termination.converged());
+    // 2-D: the DARE residual and the certificate J(−K*) = J*.
+    let lqr = Lqr::two_d();
+    let ric = lqr.riccati().unwrap();
+    assert!(ric.termination.converged() && ric.residual < 1e-12);
+    let j = lqr.average_reward(&ric.gain, &[0.0], &[0.0]).unwrap();
+    assert!((j - ric.optimal_average_reward).abs() < 1e-12 * j.abs());
+    // Any other gain is worse.
+    let worse = lqr.average_reward(&[ric.gain[0] + 0.05, ric.gain[1]], &[0.0], &[0.0]).unwrap();
+    assert!(worse < j);
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn pendulum_matches_gymnasium_pendulum_v1() {
+    let p = Pendulum::default();
+    // One step by hand: θ = 1, θ̇ = 0.5, u = 3 (clipped to 2).
+    let (r, th, dot) = p.step(1.0, 0.5, 3.0);
+    let dot_ref = 0.5 + (15.0 * 1f64.sin() + 3.0 * 2.0) * 0.05;
+    assert!((dot - dot_ref).abs() < 1e-15);
+    assert!((th - (1.0 + dot_ref * 0.05)).abs() < 1e-15);
+    assert!((r + (1.0 + 0.1 * 0.25 + 0.001 * 4.0)).abs() < 1e-15);
+    // Speed clipped to ±8, θ normalised in the cost.
+    let (_, _, dot) = p.step(1.5, 7.9, 2.0);
+    assert_eq!(dot, 8.0);
+    assert!((angle_normalize(2.0 * std::f64::consts::PI + 0.1) - 0.1).abs() < 1e-15);
+    assert!((angle_normalize(std::f64::consts::PI) + std::f64::consts::PI).abs() < 1e-15);
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn restarts_enter_the_feature_differences_in_expectation() {
+    let mut s = Settings::for_task(TaskName::Chain);
+    s.restart = 0.2;
+    s.samples = 2000;
+    let mut runner = Runner::new(&s, 0).unwrap();
+    let b = runner.sample();
+    let states = 8;
+    let mut restarts = 0;
+    for t in 0..s.samples {
+        let (st, s2) = (b.states[t] as usize, b.next_states[t] as usize);
+        for j in 0..states {
+            let expect = 0.8 * f64::from(u8::from(j == s2)) + 0.2 * f64::from(u8::from(j == 0))
+                - f64::from(u8::from(j == st));
+            assert!((b.dphi[t * states + j] - expect).abs() < 1e-15);
+        }
+        if t + 1 < s.samples && b.states[t + 1] != b.next_states[t] {
+            restarts += 1;
+        }
+    }
+    // A restart lands on the start state 0; it shows unless s′ was 0 already.
+    assert!(restarts > 150 && restarts < 400, "{restarts}");
+}
+
+fn lqr_runs(task: TaskName, alpha: f64) -> Vec<f64> {
+    let mut s = Settings::for_task(task);
+    s.alpha = alpha;
+    (0..s.runs as u64)
+        .map(|run| {
+            let mut r = Runner::new(&s, run).unwrap();
+            let jstar = r.riccati().unwrap().optimal_average_reward;
+            let mut last = None;
+            for _ in 0..s.iterations {
+                last = r.step().unwrap().exact_average_reward_mean;
+            }
+            last.expect("stable") / jstar
+        })
+        .collect()
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn lqr1_defaults_reach_within_5_percent_of_the_optimum() {
+    for alpha in [0.0, 0.5, 1.0] {
+        let ratios = lqr_runs(TaskName::Lqr1, alpha);
+        assert!(ratios.iter().all(|r| (r - 1.0).abs() < 0.05), "alpha {alpha}: {ratios:?}");
+    }
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn lqr2_defaults_reach_within_5_percent_of_the_optimum() {
+    for alpha in [0.0, 0.5, 1.0] {
+        let ratios = lqr_runs(TaskName::Lqr2, alpha);
+        assert!(ratios.iter().all(|r| (r - 1.0).abs() < 0.05), "alpha {alpha}: {ratios:?}");
+    }
+}
+
+/// Whether the final mean policy, started hanging down, holds |θ| < 0.3 for
+/// the last 50 of 200 steps.
+fn swings_up(r: &Runner) -> bool {
+    let p = Pendulum::default();
+    let (mut th, mut dot) = (std::f64::consts::PI, 0.0);
+    let mut held = true;
+    for k in 0..200 {
+        let u = r.mean_action(&[th, dot])[0];
+        (_, th, dot) = p.step(th, dot, u);
+        if k >= 150 && angle_normalize(th).abs() >= 0.3 {
+            held = false;
+        }
+    }
+    held
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn pendulum_defaults_swing_up_in_8_of_10_runs() {
+    let s = Settings::for_task(TaskName::Pendulum);
+    assert_eq!(s.alpha, 1.0);
+    let mut ups = 0;
+    for run in 0..10 {
+        let mut r = Runner::new(&s, run).unwrap();
+        for _ in 0..s.iterations {
+            r.step().unwrap();
+        }
+        ups += usize::from(swings_up(&r));
+    }
+    assert!(ups >= 8, "{ups} of 10 swing up");
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn one_hot_frozenlake_agrees_with_the_tabular_ml_fit() {
+    let s = Settings::for_task(TaskName::Frozenlake);
+    let env = eppo::envs::EnvName::Frozenlake;
+    let p = env.preset();
+    let cfg = Config {
+        alpha: s.alpha,
+        temperature: policy_iteration::Temperature::Schedule {
+            eta0: p.eta0,
+            decay: p.decay,
+        },
+        mode: Mode::Sampled { samples: p.samples },
+        seed: 1,
+    };
+    let tab = policy_iteration::run(&env.build(), cfg, p.iterations, p.runs).unwrap();
+    let mut gains = vec![Vec::new(); s.iterations];
+    for run in 0..s.runs as u64 {
+        let mut r = Runner::new(&s, run).unwrap();
+        for g in gains.iter_mut() {
+            let it = r.step().unwrap();
+            assert!(it.policy_updated);
+            g.push(it.exact_average_reward.unwrap());
+        }
+    }
+    for (i, g) in gains.iter().enumerate() {
+        let (m, ci) = mean_ci95(g);
+        let (mt, cit) = (tab.mean_average_reward[i], tab.ci95[i]);
+        assert!(
+            (m - mt).abs() <= (ci * ci + cit * cit).sqrt(),
+            "iteration {i}: approx {m} ± {ci} vs tabular {mt} ± {cit}"
+        );
+    }
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn settings_defaults_round_trip_and_bad_input_is_refused() {
+    for t in TaskName::ALL {
+        let s = Settings::for_task(t);
+        s.check().unwrap();
+        let json = serde_json::to_string(&s).unwrap();
+        let back: Settings = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, s);
+        // Missing fields take the task's own defaults.
+        let partial: Settings =
+            serde_json::from_str(&format!("{{\"task\": \"{}\"}}", t.as_str())).unwrap();
+        assert_eq!(partial, s);
+    }
+    assert_eq!(Settings::default(), Settings::for_task(TaskName::Pendulum));
+    assert!(serde_json::from_str::<Settings>("{\"task\": \"lqr1\", \"bogus\": 1}").is_err());
+    let bad = |f: &dyn Fn(&mut Settings), name: &str| {
+        let mut s = Settings::for_task(TaskName::Lqr1);
+        f(&mut s);
+        let e = s.check().unwrap_err().to_string();
+        assert!(e.contains(name), "{e}");
+        assert!(Runner::new(&s, 0).is_err());
+    };
+    bad(&|s| s.alpha = f64::NAN, "alpha");
+    bad(&|s| s.samples = 1, "samples");
+    bad(&|s| s.iterations = 0, "iterations");
+    bad(&|s| s.runs = 0, "runs");
+    bad(&|s| s.restart = 0.9, "restart");
+    bad(&|s| s.features = 7, "features");
+    bad(&|s| s.variance_floor = 0.0, "variance_floor");
+    bad(&|s| s.temperature = Temperature::Fixed { eta: -1.0 }, "eta");
+    bad(
+        &|s| {
+            s.temperature = Temperature::TrustRegion {
+                epsilon: 0.1,
+                decay: 1.0,
+                epsilon_min: 0.5,
+            }
+        },
+        "epsilon_min",
+    );
+    bad(
+        &|s| {
+            s.temperature = Temperature::Schedule {
+                eta0: 1.0,
+                decay: 2.0,
+            }
+        },
+        "decay",
+    );
+    assert!(SampleDual::new(&[0.0; 3], &[1.0, f64::NAN, 0.0], 1).is_err());
+    assert!(Gaussian::new(vec![1.0], vec![0.0], vec![-1.0]).is_err());
+}
