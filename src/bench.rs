@@ -83,6 +83,12 @@ pub const WORKLOADS: &[Workload] = &[
         unit: "run",
         target_ms: 150.0,
     },
+    Workload {
+        name: "approx iteration, pendulum (N=5000, 100 features, alpha=1)",
+        ops: crate::approx::BENCH_ITERATIONS,
+        unit: "iteration",
+        target_ms: 20.0,
+    },
 ];
 
 fn bandit(alpha: f64) -> f64 {
@@ -147,6 +153,7 @@ pub fn run_workload(index: usize) -> Option<f64> {
                 run(&EnvName::Frozenlake.build(), cfg, p.iterations, p.runs).expect("valid preset");
             out.mean_average_reward[p.iterations - 1]
         }
+        13 => crate::approx::bench_pendulum(),
         _ => return None,
     })
 }

@@ -7,7 +7,7 @@ use eppo::approx::actor::{Gaussian, Softmax};
 use eppo::approx::critic::{SampleDual, Temperature as CriticTemperature, Unknowns};
 use eppo::approx::tasks::{angle_normalize, lyapunov, Lqr, Pendulum};
 use eppo::approx::{Runner, Settings, TaskName, Temperature};
-use eppo::policy_iteration::{self, mean_ci95, Config, Mode};
+use eppo::dual::{Dual, Pair};
 use eppo::sampling::{stream, Gauss};
 use rand::Rng;
 use wasm_bindgen_test::wasm_bindgen_test;
@@ -43,7 +43,10 @@ fn dual_gradient_and_hessian_match_central_differences() {
             dual.value(&z, alpha, unknowns);
             if alpha > 1.0 {
                 let clamped = dual.weights().iter().filter(|&&w| w == 0.0).count();
-                assert!(clamped > 10, "alpha {alpha}: only {clamped} samples clamped by κ");
+                assert!(
+                    clamped > 10,
+                    "alpha {alpha}: only {clamped} samples clamped by κ"
+                );
             }
             let mut g = vec![0.0; k];
             let mut h = vec![0.0; k * k];
@@ -91,7 +94,11 @@ fn critic_solve_reaches_the_trust_region_and_stationarity() {
         let mut dual = SampleDual::new(&dphi, &rewards, d).unwrap();
         let sol = dual.solve(alpha, CriticTemperature::TrustRegion(0.1), &[0.0; 4], None);
         assert!(sol.termination.converged(), "alpha {alpha}: {sol:?}");
-        assert!((sol.divergence - 0.1).abs() < 1e-7, "alpha {alpha}: D = {}", sol.divergence);
+        assert!(
+            (sol.divergence - 0.1).abs() < 1e-7,
+            "alpha {alpha}: D = {}",
+            sol.divergence
+        );
         assert!((sol.rho.iter().sum::<f64>() - 1.0).abs() < 1e-12);
         // ∂G/∂w = Σ ρ Δφ + νw = 0: the ρ-weighted flow balance of the features.
         for j in 0..d {
@@ -102,7 +109,10 @@ fn critic_solve_reaches_the_trust_region_and_stationarity() {
         assert!(fixed.termination.converged());
         // At the trust region's η, the fixed-η solve is the same point.
         for (a, b) in fixed.w.iter().zip(&sol.w) {
-            assert!((a - b).abs() < 1e-5 * (1.0 + b.abs()), "alpha {alpha}: {a} vs {b}");
+            assert!(
+                (a - b).abs() < 1e-5 * (1.0 + b.abs()),
+                "alpha {alpha}: {a} vs {b}"
+            );
         }
     }
 }
@@ -125,7 +135,10 @@ fn gaussian_fit_recovers_known_parameters() {
         }
         let (x0, x1) = (g.sample(&mut rng), g.sample(&mut rng));
         for i in 0..m {
-            let mean = offset[i] + (0..d).map(|j| gain[i * d + j] * psi[t * d + j]).sum::<f64>();
+            let mean = offset[i]
+                + (0..d)
+                    .map(|j| gain[i * d + j] * psi[t * d + j])
+                    .sum::<f64>();
             noiseless[t * m + i] = mean;
             act[t * m + i] = mean + chol[i * 2] * x0 + chol[i * 2 + 1] * x1;
         }
@@ -193,7 +206,10 @@ fn softmax_fit_recovers_known_parameters() {
         for j in 0..d {
             let est = pol.theta[a * d + j] - pol.theta[j];
             let truth = theta[a * d + j] - theta[j];
-            assert!((est - truth).abs() < 0.1, "theta[{a},{j}]: {est} vs {truth}");
+            assert!(
+                (est - truth).abs() < 0.1,
+                "theta[{a},{j}]: {est} vs {truth}"
+            );
         }
     }
     // One-hot inputs: the fit is the tabular π(a|s) ∝ Σ_{t: s, a} w_t.
@@ -260,7 +276,9 @@ fn riccati_and_lyapunov_match_the_scalar_closed_forms() {
     let j = lqr.average_reward(&ric.gain, &[0.0], &[0.0]).unwrap();
     assert!((j - ric.optimal_average_reward).abs() < 1e-12 * j.abs());
     // Any other gain is worse.
-    let worse = lqr.average_reward(&[ric.gain[0] + 0.05, ric.gain[1]], &[0.0], &[0.0]).unwrap();
+    let worse = lqr
+        .average_reward(&[ric.gain[0] + 0.05, ric.gain[1]], &[0.0], &[0.0])
+        .unwrap();
     assert!(worse < j);
 }
 
@@ -324,7 +342,10 @@ fn lqr_runs(task: TaskName, alpha: f64) -> Vec<f64> {
 fn lqr1_defaults_reach_within_5_percent_of_the_optimum() {
     for alpha in [0.0, 0.5, 1.0] {
         let ratios = lqr_runs(TaskName::Lqr1, alpha);
-        assert!(ratios.iter().all(|r| (r - 1.0).abs() < 0.05), "alpha {alpha}: {ratios:?}");
+        assert!(
+            ratios.iter().all(|r| (r - 1.0).abs() < 0.05),
+            "alpha {alpha}: {ratios:?}"
+        );
     }
 }
 
@@ -332,7 +353,10 @@ fn lqr1_defaults_reach_within_5_percent_of_the_optimum() {
 fn lqr2_defaults_reach_within_5_percent_of_the_optimum() {
     for alpha in [0.0, 0.5, 1.0] {
         let ratios = lqr_runs(TaskName::Lqr2, alpha);
-        assert!(ratios.iter().all(|r| (r - 1.0).abs() < 0.05), "alpha {alpha}: {ratios:?}");
+        assert!(
+            ratios.iter().all(|r| (r - 1.0).abs() < 0.05),
+            "alpha {alpha}: {ratios:?}"
+        );
     }
 }
 
@@ -367,37 +391,87 @@ fn pendulum_defaults_swing_up_in_8_of_10_runs() {
     assert!(ups >= 8, "{ups} of 10 swing up");
 }
 
-#[wasm_bindgen_test(unsupported = test)]
-fn one_hot_frozenlake_agrees_with_the_tabular_ml_fit() {
-    let s = Settings::for_task(TaskName::Frozenlake);
-    let env = eppo::envs::EnvName::Frozenlake;
-    let p = env.preset();
-    let cfg = Config {
-        alpha: s.alpha,
-        temperature: policy_iteration::Temperature::Schedule {
-            eta0: p.eta0,
-            decay: p.decay,
-        },
-        mode: Mode::Sampled { samples: p.samples },
-        seed: 1,
-    };
-    let tab = policy_iteration::run(&env.build(), cfg, p.iterations, p.runs).unwrap();
-    let mut gains = vec![Vec::new(); s.iterations];
-    for run in 0..s.runs as u64 {
-        let mut r = Runner::new(&s, run).unwrap();
-        for g in gains.iter_mut() {
-            let it = r.step().unwrap();
-            assert!(it.policy_updated);
-            g.push(it.exact_average_reward.unwrap());
+/// The tabular dual of `eppo::dual` on the empirical model of a batch.
+fn tabular_dual(b: &eppo::approx::algorithm::Batch, states: usize, actions: usize) -> Dual {
+    let n = b.rewards.len();
+    let mut count = vec![0usize; states * actions];
+    let mut reward = vec![0.0; states * actions];
+    let mut next: Vec<Vec<(f64, usize)>> = vec![Vec::new(); states * actions];
+    for t in 0..n {
+        let i = b.states[t] as usize * actions + b.actions[t] as usize;
+        count[i] += 1;
+        reward[i] += b.rewards[t];
+        let s2 = b.next_states[t] as usize;
+        match next[i].iter_mut().find(|e| e.1 == s2) {
+            Some(e) => e.0 += 1.0,
+            None => next[i].push((1.0, s2)),
         }
     }
-    for (i, g) in gains.iter().enumerate() {
-        let (m, ci) = mean_ci95(g);
-        let (mt, cit) = (tab.mean_average_reward[i], tab.ci95[i]);
+    let pairs = (0..states * actions)
+        .filter(|&i| count[i] > 0)
+        .map(|i| {
+            let c = count[i] as f64;
+            Pair {
+                state: i / actions,
+                action: i % actions,
+                base: c / n as f64,
+                reward: reward[i] / c,
+                next: next[i].iter().map(|&(k, s2)| (k / c, s2)).collect(),
+            }
+        })
+        .collect();
+    Dual::new(states, pairs)
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn one_hot_frozenlake_iteration_is_the_tabular_ml_fit() {
+    // With the batch's empirical model in place of the single sample of s′,
+    // the one-hot dual is the tabular dual (up to the ridge) and the softmax
+    // fit is the tabular ml fit `π(a|s) ∝ Σ_{t: s, a} ρ_t`, except that the
+    // ridge leaves a tiny mass on actions never sampled in a state (the
+    // tabular fit sets them to 0 for good).
+    let mut s = Settings::for_task(TaskName::Frozenlake);
+    s.model_expectation = true;
+    let eta0 = match s.temperature {
+        Temperature::Schedule { eta0, .. } => eta0,
+        _ => unreachable!("tabular tasks default to the paper's schedule"),
+    };
+    let (states, actions) = (16, 4);
+    let mut r = Runner::new(&s, 3).unwrap();
+    // Two iterations: from the uniform policy, then from a learnt one.
+    for step in 0..2 {
+        let b = r.sample();
+        let dual = tabular_dual(&b, states, actions);
+        let eta = eta0 * [1.0, 0.8][step];
+        let sol = dual.solve(s.alpha, eta, &vec![0.0; states]);
+        assert!(sol.converged);
+        let it = r.improve(&b).unwrap();
+        assert!(it.policy_updated && it.critic_termination.converged());
         assert!(
-            (m - mt).abs() <= (ci * ci + cit * cit).sqrt(),
-            "iteration {i}: approx {m} ± {ci} vs tabular {mt} ± {cit}"
+            (it.lambda - sol.lambda).abs() < 1e-5,
+            "{} vs {}",
+            it.lambda,
+            sol.lambda
         );
+        let pol = r.tabular_policy().unwrap();
+        let mut rho = vec![0.0; states * actions];
+        for (p, &x) in dual.pairs().iter().zip(&sol.rho) {
+            rho[p.state * actions + p.action] = x;
+        }
+        for st in 0..states {
+            let total: f64 = rho[st * actions..(st + 1) * actions].iter().sum();
+            if total == 0.0 {
+                continue;
+            }
+            for a in 0..actions {
+                let tab = rho[st * actions + a] / total;
+                let got = pol[st * actions + a];
+                assert!(
+                    (got - tab).abs() < 1e-3,
+                    "step {step} π({a}|{st}) = {got} vs tabular {tab}"
+                );
+            }
+        }
     }
 }
 
@@ -452,4 +526,56 @@ fn settings_defaults_round_trip_and_bad_input_is_refused() {
     );
     assert!(SampleDual::new(&[0.0; 3], &[1.0, f64::NAN, 0.0], 1).is_err());
     assert!(Gaussian::new(vec![1.0], vec![0.0], vec![-1.0]).is_err());
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn report_serialises_runs_bands_and_a_replayable_rollout() {
+    let mut s = Settings::for_task(TaskName::Lqr1);
+    s.runs = 3;
+    s.iterations = 4;
+    let rep = eppo::approx::run(&s).unwrap();
+    assert_eq!(rep.iterations.len(), 4);
+    assert_eq!(rep.summary.exact_average_reward_mean.mean.len(), 4);
+    assert!(rep.summary.exact_average_reward_mean.ci95[3].unwrap() > 0.0);
+    let jstar = rep.optimal_average_reward.unwrap();
+    assert!(jstar < 0.0 && rep.optimal_gain.as_ref().unwrap().len() == 1);
+    let v: serde_json::Value = serde_json::to_value(&rep).unwrap();
+    for key in [
+        "eta",
+        "lambda",
+        "divergence",
+        "batch_average_reward",
+        "exact_average_reward",
+        "exact_average_reward_mean",
+    ] {
+        assert!(
+            v["iterations"][0][key].is_number(),
+            "{key}: {}",
+            v["iterations"][0]
+        );
+    }
+    for key in ["K", "k", "Sigma"] {
+        assert!(v["iterations"][0]["actor"][key].is_array(), "{key}");
+    }
+    // The LQR rollout replays with x' = Ax + Bu, reward −(Qx² + Ru²).
+    let steps = &rep.rollout.steps;
+    assert_eq!(steps.len(), 200);
+    for w in steps.windows(2) {
+        let (x, u) = (w[0].state[0], w[0].action[0]);
+        assert!((w[1].state[0] - (0.9 * x + u)).abs() < 1e-15);
+        assert!((w[0].reward + x * x + 0.1 * u * u).abs() < 1e-15);
+    }
+    // The pendulum rollout replays with the gymnasium step.
+    let mut s = Settings::for_task(TaskName::Pendulum);
+    (s.runs, s.iterations, s.samples) = (1, 1, 500);
+    let rep = eppo::approx::run(&s).unwrap();
+    let p = Pendulum::default();
+    assert_eq!(rep.rollout.steps[0].state, vec![std::f64::consts::PI, 0.0]);
+    for w in rep.rollout.steps.windows(2) {
+        let (r, th, dot) = p.step(w[0].state[0], w[0].state[1], w[0].action[0]);
+        assert_eq!((r, th, dot), (w[0].reward, w[1].state[0], w[1].state[1]));
+    }
+    // Bad settings are refused before anything runs.
+    s.samples = 0;
+    assert!(eppo::approx::run(&s).is_err());
 }

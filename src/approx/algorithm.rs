@@ -78,6 +78,11 @@ pub struct Settings {
     pub initial_variance: f64,
     /// The floor on Σ's eigenvalues.
     pub variance_floor: f64,
+    /// Tabular tasks only: replace each sample's reward and `φ(s′)` by their
+    /// means over the batch's samples of the same (s, a) (the empirical
+    /// model of the tabular sampled mode) instead of the single sample of
+    /// §3.4. The dual is then the tabular one (up to the ridge).
+    pub model_expectation: bool,
 }
 
 /// [`Settings`] as read from JSON: every field optional.
@@ -96,6 +101,7 @@ struct PartialSettings {
     restart: Option<f64>,
     initial_variance: Option<f64>,
     variance_floor: Option<f64>,
+    model_expectation: Option<bool>,
 }
 
 impl From<PartialSettings> for Settings {
@@ -114,6 +120,7 @@ impl From<PartialSettings> for Settings {
             restart: p.restart.unwrap_or(d.restart),
             initial_variance: p.initial_variance.unwrap_or(d.initial_variance),
             variance_floor: p.variance_floor.unwrap_or(d.variance_floor),
+            model_expectation: p.model_expectation.unwrap_or(d.model_expectation),
         }
     }
 }
@@ -169,6 +176,7 @@ impl Settings {
             restart: 0.01,
             initial_variance: 8.0,
             variance_floor: 0.01,
+            model_expectation: false,
         };
         match task {
             TaskName::Pendulum => base,
@@ -279,6 +287,13 @@ impl Settings {
             1e3,
             "finite, in [1e-9, 1e3]",
         )?;
+        if self.model_expectation && self.task.env().is_none() {
+            return Err(Error::Vector {
+                name: "model_expectation",
+                reason: "is only defined for the tabular tasks (chain, cliffwalking, frozenlake)"
+                    .into(),
+            });
+        }
         let fixed = Settings::for_task(self.task).features;
         match self.task {
             TaskName::Pendulum => {
@@ -659,6 +674,13 @@ impl Runner {
         let batch_average_reward = rewards.iter().sum::<f64>() / rewards.len() as f64;
         let alpha = self.settings.alpha;
         let (temp, epsilon) = self.temperature();
+        let averaged;
+        let (dphi, rewards) = if self.settings.model_expectation {
+            averaged = self.model_average(batch);
+            (&averaged.0, &averaged.1)
+        } else {
+            (dphi, rewards)
+        };
         let mut dual = SampleDual::new(dphi, rewards, d)?;
         let sol = dual.solve(alpha, temp, &self.w, self.eta);
         let converged = sol.termination.converged();
@@ -696,6 +718,45 @@ impl Runner {
             exact_average_reward: exact,
             exact_average_reward_mean: exact_mean,
         })
+    }
+
+    /// Rewards and `Δφ` averaged over the samples of each (s, a) (tabular).
+    fn model_average(&self, batch: &Batch) -> (Vec<f64>, Vec<f64>) {
+        let d = self.critic_features.len();
+        let a_n = match self.task.action_space() {
+            ActionSpace::Discrete(k) => k,
+            ActionSpace::Continuous(_) => 1,
+        };
+        let n = batch.rewards.len();
+        let key = |t: usize| batch.states[t] as usize * a_n + batch.actions[t] as usize;
+        let mut count = vec![0usize; d * a_n];
+        let mut sum_r = vec![0.0; d * a_n];
+        let mut sum_phi = vec![0.0; d * a_n * d];
+        for t in 0..n {
+            let i = key(t);
+            count[i] += 1;
+            sum_r[i] += batch.rewards[t];
+            for (x, &v) in sum_phi[i * d..(i + 1) * d]
+                .iter_mut()
+                .zip(&batch.dphi[t * d..(t + 1) * d])
+            {
+                *x += v;
+            }
+        }
+        let mut dphi = vec![0.0; n * d];
+        let mut rewards = vec![0.0; n];
+        for t in 0..n {
+            let i = key(t);
+            let c = count[i] as f64;
+            rewards[t] = sum_r[i] / c;
+            for (x, &v) in dphi[t * d..(t + 1) * d]
+                .iter_mut()
+                .zip(&sum_phi[i * d..(i + 1) * d])
+            {
+                *x = v / c;
+            }
+        }
+        (dphi, rewards)
     }
 
     /// The exact average rewards of the current policy (with noise, and of its mean).

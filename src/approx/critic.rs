@@ -101,6 +101,8 @@ pub struct SampleDual {
     u: Vec<f64>,
     lam: Option<Lambda>,
     eta: f64,
+    /// The rounding error of the last value (see [`SampleDual::value`]).
+    noise: f64,
     scratch: Vec<f64>,
 }
 
@@ -173,6 +175,7 @@ impl SampleDual {
             u: vec![0.0; n],
             lam: None,
             eta: 1.0,
+            noise: 0.0,
             scratch: Vec::new(),
         })
     }
@@ -196,6 +199,11 @@ impl SampleDual {
 
     /// Evaluates `G` at the standardised point `z = (w̃[, η̃])` and keeps what
     /// the gradient and Hessian need. `+∞` for η̃ ≤ 0.
+    ///
+    /// G is formed as λ plus small terms, and λ itself from log-weights of
+    /// size `ln N + max|A|/η` (α = 1: `λ = η ln Σ b e^{A/η}`), so its rounding
+    /// error is about `ε_mach (|G| + |λ| + η ln N + max|A|)`: below that no
+    /// step can show a decrease, and the solver stops there.
     pub fn value(&mut self, z: &[f64], alpha: f64, u: Unknowns) -> f64 {
         let d = self.d;
         let eta = self.eta_of(z, u);
@@ -204,12 +212,14 @@ impl SampleDual {
             return f64::INFINITY;
         }
         let w = &z[..d];
+        let mut amax = 0.0f64;
         for ((a, row), &r) in self.adv.iter_mut().zip(self.x.chunks_exact(d)).zip(&self.r) {
             let mut s = r;
             for j in 0..d {
                 s += w[j] * row[j];
             }
             *a = s;
+            amax = amax.max(s.abs());
         }
         let lam = lambda::solve(&self.base, &self.adv, alpha, eta, &mut self.rho);
         self.lam = Some(lam);
@@ -219,7 +229,10 @@ impl SampleDual {
             Unknowns::Weights { .. } => 0.0,
             Unknowns::WeightsAndEta { epsilon } => eta * epsilon,
         };
-        lam.dual + ridge + tr
+        let value = lam.dual + ridge + tr;
+        let ln_n = (self.base.len() as f64).ln();
+        self.noise = 64.0 * f64::EPSILON * (value.abs() + lam.lambda.abs() + eta * ln_n + amax);
+        value
     }
 
     /// The weights `ρ_t` at the last evaluated point (0 where κ clamps).
@@ -394,7 +407,7 @@ impl SampleDual {
                 refresh = true;
                 continue;
             }
-            if fresh && -0.5 * slope <= DECREMENT_TOL * (1.0 + value.abs()) {
+            if fresh && -0.5 * slope <= (DECREMENT_TOL * (1.0 + value.abs())).max(self.noise) {
                 termination = Termination::Converged;
                 break;
             }
@@ -413,7 +426,7 @@ impl SampleDual {
                     trial[d] = trial[d].clamp(ETA_RANGE.0, ETA_RANGE.1);
                 }
                 let v = self.value(&trial, alpha, unknowns);
-                if v.is_finite() && v <= value + 1e-4 * t * slope {
+                if v.is_finite() && v < value && v <= value + 1e-4 * t * slope {
                     value = v;
                     accepted = true;
                     break;
@@ -435,7 +448,7 @@ impl SampleDual {
                     continue;
                 }
                 // At G's rounding floor that is convergence, otherwise a failure.
-                termination = if -0.5 * slope <= 1e-10 * (1.0 + value.abs()) {
+                termination = if -0.5 * slope <= 1e3 * self.noise {
                     Termination::Converged
                 } else {
                     Termination::LineSearchFailed

@@ -8,6 +8,7 @@
 //! * [`actor`]: softmax-linear (Newton/IRLS) and linear-Gaussian (weighted least squares) fits;
 //! * [`tasks`]: LQR with its Riccati and Lyapunov certificates, the pendulum, the tabular tasks;
 //! * [`algorithm`]: the iteration, its settings and temperature control;
+//! * [`report`]: a whole experiment as one serialisable result ([`run`]);
 //! * [`dense`]: the small dense linear algebra they share.
 
 pub mod actor;
@@ -15,7 +16,25 @@ pub mod algorithm;
 pub mod critic;
 pub mod dense;
 pub mod features;
+pub mod report;
 pub mod tasks;
 
 pub use algorithm::{Iteration, Runner, Settings, Temperature};
+pub use report::{run, run_with_progress, Report};
 pub use tasks::TaskName;
+
+/// Iterations per call of [`bench_pendulum`].
+pub const BENCH_ITERATIONS: u32 = 10;
+
+/// Benchmark workload: [`BENCH_ITERATIONS`] iterations of the pendulum's
+/// defaults (N = 5000 samples, 100 Fourier features, α = 1, trust region)
+/// from a fresh runner; returns the last batch's average reward as a checksum.
+pub fn bench_pendulum() -> f64 {
+    let s = Settings::default();
+    let mut r = Runner::new(&s, 0).expect("valid defaults");
+    let mut check = 0.0;
+    for _ in 0..BENCH_ITERATIONS {
+        check = r.step().expect("valid batch").batch_average_reward;
+    }
+    check
+}

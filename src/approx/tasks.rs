@@ -346,6 +346,28 @@ impl Lqr {
         Some(-(qx + quad(&self.q, &xbar, n) + ru + quad(&self.r, &ubar, m)))
     }
 
+    /// `x′ = Ax + Bu` (no process noise); returns the reward `−(xᵀQx + uᵀRu)`.
+    pub fn step_noise_free(&self, x: &[f64], u: &[f64], next: &mut [f64]) -> f64 {
+        let (n, m) = (self.n, self.m);
+        for i in 0..n {
+            next[i] = (0..n).map(|j| self.a[i * n + j] * x[j]).sum::<f64>()
+                + (0..m).map(|j| self.b[i * m + j] * u[j]).sum::<f64>();
+        }
+        self.reward(x, u)
+    }
+
+    /// `−(xᵀQx + uᵀRu)`.
+    pub fn reward(&self, x: &[f64], u: &[f64]) -> f64 {
+        let (n, m) = (self.n, self.m);
+        let qx: f64 = (0..n)
+            .map(|i| (0..n).map(|j| x[i] * self.q[i * n + j] * x[j]).sum::<f64>())
+            .sum();
+        let ru: f64 = (0..m)
+            .map(|i| (0..m).map(|j| u[i] * self.r[i * m + j] * u[j]).sum::<f64>())
+            .sum();
+        -(qx + ru)
+    }
+
     fn step(
         &self,
         x: &[f64],
@@ -355,17 +377,7 @@ impl Lqr {
         next: &mut [f64],
     ) -> f64 {
         let (n, m) = (self.n, self.m);
-        let mut cost = 0.0;
-        for i in 0..n {
-            for j in 0..n {
-                cost += x[i] * self.q[i * n + j] * x[j];
-            }
-        }
-        for i in 0..m {
-            for j in 0..m {
-                cost += u[i] * self.r[i * m + j] * u[j];
-            }
-        }
+        let reward = self.reward(x, u);
         let mut xi = [0.0; 8];
         for v in xi.iter_mut().take(n) {
             *v = g.sample(rng);
@@ -383,7 +395,7 @@ impl Lqr {
             }
             next[i] = s;
         }
-        -cost
+        reward
     }
 }
 

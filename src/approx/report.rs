@@ -1,0 +1,207 @@
+//! A whole experiment as one serialisable result: the JSON of `eppo fa` and
+//! of the wasm boundary (both are one-line wrappers of [`run`]).
+//!
+//! The first run is reported in full (per iteration η, λ, `D_α`, the batch's
+//! average reward, the actor's parameters and, for LQR, the exact average
+//! rewards against `J*`); with several runs, the mean and 95% half-width
+//! (`1.96·sd/√runs`) per iteration; and a 200-step rollout of the first run's
+//! final mean policy from a fixed start, listing state, action and reward per
+//! step so that it can be replayed in another simulator.
+
+use crate::approx::algorithm::{Iteration, Runner, Settings};
+use crate::approx::tasks::{Pendulum, Task};
+use crate::error::Error;
+use crate::policy_iteration::mean_ci95;
+use crate::sampling::{stream, Gauss};
+use crate::termination::Termination;
+use serde::Serialize;
+
+/// Steps of the final rollout.
+pub const ROLLOUT_STEPS: usize = 200;
+
+/// Mean and 95% half-width per iteration (`None` where some run has no value,
+/// e.g. an unstable LQR policy).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Band {
+    pub mean: Vec<Option<f64>>,
+    pub ci95: Vec<Option<f64>>,
+}
+
+impl Band {
+    fn of(values: &[Vec<Option<f64>>]) -> Band {
+        let (mean, ci95) = values
+            .iter()
+            .map(|v| {
+                let all: Option<Vec<f64>> = v.iter().copied().collect();
+                match all {
+                    Some(x) if !x.is_empty() => {
+                        let (m, c) = mean_ci95(&x);
+                        (Some(m), Some(c))
+                    }
+                    _ => (None, None),
+                }
+            })
+            .unzip();
+        Band { mean, ci95 }
+    }
+}
+
+/// The summary over runs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Runs {
+    pub runs: usize,
+    pub batch_average_reward: Band,
+    pub exact_average_reward: Band,
+    pub exact_average_reward_mean: Band,
+    /// Iterations (over all runs) whose critic did not converge.
+    pub unconverged_critic_iterations: usize,
+}
+
+/// One step of the rollout.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RolloutStep {
+    pub state: Vec<f64>,
+    pub action: Vec<f64>,
+    pub reward: f64,
+}
+
+/// The rollout and how it was made.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Rollout {
+    /// What the rollout's dynamics are: the pendulum's are deterministic;
+    /// LQR's are run without process noise; the tabular ones are sampled
+    /// from a fixed seed.
+    pub dynamics: &'static str,
+    pub steps: Vec<RolloutStep>,
+    pub final_state: Vec<f64>,
+}
+
+/// The result of [`run`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    pub settings: Settings,
+    /// LQR: `J* = −tr(PW)`.
+    pub optimal_average_reward: Option<f64>,
+    /// LQR: the optimal gain in the actor's convention `u = Kx` (`−K*` of the DARE).
+    pub optimal_gain: Option<Vec<f64>>,
+    pub riccati_termination: Option<Termination>,
+    /// The first run, every iteration.
+    pub iterations: Vec<Iteration>,
+    pub summary: Runs,
+    pub rollout: Rollout,
+}
+
+/// Runs the experiment of `settings`.
+///
+/// # Errors
+/// Invalid settings, a Riccati solve that fails.
+pub fn run(settings: &Settings) -> Result<Report, Error> {
+    run_with_progress(settings, |_, _| true)
+}
+
+/// As [`run`], calling `progress(runs_done, iterations_done_in_this_run)`
+/// after every iteration; returning `false` cancels.
+///
+/// # Errors
+/// As [`run`], or `NoConvergence("cancelled")`.
+pub fn run_with_progress(
+    settings: &Settings,
+    mut progress: impl FnMut(usize, usize) -> bool,
+) -> Result<Report, Error> {
+    settings.check()?;
+    let n_it = settings.iterations;
+    let mut batch = vec![Vec::with_capacity(settings.runs); n_it];
+    let mut exact = batch.clone();
+    let mut exact_mean = batch.clone();
+    let mut first = Vec::with_capacity(n_it);
+    let mut first_runner = None;
+    let mut unconverged = 0;
+    for run in 0..settings.runs {
+        let mut r = Runner::new(settings, run as u64)?;
+        for i in 0..n_it {
+            let it = r.step()?;
+            batch[i].push(Some(it.batch_average_reward));
+            exact[i].push(it.exact_average_reward);
+            exact_mean[i].push(it.exact_average_reward_mean);
+            unconverged += usize::from(!it.critic_termination.converged());
+            if run == 0 {
+                first.push(it);
+            }
+            if !progress(run, i + 1) {
+                return Err(Error::NoConvergence("cancelled".into()));
+            }
+        }
+        if run == 0 {
+            first_runner = Some(r);
+        }
+    }
+    let r = first_runner.expect("at least one run");
+    let ric = r.riccati();
+    Ok(Report {
+        settings: settings.clone(),
+        optimal_average_reward: ric.map(|x| x.optimal_average_reward),
+        optimal_gain: ric.map(|x| x.gain.clone()),
+        riccati_termination: ric.map(|x| x.termination),
+        iterations: first,
+        summary: Runs {
+            runs: settings.runs,
+            batch_average_reward: Band::of(&batch),
+            exact_average_reward: Band::of(&exact),
+            exact_average_reward_mean: Band::of(&exact_mean),
+            unconverged_critic_iterations: unconverged,
+        },
+        rollout: rollout(&r, settings.seed),
+    })
+}
+
+/// The final mean policy for [`ROLLOUT_STEPS`] steps from a fixed start:
+/// pendulum hanging down (θ = π, θ̇ = 0), LQR at `x = (1, …, 1)` without
+/// process noise, tabular at the start state with transitions drawn from
+/// stream 0 of the seed. The pendulum lists the unclipped mean action (the
+/// dynamics clip it to ±2).
+pub fn rollout(r: &Runner, seed: u64) -> Rollout {
+    let task = r.task();
+    let mut s = vec![0.0; task.state_dim()];
+    let dynamics = match task {
+        Task::Pendulum(_) => {
+            s[0] = std::f64::consts::PI;
+            "deterministic (gymnasium Pendulum-v1)"
+        }
+        Task::Lqr(_) => {
+            s.fill(1.0);
+            "x' = Ax + Bu, no process noise"
+        }
+        Task::Tabular(_, m) => {
+            s[0] = m.start() as f64;
+            "sampled from the model, stream 0 of the seed"
+        }
+    };
+    let mut rng = stream(seed, 0);
+    let mut g = Gauss::default();
+    let mut steps = Vec::with_capacity(ROLLOUT_STEPS);
+    let mut next = s.clone();
+    for _ in 0..ROLLOUT_STEPS {
+        let action = r.mean_action(&s);
+        let reward = match task {
+            Task::Pendulum(p) => {
+                let (rw, th, dot) = Pendulum::step(p, s[0], s[1], action[0]);
+                next[0] = th;
+                next[1] = dot;
+                rw
+            }
+            Task::Lqr(l) => l.step_noise_free(&s, &action, &mut next),
+            Task::Tabular(..) => task.step(&s, &action, &mut rng, &mut g, &mut next),
+        };
+        steps.push(RolloutStep {
+            state: s.clone(),
+            action,
+            reward,
+        });
+        std::mem::swap(&mut s, &mut next);
+    }
+    Rollout {
+        dynamics,
+        steps,
+        final_state: s,
+    }
+}
