@@ -207,7 +207,7 @@ impl SampleDual {
     pub fn value(&mut self, z: &[f64], alpha: f64, u: Unknowns) -> f64 {
         let d = self.d;
         let eta = self.eta_of(z, u);
-        if !(eta > 0.0) || !eta.is_finite() || z.iter().any(|v| !v.is_finite()) {
+        if eta.is_nan() || eta <= 0.0 || !eta.is_finite() || z.iter().any(|v| !v.is_finite()) {
             self.lam = None;
             return f64::INFINITY;
         }
@@ -398,7 +398,7 @@ impl SampleDual {
             }
             cholesky_solve(&factor, k, &mut step);
             let slope: f64 = step.iter().zip(&g).map(|(a, b)| a * b).sum();
-            if !(slope < 0.0) {
+            if slope.is_nan() || slope >= 0.0 {
                 // Not a descent direction: only a stale factor can do that.
                 if fresh {
                     termination = Termination::NotFinite;

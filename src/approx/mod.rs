@@ -11,6 +11,9 @@
 //! * [`report`]: a whole experiment as one serialisable result ([`run`]);
 //! * [`dense`]: the small dense linear algebra they share.
 
+// Dense matrix code reads best with explicit indices (`a[i * n + j]`).
+#![allow(clippy::needless_range_loop)]
+
 pub mod actor;
 pub mod algorithm;
 pub mod critic;
