@@ -16,7 +16,7 @@
 //! old value, as the tabular fit keeps the old policy there.
 
 use crate::approx::dense::{
-    cholesky, floor_eigenvalues, mirror_upper, rank_one_upper, solve_damped,
+    cholesky, dot, floor_eigenvalues, mirror_upper, rank_one_upper, solve_damped,
 };
 use crate::error::{check_finite_vec, check_range, Error};
 use crate::sampling::Gauss;
@@ -132,7 +132,7 @@ impl Gaussian {
         let d = self.inputs;
         for (i, o) in out.iter_mut().enumerate() {
             let row = &self.gain[i * d..(i + 1) * d];
-            *o = self.offset[i] + row.iter().zip(psi).map(|(a, b)| a * b).sum::<f64>();
+            *o = self.offset[i] + dot(row, psi);
         }
     }
 
@@ -205,7 +205,7 @@ impl Gaussian {
             }
             for i in 0..m {
                 let b = &beta[i * p..(i + 1) * p];
-                res[i] = ar[i] - zr.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+                res[i] = ar[i] - dot(zr, b);
             }
             for i in 0..m {
                 for j in 0..m {

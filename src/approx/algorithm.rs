@@ -349,6 +349,8 @@ pub struct Iteration {
     /// Samples whose weight κ clamped to 0 (α > 1).
     pub clamped: usize,
     pub critic_newton_steps: u32,
+    /// Hessians the critic built (the other steps reused the last one).
+    pub critic_hessians: u32,
     pub critic_gradient_norm: f64,
     pub critic_termination: Termination,
     /// The fit's outcome (`None` when the critic did not converge and no fit was made).
@@ -710,6 +712,7 @@ impl Runner {
             effective_sample_size: sol.effective_sample_size,
             clamped: sol.clamped,
             critic_newton_steps: sol.newton_steps,
+            critic_hessians: sol.hessians,
             critic_gradient_norm: sol.gradient_norm,
             critic_termination: sol.termination,
             actor_fit,

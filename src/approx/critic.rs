@@ -29,7 +29,7 @@
 //! constant zero (one-hot states never met) are left out and keep their old
 //! weight.
 
-use crate::approx::dense::{cholesky_solve, factor_damped, mirror_upper, rank_one_upper};
+use crate::approx::dense::{cholesky_solve, dot, factor_damped, mirror_upper, rank_one_upper};
 use crate::divergence::divergence_unchecked;
 use crate::error::{check_finite_vec, Error};
 use crate::lambda::{self, Lambda};
@@ -214,10 +214,7 @@ impl SampleDual {
         let w = &z[..d];
         let mut amax = 0.0f64;
         for ((a, row), &r) in self.adv.iter_mut().zip(self.x.chunks_exact(d)).zip(&self.r) {
-            let mut s = r;
-            for j in 0..d {
-                s += w[j] * row[j];
-            }
+            let s = r + dot(w, row);
             *a = s;
             amax = amax.max(s.abs());
         }

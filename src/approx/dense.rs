@@ -4,28 +4,26 @@
 
 /// Adds `Σ_t u_t v_t v_tᵀ` to the upper triangle of the `m × m` row-major `h`,
 /// where `v` holds the rows `v_t` (length `m` each) and `u` the weights.
-/// Four samples are folded into each pass over `h`, so that `h` is read and
-/// written a quarter as often as the samples are; nothing is allocated.
+/// Eight samples are folded into each pass over `h`, so that `h` is read and
+/// written an eighth as often as the samples are; nothing is allocated.
 pub fn rank_one_upper(v: &[f64], m: usize, u: &[f64], h: &mut [f64]) {
     debug_assert_eq!(v.len(), m * u.len());
     debug_assert_eq!(h.len(), m * m);
     let n = u.len();
     let mut t = 0;
-    while t + 4 <= n {
-        let r0 = &v[t * m..(t + 1) * m];
-        let r1 = &v[(t + 1) * m..(t + 2) * m];
-        let r2 = &v[(t + 2) * m..(t + 3) * m];
-        let r3 = &v[(t + 3) * m..(t + 4) * m];
-        let (u0, u1, u2, u3) = (u[t], u[t + 1], u[t + 2], u[t + 3]);
+    while t + 8 <= n {
+        let r: [&[f64]; 8] = std::array::from_fn(|i| &v[(t + i) * m..(t + i + 1) * m]);
         for j in 0..m {
-            let (a0, a1, a2, a3) = (u0 * r0[j], u1 * r1[j], u2 * r2[j], u3 * r3[j]);
+            let a: [f64; 8] = std::array::from_fn(|i| u[t + i] * r[i][j]);
             let row = &mut h[j * m + j..(j + 1) * m];
-            let (s0, s1, s2, s3) = (&r0[j..], &r1[j..], &r2[j..], &r3[j..]);
+            let s: [&[f64]; 8] = std::array::from_fn(|i| &r[i][j..]);
             for (k, hk) in row.iter_mut().enumerate() {
-                *hk += a0 * s0[k] + a1 * s1[k] + a2 * s2[k] + a3 * s3[k];
+                *hk += (a[0] * s[0][k] + a[1] * s[1][k])
+                    + (a[2] * s[2][k] + a[3] * s[3][k])
+                    + ((a[4] * s[4][k] + a[5] * s[5][k]) + (a[6] * s[6][k] + a[7] * s[7][k]));
             }
         }
-        t += 4;
+        t += 8;
     }
     for t in t..n {
         let r = &v[t * m..(t + 1) * m];
@@ -39,6 +37,29 @@ pub fn rank_one_upper(v: &[f64], m: usize, u: &[f64], h: &mut [f64]) {
             }
         }
     }
+}
+
+/// `Σ a_i b_i` with four partial sums (a single running sum is bound by the
+/// latency of one addition per term).
+#[inline]
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut s = [0.0; 4];
+    let mut ca = a.chunks_exact(4);
+    let mut cb = b.chunks_exact(4);
+    for (x, y) in (&mut ca).zip(&mut cb) {
+        for i in 0..4 {
+            s[i] += x[i] * y[i];
+        }
+    }
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    (s[0] + s[1]) + (s[2] + s[3]) + tail
 }
 
 /// Copies the upper triangle of `h` into its lower triangle.
