@@ -91,6 +91,12 @@ pub const WORKLOADS: &[Workload] = &[
         unit: "step",
         target_ms: 20.0,
     },
+    Workload {
+        name: "approx iteration, pendulum (N=5000, 100 features, alpha=1)",
+        ops: crate::approx::BENCH_ITERATIONS,
+        unit: "iteration",
+        target_ms: 20.0,
+    },
 ];
 
 /// The ends of the α slider, where exact steps are slowest.
@@ -153,6 +159,7 @@ pub fn run_workload(index: usize) -> Option<f64> {
             .iter()
             .map(|&a| exact_at(EnvName::Cliffwalking, a))
             .sum(),
+        14 => crate::approx::bench_pendulum(),
         _ => return None,
     })
 }

@@ -14,6 +14,7 @@
 //! * [`dual`]: the MDP dual in V with λ eliminated, and its Newton solver;
 //! * [`policy_iteration`]: exact and sampled policy iteration with temperature control;
 //! * [`sampling`]: seeded portable randomness; [`linalg`]: dense solves;
+//! * [`approx`]: Algorithm 1 with function approximation (features, critic, actors, LQR, pendulum);
 //! * [`fastmath`]: table-driven `exp`, `ln`, `ln_1p`, `exp_m1`, the same on every target;
 //! * [`termination`]: why a solver stopped;
 //! * [`parallel`]: independent runs over threads, merged in run order;
@@ -28,6 +29,8 @@
 #![deny(clippy::float_cmp)]
 #![warn(missing_docs)]
 
+#[allow(missing_docs)] // documented when its CLI and wasm exports land
+pub mod approx;
 #[allow(missing_docs)] // documented by its owner at merge
 pub mod bandit;
 #[cfg(feature = "bench")]
