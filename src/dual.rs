@@ -15,7 +15,7 @@
 
 use crate::divergence::divergence_unchecked;
 use crate::lambda;
-use crate::linalg::lu_solve;
+use crate::primal;
 use crate::termination::Termination;
 
 /// One state-action pair of the dual.
@@ -55,16 +55,23 @@ pub struct Solution {
     /// V per state (0 for states in no pair).
     pub values: Vec<f64>,
     pub lambda: f64,
-    /// The dual value `G(V)`.
+    /// The optimal value `Σ ρR − η D_α(ρ‖ρ₀)` of eq. (6) (equal to the dual
+    /// value G(V) at the optimum).
     pub dual: f64,
     /// ρ per pair, summing to 1.
     pub rho: Vec<f64>,
     pub newton_steps: u32,
-    /// Evaluations of G (each a λ-solve over the pairs).
+    /// Evaluations of the primal objective (line-search trials).
     pub evaluations: u32,
-    /// The largest flow imbalance over all states (the unknowns' `|∂G/∂V|`
-    /// and the pinned state's) at the returned V; NaN if not finite.
+    /// The largest flow imbalance over all states, from ρ; NaN if not finite.
     pub flow_residual: f64,
+    /// `|Σ ρ − 1|`.
+    pub normalization_residual: f64,
+    /// The relative error of eq. (7) on free pairs and of `κ ≥ 0` on clamped
+    /// ones (see [`crate::primal::Primal::stationarity_residual`]).
+    pub stationarity_residual: f64,
+    /// Pairs with ρ exactly 0 (α > 1: clamped by the bound ρ ≥ 0).
+    pub clamped: usize,
     /// Why the solve stopped; only `Converged` certifies the result.
     pub termination: Termination,
 }
@@ -186,132 +193,96 @@ impl Dual {
         Eval { adv, w, grad, lam }
     }
 
-    /// Minimises G over V from `v0` (per state; its pinned entry is shifted to 0).
+    /// Solves paper eq. (6) for this list of pairs by the primal-dual Newton
+    /// method of [`crate::primal`] (the weights `r = ρ/ρ₀` are the unknowns;
+    /// V and λ are its multipliers), and certifies the result from ρ itself.
+    /// `v0` is only used for the value of the pinned state (the returned V is
+    /// shifted so that the pinned state keeps its value 0; V is defined up to
+    /// a constant); the primal starts from `r = 1`, which is feasible in exact
+    /// mode and needs no warm start.
     pub fn solve(&self, alpha: f64, eta: f64, v0: &[f64]) -> Solution {
-        let m = self.unknowns;
-        let pin = (0..self.states).find(|&s| self.unknown[s] == usize::MAX && self.occurs[s]);
-        let shift = pin.map_or(0.0, |s| v0[s]);
-        let mut v: Vec<f64> = (0..self.states)
-            .map(|s| if self.occurs[s] { v0[s] - shift } else { 0.0 })
-            .collect();
-        let mut cur = self.evaluate(&v, alpha, eta);
-        let mut h = vec![0.0; m * m];
-        let mut d = vec![0.0; m];
-        let mut vt = v.clone();
-        let mut steps = 0;
-        let mut evaluations = 1;
-        let mut stalls = 0;
-        let termination = loop {
-            let gnorm = flow_norm(&cur.grad);
-            if !gnorm.is_finite() || !cur.lam.dual.is_finite() {
-                break Termination::NotFinite;
-            }
-            if gnorm <= FLOW_TOL {
-                break Termination::Converged;
-            }
-            if steps >= MAX_NEWTON || evaluations >= MAX_EVALUATIONS {
-                break Termination::IterationCap;
-            }
-            steps += 1;
-            self.hessian(&cur, eta, &mut h);
-            // Levenberg damping: tiny, raised only if the system is singular.
-            let diag = (0..m).fold(0.0f64, |x, j| x.max(h[j * m + j]));
-            let mut damp = 1e-12 * diag.max(f64::MIN_POSITIVE);
-            loop {
-                let mut a = h.clone();
-                for j in 0..m {
-                    a[j * m + j] += damp;
-                    d[j] = -cur.grad[j];
+        let _ = v0;
+        // Pairs with the same state, reward and outcomes (a move into a wall
+        // and staying put, say) are interchangeable: by strict convexity of
+        // f_α they share one weight r at the optimum, and only their total
+        // mass is determined. Solving them apart leaves a direction along
+        // which Φ is flat to rounding (for α ≪ 0 at r ≫ 1, f'' ~ 10⁻¹⁹), and
+        // its Newton component is rounding noise divided by that curvature.
+        let mut group = vec![usize::MAX; self.pairs.len()];
+        let (mut base, mut reward, mut rows, mut first) = (vec![], vec![], vec![], vec![]);
+        for i in 0..self.pairs.len() {
+            let p = &self.pairs[i];
+            let same = first.iter().position(|&k: &usize| {
+                let q = &self.pairs[k];
+                q.state == p.state
+                    && q.reward.to_bits() == p.reward.to_bits()
+                    && self.grads[k] == self.grads[i]
+            });
+            group[i] = match same {
+                Some(g) => {
+                    base[g] += p.base;
+                    g
                 }
-                if lu_solve(&mut a, &mut d, m, 1e-300) && d.iter().all(|x| x.is_finite()) {
-                    break;
+                None => {
+                    first.push(i);
+                    base.push(p.base);
+                    reward.push(p.reward);
+                    rows.push(self.grads[i].clone());
+                    base.len() - 1
                 }
-                damp *= 1e3;
-                if damp > 1e30 {
-                    break;
-                }
-            }
-            // A nearly singular H (all mass on a few pairs, from a warm start
-            // that is far off at small η) gives steps of 1e20 and more, beyond
-            // the reach of 60 halvings: cap the step at a length that still
-            // moves every advantage by 10³η (or by 1).
-            let cap = 1.0 + 1e3 * eta;
-            let len = max_abs(&d);
-            if len > cap {
-                for x in &mut d {
-                    *x *= cap / len;
-                }
-            }
-            let slope: f64 = d.iter().zip(&cur.grad).map(|(a, b)| a * b).sum();
-            // Backtracking line search: Armijo, or no worse in G (within its
-            // rounding) with a smaller flow residual.
-            let mut t = 1.0;
-            let mut accepted = None;
-            for _ in 0..60 {
-                for (s, x) in vt.iter_mut().enumerate() {
-                    let j = self.unknown[s];
-                    *x = if j == usize::MAX {
-                        v[s]
-                    } else {
-                        v[s] + t * d[j]
-                    };
-                }
-                if evaluations >= MAX_EVALUATIONS {
-                    break;
-                }
-                evaluations += 1;
-                let trial = self.evaluate(&vt, alpha, eta);
-                let g0 = cur.lam.dual;
-                let g1 = trial.lam.dual;
-                let armijo = g1 <= g0 + 1e-4 * t * slope;
-                let flat = g1 <= g0 + 1e-12 * (1.0 + g0.abs()) && flow_norm(&trial.grad) < gnorm;
-                if g1.is_finite() && (armijo || flat) {
-                    accepted = Some(trial);
-                    break;
-                }
-                t *= 0.5;
-            }
-            let Some(next) = accepted else {
-                break if gnorm <= FLOW_ACCEPT {
-                    Termination::Converged
-                } else {
-                    Termination::LineSearchFailed
-                };
             };
-            // At the rounding floor: G no longer moves and the residual no
-            // longer halves.
-            let new_norm = flow_norm(&next.grad);
-            let still = (cur.lam.dual - next.lam.dual).abs() <= 1e-14 * (1.0 + cur.lam.dual.abs());
-            let at_floor = still && new_norm > 0.5 * gnorm && new_norm <= FLOW_ACCEPT;
-            std::mem::swap(&mut v, &mut vt);
-            cur = next;
-            if at_floor {
-                stalls += 1;
-                if stalls >= 3 {
-                    break Termination::Converged;
-                }
-            } else {
-                stalls = 0;
-            }
+        }
+        let problem = primal::Problem {
+            base: &base,
+            reward: &reward,
+            rows: &rows,
+            m: self.unknowns,
         };
-        let finite = cur.lam.lambda.is_finite()
-            && cur.w.iter().all(|x| x.is_finite())
-            && v.iter().all(|x| x.is_finite());
-        let termination = if finite {
-            termination
-        } else {
-            Termination::NotFinite
-        };
+        let out = primal::solve(&problem, alpha, eta, MAX_NEWTON, MAX_EVALUATIONS);
+        let values: Vec<f64> = (0..self.states)
+            .map(|s| match self.unknown[s] {
+                usize::MAX => 0.0,
+                j => out.y[j],
+            })
+            .collect();
+        let reward: Vec<f64> = self.pairs.iter().map(|p| p.reward).collect();
+        let rho: Vec<f64> = (0..self.pairs.len())
+            .map(|i| out.r[group[i]] * self.base[i])
+            .collect();
+        let (flow_residual, normalization_residual) = self.residuals(&rho);
+        let value = rho.iter().zip(&reward).map(|(p, r)| p * r).sum::<f64>()
+            - eta * self.divergence(alpha, &rho);
+        let mut termination = out.termination;
+        let tol = if alpha.abs() <= 20.0 { 1e-10 } else { 1e-8 };
+        if termination.converged() && !(flow_residual <= tol && normalization_residual <= tol) {
+            termination = Termination::LineSearchFailed;
+        }
         Solution {
-            values: v,
-            lambda: cur.lam.lambda,
-            dual: cur.lam.dual,
-            flow_residual: flow_norm(&cur.grad),
-            rho: cur.w,
-            newton_steps: steps,
-            evaluations,
+            values,
+            lambda: out.y[self.unknowns],
+            dual: value,
+            rho,
+            newton_steps: out.newton_steps,
+            evaluations: out.evaluations,
+            flow_residual,
+            normalization_residual,
+            stationarity_residual: out.stationarity_residual,
+            clamped: out.clamped,
             termination,
         }
+    }
+
+    /// The largest flow imbalance `|Σ_a ρ(s, a) − Σ_i ρᵢ P(s|i)|` over every
+    /// state, and `|Σ ρ − 1|`, from ρ itself.
+    pub fn residuals(&self, rho: &[f64]) -> (f64, f64) {
+        let mut flow = vec![0.0; self.states];
+        for (p, &r) in self.pairs.iter().zip(rho) {
+            flow[p.state] += r;
+            for &(q, t) in &p.next {
+                flow[t] -= r * q;
+            }
+        }
+        (max_abs(&flow), (rho.iter().sum::<f64>() - 1.0).abs())
     }
 
     /// The Hessian `Σ uᵢ aᵢaᵢᵀ − (Σ uᵢaᵢ)(Σ uᵢaᵢ)ᵀ/Σ uᵢ`, formed about the

@@ -32,6 +32,7 @@ pub mod lambda;
 pub mod linalg;
 pub mod mdp;
 pub mod policy_iteration;
+pub mod primal;
 pub mod regret;
 pub mod sampling;
 pub mod termination;

@@ -43,6 +43,74 @@ pub fn lu_solve(a: &mut [f64], b: &mut [f64], n: usize, tol: f64) -> bool {
     true
 }
 
+/// An LU factorisation with partial pivoting, kept so that one matrix can be
+/// solved against several right-hand sides (iterative refinement).
+#[derive(Debug, Clone)]
+pub struct Lu {
+    n: usize,
+    a: Vec<f64>,
+    piv: Vec<usize>,
+}
+
+impl Lu {
+    /// Factors the row-major `n × n` matrix `a`; `None` when a pivot is below
+    /// `tol` times the largest entry (numerically singular) or not finite.
+    pub fn new(mut a: Vec<f64>, n: usize, tol: f64) -> Option<Lu> {
+        debug_assert_eq!(a.len(), n * n);
+        let scale = a
+            .iter()
+            .fold(0.0f64, |m, x| m.max(x.abs()))
+            .max(f64::MIN_POSITIVE);
+        let mut piv = vec![0; n];
+        for k in 0..n {
+            let (p, pv) = (k..n)
+                .map(|r| (r, a[r * n + k].abs()))
+                .fold((k, -1.0), |best, c| if c.1 > best.1 { c } else { best });
+            if !(pv > tol * scale) || !pv.is_finite() {
+                return None;
+            }
+            piv[k] = p;
+            if p != k {
+                for j in 0..n {
+                    a.swap(k * n + j, p * n + j);
+                }
+            }
+            let inv = 1.0 / a[k * n + k];
+            for r in k + 1..n {
+                let f = a[r * n + k] * inv;
+                a[r * n + k] = f;
+                if f != 0.0 {
+                    for j in k + 1..n {
+                        a[r * n + j] -= f * a[k * n + j];
+                    }
+                }
+            }
+        }
+        Some(Lu { n, a, piv })
+    }
+
+    /// Overwrites `b` with `A⁻¹ b`.
+    pub fn solve(&self, b: &mut [f64]) {
+        let (n, a) = (self.n, &self.a);
+        for k in 0..n {
+            b.swap(k, self.piv[k]);
+            let bk = b[k];
+            if bk != 0.0 {
+                for r in k + 1..n {
+                    b[r] -= a[r * n + k] * bk;
+                }
+            }
+        }
+        for k in (0..n).rev() {
+            let mut s = b[k];
+            for j in k + 1..n {
+                s -= a[k * n + j] * b[j];
+            }
+            b[k] = s / a[k * n + k];
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -61,5 +129,12 @@ mod tests {
         }
         let mut s = vec![1.0, 2.0, 2.0, 4.0];
         assert!(!lu_solve(&mut s, &mut [1.0, 2.0], 2, 1e-12));
+        let lu = Lu::new(a0.to_vec(), 3, 1e-14).unwrap();
+        let mut x = vec![5.0, 3.0, 6.0];
+        lu.solve(&mut x);
+        for (xi, bi) in x.iter().zip(&b) {
+            assert!((xi - bi).abs() < 1e-14);
+        }
+        assert!(Lu::new(vec![1.0, 2.0, 2.0, 4.0], 2, 1e-12).is_none());
     }
 }

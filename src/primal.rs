@@ -1,0 +1,570 @@
+//! The primal of paper eq. (6), solved in the weights `r = ρ/ρ₀` by a
+//! primal-dual (infeasible-start) Newton method whose multipliers are V and λ.
+//!
+//! Over pairs `i` with base mass `bᵢ = ρ₀ᵢ > 0`, reward `Rᵢ` and
+//! `qᵢ = (∂A(i)/∂V, −1)` (the advantage's coefficients on the unknown values
+//! and on λ, so `A_V(i) − λ = Rᵢ + qᵢ·y` with `y = (V, λ)`):
+//!
+//! `maximise Φ(r) = Σ bᵢ rᵢ Rᵢ − η Σ bᵢ f_α(rᵢ)`
+//! `subject to h(r) = Σ bᵢ rᵢ qᵢ + e_λ = 0` (flow balance and `Σ ρ = 1`), `r ≥ 0`.
+//!
+//! Its KKT conditions are paper eq. (7): `η f_α'(rᵢ) = A_V(i) − λ + κᵢ` with
+//! `κᵢ ≥ 0`, `κᵢ rᵢ = 0`. For α ≤ 1 the bound never binds (`f_α' → −∞` at 0,
+//! and for α ≤ 0 `f_α` itself is a barrier); for α > 1 it does (ε-elimination)
+//! and is handled by a log barrier `μ Σ bᵢ ln rᵢ` with μ → 0 (then `κᵢ = μ/rᵢ`),
+//! followed by a polish on the reduced problem with the clamped pairs at
+//! exactly `rᵢ = 0`, where `κᵢ = −η/(α−1) − (A_V(i) − λ) ≥ 0` is checked.
+//!
+//! Why the primal: in the dual over V the weights `f*'((A_V − λ)/η)` of pairs
+//! far from `r = 1` (α ≪ 0: the best pairs, r ≫ 1; α ≫ 1: partially reduced
+//! pairs near the kink) need advantages resolved below float spacing. Here the
+//! weights are the unknowns; the flow balance is evaluated from r directly.
+//!
+//! A Newton step with `cᵢ = Rᵢ − η f'(rᵢ) + μ/rᵢ` and `dᵢ = η f''(rᵢ) + μ/rᵢ²`
+//! solves `cᵢ + qᵢ·y⁺ = dᵢ Δrᵢ`, `h + Σ bᵢ qᵢ Δrᵢ = 0`. Pairs with moderate
+//! curvature are eliminated (`Δrᵢ = (cᵢ + qᵢ·y⁺)/dᵢ`) into the (S+1)-sized
+//! Schur complement `Σ (bᵢ/dᵢ) qᵢqᵢᵀ`; "flat" pairs (`η/dᵢ` above
+//! [`FLAT_RATIO`], whose `1/dᵢ` would amplify the rounding of `qᵢ·y⁺` into r)
+//! stay unknowns `wᵢ = bᵢ Δrᵢ` of an augmented system
+//! `[[M, Q_Fᵀ], [Q_F, −diag(dᵢ/bᵢ)]]`, solved by LU with one round of
+//! iterative refinement.
+
+use crate::divergence::{f, f_prime, f_second};
+use crate::linalg::Lu;
+use crate::termination::Termination;
+
+/// `η/dᵢ` (the inverse relative curvature, 1 at `r = 1` without barrier)
+/// above which a pair is kept as an unknown of the Newton system.
+pub const FLAT_RATIO: f64 = 1e3;
+/// Fraction of the distance to `r = 0` a step may go (fraction to boundary).
+pub const TO_BOUNDARY: f64 = 0.995;
+/// The first barrier weight, relative to η (α > 1).
+pub const MU_START: f64 = 1e-1;
+/// The barrier weight's reduction per centring.
+pub const MU_FACTOR: f64 = 0.05;
+/// The last barrier weight, relative to η, before the polish.
+pub const MU_END: f64 = 1e-13;
+/// A barrier problem counts as centred when `Λ² ≤ CENTRED·μ`.
+pub const CENTRED: f64 = 0.1;
+/// Converged when the Newton decrement `Λ² = Σ bᵢ dᵢ Δrᵢ²` (twice the
+/// predicted gain of Φ) is below `DECREMENT_TOL·η` and the constraints hold.
+pub const DECREMENT_TOL: f64 = 1e-22;
+/// A decrement below `DECREMENT_ACCEPT·η` also counts once Newton stalls at
+/// the rounding floor (three steps without halving it).
+pub const DECREMENT_ACCEPT: f64 = 1e-14;
+/// Largest constraint residual `max |h|` of a converged solve.
+pub const CONSTRAINT_TOL: f64 = 1e-12;
+/// Largest scaled violation of `κᵢ ≥ 0` on a clamped pair accepted.
+pub const KAPPA_TOL: f64 = 1e-9;
+/// Rounds of iterative refinement of one Newton system at most.
+pub const MAX_REFINE: u32 = 6;
+/// Rounds of the polish (clamping pairs that Newton drives to 0, releasing
+/// pairs whose κ is negative).
+pub const MAX_POLISH: u32 = 8;
+
+/// The problem data (see the module docs).
+#[derive(Debug, Clone)]
+pub struct Problem<'a> {
+    pub base: &'a [f64],
+    pub reward: &'a [f64],
+    /// `∂A(i)/∂V` over the `m` unknown values, sparse per pair (λ's −1 implied).
+    pub rows: &'a [Vec<(usize, f64)>],
+    /// The number of unknown values.
+    pub m: usize,
+}
+
+/// A primal solve's result.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Primal {
+    /// `rᵢ = ρᵢ/ρ₀ᵢ`, exactly 0 on clamped pairs.
+    pub r: Vec<f64>,
+    /// `(V over the unknowns, λ)`.
+    pub y: Vec<f64>,
+    pub newton_steps: u32,
+    pub evaluations: u32,
+    /// `max |h(r)|` (flow over the unknown states and normalisation).
+    pub constraint_residual: f64,
+    /// `max_i |cᵢ + qᵢ·y|/scaleᵢ` over free pairs and `max(0, −κᵢ)/scaleᵢ` over
+    /// clamped ones, with `scaleᵢ = η + |Rᵢ| + Σ|qᵢⱼ yⱼ|`: the relative error of
+    /// eq. (7) and of dual feasibility.
+    pub stationarity_residual: f64,
+    /// Pairs with `rᵢ = 0` exactly.
+    pub clamped: usize,
+    pub termination: Termination,
+}
+
+/// Solves the primal from `r = 1` (feasible in exact mode, where ρ₀ is
+/// stationary; infeasible start otherwise), with at most `max_steps` Newton
+/// steps and `max_evaluations` evaluations of Φ.
+pub fn solve(p: &Problem, alpha: f64, eta: f64, max_steps: u32, max_evaluations: u32) -> Primal {
+    let n = p.base.len();
+    let mut s = Solver {
+        p,
+        alpha,
+        eta,
+        r: vec![1.0; n],
+        y: vec![0.0; p.m + 1],
+        zero: vec![false; n],
+        steps: 0,
+        evaluations: 0,
+        max_steps,
+        max_evaluations,
+    };
+    let termination = s.run();
+    let constraint_residual = max_abs(&s.constraint());
+    let stationarity_residual = s.stationarity();
+    let clamped = s.zero.iter().filter(|&&z| z).count();
+    let finite = s.r.iter().chain(&s.y).all(|x| x.is_finite());
+    let termination = match termination {
+        Termination::Converged if !finite => Termination::NotFinite,
+        Termination::Converged
+            if !(constraint_residual <= CONSTRAINT_TOL && stationarity_residual <= KAPPA_TOL) =>
+        {
+            Termination::LineSearchFailed
+        }
+        t => t,
+    };
+    Primal {
+        r: s.r,
+        y: s.y,
+        newton_steps: s.steps,
+        evaluations: s.evaluations,
+        constraint_residual,
+        stationarity_residual,
+        clamped,
+        termination,
+    }
+}
+
+struct Solver<'a, 'b> {
+    p: &'a Problem<'b>,
+    alpha: f64,
+    eta: f64,
+    r: Vec<f64>,
+    y: Vec<f64>,
+    /// Pairs clamped at exactly 0 (polish phase only).
+    zero: Vec<bool>,
+    steps: u32,
+    evaluations: u32,
+    max_steps: u32,
+    max_evaluations: u32,
+}
+
+/// One Newton direction.
+struct Step {
+    dr: Vec<f64>,
+    y: Vec<f64>,
+    /// `Λ² = Σ bᵢ dᵢ Δrᵢ²`.
+    decrement: f64,
+    /// `Σ bᵢ cᵢ Δrᵢ`, the slope of Φ_μ along Δr.
+    slope: f64,
+    /// `max |h(r)|` at the point the step starts from.
+    infeasibility: f64,
+}
+
+enum Centre {
+    Done,
+    Stop(Termination),
+}
+
+impl Solver<'_, '_> {
+    fn run(&mut self) -> Termination {
+        if self.alpha <= 1.0 {
+            return match self.centre(0.0, false) {
+                Centre::Done => Termination::Converged,
+                Centre::Stop(t) => t,
+            };
+        }
+        // α > 1: path following on the barrier, then the polish at μ = 0.
+        let mut mu = MU_START * self.eta;
+        loop {
+            if let Centre::Stop(t) = self.centre(mu, true) {
+                return t;
+            }
+            if mu <= MU_END * self.eta {
+                break;
+            }
+            mu = (mu * MU_FACTOR).max(MU_END * self.eta);
+        }
+        // At the centre, κᵢ = μ/rᵢ; a pair is clamped when κᵢ > η rᵢ.
+        for i in 0..self.r.len() {
+            if self.r[i] * self.r[i] < mu / self.eta {
+                self.zero[i] = true;
+                self.r[i] = 0.0;
+            }
+        }
+        for _ in 0..MAX_POLISH {
+            if let Centre::Stop(t) = self.centre(0.0, false) {
+                return t;
+            }
+            // Release the clamped pair whose κ is most negative, if any.
+            let mut worst = (KAPPA_TOL, usize::MAX);
+            for i in 0..self.r.len() {
+                if self.zero[i] {
+                    let (k, scale) = self.kappa(i);
+                    if -k / scale > worst.0 {
+                        worst = (-k / scale, i);
+                    }
+                }
+            }
+            if worst.1 == usize::MAX {
+                return Termination::Converged;
+            }
+            self.zero[worst.1] = false;
+            self.r[worst.1] = (mu / self.eta).sqrt();
+        }
+        Termination::IterationCap
+    }
+
+    /// `κᵢ = η f'(0) − (A_V(i) − λ)` of a clamped pair and its scale.
+    fn kappa(&self, i: usize) -> (f64, f64) {
+        let (qy, mag) = self.qy(i, &self.y);
+        let a = self.p.reward[i] + qy;
+        (
+            -self.eta / (self.alpha - 1.0) - a,
+            self.eta + self.p.reward[i].abs() + mag,
+        )
+    }
+
+    /// `qᵢ·y` and `Σ |qᵢⱼ yⱼ|`.
+    fn qy(&self, i: usize, y: &[f64]) -> (f64, f64) {
+        let lam = y[self.p.m];
+        let (mut s, mut mag) = (-lam, lam.abs());
+        for &(j, c) in &self.p.rows[i] {
+            s += c * y[j];
+            mag += (c * y[j]).abs();
+        }
+        (s, mag)
+    }
+
+    /// `h(r)`: flow over the unknowns, then `1 − Σ bᵢrᵢ`.
+    fn constraint(&self) -> Vec<f64> {
+        let m = self.p.m;
+        let mut h = vec![0.0; m + 1];
+        let mut total = Neumaier::default();
+        for (i, &ri) in self.r.iter().enumerate() {
+            let rho = self.p.base[i] * ri;
+            for &(j, c) in &self.p.rows[i] {
+                h[j] += rho * c;
+            }
+            total.add(rho);
+        }
+        h[m] = 1.0 - total.sum();
+        h
+    }
+
+    /// See [`Primal::stationarity_residual`].
+    fn stationarity(&self) -> f64 {
+        let mut worst = 0.0f64;
+        for i in 0..self.r.len() {
+            let v = if self.zero[i] {
+                let (k, scale) = self.kappa(i);
+                (-k).max(0.0) / scale
+            } else {
+                let (qy, mag) = self.qy(i, &self.y);
+                let fp = self.eta * f_prime(self.alpha, self.r[i]);
+                let c = self.p.reward[i] - fp;
+                (c + qy).abs() / (self.eta + self.p.reward[i].abs() + fp.abs() + mag)
+            };
+            if v.is_nan() {
+                return f64::NAN;
+            }
+            worst = worst.max(v);
+        }
+        worst
+    }
+
+    /// Newton steps on Φ_μ until the decrement is small (`barrier`: centred,
+    /// `Λ² ≤ CENTRED·μ`; otherwise converged, see [`DECREMENT_TOL`]).
+    fn centre(&mut self, mu: f64, barrier: bool) -> Centre {
+        let mut stalls = 0;
+        let mut last = f64::INFINITY;
+        loop {
+            let Some(step) = self.direction(mu) else {
+                return Centre::Stop(Termination::NotFinite);
+            };
+            let feasible = step.infeasibility <= CONSTRAINT_TOL;
+            if barrier {
+                if feasible && step.decrement <= CENTRED * mu {
+                    return Centre::Done;
+                }
+            } else if feasible && step.decrement <= DECREMENT_TOL * self.eta {
+                self.y = step.y;
+                return Centre::Done;
+            }
+            if !barrier && feasible && step.decrement <= DECREMENT_ACCEPT * self.eta {
+                stalls = if step.decrement > 0.5 * last { stalls + 1 } else { 0 };
+                if stalls >= 3 {
+                    self.y = step.y;
+                    return Centre::Done;
+                }
+            }
+            if std::env::var("PRIMAL_DEBUG").is_ok() {
+                eprintln!("step {} mu {mu:.1e} dec {:.3e} slope {:.3e} inf {:.1e} y0 {:.4e} lam {:.6e} rmax {:.3e} rmin {:.3e}", self.steps, step.decrement, step.slope, step.infeasibility, step.y[0], step.y[self.p.m], self.r.iter().cloned().fold(0.0, f64::max), self.r.iter().cloned().fold(f64::INFINITY, f64::min));
+            }
+            last = step.decrement;
+            if self.steps >= self.max_steps || self.evaluations >= self.max_evaluations {
+                return Centre::Stop(Termination::IterationCap);
+            }
+            self.steps += 1;
+            if !self.line_search(&step, mu, barrier) {
+                let ok = !barrier && feasible && step.decrement <= DECREMENT_ACCEPT * self.eta;
+                if ok {
+                    self.y = step.y;
+                    return Centre::Done;
+                }
+                return Centre::Stop(Termination::LineSearchFailed);
+            }
+            self.y = step.y;
+        }
+    }
+
+    /// Takes the longest step along Δr that keeps r > 0 (fraction to the
+    /// boundary) and, once feasible, satisfies Armijo on Φ_μ (within its
+    /// rounding); while infeasible, any step with finite Φ_μ (each step of
+    /// length t shrinks h by the factor 1 − t). In the polish (no barrier), a
+    /// free pair that a full step would take below 0 is clamped instead.
+    fn line_search(&mut self, step: &Step, mu: f64, barrier: bool) -> bool {
+        let mut t_max = 1.0f64;
+        let mut blocked = Vec::new();
+        for (i, (&r, &d)) in self.r.iter().zip(&step.dr).enumerate() {
+            if !self.zero[i] && d < 0.0 {
+                if r + d <= 0.0 {
+                    blocked.push(i);
+                }
+                t_max = t_max.min(TO_BOUNDARY * r / -d);
+            }
+        }
+        if !barrier && self.alpha > 1.0 && !blocked.is_empty() {
+            for i in blocked {
+                self.zero[i] = true;
+                self.r[i] = 0.0;
+            }
+            return true;
+        }
+        let feasible = step.infeasibility <= CONSTRAINT_TOL;
+        let (phi0, mag) = self.objective(&self.r, mu);
+        let slack = 1e-14 * mag;
+        let mut t = t_max;
+        let mut trial = self.r.clone();
+        for _ in 0..60 {
+            if self.evaluations >= self.max_evaluations {
+                return false;
+            }
+            self.evaluations += 1;
+            for (x, (&r, &d)) in trial.iter_mut().zip(self.r.iter().zip(&step.dr)) {
+                *x = r + t * d;
+            }
+            let (phi, _) = self.objective(&trial, mu);
+            let gain = phi - phi0;
+            let ok = if feasible {
+                gain >= 1e-4 * t * step.slope.max(0.0) - slack
+            } else {
+                gain.is_finite()
+            };
+            if std::env::var("PRIMAL_DEBUG").is_ok() {
+                eprintln!("   t {t:.3e} gain {gain:.3e} ok {ok}");
+            }
+            if ok && gain.is_finite() {
+                for (i, x) in trial.iter().enumerate() {
+                    self.r[i] = if self.zero[i] { 0.0 } else { *x };
+                }
+                return true;
+            }
+            t *= 0.5;
+        }
+        false
+    }
+
+    /// Φ_μ(r) summed over pairs (with compensation), and `Σ |terms|`.
+    fn objective(&self, r: &[f64], mu: f64) -> (f64, f64) {
+        let mut sum = Neumaier::default();
+        let mut mag = 0.0;
+        for (i, &x) in r.iter().enumerate() {
+            if self.zero[i] {
+                continue;
+            }
+            let b = self.p.base[i];
+            let mut term = b * (x * self.p.reward[i] - self.eta * f(self.alpha, x));
+            if mu > 0.0 {
+                term += mu * b * x.ln();
+            }
+            if x <= 0.0 && (mu > 0.0 || self.alpha <= 1.0) {
+                term = f64::NEG_INFINITY;
+            }
+            if !term.is_finite() {
+                return (f64::NEG_INFINITY, f64::INFINITY);
+            }
+            sum.add(term);
+            mag += term.abs();
+        }
+        (sum.sum(), mag)
+    }
+
+    /// The Newton direction at r (module docs); `None` if the system is singular.
+    fn direction(&self, mu: f64) -> Option<Step> {
+        let p = self.p;
+        let m1 = p.m + 1;
+        let n = self.r.len();
+        let h = self.constraint();
+        let mut c = vec![0.0; n];
+        let mut d = vec![0.0; n];
+        let mut flat = Vec::new();
+        for i in 0..n {
+            if self.zero[i] {
+                continue;
+            }
+            let r = self.r[i];
+            c[i] = p.reward[i] - self.eta * f_prime(self.alpha, r);
+            d[i] = self.eta * f_second(self.alpha, r);
+            if mu > 0.0 {
+                c[i] += mu / r;
+                d[i] += mu / (r * r);
+            }
+            if !(self.eta / d[i] <= FLAT_RATIO) {
+                flat.push(i);
+            }
+        }
+        let size = m1 + flat.len();
+        let mut k = vec![0.0; size * size];
+        let mut rhs: Vec<f64> = h.iter().map(|x| -x).collect();
+        rhs.resize(size, 0.0);
+        let mut col = vec![usize::MAX; n];
+        for (o, &i) in flat.iter().enumerate() {
+            col[i] = m1 + o;
+        }
+        let mut q: Vec<(usize, f64)> = Vec::new();
+        for i in 0..n {
+            if self.zero[i] {
+                continue;
+            }
+            q.clear();
+            q.extend_from_slice(&p.rows[i]);
+            q.push((p.m, -1.0));
+            if col[i] == usize::MAX {
+                let u = p.base[i] / d[i];
+                for &(j, a) in &q {
+                    rhs[j] -= u * c[i] * a;
+                    for &(l, b) in &q {
+                        k[j * size + l] += u * a * b;
+                    }
+                }
+            } else {
+                let o = col[i];
+                for &(j, a) in &q {
+                    k[j * size + o] += a;
+                    k[o * size + j] += a;
+                }
+                k[o * size + o] = -d[i] / p.base[i];
+                rhs[o] = -c[i];
+            }
+        }
+        // Symmetric equilibration `D K D` (two Ruiz sweeps on the row maxima):
+        // the Schur rows carry `bᵢ/dᵢ`, the flat rows O(1) entries.
+        let mut scale = vec![1.0; size];
+        for _ in 0..2 {
+            for j in 0..size {
+                let row = &k[j * size..(j + 1) * size];
+                let big = row
+                    .iter()
+                    .zip(&scale)
+                    .fold(0.0f64, |a, (x, s)| a.max((x * s).abs()))
+                    * scale[j];
+                if big > 0.0 && big.is_finite() {
+                    scale[j] /= big.sqrt();
+                }
+            }
+        }
+        for j in 0..size {
+            for l in 0..size {
+                k[j * size + l] *= scale[j] * scale[l];
+            }
+            rhs[j] *= scale[j];
+        }
+        let lu = Lu::new(k.clone(), size, 1e-300)?;
+        let mut x = rhs.clone();
+        lu.solve(&mut x);
+        // Iterative refinement until the residual stops shrinking: the
+        // augmented system mixes O(1) rows of the flat pairs with the Schur
+        // block, and the first LU solve can be off by 10⁻²; two or three
+        // rounds bring the residual to rounding.
+        let mut res = vec![0.0; size];
+        let mut last = f64::INFINITY;
+        for _ in 0..MAX_REFINE {
+            res.clone_from(&rhs);
+            for (row, ri) in k.chunks(size).zip(res.iter_mut()) {
+                *ri -= row.iter().zip(&x).map(|(a, b)| a * b).sum::<f64>();
+            }
+            let norm = max_abs(&res);
+            if !(norm < 0.1 * last) {
+                break;
+            }
+            last = norm;
+            lu.solve(&mut res);
+            for (xi, ri) in x.iter_mut().zip(&res) {
+                *xi += ri;
+            }
+        }
+        for (xi, sj) in x.iter_mut().zip(&scale) {
+            *xi *= sj;
+        }
+        if !x.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let y = x[..m1].to_vec();
+        let mut dr = vec![0.0; n];
+        let (mut decrement, mut slope) = (0.0, 0.0);
+        for i in 0..n {
+            if self.zero[i] {
+                continue;
+            }
+            dr[i] = if col[i] == usize::MAX {
+                (c[i] + self.qy(i, &y).0) / d[i]
+            } else {
+                x[col[i]] / p.base[i]
+            };
+            decrement += p.base[i] * d[i] * dr[i] * dr[i];
+            slope += p.base[i] * c[i] * dr[i];
+        }
+        Some(Step {
+            dr,
+            y,
+            decrement,
+            slope,
+            infeasibility: max_abs(&h),
+        })
+    }
+}
+
+/// `max |v_i|`, NaN if any entry is NaN.
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m: f64, x| {
+        if x.is_nan() || m.is_nan() {
+            f64::NAN
+        } else {
+            m.max(x.abs())
+        }
+    })
+}
+
+/// Neumaier's compensated sum.
+#[derive(Default)]
+struct Neumaier {
+    sum: f64,
+    comp: f64,
+}
+
+impl Neumaier {
+    fn add(&mut self, x: f64) {
+        let t = self.sum + x;
+        if self.sum.abs() >= x.abs() {
+            self.comp += (self.sum - t) + x;
+        } else {
+            self.comp += (x - t) + self.sum;
+        }
+        self.sum = t;
+    }
+    fn sum(&self) -> f64 {
+        self.sum + self.comp
+    }
+}
