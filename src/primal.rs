@@ -46,12 +46,14 @@ pub const MU_FACTOR: f64 = 0.05;
 pub const MU_END: f64 = 1e-13;
 /// A barrier problem counts as centred when `Λ² ≤ CENTRED·μ`.
 pub const CENTRED: f64 = 0.1;
-/// Converged when the Newton decrement `Λ² = Σ bᵢ dᵢ Δrᵢ²` (twice the
-/// predicted gain of Φ) is below `DECREMENT_TOL·η` and the constraints hold.
-pub const DECREMENT_TOL: f64 = 1e-22;
-/// A decrement below `DECREMENT_ACCEPT·η` also counts once Newton stalls at
-/// the rounding floor (three steps without halving it).
-pub const DECREMENT_ACCEPT: f64 = 1e-14;
+/// Converged (polish, or α ≤ 1) when the relative residual of eq. (7),
+/// `max_i |cᵢ + qᵢ·y⁺|/scaleᵢ`, is below this (see
+/// [`Primal::stationarity_residual`]) and the constraints hold: a
+/// per-pair test, since the decrement weighs a pair by its mass bᵢ.
+pub const STATIONARITY_TOL: f64 = 1e-13;
+/// A residual below this also counts once Newton stalls at the rounding
+/// floor (three steps without halving it) or no step improves Φ.
+pub const STATIONARITY_ACCEPT: f64 = 1e-10;
 /// Largest constraint residual `max |h|` of a converged solve.
 pub const CONSTRAINT_TOL: f64 = 1e-12;
 /// Largest scaled violation of `κᵢ ≥ 0` on a clamped pair accepted.
@@ -115,6 +117,9 @@ pub fn solve(p: &Problem, alpha: f64, eta: f64, max_steps: u32, max_evaluations:
     let stationarity_residual = s.stationarity();
     let clamped = s.zero.iter().filter(|&&z| z).count();
     let finite = s.r.iter().chain(&s.y).all(|x| x.is_finite());
+    if std::env::var("PRIMAL_DEBUG").is_ok() {
+        eprintln!("END {termination:?} constraint {constraint_residual:.2e} stationarity {stationarity_residual:.2e} clamped {clamped}");
+    }
     let termination = match termination {
         Termination::Converged if !finite => Termination::NotFinite,
         Termination::Converged
@@ -160,6 +165,8 @@ struct Step {
     slope: f64,
     /// `max |h(r)|` at the point the step starts from.
     infeasibility: f64,
+    /// `max_i |cᵢ + qᵢ·y⁺|/scaleᵢ` at the point the step starts from.
+    stationarity: f64,
 }
 
 enum Centre {
@@ -284,32 +291,33 @@ impl Solver<'_, '_> {
                 return Centre::Stop(Termination::NotFinite);
             };
             let feasible = step.infeasibility <= CONSTRAINT_TOL;
-            if barrier {
-                if feasible && step.decrement <= CENTRED * mu {
-                    return Centre::Done;
-                }
-            } else if feasible && step.decrement <= DECREMENT_TOL * self.eta {
+            let measure = if barrier {
+                step.decrement / mu
+            } else {
+                step.stationarity
+            };
+            if feasible && measure <= if barrier { CENTRED } else { STATIONARITY_TOL } {
                 self.y = step.y;
                 return Centre::Done;
             }
-            if !barrier && feasible && step.decrement <= DECREMENT_ACCEPT * self.eta {
-                stalls = if step.decrement > 0.5 * last { stalls + 1 } else { 0 };
+            let floor = !barrier && feasible && measure <= STATIONARITY_ACCEPT;
+            if floor {
+                stalls = if measure > 0.5 * last { stalls + 1 } else { 0 };
                 if stalls >= 3 {
                     self.y = step.y;
                     return Centre::Done;
                 }
             }
             if std::env::var("PRIMAL_DEBUG").is_ok() {
-                eprintln!("step {} mu {mu:.1e} dec {:.3e} slope {:.3e} inf {:.1e} y0 {:.4e} lam {:.6e} rmax {:.3e} rmin {:.3e}", self.steps, step.decrement, step.slope, step.infeasibility, step.y[0], step.y[self.p.m], self.r.iter().cloned().fold(0.0, f64::max), self.r.iter().cloned().fold(f64::INFINITY, f64::min));
+                eprintln!("step {} mu {mu:.1e} stat {:.2e} dec {:.3e} slope {:.3e} inf {:.1e} y0 {:.4e} lam {:.6e} rmax {:.3e} rmin {:.3e}", self.steps, step.stationarity, step.decrement, step.slope, step.infeasibility, step.y[0], step.y[self.p.m], self.r.iter().cloned().fold(0.0, f64::max), self.r.iter().cloned().fold(f64::INFINITY, f64::min));
             }
-            last = step.decrement;
+            last = measure;
             if self.steps >= self.max_steps || self.evaluations >= self.max_evaluations {
                 return Centre::Stop(Termination::IterationCap);
             }
             self.steps += 1;
             if !self.line_search(&step, mu, barrier) {
-                let ok = !barrier && feasible && step.decrement <= DECREMENT_ACCEPT * self.eta;
-                if ok {
+                if floor {
                     self.y = step.y;
                     return Centre::Done;
                 }
@@ -526,7 +534,16 @@ impl Solver<'_, '_> {
             decrement += p.base[i] * d[i] * dr[i] * dr[i];
             slope += p.base[i] * c[i] * dr[i];
         }
+        let mut stationarity = 0.0f64;
+        for i in 0..n {
+            if !self.zero[i] {
+                let (qy, mag) = self.qy(i, &y);
+                let scale = self.eta + p.reward[i].abs() + mag + (c[i] - p.reward[i]).abs();
+                stationarity = stationarity.max((c[i] + qy).abs() / scale);
+            }
+        }
         Some(Step {
+            stationarity,
             dr,
             y,
             decrement,
