@@ -157,6 +157,7 @@ impl Dual {
                     add(s, q);
                 }
                 g.retain(|e| e.1 != 0.0);
+                g.sort_by_key(|e| e.0);
                 g
             })
             .collect();

@@ -92,8 +92,12 @@ impl Lu {
     /// Overwrites `b` with `A⁻¹ b`.
     pub fn solve(&self, b: &mut [f64]) {
         let (n, a) = (self.n, &self.a);
+        // The rows were swapped whole (multipliers included), so the stored
+        // L belongs to the final order: permute b completely first.
         for k in 0..n {
             b.swap(k, self.piv[k]);
+        }
+        for k in 0..n {
             let bk = b[k];
             if bk != 0.0 {
                 for r in k + 1..n {
@@ -136,5 +140,17 @@ mod tests {
             assert!((xi - bi).abs() < 1e-14);
         }
         assert!(Lu::new(vec![1.0, 2.0, 2.0, 4.0], 2, 1e-12).is_none());
+        // A 4 × 4 system whose pivots move rows more than once.
+        let m = [
+            1e-3, 2.0, 0.0, 1.0, 3.0, 0.5, 1.0, 0.0, 0.0, 4.0, 2.0, 1.0, 5.0, 0.0, 1.0, 3.0,
+        ];
+        let rhs = [1.0, 2.0, 3.0, 4.0];
+        let lu = Lu::new(m.to_vec(), 4, 1e-14).unwrap();
+        let mut x = rhs.to_vec();
+        lu.solve(&mut x);
+        for r in 0..4 {
+            let s: f64 = (0..4).map(|j| m[r * 4 + j] * x[j]).sum();
+            assert!((s - rhs[r]).abs() < 1e-13, "row {r}: {s}");
+        }
     }
 }
