@@ -204,6 +204,7 @@ impl Solver<'_, '_> {
             if let Centre::Stop(t) = self.centre(0.0, false) {
                 return t;
             }
+            self.lift_unvisited();
             // Release the clamped pair whose κ is most negative, if any.
             let mut worst = (KAPPA_TOL, usize::MAX);
             for i in 0..self.r.len() {
@@ -221,6 +222,43 @@ impl Solver<'_, '_> {
             self.r[worst.1] = (mu / self.eta).sqrt();
         }
         Termination::IterationCap
+    }
+
+    /// Values of states that no free pair involves are free in the KKT
+    /// system; set each to the smallest value that makes `κᵢ ≥ 0` on its
+    /// clamped pairs, `V(s) ≥ (Rᵢ + Σ_{j≠s} aᵢⱼVⱼ − λ + η/(α−1))/(−aᵢₛ)`
+    /// (a few sweeps, for chains of such states).
+    fn lift_unvisited(&mut self) {
+        let m = self.p.m;
+        let mut free = vec![false; m];
+        for (i, row) in self.p.rows.iter().enumerate() {
+            if !self.zero[i] {
+                for &(j, _) in row {
+                    free[j] = true;
+                }
+            }
+        }
+        if free.iter().all(|&f| f) {
+            return;
+        }
+        let lam = self.y[m];
+        for _ in 0..4 {
+            for (i, row) in self.p.rows.iter().enumerate() {
+                // The pair's own state is its coefficient −1 + P(s|s, a) < 0.
+                let Some(&(s, a_s)) = row.iter().find(|e| !free[e.0] && e.1 < 0.0) else {
+                    continue;
+                };
+                let rest: f64 = row
+                    .iter()
+                    .filter(|e| e.0 != s)
+                    .map(|&(j, c)| c * self.y[j])
+                    .sum();
+                let need = (self.p.reward[i] + rest - lam + self.eta / (self.alpha - 1.0)) / -a_s;
+                if need > self.y[s] || !self.y[s].is_finite() {
+                    self.y[s] = need;
+                }
+            }
+        }
     }
 
     /// `κᵢ = η f'(0) − (A_V(i) − λ)` of a clamped pair and its scale.
@@ -465,6 +503,16 @@ impl Solver<'_, '_> {
                 }
                 k[o * size + o] = -d[i] / p.base[i];
                 rhs[o] = -c[i];
+            }
+        }
+        // A value that no free pair involves (a state left with no mass and
+        // no inflow once its pairs are clamped) is not determined by the
+        // system: hold it (`y⁺ⱼ = yⱼ`); [`Solver::lift_unvisited`] sets it
+        // so that its clamped pairs are dual feasible.
+        for j in 0..p.m {
+            if k[j * size + j] == 0.0 && (0..size).all(|l| k[j * size + l] == 0.0) {
+                k[j * size + j] = 1.0;
+                rhs[j] = self.y[j];
             }
         }
         // Symmetric equilibration `D K D` (two Ruiz sweeps on the row maxima):
