@@ -15,6 +15,7 @@
 
 use crate::divergence::divergence_unchecked;
 use crate::lambda;
+use crate::linalg::lu_solve;
 use crate::primal;
 use crate::termination::Termination;
 
@@ -197,12 +198,10 @@ impl Dual {
     /// Solves paper eq. (6) for this list of pairs by the primal-dual Newton
     /// method of [`crate::primal`] (the weights `r = ρ/ρ₀` are the unknowns;
     /// V and λ are its multipliers), and certifies the result from ρ itself.
-    /// `v0` is only used for the value of the pinned state (the returned V is
-    /// shifted so that the pinned state keeps its value 0; V is defined up to
-    /// a constant); the primal starts from `r = 1`, which is feasible in exact
-    /// mode and needs no warm start.
+    /// The primal starts from `r = 1`, feasible in exact mode; if it does not
+    /// converge, the dual in V is minimised from `v0` (`solve_in_v`) and used
+    /// when it converges with the same residual bounds.
     pub fn solve(&self, alpha: f64, eta: f64, v0: &[f64]) -> Solution {
-        let _ = v0;
         // Pairs with the same state, reward and outcomes (a move into a wall
         // and staying put, say) are interchangeable: by strict convexity of
         // f_α they share one weight r at the optimum, and only their total
@@ -258,6 +257,17 @@ impl Dual {
         if termination.converged() && !(flow_residual <= tol && normalization_residual <= tol) {
             termination = Termination::LineSearchFailed;
         }
+        if !termination.converged() {
+            // Where the primal stops short (see the report of issue 9: a few
+            // late steps at α ∈ [−10, 20] on cliffwalking), the dual in V
+            // often converges: its result is certified by the same residuals.
+            let mut v = self.solve_in_v(alpha, eta, v0);
+            v.newton_steps += out.newton_steps;
+            v.evaluations += out.evaluations;
+            if v.converged() && v.flow_residual <= tol && v.normalization_residual <= tol {
+                return v;
+            }
+        }
         Solution {
             values,
             lambda: out.y[self.unknowns],
@@ -269,6 +279,141 @@ impl Dual {
             normalization_residual,
             stationarity_residual: out.stationarity_residual,
             clamped: out.clamped,
+            termination,
+        }
+    }
+
+    /// The fallback of [`Dual::solve`]: minimises the λ-eliminated dual G
+    /// over V by damped Newton from `v0` (per state; its pinned entry is
+    /// shifted to 0). Its weights are eq. (7)'s closed form, so stationarity
+    /// holds by construction and only the flow residual certifies it.
+    fn solve_in_v(&self, alpha: f64, eta: f64, v0: &[f64]) -> Solution {
+        let m = self.unknowns;
+        let pin = (0..self.states).find(|&s| self.unknown[s] == usize::MAX && self.occurs[s]);
+        let shift = pin.map_or(0.0, |s| v0[s]);
+        let mut v: Vec<f64> = (0..self.states)
+            .map(|s| if self.occurs[s] { v0[s] - shift } else { 0.0 })
+            .collect();
+        let mut cur = self.evaluate(&v, alpha, eta);
+        let mut h = vec![0.0; m * m];
+        let mut d = vec![0.0; m];
+        let mut vt = v.clone();
+        let mut steps = 0;
+        let mut evaluations = 1;
+        let mut stalls = 0;
+        let termination = loop {
+            let gnorm = flow_norm(&cur.grad);
+            if !gnorm.is_finite() || !cur.lam.dual.is_finite() {
+                break Termination::NotFinite;
+            }
+            if gnorm <= FLOW_TOL {
+                break Termination::Converged;
+            }
+            if steps >= MAX_NEWTON || evaluations >= MAX_EVALUATIONS {
+                break Termination::IterationCap;
+            }
+            steps += 1;
+            self.hessian(&cur, eta, &mut h);
+            // Levenberg damping: tiny, raised only if the system is singular.
+            let diag = (0..m).fold(0.0f64, |x, j| x.max(h[j * m + j]));
+            let mut damp = 1e-12 * diag.max(f64::MIN_POSITIVE);
+            loop {
+                let mut a = h.clone();
+                for j in 0..m {
+                    a[j * m + j] += damp;
+                    d[j] = -cur.grad[j];
+                }
+                if lu_solve(&mut a, &mut d, m, 1e-300) && d.iter().all(|x| x.is_finite()) {
+                    break;
+                }
+                damp *= 1e3;
+                if damp > 1e30 {
+                    break;
+                }
+            }
+            // A nearly singular H (all mass on a few pairs, from a warm start
+            // that is far off at small η) gives steps of 1e20 and more, beyond
+            // the reach of 60 halvings: cap the step at a length that still
+            // moves every advantage by 10³η (or by 1).
+            let cap = 1.0 + 1e3 * eta;
+            let len = max_abs(&d);
+            if len > cap {
+                for x in &mut d {
+                    *x *= cap / len;
+                }
+            }
+            let slope: f64 = d.iter().zip(&cur.grad).map(|(a, b)| a * b).sum();
+            // Backtracking line search: Armijo, or no worse in G (within its
+            // rounding) with a smaller flow residual.
+            let mut t = 1.0;
+            let mut accepted = None;
+            for _ in 0..60 {
+                for (s, x) in vt.iter_mut().enumerate() {
+                    let j = self.unknown[s];
+                    *x = if j == usize::MAX {
+                        v[s]
+                    } else {
+                        v[s] + t * d[j]
+                    };
+                }
+                if evaluations >= MAX_EVALUATIONS {
+                    break;
+                }
+                evaluations += 1;
+                let trial = self.evaluate(&vt, alpha, eta);
+                let g0 = cur.lam.dual;
+                let g1 = trial.lam.dual;
+                let armijo = g1 <= g0 + 1e-4 * t * slope;
+                let flat = g1 <= g0 + 1e-12 * (1.0 + g0.abs()) && flow_norm(&trial.grad) < gnorm;
+                if g1.is_finite() && (armijo || flat) {
+                    accepted = Some(trial);
+                    break;
+                }
+                t *= 0.5;
+            }
+            let Some(next) = accepted else {
+                break if gnorm <= FLOW_ACCEPT {
+                    Termination::Converged
+                } else {
+                    Termination::LineSearchFailed
+                };
+            };
+            // At the rounding floor: G no longer moves and the residual no
+            // longer halves.
+            let new_norm = flow_norm(&next.grad);
+            let still = (cur.lam.dual - next.lam.dual).abs() <= 1e-14 * (1.0 + cur.lam.dual.abs());
+            let at_floor = still && new_norm > 0.5 * gnorm && new_norm <= FLOW_ACCEPT;
+            std::mem::swap(&mut v, &mut vt);
+            cur = next;
+            if at_floor {
+                stalls += 1;
+                if stalls >= 3 {
+                    break Termination::Converged;
+                }
+            } else {
+                stalls = 0;
+            }
+        };
+        let finite = cur.lam.lambda.is_finite()
+            && cur.w.iter().all(|x| x.is_finite())
+            && v.iter().all(|x| x.is_finite());
+        let termination = if finite {
+            termination
+        } else {
+            Termination::NotFinite
+        };
+        let (flow_residual, normalization_residual) = self.residuals(&cur.w);
+        Solution {
+            values: v,
+            lambda: cur.lam.lambda,
+            dual: cur.lam.dual,
+            flow_residual: flow_residual.max(flow_norm(&cur.grad)),
+            normalization_residual,
+            stationarity_residual: 0.0,
+            clamped: cur.w.iter().filter(|&&w| w == 0.0).count(),
+            rho: cur.w,
+            newton_steps: steps,
+            evaluations,
             termination,
         }
     }

@@ -29,7 +29,7 @@
 //! `[[M, Q_Fᵀ], [Q_F, −diag(dᵢ/bᵢ)]]`, solved by LU with one round of
 //! iterative refinement.
 
-use crate::divergence::{f, f_prime, f_second};
+use crate::divergence::{conj_prime, f, f_prime, f_second};
 use crate::linalg::Lu;
 use crate::termination::Termination;
 
@@ -58,6 +58,13 @@ pub const STATIONARITY_ACCEPT: f64 = 1e-10;
 pub const CONSTRAINT_TOL: f64 = 1e-12;
 /// Largest scaled violation of `κᵢ ≥ 0` on a clamped pair accepted.
 pub const KAPPA_TOL: f64 = 1e-9;
+/// For α in `[ROOT_RESET_MIN_ALPHA, 1]` a pair whose Newton step crosses 0 is
+/// sent to the root of its own eq. (7) (see `line_search`). Measured on the
+/// paper's schedules: it removes the crawl at the fraction to the boundary
+/// on frozenlake α ∈ {−5, −3} (46 → 50 and 37 → 50 of 50 steps certified)
+/// but costs steps for α ≤ −10 (frozenlake −10: 49 → 37, cliffwalking −100:
+/// 40 → 0), where f*' is nearly flat and the reset lands far off.
+pub const ROOT_RESET_MIN_ALPHA: f64 = -5.0;
 /// Rounds of iterative refinement of one Newton system at most.
 pub const MAX_REFINE: u32 = 6;
 /// Rounds of the polish (clamping pairs that Newton drives to 0, releasing
@@ -117,9 +124,6 @@ pub fn solve(p: &Problem, alpha: f64, eta: f64, max_steps: u32, max_evaluations:
     let stationarity_residual = s.stationarity();
     let clamped = s.zero.iter().filter(|&&z| z).count();
     let finite = s.r.iter().chain(&s.y).all(|x| x.is_finite());
-    if std::env::var("PRIMAL_DEBUG").is_ok() {
-        eprintln!("END {termination:?} constraint {constraint_residual:.2e} stationarity {stationarity_residual:.2e} clamped {clamped}");
-    }
     let termination = match termination {
         Termination::Converged if !finite => Termination::NotFinite,
         Termination::Converged
@@ -346,9 +350,6 @@ impl Solver<'_, '_> {
                     return Centre::Done;
                 }
             }
-            if std::env::var("PRIMAL_DEBUG").is_ok() {
-                eprintln!("step {} mu {mu:.1e} stat {:.2e} dec {:.3e} slope {:.3e} inf {:.1e} y0 {:.4e} lam {:.6e} rmax {:.3e} rmin {:.3e}", self.steps, step.stationarity, step.decrement, step.slope, step.infeasibility, step.y[0], step.y[self.p.m], self.r.iter().cloned().fold(0.0, f64::max), self.r.iter().cloned().fold(f64::INFINITY, f64::min));
-            }
             last = measure;
             if self.steps >= self.max_steps || self.evaluations >= self.max_evaluations {
                 return Centre::Stop(Termination::IterationCap);
@@ -373,7 +374,25 @@ impl Solver<'_, '_> {
     fn line_search(&mut self, step: &Step, mu: f64, barrier: bool) -> bool {
         let mut t_max = 1.0f64;
         let mut blocked = Vec::new();
-        for (i, (&r, &d)) in self.r.iter().zip(&step.dr).enumerate() {
+        let mut dr = step.dr.clone();
+        if (ROOT_RESET_MIN_ALPHA..=1.0).contains(&self.alpha) {
+            // A pair whose linearised step crosses 0 (f' is steep near 0, so
+            // the linear model overshoots) goes to the root of its own
+            // stationarity equation with the new multipliers instead,
+            // `r = f*'((Rᵢ + qᵢ·y⁺)/η)` (eq. 7, always > 0 in the domain),
+            // rather than shrinking every pair's step to the fraction to the
+            // boundary. The flow error this makes is repaired by the next
+            // (infeasible-start) step.
+            for (i, x) in dr.iter_mut().enumerate() {
+                if self.r[i] + *x <= 0.0 {
+                    let w = conj_prime(self.alpha, (self.p.reward[i] + self.qy(i, &step.y).0) / self.eta);
+                    if w.is_finite() && w > 0.0 && w < self.r[i] {
+                        *x = w - self.r[i];
+                    }
+                }
+            }
+        }
+        for (i, (&r, &d)) in self.r.iter().zip(&dr).enumerate() {
             if !self.zero[i] && d < 0.0 {
                 if r + d <= 0.0 {
                     blocked.push(i);
@@ -398,19 +417,16 @@ impl Solver<'_, '_> {
                 return false;
             }
             self.evaluations += 1;
-            for (x, (&r, &d)) in trial.iter_mut().zip(self.r.iter().zip(&step.dr)) {
+            for (x, (&r, &d)) in trial.iter_mut().zip(self.r.iter().zip(&dr)) {
                 *x = r + t * d;
             }
             let (phi, _) = self.objective(&trial, mu);
             let gain = phi - phi0;
-            let ok = if feasible {
+            let ok = if feasible && dr == step.dr {
                 gain >= 1e-4 * t * step.slope.max(0.0) - slack
             } else {
                 gain.is_finite()
             };
-            if std::env::var("PRIMAL_DEBUG").is_ok() {
-                eprintln!("   t {t:.3e} gain {gain:.3e} ok {ok}");
-            }
             if ok && gain.is_finite() {
                 for (i, x) in trial.iter().enumerate() {
                     self.r[i] = if self.zero[i] { 0.0 } else { *x };
