@@ -138,11 +138,12 @@ fn certified(label: &str, its: &[Iteration], tol: f64) -> usize {
 }
 
 /// Every α on the slider gives certified steps or says it did not apply one,
-/// and the gain never decreases. Where the solver does converge on every
-/// iteration today (|α| ≤ 10 except as listed) that is asserted too; the
-/// extremes run 5 iterations to keep the suite short.
+/// and the gain never decreases. With the primal solver (src/primal.rs) every
+/// iteration is applied and certified on every environment except frozenlake
+/// α ∈ {50, 100}, where some late steps (η ≈ 1e-5) still hit the Newton cap;
+/// the extremes run 10 iterations to keep the suite short.
 #[wasm_bindgen_test(unsupported = test)]
-fn exact_steps_over_the_alpha_slider_are_certified_or_not_applied() {
+fn exact_steps_over_the_alpha_slider_are_certified() {
     let alphas = [
         -100.0, -50.0, -20.0, -10.0, -5.0, -3.0, 3.0, 5.0, 10.0, 20.0, 50.0, 100.0,
     ];
@@ -150,7 +151,7 @@ fn exact_steps_over_the_alpha_slider_are_certified_or_not_applied() {
         let mdp = name.build();
         for alpha in alphas {
             let n = if f64::abs(alpha) >= 20.0 {
-                5
+                10
             } else {
                 name.preset().iterations
             };
@@ -159,17 +160,53 @@ fn exact_steps_over_the_alpha_slider_are_certified_or_not_applied() {
             let its = run(&mdp, cfg, n, 1).unwrap().first;
             let label = format!("{name:?} α={alpha}");
             let applied = certified(&label, &its, tol);
-            // Known to converge on every iteration (see the report of issue 9).
-            let all = match name {
-                EnvName::Chain => (-20.0..=20.0).contains(&alpha),
-                EnvName::Cliffwalking => (-5.0..=3.0).contains(&alpha) || alpha == 10.0,
-                EnvName::Frozenlake => (-10.0..=10.0).contains(&alpha),
-            };
+            let all = !(name == EnvName::Frozenlake && alpha >= 50.0);
             if all {
                 assert_eq!(applied, n, "{label}: {applied} of {n} applied");
             }
         }
     }
+}
+
+/// At α = 10 on the chain the schedule stops short of the optimum (3.39 of
+/// 4.50) with every step certified: ε-elimination gives some pair weight
+/// exactly 0, and a pair at weight 0 never returns (ρ₀ = 0 removes it from
+/// every later step). The zeroed pairs satisfy the clamping condition
+/// `A_V − λ ≤ −η/(α−1)` (κ ≥ 0), so this is the exact proximal step.
+#[wasm_bindgen_test(unsupported = test)]
+fn epsilon_elimination_removes_actions_for_good() {
+    let name = EnvName::Chain;
+    let mdp = name.build();
+    let best = mdp.optimal().unwrap().gain;
+    let its = run(&mdp, schedule(name, 10.0, Mode::Exact, Fit::Proximal), 30, 1)
+        .unwrap()
+        .first;
+    assert_eq!(certified("chain α=10", &its, 1e-9), 30);
+    let k = mdp.actions();
+    let mut removed = Vec::new();
+    for (i, it) in its.iter().enumerate() {
+        for s in 0..mdp.states() {
+            for a in 0..k {
+                let before = if i == 0 {
+                    1.0 / k as f64
+                } else {
+                    its[i - 1].policy[s * k + a]
+                };
+                if before > 0.0 && it.policy[s * k + a] == 0.0 {
+                    removed.push((i, s, a));
+                }
+            }
+        }
+        // Once 0, an action stays 0.
+        if i > 0 {
+            for (p, q) in its[i - 1].policy.iter().zip(&it.policy) {
+                assert!(*p > 0.0 || *q == 0.0);
+            }
+        }
+    }
+    assert!(!removed.is_empty(), "no action eliminated");
+    let last = its[29].average_reward;
+    assert!(last < 0.9 * best, "{last} of {best}");
 }
 
 /// Issue 13 (5): a trust region so wide that η reaches its floor, and a
