@@ -1,4 +1,7 @@
-//! The MDP dual of paper eq. (7) with λ eliminated, minimised over V by Newton.
+//! The per-iteration problem of paper eq. (6) over a list of pairs: solved in
+//! the weights `r = ρ/ρ₀` by [`crate::primal`] (its multipliers are V and λ),
+//! with the λ-eliminated dual over V below as the fallback when the primal
+//! does not converge, and the dual's derivatives for the tests.
 //!
 //! Over pairs `i = (s, a)` with base mass `ρ₀ᵢ > 0`, reward `rᵢ` and outcomes
 //! `P(·|i)`, the advantage is `A_V(i) = rᵢ + Σ P(s'|i) V(s') − V(sᵢ)` and
@@ -201,6 +204,7 @@ impl Dual {
     /// The primal starts from `r = 1`, feasible in exact mode; if it does not
     /// converge, the dual in V is minimised from `v0` (`solve_in_v`) and used
     /// when it converges with the same residual bounds.
+    #[allow(clippy::needless_range_loop)] // parallel per-pair arrays
     pub fn solve(&self, alpha: f64, eta: f64, v0: &[f64]) -> Solution {
         // Pairs with the same state, reward and outcomes (a move into a wall
         // and staying put, say) are interchangeable: by strict convexity of

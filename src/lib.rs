@@ -11,7 +11,8 @@
 //! * [`regret`]: the paper's regret experiment and UCB1;
 //! * [`mdp`]: tabular MDPs, long-run distributions, gains, the optimal gain;
 //! * [`envs`]: the paper's chain, cliffwalking and frozenlake, and grid worlds;
-//! * [`dual`]: the MDP dual in V with λ eliminated, and its Newton solver;
+//! * [`dual`]: one policy-iteration step's problem (eq. 6) and its certificates;
+//! * [`primal`]: its interior-point Newton solve in the weights ρ/ρ₀;
 //! * [`policy_iteration`]: exact and sampled policy iteration with temperature control;
 //! * [`sampling`]: seeded portable randomness; [`linalg`]: dense solves;
 //! * [`termination`]: why a solver stopped;

@@ -66,7 +66,7 @@ impl Lu {
             let (p, pv) = (k..n)
                 .map(|r| (r, a[r * n + k].abs()))
                 .fold((k, -1.0), |best, c| if c.1 > best.1 { c } else { best });
-            if !(pv > tol * scale) || !pv.is_finite() {
+            if pv.is_nan() || pv <= tol * scale || !pv.is_finite() {
                 return None;
             }
             piv[k] = p;

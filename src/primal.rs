@@ -385,7 +385,10 @@ impl Solver<'_, '_> {
             // (infeasible-start) step.
             for (i, x) in dr.iter_mut().enumerate() {
                 if self.r[i] + *x <= 0.0 {
-                    let w = conj_prime(self.alpha, (self.p.reward[i] + self.qy(i, &step.y).0) / self.eta);
+                    let w = conj_prime(
+                        self.alpha,
+                        (self.p.reward[i] + self.qy(i, &step.y).0) / self.eta,
+                    );
                     if w.is_finite() && w > 0.0 && w < self.r[i] {
                         *x = w - self.r[i];
                     }
@@ -464,6 +467,7 @@ impl Solver<'_, '_> {
     }
 
     /// The Newton direction at r (module docs); `None` if the system is singular.
+    #[allow(clippy::needless_range_loop)] // parallel per-pair arrays
     fn direction(&self, mu: f64) -> Option<Step> {
         let p = self.p;
         let m1 = p.m + 1;
@@ -483,7 +487,7 @@ impl Solver<'_, '_> {
                 c[i] += mu / r;
                 d[i] += mu / (r * r);
             }
-            if !(self.eta / d[i] <= FLAT_RATIO) {
+            if (self.eta / d[i]).is_nan() || self.eta / d[i] > FLAT_RATIO {
                 flat.push(i);
             }
         }
@@ -568,7 +572,7 @@ impl Solver<'_, '_> {
                 *ri -= row.iter().zip(&x).map(|(a, b)| a * b).sum::<f64>();
             }
             let norm = max_abs(&res);
-            if !(norm < 0.1 * last) {
+            if norm.is_nan() || norm >= 0.1 * last {
                 break;
             }
             last = norm;

@@ -178,9 +178,14 @@ fn epsilon_elimination_removes_actions_for_good() {
     let name = EnvName::Chain;
     let mdp = name.build();
     let best = mdp.optimal().unwrap().gain;
-    let its = run(&mdp, schedule(name, 10.0, Mode::Exact, Fit::Proximal), 30, 1)
-        .unwrap()
-        .first;
+    let its = run(
+        &mdp,
+        schedule(name, 10.0, Mode::Exact, Fit::Proximal),
+        30,
+        1,
+    )
+    .unwrap()
+    .first;
     assert_eq!(certified("chain α=10", &its, 1e-9), 30);
     let k = mdp.actions();
     let mut removed = Vec::new();
