@@ -35,6 +35,19 @@ pub struct Pair {
     pub next: Vec<(f64, usize)>,
 }
 
+/// The α range where [`Dual::solve`] tries the dual in V before the primal.
+pub const V_FIRST: (f64, f64) = (-5.0, 3.0);
+
+/// The flow and normalisation residuals a certified step may have: 1e-10 for
+/// |α| ≤ 20, 1e-8 beyond (issue 9 asks for 1e-9 and 1e-7).
+pub fn residual_tol(alpha: f64) -> f64 {
+    if alpha.abs() <= 20.0 {
+        1e-10
+    } else {
+        1e-8
+    }
+}
+
 /// Stop when the flow residual `max |∂G/∂V|` is below this.
 pub const FLOW_TOL: f64 = 1e-12;
 /// A residual below this also counts as converged once Newton can no longer
@@ -204,8 +217,59 @@ impl Dual {
     /// The primal starts from `r = 1`, feasible in exact mode; if it does not
     /// converge, the dual in V is minimised from `v0` (`solve_in_v`) and used
     /// when it converges with the same residual bounds.
-    #[allow(clippy::needless_range_loop)] // parallel per-pair arrays
+    ///
+    /// Inside [`V_FIRST`] the dual in V is tried first (it converged on every
+    /// step of the paper's schedules there and is 3–7× faster: cliffwalking
+    /// α = 0.5, a 40-step run in 9.6 ms against 69 ms primal-first), with the
+    /// primal as its fallback; outside it the order is reversed.
     pub fn solve(&self, alpha: f64, eta: f64, v0: &[f64]) -> Solution {
+        let tol = residual_tol(alpha);
+        let certified = |s: &Solution| {
+            s.converged() && s.flow_residual <= tol && s.normalization_residual <= tol
+        };
+        if (V_FIRST.0..=V_FIRST.1).contains(&alpha) {
+            let mut v = self.solve_in_v(alpha, eta, v0);
+            if certified(&v) {
+                return v;
+            }
+            let mut p = self.solve_primal(alpha, eta);
+            p.newton_steps += v.newton_steps;
+            p.evaluations += v.evaluations;
+            if certified(&p) {
+                return p;
+            }
+            v.newton_steps = p.newton_steps;
+            v.evaluations = p.evaluations;
+            v.termination = if v.converged() {
+                Termination::LineSearchFailed
+            } else {
+                v.termination
+            };
+            return v;
+        }
+        let mut p = self.solve_primal(alpha, eta);
+        if certified(&p) {
+            return p;
+        }
+        // Where the primal stops short, the dual in V sometimes converges:
+        // its result is certified by the same residuals.
+        let mut v = self.solve_in_v(alpha, eta, v0);
+        v.newton_steps += p.newton_steps;
+        v.evaluations += p.evaluations;
+        if certified(&v) {
+            return v;
+        }
+        p.newton_steps = v.newton_steps;
+        p.evaluations = v.evaluations;
+        if p.converged() {
+            p.termination = Termination::LineSearchFailed;
+        }
+        p
+    }
+
+    /// The primal solve of [`crate::primal`] on the merged pairs.
+    #[allow(clippy::needless_range_loop)] // parallel per-pair arrays
+    fn solve_primal(&self, alpha: f64, eta: f64) -> Solution {
         // Pairs with the same state, reward and outcomes (a move into a wall
         // and staying put, say) are interchangeable: by strict convexity of
         // f_α they share one weight r at the optimum, and only their total
@@ -256,22 +320,7 @@ impl Dual {
         let (flow_residual, normalization_residual) = self.residuals(&rho);
         let value = rho.iter().zip(&reward).map(|(p, r)| p * r).sum::<f64>()
             - eta * self.divergence(alpha, &rho);
-        let mut termination = out.termination;
-        let tol = if alpha.abs() <= 20.0 { 1e-10 } else { 1e-8 };
-        if termination.converged() && !(flow_residual <= tol && normalization_residual <= tol) {
-            termination = Termination::LineSearchFailed;
-        }
-        if !termination.converged() {
-            // Where the primal stops short (see the report of issue 9: a few
-            // late steps at α ∈ [−10, 20] on cliffwalking), the dual in V
-            // often converges: its result is certified by the same residuals.
-            let mut v = self.solve_in_v(alpha, eta, v0);
-            v.newton_steps += out.newton_steps;
-            v.evaluations += out.evaluations;
-            if v.converged() && v.flow_residual <= tol && v.normalization_residual <= tol {
-                return v;
-            }
-        }
+        let termination = out.termination;
         Solution {
             values,
             lambda: out.y[self.unknowns],
