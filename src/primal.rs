@@ -54,8 +54,12 @@ pub const STATIONARITY_TOL: f64 = 1e-13;
 /// A residual below this also counts once Newton stalls at the rounding
 /// floor (three steps without halving it) or no step improves Φ.
 pub const STATIONARITY_ACCEPT: f64 = 1e-10;
-/// Largest constraint residual `max |h|` of a converged solve.
-pub const CONSTRAINT_TOL: f64 = 1e-12;
+/// Largest constraint residual `max |h|` of a converged solve (and below
+/// which a point counts as feasible). The rounding floor of h after a step
+/// reached 5e-12 on frozenlake at α = 50 (η ≈ 1e-4, weights up to 1/ρ₀);
+/// 1e-12 left those steps uncentred for ever. The certificate in
+/// [`crate::dual`] is from ρ itself.
+pub const CONSTRAINT_TOL: f64 = 1e-10;
 /// Largest scaled violation of `κᵢ ≥ 0` on a clamped pair accepted.
 pub const KAPPA_TOL: f64 = 1e-9;
 /// For α in `[ROOT_RESET_MIN_ALPHA, 1]` a pair whose Newton step crosses 0 is

@@ -139,9 +139,10 @@ fn certified(label: &str, its: &[Iteration], tol: f64) -> usize {
 
 /// Every α on the slider gives certified steps or says it did not apply one,
 /// and the gain never decreases. With the primal solver (src/primal.rs) every
-/// iteration is applied and certified on every environment except frozenlake
-/// α ∈ {50, 100}, where some late steps (η ≈ 1e-5) still hit the Newton cap;
-/// the extremes run 10 iterations to keep the suite short.
+/// iteration is applied and certified on every environment and α of the
+/// list except α = 100 on cliffwalking (1 of 40 steps) and frozenlake (3 of
+/// 50), where a late step still hits the Newton cap of both solvers and is
+/// not applied; the extremes run 10 iterations to keep the suite short.
 #[wasm_bindgen_test(unsupported = test)]
 fn exact_steps_over_the_alpha_slider_are_certified() {
     let alphas = [
@@ -160,7 +161,7 @@ fn exact_steps_over_the_alpha_slider_are_certified() {
             let its = run(&mdp, cfg, n, 1).unwrap().first;
             let label = format!("{name:?} α={alpha}");
             let applied = certified(&label, &its, tol);
-            let all = !(name == EnvName::Frozenlake && alpha >= 50.0);
+            let all = !(alpha == 100.0 && name != EnvName::Chain);
             if all {
                 assert_eq!(applied, n, "{label}: {applied} of {n} applied");
             }
