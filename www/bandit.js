@@ -1,5 +1,12 @@
-// Bandit view (paper Fig. 1): Q, π₀ and the first iterations and a later one.
-import { Chart, figure, fmt, PALETTE } from './plot.js';
+// Bandit view (paper Fig. 1): the paper's α rows as small multiples, Q, the
+// first iterations and a later one at the current α, and the weight f*′.
+import { Chart, figure, fmt, PALETTE, svgEl } from './plot.js';
+import { regimeLabel } from './names.js';
+import { weight, weightEdge } from './explain.js';
+
+/** Fig. 1's rows (the paper's α set) and columns (iterations; the last is `later`). */
+export const FIG1_ALPHAS = [-50, -10, -1, 0, 0.5, 1, 2, 10, 50];
+const FIG1_FIRST = [1, 2, 3, 4];
 
 const $ = (id) => document.getElementById(id);
 
@@ -89,14 +96,93 @@ export function createBandit(ctx) {
     svg.addEventListener('pointerup', () => { arm = -1; sync(); });
   }
 
+  /** Fig. 1 as small multiples: one row per α, iterations as columns, one SVG
+   * sized so that its text stays ≥ 24 px when it fills a 1920×1080 slide. */
+  let rowsKey = '';
+  function drawRows(q) {
+    const key = JSON.stringify([q, state.eta, state.later]);
+    if (key === rowsKey) return;
+    const runs = FIG1_ALPHAS.map((a) => guard(() => api.banditRun(a, state.eta, Float64Array.from(q), state.later)));
+    if (runs.some((r) => !r)) return;
+    rowsKey = key;
+    const cols = [...FIG1_FIRST, state.later];
+    const [W, top, rowH, left, right] = [1500, 44, 92, 150, 330];
+    const H = top + rowH * FIG1_ALPHAS.length + 6;
+    const cw = (W - left - right) / cols.length;
+    const c = new Chart({ width: W, height: H, x: { min: 0, max: 1 }, y: { min: 0, max: 1 }, axes: false, margin: { l: 0, r: 0, t: 0, b: 0 } });
+    c.svg.setAttribute('font-size', 28);
+    const g = c.layer();
+    const k = q.length;
+    cols.forEach((n, j) => { svgEl('text', { x: left + cw * (j + 0.5), y: 32, 'text-anchor': 'middle', 'font-weight': 600 }, g).textContent = `π${subscript(n)}`; });
+    svgEl('text', { x: W - right + 12, y: 32, 'font-weight': 600 }, g).textContent = `regime at π${subscript(state.later)}`;
+    const rowsCsv = [['alpha', 'iteration', ...q.map((_, i) => `arm ${i}`), 'regime']];
+    FIG1_ALPHAS.forEach((a, r) => {
+      const y0 = top + r * rowH;
+      const run = runs[r];
+      const ymax = Math.max(...cols.flatMap((n) => run.policies[n]));
+      svgEl('text', { x: left - 14, y: y0 + rowH / 2 + 10, 'text-anchor': 'end', 'font-weight': a === state.alpha ? 700 : 400 }, g).textContent = `α = ${fmt(a)}`;
+      if (a === state.alpha) svgEl('rect', { x: 2, y: y0 + 2, width: W - 4, height: rowH - 4, fill: 'none', stroke: PALETTE[1], 'stroke-width': 3 }, g);
+      cols.forEach((n, j) => {
+        const p = run.policies[n];
+        const x0 = left + j * cw + 8, w = cw - 16, bw = w / k;
+        const base = y0 + rowH - 10, h = rowH - 20;
+        svgEl('line', { x1: x0, x2: x0 + w, y1: base, y2: base, stroke: '#333', 'stroke-width': 1.5 }, g);
+        p.forEach((v, i) => {
+          if (v === 0) {
+            svgEl('line', { x1: x0 + i * bw + 1, x2: x0 + (i + 1) * bw - 1, y1: base + 3, y2: base + 3, stroke: '#d00000', 'stroke-width': 5 }, g);
+          } else {
+            svgEl('rect', { x: x0 + i * bw + 1, y: base - (h * v) / ymax, width: bw - 2, height: (h * v) / ymax, fill: j === cols.length - 1 ? PALETTE[1] : PALETTE[0] }, g);
+          }
+        });
+        rowsCsv.push([a, n, ...p, run.regimes[n]]);
+      });
+      const label = regimeLabel(run.policies[state.later], run.regimes[state.later]);
+      const t = svgEl('text', { x: W - right + 12, y: y0 + rowH / 2 + 10, class: 'regime' }, g);
+      t.textContent = label;
+      t.dataset.alpha = a;
+    });
+    const f = figure(box, 'fig-bandit-rows', `Fig. 1: one row per α (the paper's set), policies after 1–4 and ${state.later} updates at η = ${fmt(state.eta)}; each row scaled to its largest bar; red tick: probability exactly 0.`);
+    f.show(c.svg, rowsCsv);
+    f.element.dataset.rows = JSON.stringify(FIG1_ALPHAS.map((a, r) => ({ alpha: a, regime: regimeLabel(runs[r].policies[state.later], runs[r].regimes[state.later]), policies: cols.map((n) => runs[r].policies[n]) })));
+  }
+
+  /** f*′ for the current α, the clamp or domain edge, and where the arms of
+   * the first update fall on it. */
+  function drawWeight(q, run) {
+    const a = state.alpha;
+    const ys = Array.from({ length: 401 }, (_, i) => -4 + i * 0.02);
+    const c = new Chart({ width: 460, height: 300, margin: { r: 100 }, title: `weight f*′(y) at α = ${fmt(a)}`, x: { min: -4, max: 4, label: 'y = (Q(a) − λ)/η' }, y: { min: 0, max: 4, label: 'weight f*′(y)' } });
+    c.line(ys.map((y) => [y, Math.exp(y)]), { color: '#777', width: 1.5, dash: '5 4' });
+    const e = weightEdge(a);
+    if (e && e.y >= -4 && e.y <= 4) {
+      c.line([[e.y, 0], [e.y, 4]], { color: '#000', width: 1.5, dash: '2 3' });
+      c.text(c.sx(e.y) + (e.kind === 'clamp' ? 4 : -4), c.m.t + 14, e.kind === 'clamp' ? 'clamp: 0 below' : 'domain edge', { 'text-anchor': e.kind === 'clamp' ? 'start' : 'end' });
+    } else if (e) {
+      c.text(c.m.l + 6, c.m.t + 14, `${e.kind === 'clamp' ? 'clamp' : 'edge'} at y = ${fmt(e.y)} (off this scale)`);
+    }
+    // Past the edge the weight is infinite: the curve leaves the frame there.
+    c.line(ys.map((y) => [y, weight(a, y)]), { color: PALETTE[1], width: 3 });
+    const lam = run.lambdas[0];
+    const pts = q.map((v) => (v - lam) / state.eta);
+    for (const y of pts) {
+      const w = weight(a, y);
+      if (y >= -4 && y <= 4) c.point(y, Math.min(w, 4), { color: w === 0 ? '#d00000' : '#000', r: 4 });
+    }
+    c.legend([[`α = ${fmt(a)}`, PALETTE[1]], ['KL: eʸ', '#777'], ['arms, 1st update', '#000']]);
+    const f = figure(box, 'fig-weight', 'The weight each arm\'s probability is multiplied by; dots: the arms at the first update (red: weight 0, eliminated); ▲: the curve leaves the scale.');
+    f.show(c.svg, [['y', 'weight'], ...ys.map((y) => [y, weight(a, y)])]);
+  }
+
   panel.render = () => {
     const t0 = performance.now();
     const q = qValues();
+    drawRows(q);
     const run = guard(() => api.banditRun(state.alpha, state.eta, Float64Array.from(q), state.later));
     if (!run) return;
+    panel.lastRun = run;
     const k = q.length;
     const qlim = Math.max(1, ...q.map(Math.abs)) * 1.1;
-    const size = { width: 300, height: 190 };
+    const size = { width: 300, height: 200 };
     const qc = new Chart({
       ...size, title: 'Q (drag the bars)',
       x: { min: -0.5, max: k - 0.5, label: 'arm', ticks: k <= 12 ? [...Array(k).keys()] : undefined },
@@ -118,12 +204,14 @@ export function createBandit(ctx) {
       });
       c.bars(p, { color: PALETTE[j === 5 ? 1 : 0] });
       const id = j === 5 ? 'fig-bandit-later' : `fig-bandit-pi${n}`;
-      const f = figure(box, id, `Policy after ${n} iteration${n === 1 ? '' : 's'} — ${run.regimes[n]}`);
+      const f = figure(box, id, `Policy after ${n} iteration${n === 1 ? '' : 's'} — ${regimeLabel(p, run.regimes[n])}`);
       f.show(c.svg, [['arm', 'Q', 'probability'], ...p.map((v, i) => [i, q[i], v])]);
       f.element.dataset.policy = JSON.stringify(p);
     });
-    $('regime').textContent = run.regimes[state.later];
-    $('regime').dataset.regime = run.regimes[state.later];
+    const label = regimeLabel(run.policies[state.later], run.regimes[state.later]);
+    $('regime').textContent = label;
+    $('regime').dataset.regime = label;
+    drawWeight(q, run);
     panel.lastRenderMs = performance.now() - t0;
   };
   panel.sync = sync;

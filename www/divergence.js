@@ -20,11 +20,11 @@ export function createDivergence(ctx) {
     const f = guard(() => api.generatorCurve(state.alpha, Float64Array.from(xs)));
     const kl = guard(() => api.generatorCurve(1, Float64Array.from(xs)));
     if (!f || !kl) return;
-    const c = new Chart({ ...size, title: `f_α(x) at α = ${fmt(state.alpha)}`, x: { min: 0, max: 4, label: 'x = π/π₀' }, y: { min: 0, max: 3, label: 'f_α(x)' } });
+    const c = new Chart({ ...size, margin: { r: 110 }, title: `f_α(x) at α = ${fmt(state.alpha)}`, x: { min: 0, max: 4, label: 'x = π/π₀' }, y: { min: 0, max: 3, label: 'f_α(x)' } });
     c.line(xs.map((x, i) => [x, kl[i]]), { color: '#999', width: 1.5, dash: '5 4' });
     c.line(xs.map((x, i) => [x, f[i]]), { color: PALETTE[1], width: 2.5 });
     c.legend([[`α = ${fmt(state.alpha)}`, PALETTE[1]], ['KL (α = 1)', '#999']]);
-    figure(box, 'fig-generator', 'The generator f_α; f(1) = f′(1) = 0, f″(1) = 1 for every α').show(c.svg,
+    figure(box, 'fig-generator', 'The generator f_α; f(1) = f′(1) = 0, f″(1) = 1 for every α; ▲: the curve leaves the scale (it is clipped, not flat)').show(c.svg,
       [['x', `f_alpha(${state.alpha})`, 'f_1'], ...xs.map((x, i) => [x, f[i], kl[i]])]);
 
     const as = Array.from({ length: 201 }, (_, i) => -1.5 + i * (4 / 200));

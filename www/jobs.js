@@ -1,17 +1,21 @@
 // One Web Worker at a time per caller; cancel() terminates it.
+import { newWorker } from './wasm.js';
+
 export function createJobs() {
   let worker = null;
   return {
     /** Starts `msg`; `on(message)` sees every message until 'done' or 'error'. */
     start(msg, on) {
       this.cancel();
-      worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
-      worker.onmessage = ({ data }) => {
+      const w = newWorker();
+      worker = w;
+      w.onmessage = ({ data }) => {
+        if (worker !== w) return;
         on(data);
         if (data.type === 'done' || data.type === 'error') this.cancel();
       };
-      worker.onerror = (e) => { on({ type: 'error', message: e.message || 'the worker failed' }); this.cancel(); };
-      worker.postMessage(msg);
+      w.onerror = (e) => { if (worker === w) { on({ type: 'error', message: e.message || 'the worker failed' }); this.cancel(); } };
+      w.postMessage(msg);
     },
     cancel() {
       if (worker) worker.terminate();

@@ -1,30 +1,28 @@
 // Loads the wasm solver once, owns the global state (α, η, URL), and hands the
 // API to the panels. Every input is read with Number(), recomputed once per
-// animation frame, and every error lands in the status line.
-import init, * as api from '../pkg/eppo.js';
+// animation frame, and every error lands in the status line. Long work runs
+// in workers; the main thread only draws.
+import { loadSolver } from './wasm.js';
 import { fromUrl, toUrl, PRESETS } from './state.js';
 import { createBandit } from './bandit.js';
 import { createRegret } from './regret.js';
 import { createGrid } from './grid.js';
+import { createCompare } from './compare.js';
 import { createDivergence } from './divergence.js';
-import { NAMED } from './names.js';
+import { createPresenter } from './presenter.js';
+import { NAMED, SNAP, ALPHA_STOPS, alphaName } from './names.js';
+import { explain } from './explain.js';
+import { fmt } from './plot.js';
 
 const $ = (id) => document.getElementById(id);
 const status = $('status');
 
-
-// The α slider: positions 150…850 are α = −3…4 in steps of 0.01; the outer
-// 150 positions on each side reach ±100 quadratically.
-const A_LO = -3, A_HI = 4, U_LO = 150, U_HI = 850, U_MAX = 1000;
-export function alphaFromSlider(u) {
-  if (u < U_LO) return -(3 + 97 * ((U_LO - u) / U_LO) ** 2);
-  if (u > U_HI) return 4 + 96 * ((u - U_HI) / (U_MAX - U_HI)) ** 2;
-  return Math.round((A_LO + (u - U_LO) * 0.01) * 100) / 100;
-}
+/** The α slider walks ALPHA_STOPS: 0.1 apart on [−3, 4], then coarser out to ±100. */
+export const alphaFromSlider = (u) => ALPHA_STOPS[Math.max(0, Math.min(ALPHA_STOPS.length - 1, Math.round(u)))];
 export function sliderFromAlpha(a) {
-  if (a < A_LO) return Math.round(U_LO - U_LO * Math.sqrt((-a - 3) / 97));
-  if (a > A_HI) return Math.round(U_HI + (U_MAX - U_HI) * Math.sqrt((a - 4) / 96));
-  return Math.round(U_LO + (a - A_LO) * 100);
+  let best = 0;
+  for (let i = 1; i < ALPHA_STOPS.length; i++) if (Math.abs(ALPHA_STOPS[i] - a) < Math.abs(ALPHA_STOPS[best] - a)) best = i;
+  return best;
 }
 const etaFromSlider = (u) => +(10 ** (-3 + u / 100)).toPrecision(3);
 const sliderFromEta = (e) => Math.round((Math.log10(e) + 3) * 100);
@@ -44,15 +42,32 @@ export function guard(f) {
   }
 }
 
+/** True for a field the keyboard types into (keys go to it, not to the page). */
+function typing(t) {
+  if (t instanceof HTMLInputElement) return !['range', 'checkbox', 'radio', 'button', 'submit'].includes(t.type);
+  return t instanceof HTMLTextAreaElement || t instanceof HTMLSelectElement || t?.isContentEditable;
+}
+
 async function main() {
-  await init();
+  const t0 = performance.now();
+  const api = await loadSolver();
   const state = fromUrl(location.hash);
-  const panels = [];
+  const panels = {};
   let dirty = false;
   let urlTimer = 0;
 
   const ctx = {
     api, state, guard, setStatus,
+    statusKind: () => status.className,
+    /** Whether the solver takes the sampled-mode `fit` setting (it rejects a bad one). */
+    fitSupported: (() => {
+      try {
+        new api.PolicyIteration({ env: { name: 'chain' }, alpha: 1, mode: 'sampled', fit: 'no such fit' }).free();
+        return false;
+      } catch {
+        return true;
+      }
+    })(),
     /** Something changed: redraw everything on the next frame and update the URL. */
     changed() {
       if (!dirty) {
@@ -69,28 +84,44 @@ async function main() {
       clearTimeout(urlTimer);
       urlTimer = setTimeout(() => history.replaceState(null, '', toUrl(state)), 150);
     },
+    /** Events for the presenter and the tests (`eppo:name` on window). */
+    emit(name) {
+      if (name === 'grid-drawn') guard(() => panels.compare?.render());
+      if (name === 'grid-drawn' || name === 'curves-done' || name === 'regret-done') panels.presenter?.place();
+      window.dispatchEvent(new CustomEvent(`eppo:${name}`));
+    },
   };
+  if (!ctx.fitSupported) {
+    $('fit-note').textContent = ' (This solver build does not know the fit setting yet: it always fits proximally, so “ml” is disabled.)';
+    $('fit').querySelector('option[value=ml]').disabled = true;
+    if (state.fit === 'ml') state.fit = 'proximal';
+  }
 
   const alphaRange = $('alpha-range'), alphaNumber = $('alpha-number');
   const etaRange = $('eta-range'), etaNumber = $('eta-number');
-  const marks = $('alpha-marks');
+  alphaRange.max = ALPHA_STOPS.length - 1;
   for (const [a, name] of NAMED) {
     const o = document.createElement('option');
     o.value = sliderFromAlpha(a);
     o.label = name;
-    marks.appendChild(o);
+    $('alpha-marks').appendChild(o);
   }
   function syncGlobal() {
+    // The slider shows the nearest stop; the number field holds the exact α.
     alphaRange.value = sliderFromAlpha(state.alpha);
+    alphaRange.setAttribute('aria-valuetext', `α = ${state.alpha}${alphaName(state.alpha) ? `, ${alphaName(state.alpha)}` : ''}`);
     alphaNumber.value = state.alpha;
     etaRange.value = sliderFromEta(state.eta);
     etaNumber.value = state.eta;
-    const named = NAMED.find(([a]) => a === state.alpha);
-    $('alpha-name').textContent = named ? named[1] : state.alpha < -3 ? 'toward ε-greedy' : state.alpha > 4 ? 'toward ε-elimination' : '';
+    $('alpha-name').textContent = alphaName(state.alpha);
     document.body.classList.toggle('projector', state.projector);
     $('projector').setAttribute('aria-pressed', String(state.projector));
+    $('ov-alpha').textContent = `α = ${fmt(state.alpha)}${alphaName(state.alpha) ? ` (${alphaName(state.alpha)})` : ''}`;
+    $('ov-eta').textContent = `η = ${fmt(state.eta)}`;
   }
-  alphaRange.addEventListener('input', () => { state.alpha = alphaFromSlider(Number(alphaRange.value)); syncGlobal(); ctx.changed(); });
+  /** Sets α (from any control or key) and redraws. */
+  ctx.setAlpha = (a) => { state.alpha = a; syncGlobal(); ctx.changed(); };
+  alphaRange.addEventListener('input', () => ctx.setAlpha(alphaFromSlider(Number(alphaRange.value))));
   etaRange.addEventListener('input', () => { state.eta = etaFromSlider(Number(etaRange.value)); syncGlobal(); ctx.changed(); });
   alphaNumber.addEventListener('change', () => {
     const a = Number(alphaNumber.value);
@@ -99,9 +130,7 @@ async function main() {
       syncGlobal();
       return;
     }
-    state.alpha = a;
-    syncGlobal();
-    ctx.changed();
+    ctx.setAlpha(a);
   });
   etaNumber.addEventListener('change', () => {
     const e = Number(etaNumber.value);
@@ -114,51 +143,105 @@ async function main() {
     syncGlobal();
     ctx.changed();
   });
+  /** [ and ]: α to the previous / next of the named values and ±10, ±50. */
+  ctx.snapAlpha = (dir) => {
+    const next = dir > 0 ? SNAP.find((a) => a > state.alpha + 1e-12) : [...SNAP].reverse().find((a) => a < state.alpha - 1e-12);
+    if (next !== undefined) ctx.setAlpha(next);
+  };
   $('projector').addEventListener('click', () => { state.projector = !state.projector; syncGlobal(); ctx.changed(); });
   $('share').addEventListener('click', async () => {
     history.replaceState(null, '', toUrl(state));
+    const what = [state.rdone && 'the regret curves', state.kc && 'the kept curves'].filter(Boolean);
+    const note = what.length ? ` (${what.join(' and ')} are recomputed on open, with the same seeds)` : '';
     try {
       await navigator.clipboard.writeText(location.href);
-      setStatus('Link copied: it reopens this exact state.');
+      setStatus(`Link copied: it reopens this state${note}.`);
     } catch {
-      setStatus(`Link: ${location.href}`);
+      setStatus(`Link${note}: ${location.href}`);
     }
   });
 
-  panels.push(createBandit(ctx), createRegret(ctx), createGrid(ctx), createDivergence(ctx));
-  function renderAll() {
-    for (const p of panels) guard(() => p.render());
+  panels.bandit = createBandit(ctx);
+  panels.regret = createRegret(ctx);
+  panels.grid = createGrid(ctx);
+  panels.compare = createCompare(ctx, panels.grid);
+  panels.divergence = createDivergence(ctx);
+  const order = [panels.bandit, panels.regret, panels.grid, panels.divergence];
+
+  /** The explanations next to each section, with the live α, η and λ. */
+  function renderText() {
+    const lamB = panels.bandit.lastRun?.lambdas?.[0];
+    const h = panels.grid.history();
+    const last = h[h.length - 1];
+    const gridLive = { alpha: state.alpha, eta: last?.eta ?? (state.temp === 'fixed' ? state.eta : state.eta0), lambda: last?.lambda };
+    explain($('explain-fig1'), 'fig1', state, { alpha: state.alpha, eta: state.eta, lambda: lamB });
+    explain($('explain-bandit'), 'weight', state, { alpha: state.alpha, eta: state.eta, lambda: lamB });
+    explain($('explain-fig2'), 'fig2', state, {});
+    explain($('explain-grid'), 'grid', state, gridLive);
+    explain($('explain-figA1'), 'figA1', state, {});
+    panels.presenter?.text({ bandit: { alpha: state.alpha, eta: state.eta, lambda: lamB }, grid: gridLive });
   }
+  function renderAll() {
+    for (const p of order) guard(() => p.render());
+    guard(renderText);
+    panels.presenter?.place();
+  }
+  ctx.renderText = renderText;
+
+  /** A paper preset: its settings, and whatever it needs computed. */
+  ctx.preset = (name, { scroll = true } = {}) => {
+    Object.assign(state, PRESETS[name]);
+    syncGlobal();
+    for (const p of [...order, panels.compare]) p.sync?.();
+    if (name === 'fig2' && !panels.regret.running()) panels.regret.run();
+    if (name.startsWith('fig4')) {
+      panels.grid.render(); // the run for the new environment, then its curves
+      panels.grid.paperCurves();
+    }
+    const target = { fig1: 'bandit', fig2: 'regret', figA1: 'divergence' }[name] ?? 'grid';
+    if (scroll) $(target).scrollIntoView({ behavior: 'smooth' });
+    ctx.changed();
+  };
   for (const b of document.querySelectorAll('[data-preset]')) {
     b.addEventListener('click', () => {
-      const name = b.dataset.preset;
-      Object.assign(state, PRESETS[name]);
-      syncGlobal();
-      for (const p of panels) p.sync?.();
-      if (name === 'fig2') panels[1].run();
-      const target = { fig1: 'bandit', fig2: 'regret', figA1: 'divergence' }[name] ?? 'grid';
-      $(target).scrollIntoView({ behavior: 'smooth' });
-      ctx.changed();
-      setStatus(`Preset ${b.textContent} loaded.`);
+      $('presets-menu').open = false;
+      ctx.preset(b.dataset.preset);
+      if (!panels.grid.busy() && !panels.regret.running()) setStatus(`Preset ${b.textContent} loaded.`);
     });
   }
+  $('paper-curves').addEventListener('click', () => panels.grid.paperCurves());
+
+  panels.presenter = createPresenter(ctx, panels);
+  $('present').addEventListener('click', () => panels.presenter.open(state.slide || 'fig1'));
+
   document.addEventListener('keydown', (ev) => {
     const t = ev.target;
-    const typing = t instanceof HTMLInputElement && t.type !== 'range' && t.type !== 'checkbox';
-    if (typing || t instanceof HTMLSelectElement || t instanceof HTMLTextAreaElement) return;
-    if (ev.key === ' ' && !(t instanceof HTMLButtonElement)) { ev.preventDefault(); panels[2].togglePlay(); }
-    if (ev.key === 'ArrowRight' && !(t instanceof HTMLInputElement)) { ev.preventDefault(); panels[2].stepOnce(); }
+    if (ev.ctrlKey || ev.metaKey || ev.altKey) return;
+    if (panels.presenter.active() && panels.presenter.key(ev)) { ev.preventDefault(); return; }
+    if (typing(t)) return;
+    const range = t instanceof HTMLInputElement && t.type === 'range';
+    if (ev.key === ' ') { ev.preventDefault(); panels.grid.togglePlay(); }
+    else if (ev.key === 'ArrowRight' && !range) { ev.preventDefault(); panels.grid.stepOnce(); }
+    else if (ev.key === '[' || ev.key === ']') { ev.preventDefault(); ctx.snapAlpha(ev.key === ']' ? 1 : -1); }
   });
+  // Space on a button must not also click it (it would re-run the last preset).
+  document.addEventListener('keyup', (ev) => { if (ev.key === ' ' && !typing(ev.target)) ev.preventDefault(); });
   window.addEventListener('hashchange', () => {
     Object.assign(state, fromUrl(location.hash));
     syncGlobal();
-    for (const p of panels) p.sync?.();
+    for (const p of [...order, panels.compare]) p.sync?.();
+    panels.presenter.fromState();
     ctx.changed();
   });
   syncGlobal();
   renderAll();
+  panels.loadMs = performance.now() - t0;
   setStatus('Ready. Move α and η: every view follows.');
-  window.eppo = { state, api, panels };
+  // What the link promised and the page does not store: recompute it.
+  if (state.rdone) panels.regret.run();
+  panels.grid.restoreKept();
+  panels.presenter.fromState();
+  window.eppo = { state, api, panels, ctx };
 }
 
 main().catch((e) => setStatus(`The solver failed to load: ${e?.message ?? e}`, 'error'));

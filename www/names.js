@@ -1,2 +1,27 @@
 // The named divergences on the α axis (paper Appendix A).
 export const NAMED = [[-1, 'Neyman χ²'], [0, 'reverse KL'], [0.5, 'Hellinger'], [1, 'KL'], [2, 'Pearson χ²']];
+
+/** The α values the [ and ] keys snap to: the named divergences and ±10, ±50. */
+export const SNAP = [-50, -10, -1, 0, 0.5, 1, 2, 10, 50];
+
+/** The α slider's positions: steps of 0.1 on [−3, 4], whole numbers out to
+ * ±10, then ±15, ±20, ±30, ±40, ±50, ±75, ±100 — so a drag lands on ±10 and
+ * ±50 and an arrow press moves by a visible amount. */
+export const ALPHA_STOPS = [
+  -100, -75, -50, -40, -30, -20, -15, -10, -9, -8, -7, -6, -5, -4,
+  ...Array.from({ length: 71 }, (_, i) => Math.round((-3 + i * 0.1) * 10) / 10),
+  5, 6, 7, 8, 9, 10, 15, 20, 30, 40, 50, 75, 100,
+];
+
+/** The name of α, or where it leads. */
+export function alphaName(a) {
+  const named = NAMED.find(([x]) => x === a);
+  if (named) return named[1];
+  return a <= -5 ? 'toward ε-greedy' : a >= 5 ? 'toward ε-elimination' : '';
+}
+
+/** The policy's shape for people: the solver's label, except that a
+ * converged, nearly deterministic policy (one arm ≥ 99%) is called that. */
+export function regimeLabel(policy, label) {
+  return Math.max(...policy) >= 0.99 ? 'nearly deterministic (converged)' : label;
+}

@@ -1,6 +1,8 @@
 // Small SVG plotting: a chart with axes, lines, bands, bars and markers, in a
-// <figure> with PNG / SVG / CSV export. Styles are attributes, not CSS, so an
-// exported SVG looks the same outside the page.
+// <figure> with one export menu (PNG / SVG / CSV). Styles are attributes, not
+// CSS, so an exported SVG looks the same outside the page. Values outside the
+// y range are clipped visibly: the line leaves the frame with a ▲/▼ mark
+// instead of running flat along the edge.
 
 const NS = 'http://www.w3.org/2000/svg';
 export const PALETTE = ['#1f77b4', '#d62728', '#2ca02c', '#9467bd', '#ff7f0e', '#17becf',
@@ -35,7 +37,7 @@ export function fmt(v, digits = 3) {
 /** A chart: `new Chart(figure, {width, height, x: {min, max, label}, y: {...}})`. */
 export class Chart {
   constructor(opts) {
-    const { width = 380, height = 230, title = '', x, y, margin } = opts;
+    const { width = 380, height = 230, title = '', x, y, margin, axes = true } = opts;
     this.w = width;
     this.h = height;
     this.m = { l: 52, r: 12, t: title ? 24 : 10, b: 40, ...margin };
@@ -49,7 +51,7 @@ export class Chart {
     if (title) {
       el('text', { x: width / 2, y: 16, 'text-anchor': 'middle', 'font-weight': 600 }, this.svg).textContent = title;
     }
-    this.axes();
+    if (axes) this.axes();
     this.plot = el('g', {}, this.svg);
   }
 
@@ -80,7 +82,7 @@ export class Chart {
     for (const t of this.y.ticks ?? ticks(this.y.min, this.y.max, 4)) {
       const py = this.sy(t);
       el('line', { x1: x0 - 4, y1: py, x2: x0, y2: py }, g);
-      el('line', { x1: x0, y1: py, x2: x1, y2: py, stroke: '#eee' }, g);
+      el('line', { x1: x0, y1: py, x2: x1, y2: py, stroke: '#c4c4c4', 'stroke-dasharray': '3 3' }, g);
       label(fmt(t), { x: x0 - 6, y: py + 4, 'text-anchor': 'end' });
     }
     if (this.x.label) label(this.x.label, { x: (x0 + x1) / 2, y: this.h - 6, 'text-anchor': 'middle' });
@@ -89,19 +91,57 @@ export class Chart {
     }
   }
 
+  /** An SVG path through `points`; gaps at non-finite values. Stretches
+   * outside the y range are cut where they cross the frame, and each cut is
+   * remembered in `this.cuts` so `line()` can mark it. */
   path(points) {
+    const { min, max } = this.y;
+    const out = (y) => (y > max ? 1 : y < min ? -1 : 0);
     let d = '';
     let pen = false;
+    let prev = null;
+    const cuts = [];
+    const put = (x, y) => { d += `${pen ? 'L' : 'M'}${this.sx(x).toFixed(1)},${this.sy(y).toFixed(1)}`; pen = true; };
     for (const [x, y] of points) {
-      if (!Number.isFinite(x) || !Number.isFinite(y)) { pen = false; continue; }
-      d += `${pen ? 'L' : 'M'}${this.sx(x).toFixed(1)},${this.sy(y).toFixed(1)}`;
-      pen = true;
+      if (!Number.isFinite(x) || Number.isNaN(y)) { pen = false; prev = null; continue; }
+      const o = out(y);
+      if (prev) {
+        const [px, py, po] = prev;
+        if (po !== o) {
+          // Cross each edge between the two points (both edges for a jump across).
+          for (const edge of [po, o]) {
+            if (edge === 0) continue;
+            const b = edge > 0 ? max : min;
+            const t = Number.isFinite(py) && Number.isFinite(y) ? (b - py) / (y - py) : edge === po ? 0 : 1;
+            const cx = px + (x - px) * t;
+            if (edge === po) { pen = false; put(cx, b); } else { put(cx, b); pen = false; }
+            cuts.push([cx, edge]);
+          }
+        }
+      }
+      if (o === 0) put(x, y);
+      prev = [x, y, o];
     }
+    this.cuts = cuts;
     return d;
   }
 
-  line(points, { color = PALETTE[0], width = 2, dash = '' } = {}) {
-    el('path', { d: this.path(points), fill: 'none', stroke: color, 'stroke-width': width, 'stroke-dasharray': dash }, this.plot);
+  line(points, { color = PALETTE[0], width = 2, dash = '', cls = '' } = {}) {
+    const p = el('path', { d: this.path(points), fill: 'none', stroke: color, 'stroke-width': width, 'stroke-dasharray': dash }, this.plot);
+    if (cls) p.setAttribute('class', cls);
+    // Where the line leaves the frame: a triangle pointing off scale.
+    for (const [x, edge] of this.cuts) {
+      const px = this.sx(x), py = this.sy(edge > 0 ? this.y.max : this.y.min);
+      const s = 6 * edge;
+      el('path', { d: `M${px - 6},${py + s} L${px + 6},${py + s} L${px},${py - s * 0.4}Z`, fill: color, class: 'off-scale' }, this.plot);
+    }
+    return p;
+  }
+
+  /** An × at (x, y), e.g. an iteration whose solver did not converge. */
+  cross(x, y, { color = '#d00000', size = 6, cls = '' } = {}) {
+    const [px, py] = [this.sx(x), this.sy(y)];
+    el('path', { d: `M${px - size},${py - size}L${px + size},${py + size}M${px - size},${py + size}L${px + size},${py - size}`, stroke: color, 'stroke-width': 3, class: cls }, this.plot);
   }
 
   /** A filled band between `lo` and `hi` over `xs`. */
@@ -109,7 +149,8 @@ export class Chart {
     const up = xs.map((x, i) => [x, hi[i]]);
     const down = xs.map((x, i) => [x, lo[i]]).reverse();
     const d = this.path(up) + this.path(down).replace(/^M/, 'L') + 'Z';
-    el('path', { d, fill: color, 'fill-opacity': 0.18, stroke: 'none' }, this.plot);
+    // Dense enough to survive a projector, with its edges drawn.
+    el('path', { d, fill: color, 'fill-opacity': 0.3, stroke: color, 'stroke-opacity': 0.6, 'stroke-width': 0.8 }, this.plot);
   }
 
   hline(y, { color = '#444', dash = '6 4', label = '' } = {}) {
@@ -146,14 +187,15 @@ export class Chart {
     el('text', { x, y, fill: '#222', ...attrs }, this.svg).textContent = txt;
   }
 
-  /** Legend entries `[name, colour]`, inside the plot's top left, or in the
-   * right margin when the chart was made with a wide `margin.r`. */
+  /** Legend entries `[name, colour]` in the right margin (charts with a
+   * legend get `margin.r` ≥ 80), so it never covers data; with a narrow margin,
+   * above the plot area. */
   legend(entries) {
-    const g = el('g', {}, this.svg);
+    const g = el('g', { class: 'legend' }, this.svg);
     const outside = this.m.r >= 80;
     entries.forEach(([name, color], i) => {
-      const y = this.m.t + 6 + 15 * i;
-      const x = outside ? this.w - this.m.r + 8 : this.m.l + 8;
+      const y = outside ? this.m.t + 6 + 16 * i : 12;
+      const x = outside ? this.w - this.m.r + 8 : this.m.l + 8 + i * 130;
       el('line', { x1: x, x2: x + 16, y1: y, y2: y, stroke: color, 'stroke-width': 3 }, g);
       el('text', { x: x + 20, y: y + 4, fill: '#222' }, g).textContent = name;
     });
@@ -166,6 +208,28 @@ export class Chart {
 }
 
 export { el as svgEl };
+
+/** A diverging blue-white-red colour for t in [-1, 1]. */
+export function heat(t) {
+  const c = Math.max(-1, Math.min(1, t));
+  const mix = (a, b) => Math.round(a + (b - a) * Math.abs(c));
+  return c < 0 ? `rgb(${mix(255, 66)},${mix(255, 115)},${mix(255, 214)})` : `rgb(${mix(255, 214)},${mix(255, 72)},${mix(255, 60)})`;
+}
+
+/** A vertical colour bar for `heat` from `lo` (bottom) to `hi` (top), at pixel (x, y). */
+export function colorBar(chart, { x, y, h, lo, hi, label = '' }) {
+  const g = el('g', { class: 'colorbar' }, chart.svg);
+  const n = 24;
+  for (let i = 0; i < n; i++) {
+    el('rect', { x, y: y + (h * i) / n, width: 14, height: h / n + 0.5, fill: heat(1 - (2 * (i + 0.5)) / n) }, g);
+  }
+  el('rect', { x, y, width: 14, height: h, fill: 'none', stroke: '#333' }, g);
+  const t = (v, yy) => { el('text', { x: x + 18, y: yy, fill: '#222' }, g).textContent = fmt(v, 3); };
+  t(hi, y + 10);
+  if (h > 60) t((lo + hi) / 2, y + h / 2 + 4);
+  t(lo, y + h);
+  if (label) el('text', { x: x + 7, y: y - 4, 'text-anchor': 'middle', fill: '#222', 'font-weight': 600 }, g).textContent = label;
+}
 
 function download(name, blob) {
   const a = document.createElement('a');
@@ -204,12 +268,13 @@ function csvText(rows) {
  * (header first) as CSV.
  */
 export function figure(container, id, caption) {
-  let fig = container.querySelector(`#${id}`);
+  let fig = document.getElementById(id);
   if (!fig) {
     fig = document.createElement('figure');
     fig.id = id;
     fig.innerHTML = `<div class="plot"></div><figcaption><span></span>
-      <button data-x="png">PNG</button><button data-x="svg">SVG</button><button data-x="csv">CSV</button></figcaption>`;
+      <details class="export"><summary aria-label="Export this figure">Export</summary><div>
+      <button data-x="png">PNG</button><button data-x="svg">SVG</button><button data-x="csv">CSV</button></div></details></figcaption>`;
     container.appendChild(fig);
     fig.querySelector('figcaption').addEventListener('click', async (ev) => {
       const kind = ev.target.dataset?.x;
@@ -218,6 +283,7 @@ export function figure(container, id, caption) {
       if (kind === 'svg') download(`${id}.svg`, new Blob([svgText(svg)], { type: 'image/svg+xml' }));
       if (kind === 'png') download(`${id}.png`, await pngBlob(svg));
       if (kind === 'csv') download(`${id}.csv`, new Blob([csvText(fig.rows ?? [])], { type: 'text/csv' }));
+      fig.querySelector('details').open = false;
     });
   }
   fig.querySelector('figcaption span').textContent = caption;

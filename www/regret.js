@@ -34,10 +34,22 @@ export function createRegret(ctx) {
       const v = k === 'ralphas' ? $(id).value : Number($(id).value);
       if (k !== 'ralphas' && !Number.isFinite(v)) { ctx.setStatus(`${id.replace('regret-', '')} must be a number`, 'error'); sync(); return; }
       state[k] = v;
+      if (k !== 'at') stale();
       ctx.changed();
     });
   }
-  $('regret-ucb').addEventListener('change', () => { state.ucb = $('regret-ucb').checked; ctx.changed(); });
+  $('regret-ucb').addEventListener('change', () => { state.ucb = $('regret-ucb').checked; stale(); ctx.changed(); });
+
+  /** The settings no longer match the curves: say so, and the link no longer
+   * promises them. */
+  function stale() {
+    if (!curves.length) return;
+    state.rdone = false;
+    staleCurves = true;
+    drawn = '';
+    ctx.setStatus('Regret: the settings changed; the curves shown are from the previous settings (press Run).', 'warn');
+  }
+  let staleCurves = false;
 
   panel.run = () => {
     const alphas = parseAlphas(state.ralphas);
@@ -52,6 +64,8 @@ export function createRegret(ctx) {
     }
     const requests = [...alphas.map((alpha) => ({ ...config, alpha })), ...(state.ucb ? [{ ...config, alpha: null }] : [])];
     curves = [];
+    staleCurves = false;
+    drawn = '';
     panel.timings = [];
     runBtn.disabled = true;
     cancelBtn.disabled = false;
@@ -70,6 +84,9 @@ export function createRegret(ctx) {
         cancelBtn.disabled = true;
         if (m.type === 'done') {
           progress.value = 1;
+          state.rdone = true; // the link now reopens these curves (recomputed, same seed)
+          ctx.saveUrl();
+          ctx.emit?.('regret-done');
           ctx.setStatus(`Regret: done in ${((performance.now() - t0) / 1000).toFixed(1)} s.`);
         } else {
           ctx.setStatus(`Regret: ${m.message}`, 'error');
@@ -91,7 +108,7 @@ export function createRegret(ctx) {
   let drawn = '';
   panel.render = () => {
     // Redraw only when the data or what is shown of it changed.
-    const key = JSON.stringify([curves.length, state.at, state.horizon, state.alpha]);
+    const key = JSON.stringify([curves.length, state.at, state.horizon, state.alpha, staleCurves]);
     if (key === drawn) return;
     drawn = key;
     const size = { width: 560, height: 320 };
@@ -102,7 +119,7 @@ export function createRegret(ctx) {
     }
     const T = curves[0].mean.length;
     const ymax = Math.max(...curves.map((c) => c.mean[T - 1] + c.ci95[T - 1])) * 1.05 || 1;
-    const c = new Chart({ ...size, margin: { r: 96 }, title: 'Mean pseudo-regret, 95% bands', x: { min: 1, max: T, label: 'step n' }, y: { min: 0, max: ymax, label: 'regret Cₙ' } });
+    const c = new Chart({ ...size, margin: { r: 96 }, title: `Mean pseudo-regret, 95% bands${staleCurves ? ' (old settings)' : ''}`, x: { min: 1, max: T, label: 'step n' }, y: { min: 0, max: ymax, label: 'regret Cₙ' } });
     const xs = Array.from({ length: T }, (_, i) => i + 1);
     const stride = Math.max(1, Math.floor(T / 400));
     const sub = (v) => v.filter((_, i) => i % stride === 0 || i === T - 1);
@@ -125,7 +142,7 @@ export function createRegret(ctx) {
       const amin = Math.min(...pts.map((p) => p.alpha)), amax = Math.max(...pts.map((p) => p.alpha));
       const top = Math.max(...curves.map((cv) => cv.mean[at] + cv.ci95[at])) * 1.1 || 1;
       const pad = (amax - amin) * 0.05 || 1;
-      const r = new Chart({ ...size, title: `Regret after ${at + 1} steps against α`, x: { min: amin - pad, max: amax + pad, label: 'α' }, y: { min: 0, max: top, label: `regret C${at + 1}` } });
+      const r = new Chart({ ...size, margin: { r: 96 }, title: `Regret after ${at + 1} steps against α`, x: { min: amin - pad, max: amax + pad, label: 'α' }, y: { min: 0, max: top, label: `regret C${at + 1}` } });
       r.line(pts.map((p) => [p.alpha, p.mean[at]]), { color: PALETTE[0] });
       for (const p of pts) {
         r.line([[p.alpha, p.mean[at] - p.ci95[at]], [p.alpha, p.mean[at] + p.ci95[at]]], { color: PALETTE[0], width: 1.5 });
@@ -140,6 +157,8 @@ export function createRegret(ctx) {
         [['alpha', 'mean', 'ci95'], ...curves.map((cv) => [cv.alpha ?? 'UCB1', cv.mean[at], cv.ci95[at]])]);
     }
   };
+  panel.curves = () => curves;
+  panel.running = () => jobs.running;
   panel.sync = sync;
   sync();
   return panel;

@@ -10,6 +10,17 @@ export const DEFAULTS = {
   // grid
   env: 'cliffwalking', mode: 'exact', temp: 'schedule', eta0: 50, decay: 0.9, epsilon: 0.1,
   samples: 1500, gseed: 0, iters: 40, speed: 20, map: null, rw: '', gi: 0,
+  // sampled-mode policy fit: 'proximal' or 'ml'
+  fit: 'proximal',
+  // kept learning curves as JSON [{l: label, s: spec, n: iterations, r: runs}], recomputed on open
+  kc: '',
+  // the regret curves shown were computed with the regret settings above (rerun on open)
+  rdone: false,
+  // the second α of the side-by-side grid comparison
+  alpha2: 10,
+  // presenter mode: the slide shown ('' = the normal page)
+  slide: '',
+  // high-contrast theme
   projector: false,
 };
 
@@ -52,7 +63,7 @@ export function toUrl(s) {
 
 /** The paper's figures as partial states. */
 export const PRESETS = {
-  fig1: { alpha: -10, eta: 2, arms: 10, seed: 1, later: 20, q: null },
+  fig1: { alpha: -10, eta: 2, arms: 10, seed: 1, later: 10, q: null },
   fig2: { ralphas: '-10,-3,-1,0,0.5,1,2,3,10', ucb: true, rarms: 20, runs: 400, horizon: 1000, every: 20, reta0: 1, rdecay: 0.8, noise: 0.5, at: 1000 },
   'fig4-chain': { env: 'chain', mode: 'sampled', eta0: 15, decay: 0.9, samples: 800, iters: 30, temp: 'schedule', map: null, rw: '', alpha: 0.5 },
   'fig4-cliffwalking': { env: 'cliffwalking', mode: 'sampled', eta0: 50, decay: 0.9, samples: 1500, iters: 40, temp: 'schedule', map: null, rw: '', alpha: 0.5 },

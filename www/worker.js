@@ -1,32 +1,82 @@
-// Long runs off the main thread: regret curves and multi-run learning curves.
-// Cancelling terminates the worker; the page starts a fresh one.
-import init, { regret, learningCurve } from '../pkg/eppo.js';
+// Long work off the main thread: regret curves, learning curves, and the grid
+// run the page plays (a PolicyIteration handle that lives here). The page
+// sends the compiled wasm module first ({job: 'init', module}); cancelling
+// terminates the worker and the page starts a fresh one.
+import init, { regret, learningCurve, PolicyIteration } from '../pkg/eppo.js';
 
-const ready = init();
+let ready = null;
+let runner = null;
 
-self.onmessage = async ({ data }) => {
-  await ready;
+/** One learning curve: a single run stepped here (so it equals the run the
+ * page plays), or the mean and 95% band of `runs` runs. */
+function curve(spec, iterations, runs, progress) {
+  if (runs > 1) return learningCurve({ ...spec, iterations, runs }, (done) => { progress(done, runs); return true; });
+  const r = new PolicyIteration(spec);
   try {
-    if (data.job === 'regret') {
-      const total = data.requests.length * data.requests[0].runs;
-      let before = 0;
-      for (const req of data.requests) {
-        const t0 = performance.now();
-        const curve = regret(req, (done) => {
-          if (done % 20 === 0 || done === req.runs) self.postMessage({ type: 'progress', done: before + done, total });
-          return true;
-        });
-        before += req.runs;
-        self.postMessage({ type: 'curve', alpha: req.alpha, mean: curve.mean, ci95: curve.ci95, ms: performance.now() - t0 });
-      }
-    } else if (data.job === 'learning') {
-      const curve = learningCurve(data.spec, (done) => {
-        self.postMessage({ type: 'progress', done, total: data.spec.runs });
+    const mean = [], unconverged = [];
+    for (let i = 0; i < iterations; i++) {
+      const it = r.step();
+      mean.push(it.average_reward);
+      if (it.converged === false) unconverged.push(i + 1);
+    }
+    return { mean, unconverged };
+  } finally {
+    r.free();
+  }
+}
+
+const jobs = {
+  regret(data) {
+    const total = data.requests.length * data.requests[0].runs;
+    let before = 0;
+    for (const req of data.requests) {
+      const t0 = performance.now();
+      const c = regret(req, (done) => {
+        if (done % 20 === 0 || done === req.runs) self.postMessage({ type: 'progress', done: before + done, total });
         return true;
       });
-      self.postMessage({ type: 'learning', ...curve });
+      before += req.runs;
+      self.postMessage({ type: 'curve', alpha: req.alpha, mean: c.mean, ci95: c.ci95, ms: performance.now() - t0 });
     }
-    self.postMessage({ type: 'done' });
+  },
+  /** `items: [{key, spec, iterations, runs}]`, answered one 'learning' message each. */
+  curves(data) {
+    const total = data.items.reduce((s, it) => s + it.runs, 0);
+    let before = 0;
+    for (const item of data.items) {
+      const t0 = performance.now();
+      const c = curve(item.spec, item.iterations, item.runs, (done) => self.postMessage({ type: 'progress', done: before + done, total }));
+      before += item.runs;
+      self.postMessage({ type: 'progress', done: before, total });
+      self.postMessage({ type: 'learning', key: item.key, mean: c.mean, ci95: c.ci95, unconverged: c.unconverged, ms: performance.now() - t0 });
+    }
+  },
+  /** The grid run: a new handle for `spec`. */
+  'grid-start'(data) {
+    runner?.free();
+    runner = new PolicyIteration(data.spec);
+    self.postMessage({ type: 'started' });
+  },
+  /** Steps the grid run until it has done `to` iterations, posting each. */
+  'grid-to'(data) {
+    while (runner.iteration < data.to) {
+      const t0 = performance.now();
+      const it = runner.step();
+      self.postMessage({ type: 'iter', index: runner.iteration, ms: performance.now() - t0, it });
+    }
+    self.postMessage({ type: 'idle' });
+  },
+};
+
+self.onmessage = async ({ data }) => {
+  if (data.job === 'init') {
+    ready = init({ module_or_path: data.module });
+    return;
+  }
+  try {
+    await ready;
+    jobs[data.job](data);
+    if (!data.job.startsWith('grid')) self.postMessage({ type: 'done' });
   } catch (e) {
     self.postMessage({ type: 'error', message: e?.message ?? String(e) });
   }

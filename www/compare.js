@@ -1,0 +1,75 @@
+// Two α side by side on the same environment, seed and iteration: the grid
+// panel's run (α) next to a second run (α₂) computed in its own worker.
+import { fmt, svgEl } from './plot.js';
+import { figure } from './plot.js';
+import { newWorker } from './wasm.js';
+
+const $ = (id) => document.getElementById(id);
+
+export function createCompare(ctx, grid) {
+  const { state } = ctx;
+  const box = $('compare-charts');
+  let worker = null;
+  let key = '';
+  let history = [];
+  let requested = 0;
+  const panel = {};
+
+  function start(spec) {
+    worker?.terminate();
+    history = [];
+    requested = 0;
+    const w = newWorker();
+    worker = w;
+    w.onmessage = ({ data: m }) => {
+      if (worker !== w) return;
+      if (m.type === 'iter' && m.index > history.length) { history.push(m.it); draw(); }
+      if (m.type === 'error') { ctx.setStatus(`Second α: ${m.message}`, 'error'); worker.terminate(); worker = null; }
+    };
+    w.postMessage({ job: 'grid-start', spec });
+  }
+
+  function draw() {
+    const view = grid.view();
+    if (!view) return;
+    const h1 = grid.history();
+    const n = h1.length;
+    const h2 = history.slice(0, n);
+    const a = grid.worldChart(h1[n - 1] ?? null, `α = ${fmt(state.alpha)}, iteration ${n}`);
+    const ready = h2.length === n;
+    const b = grid.worldChart(ready ? h2[n - 1] ?? null : null, ready ? `α = ${fmt(state.alpha2)}, iteration ${n}` : `α = ${fmt(state.alpha2)}: computing ${h2.length}/${n}…`);
+    if (!a || !b) return;
+    // One SVG holding both worlds, so the pair scales (and exports) together.
+    const [w1, h] = [a.chart.w, a.chart.h];
+    const svg = svgEl('svg', { xmlns: 'http://www.w3.org/2000/svg', viewBox: `0 0 ${2 * w1 + 20} ${h}`, width: 2 * w1 + 20, height: h, 'font-family': 'system-ui, sans-serif', 'font-size': 12, role: 'img', 'aria-label': 'two α side by side' });
+    const g2 = svgEl('g', { transform: `translate(${w1 + 20},0)` }, svg);
+    svg.insertBefore(a.chart.svg, g2);
+    a.chart.svg.setAttribute('width', w1);
+    a.chart.svg.setAttribute('height', h);
+    g2.appendChild(b.chart.svg);
+    b.chart.svg.setAttribute('width', w1);
+    b.chart.svg.setAttribute('height', h);
+    const rows = [['state', `V alpha=${state.alpha}`, `V alpha=${state.alpha2}`], ...Array.from({ length: view.states }, (_, s) => [s, h1[n - 1]?.values[s] ?? 0, h2[n - 1]?.values[s] ?? ''])];
+    figure(box, 'fig-compare', `Left α = ${fmt(state.alpha)}, right α = ${fmt(state.alpha2)}: same ${state.env}, seed ${state.gseed}, iteration ${n}; each with its own colour bar.`).show(svg, rows);
+  }
+
+  $('alpha2').addEventListener('change', () => {
+    const v = Number($('alpha2').value);
+    if ($('alpha2').value === '' || !Number.isFinite(v) || Math.abs(v) > 100) { ctx.setStatus('the second α must be a number in [−100, 100]', 'error'); panel.sync(); return; }
+    state.alpha2 = v;
+    ctx.changed();
+  });
+
+  panel.render = () => {
+    if (!grid.view()) return;
+    const spec = grid.runSpec(state.alpha2);
+    const k = JSON.stringify(spec);
+    if (k !== key) { key = k; start(spec); }
+    const n = grid.history().length;
+    if (worker && n > requested) { requested = Math.max(n, requested); worker.postMessage({ job: 'grid-to', to: n }); }
+    draw();
+  };
+  panel.sync = () => { $('alpha2').value = state.alpha2; };
+  panel.sync();
+  return panel;
+}

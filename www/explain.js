@@ -1,0 +1,136 @@
+// What each figure shows: a few sentences and the update rule it draws, as
+// MathML (the browser renders it; no library) with the live α, η and λ.
+import { fmt } from './plot.js';
+
+/** f*′₊(y) = max(0, 1 + (α−1)y)^{1/(α−1)} (exp(y) at α = 1): the weight an
+ * action with normalised advantage y = (A − λ)/η gets (paper §3; the κ clamp
+ * for α > 1 is the max(0, ·)). Infinity past the domain edge y ≥ 1/(1−α) for α < 1. */
+export function weight(alpha, y) {
+  if (alpha === 1) return Math.exp(y);
+  const base = 1 + (alpha - 1) * y;
+  if (base <= 0) return alpha > 1 ? 0 : Infinity;
+  return base ** (1 / (alpha - 1));
+}
+
+/** For α > 1 the clamp y = −1/(α−1) (weight 0 below); for α < 1 the domain
+ * edge y = 1/(1−α) (weight → ∞); none for α = 1. */
+export function weightEdge(alpha) {
+  if (alpha > 1) return { kind: 'clamp', y: -1 / (alpha - 1) };
+  if (alpha < 1) return { kind: 'edge', y: 1 / (1 - alpha) };
+  return null;
+}
+
+const mn = (v) => `<mn>${fmt(v, 3)}</mn>`;
+const paren = (v) => (v < 0 ? `<mo>(</mo>${mn(v)}<mo>)</mo>` : mn(v));
+
+/** The weight f*′((X − λ)/η) as MathML, with `X` the advantage's symbol. */
+function weightMath(x, { alpha, eta, lambda }) {
+  const lam = Number.isFinite(lambda) ? mn(lambda) : '<mi>λ</mi>';
+  const y = `<mfrac><mrow>${x}<mo>−</mo>${lam}</mrow>${mn(eta)}</mfrac>`;
+  if (alpha === 1) return `<msup><mi>e</mi><mrow>${y}</mrow></msup>`;
+  const am1 = alpha - 1;
+  return `<msup><msub><mrow><mo>[</mo><mn>1</mn><mo>+</mo>${paren(am1)}<mo>·</mo>${y}<mo>]</mo></mrow><mo>+</mo></msub>`
+    + `<mrow><mn>1</mn><mo>/</mo>${paren(am1)}</mrow></msup>`;
+}
+
+const math = (body) => `<math display="block"><mrow>${body}</mrow></math>`;
+
+/** The bandit update (paper §5.1). */
+export function banditRule(live) {
+  return math(`<msub><mi>π</mi><mrow><mi>k</mi><mo>+</mo><mn>1</mn></mrow></msub><mo>(</mo><mi>a</mi><mo>)</mo><mo>=</mo>`
+    + `<msub><mi>π</mi><mi>k</mi></msub><mo>(</mo><mi>a</mi><mo>)</mo><mo>·</mo>`
+    + weightMath('<mi>Q</mi><mo>(</mo><mi>a</mi><mo>)</mo>', live));
+}
+
+/** The MDP update (paper §3, Algorithm 1). */
+export function gridRule(live) {
+  return math(`<mi>ρ</mi><mo>(</mo><mi>s</mi><mo>,</mo><mi>a</mi><mo>)</mo><mo>=</mo>`
+    + `<msub><mi>ρ</mi><mn>0</mn></msub><mo>(</mo><mi>s</mi><mo>,</mo><mi>a</mi><mo>)</mo><mo>·</mo>`
+    + weightMath('<msub><mi>A</mi><mi>V</mi></msub><mo>(</mo><mi>s</mi><mo>,</mo><mi>a</mi><mo>)</mo>', live)
+    + `<mo>,</mo><mspace width="1em"/><mi>π</mi><mo>(</mo><mi>a</mi><mo>|</mo><mi>s</mi><mo>)</mo><mo>∝</mo><mi>ρ</mi><mo>(</mo><mi>s</mi><mo>,</mo><mi>a</mi><mo>)</mo>`);
+}
+
+/** f_α (Appendix A). */
+export function generatorRule({ alpha }) {
+  const a = mn(alpha);
+  if (alpha === 1) return math('<msub><mi>f</mi><mn>1</mn></msub><mo>(</mo><mi>x</mi><mo>)</mo><mo>=</mo><mi>x</mi><mi>log</mi><mi>x</mi><mo>−</mo><mo>(</mo><mi>x</mi><mo>−</mo><mn>1</mn><mo>)</mo>');
+  if (alpha === 0) return math('<msub><mi>f</mi><mn>0</mn></msub><mo>(</mo><mi>x</mi><mo>)</mo><mo>=</mo><mo>−</mo><mi>log</mi><mi>x</mi><mo>+</mo><mo>(</mo><mi>x</mi><mo>−</mo><mn>1</mn><mo>)</mo>');
+  return math(`<msub><mi>f</mi><mi>α</mi></msub><mo>(</mo><mi>x</mi><mo>)</mo><mo>=</mo><mfrac><mrow><mo>(</mo><msup><mi>x</mi>${a}</msup><mo>−</mo><mn>1</mn><mo>)</mo><mo>−</mo>${paren(alpha)}<mo>(</mo><mi>x</mi><mo>−</mo><mn>1</mn><mo>)</mo></mrow>`
+    + `<mrow>${paren(alpha)}<mo>(</mo>${paren(alpha)}<mo>−</mo><mn>1</mn><mo>)</mo></mrow></mfrac>`);
+}
+
+/** The temperature schedule of the regret experiment and Fig. 4. */
+function scheduleRule(eta0, decay) {
+  return math(`<msub><mi>η</mi><mi>k</mi></msub><mo>=</mo>${mn(eta0)}<mo>·</mo><msup>${mn(decay)}<mi>k</mi></msup>`);
+}
+
+/** Sentences and a rule for each slide / section, from the live state. */
+export const TEXT = {
+  fig1: (s, live) => ({
+    title: 'Fig. 1 — the choice of α shapes each policy update',
+    body: `<p>Each row is one α; the columns are the policies after 1, 2, 3, 4 and ${s.later} updates from the uniform policy, on the same 10 arm values Q, at temperature η = ${fmt(s.eta)}.</p>
+      <p>Large negative α puts almost all mass on the best arm and shares the rest equally (ε-greedy). Large positive α drops arms to exactly 0 one by one (red ticks) and keeps the survivors equal (ε-elimination). In between, probabilities follow the values.</p>`,
+    rule: banditRule(live),
+  }),
+  bandit: (s, live) => ({
+    title: `Bandit updates at α = ${fmt(s.alpha)}`,
+    body: `<p>Each update multiplies the current policy by the weight f*′ of the arm's advantage. λ is the normaliser: the one number that makes the probabilities sum to 1.</p>
+      <p>The temperature η sets how far one update moves: a small η makes a big step.</p>`,
+    rule: banditRule(live),
+  }),
+  weight: (s, live) => {
+    const e = weightEdge(s.alpha);
+    return {
+      title: `The weight f*′ at α = ${fmt(s.alpha)}`,
+      body: `<p>The update multiplies π(a) by f*′((Q(a) − λ)/η). ${e?.kind === 'clamp'
+        ? `For α &gt; 1 the weight reaches 0 at y = −1/(α−1) = ${fmt(e.y)}: every arm whose advantage falls below that clamp gets probability exactly 0 and never returns; as α grows the clamp moves up to 0, so all but the best few arms die (ε-elimination).`
+        : e ? `For α &lt; 1 the weight is finite only below the domain edge y = 1/(1−α) = ${fmt(e.y)}; λ must keep every arm below it, so the best arm sits near the edge with a huge weight while the others stay alive with small, nearly equal weights. As α → −∞ the edge moves to 0: ε-greedy.`
+          : 'At α = 1 (KL) the weight is the exponential: no clamp, no edge; every arm keeps some probability.'}</p>`,
+      rule: banditRule(live),
+    };
+  },
+  fig2: (s) => ({
+    title: 'Fig. 2 — regret over time',
+    body: `<p>Mean pseudo-regret Cₙ = n·Q_max − Σ Q(aₜ) over ${s.runs} runs of a ${s.rarms}-armed Gaussian bandit (noise sd ${s.noise}), with 95% bands. The policy is updated every ${s.every} steps from the arms' sample means.</p>
+      <p>Extreme α accumulate more regret but flatten out once they commit to one arm; moderate α regret less but keep exploring longer. The dashed black curve is UCB1.</p>`,
+    rule: scheduleRule(s.reta0, s.rdecay),
+  }),
+  fig3: (s) => ({
+    title: `Fig. 3 — regret after ${s.at} steps against α`,
+    body: '<p>The same runs, read at one horizon: each point is the mean regret of one α with its 95% interval; the dashed line is UCB1. Regret is lowest for moderate α and rises toward both extremes.</p>',
+    rule: scheduleRule(s.reta0, s.rdecay),
+  }),
+  fig4: (s, live) => ({
+    title: `Fig. 4 — policy iteration on ${s.env}`,
+    body: `<p>Average reward J(π) per iteration for the paper's α set, each the mean of 10 sampled runs (${s.samples} transitions per iteration) with its 95% band; the dashed line is the optimum.</p>
+      <p>Negative α improve fastest at first, then moderate α ∈ [0, 1] overtake them; α &gt; 1 vary most, because clamped actions never come back. η follows η₀·aⁱ — a temperature that cools.</p>`,
+    rule: gridRule(live),
+  }),
+  grid: (s, live) => ({
+    title: `Policy iteration on ${s.env}, α = ${fmt(s.alpha)}`,
+    body: `<p>Each iteration evaluates the current policy, solves the dual for the values V and the normaliser λ with Newton steps, and reweights every state-action pair by f*′ of its advantage A_V. Colour is V; arrow length is the action's probability.</p>
+      <p>${s.mode === 'exact' ? 'Exact mode uses the known model, so J(π) can only rise.' : `Sampled mode estimates the model from ${s.samples} transitions per iteration; the fit is ${s.fit}.`}</p>`,
+    rule: gridRule(live),
+  }),
+  compare: (s, live) => ({
+    title: `α = ${fmt(s.alpha)} and α = ${fmt(s.alpha2)} side by side`,
+    body: `<p>The same environment, seed and iteration for two α, so the policies can be compared cell by cell. Press Space to play both.</p>`,
+    rule: gridRule(live),
+  }),
+  figA1: (s) => ({
+    title: 'Fig. A1 — the generator f_α',
+    body: `<p>Every α-divergence D_α(π‖π₀) = Σ π₀ f_α(π/π₀) uses a generator with f(1) = f′(1) = 0 and f″(1) = 1, so all agree near x = 1 and differ in how hard they punish moving mass away (x → 0) or piling it up (x large). The dashed curve is KL.</p>`,
+    rule: generatorRule(s),
+  }),
+  parabola: () => ({
+    title: 'The α-divergences on y = α(α − 1)',
+    body: '<p>Neyman χ² (−1), reverse KL (0), Hellinger (½), KL (1) and Pearson χ² (2) sit on one parabola; pairs symmetric about α = ½ are each other\'s reverse.</p>',
+    rule: '',
+  }),
+};
+
+/** Fills `el` with the explanation `name` for the live state. */
+export function explain(el, name, state, live) {
+  const t = TEXT[name](state, live);
+  el.innerHTML = `<h3>${t.title}</h3>${t.body}${t.rule ? `<div class="rule">${t.rule}</div>` : ''}`;
+}

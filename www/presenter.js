@@ -1,0 +1,112 @@
+// Presenter mode: one figure per full screen, in the paper's order, stepped
+// with PageDown/PageUp and → ← (what a clicker sends); each slide has its own
+// link (#slide=…). The slide borrows the page's live figure elements and puts
+// them back when it ends, so everything stays interactive and in one place.
+import { explain } from './explain.js';
+
+const $ = (id) => document.getElementById(id);
+
+/** The slides: the figures they show, their explanation, and what to set up. */
+export const SLIDES = [
+  { id: 'fig1', figs: ['fig-bandit-rows'], text: 'fig1', preset: 'fig1' },
+  { id: 'fig2', figs: ['fig-regret'], text: 'fig2', regret: true },
+  { id: 'fig3', figs: ['fig-regret-alpha'], text: 'fig3', regret: true },
+  { id: 'fig4-chain', figs: ['fig-grid-curve'], text: 'fig4', preset: 'fig4-chain' },
+  { id: 'fig4-cliffwalking', figs: ['fig-grid-curve'], text: 'fig4', preset: 'fig4-cliffwalking' },
+  { id: 'fig4-frozenlake', figs: ['fig-grid-curve'], text: 'fig4', preset: 'fig4-frozenlake' },
+  { id: 'figA1', figs: ['fig-generator'], text: 'figA1' },
+  { id: 'parabola', figs: ['fig-parabola'], text: 'parabola' },
+  { id: 'weight', figs: ['fig-weight'], text: 'weight' },
+  { id: 'bandit', figs: ['fig-bandit-later'], text: 'bandit' },
+  { id: 'grid', figs: ['fig-grid-world'], text: 'grid' },
+  { id: 'compare', figs: ['fig-compare'], text: 'compare' },
+];
+
+export function createPresenter(ctx, panels) {
+  const { state } = ctx;
+  let current = null;
+  const borrowed = []; // [figure, its home parent, the node after it]
+  let live = {};
+
+  function giveBack() {
+    for (const [fig, parent, next] of borrowed.splice(0)) parent.insertBefore(fig, next && next.parentNode === parent ? next : null);
+  }
+
+  /** Moves the slide's figures onto the stage (they may appear later: a run). */
+  function place() {
+    if (!current) return;
+    const box = $('slide-figs');
+    for (const id of current.figs) {
+      const fig = document.getElementById(id);
+      if (fig && fig.parentNode !== box) {
+        borrowed.push([fig, fig.parentNode, fig.nextSibling]);
+        box.appendChild(fig);
+      }
+    }
+    const missing = current.figs.filter((id) => !document.getElementById(id));
+    $('slide-figs').dataset.waiting = missing.length ? 'true' : 'false';
+    $('slide-figs').dataset.slide = current.id;
+  }
+
+  function text(l = live) {
+    live = l;
+    if (!current) return;
+    const which = ['fig4', 'grid', 'compare'].includes(current.text) ? live.grid : live.bandit;
+    explain($('slide-text'), current.text, state, which ?? { alpha: state.alpha, eta: state.eta });
+    $('slide-title').textContent = $('slide-text').querySelector('h3')?.textContent ?? '';
+  }
+
+  function show(id) {
+    const i = Math.max(0, SLIDES.findIndex((s) => s.id === id));
+    const slide = SLIDES[i];
+    giveBack();
+    current = slide;
+    document.body.classList.add('present');
+    $('stage').hidden = false;
+    $('slide-count').textContent = `${i + 1} / ${SLIDES.length}`;
+    if (state.slide !== slide.id) { state.slide = slide.id; ctx.saveUrl(); }
+    if (slide.preset) ctx.preset(slide.preset, { scroll: false });
+    if (slide.regret && !panels.regret.curves().length && !panels.regret.running()) panels.regret.run();
+    ctx.changed();
+    place();
+    ctx.renderText();
+  }
+
+  const panel = {
+    place,
+    text,
+    active: () => current !== null,
+    current: () => current?.id ?? '',
+    open: show,
+    close() {
+      giveBack();
+      current = null;
+      document.body.classList.remove('present');
+      $('stage').hidden = true;
+      state.slide = '';
+      ctx.saveUrl();
+      ctx.changed();
+    },
+    next(d) {
+      const i = SLIDES.findIndex((s) => s.id === current.id) + d;
+      if (i >= 0 && i < SLIDES.length) show(SLIDES[i].id);
+    },
+    /** The slide in the state (a link, or the hash changed). */
+    fromState() {
+      if (state.slide && state.slide !== current?.id) show(state.slide);
+      else if (!state.slide && current) panel.close();
+    },
+    /** Presenter keys; true when the key was used. */
+    key(ev) {
+      const k = ev.key;
+      if (k === 'PageDown' || k === 'ArrowRight') { panel.next(1); return true; }
+      if (k === 'PageUp' || k === 'ArrowLeft') { panel.next(-1); return true; }
+      if (k === 'Escape') { panel.close(); return true; }
+      if (k === '[' || k === ']') { ctx.snapAlpha(k === ']' ? 1 : -1); return true; }
+      if (k === ' ') { panels.grid.togglePlay(); return true; }
+      if (k === 'ArrowUp' || k === 'ArrowDown') { ctx.snapAlpha(k === 'ArrowUp' ? 1 : -1); return true; }
+      return false;
+    },
+  };
+  return panel;
+}

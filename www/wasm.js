@@ -1,0 +1,44 @@
+// Loads the solver once: compiles the wasm module (from pkg/, or from the
+// bytes inlined into the single-file build) and hands the same compiled
+// module to every worker, so a worker starts without fetching anything.
+import init, * as api from '../pkg/eppo.js';
+
+let compiled = null;
+
+/** The single-file build (scripts/dist.sh) sets `globalThis.EPPO_INLINE`
+ * to `{wasm: base64, worker: source}`. */
+const inline = () => globalThis.EPPO_INLINE;
+
+function bytesOf(b64) {
+  const s = atob(b64);
+  const out = new Uint8Array(s.length);
+  for (let i = 0; i < s.length; i++) out[i] = s.charCodeAt(i);
+  return out;
+}
+
+/** Compiles and instantiates the module; resolves to the wasm API. */
+export async function loadSolver() {
+  if (inline()) {
+    compiled = await WebAssembly.compile(bytesOf(inline().wasm));
+  } else {
+    const url = new URL('../pkg/eppo_bg.wasm', import.meta.url);
+    const res = await fetch(url);
+    if (!res.ok) throw new Error(`${url.pathname}: HTTP ${res.status} (build it with wasm-pack build --target web --release)`);
+    compiled = await WebAssembly.compileStreaming(res);
+  }
+  await init({ module_or_path: compiled });
+  return api;
+}
+
+let workerUrl = null;
+/** A new worker with the solver (call after loadSolver). */
+export function newWorker() {
+  if (!workerUrl) {
+    workerUrl = inline()
+      ? URL.createObjectURL(new Blob([inline().worker], { type: 'text/javascript' }))
+      : new URL('./worker.js', import.meta.url);
+  }
+  const w = new Worker(workerUrl, { type: 'module' });
+  w.postMessage({ job: 'init', module: compiled });
+  return w;
+}
