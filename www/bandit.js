@@ -138,7 +138,12 @@ export function createBandit(ctx) {
       });
       const label = regimeLabel(run.policies[state.later], run.regimes[state.later]);
       const t = svgEl('text', { x: W - right + 12, y: y0 + rowH / 2 + 10, class: 'regime' }, g);
-      t.textContent = label;
+      const [first, second] = label.split(' (');
+      t.textContent = first;
+      if (second) {
+        t.setAttribute('y', y0 + rowH / 2 - 6);
+        svgEl('tspan', { x: W - right + 12, dy: 32 }, t).textContent = `(${second}`;
+      }
       t.dataset.alpha = a;
     });
     const f = figure(box, 'fig-bandit-rows', `Fig. 1: one row per α (the paper's set), policies after 1–4 and ${state.later} updates at η = ${fmt(state.eta)}; each row scaled to its largest bar; red tick: probability exactly 0.`);

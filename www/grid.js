@@ -178,7 +178,7 @@ export function createGrid(ctx) {
   panel.stepOnce = () => {
     setPlaying(false);
     if (wanted >= state.iters) return;
-    wanted = shown() + 1;
+    wanted++; // presses queue up: the view follows as iterations arrive
     request(wanted);
     draw();
   };
@@ -234,7 +234,7 @@ export function createGrid(ctx) {
   $('clear-curves').addEventListener('click', () => { kept = kept.filter((k) => k.env !== envKey()); saveKept(); draw(); });
   $('reset-map').addEventListener('click', () => { state.map = null; state.rw = ''; ctx.changed(); });
   $('average-runs').addEventListener('click', () => {
-    computeCurves([{ alpha: state.alpha, runs: 10, label: `α = ${fmt(state.alpha)}, mean of 10 ${state.mode} runs` }]);
+    computeCurves([{ alpha: state.alpha, runs: 10, label: `α = ${fmt(state.alpha)}, 10 ${state.mode} runs` }]);
   });
 
   /** Kept curves go into the link as their specs (recomputed on open). */
@@ -326,7 +326,7 @@ export function createGrid(ctx) {
     const rows = isGrid ? view.map.length : 1;
     const cols = isGrid ? view.map[0].length : view.states;
     const cell = Math.min(56, Math.floor(520 / cols));
-    const barW = 64;
+    const barW = 96;
     const W = Math.max(cols * cell + 20, 340) + barW, H = rows * cell + 44 + (isGrid ? 0 : 30);
     const chart = new Chart({ width: W, height: H, title, x: { min: 0, max: 1, hideTicks: true }, y: { min: 0, max: 1, ticks: [] }, margin: { l: 10, r: 10, t: 26, b: 18 }, axes: false });
     const g = chart.layer();
@@ -392,7 +392,7 @@ export function createGrid(ctx) {
     const hi = Math.max(opt, ...cur, ...mine.flatMap((c) => c.mean.map((m, i) => m + (c.ci95?.[i] ?? 0))));
     const pad = (hi - lo) * 0.08 || Math.abs(hi) * 0.5 || 1;
     const n = Math.max(state.iters, ...mine.map((c) => c.mean.length));
-    const c = new Chart({ width: 620, height: 330, title: 'Average reward J(π) per iteration', margin: { r: 150 }, x: { min: 0, max: n, label: 'iteration' }, y: { min: lo - pad, max: hi + pad, label: 'average reward J(π)' } });
+    const c = new Chart({ width: 620, height: 330, title: 'Average reward J(π) per iteration', margin: { r: 180 }, x: { min: 0, max: n, label: 'iteration' }, y: { min: lo - pad, max: hi + pad, label: 'average reward J(π)' } });
     c.hline(opt, { label: `optimum ${fmt(opt, 4)}`, color: '#000' });
     const colour = (i) => PALETTE[(i + 1) % PALETTE.length];
     mine.forEach((kc, i) => {
@@ -405,7 +405,7 @@ export function createGrid(ctx) {
     const bad = [];
     h.forEach((x, j) => { if (x.converged === false) { bad.push(j + 1); c.cross(j + 1, x.average_reward, { color: UNCONVERGED, cls: 'unconverged' }); } });
     const entries = [[`α = ${fmt(state.alpha)} (current)`, PALETTE[0]], ...mine.map((kc, i) => [kc.label, colour(i)])];
-    if (bad.length || mine.some((k) => k.unconverged?.length)) entries.push(['× solver not converged', UNCONVERGED]);
+    if (bad.length || mine.some((k) => k.unconverged?.length)) entries.push(['× not converged', UNCONVERGED]);
     c.legend(entries);
     const rows = [['iteration', 'current', 'current converged', ...mine.flatMap((kc) => [kc.label, `${kc.label} ci95`])]];
     for (let i = 0; i < n; i++) rows.push([i + 1, cur[i] ?? '', h[i] ? String(h[i].converged) : '', ...mine.flatMap((kc) => [kc.mean[i] ?? '', kc.ci95?.[i] ?? ''])]);

@@ -224,7 +224,7 @@ export function colorBar(chart, { x, y, h, lo, hi, label = '' }) {
     el('rect', { x, y: y + (h * i) / n, width: 14, height: h / n + 0.5, fill: heat(1 - (2 * (i + 0.5)) / n) }, g);
   }
   el('rect', { x, y, width: 14, height: h, fill: 'none', stroke: '#333' }, g);
-  const t = (v, yy) => { el('text', { x: x + 18, y: yy, fill: '#222' }, g).textContent = fmt(v, 3); };
+  const t = (v, yy) => { el('text', { x: x + 18, y: yy, fill: '#222' }, g).textContent = fmt(Math.abs(v) < 1e-9 * Math.max(Math.abs(lo), Math.abs(hi)) ? 0 : v, 2); };
   t(hi, y + 10);
   if (h > 60) t((lo + hi) / 2, y + h / 2 + 4);
   t(lo, y + h);

@@ -38,7 +38,8 @@ export function newWorker() {
       ? URL.createObjectURL(new Blob([inline().worker], { type: 'text/javascript' }))
       : new URL('./worker.js', import.meta.url);
   }
-  const w = new Worker(workerUrl, { type: 'module' });
+  // The inlined worker is a classic script (file:// pages cannot start module workers from blob: URLs).
+  const w = new Worker(workerUrl, inline() ? {} : { type: 'module' });
   w.postMessage({ job: 'init', module: compiled });
   return w;
 }
