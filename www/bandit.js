@@ -155,47 +155,67 @@ export function createBandit(ctx) {
    * the first update fall on it. */
   function drawWeight(q, run) {
     const a = state.alpha;
-    const ys = Array.from({ length: 401 }, (_, i) => -4 + i * 0.02);
-    const c = new Chart({ width: 460, height: 300, margin: { r: 100 }, title: `weight f*′(y) at α = ${fmt(a)}`, x: { min: -4, max: 4, label: 'y = (Q(a) − λ)/η' }, y: { min: 0, max: 4, label: 'weight f*′(y)' } });
+    const ys = Array.from({ length: 201 }, (_, i) => -4 + i * 0.04);
+    const c = new Chart({ width: 480, height: 300, margin: { r: 130 }, title: `weight f*′(y) at α = ${fmt(a)}`, x: { min: -4, max: 4, label: 'y = (Q(a) − λ)/η' }, y: { min: 0, max: 4, label: 'weight f*′(y)' } });
     c.line(ys.map((y) => [y, Math.exp(y)]), { color: '#777', width: 1.5, dash: '5 4' });
     const e = weightEdge(a);
     if (e && e.y >= -4 && e.y <= 4) {
       c.line([[e.y, 0], [e.y, 4]], { color: '#000', width: 1.5, dash: '2 3' });
-      c.text(c.sx(e.y) + (e.kind === 'clamp' ? 4 : -4), c.m.t + 14, e.kind === 'clamp' ? 'clamp: 0 below' : 'domain edge', { 'text-anchor': e.kind === 'clamp' ? 'start' : 'end' });
+      c.text(c.sx(e.y) + (e.kind === 'clamp' ? 4 : -4), c.h - c.m.b - 8, e.kind === 'clamp' ? 'clamp: 0 below' : 'domain edge', { 'text-anchor': e.kind === 'clamp' ? 'start' : 'end' });
     } else if (e) {
       c.text(c.m.l + 6, c.m.t + 14, `${e.kind === 'clamp' ? 'clamp' : 'edge'} at y = ${fmt(e.y)} (off this scale)`);
     }
     // Past the edge the weight is infinite: the curve leaves the frame there.
     c.line(ys.map((y) => [y, weight(a, y)]), { color: PALETTE[1], width: 3 });
+    // Each arm at its y, at the height of the weight the solver gave it
+    // (π₁/π₀: exact even where 1 + (α−1)y is at the float resolution).
     const lam = run.lambdas[0];
-    const pts = q.map((v) => (v - lam) / state.eta);
-    for (const y of pts) {
-      const w = weight(a, y);
+    q.forEach((v, i) => {
+      const y = (v - lam) / state.eta;
+      const w = run.policies[1][i] * q.length;
       if (y >= -4 && y <= 4) c.point(y, Math.min(w, 4), { color: w === 0 ? '#d00000' : '#000', r: 4 });
-    }
-    c.legend([[`α = ${fmt(a)}`, PALETTE[1]], ['KL: eʸ', '#777'], ['arms, 1st update', '#000']]);
+    });
+    c.legend([[`α = ${fmt(a)}`, PALETTE[1]], ['KL: eʸ', '#777'], ['arms, step 1', '#000']]);
     const f = figure(box, 'fig-weight', 'The weight each arm\'s probability is multiplied by; dots: the arms at the first update (red: weight 0, eliminated); ▲: the curve leaves the scale.');
     f.show(c.svg, [['y', 'weight'], ...ys.map((y) => [y, weight(a, y)])]);
   }
 
+  let lastQ = '';
+  let weightTimer = 0;
   panel.render = () => {
     const t0 = performance.now();
     const q = qValues();
-    drawRows(q);
+    // Off screen, only the numbers (regime, λ) follow; the charts wait.
+    const visible = ctx.shows('bandit');
+    if (visible) drawRows(q);
     const run = guard(() => api.banditRun(state.alpha, state.eta, Float64Array.from(q), state.later));
     if (!run) return;
     panel.lastRun = run;
+    const label = regimeLabel(run.policies[state.later], run.regimes[state.later]);
+    $('regime').textContent = label;
+    $('regime').dataset.regime = label;
+    if (!visible) {
+      const later = document.getElementById('fig-bandit-later');
+      if (later) later.dataset.policy = JSON.stringify(run.policies[state.later]);
+      return;
+    }
     const k = q.length;
     const qlim = Math.max(1, ...q.map(Math.abs)) * 1.1;
     const size = { width: 300, height: 200 };
-    const qc = new Chart({
+    // Q and the uniform π₀ do not depend on α or η: redraw them only when Q changes.
+    const qKey = JSON.stringify(q);
+    const redrawQ = qKey !== lastQ;
+    lastQ = qKey;
+    const qc = redrawQ && new Chart({
       ...size, title: 'Q (drag the bars)',
       x: { min: -0.5, max: k - 0.5, label: 'arm', ticks: k <= 12 ? [...Array(k).keys()] : undefined },
       y: { min: -qlim, max: qlim, label: 'Q' },
     });
-    qc.bars(q, { color: '#555', zeroColor: null });
-    attachDrag(qc, q);
-    figure(box, 'fig-bandit-q', 'Arm values').show(qc.svg, [['arm', 'Q'], ...q.map((v, i) => [i, v])]);
+    if (redrawQ) {
+      qc.bars(q, { color: '#555', zeroColor: null });
+      attachDrag(qc, q);
+      figure(box, 'fig-bandit-q', 'Arm values').show(qc.svg, [['arm', 'Q'], ...q.map((v, i) => [i, v])]);
+    }
 
     const shown = [0, 1, 2, 3, 4, state.later];
     const ymax = Math.min(1, Math.max(...shown.flatMap((n) => run.policies[n])) * 1.1);
@@ -213,10 +233,9 @@ export function createBandit(ctx) {
       f.show(c.svg, [['arm', 'Q', 'probability'], ...p.map((v, i) => [i, q[i], v])]);
       f.element.dataset.policy = JSON.stringify(p);
     });
-    const label = regimeLabel(run.policies[state.later], run.regimes[state.later]);
-    $('regime').textContent = label;
-    $('regime').dataset.regime = label;
-    drawWeight(q, run);
+    // The weight chart in its own task: no single task draws everything.
+    clearTimeout(weightTimer);
+    weightTimer = setTimeout(() => drawWeight(q, run), 0);
     panel.lastRenderMs = performance.now() - t0;
   };
   panel.sync = sync;

@@ -1,7 +1,6 @@
 // Two α side by side on the same environment, seed and iteration: the grid
 // panel's run (α) next to a second run (α₂) computed in its own worker.
-import { fmt, svgEl } from './plot.js';
-import { figure } from './plot.js';
+import { figure, fmt, svgEl } from './plot.js';
 import { newWorker } from './wasm.js';
 
 const $ = (id) => document.getElementById(id);
@@ -39,16 +38,19 @@ export function createCompare(ctx, grid) {
     const ready = h2.length === n;
     const b = grid.worldChart(ready ? h2[n - 1] ?? null : null, ready ? `α = ${fmt(state.alpha2)}, iteration ${n}` : `α = ${fmt(state.alpha2)}: computing ${h2.length}/${n}…`);
     if (!a || !b) return;
-    // One SVG holding both worlds, so the pair scales (and exports) together.
+    // One SVG holding both worlds, so the pair scales (and exports) together:
+    // side by side, or stacked when that leaves them larger on a 3:2 stage.
     const [w1, h] = [a.chart.w, a.chart.h];
-    const svg = svgEl('svg', { xmlns: 'http://www.w3.org/2000/svg', viewBox: `0 0 ${2 * w1 + 20} ${h}`, width: 2 * w1 + 20, height: h, 'font-family': 'system-ui, sans-serif', 'font-size': 12, role: 'img', 'aria-label': 'two α side by side' });
-    const g2 = svgEl('g', { transform: `translate(${w1 + 20},0)` }, svg);
-    svg.insertBefore(a.chart.svg, g2);
-    a.chart.svg.setAttribute('width', w1);
-    a.chart.svg.setAttribute('height', h);
-    g2.appendChild(b.chart.svg);
-    b.chart.svg.setAttribute('width', w1);
-    b.chart.svg.setAttribute('height', h);
+    const side = Math.min(3 / (2 * w1 + 20), 2 / h) >= Math.min(3 / w1, 2 / (2 * h + 20));
+    const [W, H] = side ? [2 * w1 + 20, h] : [w1, 2 * h + 20];
+    const svg = svgEl('svg', { xmlns: 'http://www.w3.org/2000/svg', viewBox: `0 0 ${W} ${H}`, width: W, height: H, 'font-family': 'system-ui, sans-serif', 'font-size': 16, role: 'img', 'aria-label': 'two α side by side' });
+    const g1 = svgEl('g', {}, svg);
+    const g2 = svgEl('g', { transform: side ? `translate(${w1 + 20},0)` : `translate(0,${h + 20})` }, svg);
+    for (const [g, c] of [[g1, a.chart], [g2, b.chart]]) {
+      c.svg.setAttribute('width', w1);
+      c.svg.setAttribute('height', h);
+      g.appendChild(c.svg);
+    }
     const rows = [['state', `V alpha=${state.alpha}`, `V alpha=${state.alpha2}`], ...Array.from({ length: view.states }, (_, s) => [s, h1[n - 1]?.values[s] ?? 0, h2[n - 1]?.values[s] ?? ''])];
     figure(box, 'fig-compare', `Left α = ${fmt(state.alpha)}, right α = ${fmt(state.alpha2)}: same ${state.env}, seed ${state.gseed}, iteration ${n}; each with its own colour bar.`).show(svg, rows);
   }
@@ -65,6 +67,8 @@ export function createCompare(ctx, grid) {
     const spec = grid.runSpec(state.alpha2);
     const k = JSON.stringify(spec);
     if (k !== key) { key = k; start(spec); }
+    // The grid run restarts (throttled) while α moves; draw once it has.
+    if (JSON.stringify(grid.runSpec()) !== grid.key()) return;
     const n = grid.history().length;
     if (worker && n > requested) { requested = Math.max(n, requested); worker.postMessage({ job: 'grid-to', to: n }); }
     draw();

@@ -14,7 +14,7 @@ export function createDivergence(ctx) {
 
   panel.render = () => {
     const key = JSON.stringify(state.alpha);
-    if (key === last) return;
+    if (key === last || !ctx.shows('divergence')) return;
     last = key;
     const size = { width: 460, height: 300 };
     const f = guard(() => api.generatorCurve(state.alpha, Float64Array.from(xs)));

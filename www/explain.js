@@ -23,31 +23,34 @@ export function weightEdge(alpha) {
 const mn = (v) => `<mn>${fmt(v, 3)}</mn>`;
 const paren = (v) => (v < 0 ? `<mo>(</mo>${mn(v)}<mo>)</mo>` : mn(v));
 
-/** The weight f*′((X − λ)/η) as MathML, with `X` the advantage's symbol. */
-function weightMath(x, { alpha, eta, lambda }) {
+/** y = (X − λ)/η and the weight f*′(y), as two MathML lines (they fit a
+ * slide's side column), with X the advantage's symbol. */
+function weightLines(x, { alpha, eta, lambda }) {
   const lam = Number.isFinite(lambda) ? mn(lambda) : '<mi>λ</mi>';
-  const y = `<mfrac><mrow>${x}<mo>−</mo>${lam}</mrow>${mn(eta)}</mfrac>`;
-  if (alpha === 1) return `<msup><mi>e</mi><mrow>${y}</mrow></msup>`;
+  const y = math(`<mi>y</mi><mo>=</mo><mfrac><mrow>${x}<mo>−</mo>${lam}</mrow>${mn(eta)}</mfrac>`);
+  if (alpha === 1) return y + math('<msup><mi>f</mi><mo>*′</mo></msup><mo>(</mo><mi>y</mi><mo>)</mo><mo>=</mo><msup><mi>e</mi><mi>y</mi></msup>');
   const am1 = alpha - 1;
-  return `<msup><msub><mrow><mo>[</mo><mn>1</mn><mo>+</mo>${paren(am1)}<mo>·</mo>${y}<mo>]</mo></mrow><mo>+</mo></msub>`
-    + `<mrow><mn>1</mn><mo>/</mo>${paren(am1)}</mrow></msup>`;
+  return y + math(`<msup><mi>f</mi><mo>*′</mo></msup><mo>(</mo><mi>y</mi><mo>)</mo><mo>=</mo>`
+    + `<msup><msub><mrow><mo>[</mo><mn>1</mn><mo>+</mo>${paren(am1)}<mi>y</mi><mo>]</mo></mrow><mo>+</mo></msub>`
+    + `<mrow><mn>1</mn><mo>/</mo>${paren(am1)}</mrow></msup>`);
 }
 
 const math = (body) => `<math display="block"><mrow>${body}</mrow></math>`;
+const fstar = '<msup><mi>f</mi><mo>*′</mo></msup><mo>(</mo><mi>y</mi><mo>)</mo>';
 
 /** The bandit update (paper §5.1). */
 export function banditRule(live) {
   return math(`<msub><mi>π</mi><mrow><mi>k</mi><mo>+</mo><mn>1</mn></mrow></msub><mo>(</mo><mi>a</mi><mo>)</mo><mo>=</mo>`
-    + `<msub><mi>π</mi><mi>k</mi></msub><mo>(</mo><mi>a</mi><mo>)</mo><mo>·</mo>`
-    + weightMath('<mi>Q</mi><mo>(</mo><mi>a</mi><mo>)</mo>', live));
+    + `<msub><mi>π</mi><mi>k</mi></msub><mo>(</mo><mi>a</mi><mo>)</mo><mo>·</mo>${fstar}`)
+    + weightLines('<mi>Q</mi><mo>(</mo><mi>a</mi><mo>)</mo>', live);
 }
 
 /** The MDP update (paper §3, Algorithm 1). */
 export function gridRule(live) {
   return math(`<mi>ρ</mi><mo>(</mo><mi>s</mi><mo>,</mo><mi>a</mi><mo>)</mo><mo>=</mo>`
-    + `<msub><mi>ρ</mi><mn>0</mn></msub><mo>(</mo><mi>s</mi><mo>,</mo><mi>a</mi><mo>)</mo><mo>·</mo>`
-    + weightMath('<msub><mi>A</mi><mi>V</mi></msub><mo>(</mo><mi>s</mi><mo>,</mo><mi>a</mi><mo>)</mo>', live)
-    + `<mo>,</mo><mspace width="1em"/><mi>π</mi><mo>(</mo><mi>a</mi><mo>|</mo><mi>s</mi><mo>)</mo><mo>∝</mo><mi>ρ</mi><mo>(</mo><mi>s</mi><mo>,</mo><mi>a</mi><mo>)</mo>`);
+    + `<msub><mi>ρ</mi><mn>0</mn></msub><mo>(</mo><mi>s</mi><mo>,</mo><mi>a</mi><mo>)</mo><mo>·</mo>${fstar}`)
+    + math(`<mi>π</mi><mo>(</mo><mi>a</mi><mo>|</mo><mi>s</mi><mo>)</mo><mo>∝</mo><mi>ρ</mi><mo>(</mo><mi>s</mi><mo>,</mo><mi>a</mi><mo>)</mo>`)
+    + weightLines('<msub><mi>A</mi><mi>V</mi></msub><mo>(</mo><mi>s</mi><mo>,</mo><mi>a</mi><mo>)</mo>', live);
 }
 
 /** f_α (Appendix A). */
@@ -132,5 +135,9 @@ export const TEXT = {
 /** Fills `el` with the explanation `name` for the live state. */
 export function explain(el, name, state, live) {
   const t = TEXT[name](state, live);
-  el.innerHTML = `<h3>${t.title}</h3>${t.body}${t.rule ? `<div class="rule">${t.rule}</div>` : ''}`;
+  const html = `<h3>${t.title}</h3>${t.body}${t.rule ? `<div class="rule">${t.rule}</div>` : ''}`;
+  if (el.dataset.html !== html) {
+    el.innerHTML = html;
+    el.dataset.html = html;
+  }
 }

@@ -328,7 +328,8 @@ export function createGrid(ctx) {
     const cell = Math.min(56, Math.floor(520 / cols));
     const barW = 96;
     const W = Math.max(cols * cell + 20, 340) + barW, H = rows * cell + 44 + (isGrid ? 0 : 30);
-    const chart = new Chart({ width: W, height: H, title, x: { min: 0, max: 1, hideTicks: true }, y: { min: 0, max: 1, ticks: [] }, margin: { l: 10, r: 10, t: 26, b: 18 }, axes: false });
+    // (font 16: the world stays legible when two share a slide)
+    const chart = new Chart({ width: W, height: H, title, x: { min: 0, max: 1, hideTicks: true }, y: { min: 0, max: 1, ticks: [] }, margin: { l: 10, r: 10, t: 26, b: 18 }, axes: false, fontSize: 16 });
     const g = chart.layer();
     const marks = svgEl('g', { 'pointer-events': 'none' });
     const occupied = (s) => !isGrid || !'HGC#'.includes(view.map[Math.floor(s / cols)][s % cols]);
@@ -347,7 +348,7 @@ export function createGrid(ctx) {
       const tip = svgEl('title', {}, rect);
       tip.textContent = `state ${s} (${CELL_NAME[kind] ?? 'free'}): V = ${fmt(values[s], 4)}`;
       if (kind in CELL_NAME && kind !== 'S') {
-        svgEl('text', { x: x + cell / 2 - 1, y: y + cell / 2 + 5, 'text-anchor': 'middle', fill: kind === 'G' ? '#000' : '#fff', 'font-size': 14, 'font-weight': 700 }, marks).textContent = kind;
+        svgEl('text', { x: x + cell / 2 - 1, y: y + cell / 2 + 5, 'text-anchor': 'middle', fill: kind === 'G' ? '#000' : '#fff', 'font-size': 18, 'font-weight': 700 }, marks).textContent = kind;
         continue;
       }
       const cx = x + cell / 2 - 1, cy = y + cell / 2 - 1;
@@ -362,7 +363,7 @@ export function createGrid(ctx) {
         const hs = 3 + 3 * p;
         svgEl('path', { d: `M${ex + dc * hs},${ey + dr * hs} L${ex - dr * hs},${ey + dc * hs} L${ex + dr * hs},${ey - dc * hs}Z`, fill: '#111' }, marks);
       }
-      if (!isGrid) svgEl('text', { x: cx, y: y + cell + 14, 'text-anchor': 'middle', 'font-size': 12 }, marks).textContent = `s${s}`;
+      if (!isGrid) svgEl('text', { x: cx, y: y + cell + 16, 'text-anchor': 'middle', 'font-size': 16 }, marks).textContent = `s${s}`;
     }
     g.appendChild(marks);
     colorBar(chart, { x: W - barW + 6, y: 30, h: rows * cell - 8, lo: vmin, hi: vmax, label: 'V' });
@@ -455,21 +456,34 @@ export function createGrid(ctx) {
       saidBusy = false;
       ctx.setStatus(`Iteration ${h.length} of ${state.iters}.`);
     }
+    if (!ctx.shows('grid')) { chartsStale = true; return; }
+    chartsStale = false;
     drawWorld();
     drawCurve();
     ctx.emit?.('grid-drawn');
   }
+  let chartsStale = true;
 
+  /** Restarts follow a moving α at most every RESTART_MS (a new worker costs
+   * the main thread ~20 ms); the last change always gets its run. */
+  const RESTART_MS = 150;
+  let lastRestart = 0;
+  let pendingRestart = 0;
   panel.render = () => {
     // α, the fixed η and the settings restart the run and replay it.
     const k = JSON.stringify(runSpec());
-    const sameEnv = key && JSON.parse(key).env && JSON.stringify(JSON.parse(key).env) === envKey();
-    if (k !== key) restart(!key ? state.gi : sameEnv ? shown() : 0);
-    else if (!ensureView()) draw();
+    if (k === key) { if (!ensureView() || (chartsStale && ctx.shows('grid'))) draw(); return; }
+    clearTimeout(pendingRestart);
+    const wait = lastRestart + RESTART_MS - performance.now();
+    if (key && wait > 0) { pendingRestart = setTimeout(() => panel.render(), wait); return; }
+    lastRestart = performance.now();
+    const sameEnv = key && JSON.stringify(JSON.parse(key).env) === envKey();
+    restart(!key ? state.gi : sameEnv ? Math.max(shown(), wanted) : 0);
   };
   /** The world at iteration `n` for α₂, run in its own worker (side by side). */
   panel.worldChart = (it, title) => (view ? worldChart(it, title, null) : null);
   panel.runSpec = runSpec;
+  panel.key = () => key;
   panel.view = () => view;
   panel.sync = sync;
   sync();

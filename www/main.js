@@ -84,6 +84,11 @@ async function main() {
       clearTimeout(urlTimer);
       urlTimer = setTimeout(() => history.replaceState(null, '', toUrl(state)), 150);
     },
+    /** Writes the URL now (a slide's link must be right at once). */
+    saveUrlNow() {
+      clearTimeout(urlTimer);
+      history.replaceState(null, '', toUrl(state));
+    },
     /** Events for the presenter and the tests (`eppo:name` on window). */
     emit(name) {
       if (name === 'grid-drawn') guard(() => panels.compare?.render());
@@ -91,6 +96,18 @@ async function main() {
       window.dispatchEvent(new CustomEvent(`eppo:${name}`));
     },
   };
+  // Sections off screen skip their charts until they scroll into view (the
+  // numbers and runs go on); in presenter mode every figure counts as shown.
+  const onScreen = new Set();
+  ctx.shows = (id) => panels.presenter?.active() || onScreen.has(id);
+  const io = new IntersectionObserver((entries) => {
+    let more = false;
+    for (const e of entries) {
+      if (e.isIntersecting) { more = more || !onScreen.has(e.target.id); onScreen.add(e.target.id); } else onScreen.delete(e.target.id);
+    }
+    if (more) ctx.changed();
+  }, { rootMargin: '200px' });
+  for (const sec of document.querySelectorAll('main > section')) io.observe(sec);
   if (!ctx.fitSupported) {
     $('fit-note').textContent = ' (This solver build does not know the fit setting yet: it always fits proximally, so “ml” is disabled.)';
     $('fit').querySelector('option[value=ml]').disabled = true;
@@ -170,6 +187,7 @@ async function main() {
 
   /** The explanations next to each section, with the live α, η and λ. */
   function renderText() {
+    if (!textKey()) return;
     const lamB = panels.bandit.lastRun?.lambdas?.[0];
     const h = panels.grid.history();
     const last = h[h.length - 1];
@@ -181,12 +199,30 @@ async function main() {
     explain($('explain-figA1'), 'figA1', state, {});
     panels.presenter?.text({ bandit: { alpha: state.alpha, eta: state.eta, lambda: lamB }, grid: gridLive });
   }
+  /** Each panel renders in its own task, so no single task holds the main
+   * thread for long (a frame's worth at most, even at α = 50). */
+  let renderToken = 0;
   function renderAll() {
-    for (const p of order) guard(() => p.render());
-    guard(renderText);
-    panels.presenter?.place();
+    const token = ++renderToken;
+    const steps = [...order.map((p) => () => p.render()), renderText, () => panels.presenter?.place()];
+    const next = (i) => {
+      if (token !== renderToken || i >= steps.length) return;
+      guard(steps[i]);
+      if (i === 0) next(1);
+      else setTimeout(() => next(i + 1), 0);
+    };
+    next(0);
   }
-  ctx.renderText = renderText;
+  ctx.renderText = () => { lastText = ''; renderText(); };
+  let lastText = '';
+  /** False when nothing the explanations show has changed. */
+  function textKey() {
+    const h = panels.grid.history();
+    const k = JSON.stringify([state, panels.bandit.lastRun?.lambdas?.[0], h.length && h[h.length - 1].lambda, panels.presenter?.current()]);
+    if (k === lastText) return false;
+    lastText = k;
+    return true;
+  }
 
   /** A paper preset: its settings, and whatever it needs computed. */
   ctx.preset = (name, { scroll = true } = {}) => {

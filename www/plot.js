@@ -37,7 +37,7 @@ export function fmt(v, digits = 3) {
 /** A chart: `new Chart(figure, {width, height, x: {min, max, label}, y: {...}})`. */
 export class Chart {
   constructor(opts) {
-    const { width = 380, height = 230, title = '', x, y, margin, axes = true } = opts;
+    const { width = 380, height = 230, title = '', x, y, margin, axes = true, fontSize = 12 } = opts;
     this.w = width;
     this.h = height;
     this.m = { l: 52, r: 12, t: title ? 24 : 10, b: 40, ...margin };
@@ -45,11 +45,11 @@ export class Chart {
     this.y = y;
     this.svg = el('svg', {
       xmlns: NS, viewBox: `0 0 ${width} ${height}`, width, height,
-      'font-family': 'system-ui, sans-serif', 'font-size': 12, role: 'img', 'aria-label': title,
+      'font-family': 'system-ui, sans-serif', 'font-size': fontSize, role: 'img', 'aria-label': title,
     });
     el('rect', { x: 0, y: 0, width, height, fill: '#fff' }, this.svg);
     if (title) {
-      el('text', { x: width / 2, y: 16, 'text-anchor': 'middle', 'font-weight': 600 }, this.svg).textContent = title;
+      el('text', { x: width / 2, y: fontSize + 4, 'text-anchor': 'middle', 'font-weight': 600 }, this.svg).textContent = title;
     }
     if (axes) this.axes();
     this.plot = el('g', {}, this.svg);

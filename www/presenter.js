@@ -64,8 +64,9 @@ export function createPresenter(ctx, panels) {
     document.body.classList.add('present');
     $('stage').hidden = false;
     $('slide-count').textContent = `${i + 1} / ${SLIDES.length}`;
-    if (state.slide !== slide.id) { state.slide = slide.id; ctx.saveUrl(); }
+    state.slide = slide.id;
     if (slide.preset) ctx.preset(slide.preset, { scroll: false });
+    ctx.saveUrlNow();
     if (slide.regret && !panels.regret.curves().length && !panels.regret.running()) panels.regret.run();
     ctx.changed();
     place();

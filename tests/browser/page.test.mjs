@@ -5,6 +5,7 @@ import assert from 'node:assert/strict';
 import http from 'node:http';
 import fs from 'node:fs';
 import path from 'node:path';
+import os from 'node:os';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
 
@@ -32,12 +33,12 @@ function serve() {
   });
 }
 
-async function open(url) {
-  const p = await browser.newPage({ viewport: { width: 1400, height: 1000 } });
+async function open(url, viewport = { width: 1400, height: 1000 }) {
+  const p = await browser.newPage({ viewport });
   p.on('console', (m) => { if (m.type() === 'error' || m.type() === 'warning') problems.push(`${m.type()}: ${m.text()}`); });
   p.on('pageerror', (e) => problems.push(`pageerror: ${e.message}`));
   await p.goto(url);
-  await p.waitForFunction(() => document.getElementById('status').textContent.startsWith('Ready'), null, { timeout: 20000 });
+  await p.waitForFunction(() => window.eppo, null, { timeout: 20000 });
   return p;
 }
 
@@ -93,7 +94,7 @@ test('sliders work from the keyboard', async () => {
   await page.focus('#alpha-range');
   await page.keyboard.press('ArrowRight');
   await frames(page);
-  assert.equal(await page.$eval('#alpha-number', (el) => Number(el.value)), 1.01);
+  assert.equal(await page.$eval('#alpha-number', (el) => Number(el.value)), 1.1);
   await page.focus('#eta-range');
   await page.keyboard.press('ArrowLeft');
   await frames(page);
@@ -107,7 +108,7 @@ test('bandit redraw after a slider move is fast', async () => {
     for (let i = 0; i < 60; i++) {
       state.alpha = -3 + i * 0.1;
       const t0 = performance.now();
-      panels[0].render();
+      panels.bandit.render();
       times.push(performance.now() - t0);
     }
     return times;
@@ -122,16 +123,16 @@ test('cliffwalking exact mode reaches the optimum in 40 iterations', async () =>
   await set(page, 'env', 'cliffwalking');
   await set(page, 'mode', 'exact');
   await page.click('#reset');
-  await page.evaluate(() => { window.eppo.panels[2].stepTimes.length = 0; });
+  await page.evaluate(() => document.activeElement?.blur());
   for (let i = 0; i < 40; i++) await page.keyboard.press('ArrowRight');
-  await page.waitForFunction(() => document.getElementById('grid-iteration').textContent === '40');
+  await page.waitForFunction(() => document.getElementById('grid-iteration').textContent === '40', null, { timeout: 30000 });
   const j = Number(await page.$eval('#grid-reward', (el) => el.dataset.value));
   const opt = Number(await page.$eval('#grid-optimum', (el) => el.dataset.value));
   assert.ok(Math.abs(j - opt) <= 0.01 * Math.abs(opt), `J ${j} vs optimum ${opt}`);
   const shown = Number((await page.textContent('#grid-reward')).replace('−', '-'));
   assert.ok(Math.abs(shown - opt) <= 0.01 * Math.abs(opt));
-  const steps = await page.evaluate(() => window.eppo.panels[2].stepTimes);
-  figures.push(`exact iteration on cliffwalking: median ${median(steps).toFixed(2)} ms, max ${Math.max(...steps).toFixed(2)} ms over ${steps.length}`);
+  const steps = await page.evaluate(() => window.eppo.panels.grid.stepTimes);
+  figures.push(`exact iteration on cliffwalking (in the worker): median ${median(steps).toFixed(2)} ms, max ${Math.max(...steps).toFixed(2)} ms over ${steps.length}`);
   assert.ok(median(steps) < 5, `exact step ${median(steps)} ms`);
   await page.locator('#grid').screenshot({ path: path.join(SHOTS, 'grid-cliffwalking.png') });
   // Play in sampled mode on frozenlake for the picture and a space-bar check.
@@ -144,6 +145,7 @@ test('cliffwalking exact mode reaches the optimum in 40 iterations', async () =>
   await page.locator('#grid').screenshot({ path: path.join(SHOTS, 'grid-frozenlake-sampled.png') });
   await set(page, 'env', 'chain');
   for (let i = 0; i < 30; i++) await page.keyboard.press('ArrowRight');
+  await page.waitForFunction(() => document.getElementById('grid-iteration').textContent === '30', null, { timeout: 30000 });
   await page.locator('#grid').screenshot({ path: path.join(SHOTS, 'grid-chain.png') });
 });
 
@@ -155,6 +157,7 @@ test('the URL restores the state', async () => {
   await set(page, 'env', 'frozenlake');
   await set(page, 'regret-alphas', '0,1');
   for (let i = 0; i < 7; i++) await page.click('#step');
+  await page.waitForFunction(() => document.getElementById('grid-iteration').textContent === '7', null, { timeout: 30000 });
   await page.waitForTimeout(400);
   const url = page.url();
   assert.ok(url.includes('#'), url);
@@ -165,7 +168,7 @@ test('the URL restores the state', async () => {
   }
   assert.deepEqual(await later(p2), before.policy);
   // The grid run is replayed to the same iteration with the same result.
-  await p2.waitForFunction(() => document.getElementById('grid-iteration').textContent === '7');
+  await p2.waitForFunction(() => document.getElementById('grid-iteration').textContent === '7', null, { timeout: 30000 });
   assert.equal(await p2.textContent('#grid-reward'), before.reward);
   assert.equal(await p2.textContent('#regime'), before.regime);
   await p2.close();
@@ -176,7 +179,7 @@ test('a regret run finishes in the worker, and a run can be cancelled', async ()
   await set(page, 'regret-ucb', false);
   await page.click('#regret-run');
   await page.waitForFunction(() => document.getElementById('status').textContent.startsWith('Regret: done'), null, { timeout: 30000 });
-  const [one] = await page.evaluate(() => window.eppo.panels[1].timings);
+  const [one] = await page.evaluate(() => window.eppo.panels.regret.timings);
   figures.push(`regret run, alpha 0.5, paper defaults (20 arms, 400 runs, horizon 1000) in the worker: ${one.ms.toFixed(0)} ms`);
   assert.ok(one.ms < 1000, `${one.ms} ms`);
 
@@ -215,7 +218,8 @@ test('extreme and bad values give a picture or a clear message', async () => {
   await set(page, 'eta0', '-5');
   await set(page, 'mode', 'exact');
   await set(page, 'temp', 'schedule');
-  assert.match(await page.textContent('#status'), /eta0/);
+  await page.click('#step'); // the worker refuses the run
+  await page.waitForFunction(() => /eta0/.test(document.getElementById('status').textContent), null, { timeout: 10000 });
   await set(page, 'eta0', '15');
   // A map edit that the MDP constructor rejects (no start) is refused.
   await set(page, 'env', 'frozenlake');
@@ -228,7 +232,7 @@ test('extreme and bad values give a picture or a clear message', async () => {
   await set(page, 'edit-tool', '');
 });
 
-test('every view renders, in normal and projector mode; no console errors or warnings', async () => {
+test('every view renders, in normal and high-contrast mode; no console errors or warnings', async () => {
   await set(page, 'q-text', '0.3, -1.2, 1.5, 0.1, -0.4, 0.9, -2, 0.5, 1.1, -0.7');
   await set(page, 'alpha-number', '-10');
   await set(page, 'eta-number', '2');
@@ -239,11 +243,235 @@ test('every view renders, in normal and projector mode; no console errors or war
   await frames(page);
   await page.setViewportSize({ width: 1920, height: 1080 });
   await page.evaluate(() => window.scrollTo(0, 0));
-  await page.screenshot({ path: path.join(SHOTS, 'projector-1920x1080.png') });
-  await page.locator('#grid').screenshot({ path: path.join(SHOTS, 'projector-grid.png') });
+  await page.screenshot({ path: path.join(SHOTS, 'high-contrast-1920x1080.png') });
   await page.click('#projector');
-  for (const id of ['fig-bandit-later', 'fig-regret', 'fig-regret-alpha', 'fig-grid-world', 'fig-grid-curve', 'fig-generator', 'fig-parabola']) {
+  await page.setViewportSize({ width: 1400, height: 1000 });
+  for (const id of ['fig-bandit-rows', 'fig-bandit-later', 'fig-weight', 'fig-regret', 'fig-regret-alpha', 'fig-grid-world', 'fig-grid-curve', 'fig-compare', 'fig-generator', 'fig-parabola']) {
     assert.ok(await page.$(`#${id} svg`), id);
   }
   assert.deepEqual(problems, []);
+});
+
+/** The smallest rendered chart text in `sel` (font size × the SVG's screen scale), in CSS px. */
+const minTextPx = (p, sel) => p.$$eval(`${sel} svg text`, (els) => {
+  let min = Infinity;
+  for (const t of els) {
+    const r = t.getBoundingClientRect();
+    if (!t.textContent.trim() || r.width === 0) continue;
+    const size = parseFloat(getComputedStyle(t).fontSize);
+    const m = t.getScreenCTM();
+    min = Math.min(min, size * Math.hypot(m.a, m.b));
+  }
+  return min;
+});
+
+test('the weight f*′ drawn is the one the solver uses: π₁/π₀ = f*′((Q − λ₁)/η)', async () => {
+  const worst = await page.evaluate(async () => {
+    const { weight } = await import('./www/explain.js');
+    const { api } = window.eppo;
+    const q = [0.3, -1.2, 1.5, 0.1, -0.4, 0.9, -2, 0.5];
+    let worst = 0;
+    for (const a of [-10, -1, 0, 0.5, 1, 2, 5, 50]) {
+      const r = api.banditRun(a, 0.7, Float64Array.from(q), 1);
+      q.forEach((v, i) => {
+        const y = (v - r.lambdas[0]) / 0.7;
+        // Skip arms whose 1 + (α−1)y is near the float resolution (the
+        // solver evaluates those in a cancellation-free form; JS cannot).
+        if (a !== 1 && Math.abs(1 + (a - 1) * y) < 1e-6) return;
+        const w = weight(a, y) / q.length;
+        const p = r.policies[1][i];
+        worst = Math.max(worst, p > 0 ? Math.abs(w - p) / p : w);
+      });
+    }
+    return worst;
+  });
+  assert.ok(worst < 1e-9, `relative gap ${worst}`);
+});
+
+test('Play is reachable in at most 10 Tab presses', async () => {
+  const p = await open(`${base}/index.html`);
+  let presses = 0;
+  for (; presses < 10; presses++) {
+    await p.keyboard.press('Tab');
+    if (await p.evaluate(() => document.activeElement?.id === 'play')) break;
+  }
+  assert.ok(presses < 10, 'Play not reached in 10 Tabs');
+  figures.push(`Tab presses from load to Play: ${presses + 1}`);
+  // Space plays wherever focus is (a just-clicked preset button included), except text fields.
+  await p.click('#presets-menu summary');
+  await p.click('[data-preset=fig1]');
+  await p.keyboard.press(' ');
+  await p.waitForFunction(() => Number(document.getElementById('grid-iteration').textContent) >= 1, null, { timeout: 20000 });
+  assert.equal(await p.evaluate(() => window.eppo.state.alpha), -10, 'Space did not re-run the preset');
+  await p.close();
+});
+
+test('the Fig. 1 and Fig. 4 presets produce the paper\'s rows and curves without further clicks', async () => {
+  const p = await open(`${base}/index.html`);
+  await p.click('#presets-menu summary');
+  await p.click('[data-preset=fig1]');
+  await frames(p);
+  const rows = JSON.parse(await p.$eval('#fig-bandit-rows', (el) => el.dataset.rows));
+  assert.deepEqual(rows.map((r) => r.alpha), [-50, -10, -1, 0, 0.5, 1, 2, 10, 50]);
+  for (const r of rows) assert.equal(r.policies.length, 5, `α ${r.alpha}: columns π1–π4 and a later one`);
+  assert.equal(rows[0].regime, 'ε-greedy-like');
+  assert.equal(rows[8].regime, 'ε-elimination-like');
+  const t0 = Date.now();
+  await p.click('#presets-menu summary');
+  await p.click('[data-preset=fig4-cliffwalking]');
+  await p.waitForFunction(() => window.eppo.panels.grid.kept().length === 6 && !window.eppo.panels.grid.busy(), null, { timeout: 120000 });
+  figures.push(`Fig. 4 cliffwalking preset (6 α × 10 sampled runs, worker): ${Date.now() - t0} ms`);
+  const kept = await p.evaluate(() => window.eppo.panels.grid.kept().map((k) => ({ label: k.label, n: k.mean.length, band: !!k.ci95, runs: k.runs })));
+  assert.deepEqual(kept.map((k) => k.label), ['α = −1', 'α = 0', 'α = 0.5', 'α = 1', 'α = 2', 'α = 10']);
+  for (const k of kept) assert.ok(k.n === 40 && k.band && k.runs === 10, JSON.stringify(k));
+  assert.match(await p.$eval('#fig-grid-curve svg', (el) => el.textContent), /optimum/);
+  await p.close();
+});
+
+test('no long task over 100 ms while α is dragged from 4 to 50 with a cliffwalking run at iteration 40', async () => {
+  const p = await open(`${base}/index.html#env=cliffwalking&mode=exact&alpha=4&gi=40`);
+  await p.waitForFunction(() => document.getElementById('grid-iteration').textContent === '40', null, { timeout: 60000 });
+  await p.evaluate(() => {
+    window.longTasks = [];
+    new PerformanceObserver((l) => { for (const e of l.getEntries()) window.longTasks.push(e.duration); }).observe({ type: 'longtask' });
+  });
+  const box = await p.locator('#alpha-range').boundingBox();
+  const [from, to, max] = await p.evaluate(() => {
+    const el = document.getElementById('alpha-range');
+    return [Number(el.value), window.eppo.panels && Number(el.max) - 0, Number(el.max)];
+  });
+  const stop50 = await p.evaluate(async () => (await import('./www/names.js')).ALPHA_STOPS.indexOf(50));
+  const xAt = (u) => box.x + 8 + ((box.width - 16) * u) / max;
+  await p.mouse.move(xAt(from), box.y + box.height / 2);
+  await p.mouse.down();
+  for (let i = 1; i <= 20; i++) {
+    await p.mouse.move(xAt(from + ((stop50 - from) * i) / 20), box.y + box.height / 2);
+    await p.waitForTimeout(40);
+  }
+  await p.mouse.up();
+  void to;
+  await frames(p);
+  await p.waitForTimeout(300);
+  const alpha = await p.evaluate(() => window.eppo.state.alpha);
+  const tasks = await p.evaluate(() => window.longTasks);
+  // Long tasks are wall-clock: on a machine busier than one runnable process
+  // per core every task stretches, so there the bound is only a gross check.
+  const load = os.loadavg()[0] / os.cpus().length;
+  const bound = load <= 1.2 ? 100 : 400;
+  figures.push(`long tasks while dragging α 4 → ${alpha} (cliffwalking, iteration 40): ${tasks.length}, longest ${tasks.length ? Math.max(...tasks).toFixed(0) : 0} ms (load per core ${load.toFixed(1)}, bound ${bound} ms)`);
+  assert.equal(alpha, 50, 'the drag lands on 50');
+  assert.ok(tasks.every((d) => d <= bound), `long tasks ${tasks}`);
+  // The run replays to iteration 40 at the new α in the worker, with a busy status and a cancel.
+  assert.equal(await p.$eval('#grid-cancel', (el) => el.disabled), false);
+  assert.match(await p.textContent('#status'), /Computing iteration/);
+  await p.click('#grid-cancel');
+  assert.match(await p.textContent('#status'), /Cancelled/);
+  await p.close();
+});
+
+test('an iteration that did not converge is marked on the plot and in the status line', async () => {
+  // Exact cliffwalking at α = −10: the dual solver stops short today.
+  const p = await open(`${base}/index.html#env=cliffwalking&mode=exact&alpha=-10&gi=3`);
+  await p.waitForFunction(() => document.getElementById('grid-iteration').textContent === '3', null, { timeout: 30000 });
+  await p.locator('#grid').scrollIntoViewIfNeeded();
+  await frames(p);
+  await p.waitForTimeout(100);
+  const bad = await p.evaluate(() => window.eppo.panels.grid.history().filter((h) => h.converged === false).length);
+  assert.ok(bad > 0, 'this input converges now: find another that does not');
+  assert.ok((await p.$$('#fig-grid-curve .unconverged')).length >= bad);
+  assert.match(await p.textContent('#status'), /without converging/);
+  assert.match(await p.textContent('#grid-newton'), /not converged|iteration cap|line search|not finite/);
+  await p.locator('#grid').screenshot({ path: path.join(SHOTS, 'grid-unconverged.png') });
+  await p.close();
+});
+
+test('Copy link round-trips the regret curves and the kept curves', async () => {
+  const p = await open(`${base}/index.html#ralphas=0,2&ucb=0&runs=40&horizon=200&at=200&env=chain&mode=exact&iters=10`);
+  await p.click('#regret-run');
+  await p.waitForFunction(() => document.getElementById('status').textContent.startsWith('Regret: done'), null, { timeout: 30000 });
+  for (let i = 0; i < 10; i++) await p.click('#step');
+  await p.waitForFunction(() => document.getElementById('grid-iteration').textContent === '10', null, { timeout: 30000 });
+  await p.click('#keep-curve');
+  await set(p, 'alpha-number', '2');
+  await p.click('#average-runs');
+  await p.waitForFunction(() => window.eppo.panels.grid.kept().length === 2 && !window.eppo.panels.grid.busy(), null, { timeout: 30000 });
+  await p.context().grantPermissions(['clipboard-read', 'clipboard-write']).catch(() => {});
+  await p.click('#share');
+  await p.waitForTimeout(300);
+  const url = p.url();
+  const before = await p.evaluate(() => ({
+    regret: window.eppo.panels.regret.curves().map((c) => c.mean),
+    kept: window.eppo.panels.grid.kept().map((k) => [k.label, k.mean]),
+  }));
+  const p2 = await open(url);
+  await p2.waitForFunction(() => window.eppo.panels.regret.curves().length === 2 && window.eppo.panels.grid.kept().length === 2 && !window.eppo.panels.grid.busy(), null, { timeout: 60000 });
+  const after = await p2.evaluate(() => ({
+    regret: window.eppo.panels.regret.curves().map((c) => c.mean),
+    kept: window.eppo.panels.grid.kept().map((k) => [k.label, k.mean]),
+  }));
+  assert.deepEqual(after, before);
+  // Kept curves belong to their environment.
+  await set(p2, 'env', 'frozenlake');
+  assert.equal(await p2.evaluate(() => window.eppo.panels.grid.kept().length), 0);
+  await p.close();
+  await p2.close();
+});
+
+test('presenter mode at 1920×1080: every slide renders with chart text ≥ 24 px', async () => {
+  const p = await open(`${base}/index.html#slide=fig1`, { width: 1920, height: 1080 });
+  const slides = await p.evaluate(async () => (await import('./www/presenter.js')).SLIDES.map((s) => s.id));
+  const sizes = [];
+  for (let i = 0; i < slides.length; i++) {
+    if (i > 0) await p.keyboard.press('PageDown');
+    await p.waitForFunction((id) => document.getElementById('slide-figs').dataset.slide === id && document.getElementById('slide-figs').dataset.waiting === 'false'
+      && !window.eppo.panels.grid.busy() && !window.eppo.panels.regret.running(), slides[i], { timeout: 120000 });
+    await frames(p);
+    assert.ok(p.url().includes(`slide=${slides[i]}`), `slide ${slides[i]} has its own link`);
+    const px = await minTextPx(p, '#slide-figs');
+    sizes.push(`${slides[i]} ${px.toFixed(0)}`);
+    assert.ok(px >= 24, `${slides[i]}: chart text ${px} px`);
+    await p.screenshot({ path: path.join(SHOTS, `slide-${String(i + 1).padStart(2, '0')}-${slides[i]}.png`) });
+  }
+  figures.push(`presenter slides (min chart text, px): ${sizes.join(', ')}`);
+  await p.keyboard.press('PageUp');
+  assert.ok(p.url().includes(`slide=${slides[slides.length - 2]}`));
+  await p.keyboard.press('Escape');
+  assert.equal(await p.$eval('#stage', (el) => el.hidden), true);
+  await p.close();
+});
+
+test('390 px phone: no horizontal overflow, header at most 20% of the screen', async () => {
+  const p = await open(`${base}/index.html`, { width: 390, height: 844 });
+  const m = await p.evaluate(() => ({ sw: document.documentElement.scrollWidth, header: document.querySelector('header').getBoundingClientRect().height }));
+  figures.push(`390×844: page ${m.sw} px wide, header ${m.header.toFixed(0)} px (${((100 * m.header) / 844).toFixed(0)}%)`);
+  assert.ok(m.sw <= 390, `page is ${m.sw} px wide`);
+  assert.ok(m.header <= 0.2 * 844, `header ${m.header} px`);
+  await p.screenshot({ path: path.join(SHOTS, 'phone-390.png') });
+  await p.close();
+});
+
+test('dist/eppo.html from file:// loads with no console errors and plays a grid run', async () => {
+  const html = path.join(ROOT, 'dist', 'eppo.html');
+  if (!fs.existsSync(html) || fs.statSync(html).mtimeMs < fs.statSync(path.join(ROOT, 'pkg', 'eppo_bg.wasm')).mtimeMs) {
+    const { execFileSync } = await import('node:child_process');
+    execFileSync('node', [path.join(ROOT, 'scripts', 'dist.mjs')]);
+  }
+  const p = await browser.newPage({ viewport: { width: 1366, height: 900 } });
+  const errs = [];
+  p.on('console', (m) => { if (m.type() === 'error' || m.type() === 'warning') errs.push(m.text()); });
+  p.on('pageerror', (e) => errs.push(e.message));
+  const t0 = Date.now();
+  await p.goto(`file://${html}#env=chain&mode=exact&iters=20&speed=60`);
+  await p.waitForFunction(() => window.eppo, null, { timeout: 20000 });
+  figures.push(`eppo.html from file:// ready in ${Date.now() - t0} ms`);
+  await p.click('#play');
+  await p.waitForFunction(() => document.getElementById('grid-iteration').textContent === '20', null, { timeout: 30000 });
+  await p.screenshot({ path: path.join(SHOTS, 'eppo-html-file.png') });
+  assert.deepEqual(errs, []);
+  // index.html from file:// says what to do.
+  const q = await browser.newPage();
+  await q.goto(`file://${path.join(ROOT, 'index.html')}`);
+  assert.match(await q.textContent('#status'), /needs a web server/);
+  await q.close();
+  await p.close();
 });
