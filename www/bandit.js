@@ -146,7 +146,7 @@ export function createBandit(ctx) {
       }
       t.dataset.alpha = a;
     });
-    const f = figure(box, 'fig-bandit-rows', `Fig. 1: one row per α (the paper's set), policies after 1–4 and ${state.later} updates at η = ${fmt(state.eta)}; each row scaled to its largest bar; red tick: probability exactly 0.`);
+    const f = figure($('bandit-rows'), 'fig-bandit-rows', `Fig. 1: one row per α (the paper's set), policies after 1–4 and ${state.later} updates at η = ${fmt(state.eta)}; each row scaled to its largest bar; red tick: probability exactly 0.`);
     f.show(c.svg, rowsCsv);
     f.element.dataset.rows = JSON.stringify(FIG1_ALPHAS.map((a, r) => ({ alpha: a, regime: regimeLabel(runs[r].policies[state.later], runs[r].regimes[state.later]), policies: cols.map((n) => runs[r].policies[n]) })));
   }

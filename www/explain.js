@@ -105,8 +105,8 @@ export const TEXT = {
   }),
   fig4: (s, live) => ({
     title: `Fig. 4 — policy iteration on ${s.env}`,
-    body: `<p>Average reward J(π) per iteration for the paper's α set, each the mean of 10 sampled runs (${s.samples} transitions per iteration) with its 95% band; the dashed line is the optimum.</p>
-      <p>Negative α improve fastest at first, then moderate α ∈ [0, 1] overtake them; α &gt; 1 vary most, because clamped actions never come back. η follows η₀·aⁱ — a temperature that cools.</p>`,
+    body: `<p>Average reward J(π) per iteration for the paper's α set, each the mean of 10 sampled runs (${s.samples} transitions per iteration, ${s.fit} fit) with its 95% band; the dashed line is the optimum.</p>
+      <p>The paper: negative α improve fastest at first, then moderate α ∈ [0, 1] overtake them; α &gt; 1 vary most, because clamped actions never come back. ${s.fit === 'ml' ? 'The ml fit also kills every action a batch did not sample, which stalls runs below the optimum. ' : ''}η follows η₀·aⁱ — a temperature that cools.</p>`,
     rule: gridRule(live),
   }),
   grid: (s, live) => ({
@@ -133,9 +133,9 @@ export const TEXT = {
 };
 
 /** Fills `el` with the explanation `name` for the live state. */
-export function explain(el, name, state, live) {
+export function explain(el, name, state, live, { rule = true } = {}) {
   const t = TEXT[name](state, live);
-  const html = `<h3>${t.title}</h3>${t.body}${t.rule ? `<div class="rule">${t.rule}</div>` : ''}`;
+  const html = `<h3>${t.title}</h3>${t.body}${t.rule && rule ? `<div class="rule">${t.rule}</div>` : ''}`;
   if (el.dataset.html !== html) {
     el.innerHTML = html;
     el.dataset.html = html;

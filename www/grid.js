@@ -50,7 +50,7 @@ export function createGrid(ctx) {
   const envKey = () => JSON.stringify(envSpec());
   function runSpec(alpha = state.alpha) {
     const spec = { env: envSpec(), alpha, mode: state.mode, samples: state.samples, seed: state.gseed };
-    if (state.mode === 'sampled' && (state.fit !== 'proximal' || ctx.fitSupported)) spec.fit = state.fit;
+    if (state.mode === 'sampled' && ctx.fitSupported) spec.fit = state.fit;
     if (state.temp === 'tr') spec.epsilon = state.epsilon;
     else if (state.temp === 'fixed') Object.assign(spec, { eta0: state.eta, decay: 1 });
     else Object.assign(spec, { eta0: state.eta0, decay: state.decay });
@@ -191,8 +191,8 @@ export function createGrid(ctx) {
     keptPending = 0;
     $('grid-progress').value = 0;
     wanted = history.length;
-    ctx.setStatus(`Cancelled at iteration ${history.length}.`);
     draw();
+    ctx.setStatus(`Cancelled at iteration ${history.length}.`);
   };
   /** The iterations shown, for tests and the presenter. */
   panel.history = () => history.slice(0, shown());

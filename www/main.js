@@ -109,9 +109,10 @@ async function main() {
   }, { rootMargin: '200px' });
   for (const sec of document.querySelectorAll('main > section')) io.observe(sec);
   if (!ctx.fitSupported) {
-    $('fit-note').textContent = ' (This solver build does not know the fit setting yet: it always fits proximally, so “ml” is disabled.)';
-    $('fit').querySelector('option[value=ml]').disabled = true;
-    if (state.fit === 'ml') state.fit = 'proximal';
+    // An older solver ignores the setting and always fits by weighted maximum likelihood.
+    $('fit-note').textContent = ' (This solver build has no fit setting yet: sampled mode always uses the ml fit, so that is what is shown.)';
+    $('fit').querySelector('option[value=proximal]').disabled = true;
+    state.fit = 'ml';
   }
 
   const alphaRange = $('alpha-range'), alphaNumber = $('alpha-number');
@@ -192,7 +193,7 @@ async function main() {
     const h = panels.grid.history();
     const last = h[h.length - 1];
     const gridLive = { alpha: state.alpha, eta: last?.eta ?? (state.temp === 'fixed' ? state.eta : state.eta0), lambda: last?.lambda };
-    explain($('explain-fig1'), 'fig1', state, { alpha: state.alpha, eta: state.eta, lambda: lamB });
+    explain($('explain-fig1'), 'fig1', state, { alpha: state.alpha, eta: state.eta, lambda: lamB }, { rule: false });
     explain($('explain-bandit'), 'weight', state, { alpha: state.alpha, eta: state.eta, lambda: lamB });
     explain($('explain-fig2'), 'fig2', state, {});
     explain($('explain-grid'), 'grid', state, gridLive);

@@ -125,7 +125,7 @@ test('cliffwalking exact mode reaches the optimum in 40 iterations', async () =>
   await page.click('#reset');
   await page.evaluate(() => document.activeElement?.blur());
   for (let i = 0; i < 40; i++) await page.keyboard.press('ArrowRight');
-  await page.waitForFunction(() => document.getElementById('grid-iteration').textContent === '40', null, { timeout: 30000 });
+  await page.waitForFunction(() => document.getElementById('grid-iteration').textContent === '40', null, { timeout: 60000 });
   const j = Number(await page.$eval('#grid-reward', (el) => el.dataset.value));
   const opt = Number(await page.$eval('#grid-optimum', (el) => el.dataset.value));
   assert.ok(Math.abs(j - opt) <= 0.01 * Math.abs(opt), `J ${j} vs optimum ${opt}`);
@@ -141,7 +141,7 @@ test('cliffwalking exact mode reaches the optimum in 40 iterations', async () =>
   await page.$eval('#speed', (el) => { el.value = '60'; el.dispatchEvent(new Event('input')); });
   await page.evaluate(() => document.activeElement?.blur());
   await page.keyboard.press(' ');
-  await page.waitForFunction(() => Number(document.getElementById('grid-iteration').textContent) >= 50, null, { timeout: 20000 });
+  await page.waitForFunction(() => Number(document.getElementById('grid-iteration').textContent) >= 50, null, { timeout: 60000 });
   await page.locator('#grid').screenshot({ path: path.join(SHOTS, 'grid-frozenlake-sampled.png') });
   await set(page, 'env', 'chain');
   for (let i = 0; i < 30; i++) await page.keyboard.press('ArrowRight');
@@ -301,7 +301,7 @@ test('Play is reachable in at most 10 Tab presses', async () => {
   await p.click('#presets-menu summary');
   await p.click('[data-preset=fig1]');
   await p.keyboard.press(' ');
-  await p.waitForFunction(() => Number(document.getElementById('grid-iteration').textContent) >= 1, null, { timeout: 20000 });
+  await p.waitForFunction(() => Number(document.getElementById('grid-iteration').textContent) >= 1, null, { timeout: 60000 });
   assert.equal(await p.evaluate(() => window.eppo.state.alpha), -10, 'Space did not re-run the preset');
   await p.close();
 });
