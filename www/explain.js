@@ -100,7 +100,7 @@ export const TEXT = {
   }),
   fig3: (s) => ({
     title: `Fig. 3 — regret after ${s.at} steps against α`,
-    body: '<p>The same runs, read at one horizon: each point is the mean regret of one α with its 95% interval; the dashed line is UCB1. Regret is lowest for moderate α and rises toward both extremes.</p>',
+    body: '<p>The same runs, read at one horizon: each point is the mean regret of one α with its 95% interval; the dashed line is UCB1. The paper finds extreme α accumulating more regret than moderate ones; the red line marks the current α.</p>',
     rule: scheduleRule(s.reta0, s.rdecay),
   }),
   fig4: (s, live) => ({

@@ -130,8 +130,8 @@ export function createGrid(ctx) {
     wanted = n;
     stopWorker();
     failed = false;
-    if (!ensureView()) { failed = true; draw(); return; }
-    request(n);
+    if (!ensureView()) { failed = true; setPlaying(false); draw(); return; }
+    request(playing ? state.iters : n); // a run playing through a change keeps playing
     draw();
   }
 
@@ -329,7 +329,10 @@ export function createGrid(ctx) {
     const barW = 96;
     const W = Math.max(cols * cell + 20, 340) + barW, H = rows * cell + 44 + (isGrid ? 0 : 30);
     // (font 16: the world stays legible when two share a slide)
-    const chart = new Chart({ width: W, height: H, title, x: { min: 0, max: 1, hideTicks: true }, y: { min: 0, max: 1, ticks: [] }, margin: { l: 10, r: 10, t: 26, b: 18 }, axes: false, fontSize: 16 });
+    const chart = new Chart({ width: W, height: H, title: '', x: { min: 0, max: 1, hideTicks: true }, y: { min: 0, max: 1, ticks: [] }, margin: { l: 10, r: 10, t: 26, b: 18 }, axes: false, fontSize: 16 });
+    // The title centred over the cells, clear of the colour bar.
+    chart.text((W - barW) / 2, 20, title, { 'text-anchor': 'middle', 'font-weight': 600 });
+    chart.svg.setAttribute('aria-label', title);
     const g = chart.layer();
     const marks = svgEl('g', { 'pointer-events': 'none' });
     const occupied = (s) => !isGrid || !'HGC#'.includes(view.map[Math.floor(s / cols)][s % cols]);
@@ -405,7 +408,7 @@ export function createGrid(ctx) {
     c.line(cur.map((v, j) => [j + 1, v]), { color: PALETTE[0], width: 3 });
     const bad = [];
     h.forEach((x, j) => { if (x.converged === false) { bad.push(j + 1); c.cross(j + 1, x.average_reward, { color: UNCONVERGED, cls: 'unconverged' }); } });
-    const entries = [[`α = ${fmt(state.alpha)} (current)`, PALETTE[0]], ...mine.map((kc, i) => [kc.label, colour(i)])];
+    const entries = [...(cur.length ? [[`α = ${fmt(state.alpha)} (current run)`, PALETTE[0]]] : []), ...mine.map((kc, i) => [kc.label, colour(i)])];
     if (bad.length || mine.some((k) => k.unconverged?.length)) entries.push(['× not converged', UNCONVERGED]);
     c.legend(entries);
     const rows = [['iteration', 'current', 'current converged', ...mine.flatMap((kc) => [kc.label, `${kc.label} ci95`])]];

@@ -142,7 +142,7 @@ export function createRegret(ctx) {
       const amin = Math.min(...pts.map((p) => p.alpha)), amax = Math.max(...pts.map((p) => p.alpha));
       const top = Math.max(...curves.map((cv) => cv.mean[at] + cv.ci95[at])) * 1.1 || 1;
       const pad = (amax - amin) * 0.05 || 1;
-      const r = new Chart({ ...size, margin: { r: 96 }, title: `Regret after ${at + 1} steps against α`, x: { min: amin - pad, max: amax + pad, label: 'α' }, y: { min: 0, max: top, label: `regret C${at + 1}` } });
+      const r = new Chart({ ...size, title: `Regret after ${at + 1} steps against α`, x: { min: amin - pad, max: amax + pad, label: 'α' }, y: { min: 0, max: top, label: `regret C${at + 1}` } });
       r.line(pts.map((p) => [p.alpha, p.mean[at]]), { color: PALETTE[0] });
       for (const p of pts) {
         r.line([[p.alpha, p.mean[at] - p.ci95[at]], [p.alpha, p.mean[at] + p.ci95[at]]], { color: PALETTE[0], width: 1.5 });
