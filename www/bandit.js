@@ -100,7 +100,8 @@ export function createBandit(ctx) {
    * sized so that its text stays ≥ 24 px when it fills a 1920×1080 slide. */
   let rowsKey = '';
   function drawRows(q) {
-    const key = JSON.stringify([q, state.eta, state.later]);
+    // α matters only through the highlighted row.
+    const key = JSON.stringify([q, state.eta, state.later, FIG1_ALPHAS.includes(state.alpha) ? state.alpha : null]);
     if (key === rowsKey) return;
     const runs = FIG1_ALPHAS.map((a) => guard(() => api.banditRun(a, state.eta, Float64Array.from(q), state.later)));
     if (runs.some((r) => !r)) return;
