@@ -203,9 +203,11 @@ async function main() {
   /** Each panel renders in its own task, so no single task holds the main
    * thread for long (a frame's worth at most, even at α = 50). */
   let renderToken = 0;
+  let textTimer = 0;
   function renderAll() {
     const token = ++renderToken;
-    const steps = [...order.map((p) => () => p.render()), renderText, () => panels.presenter?.place()];
+    // The explanations (MathML, text shaping) follow once α stops moving.
+    const steps = [...order.map((p) => () => p.render()), () => { clearTimeout(textTimer); textTimer = setTimeout(() => guard(renderText), 120); }, () => panels.presenter?.place()];
     const next = (i) => {
       if (token !== renderToken || i >= steps.length) return;
       guard(steps[i]);
