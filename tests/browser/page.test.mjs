@@ -336,9 +336,9 @@ test('no long task over 100 ms while α is dragged from 4 to 50 with a cliffwalk
     new PerformanceObserver((l) => { for (const e of l.getEntries()) window.longTasks.push(e.duration); }).observe({ type: 'longtask' });
   });
   const box = await p.locator('#alpha-range').boundingBox();
-  const [from, to, max] = await p.evaluate(() => {
+  const [from, max] = await p.evaluate(() => {
     const el = document.getElementById('alpha-range');
-    return [Number(el.value), window.eppo.panels && Number(el.max) - 0, Number(el.max)];
+    return [Number(el.value), Number(el.max)];
   });
   const stop50 = await p.evaluate(async () => (await import('./www/names.js')).ALPHA_STOPS.indexOf(50));
   const xAt = (u) => box.x + 8 + ((box.width - 16) * u) / max;
@@ -349,7 +349,6 @@ test('no long task over 100 ms while α is dragged from 4 to 50 with a cliffwalk
     await p.waitForTimeout(40);
   }
   await p.mouse.up();
-  void to;
   await frames(p);
   await p.waitForTimeout(300);
   const alpha = await p.evaluate(() => window.eppo.state.alpha);
