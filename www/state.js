@@ -30,6 +30,17 @@ export function loadCatalog(cat) {
     // grid
     env: pi.env.name, mode: pi.mode, temp: 'schedule', ...ENV_PRESETS[pi.env.name], epsilon: p.epsilon,
     gseed: pi.seed, speed: 20, map: null, rw: '', gi: 0,
+    // sampled-mode policy fit: 'proximal' or 'ml' (src/policy_iteration.rs Fit)
+    fit: pi.fit,
+    // kept learning curves as JSON [{l: label, s: spec, n: iterations, r: runs}], recomputed on open
+    kc: '',
+    // the regret curves shown were computed with the regret settings above (rerun on open)
+    rdone: false,
+    // the second α of the side-by-side grid comparison
+    alpha2: 10,
+    // presenter mode: the slide shown ('' = the normal page)
+    slide: '',
+    // high-contrast theme
     projector: false,
   });
   Object.assign(PRESETS, {
