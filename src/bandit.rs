@@ -137,9 +137,13 @@ pub fn iterate(
     Ok(Trajectory { policies, lambdas })
 }
 
-/// The shape of a policy, read from its probabilities alone.
+/// The shape of a policy, read from its probabilities alone (the shapes of
+/// the paper's Fig. 1, Sec. 5.1: large negative α gives ε-greedy policies,
+/// large positive α ε-elimination policies, small α weighs by value).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Regime {
+    /// One arm holds at least [`DETERMINISTIC`] of the mass: converged, or nearly.
+    NearlyDeterministic,
     /// One arm dominates; the others share nearly equal small mass.
     EpsilonGreedy,
     /// Some arms are exactly 0; the survivors share nearly equal mass.
@@ -154,6 +158,7 @@ impl Regime {
     /// A label for people.
     pub fn label(self) -> &'static str {
         match self {
+            Regime::NearlyDeterministic => "nearly deterministic",
             Regime::EpsilonGreedy => "ε-greedy-like",
             Regime::EpsilonElimination => "ε-elimination-like",
             Regime::ValueWeighted => "value-weighted",
@@ -162,46 +167,65 @@ impl Regime {
     }
 }
 
-/// Survivors whose spread `(max − min)` is within this fraction of the largest
-/// survivor count as equal (ε-elimination).
+/// One arm with at least this probability: nearly deterministic.
+pub const DETERMINISTIC: f64 = 0.99;
+/// ε-elimination: the middle survivors' spread `(max − min)` is within this
+/// fraction of their largest.
 const SURVIVOR_SPREAD: f64 = 0.25;
-/// The non-dominant arms count as equal (ε-greedy) when their spread is
-/// within this fraction of the dominant arm's probability.
+/// ε-greedy: the dominant arm is at least this multiple of the next ...
+const GREEDY_LEAD: f64 = 1.5;
+/// ... the other arms' spread is within this fraction of the dominant arm ...
 const GREEDY_SPREAD: f64 = 0.1;
-/// ... and the largest of them is at most this multiple of the smallest.
-const GREEDY_RATIO: f64 = 3.0;
+/// ... and they span less than this ratio (one decade: "nearly equal" on the
+/// log scale on which the α < 1 weights separate arms).
+const GREEDY_RATIO: f64 = 10.0;
 /// All arms within this relative spread: uniform.
 const UNIFORM_SPREAD: f64 = 0.01;
 
-/// Classifies a policy by shape: ε-elimination if some arms are exactly 0 and
-/// the survivors (but for the smallest, which may be leaving) are nearly equal;
-/// uniform if all are nearly equal; ε-greedy if no arm is 0, the largest arm is
-/// at least twice the next, and the rest are nearly equal (spread small
-/// against the largest, ratio within 3); value-weighted otherwise.
+/// Classifies a policy by shape, in this order:
+/// - nearly deterministic if one arm holds ≥ [`DETERMINISTIC`];
+/// - ε-elimination if some arms are exactly 0 and the survivors are nearly
+///   equal (spread ≤ 25% of their largest), leaving out the largest survivor
+///   (which, at the end, may pull ahead: α ≥ 1 spends long deciding between the
+///   two best arms) and the smallest (which may be on its way out: elimination
+///   is one by one);
+/// - uniform if all arms are within 1%;
+/// - ε-greedy if no arm is 0, the largest is ≥ 1.5 × the next, and the rest
+///   are nearly equal: spread ≤ 10% of the largest and ratio max/min ≤ 10;
+/// - value-weighted otherwise.
 pub fn regime(policy: &[f64]) -> Regime {
-    let spread = |v: &[f64]| {
-        let max = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-        let min = v.iter().cloned().fold(f64::INFINITY, f64::min);
-        (max - min, max)
+    let range = |v: &[f64]| {
+        let max = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let min = v.iter().copied().fold(f64::INFINITY, f64::min);
+        (min, max)
     };
     let mut sorted: Vec<f64> = policy.iter().copied().filter(|&p| p > 0.0).collect();
     sorted.sort_by(|a, b| b.total_cmp(a));
-    if sorted.is_empty() {
+    let Some(&top) = sorted.first() else {
+        return Regime::ValueWeighted;
+    };
+    if top >= DETERMINISTIC {
+        return Regime::NearlyDeterministic;
+    }
+    if sorted.len() < policy.len() {
+        let middle = if sorted.len() > 2 {
+            &sorted[1..sorted.len() - 1]
+        } else {
+            &[]
+        };
+        let (min, max) = range(middle);
+        if middle.is_empty() || max - min <= SURVIVOR_SPREAD * max {
+            return Regime::EpsilonElimination;
+        }
         return Regime::ValueWeighted;
     }
-    let (s, max) = spread(&sorted);
-    // The smallest survivor may be on its way out: elimination is one by one.
-    let (core, _) = spread(&sorted[..sorted.len().saturating_sub(1).max(1)]);
-    if sorted.len() < policy.len() && core <= SURVIVOR_SPREAD * max {
-        return Regime::EpsilonElimination;
-    }
-    if s <= UNIFORM_SPREAD * max {
+    let (min, max) = range(&sorted);
+    if max - min <= UNIFORM_SPREAD * max {
         return Regime::Uniform;
     }
-    if sorted.len() == policy.len() && sorted.len() >= 3 && sorted[0] >= 2.0 * sorted[1] {
-        let rest = &sorted[1..];
-        let (s, max) = spread(rest);
-        if s <= GREEDY_SPREAD * sorted[0] && max <= GREEDY_RATIO * rest[rest.len() - 1] {
+    if sorted.len() >= 3 && top >= GREEDY_LEAD * sorted[1] {
+        let (min, max) = range(&sorted[1..]);
+        if max - min <= GREEDY_SPREAD * top && max <= GREEDY_RATIO * min {
             return Regime::EpsilonGreedy;
         }
     }

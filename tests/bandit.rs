@@ -1,9 +1,10 @@
 //! The bandit policy improvement and the regret experiment, natively and under Node.
 
 use approx::{abs_diff_eq, assert_relative_eq};
-use eppo::bandit::{improve, iterate, regime, uniform, Regime};
+use eppo::bandit::{improve, iterate, regime, uniform, Regime, DETERMINISTIC};
 use eppo::divergence::{conj_prime, divergence};
 use eppo::regret::{regret, Config, Learner};
+use eppo::settings::Arms;
 use wasm_bindgen_test::wasm_bindgen_test;
 
 /// Ten arm values in the spirit of Figure 1 (a fixed draw of N(0, 1)).
@@ -376,4 +377,67 @@ fn lambda_is_right_when_the_other_arms_are_far() {
         let u = improve(&uniform(2), &[0.0, -1e100], 3.0, eta).unwrap();
         assert_relative_eq!(u.lambda, -1.5 * eta, max_relative = CLOSED_FORM_TOL);
     }
+}
+
+/// The regime labels of the page's Fig. 1 preset (10 arms from seed 1, η = 2,
+/// iterations 1–4 and the later one, 10) read as the paper's Fig. 1 does:
+/// ε-greedy rows for large negative α, value-weighted rows for small α,
+/// ε-elimination rows (arms exactly 0, the rest nearly equal) for large
+/// positive α; and a policy with one arm at ≥ 99% is called nearly deterministic.
+#[wasm_bindgen_test(unsupported = test)]
+fn regime_labels_follow_the_paper_at_the_fig1_preset() {
+    use Regime::*;
+    let q = Arms { arms: 10, seed: 1 }.values().unwrap();
+    let rows: [(f64, [Regime; 5]); 9] = [
+        (-50.0, [EpsilonGreedy; 5]),
+        (-10.0, [EpsilonGreedy; 5]),
+        (-1.0, [ValueWeighted; 5]),
+        (0.0, [ValueWeighted; 5]),
+        (0.5, [ValueWeighted; 5]),
+        (1.0, [ValueWeighted; 5]),
+        (2.0, [ValueWeighted; 5]),
+        (10.0, [EpsilonElimination; 5]),
+        // Iteration 1 has no arm at exactly 0 yet (the worst is at 2.4%).
+        (
+            50.0,
+            [
+                ValueWeighted,
+                EpsilonElimination,
+                EpsilonElimination,
+                EpsilonElimination,
+                EpsilonElimination,
+            ],
+        ),
+    ];
+    for (alpha, want) in rows {
+        let t = iterate(None, &q, alpha, 2.0, 100).unwrap().policies;
+        for (n, w) in [1, 2, 3, 4, 10].into_iter().zip(want) {
+            assert_eq!(regime(&t[n]), w, "α = {alpha}, iteration {n}: {:?}", t[n]);
+        }
+        // Run long enough, every α converges to the best arm, and says so.
+        let last = t.last().unwrap();
+        assert!(
+            last.iter().copied().fold(0.0, f64::max) >= DETERMINISTIC,
+            "α = {alpha}: {last:?}"
+        );
+        assert_eq!(regime(last), NearlyDeterministic, "α = {alpha}");
+    }
+    // The boundaries, on hand-made policies.
+    let rest = |top: f64, k: usize| {
+        let mut p = vec![(1.0 - top) / (k - 1) as f64; k];
+        p[0] = top;
+        p
+    };
+    assert_eq!(regime(&rest(0.99, 10)), NearlyDeterministic);
+    assert_eq!(regime(&rest(0.98, 10)), EpsilonGreedy);
+    assert_eq!(regime(&[1.0, 0.0, 0.0]), NearlyDeterministic);
+    assert_eq!(regime(&[0.5, 0.25, 0.25, 0.0]), EpsilonElimination);
+    assert_eq!(regime(&[0.4, 0.3, 0.2, 0.1, 0.0]), ValueWeighted);
+    // Equal rest but a lead under 1.5×: not ε-greedy.
+    assert_eq!(
+        regime(&[0.13, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.07]),
+        ValueWeighted
+    );
+    // The rest within 10% of the top, but spanning more than a decade: not ε-greedy.
+    assert_eq!(regime(&[0.8, 0.1, 0.05, 0.045, 0.005]), ValueWeighted);
 }

@@ -1,7 +1,6 @@
 // Bandit view (paper Fig. 1): the paper's α rows as small multiples, Q, the
 // first iterations and a later one at the current α, and the weight f*′.
 import { Chart, figure, fmt, PALETTE, svgEl } from './plot.js';
-import { regimeLabel } from './names.js';
 import { weight, weightEdge } from './explain.js';
 
 /** Fig. 1's rows (the paper's α set) and columns (iterations; the last is `later`). */
@@ -137,7 +136,7 @@ export function createBandit(ctx) {
         });
         rowsCsv.push([a, n, ...p, run.regimes[n]]);
       });
-      const label = regimeLabel(run.policies[state.later], run.regimes[state.later]);
+      const label = run.regimes[state.later];
       const t = svgEl('text', { x: W - right + 12, y: y0 + rowH / 2 + 10, class: 'regime' }, g);
       const [first, second] = label.split(' (');
       t.textContent = first;
@@ -149,7 +148,7 @@ export function createBandit(ctx) {
     });
     const f = figure($('bandit-rows'), 'fig-bandit-rows', `Fig. 1: one row per α (the paper's set), policies after 1–4 and ${state.later} updates at η = ${fmt(state.eta)}; each row scaled to its largest bar; red tick: probability exactly 0.`);
     f.show(c.svg, rowsCsv);
-    f.element.dataset.rows = JSON.stringify(FIG1_ALPHAS.map((a, r) => ({ alpha: a, regime: regimeLabel(runs[r].policies[state.later], runs[r].regimes[state.later]), policies: cols.map((n) => runs[r].policies[n]) })));
+    f.element.dataset.rows = JSON.stringify(FIG1_ALPHAS.map((a, r) => ({ alpha: a, regime: runs[r].regimes[state.later], policies: cols.map((n) => runs[r].policies[n]) })));
   }
 
   /** f*′ for the current α, the clamp or domain edge, and where the arms of
@@ -192,7 +191,7 @@ export function createBandit(ctx) {
     const run = guard(() => api.banditRun({ step: { alpha: state.alpha, eta: state.eta, q: Array.from(q) }, iterations: state.later }));
     if (!run) return;
     panel.lastRun = run;
-    const label = regimeLabel(run.policies[state.later], run.regimes[state.later]);
+    const label = run.regimes[state.later];
     $('regime').textContent = label;
     $('regime').dataset.regime = label;
     if (!visible) {
@@ -230,7 +229,7 @@ export function createBandit(ctx) {
       });
       c.bars(p, { color: PALETTE[j === 5 ? 1 : 0] });
       const id = j === 5 ? 'fig-bandit-later' : `fig-bandit-pi${n}`;
-      const f = figure(box, id, `Policy after ${n} iteration${n === 1 ? '' : 's'} — ${regimeLabel(p, run.regimes[n])}`);
+      const f = figure(box, id, `Policy after ${n} iteration${n === 1 ? '' : 's'} — ${run.regimes[n]}`);
       f.show(c.svg, [['arm', 'Q', 'probability'], ...p.map((v, i) => [i, q[i], v])]);
       f.element.dataset.policy = JSON.stringify(p);
     });

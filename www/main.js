@@ -120,9 +120,16 @@ async function main() {
     $('alpha-name').textContent = alphaName(state.alpha);
     document.body.classList.toggle('projector', state.projector);
     $('projector').setAttribute('aria-pressed', String(state.projector));
-    $('ov-alpha').textContent = `α = ${fmt(state.alpha)}${alphaName(state.alpha) ? ` (${alphaName(state.alpha)})` : ''}`;
-    $('ov-eta').textContent = `η = ${fmt(state.eta)}`;
+    overlay();
   }
+  /** The presenter's α/η overlay. A Fig. 4 slide runs policy iteration with
+   * the schedule η_i = η₀·aⁱ (Appendix B), not the bandit's η: show that. */
+  function overlay() {
+    $('ov-alpha').textContent = `α = ${fmt(state.alpha)}${alphaName(state.alpha) ? ` (${alphaName(state.alpha)})` : ''}`;
+    const fig4 = panels.presenter?.current().startsWith('fig4') && state.temp === 'schedule';
+    $('ov-eta').textContent = fig4 ? `η = η₀·aⁱ = ${fmt(state.eta0)}·${fmt(state.decay)}ⁱ` : `η = ${fmt(state.eta)}`;
+  }
+  ctx.overlay = overlay;
   /** Sets α (from any control or key) and redraws. */
   ctx.setAlpha = (a) => { state.alpha = a; syncGlobal(); ctx.changed(); };
   alphaRange.addEventListener('input', () => ctx.setAlpha(alphaFromSlider(Number(alphaRange.value))));
@@ -193,7 +200,7 @@ async function main() {
   function renderAll() {
     const token = ++renderToken;
     // The explanations (MathML, text shaping) follow once α stops moving.
-    const steps = [...order.map((p) => () => p.render()), () => { clearTimeout(textTimer); textTimer = setTimeout(() => guard(renderText), 120); }, () => panels.presenter?.place()];
+    const steps = [...order.map((p) => () => p.render()), () => { clearTimeout(textTimer); textTimer = setTimeout(() => guard(renderText), 120); }, () => { panels.presenter?.place(); overlay(); }];
     const next = (i) => {
       if (token !== renderToken || i >= steps.length) return;
       guard(steps[i]);

@@ -19,9 +19,3 @@ export function alphaName(a) {
   if (named) return named[1];
   return a <= -5 ? 'toward ε-greedy' : a >= 5 ? 'toward ε-elimination' : '';
 }
-
-/** The policy's shape for people: the solver's label, except that a
- * converged, nearly deterministic policy (one arm ≥ 99%) is called that. */
-export function regimeLabel(policy, label) {
-  return Math.max(...policy) >= 0.99 ? 'nearly deterministic (converged)' : label;
-}

@@ -31,14 +31,21 @@ export class Cancelled extends Error {
   constructor() { super('cancelled'); this.name = 'Cancelled'; }
 }
 
-export function createPool({ size = defaultSize(), url = new URL('./pool-worker.js', import.meta.url) } = {}) {
+/** `spawn()` makes one worker that speaks pool-worker.js's protocol (the page
+ * passes its own worker.js, which does, so the single-file build's blob
+ * workers can join the pool); by default a module worker from `url`. */
+export function createPool({
+  size = defaultSize(),
+  url = new URL('./pool-worker.js', import.meta.url),
+  spawn: make = () => new Worker(url, { type: 'module' }),
+} = {}) {
   let workers = [];      // {worker, busy}
   let queue = [];        // {msg, transfer, onProgress, resolve, reject}
   const pending = new Map(); // id -> the job running on a worker
   let nextId = 1;
 
   function spawn() {
-    const w = { worker: new Worker(url, { type: 'module' }), job: null };
+    const w = { worker: make(), job: null };
     w.worker.onmessage = ({ data }) => {
       const job = pending.get(data.id);
       if (!job) return;

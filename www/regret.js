@@ -1,6 +1,9 @@
-// Regret view (paper Figs. 2 and 3), computed in a Web Worker.
+// Regret view (paper Figs. 2 and 3), computed by a pool of Web Workers
+// (www/pool.js: the runs of each α split over the cores, merged in run order,
+// bit-identical to one worker).
 import { Chart, figure, fmt, PALETTE } from './plot.js';
-import { createJobs } from './jobs.js';
+import { createPool, Cancelled } from './pool.js';
+import { newWorker } from './wasm.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -18,7 +21,7 @@ export function parseAlphas(text) {
 
 export function createRegret(ctx) {
   const { state } = ctx;
-  const jobs = createJobs();
+  const pool = createPool({ spawn: newWorker });
   const box = $('regret-charts');
   const progress = $('regret-progress');
   const runBtn = $('regret-run'), cancelBtn = $('regret-cancel');
@@ -70,33 +73,41 @@ export function createRegret(ctx) {
     runBtn.disabled = true;
     cancelBtn.disabled = false;
     progress.value = 0;
-    ctx.setStatus(`Regret: running ${requests.length} learners × ${config.runs} runs in a worker…`, 'busy');
+    ctx.setStatus(`Regret: running ${requests.length} learners × ${config.runs} runs on ${pool.size} worker${pool.size === 1 ? '' : 's'}…`, 'busy');
     const t0 = performance.now();
-    jobs.start({ job: 'regret', requests }, (m) => {
-      if (m.type === 'progress') progress.value = m.done / m.total;
-      if (m.type === 'curve') {
-        curves.push(m);
-        panel.timings.push({ alpha: m.alpha, ms: m.ms });
+    const slots = []; // curves in request order, as each is merged
+    const finish = () => { runBtn.disabled = false; cancelBtn.disabled = true; };
+    const run = ++runId;
+    pool.cancel(); // a previous run's workers stop
+    pool.regret(requests, {
+      onProgress: (done, total) => { if (run === runId) progress.value = done / total; },
+      onCurve: (i, c) => {
+        if (run !== runId) return;
+        slots[i] = { alpha: requests[i].alpha, mean: c.mean, ci95: c.ci95, ms: performance.now() - t0 };
+        curves = slots.filter(Boolean);
+        panel.timings.push({ alpha: requests[i].alpha, ms: performance.now() - t0 });
         panel.render();
-      }
-      if (m.type === 'done' || m.type === 'error') {
-        runBtn.disabled = false;
-        cancelBtn.disabled = true;
-        if (m.type === 'done') {
-          progress.value = 1;
-          state.rdone = true; // the link now reopens these curves (recomputed, same seed)
-          ctx.saveUrl();
-          ctx.emit?.('regret-done');
-          ctx.setStatus(`Regret: done in ${((performance.now() - t0) / 1000).toFixed(1)} s.`);
-        } else {
-          ctx.setStatus(`Regret: ${m.message}`, 'error');
-        }
-      }
+      },
+    }).then(() => {
+      if (run !== runId) return;
+      finish();
+      progress.value = 1;
+      state.rdone = true; // the link now reopens these curves (recomputed, same seed)
+      ctx.saveUrl();
+      ctx.emit?.('regret-done');
+      ctx.setStatus(`Regret: done in ${((performance.now() - t0) / 1000).toFixed(1)} s on ${pool.size} worker${pool.size === 1 ? '' : 's'}.`);
+    }, (e) => {
+      if (run !== runId || e instanceof Cancelled) return;
+      pool.cancel();
+      finish();
+      ctx.setStatus(`Regret: ${e?.message ?? e}`, 'error');
     });
   };
+  let runId = 0;
   runBtn.addEventListener('click', () => panel.run());
   cancelBtn.addEventListener('click', () => {
-    jobs.cancel();
+    runId++;
+    pool.cancel();
     runBtn.disabled = false;
     cancelBtn.disabled = true;
     progress.value = 0;
@@ -158,7 +169,7 @@ export function createRegret(ctx) {
     }
   };
   panel.curves = () => curves;
-  panel.running = () => jobs.running;
+  panel.running = () => pool.running;
   panel.sync = sync;
   sync();
   return panel;

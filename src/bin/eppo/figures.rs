@@ -215,6 +215,7 @@ fn draw_fig1(f: &Figures, root: &Area) -> Result<(), Error> {
 
 fn short(r: Regime) -> &'static str {
     match r {
+        Regime::NearlyDeterministic => "nearly deterministic",
         Regime::EpsilonGreedy => "ε-greedy",
         Regime::EpsilonElimination => "ε-elimination",
         Regime::ValueWeighted => "value-weighted",
