@@ -36,8 +36,10 @@ export class Cancelled extends Error {
  * workers can join the pool); by default a module worker from `url`. */
 export function createPool({
   size = defaultSize(),
-  url = new URL('./pool-worker.js', import.meta.url),
-  spawn: make = () => new Worker(url, { type: 'module' }),
+  url = null,
+  // (The default URL is made only when used: relative to a blob: module, as in
+  // the single-file build, new URL() throws.)
+  spawn: make = () => new Worker(url ?? new URL('./pool-worker.js', import.meta.url), { type: 'module' }),
 } = {}) {
   let workers = [];      // {worker, busy}
   let queue = [];        // {msg, transfer, onProgress, resolve, reject}

@@ -201,6 +201,34 @@ test('a regret run finishes in the worker, and a run can be cancelled', async ()
   await page.locator('#regret').screenshot({ path: path.join(SHOTS, 'regret.png') });
 });
 
+test('the page\'s regret sweep runs on the worker pool, with the bits of one call', async () => {
+  const p = await open(`${base}/index.html`);
+  for (const [id, v] of [['regret-alphas', '-10,0.5,10'], ['regret-ucb', true], ['regret-runs', '30'], ['regret-horizon', '200'], ['regret-at', '200']]) await set(p, id, v);
+  await p.click('#regret-run');
+  await p.waitForFunction(() => document.getElementById('status').textContent.startsWith('Regret: done'), null, { timeout: 60000 });
+  const r = await p.evaluate(() => {
+    const { api, state, panels } = window.eppo;
+    const config = { arms: state.rarms, horizon: state.horizon, runs: state.runs, update_every: state.every, eta0: state.reta0, decay: state.rdecay, noise: state.noise, seed: state.rseed };
+    const same = panels.regret.curves().map((c) => {
+      const one = api.regret({ ...config, alpha: c.alpha }, null);
+      return one.mean.every((v, i) => Object.is(v, c.mean[i])) && one.ci95.every((v, i) => Object.is(v, c.ci95[i]));
+    });
+    return { same, alphas: panels.regret.curves().map((c) => c.alpha), status: document.getElementById('status').textContent, cores: navigator.hardwareConcurrency };
+  });
+  assert.deepEqual(r.alphas, [-10, 0.5, 10, null]);
+  assert.deepEqual(r.same, [true, true, true, true], 'pool curves differ from one call');
+  assert.match(r.status, new RegExp(`on ${Math.min(8, r.cores)} worker`));
+  // Cancel stops every worker of the pool.
+  await set(p, 'regret-runs', '400');
+  await set(p, 'regret-horizon', '1000');
+  await p.click('#regret-run');
+  await p.waitForFunction(() => document.getElementById('regret-progress').value > 0.02, null, { timeout: 30000 });
+  await p.click('#regret-cancel');
+  assert.equal(await p.evaluate(() => window.eppo.panels.regret.running()), false);
+  assert.match(await p.textContent('#status'), /cancelled/);
+  await p.close();
+});
+
 test('extreme and bad values give a picture or a clear message', async () => {
   for (const [a, e] of [['-100', '0.001'], ['100', '0.001'], ['100', '1000'], ['0', '1000'], ['1', '0.001']]) {
     await set(page, 'alpha-number', a);
@@ -469,6 +497,11 @@ test('dist/eppo.html from file:// loads with no console errors and plays a grid 
   await p.click('#play');
   await p.waitForFunction(() => document.getElementById('grid-iteration').textContent === '20', null, { timeout: 30000 });
   await p.screenshot({ path: path.join(SHOTS, 'eppo-html-file.png') });
+  // A regret sweep on the pool of blob workers, from file:// too.
+  for (const [id, v] of [['regret-alphas', '0,1'], ['regret-runs', '20'], ['regret-horizon', '100'], ['regret-at', '100']]) await set(p, id, v);
+  await p.click('#regret-run');
+  await p.waitForFunction(() => document.getElementById('status').textContent.startsWith('Regret: done'), null, { timeout: 60000 });
+  assert.equal(await p.evaluate(() => window.eppo.panels.regret.curves().length), 3);
   assert.deepEqual(errs, []);
   // index.html from file:// says what to do.
   const q = await browser.newPage();
