@@ -393,15 +393,21 @@ export function createGrid(ctx) {
     const cur = h.map((x) => x.average_reward);
     const mine = panel.kept();
     const lo = Math.min(opt, ...cur, ...mine.flatMap((c) => c.mean.map((m, i) => m - (c.ci95?.[i] ?? 0))));
-    const hi = Math.max(opt, ...cur, ...mine.flatMap((c) => c.mean.map((m, i) => m + (c.ci95?.[i] ?? 0))));
+    const hi = Math.max(opt, ...cur, ...mine.flatMap((c) => c.mean));
     const pad = (hi - lo) * 0.08 || Math.abs(hi) * 0.5 || 1;
     const n = Math.max(state.iters, ...mine.map((c) => c.mean.length));
-    const c = new Chart({ width: 620, height: 330, title: 'Average reward J(π) per iteration', margin: { r: 180 }, x: { min: 0, max: n, label: 'iteration' }, y: { min: lo - pad, max: hi + pad, label: 'average reward J(π)' } });
+    // On a presenter slide the chart takes the stage's shape (620 units wide
+    // keep its text ≥ 24 px at 1920×1080); on the page, 620×330.
+    const stage = $('slide-figs');
+    const onStage = document.body.classList.contains('present') && stage.contains(document.getElementById('fig-grid-curve')) && stage.clientWidth > 0;
+    const height = onStage ? Math.round(Math.min(620, Math.max(330, (620 * stage.clientHeight) / stage.clientWidth))) : 330;
+    const c = new Chart({ width: 620, height, title: 'Average reward J(π) per iteration', margin: { r: onStage ? 140 : 180 }, x: { min: 0, max: n, label: 'iteration' }, y: { min: lo - pad, max: hi + pad, label: 'average reward J(π)' } });
     c.hline(opt, { label: `optimum ${fmt(opt, 4)}`, color: '#000' });
     const colour = (i) => PALETTE[(i + 1) % PALETTE.length];
     mine.forEach((kc, i) => {
       const xs = kc.mean.map((_, j) => j + 1);
-      if (kc.ci95) c.band(xs, kc.mean.map((m, j) => m - kc.ci95[j]), kc.mean.map((m, j) => m + kc.ci95[j]), colour(i));
+      // The band is cut at the optimum: no policy's J(π) exceeds it, so neither does the true mean.
+      if (kc.ci95) c.band(xs, kc.mean.map((m, j) => m - kc.ci95[j]), kc.mean.map((m, j) => Math.min(opt, m + kc.ci95[j])), colour(i));
       c.line(xs.map((x, j) => [x, kc.mean[j]]), { color: colour(i), width: 2.2 });
       for (const j of kc.unconverged ?? []) c.cross(j, kc.mean[j - 1], { color: UNCONVERGED });
     });
@@ -413,7 +419,7 @@ export function createGrid(ctx) {
     c.legend(entries);
     const rows = [['iteration', 'current', 'current converged', ...mine.flatMap((kc) => [kc.label, `${kc.label} ci95`])]];
     for (let i = 0; i < n; i++) rows.push([i + 1, cur[i] ?? '', h[i] ? String(h[i].converged) : '', ...mine.flatMap((kc) => [kc.mean[i] ?? '', kc.ci95?.[i] ?? ''])]);
-    const f = figure(box, 'fig-grid-curve', 'Learning curves; dashed: optimal average reward; bands: 95% over runs; × an iteration whose solver did not converge.');
+    const f = figure(box, 'fig-grid-curve', 'Learning curves; dashed: optimal average reward; bands: 95% over runs, cut at the optimum (no policy exceeds it); × an iteration whose solver did not converge.');
     f.show(c.svg, rows);
     f.element.dataset.unconverged = JSON.stringify(bad);
   }
