@@ -426,6 +426,7 @@ export function createGrid(ctx) {
 
   let drawQueued = false;
   let saidBusy = false;
+  let warnedAt = -1; // the iteration whose non-convergence the status last named
   /** Draws on the next frame (worker messages arrive faster than frames). */
   function later() {
     if (drawQueued) return;
@@ -458,9 +459,14 @@ export function createGrid(ctx) {
     if (busy && wanted > history.length) {
       ctx.setStatus(`Computing iteration ${history.length + 1} of ${Math.min(wanted, state.iters)} in the worker… (Cancel stops it)`, 'busy');
       saidBusy = true;
+      warnedAt = -1;
     } else if (last?.converged === false) {
-      ctx.setStatus(`Iteration ${h.length}: the dual solver stopped without converging (${stopped(last)}); its numbers are not a solution.`, 'warn');
-      saidBusy = true;
+      // Once per iteration reached: a later message (Cancelled, an error) stays.
+      if (warnedAt !== h.length) {
+        warnedAt = h.length;
+        ctx.setStatus(`Iteration ${h.length}: the dual solver stopped without converging (${stopped(last)}); its numbers are not a solution.`, 'warn');
+        saidBusy = true;
+      }
     } else if (saidBusy) {
       saidBusy = false;
       ctx.setStatus(`Iteration ${h.length} of ${state.iters}.`);

@@ -300,7 +300,7 @@ test('the weight f*′ drawn is the one the solver uses: π₁/π₀ = f*′((Q 
     const q = [0.3, -1.2, 1.5, 0.1, -0.4, 0.9, -2, 0.5];
     let worst = 0;
     for (const a of [-10, -1, 0, 0.5, 1, 2, 5, 50]) {
-      const r = api.banditRun(a, 0.7, Float64Array.from(q), 1);
+      const r = api.banditRun({ step: { alpha: a, eta: 0.7, q }, iterations: 1 });
       q.forEach((v, i) => {
         const y = (v - r.lambdas[0]) / 0.7;
         // Skip arms whose 1 + (α−1)y is near the float resolution (the
@@ -364,6 +364,12 @@ test('no long task over 100 ms while α is dragged from 4 to 50 with a cliffwalk
   await p.evaluate(() => {
     window.longTasks = [];
     new PerformanceObserver((l) => { for (const e of l.getEntries()) window.longTasks.push(e.duration); }).observe({ type: 'longtask' });
+    // Whether the status ever said the worker was computing while Cancel was offered.
+    window.busySeen = false;
+    const st = document.getElementById('status');
+    new MutationObserver(() => {
+      if (/Computing iteration/.test(st.textContent) && !document.getElementById('grid-cancel').disabled) window.busySeen = true;
+    }).observe(st, { childList: true, characterData: true, subtree: true });
   });
   const box = await p.locator('#alpha-range').boundingBox();
   const [from, max] = await p.evaluate(() => {
@@ -392,10 +398,15 @@ test('no long task over 100 ms while α is dragged from 4 to 50 with a cliffwalk
   assert.equal(alpha, 50, 'the drag lands on 50');
   assert.ok(tasks.every((d) => d <= bound), `long tasks ${tasks}`);
   // The run replays to iteration 40 at the new α in the worker, with a busy status and a cancel.
-  assert.equal(await p.$eval('#grid-cancel', (el) => el.disabled), false);
-  assert.match(await p.textContent('#status'), /Computing iteration/);
-  await p.click('#grid-cancel');
-  assert.match(await p.textContent('#status'), /Cancelled/);
+  assert.ok(await p.evaluate(() => window.busySeen), 'no busy status with Cancel during the replay');
+  if (await p.evaluate(() => window.eppo.panels.grid.busy())) {
+    await p.click('#grid-cancel');
+    assert.match(await p.textContent('#status'), /Cancelled/);
+  } else {
+    // The replay already ended (fast since the dual solver stops at its caps at α = 50): the
+    // status then names the unconverged iteration or the iteration reached.
+    assert.match(await p.textContent('#status'), /without converging|Iteration 40/);
+  }
   await p.close();
 });
 
