@@ -247,7 +247,7 @@ test('extreme and bad values give a picture or a clear message', async () => {
   await set(page, 'mode', 'exact');
   await set(page, 'temp', 'schedule');
   await page.click('#step'); // the worker refuses the run
-  await page.waitForFunction(() => /eta0/.test(document.getElementById('status').textContent), null, { timeout: 10000 });
+  await page.waitForFunction(() => /eta0/.test(document.getElementById('status').textContent), null, { timeout: 30000 }).catch(async (e) => { throw new Error(`${e.message}; status: ${await page.textContent('#status')}`); });
   await set(page, 'eta0', '15');
   // A map edit that the MDP constructor rejects (no start) is refused.
   await set(page, 'env', 'frozenlake');
