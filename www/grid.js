@@ -106,6 +106,7 @@ export function createGrid(ctx) {
       setPlaying(false);
       stopWorker();
       ctx.setStatus(`Grid run: ${m.message}`, 'error');
+      saidBusy = false; // the error stays in the status line (the next draw must not replace it)
       later();
     }
   }
