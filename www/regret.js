@@ -1,6 +1,9 @@
-// Regret view (paper Figs. 2 and 3), computed in a Web Worker.
+// Regret view (paper Figs. 2 and 3), computed by a pool of Web Workers
+// (www/pool.js: the runs of each α split over the cores, merged in run order,
+// bit-identical to one worker).
 import { Chart, figure, fmt, PALETTE } from './plot.js';
-import { createJobs } from './jobs.js';
+import { createPool, Cancelled } from './pool.js';
+import { newWorker } from './wasm.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -18,7 +21,7 @@ export function parseAlphas(text) {
 
 export function createRegret(ctx) {
   const { state } = ctx;
-  const jobs = createJobs();
+  const pool = createPool({ spawn: newWorker });
   const box = $('regret-charts');
   const progress = $('regret-progress');
   const runBtn = $('regret-run'), cancelBtn = $('regret-cancel');
@@ -34,10 +37,22 @@ export function createRegret(ctx) {
       const v = k === 'ralphas' ? $(id).value : Number($(id).value);
       if (k !== 'ralphas' && !Number.isFinite(v)) { ctx.setStatus(`${id.replace('regret-', '')} must be a number`, 'error'); sync(); return; }
       state[k] = v;
+      if (k !== 'at') stale();
       ctx.changed();
     });
   }
-  $('regret-ucb').addEventListener('change', () => { state.ucb = $('regret-ucb').checked; ctx.changed(); });
+  $('regret-ucb').addEventListener('change', () => { state.ucb = $('regret-ucb').checked; stale(); ctx.changed(); });
+
+  /** The settings no longer match the curves: say so, and the link no longer
+   * promises them. */
+  function stale() {
+    if (!curves.length) return;
+    state.rdone = false;
+    staleCurves = true;
+    drawn = '';
+    ctx.setStatus('Regret: the settings changed; the curves shown are from the previous settings (press Run).', 'warn');
+  }
+  let staleCurves = false;
 
   panel.run = () => {
     const alphas = parseAlphas(state.ralphas);
@@ -52,34 +67,47 @@ export function createRegret(ctx) {
     }
     const requests = [...alphas.map((alpha) => ({ ...config, alpha })), ...(state.ucb ? [{ ...config, alpha: null }] : [])];
     curves = [];
+    staleCurves = false;
+    drawn = '';
     panel.timings = [];
     runBtn.disabled = true;
     cancelBtn.disabled = false;
     progress.value = 0;
-    ctx.setStatus(`Regret: running ${requests.length} learners × ${config.runs} runs in a worker…`, 'busy');
+    ctx.setStatus(`Regret: running ${requests.length} learners × ${config.runs} runs on ${pool.size} worker${pool.size === 1 ? '' : 's'}…`, 'busy');
     const t0 = performance.now();
-    jobs.start({ job: 'regret', requests }, (m) => {
-      if (m.type === 'progress') progress.value = m.done / m.total;
-      if (m.type === 'curve') {
-        curves.push(m);
-        panel.timings.push({ alpha: m.alpha, ms: m.ms });
+    const slots = []; // curves in request order, as each is merged
+    const finish = () => { runBtn.disabled = false; cancelBtn.disabled = true; };
+    const run = ++runId;
+    pool.cancel(); // a previous run's workers stop
+    pool.regret(requests, {
+      onProgress: (done, total) => { if (run === runId) progress.value = done / total; },
+      onCurve: (i, c) => {
+        if (run !== runId) return;
+        slots[i] = { alpha: requests[i].alpha, mean: c.mean, ci95: c.ci95, ms: performance.now() - t0 };
+        curves = slots.filter(Boolean);
+        panel.timings.push({ alpha: requests[i].alpha, ms: performance.now() - t0 });
         panel.render();
-      }
-      if (m.type === 'done' || m.type === 'error') {
-        runBtn.disabled = false;
-        cancelBtn.disabled = true;
-        if (m.type === 'done') {
-          progress.value = 1;
-          ctx.setStatus(`Regret: done in ${((performance.now() - t0) / 1000).toFixed(1)} s.`);
-        } else {
-          ctx.setStatus(`Regret: ${m.message}`, 'error');
-        }
-      }
+      },
+    }).then(() => {
+      if (run !== runId) return;
+      finish();
+      progress.value = 1;
+      state.rdone = true; // the link now reopens these curves (recomputed, same seed)
+      ctx.saveUrl();
+      ctx.emit?.('regret-done');
+      ctx.setStatus(`Regret: done in ${((performance.now() - t0) / 1000).toFixed(1)} s on ${pool.size} worker${pool.size === 1 ? '' : 's'}.`);
+    }, (e) => {
+      if (run !== runId || e instanceof Cancelled) return;
+      pool.cancel();
+      finish();
+      ctx.setStatus(`Regret: ${e?.message ?? e}`, 'error');
     });
   };
+  let runId = 0;
   runBtn.addEventListener('click', () => panel.run());
   cancelBtn.addEventListener('click', () => {
-    jobs.cancel();
+    runId++;
+    pool.cancel();
     runBtn.disabled = false;
     cancelBtn.disabled = true;
     progress.value = 0;
@@ -91,7 +119,7 @@ export function createRegret(ctx) {
   let drawn = '';
   panel.render = () => {
     // Redraw only when the data or what is shown of it changed.
-    const key = JSON.stringify([curves.length, state.at, state.horizon, state.alpha]);
+    const key = JSON.stringify([curves.length, state.at, state.horizon, state.alpha, staleCurves]);
     if (key === drawn) return;
     drawn = key;
     const size = { width: 560, height: 320 };
@@ -102,7 +130,7 @@ export function createRegret(ctx) {
     }
     const T = curves[0].mean.length;
     const ymax = Math.max(...curves.map((c) => c.mean[T - 1] + c.ci95[T - 1])) * 1.05 || 1;
-    const c = new Chart({ ...size, margin: { r: 96 }, title: 'Mean pseudo-regret, 95% bands', x: { min: 1, max: T, label: 'step n' }, y: { min: 0, max: ymax, label: 'regret Cₙ' } });
+    const c = new Chart({ ...size, margin: { r: 96 }, title: `Mean pseudo-regret, 95% bands${staleCurves ? ' (old settings)' : ''}`, x: { min: 1, max: T, label: 'step n' }, y: { min: 0, max: ymax, label: 'regret Cₙ' } });
     const xs = Array.from({ length: T }, (_, i) => i + 1);
     const stride = Math.max(1, Math.floor(T / 400));
     const sub = (v) => v.filter((_, i) => i % stride === 0 || i === T - 1);
@@ -140,6 +168,8 @@ export function createRegret(ctx) {
         [['alpha', 'mean', 'ci95'], ...curves.map((cv) => [cv.alpha ?? 'UCB1', cv.mean[at], cv.ci95[at]])]);
     }
   };
+  panel.curves = () => curves;
+  panel.running = () => pool.running;
   panel.sync = sync;
   sync();
   return panel;
