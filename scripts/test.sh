@@ -13,12 +13,17 @@ echo "== cargo clippy (native, wasm32)"
 cargo clippy --all-targets -- -D warnings
 cargo clippy --all-targets --target wasm32-unknown-unknown -- -D warnings
 
+# The suite's optimised builds skip LTO and use parallel codegen units: the
+# same IEEE arithmetic (Rust never contracts or reorders float operations), so
+# the same numbers, in a fraction of the build time. The page keeps the full
+# release profile below.
+export CARGO_PROFILE_RELEASE_LTO=false CARGO_PROFILE_RELEASE_CODEGEN_UNITS=16
 echo "== cargo test (native)"
 cargo test --release 2>&1 | tee "$log/native.txt"
 echo "== wasm-pack test --node"
 wasm-pack test --node --release 2>&1 | tee "$log/node.txt"
 echo "== the page in headless Chromium"
-wasm-pack build --target web --release
+env -u CARGO_PROFILE_RELEASE_LTO -u CARGO_PROFILE_RELEASE_CODEGEN_UNITS wasm-pack build --target web --release
 node --test tests/browser/ 2>&1 | tee "$log/browser.txt"
 
 count() { # sums "test result: ok. N passed" lines of the wasm-bindgen/cargo runners
