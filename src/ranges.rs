@@ -25,6 +25,9 @@
 //! | policy-iteration work | runs × iterations × states³ | 10¹⁰ |
 //! | policy-iteration output | iterations × states × actions | 2 000 000 |
 //! | map size | rows × columns | 256 cells (1024 state-action pairs) |
+//! | function-approximation batch | samples × features | 2·10⁷ |
+//! | function-approximation work | runs × iterations × samples × features² | 2·10¹¹ |
+//! | function-approximation output | iterations × (features + 1) × actions | 2 000 000 |
 
 use crate::error::Error;
 use serde::Serialize;
@@ -173,6 +176,20 @@ pub const ITERATIONS: Count = count("iterations", 1, 10_000, "an integer in [1, 
 pub const RUNS: Count = count("runs", 1, 1000, "an integer in [1, 1000]");
 /// Transitions per sampled policy iteration.
 pub const SAMPLES: Count = count("samples", 10, 10_000_000, "an integer in [10, 10000000]");
+/// Threads of the native runs (0: all cores).
+pub const THREADS: Count = count("threads", 0, 1024, "an integer in [0, 1024]");
+/// One-step transitions per function-approximation iteration.
+pub const FA_SAMPLES: Count = count("samples", 10, 1_000_000, "an integer in [10, 1000000]");
+/// Random Fourier features of the pendulum's critic and actor.
+pub const FA_FEATURES: Count = count("features", 1, 1000, "an integer in [1, 1000]");
+/// The function-approximation trust region's ε (and its floor `epsilon_min`).
+pub const FA_EPSILON: Real = real("epsilon", 1e-6, 10.0, "finite, in [1e-6, 10]");
+/// The restart probability per step of the function-approximation tasks.
+pub const RESTART: Real = real("restart", 0.0, 0.5, "finite, in [0, 0.5]");
+/// The Gaussian actor's initial variance.
+pub const INITIAL_VARIANCE: Real = real("initial_variance", 1e-6, 1e6, "finite, in [1e-6, 1e6]");
+/// The floor on the Gaussian actor's covariance eigenvalues.
+pub const VARIANCE_FLOOR: Real = real("variance_floor", 1e-9, 1e3, "finite, in [1e-9, 1e3]");
 
 /// `bandit-run` prints every policy.
 pub const BANDIT_OUTPUT: Budget = budget("bandit-run output", "arms × (iterations + 1)", 2_000_000);
@@ -206,8 +223,29 @@ pub const PI_OUTPUT: Budget = budget(
 /// [`crate::mdp::MAX_PAIRS`] pairs).
 pub const MAP_CELLS: Budget = budget("map", "rows × columns", (crate::mdp::MAX_PAIRS / 4) as u64);
 
+/// Function approximation: one batch holds `samples × features` feature
+/// differences (8 bytes each), allocated before the dual is built.
+pub const FA_BATCH: Budget = budget(
+    "function-approximation batch",
+    "samples × features",
+    20_000_000,
+);
+/// Function approximation: building the critic's Hessian costs
+/// `samples × features²` per Newton step (about 2.5·10⁹ per second natively).
+pub const FA_WORK: Budget = budget(
+    "function approximation",
+    "runs × iterations × samples × features²",
+    200_000_000_000,
+);
+/// Function approximation: the first run's actor parameters are printed per iteration.
+pub const FA_OUTPUT: Budget = budget(
+    "function-approximation output",
+    "iterations × (features + 1) × actions",
+    2_000_000,
+);
+
 /// Every budget, for the catalog and the README.
-pub const BUDGETS: [Budget; 7] = [
+pub const BUDGETS: [Budget; 10] = [
     BANDIT_OUTPUT,
     REGRET_PULLS,
     REGRET_UPDATES,
@@ -215,12 +253,27 @@ pub const BUDGETS: [Budget; 7] = [
     PI_WORK,
     PI_OUTPUT,
     MAP_CELLS,
+    FA_BATCH,
+    FA_WORK,
+    FA_OUTPUT,
 ];
 
-/// Every range, for the catalog.
-pub const REALS: [Real; 7] = [ALPHA, ETA, ETA0, DECAY, EPSILON, NOISE, SUCCESS];
+/// Every range, for the catalog (keyed by name there, so [`FA_EPSILON`], an
+/// `epsilon` of its own, is listed in the catalog's function-approximation part).
+pub const REALS: [Real; 10] = [
+    ALPHA,
+    ETA,
+    ETA0,
+    DECAY,
+    EPSILON,
+    NOISE,
+    SUCCESS,
+    RESTART,
+    INITIAL_VARIANCE,
+    VARIANCE_FLOOR,
+];
 /// Every integer range, for the catalog (keyed by purpose, since names repeat).
-pub const COUNTS: [(&str, Count); 10] = [
+pub const COUNTS: [(&str, Count); 13] = [
     ("arms", ARMS),
     ("regret_arms", REGRET_ARMS),
     ("length", LENGTH),
@@ -231,6 +284,9 @@ pub const COUNTS: [(&str, Count); 10] = [
     ("iterations", ITERATIONS),
     ("runs", RUNS),
     ("samples", SAMPLES),
+    ("fa_samples", FA_SAMPLES),
+    ("fa_features", FA_FEATURES),
+    ("threads", THREADS),
 ];
 
 /// Saturating product of sizes.

@@ -288,3 +288,277 @@ fn help_shows_defaults() {
     assert_eq!(code, 0);
     assert!(out.contains("bandit-run") && out.contains("mdp"));
 }
+
+/// Cheap function-approximation settings (few samples and iterations).
+const FA_CHEAP: &[&str] = &["--samples", "200", "--iterations", "3"];
+
+fn fa(task: &str, extra: &[&str]) -> Value {
+    let mut args = vec!["fa", "--task", task];
+    args.extend_from_slice(FA_CHEAP);
+    args.extend_from_slice(extra);
+    json(&args)
+}
+
+#[test]
+fn env_prints_the_continuous_tasks() {
+    let l = json(&["env", "--name", "lqr1"]);
+    for (k, v) in [
+        ("A", 0.9),
+        ("B", 1.0),
+        ("Q", 1.0),
+        ("R", 0.1),
+        ("noise_cov", 0.01),
+    ] {
+        assert_eq!(l[k].as_array().unwrap()[0].as_f64().unwrap(), v, "{k}");
+    }
+    // Scalar DARE: P = Q + A²P − (ABP)²/(R + B²P), J* = −PW.
+    let p = l["riccati"]["p"][0].as_f64().unwrap();
+    let rhs = 1.0 + 0.81 * p - (0.9 * p).powi(2) / (0.1 + p);
+    assert!((p - rhs).abs() < 1e-10, "{p} vs {rhs}");
+    let j = l["riccati"]["optimal_average_reward"].as_f64().unwrap();
+    assert!((j + 0.01 * p).abs() < 1e-12);
+    let l2 = json(&["env", "--name", "lqr2"]);
+    assert_eq!(l2["A"].as_array().unwrap().len(), 4);
+    assert_eq!(l2["n"], 2);
+    let p = json(&["env", "--name", "pendulum"]);
+    for (k, v) in [
+        ("g", 10.0),
+        ("m", 1.0),
+        ("l", 1.0),
+        ("dt", 0.05),
+        ("max_torque", 2.0),
+        ("max_speed", 8.0),
+    ] {
+        assert_eq!(p[k].as_f64().unwrap(), v, "{k}");
+    }
+    // The tabular ones are unchanged.
+    assert!(json(&["env", "--name", "chain"])["transitions"].is_array());
+}
+
+#[test]
+fn fa_on_lqr_reports_certificates_and_a_rollout() {
+    let r = fa("lqr1", &["--alpha", "0.5", "--runs", "2"]);
+    assert_eq!(r["settings"]["alpha"], 0.5);
+    assert_eq!(r["settings"]["samples"], 200);
+    let its = r["iterations"].as_array().unwrap();
+    assert_eq!(its.len(), 3);
+    let j_star = r["optimal_average_reward"].as_f64().unwrap();
+    assert!(j_star < 0.0);
+    assert_eq!(r["optimal_gain"].as_array().unwrap().len(), 1);
+    for it in its {
+        for k in ["eta", "lambda", "divergence", "batch_average_reward"] {
+            assert!(it[k].as_f64().unwrap().is_finite(), "{k}");
+        }
+        assert_eq!(it["actor"]["K"].as_array().unwrap().len(), 1);
+        assert!(it["actor"]["Sigma"][0].as_f64().unwrap() > 0.0);
+        // The optimum bounds every policy's exact average reward.
+        if let Some(j) = it["exact_average_reward_mean"].as_f64() {
+            assert!(j <= j_star + 1e-12, "{j} > J* = {j_star}");
+        }
+    }
+    assert_eq!(r["summary"]["runs"], 2);
+    assert_eq!(
+        r["summary"]["batch_average_reward"]["mean"]
+            .as_array()
+            .unwrap()
+            .len(),
+        3
+    );
+    // The rollout replays: x' = 0.9x + u, reward −(x² + 0.1u²), from x = 1.
+    let steps = r["rollout"]["steps"].as_array().unwrap();
+    assert_eq!(steps.len(), 200);
+    let mut x = 1.0;
+    for s in steps {
+        let u = s["action"][0].as_f64().unwrap();
+        assert!((s["state"][0].as_f64().unwrap() - x).abs() < 1e-12);
+        let rw = -(x * x + 0.1 * u * u);
+        assert!((s["reward"].as_f64().unwrap() - rw).abs() < 1e-12);
+        x = 0.9 * x + u;
+    }
+}
+
+#[test]
+fn fa_pendulum_rollout_replays_in_the_published_dynamics() {
+    let r = fa(
+        "pendulum",
+        &["--features", "20", "--runs", "1", "--seed", "3"],
+    );
+    assert_eq!(r["settings"]["features"], 20);
+    assert_eq!(r["settings"]["seed"], 3);
+    assert!(r["optimal_average_reward"].is_null());
+    let steps = r["rollout"]["steps"].as_array().unwrap();
+    assert_eq!(steps.len(), 200);
+    let (mut th, mut dot) = (std::f64::consts::PI, 0.0);
+    for s in steps {
+        assert!((s["state"][0].as_f64().unwrap() - th).abs() < 1e-9);
+        assert!((s["state"][1].as_f64().unwrap() - dot).abs() < 1e-9);
+        let u = s["action"][0].as_f64().unwrap().clamp(-2.0, 2.0);
+        let n = (th + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+            - std::f64::consts::PI;
+        let rw = -(n * n + 0.1 * dot * dot + 0.001 * u * u);
+        assert!((s["reward"].as_f64().unwrap() - rw).abs() < 1e-9);
+        dot = (dot + (15.0 * th.sin() + 3.0 * u) * 0.05).clamp(-8.0, 8.0);
+        th += dot * 0.05;
+    }
+}
+
+#[test]
+fn fa_temperatures_and_tabular_tasks() {
+    let f = fa("chain", &["--alpha", "0", "--eta", "2"]);
+    assert_eq!(f["settings"]["temperature"]["fixed"]["eta"], 2.0);
+    assert_eq!(f["iterations"][0]["eta"], 2.0);
+    assert!(f["iterations"][0]["actor"]["theta"].is_array());
+    let s = fa("chain", &["--eta0", "4", "--decay", "0.5"]);
+    assert_eq!(s["iterations"][1]["eta"], 2.0);
+    let t = fa("lqr1", &["--epsilon", "0.05"]);
+    let tr = &t["settings"]["temperature"]["trust_region"];
+    assert_eq!(tr["epsilon"], 0.05);
+    assert_eq!(tr["epsilon_min"], 0.05);
+    for it in t["iterations"].as_array().unwrap() {
+        if it["policy_updated"] == true {
+            assert!(it["divergence"].as_f64().unwrap() <= 0.05 * (1.0 + 1e-6));
+        }
+    }
+}
+
+#[test]
+fn fa_bad_input_exits_2_with_one_error_line() {
+    let cases: &[&[&str]] = &[
+        &["fa"],
+        &["fa", "--task", "cartpole"],
+        &["fa", "--task", "lqr1", "--alpha", "nan"],
+        &["fa", "--task", "lqr1", "--alpha", "1000"],
+        &["fa", "--task", "lqr1", "--eta", "1", "--epsilon", "0.1"],
+        &["fa", "--task", "lqr1", "--eta", "1", "--decay", "0.9"],
+        &["fa", "--task", "lqr1", "--eta", "0"],
+        &["fa", "--task", "lqr1", "--epsilon", "-1"],
+        &["fa", "--task", "lqr1", "--samples", "5"],
+        &["fa", "--task", "lqr1", "--features", "3"],
+        &["fa", "--task", "pendulum", "--features", "0"],
+        &[
+            "fa",
+            "--task",
+            "pendulum",
+            "--samples",
+            "1000000",
+            "--features",
+            "1000",
+        ],
+        &[
+            "fa",
+            "--task",
+            "pendulum",
+            "--runs",
+            "1000",
+            "--iterations",
+            "10000",
+        ],
+        &["fa", "--task", "lqr1", "--runs", "-1"],
+        &["fa", "--task", "lqr1", "--threads", "5000"],
+        &["env", "--name", "cartpole"],
+    ];
+    for args in cases {
+        let (code, out, err) = eppo(args);
+        assert_eq!(code, 2, "{args:?}: {out}");
+        assert!(out.is_empty(), "{args:?}: {out}");
+        let lines: Vec<&str> = err.lines().collect();
+        assert_eq!(lines.len(), 1, "{args:?}: {err}");
+        assert!(lines[0].starts_with("error: "), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn outputs_are_identical_for_one_and_two_threads() {
+    let cases: &[&[&str]] = &[
+        &[
+            "fa",
+            "--task",
+            "lqr1",
+            "--samples",
+            "200",
+            "--iterations",
+            "2",
+            "--runs",
+            "3",
+        ],
+        &[
+            "regret",
+            "--alpha",
+            "1",
+            "--arms",
+            "5",
+            "--horizon",
+            "50",
+            "--runs",
+            "7",
+            "--seed",
+            "3",
+        ],
+        &[
+            "mdp",
+            "--name",
+            "chain",
+            "--alpha",
+            "0.5",
+            "--mode",
+            "sampled",
+            "--iterations",
+            "3",
+            "--samples",
+            "200",
+            "--runs",
+            "3",
+        ],
+    ];
+    for args in cases {
+        let run = |t: &str| {
+            let mut a = args.to_vec();
+            a.extend_from_slice(&["--threads", t]);
+            let (code, out, err) = eppo(&a);
+            assert_eq!(code, 0, "{a:?}: {err}");
+            out
+        };
+        assert_eq!(run("1"), run("2"), "{args:?}");
+    }
+}
+
+#[test]
+fn three_shards_make_the_unsharded_sweep() {
+    let dir = std::env::temp_dir().join(format!("eppo-sweep-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let grid = dir.join("grid.json");
+    std::fs::write(
+        &grid,
+        r#"{"alphas": [0.0, 1.0], "seeds": [1, 2],
+            "regret": {"protocol": {"arms": 4, "horizon": 40, "runs": 3},
+                       "schedules": [{"eta0": 1.0, "decay": 0.9}], "ucb": true},
+            "policy_iteration": {"envs": ["chain"], "modes": ["exact"],
+                       "temperatures": [{"schedule": {"eta0": 1.0, "decay": 1.0}}],
+                       "iterations": 2, "runs": 1}}"#,
+    )
+    .unwrap();
+    let g = grid.to_str().unwrap();
+    let lines = |shard: &str, threads: &str| -> Vec<String> {
+        let (code, out, err) =
+            eppo(&["sweep", "--grid", g, "--shard", shard, "--threads", threads]);
+        assert_eq!(code, 0, "{shard}: {err}");
+        out.lines().map(str::to_owned).collect()
+    };
+    let whole = lines("0/1", "2");
+    assert_eq!(whole.len(), 4 + 2 + 4);
+    let mut union: Vec<String> = ["0/3", "1/3", "2/3"]
+        .iter()
+        .flat_map(|s| lines(s, "1"))
+        .collect();
+    union.sort_by_key(|l| serde_json::from_str::<Value>(l).unwrap()["cell"].as_u64());
+    assert_eq!(union, whole);
+    for bad in [
+        &["sweep", "--grid", g, "--shard", "3/3"][..],
+        &["sweep", "--grid", "/nonexistent/grid.json"],
+    ] {
+        let (code, _, err) = eppo(bad);
+        assert_eq!(code, 2, "{bad:?}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -28,7 +28,8 @@ use crate::approx::actor::{Fit, Gaussian, Softmax};
 use crate::approx::critic::{self, SampleDual};
 use crate::approx::features::Features;
 use crate::approx::tasks::{ActionSpace, Riccati, Task, TaskName};
-use crate::error::{check_alpha, check_range, Error};
+use crate::error::{check_range, Error};
+use crate::ranges::{self, product};
 use crate::sampling::{categorical, cumulative, stream, Gauss};
 use crate::termination::Termination;
 use rand::Rng;
@@ -132,28 +133,21 @@ impl Default for Settings {
     }
 }
 
-/// The ranges [`Settings::check`] enforces.
-pub const SAMPLES_RANGE: (usize, usize) = (10, 1_000_000);
-pub const ITERATIONS_RANGE: (usize, usize) = (1, 10_000);
-pub const RUNS_RANGE: (usize, usize) = (1, 1000);
-pub const ETA_RANGE: (f64, f64) = (1e-6, 1e6);
-
-fn check_count(
-    name: &'static str,
-    v: usize,
-    (lo, hi): (usize, usize),
-    allowed: &'static str,
-) -> Result<(), Error> {
-    if (lo..=hi).contains(&v) {
-        Ok(())
-    } else {
-        Err(Error::Parameter {
-            name,
-            value: v as f64,
-            allowed,
-        })
-    }
-}
+/// The ranges [`Settings::check`] enforces (as tuples, for readers of the
+/// old names; the named ranges are in [`crate::ranges`]).
+pub const SAMPLES_RANGE: (usize, usize) = (
+    ranges::FA_SAMPLES.min as usize,
+    ranges::FA_SAMPLES.max as usize,
+);
+/// Iterations per run.
+pub const ITERATIONS_RANGE: (usize, usize) = (
+    ranges::ITERATIONS.min as usize,
+    ranges::ITERATIONS.max as usize,
+);
+/// Independent runs.
+pub const RUNS_RANGE: (usize, usize) = (ranges::RUNS.min as usize, ranges::RUNS.max as usize);
+/// A fixed η and the schedule's η₀.
+pub const ETA_RANGE: (f64, f64) = (ranges::ETA.min, ranges::ETA.max);
 
 impl Settings {
     /// The published defaults of a task (the settings the tests certify).
@@ -222,71 +216,37 @@ impl Settings {
     /// # Errors
     /// Names the first field out of its range.
     pub fn check(&self) -> Result<(), Error> {
-        check_alpha(self.alpha)?;
+        ranges::ALPHA.check(self.alpha)?;
         match self.temperature {
             Temperature::Fixed { eta } => {
-                check_range(
-                    "eta",
-                    eta,
-                    ETA_RANGE.0,
-                    ETA_RANGE.1,
-                    "finite, in [1e-6, 1e6]",
-                )?;
+                ranges::ETA.check(eta)?;
             }
             Temperature::Schedule { eta0, decay } => {
-                check_range(
-                    "eta0",
-                    eta0,
-                    ETA_RANGE.0,
-                    ETA_RANGE.1,
-                    "finite, in [1e-6, 1e6]",
-                )?;
-                check_range("decay", decay, 0.01, 1.0, "finite, in [0.01, 1]")?;
+                ranges::ETA0.check(eta0)?;
+                ranges::DECAY.check(decay)?;
             }
             Temperature::TrustRegion {
                 epsilon,
                 decay,
                 epsilon_min,
             } => {
-                check_range("epsilon", epsilon, 1e-6, 10.0, "finite, in [1e-6, 10]")?;
-                check_range("decay", decay, 0.01, 1.0, "finite, in [0.01, 1]")?;
+                ranges::FA_EPSILON.check(epsilon)?;
+                ranges::DECAY.check(decay)?;
                 check_range(
                     "epsilon_min",
                     epsilon_min,
-                    1e-6,
+                    ranges::FA_EPSILON.min,
                     epsilon,
                     "finite, in [1e-6, epsilon]",
                 )?;
             }
         }
-        check_count(
-            "samples",
-            self.samples,
-            SAMPLES_RANGE,
-            "an integer in [10, 1000000]",
-        )?;
-        check_count(
-            "iterations",
-            self.iterations,
-            ITERATIONS_RANGE,
-            "an integer in [1, 10000]",
-        )?;
-        check_count("runs", self.runs, RUNS_RANGE, "an integer in [1, 1000]")?;
-        check_range("restart", self.restart, 0.0, 0.5, "finite, in [0, 0.5]")?;
-        check_range(
-            "initial_variance",
-            self.initial_variance,
-            1e-6,
-            1e6,
-            "finite, in [1e-6, 1e6]",
-        )?;
-        check_range(
-            "variance_floor",
-            self.variance_floor,
-            1e-9,
-            1e3,
-            "finite, in [1e-9, 1e3]",
-        )?;
+        ranges::FA_SAMPLES.check(self.samples)?;
+        ranges::ITERATIONS.check(self.iterations)?;
+        ranges::RUNS.check(self.runs)?;
+        ranges::RESTART.check(self.restart)?;
+        ranges::INITIAL_VARIANCE.check(self.initial_variance)?;
+        ranges::VARIANCE_FLOOR.check(self.variance_floor)?;
         if self.model_expectation && self.task.env().is_none() {
             return Err(Error::Vector {
                 name: "model_expectation",
@@ -297,12 +257,7 @@ impl Settings {
         let fixed = Settings::for_task(self.task).features;
         match self.task {
             TaskName::Pendulum => {
-                check_count(
-                    "features",
-                    self.features,
-                    (1, 1000),
-                    "an integer in [1, 1000]",
-                )?;
+                ranges::FA_FEATURES.check(self.features)?;
                 if self.bandwidth.len() != 3
                     || self.bandwidth.iter().any(|b| !(b.is_finite() && *b > 0.0))
                 {
@@ -322,6 +277,18 @@ impl Settings {
             }
             _ => {}
         }
+        let (runs, iterations, samples, features) = (
+            self.runs as u64,
+            self.iterations as u64,
+            self.samples as u64,
+            self.features as u64,
+        );
+        ranges::FA_BATCH.check(product(&[samples, features]))?;
+        ranges::FA_WORK.check(product(&[runs, iterations, samples, features, features]))?;
+        let actions = match self.task.build().action_space() {
+            ActionSpace::Continuous(m) | ActionSpace::Discrete(m) => m as u64,
+        };
+        ranges::FA_OUTPUT.check(product(&[iterations, features + 1, actions]))?;
         Ok(())
     }
 }

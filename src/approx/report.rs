@@ -91,7 +91,7 @@ pub struct Report {
     pub rollout: Rollout,
 }
 
-/// Runs the experiment of `settings`.
+/// Runs the experiment of `settings` on one thread.
 ///
 /// # Errors
 /// Invalid settings, a Riccati solve that fails.
@@ -99,50 +99,79 @@ pub fn run(settings: &Settings) -> Result<Report, Error> {
     run_with_progress(settings, |_, _| true)
 }
 
-/// As [`run`], calling `progress(runs_done, iterations_done_in_this_run)`
-/// after every iteration; returning `false` cancels.
-///
-/// # Errors
-/// As [`run`], or `NoConvergence("cancelled")`.
-pub fn run_with_progress(
+/// One run's record: per iteration the batch's average reward and the exact
+/// average rewards (LQR), its count of unconverged critic solves, and for
+/// run 0 every iteration and the final runner (for the rollout).
+struct OneRun {
+    batch: Vec<f64>,
+    exact: Vec<Option<f64>>,
+    exact_mean: Vec<Option<f64>>,
+    unconverged: usize,
+    first: Option<(Vec<Iteration>, Runner)>,
+}
+
+/// Run `run`, calling `progress(iterations_done)` after every iteration.
+fn one_run(
     settings: &Settings,
-    mut progress: impl FnMut(usize, usize) -> bool,
-) -> Result<Report, Error> {
-    settings.check()?;
+    run: usize,
+    mut progress: impl FnMut(usize) -> bool,
+) -> Result<OneRun, Error> {
     let n_it = settings.iterations;
-    let mut batch = vec![Vec::with_capacity(settings.runs); n_it];
-    let mut exact = batch.clone();
-    let mut exact_mean = batch.clone();
-    let mut first = Vec::with_capacity(n_it);
-    let mut first_runner = None;
-    let mut unconverged = 0;
-    for run in 0..settings.runs {
-        let mut r = Runner::new(settings, run as u64)?;
-        for i in 0..n_it {
-            let it = r.step()?;
-            batch[i].push(Some(it.batch_average_reward));
-            exact[i].push(it.exact_average_reward);
-            exact_mean[i].push(it.exact_average_reward_mean);
-            unconverged += usize::from(!it.critic_termination.converged());
-            if run == 0 {
-                first.push(it);
-            }
-            if !progress(run, i + 1) {
-                return Err(Error::NoConvergence("cancelled".into()));
-            }
-        }
+    let mut r = Runner::new(settings, run as u64)?;
+    let mut out = OneRun {
+        batch: Vec::with_capacity(n_it),
+        exact: Vec::with_capacity(n_it),
+        exact_mean: Vec::with_capacity(n_it),
+        unconverged: 0,
+        first: None,
+    };
+    let mut its = Vec::new();
+    for i in 0..n_it {
+        let it = r.step()?;
+        out.batch.push(it.batch_average_reward);
+        out.exact.push(it.exact_average_reward);
+        out.exact_mean.push(it.exact_average_reward_mean);
+        out.unconverged += usize::from(!it.critic_termination.converged());
         if run == 0 {
-            first_runner = Some(r);
+            its.push(it);
+        }
+        if !progress(i + 1) {
+            return Err(Error::Cancelled);
         }
     }
-    let r = first_runner.expect("at least one run");
+    if run == 0 {
+        out.first = Some((its, r));
+    }
+    Ok(out)
+}
+
+/// Merges the runs, given in run order, into the report.
+fn assemble(settings: &Settings, runs: Vec<OneRun>) -> Report {
+    let n_it = settings.iterations;
+    let mut batch = vec![Vec::with_capacity(runs.len()); n_it];
+    let mut exact = batch.clone();
+    let mut exact_mean = batch.clone();
+    let mut unconverged = 0;
+    let mut first = None;
+    for one in runs {
+        for i in 0..n_it {
+            batch[i].push(Some(one.batch[i]));
+            exact[i].push(one.exact[i]);
+            exact_mean[i].push(one.exact_mean[i]);
+        }
+        unconverged += one.unconverged;
+        if one.first.is_some() {
+            first = one.first;
+        }
+    }
+    let (iterations, r) = first.expect("run 0 is always kept");
     let ric = r.riccati();
-    Ok(Report {
+    Report {
         settings: settings.clone(),
         optimal_average_reward: ric.map(|x| x.optimal_average_reward),
         optimal_gain: ric.map(|x| x.gain.clone()),
         riccati_termination: ric.map(|x| x.termination),
-        iterations: first,
+        iterations,
         summary: Runs {
             runs: settings.runs,
             batch_average_reward: Band::of(&batch),
@@ -151,7 +180,63 @@ pub fn run_with_progress(
             unconverged_critic_iterations: unconverged,
         },
         rollout: rollout(&r, settings.seed),
-    })
+    }
+}
+
+/// As [`run`], calling `progress(runs_done, iterations_done_in_this_run)`
+/// after every iteration; returning `false` cancels. One thread.
+///
+/// # Errors
+/// As [`run`], or [`Error::Cancelled`].
+pub fn run_with_progress(
+    settings: &Settings,
+    mut progress: impl FnMut(usize, usize) -> bool,
+) -> Result<Report, Error> {
+    settings.check()?;
+    let runs = (0..settings.runs)
+        .map(|r| one_run(settings, r, |i| progress(r, i)))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(assemble(settings, runs))
+}
+
+/// As [`run`], with the runs spread over `threads` threads (0: all cores)
+/// and merged in run order, so the report is bit-identical to [`run`]'s for
+/// every thread count; `progress(runs_done)` after each run, `false` cancels.
+///
+/// # Errors
+/// As [`run`]; of several failing runs, the first in run order;
+/// [`Error::Cancelled`].
+pub fn run_threads(
+    settings: &Settings,
+    threads: usize,
+    mut progress: impl FnMut(usize) -> bool,
+) -> Result<Report, Error> {
+    settings.check()?;
+    let mut runs = Vec::with_capacity(settings.runs);
+    let mut failed = None;
+    let outcome = crate::parallel::fold_runs(
+        settings.runs,
+        threads,
+        1,
+        |r| one_run(settings, r, |_| true),
+        |r, one| match one {
+            Ok(one) => {
+                runs.push(one);
+                progress(r + 1)
+            }
+            Err(e) => {
+                failed = Some(e);
+                false
+            }
+        },
+    );
+    if let Some(e) = failed {
+        return Err(e);
+    }
+    if outcome.is_err() {
+        return Err(Error::Cancelled);
+    }
+    Ok(assemble(settings, runs))
 }
 
 /// The final mean policy for [`ROLLOUT_STEPS`] steps from a fixed start:

@@ -7,8 +7,12 @@
 mod figures;
 
 use clap::{Parser, Subcommand};
+use eppo::approx::TaskName;
 use eppo::envs::EnvName;
-use eppo::settings::{BanditRun, BanditStep, Divergence, PolicyIteration, Regret};
+use eppo::settings::{
+    BanditRun, BanditStep, Divergence, FunctionApproximation, PolicyIteration, Regret, TaskView,
+};
+use eppo::sweep::{Grid, Shard};
 use serde::Serialize;
 use std::io::Write;
 use std::path::PathBuf;
@@ -32,15 +36,49 @@ enum Command {
     /// N improvement steps with fixed values; prints [pi_0 .. pi_N]
     BanditRun(BanditRun),
     /// Mean pseudo-regret C_1..C_T over runs with a 95% band (paper Fig. 2)
-    Regret(Regret),
-    /// An environment's transition table
+    // Not named `Regret`: clap's argument group of the flattened struct is.
+    #[command(name = "regret")]
+    RegretRuns {
+        #[command(flatten)]
+        settings: Regret,
+        /// Threads for the runs (0: all cores); the output is the same for any count
+        #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+        threads: usize,
+    },
+    /// A task: a tabular environment's transition table, LQR's matrices, the pendulum's constants
     Env {
-        /// chain, cliffwalking or frozenlake
-        #[arg(long, value_parser = EnvName::parse)]
-        name: EnvName,
+        /// chain, cliffwalking, frozenlake, lqr1, lqr2 or pendulum
+        #[arg(long, value_parser = parse_env)]
+        name: EnvArg,
     },
     /// Entropic proximal policy iteration on an environment (paper Fig. 4)
-    Mdp(PolicyIteration),
+    Mdp {
+        #[command(flatten)]
+        settings: PolicyIteration,
+        /// Threads for the runs (0: all cores); the output is the same for any count
+        #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+        threads: usize,
+    },
+    /// Algorithm 1 with function approximation (LQR, pendulum, tabular tasks through one-hot features)
+    Fa {
+        #[command(flatten)]
+        settings: FunctionApproximation,
+        /// Threads for the runs (0: all cores); the output is the same for any count
+        #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+        threads: usize,
+    },
+    /// A grid of settings, one JSON line per cell (its settings and results)
+    Sweep {
+        /// The grid, a JSON file (see README, "Sweeps")
+        #[arg(long)]
+        grid: PathBuf,
+        /// This shard i/n of the grid: cells k with k mod n = i (e.g. $SLURM_ARRAY_TASK_ID/3)
+        #[arg(long, default_value = "0/1")]
+        shard: Shard,
+        /// Threads for each cell's runs (0: all cores); the output is the same for any count
+        #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+        threads: usize,
+    },
     /// Defaults, presets, ranges and budgets of every experiment (what the page reads)
     Catalog,
     /// The paper's figures as SVG files (Figs. 1-4, A1)
@@ -55,6 +93,23 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+}
+
+/// A name `eppo env` accepts.
+#[derive(Debug, Clone, Copy)]
+enum EnvArg {
+    Tabular(EnvName),
+    Continuous(TaskName),
+}
+
+fn parse_env(s: &str) -> Result<EnvArg, String> {
+    match TaskName::parse(s) {
+        Ok(t) => Ok(t.env().map_or(EnvArg::Continuous(t), EnvArg::Tabular)),
+        Err(_) => Err(format!(
+            "unknown environment '{}': expected chain, cliffwalking, frozenlake, lqr1, lqr2 or pendulum",
+            s.escape_debug()
+        )),
+    }
 }
 
 /// `eppo env`'s output.
@@ -81,15 +136,22 @@ fn json<T: Serialize>(v: Result<T, eppo::Error>) -> Result<String, String> {
     serde_json::to_string(&v).map_err(|e| e.to_string())
 }
 
-fn run(command: Command) -> Result<String, String> {
-    match command {
+/// Runs a command: `Ok(Some(json))` to print, `Ok(None)` when it printed itself.
+fn run(command: Command) -> Result<Option<String>, String> {
+    let out = match command {
         Command::Divergence(s) => json(s.run()),
         Command::BanditStep(s) => json(s.run()),
         Command::BanditRun(s) => json(s.run()),
-        Command::Regret(s) => json(s.run(|_| true)),
-        Command::Mdp(s) => json(s.run(|_| true)),
+        Command::RegretRuns { settings, threads } => json(settings.run_threads(threads, |_| true)),
+        Command::Mdp { settings, threads } => json(settings.run_threads(threads, |_| true)),
+        Command::Fa { settings, threads } => json(settings.run(threads, |_| true)),
         Command::Catalog => json(Ok(eppo::settings::catalog())),
-        Command::Env { name } => {
+        Command::Env {
+            name: EnvArg::Continuous(t),
+        } => json(TaskView::of(t)),
+        Command::Env {
+            name: EnvArg::Tabular(name),
+        } => {
             let m = name.build();
             json(Ok(EnvTable {
                 name: name.as_str(),
@@ -99,13 +161,37 @@ fn run(command: Command) -> Result<String, String> {
                 transitions: m.transitions(),
             }))
         }
+        Command::Sweep {
+            grid,
+            shard,
+            threads,
+        } => return sweep(&grid, shard, threads).map(|()| None),
         Command::Figures { out, quick, seed } => {
             if out.as_os_str().is_empty() {
                 return Err("--out must name a folder".into());
             }
             figures_to(out, quick, seed)
         }
-    }
+    };
+    out.map(Some)
+}
+
+/// `eppo sweep`: the shard's cells as JSON Lines on stdout.
+fn sweep(path: &std::path::Path, shard: Shard, threads: usize) -> Result<(), String> {
+    eppo::ranges::THREADS
+        .check(threads)
+        .map_err(|e| e.to_string())?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read the grid {}: {e}", path.display()))?;
+    let grid: Grid = serde_json::from_str(&text)
+        .map_err(|e| format!("the grid {} is not valid: {e}", path.display()))?;
+    let mut out = std::io::stdout().lock();
+    eppo::sweep::run_lines(&grid, shard, threads, |line| {
+        writeln!(out, "{line}")?;
+        out.flush()
+    })
+    .map(|_| ())
+    .map_err(|e| e.to_string())
 }
 
 #[cfg(target_arch = "wasm32")]
@@ -166,10 +252,11 @@ fn main() -> ExitCode {
         Err(e) => return fail(&one_line(&e)),
     };
     match run(cli.command) {
-        Ok(v) => {
+        Ok(Some(v)) => {
             emit(&v);
             ExitCode::SUCCESS
         }
+        Ok(None) => ExitCode::SUCCESS,
         Err(msg) => fail(&msg),
     }
 }
