@@ -496,7 +496,7 @@ fn outputs_are_identical_for_one_and_two_threads() {
         ],
         &[
             "mdp",
-            "--name",
+            "--env",
             "chain",
             "--alpha",
             "0.5",
