@@ -29,7 +29,6 @@
 #![deny(clippy::float_cmp)]
 #![warn(missing_docs)]
 
-#[allow(missing_docs)] // documented when its CLI and wasm exports land
 pub mod approx;
 #[allow(missing_docs)] // documented by its owner at merge
 pub mod bandit;

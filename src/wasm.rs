@@ -5,6 +5,7 @@
 //! Errors are thrown as JS `Error`s carrying the crate's message. The only
 //! module that names `wasm_bindgen` or `js_sys`.
 
+use crate::approx;
 use crate::policy_iteration::Runner;
 use crate::settings::{self, Arms, BanditRun, BanditStep, Divergence, Env, GeneratorCurve};
 use crate::settings::{PolicyIteration as Settings, Regret};
@@ -265,6 +266,72 @@ impl PolicyIteration {
 pub fn learning_curve(settings: JsValue, progress: JsValue) -> Result<JsValue, JsError> {
     let s: Settings = from_js("learningCurve", settings)?;
     to_js(&with_progress(&progress, |p| s.run(p))?)
+}
+
+/// Algorithm 1 with function approximation: the settings of
+/// [`crate::approx::Settings`] (`{task, alpha, temperature, features,
+/// samples, iterations, runs, seed, …}`; missing fields take the task's
+/// defaults, `catalog().defaults.function_approximation[task]`) → the
+/// [`crate::approx::Report`] that `eppo fa` prints; `progress(iterationsDone)`
+/// after every iteration of every run (out of `runs × iterations`), `false`
+/// cancels.
+#[wasm_bindgen(js_name = faRun)]
+pub fn fa_run(settings: JsValue, progress: JsValue) -> Result<JsValue, JsError> {
+    let s: approx::Settings = from_js("faRun", settings)?;
+    s.check()?;
+    let per_run = s.iterations;
+    to_js(&with_progress(&progress, |p| {
+        approx::run_with_progress(&s, |run, i| p(run * per_run + i))
+    })?)
+}
+
+/// A running function-approximation experiment (its first run), stepped by
+/// the page: iterations, the mean policy's rollout, and the pendulum's heat maps.
+#[wasm_bindgen]
+pub struct FaRun {
+    inner: approx::Runner,
+    seed: u64,
+}
+
+#[wasm_bindgen]
+impl FaRun {
+    /// The settings of [`fa_run`] (`runs` is ignored: this is run 0).
+    ///
+    /// # Errors
+    /// An invalid setting, with the parameter named.
+    #[wasm_bindgen(constructor)]
+    pub fn new(settings: JsValue) -> Result<FaRun, JsError> {
+        let s: approx::Settings = from_js("FaRun", settings)?;
+        Ok(FaRun {
+            inner: approx::Runner::new(&s, 0)?,
+            seed: s.seed,
+        })
+    }
+
+    /// One iteration: what [`crate::approx::Iteration`] serialises to.
+    pub fn step(&mut self) -> Result<JsValue, JsError> {
+        let it = self.inner.step()?;
+        to_js(&it)
+    }
+
+    /// Iterations done so far.
+    #[wasm_bindgen(getter)]
+    pub fn iteration(&self) -> usize {
+        self.inner.iteration()
+    }
+
+    /// The current mean policy's 200-step rollout from the fixed start
+    /// (`{dynamics, steps: [{state, action, reward}], final_state}`).
+    pub fn rollout(&self) -> Result<JsValue, JsError> {
+        to_js(&approx::report::rollout(&self.inner, self.seed))
+    }
+
+    /// Pendulum only: `V^w` and the mean action on an `n × n` grid over
+    /// (θ, θ̇), `{theta, theta_dot, value, mean_action}` (row i is θ̇_i).
+    pub fn grid(&self, n: f64) -> Result<JsValue, JsError> {
+        let n = run_index("n", n)?;
+        to_js(&approx::pendulum_grid(&self.inner, n)?)
+    }
 }
 
 /// The benchmark workloads: `[{name, ops, unit, target_ms}]`.

@@ -325,3 +325,92 @@ fn fuzzed_settings_never_trap() {
     }
     assert!(ok > 20 && refused > 300, "{ok} accepted, {refused} refused");
 }
+
+/// The function-approximation exports: the catalog's per-task defaults made
+/// cheap run; the stepping handle gives iterations, a rollout and the
+/// pendulum's grids; bad settings throw readable errors.
+#[wasm_bindgen_test]
+fn function_approximation_round_trips() {
+    let cheap = |task: &str| {
+        let d = defaults(&format!("function_approximation.{task}"));
+        let d = with(&d, "samples", 200.into());
+        let d = with(&d, "iterations", 2.into());
+        with(&d, "runs", 2.into())
+    };
+    let calls = std::rc::Rc::new(std::cell::Cell::new(0u32));
+    let seen = calls.clone();
+    let progress = Closure::<dyn FnMut(u32) -> bool>::new(move |_done: u32| {
+        seen.set(seen.get() + 1);
+        true
+    });
+    let r = wasm::fa_run(cheap("lqr1"), progress.as_ref().clone()).unwrap();
+    assert_eq!(calls.get(), 4, "runs × iterations progress calls");
+    assert_eq!(
+        js_sys::Array::from(&get(&r, "iterations")).length(),
+        2,
+        "iterations"
+    );
+    assert!(get(&r, "optimal_average_reward").as_f64().unwrap() < 0.0);
+    assert_eq!(get(&r, "summary.runs").as_f64(), Some(2.0));
+    assert_eq!(js_sys::Array::from(&get(&r, "rollout.steps")).length(), 200);
+
+    let pend = with(&cheap("pendulum"), "features", 10.into());
+    let mut h = wasm::FaRun::new(pend).unwrap();
+    let it = h.step().unwrap();
+    assert!(get(&it, "eta").as_f64().unwrap() > 0.0);
+    assert_eq!(h.iteration(), 1);
+    let g = h.grid(5.0).unwrap();
+    assert_eq!(js_sys::Array::from(&get(&g, "value")).length(), 25);
+    assert_eq!(js_sys::Array::from(&get(&g, "mean_action")).length(), 25);
+    let th = js_sys::Array::from(&get(&g, "theta"));
+    assert_eq!(th.get(0).as_f64(), Some(-std::f64::consts::PI));
+    let ro = h.rollout().unwrap();
+    assert_eq!(
+        js_sys::Array::from(&get(&ro, "steps.0.state"))
+            .get(0)
+            .as_f64(),
+        Some(std::f64::consts::PI)
+    );
+    refuses("grid size", h.grid(1.0).map(drop), "n = 1");
+    let lqr = wasm::FaRun::new(cheap("lqr1")).unwrap();
+    refuses(
+        "grid off the pendulum",
+        lqr.grid(5.0).map(drop),
+        "pendulum only",
+    );
+
+    refuses(
+        "task",
+        wasm::fa_run(js("{task: 'cartpole'}"), JsValue::UNDEFINED).map(drop),
+        "cartpole",
+    );
+    refuses(
+        "alpha",
+        wasm::fa_run(js("{task: 'lqr1', alpha: NaN}"), JsValue::UNDEFINED).map(drop),
+        "alpha",
+    );
+    refuses(
+        "unknown field",
+        wasm::FaRun::new(js("{task: 'lqr1', bogus: 1}")).map(drop),
+        "bogus",
+    );
+    refuses(
+        "samples",
+        wasm::FaRun::new(js("{task: 'lqr1', samples: 5}")).map(drop),
+        "samples",
+    );
+    refuses(
+        "features budget",
+        wasm::fa_run(
+            js("{task: 'pendulum', features: 1000, samples: 1000000}"),
+            JsValue::UNDEFINED,
+        )
+        .map(drop),
+        "too large",
+    );
+    refuses(
+        "cancel",
+        wasm::fa_run(cheap("lqr1"), js("() => false")).map(drop),
+        "cancelled",
+    );
+}

@@ -36,7 +36,9 @@ pub const SOFTMAX_MAX_NEWTON: u32 = 100;
 /// How a fit ended.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Fit {
+    /// Newton (IRLS) steps taken (0 for the closed-form Gaussian fit).
     pub newton_steps: u32,
+    /// Why the fit stopped.
     pub termination: Termination,
 }
 
@@ -121,9 +123,11 @@ impl Gaussian {
         Gaussian::new(vec![0.0; actions * inputs], vec![0.0; actions], cov)
     }
 
+    /// The action dimension m.
     pub fn actions(&self) -> usize {
         self.actions
     }
+    /// The input dimension of ψ.
     pub fn inputs(&self) -> usize {
         self.inputs
     }
@@ -273,6 +277,7 @@ impl Softmax {
         })
     }
 
+    /// The number of discrete actions.
     pub fn actions(&self) -> usize {
         self.actions
     }

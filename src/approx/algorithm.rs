@@ -44,13 +44,24 @@ pub const MU0_DRAWS: usize = 2000;
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum Temperature {
     /// A fixed η.
-    Fixed { eta: f64 },
+    Fixed {
+        /// η.
+        eta: f64,
+    },
     /// `η_i = η₀ aⁱ`.
-    Schedule { eta0: f64, decay: f64 },
+    Schedule {
+        /// η₀.
+        eta0: f64,
+        /// a.
+        decay: f64,
+    },
     /// `D_α(ρ‖ρ₀) ≤ ε_i = max(ε aⁱ, ε_min)`, η optimised.
     TrustRegion {
+        /// ε of iteration 0.
         epsilon: f64,
+        /// ε's factor per iteration, a.
         decay: f64,
+        /// The floor ε_min of the decayed ε.
         epsilon_min: f64,
     },
 }
@@ -60,8 +71,11 @@ pub enum Temperature {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(from = "PartialSettings")]
 pub struct Settings {
+    /// The task.
     pub task: TaskName,
+    /// The divergence's α (`[−100, 100]`).
     pub alpha: f64,
+    /// How η is chosen per iteration.
     pub temperature: Temperature,
     /// The number of critic (and pendulum actor) features: random Fourier
     /// features on the pendulum; fixed by the task elsewhere (LQR: the
@@ -69,9 +83,13 @@ pub struct Settings {
     pub features: usize,
     /// Fourier bandwidths per observation dimension (pendulum only).
     pub bandwidth: Vec<f64>,
+    /// N, the one-step transitions sampled per iteration.
     pub samples: usize,
+    /// Iterations per run.
     pub iterations: usize,
+    /// Independent runs (run r samples from stream r + 1 of the seed).
     pub runs: usize,
+    /// The seed of the samples (and of the Fourier features).
     pub seed: u64,
     /// The restart probability p per step.
     pub restart: f64,
@@ -297,14 +315,18 @@ impl Settings {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum Actor {
+    /// Linear-Gaussian `N(Kψ(s) + k, Σ)` (continuous actions).
     Gaussian(Gaussian),
+    /// Softmax-linear `π(a|s) ∝ exp(θ_aᵀψ(s))` (discrete actions).
     Softmax(Softmax),
 }
 
 /// What one iteration did.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Iteration {
+    /// The temperature η used.
     pub eta: f64,
+    /// The normaliser λ of the weights (eq. dual, eliminated by the one-dimensional solve).
     pub lambda: f64,
     /// `D_α(ρ‖b)` over the batch: the size of the step.
     pub divergence: f64,
@@ -312,13 +334,17 @@ pub struct Iteration {
     pub epsilon: Option<f64>,
     /// The mean reward of the batch (sampled under the old policy).
     pub batch_average_reward: f64,
+    /// `1/Σ ρ_t²`, the samples that carry the fit.
     pub effective_sample_size: f64,
     /// Samples whose weight κ clamped to 0 (α > 1).
     pub clamped: usize,
+    /// Newton steps of the critic's dual.
     pub critic_newton_steps: u32,
     /// Hessians the critic built (the other steps reused the last one).
     pub critic_hessians: u32,
+    /// `max |∇G|` of the dual at the critic's solution.
     pub critic_gradient_norm: f64,
+    /// Why the critic's solve stopped; an unconverged critic is not used.
     pub critic_termination: Termination,
     /// The fit's outcome (`None` when the critic did not converge and no fit was made).
     pub actor_fit: Option<Fit>,
@@ -344,10 +370,12 @@ pub struct Batch {
     /// The actions taken (as sampled, before any clipping; an index for
     /// discrete actions), `N × m`.
     pub actions: Vec<f64>,
+    /// The rewards `r_t`, `N`.
     pub rewards: Vec<f64>,
-    /// `s_t` and the dynamics' `s′_t` (the chain continues from `s′_t`
-    /// unless it restarts), `N × state_dim`.
+    /// `s_t`, `N × state_dim`.
     pub states: Vec<f64>,
+    /// The dynamics' `s′_t` (the chain continues from `s′_t` unless it
+    /// restarts), `N × state_dim`.
     pub next_states: Vec<f64>,
 }
 
@@ -436,15 +464,19 @@ impl Runner {
         })
     }
 
+    /// The task being learned.
     pub fn task(&self) -> &Task {
         &self.task
     }
+    /// The current actor π_θ.
     pub fn actor(&self) -> &Actor {
         &self.actor
     }
+    /// The critic's weights w (`V^w = wᵀφ`).
     pub fn critic_weights(&self) -> &[f64] {
         &self.w
     }
+    /// Iterations done so far.
     pub fn iteration(&self) -> usize {
         self.iteration
     }

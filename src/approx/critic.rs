@@ -63,7 +63,9 @@ pub enum Temperature {
 pub struct CriticSolution {
     /// The critic weights w.
     pub w: Vec<f64>,
+    /// The temperature η (given, or optimised under the trust region).
     pub eta: f64,
+    /// The normaliser λ at (w, η).
     pub lambda: f64,
     /// The dual value `G` (without the ridge).
     pub dual: f64,
@@ -76,11 +78,13 @@ pub struct CriticSolution {
     pub effective_sample_size: f64,
     /// How many samples have weight exactly 0 (clamped by κ, α > 1).
     pub clamped: usize,
+    /// Newton steps taken.
     pub newton_steps: u32,
     /// Hessians built (a step may reuse the last one, a chord step).
     pub hessians: u32,
     /// `max |∇G|` at the returned point (standardised units).
     pub gradient_norm: f64,
+    /// Why the solve stopped.
     pub termination: Termination,
 }
 
@@ -110,9 +114,15 @@ pub struct SampleDual {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Unknowns {
     /// η fixed at this standardised value.
-    Weights { eta: f64 },
+    Weights {
+        /// The standardised η.
+        eta: f64,
+    },
     /// η is the last unknown; the dual gains `ηε`.
-    WeightsAndEta { epsilon: f64 },
+    WeightsAndEta {
+        /// The trust region's ε.
+        epsilon: f64,
+    },
 }
 
 impl SampleDual {

@@ -23,7 +23,9 @@ pub const ROLLOUT_STEPS: usize = 200;
 /// e.g. an unstable LQR policy).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Band {
+    /// The mean over runs per iteration.
     pub mean: Vec<Option<f64>>,
+    /// Its 95% half-width `1.96·sd/√runs` (0 for one run).
     pub ci95: Vec<Option<f64>>,
 }
 
@@ -49,9 +51,13 @@ impl Band {
 /// The summary over runs.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Runs {
+    /// The number of runs.
     pub runs: usize,
+    /// The batch's average reward per iteration.
     pub batch_average_reward: Band,
+    /// LQR: the exact average reward of each iterate with its exploration noise.
     pub exact_average_reward: Band,
+    /// LQR: the exact average reward of each iterate's mean policy alone.
     pub exact_average_reward_mean: Band,
     /// Iterations (over all runs) whose critic did not converge.
     pub unconverged_critic_iterations: usize,
@@ -60,8 +66,11 @@ pub struct Runs {
 /// One step of the rollout.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RolloutStep {
+    /// The state before the step (pendulum `(θ, θ̇)`, LQR `x`, tabular `[s]`).
     pub state: Vec<f64>,
+    /// The mean policy's action (pendulum: unclipped torque; tabular: the action's index).
     pub action: Vec<f64>,
+    /// The reward of the step.
     pub reward: f64,
 }
 
@@ -72,22 +81,28 @@ pub struct Rollout {
     /// LQR's are run without process noise; the tabular ones are sampled
     /// from a fixed seed.
     pub dynamics: &'static str,
+    /// Every step, in order.
     pub steps: Vec<RolloutStep>,
+    /// The state after the last step.
     pub final_state: Vec<f64>,
 }
 
 /// The result of [`run`].
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
+    /// The settings run (the task's defaults filled in).
     pub settings: Settings,
     /// LQR: `J* = −tr(PW)`.
     pub optimal_average_reward: Option<f64>,
     /// LQR: the optimal gain in the actor's convention `u = Kx` (`−K*` of the DARE).
     pub optimal_gain: Option<Vec<f64>>,
+    /// LQR: how the Riccati recursion ended.
     pub riccati_termination: Option<Termination>,
     /// The first run, every iteration.
     pub iterations: Vec<Iteration>,
+    /// The mean and band over runs.
     pub summary: Runs,
+    /// The final mean policy's rollout ([`ROLLOUT_STEPS`] steps).
     pub rollout: Rollout,
 }
 
@@ -289,4 +304,64 @@ pub fn rollout(r: &Runner, seed: u64) -> Rollout {
         steps,
         final_state: s,
     }
+}
+
+/// Cells per side of [`pendulum_grid`]: at least 2, at most this.
+pub const GRID_MAX: usize = 200;
+
+/// `V^w` and the mean action of the current policy on an `n × n` grid over
+/// the pendulum's `(θ, θ̇) ∈ [−π, π] × [−max_speed, max_speed]` (the page's
+/// heat maps). Row `i` is `θ̇_i`, column `j` is `θ_j`; both flat, row-major.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PendulumGrid {
+    /// The θ of each column, from −π to π.
+    pub theta: Vec<f64>,
+    /// The θ̇ of each row, from −max_speed to max_speed.
+    pub theta_dot: Vec<f64>,
+    /// `V^w(θ_j, θ̇_i)` at `i·n + j`.
+    pub value: Vec<f64>,
+    /// The mean action `Kψ + k` at `i·n + j` (unclipped; the dynamics clip it
+    /// to ±max_torque).
+    pub mean_action: Vec<f64>,
+}
+
+/// The grid of [`PendulumGrid`] for runner `r`.
+///
+/// # Errors
+/// Not the pendulum, or `n` outside `[2, GRID_MAX]`.
+pub fn pendulum_grid(r: &Runner, n: usize) -> Result<PendulumGrid, Error> {
+    let Task::Pendulum(p) = r.task() else {
+        return Err(Error::Settings(
+            "the (θ, θ̇) grid is drawn for the pendulum only".into(),
+        ));
+    };
+    if !(2..=GRID_MAX).contains(&n) {
+        return Err(Error::Parameter {
+            name: "n",
+            value: n as f64,
+            allowed: "an integer in [2, 200]",
+        });
+    }
+    let along = |lo: f64, hi: f64| -> Vec<f64> {
+        (0..n)
+            .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+            .collect()
+    };
+    let pi = std::f64::consts::PI;
+    let theta = along(-pi, pi);
+    let theta_dot = along(-p.max_speed, p.max_speed);
+    let mut value = Vec::with_capacity(n * n);
+    let mut mean_action = Vec::with_capacity(n * n);
+    for &d in &theta_dot {
+        for &t in &theta {
+            value.push(r.value(&[t, d]));
+            mean_action.push(r.mean_action(&[t, d])[0]);
+        }
+    }
+    Ok(PendulumGrid {
+        theta,
+        theta_dot,
+        value,
+        mean_action,
+    })
 }

@@ -31,15 +31,22 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TaskName {
+    /// 1-D LQR ([`Lqr::one_d`]).
     Lqr1,
+    /// 2-D LQR ([`Lqr::two_d`]).
     Lqr2,
+    /// The pendulum swing-up ([`Pendulum`]).
     Pendulum,
+    /// The paper's chain, through one-hot features.
     Chain,
+    /// Cliffwalking, through one-hot features.
     Cliffwalking,
+    /// Frozenlake, through one-hot features.
     Frozenlake,
 }
 
 impl TaskName {
+    /// Every task, in the CLI's order.
     pub const ALL: [TaskName; 6] = [
         TaskName::Lqr1,
         TaskName::Lqr2,
@@ -63,6 +70,7 @@ impl TaskName {
             })
     }
 
+    /// The name as the CLI and JSON spell it.
     pub fn as_str(self) -> &'static str {
         match self {
             TaskName::Lqr1 => "lqr1",
@@ -84,6 +92,7 @@ impl TaskName {
         }
     }
 
+    /// The task itself.
     pub fn build(self) -> Task {
         match self {
             TaskName::Lqr1 => Task::Lqr(Lqr::one_d()),
@@ -105,12 +114,16 @@ pub struct Lqr {
     /// Control dimension m.
     pub m: usize,
     #[serde(rename = "A")]
+    /// A, row-major `n × n`.
     pub a: Vec<f64>,
     #[serde(rename = "B")]
+    /// B, row-major `n × m`.
     pub b: Vec<f64>,
     #[serde(rename = "Q")]
+    /// Q, row-major `n × n` (positive semi-definite).
     pub q: Vec<f64>,
     #[serde(rename = "R")]
+    /// R, row-major `m × m` (positive definite).
     pub r: Vec<f64>,
     /// W, the covariance of the process noise.
     pub noise_cov: Vec<f64>,
@@ -129,9 +142,11 @@ pub struct Riccati {
     pub gain: Vec<f64>,
     /// `J* = −tr(PW)`.
     pub optimal_average_reward: f64,
+    /// Iterations of the Riccati recursion.
     pub iterations: u32,
     /// `max |P − Q − AᵀPA + AᵀPB(R + BᵀPB)⁻¹BᵀPA|`.
     pub residual: f64,
+    /// Whether the recursion converged (to [`RICCATI_TOL`]).
     pub termination: Termination,
 }
 
@@ -402,7 +417,9 @@ impl Lqr {
 /// The solution of `X = FXFᵀ + C`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Lyapunov {
+    /// X, row-major `n × n`.
     pub x: Vec<f64>,
+    /// Doubling steps taken.
     pub doublings: u32,
     /// Not converged when F is not stable (ρ(F) ≥ 1).
     pub termination: Termination,
@@ -449,11 +466,17 @@ pub fn lyapunov(f: &[f64], c: &[f64], n: usize) -> Lyapunov {
 /// gymnasium's `Pendulum-v1` constants.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Pendulum {
+    /// Gravity g.
     pub g: f64,
+    /// Mass m.
     pub m: f64,
+    /// Length l.
     pub l: f64,
+    /// Time step dt.
     pub dt: f64,
+    /// Torque bound: actions are clipped to ±max_torque.
     pub max_torque: f64,
+    /// Speed bound: θ̇ is clipped to ±max_speed.
     pub max_speed: f64,
 }
 
@@ -492,15 +515,20 @@ impl Pendulum {
 /// Continuous actions of a dimension, or a number of discrete ones.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ActionSpace {
+    /// Continuous actions of this dimension.
     Continuous(usize),
+    /// This many discrete actions.
     Discrete(usize),
 }
 
 /// A task the sampler can run.
 #[derive(Debug, Clone)]
 pub enum Task {
+    /// A linear-quadratic regulator.
     Lqr(Lqr),
+    /// The pendulum.
     Pendulum(Pendulum),
+    /// A tabular environment (the state is its index).
     Tabular(EnvName, Mdp),
 }
 
@@ -523,6 +551,7 @@ impl Task {
         }
     }
 
+    /// Continuous or discrete actions, and how many.
     pub fn action_space(&self) -> ActionSpace {
         match self {
             Task::Lqr(l) => ActionSpace::Continuous(l.m),
