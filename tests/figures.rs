@@ -6,7 +6,7 @@ use eppo::bandit::{regime, Regime};
 // The figures are part of the binary; the test compiles the same module.
 #[path = "../src/bin/eppo/figures.rs"]
 mod figures;
-use figures::{compute, write, FIG1_ALPHAS, FIG4_ALPHAS, SWEEP_ALPHAS};
+use figures::{compute, fa_settings, write, FA_ALPHAS, FIG1_ALPHAS, FIG4_ALPHAS, SWEEP_ALPHAS};
 use std::process::Command;
 
 /// A minimal well-formedness check: one root <svg>, every tag closed in order.
@@ -47,7 +47,7 @@ fn well_formed_svg(text: &str) -> Result<usize, String> {
 }
 
 #[test]
-fn the_cli_writes_five_svg_files() {
+fn the_cli_writes_six_svg_files() {
     let dir = std::env::temp_dir().join(format!("eppo-figures-{}", std::process::id()));
     let out = Command::new(env!("CARGO_BIN_EXE_eppo"))
         .args(["figures", "--quick", "--out"])
@@ -65,6 +65,7 @@ fn the_cli_writes_five_svg_files() {
         "fig3-regret-vs-alpha.svg",
         "fig4-learning-curves.svg",
         "figA1-alpha-parabola.svg",
+        "fig5-function-approximation.svg",
     ] {
         let text = std::fs::read_to_string(dir.join(name)).unwrap();
         let elements = well_formed_svg(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -122,6 +123,25 @@ fn the_data_behind_the_figures_has_the_expected_shape() {
         for (m, c) in &p.curves {
             assert_eq!((m.len(), c.len()), (n, n));
             assert!(m.iter().all(|&j| j <= p.optimum + 1e-9), "{:?}", p.env);
+        }
+    }
+    // Fig. 5: LQR 1-D, 2-D and the pendulum, one curve per alpha; J/J* >= 1
+    // wherever every run's mean policy is stable.
+    assert_eq!(f.fa.len(), 3);
+    for p in &f.fa {
+        assert_eq!(p.curves.len(), FA_ALPHAS.len());
+        let n = fa_settings(p.task, 1.0, true, 1).iterations;
+        for c in &p.curves {
+            assert_eq!(c.len(), n);
+            if p.task != eppo::approx::TaskName::Pendulum {
+                assert!(
+                    c.iter().flatten().all(|&(r, _)| r >= 1.0 - 1e-9),
+                    "{:?}",
+                    p.task
+                );
+            } else {
+                assert!(c.iter().all(|v| v.is_some_and(|(m, _)| m < 0.0)));
+            }
         }
     }
     // A missing folder that cannot be made is an error, not a panic.

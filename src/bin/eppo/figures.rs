@@ -4,6 +4,7 @@
 //! [`compute`] produces the data behind each figure with the paper's settings
 //! (fewer runs with `quick`), and [`write`] draws it with plotters' SVG backend.
 
+use eppo::approx::{self, TaskName};
 use eppo::bandit::Regime;
 use eppo::envs::EnvName;
 use eppo::regret::Curve;
@@ -33,6 +34,44 @@ pub struct Fig4Panel {
     pub curves: Vec<(Vec<f64>, Vec<f64>)>,
 }
 
+/// The α of the function-approximation figure (the tables).
+pub const FA_ALPHAS: [f64; 6] = [-1.0, 0.0, 0.5, 1.0, 2.0, 5.0];
+
+/// One panel of the function-approximation figure.
+pub struct FaPanel {
+    pub task: TaskName,
+    /// Runs averaged.
+    pub runs: usize,
+    /// Per α in [`FA_ALPHAS`], per iteration: the mean and 95% half-width
+    /// (LQR: `J/J*` of the mean policy, ≥ 1, `None` where some run's policy
+    /// is unstable; pendulum: the batch's average reward).
+    pub curves: Vec<Vec<Option<(f64, f64)>>>,
+}
+
+/// The settings of a panel: the task's published defaults, or smaller with `quick`.
+pub fn fa_settings(task: TaskName, alpha: f64, quick: bool, seed: u64) -> approx::Settings {
+    let d = approx::Settings::for_task(task);
+    let runs = match (quick, task) {
+        (true, _) => 2,
+        (false, TaskName::Pendulum) => 5,
+        (false, _) => d.runs,
+    };
+    let (samples, iterations, features) = match (quick, task) {
+        (true, TaskName::Pendulum) => (500, 5, 30),
+        (true, _) => (d.samples.min(1000), d.iterations.min(20), d.features),
+        (false, _) => (d.samples, d.iterations, d.features),
+    };
+    approx::Settings {
+        alpha,
+        runs,
+        samples,
+        iterations,
+        features,
+        seed,
+        ..d
+    }
+}
+
 /// The data behind every figure.
 pub struct Figures {
     pub fig1: Fig1,
@@ -40,6 +79,8 @@ pub struct Figures {
     pub regret: Vec<Curve>,
     pub ucb: Curve,
     pub fig4: Vec<Fig4Panel>,
+    /// LQR (1-D, 2-D) and the pendulum across [`FA_ALPHAS`].
+    pub fa: Vec<FaPanel>,
     pub runs: (usize, usize),
 }
 
@@ -64,7 +105,9 @@ pub fn compute(quick: bool, seed: u64) -> Result<Figures, Error> {
         .collect::<Result<Vec<_>, Error>>()?;
     let (regret_runs, pi_runs) = if quick { (40, 3) } else { (400, 10) };
     let curve = |alpha| -> Result<Curve, Error> {
-        Ok(Regret::paper(alpha, regret_runs, seed).run(|_| true)?.curve)
+        Ok(Regret::paper(alpha, regret_runs, seed)
+            .run_threads(0, |_| true)?
+            .curve)
     };
     let regret = SWEEP_ALPHAS
         .iter()
@@ -83,7 +126,7 @@ pub fn compute(quick: bool, seed: u64) -> Result<Figures, Error> {
                         seed,
                         ..PolicyIteration::fig4(env, alpha)
                     }
-                    .run(|_| true)?;
+                    .run_threads(0, |_| true)?;
                     optimum = r.optimal_average_reward;
                     Ok((r.mean_average_reward, r.ci95))
                 })
@@ -95,11 +138,47 @@ pub fn compute(quick: bool, seed: u64) -> Result<Figures, Error> {
             })
         })
         .collect::<Result<Vec<_>, Error>>()?;
+    let fa = [TaskName::Lqr1, TaskName::Lqr2, TaskName::Pendulum]
+        .iter()
+        .map(|&task| {
+            let mut runs = 0;
+            let curves = FA_ALPHAS
+                .iter()
+                .map(|&alpha| {
+                    let s = fa_settings(task, alpha, quick, seed);
+                    runs = s.runs;
+                    let r = approx::run_threads(&s, 0, |_| true)?;
+                    Ok(match r.optimal_average_reward {
+                        Some(j_star) => {
+                            let b = &r.summary.exact_average_reward_mean;
+                            b.mean
+                                .iter()
+                                .zip(&b.ci95)
+                                .map(|(m, c)| {
+                                    Some((m.as_ref()? / j_star, c.as_ref()? / j_star.abs()))
+                                })
+                                .collect()
+                        }
+                        None => {
+                            let b = &r.summary.batch_average_reward;
+                            b.mean
+                                .iter()
+                                .zip(&b.ci95)
+                                .map(|(m, c)| Some((*m.as_ref()?, *c.as_ref()?)))
+                                .collect()
+                        }
+                    })
+                })
+                .collect::<Result<Vec<_>, Error>>()?;
+            Ok(FaPanel { task, runs, curves })
+        })
+        .collect::<Result<Vec<_>, Error>>()?;
     Ok(Figures {
         fig1: Fig1 { q, policies },
         regret,
         ucb,
         fig4,
+        fa,
         runs: (regret_runs, pi_runs),
     })
 }
@@ -133,12 +212,13 @@ fn alpha_label(a: f64) -> String {
 /// The folder cannot be created or a file cannot be written.
 pub fn write(f: &Figures, dir: &Path) -> Result<Vec<PathBuf>, Error> {
     std::fs::create_dir_all(dir).map_err(|e| Error::Output(format!("{}: {e}", dir.display())))?;
-    let files: [(&str, Draw, (u32, u32)); 5] = [
+    let files: [(&str, Draw, (u32, u32)); 6] = [
         ("fig1-bandit-alpha.svg", draw_fig1, (1300, 1500)),
         ("fig2-regret.svg", draw_fig2, (1000, 650)),
         ("fig3-regret-vs-alpha.svg", draw_fig3, (1000, 650)),
         ("fig4-learning-curves.svg", draw_fig4, (1800, 620)),
         ("figA1-alpha-parabola.svg", draw_fig_a1, (900, 650)),
+        ("fig5-function-approximation.svg", draw_fig5, (1800, 620)),
     ];
     let mut paths = Vec::new();
     for (name, draw, size) in files {
@@ -466,6 +546,101 @@ fn draw_fig4(f: &Figures, root: &Area) -> Result<(), Error> {
             .label(format!("optimum {opt:.4}"))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(2)));
         legend(&mut chart, SeriesLabelPosition::LowerRight, 16)?;
+    }
+    Ok(())
+}
+
+fn draw_fig5(f: &Figures, root: &Area) -> Result<(), Error> {
+    let root = root
+        .titled(
+            "Algorithm 1 with function approximation, mean and 95% band over runs",
+            ("sans-serif", 26),
+        )
+        .map_err(out_err)?;
+    let panels = root.split_evenly((1, f.fa.len()));
+    for (panel, area) in f.fa.iter().zip(panels.iter()) {
+        let lqr = panel.task != TaskName::Pendulum;
+        let n = panel.curves[0].len();
+        let points = || panel.curves.iter().flatten().flatten();
+        let (lo, hi) = points()
+            .flat_map(|&(m, c)| [m - c, m + c])
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                (l.min(v), h.max(v))
+            });
+        // J/J* can be huge for the first, barely stable policies: show [1, 3].
+        let (lo, hi) = if lqr { (0.98, hi.min(3.0)) } else { (lo, hi) };
+        let pad = (hi - lo).max(1e-9) * 0.06;
+        let caption = format!("{} ({} runs)", panel.task.as_str(), panel.runs);
+        let mut chart = ChartBuilder::on(area)
+            .caption(caption, ("sans-serif", 24))
+            .margin(14)
+            .x_label_area_size(50)
+            .y_label_area_size(70)
+            .build_cartesian_2d(1f64..(n as f64).max(2.0), (lo - pad)..(hi + pad))
+            .map_err(out_err)?;
+        chart
+            .configure_mesh()
+            .light_line_style(RGBColor(238, 238, 238))
+            .x_desc("iteration")
+            .y_desc(if lqr {
+                "J(mean policy) / J*"
+            } else {
+                "batch average reward"
+            })
+            .label_style(("sans-serif", 17))
+            .axis_desc_style(("sans-serif", 19))
+            .draw()
+            .map_err(out_err)?;
+        let clip = |v: f64| v.clamp(lo - pad, hi + pad);
+        for (i, (curve, &a)) in panel.curves.iter().zip(&FA_ALPHAS).enumerate() {
+            let pts: Vec<(f64, f64, f64)> = curve
+                .iter()
+                .enumerate()
+                .filter_map(|(k, p)| p.map(|(m, c)| ((k + 1) as f64, m, c)))
+                .collect();
+            let band: Vec<(f64, f64)> = pts
+                .iter()
+                .map(|&(x, m, c)| (x, clip(m + c)))
+                .chain(pts.iter().rev().map(|&(x, m, c)| (x, clip(m - c))))
+                .collect();
+            chart
+                .draw_series(std::iter::once(Polygon::new(band, COLORS[i].mix(0.15))))
+                .map_err(out_err)?;
+            let color = COLORS[i];
+            chart
+                .draw_series(LineSeries::new(
+                    pts.iter().map(|&(x, m, _)| (x, clip(m))),
+                    color.stroke_width(2),
+                ))
+                .map_err(out_err)?
+                .label(alpha_label(a))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(2))
+                });
+        }
+        if lqr {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![(1.0, 1.0), (n as f64, 1.0)],
+                    10,
+                    6,
+                    BLACK.stroke_width(2),
+                ))
+                .map_err(out_err)?
+                .label("J* (Riccati)")
+                .legend(|(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(2))
+                });
+        }
+        legend(
+            &mut chart,
+            if lqr {
+                SeriesLabelPosition::UpperRight
+            } else {
+                SeriesLabelPosition::LowerRight
+            },
+            16,
+        )?;
     }
     Ok(())
 }
