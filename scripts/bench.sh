@@ -12,3 +12,6 @@ wasm-pack build --target web --release >/dev/null 2>&1
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'); single-threaded"
 target/release/eppo-bench > "$out/native.json"
 node scripts/bench.mjs "$out/native.json" "$PWD/target/bench-pkg" "$PWD/pkg/eppo_bg.wasm"
+echo
+echo "native threads (bit-identical results checked):"
+target/release/eppo-bench --scaling

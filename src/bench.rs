@@ -139,6 +139,24 @@ fn regret_curve(alpha: Option<f64>) -> f64 {
     c.mean[c.mean.len() - 1]
 }
 
+/// The regret sweep of workload 7 (13 α + UCB1, 400 runs each) with each
+/// curve's runs on `threads` threads (0: all cores): the scaling rows of
+/// `eppo-bench --scaling`. The checksum is the same for every thread count.
+pub fn regret_sweep_threads(threads: usize) -> f64 {
+    let one = |alpha| {
+        let s = Regret {
+            alpha,
+            ..Regret::default()
+        };
+        let c = s
+            .run_threads(threads, |_| true)
+            .expect("valid defaults")
+            .curve;
+        c.mean[c.mean.len() - 1]
+    };
+    SWEEP.iter().map(|&a| one(Some(a))).sum::<f64>() + one(None)
+}
+
 /// Runs workload `index` once; `None` for an unknown index.
 pub fn run_workload(index: usize) -> Option<f64> {
     Some(match index {
