@@ -579,3 +579,43 @@ fn report_serialises_runs_bands_and_a_replayable_rollout() {
     s.samples = 0;
     assert!(eppo::approx::run(&s).is_err());
 }
+
+/// Runs on threads are merged in run order: the same report as one thread,
+/// bit for bit, and the pendulum grid has its documented axes.
+#[wasm_bindgen_test(unsupported = test)]
+fn threaded_runs_equal_the_serial_report_and_the_grid_has_its_axes() {
+    let s = Settings {
+        samples: 200,
+        iterations: 3,
+        runs: 3,
+        ..Settings::for_task(TaskName::Lqr1)
+    };
+    let serial = serde_json::to_string(&eppo::approx::run(&s).unwrap()).unwrap();
+    let threaded =
+        serde_json::to_string(&eppo::approx::run_threads(&s, 2, |_| true).unwrap()).unwrap();
+    assert_eq!(serial, threaded);
+    assert!(matches!(
+        eppo::approx::run_threads(&s, 1, |_| false),
+        Err(eppo::Error::Cancelled)
+    ));
+    let p = Settings {
+        samples: 200,
+        features: 10,
+        ..Settings::for_task(TaskName::Pendulum)
+    };
+    let r = Runner::new(&p, 0).unwrap();
+    let g = eppo::approx::pendulum_grid(&r, 3).unwrap();
+    assert_eq!(
+        g.theta,
+        vec![-std::f64::consts::PI, 0.0, std::f64::consts::PI]
+    );
+    assert_eq!(g.theta_dot, vec![-8.0, 0.0, 8.0]);
+    assert_eq!(g.value[4].to_bits(), r.value(&[0.0, 0.0]).to_bits());
+    assert_eq!(
+        g.mean_action[4].to_bits(),
+        r.mean_action(&[0.0, 0.0])[0].to_bits()
+    );
+    assert!(eppo::approx::pendulum_grid(&r, 1).is_err());
+    let l = Runner::new(&s, 0).unwrap();
+    assert!(eppo::approx::pendulum_grid(&l, 3).is_err());
+}
