@@ -28,7 +28,8 @@ use crate::approx::actor::{Fit, Gaussian, Softmax};
 use crate::approx::critic::{self, SampleDual};
 use crate::approx::features::Features;
 use crate::approx::tasks::{ActionSpace, Riccati, Task, TaskName};
-use crate::error::{check_alpha, check_range, Error};
+use crate::error::{check_range, Error};
+use crate::ranges::{self, product};
 use crate::sampling::{categorical, cumulative, stream, Gauss};
 use crate::termination::Termination;
 use rand::Rng;
@@ -43,13 +44,24 @@ pub const MU0_DRAWS: usize = 2000;
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum Temperature {
     /// A fixed η.
-    Fixed { eta: f64 },
+    Fixed {
+        /// η.
+        eta: f64,
+    },
     /// `η_i = η₀ aⁱ`.
-    Schedule { eta0: f64, decay: f64 },
+    Schedule {
+        /// η₀.
+        eta0: f64,
+        /// a.
+        decay: f64,
+    },
     /// `D_α(ρ‖ρ₀) ≤ ε_i = max(ε aⁱ, ε_min)`, η optimised.
     TrustRegion {
+        /// ε of iteration 0.
         epsilon: f64,
+        /// ε's factor per iteration, a.
         decay: f64,
+        /// The floor ε_min of the decayed ε.
         epsilon_min: f64,
     },
 }
@@ -59,8 +71,11 @@ pub enum Temperature {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(from = "PartialSettings")]
 pub struct Settings {
+    /// The task.
     pub task: TaskName,
+    /// The divergence's α (`[−100, 100]`).
     pub alpha: f64,
+    /// How η is chosen per iteration.
     pub temperature: Temperature,
     /// The number of critic (and pendulum actor) features: random Fourier
     /// features on the pendulum; fixed by the task elsewhere (LQR: the
@@ -68,9 +83,13 @@ pub struct Settings {
     pub features: usize,
     /// Fourier bandwidths per observation dimension (pendulum only).
     pub bandwidth: Vec<f64>,
+    /// N, the one-step transitions sampled per iteration.
     pub samples: usize,
+    /// Iterations per run.
     pub iterations: usize,
+    /// Independent runs (run r samples from stream r + 1 of the seed).
     pub runs: usize,
+    /// The seed of the samples (and of the Fourier features).
     pub seed: u64,
     /// The restart probability p per step.
     pub restart: f64,
@@ -132,28 +151,21 @@ impl Default for Settings {
     }
 }
 
-/// The ranges [`Settings::check`] enforces.
-pub const SAMPLES_RANGE: (usize, usize) = (10, 1_000_000);
-pub const ITERATIONS_RANGE: (usize, usize) = (1, 10_000);
-pub const RUNS_RANGE: (usize, usize) = (1, 1000);
-pub const ETA_RANGE: (f64, f64) = (1e-6, 1e6);
-
-fn check_count(
-    name: &'static str,
-    v: usize,
-    (lo, hi): (usize, usize),
-    allowed: &'static str,
-) -> Result<(), Error> {
-    if (lo..=hi).contains(&v) {
-        Ok(())
-    } else {
-        Err(Error::Parameter {
-            name,
-            value: v as f64,
-            allowed,
-        })
-    }
-}
+/// The ranges [`Settings::check`] enforces (as tuples, for readers of the
+/// old names; the named ranges are in [`crate::ranges`]).
+pub const SAMPLES_RANGE: (usize, usize) = (
+    ranges::FA_SAMPLES.min as usize,
+    ranges::FA_SAMPLES.max as usize,
+);
+/// Iterations per run.
+pub const ITERATIONS_RANGE: (usize, usize) = (
+    ranges::ITERATIONS.min as usize,
+    ranges::ITERATIONS.max as usize,
+);
+/// Independent runs.
+pub const RUNS_RANGE: (usize, usize) = (ranges::RUNS.min as usize, ranges::RUNS.max as usize);
+/// A fixed η and the schedule's η₀.
+pub const ETA_RANGE: (f64, f64) = (ranges::ETA.min, ranges::ETA.max);
 
 impl Settings {
     /// The published defaults of a task (the settings the tests certify).
@@ -222,71 +234,37 @@ impl Settings {
     /// # Errors
     /// Names the first field out of its range.
     pub fn check(&self) -> Result<(), Error> {
-        check_alpha(self.alpha)?;
+        ranges::ALPHA.check(self.alpha)?;
         match self.temperature {
             Temperature::Fixed { eta } => {
-                check_range(
-                    "eta",
-                    eta,
-                    ETA_RANGE.0,
-                    ETA_RANGE.1,
-                    "finite, in [1e-6, 1e6]",
-                )?;
+                ranges::ETA.check(eta)?;
             }
             Temperature::Schedule { eta0, decay } => {
-                check_range(
-                    "eta0",
-                    eta0,
-                    ETA_RANGE.0,
-                    ETA_RANGE.1,
-                    "finite, in [1e-6, 1e6]",
-                )?;
-                check_range("decay", decay, 0.01, 1.0, "finite, in [0.01, 1]")?;
+                ranges::ETA0.check(eta0)?;
+                ranges::DECAY.check(decay)?;
             }
             Temperature::TrustRegion {
                 epsilon,
                 decay,
                 epsilon_min,
             } => {
-                check_range("epsilon", epsilon, 1e-6, 10.0, "finite, in [1e-6, 10]")?;
-                check_range("decay", decay, 0.01, 1.0, "finite, in [0.01, 1]")?;
+                ranges::FA_EPSILON.check(epsilon)?;
+                ranges::DECAY.check(decay)?;
                 check_range(
                     "epsilon_min",
                     epsilon_min,
-                    1e-6,
+                    ranges::FA_EPSILON.min,
                     epsilon,
                     "finite, in [1e-6, epsilon]",
                 )?;
             }
         }
-        check_count(
-            "samples",
-            self.samples,
-            SAMPLES_RANGE,
-            "an integer in [10, 1000000]",
-        )?;
-        check_count(
-            "iterations",
-            self.iterations,
-            ITERATIONS_RANGE,
-            "an integer in [1, 10000]",
-        )?;
-        check_count("runs", self.runs, RUNS_RANGE, "an integer in [1, 1000]")?;
-        check_range("restart", self.restart, 0.0, 0.5, "finite, in [0, 0.5]")?;
-        check_range(
-            "initial_variance",
-            self.initial_variance,
-            1e-6,
-            1e6,
-            "finite, in [1e-6, 1e6]",
-        )?;
-        check_range(
-            "variance_floor",
-            self.variance_floor,
-            1e-9,
-            1e3,
-            "finite, in [1e-9, 1e3]",
-        )?;
+        ranges::FA_SAMPLES.check(self.samples)?;
+        ranges::ITERATIONS.check(self.iterations)?;
+        ranges::RUNS.check(self.runs)?;
+        ranges::RESTART.check(self.restart)?;
+        ranges::INITIAL_VARIANCE.check(self.initial_variance)?;
+        ranges::VARIANCE_FLOOR.check(self.variance_floor)?;
         if self.model_expectation && self.task.env().is_none() {
             return Err(Error::Vector {
                 name: "model_expectation",
@@ -297,12 +275,7 @@ impl Settings {
         let fixed = Settings::for_task(self.task).features;
         match self.task {
             TaskName::Pendulum => {
-                check_count(
-                    "features",
-                    self.features,
-                    (1, 1000),
-                    "an integer in [1, 1000]",
-                )?;
+                ranges::FA_FEATURES.check(self.features)?;
                 if self.bandwidth.len() != 3
                     || self.bandwidth.iter().any(|b| !(b.is_finite() && *b > 0.0))
                 {
@@ -322,6 +295,18 @@ impl Settings {
             }
             _ => {}
         }
+        let (runs, iterations, samples, features) = (
+            self.runs as u64,
+            self.iterations as u64,
+            self.samples as u64,
+            self.features as u64,
+        );
+        ranges::FA_BATCH.check(product(&[samples, features]))?;
+        ranges::FA_WORK.check(product(&[runs, iterations, samples, features, features]))?;
+        let actions = match self.task.build().action_space() {
+            ActionSpace::Continuous(m) | ActionSpace::Discrete(m) => m as u64,
+        };
+        ranges::FA_OUTPUT.check(product(&[iterations, features + 1, actions]))?;
         Ok(())
     }
 }
@@ -330,14 +315,18 @@ impl Settings {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum Actor {
+    /// Linear-Gaussian `N(Kψ(s) + k, Σ)` (continuous actions).
     Gaussian(Gaussian),
+    /// Softmax-linear `π(a|s) ∝ exp(θ_aᵀψ(s))` (discrete actions).
     Softmax(Softmax),
 }
 
 /// What one iteration did.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Iteration {
+    /// The temperature η used.
     pub eta: f64,
+    /// The normaliser λ of the weights (eq. dual, eliminated by the one-dimensional solve).
     pub lambda: f64,
     /// `D_α(ρ‖b)` over the batch: the size of the step.
     pub divergence: f64,
@@ -345,13 +334,17 @@ pub struct Iteration {
     pub epsilon: Option<f64>,
     /// The mean reward of the batch (sampled under the old policy).
     pub batch_average_reward: f64,
+    /// `1/Σ ρ_t²`, the samples that carry the fit.
     pub effective_sample_size: f64,
     /// Samples whose weight κ clamped to 0 (α > 1).
     pub clamped: usize,
+    /// Newton steps of the critic's dual.
     pub critic_newton_steps: u32,
     /// Hessians the critic built (the other steps reused the last one).
     pub critic_hessians: u32,
+    /// `max |∇G|` of the dual at the critic's solution.
     pub critic_gradient_norm: f64,
+    /// Why the critic's solve stopped; an unconverged critic is not used.
     pub critic_termination: Termination,
     /// The fit's outcome (`None` when the critic did not converge and no fit was made).
     pub actor_fit: Option<Fit>,
@@ -377,10 +370,12 @@ pub struct Batch {
     /// The actions taken (as sampled, before any clipping; an index for
     /// discrete actions), `N × m`.
     pub actions: Vec<f64>,
+    /// The rewards `r_t`, `N`.
     pub rewards: Vec<f64>,
-    /// `s_t` and the dynamics' `s′_t` (the chain continues from `s′_t`
-    /// unless it restarts), `N × state_dim`.
+    /// `s_t`, `N × state_dim`.
     pub states: Vec<f64>,
+    /// The dynamics' `s′_t` (the chain continues from `s′_t` unless it
+    /// restarts), `N × state_dim`.
     pub next_states: Vec<f64>,
 }
 
@@ -469,15 +464,19 @@ impl Runner {
         })
     }
 
+    /// The task being learned.
     pub fn task(&self) -> &Task {
         &self.task
     }
+    /// The current actor π_θ.
     pub fn actor(&self) -> &Actor {
         &self.actor
     }
+    /// The critic's weights w (`V^w = wᵀφ`).
     pub fn critic_weights(&self) -> &[f64] {
         &self.w
     }
+    /// Iterations done so far.
     pub fn iteration(&self) -> usize {
         self.iteration
     }

@@ -23,7 +23,9 @@ pub const ROLLOUT_STEPS: usize = 200;
 /// e.g. an unstable LQR policy).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Band {
+    /// The mean over runs per iteration.
     pub mean: Vec<Option<f64>>,
+    /// Its 95% half-width `1.96·sd/√runs` (0 for one run).
     pub ci95: Vec<Option<f64>>,
 }
 
@@ -49,9 +51,13 @@ impl Band {
 /// The summary over runs.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Runs {
+    /// The number of runs.
     pub runs: usize,
+    /// The batch's average reward per iteration.
     pub batch_average_reward: Band,
+    /// LQR: the exact average reward of each iterate with its exploration noise.
     pub exact_average_reward: Band,
+    /// LQR: the exact average reward of each iterate's mean policy alone.
     pub exact_average_reward_mean: Band,
     /// Iterations (over all runs) whose critic did not converge.
     pub unconverged_critic_iterations: usize,
@@ -60,8 +66,11 @@ pub struct Runs {
 /// One step of the rollout.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RolloutStep {
+    /// The state before the step (pendulum `(θ, θ̇)`, LQR `x`, tabular `[s]`).
     pub state: Vec<f64>,
+    /// The mean policy's action (pendulum: unclipped torque; tabular: the action's index).
     pub action: Vec<f64>,
+    /// The reward of the step.
     pub reward: f64,
 }
 
@@ -72,26 +81,32 @@ pub struct Rollout {
     /// LQR's are run without process noise; the tabular ones are sampled
     /// from a fixed seed.
     pub dynamics: &'static str,
+    /// Every step, in order.
     pub steps: Vec<RolloutStep>,
+    /// The state after the last step.
     pub final_state: Vec<f64>,
 }
 
 /// The result of [`run`].
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
+    /// The settings run (the task's defaults filled in).
     pub settings: Settings,
     /// LQR: `J* = −tr(PW)`.
     pub optimal_average_reward: Option<f64>,
     /// LQR: the optimal gain in the actor's convention `u = Kx` (`−K*` of the DARE).
     pub optimal_gain: Option<Vec<f64>>,
+    /// LQR: how the Riccati recursion ended.
     pub riccati_termination: Option<Termination>,
     /// The first run, every iteration.
     pub iterations: Vec<Iteration>,
+    /// The mean and band over runs.
     pub summary: Runs,
+    /// The final mean policy's rollout ([`ROLLOUT_STEPS`] steps).
     pub rollout: Rollout,
 }
 
-/// Runs the experiment of `settings`.
+/// Runs the experiment of `settings` on one thread.
 ///
 /// # Errors
 /// Invalid settings, a Riccati solve that fails.
@@ -99,50 +114,79 @@ pub fn run(settings: &Settings) -> Result<Report, Error> {
     run_with_progress(settings, |_, _| true)
 }
 
-/// As [`run`], calling `progress(runs_done, iterations_done_in_this_run)`
-/// after every iteration; returning `false` cancels.
-///
-/// # Errors
-/// As [`run`], or `NoConvergence("cancelled")`.
-pub fn run_with_progress(
+/// One run's record: per iteration the batch's average reward and the exact
+/// average rewards (LQR), its count of unconverged critic solves, and for
+/// run 0 every iteration and the final runner (for the rollout).
+struct OneRun {
+    batch: Vec<f64>,
+    exact: Vec<Option<f64>>,
+    exact_mean: Vec<Option<f64>>,
+    unconverged: usize,
+    first: Option<(Vec<Iteration>, Runner)>,
+}
+
+/// Run `run`, calling `progress(iterations_done)` after every iteration.
+fn one_run(
     settings: &Settings,
-    mut progress: impl FnMut(usize, usize) -> bool,
-) -> Result<Report, Error> {
-    settings.check()?;
+    run: usize,
+    mut progress: impl FnMut(usize) -> bool,
+) -> Result<OneRun, Error> {
     let n_it = settings.iterations;
-    let mut batch = vec![Vec::with_capacity(settings.runs); n_it];
-    let mut exact = batch.clone();
-    let mut exact_mean = batch.clone();
-    let mut first = Vec::with_capacity(n_it);
-    let mut first_runner = None;
-    let mut unconverged = 0;
-    for run in 0..settings.runs {
-        let mut r = Runner::new(settings, run as u64)?;
-        for i in 0..n_it {
-            let it = r.step()?;
-            batch[i].push(Some(it.batch_average_reward));
-            exact[i].push(it.exact_average_reward);
-            exact_mean[i].push(it.exact_average_reward_mean);
-            unconverged += usize::from(!it.critic_termination.converged());
-            if run == 0 {
-                first.push(it);
-            }
-            if !progress(run, i + 1) {
-                return Err(Error::NoConvergence("cancelled".into()));
-            }
-        }
+    let mut r = Runner::new(settings, run as u64)?;
+    let mut out = OneRun {
+        batch: Vec::with_capacity(n_it),
+        exact: Vec::with_capacity(n_it),
+        exact_mean: Vec::with_capacity(n_it),
+        unconverged: 0,
+        first: None,
+    };
+    let mut its = Vec::new();
+    for i in 0..n_it {
+        let it = r.step()?;
+        out.batch.push(it.batch_average_reward);
+        out.exact.push(it.exact_average_reward);
+        out.exact_mean.push(it.exact_average_reward_mean);
+        out.unconverged += usize::from(!it.critic_termination.converged());
         if run == 0 {
-            first_runner = Some(r);
+            its.push(it);
+        }
+        if !progress(i + 1) {
+            return Err(Error::Cancelled);
         }
     }
-    let r = first_runner.expect("at least one run");
+    if run == 0 {
+        out.first = Some((its, r));
+    }
+    Ok(out)
+}
+
+/// Merges the runs, given in run order, into the report.
+fn assemble(settings: &Settings, runs: Vec<OneRun>) -> Report {
+    let n_it = settings.iterations;
+    let mut batch = vec![Vec::with_capacity(runs.len()); n_it];
+    let mut exact = batch.clone();
+    let mut exact_mean = batch.clone();
+    let mut unconverged = 0;
+    let mut first = None;
+    for one in runs {
+        for i in 0..n_it {
+            batch[i].push(Some(one.batch[i]));
+            exact[i].push(one.exact[i]);
+            exact_mean[i].push(one.exact_mean[i]);
+        }
+        unconverged += one.unconverged;
+        if one.first.is_some() {
+            first = one.first;
+        }
+    }
+    let (iterations, r) = first.expect("run 0 is always kept");
     let ric = r.riccati();
-    Ok(Report {
+    Report {
         settings: settings.clone(),
         optimal_average_reward: ric.map(|x| x.optimal_average_reward),
         optimal_gain: ric.map(|x| x.gain.clone()),
         riccati_termination: ric.map(|x| x.termination),
-        iterations: first,
+        iterations,
         summary: Runs {
             runs: settings.runs,
             batch_average_reward: Band::of(&batch),
@@ -151,7 +195,63 @@ pub fn run_with_progress(
             unconverged_critic_iterations: unconverged,
         },
         rollout: rollout(&r, settings.seed),
-    })
+    }
+}
+
+/// As [`run`], calling `progress(runs_done, iterations_done_in_this_run)`
+/// after every iteration; returning `false` cancels. One thread.
+///
+/// # Errors
+/// As [`run`], or [`Error::Cancelled`].
+pub fn run_with_progress(
+    settings: &Settings,
+    mut progress: impl FnMut(usize, usize) -> bool,
+) -> Result<Report, Error> {
+    settings.check()?;
+    let runs = (0..settings.runs)
+        .map(|r| one_run(settings, r, |i| progress(r, i)))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(assemble(settings, runs))
+}
+
+/// As [`run`], with the runs spread over `threads` threads (0: all cores)
+/// and merged in run order, so the report is bit-identical to [`run`]'s for
+/// every thread count; `progress(runs_done)` after each run, `false` cancels.
+///
+/// # Errors
+/// As [`run`]; of several failing runs, the first in run order;
+/// [`Error::Cancelled`].
+pub fn run_threads(
+    settings: &Settings,
+    threads: usize,
+    mut progress: impl FnMut(usize) -> bool,
+) -> Result<Report, Error> {
+    settings.check()?;
+    let mut runs = Vec::with_capacity(settings.runs);
+    let mut failed = None;
+    let outcome = crate::parallel::fold_runs(
+        settings.runs,
+        threads,
+        1,
+        |r| one_run(settings, r, |_| true),
+        |r, one| match one {
+            Ok(one) => {
+                runs.push(one);
+                progress(r + 1)
+            }
+            Err(e) => {
+                failed = Some(e);
+                false
+            }
+        },
+    );
+    if let Some(e) = failed {
+        return Err(e);
+    }
+    if outcome.is_err() {
+        return Err(Error::Cancelled);
+    }
+    Ok(assemble(settings, runs))
 }
 
 /// The final mean policy for [`ROLLOUT_STEPS`] steps from a fixed start:
@@ -204,4 +304,64 @@ pub fn rollout(r: &Runner, seed: u64) -> Rollout {
         steps,
         final_state: s,
     }
+}
+
+/// Cells per side of [`pendulum_grid`]: at least 2, at most this.
+pub const GRID_MAX: usize = 200;
+
+/// `V^w` and the mean action of the current policy on an `n × n` grid over
+/// the pendulum's `(θ, θ̇) ∈ [−π, π] × [−max_speed, max_speed]` (the page's
+/// heat maps). Row `i` is `θ̇_i`, column `j` is `θ_j`; both flat, row-major.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PendulumGrid {
+    /// The θ of each column, from −π to π.
+    pub theta: Vec<f64>,
+    /// The θ̇ of each row, from −max_speed to max_speed.
+    pub theta_dot: Vec<f64>,
+    /// `V^w(θ_j, θ̇_i)` at `i·n + j`.
+    pub value: Vec<f64>,
+    /// The mean action `Kψ + k` at `i·n + j` (unclipped; the dynamics clip it
+    /// to ±max_torque).
+    pub mean_action: Vec<f64>,
+}
+
+/// The grid of [`PendulumGrid`] for runner `r`.
+///
+/// # Errors
+/// Not the pendulum, or `n` outside `[2, GRID_MAX]`.
+pub fn pendulum_grid(r: &Runner, n: usize) -> Result<PendulumGrid, Error> {
+    let Task::Pendulum(p) = r.task() else {
+        return Err(Error::Settings(
+            "the (θ, θ̇) grid is drawn for the pendulum only".into(),
+        ));
+    };
+    if !(2..=GRID_MAX).contains(&n) {
+        return Err(Error::Parameter {
+            name: "n",
+            value: n as f64,
+            allowed: "an integer in [2, 200]",
+        });
+    }
+    let along = |lo: f64, hi: f64| -> Vec<f64> {
+        (0..n)
+            .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+            .collect()
+    };
+    let pi = std::f64::consts::PI;
+    let theta = along(-pi, pi);
+    let theta_dot = along(-p.max_speed, p.max_speed);
+    let mut value = Vec::with_capacity(n * n);
+    let mut mean_action = Vec::with_capacity(n * n);
+    for &d in &theta_dot {
+        for &t in &theta {
+            value.push(r.value(&[t, d]));
+            mean_action.push(r.mean_action(&[t, d])[0]);
+        }
+    }
+    Ok(PendulumGrid {
+        theta,
+        theta_dot,
+        value,
+        mean_action,
+    })
 }
