@@ -96,7 +96,9 @@ pub fn improve(pi0: &[f64], q: &[f64], alpha: f64, eta: f64) -> Result<Update, E
 /// Policies `[π₀, π₁, …, π_N]` and the multipliers `[λ₁, …, λ_N]` of the steps.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Trajectory {
+    /// `π₀, π₁, …, π_N`.
     pub policies: Vec<Vec<f64>>,
+    /// The λ of each step (N values).
     pub lambdas: Vec<f64>,
 }
 

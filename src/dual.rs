@@ -25,7 +25,9 @@ use crate::termination::Termination;
 /// One state-action pair of the dual.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Pair {
+    /// The state s.
     pub state: usize,
+    /// The action a.
     pub action: usize,
     /// `ρ₀(s, a) > 0`.
     pub base: f64,
@@ -71,12 +73,14 @@ pub const MAX_TRUST_EVALS: u32 = 60;
 pub struct Solution {
     /// V per state (0 for states in no pair).
     pub values: Vec<f64>,
+    /// The normalising multiplier λ.
     pub lambda: f64,
     /// The optimal value `Σ ρR − η D_α(ρ‖ρ₀)` of eq. (6) (equal to the dual
     /// value G(V) at the optimum).
     pub dual: f64,
     /// ρ per pair, summing to 1.
     pub rho: Vec<f64>,
+    /// Newton steps taken (all solvers tried).
     pub newton_steps: u32,
     /// Evaluations of the primal objective (line-search trials).
     pub evaluations: u32,
@@ -190,6 +194,7 @@ impl Dual {
         }
     }
 
+    /// The pairs of the problem, in the order of [`Solution::rho`].
     pub fn pairs(&self) -> &[Pair] {
         &self.pairs
     }

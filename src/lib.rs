@@ -31,12 +31,10 @@
 #![warn(missing_docs)]
 
 pub mod approx;
-#[allow(missing_docs)] // documented by its owner at merge
 pub mod bandit;
 #[cfg(feature = "bench")]
 pub mod bench;
 pub mod divergence;
-#[allow(missing_docs)] // documented by its owner at merge
 pub mod dual;
 #[allow(missing_docs)] // documented by its owner at merge
 pub mod envs;
@@ -47,7 +45,6 @@ pub mod linalg;
 #[allow(missing_docs)] // documented by its owner at merge
 pub mod mdp;
 pub mod parallel;
-#[allow(missing_docs)] // documented by its owner at merge
 pub mod policy_iteration;
 pub mod primal;
 pub mod ranges;

@@ -30,17 +30,30 @@ use serde::{Deserialize, Serialize};
 #[serde(rename_all = "snake_case")]
 pub enum Temperature {
     /// `η_i = η₀ aⁱ` (a = 1: fixed η).
-    Schedule { eta0: f64, decay: f64 },
+    Schedule {
+        /// η₀.
+        eta0: f64,
+        /// a.
+        decay: f64,
+    },
     /// `D_α(ρ‖ρ₀) ≤ ε` with η optimised.
-    TrustRegion { epsilon: f64 },
+    TrustRegion {
+        /// ε.
+        epsilon: f64,
+    },
 }
 
 /// Exact (model known) or sampled (Algorithm 1 as written).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Mode {
+    /// ρ₀ = μ₀π₀ with the true model.
     Exact,
-    Sampled { samples: usize },
+    /// The empirical model of `samples` transitions from the start state.
+    Sampled {
+        /// Transitions per iteration.
+        samples: usize,
+    },
 }
 
 /// How the sampled mode turns the dual's weights into a policy.
@@ -76,9 +89,13 @@ pub const ETA_RANGE: (f64, f64) = (1e-6, 1e6);
 /// A run's settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Config {
+    /// The divergence's α.
     pub alpha: f64,
+    /// How η is chosen.
     pub temperature: Temperature,
+    /// Exact or sampled.
     pub mode: Mode,
+    /// Seed of the sampled mode's streams.
     pub seed: u64,
     /// The sampled mode's policy fit (ignored in exact mode).
     #[serde(default)]
@@ -124,7 +141,9 @@ impl Config {
 /// solve failed.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Iteration {
+    /// The temperature η used.
     pub eta: f64,
+    /// The normalising multiplier λ.
     pub lambda: f64,
     /// V per state (0 for states the dual did not involve).
     pub values: Vec<f64>,
@@ -136,6 +155,7 @@ pub struct Iteration {
     pub divergence: f64,
     /// The exact gain of the new policy under the true model.
     pub average_reward: f64,
+    /// Newton steps of the solve.
     pub newton_steps: u32,
     /// Evaluations of the dual (λ-solves over the pairs): the work of the step.
     pub evaluations: u32,
@@ -199,12 +219,15 @@ impl Runner {
         Ok(r)
     }
 
+    /// The MDP being solved.
     pub fn mdp(&self) -> &Mdp {
         &self.mdp
     }
+    /// The current policy, flat `S × A`.
     pub fn policy(&self) -> &[f64] {
         &self.policy
     }
+    /// Iterations done so far.
     pub fn iteration(&self) -> usize {
         self.iteration
     }
@@ -454,7 +477,9 @@ fn normalise(pairs: &mut [Pair]) {
 pub struct Runs {
     /// The first run in full.
     pub first: Vec<Iteration>,
+    /// Mean gain over runs per iteration.
     pub mean_average_reward: Vec<f64>,
+    /// Its 95% half-width (0 for one run).
     pub ci95: Vec<f64>,
 }
 
