@@ -23,36 +23,6 @@ const CERT_TOL: f64 = 1e-9;
 /// Slack on `gain ≤ optimum` (the optimum is itself computed to ~1e-10 relative).
 const GAIN_TOL: f64 = 1e-9;
 
-/// Issue 13 items whose fix belongs to another branch (numerics, exact). Every
-/// case runs; a violation of the kind an item describes (by command and
-/// invariant, see [`item_of`]) is reported but fails the test only once the
-/// item is removed from this list at merge. Exit codes, error lines, panics and
-/// non-JSON output are never pending. Remove an entry when its fix lands.
-const PENDING: &[(&str, &str)] = &[
-    (
-        "2",
-        "α = 2 policies not normalised (numerics: lambda.rs renormalisation)",
-    ),
-    (
-        "3",
-        "large finite Q gives NaN (numerics: scale-invariant λ)",
-    ),
-    ("4", "wrong λ for Q ≈ −1e100 (numerics: scale-invariant λ)"),
-    (
-        "5",
-        "converged: true on NaN (exact: NaN-aware norms, Termination)",
-    ),
-    (
-        "6",
-        "an unconverged step applied anyway (exact: keep the certified policy)",
-    ),
-    ("7", "stationary distribution singular aborts a run (exact)"),
-    (
-        "8",
-        "finite divergence printed as infinite (numerics: divergence overflow)",
-    ),
-];
-
 /// A small seeded generator (SplitMix64), so the cases are reproducible.
 struct Rng(u64);
 
@@ -717,32 +687,16 @@ fn adversarial_invocations_keep_every_invariant() {
     let mut r = Rng(0x5EED_0013);
     let mut cases = regressions();
     cases.extend((0..n).map(|_| random(&mut r)));
-    let (mut failing, mut pending) = (Vec::new(), Vec::new());
+    let mut failing = Vec::new();
     for c in &cases {
         for (item, x) in run(c) {
-            let line = format!("item {item} (case of item {}): {x}", c.item);
-            if PENDING.iter().any(|(p, _)| *p == item) {
-                pending.push(line);
-            } else {
-                failing.push(line);
-            }
+            failing.push(format!("item {item} (case of item {}): {x}", c.item));
         }
     }
     eprintln!(
-        "{} invocations, {} violations in items pending another branch's fix, {} failing",
+        "{} invocations, {} invariant violations",
         cases.len(),
-        pending.len(),
         failing.len()
     );
-    for (item, what) in PENDING {
-        let n = pending
-            .iter()
-            .filter(|p| p.starts_with(&format!("item {item} ")))
-            .count();
-        eprintln!("  pending item {item}: {n} violations ({what})");
-    }
-    for p in pending.iter().take(40) {
-        eprintln!("pending {p}");
-    }
     assert!(failing.is_empty(), "{}", failing.join("\n"));
 }
