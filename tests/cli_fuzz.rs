@@ -6,15 +6,20 @@
 //!   (the only `null` allowed is a divergence that is truly +∞: p > 0 where q = 0, α ≥ 1);
 //! * every policy is non-negative and sums to 1 within [`SIMPLEX_TOL`];
 //! * `converged: true` only with finite residuals below [`CERT_TOL`];
-//! * no gain above the optimal gain.
+//! * no gain above the optimal gain;
+//! * no hang (a case still running after [`timeout`] is killed and counted).
 //!
-//! Native only (it runs the built executable). `EPPO_FUZZ_CASES` scales the
-//! random part (default 1500) for a long run.
+//! The totals are printed by kind (panic, hang, NaN, out of memory, other
+//! invariant). Native only (it runs the built executable). `EPPO_FUZZ_CASES`
+//! scales the random part (default 1500) for a long run; run it under a memory
+//! cap (`ulimit -v`) to count allocation aborts as out-of-memory.
 #![cfg(not(target_arch = "wasm32"))]
 
 use serde_json::Value;
 use std::ffi::OsString;
-use std::process::Command;
+use std::io::Read;
+use std::process::{Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
 
 /// `|Σπ − 1|` allowed for a printed policy.
 const SIMPLEX_TOL: f64 = 1e-12;
@@ -628,53 +633,162 @@ fn support_mismatch(args: &str) -> bool {
         || (alpha <= 0.0 && p.iter().zip(&q).any(|(&p, &q)| q > 0.0 && p <= 0.0))
 }
 
-/// Runs one case; returns its violations, each with its issue-13 item.
-fn run(c: &Case) -> Vec<(&'static str, String)> {
-    let out = Command::new(env!("CARGO_BIN_EXE_eppo"))
-        .args(&c.args)
-        .output()
+/// The kind of a violation, for the totals of a long run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    /// A Rust panic (exit 101 or a panic message).
+    Panic,
+    /// Killed after [`timeout`] without finishing.
+    Hang,
+    /// `null` where a number belongs (a NaN or overflow serialised silently).
+    Nan,
+    /// An abort or kill by a signal, or an allocation failure message.
+    OutOfMemory,
+    /// Any other broken promise: exit code, error line, simplex, certificate, gain.
+    Invariant,
+}
+
+impl Kind {
+    const ALL: [Kind; 5] = [
+        Kind::Panic,
+        Kind::Hang,
+        Kind::Nan,
+        Kind::OutOfMemory,
+        Kind::Invariant,
+    ];
+}
+
+/// What one invocation broke, if anything.
+struct Violation {
+    kind: Kind,
+    item: &'static str,
+    what: String,
+}
+
+/// Per-invocation wall-clock limit beyond which a case counts as a hang
+/// (`EPPO_FUZZ_TIMEOUT` seconds, default 120: the accepted work is bounded to
+/// well under a second natively, so only a real hang reaches it even on a
+/// loaded machine).
+fn timeout() -> Duration {
+    Duration::from_secs_f64(
+        std::env::var("EPPO_FUZZ_TIMEOUT")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(120.0),
+    )
+}
+
+/// Runs the binary with a deadline; `None` when it had to be killed.
+fn spawn(args: &[OsString], limit: Duration) -> Option<(ExitStatus, Vec<u8>, Vec<u8>)> {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_eppo"))
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
         .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let drain = |mut r: Box<dyn Read + Send>| {
+        std::thread::spawn(move || {
+            let mut v = Vec::new();
+            r.read_to_end(&mut v).unwrap();
+            v
+        })
+    };
+    let out = drain(Box::new(child.stdout.take().unwrap()));
+    let err = drain(Box::new(child.stderr.take().unwrap()));
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break Some(s);
+        }
+        if start.elapsed() > limit {
+            child.kill().unwrap();
+            child.wait().unwrap();
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    };
+    let (out, err) = (out.join().unwrap(), err.join().unwrap());
+    status.map(|s| (s, out, err))
+}
+
+/// Runs one case; returns its violations, each with its kind and issue-13 item.
+fn run(c: &Case, limit: Duration) -> Vec<Violation> {
     let shown = c
         .args
         .iter()
         .map(|a| a.to_string_lossy().into_owned())
         .collect::<Vec<_>>()
         .join(" ");
-    // (item, violation)
-    let mut bad: Vec<(&'static str, String)> = Vec::new();
-    match out.status.code() {
-        Some(0) => {
-            let help = c.args.iter().any(|a| a == "--help");
-            if !help {
-                match serde_json::from_str::<Value>(&stdout) {
-                    Ok(v) => {
-                        let cmd = c.args[0].to_string_lossy();
-                        let mut found = Vec::new();
-                        check_json(&cmd, &v, &shown, &mut found);
-                        bad.extend(found.into_iter().map(|x| (item_of(&cmd, &x), x)));
+    let mut bad: Vec<(Kind, &'static str, String)> = Vec::new();
+    match spawn(&c.args, limit) {
+        None => bad.push((Kind::Hang, "9", format!("still running after {limit:?}"))),
+        Some((status, stdout, stderr)) => {
+            let stdout = String::from_utf8_lossy(&stdout);
+            let stderr = String::from_utf8_lossy(&stderr);
+            let oom = stderr.contains("memory allocation") || stderr.contains("capacity overflow");
+            match status.code() {
+                _ if oom => bad.push((Kind::OutOfMemory, "9", format!("{stderr:.300}"))),
+                Some(0) => {
+                    let help = c.args.iter().any(|a| a == "--help");
+                    if !help {
+                        match serde_json::from_str::<Value>(&stdout) {
+                            Ok(v) => {
+                                let cmd = c.args[0].to_string_lossy();
+                                let mut found = Vec::new();
+                                check_json(&cmd, &v, &shown, &mut found);
+                                bad.extend(found.into_iter().map(|x| {
+                                    let kind = if x.contains("nulls") {
+                                        Kind::Nan
+                                    } else {
+                                        Kind::Invariant
+                                    };
+                                    (kind, item_of(&cmd, &x), x)
+                                }));
+                            }
+                            Err(e) => bad.push((
+                                Kind::Invariant,
+                                "0",
+                                format!("stdout is not JSON ({e}): {stdout:.200}"),
+                            )),
+                        }
                     }
-                    Err(e) => bad.push(("0", format!("stdout is not JSON ({e}): {stdout:.200}"))),
                 }
-            }
-        }
-        Some(2) => {
-            let lines: Vec<&str> = stderr.lines().collect();
-            if lines.len() != 1 || !lines[0].starts_with("error: ") {
-                bad.push((
+                Some(2) => {
+                    if stderr.contains("panicked") || stderr.contains("internal error") {
+                        bad.push((Kind::Panic, "0", format!("panic: {stderr}")));
+                    }
+                    let lines: Vec<&str> = stderr.lines().collect();
+                    if lines.len() != 1 || !lines[0].starts_with("error: ") {
+                        bad.push((
+                            Kind::Invariant,
+                            "0",
+                            format!("error output is not one 'error:' line: {stderr:?}"),
+                        ));
+                    }
+                }
+                Some(101) => bad.push((Kind::Panic, "0", format!("exit 101: {stderr:.300}"))),
+                // Killed by a signal (an abort on allocation failure, the OOM killer).
+                None => bad.push((
+                    Kind::OutOfMemory,
+                    "9",
+                    format!("killed by {status}: {stderr:.300}"),
+                )),
+                Some(134) => bad.push((Kind::OutOfMemory, "9", format!("exit 134: {stderr:.300}"))),
+                code => bad.push((
+                    Kind::Invariant,
                     "0",
-                    format!("error output is not one 'error:' line: {stderr:?}"),
-                ));
-            }
-            if stderr.contains("panicked") || stderr.contains("internal error") {
-                bad.push(("0", format!("panic: {stderr}")));
+                    format!("exit code {code:?}: {stderr:.300}"),
+                )),
             }
         }
-        code => bad.push(("0", format!("exit code {code:?}: {stderr}"))),
     }
     bad.into_iter()
-        .map(|(item, b)| (item, format!("[{shown:.160}] {b}")))
+        .map(|(kind, item, b)| Violation {
+            kind,
+            item,
+            what: format!("[{shown:.160}] {b}"),
+        })
         .collect()
 }
 
@@ -687,16 +801,34 @@ fn adversarial_invocations_keep_every_invariant() {
     let mut r = Rng(0x5EED_0013);
     let mut cases = regressions();
     cases.extend((0..n).map(|_| random(&mut r)));
+    let limit = timeout();
     let mut failing = Vec::new();
+    let mut counts = [0usize; Kind::ALL.len()];
+    let mut slowest = (Duration::ZERO, String::new());
     for c in &cases {
-        for (item, x) in run(c) {
-            failing.push(format!("item {item} (case of item {}): {x}", c.item));
+        let t = Instant::now();
+        for v in run(c, limit) {
+            counts[Kind::ALL.iter().position(|&k| k == v.kind).unwrap()] += 1;
+            failing.push(format!(
+                "{:?}, item {} (case of item {}): {}",
+                v.kind, v.item, c.item, v.what
+            ));
+        }
+        if t.elapsed() > slowest.0 {
+            slowest = (t.elapsed(), format!("{:?}", c.args));
         }
     }
+    let totals: Vec<String> = Kind::ALL
+        .iter()
+        .zip(counts)
+        .map(|(k, n)| format!("{k:?} {n}"))
+        .collect();
     eprintln!(
-        "{} invocations, {} invariant violations",
+        "{} invocations; violations: {}; slowest {:.2?} for {:.200}",
         cases.len(),
-        failing.len()
+        totals.join(", "),
+        slowest.0,
+        slowest.1
     );
     assert!(failing.is_empty(), "{}", failing.join("\n"));
 }
