@@ -832,3 +832,479 @@ fn adversarial_invocations_keep_every_invariant() {
     );
     assert!(failing.is_empty(), "{}", failing.join("\n"));
 }
+
+// ---------------------------------------------------------------------------
+// Issue 13, one CLI regression per numbered item (item 10 is the wasm
+// boundary: tests/web.rs). Each runs the command the issue shows (or, where a
+// range has since been narrowed, the nearest accepted one) and asserts what it
+// must print now, on top of the invariants above.
+
+/// Runs `eppo` on string arguments: (exit code, stdout, stderr).
+fn eppo(args: &[&str]) -> (i32, String, String) {
+    eppo_os(&args.iter().map(OsString::from).collect::<Vec<_>>())
+}
+
+fn eppo_os(args: &[OsString]) -> (i32, String, String) {
+    let (status, out, err) = spawn(args, timeout()).expect("finishes");
+    let s = |b: Vec<u8>| String::from_utf8(b).expect("UTF-8 output");
+    (status.code().expect("exits"), s(out), s(err))
+}
+
+/// The JSON a successful command prints, after the fuzz invariants.
+fn ok_json(args: &[&str]) -> Value {
+    let (code, out, err) = eppo(args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    let mut bad = Vec::new();
+    check_json(args[0], &v, &args.join(" "), &mut bad);
+    assert!(bad.is_empty(), "{args:?}: {bad:?}");
+    v
+}
+
+/// The one `error: …` line a refused command prints.
+fn error_line(args: &[OsString]) -> String {
+    let (code, out, err) = eppo_os(args);
+    assert_eq!(code, 2, "{args:?}: stdout {out}");
+    assert!(out.is_empty(), "{args:?}: {out}");
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "{args:?}: {err:?}");
+    assert!(lines[0].starts_with("error: "), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    lines[0].to_string()
+}
+
+fn refused(args: &[&str]) -> String {
+    error_line(&args.iter().map(OsString::from).collect::<Vec<_>>())
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("{v} is not a number"))
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array().unwrap().iter().map(f).collect()
+}
+
+/// Relative error allowed on a closed-form λ, policy entry or divergence
+/// printed by the CLI (serde_json prints the shortest round-trip decimal).
+const PRINTED_TOL: f64 = 1e-12;
+
+fn close(x: f64, want: f64) -> bool {
+    (x - want).abs() <= PRINTED_TOL * want.abs().max(1.0)
+}
+
+#[test]
+fn issue13_item1_a_non_utf8_argument_is_an_error_not_a_panic() {
+    use std::os::unix::ffi::OsStringExt;
+    let bad = OsString::from_vec(vec![0xff]);
+    let args: Vec<OsString> = vec![
+        "divergence".into(),
+        "--alpha".into(),
+        bad.clone(),
+        "--p".into(),
+        "1".into(),
+        "--q".into(),
+        "1".into(),
+    ];
+    assert!(error_line(&args).contains("UTF-8"));
+    // In the subcommand's place too.
+    error_line(&[bad]);
+}
+
+#[test]
+fn issue13_item2_pearson_policies_sum_to_one() {
+    // The issue's η = 1e-9 is now below the η range and refused by name.
+    assert!(refused(&[
+        "bandit-step",
+        "--alpha",
+        "2",
+        "--eta",
+        "1e-9",
+        "--q",
+        "0,1e7"
+    ])
+    .contains("eta"));
+    // q = (0, 1e7): all mass on the better arm (was [0, 1.43]).
+    let v = ok_json(&[
+        "bandit-step",
+        "--alpha",
+        "2",
+        "--eta",
+        "1e-6",
+        "--q",
+        "0,1e7",
+    ]);
+    assert_eq!(floats(&v["policy"]), [0.0, 1.0]);
+    // q = (1, 0, −1): (1, 0, 0) exactly (summed to 1 + 1.8e-8).
+    let v = ok_json(&[
+        "bandit-step",
+        "--alpha",
+        "2",
+        "--eta",
+        "1e-6",
+        "--q",
+        "1,0,-1",
+    ]);
+    assert_eq!(floats(&v["policy"]), [1.0, 0.0, 0.0]);
+    // Q ≈ 1e11 with differences of order η (summed to 0.80): nothing clamps,
+    // e = (0, −0.5, −0.75), μ = −5/12, π = (1 + e − μ)/3.
+    let v = ok_json(&[
+        "bandit-step",
+        "--alpha",
+        "2",
+        "--eta",
+        "1",
+        "--q",
+        "100000000000.5,100000000000,99999999999.75",
+    ]);
+    let mu = -5.0 / 12.0;
+    for (p, e) in floats(&v["policy"]).into_iter().zip([0.0, -0.5, -0.75]) {
+        assert!(close(p, (1.0 + e - mu) / 3.0), "{p}");
+    }
+    // In `mdp` at α = 2 the normalisation residual reached 3.8e-6.
+    let v = ok_json(&[
+        "mdp",
+        "--env",
+        "chain",
+        "--alpha",
+        "2",
+        "--iterations",
+        "30",
+    ]);
+    for it in v["iterations"].as_array().unwrap() {
+        assert!(f(&it["normalization_residual"]) <= SIMPLEX_TOL, "{it}");
+    }
+}
+
+#[test]
+fn issue13_item3_large_finite_q_gives_numbers_not_null() {
+    // Printed {"lambda": null, "policy": [null, null]}.
+    let v = ok_json(&[
+        "bandit-step",
+        "--alpha",
+        "1",
+        "--eta",
+        "1e-6",
+        "--q",
+        "1e300,0",
+    ]);
+    assert_eq!(floats(&v["policy"]), [1.0, 0.0]);
+    assert!(close(f(&v["lambda"]), 1e300));
+    let v = ok_json(&[
+        "bandit-step",
+        "--alpha",
+        "3",
+        "--eta",
+        "1",
+        "--q",
+        "1e308,-1e308",
+    ]);
+    assert_eq!(floats(&v["policy"]), [1.0, 0.0]);
+    assert!(close(f(&v["lambda"]), 1e308));
+    // Summed to 0.99997: two tied arms share the mass, the third clamps.
+    let v = ok_json(&[
+        "bandit-step",
+        "--alpha",
+        "1.000000001",
+        "--eta",
+        "1",
+        "--q",
+        "1e200,1e200,0",
+    ]);
+    let p = floats(&v["policy"]);
+    assert!(close(p[0], 0.5) && close(p[1], 0.5) && p[2] == 0.0, "{p:?}");
+}
+
+#[test]
+fn issue13_item4_lambda_is_right_when_an_arm_is_far_below() {
+    // Printed λ = −3.76e63; the second arm clamps and 0.5·(1 + 2(0 − λ))^½ = 1.
+    let v = ok_json(&[
+        "bandit-step",
+        "--alpha",
+        "3",
+        "--eta",
+        "1",
+        "--q",
+        "0,-1e100",
+    ]);
+    assert!(close(f(&v["lambda"]), -1.5), "{v}");
+    assert_eq!(floats(&v["policy"]), [1.0, 0.0]);
+}
+
+/// Certified steps only: `converged: true` with finite residuals below
+/// [`CERT_TOL`], every number finite, gains of applied steps never falling and
+/// an unapplied step keeping the previous policy. Returns the applied count.
+fn certified_run(v: &Value) -> usize {
+    let opt = f(&v["optimal_average_reward"]);
+    let mut policy = v["initial_policy"].clone();
+    let mut gain = f64::NEG_INFINITY;
+    let mut applied = 0;
+    for (i, it) in v["iterations"].as_array().unwrap().iter().enumerate() {
+        for key in [
+            "eta",
+            "lambda",
+            "divergence",
+            "average_reward",
+            "flow_residual",
+            "normalization_residual",
+        ] {
+            assert!(
+                f(&it[key]).is_finite(),
+                "iteration {i}: {key} = {}",
+                it[key]
+            );
+        }
+        if it["converged"] == true {
+            assert!(f(&it["flow_residual"]) <= CERT_TOL, "iteration {i}: {it}");
+            assert!(f(&it["normalization_residual"]) <= CERT_TOL, "{it}");
+        }
+        if it["applied"] == true {
+            assert_eq!(it["converged"], true, "iteration {i}: applied uncertified");
+            let g = f(&it["average_reward"]);
+            assert!(
+                g >= gain - 1e-9 * (1.0 + gain.abs()),
+                "iteration {i}: {g} < {gain}"
+            );
+            assert!(g <= opt + GAIN_TOL * (1.0 + opt.abs()));
+            gain = g;
+            applied += 1;
+        } else {
+            assert_ne!(it["termination"], "converged", "iteration {i}: {it}");
+            assert_eq!(it["policy"], policy, "iteration {i} changed the policy");
+        }
+        policy = it["policy"].clone();
+    }
+    applied
+}
+
+#[test]
+fn issue13_item5_no_convergence_claimed_on_nan() {
+    // η reached its floor and λ, η and the residual printed null from
+    // iteration 29, with flow_residual 0 and converged: true.
+    let v = ok_json(&[
+        "mdp",
+        "--env",
+        "cliffwalking",
+        "--alpha",
+        "0",
+        "--epsilon",
+        "100",
+    ]);
+    certified_run(&v);
+    // Reached −1.8e308 at iteration 75, NaN after.
+    let v = ok_json(&[
+        "mdp",
+        "--env",
+        "chain",
+        "--mode",
+        "sampled",
+        "--alpha",
+        "1",
+        "--decay",
+        "0.5",
+        "--iterations",
+        "80",
+        "--samples",
+        "10",
+        "--seed",
+        "0",
+    ]);
+    let its = v["iterations"].as_array().unwrap();
+    assert_eq!(its.len(), 80);
+    for (i, it) in its.iter().enumerate() {
+        assert!(f(&it["lambda"]).abs() < 1e300, "iteration {i}: {it}");
+        if it["converged"] == true {
+            assert!(f(&it["flow_residual"]) <= CERT_TOL, "iteration {i}: {it}");
+        }
+    }
+}
+
+#[test]
+fn issue13_item6_an_unconverged_step_is_not_applied() {
+    // Optimal up to iteration 54, then a step with flow residual 0.99 was
+    // applied and the gain fell to 4.94.
+    let v = ok_json(&[
+        "mdp",
+        "--env",
+        "cliffwalking",
+        "--alpha",
+        "0.5",
+        "--iterations",
+        "60",
+    ]);
+    assert!(certified_run(&v) > 0);
+    let last = &v["iterations"][59];
+    let opt = f(&v["optimal_average_reward"]);
+    assert!((f(&last["average_reward"]) - opt).abs() <= 1e-6, "{last}");
+}
+
+#[test]
+fn issue13_item7_a_nearly_singular_chain_does_not_abort_the_run() {
+    // Exited 2 with "stationary distribution is singular".
+    let v = ok_json(&[
+        "mdp",
+        "--env",
+        "cliffwalking",
+        "--alpha",
+        "-1",
+        "--epsilon",
+        "0.1",
+    ]);
+    assert!(certified_run(&v) > 0);
+    let first = f(&v["iterations"][0]["average_reward"]);
+    let last = f(&v["iterations"][39]["average_reward"]);
+    assert!(last > first, "{first} → {last}");
+}
+
+#[test]
+fn issue13_item8_a_finite_divergence_is_printed_finite() {
+    // Printed null; D₂ = 1e-200·(1e200 − 1)²/2 + … = 5e199.
+    let v = ok_json(&[
+        "divergence",
+        "--alpha",
+        "2",
+        "--p",
+        "1,0",
+        "--q",
+        "1e-200,1",
+    ]);
+    assert!(close(f(&v["value"]), 5e199), "{v}");
+    // Beyond f64::MAX: an error giving the size, not the null of +∞.
+    let e = refused(&[
+        "divergence",
+        "--alpha",
+        "3",
+        "--p",
+        "1,0",
+        "--q",
+        "1e-200,1",
+    ]);
+    assert!(e.contains("too large") && e.contains("1e399"), "{e}");
+    // A true infinity (p > 0 where q = 0, α ≥ 1) stays null.
+    let (code, out, _) = eppo(&["divergence", "--alpha", "1", "--p", "1,0", "--q", "0,1"]);
+    assert_eq!(code, 0);
+    assert_eq!(
+        serde_json::from_str::<Value>(&out).unwrap()["value"],
+        Value::Null
+    );
+}
+
+#[test]
+fn issue13_item9_accepted_work_is_bounded_and_over_budget_is_refused() {
+    use eppo::dual::{MAX_EVALUATIONS, MAX_NEWTON, MAX_TRUST_EVALS, MAX_TRUST_EVALUATIONS};
+    // |α| = 508.56 is outside the α range now, refused by name.
+    let e = refused(&[
+        "mdp",
+        "--env",
+        "cliffwalking",
+        "--alpha",
+        "-508.56",
+        "--epsilon",
+        "0.0097",
+        "--iterations",
+        "5",
+    ]);
+    assert!(e.contains("alpha"), "{e}");
+    // At the ends of the range a trust-region step does bounded work (it took 10 s).
+    for alpha in ["-100", "100"] {
+        let v = ok_json(&[
+            "mdp",
+            "--env",
+            "cliffwalking",
+            "--alpha",
+            alpha,
+            "--epsilon",
+            "0.0097",
+            "--iterations",
+            "5",
+        ]);
+        certified_run(&v);
+        for it in v["iterations"].as_array().unwrap() {
+            assert!(
+                it["newton_steps"].as_u64().unwrap() <= u64::from(MAX_TRUST_EVALS * MAX_NEWTON)
+            );
+            assert!(
+                it["evaluations"].as_u64().unwrap()
+                    <= u64::from(MAX_TRUST_EVALUATIONS + MAX_EVALUATIONS)
+            );
+        }
+    }
+    // Over a budget: an error naming the limit, before any allocation (took 4.6 GB).
+    let zeros = vec!["0"; 1000].join(",");
+    for args in [
+        vec![
+            "bandit-run",
+            "--alpha",
+            "1",
+            "--eta",
+            "1",
+            "--q",
+            &zeros,
+            "--iterations",
+            "100000",
+        ],
+        vec![
+            "regret",
+            "--alpha",
+            "1",
+            "--runs",
+            "100000",
+            "--horizon",
+            "1000000",
+        ],
+        vec![
+            "mdp",
+            "--env",
+            "frozenlake",
+            "--alpha",
+            "1",
+            "--mode",
+            "sampled",
+            "--samples",
+            "10000000",
+            "--iterations",
+            "10000",
+        ],
+    ] {
+        let e = refused(&args);
+        assert!(
+            e.contains("too large") && e.contains("exceeds the limit"),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn issue13_item11_errors_read_in_the_users_words() {
+    // The newline is escaped, not echoed into a second line.
+    let e = refused(&["env", "--name", "chain\n"]);
+    assert!(e.contains("chain\\n"), "{e}");
+    // An empty output folder is refused, nothing written in the current one.
+    let dir = std::env::temp_dir().join(format!("eppo-fuzz-empty-out-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_eppo"))
+        .args(["figures", "--out", ""])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+    std::fs::remove_dir(&dir).unwrap();
+    // Flags are named as typed, not by their field names.
+    let e = refused(&["regret", "--ucb", "--update-every", "0"]);
+    assert!(
+        e.contains("update-every") && !e.contains("update_every"),
+        "{e}"
+    );
+    // An unknown environment is called that, not an invalid MDP.
+    for args in [
+        ["env", "--name", "taxi"].as_slice(),
+        &["mdp", "--env", "taxi", "--alpha", "1"],
+    ] {
+        let e = refused(args);
+        assert!(
+            e.contains("unknown environment 'taxi'") && !e.contains("MDP"),
+            "{e}"
+        );
+    }
+}
