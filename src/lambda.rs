@@ -556,12 +556,21 @@ impl Last {
     }
 }
 
-/// Writes `w_i = exp(ℓ_i − H)` (ln b in `w` on entry) and returns
-/// `Σ b_i f*_+(y_i) = Σ b_i expm1_over(ψ_i, α)`; ℓ and H come from `known`
-/// or are recomputed with `psi`.
+/// Writes `w_i = exp(ℓ_i − H)` (ln b in `w` on entry) and returns the dual
+/// value `g(λ) = λ + η Σ b_i f*_+(y_i)` with `b_i f*_+(y_i) = b_i
+/// expm1_over(ψ_i, α)`; ℓ and H come from `known` or are recomputed with `psi`.
+///
+/// The power `e^{αψ_i} = (w_i/b_i)^α` overflows where a weight is far from its
+/// base (α < 0 with `w_i ≪ b_i`, α > 1 with `w_i ≫ b_i`), although g is finite:
+/// at the root it is the optimum of `E_π[A] − η D_α(π‖b)` (strong duality),
+/// which lies in `[E_b[A], max A]` (π = b is feasible with D = 0). Then every
+/// term is taken in logarithms, `η b_i e^{αψ_i}/α = sgn(α) exp(ln η + ln b_i
+/// + αψ_i − ln|α|)`, and the sum is formed in halves so that it cannot
+/// overflow on its way to a value below `f64::MAX`, and kept in that bracket.
 fn finalize(
     w: &mut [f64],
     p: &Problem,
+    lambda: f64,
     known: Option<(&[f64], f64)>,
     psi: impl Fn(usize) -> f64,
 ) -> f64 {
@@ -589,7 +598,27 @@ fn finalize(
         *wi = (l - h).exp();
         conj_sum += p.base[i] * expm1_over(l - lb, p.alpha);
     }
-    conj_sum
+    let dual = p.eta * conj_sum + lambda;
+    if dual.is_finite() || p.alpha == 0.0 {
+        // (At α = 0 the terms are ψ_i themselves, finite.)
+        return dual;
+    }
+    let ln_scale = (0.5 * p.eta).ln() - p.alpha.abs().ln();
+    let mut half = 0.5 * lambda;
+    for (i, &b) in p.base.iter().enumerate() {
+        if b > 0.0 {
+            let lb = b.ln(); // what `w` held on entry
+            let psi_i = ell(i, lb) - lb;
+            half += p.alpha.signum() * (ln_scale + lb + p.alpha * psi_i).exp()
+                - 0.5 * p.eta * b / p.alpha;
+        }
+    }
+    if half.is_finite() {
+        // Rounding may leave the bracket g provably lies in.
+        2.0 * half.clamp(0.5 * p.mean_adv, 0.5 * p.amax)
+    } else {
+        2.0 * half
+    }
 }
 
 /// The inputs of a solve with their summary over the support.
@@ -787,8 +816,7 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
         sigma,
         mu,
     };
-    let conj_sum = finalize(w, p, last.at(mu), |i| psi(adv[i], anchor, mu).0);
-    out.dual = eta * conj_sum + out.lambda;
+    out.dual = finalize(w, p, out.lambda, last.at(mu), |i| psi(adv[i], anchor, mu).0);
 }
 
 fn solve_gap(p: &Problem, w: &mut [f64], out: &mut Lambda) {
@@ -882,8 +910,7 @@ fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], 
     out.iterations += it;
     out.termination = termination;
     out.param = Param::Near(Near { t, ..near });
-    let conj_sum = finalize(w, p, last.at(x), |i| psi(adv[i], t, d));
-    out.dual = eta * conj_sum + out.lambda;
+    out.dual = finalize(w, p, out.lambda, last.at(x), |i| psi(adv[i], t, d));
 }
 
 #[cfg(test)]
@@ -923,6 +950,30 @@ mod tests {
             let l = solve(&base, &adv, alpha, 1e-9, &mut w);
             assert_eq!(l.termination, Termination::Converged, "alpha {alpha}");
             assert!(l.lambda.is_finite());
+        }
+    }
+
+    /// The dual value stays finite where `(w/b)^α` overflows (α = −100, a weight
+    /// 10⁻⁴ of its base gives 10⁴⁰⁰): it equals `E_π[A] − η D_α(π‖b)` (strong
+    /// duality), whose dominant part `η b₂ (π₂/b₂)^α/(α(α − 1))` is formed in
+    /// logarithms here. Issue 13 found it printed as null.
+    #[wasm_bindgen_test(unsupported = test)]
+    fn dual_value_is_finite_when_the_conjugate_power_overflows() {
+        let base = [0.5, 0.5];
+        let mut w = [0.0; 2];
+        for (alpha, eta) in [(-100.0, 1e-6), (-50.0, 1e-6), (-100.0, 1e-3)] {
+            let adv = [1e308, -1e308];
+            let l = solve(&base, &adv, alpha, eta, &mut w);
+            assert_eq!(l.termination, Termination::Converged);
+            assert!(
+                l.dual.is_finite() && l.dual <= 1e308 && l.dual >= 0.0,
+                "{l:?}"
+            );
+            // E_π[A] = 1e308 (π₁ − π₂); the other terms of η D are of order η.
+            let mean = 1e308 * (w[0] - w[1]);
+            let ln_eta_d = eta.ln() + 0.5f64.ln() + alpha * (w[1] / base[1]).ln()
+                - (alpha * (alpha - 1.0)).ln();
+            assert_relative_eq!(l.dual, mean - ln_eta_d.exp(), max_relative = 1e-12);
         }
     }
 

@@ -231,6 +231,18 @@ fn regressions() -> Vec<Case> {
             ],
         ),
         case(
+            "3",
+            &[
+                "bandit-step",
+                "--alpha",
+                "-100",
+                "--eta",
+                "1e-6",
+                "--q",
+                "1e308,-1e308",
+            ],
+        ),
+        case(
             "4",
             &[
                 "bandit-step",
@@ -1013,6 +1025,21 @@ fn issue13_item3_large_finite_q_gives_numbers_not_null() {
     ]);
     let p = floats(&v["policy"]);
     assert!(close(p[0], 0.5) && close(p[1], 0.5) && p[2] == 0.0, "{p:?}");
+    // Found by the long fuzz run: at α ≤ −50 the dual value printed null where
+    // (π₂/π₀₂)^α overflows; it lies in [E_π₀[Q], max Q] = [0, 1e308].
+    for alpha in ["-100", "-50"] {
+        let v = ok_json(&[
+            "bandit-step",
+            "--alpha",
+            alpha,
+            "--eta",
+            "1e-6",
+            "--q",
+            "1e308,-1e308",
+        ]);
+        let dual = f(&v["dual"]);
+        assert!((0.0..=1e308).contains(&dual), "{v}");
+    }
 }
 
 #[test]
