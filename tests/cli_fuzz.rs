@@ -11,8 +11,9 @@
 //!
 //! The totals are printed by kind (panic, hang, NaN, out of memory, other
 //! invariant). Native only (it runs the built executable). `EPPO_FUZZ_CASES`
-//! scales the random part (default 1500) for a long run; run it under a memory
-//! cap (`ulimit -v`) to count allocation aborts as out-of-memory.
+//! scales the random part (default 1500) for a long run, `EPPO_FUZZ_SEED`
+//! draws another set; run it under a memory cap (`ulimit -v`) to count
+//! allocation aborts as out-of-memory.
 #![cfg(not(target_arch = "wasm32"))]
 
 use serde_json::Value;
@@ -810,7 +811,11 @@ fn adversarial_invocations_keep_every_invariant() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(1500);
-    let mut r = Rng(0x5EED_0013);
+    let seed = std::env::var("EPPO_FUZZ_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0x5EED_0013);
+    let mut r = Rng(seed);
     let mut cases = regressions();
     cases.extend((0..n).map(|_| random(&mut r)));
     let limit = timeout();
