@@ -3,41 +3,25 @@
 use eppo::envs::{chain, ChainParams, EnvName, Grid};
 use eppo::mdp::{Mdp, Outcome};
 use eppo::policy_iteration::{run, Config, Iteration, Mode, Runner, Temperature};
+use eppo::settings::{ModeName, PolicyIteration};
 use wasm_bindgen_test::wasm_bindgen_test;
 
-fn paper(name: EnvName, alpha: f64, mode: Mode) -> Config {
-    let p = name.preset();
-    Config {
-        alpha,
-        temperature: Temperature::Schedule {
-            eta0: p.eta0,
-            decay: p.decay,
-        },
-        mode,
-        seed: 1,
-        fit: Default::default(),
+/// Exact mode with a fixed η (`decay = 1`), from the settings model.
+fn fixed_eta(name: EnvName, alpha: f64, eta: f64) -> Runner {
+    PolicyIteration {
+        eta0: Some(eta),
+        decay: Some(1.0),
+        ..PolicyIteration::exact(name, alpha)
     }
+    .runner()
+    .unwrap()
 }
 
-/// Exact mode with a fixed η.
-fn fixed_eta(alpha: f64, eta: f64) -> Config {
-    Config {
-        alpha,
-        temperature: Temperature::Schedule {
-            eta0: eta,
-            decay: 1.0,
-        },
-        mode: Mode::Exact,
-        seed: 0,
-        fit: Default::default(),
-    }
-}
-
+/// The environment's Appendix B schedule in exact mode
+/// ([`PolicyIteration::exact`]), for its preset number of iterations.
 fn exact_run(name: EnvName, alpha: f64) -> (Mdp, Vec<Iteration>) {
-    let mdp = name.build();
-    let n = name.preset().iterations;
-    let out = run(&mdp, paper(name, alpha, Mode::Exact), n, 1).unwrap();
-    (mdp, out.first)
+    let report = PolicyIteration::exact(name, alpha).run(|_| true).unwrap();
+    (name.build(), report.iterations)
 }
 
 fn outcome(m: &Mdp, s: usize, a: usize) -> Vec<(f64, usize, f64)> {
@@ -242,10 +226,11 @@ fn moderate_alpha_reaches_the_optimum_with_the_paper_schedules() {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn high_temperature_steps_approach_pearson() {
-    let mdp = EnvName::Frozenlake.build();
     let step = |alpha: f64, eta: f64| {
-        let mut r = Runner::new(mdp.clone(), fixed_eta(alpha, eta)).unwrap();
-        r.step().unwrap().policy
+        fixed_eta(EnvName::Frozenlake, alpha, eta)
+            .step()
+            .unwrap()
+            .policy
     };
     for alpha in [-1.0, 0.0, 0.5, 1.0, 3.0] {
         let err = |eta: f64| {
@@ -266,21 +251,37 @@ fn high_temperature_steps_approach_pearson() {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn sampled_mode_is_reproducible_and_approaches_the_exact_step() {
-    let mdp = EnvName::Chain.build();
-    let cfg = paper(EnvName::Chain, 0.5, Mode::Sampled { samples: 800 });
-    let a = run(&mdp, cfg, 5, 2).unwrap();
-    let b = run(&mdp, cfg, 5, 2).unwrap();
+    // Fig. 4's chain settings (800 transitions), 2 runs of 5 iterations, seed 1.
+    let fig4 = PolicyIteration {
+        iterations: Some(5),
+        runs: 2,
+        seed: 1,
+        ..PolicyIteration::fig4(EnvName::Chain, 0.5)
+    };
+    let a = fig4.run(|_| true).unwrap();
+    let b = fig4.run(|_| true).unwrap();
     assert_eq!(a, b);
-    let c = run(&mdp, Config { seed: 2, ..cfg }, 5, 2).unwrap();
-    assert_ne!(a.first[4].policy, c.first[4].policy);
+    let c = PolicyIteration {
+        seed: 2,
+        ..fig4.clone()
+    }
+    .run(|_| true)
+    .unwrap();
+    assert_ne!(a.iterations[4].policy, c.iterations[4].policy);
     assert_eq!(a.mean_average_reward.len(), 5);
 
-    let one = |mode| {
-        let mut r = Runner::new(mdp.clone(), paper(EnvName::Chain, 0.5, mode)).unwrap();
+    let one = |mode, samples| {
+        let mut r = PolicyIteration {
+            mode,
+            samples,
+            ..fig4.clone()
+        }
+        .runner()
+        .unwrap();
         r.step().unwrap().policy
     };
-    let exact = one(Mode::Exact);
-    let sampled = one(Mode::Sampled { samples: 400_000 });
+    let exact = one(ModeName::Exact, None);
+    let sampled = one(ModeName::Sampled, Some(400_000));
     let err = exact
         .iter()
         .zip(&sampled)
@@ -291,16 +292,15 @@ fn sampled_mode_is_reproducible_and_approaches_the_exact_step() {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn trust_region_steps_have_the_requested_size() {
-    let mdp = EnvName::Frozenlake.build();
     for alpha in [0.0, 0.5, 1.0, 2.0] {
-        let cfg = Config {
-            alpha,
-            temperature: Temperature::TrustRegion { epsilon: 0.05 },
-            mode: Mode::Exact,
-            seed: 0,
-            fit: Default::default(),
-        };
-        let mut r = Runner::new(mdp.clone(), cfg).unwrap();
+        let mut r = PolicyIteration {
+            epsilon: Some(0.05),
+            eta0: None,
+            decay: None,
+            ..PolicyIteration::exact(EnvName::Frozenlake, alpha)
+        }
+        .runner()
+        .unwrap();
         for _ in 0..5 {
             let it = r.step().unwrap();
             assert!(
@@ -318,7 +318,7 @@ fn extreme_parameters_never_give_nan() {
     for name in EnvName::ALL {
         for alpha in [-100.0, -1.0, 0.0, 1.0, 2.0, 100.0] {
             for eta in [1e-6, 1e-3, 1e3] {
-                let mut r = Runner::new(name.build(), fixed_eta(alpha, eta)).unwrap();
+                let mut r = fixed_eta(name, alpha, eta);
                 for _ in 0..3 {
                     let it = r.step().unwrap();
                     let at = format!("{name:?} alpha {alpha} eta {eta}");
@@ -402,7 +402,10 @@ fn invalid_mdps_and_parameters_give_their_error() {
         .contains("unknown environment 'taxi'"));
 
     let mdp = EnvName::Chain.build();
-    let base = paper(EnvName::Chain, 0.5, Mode::Exact);
+    // The solver's own validation, below the settings' ranges.
+    let base = PolicyIteration::exact(EnvName::Chain, 0.5)
+        .config()
+        .unwrap();
     let bad = [
         (
             Config {
