@@ -14,16 +14,23 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum EnvName {
+    /// gym's NChain, 8 states × 2 actions ([`chain`], Appendix B, Table "Chain").
     Chain,
+    /// gymnasium's CliffWalking, 4 × 12 cells × 4 actions ([`Grid::cliffwalking`]).
     Cliffwalking,
+    /// gymnasium's FrozenLake 4 × 4, slippery ([`Grid::frozenlake`]).
     Frozenlake,
 }
 
 impl EnvName {
+    /// The three environments of Figure 4, in its row order.
     pub const ALL: [EnvName; 3] = [EnvName::Chain, EnvName::Cliffwalking, EnvName::Frozenlake];
 
+    /// The environment called `s` (`chain`, `cliffwalking` or `frozenlake`).
+    ///
     /// # Errors
-    /// An unknown name.
+    /// An unknown name ([`Error::UnknownName`], the name escaped so that a
+    /// newline cannot split the message).
     pub fn parse(s: &str) -> Result<EnvName, Error> {
         match s {
             "chain" => Ok(EnvName::Chain),
@@ -37,6 +44,7 @@ impl EnvName {
         }
     }
 
+    /// The lowercase name [`EnvName::parse`] accepts.
     pub fn as_str(self) -> &'static str {
         match self {
             EnvName::Chain => "chain",
@@ -71,9 +79,13 @@ impl EnvName {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct ChainParams {
+    /// Number of states n in the row (the paper: 8).
     pub states: usize,
+    /// Probability that the chosen action happens (the paper: 0.9).
     pub success: f64,
+    /// Reward for returning to state 0 (the paper: 2).
     pub small: f64,
+    /// Reward for moving forward in the last state n − 1 (the paper: 10).
     pub large: f64,
 }
 
@@ -140,11 +152,17 @@ pub fn chain(p: &ChainParams) -> Result<Mdp, Error> {
 /// What a grid cell is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Cell {
+    /// `S`: where every episode starts (exactly one).
     Start,
+    /// `F` or `.`: entering it yields the step reward.
     Free,
+    /// `#` or `W`: moves into it stay put; never occupied.
     Wall,
+    /// `H`: ends the episode (FrozenLake).
     Hole,
+    /// `C`: ends the episode (CliffWalking).
     Cliff,
+    /// `G`: ends the episode with the goal reward.
     Goal,
 }
 
@@ -171,15 +189,21 @@ impl Cell {
 /// `rewards` overrides the reward for entering single cells: `(row·width + column, reward)`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Grid {
+    /// The rows of the map, top first, one character per cell.
     pub map: Vec<String>,
     /// The moves `(row, column)` in action order.
     pub moves: [(i32, i32); 4],
     /// Probability of the intended move; the two perpendicular ones share the rest.
     pub success: f64,
+    /// Reward for entering a free (or the start) cell, or bumping into an edge or a wall.
     pub step_reward: f64,
+    /// Reward for entering a hole.
     pub hole_reward: f64,
+    /// Reward for entering the cliff.
     pub cliff_reward: f64,
+    /// Reward for entering the goal.
     pub goal_reward: f64,
+    /// Per-cell overrides of the entering reward, `(row·width + column, reward)`.
     #[serde(default)]
     pub rewards: Vec<(usize, f64)>,
 }
@@ -223,9 +247,11 @@ impl Grid {
         }
     }
 
+    /// Number of rows.
     pub fn height(&self) -> usize {
         self.map.len()
     }
+    /// Number of columns (of row 0; [`Grid::cells`] checks the others).
     pub fn width(&self) -> usize {
         self.map.first().map_or(0, |r| r.chars().count())
     }
@@ -376,17 +402,26 @@ fn merge(outs: Vec<Outcome>) -> Vec<Outcome> {
     merged
 }
 
-/// The paper's Appendix B settings for an environment.
+/// The paper's Appendix B settings for an environment: the temperature
+/// schedule `η_i = η₀ aⁱ` (i = 0, 1, …) and the sizes of Figure 4's runs.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Preset {
+    /// Transitions sampled per policy update.
     pub samples: usize,
+    /// Policy-iteration steps.
     pub iterations: usize,
+    /// Initial temperature η₀.
     pub eta0: f64,
+    /// Decay `a` of the schedule.
     pub decay: f64,
+    /// Independent runs averaged.
     pub runs: usize,
 }
 
 impl EnvName {
+    /// The environment's Appendix B table (chain: 800 samples, 30 iterations,
+    /// (η₀, a) = (15, 0.9); cliffwalking: 1500, 40, (50, 0.9); frozenlake:
+    /// 2000, 50, (1, 0.8); 10 runs each).
     pub fn preset(self) -> Preset {
         match self {
             EnvName::Chain => Preset {

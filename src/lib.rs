@@ -38,20 +38,17 @@ pub mod bench;
 pub mod divergence;
 #[allow(missing_docs)] // documented by its owner at merge
 pub mod dual;
-#[allow(missing_docs)] // documented by its owner at merge
 pub mod envs;
 pub mod error;
 pub mod fastmath;
 pub mod lambda;
 pub mod linalg;
-#[allow(missing_docs)] // documented by its owner at merge
 pub mod mdp;
 pub mod parallel;
 #[allow(missing_docs)] // documented by its owner at merge
 pub mod policy_iteration;
 pub mod ranges;
 pub mod regret;
-#[allow(missing_docs)] // documented by its owner at merge
 pub mod sampling;
 pub mod settings;
 pub mod sweep;

@@ -14,8 +14,11 @@ pub const MAX_PAIRS: usize = 1024;
 /// One outcome of an action: with probability `p`, reward `reward` and next state `next`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Outcome {
+    /// Its probability `p(s', r | s, a)`.
     pub p: f64,
+    /// The next state s'.
     pub next: usize,
+    /// The reward r received on the way.
     pub reward: f64,
 }
 
@@ -111,12 +114,15 @@ impl Mdp {
         })
     }
 
+    /// Number of states S.
     pub fn states(&self) -> usize {
         self.states
     }
+    /// Number of actions A (the same in every state).
     pub fn actions(&self) -> usize {
         self.actions
     }
+    /// The start state, from which long-run distributions and gains are taken.
     pub fn start(&self) -> usize {
         self.start
     }
@@ -124,6 +130,7 @@ impl Mdp {
     pub fn outcomes(&self, s: usize, a: usize) -> &[Outcome] {
         &self.transitions[s][a]
     }
+    /// All outcome lists, `transitions()[s][a]`.
     pub fn transitions(&self) -> &[Vec<Vec<Outcome>>] {
         &self.transitions
     }
@@ -283,8 +290,12 @@ impl Mdp {
 /// The optimal gain and a greedy optimal policy.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Optimum {
+    /// The optimal gain `J* = max_π J(π)` from the start state, to
+    /// `1e-10·(1 + |J*|)`.
     pub gain: f64,
+    /// A deterministic policy attaining it, flat `S × A` (one 1 per row).
     pub policy: Vec<f64>,
+    /// Relative value iteration sweeps taken.
     pub sweeps: usize,
 }
 

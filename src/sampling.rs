@@ -30,6 +30,8 @@ pub struct Gauss {
 }
 
 impl Gauss {
+    /// One draw of N(0, 1): `√(−2 ln u₁)·cos(2π u₂)` for uniform `u₁ ∈ (0, 1]`,
+    /// `u₂ ∈ [0, 1)`, keeping `√(−2 ln u₁)·sin(2π u₂)` for the next call.
     pub fn sample(&mut self, rng: &mut impl Rng) -> f64 {
         if let Some(z) = self.spare.take() {
             return z;
