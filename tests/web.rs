@@ -267,6 +267,44 @@ const ODD: [&str; 22] = [
     "'exact'",
 ];
 
+/// Whether a returned value holds a NaN anywhere (objects, arrays, typed arrays).
+fn has_nan(v: &JsValue) -> bool {
+    let f = js(
+        "function f(x) { if (typeof x === 'number') return Number.isNaN(x); \
+         if (x && typeof x === 'object') return Object.values(x).some(f); return false; }",
+    );
+    f.unchecked_ref::<Function>()
+        .call1(&JsValue::NULL, v)
+        .unwrap()
+        .as_bool()
+        .unwrap()
+}
+
+/// `|Σπ − 1|` allowed for a returned policy (issue 13).
+const SIMPLEX_TOL: f64 = 1e-12;
+
+/// Whether `p` (an array of numbers) is a distribution within [`SIMPLEX_TOL`].
+fn on_simplex(p: &JsValue) -> bool {
+    let xs: Vec<f64> = js_sys::Array::from(p)
+        .iter()
+        .map(|x| x.as_f64().unwrap_or(f64::NAN))
+        .collect();
+    let total: f64 = xs.iter().sum();
+    xs.iter().all(|&x| x >= 0.0) && (total - 1.0).abs() <= SIMPLEX_TOL
+}
+
+/// The number of fuzz calls: `EPPO_WEB_FUZZ_CASES` from Node's environment
+/// (for a long run), 600 otherwise.
+fn fuzz_cases() -> usize {
+    js("typeof process === 'object' && process.env.EPPO_WEB_FUZZ_CASES")
+        .as_string()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(600)
+}
+
+/// Random settings for random exports: every accepted call returns no NaN and
+/// policies on the simplex; every refused one throws a readable `Error`; none
+/// traps (a trap aborts the run).
 #[wasm_bindgen_test]
 fn fuzzed_settings_never_trap() {
     let cat = wasm::catalog().unwrap();
@@ -281,8 +319,9 @@ fn fuzzed_settings_never_trap() {
         ("generatorCurve", "{alpha: 0.5, xs: [0, 1, 2]}"),
     ];
     let mut r = Rng(13);
+    let n = fuzz_cases();
     let (mut ok, mut refused) = (0, 0);
-    for _ in 0..600 {
+    for _ in 0..n {
         let (name, path) = exports[r.below(exports.len())];
         let base = if path.starts_with('{') {
             js(path)
@@ -305,23 +344,65 @@ fn fuzzed_settings_never_trap() {
         if name == "regret" {
             s = with(&with(&s, "runs", 2.into()), "horizon", 30.into());
         }
-        let out = match name {
-            "divergence" => wasm::divergence(s).map(drop),
-            "armValues" => wasm::arm_values(s).map(drop),
-            "banditStep" => wasm::bandit_step(s).map(drop),
-            "banditRun" => wasm::bandit_run(s).map(drop),
-            "regret" => wasm::regret(s, JsValue::UNDEFINED).map(drop),
-            "envView" => wasm::env_view(s).map(drop),
-            "PolicyIteration" => PolicyIteration::new(s).map(drop),
-            _ => wasm::generator_curve(s).map(drop),
+        let shown = js_sys::JSON::stringify(&s)
+            .map(String::from)
+            .unwrap_or_default();
+        // Actions per state of a PolicyIteration's environment (a missing
+        // environment is the default cliffwalking, 4 actions).
+        let actions = match name {
+            "PolicyIteration" => wasm::env_view(get(&s, "env"))
+                .ok()
+                .and_then(|v| get(&v, "actions").as_f64())
+                .unwrap_or(4.0) as u32,
+            _ => 0,
+        };
+        let out: Result<JsValue, JsError> = match name {
+            "divergence" => wasm::divergence(s),
+            "armValues" => wasm::arm_values(s).map(|v| js_sys::Float64Array::from(&v[..]).into()),
+            "banditStep" => wasm::bandit_step(s),
+            "banditRun" => wasm::bandit_run(s),
+            "regret" => wasm::regret(s, JsValue::UNDEFINED),
+            "envView" => wasm::env_view(s),
+            "PolicyIteration" => PolicyIteration::new(s).and_then(|mut p| p.step()),
+            _ => wasm::generator_curve(s).map(|v| js_sys::Float64Array::from(&v[..]).into()),
         };
         match out {
-            Ok(()) => ok += 1,
+            Ok(v) => {
+                ok += 1;
+                assert!(!has_nan(&v), "{name}({shown}) returned a NaN");
+                let policies: Vec<JsValue> = match name {
+                    "banditStep" | "PolicyIteration" => vec![get(&v, "policy")],
+                    // π₀ is the caller's (checked to 1e-9); the solver's follow.
+                    "banditRun" => js_sys::Array::from(&get(&v, "policies"))
+                        .iter()
+                        .skip(1)
+                        .collect(),
+                    _ => Vec::new(),
+                };
+                for p in &policies {
+                    if name == "PolicyIteration" {
+                        let row = js_sys::Array::from(p);
+                        assert_eq!(row.length() % actions, 0, "{name}({shown})");
+                        for start in (0..row.length()).step_by(actions as usize) {
+                            let r = row.slice(start, start + actions);
+                            assert!(on_simplex(&r), "{name}({shown}): row {start}");
+                        }
+                    } else {
+                        assert!(on_simplex(p), "{name}({shown}): policy off the simplex");
+                    }
+                }
+            }
             Err(e) => {
                 refused += 1;
                 readable(name, &message(e));
             }
         }
     }
-    assert!(ok > 20 && refused > 300, "{ok} accepted, {refused} refused");
+    wasm_bindgen_test::console_log!(
+        "wasm fuzz: {n} calls, {ok} accepted (no NaN, policies on the simplex), {refused} refused with readable errors, 0 traps"
+    );
+    assert!(
+        ok > n / 30 && refused > n / 2,
+        "{ok} accepted, {refused} refused"
+    );
 }
