@@ -1,4 +1,7 @@
-//! The MDP dual of paper eq. (7) with λ eliminated, minimised over V by Newton.
+//! The per-iteration problem of paper eq. (6) over a list of pairs: solved in
+//! the weights `r = ρ/ρ₀` by [`crate::primal`] (its multipliers are V and λ),
+//! with the λ-eliminated dual over V below as the fallback when the primal
+//! does not converge, and the dual's derivatives for the tests.
 //!
 //! Over pairs `i = (s, a)` with base mass `ρ₀ᵢ > 0`, reward `rᵢ` and outcomes
 //! `P(·|i)`, the advantage is `A_V(i) = rᵢ + Σ P(s'|i) V(s') − V(sᵢ)` and
@@ -16,6 +19,7 @@
 use crate::divergence::divergence_unchecked;
 use crate::lambda;
 use crate::linalg::lu_solve;
+use crate::primal;
 use crate::termination::Termination;
 
 /// One state-action pair of the dual.
@@ -29,6 +33,19 @@ pub struct Pair {
     pub reward: f64,
     /// `(P(s'|s, a), s')`.
     pub next: Vec<(f64, usize)>,
+}
+
+/// The α range where [`Dual::solve`] tries the dual in V before the primal.
+pub const V_FIRST: (f64, f64) = (-5.0, 3.0);
+
+/// The flow and normalisation residuals a certified step may have: 1e-10 for
+/// |α| ≤ 20, 1e-8 beyond (issue 9 asks for 1e-9 and 1e-7).
+pub fn residual_tol(alpha: f64) -> f64 {
+    if alpha.abs() <= 20.0 {
+        1e-10
+    } else {
+        1e-8
+    }
 }
 
 /// Stop when the flow residual `max |∂G/∂V|` is below this.
@@ -55,16 +72,23 @@ pub struct Solution {
     /// V per state (0 for states in no pair).
     pub values: Vec<f64>,
     pub lambda: f64,
-    /// The dual value `G(V)`.
+    /// The optimal value `Σ ρR − η D_α(ρ‖ρ₀)` of eq. (6) (equal to the dual
+    /// value G(V) at the optimum).
     pub dual: f64,
     /// ρ per pair, summing to 1.
     pub rho: Vec<f64>,
     pub newton_steps: u32,
-    /// Evaluations of G (each a λ-solve over the pairs).
+    /// Evaluations of the primal objective (line-search trials).
     pub evaluations: u32,
-    /// The largest flow imbalance over all states (the unknowns' `|∂G/∂V|`
-    /// and the pinned state's) at the returned V; NaN if not finite.
+    /// The largest flow imbalance over all states, from ρ; NaN if not finite.
     pub flow_residual: f64,
+    /// `|Σ ρ − 1|`.
+    pub normalization_residual: f64,
+    /// The relative error of eq. (7) on free pairs and of `κ ≥ 0` on clamped
+    /// ones (see [`crate::primal::Primal::stationarity_residual`]).
+    pub stationarity_residual: f64,
+    /// Pairs with ρ exactly 0 (α > 1: clamped by the bound ρ ≥ 0).
+    pub clamped: usize,
     /// Why the solve stopped; only `Converged` certifies the result.
     pub termination: Termination,
 }
@@ -150,6 +174,7 @@ impl Dual {
                     add(s, q);
                 }
                 g.retain(|e| e.1 != 0.0);
+                g.sort_by_key(|e| e.0);
                 g
             })
             .collect();
@@ -186,8 +211,136 @@ impl Dual {
         Eval { adv, w, grad, lam }
     }
 
-    /// Minimises G over V from `v0` (per state; its pinned entry is shifted to 0).
+    /// Solves paper eq. (6) for this list of pairs by the primal-dual Newton
+    /// method of [`crate::primal`] (the weights `r = ρ/ρ₀` are the unknowns;
+    /// V and λ are its multipliers), and certifies the result from ρ itself.
+    /// The primal starts from `r = 1`, feasible in exact mode; if it does not
+    /// converge, the dual in V is minimised from `v0` (`solve_in_v`) and used
+    /// when it converges with the same residual bounds.
+    ///
+    /// Inside [`V_FIRST`] the dual in V is tried first (it converged on every
+    /// step of the paper's schedules there and is 3–7× faster: cliffwalking
+    /// α = 0.5, a 40-step run in 9.6 ms against 69 ms primal-first), with the
+    /// primal as its fallback; outside it the order is reversed.
     pub fn solve(&self, alpha: f64, eta: f64, v0: &[f64]) -> Solution {
+        let tol = residual_tol(alpha);
+        let certified = |s: &Solution| {
+            s.converged() && s.flow_residual <= tol && s.normalization_residual <= tol
+        };
+        if (V_FIRST.0..=V_FIRST.1).contains(&alpha) {
+            let mut v = self.solve_in_v(alpha, eta, v0);
+            if certified(&v) {
+                return v;
+            }
+            let mut p = self.solve_primal(alpha, eta);
+            p.newton_steps += v.newton_steps;
+            p.evaluations += v.evaluations;
+            if certified(&p) {
+                return p;
+            }
+            v.newton_steps = p.newton_steps;
+            v.evaluations = p.evaluations;
+            v.termination = if v.converged() {
+                Termination::LineSearchFailed
+            } else {
+                v.termination
+            };
+            return v;
+        }
+        let mut p = self.solve_primal(alpha, eta);
+        if certified(&p) {
+            return p;
+        }
+        // Where the primal stops short, the dual in V sometimes converges:
+        // its result is certified by the same residuals.
+        let mut v = self.solve_in_v(alpha, eta, v0);
+        v.newton_steps += p.newton_steps;
+        v.evaluations += p.evaluations;
+        if certified(&v) {
+            return v;
+        }
+        p.newton_steps = v.newton_steps;
+        p.evaluations = v.evaluations;
+        if p.converged() {
+            p.termination = Termination::LineSearchFailed;
+        }
+        p
+    }
+
+    /// The primal solve of [`crate::primal`] on the merged pairs.
+    #[allow(clippy::needless_range_loop)] // parallel per-pair arrays
+    fn solve_primal(&self, alpha: f64, eta: f64) -> Solution {
+        // Pairs with the same state, reward and outcomes (a move into a wall
+        // and staying put, say) are interchangeable: by strict convexity of
+        // f_α they share one weight r at the optimum, and only their total
+        // mass is determined. Solving them apart leaves a direction along
+        // which Φ is flat to rounding (for α ≪ 0 at r ≫ 1, f'' ~ 10⁻¹⁹), and
+        // its Newton component is rounding noise divided by that curvature.
+        let mut group = vec![usize::MAX; self.pairs.len()];
+        let (mut base, mut reward, mut rows, mut first) = (vec![], vec![], vec![], vec![]);
+        for i in 0..self.pairs.len() {
+            let p = &self.pairs[i];
+            let same = first.iter().position(|&k: &usize| {
+                let q = &self.pairs[k];
+                q.state == p.state
+                    && q.reward.to_bits() == p.reward.to_bits()
+                    && self.grads[k] == self.grads[i]
+            });
+            group[i] = match same {
+                Some(g) => {
+                    base[g] += p.base;
+                    g
+                }
+                None => {
+                    first.push(i);
+                    base.push(p.base);
+                    reward.push(p.reward);
+                    rows.push(self.grads[i].clone());
+                    base.len() - 1
+                }
+            };
+        }
+        let problem = primal::Problem {
+            base: &base,
+            reward: &reward,
+            rows: &rows,
+            m: self.unknowns,
+        };
+        let out = primal::solve(&problem, alpha, eta, MAX_NEWTON, MAX_EVALUATIONS);
+        let values: Vec<f64> = (0..self.states)
+            .map(|s| match self.unknown[s] {
+                usize::MAX => 0.0,
+                j => out.y[j],
+            })
+            .collect();
+        let reward: Vec<f64> = self.pairs.iter().map(|p| p.reward).collect();
+        let rho: Vec<f64> = (0..self.pairs.len())
+            .map(|i| out.r[group[i]] * self.base[i])
+            .collect();
+        let (flow_residual, normalization_residual) = self.residuals(&rho);
+        let value = rho.iter().zip(&reward).map(|(p, r)| p * r).sum::<f64>()
+            - eta * self.divergence(alpha, &rho);
+        let termination = out.termination;
+        Solution {
+            values,
+            lambda: out.y[self.unknowns],
+            dual: value,
+            rho,
+            newton_steps: out.newton_steps,
+            evaluations: out.evaluations,
+            flow_residual,
+            normalization_residual,
+            stationarity_residual: out.stationarity_residual,
+            clamped: out.clamped,
+            termination,
+        }
+    }
+
+    /// The fallback of [`Dual::solve`]: minimises the λ-eliminated dual G
+    /// over V by damped Newton from `v0` (per state; its pinned entry is
+    /// shifted to 0). Its weights are eq. (7)'s closed form, so stationarity
+    /// holds by construction and only the flow residual certifies it.
+    fn solve_in_v(&self, alpha: f64, eta: f64, v0: &[f64]) -> Solution {
         let m = self.unknowns;
         let pin = (0..self.states).find(|&s| self.unknown[s] == usize::MAX && self.occurs[s]);
         let shift = pin.map_or(0.0, |s| v0[s]);
@@ -302,16 +455,33 @@ impl Dual {
         } else {
             Termination::NotFinite
         };
+        let (flow_residual, normalization_residual) = self.residuals(&cur.w);
         Solution {
             values: v,
             lambda: cur.lam.lambda,
             dual: cur.lam.dual,
-            flow_residual: flow_norm(&cur.grad),
+            flow_residual: flow_residual.max(flow_norm(&cur.grad)),
+            normalization_residual,
+            stationarity_residual: 0.0,
+            clamped: cur.w.iter().filter(|&&w| w == 0.0).count(),
             rho: cur.w,
             newton_steps: steps,
             evaluations,
             termination,
         }
+    }
+
+    /// The largest flow imbalance `|Σ_a ρ(s, a) − Σ_i ρᵢ P(s|i)|` over every
+    /// state, and `|Σ ρ − 1|`, from ρ itself.
+    pub fn residuals(&self, rho: &[f64]) -> (f64, f64) {
+        let mut flow = vec![0.0; self.states];
+        for (p, &r) in self.pairs.iter().zip(rho) {
+            flow[p.state] += r;
+            for &(q, t) in &p.next {
+                flow[t] -= r * q;
+            }
+        }
+        (max_abs(&flow), (rho.iter().sum::<f64>() - 1.0).abs())
     }
 
     /// The Hessian `Σ uᵢ aᵢaᵢᵀ − (Σ uᵢaᵢ)(Σ uᵢaᵢ)ᵀ/Σ uᵢ`, formed about the
