@@ -36,20 +36,17 @@ pub mod bandit;
 pub mod bench;
 pub mod divergence;
 pub mod dual;
-#[allow(missing_docs)] // documented by its owner at merge
 pub mod envs;
 pub mod error;
 pub mod fastmath;
 pub mod lambda;
 pub mod linalg;
-#[allow(missing_docs)] // documented by its owner at merge
 pub mod mdp;
 pub mod parallel;
 pub mod policy_iteration;
 pub mod primal;
 pub mod ranges;
 pub mod regret;
-#[allow(missing_docs)] // documented by its owner at merge
 pub mod sampling;
 pub mod settings;
 pub mod sweep;
