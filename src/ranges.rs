@@ -22,7 +22,7 @@
 //! | regret pulls | runs × horizon | 10⁸ |
 //! | regret updates | runs × (horizon / update-every) × arms | 10⁸ |
 //! | sampled transitions | runs × iterations × samples | 2·10⁸ |
-//! | policy-iteration work | runs × iterations × states³ | 10¹⁰ |
+//! | policy-iteration work | runs × iterations × solves per step (1; 60 with a trust region) × states³ | 10¹⁰ |
 //! | policy-iteration output | iterations × states × actions | 2 000 000 |
 //! | map size | rows × columns | 256 cells (1024 state-action pairs) |
 //! | function-approximation batch | samples × features | 2·10⁷ |
@@ -207,10 +207,11 @@ pub const SAMPLED_TRANSITIONS: Budget = budget(
     "runs × iterations × samples",
     200_000_000,
 );
-/// Dense solves of policy iteration, each `O(states³)`.
+/// Dense solves of policy iteration, each `O(states³)`: one solve per step
+/// with a schedule, up to [`crate::dual::MAX_TRUST_EVALS`] with a trust region.
 pub const PI_WORK: Budget = budget(
     "policy iteration",
-    "runs × iterations × states³",
+    "runs × iterations × solves per step (1, or 60 with a trust region) × states³",
     10_000_000_000,
 );
 /// The first run is printed in full: policy, ρ and V per iteration.

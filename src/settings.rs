@@ -708,7 +708,12 @@ impl PolicyIteration {
         }
         let mdp = self.env.build()?;
         let (s, a) = (mdp.states() as u64, mdp.actions() as u64);
-        ranges::PI_WORK.check(product(&[runs, iterations, s, s, s]))?;
+        // A trust-region step runs up to MAX_TRUST_EVALS inner solves.
+        let solves = match cfg.temperature {
+            Temperature::Schedule { .. } => 1,
+            Temperature::TrustRegion { .. } => u64::from(crate::dual::MAX_TRUST_EVALS),
+        };
+        ranges::PI_WORK.check(product(&[runs, iterations, solves, s, s, s]))?;
         ranges::PI_OUTPUT.check(product(&[iterations, s, a]))?;
         cfg.validate()?;
         Ok((cfg, mdp))

@@ -1261,6 +1261,22 @@ fn issue13_item9_accepted_work_is_bounded_and_over_budget_is_refused() {
             );
         }
     }
+    // A trust-region step is budgeted as its inner solves: 9 runs × 10 000
+    // iterations at α = 50 (≈ 40 minutes) are refused before they start.
+    let e = refused(&[
+        "mdp",
+        "--env",
+        "cliffwalking",
+        "--alpha",
+        "50",
+        "--epsilon",
+        "1",
+        "--iterations",
+        "10000",
+        "--runs",
+        "9",
+    ]);
+    assert!(e.contains("policy iteration too large"), "{e}");
     // Over a budget: an error naming the limit, before any allocation (took 4.6 GB).
     let zeros = vec!["0"; 1000].join(",");
     for args in [
