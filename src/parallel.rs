@@ -13,6 +13,7 @@
 //! thread per wasm instance) the same functions are a plain serial loop, and the
 //! page parallelises across Web Workers instead (`www/pool.js`).
 
+use crate::Error;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// A map stopped before every run was done.
@@ -112,6 +113,38 @@ where
         start = end;
     }
     Ok(())
+}
+
+/// As [`fold_runs`] for runs that can fail: `fold` sees the values in run
+/// order, and the first error in run order stops the fold.
+///
+/// # Errors
+/// That first error, or [`Error::Cancelled`] when `fold` returned `false`.
+pub fn try_fold_runs<T, F, G>(
+    n: usize,
+    threads: usize,
+    block_per_thread: usize,
+    f: F,
+    mut fold: G,
+) -> Result<(), Error>
+where
+    T: Send,
+    F: Fn(usize) -> Result<T, Error> + Sync,
+    G: FnMut(usize, T) -> bool,
+{
+    let mut failed = None;
+    let outcome = fold_runs(n, threads, block_per_thread, f, |r, result| match result {
+        Ok(t) => fold(r, t),
+        Err(e) => {
+            failed = Some(e);
+            false
+        }
+    });
+    match (failed, outcome) {
+        (Some(e), _) => Err(e),
+        (None, Err(Cancelled)) => Err(Error::Cancelled),
+        (None, Ok(())) => Ok(()),
+    }
 }
 
 /// One run, unless cancelled.

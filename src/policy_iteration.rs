@@ -552,28 +552,15 @@ pub fn run_threads(
     };
     let mut first = Vec::new();
     let mut gains = vec![Vec::with_capacity(runs); iterations];
-    let mut failed = None;
-    let outcome = crate::parallel::fold_runs(runs, threads, 1, one, |r, result| match result {
-        Ok((g, its)) => {
-            for (column, v) in gains.iter_mut().zip(g) {
-                column.push(v);
-            }
-            if r == 0 {
-                first = its;
-            }
-            progress(r + 1)
+    crate::parallel::try_fold_runs(runs, threads, 1, one, |r, (g, its)| {
+        for (column, v) in gains.iter_mut().zip(g) {
+            column.push(v);
         }
-        Err(e) => {
-            failed = Some(e);
-            false
+        if r == 0 {
+            first = its;
         }
-    });
-    if let Some(e) = failed {
-        return Err(e);
-    }
-    if outcome.is_err() {
-        return Err(Error::Cancelled);
-    }
+        progress(r + 1)
+    })?;
     let (mean, ci95) = gains.iter().map(|g| mean_ci95(g)).unzip();
     Ok(Runs {
         first,

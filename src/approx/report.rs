@@ -228,29 +228,16 @@ pub fn run_threads(
 ) -> Result<Report, Error> {
     settings.check()?;
     let mut runs = Vec::with_capacity(settings.runs);
-    let mut failed = None;
-    let outcome = crate::parallel::fold_runs(
+    crate::parallel::try_fold_runs(
         settings.runs,
         threads,
         1,
         |r| one_run(settings, r, |_| true),
-        |r, one| match one {
-            Ok(one) => {
-                runs.push(one);
-                progress(r + 1)
-            }
-            Err(e) => {
-                failed = Some(e);
-                false
-            }
+        |r, one| {
+            runs.push(one);
+            progress(r + 1)
         },
-    );
-    if let Some(e) = failed {
-        return Err(e);
-    }
-    if outcome.is_err() {
-        return Err(Error::Cancelled);
-    }
+    )?;
     Ok(assemble(settings, runs))
 }
 
