@@ -413,9 +413,10 @@ test('dragging α from 4 to 50 with a cliffwalking run at iteration 40 never fre
 });
 
 test('an iteration that did not converge is marked on the plot and in the status line', async () => {
-  // Exact cliffwalking at α = −10: the dual solver stops short today.
-  const p = await open(`${base}/index.html#env=cliffwalking&mode=exact&alpha=-10&gi=3`);
-  await p.waitForFunction(() => document.getElementById('grid-iteration').textContent === '3', null, { timeout: 30000 });
+  // Exact cliffwalking at α = 100: the tenth step hits both solvers' caps
+  // today (`eppo mdp --env cliffwalking --alpha 100`: applied false at index 9).
+  const p = await open(`${base}/index.html#env=cliffwalking&mode=exact&alpha=100&gi=10`);
+  await p.waitForFunction(() => document.getElementById('grid-iteration').textContent === '10', null, { timeout: 60000 });
   await p.locator('#grid').scrollIntoViewIfNeeded();
   await frames(p);
   await p.waitForTimeout(100);
