@@ -8,7 +8,7 @@
 //! jumping to a special case: `x^α − 1 = α·expm1_over(ln x, α)` and
 //! `(1 + (α−1)y)^{1/(α−1)} = exp(log1p_over(y, α − 1))`.
 //!
-//! The conjugates are the clamped forms of DESIGN.md: for α > 1 the weight
+//! The conjugates are the clamped forms (the κ ≥ 0 multipliers of paper §3): for α > 1 the weight
 //! `f*'` is 0 below the kink `y = −1/(α−1)` and `f*` is the constant `−1/α`
 //! there (that is the true conjugate of `f_α` on `x ≥ 0`); for α ≤ 1 both are
 //! `+∞` outside the domain `y(1 − α) < 1`.

@@ -18,7 +18,7 @@
 //!   cancellation. For α > 5 the clamping kinks `A_i + η/c` are bracketed
 //!   first and the root is solved in its distance to the upper kink;
 //! * `c < −10⁻³`: λ may sit closer to the domain edge `λ_e = max A − η/(1−α)`
-//!   than its own float spacing (DESIGN.md, "a trap seen in practice"), so the
+//!   than its own float spacing (seen at α = −1 on cliffwalking, when a pair of mass ~1e-18 has the largest advantage), so the
 //!   unknown is `t = ln(λ − λ_e)` and each base is formed without cancellation as
 //!   `1 + c y_i = (1−α)(max A − A_i + e^t)/η`.
 //!

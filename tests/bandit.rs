@@ -219,7 +219,7 @@ fn arms_with_zero_mass_stay_at_zero() {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn barely_visited_best_arm_near_the_domain_edge() {
-    // DESIGN.md's trap: the largest advantage on a pair of mass ~1e-18.
+    // The domain-edge trap: the largest advantage on a pair of mass ~1e-18.
     let pi0 = [1.0 - 2e-18, 1e-18, 1e-18];
     for &a in &[-100.0, -10.0, -1.0, -0.5, 0.0, 0.5, 0.999] {
         for &eta in &[1e-3, 1.0, 1e3] {
