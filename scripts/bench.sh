@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs the benchmark workloads natively and in wasm under Node in one go and
 # prints a table (medians; the wasm/native ratio of one run is the figure
-# that counts on a noisy machine). Benchmarks print; they never fail CI.
+# that counts on a noisy machine), then the thread scaling natively and of
+# the worker pool in headless Chromium. Benchmarks print; they never fail CI.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
@@ -15,3 +16,5 @@ node scripts/bench.mjs "$out/native.json" "$PWD/target/bench-pkg" "$PWD/pkg/eppo
 echo
 echo "native threads (bit-identical results checked):"
 target/release/eppo-bench --scaling
+echo
+node scripts/bench-browser.mjs || true

@@ -2,8 +2,9 @@
 // for any static host) and dist/eppo.html, one file with the stylesheet, every
 // module, the worker and the wasm (base64) inlined, which works from file://.
 // Modules become blob: URLs at load time (imports rewritten to them); the
-// worker is the wasm-bindgen glue followed by www/worker.js as one classic
-// script, started from a blob: URL, and gets the compiled module by postMessage (see www/wasm.js).
+// worker is the wasm-bindgen glue followed by www/worker.js (with the
+// modules it imports pasted in) as one classic script, started from a blob:
+// URL, and gets the compiled module by postMessage (see www/wasm.js).
 import fs from 'node:fs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -48,8 +49,17 @@ const glue = read('pkg/eppo.js')
   .replace(/^export (class|function|const|let|async function) /gm, '$1 ')
   .replace(/import\.meta\.url/g, 'self.location.href');
 if (/^\s*(export|import)\b/m.test(glue)) throw new Error('pkg/eppo.js: module syntax left in the classic worker');
-const workerBody = read('www/worker.js').replace(/^import init, \{([^}]*)\} from '\.\.\/pkg\/eppo\.js';$/m, 'const init = __wbg_init;');
+// The worker's own modules (www/pool-ops.js) are pasted in place of their
+// import lines, without their export keywords; they import nothing themselves.
+const classic = (file) => read(file).replace(/^export (class|function|const|let|async function) /gm, '$1 ');
+let workerBody = read('www/worker.js').replace(/^import init, \{([^}]*)\} from '\.\.\/pkg\/eppo\.js';$/m, 'const init = __wbg_init;');
 if (workerBody === read('www/worker.js')) throw new Error('www/worker.js: its import line changed; update scripts/dist.mjs');
+workerBody = workerBody.replace(/^import \{[^}]*\} from '\.\/([\w-]+\.js)';$/gm, (_, f) => {
+  const src = classic(`www/${f}`);
+  if (/^\s*(export|import)\b/m.test(src)) throw new Error(`www/${f}: module syntax left for the classic worker (it must import nothing)`);
+  return `// ---- www/${f}\n${src}// ---- www/worker.js\n`;
+});
+if (/^\s*(export|import)\b/m.test(workerBody)) throw new Error('www/worker.js: an import that scripts/dist.mjs cannot inline');
 const worker = `${glue}\n${workerBody}`;
 const wasm = fs.readFileSync(path.join(ROOT, 'pkg/eppo_bg.wasm')).toString('base64');
 

@@ -1,9 +1,9 @@
 // A pool of Web Workers, each with its own instance of the wasm module (no
 // SharedArrayBuffer, so no cross-origin isolation needed), splitting the runs
 // of regret experiments by run-index ranges. Each worker returns its runs'
-// curves C_1 … C_T in run order; the pool concatenates the ranges in run order
-// and one worker merges them (wasm `regretMerge`), so every curve has the same
-// bits as one worker computing all runs (`regret`).
+// curves C_1 … C_T in run order; one worker joins the ranges in run order and
+// merges them (wasm `regretMerge`), so every curve has the same bits as one
+// worker computing all runs (`regret`).
 //
 // const pool = createPool();                       // navigator.hardwareConcurrency, at most 8
 // const curves = await pool.regret(requests, { onProgress, onCurve });
@@ -79,11 +79,13 @@ export function createPool({
     }
   }
 
-  /** Runs one message on the next idle worker; resolves with its result. */
-  function submit(msg, { transfer, onProgress } = {}) {
+  /** Runs one message on the next idle worker; resolves with its result.
+   * `first` puts it at the head of the queue. */
+  function submit(msg, { transfer, onProgress, first = false } = {}) {
     return new Promise((resolve, reject) => {
       const id = nextId++;
-      queue.push({ id, msg: { ...msg, id }, transfer, onProgress, resolve, reject });
+      const job = { id, msg: { ...msg, id }, transfer, onProgress, resolve, reject };
+      if (first) queue.unshift(job); else queue.push(job);
       pump();
     });
   }
@@ -98,16 +100,18 @@ export function createPool({
     const total = requests.reduce((s, r) => s + r.runs, 0);
     let done = 0;
     const tick = (d) => { done += d; onProgress?.(done, total); };
-    // Enough pieces per request that a worker finishing early finds more work.
-    const pieces = requests.length >= size ? 1 : Math.ceil((2 * size) / requests.length);
+    // Every request in `size` pieces at least (two workers share even a sweep
+    // of many α, so the last piece leaves little idle time; runs cost differ by
+    // α), and at least 2 × size pieces in all, so a worker finishing early finds more.
+    const pieces = size === 1 ? 1 : Math.max(size, Math.ceil((2 * size) / requests.length));
     return Promise.all(requests.map(async (request, index) => {
       const ranges = splitRuns(request.runs, pieces);
       const parts = await Promise.all(ranges.map(([start, end]) =>
         submit({ op: 'runs', request, start, end }, { onProgress: tick })));
-      const flat = new Float64Array(request.runs * request.horizon);
-      let at = 0;
-      for (const part of parts) { flat.set(part, at); at += part.length; }
-      const curve = await submit({ op: 'merge', request, runs: flat }, { transfer: [flat.buffer] });
+      // The parts go to a worker as they are (transferred, not copied); it
+      // joins them in run order and merges. Merges jump the queue, so each
+      // curve shows as soon as its runs are done.
+      const curve = await submit({ op: 'merge', request, runs: parts }, { transfer: parts.map((p) => p.buffer), first: true });
       onCurve?.(index, curve);
       return curve;
     }));

@@ -3,8 +3,9 @@
 // sends the compiled wasm module first ({job: 'init', module}); cancelling
 // terminates the worker and the page starts a fresh one. The same worker also
 // serves as a member of the regret pool (www/pool.js): messages with `op`
-// follow www/pool-worker.js's protocol.
+// follow www/pool-ops.js's protocol.
 import init, { regret, regretRuns, regretMerge, learningCurve, PolicyIteration } from '../pkg/eppo.js';
+import { poolOp, isPoolOp } from './pool-ops.js';
 
 let ready = null;
 let runner = null;
@@ -73,38 +74,19 @@ const jobs = {
   },
 };
 
-/** The pool's operations (same protocol as www/pool-worker.js). */
-const ops = {
-  runs(data) {
-    const { id } = data;
-    let last = 0;
-    const flat = regretRuns(data.request, data.start, data.end, (done) => {
-      if (done - last >= 10 || done === data.end - data.start) {
-        self.postMessage({ id, type: 'progress', done: done - last });
-        last = done;
-      }
-      return true;
-    });
-    self.postMessage({ id, type: 'result', value: flat }, [flat.buffer]);
-  },
-  merge(data) {
-    self.postMessage({ id: data.id, type: 'result', value: regretMerge(data.request, data.runs) });
-  },
-};
-
 self.onmessage = async ({ data }) => {
   if (data.job === 'init') {
     ready = init({ module_or_path: data.module });
     return;
   }
-  if (data.op) {
+  if (isPoolOp(data)) {
     try {
       await ready;
-      if (!ops[data.op]) throw new Error(`unknown operation ${data.op}`);
-      ops[data.op](data);
     } catch (e) {
       self.postMessage({ id: data.id, type: 'error', message: e?.message ?? String(e) });
+      return;
     }
+    poolOp({ regretRuns, regretMerge }, data, (m, transfer) => self.postMessage(m, transfer ?? []));
     return;
   }
   try {

@@ -1,7 +1,7 @@
 // The worker pool (www/pool.js) in headless Chromium: curves split over 1, 2
 // and 4 workers have the bits of the single-call `regret`, progress adds up
-// to every run, and cancel() stops every worker. EPPO_POOL_SCALING=1 also
-// times the benchmark sweep (13 α + UCB1, 400 runs) on 1 and 2 workers.
+// to every run, and cancel() stops every worker. The timing of the benchmark
+// sweep on 1 and 2 workers is scripts/bench-browser.mjs (a benchmark, not a test).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import http from 'node:http';
@@ -120,24 +120,4 @@ test('the split covers the runs in order and the size is capped', async () => {
   assert.deepEqual(out.b, [[0, 1], [1, 2]]);
   assert.ok(out.size >= 1 && out.size <= 8);
   assert.equal(out.capped, 1);
-});
-
-test('scaling of the benchmark sweep on 1 and 2 workers (EPPO_POOL_SCALING=1)', { skip: !process.env.EPPO_POOL_SCALING }, async () => {
-  const out = await page.evaluate(async () => {
-    const { createPool } = await import('/www/pool.js');
-    const config = { arms: 20, horizon: 1000, runs: 400, update_every: 20, eta0: 1, decay: 0.8, noise: 0.5, seed: 0 };
-    const alphas = [-10, -5, -3, -2, -1, -0.5, 0, 0.5, 1, 2, 3, 5, 10, null];
-    const requests = alphas.map((alpha) => ({ ...config, alpha }));
-    const ms = {};
-    for (const size of [1, 2, 1, 2]) {
-      const pool = createPool({ size });
-      await pool.regret([{ ...config, runs: 4, alpha: 1 }]); // start the workers
-      const t = performance.now();
-      await pool.regret(requests);
-      ms[size] = Math.min(ms[size] ?? Infinity, performance.now() - t);
-      pool.cancel();
-    }
-    return ms;
-  });
-  console.log(`pool scaling, 13 α + UCB1 × 400 runs: 1 worker ${out[1].toFixed(0)} ms, 2 workers ${out[2].toFixed(0)} ms, speed-up ${(out[1] / out[2]).toFixed(2)}×`);
 });

@@ -1,0 +1,87 @@
+// The browser side of scripts/bench.sh: the regret sweep of the benchmark
+// (13 α + UCB1, 400 runs each, the defaults of src/bench.rs's workload 7) on
+// the page's worker pool (www/pool.js) in headless Chromium, with 1 worker,
+// 2 workers and all cores, alternated and repeated; best and median wall
+// time, and whether every curve has the bits of the 1-worker run. Prints a
+// table; never fails (a missing browser or pkg/ prints why and exits 0).
+//
+// node scripts/bench-browser.mjs [repeats=3]   (after wasm-pack build --target web --release)
+import http from 'node:http';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
+const REPEATS = Math.max(1, Number(process.argv[2]) || 3);
+const TYPES = { '.html': 'text/html', '.js': 'text/javascript', '.wasm': 'application/wasm' };
+
+async function main() {
+  if (!fs.existsSync(path.join(ROOT, 'pkg', 'eppo_bg.wasm'))) return console.log('browser pool: skipped (pkg/ missing: wasm-pack build --target web --release)');
+  let chromium;
+  try {
+    ({ chromium } = await import('playwright-core'));
+  } catch {
+    return console.log('browser pool: skipped (playwright-core missing: npm ci)');
+  }
+  const server = http.createServer((req, res) => {
+    const url = new URL(req.url, 'http://x');
+    if (url.pathname === '/bench.html') return res.writeHead(200, { 'content-type': 'text/html' }).end('<!doctype html><meta charset="utf-8"><title>bench</title>');
+    const file = path.join(ROOT, decodeURIComponent(url.pathname));
+    if (!file.startsWith(ROOT) || !fs.existsSync(file) || fs.statSync(file).isDirectory()) return res.writeHead(404).end();
+    res.writeHead(200, { 'content-type': TYPES[path.extname(file)] ?? 'application/octet-stream' });
+    fs.createReadStream(file).pipe(res);
+  });
+  await new Promise((ok) => server.listen(0, '127.0.0.1', ok));
+  const browser = await chromium.launch({
+    executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update', '--no-first-run'],
+  });
+  try {
+    const page = await browser.newPage();
+    await page.goto(`http://127.0.0.1:${server.address().port}/bench.html`);
+    const load0 = os.loadavg()[0];
+    const out = await page.evaluate(async (repeats) => {
+      const { createPool, defaultSize } = await import('/www/pool.js');
+      const SWEEP = [-10, -5, -3, -2, -1, -0.5, 0, 0.5, 1, 2, 3, 5, 10]; // settings::SWEEP_ALPHAS
+      const config = { arms: 20, horizon: 1000, runs: 400, update_every: 20, eta0: 1, decay: 0.8, noise: 0.5, seed: 0 };
+      const requests = [...SWEEP, null].map((alpha) => ({ ...config, alpha }));
+      const sizes = [...new Set([1, 2, defaultSize()])];
+      const bits = (curves) => curves.map((c) => [...new Uint32Array(Float64Array.from([...c.mean, ...c.ci95]).buffer)].join(',')).join(';');
+      const ms = Object.fromEntries(sizes.map((s) => [s, []]));
+      const same = {};
+      let reference = null;
+      for (let r = 0; r < repeats; r++) {
+        for (const size of sizes) {
+          const pool = createPool({ size });
+          await pool.regret([{ ...config, runs: 2 * size, alpha: 1 }]); // every worker started and its wasm instantiated
+          const t = performance.now();
+          const curves = await pool.regret(requests);
+          ms[size].push(performance.now() - t);
+          pool.cancel();
+          const b = bits(curves);
+          reference ??= b;
+          same[size] = (same[size] ?? true) && b === reference;
+        }
+      }
+      return { sizes, ms, same, cores: navigator.hardwareConcurrency };
+    }, REPEATS);
+    const load1 = os.loadavg()[0];
+    const best = (v) => Math.min(...v);
+    const median = (v) => [...v].sort((a, b) => a - b)[Math.floor(v.length / 2)];
+    const one = best(out.ms[1]);
+    const lines = [
+      `browser worker pool, headless Chromium (navigator.hardwareConcurrency ${out.cores}; load average ${load0.toFixed(1)} → ${load1.toFixed(1)} on ${os.cpus().length} cores; best of ${REPEATS}, alternated):`,
+      '| regret sweep (13 α + UCB1, 400 runs) | best | median | speed-up over 1 worker (best) | bits equal to 1 worker |',
+      '|---|---|---|---|---|',
+      ...out.sizes.map((s) => `| ${s} worker${s === 1 ? '' : 's'} | ${best(out.ms[s]).toFixed(0)} ms | ${median(out.ms[s]).toFixed(0)} ms | ${(one / best(out.ms[s])).toFixed(2)}× | ${out.same[s] ? 'yes' : 'NO'} |`),
+    ];
+    if (load1 > 0.5 * os.cpus().length) lines.push(`(the machine was busy: a load of ${load1.toFixed(1)} on ${os.cpus().length} cores leaves the workers less than a core each, so the speed-up is a lower bound)`);
+    console.log(lines.join('\n'));
+  } finally {
+    await browser.close();
+    server.close();
+  }
+}
+
+main().catch((e) => console.log(`browser pool: not measured (${e?.message ?? e})`));
