@@ -73,6 +73,9 @@ export function createCompare(ctx, grid) {
     if (worker && n > requested) { requested = Math.max(n, requested); worker.postMessage({ job: 'grid-to', to: n }); }
     draw();
   };
+  /** The second run's iterations against the first's (the presenter's progress bar). */
+  panel.progress = () => ({ done: Math.min(history.length, grid.history().length), total: grid.history().length });
+  panel.busy = () => worker !== null && history.length < grid.history().length;
   panel.sync = () => { $('alpha2').value = state.alpha2; };
   panel.sync();
   return panel;

@@ -2,7 +2,7 @@
 // arrows, played step by step, and learning curves against the optimum.
 // Every iteration runs in a worker (a PolicyIteration handle living there):
 // the page only asks for "iterations up to n" and draws what comes back.
-import { Chart, figure, fmt, PALETTE, svgEl, colorBar, heat } from './plot.js';
+import { Chart, figure, fmt, PALETTE, svgEl, colorBar, heat, stageHeight, onStage } from './plot.js';
 import { ENV_PRESETS } from './state.js';
 import { createJobs } from './jobs.js';
 import { newWorker } from './wasm.js';
@@ -42,6 +42,7 @@ export function createGrid(ctx) {
   let worker = null;
   let playing = false;
   let failed = false;
+  let atLast = false; // new runs open at their last iteration (panel.showLast)
   // Kept curves: {env, label, spec, iterations, runs, mean, ci95?, unconverged?}.
   let kept = [];
   let keptPending = 0;
@@ -128,7 +129,7 @@ export function createGrid(ctx) {
     key = JSON.stringify(runSpec());
     history = [];
     panel.stepTimes = [];
-    wanted = n;
+    wanted = atLast ? state.iters : n;
     stopWorker();
     failed = false;
     if (!ensureView()) { failed = true; setPlaying(false); draw(); return; }
@@ -172,18 +173,33 @@ export function createGrid(ctx) {
     requestAnimationFrame(tick);
   }
 
+  /** `on`: show every run at its last iteration (the presenter's grid
+   * slides open on the paper's picture), computed in the worker and drawn as
+   * the iterations arrive; a new run (α changed) goes there too. Play, Step
+   * and Reset end it. */
+  panel.showLast = (on) => {
+    atLast = on;
+    if (!on || failed || !key) return;
+    wanted = state.iters;
+    request(state.iters);
+    draw();
+  };
+  /** Iterations computed of those asked for (the presenter's progress bar). */
+  panel.progress = () => ({ done: Math.min(history.length, wanted), total: Math.min(wanted, state.iters) });
   panel.togglePlay = () => {
+    atLast = false;
     if (!playing && shown() >= state.iters) wanted = 0; // play again from the start
     setPlaying(!playing);
   };
   panel.stepOnce = () => {
+    atLast = false;
     setPlaying(false);
     if (wanted >= state.iters) return;
     wanted++; // presses queue up: the view follows as iterations arrive
     request(wanted);
     draw();
   };
-  panel.reset = () => { setPlaying(false); wanted = 0; draw(); };
+  panel.reset = () => { atLast = false; setPlaying(false); wanted = 0; draw(); };
   panel.cancel = () => {
     if (!computing() && !keptPending) return;
     setPlaying(false);
@@ -399,10 +415,9 @@ export function createGrid(ctx) {
     const n = Math.max(state.iters, ...mine.map((c) => c.mean.length));
     // On a presenter slide the chart takes the stage's shape (620 units wide
     // keep its text ≥ 24 px at 1920×1080); on the page, 620×330.
-    const stage = $('slide-figs');
-    const onStage = document.body.classList.contains('present') && stage.contains(document.getElementById('fig-grid-curve')) && stage.clientWidth > 0;
-    const height = onStage ? Math.round(Math.min(620, Math.max(330, (620 * stage.clientHeight) / stage.clientWidth))) : 330;
-    const c = new Chart({ width: 620, height, title: 'Average reward J(π) per iteration', margin: { r: onStage ? 140 : 180 }, x: { min: 0, max: n, label: 'iteration' }, y: { min: lo - pad, max: hi + pad, label: 'average reward J(π)' } });
+    const height = stageHeight('fig-grid-curve', 620, 330);
+    const staged = onStage('fig-grid-curve');
+    const c = new Chart({ width: 620, height, title: 'Average reward J(π) per iteration', margin: { r: staged ? 140 : 180 }, x: { min: 0, max: n, label: 'iteration' }, y: { min: lo - pad, max: hi + pad, label: 'average reward J(π)' } });
     c.hline(opt, { label: `optimum ${fmt(opt, 4)}`, color: '#000' });
     const colour = (i) => PALETTE[(i + 1) % PALETTE.length];
     mine.forEach((kc, i) => {

@@ -10,6 +10,7 @@ import { createGrid } from './grid.js';
 import { createCompare } from './compare.js';
 import { createDivergence } from './divergence.js';
 import { createPresenter } from './presenter.js';
+import { notesWindow } from './notes.js';
 import { NAMED, SNAP, ALPHA_STOPS, alphaName } from './names.js';
 import { explain } from './explain.js';
 import { fmt } from './plot.js';
@@ -49,6 +50,8 @@ function typing(t) {
 }
 
 async function main() {
+  // The speaker notes window (presenter mode's N) is this page with ?notes.
+  if (new URLSearchParams(location.search).has('notes')) { notesWindow(); return; }
   const t0 = performance.now();
   const api = await loadSolver();
   loadCatalog(api.catalog());
@@ -122,11 +125,12 @@ async function main() {
     $('projector').setAttribute('aria-pressed', String(state.projector));
     overlay();
   }
-  /** The presenter's α/η overlay. A Fig. 4 slide runs policy iteration with
-   * the schedule η_i = η₀·aⁱ (Appendix B), not the bandit's η: show that. */
+  /** The presenter's α/η overlay. The Fig. 4, grid and compare slides run
+   * policy iteration with the schedule η_i = η₀·aⁱ (Appendix B), not the bandit's η: show that. */
   function overlay() {
     $('ov-alpha').textContent = `α = ${fmt(state.alpha)}${alphaName(state.alpha) ? ` (${alphaName(state.alpha)})` : ''}`;
-    const fig4 = panels.presenter?.current().startsWith('fig4') && state.temp === 'schedule';
+    const slide = panels.presenter?.current() ?? '';
+    const fig4 = /^(fig4|grid|compare)/.test(slide) && state.temp === 'schedule';
     $('ov-eta').textContent = fig4 ? `η = η₀·aⁱ = ${fmt(state.eta0)}·${fmt(state.decay)}ⁱ` : `η = ${fmt(state.eta)}`;
   }
   ctx.overlay = overlay;

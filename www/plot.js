@@ -209,6 +209,24 @@ export class Chart {
 
 export { el as svgEl };
 
+/** True when the figure `id` is on the presenter's stage. */
+export function onStage(id) {
+  const stage = document.getElementById('slide-figs');
+  const fig = document.getElementById(id);
+  return !!(stage && fig && stage.contains(fig) && document.body.classList.contains('present') && stage.clientWidth > 0);
+}
+
+/**
+ * The height of a chart `width` units wide in the figure `id`: on a presenter
+ * slide (the figure on the stage) the stage's shape, so the chart fills it,
+ * within [min, max]; on the page, `fallback`.
+ */
+export function stageHeight(id, width, fallback, { min = fallback, max = width } = {}) {
+  if (!onStage(id)) return fallback;
+  const stage = document.getElementById('slide-figs');
+  return Math.round(Math.min(max, Math.max(min, (width * stage.clientHeight) / stage.clientWidth)));
+}
+
 /** A diverging blue-white-red colour for t in [-1, 1]. */
 export function heat(t) {
   const c = Math.max(-1, Math.min(1, t));

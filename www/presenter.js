@@ -2,7 +2,10 @@
 // with PageDown/PageUp and → ← (what a clicker sends); each slide has its own
 // link (#slide=…). The slide borrows the page's live figure elements and puts
 // them back when it ends, so everything stays interactive and in one place.
-import { explain } from './explain.js';
+// `N` opens the speaker notes in a second window (www/notes.js).
+import { explain, TEXT } from './explain.js';
+import { PRESETS } from './state.js';
+import { createNotesLink } from './notes.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -18,8 +21,9 @@ export const SLIDES = [
   { id: 'parabola', figs: ['fig-parabola'], text: 'parabola' },
   { id: 'weight', figs: ['fig-weight'], text: 'weight' },
   { id: 'bandit', figs: ['fig-bandit-later'], text: 'bandit' },
-  { id: 'grid', figs: ['fig-grid-world'], text: 'grid' },
-  { id: 'compare', figs: ['fig-compare'], text: 'compare' },
+  // last: the run opens at its last iteration, computed in the worker.
+  { id: 'grid', figs: ['fig-grid-world'], text: 'grid', last: true },
+  { id: 'compare', figs: ['fig-compare'], text: 'compare', last: true },
 ];
 
 export function createPresenter(ctx, panels) {
@@ -27,6 +31,31 @@ export function createPresenter(ctx, panels) {
   let current = null;
   const borrowed = []; // [figure, its home parent, the node after it]
   let live = {};
+
+  const notes = createNotesLink((key) => { if (current) panel.next(key === 'PageDown' || key === 'ArrowRight' ? 1 : -1); });
+  let ticker = 0;
+
+  /** What the slide still computes in a worker, as a fraction (null: nothing). */
+  function pending() {
+    if (current.regret) return panels.regret.running() ? Number($('regret-progress').value) : null;
+    if (current.last) {
+      const g = panels.grid.progress(), c = panels.compare.progress();
+      const total = g.total + (current.id === 'compare' ? c.total : 0);
+      const done = g.done + (current.id === 'compare' ? c.done : 0);
+      return total > 0 && done < total ? done / total : null;
+    }
+    if (current.preset?.startsWith('fig4')) return panels.grid.busy() ? Number($('grid-progress').value) : null;
+    return null;
+  }
+  /** The slide's progress bar, while its figure is computed. */
+  function progress() {
+    if (!current) return;
+    const f = pending();
+    const bar = $('slide-progress');
+    bar.hidden = f === null;
+    if (f !== null) bar.value = f;
+    $('slide-figs').dataset.busy = String(f !== null);
+  }
 
   function giveBack() {
     for (const [fig, parent, next] of borrowed.splice(0)) parent.insertBefore(fig, next && next.parentNode === parent ? next : null);
@@ -54,6 +83,11 @@ export function createPresenter(ctx, panels) {
     const which = ['fig4', 'grid', 'compare'].includes(current.text) ? live.grid : live.bandit;
     explain($('slide-text'), current.text, state, which ?? { alpha: state.alpha, eta: state.eta });
     $('slide-title').textContent = $('slide-text').querySelector('h3')?.textContent ?? '';
+    const i = SLIDES.indexOf(current);
+    const after = SLIDES[i + 1];
+    // The next slide's title with its preset applied (as it will read).
+    const next = after && TEXT[after.text]?.({ ...state, ...PRESETS[after.preset] }, { alpha: state.alpha, eta: state.eta }).title;
+    notes.tell({ id: current.id, index: i, count: SLIDES.length, title: $('slide-title').textContent, next: next ?? '' });
   }
 
   function show(id) {
@@ -66,11 +100,15 @@ export function createPresenter(ctx, panels) {
     $('slide-count').textContent = `${i + 1} / ${SLIDES.length}`;
     state.slide = slide.id;
     if (slide.preset) ctx.preset(slide.preset, { scroll: false });
+    panels.grid.showLast(!!slide.last);
     ctx.saveUrlNow();
     if (slide.regret && !panels.regret.curves().length && !panels.regret.running()) panels.regret.run();
     ctx.changed();
     place();
     ctx.renderText();
+    clearInterval(ticker);
+    ticker = setInterval(progress, 250);
+    progress();
   }
 
   const panel = {
@@ -81,6 +119,8 @@ export function createPresenter(ctx, panels) {
     open: show,
     close() {
       giveBack();
+      clearInterval(ticker);
+      panels.grid.showLast(false);
       current = null;
       document.body.classList.remove('present');
       $('stage').hidden = true;
@@ -103,6 +143,7 @@ export function createPresenter(ctx, panels) {
       if (k === 'PageDown' || k === 'ArrowRight') { panel.next(1); return true; }
       if (k === 'PageUp' || k === 'ArrowLeft') { panel.next(-1); return true; }
       if (k === 'Escape') { panel.close(); return true; }
+      if (k === 'n' || k === 'N') { notes.open(); return true; }
       if (k === '[' || k === ']') { ctx.snapAlpha(k === ']' ? 1 : -1); return true; }
       if (k === ' ') { panels.grid.togglePlay(); return true; }
       if (k === 'ArrowUp' || k === 'ArrowDown') { ctx.snapAlpha(k === 'ArrowUp' ? 1 : -1); return true; }

@@ -1,7 +1,7 @@
 // Regret view (paper Figs. 2 and 3), computed by a pool of Web Workers
 // (www/pool.js: the runs of each α split over the cores, merged in run order,
 // bit-identical to one worker).
-import { Chart, figure, fmt, PALETTE } from './plot.js';
+import { Chart, figure, fmt, PALETTE, stageHeight } from './plot.js';
 import { createPool, Cancelled } from './pool.js';
 import { newWorker } from './wasm.js';
 
@@ -118,11 +118,15 @@ export function createRegret(ctx) {
 
   let drawn = '';
   panel.render = () => {
+    // On a presenter slide each chart takes the stage's shape (560 units
+    // wide keep its text ≥ 24 px at 1920×1080); on the page, 560×320.
+    const over = stageHeight('fig-regret', 560, 320);
+    const against = stageHeight('fig-regret-alpha', 560, 320);
     // Redraw only when the data or what is shown of it changed.
-    const key = JSON.stringify([curves.length, state.at, state.horizon, state.alpha, staleCurves]);
+    const key = JSON.stringify([curves.length, state.at, state.horizon, state.alpha, staleCurves, over, against]);
     if (key === drawn) return;
     drawn = key;
-    const size = { width: 560, height: 320 };
+    const size = { width: 560, height: over };
     if (!curves.length) {
       const c = new Chart({ ...size, title: 'Mean pseudo-regret (press Run)', x: { min: 0, max: state.horizon, label: 'step n' }, y: { min: 0, max: 1, label: 'regret Cₙ' } });
       figure(box, 'fig-regret', 'Regret over time with 95% bands').show(c.svg, []);
@@ -153,7 +157,7 @@ export function createRegret(ctx) {
       const amin = Math.min(...pts.map((p) => p.alpha)), amax = Math.max(...pts.map((p) => p.alpha));
       const top = Math.max(...curves.map((cv) => cv.mean[at] + cv.ci95[at])) * 1.1 || 1;
       const pad = (amax - amin) * 0.05 || 1;
-      const r = new Chart({ ...size, title: `Regret after ${at + 1} steps against α`, x: { min: amin - pad, max: amax + pad, label: 'α' }, y: { min: 0, max: top, label: `regret C${at + 1}` } });
+      const r = new Chart({ width: 560, height: against, title: `Regret after ${at + 1} steps against α`, x: { min: amin - pad, max: amax + pad, label: 'α' }, y: { min: 0, max: top, label: `regret C${at + 1}` } });
       r.line(pts.map((p) => [p.alpha, p.mean[at]]), { color: PALETTE[0] });
       for (const p of pts) {
         r.line([[p.alpha, p.mean[at] - p.ci95[at]], [p.alpha, p.mean[at] + p.ci95[at]]], { color: PALETTE[0], width: 1.5 });

@@ -468,12 +468,29 @@ test('presenter mode at 1920×1080: every slide renders with chart text ≥ 24 p
   for (let i = 0; i < slides.length; i++) {
     if (i > 0) await p.keyboard.press('PageDown');
     await p.waitForFunction((id) => document.getElementById('slide-figs').dataset.slide === id && document.getElementById('slide-figs').dataset.waiting === 'false'
-      && !window.eppo.panels.grid.busy() && !window.eppo.panels.regret.running(), slides[i], { timeout: 120000 });
+      && !window.eppo.panels.grid.busy() && !window.eppo.panels.regret.running() && !window.eppo.panels.compare.busy(), slides[i], { timeout: 120000 });
+    await frames(p);
     await frames(p);
     assert.ok(p.url().includes(`slide=${slides[i]}`), `slide ${slides[i]} has its own link`);
     const px = await minTextPx(p, '#slide-figs');
     sizes.push(`${slides[i]} ${px.toFixed(0)}`);
     assert.ok(px >= 24, `${slides[i]}: chart text ${px} px`);
+    if (slides[i] === 'fig2' || slides[i] === 'fig3') {
+      // The chart fills the slide: its drawing spans the stage's width and most of its height.
+      const fill = await p.$eval('#slide-figs', (box) => {
+        const b = box.getBoundingClientRect(), svg = box.querySelector('svg');
+        const g = svg.getBoundingClientRect(), m = svg.getScreenCTM(), vb = svg.viewBox.baseVal;
+        return { w: (vb.width * m.a) / b.width, h: (vb.height * m.d) / b.height, shown: g.width > 0 };
+      });
+      assert.ok(fill.shown && fill.w > 0.9 && fill.h > 0.8, `${slides[i]} fills ${JSON.stringify(fill)}`);
+    }
+    if (slides[i] === 'grid' || slides[i] === 'compare') {
+      // The paper's picture on arrival: the run at its last iteration, both α of the pair.
+      const it = await p.evaluate(() => ({ n: window.eppo.panels.grid.history().length, iters: window.eppo.state.iters, second: window.eppo.panels.compare.progress() }));
+      assert.equal(it.n, it.iters, `${slides[i]}: iterations shown`);
+      if (slides[i] === 'compare') assert.deepEqual(it.second, { done: it.iters, total: it.iters });
+      assert.equal(await p.$eval('#slide-progress', (el) => el.hidden), true, 'the progress bar goes once done');
+    }
     await p.screenshot({ path: path.join(SHOTS, `slide-${String(i + 1).padStart(2, '0')}-${slides[i]}.png`) });
   }
   figures.push(`presenter slides (min chart text, px): ${sizes.join(', ')}`);
@@ -481,6 +498,45 @@ test('presenter mode at 1920×1080: every slide renders with chart text ≥ 24 p
   assert.ok(p.url().includes(`slide=${slides[slides.length - 2]}`));
   await p.keyboard.press('Escape');
   assert.equal(await p.$eval('#stage', (el) => el.hidden), true);
+  await p.close();
+});
+
+test('speaker notes: N opens a second window that follows the slides, with the next title and a clock', async () => {
+  const p = await open(`${base}/index.html#slide=fig2`, { width: 1920, height: 1080 });
+  await p.waitForFunction(() => document.getElementById('slide-title').textContent.startsWith('Fig. 2'), null, { timeout: 30000 });
+  const [notes] = await Promise.all([p.context().waitForEvent('page'), p.keyboard.press('n')]);
+  await notes.setViewportSize({ width: 960, height: 720 });
+  notes.on('pageerror', (e) => problems.push(`notes pageerror: ${e.message}`));
+  await notes.waitForFunction(() => document.body.dataset.slide === 'fig2', null, { timeout: 10000 });
+  const read = () => notes.evaluate(() => ({
+    title: document.getElementById('notes-title').textContent, next: document.getElementById('notes-next').textContent,
+    lines: document.querySelectorAll('#notes-lines li').length, clock: document.getElementById('notes-time').textContent,
+  }));
+  let n = await read();
+  assert.equal(n.title, await p.textContent('#slide-title'));
+  assert.match(n.next, /^Next: Fig\. 3/);
+  assert.ok(n.lines >= 3 && n.lines <= 5, `${n.lines} lines`);
+  assert.match(n.clock, /^\d\d:\d\d:\d\d$/);
+  // The projected slide shows no notes.
+  assert.equal(await p.$('#notes-lines'), null);
+  await notes.screenshot({ path: path.join(SHOTS, 'notes-window.png') });
+  // The notes follow the presenter, and keys in the notes window step the presenter.
+  await p.keyboard.press('PageDown');
+  await notes.waitForFunction(() => document.body.dataset.slide === 'fig3', null, { timeout: 10000 });
+  assert.match((await read()).next, /^Next: Fig\. 4/);
+  await notes.keyboard.press('PageDown');
+  await p.waitForFunction(() => window.eppo.state.slide === 'fig4-chain', null, { timeout: 10000 });
+  await notes.waitForFunction(() => document.body.dataset.slide === 'fig4-chain', null, { timeout: 10000 });
+  n = await read();
+  assert.match(n.title, /Fig\. 4 — policy iteration on chain/);
+  // Every slide has its notes, 3 to 5 lines.
+  const counts = await notes.evaluate(async () => {
+    const { NOTES } = await import('./www/notes.js');
+    const { SLIDES } = await import('./www/presenter.js');
+    return SLIDES.map((s) => [s.id, NOTES[s.id]?.length ?? 0]);
+  });
+  for (const [id, k] of counts) assert.ok(k >= 3 && k <= 5, `${id}: ${k} lines of notes`);
+  await notes.close();
   await p.close();
 });
 

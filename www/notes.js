@@ -1,0 +1,182 @@
+// Speaker notes for presenter mode: what to say and what to point at on each
+// slide (from the paper's text on that figure), shown in a second window
+// that the lecturer keeps on the laptop screen, never on the projected slide.
+// `N` in presenter mode opens this page again with `?notes` in a popup; the
+// presenter tells it the slide shown (window.postMessage to the popup, and a
+// BroadcastChannel for a notes window opened by hand or reloaded), and the
+// notes window sends PageDown/PageUp/→/← back, so either window steps the talk.
+
+/** The notes of each slide, by slide id (www/presenter.js SLIDES). */
+export const NOTES = {
+  fig1: [
+    'Each row is one α; the columns are the first four updates from the uniform policy and a later one: 10 arms, Q(a) ~ N(0, 1), η = 2 fixed for every α.',
+    'Point at the top rows (α = −50, −10): the mass jumps to the best arm and the rest share what is left equally — ε-greedy.',
+    'Point at the bottom rows (α = 10, 50): red ticks are arms set to exactly 0, one by one, and the survivors stay equal — ε-elimination.',
+    'The middle rows weigh arms by their values: for α > 1 bad arms still drop to zero, for α ≤ 1 they keep a small probability.',
+    'For α ≥ 1 the end can drag on, deciding between the two best arms; for α < 1 the last steps are faster.',
+  ],
+  fig2: [
+    'Pseudo-regret Cₙ = n·Q_max − Σ Q(aₜ), the mean of 400 runs with 95% bands: 20 arms, rewards N(Q(a), 0.5), the policy updated every 20 steps from the sample means, η starting at 1 and multiplied by 0.8 at each update.',
+    'Point at the extreme α (−10, 10): steep at first, then flat — they commit to one arm early.',
+    'Point at α in [0, 2]: less regret, but still climbing — they keep exploring suboptimal arms longer.',
+    'The dashed black curve is UCB1: α in [0, 2] are comparable to it after about 400 steps, once the value estimates are reliable.',
+  ],
+  fig3: [
+    'The same runs, read off at one step and plotted against α; the horizontal line is UCB1.',
+    'Left end: very negative α is ε-greedy, and a small ε often commits to a wrong arm and finds the best one late.',
+    'Right end: large α is ε-elimination, which can drop the best arm by mistake or dither between the last two.',
+    'The best α depends on the horizon: the minimum moves from slightly negative α towards [0, 2] as the horizon grows (change "regret at step" to show it).',
+  ],
+  'fig4-chain': [
+    'Policy iteration with the α penalty on the chain (8 states, actions succeed with probability 0.9, small reward 2 near the start, 10 at the far end): 800 samples per update, η = 15·0.9ⁱ, mean and 95% band of 10 runs; the dashed line is the optimum.',
+    'Point at α < 0: fastest at first — it jumps to the mode and keeps exploration low — then it is overtaken by α in [0, 1].',
+    'Point at the wide bands of α > 1: a pessimistic advantage estimate clamps a good action to zero and the run never recovers; α = 10 may miss the optimum.',
+    'The effect of α is neither linear nor symmetric about ½: −3 → −2 changes little, 3 → 4 a lot.',
+  ],
+  'fig4-cliffwalking': [
+    'Cliffwalking: −10 for falling off the cliff, 100 for the goal; 1500 samples per update, η = 50·0.9ⁱ, 40 iterations, 10 runs.',
+    'Point at α < 0 rising first, then α in [0, 1] overtaking it.',
+    'Point at α = 10: high variance, and it may never reach the optimum (the dashed line).',
+    'The most reliable lie between reverse KL (α = 0) and KL (α = 1).',
+  ],
+  'fig4-frozenlake': [
+    'FrozenLake: slippery moves (success probability 0.8), holes end the episode and restart it; the settings of the paper\'s Appendix B, 10 runs.',
+    'Point at Hellinger (α = 0.5): on FrozenLake it beats both reverse KL and KL.',
+    'Point at α > 1 again: bands that never close, runs that zeroed a good action and stayed there.',
+    'Summary of Fig. 4: α < 0 is risk averse and may explore too little, α > 1 risk seeking and may eliminate too much; choose α in [0, 1].',
+  ],
+  figA1: [
+    'The generator f_α(x) = ((x^α − 1) − α(x − 1)) / (α(α − 1)) of every α-divergence D_α(π‖π₀) = Σ π₀ f_α(π/π₀); x = π/π₀ is how much an action\'s probability changed.',
+    'All are convex with f(1) = f′(1) = 0 and f″(1) = 1: near x = 1 they agree (they all look like Pearson χ² there, the high-temperature limit).',
+    'Point at x → 0: α ≤ 0 punishes taking mass away without bound; point at large x: α ≥ 2 punishes piling mass up hard.',
+    'Move α with [ and ] and watch the curve leave the dashed KL.',
+  ],
+  parabola: [
+    'The named divergences as points on y = α(α − 1): Neyman χ² (−1), reverse KL (0), Hellinger (½), KL (1), Pearson χ² (2).',
+    'Pairs symmetric about α = ½ are each other\'s reverse: D_α(p‖q) = D_{1−α}(q‖p); Hellinger is its own reverse.',
+    'Yet policy iteration is not symmetric about ½ (Fig. 4): the penalty acts on π/π₀, not on a symmetric pair.',
+  ],
+  weight: [
+    'The weight an action gets: π₁ = π₀·f*′(y) with y = (Q − λ)/η and f*′(y) = (1 + (α − 1)y)^{1/(α − 1)}; λ makes the probabilities sum to 1.',
+    'For α > 1 point at the clamp: below y = −1/(α − 1) the weight is exactly 0 — that is why α > 1 sets arms to zero.',
+    'For α < 1 point at the domain edge y = 1/(1 − α): the best arm\'s weight grows without bound as α → −∞ — ε-greedy.',
+    'At α = 1 the weight is eʸ: the softmax of KL-regularised updates.',
+  ],
+  bandit: [
+    'One update at the current α: the policy before and after, on the same arm values.',
+    'η is a temperature, not a step size: a small η makes a big step, a large η a small one.',
+    'Snap α with [ and ] through the named divergences and ±10, ±50; watch arms drop to zero for α > 1.',
+  ],
+  grid: [
+    'Policy iteration on the grid world at its last iteration: colours are the values V, arrows the policy π(a|s).',
+    'The update reweights the state-action distribution ρ(s, a) = ρ₀(s, a)·f*′(y) with y from the advantage, then π ∝ ρ.',
+    'Point at the cells next to holes or the cliff: which way the policy hedges there.',
+    'Space plays the run from the start; an iteration whose solver did not converge is marked ×.',
+  ],
+  compare: [
+    'The same environment, seed and iteration for two α, side by side: compare the policies cell by cell.',
+    'Point at cells where α > 1 keeps a single arrow (other actions clamped to zero) and α < 1 still spreads some mass.',
+    'Change the second α on the page, or α with [ and ], and the slide recomputes both runs to the same iteration.',
+  ],
+};
+
+/** The notes window's URL: this page with `?notes`. */
+function notesUrl() {
+  const u = new URL(location.href);
+  u.search = '?notes';
+  u.hash = '';
+  return u.href;
+}
+
+const CHANNEL = 'eppo-presenter';
+const channel = () => (typeof BroadcastChannel === 'function' ? new BroadcastChannel(CHANNEL) : null);
+
+/**
+ * The presenter's end: `open()` shows the notes window, `tell(slide)` sends
+ * it the slide shown ({id, index, count, title, next}); `onKey(key)` hears
+ * the keys pressed in the notes window.
+ */
+export function createNotesLink(onKey) {
+  let win = null;
+  let last = null;
+  const bc = channel();
+  const send = (m) => {
+    if (win && !win.closed) win.postMessage(m, '*');
+    bc?.postMessage(m);
+  };
+  const hear = (m) => {
+    if (m?.type === 'eppo-notes-hello' && last) send(last);
+    if (m?.type === 'eppo-notes-key') onKey(m.key);
+  };
+  // A notes window whose opener is this window (also after this page
+  // reloaded) writes here; one opened by hand uses the channel. Each key comes one way only.
+  window.addEventListener('message', ({ data, source }) => {
+    if (!String(data?.type).startsWith('eppo-notes')) return;
+    if (source && (!win || win.closed)) win = source;
+    hear(data);
+  });
+  if (bc) bc.onmessage = ({ data }) => hear(data);
+  return {
+    open() {
+      if (win && !win.closed) { win.focus(); return win; }
+      win = window.open(notesUrl(), 'eppo-notes', 'popup,width=960,height=720');
+      return win;
+    },
+    tell(slide) {
+      last = { type: 'eppo-slide', ...slide };
+      send(last);
+    },
+  };
+}
+
+const two = (n) => String(n).padStart(2, '0');
+const esc = (s) => String(s).replace(/[&<>"]/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;' })[c]);
+
+/** The notes window (the page opened with `?notes`): replaces the page. */
+export function notesWindow() {
+  document.title = 'eppo — speaker notes';
+  document.body.className = 'notes-window';
+  document.body.innerHTML = `<main id="notes" aria-live="polite">
+    <p id="notes-clock"><span id="notes-time"></span> · <span id="notes-elapsed" title="time since the notes opened"></span>
+      <button id="notes-restart">Restart timer</button></p>
+    <p id="notes-count"></p>
+    <h1 id="notes-title">Waiting for the presenter…</h1>
+    <ul id="notes-lines"></ul>
+    <p id="notes-next"></p>
+    <p class="hint">PageDown / → and PageUp / ← here step the slides too. Press N in presenter mode to bring this window back.</p>
+  </main>`;
+  const $ = (id) => document.getElementById(id);
+  let t0 = Date.now();
+  const tick = () => {
+    const now = new Date();
+    $('notes-time').textContent = `${two(now.getHours())}:${two(now.getMinutes())}:${two(now.getSeconds())}`;
+    const s = Math.floor((Date.now() - t0) / 1000);
+    $('notes-elapsed').textContent = `${two(Math.floor(s / 60))}:${two(s % 60)} elapsed`;
+  };
+  tick();
+  setInterval(tick, 1000);
+  $('notes-restart').addEventListener('click', () => { t0 = Date.now(); tick(); });
+
+  function show(m) {
+    $('notes-count').textContent = `Slide ${m.index + 1} of ${m.count}`;
+    $('notes-title').textContent = m.title;
+    $('notes-lines').innerHTML = (NOTES[m.id] ?? ['No notes for this slide.']).map((l) => `<li>${esc(l)}</li>`).join('');
+    $('notes-next').textContent = m.next ? `Next: ${m.next}` : 'Last slide.';
+    document.body.dataset.slide = m.id;
+  }
+  const bc = channel();
+  const hear = (m) => { if (m?.type === 'eppo-slide') show(m); };
+  window.addEventListener('message', ({ data, source }) => { if (source && source === window.opener) hear(data); });
+  if (bc) bc.onmessage = ({ data }) => hear(data);
+  const say = (m) => {
+    if (window.opener && !window.opener.closed) window.opener.postMessage(m, '*');
+    else bc?.postMessage(m);
+  };
+  say({ type: 'eppo-notes-hello' });
+  document.addEventListener('keydown', (ev) => {
+    if (['PageDown', 'PageUp', 'ArrowRight', 'ArrowLeft'].includes(ev.key)) {
+      ev.preventDefault();
+      say({ type: 'eppo-notes-key', key: ev.key });
+    }
+  });
+}
