@@ -98,10 +98,19 @@ export function createBandit(ctx) {
   /** Fig. 1 as small multiples: one row per α, iterations as columns, one SVG
    * sized so that its text stays ≥ 24 px when it fills a 1920×1080 slide. */
   let rowsKey = '';
+  let rowsSvg = null;
+  let markedAlpha = NaN;
+  /** Frames the row of the current α (if it is one of the rows) and sets its label in bold. */
+  function markRow() {
+    if (!rowsSvg || Object.is(markedAlpha, state.alpha)) return;
+    markedAlpha = state.alpha;
+    for (const e of rowsSvg.querySelectorAll('.row-mark')) e.setAttribute('visibility', Number(e.dataset.alpha) === state.alpha ? 'visible' : 'hidden');
+    for (const e of rowsSvg.querySelectorAll('.row-label')) e.setAttribute('font-weight', Number(e.dataset.alpha) === state.alpha ? 700 : 400);
+  }
   function drawRows(q) {
-    // α matters only through the highlighted row.
-    const key = JSON.stringify([q, state.eta, state.later, FIG1_ALPHAS.includes(state.alpha) ? state.alpha : null]);
-    if (key === rowsKey) return;
+    // α matters only through the highlighted row, which is moved, not redrawn.
+    const key = JSON.stringify([q, state.eta, state.later]);
+    if (key === rowsKey) { markRow(); return; }
     const runs = FIG1_ALPHAS.map((a) => guard(() => api.banditRun({ step: { alpha: a, eta: state.eta, q: Array.from(q) }, iterations: state.later })));
     if (runs.some((r) => !r)) return;
     rowsKey = key;
@@ -120,8 +129,8 @@ export function createBandit(ctx) {
       const y0 = top + r * rowH;
       const run = runs[r];
       const ymax = Math.max(...cols.flatMap((n) => run.policies[n]));
-      svgEl('text', { x: left - 14, y: y0 + rowH / 2 + 10, 'text-anchor': 'end', 'font-weight': a === state.alpha ? 700 : 400 }, g).textContent = `α = ${fmt(a)}`;
-      if (a === state.alpha) svgEl('rect', { x: 2, y: y0 + 2, width: W - 4, height: rowH - 4, fill: 'none', stroke: PALETTE[1], 'stroke-width': 3 }, g);
+      svgEl('text', { x: left - 14, y: y0 + rowH / 2 + 10, 'text-anchor': 'end', class: 'row-label', 'data-alpha': a }, g).textContent = `α = ${fmt(a)}`;
+      svgEl('rect', { x: 2, y: y0 + 2, width: W - 4, height: rowH - 4, fill: 'none', stroke: PALETTE[1], 'stroke-width': 3, class: 'row-mark', 'data-alpha': a, visibility: 'hidden' }, g);
       cols.forEach((n, j) => {
         const p = run.policies[n];
         const x0 = left + j * cw + 8, w = cw - 16, bw = w / k;
@@ -146,6 +155,9 @@ export function createBandit(ctx) {
       }
       t.dataset.alpha = a;
     });
+    rowsSvg = c.svg;
+    markedAlpha = NaN;
+    markRow();
     const f = figure($('bandit-rows'), 'fig-bandit-rows', `Fig. 1: one row per α (the paper's set), policies after 1–4 and ${state.later} updates at η = ${fmt(state.eta)}; each row scaled to its largest bar; red tick: probability exactly 0.`);
     f.show(c.svg, rowsCsv);
     f.element.dataset.rows = JSON.stringify(FIG1_ALPHAS.map((a, r) => ({ alpha: a, regime: runs[r].regimes[state.later], policies: cols.map((n) => runs[r].policies[n]) })));

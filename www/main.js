@@ -190,11 +190,16 @@ async function main() {
     const h = panels.grid.history();
     const last = h[h.length - 1];
     const gridLive = { alpha: state.alpha, eta: last?.eta ?? (state.temp === 'fixed' ? state.eta : state.eta0), lambda: last?.lambda };
-    explain($('explain-fig1'), 'fig1', state, { alpha: state.alpha, eta: state.eta, lambda: lamB }, { rule: false });
-    explain($('explain-bandit'), 'weight', state, { alpha: state.alpha, eta: state.eta, lambda: lamB });
-    explain($('explain-fig2'), 'fig2', state, {});
-    explain($('explain-grid'), 'grid', state, gridLive);
-    explain($('explain-figA1'), 'figA1', state, {});
+    // Only the sections on screen: parsing and laying out MathML was the
+    // largest piece of main-thread work while α is dragged. A section that
+    // scrolls into view changes textKey(), so it is filled then.
+    if (ctx.shows('bandit')) {
+      explain($('explain-fig1'), 'fig1', state, { alpha: state.alpha, eta: state.eta, lambda: lamB }, { rule: false });
+      explain($('explain-bandit'), 'weight', state, { alpha: state.alpha, eta: state.eta, lambda: lamB });
+    }
+    if (ctx.shows('regret')) explain($('explain-fig2'), 'fig2', state, {});
+    if (ctx.shows('grid')) explain($('explain-grid'), 'grid', state, gridLive);
+    if (ctx.shows('divergence')) explain($('explain-figA1'), 'figA1', state, {});
     panels.presenter?.text({ bandit: { alpha: state.alpha, eta: state.eta, lambda: lamB }, grid: gridLive });
   }
   /** Each panel renders in its own task, so no single task holds the main
@@ -218,7 +223,7 @@ async function main() {
   /** False when nothing the explanations show has changed. */
   function textKey() {
     const h = panels.grid.history();
-    const k = JSON.stringify([state, panels.bandit.lastRun?.lambdas?.[0], h.length && h[h.length - 1].lambda, panels.presenter?.current()]);
+    const k = JSON.stringify([state, panels.bandit.lastRun?.lambdas?.[0], h.length && h[h.length - 1].lambda, panels.presenter?.current(), [...onScreen].sort()]);
     if (k === lastText) return false;
     lastText = k;
     return true;
