@@ -75,6 +75,7 @@ export function createPresenter(ctx, panels) {
     const missing = current.figs.filter((id) => !document.getElementById(id));
     $('slide-figs').dataset.waiting = missing.length ? 'true' : 'false';
     $('slide-figs').dataset.slide = current.id;
+    progress();
   }
 
   function text(l = live) {
