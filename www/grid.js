@@ -133,7 +133,7 @@ export function createGrid(ctx) {
     stopWorker();
     failed = false;
     if (!ensureView()) { failed = true; setPlaying(false); draw(); return; }
-    request(playing ? state.iters : n); // a run playing through a change keeps playing
+    request(playing ? state.iters : wanted); // a run playing through a change keeps playing
     draw();
   }
 

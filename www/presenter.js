@@ -51,9 +51,8 @@ export function createPresenter(ctx, panels) {
   function progress() {
     if (!current) return;
     const f = pending();
-    const bar = $('slide-progress');
-    bar.hidden = f === null;
-    if (f !== null) bar.value = f;
+    $('slide-busy').hidden = f === null;
+    if (f !== null) $('slide-progress').value = f;
     $('slide-figs').dataset.busy = String(f !== null);
   }
 

@@ -489,7 +489,7 @@ test('presenter mode at 1920×1080: every slide renders with chart text ≥ 24 p
       const it = await p.evaluate(() => ({ n: window.eppo.panels.grid.history().length, iters: window.eppo.state.iters, second: window.eppo.panels.compare.progress() }));
       assert.equal(it.n, it.iters, `${slides[i]}: iterations shown`);
       if (slides[i] === 'compare') assert.deepEqual(it.second, { done: it.iters, total: it.iters });
-      await p.waitForFunction(() => document.getElementById('slide-progress').hidden, null, { timeout: 5000 }); // the progress bar goes once done
+      await p.waitForFunction(() => document.getElementById('slide-busy').hidden, null, { timeout: 5000 }); // the progress bar goes once done
     }
     await p.screenshot({ path: path.join(SHOTS, `slide-${String(i + 1).padStart(2, '0')}-${slides[i]}.png`) });
   }
