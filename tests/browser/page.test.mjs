@@ -220,7 +220,7 @@ test('the page\'s regret sweep runs on the worker pool, with the bits of one cal
   assert.match(r.status, new RegExp(`on ${Math.min(8, r.cores)} worker`));
   // Cancel stops every worker of the pool.
   await set(p, 'regret-runs', '400');
-  await set(p, 'regret-horizon', '1000');
+  await set(p, 'regret-horizon', '4000'); // long enough that the run cannot end before the click
   await p.click('#regret-run');
   await p.waitForFunction(() => document.getElementById('regret-progress').value > 0.02, null, { timeout: 30000 });
   await p.click('#regret-cancel');
