@@ -572,6 +572,16 @@ test('dist/eppo.html from file:// loads with no console errors and plays a grid 
   await p.click('#regret-run');
   await p.waitForFunction(() => document.getElementById('status').textContent.startsWith('Regret: done'), null, { timeout: 60000 });
   assert.equal(await p.evaluate(() => window.eppo.panels.regret.curves().length), 3);
+  // The speaker notes window opens and follows from file:// too (eppo.html?notes).
+  await p.keyboard.press('Escape');
+  await p.click('#present');
+  await p.waitForFunction(() => window.eppo.state.slide === 'fig1', null, { timeout: 30000 });
+  const [notes] = await Promise.all([p.context().waitForEvent('page'), p.keyboard.press('N')]);
+  notes.on('pageerror', (e) => errs.push(`notes: ${e.message}`));
+  await notes.waitForFunction(() => document.body.dataset.slide === 'fig1', null, { timeout: 10000 });
+  await p.keyboard.press('PageDown');
+  await notes.waitForFunction(() => document.body.dataset.slide === 'fig2', null, { timeout: 10000 });
+  await notes.close();
   assert.deepEqual(errs, []);
   // index.html from file:// says what to do.
   const q = await browser.newPage();
