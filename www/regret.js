@@ -78,7 +78,9 @@ export function createRegret(ctx) {
     const slots = []; // curves in request order, as each is merged
     const finish = () => { runBtn.disabled = false; cancelBtn.disabled = true; };
     const run = ++runId;
-    pool.cancel(); // a previous run's workers stop
+    // A previous run's workers stop; idle ones are kept (warm: their wasm is
+    // instantiated and compiled to optimised code already).
+    if (pool.running) pool.cancel();
     pool.regret(requests, {
       onProgress: (done, total) => { if (run === runId) progress.value = done / total; },
       onCurve: (i, c) => {
