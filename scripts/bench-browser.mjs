@@ -2,8 +2,10 @@
 // (13 α + UCB1, 400 runs each, the defaults of src/bench.rs's workload 7) on
 // the page's worker pool (www/pool.js) in headless Chromium, with 1 worker,
 // 2 workers and all cores, alternated and repeated; best and median wall
-// time, and whether every curve has the bits of the 1-worker run. Prints a
-// table; never fails (a missing browser or pkg/ prints why and exits 0).
+// time, the workers' CPU time (from /proc, so what the split costs and allows
+// shows even on a loaded machine), and whether every curve has the bits of
+// the 1-worker run. Prints a table; never fails (a missing browser or pkg/
+// prints why and exits 0).
 //
 // node scripts/bench-browser.mjs [repeats=3]   (after wasm-pack build --target web --release)
 import http from 'node:http';
@@ -15,6 +17,30 @@ import { fileURLToPath } from 'node:url';
 const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
 const REPEATS = Math.max(1, Number(process.argv[2]) || 3);
 const TYPES = { '.html': 'text/html', '.js': 'text/javascript', '.wasm': 'application/wasm' };
+
+/** CPU seconds (user + system) of every Web Worker thread of Chromium's
+ * renderers, by thread id; null where /proc is not there. */
+function workerCpu() {
+  const tick = 100; // USER_HZ: /proc's clock ticks per second on Linux
+  try {
+    const out = new Map();
+    for (const pid of fs.readdirSync('/proc').filter((d) => /^\d+$/.test(d))) {
+      let cmd;
+      try { cmd = fs.readFileSync(`/proc/${pid}/cmdline`, 'utf8'); } catch { continue; }
+      if (!cmd.includes('--type=renderer')) continue;
+      for (const tid of fs.readdirSync(`/proc/${pid}/task`)) {
+        try {
+          if (fs.readFileSync(`/proc/${pid}/task/${tid}/comm`, 'utf8').trim() !== 'DedicatedWorker') continue;
+          const f = fs.readFileSync(`/proc/${pid}/task/${tid}/stat`, 'utf8').split(') ')[1].split(' ');
+          out.set(tid, (Number(f[11]) + Number(f[12])) / tick);
+        } catch { /* the thread ended */ }
+      }
+    }
+    return out;
+  } catch {
+    return null;
+  }
+}
 
 async function main() {
   if (!fs.existsSync(path.join(ROOT, 'pkg', 'eppo_bg.wasm'))) return console.log('browser pool: skipped (pkg/ missing: wasm-pack build --target web --release)');
@@ -41,40 +67,61 @@ async function main() {
     const page = await browser.newPage();
     await page.goto(`http://127.0.0.1:${server.address().port}/bench.html`);
     const load0 = os.loadavg()[0];
-    const out = await page.evaluate(async (repeats) => {
+    await page.evaluate(async () => {
       const { createPool, defaultSize } = await import('/www/pool.js');
       const SWEEP = [-10, -5, -3, -2, -1, -0.5, 0, 0.5, 1, 2, 3, 5, 10]; // settings::SWEEP_ALPHAS
       const config = { arms: 20, horizon: 1000, runs: 400, update_every: 20, eta0: 1, decay: 0.8, noise: 0.5, seed: 0 };
-      const requests = [...SWEEP, null].map((alpha) => ({ ...config, alpha }));
-      const sizes = [...new Set([1, 2, defaultSize()])];
       const bits = (curves) => curves.map((c) => [...new Uint32Array(Float64Array.from([...c.mean, ...c.ci95]).buffer)].join(',')).join(';');
-      const ms = Object.fromEntries(sizes.map((s) => [s, []]));
-      const same = {};
-      let reference = null;
-      for (let r = 0; r < repeats; r++) {
-        for (const size of sizes) {
-          const pool = createPool({ size });
-          await pool.regret([{ ...config, runs: 2 * size, alpha: 1 }]); // every worker started and its wasm instantiated
+      window.bench = {
+        sizes: [...new Set([1, 2, defaultSize()])],
+        async start(size) {
+          this.pool = createPool({ size });
+          await this.pool.regret([{ ...config, runs: 2 * size, alpha: 1 }]); // every worker started and its wasm instantiated
+        },
+        async sweep() {
           const t = performance.now();
-          const curves = await pool.regret(requests);
-          ms[size].push(performance.now() - t);
-          pool.cancel();
-          const b = bits(curves);
-          reference ??= b;
-          same[size] = (same[size] ?? true) && b === reference;
-        }
+          const curves = await this.pool.regret([...SWEEP, null].map((alpha) => ({ ...config, alpha })));
+          return { ms: performance.now() - t, bits: bits(curves) };
+        },
+        stop() { this.pool.cancel(); },
+      };
+    });
+    const sizes = await page.evaluate(() => window.bench.sizes);
+    const ms = Object.fromEntries(sizes.map((s) => [s, []]));
+    const cpu = Object.fromEntries(sizes.map((s) => [s, []])); // per repeat: CPU seconds of each worker
+    const same = {};
+    let reference = null;
+    for (let r = 0; r < REPEATS; r++) {
+      for (const size of sizes) {
+        await page.evaluate((n) => window.bench.start(n), size);
+        const before = workerCpu();
+        const { ms: t, bits } = await page.evaluate(() => window.bench.sweep());
+        const after = workerCpu(); // before the workers end
+        await page.evaluate(() => window.bench.stop());
+        ms[size].push(t);
+        if (before && after) cpu[size].push([...after].filter(([tid]) => before.has(tid)).map(([tid, v]) => v - before.get(tid)));
+        reference ??= bits;
+        same[size] = (same[size] ?? true) && bits === reference;
       }
-      return { sizes, ms, same, cores: navigator.hardwareConcurrency };
-    }, REPEATS);
+    }
+    const out = { sizes, ms, same, cpu, cores: await page.evaluate(() => navigator.hardwareConcurrency) };
     const load1 = os.loadavg()[0];
     const best = (v) => Math.min(...v);
     const median = (v) => [...v].sort((a, b) => a - b)[Math.floor(v.length / 2)];
     const one = best(out.ms[1]);
+    // From the workers' CPU time (Linux /proc): the total work, and the
+    // speed-up the split allows on idle cores (1 worker's CPU time over the
+    // busiest worker's), which a loaded machine does not change.
+    const sum = (v) => v.reduce((a, b) => a + b, 0);
+    const cpuOne = out.cpu[1].length ? median(out.cpu[1].map(sum)) : NaN;
+    const cpuCols = (s) => (out.cpu[s].length
+      ? `${(median(out.cpu[s].map(sum)) * 1e3).toFixed(0)} ms | ${(cpuOne / median(out.cpu[s].map((v) => Math.max(...v)))).toFixed(2)}×`
+      : 'n/a | n/a');
     const lines = [
       `browser worker pool, headless Chromium (navigator.hardwareConcurrency ${out.cores}; load average ${load0.toFixed(1)} → ${load1.toFixed(1)} on ${os.cpus().length} cores; best of ${REPEATS}, alternated):`,
-      '| regret sweep (13 α + UCB1, 400 runs) | best | median | speed-up over 1 worker (best) | bits equal to 1 worker |',
-      '|---|---|---|---|---|',
-      ...out.sizes.map((s) => `| ${s} worker${s === 1 ? '' : 's'} | ${best(out.ms[s]).toFixed(0)} ms | ${median(out.ms[s]).toFixed(0)} ms | ${(one / best(out.ms[s])).toFixed(2)}× | ${out.same[s] ? 'yes' : 'NO'} |`),
+      '| regret sweep (13 α + UCB1, 400 runs) | wall, best | wall, median | speed-up (wall, best) | workers\' CPU time | speed-up on idle cores (CPU time) | bits equal to 1 worker |',
+      '|---|---|---|---|---|---|---|',
+      ...out.sizes.map((s) => `| ${s} worker${s === 1 ? '' : 's'} | ${best(out.ms[s]).toFixed(0)} ms | ${median(out.ms[s]).toFixed(0)} ms | ${(one / best(out.ms[s])).toFixed(2)}× | ${cpuCols(s)} | ${out.same[s] ? 'yes' : 'NO'} |`),
     ];
     if (load1 > 0.5 * os.cpus().length) lines.push(`(the machine was busy: a load of ${load1.toFixed(1)} on ${os.cpus().length} cores leaves the workers less than a core each, so the speed-up is a lower bound)`);
     console.log(lines.join('\n'));
