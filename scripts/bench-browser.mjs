@@ -2,8 +2,8 @@
 // (13 α + UCB1, 400 runs each, the defaults of src/bench.rs's workload 7) on
 // the page's worker pool (www/pool.js) in headless Chromium, with 1 worker,
 // 2 workers and all cores, alternated and repeated; best and median wall
-// time, the workers' CPU time (from /proc, so what the split costs and allows
-// shows even on a loaded machine), and whether every curve has the bits of
+// time, the workers' CPU time (from /proc, so what the split costs shows even
+// on a loaded machine), and whether every curve has the bits of
 // the 1-worker run. Prints a table; never fails (a missing browser or pkg/
 // prints why and exits 0).
 //
@@ -109,17 +109,18 @@ async function main() {
     const best = (v) => Math.min(...v);
     const median = (v) => [...v].sort((a, b) => a - b)[Math.floor(v.length / 2)];
     const one = best(out.ms[1]);
-    // From the workers' CPU time (Linux /proc): the total work, and the
-    // speed-up the split allows on idle cores (1 worker's CPU time over the
-    // busiest worker's), which a loaded machine does not change.
+    // From the workers' CPU time (Linux /proc), which other load on the
+    // machine does not change: the total work n workers do, and the speed-up
+    // it allows on n idle cores with the work evenly shared, n·CPU₁/CPUₙ (the
+    // pieces' sizes bound the uneven end: a sweep is 2n pieces or more).
     const sum = (v) => v.reduce((a, b) => a + b, 0);
     const cpuOne = out.cpu[1].length ? median(out.cpu[1].map(sum)) : NaN;
     const cpuCols = (s) => (out.cpu[s].length
-      ? `${(median(out.cpu[s].map(sum)) * 1e3).toFixed(0)} ms | ${(cpuOne / median(out.cpu[s].map((v) => Math.max(...v)))).toFixed(2)}×`
+      ? `${(median(out.cpu[s].map(sum)) * 1e3).toFixed(0)} ms | ${((s * cpuOne) / median(out.cpu[s].map(sum))).toFixed(2)}×`
       : 'n/a | n/a');
     const lines = [
       `browser worker pool, headless Chromium (navigator.hardwareConcurrency ${out.cores}; load average ${load0.toFixed(1)} → ${load1.toFixed(1)} on ${os.cpus().length} cores; best of ${REPEATS}, alternated):`,
-      '| regret sweep (13 α + UCB1, 400 runs) | wall, best | wall, median | speed-up (wall, best) | workers\' CPU time | speed-up on idle cores (CPU time) | bits equal to 1 worker |',
+      '| regret sweep (13 α + UCB1, 400 runs) | wall, best | wall, median | speed-up (wall, best) | workers\' CPU time (median) | bound on idle cores, n·CPU₁/CPUₙ | bits equal to 1 worker |',
       '|---|---|---|---|---|---|---|',
       ...out.sizes.map((s) => `| ${s} worker${s === 1 ? '' : 's'} | ${best(out.ms[s]).toFixed(0)} ms | ${median(out.ms[s]).toFixed(0)} ms | ${(one / best(out.ms[s])).toFixed(2)}× | ${cpuCols(s)} | ${out.same[s] ? 'yes' : 'NO'} |`),
     ];
