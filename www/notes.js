@@ -28,13 +28,13 @@ export const NOTES = {
     'The best α depends on the horizon: the minimum moves from slightly negative α towards [0, 2] as the horizon grows (change "regret at step" to show it).',
   ],
   'fig4-chain': [
-    'Policy iteration with the α penalty on the chain (8 states, actions succeed with probability 0.9, small reward 2 near the start, 10 at the far end): 800 samples per update, η = 15·0.9ⁱ, mean and 95% band of 10 runs; the dashed line is the optimum.',
+    'Policy iteration with the α penalty on the chain (8 states; an action does the other thing with probability 0.1; going back to the start pays 2 at once, pushing on to the far end pays 10 there): 800 samples per update, η = 15·0.9ⁱ, mean and 95% band of 10 runs; the dashed line is the optimum.',
     'Point at α < 0: fastest at first — it jumps to the mode and keeps exploration low — then it is overtaken by α in [0, 1].',
     'Point at the wide bands of α > 1: a pessimistic advantage estimate clamps a good action to zero and the run never recovers; α = 10 may miss the optimum.',
     'The effect of α is neither linear nor symmetric about ½: −3 → −2 changes little, 3 → 4 a lot.',
   ],
   'fig4-cliffwalking': [
-    'Cliffwalking: −10 for falling off the cliff, 100 for the goal; 1500 samples per update, η = 50·0.9ⁱ, 40 iterations, 10 runs.',
+    'Cliffwalking: −1 per step, −10 for falling off the cliff (back to the start), 100 for the goal; 1500 samples per update, η = 50·0.9ⁱ, 40 iterations, 10 runs.',
     'Point at α < 0 rising first, then α in [0, 1] overtaking it.',
     'Point at α = 10: high variance, and it may never reach the optimum (the dashed line).',
     'The most reliable lie between reverse KL (α = 0) and KL (α = 1).',
