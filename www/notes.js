@@ -40,10 +40,10 @@ export const NOTES = {
     'The most reliable lie between reverse KL (α = 0) and KL (α = 1).',
   ],
   'fig4-frozenlake': [
-    'FrozenLake: slippery moves (success probability 0.8), holes end the episode and restart it; the settings of the paper\'s Appendix B, 10 runs.',
-    'Point at Hellinger (α = 0.5): on FrozenLake it beats both reverse KL and KL.',
-    'Point at α > 1 again: bands that never close, runs that zeroed a good action and stayed there.',
-    'Summary of Fig. 4: α < 0 is risk averse and may explore too little, α > 1 risk seeking and may eliminate too much; choose α in [0, 1].',
+    'FrozenLake (4×4, slippery: the intended move with probability 0.8; a hole or the goal ends the episode, which restarts): 2000 samples per update, η = 1·0.8ⁱ, 50 iterations, 10 runs.',
+    'The paper: here Hellinger (α = 0.5) beats both reverse KL (α = 0) and KL (α = 1). Compare those three late in the run, where the mean curves dip below the optimum.',
+    'A dip in a mean curve is some of its 10 runs leaving the best path for a while; its band widens there.',
+    'Summary of Fig. 4: α < 0 is risk averse and may explore too little, α > 1 risk seeking and may eliminate too much; the paper recommends α in [0, 1].',
   ],
   figA1: [
     'The generator f_α(x) = ((x^α − 1) − α(x − 1)) / (α(α − 1)) of every α-divergence D_α(π‖π₀) = Σ π₀ f_α(π/π₀); x = π/π₀ is how much an action\'s probability changed.',
