@@ -37,7 +37,7 @@ export const NOTES = {
     'Cliffwalking: −1 per step, −10 for falling off the cliff (back to the start), 100 for the goal; 1500 samples per update, η = 50·0.9ⁱ, 40 iterations, 10 runs.',
     'Point at α < 0 rising first, then α in [0, 1] overtaking it.',
     'Point at α = 10: high variance, and it may never reach the optimum (the dashed line).',
-    'The most reliable lie between reverse KL (α = 0) and KL (α = 1).',
+    'The paper: the most stable and reliable α lie between reverse KL (α = 0) and KL (α = 1).',
   ],
   'fig4-frozenlake': [
     'FrozenLake (4×4, slippery: the intended move with probability 0.8; a hole or the goal ends the episode, which restarts): 2000 samples per update, η = 1·0.8ⁱ, 50 iterations, 10 runs.',
