@@ -76,14 +76,18 @@ where
     T: Send,
     F: Fn(usize) -> T + Sync,
 {
-    map_range(0..n, threads, control, &f)
+    Pool::new(threads).map(0..n, control, &f)
 }
 
 /// Feeds `f(0), …, f(n−1)` in run order to `fold` on the calling thread,
 /// computing them `threads` at a time (0: all cores) in blocks of about
-/// `block_per_thread` runs per thread, so that at most one block of results
-/// is held at once. `fold(run, result)` returning `false` cancels (also after
+/// `block_per_thread` runs per thread, so that at most two blocks of results
+/// are held at once. `fold(run, result)` returning `false` cancels (also after
 /// the last run, as the serial progress callbacks always did).
+///
+/// With more than one thread, the fold of block `b` overlaps the computation
+/// of block `b + 1`, so the serial fold does not leave the pool idle; the
+/// pool itself is built once per call.
 ///
 /// # Errors
 /// [`Cancelled`] when `fold` returned `false` before the last run.
@@ -99,18 +103,32 @@ where
     F: Fn(usize) -> T + Sync,
     G: FnMut(usize, T) -> bool,
 {
-    let block = resolve_threads(threads).max(1) * block_per_thread.max(1);
+    let pool = Pool::new(threads);
+    let block = pool.threads() * block_per_thread.max(1);
     let control = Control::default();
-    let mut start = 0;
-    while start < n {
-        let end = (start + block).min(n);
-        let results = map_range(start..end, threads, &control, &f)?;
-        for (r, t) in (start..end).zip(results) {
-            if !fold(r, t) {
-                return Err(Cancelled);
+    let range = |b: usize| b * block..((b + 1) * block).min(n);
+    let blocks = n.div_ceil(block);
+    let mut results = pool.map(range(0), &control, &f);
+    for b in 0..blocks {
+        let current = results?;
+        let feed = || {
+            for (r, t) in range(b).zip(current) {
+                if !fold(r, t) {
+                    control.cancel();
+                    return false;
+                }
             }
+            true
+        };
+        let (fed, next) = if b + 1 == blocks {
+            (feed(), Ok(Vec::new()))
+        } else {
+            pool.overlap(feed, || pool.map(range(b + 1), &control, &f))
+        };
+        if !fed {
+            return Err(Cancelled);
         }
-        start = end;
+        results = next;
     }
     Ok(())
 }
@@ -157,54 +175,107 @@ fn one<T>(r: usize, control: &Control, f: &impl Fn(usize) -> T) -> Option<T> {
     Some(t)
 }
 
+/// The threads of one map or fold: a rayon pool natively (none for one
+/// thread), nothing on wasm32.
+struct Pool {
+    #[cfg(not(target_arch = "wasm32"))]
+    pool: Option<rayon::ThreadPool>,
+}
+
 #[cfg(not(target_arch = "wasm32"))]
-fn map_range<T, F>(
-    runs: std::ops::Range<usize>,
-    threads: usize,
-    control: &Control,
-    f: &F,
-) -> Result<Vec<T>, Cancelled>
-where
-    T: Send,
-    F: Fn(usize) -> T + Sync,
-{
-    use rayon::prelude::*;
-    let threads = resolve_threads(threads);
-    let out: Vec<Option<T>> = if threads == 1 || runs.len() < 2 {
-        runs.map(|r| one(r, control, f)).collect()
-    } else {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .map_err(|_| Cancelled);
-        match pool {
+impl Pool {
+    fn new(threads: usize) -> Pool {
+        let threads = resolve_threads(threads);
+        // No threads to be had: the serial loop gives the same results.
+        let pool = (threads > 1)
+            .then(|| {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .ok()
+            })
+            .flatten();
+        Pool { pool }
+    }
+
+    fn threads(&self) -> usize {
+        self.pool.as_ref().map_or(1, |p| p.current_num_threads())
+    }
+
+    fn map<T, F>(
+        &self,
+        runs: std::ops::Range<usize>,
+        control: &Control,
+        f: &F,
+    ) -> Result<Vec<T>, Cancelled>
+    where
+        T: Send,
+        F: Fn(usize) -> T + Sync,
+    {
+        use rayon::prelude::*;
+        let out: Vec<Option<T>> = match &self.pool {
             // `collect` on an indexed parallel iterator keeps the input order.
-            Ok(pool) => pool.install(|| {
+            Some(pool) if runs.len() > 1 => pool.install(|| {
                 runs.into_par_iter()
                     .with_max_len(1)
                     .map(|r| one(r, control, f))
                     .collect()
             }),
-            // No threads to be had: the serial loop gives the same results.
-            Err(_) => runs.map(|r| one(r, control, f)).collect(),
+            _ => runs.map(|r| one(r, control, f)).collect(),
+        };
+        out.into_iter().collect::<Option<Vec<T>>>().ok_or(Cancelled)
+    }
+
+    /// `(here(), there())`, `there` on the pool while `here` runs on the
+    /// calling thread (one after the other without a pool).
+    fn overlap<A, B: Send>(
+        &self,
+        here: impl FnOnce() -> A,
+        there: impl FnOnce() -> B + Send,
+    ) -> (A, B) {
+        if self.pool.is_none() {
+            let a = here();
+            return (a, there());
         }
-    };
-    out.into_iter().collect::<Option<Vec<T>>>().ok_or(Cancelled)
+        std::thread::scope(|s| {
+            let handle = s.spawn(there);
+            let a = here();
+            let b = handle
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+            (a, b)
+        })
+    }
 }
 
 #[cfg(target_arch = "wasm32")]
-fn map_range<T, F>(
-    runs: std::ops::Range<usize>,
-    _threads: usize,
-    control: &Control,
-    f: &F,
-) -> Result<Vec<T>, Cancelled>
-where
-    F: Fn(usize) -> T,
-{
-    runs.map(|r| one(r, control, f))
-        .collect::<Option<Vec<T>>>()
-        .ok_or(Cancelled)
+impl Pool {
+    fn new(_threads: usize) -> Pool {
+        Pool {}
+    }
+
+    fn threads(&self) -> usize {
+        1
+    }
+
+    fn map<T, F>(
+        &self,
+        runs: std::ops::Range<usize>,
+        control: &Control,
+        f: &F,
+    ) -> Result<Vec<T>, Cancelled>
+    where
+        F: Fn(usize) -> T,
+    {
+        runs.map(|r| one(r, control, f))
+            .collect::<Option<Vec<T>>>()
+            .ok_or(Cancelled)
+    }
+
+    fn overlap<A, B>(&self, here: impl FnOnce() -> A, there: impl FnOnce() -> B) -> (A, B) {
+        let a = here();
+        (a, there())
+    }
 }
 
 #[cfg(test)]
@@ -256,5 +327,23 @@ mod tests {
         )
         .unwrap();
         assert_eq!(seen, (0..23).map(|r| (r, 2 * r)).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn a_cancelled_fold_computes_at_most_the_block_after() {
+        let calls = AtomicUsize::new(0);
+        let r = fold_runs(
+            100,
+            2,
+            1,
+            |r| {
+                calls.fetch_add(1, Ordering::Relaxed);
+                r
+            },
+            |r, _| r < 3,
+        );
+        assert_eq!(r, Err(Cancelled));
+        // Blocks of 2: {0, 1}, {2, 3} (cancelled at 3), {4, 5} computed meanwhile.
+        assert!(calls.load(Ordering::Relaxed) <= 6);
     }
 }
