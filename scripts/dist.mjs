@@ -50,7 +50,10 @@ const glue = read('pkg/eppo.js')
 if (/^\s*(export|import)\b/m.test(glue)) throw new Error('pkg/eppo.js: module syntax left in the classic worker');
 const workerBody = read('www/worker.js').replace(/^import init, \{([^}]*)\} from '\.\.\/pkg\/eppo\.js';$/m, 'const init = __wbg_init;');
 if (workerBody === read('www/worker.js')) throw new Error('www/worker.js: its import line changed; update scripts/dist.mjs');
-const worker = `${glue}\n${workerBody}`;
+// Further imports of the glue (a view's own block in the worker) name what the glue already defines.
+const workerClassic = workerBody.replace(/^import \{[^}]*\} from '\.\.\/pkg\/eppo\.js';$/gm, '');
+if (/^\s*(export|import)\b/m.test(workerClassic)) throw new Error('www/worker.js: module syntax left in the classic worker; update scripts/dist.mjs');
+const worker = `${glue}\n${workerClassic}`;
 const wasm = fs.readFileSync(path.join(ROOT, 'pkg/eppo_bg.wasm')).toString('base64');
 
 const js = (v) => JSON.stringify(v).replace(/<\//g, '<\\/');

@@ -326,6 +326,27 @@ impl FaRun {
         to_js(&approx::report::rollout(&self.inner, self.seed))
     }
 
+    /// LQR: the certificate every iterate is measured against,
+    /// `{optimal_average_reward, optimal_gain, riccati_termination}` (`J*`,
+    /// the gain `M* = −K*` in the actor's convention `u = Mx`, row-major
+    /// `m × n`, and how the Riccati recursion ended); `null` for the other tasks.
+    pub fn optimum(&self) -> Result<JsValue, JsError> {
+        #[derive(Serialize)]
+        struct Optimum<'a> {
+            optimal_average_reward: f64,
+            optimal_gain: &'a [f64],
+            riccati_termination: crate::termination::Termination,
+        }
+        match self.inner.riccati() {
+            Some(r) => to_js(&Optimum {
+                optimal_average_reward: r.optimal_average_reward,
+                optimal_gain: &r.gain,
+                riccati_termination: r.termination,
+            }),
+            None => Ok(JsValue::NULL),
+        }
+    }
+
     /// Pendulum only: `V^w` and the mean action on an `n × n` grid over
     /// (θ, θ̇), `{theta, theta_dot, value, mean_action}` (row i is θ̇_i).
     pub fn grid(&self, n: f64) -> Result<JsValue, JsError> {

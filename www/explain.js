@@ -27,7 +27,8 @@ const paren = (v) => (v < 0 ? `<mo>(</mo>${mn(v)}<mo>)</mo>` : mn(v));
  * slide's side column), with X the advantage's symbol. */
 function weightLines(x, { alpha, eta, lambda }) {
   const lam = Number.isFinite(lambda) ? mn(lambda) : '<mi>λ</mi>';
-  const y = math(`<mi>y</mi><mo>=</mo><mfrac><mrow>${x}<mo>−</mo>${lam}</mrow>${mn(eta)}</mfrac>`);
+  const et = Number.isFinite(eta) ? mn(eta) : '<mi>η</mi>';
+  const y = math(`<mi>y</mi><mo>=</mo><mfrac><mrow>${x}<mo>−</mo>${lam}</mrow>${et}</mfrac>`);
   if (alpha === 1) return y + math('<msup><mi>f</mi><mo>*′</mo></msup><mo>(</mo><mi>y</mi><mo>)</mo><mo>=</mo><msup><mi>e</mi><mi>y</mi></msup>');
   const am1 = alpha - 1;
   return y + math(`<msup><mi>f</mi><mo>*′</mo></msup><mo>(</mo><mi>y</mi><mo>)</mo><mo>=</mo>`
@@ -51,6 +52,18 @@ export function gridRule(live) {
     + `<msub><mi>ρ</mi><mn>0</mn></msub><mo>(</mo><mi>s</mi><mo>,</mo><mi>a</mi><mo>)</mo><mo>·</mo>${fstar}`)
     + math(`<mi>π</mi><mo>(</mo><mi>a</mi><mo>|</mo><mi>s</mi><mo>)</mo><mo>∝</mo><mi>ρ</mi><mo>(</mo><mi>s</mi><mo>,</mo><mi>a</mi><mo>)</mo>`)
     + weightLines('<msub><mi>A</mi><mi>V</mi></msub><mo>(</mo><mi>s</mi><mo>,</mo><mi>a</mi><mo>)</mo>', live);
+}
+
+/** Algorithm 1 with function approximation (paper §3.4 and eq. WML): the
+ * critic's sample dual in w with λ eliminated, and the weighted ML fit. */
+export function controlRule(live) {
+  const hat = '<msub><mover><mi>A</mi><mo>^</mo></mover><mi>t</mi></msub>';
+  const fs = '<msub><msup><mi>f</mi><mo>*</mo></msup><mo>+</mo></msub>';
+  const eps = Number.isFinite(live.epsilon) ? `<mo>+</mo><mi>η</mi>${mn(live.epsilon)}` : '';
+  return math(`${hat}<mo>=</mo><msub><mi>r</mi><mi>t</mi></msub><mo>+</mo><msup><mi>w</mi><mo>⊤</mo></msup><mo>(</mo><mi>φ</mi><mo>(</mo><msubsup><mi>s</mi><mi>t</mi><mo>′</mo></msubsup><mo>)</mo><mo>−</mo><mi>φ</mi><mo>(</mo><msub><mi>s</mi><mi>t</mi></msub><mo>)</mo><mo>)</mo>`)
+    + math(`<mi>G</mi><mo>(</mo><mi>w</mi><mo>)</mo><mo>=</mo><munder><mi>min</mi><mi>λ</mi></munder><mi>η</mi><mfrac><mn>1</mn><mi>N</mi></mfrac><munder><mo>∑</mo><mi>t</mi></munder>${fs}<mo>(</mo><mfrac><mrow>${hat}<mo>−</mo><mi>λ</mi></mrow><mi>η</mi></mfrac><mo>)</mo><mo>+</mo><mi>λ</mi>${eps}<mo>+</mo><mfrac><mi>ν</mi><mn>2</mn></mfrac><msup><mrow><mo>‖</mo><mi>w</mi><mo>‖</mo></mrow><mn>2</mn></msup>`)
+    + math(`<mi>θ</mi><mo>=</mo><munder><mi>argmax</mi><mi>θ</mi></munder><munder><mo>∑</mo><mi>t</mi></munder>${fstar.replace('<mi>y</mi>', '<msub><mi>y</mi><mi>t</mi></msub>')}<mi>log</mi><msub><mi>π</mi><mi>θ</mi></msub><mo>(</mo><msub><mi>a</mi><mi>t</mi></msub><mo>|</mo><msub><mi>s</mi><mi>t</mi></msub><mo>)</mo>`)
+    + weightLines(hat, live).replace(/<mi>y<\/mi><mo>=<\/mo>/, '<msub><mi>y</mi><mi>t</mi></msub><mo>=</mo>');
 }
 
 /** f_α (Appendix A). */
@@ -124,6 +137,13 @@ export const TEXT = {
     title: 'Fig. A1 — the generator f_α',
     body: `<p>Every α-divergence D_α(π‖π₀) = Σ π₀ f_α(π/π₀) uses a generator with f(1) = f′(1) = 0 and f″(1) = 1, so all agree near x = 1 and differ in how hard they punish moving mass away (x → 0) or piling it up (x large). The dashed curve is KL.</p>`,
     rule: generatorRule(s),
+  }),
+  control: (s, live) => ({
+    title: `Algorithm 1 on the ${{ pendulum: 'pendulum swing-up', lqr1: 'LQR 1-D', lqr2: 'LQR 2-D' }[s.ctask]}, α = ${fmt(s.alpha)}`,
+    body: `<p>Each iteration samples N = ${s.csamples} one-step transitions under the current Gaussian policy, fits the linear critic V<sup>w</sup>(s) = wᵀφ(s) by minimising the sample dual G(w) (λ solved in one dimension, the κ clamp f*₊ for α &gt; 1, a small ridge ν), and then refits the policy by weighted maximum likelihood: each sample counts with the weight f*′ of its advantage Â<sup>w</sup>.</p>
+      <p>${s.ctemp === 'fixed' ? `η is fixed at the global slider's ${fmt(s.eta)}.` : `η is not set by hand: it is the temperature at which the step's divergence D_α(ρ‖ρ₀) equals ε = ${fmt(live.epsilon ?? s.ceps)}.`} Restarts (the chain returns to its start distribution with a small probability) keep the task ergodic; they enter φ(s′) in expectation.
+      ${s.ctask === 'pendulum' ? 'The pendulum must swing up from hanging down and hold itself upright; the heat maps show what the critic and the policy believe over (θ, θ̇).' : 'LQR has an exact answer: J* and K* from the Riccati equation, and each iterate\'s exact J from a Lyapunov equation, so the plots are certificates.'}</p>`,
+    rule: controlRule(live),
   }),
   parabola: () => ({
     title: 'The α-divergences on y = α(α − 1)',

@@ -9,6 +9,7 @@ import { createRegret } from './regret.js';
 import { createGrid } from './grid.js';
 import { createCompare } from './compare.js';
 import { createDivergence } from './divergence.js';
+import { createControl } from './control.js';
 import { createPresenter } from './presenter.js';
 import { NAMED, SNAP, ALPHA_STOPS, alphaName } from './names.js';
 import { explain } from './explain.js';
@@ -84,7 +85,7 @@ async function main() {
     /** Events for the presenter and the tests (`eppo:name` on window). */
     emit(name) {
       if (name === 'grid-drawn') guard(() => panels.compare?.render());
-      if (name === 'grid-drawn' || name === 'curves-done' || name === 'regret-done') panels.presenter?.place();
+      if (name === 'grid-drawn' || name === 'curves-done' || name === 'regret-done' || name === 'cc-drawn') panels.presenter?.place();
       window.dispatchEvent(new CustomEvent(`eppo:${name}`));
     },
   };
@@ -127,7 +128,8 @@ async function main() {
   function overlay() {
     $('ov-alpha').textContent = `α = ${fmt(state.alpha)}${alphaName(state.alpha) ? ` (${alphaName(state.alpha)})` : ''}`;
     const fig4 = panels.presenter?.current().startsWith('fig4') && state.temp === 'schedule';
-    $('ov-eta').textContent = fig4 ? `η = η₀·aⁱ = ${fmt(state.eta0)}·${fmt(state.decay)}ⁱ` : `η = ${fmt(state.eta)}`;
+    const trustRegion = panels.presenter?.current() === 'control' && state.ctemp === 'tr';
+    $('ov-eta').textContent = fig4 ? `η = η₀·aⁱ = ${fmt(state.eta0)}·${fmt(state.decay)}ⁱ` : trustRegion ? `D_α ≤ ε = ${fmt(state.ceps)}` : `η = ${fmt(state.eta)}`;
   }
   ctx.overlay = overlay;
   /** Sets α (from any control or key) and redraws. */
@@ -162,7 +164,7 @@ async function main() {
   $('projector').addEventListener('click', () => { state.projector = !state.projector; syncGlobal(); ctx.changed(); });
   $('share').addEventListener('click', async () => {
     history.replaceState(null, '', toUrl(state));
-    const what = [state.rdone && 'the regret curves', state.kc && 'the kept curves'].filter(Boolean);
+    const what = [state.rdone && 'the regret curves', state.kc && 'the kept curves', state.ckc && 'the kept control curves', state.ci && 'the control run'].filter(Boolean);
     const note = what.length ? ` (${what.join(' and ')} are recomputed on open, with the same seeds)` : '';
     try {
       await navigator.clipboard.writeText(location.href);
@@ -177,7 +179,9 @@ async function main() {
   panels.grid = createGrid(ctx);
   panels.compare = createCompare(ctx, panels.grid);
   panels.divergence = createDivergence(ctx);
-  const order = [panels.bandit, panels.regret, panels.grid, panels.divergence];
+  ctx.presenting = () => panels.presenter?.current() ?? '';
+  panels.control = createControl(ctx);
+  const order = [panels.bandit, panels.regret, panels.grid, panels.control, panels.divergence];
 
   /** The explanations next to each section, with the live α, η and λ. */
   function renderText() {
@@ -191,7 +195,11 @@ async function main() {
     explain($('explain-fig2'), 'fig2', state, {});
     explain($('explain-grid'), 'grid', state, gridLive);
     explain($('explain-figA1'), 'figA1', state, {});
-    panels.presenter?.text({ bandit: { alpha: state.alpha, eta: state.eta, lambda: lamB }, grid: gridLive });
+    const cc = panels.control.history();
+    const ccLast = cc[cc.length - 1];
+    const controlLive = { alpha: state.alpha, eta: ccLast?.eta ?? (state.ctemp === 'fixed' ? state.eta : NaN), lambda: ccLast?.lambda, epsilon: state.ctemp === 'tr' ? ccLast?.epsilon ?? state.ceps : undefined };
+    explain($('explain-control'), 'control', state, controlLive);
+    panels.presenter?.text({ bandit: { alpha: state.alpha, eta: state.eta, lambda: lamB }, grid: gridLive, control: controlLive });
   }
   /** Each panel renders in its own task, so no single task holds the main
    * thread for long (a frame's worth at most, even at α = 50). */
@@ -210,11 +218,14 @@ async function main() {
     next(0);
   }
   ctx.renderText = () => { lastText = ''; renderText(); };
+  /** The explanations follow a view's new numbers (a worker's iteration) once they settle. */
+  ctx.textLater = () => { clearTimeout(textTimer); textTimer = setTimeout(() => guard(renderText), 120); };
   let lastText = '';
   /** False when nothing the explanations show has changed. */
   function textKey() {
     const h = panels.grid.history();
-    const k = JSON.stringify([state, panels.bandit.lastRun?.lambdas?.[0], h.length && h[h.length - 1].lambda, panels.presenter?.current()]);
+    const cc = panels.control.history();
+    const k = JSON.stringify([state, panels.bandit.lastRun?.lambdas?.[0], h.length && h[h.length - 1].lambda, cc.length && cc[cc.length - 1].lambda, panels.presenter?.current()]);
     if (k === lastText) return false;
     lastText = k;
     return true;
@@ -225,12 +236,13 @@ async function main() {
     Object.assign(state, PRESETS[name]);
     syncGlobal();
     for (const p of [...order, panels.compare]) p.sync?.();
+    if (name.startsWith('cc-')) panels.control.preset();
     if (name === 'fig2' && !panels.regret.running()) panels.regret.run();
     if (name.startsWith('fig4')) {
       panels.grid.render(); // the run for the new environment, then its curves
       panels.grid.paperCurves();
     }
-    const target = { fig1: 'bandit', fig2: 'regret', figA1: 'divergence' }[name] ?? 'grid';
+    const target = { fig1: 'bandit', fig2: 'regret', figA1: 'divergence' }[name] ?? (name.startsWith('cc-') ? 'control' : 'grid');
     if (scroll) $(target).scrollIntoView({ behavior: 'smooth' });
     ctx.changed();
   };
@@ -238,7 +250,7 @@ async function main() {
     b.addEventListener('click', () => {
       $('presets-menu').open = false;
       ctx.preset(b.dataset.preset);
-      if (!panels.grid.busy() && !panels.regret.running()) setStatus(`Preset ${b.textContent} loaded.`);
+      if (!panels.grid.busy() && !panels.regret.running() && !panels.control.busy()) setStatus(`Preset ${b.textContent} loaded.`);
     });
   }
   $('paper-curves').addEventListener('click', () => panels.grid.paperCurves());
@@ -252,8 +264,10 @@ async function main() {
     if (panels.presenter.active() && panels.presenter.key(ev)) { ev.preventDefault(); return; }
     if (typing(t)) return;
     const range = t instanceof HTMLInputElement && t.type === 'range';
-    if (ev.key === ' ') { ev.preventDefault(); panels.grid.togglePlay(); }
-    else if (ev.key === 'ArrowRight' && !range) { ev.preventDefault(); panels.grid.stepOnce(); }
+    // With focus in the continuous-control view, Space and → drive its run.
+    const view = t instanceof Element && t.closest('#control') ? panels.control : panels.grid;
+    if (ev.key === ' ') { ev.preventDefault(); view.togglePlay(); }
+    else if (ev.key === 'ArrowRight' && !range) { ev.preventDefault(); view.stepOnce(); }
     else if (ev.key === '[' || ev.key === ']') { ev.preventDefault(); ctx.snapAlpha(ev.key === ']' ? 1 : -1); }
   });
   // Space on a button must not also click it (it would re-run the last preset).
@@ -272,6 +286,7 @@ async function main() {
   // What the link promised and the page does not store: recompute it.
   if (state.rdone) panels.regret.run();
   panels.grid.restoreKept();
+  panels.control.restoreKept();
   panels.presenter.fromState();
   window.eppo = { state, api, panels, ctx };
 }

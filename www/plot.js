@@ -83,7 +83,7 @@ export class Chart {
       const py = this.sy(t);
       el('line', { x1: x0 - 4, y1: py, x2: x0, y2: py }, g);
       el('line', { x1: x0, y1: py, x2: x1, y2: py, stroke: '#c4c4c4', 'stroke-dasharray': '3 3' }, g);
-      label(fmt(t), { x: x0 - 6, y: py + 4, 'text-anchor': 'end' });
+      label(this.y.tickFormat ? this.y.tickFormat(t) : fmt(t), { x: x0 - 6, y: py + 4, 'text-anchor': 'end' });
     }
     if (this.x.label) label(this.x.label, { x: (x0 + x1) / 2, y: this.h - 6, 'text-anchor': 'middle' });
     if (this.y.label) {

@@ -20,6 +20,8 @@ export const SLIDES = [
   { id: 'bandit', figs: ['fig-bandit-later'], text: 'bandit' },
   { id: 'grid', figs: ['fig-grid-world'], text: 'grid' },
   { id: 'compare', figs: ['fig-compare'], text: 'compare' },
+  // Continuous control (www/control.js): its own play key and live values.
+  { id: 'control', figs: ['fig-cc-motion', 'fig-cc-curve'], text: 'control', preset: 'cc-pendulum', live: 'control', play: 'control' },
 ];
 
 export function createPresenter(ctx, panels) {
@@ -51,7 +53,7 @@ export function createPresenter(ctx, panels) {
   function text(l = live) {
     live = l;
     if (!current) return;
-    const which = ['fig4', 'grid', 'compare'].includes(current.text) ? live.grid : live.bandit;
+    const which = current.live ? live[current.live] : ['fig4', 'grid', 'compare'].includes(current.text) ? live.grid : live.bandit;
     explain($('slide-text'), current.text, state, which ?? { alpha: state.alpha, eta: state.eta });
     $('slide-title').textContent = $('slide-text').querySelector('h3')?.textContent ?? '';
   }
@@ -104,7 +106,7 @@ export function createPresenter(ctx, panels) {
       if (k === 'PageUp' || k === 'ArrowLeft') { panel.next(-1); return true; }
       if (k === 'Escape') { panel.close(); return true; }
       if (k === '[' || k === ']') { ctx.snapAlpha(k === ']' ? 1 : -1); return true; }
-      if (k === ' ') { panels.grid.togglePlay(); return true; }
+      if (k === ' ') { panels[current.play ?? 'grid'].togglePlay(); return true; }
       if (k === 'ArrowUp' || k === 'ArrowDown') { ctx.snapAlpha(k === 'ArrowUp' ? 1 : -1); return true; }
       return false;
     },

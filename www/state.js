@@ -11,6 +11,10 @@ export const PRESETS = {};
 export const ENV_PRESETS = {};
 /** The accepted ranges, by parameter name ({min, max, allowed}). */
 export const RANGES = {};
+/** The continuous-control view's settings per task (lqr1, lqr2, pendulum),
+ * from `catalog().defaults.function_approximation`: page keys, and the
+ * task's own trust-region schedule. */
+export const CC_TASKS = {};
 
 /** Fills DEFAULTS, PRESETS, ENV_PRESETS and RANGES from `catalog()`. */
 export function loadCatalog(cat) {
@@ -54,6 +58,34 @@ export function loadCatalog(cat) {
     };
   }
   Object.assign(RANGES, cat.ranges.reals);
+  loadControl(cat);
+}
+
+/** The continuous-control view's keys (www/control.js), its presets and ranges. */
+function loadControl(cat) {
+  const fa = cat.defaults.function_approximation;
+  for (const task of ['pendulum', 'lqr1', 'lqr2']) {
+    const d = fa[task];
+    const tr = d.temperature.trust_region;
+    CC_TASKS[task] = {
+      keys: { ceps: tr.epsilon, csamples: d.samples, cfeat: d.features, citers: d.iterations },
+      decay: tr.decay, epsilonMin: tr.epsilon_min,
+    };
+  }
+  Object.assign(DEFAULTS, {
+    // task, temperature ('tr': trust region D_α ≤ ε; 'fixed': the global η), seed
+    ctask: 'pendulum', ctemp: 'tr', cseed: fa.pendulum.seed, ...CC_TASKS.pendulum.keys,
+    // the iteration shown (replayed on open), kept curves as JSON [{l, s, n, r}]
+    ci: 0, ckc: '',
+  });
+  Object.assign(PRESETS, {
+    'cc-pendulum': { ctask: 'pendulum', ctemp: 'tr', alpha: 1, cseed: fa.pendulum.seed, ...CC_TASKS.pendulum.keys, ci: fa.pendulum.iterations },
+    'cc-lqr2': { ctask: 'lqr2', ctemp: 'tr', alpha: 1, cseed: fa.lqr2.seed, ...CC_TASKS.lqr2.keys, ci: fa.lqr2.iterations },
+  });
+  Object.assign(RANGES, {
+    fa_epsilon: cat.ranges.fa_epsilon, fa_samples: cat.ranges.counts.fa_samples,
+    fa_features: cat.ranges.counts.fa_features, iterations: cat.ranges.counts.iterations,
+  });
 }
 
 /** Parses the hash `#k=v&…` over the defaults; unknown keys and bad values are ignored. */

@@ -115,3 +115,82 @@ self.onmessage = async ({ data }) => {
     self.postMessage({ type: 'error', message: e?.message ?? String(e) });
   }
 };
+
+// ---- Continuous control (www/control.js): Algorithm 1 with function
+// approximation. One FaRun handle per worker, stepped on request; each
+// iteration is posted with the mean policy's rollout and, on the pendulum,
+// the (θ, θ̇) grid of V^w and the mean action. The runs over seeds are
+// faRun's report (mean and 95% band), with progress.
+import { faRun, FaRun } from '../pkg/eppo.js';
+
+let faRunner = null;
+
+/** What the page draws of the current iterate. */
+function faFrame(gridN) {
+  return { rollout: faRunner.rollout(), grid: gridN ? faRunner.grid(gridN) : null };
+}
+
+/** One run's learning curve: per iteration what the page plots. */
+function faSeries(it) {
+  return {
+    batch: it.batch_average_reward,
+    exact: it.exact_average_reward ?? null,
+    exactMean: it.exact_average_reward_mean ?? null,
+    converged: it.critic_termination === 'converged',
+  };
+}
+
+const faJobs = {
+  /** A new handle for `settings`; answers its iteration 0 (the initial policy). */
+  'fa-start'(data) {
+    faRunner?.free();
+    faRunner = null;
+    faRunner = new FaRun(data.settings);
+    self.postMessage({ type: 'fa-started', optimum: faRunner.optimum(), ...faFrame(data.gridN) });
+  },
+  /** Steps until `to` iterations are done, posting each. */
+  'fa-to'(data) {
+    while (faRunner && faRunner.iteration < data.to) {
+      const t0 = performance.now();
+      const it = faRunner.step();
+      const ms = performance.now() - t0;
+      self.postMessage({ type: 'fa-iter', index: faRunner.iteration, ms, it, ...faFrame(data.gridN) });
+    }
+    self.postMessage({ type: 'fa-idle' });
+  },
+  /** `items: [{key, settings, iterations, runs}]`: one 'fa-curve' message
+   * each. One run is stepped here (it equals the run the page plays); more
+   * runs are faRun's mean and 95% band. */
+  'fa-curves'(data) {
+    const total = data.items.reduce((s, it) => s + it.runs * it.iterations, 0);
+    let before = 0;
+    for (const item of data.items) {
+      const t0 = performance.now();
+      const settings = { ...item.settings, iterations: item.iterations, runs: item.runs };
+      let curve;
+      if (item.runs > 1) {
+        const r = faRun(settings, (done) => { self.postMessage({ type: 'progress', done: before + done, total }); return true; });
+        const s = r.summary;
+        curve = {
+          batch: s.batch_average_reward, exact: s.exact_average_reward, exactMean: s.exact_average_reward_mean,
+          unconvergedTotal: s.unconverged_critic_iterations, series: r.iterations.map(faSeries),
+        };
+      } else {
+        const r = new FaRun(settings);
+        try {
+          const series = [];
+          for (let i = 0; i < item.iterations; i++) {
+            series.push(faSeries(r.step()));
+            self.postMessage({ type: 'progress', done: before + i + 1, total });
+          }
+          curve = { series, unconvergedTotal: series.filter((x) => !x.converged).length };
+        } finally {
+          r.free();
+        }
+      }
+      before += item.runs * item.iterations;
+      self.postMessage({ type: 'fa-curve', key: item.key, curve, ms: performance.now() - t0 });
+    }
+  },
+};
+Object.assign(jobs, faJobs);

@@ -1,0 +1,244 @@
+// The continuous-control view (Algorithm 1 with function approximation) in
+// headless Chromium: stepping in the worker, the pendulum's animation and
+// heat maps, LQR's certificates, bad input, the URL, the presenter slide.
+// Screenshots go to test-output/screenshots/ (cc-*.png).
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import http from 'node:http';
+import fs from 'node:fs';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+
+const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
+const SHOTS = path.join(ROOT, 'test-output', 'screenshots');
+const TYPES = { '.html': 'text/html', '.js': 'text/javascript', '.css': 'text/css', '.wasm': 'application/wasm', '.json': 'application/json' };
+
+let server, base, browser;
+const problems = [];
+const figures = [];
+
+function serve() {
+  return new Promise((ok) => {
+    server = http.createServer((req, res) => {
+      const url = new URL(req.url, 'http://x');
+      const file = path.join(ROOT, decodeURIComponent(url.pathname === '/' ? '/index.html' : url.pathname));
+      if (!file.startsWith(ROOT) || !fs.existsSync(file) || fs.statSync(file).isDirectory()) {
+        res.writeHead(404).end();
+        return;
+      }
+      res.writeHead(200, { 'content-type': TYPES[path.extname(file)] ?? 'application/octet-stream' });
+      fs.createReadStream(file).pipe(res);
+    });
+    server.listen(0, '127.0.0.1', () => ok(`http://127.0.0.1:${server.address().port}`));
+  });
+}
+
+async function open(hash = '', viewport = { width: 1366, height: 768 }) {
+  const p = await browser.newPage({ viewport });
+  p.on('console', (m) => { if (m.type() === 'error' || m.type() === 'warning') problems.push(`${m.type()}: ${m.text()}`); });
+  p.on('pageerror', (e) => problems.push(`pageerror: ${e.message}`));
+  await p.goto(`${base}/index.html${hash}`);
+  await p.waitForFunction(() => window.eppo?.panels?.control, null, { timeout: 20000 });
+  return p;
+}
+
+async function set(p, id, value) {
+  await p.$eval(`#${id}`, (el, v) => { el.value = v; el.dispatchEvent(new Event('change', { bubbles: true })); }, value);
+  await frames(p);
+}
+const frames = (p) => p.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+/** Scrolls the view in (its charts draw when shown) and waits for iteration 0 from the worker. */
+async function show(p) {
+  await p.$eval('#control', (el) => el.scrollIntoView());
+  await p.waitForFunction(() => window.eppo.panels.control.frame() && !window.eppo.panels.control.busy(), null, { timeout: 20000 });
+  await frames(p);
+}
+const idle = (p, n, timeout = 30000) => p.waitForFunction((k) => window.eppo.panels.control.history().length === k && !window.eppo.panels.control.busy(), n, { timeout });
+const fills = (p, id) => p.$$eval(`#${id} svg rect[fill^="rgb"]:not(.colorbar rect)`, (els) => els.map((e) => e.getAttribute('fill')));
+
+before(async () => {
+  fs.mkdirSync(SHOTS, { recursive: true });
+  base = await serve();
+  browser = await chromium.launch({
+    executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
+      '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic'],
+  });
+});
+
+after(async () => {
+  await browser?.close();
+  server?.close();
+  console.log('\ncontrol view figures:\n' + figures.map((f) => `  ${f}`).join('\n'));
+});
+
+test('pendulum: 3 iterations in the worker update the curve and heat maps; the animation draws', async () => {
+  const p = await open();
+  await show(p);
+  assert.equal(await p.$eval('#fig-cc-curve', (el) => el.dataset.points), '0');
+  const value0 = await fills(p, 'fig-cc-value');
+  const action0 = await fills(p, 'fig-cc-action');
+  assert.equal(value0.length, 40 * 40, 'a 40 × 40 heat map of V^w');
+  assert.equal(action0.length, 40 * 40, 'a 40 × 40 heat map of the mean action');
+  assert.ok(await p.$('#fig-cc-value .colorbar') && await p.$('#fig-cc-action .colorbar'), 'both heat maps have a colour bar');
+  // The animation: the rod moves between frames (hanging start θ = π, then the policy's torque).
+  const a = await p.$eval('#fig-cc-motion svg', (el) => [Number(el.dataset.step), window.eppo.panels.control.framesDrawn]);
+  await p.waitForTimeout(600);
+  const b = await p.$eval('#fig-cc-motion svg', (el) => [Number(el.dataset.step), window.eppo.panels.control.framesDrawn]);
+  assert.ok(b[0] > a[0] && b[1] > a[1], `the animation advances: ${a} → ${b}`);
+  assert.equal(await p.evaluate(() => window.eppo.panels.control.frame().rollout.steps[0].state[0]), Math.PI, 'the rollout starts hanging down');
+  const t0 = Date.now();
+  for (let i = 0; i < 3; i++) await p.click('#cc-step');
+  await idle(p, 3);
+  figures.push(`pendulum: 3 iterations (N = 5000, 100 features) in ${Date.now() - t0} ms; per iteration in the worker ${(await p.evaluate(() => window.eppo.panels.control.stepTimes.map((t) => t.toFixed(0)).join(', ')))} ms`);
+  await frames(p);
+  assert.equal(await p.textContent('#cc-iteration'), '3');
+  assert.equal(await p.$eval('#fig-cc-curve', (el) => el.dataset.points), '3');
+  const curve = await p.$eval('#fig-cc-curve path.current', (el) => el.getAttribute('d'));
+  assert.equal((curve.match(/[ML]/g) ?? []).length, 3, 'three points on the curve');
+  assert.notDeepEqual(await fills(p, 'fig-cc-value'), value0, 'V^w changed');
+  assert.notDeepEqual(await fills(p, 'fig-cc-action'), action0, 'the mean action changed');
+  // The readout's numbers are the iteration's, and every one has a tip.
+  const last = await p.evaluate(() => window.eppo.panels.control.history()[2]);
+  assert.equal(last.critic_termination, 'converged');
+  const tips = await p.$$eval('#control .readout .term', (els) => els.map((e) => [e.textContent, e.tabIndex, e.dataset.tip?.length ?? 0]));
+  assert.ok(tips.length >= 8 && tips.every(([, ti, n]) => ti === 0 && n > 20), `tips on every number: ${JSON.stringify(tips)}`);
+  // The explanation shows the live λ and η as MathML.
+  await p.waitForTimeout(300); // the explanations follow once the numbers settle
+  const rule = await p.$eval('#explain-control .rule', (el) => el.textContent);
+  const lam = String(+last.lambda.toPrecision(3)).replace('-', '−');
+  assert.ok(rule.includes(lam), `live λ = ${lam} in the rule: ${rule}`);
+  assert.ok(await p.$('#explain-control math'), 'MathML');
+  await p.screenshot({ path: path.join(SHOTS, 'cc-desktop-1366.png') });
+  await p.$eval('#fig-cc-motion', (el) => el.scrollIntoView());
+  await p.screenshot({ path: path.join(SHOTS, 'cc-desktop-1366-charts.png') });
+  // Export: every plot has its menu and CSV rows.
+  for (const id of ['fig-cc-motion', 'fig-cc-curve', 'fig-cc-value', 'fig-cc-action']) {
+    assert.ok(await p.$(`#${id} details.export button[data-x=png]`), `${id} exports`);
+    assert.ok(await p.$eval(`#${id}`, (el) => el.rows.length > 1), `${id} has CSV rows`);
+  }
+  await p.close();
+});
+
+test('lqr1: J* and K* are drawn, kept curves and the 10-seed band belong to their task', async () => {
+  const p = await open('#ctask=lqr1');
+  await show(p);
+  for (let i = 0; i < 4; i++) await p.click('#cc-step');
+  await idle(p, 4);
+  await frames(p);
+  const opt = await p.evaluate(() => window.eppo.panels.control.optimum());
+  assert.equal(opt.riccati_termination, 'converged');
+  assert.ok(opt.optimal_average_reward < 0 && opt.optimal_gain.length === 1);
+  // J* line (at J/J* = 1) and the legend naming it; the gain chart with K* dashed.
+  const curveText = await p.$eval('#fig-cc-curve svg', (el) => el.textContent);
+  assert.match(curveText, /J\* = −0\.01074/);
+  const kStarLines = await p.$$eval('#fig-cc-gain svg line[stroke-dasharray="6 4"]', (els) => els.length);
+  assert.ok(kStarLines >= 1, 'K* drawn as a dashed line');
+  assert.equal(await p.$eval('#fig-cc-gain', (el) => el.hidden), false);
+  assert.match(await p.textContent('#cc-kstar'), /−0\.8233/);
+  // Every iterate's exact J is no better than J*.
+  const h = await p.evaluate(() => window.eppo.panels.control.history().map((it) => it.exact_average_reward_mean));
+  assert.ok(h.every((j) => j <= opt.optimal_average_reward + 1e-12), `J ≤ J*: ${h}`);
+  assert.equal(await p.$('#fig-cc-value:not([hidden])'), null, 'no pendulum heat maps on LQR');
+  await p.click('#cc-keep');
+  await set(p, 'alpha-number', '0.5');
+  await p.click('#cc-runs');
+  await p.waitForFunction(() => window.eppo.panels.control.kept().length === 2 && !window.eppo.panels.control.busy(), null, { timeout: 30000 });
+  await frames(p);
+  const kept = await p.evaluate(() => window.eppo.panels.control.kept().map((k) => [k.label, k.runs, k.exactMean?.mean.length ?? k.series.length]));
+  assert.deepEqual(kept, [['α = 1', 1, 4], ['α = 0.5, 10 seeds', 10, 30]]);
+  const bands = await p.$$eval('#fig-cc-curve svg path[fill-opacity]', (els) => els.length);
+  assert.equal(bands, 1, 'the 10-seed band is drawn');
+  await p.screenshot({ path: path.join(SHOTS, 'cc-lqr1.png') });
+  // Kept curves belong to their task.
+  await set(p, 'cc-task', 'lqr2');
+  assert.equal(await p.evaluate(() => window.eppo.panels.control.kept().length), 0);
+  await set(p, 'cc-task', 'lqr1');
+  assert.equal(await p.evaluate(() => window.eppo.panels.control.kept().length), 2);
+  await p.close();
+});
+
+test('bad settings give a clear message', async () => {
+  const p = await open('#ctask=lqr1');
+  await show(p);
+  await set(p, 'eta-number', '-1');
+  assert.match(await p.textContent('#status'), /η must be finite, in \[1e-6, 1e6\]/);
+  await set(p, 'cc-samples', '5');
+  assert.match(await p.textContent('#status'), /samples N must be an integer in \[10, 1000000\] \(got 5\)/);
+  assert.equal(await p.$eval('#cc-samples', (el) => el.getAttribute('aria-invalid')), 'true');
+  await set(p, 'cc-epsilon', '50');
+  assert.match(await p.textContent('#status'), /ε must be finite, in \[1e-6, 10\]/);
+  // Within each range but over the solver's budget: the worker's error, shown in the view.
+  await set(p, 'cc-task', 'pendulum');
+  await set(p, 'cc-features', '1000');
+  await set(p, 'cc-samples', '1000000');
+  await p.waitForFunction(() => window.eppo.panels.control.error(), null, { timeout: 20000 });
+  const msg = await p.textContent('#cc-error');
+  assert.match(msg, /function-approximation batch/);
+  assert.match(await p.textContent('#status'), /^Continuous control: /);
+  assert.equal(await p.$eval('#status', (el) => el.className), 'error');
+  await p.close();
+});
+
+test('the URL replays the run: task, α, η, iteration, kept curves', async () => {
+  const p = await open('#ctask=lqr1&alpha=0.5&ctemp=fixed&eta=2');
+  await show(p);
+  for (let i = 0; i < 3; i++) await p.click('#cc-step');
+  await idle(p, 3);
+  await p.click('#cc-keep');
+  await p.click('#share');
+  await p.waitForTimeout(300);
+  const url = p.url();
+  assert.match(url, /ctask=lqr1/);
+  assert.match(url, /ci=3/);
+  const before = await p.evaluate(() => window.eppo.panels.control.history().map((it) => [it.eta, it.lambda, it.exact_average_reward_mean]));
+  assert.ok(before.every(([eta]) => eta === 2), 'fixed η is the global slider');
+  const p2 = await browser.newPage({ viewport: { width: 1366, height: 768 } });
+  p2.on('pageerror', (e) => problems.push(`pageerror: ${e.message}`));
+  await p2.goto(url);
+  await p2.waitForFunction(() => window.eppo?.panels?.control, null, { timeout: 20000 });
+  await idle(p2, 3);
+  await p2.waitForFunction(() => window.eppo.panels.control.kept().length === 1, null, { timeout: 20000 });
+  const after = await p2.evaluate(() => window.eppo.panels.control.history().map((it) => [it.eta, it.lambda, it.exact_average_reward_mean]));
+  assert.deepEqual(after, before);
+  assert.equal(await p2.$eval('#cc-task', (el) => el.value), 'lqr1');
+  assert.equal(await p2.$eval('#cc-temp', (el) => el.value), 'fixed');
+  await p.close();
+  await p2.close();
+});
+
+const minTextPx = (p, sel) => p.$$eval(`${sel} svg text`, (els) => {
+  let min = Infinity;
+  for (const t of els) {
+    const r = t.getBoundingClientRect();
+    if (!t.textContent.trim() || r.width === 0) continue;
+    const m = t.getScreenCTM();
+    min = Math.min(min, parseFloat(getComputedStyle(t).fontSize) * Math.hypot(m.a, m.b));
+  }
+  return min;
+});
+
+test('presenter slide at 1920×1080 and the 390 px phone', async () => {
+  const p = await open('#slide=control', { width: 1920, height: 1080 });
+  await p.waitForFunction(() => document.getElementById('slide-figs').dataset.slide === 'control' && document.getElementById('slide-figs').dataset.waiting === 'false', null, { timeout: 30000 });
+  // The preset plays the swing-up; two iterations are enough for the picture.
+  await p.waitForFunction(() => window.eppo.panels.control.history().length >= 2, null, { timeout: 30000 });
+  await frames(p);
+  const px = await minTextPx(p, '#slide-figs');
+  figures.push(`control slide at 1920×1080: min chart text ${px.toFixed(1)} px`);
+  assert.ok(px >= 24, `chart text ${px} px`);
+  const ov = await p.textContent('#overlay');
+  assert.match(ov, /α = 1/);
+  assert.match(ov, /ε = 0\.1/);
+  await p.screenshot({ path: path.join(SHOTS, 'cc-slide-1920.png') });
+  await p.keyboard.press('Escape');
+  await p.close();
+  const q = await open('#ctask=pendulum', { width: 390, height: 844 });
+  await show(q);
+  const sw = await q.evaluate(() => document.documentElement.scrollWidth);
+  assert.ok(sw <= 390, `page is ${sw} px wide`);
+  await q.screenshot({ path: path.join(SHOTS, 'cc-phone-390.png') });
+  await q.close();
+  assert.deepEqual(problems, []);
+});

@@ -1,0 +1,647 @@
+// Continuous-control view (paper §3.3–3.6, Algorithm 1 with function
+// approximation): the LQR tasks and the pendulum swing-up, with the page's α
+// and (in the fixed-η mode) its η. Every iteration runs in a worker (a FaRun
+// handle living there, www/worker.js 'fa-*' jobs): the page asks for
+// "iterations up to n" and draws what comes back — the learning curve, for
+// LQR each iterate's exact J against J* and its gain against K*, for the
+// pendulum the heat maps of V^w and of the mean action over (θ, θ̇), and the
+// mean policy's rollout, animated with requestAnimationFrame.
+import { Chart, figure, fmt, PALETTE, svgEl, colorBar, heat } from './plot.js';
+import { CC_TASKS, RANGES } from './state.js';
+import { createJobs } from './jobs.js';
+import { newWorker } from './wasm.js';
+import { createPendulumChart, MAX_TORQUE } from './pendulum.js';
+import { UNCONVERGED } from './grid.js';
+
+const $ = (id) => document.getElementById(id);
+/** Cells per side of the pendulum's heat maps. */
+export const GRID_N = 40;
+/** Seeds of the "Runs over 10 seeds" button. */
+export const CC_RUNS = 10;
+const TASK_NAME = { pendulum: 'pendulum swing-up', lqr1: 'LQR 1-D', lqr2: 'LQR 2-D' };
+/** The view's number fields: state key, element id, range (null: checked by the solver). */
+const NUMBERS = [['ceps', 'cc-epsilon', 'fa_epsilon'], ['csamples', 'cc-samples', 'fa_samples'], ['cfeat', 'cc-features', 'fa_features'],
+  ['cseed', 'cc-seed', null], ['citers', 'cc-iterations', 'iterations']];
+
+/** Why a critic solve stopped, for people. */
+const stopped = (it) => String(it.critic_termination).replace(/_/g, ' ');
+
+export function createControl(ctx) {
+  const { state } = ctx;
+  const box = $('cc-charts');
+  const jobs = createJobs();
+  const panel = { stepTimes: [], framesDrawn: 0 };
+  let key = ''; // the settings the frames belong to
+  // frames[i]: what the worker sent after i iterations ({it, rollout, grid}; frames[0] has no it).
+  let frames = [];
+  let optimum = null; // LQR: {optimal_average_reward, optimal_gain}
+  let wanted = 0; // the iteration the user asked to see
+  let requested = 0; // iterations asked of the worker
+  let worker = null;
+  let playing = false;
+  let failed = '';
+  // Kept curves: {task, label, settings, iterations, runs, series, batch?, exactMean?, unconvergedTotal}.
+  let kept = [];
+  let keptPending = 0;
+  let pend = null; // the pendulum chart (animated)
+
+  /** The solver's settings for the current state (α, the temperature, the task's numbers). */
+  function settings(alpha = state.alpha) {
+    const t = CC_TASKS[state.ctask];
+    const temperature = state.ctemp === 'fixed'
+      ? { fixed: { eta: state.eta } }
+      : { trust_region: { epsilon: state.ceps, decay: t.decay, epsilon_min: Math.min(t.epsilonMin, state.ceps) } };
+    const s = { task: state.ctask, alpha, temperature, samples: state.csamples, seed: state.cseed, iterations: state.citers, runs: 1 };
+    if (state.ctask === 'pendulum') s.features = state.cfeat;
+    return s;
+  }
+  /** What the frames depend on (the iteration count only bounds them). */
+  const keyOf = (s) => JSON.stringify({ ...s, iterations: 0 });
+  const gridN = () => (state.ctask === 'pendulum' ? GRID_N : 0);
+  const done = () => Math.max(0, frames.length - 1); // iterations computed
+  const shown = () => Math.min(wanted, done());
+  const computing = () => worker !== null && requested > done();
+  const isLqr = () => state.ctask !== 'pendulum';
+
+  function sync() {
+    $('cc-task').value = state.ctask;
+    $('cc-temp').value = state.ctemp;
+    for (const [k, id] of NUMBERS) $(id).value = state[k];
+    $('cc-epsilon').disabled = state.ctemp !== 'tr';
+    $('cc-features').disabled = state.ctask !== 'pendulum';
+  }
+
+  function stopWorker() {
+    worker?.terminate();
+    worker = null;
+    requested = 0;
+  }
+
+  function startWorker() {
+    stopWorker();
+    const w = newWorker();
+    worker = w;
+    w.onmessage = ({ data: m }) => { if (worker === w) onMessage(m); };
+    w.onerror = (e) => { if (worker === w) onMessage({ type: 'error', message: e.message || 'the worker failed' }); };
+    w.postMessage({ job: 'fa-start', settings: settings(), gridN: gridN() });
+    requested = 0;
+  }
+
+  function onMessage(m) {
+    if (m.type === 'fa-started') {
+      optimum = m.optimum;
+      if (!frames.length) frames.push({ it: null, rollout: m.rollout, grid: m.grid });
+      later();
+    } else if (m.type === 'fa-iter') {
+      if (m.index > done()) {
+        frames.push({ it: m.it, rollout: m.rollout, grid: m.grid });
+        panel.stepTimes.push(m.ms);
+      }
+      if (playing && done() >= state.citers) setPlaying(false);
+      else if (playing && m.index >= requested) ask(Math.min(state.citers, done() + 1));
+      later();
+    } else if (m.type === 'fa-idle') {
+      later();
+    } else if (m.type === 'error') {
+      failed = m.message;
+      wanted = Math.min(wanted, done());
+      setPlaying(false);
+      stopWorker();
+      ctx.setStatus(`Continuous control: ${m.message}`, 'error');
+      saidBusy = false;
+      later();
+    }
+  }
+
+  /** Asks the worker for iterations up to `n` (playing asks one at a time, so Pause stops after the current one). */
+  function ask(n) {
+    if (n > requested && worker) {
+      requested = n;
+      worker.postMessage({ job: 'fa-to', to: n, gridN: gridN() });
+    }
+  }
+  function request(n) {
+    n = Math.min(n, state.citers);
+    if (failed) return;
+    if (!worker && (n > done() || !frames.length)) startWorker();
+    ask(playing ? Math.min(n, done() + 1) : n);
+    later();
+  }
+
+  /** The settings changed: a new run, replayed to iteration `n`. */
+  function restart(n) {
+    key = keyOf(settings());
+    frames = [];
+    optimum = null;
+    panel.stepTimes = [];
+    wanted = n;
+    failed = '';
+    stopWorker();
+    request(n);
+    draw();
+  }
+
+  function setPlaying(on) {
+    playing = on && shown() < state.citers && !failed;
+    $('cc-play').textContent = playing ? 'Pause' : 'Play';
+    $('cc-play').setAttribute('aria-pressed', String(playing));
+    if (playing) { wanted = state.citers; request(state.citers); }
+    // Pausing: the iteration under way still arrives and is shown; nothing more is asked.
+    else wanted = Math.min(wanted, Math.max(done(), requested));
+    draw();
+  }
+  panel.togglePlay = () => {
+    if (!playing && shown() >= state.citers) {
+      ctx.setStatus(`Continuous control: at the last iteration (${state.citers}); raise the iteration count to go on, or Reset.`);
+      return;
+    }
+    setPlaying(!playing);
+  };
+  panel.stepOnce = () => {
+    if (playing) setPlaying(false);
+    if (wanted >= state.citers) return;
+    wanted = Math.max(wanted, shown()) + 1;
+    request(wanted);
+    draw();
+  };
+  /** Back to the initial policy: a fresh run (the same settings give the same iterations). */
+  panel.reset = () => {
+    setPlaying(false);
+    key = '';
+    restart(0);
+  };
+  panel.cancel = () => {
+    if (!computing() && !keptPending) return;
+    playing = false;
+    setPlaying(false);
+    stopWorker();
+    jobs.cancel();
+    keptPending = 0;
+    $('cc-progress').value = 0;
+    wanted = done();
+    draw();
+    ctx.setStatus(`Continuous control: cancelled at iteration ${done()}.`);
+  };
+  panel.busy = () => computing() || keptPending > 0 || (worker !== null && !frames.length && !failed);
+  panel.history = () => frames.slice(1, shown() + 1).map((f) => f.it);
+  panel.frame = () => frames[shown()] ?? null;
+  panel.optimum = () => optimum;
+  panel.kept = () => kept.filter((k) => k.task === state.ctask);
+  panel.error = () => failed;
+
+  $('cc-task').addEventListener('change', () => {
+    state.ctask = $('cc-task').value;
+    Object.assign(state, CC_TASKS[state.ctask].keys, { ci: 0 });
+    sync();
+    ctx.changed();
+  });
+  $('cc-temp').addEventListener('change', () => { state.ctemp = $('cc-temp').value; sync(); ctx.changed(); });
+  for (const [k, id, range] of NUMBERS) {
+    $(id).addEventListener('change', () => {
+      const v = Number($(id).value);
+      const r = range && RANGES[range];
+      const integer = k !== 'ceps';
+      if ($(id).value === '' || !Number.isFinite(v) || (integer && !Number.isInteger(v)) || v < 0 || (r && (v < r.min || v > r.max))) {
+        const name = $(id).closest('label').firstChild.textContent.trim();
+        ctx.setStatus(`Continuous control: ${name} must be ${r ? r.allowed : 'an integer ≥ 0'} (got ${$(id).value || 'nothing'}).`, 'error');
+        $(id).setAttribute('aria-invalid', 'true');
+        saidBusy = false;
+        return;
+      }
+      $(id).removeAttribute('aria-invalid');
+      state[k] = v;
+      ctx.changed();
+    });
+  }
+  $('cc-play').addEventListener('click', () => panel.togglePlay());
+  $('cc-step').addEventListener('click', () => panel.stepOnce());
+  $('cc-reset').addEventListener('click', () => panel.reset());
+  $('cc-cancel').addEventListener('click', () => panel.cancel());
+  $('cc-keep').addEventListener('click', () => {
+    const h = panel.history();
+    if (!h.length) return;
+    const label = `α = ${fmt(state.alpha)}${state.ctemp === 'fixed' ? `, η = ${fmt(state.eta)}` : ''}`;
+    kept = kept.filter((k) => !(k.task === state.ctask && k.label === label && k.runs === 1));
+    kept.push({
+      task: state.ctask, label, settings: settings(), iterations: h.length, runs: 1,
+      series: h.map((it) => ({ batch: it.batch_average_reward, exact: it.exact_average_reward ?? null, exactMean: it.exact_average_reward_mean ?? null, converged: it.critic_termination === 'converged' })),
+    });
+    saveKept();
+    draw();
+  });
+  $('cc-clear').addEventListener('click', () => { kept = kept.filter((k) => k.task !== state.ctask); saveKept(); draw(); });
+  $('cc-runs').addEventListener('click', () => {
+    computeCurves([{ settings: settings(), iterations: state.citers, runs: CC_RUNS, label: `α = ${fmt(state.alpha)}, ${CC_RUNS} seeds` }],
+      `${CC_RUNS} runs of ${TASK_NAME[state.ctask]} at α = ${fmt(state.alpha)} in a worker`);
+  });
+
+  function saveKept() {
+    state.ckc = kept.length ? JSON.stringify(kept.map((k) => ({ l: k.label, s: k.settings, n: k.iterations, r: k.runs }))) : '';
+    ctx.saveUrl();
+  }
+
+  /** Computes curves `[{settings, iterations, runs, label}]` in a worker and keeps them. */
+  function computeCurves(list, message) {
+    keptPending = list.length;
+    $('cc-progress').value = 0;
+    ctx.setStatus(`${message}…`, 'busy');
+    const t0 = performance.now();
+    draw();
+    jobs.start({ job: 'fa-curves', items: list.map((c, i) => ({ key: i, settings: c.settings, iterations: c.iterations, runs: c.runs })) }, (m) => {
+      if (m.type === 'progress') {
+        $('cc-progress').value = m.done / m.total;
+        ctx.setStatus(`${message}: ${m.done} of ${m.total} iterations…`, 'busy');
+      } else if (m.type === 'fa-curve') {
+        const c = list[m.key];
+        kept = kept.filter((k) => !(k.task === c.settings.task && k.label === c.label));
+        kept.push({ task: c.settings.task, label: c.label, settings: c.settings, iterations: c.iterations, runs: c.runs, ...m.curve });
+        keptPending--;
+        saveKept();
+        draw();
+      } else if (m.type === 'done') {
+        keptPending = 0;
+        panel.lastCurvesMs = performance.now() - t0;
+        const bad = kept.filter((k) => k.unconvergedTotal).map((k) => `${k.label}: ${k.unconvergedTotal} unconverged critic solves`);
+        ctx.setStatus(`${message}: done in ${(panel.lastCurvesMs / 1000).toFixed(1)} s.${bad.length ? ` ${bad.join('; ')} (those iterations kept the old policy).` : ''}`, bad.length ? 'warn' : 'info');
+        draw();
+        ctx.emit?.('cc-curves-done');
+      } else if (m.type === 'error') {
+        keptPending = 0;
+        ctx.setStatus(`Continuous control runs: ${m.message}`, 'error');
+        draw();
+      }
+    });
+  }
+  panel.restoreKept = () => {
+    if (!state.ckc) return;
+    let list;
+    try { list = JSON.parse(state.ckc); } catch { ctx.setStatus('The link\'s kept control curves are unreadable; skipped.', 'error'); return; }
+    if (!Array.isArray(list) || !list.length) return;
+    computeCurves(list.map((k) => ({ settings: k.s, iterations: k.n, runs: k.r, label: k.l })), `Recomputing ${list.length} kept control curve${list.length === 1 ? '' : 's'} from the link`);
+  };
+
+  // ---- drawing ----
+
+  /** On the presenter's control slide the charts take the stage's shape: a
+   * viewBox of (box size / STAGE_SCALE) keeps 12-unit text at ≥ 24 px. */
+  const STAGE_SCALE = 2.1;
+  function stageBox() {
+    if (!document.body.classList.contains('present') || ctx.presenting?.() !== 'control') return null;
+    const stage = $('slide-figs');
+    if (!(stage.clientWidth > 0)) return null;
+    return { w: Math.round((stage.clientWidth - 16) / 2 / STAGE_SCALE), h: Math.round(stage.clientHeight / STAGE_SCALE) - 4 };
+  }
+
+  /** A legend under the plot (never over data): rows of [name, colour, dash]. */
+  function legendBelow(c, entries, top) {
+    const g = svgEl('g', { class: 'legend' }, c.svg);
+    const perRow = Math.max(1, Math.floor((c.w - 20) / 200));
+    entries.forEach(([name, color, dash = ''], i) => {
+      const x = 10 + (i % perRow) * ((c.w - 20) / perRow), y = top + 16 * Math.floor(i / perRow);
+      svgEl('line', { x1: x, x2: x + 18, y1: y, y2: y, stroke: color, 'stroke-width': 3, 'stroke-dasharray': dash }, g);
+      svgEl('text', { x: x + 22, y: y + 4, fill: '#222' }, g).textContent = name;
+    });
+  }
+  const legendRows = (n, w) => Math.ceil(n / Math.max(1, Math.floor((w - 20) / 200)));
+  const colour = (i) => PALETTE[(i + 1) % PALETTE.length];
+
+  /** The learning curve: pendulum, the batch's average reward; LQR, the exact J of each iterate over J* (log scale). */
+  function drawCurve(size) {
+    const h = panel.history();
+    const mine = panel.kept();
+    const lqr = isLqr() && optimum;
+    const jStar = optimum?.optimal_average_reward;
+    // LQR: log10(J/J*) ≥ 0 (J* is the best average reward, J ≤ J* < 0); 0 is optimal.
+    const ratio = (j) => (j == null || !Number.isFinite(j) ? NaN : Math.log10(Math.max(1, j / jStar)));
+    const value = (x) => (lqr ? ratio(x.exactMean) : x.batch);
+    const cur = h.map((it) => (lqr ? ratio(it.exact_average_reward_mean) : it.batch_average_reward));
+    const curNoise = lqr ? h.map((it) => ratio(it.exact_average_reward)) : [];
+    const bandOf = (k) => {
+      const b = lqr ? k.exactMean : k.batch;
+      if (!b) return null;
+      const lo = b.mean.map((m, i) => (m == null ? NaN : m - b.ci95[i]));
+      const hi = b.mean.map((m, i) => (m == null ? NaN : m + b.ci95[i]));
+      // The exact J's band is cut at J*: no policy does better.
+      return lqr ? { mean: b.mean.map(ratio), lo: hi.map((v) => ratio(Math.min(jStar, v))), hi: lo.map(ratio) } : { mean: b.mean, lo, hi };
+    };
+    const keptLines = mine.map((k) => {
+      const band = k.runs > 1 ? bandOf(k) : null;
+      return { k, band, mean: band ? band.mean : k.series.map(value) };
+    });
+    const all = [...cur, ...curNoise, ...keptLines.flatMap((l) => [...l.mean, ...(l.band ? [...l.band.lo, ...l.band.hi] : [])])].filter(Number.isFinite);
+    let lo = lqr ? 0 : Math.min(...all, 0), hi = Math.max(...all, lqr ? 1 : 0);
+    if (!all.length) { lo = lqr ? 0 : -10; hi = lqr ? 1 : 0; }
+    const pad = (hi - lo) * 0.06 || 1;
+    const n = Math.max(state.citers, ...mine.map((k) => k.iterations));
+    const entries = [];
+    if (cur.length) entries.push([`α = ${fmt(state.alpha)} (this run${lqr ? ', mean policy' : ''})`, PALETTE[0]]);
+    if (lqr && cur.length) entries.push(['this run with its exploration noise', PALETTE[0], '5 3']);
+    keptLines.forEach((l, i) => entries.push([l.k.label, colour(i)]));
+    if (lqr) entries.push([`J* = ${fmt(jStar, 4)} (Riccati)`, '#000', '6 4']);
+    const bad = [];
+    h.forEach((it, j) => { if (it.critic_termination !== 'converged') bad.push(j + 1); });
+    if (bad.length) entries.push(['× critic not converged (policy kept)', UNCONVERGED]);
+    const W = size?.w ?? 620;
+    const rows = legendRows(entries.length, W);
+    const H = size?.h ?? 300 + 16 * rows;
+    const title = lqr ? 'Exact J / J* per iteration (log scale)' : 'Batch average reward per iteration';
+    const c = new Chart({
+      width: W, height: H, title, margin: { b: 44 + 16 * rows, l: 58, r: 14 },
+      x: { min: 0, max: n, label: 'iteration' },
+      y: lqr ? { min: 0, max: hi + pad, label: 'J / J*', ticks: decades(hi + pad), tickFormat: (t) => fmt(10 ** t) }
+        : { min: lo - pad, max: hi + pad, label: 'average reward' },
+    });
+    if (lqr) c.hline(0, { color: '#000', label: 'J*' });
+    keptLines.forEach((l, i) => {
+      const xs = l.mean.map((_, j) => j + 1);
+      if (l.band) c.band(xs, l.band.lo, l.band.hi, colour(i));
+      c.line(xs.map((x, j) => [x, l.mean[j]]), { color: colour(i), width: 2.2 });
+      l.k.series?.forEach((s, j) => { if (!s.converged && l.k.runs === 1) c.cross(j + 1, l.mean[j], { color: UNCONVERGED }); });
+    });
+    if (lqr) c.line(curNoise.map((v, j) => [j + 1, v]), { color: PALETTE[0], width: 2, dash: '5 3' });
+    c.line(cur.map((v, j) => [j + 1, v]), { color: PALETTE[0], width: 3, cls: 'current' });
+    for (const j of bad) c.cross(j, cur[j - 1], { color: UNCONVERGED, cls: 'unconverged' });
+    legendBelow(c, entries, H - 16 * rows - 4);
+    const csv = [['iteration', 'batch_average_reward', 'exact_average_reward', 'exact_average_reward_mean', 'critic_termination',
+      ...mine.flatMap((k) => (k.runs > 1 ? [`${k.label} mean`, `${k.label} ci95`] : [k.label]))]];
+    for (let i = 0; i < n; i++) {
+      const it = h[i];
+      csv.push([i + 1, it?.batch_average_reward ?? '', it?.exact_average_reward ?? '', it?.exact_average_reward_mean ?? '', it?.critic_termination ?? '',
+        ...mine.flatMap((k) => {
+          const b = isLqr() ? k.exactMean : k.batch;
+          if (k.runs > 1) return [b?.mean[i] ?? '', b?.ci95[i] ?? ''];
+          const s = k.series[i];
+          return [s ? (isLqr() ? s.exactMean : s.batch) ?? '' : ''];
+        })]);
+    }
+    if (lqr) csv.push(['J*', jStar]);
+    const f = figure(box, 'fig-cc-curve', lqr
+      ? 'Exact average reward of each iterate (Lyapunov equation) over the optimum J* (Riccati equation): 1 is optimal. Solid: the mean policy; dashed: with its exploration noise; bands: 95% over seeds, cut at J*.'
+      : 'The batch\'s mean reward per iteration (sampled under the policy before the update); bands: 95% over seeds; × an iteration whose critic did not converge (the policy was kept).');
+    f.element.hidden = false;
+    f.show(c.svg, csv);
+    f.element.dataset.unconverged = JSON.stringify(bad);
+    f.element.dataset.points = String(cur.filter(Number.isFinite).length);
+  }
+
+  /** Integer decades 0..top for a log10 axis. */
+  function decades(top) {
+    const n = Math.max(1, Math.ceil(top));
+    const step = Math.ceil(n / 5);
+    const out = [];
+    for (let t = 0; t <= top + 1e-9; t += step) out.push(t);
+    return out;
+  }
+
+  /** LQR: every entry of the gain K (u = Kx + k) per iteration, against K* (dashed). */
+  function drawGain() {
+    const f = figure(box, 'fig-cc-gain', 'The actor\'s gain K per iteration (u = Kx + k + noise); dashed: the optimal gain K* of the Riccati equation.');
+    if (!isLqr() || !optimum) { f.element.hidden = true; return; }
+    f.element.hidden = false;
+    const h = panel.history();
+    const kStar = optimum.optimal_gain;
+    const ks = h.map((it) => it.actor.K);
+    const series = kStar.map((_, e) => ks.map((k, j) => [j + 1, k[e]]));
+    const vals = [...kStar, ...series.flatMap((s) => s.map((p) => p[1]))].filter(Number.isFinite);
+    const lo = Math.min(...vals, 0), hi = Math.max(...vals, 0);
+    const pad = (hi - lo) * 0.08 || 0.5;
+    const entries = kStar.flatMap((k, e) => [[`K${kStar.length > 1 ? `[${e + 1}]` : ''} (this run)`, PALETTE[e]], [`K*${kStar.length > 1 ? `[${e + 1}]` : ''} = ${fmt(k, 4)}`, PALETTE[e], '6 4']]);
+    const rows = legendRows(entries.length, 620);
+    const H = 280 + 16 * rows;
+    const c = new Chart({ width: 620, height: H, title: 'Gain K per iteration against K*', margin: { b: 44 + 16 * rows, l: 58 },
+      x: { min: 0, max: state.citers, label: 'iteration' }, y: { min: lo - pad, max: hi + pad, label: 'gain' } });
+    kStar.forEach((k, e) => {
+      c.hline(k, { color: PALETTE[e] });
+      c.line(series[e], { color: PALETTE[e], width: 2.5 });
+    });
+    legendBelow(c, entries, H - 16 * rows - 4);
+    const csv = [['iteration', ...kStar.map((_, e) => `K${e + 1}`), ...kStar.map((_, e) => `Kstar${e + 1}`)]];
+    ks.forEach((k, j) => csv.push([j + 1, ...k, ...kStar]));
+    f.show(c.svg, csv);
+  }
+
+  /** The mean policy's rollout: the pendulum animated; LQR x(t) and u(t). */
+  function drawMotion(size) {
+    const fr = frames[shown()];
+    const cap = isLqr()
+      ? 'The current mean policy (no exploration noise) from x = (1, …, 1), without process noise: states and actions per step.'
+      : 'The current mean policy from hanging down (θ = π, θ̇ = 0), 200 steps of 0.05 s, replayed in real time. Red arc: the torque acting (its sweep is |u|/2 of the largest; clipped to ±2); green tick: upright, the goal.';
+    const f = figure(box, 'fig-cc-motion', cap);
+    f.element.hidden = false;
+    if (!fr) return;
+    const steps = fr.rollout.steps;
+    const csv = [['step', ...steps[0].state.map((_, i) => (isLqr() ? `x${i + 1}` : ['theta', 'theta_dot'][i])), ...steps[0].action.map((_, i) => `u${i + 1}`), 'reward'],
+      ...steps.map((s, i) => [i, ...s.state, ...s.action, s.reward])];
+    if (!isLqr()) {
+      const px = size ? Math.min(size.w, size.h) : 300;
+      if (!pend || pend.size !== px) {
+        pend = createPendulumChart({ size: px, title: '' });
+        pend.size = px;
+        pend.rollout = null;
+      }
+      if (pend.rollout !== fr.rollout) { pend.set(fr.rollout); pend.rollout = fr.rollout; }
+      if (f.element.querySelector('svg') !== pend.svg) f.show(pend.svg, csv);
+      else f.element.rows = csv;
+      f.element.dataset.iteration = String(shown());
+      animate();
+      return;
+    }
+    const T = steps.length;
+    const dims = steps[0].state.length;
+    const vals = steps.flatMap((s) => [...s.state, ...s.action]);
+    const lo = Math.min(...vals), hi = Math.max(...vals);
+    const pad = (hi - lo) * 0.08 || 0.5;
+    const W = size?.w ?? 620;
+    const entries = [...steps[0].state.map((_, i) => [`x${dims > 1 ? i + 1 : ''}`, PALETTE[i]]), ...steps[0].action.map((_, i) => [`u${steps[0].action.length > 1 ? i + 1 : ''}`, PALETTE[4 + i], '5 3'])];
+    const rows = legendRows(entries.length, W);
+    const H = size?.h ?? 240 + 16 * rows;
+    const c = new Chart({ width: W, height: H, title: `Rollout of the mean policy, iteration ${shown()}`, margin: { b: 44 + 16 * rows, l: 58 },
+      x: { min: 0, max: T, label: 'step' }, y: { min: lo - pad, max: hi + pad, label: 'state, action' } });
+    for (let i = 0; i < dims; i++) c.line(steps.map((s, t) => [t, s.state[i]]), { color: PALETTE[i], width: 2.5 });
+    steps[0].action.forEach((_, i) => c.line(steps.map((s, t) => [t, s.action[i]]), { color: PALETTE[4 + i], width: 2, dash: '5 3' }));
+    legendBelow(c, entries, H - 16 * rows - 4);
+    f.show(c.svg, csv);
+  }
+
+  /** A heat map over (θ, θ̇) of `values` (row i is θ̇_i), with the rollout's path drawn on it. */
+  function heatMap(id, grid, values, { title, label, lo, hi, clipNote, caption }) {
+    const n = grid.theta.length;
+    const cell = 7;
+    const ml = 58, mt = 30, barW = 96;
+    const W = ml + n * cell + barW, H = mt + n * cell + 44;
+    const c = new Chart({ width: W, height: H, title, x: { min: -Math.PI, max: Math.PI, label: 'θ (0 upright, ±π hanging)', ticks: [-3, -2, -1, 0, 1, 2, 3] },
+      y: { min: grid.theta_dot[0], max: grid.theta_dot[n - 1], label: 'θ̇', ticks: [-8, -4, 0, 4, 8] }, margin: { l: ml, r: barW, t: mt, b: 44 } });
+    const g = c.layer();
+    const mid = (hi + lo) / 2, half = (hi - lo) / 2 || 1;
+    // Cells centred on the grid's points.
+    const dx = (c.sx(grid.theta[1]) - c.sx(grid.theta[0])), dy = (c.sy(grid.theta_dot[0]) - c.sy(grid.theta_dot[1]));
+    for (let i = 0; i < n; i++) {
+      for (let j = 0; j < n; j++) {
+        const v = values[i * n + j];
+        svgEl('rect', { x: (c.sx(grid.theta[j]) - dx / 2).toFixed(2), y: (c.sy(grid.theta_dot[i]) - dy / 2).toFixed(2), width: (dx + 0.4).toFixed(2), height: (dy + 0.4).toFixed(2), fill: heat((v - mid) / half) }, g);
+      }
+    }
+    // The rollout's path (θ wrapped to [−π, π); the line breaks where it wraps).
+    const fr = frames[shown()];
+    if (fr) {
+      let d = '', prev = null;
+      for (const s of fr.rollout.steps) {
+        const th = Math.atan2(Math.sin(s.state[0]), Math.cos(s.state[0]));
+        const dot = s.state[1];
+        d += `${prev !== null && Math.abs(th - prev) > Math.PI ? 'M' : d ? 'L' : 'M'}${c.sx(th).toFixed(1)},${c.sy(dot).toFixed(1)}`;
+        prev = th;
+      }
+      svgEl('path', { d, fill: 'none', stroke: '#111', 'stroke-width': 1.6, 'stroke-opacity': 0.85, class: 'path' }, g);
+    }
+    colorBar(c, { x: W - barW + 10, y: mt + 4, h: n * cell - 8, lo, hi, label });
+    if (clipNote) c.text(W - barW + 4, H - 6, clipNote, { 'font-size': 11 });
+    const csv = [['theta_dot \\ theta', ...grid.theta]];
+    for (let i = 0; i < n; i++) csv.push([grid.theta_dot[i], ...values.slice(i * n, (i + 1) * n)]);
+    const f = figure(box, id, caption);
+    f.element.hidden = false;
+    f.show(c.svg, csv);
+  }
+
+  function drawHeat() {
+    const fr = frames[shown()];
+    for (const id of ['fig-cc-value', 'fig-cc-action']) { const e = $(id); if (e) e.hidden = isLqr() || !fr?.grid; }
+    if (isLqr() || !fr?.grid) return;
+    const g = fr.grid;
+    const vlo = Math.min(...g.value), vhi = Math.max(...g.value);
+    heatMap('fig-cc-value', g, g.value, {
+      title: `Critic V^w(θ, θ̇), iteration ${shown()}`, label: 'V^w', lo: vlo, hi: vhi,
+      caption: 'The critic V^w(s) = wᵀφ(s) on a 40 × 40 grid over (θ, θ̇) (colour bar); black: the rollout\'s path from hanging down. V^w is defined up to a constant.',
+    });
+    const clipped = g.mean_action.map((u) => Math.max(-MAX_TORQUE, Math.min(MAX_TORQUE, u)));
+    const over = g.mean_action.filter((u) => Math.abs(u) > MAX_TORQUE).length;
+    heatMap('fig-cc-action', g, clipped, {
+      title: `Mean action Kψ(s) + k, iteration ${shown()}`, label: 'u', lo: -MAX_TORQUE, hi: MAX_TORQUE,
+      clipNote: over ? `${over} cells clipped` : '',
+      caption: `The policy's mean torque over (θ, θ̇); the colour bar is the torque limit ±2 (the dynamics clip the action there${over ? `; ${over} of ${g.mean_action.length} cells ask for more` : ''}).`,
+    });
+  }
+
+  let raf = 0;
+  /** The pendulum's animation: one rAF loop while the view is shown. */
+  function animate() {
+    if (raf) return;
+    const tick = (now) => {
+      raf = 0;
+      if (!pend || isLqr() || !ctx.shows('control') || document.hidden) return;
+      if (!document.getElementById('fig-cc-motion')?.contains(pend.svg)) return;
+      pend.frame(now);
+      panel.framesDrawn++;
+      raf = requestAnimationFrame(tick);
+    };
+    raf = requestAnimationFrame(tick);
+  }
+
+  function readout() {
+    const h = panel.history();
+    const last = h[h.length - 1];
+    const set = (id, v) => { $(id).textContent = v; };
+    set('cc-iteration', shown());
+    set('cc-eta', last ? fmt(last.eta) : '–');
+    set('cc-lambda', last ? fmt(last.lambda, 4) : '–');
+    set('cc-div', last ? fmt(last.divergence, 3) : '–');
+    set('cc-ess', last ? fmt(last.effective_sample_size, 4) : '–');
+    set('cc-clamped', last ? String(last.clamped) : '–');
+    set('cc-newton', last ? `${last.critic_newton_steps}${last.critic_termination !== 'converged' ? ` (${stopped(last)}, policy kept)` : ''}` : '–');
+    $('cc-newton').classList.toggle('bad', !!last && last.critic_termination !== 'converged');
+    set('cc-batch', last ? fmt(last.batch_average_reward, 4) : '–');
+    const lqr = isLqr() && optimum;
+    $('cc-lqr-readout').hidden = !lqr;
+    if (lqr) {
+      set('cc-exact', last?.exact_average_reward_mean != null ? fmt(last.exact_average_reward_mean, 5) : last ? 'unstable' : '–');
+      set('cc-jstar', fmt(optimum.optimal_average_reward, 5));
+      set('cc-gain', last ? `[${last.actor.K.map((k) => fmt(k, 4)).join(', ')}]` : '–');
+      set('cc-kstar', `[${optimum.optimal_gain.map((k) => fmt(k, 4)).join(', ')}]`);
+    }
+    set('cc-sigma', last ? `[${last.actor.Sigma.map((v) => fmt(v, 3)).join(', ')}]` : '–');
+  }
+
+  let drawQueued = false;
+  let saidBusy = false;
+  let warnedAt = -1;
+  function later() {
+    if (drawQueued) return;
+    drawQueued = true;
+    requestAnimationFrame(() => { drawQueued = false; draw(); });
+  }
+
+  function draw() {
+    const h = panel.history();
+    if (state.ci !== shown() && !computing() && frames.length) {
+      state.ci = shown(); // the iteration reached is part of the link
+      ctx.saveUrl();
+    }
+    readout();
+    const busy = computing();
+    $('cc-cancel').disabled = !busy && !keptPending;
+    $('control').setAttribute('aria-busy', String(busy || keptPending > 0));
+    $('cc-error').hidden = !failed;
+    $('cc-error').textContent = failed ? `The run stopped: ${failed}` : '';
+    const last = h[h.length - 1];
+    if (failed) {
+      // the message stays in the status line
+    } else if (busy && wanted > done()) {
+      const per = panel.stepTimes.length ? panel.stepTimes.reduce((a, b) => a + b, 0) / panel.stepTimes.length : 0;
+      ctx.setStatus(`Continuous control: computing iteration ${done() + 1} of ${Math.min(wanted, state.citers)} in the worker${per ? ` (${Math.round(per)} ms each)` : ''}… (Cancel stops it)`, 'busy');
+      saidBusy = true;
+      warnedAt = -1;
+    } else if (last && last.critic_termination !== 'converged') {
+      if (warnedAt !== h.length) {
+        warnedAt = h.length;
+        ctx.setStatus(`Continuous control, iteration ${h.length}: the critic's dual stopped without converging (${stopped(last)}); the policy was kept.`, 'warn');
+        saidBusy = true;
+      }
+    } else if (saidBusy && !keptPending) {
+      saidBusy = false;
+      ctx.setStatus(`Continuous control: iteration ${shown()} of ${state.citers}.`);
+    }
+    if (!ctx.shows('control')) { chartsStale = true; return; }
+    chartsStale = false;
+    const size = stageBox();
+    drawMotion(size);
+    drawCurve(size);
+    drawGain();
+    drawHeat();
+    ctx.emit?.('cc-drawn');
+    ctx.textLater?.();
+  }
+  let chartsStale = true;
+
+  const RESTART_MS = 150;
+  let lastRestart = 0;
+  let pendingRestart = 0;
+  let lastSize = '';
+  panel.render = () => {
+    if (!ctx.shows('control') && !key && !state.ci) return; // nothing asked for yet: start on first sight
+    const k = keyOf(settings());
+    if (k === key) {
+      const size = JSON.stringify(stageBox());
+      if (chartsStale && ctx.shows('control')) draw();
+      else if (size !== lastSize) draw();
+      lastSize = size;
+      if (wanted > done() && !computing() && !failed) request(wanted);
+      return;
+    }
+    clearTimeout(pendingRestart);
+    const wait = lastRestart + RESTART_MS - performance.now();
+    if (key && wait > 0) { pendingRestart = setTimeout(() => panel.render(), wait); return; }
+    lastRestart = performance.now();
+    const sameTask = key && JSON.parse(key).task === state.ctask;
+    restart(!key ? Math.min(state.ci, state.citers) : sameTask ? Math.max(shown(), wanted) : Math.min(state.ci, state.citers));
+  };
+  /** A preset: replay to its iteration. */
+  panel.preset = () => {
+    const n = Math.min(state.ci, state.citers);
+    if (key && keyOf(settings()) === key && !failed) { wanted = Math.max(wanted, n); request(wanted); draw(); return; }
+    key = '';
+    panel.render();
+  };
+  panel.sync = sync;
+  panel.settings = settings;
+  sync();
+  return panel;
+}
