@@ -295,14 +295,16 @@ export function createControl(ctx) {
   /** A legend under the plot (never over data): rows of [name, colour, dash]. */
   function legendBelow(c, entries, top) {
     const g = svgEl('g', { class: 'legend' }, c.svg);
-    const perRow = Math.max(1, Math.floor((c.w - 20) / 200));
+    const perRow = legendPerRow(entries, c.w);
     entries.forEach(([name, color, dash = ''], i) => {
       const x = 10 + (i % perRow) * ((c.w - 20) / perRow), y = top + 16 * Math.floor(i / perRow);
       svgEl('line', { x1: x, x2: x + 18, y1: y, y2: y, stroke: color, 'stroke-width': 3, 'stroke-dasharray': dash }, g);
       svgEl('text', { x: x + 22, y: y + 4, fill: '#222' }, g).textContent = name;
     });
   }
-  const legendRows = (n, w) => Math.ceil(n / Math.max(1, Math.floor((w - 20) / 200)));
+  /** Legend columns: as many as the longest name allows (12-unit text, ≈ 6.6 units a character). */
+  const legendPerRow = (entries, w) => Math.max(1, Math.floor((w - 20) / (30 + 6.6 * Math.max(...entries.map((e) => e[0].length)))));
+  const legendRows = (entries, w) => Math.ceil(entries.length / legendPerRow(entries, w));
   const colour = (i) => PALETTE[(i + 1) % PALETTE.length];
 
   /** The learning curve: pendulum, the batch's average reward; LQR, the exact J of each iterate over J* (log scale). */
@@ -342,11 +344,11 @@ export function createControl(ctx) {
     h.forEach((it, j) => { if (it.critic_termination !== 'converged') bad.push(j + 1); });
     if (bad.length) entries.push(['× critic not converged (policy kept)', UNCONVERGED]);
     const W = size?.w ?? 620;
-    const rows = legendRows(entries.length, W);
+    const rows = legendRows(entries, W);
     const H = size?.h ?? 300 + 16 * rows;
     const title = lqr ? 'Exact J / J* per iteration (log scale)' : 'Batch average reward per iteration';
     const c = new Chart({
-      width: W, height: H, title, margin: { b: 44 + 16 * rows, l: 58, r: 14 },
+      width: W, height: H, title, margin: { b: 50 + 16 * rows, l: 58, r: 14 },
       x: { min: 0, max: n, label: 'iteration' },
       y: lqr ? { min: 0, max: hi + pad, label: 'J / J*', ticks: decades(hi + pad), tickFormat: (t) => fmt(10 ** t) }
         : { min: lo - pad, max: hi + pad, label: 'average reward' },
@@ -361,7 +363,7 @@ export function createControl(ctx) {
     if (lqr) c.line(curNoise.map((v, j) => [j + 1, v]), { color: PALETTE[0], width: 2, dash: '5 3' });
     c.line(cur.map((v, j) => [j + 1, v]), { color: PALETTE[0], width: 3, cls: 'current' });
     for (const j of bad) c.cross(j, cur[j - 1], { color: UNCONVERGED, cls: 'unconverged' });
-    legendBelow(c, entries, H - 16 * rows - 4);
+    legendBelow(c, entries, H - 50 - 16 * rows + 36);
     const csv = [['iteration', 'batch_average_reward', 'exact_average_reward', 'exact_average_reward_mean', 'critic_termination',
       ...mine.flatMap((k) => (k.runs > 1 ? [`${k.label} mean`, `${k.label} ci95`] : [k.label]))]];
     for (let i = 0; i < n; i++) {
@@ -406,15 +408,15 @@ export function createControl(ctx) {
     const lo = Math.min(...vals, 0), hi = Math.max(...vals, 0);
     const pad = (hi - lo) * 0.08 || 0.5;
     const entries = kStar.flatMap((k, e) => [[`K${kStar.length > 1 ? `[${e + 1}]` : ''} (this run)`, PALETTE[e]], [`K*${kStar.length > 1 ? `[${e + 1}]` : ''} = ${fmt(k, 4)}`, PALETTE[e], '6 4']]);
-    const rows = legendRows(entries.length, 620);
+    const rows = legendRows(entries, 620);
     const H = 280 + 16 * rows;
-    const c = new Chart({ width: 620, height: H, title: 'Gain K per iteration against K*', margin: { b: 44 + 16 * rows, l: 58 },
+    const c = new Chart({ width: 620, height: H, title: 'Gain K per iteration against K*', margin: { b: 50 + 16 * rows, l: 58 },
       x: { min: 0, max: state.citers, label: 'iteration' }, y: { min: lo - pad, max: hi + pad, label: 'gain' } });
     kStar.forEach((k, e) => {
       c.hline(k, { color: PALETTE[e] });
       c.line(series[e], { color: PALETTE[e], width: 2.5 });
     });
-    legendBelow(c, entries, H - 16 * rows - 4);
+    legendBelow(c, entries, H - 50 - 16 * rows + 36);
     const csv = [['iteration', ...kStar.map((_, e) => `K${e + 1}`), ...kStar.map((_, e) => `Kstar${e + 1}`)]];
     ks.forEach((k, j) => csv.push([j + 1, ...k, ...kStar]));
     f.show(c.svg, csv);
@@ -453,13 +455,13 @@ export function createControl(ctx) {
     const pad = (hi - lo) * 0.08 || 0.5;
     const W = size?.w ?? 620;
     const entries = [...steps[0].state.map((_, i) => [`x${dims > 1 ? i + 1 : ''}`, PALETTE[i]]), ...steps[0].action.map((_, i) => [`u${steps[0].action.length > 1 ? i + 1 : ''}`, PALETTE[4 + i], '5 3'])];
-    const rows = legendRows(entries.length, W);
+    const rows = legendRows(entries, W);
     const H = size?.h ?? 240 + 16 * rows;
-    const c = new Chart({ width: W, height: H, title: `Rollout of the mean policy, iteration ${shown()}`, margin: { b: 44 + 16 * rows, l: 58 },
+    const c = new Chart({ width: W, height: H, title: `Rollout of the mean policy, iteration ${shown()}`, margin: { b: 50 + 16 * rows, l: 58 },
       x: { min: 0, max: T, label: 'step' }, y: { min: lo - pad, max: hi + pad, label: 'state, action' } });
     for (let i = 0; i < dims; i++) c.line(steps.map((s, t) => [t, s.state[i]]), { color: PALETTE[i], width: 2.5 });
     steps[0].action.forEach((_, i) => c.line(steps.map((s, t) => [t, s.action[i]]), { color: PALETTE[4 + i], width: 2, dash: '5 3' }));
-    legendBelow(c, entries, H - 16 * rows - 4);
+    legendBelow(c, entries, H - 50 - 16 * rows + 36);
     f.show(c.svg, csv);
   }
 
@@ -469,8 +471,8 @@ export function createControl(ctx) {
     const cell = 7;
     const ml = 58, mt = 30, barW = 96;
     const W = ml + n * cell + barW, H = mt + n * cell + 44;
-    const c = new Chart({ width: W, height: H, title, x: { min: -Math.PI, max: Math.PI, label: 'θ (0 upright, ±π hanging)', ticks: [-3, -2, -1, 0, 1, 2, 3] },
-      y: { min: grid.theta_dot[0], max: grid.theta_dot[n - 1], label: 'θ̇', ticks: [-8, -4, 0, 4, 8] }, margin: { l: ml, r: barW, t: mt, b: 44 } });
+    const c = new Chart({ width: W, height: H, title, x: { min: -Math.PI, max: Math.PI, label: 'θ, rad (0 upright, ±π hanging)', ticks: [-3, -2, -1, 0, 1, 2, 3] },
+      y: { min: grid.theta_dot[0], max: grid.theta_dot[n - 1], label: 'θ̇, rad/s', ticks: [-8, -4, 0, 4, 8] }, margin: { l: ml, r: barW, t: mt, b: 44 } });
     const g = c.layer();
     const mid = (hi + lo) / 2, half = (hi - lo) / 2 || 1;
     // Cells centred on the grid's points.
@@ -509,8 +511,8 @@ export function createControl(ctx) {
     const g = fr.grid;
     const vlo = Math.min(...g.value), vhi = Math.max(...g.value);
     heatMap('fig-cc-value', g, g.value, {
-      title: `Critic V^w(θ, θ̇), iteration ${shown()}`, label: 'V^w', lo: vlo, hi: vhi,
-      caption: 'The critic V^w(s) = wᵀφ(s) on a 40 × 40 grid over (θ, θ̇) (colour bar); black: the rollout\'s path from hanging down. V^w is defined up to a constant.',
+      title: `Critic Vʷ(θ, θ̇), iteration ${shown()}`, label: 'Vʷ', lo: vlo, hi: vhi,
+      caption: 'The critic Vʷ(s) = wᵀφ(s) on a 40 × 40 grid over (θ, θ̇) (colour bar); black: the rollout\'s path from hanging down. Vʷ is defined up to a constant.',
     });
     const clipped = g.mean_action.map((u) => Math.max(-MAX_TORQUE, Math.min(MAX_TORQUE, u)));
     const over = g.mean_action.filter((u) => Math.abs(u) > MAX_TORQUE).length;
@@ -552,7 +554,8 @@ export function createControl(ctx) {
     const lqr = isLqr() && optimum;
     $('cc-lqr-readout').hidden = !lqr;
     if (lqr) {
-      set('cc-exact', last?.exact_average_reward_mean != null ? fmt(last.exact_average_reward_mean, 5) : last ? 'unstable' : '–');
+      const j = last?.exact_average_reward_mean;
+      set('cc-exact', j != null ? `${fmt(j, 5)} (J/J* = ${fmt(j / optimum.optimal_average_reward, 4)})` : last ? 'unstable' : '–');
       set('cc-jstar', fmt(optimum.optimal_average_reward, 5));
       set('cc-gain', last ? `[${last.actor.K.map((k) => fmt(k, 4)).join(', ')}]` : '–');
       set('cc-kstar', `[${optimum.optimal_gain.map((k) => fmt(k, 4)).join(', ')}]`);

@@ -26,7 +26,7 @@ const paren = (v) => (v < 0 ? `<mo>(</mo>${mn(v)}<mo>)</mo>` : mn(v));
 /** y = (X − λ)/η and the weight f*′(y), as two MathML lines (they fit a
  * slide's side column), with X the advantage's symbol. */
 function weightLines(x, { alpha, eta, lambda }) {
-  const lam = Number.isFinite(lambda) ? mn(lambda) : '<mi>λ</mi>';
+  const lam = Number.isFinite(lambda) ? paren(lambda) : '<mi>λ</mi>';
   const et = Number.isFinite(eta) ? mn(eta) : '<mi>η</mi>';
   const y = math(`<mi>y</mi><mo>=</mo><mfrac><mrow>${x}<mo>−</mo>${lam}</mrow>${et}</mfrac>`);
   if (alpha === 1) return y + math('<msup><mi>f</mi><mo>*′</mo></msup><mo>(</mo><mi>y</mi><mo>)</mo><mo>=</mo><msup><mi>e</mi><mi>y</mi></msup>');
@@ -59,9 +59,10 @@ export function gridRule(live) {
 export function controlRule(live) {
   const hat = '<msub><mover><mi>A</mi><mo>^</mo></mover><mi>t</mi></msub>';
   const fs = '<msub><msup><mi>f</mi><mo>*</mo></msup><mo>+</mo></msub>';
-  const eps = Number.isFinite(live.epsilon) ? `<mo>+</mo><mi>η</mi>${mn(live.epsilon)}` : '';
+  const eps = Number.isFinite(live.epsilon) ? `<mo>+</mo><mi>η</mi><mo>·</mo>${mn(live.epsilon)}` : '';
+  const y = '<msub><mi>y</mi><mi>t</mi></msub>';
   return math(`${hat}<mo>=</mo><msub><mi>r</mi><mi>t</mi></msub><mo>+</mo><msup><mi>w</mi><mo>⊤</mo></msup><mo>(</mo><mi>φ</mi><mo>(</mo><msubsup><mi>s</mi><mi>t</mi><mo>′</mo></msubsup><mo>)</mo><mo>−</mo><mi>φ</mi><mo>(</mo><msub><mi>s</mi><mi>t</mi></msub><mo>)</mo><mo>)</mo>`)
-    + math(`<mi>G</mi><mo>(</mo><mi>w</mi><mo>)</mo><mo>=</mo><munder><mi>min</mi><mi>λ</mi></munder><mi>η</mi><mfrac><mn>1</mn><mi>N</mi></mfrac><munder><mo>∑</mo><mi>t</mi></munder>${fs}<mo>(</mo><mfrac><mrow>${hat}<mo>−</mo><mi>λ</mi></mrow><mi>η</mi></mfrac><mo>)</mo><mo>+</mo><mi>λ</mi>${eps}<mo>+</mo><mfrac><mi>ν</mi><mn>2</mn></mfrac><msup><mrow><mo>‖</mo><mi>w</mi><mo>‖</mo></mrow><mn>2</mn></msup>`)
+    + math(`<mi>G</mi><mo>(</mo><mi>w</mi><mo>)</mo><mo>=</mo><munder><mi>min</mi><mi>λ</mi></munder><mi>η</mi><mfrac><mn>1</mn><mi>N</mi></mfrac><munder><mo>∑</mo><mi>t</mi></munder>${fs}<mo>(</mo>${y}<mo>)</mo><mo>+</mo><mi>λ</mi>${eps}`)
     + math(`<mi>θ</mi><mo>=</mo><munder><mi>argmax</mi><mi>θ</mi></munder><munder><mo>∑</mo><mi>t</mi></munder>${fstar.replace('<mi>y</mi>', '<msub><mi>y</mi><mi>t</mi></msub>')}<mi>log</mi><msub><mi>π</mi><mi>θ</mi></msub><mo>(</mo><msub><mi>a</mi><mi>t</mi></msub><mo>|</mo><msub><mi>s</mi><mi>t</mi></msub><mo>)</mo>`)
     + weightLines(hat, live).replace(/<mi>y<\/mi><mo>=<\/mo>/, '<msub><mi>y</mi><mi>t</mi></msub><mo>=</mo>');
 }
@@ -140,9 +141,9 @@ export const TEXT = {
   }),
   control: (s, live) => ({
     title: `Algorithm 1 on the ${{ pendulum: 'pendulum swing-up', lqr1: 'LQR 1-D', lqr2: 'LQR 2-D' }[s.ctask]}, α = ${fmt(s.alpha)}`,
-    body: `<p>Each iteration samples N = ${s.csamples} one-step transitions under the current Gaussian policy, fits the linear critic V<sup>w</sup>(s) = wᵀφ(s) by minimising the sample dual G(w) (λ solved in one dimension, the κ clamp f*₊ for α &gt; 1, a small ridge ν), and then refits the policy by weighted maximum likelihood: each sample counts with the weight f*′ of its advantage Â<sup>w</sup>.</p>
-      <p>${s.ctemp === 'fixed' ? `η is fixed at the global slider's ${fmt(s.eta)}.` : `η is not set by hand: it is the temperature at which the step's divergence D_α(ρ‖ρ₀) equals ε = ${fmt(live.epsilon ?? s.ceps)}.`} Restarts (the chain returns to its start distribution with a small probability) keep the task ergodic; they enter φ(s′) in expectation.
-      ${s.ctask === 'pendulum' ? 'The pendulum must swing up from hanging down and hold itself upright; the heat maps show what the critic and the policy believe over (θ, θ̇).' : 'LQR has an exact answer: J* and K* from the Riccati equation, and each iterate\'s exact J from a Lyapunov equation, so the plots are certificates.'}</p>`,
+    body: `<p>Each iteration samples N = ${s.csamples} transitions under the Gaussian policy, fits the critic V<sup>w</sup>(s) = wᵀφ(s) by minimising the sample dual G(w) (plus a tiny ridge on w that keeps it strictly convex), and refits the policy by weighted maximum likelihood, each sample weighted by f*′ of its advantage.</p>
+      <p>${s.ctemp === 'fixed' ? `η is the global slider's ${fmt(s.eta)}.` : `η is solved for: the step's divergence D_α(ρ‖ρ₀) equals ε = ${fmt(live.epsilon ?? s.ceps)}.`}
+      ${s.ctask === 'pendulum' ? 'The pendulum must swing up from hanging down and stay upright.' : 'J* and K* come from the Riccati equation, each iterate\'s exact J from a Lyapunov equation: the plots are certificates.'}</p>`,
     rule: controlRule(live),
   }),
   parabola: () => ({

@@ -76,22 +76,23 @@ export function createPendulumChart({ size = 300, title = '' } = {}) {
     arc.setAttribute('d', a.d);
     head.setAttribute('d', a.head);
     const wrapped = Math.atan2(Math.sin(theta), Math.cos(theta));
-    readout.textContent = `t = ${(i * DT).toFixed(2)} s   θ = ${fmt(wrapped, 2)}   θ̇ = ${fmt(dot, 2)}`;
+    const two = (v) => (Math.abs(v) < 5e-3 ? '0' : fmt(v, 2));
+    readout.textContent = `t = ${(i * DT).toFixed(2)} s   θ = ${two(wrapped)}   θ̇ = ${two(dot)}`;
     const clipped = Math.abs(u) > MAX_TORQUE ? ` (clipped to ${fmt(Math.sign(u) * MAX_TORQUE)})` : '';
-    readout2.textContent = `torque u = ${fmt(u, 2)}${clipped}`;
+    readout2.textContent = `torque u = ${two(u)}${clipped}`;
     chart.svg.dataset.step = i;
     chart.svg.dataset.theta = theta;
   }
 
   return {
     svg: chart.svg,
-    /** New steps; the animation restarts from the first. */
+    /** New steps (the next iterate's rollout): the clock runs on, so the
+     * motion continues at the same time t under the new policy. */
     set(rollout) {
       steps = rollout?.steps ?? [];
-      start = null;
-      shown = -1;
-      draw(0);
-      shown = 0;
+      const i = Math.max(0, Math.min(steps.length - 1, shown));
+      draw(i);
+      shown = i;
     },
     /** Draws the step due at `now`; the index drawn. */
     frame(now) {

@@ -54,7 +54,7 @@ export function createPresenter(ctx, panels) {
     live = l;
     if (!current) return;
     const which = current.live ? live[current.live] : ['fig4', 'grid', 'compare'].includes(current.text) ? live.grid : live.bandit;
-    explain($('slide-text'), current.text, state, which ?? { alpha: state.alpha, eta: state.eta });
+    explain($('slide-text'), current.text, state, which ?? { alpha: state.alpha, eta: current.live ? NaN : state.eta });
     $('slide-title').textContent = $('slide-text').querySelector('h3')?.textContent ?? '';
   }
 

@@ -108,13 +108,18 @@ export function fromUrl(hash) {
       s[k] = raw;
     }
   }
+  // The continuous-control numbers a link leaves out are its task's own defaults.
+  const cc = CC_TASKS[s.ctask];
+  if (cc) for (const [k, v] of Object.entries(cc.keys)) if (!params.has(k)) s[k] = v;
   return s;
 }
 
 /** The hash for `s`, listing only what differs from the defaults. */
 export function toUrl(s) {
   const p = new URLSearchParams();
-  for (const [k, d] of Object.entries(DEFAULTS)) {
+  const cc = CC_TASKS[s.ctask]?.keys ?? {};
+  for (const [k, d0] of Object.entries(DEFAULTS)) {
+    const d = k in cc ? cc[k] : d0;
     const v = s[k];
     if (v === d || v == null) continue;
     if (typeof d === 'boolean' || typeof v === 'boolean') p.set(k, v ? '1' : '0');

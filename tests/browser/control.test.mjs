@@ -150,7 +150,10 @@ test('lqr1: J* and K* are drawn, kept curves and the 10-seed band belong to thei
   assert.deepEqual(kept, [['α = 1', 1, 4], ['α = 0.5, 10 seeds', 10, 30]]);
   const bands = await p.$$eval('#fig-cc-curve svg path[fill-opacity]', (els) => els.length);
   assert.equal(bands, 1, 'the 10-seed band is drawn');
-  await p.screenshot({ path: path.join(SHOTS, 'cc-lqr1.png') });
+  await p.$eval('#fig-cc-motion', (el) => el.scrollIntoView());
+  await p.screenshot({ path: path.join(SHOTS, 'cc-lqr1.png'), fullPage: false });
+  await p.$eval('#fig-cc-gain', (el) => el.scrollIntoView());
+  await p.screenshot({ path: path.join(SHOTS, 'cc-lqr1-gain.png'), fullPage: false });
   // Kept curves belong to their task.
   await set(p, 'cc-task', 'lqr2');
   assert.equal(await p.evaluate(() => window.eppo.panels.control.kept().length), 0);
@@ -193,7 +196,7 @@ test('the URL replays the run: task, α, η, iteration, kept curves', async () =
   assert.match(url, /ctask=lqr1/);
   assert.match(url, /ci=3/);
   const before = await p.evaluate(() => window.eppo.panels.control.history().map((it) => [it.eta, it.lambda, it.exact_average_reward_mean]));
-  assert.ok(before.every(([eta]) => eta === 2), 'fixed η is the global slider');
+  assert.ok(before.every(([eta]) => Math.abs(eta - 2) < 1e-12), `fixed η is the global slider: ${JSON.stringify(before)}`);
   const p2 = await browser.newPage({ viewport: { width: 1366, height: 768 } });
   p2.on('pageerror', (e) => problems.push(`pageerror: ${e.message}`));
   await p2.goto(url);
@@ -231,6 +234,7 @@ test('presenter slide at 1920×1080 and the 390 px phone', async () => {
   const ov = await p.textContent('#overlay');
   assert.match(ov, /α = 1/);
   assert.match(ov, /ε = 0\.1/);
+  await p.waitForTimeout(300); // the explanation follows the numbers once they settle
   await p.screenshot({ path: path.join(SHOTS, 'cc-slide-1920.png') });
   await p.keyboard.press('Escape');
   await p.close();
@@ -239,6 +243,8 @@ test('presenter slide at 1920×1080 and the 390 px phone', async () => {
   const sw = await q.evaluate(() => document.documentElement.scrollWidth);
   assert.ok(sw <= 390, `page is ${sw} px wide`);
   await q.screenshot({ path: path.join(SHOTS, 'cc-phone-390.png') });
+  await q.$eval('#fig-cc-motion', (el) => el.scrollIntoView());
+  await q.screenshot({ path: path.join(SHOTS, 'cc-phone-390-charts.png') });
   await q.close();
   assert.deepEqual(problems, []);
 });
