@@ -289,7 +289,8 @@ export function createControl(ctx) {
     if (!document.body.classList.contains('present') || ctx.presenting?.() !== 'control') return null;
     const stage = $('slide-figs');
     if (!(stage.clientWidth > 0)) return null;
-    return { w: Math.round((stage.clientWidth - 16) / 2 / STAGE_SCALE), h: Math.round(stage.clientHeight / STAGE_SCALE) - 4 };
+    const w = Math.round((stage.clientWidth - 16) / 2 / STAGE_SCALE), h = Math.round(stage.clientHeight / STAGE_SCALE) - 4;
+    return w >= 150 && h >= 150 ? { w, h } : null; // a stage not laid out yet: the page's sizes
   }
 
   /** A legend under the plot (never over data): rows of [name, colour, dash]. */
@@ -475,14 +476,25 @@ export function createControl(ctx) {
       y: { min: grid.theta_dot[0], max: grid.theta_dot[n - 1], label: 'θ̇, rad/s', ticks: [-8, -4, 0, 4, 8] }, margin: { l: ml, r: barW, t: mt, b: 44 } });
     const g = c.layer();
     const mid = (hi + lo) / 2, half = (hi - lo) / 2 || 1;
-    // Cells centred on the grid's points.
+    // One pixel per grid point, drawn as an image (n² SVG rects cost the
+    // main thread a long style and paint); cells centred on the grid's points.
     const dx = (c.sx(grid.theta[1]) - c.sx(grid.theta[0])), dy = (c.sy(grid.theta_dot[0]) - c.sy(grid.theta_dot[1]));
+    const canvas = document.createElement('canvas');
+    canvas.width = canvas.height = n;
+    const g2 = canvas.getContext('2d');
+    const img = g2.createImageData(n, n);
     for (let i = 0; i < n; i++) {
       for (let j = 0; j < n; j++) {
-        const v = values[i * n + j];
-        svgEl('rect', { x: (c.sx(grid.theta[j]) - dx / 2).toFixed(2), y: (c.sy(grid.theta_dot[i]) - dy / 2).toFixed(2), width: (dx + 0.4).toFixed(2), height: (dy + 0.4).toFixed(2), fill: heat((v - mid) / half) }, g);
+        const [r, gg, b] = heat((values[i * n + j] - mid) / half).match(/\d+/g).map(Number);
+        const o = 4 * ((n - 1 - i) * n + j); // the image's top row is the largest θ̇
+        img.data[o] = r; img.data[o + 1] = gg; img.data[o + 2] = b; img.data[o + 3] = 255;
       }
     }
+    g2.putImageData(img, 0, 0);
+    svgEl('image', {
+      href: canvas.toDataURL('image/png'), x: (c.sx(grid.theta[0]) - dx / 2).toFixed(2), y: (c.sy(grid.theta_dot[n - 1]) - dy / 2).toFixed(2),
+      width: (n * dx).toFixed(2), height: (n * dy).toFixed(2), preserveAspectRatio: 'none', 'image-rendering': 'pixelated', class: 'heat',
+    }, g);
     // The rollout's path (θ wrapped to [−π, π); the line breaks where it wraps).
     const fr = frames[shown()];
     if (fr) {
@@ -525,8 +537,10 @@ export function createControl(ctx) {
 
   let raf = 0;
   /** The pendulum's animation: one rAF loop while the view is shown. */
+  const still = window.matchMedia?.('(prefers-reduced-motion: reduce)');
   function animate() {
     if (raf) return;
+    if (still?.matches) { pend?.still(Math.max(0, (frames[shown()]?.rollout.steps.length ?? 1) - 1)); return; }
     const tick = (now) => {
       raf = 0;
       if (!pend || isLqr() || !ctx.shows('control') || document.hidden) return;
@@ -645,6 +659,8 @@ export function createControl(ctx) {
   };
   panel.sync = sync;
   panel.settings = settings;
+  /** Draws everything now (tests measure it). */
+  panel.redraw = draw;
   sync();
   return panel;
 }

@@ -55,7 +55,8 @@ async function show(p) {
   await frames(p);
 }
 const idle = (p, n, timeout = 30000) => p.waitForFunction((k) => window.eppo.panels.control.history().length === k && !window.eppo.panels.control.busy(), n, { timeout });
-const fills = (p, id) => p.$$eval(`#${id} svg rect[fill^="rgb"]:not(.colorbar rect)`, (els) => els.map((e) => e.getAttribute('fill')));
+/** A heat map's picture (its image) and its CSV's shape. */
+const heatOf = (p, id) => p.$eval(`#${id}`, (el) => ({ href: el.querySelector('svg image.heat')?.getAttribute('href'), rows: el.rows.length, cols: el.rows[1].length }));
 
 before(async () => {
   fs.mkdirSync(SHOTS, { recursive: true });
@@ -77,10 +78,11 @@ test('pendulum: 3 iterations in the worker update the curve and heat maps; the a
   const p = await open();
   await show(p);
   assert.equal(await p.$eval('#fig-cc-curve', (el) => el.dataset.points), '0');
-  const value0 = await fills(p, 'fig-cc-value');
-  const action0 = await fills(p, 'fig-cc-action');
-  assert.equal(value0.length, 40 * 40, 'a 40 × 40 heat map of V^w');
-  assert.equal(action0.length, 40 * 40, 'a 40 × 40 heat map of the mean action');
+  const value0 = await heatOf(p, 'fig-cc-value');
+  const action0 = await heatOf(p, 'fig-cc-action');
+  assert.ok(value0.href?.startsWith('data:image/png'), 'the V^w heat map is drawn');
+  assert.deepEqual([value0.rows, value0.cols], [41, 41], 'a 40 × 40 heat map of V^w (and its header)');
+  assert.deepEqual([action0.rows, action0.cols], [41, 41], 'a 40 × 40 heat map of the mean action');
   assert.ok(await p.$('#fig-cc-value .colorbar') && await p.$('#fig-cc-action .colorbar'), 'both heat maps have a colour bar');
   // The animation: the rod moves between frames (hanging start θ = π, then the policy's torque).
   const a = await p.$eval('#fig-cc-motion svg', (el) => [Number(el.dataset.step), window.eppo.panels.control.framesDrawn]);
@@ -88,17 +90,31 @@ test('pendulum: 3 iterations in the worker update the curve and heat maps; the a
   const b = await p.$eval('#fig-cc-motion svg', (el) => [Number(el.dataset.step), window.eppo.panels.control.framesDrawn]);
   assert.ok(b[0] > a[0] && b[1] > a[1], `the animation advances: ${a} → ${b}`);
   assert.equal(await p.evaluate(() => window.eppo.panels.control.frame().rollout.steps[0].state[0]), Math.PI, 'the rollout starts hanging down');
+  // Long tasks on the main thread while the worker steps and the page draws each iterate.
+  await p.evaluate(() => {
+    window.ccLong = [];
+    new PerformanceObserver((l) => { for (const e of l.getEntries()) window.ccLong.push(e.duration); }).observe({ type: 'longtask' });
+  });
   const t0 = Date.now();
   for (let i = 0; i < 3; i++) await p.click('#cc-step');
   await idle(p, 3);
+  await frames(p);
+  const draws = await p.evaluate(() => {
+    const t = performance.now();
+    window.eppo.panels.control.redraw();
+    return performance.now() - t;
+  });
+  const long = await p.evaluate(() => window.ccLong);
+  figures.push(`pendulum view: one full redraw (2 heat maps of 40 × 40, curve, pendulum) ${draws.toFixed(1)} ms; long tasks while stepping: ${long.length ? long.map((d) => d.toFixed(0)).join(', ') + ' ms' : 'none'}`);
+  // (Reported, not asserted: on 2 shared cores wall-clock bounds flake.)
   figures.push(`pendulum: 3 iterations (N = 5000, 100 features) in ${Date.now() - t0} ms; per iteration in the worker ${(await p.evaluate(() => window.eppo.panels.control.stepTimes.map((t) => t.toFixed(0)).join(', ')))} ms`);
   await frames(p);
   assert.equal(await p.textContent('#cc-iteration'), '3');
   assert.equal(await p.$eval('#fig-cc-curve', (el) => el.dataset.points), '3');
   const curve = await p.$eval('#fig-cc-curve path.current', (el) => el.getAttribute('d'));
   assert.equal((curve.match(/[ML]/g) ?? []).length, 3, 'three points on the curve');
-  assert.notDeepEqual(await fills(p, 'fig-cc-value'), value0, 'V^w changed');
-  assert.notDeepEqual(await fills(p, 'fig-cc-action'), action0, 'the mean action changed');
+  assert.notEqual((await heatOf(p, 'fig-cc-value')).href, value0.href, 'V^w changed');
+  assert.notEqual((await heatOf(p, 'fig-cc-action')).href, action0.href, 'the mean action changed');
   // The readout's numbers are the iteration's, and every one has a tip.
   const last = await p.evaluate(() => window.eppo.panels.control.history()[2]);
   assert.equal(last.critic_termination, 'converged');
@@ -247,4 +263,25 @@ test('presenter slide at 1920×1080 and the 390 px phone', async () => {
   await q.screenshot({ path: path.join(SHOTS, 'cc-phone-390-charts.png') });
   await q.close();
   assert.deepEqual(problems, []);
+});
+
+test('dist/eppo.html from file:// runs the control view', async () => {
+  const html = path.join(ROOT, 'dist', 'eppo.html');
+  const newer = (f) => fs.statSync(path.join(ROOT, f)).mtimeMs > (fs.existsSync(html) ? fs.statSync(html).mtimeMs : 0);
+  if (['pkg/eppo_bg.wasm', 'index.html', ...fs.readdirSync(path.join(ROOT, 'www')).map((f) => `www/${f}`)].some(newer)) {
+    const { execFileSync } = await import('node:child_process');
+    execFileSync('node', [path.join(ROOT, 'scripts', 'dist.mjs')]);
+  }
+  const p = await browser.newPage({ viewport: { width: 1366, height: 768 } });
+  const errs = [];
+  p.on('console', (m) => { if (m.type() === 'error' || m.type() === 'warning') errs.push(m.text()); });
+  p.on('pageerror', (e) => errs.push(e.message));
+  await p.goto(`file://${html}#ctask=lqr2&ci=2`);
+  await p.waitForFunction(() => window.eppo?.panels?.control, null, { timeout: 20000 });
+  await idle(p, 2);
+  await show(p);
+  assert.equal(await p.textContent('#cc-iteration'), '2');
+  assert.equal(await p.$eval('#fig-cc-gain', (el) => el.hidden), false);
+  assert.deepEqual(errs, []);
+  await p.close();
 });
