@@ -508,7 +508,7 @@ export function createControl(ctx) {
       svgEl('path', { d, fill: 'none', stroke: '#111', 'stroke-width': 1.6, 'stroke-opacity': 0.85, class: 'path' }, g);
     }
     colorBar(c, { x: W - barW + 10, y: mt + 4, h: n * cell - 8, lo, hi, label });
-    if (clipNote) c.text(W - barW + 4, H - 6, clipNote, { 'font-size': 11 });
+    if (clipNote) clipNote.forEach((line, i) => c.text(W - barW + 6, H - 34 + 14 * i, line));
     const csv = [['theta_dot \\ theta', ...grid.theta]];
     for (let i = 0; i < n; i++) csv.push([grid.theta_dot[i], ...values.slice(i * n, (i + 1) * n)]);
     const f = figure(box, id, caption);
@@ -530,7 +530,7 @@ export function createControl(ctx) {
     const over = g.mean_action.filter((u) => Math.abs(u) > MAX_TORQUE).length;
     heatMap('fig-cc-action', g, clipped, {
       title: `Mean action Kψ(s) + k, iteration ${shown()}`, label: 'u', lo: -MAX_TORQUE, hi: MAX_TORQUE,
-      clipNote: over ? `${over} cells clipped` : '',
+      clipNote: over ? [`${over} cells`, 'clipped'] : null,
       caption: `The policy's mean torque over (θ, θ̇); the colour bar is the torque limit ±2 (the dynamics clip the action there${over ? `; ${over} of ${g.mean_action.length} cells ask for more` : ''}).`,
     });
   }
