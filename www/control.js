@@ -508,7 +508,7 @@ export function createControl(ctx) {
       svgEl('path', { d, fill: 'none', stroke: '#111', 'stroke-width': 1.6, 'stroke-opacity': 0.85, class: 'path' }, g);
     }
     colorBar(c, { x: W - barW + 10, y: mt + 4, h: n * cell - 8, lo, hi, label });
-    if (clipNote) clipNote.forEach((line, i) => c.text(W - barW + 6, H - 34 + 14 * i, line));
+    if (clipNote) clipNote.forEach((line, i) => c.text(W - barW + 6, H - 20 + 14 * i, line));
     const csv = [['theta_dot \\ theta', ...grid.theta]];
     for (let i = 0; i < n; i++) csv.push([grid.theta_dot[i], ...values.slice(i * n, (i + 1) * n)]);
     const f = figure(box, id, caption);
@@ -588,8 +588,9 @@ export function createControl(ctx) {
 
   function draw() {
     const h = panel.history();
-    if (state.ci !== shown() && !computing() && frames.length) {
-      state.ci = shown(); // the iteration reached is part of the link
+    // The iteration reached is part of the link (a replay from a link does not lower it on the way).
+    if (state.ci !== shown() && frames.length && (!computing() || shown() > state.ci)) {
+      state.ci = shown();
       ctx.saveUrl();
     }
     readout();
