@@ -495,3 +495,47 @@ fn function_approximation_round_trips() {
         "cancelled",
     );
 }
+
+/// `FaRun.optimum()` is the certificate `faRun` reports for the same
+/// settings (LQR: J*, the gain K*, a converged Riccati recursion), and `null`
+/// off LQR.
+#[wasm_bindgen_test]
+fn fa_run_optimum_is_the_reports_certificate() {
+    let cheap = |task: &str| {
+        let d = defaults(&format!("function_approximation.{task}"));
+        let d = with(&d, "samples", 200.into());
+        let d = with(&d, "iterations", 1.into());
+        with(&d, "runs", 1.into())
+    };
+    for (task, gain_len) in [("lqr1", 1), ("lqr2", 2)] {
+        let report = wasm::fa_run(cheap(task), JsValue::UNDEFINED).unwrap();
+        let o = wasm::FaRun::new(cheap(task)).unwrap().optimum().unwrap();
+        let j = get(&o, "optimal_average_reward").as_f64().unwrap();
+        assert!(j < 0.0, "{task}: J* = {j}");
+        assert_eq!(
+            Some(j),
+            get(&report, "optimal_average_reward").as_f64(),
+            "{task}: J*"
+        );
+        let (mine, theirs) = (
+            js_sys::Array::from(&get(&o, "optimal_gain")),
+            js_sys::Array::from(&get(&report, "optimal_gain")),
+        );
+        assert_eq!(mine.length(), gain_len, "{task}: K* is m × n");
+        assert_eq!(theirs.length(), gain_len, "{task}: the report's K*");
+        for i in 0..gain_len {
+            assert_eq!(
+                mine.get(i).as_f64(),
+                theirs.get(i).as_f64(),
+                "{task}: K*[{i}]"
+            );
+        }
+        assert_eq!(
+            get(&o, "riccati_termination").as_string().as_deref(),
+            Some("converged"),
+            "{task}"
+        );
+    }
+    let pend = with(&cheap("pendulum"), "features", 10.into());
+    assert!(wasm::FaRun::new(pend).unwrap().optimum().unwrap().is_null());
+}
