@@ -178,6 +178,30 @@ test('lqr1: J* and K* are drawn, kept curves and the 10-seed band belong to thei
   await p.close();
 });
 
+test('play and pause from the keyboard; the 10-seed runs can be cancelled', async () => {
+  const p = await open('#ctask=pendulum');
+  await show(p);
+  // Space with focus in the view plays its run (not the grid's) and pauses it.
+  await p.focus('#cc-step');
+  await p.keyboard.press(' ');
+  await p.waitForFunction(() => window.eppo.panels.control.history().length >= 2, null, { timeout: 30000 });
+  await p.keyboard.press(' ');
+  await p.waitForFunction(() => !window.eppo.panels.control.busy(), null, { timeout: 30000 });
+  const paused = await p.evaluate(() => window.eppo.panels.control.history().length);
+  assert.equal(await p.textContent('#cc-play'), 'Play');
+  await p.waitForTimeout(700);
+  assert.equal(await p.evaluate(() => window.eppo.panels.control.history().length), paused, 'paused: no more iterations');
+  assert.equal(await p.evaluate(() => window.eppo.panels.grid.history().length), 0, 'the grid run did not move');
+  await p.click('#cc-runs');
+  await p.waitForFunction(() => document.getElementById('cc-progress').value > 0, null, { timeout: 30000 });
+  await p.click('#cc-cancel');
+  await frames(p);
+  assert.equal(await p.evaluate(() => window.eppo.panels.control.busy()), false);
+  assert.equal(await p.evaluate(() => window.eppo.panels.control.kept().length), 0, 'no curve from a cancelled run');
+  assert.match(await p.textContent('#status'), /cancelled/);
+  await p.close();
+});
+
 test('bad settings give a clear message', async () => {
   const p = await open('#ctask=lqr1');
   await show(p);
