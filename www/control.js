@@ -626,6 +626,7 @@ export function createControl(ctx) {
     drawHeat();
     ctx.emit?.('cc-drawn');
     ctx.textLater?.();
+    if (ctx.presenting?.() === 'control') ctx.overlay?.();
   }
   let chartsStale = true;
 

@@ -142,7 +142,7 @@ export const TEXT = {
   control: (s, live) => ({
     title: `Algorithm 1 on the ${{ pendulum: 'pendulum swing-up', lqr1: 'LQR 1-D', lqr2: 'LQR 2-D' }[s.ctask]}, α = ${fmt(s.alpha)}`,
     body: `<p>Each iteration samples N = ${s.csamples} transitions under the Gaussian policy, fits the critic V<sup>w</sup>(s) = wᵀφ(s) by minimising the sample dual G(w) (plus a tiny ridge on w that keeps it strictly convex), and refits the policy by weighted maximum likelihood, each sample weighted by f*′ of its advantage.</p>
-      <p>${s.ctemp === 'fixed' ? `η is the global slider's ${fmt(s.eta)}.` : `η is solved for: the step's divergence D_α(ρ‖ρ₀) equals ε = ${fmt(live.epsilon ?? s.ceps)}.`}
+      <p>${s.ctemp === 'fixed' ? `η is the global slider's ${fmt(s.eta)}.` : `η is solved for: the step's divergence D_α(ρ‖ρ₀) equals ε = ${fmt(live.epsilon ?? s.ceps)}${live.decay < 1 ? ` (this task shrinks it, ε_i = max(${fmt(s.ceps)}·${fmt(live.decay)}ⁱ, ${fmt(live.epsilonMin)}))` : ''}.`}
       ${s.ctask === 'pendulum' ? 'The pendulum must swing up from hanging down and stay upright.' : 'J* and K* come from the Riccati equation, each iterate\'s exact J from a Lyapunov equation: the plots are certificates.'}</p>`,
     rule: controlRule(live),
   }),

@@ -3,7 +3,7 @@
 // animation frame, and every error lands in the status line. Long work runs
 // in workers; the main thread only draws.
 import { loadSolver } from './wasm.js';
-import { fromUrl, toUrl, loadCatalog, PRESETS, RANGES } from './state.js';
+import { fromUrl, toUrl, loadCatalog, PRESETS, RANGES, CC_TASKS } from './state.js';
 import { createBandit } from './bandit.js';
 import { createRegret } from './regret.js';
 import { createGrid } from './grid.js';
@@ -129,7 +129,8 @@ async function main() {
     $('ov-alpha').textContent = `α = ${fmt(state.alpha)}${alphaName(state.alpha) ? ` (${alphaName(state.alpha)})` : ''}`;
     const fig4 = panels.presenter?.current().startsWith('fig4') && state.temp === 'schedule';
     const trustRegion = panels.presenter?.current() === 'control' && state.ctemp === 'tr';
-    $('ov-eta').textContent = fig4 ? `η = η₀·aⁱ = ${fmt(state.eta0)}·${fmt(state.decay)}ⁱ` : trustRegion ? `D_α ≤ ε = ${fmt(state.ceps)}` : `η = ${fmt(state.eta)}`;
+    const eps = trustRegion ? panels.control.history().at(-1)?.epsilon ?? state.ceps : 0;
+    $('ov-eta').textContent = fig4 ? `η = η₀·aⁱ = ${fmt(state.eta0)}·${fmt(state.decay)}ⁱ` : trustRegion ? `D_α ≤ ε = ${fmt(eps)}` : `η = ${fmt(state.eta)}`;
   }
   ctx.overlay = overlay;
   /** Sets α (from any control or key) and redraws. */
@@ -197,7 +198,11 @@ async function main() {
     explain($('explain-figA1'), 'figA1', state, {});
     const cc = panels.control.history();
     const ccLast = cc[cc.length - 1];
-    const controlLive = { alpha: state.alpha, eta: ccLast?.eta ?? (state.ctemp === 'fixed' ? state.eta : NaN), lambda: ccLast?.lambda, epsilon: state.ctemp === 'tr' ? ccLast?.epsilon ?? state.ceps : undefined };
+    const controlLive = {
+      alpha: state.alpha, eta: ccLast?.eta ?? (state.ctemp === 'fixed' ? state.eta : NaN), lambda: ccLast?.lambda,
+      epsilon: state.ctemp === 'tr' ? ccLast?.epsilon ?? state.ceps : undefined,
+      decay: CC_TASKS[state.ctask]?.decay, epsilonMin: Math.min(CC_TASKS[state.ctask]?.epsilonMin ?? Infinity, state.ceps),
+    };
     explain($('explain-control'), 'control', state, controlLive);
     panels.presenter?.text({ bandit: { alpha: state.alpha, eta: state.eta, lambda: lamB }, grid: gridLive, control: controlLive });
   }
