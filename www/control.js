@@ -23,8 +23,13 @@ const TASK_NAME = { pendulum: 'pendulum swing-up', lqr1: 'LQR 1-D', lqr2: 'LQR 2
 const NUMBERS = [['ceps', 'cc-epsilon', 'fa_epsilon'], ['csamples', 'cc-samples', 'fa_samples'], ['cfeat', 'cc-features', 'fa_features'],
   ['cseed', 'cc-seed', null], ['citers', 'cc-iterations', 'iterations']];
 
-/** Why a critic solve stopped, for people. */
-const stopped = (it) => String(it.critic_termination).replace(/_/g, ' ');
+/** Why an iteration kept the old policy ('' when it updated it): the
+ * critic's dual or the actor's fit did not converge. */
+export function policyKept(it) {
+  if (it.critic_termination !== 'converged') return `the critic's dual stopped without converging (${String(it.critic_termination).replace(/_/g, ' ')})`;
+  if (it.policy_updated === false) return `the policy fit did not converge (${String(it.actor_fit?.termination ?? 'no fit').replace(/_/g, ' ')})`;
+  return '';
+}
 
 export function createControl(ctx) {
   const { state } = ctx;
@@ -59,7 +64,7 @@ export function createControl(ctx) {
   const keyOf = (s) => JSON.stringify({ ...s, iterations: 0 });
   const gridN = () => (state.ctask === 'pendulum' ? GRID_N : 0);
   const done = () => Math.max(0, frames.length - 1); // iterations computed
-  const shown = () => Math.min(wanted, done());
+  const shown = () => Math.min(wanted, done(), state.citers);
   const computing = () => worker !== null && requested > done();
   const isLqr = () => state.ctask !== 'pendulum';
 
@@ -224,7 +229,7 @@ export function createControl(ctx) {
     kept = kept.filter((k) => !(k.task === state.ctask && k.label === label && k.runs === 1));
     kept.push({
       task: state.ctask, label, settings: settings(), iterations: h.length, runs: 1,
-      series: h.map((it) => ({ batch: it.batch_average_reward, exact: it.exact_average_reward ?? null, exactMean: it.exact_average_reward_mean ?? null, converged: it.critic_termination === 'converged' })),
+      series: h.map((it) => ({ batch: it.batch_average_reward, exact: it.exact_average_reward ?? null, exactMean: it.exact_average_reward_mean ?? null, converged: !policyKept(it) })),
     });
     saveKept();
     draw();
@@ -261,7 +266,7 @@ export function createControl(ctx) {
       } else if (m.type === 'done') {
         keptPending = 0;
         panel.lastCurvesMs = performance.now() - t0;
-        const bad = kept.filter((k) => k.unconvergedTotal).map((k) => `${k.label}: ${k.unconvergedTotal} unconverged critic solves`);
+        const bad = kept.filter((k) => k.unconvergedTotal).map((k) => `${k.label}: ${k.unconvergedTotal} iterations whose solve did not converge`);
         ctx.setStatus(`${message}: done in ${(panel.lastCurvesMs / 1000).toFixed(1)} s.${bad.length ? ` ${bad.join('; ')} (those iterations kept the old policy).` : ''}`, bad.length ? 'warn' : 'info');
         draw();
         ctx.emit?.('cc-curves-done');
@@ -342,8 +347,8 @@ export function createControl(ctx) {
     keptLines.forEach((l, i) => entries.push([l.k.label, colour(i)]));
     if (lqr) entries.push([`J* = ${fmt(jStar, 4)} (Riccati)`, '#000', '6 4']);
     const bad = [];
-    h.forEach((it, j) => { if (it.critic_termination !== 'converged') bad.push(j + 1); });
-    if (bad.length) entries.push(['× critic not converged (policy kept)', UNCONVERGED]);
+    h.forEach((it, j) => { if (policyKept(it)) bad.push(j + 1); });
+    if (bad.length) entries.push(['× not converged (policy kept)', UNCONVERGED]);
     const W = size?.w ?? 620;
     const rows = legendRows(entries, W);
     const H = size?.h ?? 300 + 16 * rows;
@@ -562,8 +567,8 @@ export function createControl(ctx) {
     set('cc-div', last ? fmt(last.divergence, 3) : '–');
     set('cc-ess', last ? fmt(last.effective_sample_size, 4) : '–');
     set('cc-clamped', last ? String(last.clamped) : '–');
-    set('cc-newton', last ? `${last.critic_newton_steps}${last.critic_termination !== 'converged' ? ` (${stopped(last)}, policy kept)` : ''}` : '–');
-    $('cc-newton').classList.toggle('bad', !!last && last.critic_termination !== 'converged');
+    set('cc-newton', last ? `${last.critic_newton_steps}${policyKept(last) ? ` (${policyKept(last)}; policy kept)` : ''}` : '–');
+    $('cc-newton').classList.toggle('bad', !!last && !!policyKept(last));
     set('cc-batch', last ? fmt(last.batch_average_reward, 4) : '–');
     const lqr = isLqr() && optimum;
     $('cc-lqr-readout').hidden = !lqr;
@@ -607,10 +612,10 @@ export function createControl(ctx) {
       ctx.setStatus(`Continuous control: computing iteration ${done() + 1} of ${Math.min(wanted, state.citers)} in the worker${per ? ` (${Math.round(per)} ms each)` : ''}… (Cancel stops it)`, 'busy');
       saidBusy = true;
       warnedAt = -1;
-    } else if (last && last.critic_termination !== 'converged') {
+    } else if (last && policyKept(last)) {
       if (warnedAt !== h.length) {
         warnedAt = h.length;
-        ctx.setStatus(`Continuous control, iteration ${h.length}: the critic's dual stopped without converging (${stopped(last)}); the policy was kept.`, 'warn');
+        ctx.setStatus(`Continuous control, iteration ${h.length}: ${policyKept(last)}; the policy was kept.`, 'warn');
         saidBusy = true;
       }
     } else if (saidBusy && !keptPending) {

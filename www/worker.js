@@ -136,7 +136,7 @@ function faSeries(it) {
     batch: it.batch_average_reward,
     exact: it.exact_average_reward ?? null,
     exactMean: it.exact_average_reward_mean ?? null,
-    converged: it.critic_termination === 'converged',
+    converged: it.critic_termination === 'converged' && it.policy_updated !== false,
   };
 }
 
