@@ -224,6 +224,24 @@ test('bad settings give a clear message', async () => {
   await p.close();
 });
 
+test('an iteration whose critic did not converge is marked, and keeps the policy', async () => {
+  // α = 100 at η = 1e-6 overflows the dual on lqr1 (not finite): the policy must stay.
+  const p = await open('#ctask=lqr1&alpha=100&ctemp=fixed&eta=0.000001');
+  await show(p);
+  for (let i = 0; i < 2; i++) await p.click('#cc-step');
+  await idle(p, 2);
+  await frames(p);
+  const h = await p.evaluate(() => window.eppo.panels.control.history().map((it) => [it.critic_termination, it.policy_updated, it.actor.K[0]]));
+  assert.ok(h.every(([t, u]) => t !== 'converged' && u === false), JSON.stringify(h));
+  assert.equal(h[1][2], h[0][2], 'the gain did not move');
+  assert.equal(await p.$eval('#fig-cc-curve', (el) => el.dataset.unconverged), '[1,2]');
+  assert.equal(await p.$$eval('#fig-cc-curve path.unconverged', (els) => els.length), 2);
+  assert.match(await p.textContent('#status'), /iteration 2: the critic's dual stopped without converging \(not finite\); the policy was kept/);
+  assert.equal(await p.$eval('#status', (el) => el.className), 'warn');
+  assert.ok(await p.$eval('#cc-newton', (el) => el.classList.contains('bad')));
+  await p.close();
+});
+
 test('the URL replays the run: task, α, η, iteration, kept curves', async () => {
   const p = await open('#ctask=lqr1&alpha=0.5&ctemp=fixed&eta=2');
   await show(p);
