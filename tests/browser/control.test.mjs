@@ -35,7 +35,7 @@ function serve() {
 }
 
 async function open(hash = '', viewport = { width: 1366, height: 768 }) {
-  const p = await browser.newPage({ viewport });
+  const p = await browser.newPage({ viewport, acceptDownloads: true });
   p.on('console', (m) => { if (m.type() === 'error' || m.type() === 'warning') problems.push(`${m.type()}: ${m.text()}`); });
   p.on('pageerror', (e) => problems.push(`pageerror: ${e.message}`));
   await p.goto(`${base}/index.html${hash}`);
@@ -129,6 +129,14 @@ test('pendulum: 3 iterations in the worker update the curve and heat maps; the a
   await p.screenshot({ path: path.join(SHOTS, 'cc-desktop-1366.png') });
   await p.$eval('#fig-cc-motion', (el) => el.scrollIntoView());
   await p.screenshot({ path: path.join(SHOTS, 'cc-desktop-1366-charts.png') });
+  // The heat map's PNG export carries its picture (an image inside the SVG).
+  await p.click('#fig-cc-value details.export summary');
+  const [dl] = await Promise.all([p.waitForEvent('download'), p.click('#fig-cc-value button[data-x=png]')]);
+  const png = fs.readFileSync(await dl.path());
+  fs.writeFileSync(path.join(SHOTS, 'cc-export-value.png'), png);
+  assert.equal(png.subarray(1, 4).toString(), 'PNG');
+  figures.push(`V^w heat map exported as PNG: ${png.length} bytes`);
+  assert.ok(png.length > 20000, `the PNG has the picture: ${png.length} bytes`);
   // Export: every plot has its menu and CSV rows.
   for (const id of ['fig-cc-motion', 'fig-cc-curve', 'fig-cc-value', 'fig-cc-action']) {
     assert.ok(await p.$(`#${id} details.export button[data-x=png]`), `${id} exports`);
