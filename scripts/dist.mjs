@@ -54,6 +54,8 @@ if (/^\s*(export|import)\b/m.test(glue)) throw new Error('pkg/eppo.js: module sy
 const classic = (file) => read(file).replace(/^export (class|function|const|let|async function) /gm, '$1 ');
 let workerBody = read('www/worker.js').replace(/^import init, \{([^}]*)\} from '\.\.\/pkg\/eppo\.js';$/m, 'const init = __wbg_init;');
 if (workerBody === read('www/worker.js')) throw new Error('www/worker.js: its import line changed; update scripts/dist.mjs');
+// Further imports of the glue (a view's own block in the worker) name what the glue already defines.
+workerBody = workerBody.replace(/^import \{[^}]*\} from '\.\.\/pkg\/eppo\.js';$/gm, '');
 workerBody = workerBody.replace(/^import \{[^}]*\} from '\.\/([\w-]+\.js)';$/gm, (_, f) => {
   const src = classic(`www/${f}`);
   if (/^\s*(export|import)\b/m.test(src)) throw new Error(`www/${f}: module syntax left for the classic worker (it must import nothing)`);

@@ -26,8 +26,9 @@ const paren = (v) => (v < 0 ? `<mo>(</mo>${mn(v)}<mo>)</mo>` : mn(v));
 /** y = (X − λ)/η and the weight f*′(y), as two MathML lines (they fit a
  * slide's side column), with X the advantage's symbol. */
 function weightLines(x, { alpha, eta, lambda }) {
-  const lam = Number.isFinite(lambda) ? mn(lambda) : '<mi>λ</mi>';
-  const y = math(`<mi>y</mi><mo>=</mo><mfrac><mrow>${x}<mo>−</mo>${lam}</mrow>${mn(eta)}</mfrac>`);
+  const lam = Number.isFinite(lambda) ? paren(lambda) : '<mi>λ</mi>';
+  const et = Number.isFinite(eta) ? mn(eta) : '<mi>η</mi>';
+  const y = math(`<mi>y</mi><mo>=</mo><mfrac><mrow>${x}<mo>−</mo>${lam}</mrow>${et}</mfrac>`);
   if (alpha === 1) return y + math('<msup><mi>f</mi><mo>*′</mo></msup><mo>(</mo><mi>y</mi><mo>)</mo><mo>=</mo><msup><mi>e</mi><mi>y</mi></msup>');
   const am1 = alpha - 1;
   return y + math(`<msup><mi>f</mi><mo>*′</mo></msup><mo>(</mo><mi>y</mi><mo>)</mo><mo>=</mo>`
@@ -51,6 +52,19 @@ export function gridRule(live) {
     + `<msub><mi>ρ</mi><mn>0</mn></msub><mo>(</mo><mi>s</mi><mo>,</mo><mi>a</mi><mo>)</mo><mo>·</mo>${fstar}`)
     + math(`<mi>π</mi><mo>(</mo><mi>a</mi><mo>|</mo><mi>s</mi><mo>)</mo><mo>∝</mo><mi>ρ</mi><mo>(</mo><mi>s</mi><mo>,</mo><mi>a</mi><mo>)</mo>`)
     + weightLines('<msub><mi>A</mi><mi>V</mi></msub><mo>(</mo><mi>s</mi><mo>,</mo><mi>a</mi><mo>)</mo>', live);
+}
+
+/** Algorithm 1 with function approximation (paper §3.4 and eq. WML): the
+ * critic's sample dual in w with λ eliminated, and the weighted ML fit. */
+export function controlRule(live) {
+  const hat = '<msub><mover><mi>A</mi><mo>^</mo></mover><mi>t</mi></msub>';
+  const fs = '<msub><msup><mi>f</mi><mo>*</mo></msup><mo>+</mo></msub>';
+  const eps = Number.isFinite(live.epsilon) ? `<mo>+</mo><mi>η</mi><mo>·</mo>${mn(live.epsilon)}` : '';
+  const y = '<msub><mi>y</mi><mi>t</mi></msub>';
+  return math(`${hat}<mo>=</mo><msub><mi>r</mi><mi>t</mi></msub><mo>+</mo><msup><mi>w</mi><mo>⊤</mo></msup><mo>(</mo><mi>φ</mi><mo>(</mo><msubsup><mi>s</mi><mi>t</mi><mo>′</mo></msubsup><mo>)</mo><mo>−</mo><mi>φ</mi><mo>(</mo><msub><mi>s</mi><mi>t</mi></msub><mo>)</mo><mo>)</mo>`)
+    + math(`<mi>G</mi><mo>(</mo><mi>w</mi><mo>)</mo><mo>=</mo><munder><mi>min</mi><mi>λ</mi></munder><mi>η</mi><mfrac><mn>1</mn><mi>N</mi></mfrac><munder><mo>∑</mo><mi>t</mi></munder>${fs}<mo>(</mo>${y}<mo>)</mo><mo>+</mo><mi>λ</mi>${eps}`)
+    + math(`<mi>θ</mi><mo>=</mo><munder><mi>argmax</mi><mi>θ</mi></munder><munder><mo>∑</mo><mi>t</mi></munder>${fstar.replace('<mi>y</mi>', '<msub><mi>y</mi><mi>t</mi></msub>')}<mi>log</mi><msub><mi>π</mi><mi>θ</mi></msub><mo>(</mo><msub><mi>a</mi><mi>t</mi></msub><mo>|</mo><msub><mi>s</mi><mi>t</mi></msub><mo>)</mo>`)
+    + weightLines(hat, live).replace(/<mi>y<\/mi><mo>=<\/mo>/, '<msub><mi>y</mi><mi>t</mi></msub><mo>=</mo>');
 }
 
 /** f_α (Appendix A). */
@@ -124,6 +138,13 @@ export const TEXT = {
     title: 'Fig. A1 — the generator f_α',
     body: `<p>Every α-divergence D_α(π‖π₀) = Σ π₀ f_α(π/π₀) uses a generator with f(1) = f′(1) = 0 and f″(1) = 1, so all agree near x = 1 and differ in how hard they punish moving mass away (x → 0) or piling it up (x large). The dashed curve is KL.</p>`,
     rule: generatorRule(s),
+  }),
+  control: (s, live) => ({
+    title: `Algorithm 1 on the ${{ pendulum: 'pendulum swing-up', lqr1: 'LQR 1-D', lqr2: 'LQR 2-D' }[s.ctask]}, α = ${fmt(s.alpha)}`,
+    body: `<p>Each iteration samples N = ${s.csamples} transitions under the Gaussian policy, fits the critic V<sup>w</sup>(s) = wᵀφ(s) by minimising the sample dual G(w) (plus a tiny ridge on w that keeps it strictly convex), and refits the policy by weighted maximum likelihood, each sample weighted by f*′ of its advantage.</p>
+      <p>${s.ctemp === 'fixed' ? `η is the global slider's ${fmt(s.eta)}.` : `η is solved for: the step's divergence D_α(ρ‖ρ₀) equals ε = ${fmt(live.epsilon ?? s.ceps)}${live.decay < 1 ? ` (this task shrinks it, ε_i = max(${fmt(s.ceps)}·${fmt(live.decay)}ⁱ, ${fmt(live.epsilonMin)}))` : ''}.`}
+      ${s.ctask === 'pendulum' ? 'The pendulum must swing up from hanging down and stay upright.' : 'J* and K* come from the Riccati equation, each iterate\'s exact J from a Lyapunov equation: the plots are certificates.'}</p>`,
+    rule: controlRule(live),
   }),
   parabola: () => ({
     title: 'The α-divergences on y = α(α − 1)',

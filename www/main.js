@@ -3,12 +3,13 @@
 // animation frame, and every error lands in the status line. Long work runs
 // in workers; the main thread only draws.
 import { loadSolver } from './wasm.js';
-import { fromUrl, toUrl, loadCatalog, PRESETS, RANGES } from './state.js';
+import { fromUrl, toUrl, loadCatalog, PRESETS, RANGES, CC_TASKS } from './state.js';
 import { createBandit } from './bandit.js';
 import { createRegret } from './regret.js';
 import { createGrid } from './grid.js';
 import { createCompare } from './compare.js';
 import { createDivergence } from './divergence.js';
+import { createControl } from './control.js';
 import { createPresenter } from './presenter.js';
 import { notesWindow } from './notes.js';
 import { NAMED, SNAP, ALPHA_STOPS, alphaName } from './names.js';
@@ -87,7 +88,7 @@ async function main() {
     /** Events for the presenter and the tests (`eppo:name` on window). */
     emit(name) {
       if (name === 'grid-drawn') guard(() => panels.compare?.render());
-      if (name === 'grid-drawn' || name === 'curves-done' || name === 'regret-done') panels.presenter?.place();
+      if (name === 'grid-drawn' || name === 'curves-done' || name === 'regret-done' || name === 'cc-drawn') panels.presenter?.place();
       window.dispatchEvent(new CustomEvent(`eppo:${name}`));
     },
   };
@@ -131,7 +132,9 @@ async function main() {
     $('ov-alpha').textContent = `α = ${fmt(state.alpha)}${alphaName(state.alpha) ? ` (${alphaName(state.alpha)})` : ''}`;
     const slide = panels.presenter?.current() ?? '';
     const fig4 = /^(fig4|grid|compare)/.test(slide) && state.temp === 'schedule';
-    $('ov-eta').textContent = fig4 ? `η = η₀·aⁱ = ${fmt(state.eta0)}·${fmt(state.decay)}ⁱ` : `η = ${fmt(state.eta)}`;
+    const trustRegion = slide === 'control' && state.ctemp === 'tr';
+    const eps = trustRegion ? panels.control.history().at(-1)?.epsilon ?? state.ceps : 0;
+    $('ov-eta').textContent = fig4 ? `η = η₀·aⁱ = ${fmt(state.eta0)}·${fmt(state.decay)}ⁱ` : trustRegion ? `D_α ≤ ε = ${fmt(eps)}` : `η = ${fmt(state.eta)}`;
   }
   ctx.overlay = overlay;
   /** Sets α (from any control or key) and redraws. */
@@ -166,7 +169,7 @@ async function main() {
   $('projector').addEventListener('click', () => { state.projector = !state.projector; syncGlobal(); ctx.changed(); });
   $('share').addEventListener('click', async () => {
     history.replaceState(null, '', toUrl(state));
-    const what = [state.rdone && 'the regret curves', state.kc && 'the kept curves'].filter(Boolean);
+    const what = [state.rdone && 'the regret curves', state.kc && 'the kept curves', state.ckc && 'the kept control curves', state.ci && 'the control run'].filter(Boolean);
     const note = what.length ? ` (${what.join(' and ')} are recomputed on open, with the same seeds)` : '';
     try {
       await navigator.clipboard.writeText(location.href);
@@ -181,7 +184,9 @@ async function main() {
   panels.grid = createGrid(ctx);
   panels.compare = createCompare(ctx, panels.grid);
   panels.divergence = createDivergence(ctx);
-  const order = [panels.bandit, panels.regret, panels.grid, panels.divergence];
+  ctx.presenting = () => panels.presenter?.current() ?? '';
+  panels.control = createControl(ctx);
+  const order = [panels.bandit, panels.regret, panels.grid, panels.control, panels.divergence];
 
   /** The explanations next to each section, with the live α, η and λ. */
   function renderText() {
@@ -200,7 +205,15 @@ async function main() {
     if (ctx.shows('regret')) explain($('explain-fig2'), 'fig2', state, {});
     if (ctx.shows('grid')) explain($('explain-grid'), 'grid', state, gridLive);
     if (ctx.shows('divergence')) explain($('explain-figA1'), 'figA1', state, {});
-    panels.presenter?.text({ bandit: { alpha: state.alpha, eta: state.eta, lambda: lamB }, grid: gridLive });
+    const cc = panels.control.history();
+    const ccLast = cc[cc.length - 1];
+    const controlLive = {
+      alpha: state.alpha, eta: ccLast?.eta ?? (state.ctemp === 'fixed' ? state.eta : NaN), lambda: ccLast?.lambda,
+      epsilon: state.ctemp === 'tr' ? ccLast?.epsilon ?? state.ceps : undefined,
+      decay: CC_TASKS[state.ctask]?.decay, epsilonMin: Math.min(CC_TASKS[state.ctask]?.epsilonMin ?? Infinity, state.ceps),
+    };
+    if (ctx.shows('control')) explain($('explain-control'), 'control', state, controlLive);
+    panels.presenter?.text({ bandit: { alpha: state.alpha, eta: state.eta, lambda: lamB }, grid: gridLive, control: controlLive });
   }
   /** Each panel renders in its own task, so no single task holds the main
    * thread for long (a frame's worth at most, even at α = 50). */
@@ -219,11 +232,14 @@ async function main() {
     next(0);
   }
   ctx.renderText = () => { lastText = ''; renderText(); };
+  /** The explanations follow a view's new numbers (a worker's iteration) once they settle. */
+  ctx.textLater = () => { clearTimeout(textTimer); textTimer = setTimeout(() => guard(renderText), 120); };
   let lastText = '';
   /** False when nothing the explanations show has changed. */
   function textKey() {
     const h = panels.grid.history();
-    const k = JSON.stringify([state, panels.bandit.lastRun?.lambdas?.[0], h.length && h[h.length - 1].lambda, panels.presenter?.current(), [...onScreen].sort()]);
+    const cc = panels.control.history();
+    const k = JSON.stringify([state, panels.bandit.lastRun?.lambdas?.[0], h.length && h[h.length - 1].lambda, cc.length && cc[cc.length - 1].lambda, panels.presenter?.current(), [...onScreen].sort()]);
     if (k === lastText) return false;
     lastText = k;
     return true;
@@ -234,12 +250,13 @@ async function main() {
     Object.assign(state, PRESETS[name]);
     syncGlobal();
     for (const p of [...order, panels.compare]) p.sync?.();
+    if (name.startsWith('cc-')) panels.control.preset();
     if (name === 'fig2' && !panels.regret.running()) panels.regret.run();
     if (name.startsWith('fig4')) {
       panels.grid.render(); // the run for the new environment, then its curves
       panels.grid.paperCurves();
     }
-    const target = { fig1: 'bandit', fig2: 'regret', figA1: 'divergence' }[name] ?? 'grid';
+    const target = { fig1: 'bandit', fig2: 'regret', figA1: 'divergence' }[name] ?? (name.startsWith('cc-') ? 'control' : 'grid');
     if (scroll) $(target).scrollIntoView({ behavior: 'smooth' });
     ctx.changed();
   };
@@ -247,7 +264,7 @@ async function main() {
     b.addEventListener('click', () => {
       $('presets-menu').open = false;
       ctx.preset(b.dataset.preset);
-      if (!panels.grid.busy() && !panels.regret.running()) setStatus(`Preset ${b.textContent} loaded.`);
+      if (!panels.grid.busy() && !panels.regret.running() && !panels.control.busy()) setStatus(`Preset ${b.textContent} loaded.`);
     });
   }
   $('paper-curves').addEventListener('click', () => panels.grid.paperCurves());
@@ -261,8 +278,10 @@ async function main() {
     if (panels.presenter.active() && panels.presenter.key(ev)) { ev.preventDefault(); return; }
     if (typing(t)) return;
     const range = t instanceof HTMLInputElement && t.type === 'range';
-    if (ev.key === ' ') { ev.preventDefault(); panels.grid.togglePlay(); }
-    else if (ev.key === 'ArrowRight' && !range) { ev.preventDefault(); panels.grid.stepOnce(); }
+    // With focus in the continuous-control view, Space and → drive its run.
+    const view = t instanceof Element && t.closest('#control') ? panels.control : panels.grid;
+    if (ev.key === ' ') { ev.preventDefault(); view.togglePlay(); }
+    else if (ev.key === 'ArrowRight' && !range) { ev.preventDefault(); view.stepOnce(); }
     else if (ev.key === '[' || ev.key === ']') { ev.preventDefault(); ctx.snapAlpha(ev.key === ']' ? 1 : -1); }
   });
   // Space on a button must not also click it (it would re-run the last preset).
@@ -281,6 +300,7 @@ async function main() {
   // What the link promised and the page does not store: recompute it.
   if (state.rdone) panels.regret.run();
   panels.grid.restoreKept();
+  panels.control.restoreKept();
   panels.presenter.fromState();
   window.eppo = { state, api, panels, ctx };
 }

@@ -78,6 +78,13 @@ export const NOTES = {
     'Point at cells where α > 1 keeps a single arrow (other actions clamped to zero) and α < 1 still spreads some mass.',
     'Change the second α on the page, or α with [ and ], and the slide recomputes both runs to the same iteration.',
   ],
+  control: [
+    'Algorithm 1 of the paper with function approximation: a linear critic V^w(s) = wᵀφ(s) fitted by minimising the sample dual, and a Gaussian policy refitted by weighted maximum likelihood.',
+    'Each iteration samples N one-step transitions; each sample is weighted by f*′ of its advantage, exactly the tabular weights with V replaced by V^w.',
+    'Point at the pendulum: it starts hanging down (θ = π); the red arc is the torque, at most ±2, too weak to lift it straight up, so the policy must learn to swing.',
+    'Press Space to play the run; the learning curve is the batch average reward, and the arm swings under the current mean policy.',
+    'For α = 1 this is the relative-entropy policy search family; change α with [ and ] and restart to compare how fast and how reliably it learns.',
+  ],
 };
 
 /** The notes window's URL: this page with `?notes`. */

@@ -24,6 +24,8 @@ export const SLIDES = [
   // last: the run opens at its last iteration, computed in the worker.
   { id: 'grid', figs: ['fig-grid-world'], text: 'grid', last: true },
   { id: 'compare', figs: ['fig-compare'], text: 'compare', last: true },
+  // Continuous control (www/control.js): its own play key and live values.
+  { id: 'control', figs: ['fig-cc-motion', 'fig-cc-curve'], text: 'control', preset: 'cc-pendulum', live: 'control', play: 'control' },
 ];
 
 export function createPresenter(ctx, panels) {
@@ -80,8 +82,8 @@ export function createPresenter(ctx, panels) {
   function text(l = live) {
     live = l;
     if (!current) return;
-    const which = ['fig4', 'grid', 'compare'].includes(current.text) ? live.grid : live.bandit;
-    explain($('slide-text'), current.text, state, which ?? { alpha: state.alpha, eta: state.eta });
+    const which = current.live ? live[current.live] : ['fig4', 'grid', 'compare'].includes(current.text) ? live.grid : live.bandit;
+    explain($('slide-text'), current.text, state, which ?? { alpha: state.alpha, eta: current.live ? NaN : state.eta });
     $('slide-title').textContent = $('slide-text').querySelector('h3')?.textContent ?? '';
     const i = SLIDES.indexOf(current);
     const after = SLIDES[i + 1];
@@ -145,7 +147,7 @@ export function createPresenter(ctx, panels) {
       if (k === 'Escape') { panel.close(); return true; }
       if (k === 'n' || k === 'N') { notes.open(); return true; }
       if (k === '[' || k === ']') { ctx.snapAlpha(k === ']' ? 1 : -1); return true; }
-      if (k === ' ') { panels.grid.togglePlay(); return true; }
+      if (k === ' ') { panels[current.play ?? 'grid'].togglePlay(); return true; }
       if (k === 'ArrowUp' || k === 'ArrowDown') { ctx.snapAlpha(k === 'ArrowUp' ? 1 : -1); return true; }
       return false;
     },
