@@ -27,7 +27,9 @@
 //! [`FLAT_RATIO`], whose `1/dᵢ` would amplify the rounding of `qᵢ·y⁺` into r)
 //! stay unknowns `wᵢ = bᵢ Δrᵢ` of an augmented system
 //! `[[M, Q_Fᵀ], [Q_F, −diag(dᵢ/bᵢ)]]`, solved by LU with one round of
-//! iterative refinement.
+//! iterative refinement. The system is solved for `Δy = y⁺ − y` (right-hand
+//! side `gᵢ = cᵢ + qᵢ·y`), so its rounding shrinks with the step, and the line
+//! search tests Armijo on the exact-penalty merit `Φ_μ − ν‖h‖₁`, `ν = 2‖y⁺‖∞`.
 
 use crate::divergence::{conj_prime, f, f_prime, f_second};
 use crate::linalg::Lu;
@@ -178,6 +180,9 @@ struct Step {
     slope: f64,
     /// `max |h(r)|` at the point the step starts from.
     infeasibility: f64,
+    /// `ν ‖h(r)‖₁` with `ν = 2 ‖y⁺‖∞`: the penalty term of the merit
+    /// function `Φ_μ − ν ‖h‖₁` at the point the step starts from.
+    penalty: f64,
     /// `max_i |cᵢ + qᵢ·y⁺|/scaleᵢ` at the point the step starts from.
     stationarity: f64,
 }
@@ -434,8 +439,14 @@ impl Solver<'_, '_> {
             }
             let (phi, _) = self.objective(&trial, mu);
             let gain = phi - phi0;
+            // Armijo on the exact-penalty merit `Φ_μ − ν‖h‖₁`: h is linear,
+            // so a step of length t leaves `(1 − t)h` and the merit gains
+            // `t ν‖h‖₁` beyond Φ_μ. Its slope `Λ² + y⁺·h + ν‖h‖₁ ≥ Λ²` is
+            // positive, while Φ_μ's own slope `Λ² + y⁺·h` is negative when
+            // restoring a residual h of rounding size costs more than the
+            // decrement (see [`Step::penalty`]).
             let ok = if feasible && dr == step.dr {
-                gain >= 1e-4 * t * step.slope.max(0.0) - slack
+                gain + t * step.penalty >= 1e-4 * t * (step.slope + step.penalty).max(0.0) - slack
             } else {
                 gain.is_finite()
             };
@@ -500,6 +511,21 @@ impl Solver<'_, '_> {
                 flat.push(i);
             }
         }
+        // The system is solved for the change Δy of the multipliers, with
+        // the residual of eq. (7) at the current y, `gᵢ = cᵢ + qᵢ·y`, on the
+        // right: solved for y⁺ itself, the LU's rounding scales with |y⁺|
+        // rather than with the step, and at α = 100 on frozenlake (η ≈ 3e-5,
+        // flat pairs with f'' ~ 1e-10) it left h at 3e-10 after every full
+        // step, above [`CONSTRAINT_TOL`], for ever.
+        let g: Vec<f64> = (0..n)
+            .map(|i| {
+                if self.zero[i] {
+                    0.0
+                } else {
+                    c[i] + self.qy(i, &self.y).0
+                }
+            })
+            .collect();
         let size = m1 + flat.len();
         let mut k = vec![0.0; size * size];
         let mut rhs: Vec<f64> = h.iter().map(|x| -x).collect();
@@ -519,7 +545,7 @@ impl Solver<'_, '_> {
             if col[i] == usize::MAX {
                 let u = p.base[i] / d[i];
                 for &(j, a) in &q {
-                    rhs[j] -= u * c[i] * a;
+                    rhs[j] -= u * g[i] * a;
                     for &(l, b) in &q {
                         k[j * size + l] += u * a * b;
                     }
@@ -531,7 +557,7 @@ impl Solver<'_, '_> {
                     k[o * size + j] += a;
                 }
                 k[o * size + o] = -d[i] / p.base[i];
-                rhs[o] = -c[i];
+                rhs[o] = -g[i];
             }
         }
         // A value that no free pair involves (a state left with no mass and
@@ -541,7 +567,7 @@ impl Solver<'_, '_> {
         for j in 0..p.m {
             if k[j * size + j] == 0.0 && (0..size).all(|l| k[j * size + l] == 0.0) {
                 k[j * size + j] = 1.0;
-                rhs[j] = self.y[j];
+                rhs[j] = 0.0;
             }
         }
         // Symmetric equilibration `D K D` (two Ruiz sweeps on the row maxima):
@@ -596,7 +622,9 @@ impl Solver<'_, '_> {
         if !x.iter().all(|v| v.is_finite()) {
             return None;
         }
-        let y = x[..m1].to_vec();
+        let dy = &x[..m1];
+        let y: Vec<f64> = self.y.iter().zip(dy).map(|(a, b)| a + b).collect();
+        let penalty = 2.0 * max_abs(&y) * h.iter().map(|v| v.abs()).sum::<f64>();
         let mut dr = vec![0.0; n];
         let (mut decrement, mut slope) = (0.0, 0.0);
         for i in 0..n {
@@ -604,7 +632,7 @@ impl Solver<'_, '_> {
                 continue;
             }
             dr[i] = if col[i] == usize::MAX {
-                (c[i] + self.qy(i, &y).0) / d[i]
+                (g[i] + self.qy(i, dy).0) / d[i]
             } else {
                 x[col[i]] / p.base[i]
             };
@@ -626,6 +654,7 @@ impl Solver<'_, '_> {
             decrement,
             slope,
             infeasibility: max_abs(&h),
+            penalty,
         })
     }
 }

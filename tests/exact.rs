@@ -137,12 +137,10 @@ fn certified(label: &str, its: &[Iteration], tol: f64) -> usize {
     applied
 }
 
-/// Every α on the slider gives certified steps or says it did not apply one,
-/// and the gain never decreases. With the primal solver (src/primal.rs) every
-/// iteration is applied and certified on every environment and α of the
-/// list except α = 100 on cliffwalking (1 of 40 steps) and frozenlake (3 of
-/// 50), where a late step still hits the Newton cap of both solvers and is
-/// not applied; the extremes run 10 iterations to keep the suite short.
+/// Every α on the slider (issue 9's list) gives a certified step at every
+/// iteration of the paper's schedule on every environment: each step is
+/// applied, with flow and normalisation residuals ≤ 1e-9 for |α| ≤ 20 and
+/// ≤ 1e-7 beyond, and the gain never decreases by more than 1e-9.
 #[wasm_bindgen_test(unsupported = test)]
 fn exact_steps_over_the_alpha_slider_are_certified() {
     let alphas = [
@@ -151,20 +149,13 @@ fn exact_steps_over_the_alpha_slider_are_certified() {
     for name in EnvName::ALL {
         let mdp = name.build();
         for alpha in alphas {
-            let n = if f64::abs(alpha) >= 20.0 {
-                10
-            } else {
-                name.preset().iterations
-            };
+            let n = name.preset().iterations;
             let tol = if f64::abs(alpha) <= 20.0 { 1e-9 } else { 1e-7 };
             let cfg = schedule(name, alpha, Mode::Exact, Fit::Proximal);
             let its = run(&mdp, cfg, n, 1).unwrap().first;
             let label = format!("{name:?} α={alpha}");
             let applied = certified(&label, &its, tol);
-            let all = !(alpha == 100.0 && name != EnvName::Chain);
-            if all {
-                assert_eq!(applied, n, "{label}: {applied} of {n} applied");
-            }
+            assert_eq!(applied, n, "{label}: {applied} of {n} applied");
         }
     }
 }
