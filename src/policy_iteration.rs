@@ -4,8 +4,9 @@
 //! policy, minimises the dual of [`crate::dual`] and sets `π(a|s) ∝ ρ(s, a)`.
 //! * exact mode: ρ₀ = μ₀(s)π₀(a|s) with μ₀ the long-run distribution of π₀ and
 //!   the true model; at the optimum ρ is stationary (the flow certificate);
-//! * sampled mode: N transitions from the start state under π₀, the empirical
-//!   model of the batch, and a policy fit chosen by [`Fit`]: the proximal
+//! * sampled mode: N transitions from the start state under π₀, continued
+//!   to the end of the cycle in progress (see [`Runner::sampled_pairs`]), the
+//!   empirical model of the batch, and a policy fit chosen by [`Fit`]: the proximal
 //!   update `π(a|s) ∝ π₀(a|s) w(s, a)` with the known π₀ (the default), or the
 //!   weighted maximum-likelihood fit `π(a|s) ∝ Σ_{t: s_t = s, a_t = a} w_t` of
 //!   Algorithm 1; states without samples keep π₀.
@@ -49,7 +50,8 @@ pub enum Temperature {
 pub enum Mode {
     /// ρ₀ = μ₀π₀ with the true model.
     Exact,
-    /// The empirical model of `samples` transitions from the start state.
+    /// The empirical model of `samples` transitions from the start state,
+    /// continued until the process is back at the start state.
     Sampled {
         /// Transitions per iteration.
         samples: usize,
@@ -370,7 +372,23 @@ impl Runner {
         Ok(Dual::new(self.mdp.states(), pairs))
     }
 
-    /// The empirical model of `samples` transitions from the start state.
+    /// The empirical model of a batch: `samples` transitions from the start
+    /// state, then on until the process is back at the start state (at most
+    /// `samples` more), so that the batch is a union of whole cycles from the
+    /// start state to itself.
+    ///
+    /// Why whole cycles: the dual's gradient in V is the flow balance of ρ
+    /// under the batch's model P̂, and a trajectory `s₀ … s_N` has flow
+    /// `Σ_a n(s, a) − Σ_{s', a} n(s', a) P̂(s|s', a) = [s = s₀] − [s = s_N]`:
+    /// unless `s_N = s₀`, ρ = ρ₀ is not feasible, and even as η → ∞ the step
+    /// must move mass to balance it, with V shifts of order `η/(N ρ₀(s))`
+    /// (ρ₀(s_N) can be 1/N). On cliffwalking (η₀ = 50) that pull, not the
+    /// advantages, steered the early policies; runs that then never sampled
+    /// the goal ended at −1: at α ∈ {0, 1}, 34 of 400 runs below 97% of the
+    /// optimum, against 7 of 400 with whole cycles. A cycle's frequencies are
+    /// also the renewal-reward estimate of the stationary ρ₀ = μ₀π₀. A cycle
+    /// that has not closed after `samples` more transitions (a policy that
+    /// no longer returns to the start) is kept as it is.
     fn sampled_pairs(&mut self, samples: usize) -> Dual {
         let (s_n, a_n) = (self.mdp.states(), self.mdp.actions());
         // counts[(s, a)] -> (n, Σ r, next-state counts)
@@ -378,8 +396,11 @@ impl Runner {
         let mut reward = vec![0.0; s_n * a_n];
         let mut next: Vec<Vec<(usize, u32)>> = vec![Vec::new(); s_n * a_n];
         let mut cdf_a = vec![0.0; a_n];
-        let mut s = self.mdp.start();
-        for _ in 0..samples {
+        let start = self.mdp.start();
+        let mut s = start;
+        let mut taken = 0;
+        while taken < samples || (s != start && taken < 2 * samples) {
+            taken += 1;
             crate::sampling::cumulative(&self.policy[s * a_n..(s + 1) * a_n], &mut cdf_a);
             let a = categorical(&cdf_a, &mut self.rng);
             let o = pick_outcome(self.mdp.outcomes(s, a), &mut self.rng);
@@ -399,7 +420,7 @@ impl Runner {
                 pairs.push(Pair {
                     state: i / a_n,
                     action: i % a_n,
-                    base: n / samples as f64,
+                    base: n / taken as f64,
                     reward: reward[i] / n,
                     next: next[i]
                         .iter()
@@ -415,7 +436,8 @@ impl Runner {
 }
 
 /// Makes the empirical model closed: an outcome into a state with no sampled
-/// pair of its own (the batch's last state, when it is new) is dropped and its
+/// pair of its own (the last state of a batch whose cycle did not close, when
+/// it is new) is dropped and its
 /// pair's outcomes renormalised, and a pair left with no outcome is dropped,
 /// until every next state has pairs. Such a state would be a sink of the dual:
 /// `∂G/∂V(s) = inflow > 0` for ever, so G has no minimiser and V(s) → −∞

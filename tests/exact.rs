@@ -351,19 +351,30 @@ fn trust_region_work_is_bounded() {
     }
 }
 
-/// The final gain of each of the paper's 10 runs (seed 0, runs from streams 0..10).
-fn sampled_finals(name: EnvName, alpha: f64, fit: Fit) -> Vec<f64> {
+/// Each of the paper's 10 runs (seed 0, runs from streams 0..10): per run,
+/// its gain per iteration and whether the batch of each iteration sampled
+/// `pair` (flat `s·A + a`; a sampled pair has ρ > 0 for α ≤ 1).
+fn sampled_runs(name: EnvName, alpha: f64, fit: Fit, pair: usize) -> Vec<(Vec<f64>, Vec<bool>)> {
     let p = name.preset();
     let cfg = schedule(name, alpha, Mode::Sampled { samples: p.samples }, fit);
     (0..10)
         .map(|r| {
             let mut runner = Runner::for_run(name.build(), cfg, r).unwrap();
-            let mut last = 0.0;
-            for _ in 0..p.iterations {
-                last = runner.step().unwrap().average_reward;
-            }
-            last
+            (0..p.iterations)
+                .map(|_| {
+                    let it = runner.step().unwrap();
+                    (it.average_reward, it.rho[pair] > 0.0)
+                })
+                .unzip()
         })
+        .collect()
+}
+
+/// The final gain of each of the paper's 10 runs (seed 0).
+fn sampled_finals(name: EnvName, alpha: f64, fit: Fit) -> Vec<f64> {
+    sampled_runs(name, alpha, fit, 0)
+        .into_iter()
+        .map(|(g, _)| g[g.len() - 1])
         .collect()
 }
 
@@ -371,42 +382,51 @@ fn mean(x: &[f64]) -> f64 {
     x.iter().sum::<f64>() / x.len() as f64
 }
 
-/// Fig. 4 with the proximal fit (seed 0, the paper's settings, 10 runs).
-/// Chain: α ∈ {0, 0.5, 1} end at a mean ≥ 97% of the optimum. Frozenlake:
-/// α = 0.5 (Hellinger) too. Cliffwalking: 9 of the 10 runs do for each of
-/// α ∈ {0, 0.5, 1}; run 8 never samples the goal in any of its 40 batches of
-/// 1500 transitions, learns to avoid the cliff and ends at −1 (an exploration
-/// failure of the sampled algorithm, not of the fit), which puts the mean at
-/// 88%. Frozenlake α = 0: 8 of 10 runs; runs 4 and 5 lose the optimal policy
-/// to a noisy batch in the last iterations (η ≈ 1e-5, the step is nearly greedy
-/// on the batch's empirical model). α = 10 ends below 90% on chain and cliffwalking.
+/// Fig. 4 with the proximal fit (seed 0, the paper's settings, 10 runs,
+/// batches of whole cycles). The mean ends ≥ 97% of the optimum for
+/// α ∈ {0, 0.5, 1} on the chain, α ∈ {0.5, 1} on cliffwalking and α = 0.5
+/// on frozenlake; α = 10 ends below 90% on chain and cliffwalking.
+/// Where α = 0 falls short the runs say why:
+/// * cliffwalking: 9 runs reach ≥ 97%; the tenth never samples the move
+///   onto the goal, (2, 11) down, in any of its 40 batches and ends at −1
+///   (an exploration failure of the sampled algorithm: 3 of 200 runs);
+/// * frozenlake: 8 runs end at ≥ 97%; the other two reached the optimum and
+///   lost it in the last iterations (η ≈ 2e-5), when an action of
+///   probability ~5e-5 is sampled once with a lucky outcome and the nearly
+///   greedy step moves its state onto it.
 #[wasm_bindgen_test(unsupported = test)]
 fn proximal_fit_reproduces_figure_4() {
     let best = |name: EnvName| name.build().optimal().unwrap().gain;
-    for alpha in [0.0, 0.5, 1.0] {
-        let g = mean(&sampled_finals(EnvName::Chain, alpha, Fit::Proximal));
-        assert!(g >= 0.97 * best(EnvName::Chain), "chain α={alpha}: {g}");
-    }
-    let g = mean(&sampled_finals(EnvName::Frozenlake, 0.5, Fit::Proximal));
-    assert!(
-        g >= 0.97 * best(EnvName::Frozenlake),
-        "frozenlake α=0.5: {g}"
-    );
     for (name, alpha) in [
-        (EnvName::Cliffwalking, 0.0),
+        (EnvName::Chain, 0.0),
+        (EnvName::Chain, 0.5),
+        (EnvName::Chain, 1.0),
         (EnvName::Cliffwalking, 0.5),
         (EnvName::Cliffwalking, 1.0),
+        (EnvName::Frozenlake, 0.5),
     ] {
-        let finals = sampled_finals(name, alpha, Fit::Proximal);
-        let good = finals.iter().filter(|&&g| g >= 0.97 * best(name)).count();
-        assert!(good >= 9, "{name:?} α={alpha}: {finals:?}");
+        let g = mean(&sampled_finals(name, alpha, Fit::Proximal));
+        assert!(g >= 0.97 * best(name), "{name:?} α={alpha}: {g}");
     }
-    let finals = sampled_finals(EnvName::Frozenlake, 0.0, Fit::Proximal);
-    let good = finals
-        .iter()
-        .filter(|&&g| g >= 0.97 * best(EnvName::Frozenlake))
-        .count();
-    assert!(good >= 8, "frozenlake α=0: {finals:?}");
+    let cliff = EnvName::Cliffwalking;
+    let goal_move = (2 * 12 + 11) * 4 + 2;
+    for (gains, sampled) in sampled_runs(cliff, 0.0, Fit::Proximal, goal_move) {
+        let last = gains[gains.len() - 1];
+        let found = sampled.iter().any(|&s| s);
+        assert!(
+            (found && last >= 0.97 * best(cliff)) || (!found && last < 0.0),
+            "cliffwalking α=0: goal sampled {found}, final {last}"
+        );
+    }
+    let lake = EnvName::Frozenlake;
+    let runs = sampled_runs(lake, 0.0, Fit::Proximal, 0);
+    let mut good = 0;
+    for (gains, _) in &runs {
+        let peak = gains.iter().fold(f64::MIN, |a, &b| a.max(b));
+        assert!(peak >= 0.99 * best(lake), "frozenlake α=0: peak {peak}");
+        good += usize::from(gains[gains.len() - 1] >= 0.97 * best(lake));
+    }
+    assert!(good >= 8, "frozenlake α=0: {good} of 10");
     for name in [EnvName::Chain, EnvName::Cliffwalking] {
         let g = mean(&sampled_finals(name, 10.0, Fit::Proximal));
         assert!(g < 0.9 * best(name), "{name:?} α=10: {g}");
@@ -414,7 +434,7 @@ fn proximal_fit_reproduces_figure_4() {
 }
 
 /// The ML fit loses actions for good: on the chain it ends far below the
-/// proximal fit at α = 0.5 (58% against 99.9% of the optimum).
+/// proximal fit at α = 0.5 (46% against 99.9% of the optimum).
 #[wasm_bindgen_test(unsupported = test)]
 fn ml_fit_loses_unsampled_actions() {
     let best = EnvName::Chain.build().optimal().unwrap().gain;

@@ -464,3 +464,38 @@ fn invalid_mdps_and_parameters_give_their_error() {
     let e = mdp.gain(&[0.5; 3]).unwrap_err().to_string();
     assert!(e.contains("policy"), "{e}");
 }
+
+/// As η → ∞ the proximal step is no step, in sampled mode too: a batch of
+/// whole cycles from the start state has a balanced empirical flow, so
+/// ρ = ρ₀ is feasible for the dual and the step moves π by O(1/η). (A batch
+/// cut at N transitions has flow `[s = s₀] − [s = s_N]`, which ρ must
+/// balance whatever η: at η = 1e6 that moved π by 8e-3 on cliffwalking and
+/// 6e-4 on the chain; whole cycles move it by 1e-5 and 2e-6.)
+#[wasm_bindgen_test(unsupported = test)]
+fn sampled_steps_vanish_as_the_temperature_grows() {
+    for name in EnvName::ALL {
+        let mdp = name.build();
+        let cfg = Config {
+            alpha: 0.5,
+            temperature: Temperature::Schedule {
+                eta0: 1e6,
+                decay: 1.0,
+            },
+            mode: Mode::Sampled {
+                samples: name.preset().samples,
+            },
+            seed: 0,
+            fit: eppo::policy_iteration::Fit::Proximal,
+        };
+        let mut r = Runner::new(mdp.clone(), cfg).unwrap();
+        let it = r.step().unwrap();
+        assert!(it.applied, "{name:?}");
+        let moved = it
+            .policy
+            .iter()
+            .zip(mdp.uniform_policy())
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
+        assert!(moved < 1e-4, "{name:?}: the policy moved by {moved}");
+    }
+}
