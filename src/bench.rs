@@ -97,6 +97,18 @@ pub const WORKLOADS: &[Workload] = &[
         unit: "iteration",
         target_ms: 20.0,
     },
+    worst_step_row("worst exact step, cliffwalking, alpha=-100"),
+    worst_step_row("worst exact step, cliffwalking, alpha=-50"),
+    worst_step_row("worst exact step, cliffwalking, alpha=-20"),
+    worst_step_row("worst exact step, cliffwalking, alpha=-10"),
+    worst_step_row("worst exact step, cliffwalking, alpha=-5"),
+    worst_step_row("worst exact step, cliffwalking, alpha=-3"),
+    worst_step_row("worst exact step, cliffwalking, alpha=3"),
+    worst_step_row("worst exact step, cliffwalking, alpha=5"),
+    worst_step_row("worst exact step, cliffwalking, alpha=10"),
+    worst_step_row("worst exact step, cliffwalking, alpha=20"),
+    worst_step_row("worst exact step, cliffwalking, alpha=50"),
+    worst_step_row("worst exact step, cliffwalking, alpha=100"),
 ];
 
 /// The ends of the α slider, where exact steps are slowest.
@@ -178,6 +190,56 @@ pub fn run_workload(index: usize) -> Option<f64> {
             .map(|&a| exact_at(EnvName::Cliffwalking, a))
             .sum(),
         14 => crate::approx::bench_pendulum(),
+        15..=26 => worst_step(index - 15),
         _ => return None,
     })
+}
+
+/// Issue 9's α list, one "worst exact step" row each (workloads 15–26).
+const WORST_STEP_ALPHAS: [f64; 12] = [
+    -100.0, -50.0, -20.0, -10.0, -5.0, -3.0, 3.0, 5.0, 10.0, 20.0, 50.0, 100.0,
+];
+
+const fn worst_step_row(name: &'static str) -> Workload {
+    Workload {
+        name,
+        ops: 1,
+        unit: "step",
+        target_ms: 20.0,
+    }
+}
+
+/// Per α of [`WORST_STEP_ALPHAS`]: the cliffwalking runner of the paper's
+/// schedule just before its most expensive step, the one with the most
+/// Newton steps (ties: the most evaluations) of the 40. Built by the
+/// harness's untimed warm-up call; a clock is not available in wasm, so the
+/// step is chosen by its work.
+fn worst_step_runners() -> &'static [crate::policy_iteration::Runner] {
+    static CACHE: std::sync::OnceLock<Vec<crate::policy_iteration::Runner>> =
+        std::sync::OnceLock::new();
+    CACHE.get_or_init(|| {
+        WORST_STEP_ALPHAS
+            .iter()
+            .map(|&alpha| {
+                let s = PolicyIteration::exact(EnvName::Cliffwalking, alpha);
+                let mut runner = s.runner().expect("valid preset");
+                let mut before = Vec::with_capacity(s.iterations());
+                let mut work = Vec::with_capacity(s.iterations());
+                for _ in 0..s.iterations() {
+                    before.push(runner.clone());
+                    let it = runner.step().expect("valid preset");
+                    work.push((it.newton_steps, it.evaluations));
+                }
+                let k = (0..work.len()).max_by_key(|&i| work[i]).unwrap_or(0);
+                before.swap_remove(k)
+            })
+            .collect()
+    })
+}
+
+/// Workload `15 + i`: the worst exact step of α = `WORST_STEP_ALPHAS[i]` on
+/// cliffwalking, re-solved from its runner (issue 9: at most 20 ms natively).
+fn worst_step(i: usize) -> f64 {
+    let mut runner = worst_step_runners()[i].clone();
+    runner.step().map_or(f64::NAN, |it| it.average_reward)
 }

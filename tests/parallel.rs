@@ -147,7 +147,8 @@ fn policy_iteration_runs_are_bit_identical_for_one_two_and_four_threads() {
 /// The digests of the serial code before the runs loops were parallelised,
 /// natively (glibc's exp/ln; wasm's libm may differ in the last bit): the
 /// regret curves from commit 82566e6; the policy-iteration runs re-pinned when
-/// the exact-mode fixes changed the sampled solver's path (the ml fit).
+/// the exact-mode fixes changed the sampled solver's path (the ml fit), and
+/// again for issue 9 (the primal solved for Δy; batches of whole cycles).
 #[cfg(not(target_arch = "wasm32"))]
 #[test]
 fn results_equal_the_serial_code_before_parallelisation() {
@@ -172,9 +173,9 @@ fn results_equal_the_serial_code_before_parallelisation() {
         assert_eq!(
             pi_digests(&out),
             [
-                0x500c_fae6_809e_2c30,
-                0x4936_95b7_544f_7356,
-                0xc0e3_2b60_6c69_0c36
+                0xc8f5_a7be_1179_b370,
+                0xfb55_f9a6_4b94_3637,
+                0xc9e3_dcab_fec6_b0bd
             ]
         );
     }
