@@ -413,10 +413,14 @@ test('dragging α from 4 to 50 with a cliffwalking run at iteration 40 never fre
 });
 
 test('an iteration that did not converge is marked on the plot and in the status line', async () => {
-  // Exact cliffwalking at α = 100: the tenth step hits both solvers' caps
-  // today (`eppo mdp --env cliffwalking --alpha 100`: applied false at index 9).
-  const p = await open(`${base}/index.html#env=cliffwalking&mode=exact&alpha=100&gi=10`);
-  await p.waitForFunction(() => document.getElementById('grid-iteration').textContent === '10', null, { timeout: 60000 });
+  // Sampled cliffwalking from batches of 10 transitions at a fixed η = 1000: the
+  // empirical models of the seventh and eighth batches give duals that hit the
+  // solvers' caps (`eppo mdp --env cliffwalking --alpha 0.5 --mode sampled
+  // --samples 10 --eta0 1000 --decay 1 --iterations 10`: applied false at
+  // indices 6 and 7, so the status names the eighth). Exact mode converges at
+  // every α of the slider now.
+  const p = await open(`${base}/index.html#env=cliffwalking&mode=sampled&alpha=0.5&samples=10&eta0=1000&decay=1&gi=8`);
+  await p.waitForFunction(() => document.getElementById('grid-iteration').textContent === '8', null, { timeout: 60000 });
   await p.locator('#grid').scrollIntoViewIfNeeded();
   await frames(p);
   await p.waitForTimeout(100);
