@@ -53,7 +53,8 @@ pub enum Mode {
     /// The empirical model of `samples` transitions from the start state,
     /// continued until the process is back at the start state.
     Sampled {
-        /// Transitions per iteration.
+        /// Transitions per iteration before the batch runs on to the start
+        /// state (at most as many again).
         samples: usize,
     },
 }
