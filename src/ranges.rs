@@ -21,7 +21,7 @@
 //! | bandit-run output | arms × (iterations + 1) | 2 000 000 numbers |
 //! | regret pulls | runs × horizon | 10⁸ |
 //! | regret updates | runs × (horizon / update-every) × arms | 10⁸ |
-//! | sampled transitions | runs × iterations × samples | 2·10⁸ |
+//! | sampled transitions | runs × iterations × 2·samples (a batch runs on to the start state) | 2·10⁸ |
 //! | policy-iteration work | runs × iterations × solves per step (1; 60 with a trust region) × states³ | 10¹⁰ |
 //! | policy-iteration output | iterations × states × actions | 2 000 000 |
 //! | map size | rows × columns | 256 cells (1024 state-action pairs) |

@@ -704,7 +704,9 @@ impl PolicyIteration {
         let runs = ranges::RUNS.check(self.runs)? as u64;
         if let Mode::Sampled { samples } = cfg.mode {
             ranges::SAMPLES.check(samples)?;
-            ranges::SAMPLED_TRANSITIONS.check(product(&[runs, iterations, samples as u64]))?;
+            // A batch is `samples` transitions, then at most `samples` more
+            // back to the start state.
+            ranges::SAMPLED_TRANSITIONS.check(product(&[runs, iterations, 2 * samples as u64]))?;
         }
         let mdp = self.env.build()?;
         let (s, a) = (mdp.states() as u64, mdp.actions() as u64);

@@ -119,14 +119,14 @@ export const TEXT = {
   }),
   fig4: (s, live) => ({
     title: `Fig. 4 — policy iteration on ${s.env}`,
-    body: `<p>Average reward J(π) per iteration for the paper's α set, each the mean of 10 sampled runs (${s.samples} transitions per iteration, ${s.fit} fit) with its 95% band; the dashed line is the optimum.</p>
+    body: `<p>Average reward J(π) per iteration for the paper's α set, each the mean of 10 sampled runs (batches of ${s.samples} transitions run on to the start state, ${s.fit} fit) with its 95% band; the dashed line is the optimum.</p>
       <p>The paper: negative α improve fastest at first, then moderate α ∈ [0, 1] overtake them; α &gt; 1 vary most, because clamped actions never come back. ${s.fit === 'ml' ? 'The ml fit also kills every action a batch did not sample, which stalls runs below the optimum. ' : ''}η follows η₀·aⁱ — a temperature that cools.</p>`,
     rule: gridRule(live),
   }),
   grid: (s, live) => ({
     title: `Policy iteration on ${s.env}, α = ${fmt(s.alpha)}`,
     body: `<p>Each iteration evaluates the current policy, solves the dual for the values V and the normaliser λ with Newton steps, and reweights every state-action pair by f*′ of its advantage A_V. Colour is V; arrow length is the action's probability.</p>
-      <p>${s.mode === 'exact' ? 'Exact mode uses the known model, so J(π) can only rise.' : `Sampled mode estimates the model from ${s.samples} transitions per iteration; the fit is ${s.fit}.`}</p>`,
+      <p>${s.mode === 'exact' ? 'Exact mode uses the known model, so J(π) can only rise.' : `Sampled mode estimates the model from ${s.samples} transitions per iteration, continued until the walk is back at the start state (whole cycles, so the batch's flow balances); the fit is ${s.fit}.`}</p>`,
     rule: gridRule(live),
   }),
   compare: (s, live) => ({
