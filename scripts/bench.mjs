@@ -32,10 +32,13 @@ const lines = [
 rows.forEach((w, i) => {
   const n = native[i];
   const ratio = per(w) / per(n);
-  const same = Math.abs(w.checksum - n.checksum) <= 1e-9 * Math.max(1, Math.abs(n.checksum)) ? '' : ' (checksums differ)';
+  // fastmath makes the two builds compute the same bits: checksums must be equal.
+  const same = w.checksum === n.checksum ? '' : ' (checksums differ)';
   lines.push(`| ${w.name}, per ${w.unit} | ${show(per(n))} | ${show(per(w))} | ${ratio.toFixed(2)}${same} | ≤ ${show(w.target_ms)} | ${(per(n) / w.target_ms * 100).toFixed(0)}% |`);
 });
 const gz = zlib.gzipSync(fs.readFileSync(webWasm), { level: 9 }).length;
 const js = zlib.gzipSync(fs.readFileSync(webWasm.replace(/_bg\.wasm$/, '.js')), { level: 9 }).length;
 lines.push(`| release wasm package (web), gzipped | ${(gz / 1024).toFixed(1)} kB wasm + ${(js / 1024).toFixed(1)} kB js | | | ≤ 200 kB | ${((gz + js) / 2048).toFixed(0)}% |`);
+const differ = rows.filter((w, i) => w.checksum !== native[i].checksum).length;
+lines.push('', differ ? `checksums: ${differ} of ${rows.length} rows DIFFER native vs wasm` : `checksums: all ${rows.length} rows bit-identical native vs wasm`);
 console.log(lines.join('\n'));

@@ -16,6 +16,7 @@
 #![deny(clippy::float_cmp)]
 
 use crate::error::{check_alpha, check_distribution, Error};
+use crate::fastmath;
 
 /// `(e^{c t} − 1)/c`, equal to `t` at `c = 0` and accurate for small `c`.
 #[inline]
@@ -23,7 +24,7 @@ pub fn expm1_over(t: f64, c: f64) -> f64 {
     if c == 0.0 {
         t
     } else {
-        (c * t).exp_m1() / c
+        fastmath::exp_m1(c * t) / c
     }
 }
 
@@ -44,9 +45,9 @@ pub fn log1p_over(y: f64, c: f64) -> f64 {
                 f64::INFINITY
             }
         } else if z.is_finite() {
-            z.ln_1p() / c
+            fastmath::ln_1p(z) / c
         } else {
-            (c.abs().ln() + y.abs().ln()) / c
+            (fastmath::ln(c.abs()) + fastmath::ln(y.abs())) / c
         }
     }
 }
@@ -70,7 +71,7 @@ pub fn f(alpha: f64, x: f64) -> f64 {
             f64::INFINITY
         };
     }
-    let l = x.ln();
+    let l = fastmath::ln(x);
     if alpha.abs() < 0.5 {
         (expm1_over(l, alpha) - (x - 1.0)) / (alpha - 1.0)
     } else {
@@ -87,12 +88,12 @@ pub fn f_prime(alpha: f64, x: f64) -> f64 {
             f64::NEG_INFINITY
         };
     }
-    expm1_over(x.ln(), alpha - 1.0)
+    expm1_over(fastmath::ln(x), alpha - 1.0)
 }
 
 /// `f_α''(x) = x^{α−2}`.
 pub fn f_second(alpha: f64, x: f64) -> f64 {
-    ((alpha - 2.0) * x.ln()).exp()
+    fastmath::exp((alpha - 2.0) * fastmath::ln(x))
 }
 
 /// Whether `y` lies in the domain `y(1 − α) < 1` of the unclamped conjugate.
@@ -103,7 +104,7 @@ pub fn in_conj_domain(alpha: f64, y: f64) -> bool {
 /// The clamped conjugate derivative `f*'_+(y) = max(0, 1 + (α−1)y)^{1/(α−1)}`
 /// (`e^y` at α = 1, `1/(1 − y)` at α = 0); `+∞` outside the domain for α ≤ 1.
 pub fn conj_prime(alpha: f64, y: f64) -> f64 {
-    log1p_over(y, alpha - 1.0).exp()
+    fastmath::exp(log1p_over(y, alpha - 1.0))
 }
 
 /// The clamped conjugate `f*_+(y) = ((f*'_+(y))^α − 1)/α`
@@ -169,7 +170,7 @@ fn term(alpha: f64, p: f64, q: f64) -> Term {
             // f(0) = +∞ for α ≤ 0: q puts mass where p has none.
             return Term::Infinite;
         }
-        let l = p.ln() - q.ln();
+        let l = fastmath::ln(p) - fastmath::ln(q);
         let v = if alpha.abs() < 0.5 {
             (q * expm1_over(l, alpha) - (p - q)) / (alpha - 1.0)
         } else {
@@ -178,7 +179,10 @@ fn term(alpha: f64, p: f64, q: f64) -> Term {
         if v.is_finite() {
             Term::Finite(v)
         } else {
-            Term::Ln(alpha * p.ln() + (1.0 - alpha) * q.ln() - (alpha * (alpha - 1.0)).ln())
+            Term::Ln(
+                alpha * fastmath::ln(p) + (1.0 - alpha) * fastmath::ln(q)
+                    - fastmath::ln(alpha * (alpha - 1.0)),
+            )
         }
     } else if p > 0.0 {
         let s = slope_at_infinity(alpha);
@@ -217,13 +221,13 @@ fn sum(alpha: f64, p: &[f64], q: &[f64]) -> Sum {
         return Sum::Finite(plain);
     }
     let ln = |t: Term| match t {
-        Term::Finite(v) => v.ln(),
+        Term::Finite(v) => fastmath::ln(v),
         Term::Ln(l) => l,
         Term::Infinite => f64::INFINITY,
     };
     let m = terms().map(ln).fold(f64::NEG_INFINITY, f64::max);
-    let ln_sum = m + terms().map(|t| (ln(t) - m).exp()).sum::<f64>().ln();
-    let v = ln_sum.exp();
+    let ln_sum = m + fastmath::ln(terms().map(|t| fastmath::exp(ln(t) - m)).sum::<f64>());
+    let v = fastmath::exp(ln_sum);
     if v.is_finite() {
         Sum::Finite(v)
     } else {
@@ -280,6 +284,8 @@ pub fn divergence(alpha: f64, p: &[f64], q: &[f64]) -> Result<f64, Error> {
 }
 
 #[cfg(test)]
+// The platform's functions as independent references.
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
     use approx::{assert_abs_diff_eq, assert_relative_eq};

@@ -17,6 +17,7 @@
 //! in no pair carry no term and are left out of the system.
 
 use crate::divergence::divergence_unchecked;
+use crate::fastmath;
 use crate::lambda;
 use crate::linalg::lu_solve;
 use crate::primal;
@@ -598,17 +599,17 @@ impl Dual {
         let evals = std::cell::Cell::new(0u32);
         let mut at = |x: f64| {
             evals.set(evals.get() + 1);
-            let sol = self.solve(alpha, x.exp(), &warm);
+            let sol = self.solve(alpha, fastmath::exp(x), &warm);
             newton.set(newton.get() + sol.newton_steps);
             work.set(work.get() + sol.evaluations);
             if sol.converged() {
                 warm.clone_from(&sol.values);
             }
             let d = self.divergence(alpha, &sol.rho);
-            (d.max(1e-300).ln() - epsilon.ln(), sol)
+            (fastmath::ln(d.max(1e-300)) - fastmath::ln(epsilon), sol)
         };
-        let (lo_end, hi_end) = (eta_range.0.ln(), eta_range.1.ln());
-        let x0 = eta_start.clamp(eta_range.0, eta_range.1).ln();
+        let (lo_end, hi_end) = (fastmath::ln(eta_range.0), fastmath::ln(eta_range.1));
+        let x0 = fastmath::ln(eta_start.clamp(eta_range.0, eta_range.1));
         let (f0, s0) = at(x0);
         let (x, mut best) = 'search: {
             if !s0.converged() || f0 == 0.0 {
@@ -678,7 +679,7 @@ impl Dual {
         };
         best.newton_steps = newton.get();
         best.evaluations = work.get();
-        (x.exp(), best)
+        (fastmath::exp(x), best)
     }
 }
 

@@ -1,7 +1,9 @@
-//! `exp`, `ln`, `ln_1p` and `exp_m1` in plain Rust: the same code, and so the
-//! same bits, natively and in wasm, where the standard library's versions are
-//! Rust's `libm` (a port of fdlibm, with a division per call) instead of the
-//! platform's table-driven ones.
+//! `exp`, `ln`, `ln_1p`, `exp_m1` and `sin_cos` in plain Rust: the same code,
+//! and so the same bits, natively and in wasm, where the standard library's
+//! versions are Rust's `libm` (a port of fdlibm, with a division per call)
+//! instead of the platform's table-driven ones. The library uses these
+//! everywhere (clippy.toml denies the platform's), so every result is
+//! bit-identical across targets (tests/parallel.rs pins digests on both).
 //!
 //! Both are table-driven in the manner of Tang (ACM TOMS 15, 1989, and 16, 1990):
 //!
@@ -26,6 +28,8 @@
 //! * **ln_1p.** For `|z| < 2⁻⁷` the same polynomial in `z` (exact argument);
 //!   otherwise `1 + z = u + e` exactly (TwoSum) and `ln(u + e)` is the `ln`
 //!   above with `e/u` added to `r` to first order (`r_e (1 − r)`).
+//! * **sin_cos.** Cody–Waite reduction by a four-part π/2 and Taylor
+//!   polynomials on `[−π/4, π/4]` (see [`sin_cos`]).
 //! * **exp_m1.** For `|x| < 2⁻⁷` Taylor's polynomial of degree 7 (error below
 //!   2⁻⁶⁴ relative); otherwise `eˣ − 1 = (s − 1) + s (T_j + p(r))` with
 //!   `s − 1` split exactly by TwoSum, so nothing cancels.
@@ -498,4 +502,93 @@ pub fn ln_1p(z: f64) -> f64 {
     // 1 + z = u + e exactly; u ≥ 2⁻⁵³ is normal.
     let (u, e) = two_sum(1.0, z);
     ln_core(u.to_bits(), 0, e)
+}
+
+/// `π/2 = P1 + P2 + P3 + P4` to about 160 bits; P1, P2 and P3 have 33 significant
+/// bits, so `k·P1`, `k·P2`, `k·P3` are exact for `|k| < 2²⁰`.
+const PIO2_1: f64 = f64::from_bits(0x3ff921fb54400000);
+const PIO2_2: f64 = f64::from_bits(0x3dd0b4611a600000);
+const PIO2_3: f64 = f64::from_bits(0x3ba3198a2e000000);
+const PIO2_4: f64 = f64::from_bits(0x397b839a252049c1);
+const TWO_OVER_PI: f64 = f64::from_bits(0x3fe45f306dc9c883);
+/// The largest `|x|` reduced here: `2¹⁹·π/2`, so that `|k| < 2²⁰`.
+const SIN_COS_MAX: f64 = 823_549.664_582_642_7;
+
+/// `(sin x, cos x)`, each below 1 ulp for `|x| ≤ 2¹⁹·π/2 ≈ 8.2·10⁵`.
+///
+/// `x = k·π/2 + r` with `|r| ≤ π/4 (1 + 2⁻⁵⁰)`: `k = round(2x/π)` and
+/// `r = r_hi + r_lo` from the four-part π/2 above, where `x − k·P1` is exact
+/// (Sterbenz) and the next two subtractions are error-free (TwoSum), so r
+/// carries about 120 correct bits even where `x` is close to a multiple of
+/// π/2. Then `sin r = r_hi + (r_hi z S(z) + r_lo (1 − z/2))` and
+/// `cos r = w + (((1 − w) − z/2) + (z² C(z) − r_hi r_lo))` with
+/// `z = r_hi²`, `w = 1 − z/2` (its rounding error recovered exactly), and
+/// S, C Taylor's series of `(sin r − r)/r³` and `(cos r − 1 + r²/2)/r⁴` to
+/// `r¹⁷` and `r¹⁸` (the first terms left out are below 2⁻⁶³ relative).
+/// The quadrant `k mod 4` permutes and negates the pair.
+///
+/// Beyond `2¹⁹·π/2` (and for ±∞, NaN) this is the platform's `sin_cos`, whose
+/// last bit may differ between native and wasm: no input of eppo comes near
+/// it (angles are `2πu` for a uniform u, and pendulum angles grow by at
+/// most 0.4 rad per step).
+#[inline]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    if x.is_nan() || x.abs() > SIN_COS_MAX {
+        return sin_cos_edge(x);
+    }
+    if x.abs() < 7.450_580_596_923_828e-9 {
+        // |x| < 2⁻²⁷: sin x = x and cos x = 1 after rounding (keeps −0).
+        return (x, 1.0);
+    }
+    let kd = x * TWO_OVER_PI + SHIFT;
+    let quadrant = kd.to_bits() & 3;
+    let k = kd - SHIFT;
+    let t = x - k * PIO2_1;
+    let (u, e1) = two_sum(t, -(k * PIO2_2));
+    let (v, e2) = two_sum(u, -(k * PIO2_3));
+    let (r, r_lo) = fast_two_sum(v, (e1 + e2) - k * PIO2_4);
+    let z = r * r;
+    let z2 = z * z;
+    // (sin r − r)/r³ = Σ_{j≥0} (−1)^{j+1} z^j/(2j+3)!, to z⁷.
+    let s = -1.0 / 6.0
+        + z * (1.0 / 120.0)
+        + z2 * (-1.0 / 5040.0 + z * (1.0 / 362_880.0))
+        + z2 * z2
+            * ((-1.0 / 39_916_800.0 + z * (1.0 / 6_227_020_800.0))
+                + z2 * (-1.0 / 1_307_674_368_000.0 + z * (1.0 / 355_687_428_096_000.0)));
+    // (cos r − 1 + r²/2)/r⁴ = Σ_{j≥0} (−1)^j z^j/(2j+4)!, to z⁷.
+    let c = 1.0 / 24.0
+        + z * (-1.0 / 720.0)
+        + z2 * (1.0 / 40_320.0 + z * (-1.0 / 3_628_800.0))
+        + z2 * z2
+            * ((1.0 / 479_001_600.0 + z * (-1.0 / 87_178_291_200.0))
+                + z2 * (1.0 / 20_922_789_888_000.0 + z * (-1.0 / 6_402_373_705_728_000.0)));
+    let hz = 0.5 * z;
+    let sin = r + (r * z * s + r_lo * (1.0 - hz));
+    let w = 1.0 - hz;
+    let cos = w + (((1.0 - w) - hz) + (z2 * c - r * r_lo));
+    match quadrant {
+        0 => (sin, cos),
+        1 => (cos, -sin),
+        2 => (-sin, -cos),
+        _ => (-cos, sin),
+    }
+}
+
+/// `sin x` (see [`sin_cos`]).
+#[inline]
+pub fn sin(x: f64) -> f64 {
+    sin_cos(x).0
+}
+
+/// `cos x` (see [`sin_cos`]).
+#[inline]
+pub fn cos(x: f64) -> f64 {
+    sin_cos(x).1
+}
+
+#[cold]
+#[allow(clippy::disallowed_methods)] // the one documented fallback to the platform
+fn sin_cos_edge(x: f64) -> (f64, f64) {
+    x.sin_cos()
 }

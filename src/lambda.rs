@@ -40,6 +40,7 @@
 use std::f64::consts::LN_2;
 
 use crate::divergence::expm1_over;
+use crate::fastmath::{exp, ln, ln_1p};
 use crate::termination::Termination;
 
 /// Above this `c = α − 1` (α > 5) the weights `b^{1/c}` are so steep at the
@@ -128,7 +129,7 @@ impl Near {
         } else if delta == 0.0 {
             Some(t)
         } else if delta.is_finite() {
-            Some((delta + d).ln())
+            Some(ln(delta + d))
         } else {
             let (hi, lo) = if self.s > 0.0 {
                 (self.a_ref, a)
@@ -136,7 +137,7 @@ impl Near {
                 (a, self.a_ref)
             };
             let ln_delta = ln_sub(hi, lo);
-            Some(ln_delta + (t - ln_delta).exp().ln_1p())
+            Some(ln_delta + ln_1p(exp(t - ln_delta)))
         }
     }
 }
@@ -145,9 +146,9 @@ impl Near {
 pub(crate) fn ln_sub(x: f64, y: f64) -> f64 {
     let d = x - y;
     if d.is_finite() {
-        d.ln()
+        ln(d)
     } else {
-        (0.5 * x - 0.5 * y).ln() + LN_2
+        ln(0.5 * x - 0.5 * y) + LN_2
     }
 }
 
@@ -176,7 +177,7 @@ impl Lambda {
     /// 0 where the weight is clamped.
     pub fn inv_base(&self, a: f64) -> f64 {
         let base = match self.param {
-            Param::Near(n) => self.c.abs() * (n.delta(a) + n.t.exp()) / self.eta,
+            Param::Near(n) => self.c.abs() * (n.delta(a) + exp(n.t)) / self.eta,
             Param::Scaled { amax, sigma, mu } => {
                 1.0 + self.c * ((sigma / self.eta) * (scaled(a, amax, sigma) - mu))
             }
@@ -251,7 +252,7 @@ pub(crate) fn solve(base: &[f64], adv: &[f64], alpha: f64, eta: f64, w: &mut [f6
     }
     // ln b_i, kept in w while iterating.
     for (wi, &b) in w.iter_mut().zip(base) {
-        *wi = if b > 0.0 { b.ln() } else { f64::NEG_INFINITY };
+        *wi = if b > 0.0 { ln(b) } else { f64::NEG_INFINITY };
     }
     let p = Problem {
         base,
@@ -295,7 +296,7 @@ fn closed_form_kl(base: &[f64], adv: &[f64], amax: f64, eta: f64, w: &mut [f64],
     let (mut m, mut top) = (f64::NEG_INFINITY, 0);
     for (i, ((wi, &b), &a)) in w.iter_mut().zip(base).zip(adv).enumerate() {
         *wi = if b > 0.0 {
-            b.ln() + scaled(a, amax, eta)
+            ln(b) + scaled(a, amax, eta)
         } else {
             f64::NEG_INFINITY
         };
@@ -307,7 +308,7 @@ fn closed_form_kl(base: &[f64], adv: &[f64], amax: f64, eta: f64, w: &mut [f64],
     // ln s = ln1p(rest) keeps its digits when rest is tiny.
     let mut rest = 0.0;
     for (i, wi) in w.iter_mut().enumerate() {
-        *wi = (*wi - m).exp();
+        *wi = exp(*wi - m);
         if i != top {
             rest += *wi;
         }
@@ -316,7 +317,7 @@ fn closed_form_kl(base: &[f64], adv: &[f64], amax: f64, eta: f64, w: &mut [f64],
     for wi in w.iter_mut() {
         *wi /= s;
     }
-    let mu = m + rest.ln_1p();
+    let mu = m + ln_1p(rest);
     out.lambda = unscaled(amax, eta, mu);
     out.dual = out.lambda;
     out.param = Param::Scaled {
@@ -421,13 +422,13 @@ impl Lse {
             return;
         }
         if l > self.m {
-            let r = (self.m - l).exp();
+            let r = exp(self.m - l);
             self.s = self.s * r + 1.0;
             self.d1 = self.d1 * r + d1;
             self.d2 = self.d2 * r + d2;
             self.m = l;
         } else {
-            let e = (l - self.m).exp();
+            let e = exp(l - self.m);
             self.s += e;
             self.d1 += e * d1;
             self.d2 += e * d2;
@@ -436,7 +437,7 @@ impl Lse {
     /// `(H, H', H'')`.
     fn finish(&self) -> (f64, f64, f64) {
         let d1 = self.d1 / self.s;
-        (self.m + self.s.ln(), d1, self.d2 / self.s - d1 * d1)
+        (self.m + ln(self.s), d1, self.d2 / self.s - d1 * d1)
     }
 }
 
@@ -595,7 +596,7 @@ fn finalize(
             continue;
         }
         let l = ell(i, lb);
-        *wi = (l - h).exp();
+        *wi = exp(l - h);
         conj_sum += p.base[i] * expm1_over(l - lb, p.alpha);
     }
     let dual = p.eta * conj_sum + lambda;
@@ -603,14 +604,14 @@ fn finalize(
         // (At α = 0 the terms are ψ_i themselves, finite.)
         return dual;
     }
-    let ln_scale = (0.5 * p.eta).ln() - p.alpha.abs().ln();
+    let ln_scale = ln(0.5 * p.eta) - ln(p.alpha.abs());
     let mut half = 0.5 * lambda;
     for (i, &b) in p.base.iter().enumerate() {
         if b > 0.0 {
-            let lb = b.ln(); // what `w` held on entry
+            let lb = ln(b); // what `w` held on entry
             let psi_i = ell(i, lb) - lb;
-            half += p.alpha.signum() * (ln_scale + lb + p.alpha * psi_i).exp()
-                - 0.5 * p.eta * b / p.alpha;
+            half +=
+                p.alpha.signum() * exp(ln_scale + lb + p.alpha * psi_i) - 0.5 * p.eta * b / p.alpha;
         }
     }
     if half.is_finite() {
@@ -673,7 +674,7 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
         kinks.sort_by(|x, y| x.1.total_cmp(&y.1));
         // h at arm m's kink, with m and every arm below it clamped exactly
         // (evaluating h at the rounded kink could leave m a weight b^{1/c} > 0).
-        let ln_c_eta = (c / eta).ln();
+        let ln_c_eta = ln(c / eta);
         let h_at_kink = |a_m: f64| {
             let mut lse = Lse::new();
             for (&lb, &a) in lnb.iter().zip(adv) {
@@ -708,13 +709,13 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
                 None => {
                     let gap = (a_m - amin) + eta / c;
                     if gap.is_finite() {
-                        gap.ln()
+                        ln(gap)
                     } else {
                         ln_sub(a_m, amin)
                     }
                 }
             };
-            let t_lo = (c * (-700.0 - lb_m) - (c / eta).ln()).min(t_hi - 1.0);
+            let t_lo = (c * (-700.0 - lb_m) - ln(c / eta)).min(t_hi - 1.0);
             // Start halfway between the kinks, where h has its ordinary scale.
             let t0 = t_hi - LN_2;
             let near = Near {
@@ -742,9 +743,9 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
             };
             (edge, 0.0)
         } else if z.is_finite() {
-            (z.ln_1p() / c, rho / (1.0 + z))
+            (ln_1p(z) / c, rho / (1.0 + z))
         } else {
-            ((c.abs().ln() + rho.ln() + x.abs().ln()) / c, 1.0 / (c * x))
+            ((ln(c.abs()) + ln(rho) + ln(x.abs())) / c, 1.0 / (c * x))
         }
     };
     let mut last = Last::new(lnb.len());
@@ -834,16 +835,16 @@ fn solve_gap(p: &Problem, w: &mut [f64], out: &mut Lambda) {
     // The largest-advantage arm with the largest base bounds t from below:
     // there ℓ ≥ 1, so h > 0.
     let lb_max = largest_base_at(w, adv, amax);
-    let t_hi = (eta / k).ln();
-    let t_floor = c * (1.0 - lb_max) - (k / eta).ln() - 1.0;
+    let t_hi = ln(eta / k);
+    let t_floor = c * (1.0 - lb_max) - ln(k / eta) - 1.0;
     let t_lo = if amin > edge {
-        (amin - edge).ln().max(t_floor)
+        ln(amin - edge).max(t_floor)
     } else {
         t_floor
     }
     .min(t_hi);
     let t0 = if mean > edge {
-        (mean - edge).ln().clamp(t_lo, t_hi)
+        ln(mean - edge).clamp(t_lo, t_hi)
     } else {
         0.5 * (t_lo + t_hi)
     };
@@ -871,7 +872,7 @@ fn largest_base_at(lnb: &[f64], adv: &[f64], a: f64) -> f64 {
 /// starting from `near.t`, with ln b in `w`; writes the weights and `out`.
 fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], out: &mut Lambda) {
     let Problem { adv, eta, c, .. } = *p;
-    let ln_k_eta = (c.abs() / eta).ln();
+    let ln_k_eta = ln(c.abs() / eta);
     let s = near.s;
     // ψ_i = ln(1 + c y_i)/c = (ln(|c|/η) + ln(Δ_i + d))/c, d = e^t; −∞ if clamped.
     let psi = move |a: f64, t: f64, d: f64| {
@@ -887,8 +888,8 @@ fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], 
     };
     let (x, it, termination) = newton(lo, hi, s * near.t, |x| {
         let t = s * x;
-        let d = t.exp();
-        let inv_d = (-t).exp();
+        let d = exp(t);
+        let inv_d = exp(-t);
         let mut lse = Lse::new();
         for ((&lb, &a), l) in lnb.iter().zip(adv).zip(last.ell.iter_mut()) {
             *l = f64::NEG_INFINITY;
@@ -905,7 +906,7 @@ fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], 
         out
     });
     let t = s * x;
-    let d = t.exp();
+    let d = exp(t);
     out.lambda = near.anchor + s * d;
     out.iterations += it;
     out.termination = termination;
@@ -914,6 +915,8 @@ fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], 
 }
 
 #[cfg(test)]
+// The platform's functions as independent references.
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
     use approx::assert_relative_eq;

@@ -16,7 +16,7 @@
 //! * [`policy_iteration`]: exact and sampled policy iteration with temperature control;
 //! * [`sampling`]: seeded portable randomness; [`linalg`]: dense solves;
 //! * [`approx`]: Algorithm 1 with function approximation (features, critic, actors, LQR, pendulum);
-//! * [`fastmath`]: table-driven `exp`, `ln`, `ln_1p`, `exp_m1`, the same on every target;
+//! * [`fastmath`]: table-driven `exp`, `ln`, `ln_1p`, `exp_m1` and `sin_cos`, the same bits on every target;
 //! * [`termination`]: why a solver stopped;
 //! * [`parallel`]: independent runs over threads, merged in run order;
 //! * [`sweep`]: grids of settings as JSON Lines, split into shards;
@@ -28,6 +28,9 @@
 //! The figures (plotting) live in the `eppo` binary, not in this library.
 #![forbid(unsafe_code)]
 #![deny(clippy::float_cmp)]
+// The platforms' exp, ln, sin... differ in the last bit between native and
+// wasm: the library uses `fastmath` (clippy.toml lists them).
+#![deny(clippy::disallowed_methods)]
 #![warn(missing_docs)]
 
 pub mod approx;

@@ -30,6 +30,7 @@
 //! iterative refinement.
 
 use crate::divergence::{conj_prime, f, f_prime, f_second};
+use crate::fastmath;
 use crate::linalg::Lu;
 use crate::termination::Termination;
 
@@ -461,7 +462,7 @@ impl Solver<'_, '_> {
             let b = self.p.base[i];
             let mut term = b * (x * self.p.reward[i] - self.eta * f(self.alpha, x));
             if mu > 0.0 {
-                term += mu * b * x.ln();
+                term += mu * b * fastmath::ln(x);
             }
             if x <= 0.0 && (mu > 0.0 || self.alpha <= 1.0) {
                 term = f64::NEG_INFINITY;

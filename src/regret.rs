@@ -10,6 +10,7 @@
 
 use crate::bandit::improve_into;
 use crate::error::{check_alpha, Error, ETA_MIN};
+use crate::fastmath;
 use crate::ranges::{self, product};
 use crate::sampling::{categorical, cumulative, stream, Gauss};
 use serde::{Deserialize, Serialize};
@@ -319,7 +320,7 @@ impl Run {
         if let Some(a) = self.pulls.iter().position(|&n| n == 0) {
             return a;
         }
-        let log_t = 2.0 * (t as f64).ln();
+        let log_t = 2.0 * fastmath::ln(t as f64);
         let mut best = (0, f64::NEG_INFINITY);
         for (a, (&m, &n)) in self.estimate.iter().zip(&self.pulls).enumerate() {
             let u = m + (log_t / f64::from(n)).sqrt();

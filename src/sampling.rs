@@ -7,6 +7,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::{check_finite_vec, Error};
+use crate::fastmath;
 
 /// The generator for stream `stream` of experiment `seed`.
 pub fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
@@ -39,8 +40,8 @@ impl Gauss {
         // u1 in (0, 1] so that ln u1 is finite.
         let u1 = 1.0 - rng.random::<f64>();
         let u2 = rng.random::<f64>();
-        let r = (-2.0 * u1.ln()).sqrt();
-        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
+        let r = (-2.0 * fastmath::ln(u1)).sqrt();
+        let (s, c) = fastmath::sin_cos(std::f64::consts::TAU * u2);
         self.spare = Some(r * s);
         r * c
     }

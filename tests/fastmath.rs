@@ -268,3 +268,45 @@ fn the_special_values_are_exact() {
     assert!(fastmath::ln_1p(-0.0).is_sign_negative());
     assert!(fastmath::exp_m1(-0.0).is_sign_negative());
 }
+
+#[wasm_bindgen_test(unsupported = test)]
+fn sin_cos_is_within_one_ulp_over_its_reduced_range() {
+    let mut p = Points(5);
+    let sin = |x: f64| fastmath::sin_cos(x).0;
+    let cos = |x: f64| fastmath::sin_cos(x).1;
+    for (name, lo, hi) in [
+        ("[-π/4, π/4]", -0.785, 0.785),
+        ("[-2π, 2π]", -6.3, 6.3),
+        ("[-1e3, 1e3]", -1e3, 1e3),
+        ("[-8e5, 8e5]", -8.2e5, 8.2e5),
+    ] {
+        let xs: Vec<f64> = (0..N).map(|_| p.uniform(lo, hi)).collect();
+        check(&format!("sin, {name}"), xs.iter().copied(), sin, f64::sin);
+        check(&format!("cos, {name}"), xs.iter().copied(), cos, f64::cos);
+    }
+    // Near multiples of π/2, where the reduction cancels: the doubles next to
+    // k·π/2 for k up to 2¹⁹.
+    let near: Vec<f64> = (0..N / 4)
+        .map(|i| {
+            let k = (p.next() % (1 << 19)) as f64;
+            let x = k * std::f64::consts::FRAC_PI_2;
+            let bits = x.to_bits() as i64 + (i as i64 % 7) - 3;
+            f64::from_bits(bits.max(0) as u64)
+        })
+        .collect();
+    check("sin, near k·π/2", near.iter().copied(), sin, f64::sin);
+    check("cos, near k·π/2", near.iter().copied(), cos, f64::cos);
+    check(
+        "sin, tiny |x|",
+        (0..N / 4).map(|_| f64::from_bits(p.next() >> 2)),
+        sin,
+        f64::sin,
+    );
+    // sin_cos is (sin, cos), and the special values.
+    for x in [0.3, -2.0, 1e5] {
+        assert_eq!(fastmath::sin_cos(x), (fastmath::sin(x), fastmath::cos(x)));
+    }
+    assert!(fastmath::sin(-0.0).is_sign_negative());
+    assert_eq!(fastmath::cos(0.0).to_bits(), 1f64.to_bits());
+    assert!(fastmath::sin(f64::NAN).is_nan() && fastmath::cos(f64::INFINITY).is_nan());
+}

@@ -1,6 +1,7 @@
-//! Runs spread over threads give the same bits as one thread, and as the
-//! serial code before the runs were parallelised.
+//! Runs spread over threads give the same bits as one thread, and pinned
+//! digests that are the same natively and in wasm.
 
+use eppo::approx::{Runner, Settings, TaskName};
 use eppo::envs::EnvName;
 use eppo::policy_iteration::{self, Fit, Mode, Temperature};
 use eppo::regret::{self, Learner};
@@ -144,38 +145,84 @@ fn policy_iteration_runs_are_bit_identical_for_one_two_and_four_threads() {
     assert_eq!(seen, [1, 2]);
 }
 
-/// The digests of the serial code before the runs loops were parallelised,
-/// natively (glibc's exp/ln; wasm's libm may differ in the last bit): the
-/// regret curves from commit 82566e6; the policy-iteration runs re-pinned when
-/// the exact-mode fixes changed the sampled solver's path (the ml fit).
-#[cfg(not(target_arch = "wasm32"))]
-#[test]
-fn results_equal_the_serial_code_before_parallelisation() {
+/// The digests of these runs, pinned, and the same natively and under Node:
+/// the library's transcendentals are `eppo::fastmath` on both targets.
+///
+/// Re-pinned when fastmath replaced the platforms' exp/ln/ln_1p/exp_m1/sin/cos
+/// (natively glibc): against the glibc build the regret curves, the tabular
+/// runs and the bandit updates moved by at most 4.2·10⁻¹⁶ relative (most
+/// entries not at all); the function-approximation runs moved within their
+/// solvers' tolerances (η of the first pendulum iteration by 6·10⁻¹⁰
+/// relative, the third iteration's batch reward by 6·10⁻⁶; critic weights
+/// along directions the dual barely determines by more).
+/// Before that: the regret curves from commit 82566e6, the policy-iteration
+/// runs from the exact-mode fixes (the ml fit).
+#[wasm_bindgen_test(unsupported = test)]
+fn results_are_pinned_and_the_same_on_every_target() {
+    let mut got: Vec<(String, u64)> = Vec::new();
     let cfg = small_regret();
-    let main: [(u64, u64); 4] = [
-        (0x3706_7ac7_2e43_046a, 0x894a_245b_3ff4_a0d4),
-        (0xc360_f23b_e3ff_bdc1, 0x264d_fd55_351f_28e2),
-        (0x01c8_6976_cfd8_4100, 0x42a2_d359_afd5_ef34),
-        (0x07a0_daeb_c347_b876, 0x4cfa_171e_d089_671a),
-    ];
-    for (l, (mean, ci)) in LEARNERS.into_iter().zip(main) {
-        for threads in [1, 2] {
-            let c = regret::regret_threads(&cfg, l, threads, |_| true).unwrap();
-            assert_eq!((digest(&c.mean), digest(&c.ci95)), (mean, ci), "{l:?}");
-        }
+    for l in LEARNERS {
+        let c = regret::regret_threads(&cfg, l, 1, |_| true).unwrap();
+        got.push((format!("regret {l:?} mean"), digest(&c.mean)));
+        got.push((format!("regret {l:?} ci95"), digest(&c.ci95)));
     }
     let mdp = EnvName::Frozenlake.build();
-    for threads in [1, 2] {
-        let out =
-            policy_iteration::run_threads(&mdp, sampled_frozenlake(), 6, 5, threads, |_| true)
-                .unwrap();
-        assert_eq!(
-            pi_digests(&out),
-            [
-                0x500c_fae6_809e_2c30,
-                0x4936_95b7_544f_7356,
-                0xc0e3_2b60_6c69_0c36
-            ]
-        );
+    let out = policy_iteration::run_threads(&mdp, sampled_frozenlake(), 6, 5, 1, |_| true).unwrap();
+    for (name, d) in ["mean", "ci95", "first"].iter().zip(pi_digests(&out)) {
+        got.push((format!("frozenlake sampled {name}"), d));
     }
+    let q = eppo::sampling::normals(20, 5);
+    for alpha in [-10.0, 0.0, 0.5, 1.0, 2.0, 10.0] {
+        let u = eppo::bandit::improve(&eppo::bandit::uniform(20), &q, alpha, 0.7).unwrap();
+        let mut v = u.policy.clone();
+        v.extend([u.lambda, u.dual]);
+        got.push((format!("bandit alpha={alpha}"), digest(&v)));
+    }
+    for (task, alpha) in [(TaskName::Pendulum, 1.0), (TaskName::Lqr1, 0.5)] {
+        let s = Settings {
+            alpha,
+            samples: 1000,
+            ..Settings::for_task(task)
+        };
+        let mut run = Runner::new(&s, 0).unwrap();
+        let mut v = Vec::new();
+        for _ in 0..3 {
+            let it = run.step().unwrap();
+            v.extend([it.eta, it.lambda, it.divergence, it.batch_average_reward]);
+        }
+        v.extend_from_slice(run.critic_weights());
+        got.push((format!("fa {task:?} alpha={alpha}"), digest(&v)));
+    }
+    #[rustfmt::skip]
+    let pinned: [u64; 19] = [
+        0x37067ac72e43046a, // regret Alpha(0.5) mean
+        0x894a245b3ff4a0d4, // regret Alpha(0.5) ci95
+        0xc360f23be3ffbdc1, // regret Alpha(-2.0) mean
+        0x264dfd55351f28e2, // regret Alpha(-2.0) ci95
+        0x01c86976cfd84100, // regret Alpha(10.0) mean
+        0x42a2d359afd5ef34, // regret Alpha(10.0) ci95
+        0xb763b137edbacaad, // regret Ucb mean
+        0x55e9deb5e9182acf, // regret Ucb ci95
+        0x6a1f69afdf5959e1, // frozenlake sampled mean
+        0xd2f55e39c0790439, // frozenlake sampled ci95
+        0xc0e32b606c690c36, // frozenlake sampled first
+        0x2ee649b4c15e5843, // bandit alpha=-10
+        0x00226bdcd5021962, // bandit alpha=0
+        0xc83f3bfce7cb4601, // bandit alpha=0.5
+        0x6e0cd62d6831991f, // bandit alpha=1
+        0x904b629db6f9405e, // bandit alpha=2
+        0x6e139c636d280159, // bandit alpha=10
+        0xd3f7a3c8a3933c51, // fa Pendulum alpha=1
+        0xfecc8ac2b0fc3408, // fa Lqr1 alpha=0.5
+    ];
+    let table: Vec<String> = got
+        .iter()
+        .map(|(n, d)| format!("{d:#018x}, // {n}"))
+        .collect();
+    assert_eq!(
+        got.iter().map(|g| g.1).collect::<Vec<_>>(),
+        pinned,
+        "\n{}",
+        table.join("\n")
+    );
 }

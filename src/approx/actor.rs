@@ -19,6 +19,7 @@ use crate::approx::dense::{
     cholesky, dot, floor_eigenvalues, mirror_upper, rank_one_upper, solve_damped,
 };
 use crate::error::{check_finite_vec, check_range, Error};
+use crate::fastmath;
 use crate::sampling::Gauss;
 use crate::termination::Termination;
 use rand::Rng;
@@ -431,14 +432,14 @@ fn sparse_logits(theta: &[f64], d: usize, row: &[(usize, f64)], out: &mut [f64])
 
 fn log_sum_exp(x: &[f64]) -> f64 {
     let m = x.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
-    m + x.iter().map(|v| (v - m).exp()).sum::<f64>().ln()
+    m + fastmath::ln(x.iter().map(|v| fastmath::exp(v - m)).sum::<f64>())
 }
 
 fn softmax_in_place(x: &mut [f64]) {
     let m = x.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
     let mut s = 0.0;
     for v in x.iter_mut() {
-        *v = (*v - m).exp();
+        *v = fastmath::exp(*v - m);
         s += *v;
     }
     for v in x.iter_mut() {

@@ -32,6 +32,7 @@
 use crate::approx::dense::{cholesky_solve, dot, factor_damped, mirror_upper, rank_one_upper};
 use crate::divergence::divergence_unchecked;
 use crate::error::{check_finite_vec, Error};
+use crate::fastmath;
 use crate::lambda::{self, Lambda};
 use crate::termination::Termination;
 use serde::Serialize;
@@ -237,7 +238,7 @@ impl SampleDual {
             Unknowns::WeightsAndEta { epsilon } => eta * epsilon,
         };
         let value = lam.dual + ridge + tr;
-        let ln_n = (self.base.len() as f64).ln();
+        let ln_n = fastmath::ln(self.base.len() as f64);
         self.noise = 64.0 * f64::EPSILON * (value.abs() + lam.lambda.abs() + eta * ln_n + amax);
         value
     }

@@ -13,6 +13,7 @@
 //!   with an offset lies in their span).
 
 use crate::error::{check_finite_vec, Error};
+use crate::fastmath;
 use crate::sampling::{stream, Gauss};
 use rand::Rng;
 
@@ -202,7 +203,7 @@ impl Features {
                         let z = (o[k] - c[k]) * inv_width[k];
                         q += z * z;
                     }
-                    *x = (-0.5 * q).exp();
+                    *x = fastmath::exp(-0.5 * q);
                 }
             }
             Kind::Fourier {
@@ -275,6 +276,8 @@ pub fn cos(x: f64) -> f64 {
 }
 
 #[cfg(test)]
+// The platform's functions as independent references.
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
     use wasm_bindgen_test::wasm_bindgen_test;

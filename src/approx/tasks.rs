@@ -21,6 +21,7 @@
 use crate::approx::dense::{cholesky, matmul, solve_damped, trace, transpose};
 use crate::envs::EnvName;
 use crate::error::{check_finite_vec, Error};
+use crate::fastmath;
 use crate::mdp::Mdp;
 use crate::sampling::Gauss;
 use crate::termination::Termination;
@@ -505,8 +506,8 @@ impl Pendulum {
         let u = u.clamp(-self.max_torque, self.max_torque);
         let th = angle_normalize(theta);
         let cost = th * th + 0.1 * theta_dot * theta_dot + 0.001 * u * u;
-        let acc =
-            3.0 * self.g / (2.0 * self.l) * theta.sin() + 3.0 / (self.m * self.l * self.l) * u;
+        let acc = 3.0 * self.g / (2.0 * self.l) * fastmath::sin(theta)
+            + 3.0 / (self.m * self.l * self.l) * u;
         let new_dot = (theta_dot + acc * self.dt).clamp(-self.max_speed, self.max_speed);
         (-cost, theta + new_dot * self.dt, new_dot)
     }
@@ -564,7 +565,7 @@ impl Task {
     pub fn observe(&self, s: &[f64], o: &mut [f64]) {
         match self {
             Task::Pendulum(_) => {
-                let (sin, cos) = s[0].sin_cos();
+                let (sin, cos) = fastmath::sin_cos(s[0]);
                 o[0] = cos;
                 o[1] = sin;
                 o[2] = s[1];
