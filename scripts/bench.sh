@@ -4,6 +4,8 @@
 # that counts on a noisy machine). Benchmarks print; they never fail CI.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# Release wasm builds run binaryen's wasm-opt from npm (Cargo.toml, scripts/setup.sh).
+export PATH="$PWD/node_modules/.bin:$PATH"
 scripts/setup.sh
 out=$(mktemp -d)
 cargo build --release --features bench --bin eppo-bench

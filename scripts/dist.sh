@@ -4,7 +4,10 @@
 # SKIP_BUILD=1 reuses the existing pkg/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# Release wasm builds run binaryen's wasm-opt from npm (Cargo.toml, scripts/setup.sh).
+export PATH="$PWD/node_modules/.bin:$PATH"
 if [ "${SKIP_BUILD:-0}" != 1 ]; then
+  scripts/setup.sh
   wasm-pack build --target web --release
 fi
 node scripts/dist.mjs

@@ -2,6 +2,8 @@
 # Sets up what is missing, builds the wasm package and serves the explorer.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# Release wasm builds run binaryen's wasm-opt from npm (Cargo.toml, scripts/setup.sh).
+export PATH="$PWD/node_modules/.bin:$PATH"
 scripts/setup.sh
 wasm-pack build --target web --release
 port="${PORT:-8000}"

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs what is missing: the wasm target, wasm-pack, the wasm-bindgen CLI of
-# the version in Cargo.lock, and (with --browser) Chromium and playwright-core.
+# the version in Cargo.lock, binaryen's wasm-opt and playwright-core from npm
+# (package-lock.json; the release wasm builds run node_modules/.bin/wasm-opt,
+# which the scripts put on PATH), and (with --browser) Chromium.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -36,8 +38,9 @@ if [ "${1:-}" = "--browser" ]; then
     $SUDO apt-get update -q
     $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium
   fi
-  if [ ! -d node_modules/playwright-core ]; then
-    say "installing playwright-core (npm ci)"
-    npm ci --no-audit --no-fund
-  fi
+fi
+
+if [ ! -x node_modules/.bin/wasm-opt ] || [ ! -d node_modules/playwright-core ]; then
+  say "installing binaryen (wasm-opt) and playwright-core (npm ci)"
+  npm ci --no-audit --no-fund
 fi

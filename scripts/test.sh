@@ -4,6 +4,8 @@
 # headless Chromium. Prints the count of tests each runner ran.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# Release wasm builds run binaryen's wasm-opt from npm (Cargo.toml, scripts/setup.sh).
+export PATH="$PWD/node_modules/.bin:$PATH"
 scripts/setup.sh --browser
 log=$(mktemp -d)
 
