@@ -290,9 +290,46 @@ fn renormalise(w: &mut [f64]) {
     }
 }
 
+/// The smallest heaviest term `b_j e^{e_j}` of the α = 1 fast path: above it
+/// every term that is subnormal weighs below 2⁻¹⁵⁰ of the sum.
+const KL_FAST_MIN: f64 = 1e-250;
+
 /// α = 1: `λ = η ln Σ b e^{A/η} = max A + η ln Σ b e^{e_i}` with
 /// `e_i = (A_i − max A)/η ≤ 0` (log-sum-exp), `w = softmax(ln b + e)`.
+///
+/// The terms `t_i = b_i e^{e_i} ≤ b_i` cannot overflow, so they are formed
+/// directly, one `exp` per arm and no logarithm; with `t_j` the largest,
+/// `w_i = (t_i/t_j)/(1 + rest)` and `μ = ln t_j + ln1p(rest)`,
+/// `rest = Σ_{i≠j} t_i/t_j` (so that ln Σ keeps its digits when rest is
+/// tiny). Only when `t_j < KL_FAST_MIN` (a base or every weight far out in
+/// the tail) are the terms taken in logarithms, `ℓ_i = ln b_i + e_i`.
 fn closed_form_kl(base: &[f64], adv: &[f64], amax: f64, eta: f64, w: &mut [f64], out: &mut Lambda) {
+    let (mut big, mut top) = (0.0, 0);
+    for (i, ((wi, &b), &a)) in w.iter_mut().zip(base).zip(adv).enumerate() {
+        *wi = if b > 0.0 {
+            b * exp(scaled(a, amax, eta))
+        } else {
+            0.0
+        };
+        if *wi > big {
+            (big, top) = (*wi, i);
+        }
+    }
+    if big >= KL_FAST_MIN {
+        let mut rest = 0.0;
+        for (i, wi) in w.iter_mut().enumerate() {
+            *wi /= big;
+            if i != top {
+                rest += *wi;
+            }
+        }
+        let s = 1.0 + rest;
+        for wi in w.iter_mut() {
+            *wi /= s;
+        }
+        kl_result(amax, eta, ln(big) + ln_1p(rest), out);
+        return;
+    }
     let (mut m, mut top) = (f64::NEG_INFINITY, 0);
     for (i, ((wi, &b), &a)) in w.iter_mut().zip(base).zip(adv).enumerate() {
         *wi = if b > 0.0 {
@@ -317,7 +354,11 @@ fn closed_form_kl(base: &[f64], adv: &[f64], amax: f64, eta: f64, w: &mut [f64],
     for wi in w.iter_mut() {
         *wi /= s;
     }
-    let mu = m + ln_1p(rest);
+    kl_result(amax, eta, m + ln_1p(rest), out);
+}
+
+/// Writes α = 1's `λ = max A + η μ` (the dual value is λ itself).
+fn kl_result(amax: f64, eta: f64, mu: f64, out: &mut Lambda) {
     out.lambda = unscaled(amax, eta, mu);
     out.dual = out.lambda;
     out.param = Param::Scaled {
@@ -978,6 +1019,28 @@ mod tests {
                 - (alpha * (alpha - 1.0)).ln();
             assert_relative_eq!(l.dual, mean - ln_eta_d.exp(), max_relative = 1e-12);
         }
+    }
+
+    /// α = 1 on both of its paths against `λ = η ln Σ b e^{A/η}`: the direct
+    /// terms, and the logarithms when the heaviest term is below KL_FAST_MIN.
+    #[wasm_bindgen_test(unsupported = test)]
+    fn kl_closed_form_on_both_paths() {
+        let mut w = [0.0; 3];
+        let (base, adv, eta) = ([0.2, 0.3, 0.5], [1.0, -2.0, 0.5], 0.7);
+        let l = solve(&base, &adv, 1.0, eta, &mut w);
+        let z: f64 = (0..3).map(|i| base[i] * (adv[i] / eta).exp()).sum();
+        assert_relative_eq!(l.lambda, eta * z.ln(), max_relative = 1e-15);
+        for i in 0..3 {
+            let want = base[i] * (adv[i] / eta).exp() / z;
+            assert_relative_eq!(w[i], want, max_relative = 1e-15);
+        }
+        // t_0 = 1e-300 is the heaviest term (t_1 = e^-800 underflows): logarithms.
+        let mut w = [0.0; 2];
+        let l = solve(&[1e-300, 1.0], &[0.0, -800.0], 1.0, 1.0, &mut w);
+        let rest = (-800.0 - 1e-300f64.ln()).exp();
+        assert_relative_eq!(l.lambda, 1e-300f64.ln() + rest, max_relative = 1e-15);
+        assert_relative_eq!(w[1], rest, max_relative = 1e-13);
+        assert_eq!(w[0].to_bits(), 1f64.to_bits());
     }
 
     #[wasm_bindgen_test(unsupported = test)]

@@ -156,7 +156,8 @@ fn policy_iteration_runs_are_bit_identical_for_one_two_and_four_threads() {
 /// relative, the third iteration's batch reward by 6·10⁻⁶; critic weights
 /// along directions the dual barely determines by more).
 /// Before that: the regret curves from commit 82566e6, the policy-iteration
-/// runs from the exact-mode fixes (the ml fit).
+/// runs from the exact-mode fixes (the ml fit). The α = 1 digests (bandit,
+/// pendulum) moved again when α = 1 formed its terms as `b e^{e}` directly.
 #[wasm_bindgen_test(unsupported = test)]
 fn results_are_pinned_and_the_same_on_every_target() {
     let mut got: Vec<(String, u64)> = Vec::new();
@@ -209,10 +210,10 @@ fn results_are_pinned_and_the_same_on_every_target() {
         0x2ee649b4c15e5843, // bandit alpha=-10
         0x00226bdcd5021962, // bandit alpha=0
         0xc83f3bfce7cb4601, // bandit alpha=0.5
-        0x6e0cd62d6831991f, // bandit alpha=1
+        0x81f174aff66e69a4, // bandit alpha=1
         0x904b629db6f9405e, // bandit alpha=2
         0x6e139c636d280159, // bandit alpha=10
-        0xd3f7a3c8a3933c51, // fa Pendulum alpha=1
+        0xc345a5a620dfd06f, // fa Pendulum alpha=1
         0xfecc8ac2b0fc3408, // fa Lqr1 alpha=0.5
     ];
     let table: Vec<String> = got
