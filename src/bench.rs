@@ -97,6 +97,12 @@ pub const WORKLOADS: &[Workload] = &[
         unit: "iteration",
         target_ms: 20.0,
     },
+    Workload {
+        name: "approx iteration, pendulum (N=5000, 100 features, alpha=5; the first)",
+        ops: 1,
+        unit: "iteration",
+        target_ms: 20.0,
+    },
 ];
 
 /// The ends of the α slider, where exact steps are slowest.
@@ -178,6 +184,7 @@ pub fn run_workload(index: usize) -> Option<f64> {
             .map(|&a| exact_at(EnvName::Cliffwalking, a))
             .sum(),
         14 => crate::approx::bench_pendulum(),
+        15 => crate::approx::bench_pendulum_at(5.0, 1),
         _ => return None,
     })
 }

@@ -31,13 +31,24 @@ pub const BENCH_ITERATIONS: u32 = 10;
 
 /// Benchmark workload: [`BENCH_ITERATIONS`] iterations of the pendulum's
 /// defaults (N = 5000 samples, 100 Fourier features, α = 1, trust region)
-/// from a fresh runner; returns the last batch's average reward as a checksum.
+/// from a fresh runner, checksummed as [`bench_pendulum_at`].
 pub fn bench_pendulum() -> f64 {
-    let s = Settings::default();
+    bench_pendulum_at(1.0, BENCH_ITERATIONS)
+}
+
+/// Benchmark workload: the first `iterations` iterations of the pendulum's
+/// defaults at `alpha` from a fresh runner; the last batch's average reward
+/// plus the critic's last η as a checksum.
+pub fn bench_pendulum_at(alpha: f64, iterations: u32) -> f64 {
+    let s = Settings {
+        alpha,
+        ..Settings::default()
+    };
     let mut r = Runner::new(&s, 0).expect("valid defaults");
     let mut check = 0.0;
-    for _ in 0..BENCH_ITERATIONS {
-        check = r.step().expect("valid batch").batch_average_reward;
+    for _ in 0..iterations {
+        let it = r.step().expect("valid batch");
+        check = it.batch_average_reward + it.eta;
     }
     check
 }
