@@ -386,7 +386,8 @@ fn pearson(
 ) -> bool {
     let e = |i: usize| scaled(adv[i], amax, eta);
     let mut order: Vec<usize> = (0..base.len()).filter(|&i| base[i] > 0.0).collect();
-    order.sort_by(|&i, &j| adv[j].total_cmp(&adv[i]));
+    // Ties by index: the order of a stable sort, without its buffer.
+    order.sort_unstable_by(|&i, &j| adv[j].total_cmp(&adv[i]).then(i.cmp(&j)));
     let (mut b, mut m) = (0.0, 0.0);
     let mut mu = 0.0;
     let mut active = order.len();
@@ -712,7 +713,8 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
             // from the advantages, not the kinks, which may round onto A_i.
             .filter(|&(_, a)| hi - a > eta / c)
             .collect();
-        kinks.sort_by(|x, y| x.1.total_cmp(&y.1));
+        // Equal advantages give equal entries: any order of them is the same.
+        kinks.sort_unstable_by(|x, y| x.1.total_cmp(&y.1));
         // h at arm m's kink, with m and every arm below it clamped exactly
         // (evaluating h at the rounded kink could leave m a weight b^{1/c} > 0).
         let ln_c_eta = ln(c / eta);
