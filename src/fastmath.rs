@@ -34,6 +34,11 @@
 //!   2⁻⁶⁴ relative); otherwise `eˣ − 1 = (s − 1) + s (T_j + p(r))` with
 //!   `s − 1` split exactly by TwoSum, so nothing cancels.
 //!
+//! In wasm, `exp`, `exp_m1`, `sin_cos` and the core of `ln`/`ln_1p` are
+//! calls rather than inlined at each of their ~60 call sites: 4.6 kB less
+//! of the gzipped package for 1–4% of the bandit rows' speed (inlining
+//! changes no result: Rust never contracts or reorders float operations).
+//!
 //! The error analysis above bounds each function below 1 ulp. The tests
 //! (`tests/fastmath.rs`) pin it against the standard library: within 1 ulp of
 //! it (natively glibc, itself within about 0.5 ulp for exp and ln) over
@@ -351,7 +356,7 @@ fn exp_reduce(x: f64) -> (i64, u64, f64) {
 }
 
 /// `eˣ`, below 1 ulp (see the module docs); `exp(−∞) = 0`, `exp(NaN) = NaN`.
-#[inline]
+#[cfg_attr(target_arch = "wasm32", inline(never))]
 pub fn exp(x: f64) -> f64 {
     if x.is_nan() || x.abs() >= 708.0 {
         return exp_edge(x);
@@ -382,7 +387,7 @@ fn exp_edge(x: f64) -> f64 {
 }
 
 /// `eˣ − 1`, below 1 ulp; `exp_m1(−∞) = −1`.
-#[inline]
+#[cfg_attr(target_arch = "wasm32", inline(never))]
 pub fn exp_m1(x: f64) -> f64 {
     let a = x.abs();
     if a < 0.0078125 {
@@ -432,7 +437,7 @@ const OFFSET: u64 = 0x3fe6_a000_0000_0000;
 
 /// `ln(2^(e_adj) · x + e)` for a positive normal `x` given by its bits and
 /// `|e| ≤ ulp(x)/2` scaled likewise (see the module docs).
-#[inline]
+#[cfg_attr(target_arch = "wasm32", inline(never))]
 fn ln_core(bits: u64, e_adj: i64, e: f64) -> f64 {
     let tmp = bits.wrapping_sub(OFFSET);
     let row = ((tmp >> 45) & 127) as usize;
@@ -531,7 +536,7 @@ const SIN_COS_MAX: f64 = 823_549.664_582_642_7;
 /// last bit may differ between native and wasm: no input of eppo comes near
 /// it (angles are `2πu` for a uniform u, and pendulum angles grow by at
 /// most 0.4 rad per step).
-#[inline]
+#[cfg_attr(target_arch = "wasm32", inline(never))]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.is_nan() || x.abs() > SIN_COS_MAX {
         return sin_cos_edge(x);

@@ -1,4 +1,4 @@
-//! The table-driven `exp`, `ln`, `ln_1p` and `exp_m1` against the standard
+//! The table-driven `exp`, `ln`, `ln_1p`, `exp_m1` and `sin_cos` against the standard
 //! library over the whole double range: within 1 ulp everywhere (natively the
 //! reference is glibc, itself within about 0.5 ulp; under Node it is Rust's
 //! libm), with the IEEE special values exact.
