@@ -5,6 +5,8 @@
 # the worker pool in headless Chromium. Benchmarks print; they never fail CI.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# Release wasm builds run binaryen's wasm-opt from npm (Cargo.toml, scripts/setup.sh).
+export PATH="$PWD/node_modules/.bin:$PATH"
 scripts/setup.sh
 out=$(mktemp -d)
 cargo build --release --features bench --bin eppo-bench

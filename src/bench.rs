@@ -109,6 +109,12 @@ pub const WORKLOADS: &[Workload] = &[
     worst_step_row("worst exact step, cliffwalking, alpha=20"),
     worst_step_row("worst exact step, cliffwalking, alpha=50"),
     worst_step_row("worst exact step, cliffwalking, alpha=100"),
+    Workload {
+        name: "approx iteration, pendulum (N=5000, 100 features, alpha=5; the first)",
+        ops: 1,
+        unit: "iteration",
+        target_ms: 20.0,
+    },
 ];
 
 /// The ends of the α slider, where exact steps are slowest.
@@ -191,6 +197,7 @@ pub fn run_workload(index: usize) -> Option<f64> {
             .sum(),
         14 => crate::approx::bench_pendulum(),
         15..=26 => worst_step(index - 15),
+        27 => crate::approx::bench_pendulum_at(5.0, 1),
         _ => return None,
     })
 }

@@ -40,6 +40,7 @@
 use std::f64::consts::LN_2;
 
 use crate::divergence::expm1_over;
+use crate::fastmath::{exp, ln, ln_1p};
 use crate::termination::Termination;
 
 /// Above this `c = α − 1` (α > 5) the weights `b^{1/c}` are so steep at the
@@ -128,7 +129,7 @@ impl Near {
         } else if delta == 0.0 {
             Some(t)
         } else if delta.is_finite() {
-            Some((delta + d).ln())
+            Some(ln(delta + d))
         } else {
             let (hi, lo) = if self.s > 0.0 {
                 (self.a_ref, a)
@@ -136,7 +137,7 @@ impl Near {
                 (a, self.a_ref)
             };
             let ln_delta = ln_sub(hi, lo);
-            Some(ln_delta + (t - ln_delta).exp().ln_1p())
+            Some(ln_delta + ln_1p(exp(t - ln_delta)))
         }
     }
 }
@@ -145,9 +146,9 @@ impl Near {
 pub(crate) fn ln_sub(x: f64, y: f64) -> f64 {
     let d = x - y;
     if d.is_finite() {
-        d.ln()
+        ln(d)
     } else {
-        (0.5 * x - 0.5 * y).ln() + LN_2
+        ln(0.5 * x - 0.5 * y) + LN_2
     }
 }
 
@@ -176,7 +177,7 @@ impl Lambda {
     /// 0 where the weight is clamped.
     pub fn inv_base(&self, a: f64) -> f64 {
         let base = match self.param {
-            Param::Near(n) => self.c.abs() * (n.delta(a) + n.t.exp()) / self.eta,
+            Param::Near(n) => self.c.abs() * (n.delta(a) + exp(n.t)) / self.eta,
             Param::Scaled { amax, sigma, mu } => {
                 1.0 + self.c * ((sigma / self.eta) * (scaled(a, amax, sigma) - mu))
             }
@@ -251,7 +252,7 @@ pub(crate) fn solve(base: &[f64], adv: &[f64], alpha: f64, eta: f64, w: &mut [f6
     }
     // ln b_i, kept in w while iterating.
     for (wi, &b) in w.iter_mut().zip(base) {
-        *wi = if b > 0.0 { b.ln() } else { f64::NEG_INFINITY };
+        *wi = if b > 0.0 { ln(b) } else { f64::NEG_INFINITY };
     }
     let p = Problem {
         base,
@@ -289,13 +290,50 @@ fn renormalise(w: &mut [f64]) {
     }
 }
 
+/// The smallest heaviest term `b_j e^{e_j}` of the α = 1 fast path: above it
+/// every term that is subnormal weighs below 2⁻¹⁵⁰ of the sum.
+const KL_FAST_MIN: f64 = 1e-250;
+
 /// α = 1: `λ = η ln Σ b e^{A/η} = max A + η ln Σ b e^{e_i}` with
 /// `e_i = (A_i − max A)/η ≤ 0` (log-sum-exp), `w = softmax(ln b + e)`.
+///
+/// The terms `t_i = b_i e^{e_i} ≤ b_i` cannot overflow, so they are formed
+/// directly, one `exp` per arm and no logarithm; with `t_j` the largest,
+/// `w_i = (t_i/t_j)/(1 + rest)` and `μ = ln t_j + ln1p(rest)`,
+/// `rest = Σ_{i≠j} t_i/t_j` (so that ln Σ keeps its digits when rest is
+/// tiny). Only when `t_j < KL_FAST_MIN` (a base or every weight far out in
+/// the tail) are the terms taken in logarithms, `ℓ_i = ln b_i + e_i`.
 fn closed_form_kl(base: &[f64], adv: &[f64], amax: f64, eta: f64, w: &mut [f64], out: &mut Lambda) {
+    let (mut big, mut top) = (0.0, 0);
+    for (i, ((wi, &b), &a)) in w.iter_mut().zip(base).zip(adv).enumerate() {
+        *wi = if b > 0.0 {
+            b * exp(scaled(a, amax, eta))
+        } else {
+            0.0
+        };
+        if *wi > big {
+            (big, top) = (*wi, i);
+        }
+    }
+    if big >= KL_FAST_MIN {
+        let mut rest = 0.0;
+        for (i, wi) in w.iter_mut().enumerate() {
+            *wi /= big;
+            if i != top {
+                rest += *wi;
+            }
+        }
+        let s = 1.0 + rest;
+        for wi in w.iter_mut() {
+            *wi /= s;
+        }
+        kl_result(amax, eta, ln(big) + ln_1p(rest), out);
+        return;
+    }
     let (mut m, mut top) = (f64::NEG_INFINITY, 0);
     for (i, ((wi, &b), &a)) in w.iter_mut().zip(base).zip(adv).enumerate() {
         *wi = if b > 0.0 {
-            b.ln() + scaled(a, amax, eta)
+            ln(b) + scaled(a, amax, eta)
         } else {
             f64::NEG_INFINITY
         };
@@ -307,7 +345,7 @@ fn closed_form_kl(base: &[f64], adv: &[f64], amax: f64, eta: f64, w: &mut [f64],
     // ln s = ln1p(rest) keeps its digits when rest is tiny.
     let mut rest = 0.0;
     for (i, wi) in w.iter_mut().enumerate() {
-        *wi = (*wi - m).exp();
+        *wi = exp(*wi - m);
         if i != top {
             rest += *wi;
         }
@@ -316,7 +354,11 @@ fn closed_form_kl(base: &[f64], adv: &[f64], amax: f64, eta: f64, w: &mut [f64],
     for wi in w.iter_mut() {
         *wi /= s;
     }
-    let mu = m + rest.ln_1p();
+    kl_result(amax, eta, m + ln_1p(rest), out);
+}
+
+/// Writes α = 1's `λ = max A + η μ` (the dual value is λ itself).
+fn kl_result(amax: f64, eta: f64, mu: f64, out: &mut Lambda) {
     out.lambda = unscaled(amax, eta, mu);
     out.dual = out.lambda;
     out.param = Param::Scaled {
@@ -344,7 +386,8 @@ fn pearson(
 ) -> bool {
     let e = |i: usize| scaled(adv[i], amax, eta);
     let mut order: Vec<usize> = (0..base.len()).filter(|&i| base[i] > 0.0).collect();
-    order.sort_by(|&i, &j| adv[j].total_cmp(&adv[i]));
+    // Ties by index: the order of a stable sort, without its buffer.
+    order.sort_unstable_by(|&i, &j| adv[j].total_cmp(&adv[i]).then(i.cmp(&j)));
     let (mut b, mut m) = (0.0, 0.0);
     let mut mu = 0.0;
     let mut active = order.len();
@@ -421,13 +464,13 @@ impl Lse {
             return;
         }
         if l > self.m {
-            let r = (self.m - l).exp();
+            let r = exp(self.m - l);
             self.s = self.s * r + 1.0;
             self.d1 = self.d1 * r + d1;
             self.d2 = self.d2 * r + d2;
             self.m = l;
         } else {
-            let e = (l - self.m).exp();
+            let e = exp(l - self.m);
             self.s += e;
             self.d1 += e * d1;
             self.d2 += e * d2;
@@ -436,7 +479,7 @@ impl Lse {
     /// `(H, H', H'')`.
     fn finish(&self) -> (f64, f64, f64) {
         let d1 = self.d1 / self.s;
-        (self.m + self.s.ln(), d1, self.d2 / self.s - d1 * d1)
+        (self.m + ln(self.s), d1, self.d2 / self.s - d1 * d1)
     }
 }
 
@@ -595,7 +638,7 @@ fn finalize(
             continue;
         }
         let l = ell(i, lb);
-        *wi = (l - h).exp();
+        *wi = exp(l - h);
         conj_sum += p.base[i] * expm1_over(l - lb, p.alpha);
     }
     let dual = p.eta * conj_sum + lambda;
@@ -603,14 +646,14 @@ fn finalize(
         // (At α = 0 the terms are ψ_i themselves, finite.)
         return dual;
     }
-    let ln_scale = (0.5 * p.eta).ln() - p.alpha.abs().ln();
+    let ln_scale = ln(0.5 * p.eta) - ln(p.alpha.abs());
     let mut half = 0.5 * lambda;
     for (i, &b) in p.base.iter().enumerate() {
         if b > 0.0 {
-            let lb = b.ln(); // what `w` held on entry
+            let lb = ln(b); // what `w` held on entry
             let psi_i = ell(i, lb) - lb;
-            half += p.alpha.signum() * (ln_scale + lb + p.alpha * psi_i).exp()
-                - 0.5 * p.eta * b / p.alpha;
+            half +=
+                p.alpha.signum() * exp(ln_scale + lb + p.alpha * psi_i) - 0.5 * p.eta * b / p.alpha;
         }
     }
     if half.is_finite() {
@@ -670,10 +713,11 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
             // from the advantages, not the kinks, which may round onto A_i.
             .filter(|&(_, a)| hi - a > eta / c)
             .collect();
-        kinks.sort_by(|x, y| x.1.total_cmp(&y.1));
+        // Equal advantages give equal entries: any order of them is the same.
+        kinks.sort_unstable_by(|x, y| x.1.total_cmp(&y.1));
         // h at arm m's kink, with m and every arm below it clamped exactly
         // (evaluating h at the rounded kink could leave m a weight b^{1/c} > 0).
-        let ln_c_eta = (c / eta).ln();
+        let ln_c_eta = ln(c / eta);
         let h_at_kink = |a_m: f64| {
             let mut lse = Lse::new();
             for (&lb, &a) in lnb.iter().zip(adv) {
@@ -708,13 +752,13 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
                 None => {
                     let gap = (a_m - amin) + eta / c;
                     if gap.is_finite() {
-                        gap.ln()
+                        ln(gap)
                     } else {
                         ln_sub(a_m, amin)
                     }
                 }
             };
-            let t_lo = (c * (-700.0 - lb_m) - (c / eta).ln()).min(t_hi - 1.0);
+            let t_lo = (c * (-700.0 - lb_m) - ln(c / eta)).min(t_hi - 1.0);
             // Start halfway between the kinks, where h has its ordinary scale.
             let t0 = t_hi - LN_2;
             let near = Near {
@@ -742,9 +786,9 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
             };
             (edge, 0.0)
         } else if z.is_finite() {
-            (z.ln_1p() / c, rho / (1.0 + z))
+            (ln_1p(z) / c, rho / (1.0 + z))
         } else {
-            ((c.abs().ln() + rho.ln() + x.abs().ln()) / c, 1.0 / (c * x))
+            ((ln(c.abs()) + ln(rho) + ln(x.abs())) / c, 1.0 / (c * x))
         }
     };
     let mut last = Last::new(lnb.len());
@@ -834,16 +878,16 @@ fn solve_gap(p: &Problem, w: &mut [f64], out: &mut Lambda) {
     // The largest-advantage arm with the largest base bounds t from below:
     // there ℓ ≥ 1, so h > 0.
     let lb_max = largest_base_at(w, adv, amax);
-    let t_hi = (eta / k).ln();
-    let t_floor = c * (1.0 - lb_max) - (k / eta).ln() - 1.0;
+    let t_hi = ln(eta / k);
+    let t_floor = c * (1.0 - lb_max) - ln(k / eta) - 1.0;
     let t_lo = if amin > edge {
-        (amin - edge).ln().max(t_floor)
+        ln(amin - edge).max(t_floor)
     } else {
         t_floor
     }
     .min(t_hi);
     let t0 = if mean > edge {
-        (mean - edge).ln().clamp(t_lo, t_hi)
+        ln(mean - edge).clamp(t_lo, t_hi)
     } else {
         0.5 * (t_lo + t_hi)
     };
@@ -871,7 +915,7 @@ fn largest_base_at(lnb: &[f64], adv: &[f64], a: f64) -> f64 {
 /// starting from `near.t`, with ln b in `w`; writes the weights and `out`.
 fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], out: &mut Lambda) {
     let Problem { adv, eta, c, .. } = *p;
-    let ln_k_eta = (c.abs() / eta).ln();
+    let ln_k_eta = ln(c.abs() / eta);
     let s = near.s;
     // ψ_i = ln(1 + c y_i)/c = (ln(|c|/η) + ln(Δ_i + d))/c, d = e^t; −∞ if clamped.
     let psi = move |a: f64, t: f64, d: f64| {
@@ -887,8 +931,8 @@ fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], 
     };
     let (x, it, termination) = newton(lo, hi, s * near.t, |x| {
         let t = s * x;
-        let d = t.exp();
-        let inv_d = (-t).exp();
+        let d = exp(t);
+        let inv_d = exp(-t);
         let mut lse = Lse::new();
         for ((&lb, &a), l) in lnb.iter().zip(adv).zip(last.ell.iter_mut()) {
             *l = f64::NEG_INFINITY;
@@ -905,7 +949,7 @@ fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], 
         out
     });
     let t = s * x;
-    let d = t.exp();
+    let d = exp(t);
     out.lambda = near.anchor + s * d;
     out.iterations += it;
     out.termination = termination;
@@ -914,6 +958,8 @@ fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], 
 }
 
 #[cfg(test)]
+// The platform's functions as independent references.
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
@@ -975,6 +1021,28 @@ mod tests {
                 - (alpha * (alpha - 1.0)).ln();
             assert_relative_eq!(l.dual, mean - ln_eta_d.exp(), max_relative = 1e-12);
         }
+    }
+
+    /// α = 1 on both of its paths against `λ = η ln Σ b e^{A/η}`: the direct
+    /// terms, and the logarithms when the heaviest term is below KL_FAST_MIN.
+    #[wasm_bindgen_test(unsupported = test)]
+    fn kl_closed_form_on_both_paths() {
+        let mut w = [0.0; 3];
+        let (base, adv, eta) = ([0.2, 0.3, 0.5], [1.0, -2.0, 0.5], 0.7);
+        let l = solve(&base, &adv, 1.0, eta, &mut w);
+        let z: f64 = (0..3).map(|i| base[i] * (adv[i] / eta).exp()).sum();
+        assert_relative_eq!(l.lambda, eta * z.ln(), max_relative = 1e-15);
+        for i in 0..3 {
+            let want = base[i] * (adv[i] / eta).exp() / z;
+            assert_relative_eq!(w[i], want, max_relative = 1e-15);
+        }
+        // t_0 = 1e-300 is the heaviest term (t_1 = e^-800 underflows): logarithms.
+        let mut w = [0.0; 2];
+        let l = solve(&[1e-300, 1.0], &[0.0, -800.0], 1.0, 1.0, &mut w);
+        let rest = (-800.0 - 1e-300f64.ln()).exp();
+        assert_relative_eq!(l.lambda, 1e-300f64.ln() + rest, max_relative = 1e-15);
+        assert_relative_eq!(w[1], rest, max_relative = 1e-13);
+        assert_eq!(w[0].to_bits(), 1f64.to_bits());
     }
 
     #[wasm_bindgen_test(unsupported = test)]
