@@ -81,13 +81,10 @@ where
 
 /// Feeds `f(0), …, f(n−1)` in run order to `fold` on the calling thread,
 /// computing them `threads` at a time (0: all cores) in blocks of about
-/// `block_per_thread` runs per thread, so that at most two blocks of results
-/// are held at once. `fold(run, result)` returning `false` cancels (also after
+/// `block_per_thread` runs per thread, so that at most one block of results
+/// is held at once. `fold(run, result)` returning `false` cancels (also after
 /// the last run, as the serial progress callbacks always did).
-///
-/// With more than one thread, the fold of block `b` overlaps the computation
-/// of block `b + 1`, so the serial fold does not leave the pool idle; the
-/// pool itself is built once per call.
+/// The thread pool is built once per call, not per block.
 ///
 /// # Errors
 /// [`Cancelled`] when `fold` returned `false` before the last run.
@@ -107,28 +104,12 @@ where
     let block = pool.threads() * block_per_thread.max(1);
     let control = Control::default();
     let range = |b: usize| b * block..((b + 1) * block).min(n);
-    let blocks = n.div_ceil(block);
-    let mut results = pool.map(range(0), &control, &f);
-    for b in 0..blocks {
-        let current = results?;
-        let feed = || {
-            for (r, t) in range(b).zip(current) {
-                if !fold(r, t) {
-                    control.cancel();
-                    return false;
-                }
+    for b in 0..n.div_ceil(block) {
+        for (r, t) in range(b).zip(pool.map(range(b), &control, &f)?) {
+            if !fold(r, t) {
+                return Err(Cancelled);
             }
-            true
-        };
-        let (fed, next) = if b + 1 == blocks {
-            (feed(), Ok(Vec::new()))
-        } else {
-            pool.overlap(feed, || pool.map(range(b + 1), &control, &f))
-        };
-        if !fed {
-            return Err(Cancelled);
         }
-        results = next;
     }
     Ok(())
 }
@@ -225,27 +206,6 @@ impl Pool {
         };
         out.into_iter().collect::<Option<Vec<T>>>().ok_or(Cancelled)
     }
-
-    /// `(here(), there())`, `there` on the pool while `here` runs on the
-    /// calling thread (one after the other without a pool).
-    fn overlap<A, B: Send>(
-        &self,
-        here: impl FnOnce() -> A,
-        there: impl FnOnce() -> B + Send,
-    ) -> (A, B) {
-        if self.pool.is_none() {
-            let a = here();
-            return (a, there());
-        }
-        std::thread::scope(|s| {
-            let handle = s.spawn(there);
-            let a = here();
-            let b = handle
-                .join()
-                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
-            (a, b)
-        })
-    }
 }
 
 #[cfg(target_arch = "wasm32")]
@@ -270,11 +230,6 @@ impl Pool {
         runs.map(|r| one(r, control, f))
             .collect::<Option<Vec<T>>>()
             .ok_or(Cancelled)
-    }
-
-    fn overlap<A, B>(&self, here: impl FnOnce() -> A, there: impl FnOnce() -> B) -> (A, B) {
-        let a = here();
-        (a, there())
     }
 }
 
@@ -330,7 +285,7 @@ mod tests {
     }
 
     #[test]
-    fn a_cancelled_fold_computes_at_most_the_block_after() {
+    fn a_cancelled_fold_computes_no_block_after() {
         let calls = AtomicUsize::new(0);
         let r = fold_runs(
             100,
@@ -343,7 +298,7 @@ mod tests {
             |r, _| r < 3,
         );
         assert_eq!(r, Err(Cancelled));
-        // Blocks of 2: {0, 1}, {2, 3} (cancelled at 3), {4, 5} computed meanwhile.
-        assert!(calls.load(Ordering::Relaxed) <= 6);
+        // Blocks of 2: {0, 1}, {2, 3} (cancelled at 3), none after.
+        assert_eq!(calls.load(Ordering::Relaxed), 4);
     }
 }
