@@ -197,6 +197,23 @@ impl Lambda {
 /// with `Σ base = 1` and a non-empty support, α and η finite with η > 0
 /// ([`crate::bandit::improve`] is the validating entry point).
 pub(crate) fn solve(base: &[f64], adv: &[f64], alpha: f64, eta: f64, w: &mut [f64]) -> Lambda {
+    solve_from(base, adv, alpha, eta, w, None)
+}
+
+/// [`solve`] with a starting guess for λ (a root nearby, such as the λ of a
+/// neighbouring point in an outer iteration). Only the direct mode's
+/// iteration starts from it (clamped into its bracket, which still safeguards
+/// it); the root and its tolerance are those of [`solve`], so only the number
+/// of iterations (and the last bits of λ) depend on the guess. A non-finite
+/// guess is ignored.
+pub(crate) fn solve_from(
+    base: &[f64],
+    adv: &[f64],
+    alpha: f64,
+    eta: f64,
+    w: &mut [f64],
+    hint: Option<f64>,
+) -> Lambda {
     debug_assert_eq!(base.len(), adv.len());
     debug_assert_eq!(base.len(), w.len());
     let c = alpha - 1.0;
@@ -265,6 +282,7 @@ pub(crate) fn solve(base: &[f64], adv: &[f64], alpha: f64, eta: f64, w: &mut [f6
         sigma,
         mean,
         mean_adv,
+        hint: hint.filter(|h| h.is_finite()),
     };
     if c < GAP_MODE_C {
         solve_gap(&p, w, &mut out);
@@ -680,6 +698,8 @@ struct Problem<'a> {
     mean: f64,
     /// `E_b[A]`.
     mean_adv: f64,
+    /// A starting λ for the direct mode (see [`solve_from`]).
+    hint: Option<f64>,
 }
 
 /// Direct mode (`c ≥ −10⁻³`): Halley on `μ = (λ − max A)/σ` over
@@ -819,7 +839,8 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
     let lb_top = largest_base_at(lnb, adv, amax);
     let nu_b = expm1_over(-lb_top, c) * (1.0 + BOUND_SLACK) / rho;
     let mu_lo = scaled(lo, amax, sigma).max(-nu_b);
-    let (mut mu, it, termination) = newton(mu_lo, 0.0, mean.clamp(mu_lo, 0.0), |m| {
+    let start = p.hint.map_or(mean, |l| scaled(l, amax, sigma));
+    let (mut mu, it, termination) = newton(mu_lo, 0.0, start.clamp(mu_lo, 0.0), |m| {
         h(&mut last, amax, m)
     });
     out.iterations += it;
@@ -1053,5 +1074,38 @@ mod tests {
         assert_relative_eq!(split(-1.0, 3.0), 1.0, max_relative = 1e-15);
         // No overflow in the product of the ends.
         assert_relative_eq!(split(-1e300, -1e200), -1e250, max_relative = 1e-15);
+    }
+
+    /// A starting guess changes the iterations, not the root: any guess
+    /// (exact, far outside `[min A, max A]` on either side, non-finite) gives
+    /// the λ and weights of the unguided solve to the root's tolerance, with
+    /// some samples clamped by κ (α > 1).
+    #[wasm_bindgen_test(unsupported = test)]
+    fn a_starting_guess_gives_the_same_root() {
+        let n = 40;
+        let base = vec![1.0 / n as f64; n];
+        let adv: Vec<f64> = (0..n)
+            .map(|i| ((i * 17 % 23) as f64 - 11.0) / 4.0)
+            .collect();
+        let (mut w0, mut w) = (vec![0.0; n], vec![0.0; n]);
+        for alpha in [-1.0, 0.5, 1.5, 3.0, 5.0] {
+            let l0 = solve(&base, &adv, alpha, 0.7, &mut w0);
+            assert_eq!(l0.termination, Termination::Converged);
+            if alpha > 1.0 {
+                assert!(w0.contains(&0.0), "alpha {alpha}: none clamped");
+            }
+            for hint in [l0.lambda, l0.lambda + 1e-3, -1e6, 1e6, f64::NAN] {
+                let l = solve_from(&base, &adv, alpha, 0.7, &mut w, Some(hint));
+                assert_eq!(
+                    l.termination,
+                    Termination::Converged,
+                    "alpha {alpha} hint {hint}"
+                );
+                assert_relative_eq!(l.lambda, l0.lambda, epsilon = 1e-12, max_relative = 1e-12);
+                for (a, b) in w.iter().zip(&w0) {
+                    assert_relative_eq!(*a, *b, epsilon = 1e-13, max_relative = 1e-10);
+                }
+            }
+        }
     }
 }

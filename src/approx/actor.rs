@@ -16,7 +16,7 @@
 //! old value, as the tabular fit keeps the old policy there.
 
 use crate::approx::dense::{
-    cholesky, dot, floor_eigenvalues, mirror_upper, rank_one_upper, solve_damped,
+    cholesky, dot, floor_eigenvalues, mirror_upper, rank_one_upper_bordered, solve_damped,
 };
 use crate::error::{check_finite_vec, check_range, Error};
 use crate::fastmath;
@@ -168,28 +168,25 @@ impl Gaussian {
     pub fn fit(&mut self, psi: &[f64], actions: &[f64], rho: &[f64], floor: f64) -> Fit {
         let (d, m) = (self.inputs, self.actions);
         let p = d + 1;
-        let mut z = Vec::with_capacity(rho.len() * p);
-        for row in psi.chunks_exact(d) {
-            z.extend_from_slice(row);
-            z.push(1.0);
-        }
+        // The Gram matrix of z = (ψ, 1), without a copy of the N × d batch.
         let mut gram = vec![0.0; p * p];
-        rank_one_upper(&z, p, rho, &mut gram);
+        rank_one_upper_bordered(psi, d, rho, &mut gram);
+        let total: f64 = rho.iter().sum();
         mirror_upper(&mut gram, p);
         let ridge = GAUSSIAN_RIDGE * (0..p).map(|j| gram[j * p + j]).sum::<f64>() / p as f64;
         for j in 0..p {
             gram[j * p + j] += ridge;
         }
-        let total: f64 = rho.iter().sum();
         let mut beta = vec![0.0; m * p];
         let mut scratch = Vec::new();
         for i in 0..m {
             let rhs = &mut beta[i * p..(i + 1) * p];
-            for ((zr, ar), &w) in z.chunks_exact(p).zip(actions.chunks_exact(m)).zip(rho) {
+            for ((zr, ar), &w) in psi.chunks_exact(d).zip(actions.chunks_exact(m)).zip(rho) {
                 if w != 0.0 {
-                    for j in 0..p {
+                    for j in 0..d {
                         rhs[j] += w * ar[i] * zr[j];
                     }
+                    rhs[d] += w * ar[i];
                 }
             }
             for j in 0..d {
@@ -205,13 +202,13 @@ impl Gaussian {
         }
         let mut cov = vec![0.0; m * m];
         let mut res = vec![0.0; m];
-        for ((zr, ar), &w) in z.chunks_exact(p).zip(actions.chunks_exact(m)).zip(rho) {
+        for ((zr, ar), &w) in psi.chunks_exact(d).zip(actions.chunks_exact(m)).zip(rho) {
             if w == 0.0 {
                 continue;
             }
             for i in 0..m {
                 let b = &beta[i * p..(i + 1) * p];
-                res[i] = ar[i] - dot(zr, b);
+                res[i] = ar[i] - (dot(zr, &b[..d]) + b[d]);
             }
             for i in 0..m {
                 for j in 0..m {

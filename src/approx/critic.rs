@@ -229,7 +229,9 @@ impl SampleDual {
             *a = s;
             amax = amax.max(s.abs());
         }
-        let lam = lambda::solve(&self.base, &self.adv, alpha, eta, &mut self.rho);
+        // The last point's λ starts the solve: Newton's trial points are close.
+        let hint = self.lam.map(|l| l.lambda);
+        let lam = lambda::solve_from(&self.base, &self.adv, alpha, eta, &mut self.rho, hint);
         self.lam = Some(lam);
         self.eta = eta;
         let ridge = 0.5 * CRITIC_RIDGE * w.iter().map(|v| v * v).sum::<f64>();

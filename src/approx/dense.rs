@@ -4,39 +4,88 @@
 
 /// Adds `Σ_t u_t v_t v_tᵀ` to the upper triangle of the `m × m` row-major `h`,
 /// where `v` holds the rows `v_t` (length `m` each) and `u` the weights.
-/// Eight samples are folded into each pass over `h`, so that `h` is read and
-/// written an eighth as often as the samples are; nothing is allocated.
+/// Samples with `u_t = 0` (clamped by κ) are skipped; the others are folded
+/// eight at a time into each pass over `h`, so that `h` is read and written an
+/// eighth as often as the samples are; nothing is allocated.
 pub fn rank_one_upper(v: &[f64], m: usize, u: &[f64], h: &mut [f64]) {
-    debug_assert_eq!(v.len(), m * u.len());
     debug_assert_eq!(h.len(), m * m);
-    let n = u.len();
-    let mut t = 0;
-    while t + 8 <= n {
-        let r: [&[f64]; 8] = std::array::from_fn(|i| &v[(t + i) * m..(t + i + 1) * m]);
+    rank_one(v, m, u, h, false);
+}
+
+/// [`rank_one_upper`] for the rows `(v_t, 1)` without forming them: `h` is
+/// `(m + 1) × (m + 1)` and gains `Σ u_t v_t` in its last column and `Σ u_t` in
+/// its corner (the same sums, to the bit, as over the bordered rows).
+pub fn rank_one_upper_bordered(v: &[f64], m: usize, u: &[f64], h: &mut [f64]) {
+    debug_assert_eq!(h.len(), (m + 1) * (m + 1));
+    rank_one(v, m, u, h, true);
+}
+
+fn rank_one(v: &[f64], m: usize, u: &[f64], h: &mut [f64], border: bool) {
+    debug_assert_eq!(v.len(), m * u.len());
+    let p = m + usize::from(border);
+    let mut live = u
+        .iter()
+        .enumerate()
+        .filter(|&(_, &w)| w != 0.0)
+        .map(|(t, _)| t);
+    loop {
+        let mut idx = [0usize; 8];
+        let mut got = 0;
+        for slot in idx.iter_mut() {
+            match live.next() {
+                Some(t) => {
+                    *slot = t;
+                    got += 1;
+                }
+                None => break,
+            }
+        }
+        if got < 8 {
+            for &t in &idx[..got] {
+                let r = &v[t * m..(t + 1) * m];
+                for j in 0..m {
+                    let a = u[t] * r[j];
+                    if a == 0.0 {
+                        continue;
+                    }
+                    for (hk, &x) in h[j * p + j..j * p + m].iter_mut().zip(&r[j..]) {
+                        *hk += a * x;
+                    }
+                    if border {
+                        h[j * p + m] += a;
+                    }
+                }
+                if border {
+                    h[m * p + m] += u[t];
+                }
+            }
+            return;
+        }
+        let r: [&[f64]; 8] = std::array::from_fn(|i| &v[idx[i] * m..(idx[i] + 1) * m]);
+        let w: [f64; 8] = std::array::from_fn(|i| u[idx[i]]);
         for j in 0..m {
-            let a: [f64; 8] = std::array::from_fn(|i| u[t + i] * r[i][j]);
-            let row = &mut h[j * m + j..(j + 1) * m];
+            let a: [f64; 8] = std::array::from_fn(|i| w[i] * r[i][j]);
+            let row = &mut h[j * p + j..j * p + m];
             let s: [&[f64]; 8] = std::array::from_fn(|i| &r[i][j..]);
             for (k, hk) in row.iter_mut().enumerate() {
                 *hk += (a[0] * s[0][k] + a[1] * s[1][k])
                     + (a[2] * s[2][k] + a[3] * s[3][k])
                     + ((a[4] * s[4][k] + a[5] * s[5][k]) + (a[6] * s[6][k] + a[7] * s[7][k]));
             }
-        }
-        t += 8;
-    }
-    for t in t..n {
-        let r = &v[t * m..(t + 1) * m];
-        for j in 0..m {
-            let a = u[t] * r[j];
-            if a == 0.0 {
-                continue;
-            }
-            for (hk, &x) in h[j * m + j..(j + 1) * m].iter_mut().zip(&r[j..]) {
-                *hk += a * x;
+            if border {
+                h[j * p + m] += sum8(&a);
             }
         }
+        if border {
+            h[m * p + m] += sum8(&w);
+        }
     }
+}
+
+/// The eight-term sum in the order of [`rank_one`]'s inner loop.
+#[inline]
+fn sum8(a: &[f64; 8]) -> f64 {
+    (a[0] + a[1]) + (a[2] + a[3]) + ((a[4] + a[5]) + (a[6] + a[7]))
 }
 
 /// `Σ a_i b_i` with four partial sums (a single running sum is bound by the
@@ -245,16 +294,28 @@ mod tests {
 
     #[wasm_bindgen_test(unsupported = test)]
     fn rank_one_sum_matches_the_naive_sum() {
+        // 7 samples (a tail only); 21 and 30 with every third weight 0
+        // (skipped): 14 and 20 live samples, blocks of 8 and a tail.
         let m = 3;
-        let v: Vec<f64> = (0..7 * m).map(|i| ((i * 37 % 11) as f64) - 5.0).collect();
-        let u: Vec<f64> = (0..7).map(|i| 0.1 + i as f64).collect();
-        let mut h = vec![0.0; m * m];
-        rank_one_upper(&v, m, &u, &mut h);
-        mirror_upper(&mut h, m);
-        for j in 0..m {
-            for k in 0..m {
-                let s: f64 = (0..7).map(|t| u[t] * v[t * m + j] * v[t * m + k]).sum();
-                assert!((h[j * m + k] - s).abs() < 1e-12 * s.abs().max(1.0));
+        for n in [7, 21, 30] {
+            let v: Vec<f64> = (0..n * m).map(|i| ((i * 37 % 11) as f64) - 5.0).collect();
+            let u: Vec<f64> = (0..n)
+                .map(|i| {
+                    if n > 7 && i % 3 == 1 {
+                        0.0
+                    } else {
+                        0.1 + i as f64
+                    }
+                })
+                .collect();
+            let mut h = vec![0.0; m * m];
+            rank_one_upper(&v, m, &u, &mut h);
+            mirror_upper(&mut h, m);
+            for j in 0..m {
+                for k in 0..m {
+                    let s: f64 = (0..n).map(|t| u[t] * v[t * m + j] * v[t * m + k]).sum();
+                    assert!((h[j * m + k] - s).abs() < 1e-12 * s.abs().max(1.0));
+                }
             }
         }
     }
@@ -277,5 +338,28 @@ mod tests {
         floor_eigenvalues(&mut c, 2, 2.0);
         // Eigenvalues become (2, 3): C = [[2.5, 0.5], [0.5, 2.5]].
         assert!((c[0] - 2.5).abs() < 1e-13 && (c[1] - 0.5).abs() < 1e-13);
+    }
+
+    /// The bordered sum equals the plain one over the rows `(v_t, 1)` formed
+    /// explicitly, to the bit (blocks of 8, a tail and skipped zero weights).
+    #[wasm_bindgen_test(unsupported = test)]
+    fn bordered_rank_one_is_the_sum_over_the_bordered_rows() {
+        let (m, n) = (5, 29);
+        let v: Vec<f64> = (0..n * m)
+            .map(|i| ((i * 29 % 13) as f64) / 3.0 - 2.0)
+            .collect();
+        let u: Vec<f64> = (0..n)
+            .map(|i| if i % 4 == 2 { 0.0 } else { 0.3 + i as f64 })
+            .collect();
+        let z: Vec<f64> = v
+            .chunks_exact(m)
+            .flat_map(|r| r.iter().copied().chain([1.0]))
+            .collect();
+        let (mut h, mut hz) = (vec![0.0; (m + 1) * (m + 1)], vec![0.0; (m + 1) * (m + 1)]);
+        rank_one_upper_bordered(&v, m, &u, &mut h);
+        rank_one_upper(&z, m + 1, &u, &mut hz);
+        assert_eq!(h, hz);
+        let total: f64 = u.iter().sum();
+        assert!((h[m * (m + 1) + m] - total).abs() < 1e-12 * total);
     }
 }
