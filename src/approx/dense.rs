@@ -66,7 +66,8 @@ fn rank_one(v: &[f64], m: usize, u: &[f64], h: &mut [f64], border: bool) {
         for j in 0..m {
             let a: [f64; 8] = std::array::from_fn(|i| w[i] * r[i][j]);
             let row = &mut h[j * p + j..j * p + m];
-            let s: [&[f64]; 8] = std::array::from_fn(|i| &r[i][j..]);
+            // Slices of the row's length: no bounds checks in the loop.
+            let s: [&[f64]; 8] = std::array::from_fn(|i| &r[i][j..][..row.len()]);
             for (k, hk) in row.iter_mut().enumerate() {
                 *hk += (a[0] * s[0][k] + a[1] * s[1][k])
                     + (a[2] * s[2][k] + a[3] * s[3][k])
