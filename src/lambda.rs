@@ -40,13 +40,15 @@
 use std::f64::consts::LN_2;
 
 use crate::divergence::expm1_over;
-use crate::fastmath::{exp, ln, ln_1p};
+use crate::fastmath::{exp, exp_m1, ln, ln_1p};
 use crate::termination::Termination;
 
 /// Above this `c = α − 1` (α > 5) the weights `b^{1/c}` are so steep at the
 /// clamping kinks that the kinks are bracketed first and the root solved in
 /// the distance to the upper one; below it Halley on λ is faster.
 const KINK_MODE_C: f64 = 4.0;
+/// Model Newton steps of [`kink_start`] (scalar work, no pass over the arms).
+const KINK_START_STEPS: usize = 4;
 /// Below this `c = α − 1` the gap parametrisation is used.
 const GAP_MODE_C: f64 = -1e-3;
 /// Stop when `|ln Σ w| ≤ ROOT_TOL` (a few ulps of the sum; the weights are
@@ -722,24 +724,34 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
             let mut lse = Lse::new();
             for (&lb, &a) in lnb.iter().zip(adv) {
                 if lb > f64::NEG_INFINITY && a > a_m {
-                    lse.add(lb + (ln_c_eta + ln_sub(a, a_m)) / c, 0.0, 0.0);
+                    // dψ_i/d(−λ) = 1/(η(1 + c y_i)) = 1/(c(A_i − A_m)).
+                    lse.add(
+                        lb + (ln_c_eta + ln_sub(a, a_m)) / c,
+                        1.0 / (c * (a - a_m)),
+                        0.0,
+                    );
                 }
             }
-            lse.finish().0
+            let (h, dh, _) = lse.finish();
+            (h, dh)
         };
         let (mut i, mut j) = (0, kinks.len());
         let mut upper = None;
-        // The advantage whose kink is `lo` (None while lo = min A).
+        // The advantage whose kink is `lo` (None while lo = min A), and h
+        // with its slope at the upper kink probed last.
         let mut lo_arm = None;
+        let (mut h_hi, mut dh_hi) = (f64::NAN, f64::NAN);
         while i < j {
             let m = (i + j) / 2;
             out.iterations += 1;
-            if h_at_kink(kinks[m].1) > 0.0 {
+            let (h_m, dh_m) = h_at_kink(kinks[m].1);
+            if h_m > 0.0 {
                 lo = kinks[m].0;
                 lo_arm = Some(kinks[m].1);
                 i = m + 1;
             } else {
                 upper = Some(kinks[m]);
+                (h_hi, dh_hi) = (h_m, dh_m);
                 j = m;
             }
         }
@@ -759,8 +771,7 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
                 }
             };
             let t_lo = (c * (-700.0 - lb_m) - ln(c / eta)).min(t_hi - 1.0);
-            // Start halfway between the kinks, where h has its ordinary scale.
-            let t0 = t_hi - LN_2;
+            let t0 = kink_start(h_hi, dh_hi, lb_m + ln(c / eta) / c, c).clamp(t_lo, t_hi);
             let near = Near {
                 a_ref: a_m,
                 anchor: kink,
@@ -898,6 +909,29 @@ fn solve_gap(p: &Problem, w: &mut [f64], out: &mut Lambda) {
         t: t0,
     };
     solve_near(p, near, (t_lo, t_hi), w, out);
+}
+
+/// A start for the solve in `t = ln(κ_m − λ)` below arm m's kink, from h and
+/// `H' = dh/d(−λ)` there (`h_m`, `dh_m`) and `ℓ_m = ln b_m + ln(c/η)/c`: near
+/// κ_m the other weights move linearly, `S ≈ e^{h_m}(1 + H'e^t)`, while arm
+/// m's weight `b_m (c e^t/η)^{1/c} = e^{ℓ_m + t/c}` rises steeply, so the root
+/// is close to that of the model `g(t) = e^{h_m}(1 + H'e^t) + e^{ℓ_m + t/c} − 1`.
+/// g is convex and increasing: Newton from where arm m alone fills the gap
+/// (`g ≥ 0` there) descends monotonically onto the model's root. A start only
+/// (the solve is certified by h itself); `t_hi − ln 2`-like fallbacks are the
+/// caller's clamp when the model is not finite.
+fn kink_start(h_m: f64, dh_m: f64, ell_m: f64, c: f64) -> f64 {
+    let s_m = exp(h_m);
+    let mut t = c * (ln(-exp_m1(h_m)) - ell_m);
+    for _ in 0..KINK_START_STEPS {
+        let (lin, own) = (s_m * dh_m * exp(t), exp(ell_m + t / c));
+        let step = (s_m + lin + own - 1.0) / (lin + own / c);
+        if !step.is_finite() {
+            break;
+        }
+        t -= step;
+    }
+    t
 }
 
 /// `max ln b_i` over the arms with advantage `a` (ln b in `lnb`).

@@ -160,6 +160,10 @@ fn policy_iteration_runs_are_bit_identical_for_one_two_and_four_threads() {
 /// pendulum) moved again when α = 1 formed its terms as `b e^{e}` directly.
 /// The sampled frozenlake digests moved again for issue 9 (the primal solved
 /// for the change of multipliers; batches of whole cycles to the start state).
+/// The bandit α = 10 digest moved when the kink-mode solve started from a model
+/// of h below the bracketing kink (issue 14): λ by 2.4·10⁻¹⁴ relative and the
+/// weights by at most 1.4·10⁻¹³ relative, towards the 50-digit root (errors
+/// 2.6·10⁻¹⁴ → 1.2·10⁻¹⁵ in λ, 1.5·10⁻¹³ → 7.5·10⁻¹⁵ in the weights).
 #[wasm_bindgen_test(unsupported = test)]
 fn results_are_pinned_and_the_same_on_every_target() {
     let mut got: Vec<(String, u64)> = Vec::new();
@@ -214,7 +218,7 @@ fn results_are_pinned_and_the_same_on_every_target() {
         0xc83f3bfce7cb4601, // bandit alpha=0.5
         0x81f174aff66e69a4, // bandit alpha=1
         0x904b629db6f9405e, // bandit alpha=2
-        0x6e139c636d280159, // bandit alpha=10
+        0x0525fa1d1c12923e, // bandit alpha=10
         0xc345a5a620dfd06f, // fa Pendulum alpha=1
         0xfecc8ac2b0fc3408, // fa Lqr1 alpha=0.5
     ];
