@@ -126,12 +126,15 @@ pub fn regret_threads(
 ) -> Result<Curve, Error> {
     check(cfg, learner)?;
     let mut acc = CurveAccumulator::new(cfg.horizon);
-    // About 1 M values of C_n in flight per thread.
+    // At most 1 M values of C_n in flight per thread, and at most 64 runs
+    // per thread per block: fewer blocks mean fewer pauses of the pool while
+    // the calling thread folds (at T = 1000, 2 threads: 16 runs per block
+    // gave 1.15–1.48× over one thread, 128 give 1.4–1.7×).
     let block = (1 << 20) / cfg.horizon;
     crate::parallel::fold_runs(
         cfg.runs,
         threads,
-        block.clamp(1, 8),
+        block.clamp(1, 64),
         |r| play_one(cfg, learner, r),
         |r, c| {
             acc.push(&c);
