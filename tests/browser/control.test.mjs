@@ -4,35 +4,16 @@
 // Screenshots go to test-output/screenshots/ (cc-*.png).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import http from 'node:http';
 import fs from 'node:fs';
 import path from 'node:path';
-import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
+import { ROOT, serve } from './static-server.mjs';
 
-const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const SHOTS = path.join(ROOT, 'test-output', 'screenshots');
-const TYPES = { '.html': 'text/html', '.js': 'text/javascript', '.css': 'text/css', '.wasm': 'application/wasm', '.json': 'application/json' };
 
 let server, base, browser;
 const problems = [];
 const figures = [];
-
-function serve() {
-  return new Promise((ok) => {
-    server = http.createServer((req, res) => {
-      const url = new URL(req.url, 'http://x');
-      const file = path.join(ROOT, decodeURIComponent(url.pathname === '/' ? '/index.html' : url.pathname));
-      if (!file.startsWith(ROOT) || !fs.existsSync(file) || fs.statSync(file).isDirectory()) {
-        res.writeHead(404).end();
-        return;
-      }
-      res.writeHead(200, { 'content-type': TYPES[path.extname(file)] ?? 'application/octet-stream' });
-      fs.createReadStream(file).pipe(res);
-    });
-    server.listen(0, '127.0.0.1', () => ok(`http://127.0.0.1:${server.address().port}`));
-  });
-}
 
 async function open(hash = '', viewport = { width: 1366, height: 768 }) {
   const p = await browser.newPage({ viewport, acceptDownloads: true });
@@ -60,7 +41,7 @@ const heatOf = (p, id) => p.$eval(`#${id}`, (el) => ({ href: el.querySelector('s
 
 before(async () => {
   fs.mkdirSync(SHOTS, { recursive: true });
-  base = await serve();
+  ({ server, base } = await serve());
   browser = await chromium.launch({
     executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
     args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',

@@ -2,36 +2,17 @@
 // served from a static server on loopback. Screenshots go to test-output/.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import http from 'node:http';
 import fs from 'node:fs';
 import path from 'node:path';
 import os from 'node:os';
-import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
+import { ROOT, serve } from './static-server.mjs';
 
-const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const SHOTS = path.join(ROOT, 'test-output', 'screenshots');
-const TYPES = { '.html': 'text/html', '.js': 'text/javascript', '.css': 'text/css', '.wasm': 'application/wasm', '.json': 'application/json' };
 
 let server, base, browser, page;
 const problems = [];
 const figures = [];
-
-function serve() {
-  return new Promise((ok) => {
-    server = http.createServer((req, res) => {
-      const url = new URL(req.url, 'http://x');
-      const file = path.join(ROOT, decodeURIComponent(url.pathname === '/' ? '/index.html' : url.pathname));
-      if (!file.startsWith(ROOT) || !fs.existsSync(file) || fs.statSync(file).isDirectory()) {
-        res.writeHead(404).end();
-        return;
-      }
-      res.writeHead(200, { 'content-type': TYPES[path.extname(file)] ?? 'application/octet-stream' });
-      fs.createReadStream(file).pipe(res);
-    });
-    server.listen(0, '127.0.0.1', () => ok(`http://127.0.0.1:${server.address().port}`));
-  });
-}
 
 async function open(url, viewport = { width: 1400, height: 1000 }) {
   const p = await browser.newPage({ viewport });
@@ -57,7 +38,7 @@ const median = (v) => { const s = [...v].sort((a, b) => a - b); return s[Math.fl
 
 before(async () => {
   fs.mkdirSync(SHOTS, { recursive: true });
-  base = await serve();
+  ({ server, base } = await serve());
   browser = await chromium.launch({
     executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
     args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',

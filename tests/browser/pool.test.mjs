@@ -4,46 +4,29 @@
 // sweep on 1 and 2 workers is scripts/bench-browser.mjs (a benchmark, not a test).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import http from 'node:http';
 import fs from 'node:fs';
 import path from 'node:path';
-import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
+import { ROOT, serve } from './static-server.mjs';
 
-const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
-const TYPES = { '.html': 'text/html', '.js': 'text/javascript', '.wasm': 'application/wasm' };
 // A blank page of the same origin to import the modules into.
 const BLANK = '<!doctype html><meta charset="utf-8"><title>pool</title>';
 
 let server, base, browser, page;
 const problems = [];
 
-function serve() {
-  return new Promise((ok) => {
-    server = http.createServer((req, res) => {
-      const url = new URL(req.url, 'http://x');
-      if (url.pathname === '/favicon.ico') {
-        res.writeHead(204).end();
-        return;
-      }
-      if (url.pathname === '/pool-test.html') {
-        res.writeHead(200, { 'content-type': 'text/html' }).end(BLANK);
-        return;
-      }
-      const file = path.join(ROOT, decodeURIComponent(url.pathname));
-      if (!file.startsWith(ROOT) || !fs.existsSync(file) || fs.statSync(file).isDirectory()) {
-        res.writeHead(404).end();
-        return;
-      }
-      res.writeHead(200, { 'content-type': TYPES[path.extname(file)] ?? 'application/octet-stream' });
-      fs.createReadStream(file).pipe(res);
-    });
-    server.listen(0, '127.0.0.1', () => ok(`http://127.0.0.1:${server.address().port}`));
-  });
-}
-
 before(async () => {
-  base = await serve();
+  ({ server, base } = await serve((pathname, res) => {
+    if (pathname === '/favicon.ico') {
+      res.writeHead(204).end();
+      return true;
+    }
+    if (pathname === '/pool-test.html') {
+      res.writeHead(200, { 'content-type': 'text/html' }).end(BLANK);
+      return true;
+    }
+    return false;
+  }));
   browser = await chromium.launch({
     executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
     args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
