@@ -233,44 +233,15 @@ impl Dual {
         let certified = |s: &Solution| {
             s.converged() && s.flow_residual <= tol && s.normalization_residual <= tol
         };
+        let in_v = || self.solve_in_v(alpha, eta, v0);
+        let primal = || self.solve_primal(alpha, eta);
         if (V_FIRST.0..=V_FIRST.1).contains(&alpha) {
-            let mut v = self.solve_in_v(alpha, eta, v0);
-            if certified(&v) {
-                return v;
-            }
-            let mut p = self.solve_primal(alpha, eta);
-            p.newton_steps += v.newton_steps;
-            p.evaluations += v.evaluations;
-            if certified(&p) {
-                return p;
-            }
-            v.newton_steps = p.newton_steps;
-            v.evaluations = p.evaluations;
-            v.termination = if v.converged() {
-                Termination::LineSearchFailed
-            } else {
-                v.termination
-            };
-            return v;
+            first_certified(in_v, primal, certified)
+        } else {
+            // Where the primal stops short, the dual in V sometimes converges:
+            // its result is certified by the same residuals.
+            first_certified(primal, in_v, certified)
         }
-        let mut p = self.solve_primal(alpha, eta);
-        if certified(&p) {
-            return p;
-        }
-        // Where the primal stops short, the dual in V sometimes converges:
-        // its result is certified by the same residuals.
-        let mut v = self.solve_in_v(alpha, eta, v0);
-        v.newton_steps += p.newton_steps;
-        v.evaluations += p.evaluations;
-        if certified(&v) {
-            return v;
-        }
-        p.newton_steps = v.newton_steps;
-        p.evaluations = v.evaluations;
-        if p.converged() {
-            p.termination = Termination::LineSearchFailed;
-        }
-        p
     }
 
     /// The primal solve of [`crate::primal`] on the merged pairs.
@@ -704,4 +675,31 @@ pub fn max_abs(v: &[f64]) -> f64 {
             m.max(x.abs())
         }
     })
+}
+
+/// `first()` if it is certified, else `second()` if that is; otherwise
+/// `first()`'s solution, marked [`Termination::LineSearchFailed`] when it
+/// converged but failed the certificate. The Newton steps and evaluations
+/// count both solves.
+fn first_certified(
+    first: impl FnOnce() -> Solution,
+    second: impl FnOnce() -> Solution,
+    certified: impl Fn(&Solution) -> bool,
+) -> Solution {
+    let mut a = first();
+    if certified(&a) {
+        return a;
+    }
+    let mut b = second();
+    b.newton_steps += a.newton_steps;
+    b.evaluations += a.evaluations;
+    if certified(&b) {
+        return b;
+    }
+    a.newton_steps = b.newton_steps;
+    a.evaluations = b.evaluations;
+    if a.converged() {
+        a.termination = Termination::LineSearchFailed;
+    }
+    a
 }

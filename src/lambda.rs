@@ -336,17 +336,7 @@ fn closed_form_kl(base: &[f64], adv: &[f64], amax: f64, eta: f64, w: &mut [f64],
         }
     }
     if big >= KL_FAST_MIN {
-        let mut rest = 0.0;
-        for (i, wi) in w.iter_mut().enumerate() {
-            *wi /= big;
-            if i != top {
-                rest += *wi;
-            }
-        }
-        let s = 1.0 + rest;
-        for wi in w.iter_mut() {
-            *wi /= s;
-        }
+        let rest = share_of_top(w, top, |t| t / big);
         kl_result(amax, eta, ln(big) + ln_1p(rest), out);
         return;
     }
@@ -361,11 +351,18 @@ fn closed_form_kl(base: &[f64], adv: &[f64], amax: f64, eta: f64, w: &mut [f64],
             (m, top) = (*wi, i);
         }
     }
-    // s = 1 + rest, with the largest term left out of `rest` so that
-    // ln s = ln1p(rest) keeps its digits when rest is tiny.
+    let rest = share_of_top(w, top, |l| exp(l - m));
+    kl_result(amax, eta, m + ln_1p(rest), out);
+}
+
+/// Maps each `w_i` to `t_i = term(w_i)` (with `t_top = 1`, the largest),
+/// then divides by `s = 1 + rest`, `rest = Σ_{i≠top} t_i`, and returns
+/// `rest`: the largest term is left out of `rest` so that `ln s =
+/// ln1p(rest)` keeps its digits when rest is tiny.
+fn share_of_top(w: &mut [f64], top: usize, term: impl Fn(f64) -> f64) -> f64 {
     let mut rest = 0.0;
     for (i, wi) in w.iter_mut().enumerate() {
-        *wi = exp(*wi - m);
+        *wi = term(*wi);
         if i != top {
             rest += *wi;
         }
@@ -374,7 +371,7 @@ fn closed_form_kl(base: &[f64], adv: &[f64], amax: f64, eta: f64, w: &mut [f64],
     for wi in w.iter_mut() {
         *wi /= s;
     }
-    kl_result(amax, eta, m + ln_1p(rest), out);
+    rest
 }
 
 /// Writes α = 1's `λ = max A + η μ` (the dual value is λ itself).

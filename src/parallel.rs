@@ -146,6 +146,17 @@ where
     }
 }
 
+/// The runs one after the other on the calling thread.
+fn serial<T>(
+    runs: std::ops::Range<usize>,
+    control: &Control,
+    f: &impl Fn(usize) -> T,
+) -> Result<Vec<T>, Cancelled> {
+    runs.map(|r| one(r, control, f))
+        .collect::<Option<Vec<T>>>()
+        .ok_or(Cancelled)
+}
+
 /// One run, unless cancelled.
 fn one<T>(r: usize, control: &Control, f: &impl Fn(usize) -> T) -> Option<T> {
     if control.is_cancelled() {
@@ -194,16 +205,16 @@ impl Pool {
         F: Fn(usize) -> T + Sync,
     {
         use rayon::prelude::*;
-        let out: Vec<Option<T>> = match &self.pool {
-            // `collect` on an indexed parallel iterator keeps the input order.
-            Some(pool) if runs.len() > 1 => pool.install(|| {
-                runs.into_par_iter()
-                    .with_max_len(1)
-                    .map(|r| one(r, control, f))
-                    .collect()
-            }),
-            _ => runs.map(|r| one(r, control, f)).collect(),
+        let Some(pool) = self.pool.as_ref().filter(|_| runs.len() > 1) else {
+            return serial(runs, control, f);
         };
+        // `collect` on an indexed parallel iterator keeps the input order.
+        let out: Vec<Option<T>> = pool.install(|| {
+            runs.into_par_iter()
+                .with_max_len(1)
+                .map(|r| one(r, control, f))
+                .collect()
+        });
         out.into_iter().collect::<Option<Vec<T>>>().ok_or(Cancelled)
     }
 }
@@ -227,9 +238,7 @@ impl Pool {
     where
         F: Fn(usize) -> T,
     {
-        runs.map(|r| one(r, control, f))
-            .collect::<Option<Vec<T>>>()
-            .ok_or(Cancelled)
+        serial(runs, control, f)
     }
 }
 
