@@ -9,7 +9,7 @@
 import { Chart, figure, fmt, PALETTE, svgEl, colorBar, heat } from './plot.js';
 import { CC_TASKS, RANGES } from './state.js';
 import { createJobs } from './jobs.js';
-import { newWorker } from './wasm.js';
+import { newWorker, route } from './wasm.js';
 import { createPendulumChart, MAX_TORQUE } from './pendulum.js';
 import { UNCONVERGED } from './grid.js';
 
@@ -86,8 +86,7 @@ export function createControl(ctx) {
     stopWorker();
     const w = newWorker();
     worker = w;
-    w.onmessage = ({ data: m }) => { if (worker === w) onMessage(m); };
-    w.onerror = (e) => { if (worker === w) onMessage({ type: 'error', message: e.message || 'the worker failed' }); };
+    route(w, () => worker, onMessage);
     w.postMessage({ job: 'fa-start', settings: settings(), gridN: gridN() });
     requested = 0;
   }

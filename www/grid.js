@@ -5,7 +5,7 @@
 import { Chart, figure, fmt, PALETTE, svgEl, colorBar, heat, stageHeight, onStage } from './plot.js';
 import { ENV_PRESETS } from './state.js';
 import { createJobs } from './jobs.js';
-import { newWorker } from './wasm.js';
+import { newWorker, route } from './wasm.js';
 
 const $ = (id) => document.getElementById(id);
 const NUMBERS = [['eta0', 'eta0'], ['decay', 'decay'], ['epsilon', 'epsilon'], ['samples', 'samples'], ['gseed', 'grid-seed'], ['iters', 'iterations']];
@@ -86,8 +86,7 @@ export function createGrid(ctx) {
     failed = false;
     const w = newWorker();
     worker = w;
-    w.onmessage = ({ data: m }) => { if (worker === w) onMessage(m); };
-    w.onerror = (e) => { if (worker === w) onMessage({ type: 'error', message: e.message || 'the worker failed' }); };
+    route(w, () => worker, onMessage);
     w.postMessage({ job: 'grid-start', spec: runSpec() });
   }
 

@@ -1,5 +1,5 @@
 // One Web Worker at a time per caller; cancel() terminates it.
-import { newWorker } from './wasm.js';
+import { newWorker, route } from './wasm.js';
 
 export function createJobs() {
   let worker = null;
@@ -9,12 +9,10 @@ export function createJobs() {
       this.cancel();
       const w = newWorker();
       worker = w;
-      w.onmessage = ({ data }) => {
-        if (worker !== w) return;
+      route(w, () => worker, (data) => {
         on(data);
         if (data.type === 'done' || data.type === 'error') this.cancel();
-      };
-      w.onerror = (e) => { if (worker === w) { on({ type: 'error', message: e.message || 'the worker failed' }); this.cancel(); } };
+      });
       w.postMessage(msg);
     },
     cancel() {

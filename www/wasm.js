@@ -43,3 +43,10 @@ export function newWorker() {
   w.postMessage({ job: 'init', module: compiled });
   return w;
 }
+
+/** Routes `w`'s messages, and its failure as `{type: 'error', message}`, to
+ * `on` while `current()` is `w` (a replaced worker's late messages are dropped). */
+export function route(w, current, on) {
+  w.onmessage = ({ data }) => { if (current() === w) on(data); };
+  w.onerror = (e) => { if (current() === w) on({ type: 'error', message: e.message || 'the worker failed' }); };
+}
