@@ -88,8 +88,11 @@ impl Default for Divergence {
 pub struct DivergenceValue {
     /// α, echoed.
     pub alpha: f64,
-    /// `D_α(p‖q)`; `null` (JSON) only where it is truly +∞.
+    /// `D_α(p‖q)`; `null` (JSON has no ∞) exactly where it is +∞, which
+    /// `infinite` says, so that `null` never reads as "not computed".
     pub value: f64,
+    /// Whether `D_α(p‖q) = +∞` (q = 0 where p > 0 for α ≥ 1, or p = 0 where q > 0 for α ≤ 0).
+    pub infinite: bool,
 }
 
 impl Divergence {
@@ -105,9 +108,11 @@ impl Divergence {
     /// As [`Divergence::check`] and [`crate::divergence::divergence`].
     pub fn run(&self) -> Result<DivergenceValue, Error> {
         self.check()?;
+        let value = crate::divergence::divergence(self.alpha, &self.p, &self.q)?;
         Ok(DivergenceValue {
             alpha: self.alpha,
-            value: crate::divergence::divergence(self.alpha, &self.p, &self.q)?,
+            value,
+            infinite: value == f64::INFINITY,
         })
     }
 }

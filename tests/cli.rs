@@ -38,6 +38,11 @@ fn subcommands_print_their_json() {
     ]);
     assert_eq!(d["alpha"], 2.0);
     assert!(d["value"].as_f64().unwrap() > 0.0);
+    assert_eq!(d["infinite"], false);
+    // KL(p‖q) with q = 0 where p > 0 is +∞: `null` with `infinite: true`.
+    let inf = json(&["divergence", "--alpha", "1", "--p", "0.5,0.5", "--q", "1,0"]);
+    assert!(inf["value"].is_null());
+    assert_eq!(inf["infinite"], true);
     let s = json(&["bandit-step", "--alpha", "1", "--eta", "1", "--q", "1,0"]);
     assert_eq!(s["policy"].as_array().unwrap().len(), 2);
     assert!(s["lambda"].is_f64());

@@ -549,7 +549,11 @@ fn item_of(cmd: &str, violation: &str) -> &'static str {
 fn check_json(cmd: &str, v: &Value, args: &str, out: &mut Vec<String>) {
     let mut nulls = Vec::new();
     find_nulls(v, "", &mut nulls);
-    nulls.retain(|path| !(cmd == "divergence" && path == ".value" && support_mismatch(args)));
+    if cmd == "divergence" && v["infinite"] != support_mismatch(args) {
+        out.push(format!("infinite = {} against the supports", v["infinite"]));
+    }
+    // An infinite divergence is `null` with `infinite: true`; no other null.
+    nulls.retain(|path| !(cmd == "divergence" && path == ".value" && v["infinite"] == true));
     if let Some(first) = nulls.first() {
         out.push(format!(
             "{} nulls where numbers belong, first at {first}",
