@@ -1,7 +1,7 @@
 // Two α side by side on the same environment, seed and iteration: the grid
 // panel's run (α) next to a second run (α₂) computed in its own worker.
 import { figure, fmt, svgEl } from './plot.js';
-import { newWorker } from './wasm.js';
+import { newWorker, route } from './wasm.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -20,11 +20,10 @@ export function createCompare(ctx, grid) {
     requested = 0;
     const w = newWorker();
     worker = w;
-    w.onmessage = ({ data: m }) => {
-      if (worker !== w) return;
+    route(w, () => worker, (m) => {
       if (m.type === 'iter' && m.index > history.length) { history.push(m.it); draw(); }
-      if (m.type === 'error') { ctx.setStatus(`Second α: ${m.message}`, 'error'); worker.terminate(); worker = null; }
-    };
+      if (m.type === 'error') { ctx.setStatus(`Second α: ${m.message}`, 'error'); w.terminate(); worker = null; }
+    });
     w.postMessage({ job: 'grid-start', spec });
   }
 
