@@ -286,11 +286,12 @@ export function createControl(ctx) {
 
   // ---- drawing ----
 
-  /** On the presenter's control slide the charts take the stage's shape: a
-   * viewBox of (box size / STAGE_SCALE) keeps 12-unit text at ≥ 24 px. */
+  /** On the presenter's control slides the charts take the stage's shape
+   * (two side by side): a viewBox of (box size / STAGE_SCALE) keeps 12-unit
+   * text at ≥ 24 px. */
   const STAGE_SCALE = 2.1;
   function stageBox() {
-    if (!document.body.classList.contains('present') || ctx.presenting?.() !== 'control') return null;
+    if (!document.body.classList.contains('present') || !ctx.presenting?.().startsWith('control')) return null;
     const stage = $('slide-figs');
     if (!(stage.clientWidth > 0)) return null;
     const w = Math.round((stage.clientWidth - 16) / 2 / STAGE_SCALE), h = Math.round(stage.clientHeight / STAGE_SCALE) - 4;
@@ -471,10 +472,11 @@ export function createControl(ctx) {
   }
 
   /** A heat map over (θ, θ̇) of `values` (row i is θ̇_i), with the rollout's path drawn on it. */
-  function heatMap(id, grid, values, { title, label, lo, hi, clipNote, caption }) {
+  function heatMap(id, grid, values, { title, label, lo, hi, clipNote, caption }, size) {
     const n = grid.theta.length;
-    const cell = 7;
     const ml = 58, mt = 30, barW = 96;
+    // On a slide the map shrinks in units so that its text grows on screen.
+    const cell = size ? Math.max(3, Math.min(7, (size.w - ml - barW) / n, (size.h - mt - 44) / n)) : 7;
     const W = ml + n * cell + barW, H = mt + n * cell + 44;
     const c = new Chart({ width: W, height: H, title, x: { min: -Math.PI, max: Math.PI, label: 'θ, rad (0 upright, ±π hanging)', ticks: [-3, -2, -1, 0, 1, 2, 3] },
       y: { min: grid.theta_dot[0], max: grid.theta_dot[n - 1], label: 'θ̇, rad/s', ticks: [-8, -4, 0, 4, 8] }, margin: { l: ml, r: barW, t: mt, b: 44 } });
@@ -512,7 +514,8 @@ export function createControl(ctx) {
       svgEl('path', { d, fill: 'none', stroke: '#111', 'stroke-width': 1.6, 'stroke-opacity': 0.85, class: 'path' }, g);
     }
     colorBar(c, { x: W - barW + 10, y: mt + 4, h: n * cell - 8, lo, hi, label });
-    if (clipNote) clipNote.forEach((line, i) => c.text(W - barW + 6, H - 20 + 14 * i, line));
+    // Under the colour bar, level with the tick labels (the axis label below may spill into this column).
+    if (clipNote) clipNote.forEach((line, i) => c.text(W - barW + 6, mt + n * cell + 16 + 14 * i, line));
     const csv = [['theta_dot \\ theta', ...grid.theta]];
     for (let i = 0; i < n; i++) csv.push([grid.theta_dot[i], ...values.slice(i * n, (i + 1) * n)]);
     const f = figure(box, id, caption);
@@ -520,7 +523,7 @@ export function createControl(ctx) {
     f.show(c.svg, csv);
   }
 
-  function drawHeat() {
+  function drawHeat(size) {
     const fr = frames[shown()];
     for (const id of ['fig-cc-value', 'fig-cc-action']) { const e = $(id); if (e) e.hidden = isLqr() || !fr?.grid; }
     if (isLqr() || !fr?.grid) return;
@@ -529,14 +532,14 @@ export function createControl(ctx) {
     heatMap('fig-cc-value', g, g.value, {
       title: `Critic Vʷ(θ, θ̇), iteration ${shown()}`, label: 'Vʷ', lo: vlo, hi: vhi,
       caption: 'The critic Vʷ(s) = wᵀφ(s) on a 40 × 40 grid over (θ, θ̇) (colour bar); black: the rollout\'s path from hanging down. Vʷ is defined up to a constant.',
-    });
+    }, size);
     const clipped = g.mean_action.map((u) => Math.max(-MAX_TORQUE, Math.min(MAX_TORQUE, u)));
     const over = g.mean_action.filter((u) => Math.abs(u) > MAX_TORQUE).length;
     heatMap('fig-cc-action', g, clipped, {
       title: `Mean action Kψ(s) + k, iteration ${shown()}`, label: 'u', lo: -MAX_TORQUE, hi: MAX_TORQUE,
       clipNote: over ? [`${over} cells`, 'clipped'] : null,
       caption: `The policy's mean torque over (θ, θ̇); the colour bar is the torque limit ±2 (the dynamics clip the action there${over ? `; ${over} of ${g.mean_action.length} cells ask for more` : ''}).`,
-    });
+    }, size);
   }
 
   let raf = 0;
@@ -627,10 +630,10 @@ export function createControl(ctx) {
     drawMotion(size);
     drawCurve(size);
     drawGain();
-    drawHeat();
+    drawHeat(size);
     ctx.emit?.('cc-drawn');
     ctx.textLater?.();
-    if (ctx.presenting?.() === 'control') ctx.overlay?.();
+    if (ctx.presenting?.().startsWith('control')) ctx.overlay?.();
   }
   let chartsStale = true;
 

@@ -146,6 +146,12 @@ export const TEXT = {
       ${s.ctask === 'pendulum' ? 'The pendulum must swing up from hanging down and stay upright.' : 'J* and K* come from the Riccati equation, each iterate\'s exact J from a Lyapunov equation: the plots are certificates.'}</p>`,
     rule: controlRule(live),
   }),
+  controlMaps: (s, live) => ({
+    title: `The pendulum's critic and policy, α = ${fmt(s.alpha)}`,
+    body: `<p>Left, the critic Vʷ(s) = wᵀφ(s) over the angle θ (0 upright, ±π hanging down) and the angular speed θ̇; right, the policy's mean torque on the same grid, clipped to ±2. The black line is the rollout from hanging down under the mean policy.</p>
+      <p>Away from upright the torque has the sign of θ̇: it pushes along the swing and puts energy in. In the diagonal band through upright it brakes and balances. Read Vʷ along the path, where the samples are; far from it Vʷ is extrapolated.</p>`,
+    rule: controlRule(live),
+  }),
   parabola: () => ({
     title: 'The α-divergences on y = α(α − 1)',
     body: '<p>Neyman χ² (−1), reverse KL (0), Hellinger (½), KL (1) and Pearson χ² (2) sit on one parabola; pairs symmetric about α = ½ are each other\'s reverse.</p>',

@@ -132,7 +132,7 @@ async function main() {
     $('ov-alpha').textContent = `α = ${fmt(state.alpha)}${alphaName(state.alpha) ? ` (${alphaName(state.alpha)})` : ''}`;
     const slide = panels.presenter?.current() ?? '';
     const fig4 = /^(fig4|grid|compare)/.test(slide) && state.temp === 'schedule';
-    const trustRegion = slide === 'control' && state.ctemp === 'tr';
+    const trustRegion = slide.startsWith('control') && state.ctemp === 'tr';
     const eps = trustRegion ? panels.control.history().at(-1)?.epsilon ?? state.ceps : 0;
     $('ov-eta').textContent = fig4 ? `η = η₀·aⁱ = ${fmt(state.eta0)}·${fmt(state.decay)}ⁱ` : trustRegion ? `D_α ≤ ε = ${fmt(eps)}` : `η = ${fmt(state.eta)}`;
   }

@@ -85,6 +85,12 @@ export const NOTES = {
     'Press Space to play the run; the learning curve is the batch average reward, and the arm swings under the current mean policy.',
     'For α = 1 this is the relative-entropy policy search family; change α with [ and ] and restart to compare how fast and how reliably it learns.',
   ],
+  'control-maps': [
+    'The same run: left the critic Vʷ over angle θ and speed θ̇ (θ = 0 upright), right the mean torque of the Gaussian policy, clipped to ±2.',
+    'Point along the black rollout: Vʷ rises from hanging down towards upright. The corners are extrapolation, where no sample went; Vʷ is defined only up to a constant, so read differences, not levels.',
+    'Point at the torque map: away from upright (|θ| beyond about 1.5) the torque has the sign of θ̇, pushing along the swing to pump energy in; in the diagonal band through upright it brakes and balances.',
+    'Space keeps playing the run: the maps sharpen as the critic and the policy improve together.',
+  ],
 };
 
 /** The notes window's URL: this page with `?notes`. */

@@ -26,6 +26,9 @@ export const SLIDES = [
   { id: 'compare', figs: ['fig-compare'], text: 'compare', last: true },
   // Continuous control (www/control.js): its own play key and live values.
   { id: 'control', figs: ['fig-cc-motion', 'fig-cc-curve'], text: 'control', preset: 'cc-pendulum', live: 'control', play: 'control' },
+  // The same run's critic and mean action over (θ, θ̇); the preset changes
+  // nothing when the previous slide's run is still set up, so it carries on.
+  { id: 'control-maps', figs: ['fig-cc-value', 'fig-cc-action'], text: 'controlMaps', preset: 'cc-pendulum', live: 'control', play: 'control' },
 ];
 
 export function createPresenter(ctx, panels) {
