@@ -190,6 +190,8 @@ pub const RESTART: Real = real("restart", 0.0, 0.5, "finite, in [0, 0.5]");
 pub const INITIAL_VARIANCE: Real = real("initial_variance", 1e-6, 1e6, "finite, in [1e-6, 1e6]");
 /// The floor on the Gaussian actor's covariance eigenvalues.
 pub const VARIANCE_FLOOR: Real = real("variance_floor", 1e-9, 1e3, "finite, in [1e-9, 1e3]");
+/// The softmax actor's ridge toward its previous parameters.
+pub const SOFTMAX_RIDGE: Real = real("softmax_ridge", 1e-12, 1.0, "finite, in [1e-12, 1]");
 
 /// `bandit-run` prints every policy.
 pub const BANDIT_OUTPUT: Budget = budget("bandit-run output", "arms × (iterations + 1)", 2_000_000);
@@ -261,7 +263,7 @@ pub const BUDGETS: [Budget; 10] = [
 
 /// Every range, for the catalog (keyed by name there, so [`FA_EPSILON`], an
 /// `epsilon` of its own, is listed in the catalog's function-approximation part).
-pub const REALS: [Real; 10] = [
+pub const REALS: [Real; 11] = [
     ALPHA,
     ETA,
     ETA0,
@@ -272,6 +274,7 @@ pub const REALS: [Real; 10] = [
     RESTART,
     INITIAL_VARIANCE,
     VARIANCE_FLOOR,
+    SOFTMAX_RIDGE,
 ];
 /// Every integer range, for the catalog (keyed by purpose, since names repeat).
 pub const COUNTS: [(&str, Count); 13] = [

@@ -806,6 +806,15 @@ pub struct FunctionApproximation {
     /// Seed of the samples and of the Fourier features.
     #[arg(long, default_value_t = 0, value_parser = parse_seed)]
     pub seed: u64,
+    /// Tabular tasks: each sample's reward and next-state features replaced by their means over the batch's samples of the same (s, a), the empirical model of `eppo mdp --mode sampled`, instead of one sample of s'.
+    #[arg(long)]
+    pub model_expectation: bool,
+    /// Tabular tasks: after the samples, run on until back at the start state (at most as many again), as `eppo mdp --mode sampled` does.
+    #[arg(long)]
+    pub whole_cycles: bool,
+    /// The softmax actor's ridge toward its previous parameters (discrete actions) [default: 1e-7].
+    #[arg(long, allow_negative_numbers = true)]
+    pub softmax_ridge: Option<f64>,
 }
 
 /// Parses a task name for clap.
@@ -827,6 +836,9 @@ impl Default for FunctionApproximation {
             iterations: None,
             runs: None,
             seed: 0,
+            model_expectation: false,
+            whole_cycles: false,
+            softmax_ridge: None,
         }
     }
 }
@@ -907,6 +919,9 @@ impl FunctionApproximation {
             iterations: self.iterations.unwrap_or(d.iterations),
             runs: self.runs.unwrap_or(d.runs),
             seed: self.seed,
+            model_expectation: self.model_expectation,
+            whole_cycles: self.whole_cycles,
+            softmax_ridge: self.softmax_ridge.unwrap_or(d.softmax_ridge),
             ..d
         })
     }

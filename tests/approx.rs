@@ -3,11 +3,13 @@
 //! against known parameters, the LQR certificates against closed forms, and
 //! the learning results the defaults are published with.
 
-use eppo::approx::actor::{Gaussian, Softmax};
+use eppo::approx::actor::{Gaussian, Softmax, SOFTMAX_RIDGE};
 use eppo::approx::critic::{SampleDual, Temperature as CriticTemperature, Unknowns};
 use eppo::approx::tasks::{angle_normalize, lyapunov, Lqr, Pendulum};
 use eppo::approx::{Runner, Settings, TaskName, Temperature};
 use eppo::dual::{Dual, Pair};
+use eppo::envs::EnvName;
+use eppo::policy_iteration as pi;
 use eppo::sampling::{stream, Gauss};
 use rand::Rng;
 use wasm_bindgen_test::wasm_bindgen_test;
@@ -199,7 +201,7 @@ fn softmax_fit_recovers_known_parameters() {
         }
     }
     let mut pol = Softmax::uniform(k, d).unwrap();
-    let fit = pol.fit(&psi, &act, &w);
+    let fit = pol.fit(&psi, &act, &w, SOFTMAX_RIDGE);
     assert!(fit.termination.converged(), "{fit:?}");
     // θ is identified up to a common shift: compare θ_a − θ_0.
     for a in 1..k {
@@ -222,7 +224,10 @@ fn softmax_fit_recovers_known_parameters() {
         psi[t * s_n + s] = 1.0;
     }
     let mut pol = Softmax::uniform(k, s_n).unwrap();
-    assert!(pol.fit(&psi, &acts, &wts).termination.converged());
+    assert!(pol
+        .fit(&psi, &acts, &wts, SOFTMAX_RIDGE)
+        .termination
+        .converged());
     let mut p = [0.0; 2];
     pol.probs(&[1.0, 0.0, 0.0], &mut p);
     assert!((p[0] - 0.1 / 0.6).abs() < 1e-5, "{p:?}");
@@ -428,10 +433,12 @@ fn one_hot_frozenlake_iteration_is_the_tabular_ml_fit() {
     // With the batch's empirical model in place of the single sample of s′,
     // the one-hot dual is the tabular dual (up to the ridge) and the softmax
     // fit is the tabular ml fit `π(a|s) ∝ Σ_{t: s, a} ρ_t`, except that the
-    // ridge leaves a tiny mass on actions never sampled in a state (the
-    // tabular fit sets them to 0 for good).
+    // ridges leave a small mass on actions not sampled in a visited state
+    // (the tabular fit sets them to 0): with the default softmax ridge 1e-7,
+    // up to 1.5e-4 here; with 1e-12 the gap is the critic ridge's, 3e-6.
     let mut s = Settings::for_task(TaskName::Frozenlake);
     s.model_expectation = true;
+    s.softmax_ridge = 1e-12;
     let eta0 = match s.temperature {
         Temperature::Schedule { eta0, .. } => eta0,
         _ => unreachable!("tabular tasks default to the paper's schedule"),
@@ -467,12 +474,112 @@ fn one_hot_frozenlake_iteration_is_the_tabular_ml_fit() {
                 let tab = rho[st * actions + a] / total;
                 let got = pol[st * actions + a];
                 assert!(
-                    (got - tab).abs() < 1e-3,
+                    (got - tab).abs() < 1e-5,
                     "step {step} π({a}|{st}) = {got} vs tabular {tab}"
                 );
             }
         }
     }
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn one_hot_frozenlake_learning_curve_lies_in_the_tabular_ml_band() {
+    // Issue 10: one-hot features on frozenlake, the learning curve against the
+    // tabular `ml` sampled fit (`eppo mdp --mode sampled --fit ml`), at the
+    // paper's settings (2000 samples, 50 iterations, η_i = 1.0·0.8ⁱ, 10 runs,
+    // α = 1). The two paths are the same algorithm once three settings agree:
+    // * `model_expectation`: the tabular dual uses the batch's empirical model
+    //   P̂(s′|s, a); the default single sample of s′ (§3.4) passes the noise of
+    //   V(s′) through f*′ and ends lower, outside the ml band at 39 of 50
+    //   iterations (final 0.1097 ± 0.0021 against 0.1131 ± 0.0032 at α = 1;
+    //   0.1090 ± 0.0026 against 0.1140 ± 0.0030 at α = 0);
+    // * `whole_cycles`: the tabular batch runs on to the start state, the FA
+    //   batch stops at N (with the empirical model but N samples the curve is
+    //   still inside the band, 0.1129 ± 0.0034, but 9 of 10 runs part from
+    //   their tabular twins within 1–4 iterations);
+    // * `softmax_ridge`: the default ν = 1e-7 leaves up to 5.9e-4 of
+    //   probability on actions the ml fit has set to 0 for good (in rarely
+    //   visited states, `ν|θ − θ₀|/ρ(s)`); at ν = 1e-12, 4.7e-8. (The curves
+    //   are the same here with either: no run revived an action.)
+    // The schedule, the start state and the restart handling (an episode's
+    // end lands in the start state, p = 0) are already the same. With these,
+    // each fit is the tabular ml fit of its batch to ~3e-6 in π (the critic's
+    // ridge), and both paths draw from the same stream the same way, so a run
+    // of each follows the same trajectory until a uniform draw falls in a
+    // ~3e-6 gap between their policies: 9 of 10 runs coincide to 1e-4 at all
+    // 50 iterations; run 1's batches part at iteration 3, and it then reaches
+    // the optimum 0.1155 where its tabular twin stalls at 0.1071. Means at iterations
+    // 1, 5, 10, 20, 50: ml 0.0030, 0.0178, 0.0979, 0.1131, 0.1131 (± 0.0009,
+    // 0.0040, 0.0055, 0.0033, 0.0032), FA 0.0030, 0.0178, 0.0991, 0.1139,
+    // 0.1140; the optimum is 0.1155.
+    let env = EnvName::Frozenlake;
+    let (mdp, p) = (env.build(), env.preset());
+    let cfg = pi::Config {
+        alpha: 1.0,
+        temperature: pi::Temperature::Schedule {
+            eta0: p.eta0,
+            decay: p.decay,
+        },
+        mode: pi::Mode::Sampled { samples: p.samples },
+        seed: 0,
+        fit: pi::Fit::Ml,
+    };
+    let mut s = Settings::for_task(TaskName::Frozenlake);
+    s.model_expectation = true;
+    s.whole_cycles = true;
+    s.softmax_ridge = 1e-12;
+    assert_eq!(
+        (s.alpha, s.samples, s.iterations, s.runs),
+        (cfg.alpha, p.samples, p.iterations, p.runs)
+    );
+    assert_eq!(
+        s.temperature,
+        Temperature::Schedule {
+            eta0: p.eta0,
+            decay: p.decay
+        }
+    );
+    let (runs, its) = (s.runs, s.iterations);
+    // gains[i][r] of each path; common random numbers: function-approximation
+    // run r samples from stream r + 1 of the seed, as tabular run r + 1 does.
+    let mut tab = vec![vec![0.0; runs]; its];
+    let mut fa = vec![vec![0.0; runs]; its];
+    let mut coupled = 0;
+    let mut revived = 0.0f64;
+    for r in 0..runs {
+        let mut t = pi::Runner::for_run(mdp.clone(), cfg, r as u64 + 1).unwrap();
+        let mut f = Runner::new(&s, r as u64).unwrap();
+        let mut together = true;
+        for i in 0..its {
+            let a = t.step().unwrap();
+            let b = f.step().unwrap();
+            assert!(a.applied && b.policy_updated, "run {r} iteration {i}");
+            tab[i][r] = a.average_reward;
+            fa[i][r] = b.exact_average_reward.unwrap();
+            together &= (tab[i][r] - fa[i][r]).abs() < 1e-4;
+            if together {
+                // The ridge's mass on the actions the ml fit has set to 0.
+                let pol = f.tabular_policy().unwrap();
+                for (x, &y) in pol.iter().zip(t.policy()) {
+                    if y == 0.0 {
+                        revived = revived.max(*x);
+                    }
+                }
+            }
+        }
+        coupled += usize::from(together);
+    }
+    for i in 0..its {
+        let (m, h) = pi::mean_ci95(&tab[i]);
+        let fm = pi::mean_ci95(&fa[i]).0;
+        assert!(
+            (fm - m).abs() <= h,
+            "iteration {}: function approximation {fm} outside the ml fit's {m} ± {h}",
+            i + 1
+        );
+    }
+    assert!(coupled >= 8, "{coupled} of {runs} runs coincide");
+    assert!(revived < 1e-6, "{revived} on actions the ml fit removed");
 }
 
 #[wasm_bindgen_test(unsupported = test)]

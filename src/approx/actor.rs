@@ -27,7 +27,10 @@ use serde::Serialize;
 
 /// The Gaussian mean's ridge, relative to the mean diagonal of `Σ ρ z zᵀ`.
 pub const GAUSSIAN_RIDGE: f64 = 1e-6;
-/// The softmax ridge (the weights ρ sum to 1, so the likelihood is O(1)).
+/// The softmax ridge's default (the weights ρ sum to 1, so the likelihood is
+/// O(1)). An action never sampled in a visited state keeps a probability of
+/// order `ν·|θ − θ₀|/ρ(s)` per fit instead of the tabular ml fit's exact 0
+/// (see [`Softmax::fit`]).
 pub const SOFTMAX_RIDGE: f64 = 1e-7;
 /// Softmax Newton: converged when `max |∇| ≤ SOFTMAX_TOL`.
 pub const SOFTMAX_TOL: f64 = 1e-10;
@@ -287,8 +290,16 @@ impl Softmax {
     }
 
     /// The weighted ML fit (Newton/IRLS) on `psi` (`N × d`), action indices
-    /// and weights `rho`.
-    pub fn fit(&mut self, psi: &[f64], actions: &[usize], rho: &[f64]) -> Fit {
+    /// and weights `rho`, with the ridge `(ν/2)‖θ − θ₀‖²` toward the current θ₀
+    /// (`ridge` = ν; [`SOFTMAX_RIDGE`] by default).
+    ///
+    /// With one-hot ψ the fit decouples by state: as ν → 0 it is the tabular
+    /// ml fit `π(a|s) = Σ_{t: s, a} ρ_t / Σ_{t: s} ρ_t`. An action never
+    /// sampled in a visited state has no finite maximiser without the ridge;
+    /// with it, its logit stops where `ρ(s) π(a|s) ≈ ν (θ₀ − θ)`, so it keeps
+    /// a probability of order `ν |θ − θ₀| / ρ(s)` and can be sampled again,
+    /// where the tabular fit sets it to 0 for good.
+    pub fn fit(&mut self, psi: &[f64], actions: &[usize], rho: &[f64], ridge: f64) -> Fit {
         let (k, d) = (self.actions, self.inputs);
         let n_unk = k * d;
         let theta0 = self.theta.clone();
@@ -317,7 +328,7 @@ impl Softmax {
                 f -= w * (p[a] - lse);
             }
             let r: f64 = th.iter().zip(&theta0).map(|(a, b)| (a - b).powi(2)).sum();
-            f + 0.5 * SOFTMAX_RIDGE * r
+            f + 0.5 * ridge * r
         };
         let mut p = vec![0.0; k];
         let mut g = vec![0.0; n_unk];
@@ -357,8 +368,8 @@ impl Softmax {
                 }
             }
             for j in 0..n_unk {
-                g[j] += SOFTMAX_RIDGE * (theta[j] - theta0[j]);
-                h[j * n_unk + j] += SOFTMAX_RIDGE;
+                g[j] += ridge * (theta[j] - theta0[j]);
+                h[j * n_unk + j] += ridge;
             }
             if g.iter().fold(0.0f64, |m, x| m.max(x.abs())) <= SOFTMAX_TOL {
                 termination = Termination::Converged;

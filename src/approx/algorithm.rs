@@ -24,7 +24,7 @@
 //! not converge, the iteration keeps the old policy and says so
 //! (`policy_updated = false` with the critic's termination).
 
-use crate::approx::actor::{Fit, Gaussian, Softmax};
+use crate::approx::actor::{Fit, Gaussian, Softmax, SOFTMAX_RIDGE};
 use crate::approx::critic::{self, SampleDual};
 use crate::approx::features::Features;
 use crate::approx::tasks::{ActionSpace, Riccati, Task, TaskName};
@@ -102,6 +102,14 @@ pub struct Settings {
     /// model of the tabular sampled mode) instead of the single sample of
     /// §3.4. The dual is then the tabular one (up to the ridge).
     pub model_expectation: bool,
+    /// Tabular tasks only: after the N samples, run on until the chain is
+    /// back at the start state (at most N more), so that the batch is a union
+    /// of whole cycles from the start state, as in the tabular sampled mode
+    /// ([`crate::policy_iteration`]); otherwise exactly N samples.
+    pub whole_cycles: bool,
+    /// The softmax actor's ridge ν toward its previous θ
+    /// ([`crate::approx::actor::Softmax::fit`]).
+    pub softmax_ridge: f64,
 }
 
 /// [`Settings`] as read from JSON: every field optional.
@@ -121,6 +129,8 @@ struct PartialSettings {
     initial_variance: Option<f64>,
     variance_floor: Option<f64>,
     model_expectation: Option<bool>,
+    whole_cycles: Option<bool>,
+    softmax_ridge: Option<f64>,
 }
 
 impl From<PartialSettings> for Settings {
@@ -140,6 +150,8 @@ impl From<PartialSettings> for Settings {
             initial_variance: p.initial_variance.unwrap_or(d.initial_variance),
             variance_floor: p.variance_floor.unwrap_or(d.variance_floor),
             model_expectation: p.model_expectation.unwrap_or(d.model_expectation),
+            whole_cycles: p.whole_cycles.unwrap_or(d.whole_cycles),
+            softmax_ridge: p.softmax_ridge.unwrap_or(d.softmax_ridge),
         }
     }
 }
@@ -189,6 +201,8 @@ impl Settings {
             initial_variance: 8.0,
             variance_floor: 0.01,
             model_expectation: false,
+            whole_cycles: false,
+            softmax_ridge: SOFTMAX_RIDGE,
         };
         match task {
             TaskName::Pendulum => base,
@@ -231,6 +245,15 @@ impl Settings {
         }
     }
 
+    /// The most samples a batch can hold: N, or 2N with [`Settings::whole_cycles`].
+    pub fn max_batch(&self) -> usize {
+        if self.whole_cycles {
+            2 * self.samples
+        } else {
+            self.samples
+        }
+    }
+
     /// # Errors
     /// Names the first field out of its range.
     pub fn check(&self) -> Result<(), Error> {
@@ -265,12 +288,19 @@ impl Settings {
         ranges::RESTART.check(self.restart)?;
         ranges::INITIAL_VARIANCE.check(self.initial_variance)?;
         ranges::VARIANCE_FLOOR.check(self.variance_floor)?;
-        if self.model_expectation && self.task.env().is_none() {
-            return Err(Error::Vector {
-                name: "model_expectation",
-                reason: "is only defined for the tabular tasks (chain, cliffwalking, frozenlake)"
-                    .into(),
-            });
+        ranges::SOFTMAX_RIDGE.check(self.softmax_ridge)?;
+        for (name, on) in [
+            ("model_expectation", self.model_expectation),
+            ("whole_cycles", self.whole_cycles),
+        ] {
+            if on && self.task.env().is_none() {
+                return Err(Error::Vector {
+                    name,
+                    reason:
+                        "is only defined for the tabular tasks (chain, cliffwalking, frozenlake)"
+                            .into(),
+                });
+            }
         }
         let fixed = Settings::for_task(self.task).features;
         match self.task {
@@ -298,7 +328,7 @@ impl Settings {
         let (runs, iterations, samples, features) = (
             self.runs as u64,
             self.iterations as u64,
-            self.samples as u64,
+            self.max_batch() as u64,
             self.features as u64,
         );
         ranges::FA_BATCH.check(product(&[samples, features]))?;
@@ -579,9 +609,11 @@ impl Runner {
     }
 
     /// N transitions under the current policy, from a fresh draw of μ₀ and
-    /// restarting with probability p after each step.
+    /// restarting with probability p after each step; with
+    /// [`Settings::whole_cycles`], continued until the chain is back at its
+    /// start state (at most N more).
     pub fn sample(&mut self) -> Batch {
-        let n = self.settings.samples;
+        let n = self.settings.max_batch();
         let d = self.critic_features.len();
         let dp = self.psi_len();
         let (obs, sd) = (self.task.obs_dim(), self.task.state_dim());
@@ -611,9 +643,15 @@ impl Runner {
         let mut rng = self.rng.clone();
         let mut gauss = self.gauss.clone();
         self.task.reset(&mut rng, &mut gauss, &mut s);
+        let start = s.clone();
         self.task.observe(&s, &mut o);
         self.critic_features.eval(&o, &mut phi);
+        let mut taken = n;
         for t in 0..n {
+            if t >= self.settings.samples && s == start {
+                taken = t;
+                break;
+            }
             let psi_t = &mut psi[t * dp..(t + 1) * dp];
             self.psi(&o, &phi, psi_t);
             let a_t = &mut actions[t * am..(t + 1) * am];
@@ -649,6 +687,12 @@ impl Runner {
         }
         self.rng = rng;
         self.gauss = gauss;
+        dphi.truncate(taken * d);
+        psi.truncate(taken * dp);
+        actions.truncate(taken * am);
+        rewards.truncate(taken);
+        states.truncate(taken * sd);
+        next_states.truncate(taken * sd);
         Batch {
             dphi,
             psi,
@@ -692,7 +736,7 @@ impl Runner {
                 Actor::Gaussian(g) => g.fit(psi, actions, &sol.rho, self.settings.variance_floor),
                 Actor::Softmax(sm) => {
                     let idx: Vec<usize> = actions.iter().map(|&a| a as usize).collect();
-                    sm.fit(psi, &idx, &sol.rho)
+                    sm.fit(psi, &idx, &sol.rho, self.settings.softmax_ridge)
                 }
             };
             policy_updated = fit.termination.converged();
