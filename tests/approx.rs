@@ -583,6 +583,44 @@ fn one_hot_frozenlake_learning_curve_lies_in_the_tabular_ml_band() {
 }
 
 #[wasm_bindgen_test(unsupported = test)]
+fn whole_cycle_batches_run_on_to_the_start_state() {
+    // `whole_cycles`: N samples, then on until the chain is back at its start
+    // (at most N more), so the batch is a union of cycles from the start: the
+    // first state is the start and every transition's s′ is the next s_t.
+    for task in [TaskName::Chain, TaskName::Frozenlake] {
+        let mut s = Settings::for_task(task);
+        s.samples = 200;
+        s.whole_cycles = true;
+        let start = task.env().unwrap().build().start() as f64;
+        let mut r = Runner::new(&s, 0).unwrap();
+        let mut ran_on = false;
+        for _ in 0..3 {
+            let b = r.sample();
+            let n = b.rewards.len();
+            ran_on |= n > 200;
+            assert!((200..=400).contains(&n), "{task:?}: {n} samples");
+            assert_eq!(b.states[0], start);
+            assert!(b.states[1..]
+                .iter()
+                .zip(&b.next_states)
+                .all(|(a, b)| a == b));
+            let closed = b.next_states[n - 1] == start;
+            assert!(
+                closed || n == 400,
+                "{task:?}: ends at {}",
+                b.next_states[n - 1]
+            );
+            // The first return to the start after sample N ends it.
+            assert!(b.states[200..].iter().all(|&x| x != start), "{task:?}");
+            r.improve(&b).unwrap();
+        }
+        assert!(ran_on, "{task:?}: no batch ran on past N");
+        s.whole_cycles = false;
+        assert_eq!(Runner::new(&s, 0).unwrap().sample().rewards.len(), 200);
+    }
+}
+
+#[wasm_bindgen_test(unsupported = test)]
 fn settings_defaults_round_trip_and_bad_input_is_refused() {
     for t in TaskName::ALL {
         let s = Settings::for_task(t);
@@ -611,6 +649,9 @@ fn settings_defaults_round_trip_and_bad_input_is_refused() {
     bad(&|s| s.restart = 0.9, "restart");
     bad(&|s| s.features = 7, "features");
     bad(&|s| s.variance_floor = 0.0, "variance_floor");
+    bad(&|s| s.softmax_ridge = 0.0, "softmax_ridge");
+    bad(&|s| s.model_expectation = true, "model_expectation");
+    bad(&|s| s.whole_cycles = true, "whole_cycles");
     bad(&|s| s.temperature = Temperature::Fixed { eta: -1.0 }, "eta");
     bad(
         &|s| {

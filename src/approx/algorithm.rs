@@ -390,7 +390,8 @@ pub struct Iteration {
     pub exact_average_reward_mean: Option<f64>,
 }
 
-/// One batch of transitions (row-major, one row per sample).
+/// One batch of transitions (row-major, one row per sample: N rows, or
+/// between N and 2N with [`Settings::whole_cycles`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Batch {
     /// `Δφ_t = (1 − p) φ(s′_t) + p E_μ₀[φ] − φ(s_t)`, `N × d`.
