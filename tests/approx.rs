@@ -651,6 +651,7 @@ fn settings_defaults_round_trip_and_bad_input_is_refused() {
     bad(&|s| s.variance_floor = 0.0, "variance_floor");
     bad(&|s| s.softmax_ridge = 0.0, "softmax_ridge");
     bad(&|s| s.model_expectation = true, "model_expectation");
+    bad(&|s| s.softmax_ridge = 1e-9, "softmax_ridge");
     bad(&|s| s.whole_cycles = true, "whole_cycles");
     bad(&|s| s.temperature = Temperature::Fixed { eta: -1.0 }, "eta");
     bad(

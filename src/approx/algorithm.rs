@@ -302,6 +302,13 @@ impl Settings {
                 });
             }
         }
+        // The Gaussian actor has no softmax: another ridge there would be ignored.
+        if self.softmax_ridge != SOFTMAX_RIDGE && self.task.env().is_none() {
+            return Err(Error::Vector {
+                name: "softmax_ridge",
+                reason: "is only used by the softmax actor of the tabular tasks (chain, cliffwalking, frozenlake)".into(),
+            });
+        }
         let fixed = Settings::for_task(self.task).features;
         match self.task {
             TaskName::Pendulum => {
