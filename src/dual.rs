@@ -244,6 +244,35 @@ impl Dual {
         }
     }
 
+    /// As [`Dual::solve`] when there is no previous solution to start V from
+    /// (the first step of a run in exact mode): the primal first for every α,
+    /// from `r = 1` (ρ = ρ₀, feasible because ρ₀ = μ₀π₀ is stationary under
+    /// the true model), then the dual in V from V = 0 with the same
+    /// certificate.
+    ///
+    /// Why: the dual in V is fast only from a nearby V. For α < 0,
+    /// `f*_+(y) = ((1 − (1−α)y)^{α/(α−1)} − 1)/α` grows only like
+    /// `|y|^{α/(α−1)}` (`|y|^{5/6}` at α = −5) for `y → −∞`, so far from its
+    /// minimiser G is nearly flat along V, Newton's quadratic model
+    /// overshoots and the line search cuts every step to 1/4–1/64: the first
+    /// step of cliffwalking (V = 0 against a solution with |V| ≈ 10², η = 50)
+    /// took 171 Newton steps and 682 evaluations at α = −5 (54 at α = −3),
+    /// 12–20 ms. The primal's barrier-like `f_α(r)` has no such flat
+    /// region; once one step is solved, the next starts V from it and the
+    /// dual in V takes 4–5 Newton steps.
+    pub fn solve_cold(&self, alpha: f64, eta: f64) -> Solution {
+        let tol = residual_tol(alpha);
+        let certified = |s: &Solution| {
+            s.converged() && s.flow_residual <= tol && s.normalization_residual <= tol
+        };
+        let zeros = vec![0.0; self.states];
+        first_certified(
+            || self.solve_primal(alpha, eta),
+            || self.solve_in_v(alpha, eta, &zeros),
+            certified,
+        )
+    }
+
     /// The primal solve of [`crate::primal`] on the merged pairs.
     #[allow(clippy::needless_range_loop)] // parallel per-pair arrays
     fn solve_primal(&self, alpha: f64, eta: f64) -> Solution {

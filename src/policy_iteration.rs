@@ -248,7 +248,17 @@ impl Runner {
         let (eta, sol) = match self.cfg.temperature {
             Temperature::Schedule { eta0, decay } => {
                 let eta = (eta0 * decay.powi(self.iteration as i32)).max(ETA_RANGE.0);
-                (eta, dual.solve(alpha, eta, &self.warm))
+                // No V to start from yet: see `Dual::solve_cold`. (A sampled
+                // batch's ρ₀ need not be stationary under its model when its
+                // last cycle did not close, so r = 1 is not always feasible
+                // there, and sampled runs keep the V-first order.)
+                let cold = self.iteration == 0 && self.cfg.mode == Mode::Exact;
+                let sol = if cold {
+                    dual.solve_cold(alpha, eta)
+                } else {
+                    dual.solve(alpha, eta, &self.warm)
+                };
+                (eta, sol)
             }
             Temperature::TrustRegion { epsilon } => {
                 dual.solve_trust_region(alpha, epsilon, &self.warm, ETA_RANGE, self.eta)

@@ -160,6 +160,29 @@ fn exact_steps_over_the_alpha_slider_are_certified() {
     }
 }
 
+/// The first step of a run has no V to start from, and is solved primal
+/// first (`Dual::solve_cold`): on cliffwalking (η = 50) the dual in V from
+/// V = 0 took 171 Newton steps at α = −5 and 54 at α = −3; the primal from
+/// ρ = ρ₀ takes 26 and 9, with the same certificate, and the warm steps after
+/// it stay at a few Newton steps.
+#[wasm_bindgen_test(unsupported = test)]
+fn a_cold_first_step_is_cheap_and_certified() {
+    let name = EnvName::Cliffwalking;
+    for (alpha, most) in [(-5.0, 40), (-3.0, 20)] {
+        let cfg = schedule(name, alpha, Mode::Exact, Fit::Proximal);
+        let mut runner = Runner::new(name.build(), cfg).unwrap();
+        let its: Vec<Iteration> = (0..3).map(|_| runner.step().unwrap()).collect();
+        let label = format!("cliffwalking α={alpha}");
+        assert_eq!(certified(&label, &its, 1e-9), 3, "{label}");
+        assert!(
+            its[0].newton_steps <= most,
+            "{label}: {}",
+            its[0].newton_steps
+        );
+        assert!(its[1..].iter().all(|it| it.newton_steps <= 10), "{label}");
+    }
+}
+
 /// At α = 10 on the chain the schedule stops short of the optimum (3.39 of
 /// 4.50) with every step certified: ε-elimination gives some pair weight
 /// exactly 0, and a pair at weight 0 never returns (ρ₀ = 0 removes it from
