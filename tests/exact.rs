@@ -410,9 +410,10 @@ fn mean(x: &[f64]) -> f64 {
 /// α ∈ {0, 0.5, 1} on the chain, α ∈ {0.5, 1} on cliffwalking and α = 0.5
 /// on frozenlake; α = 10 ends below 90% on chain and cliffwalking.
 /// Where α = 0 falls short the runs say why:
-/// * cliffwalking: 9 runs reach ≥ 97%; the tenth never samples the move
+/// * cliffwalking: 9 runs reach ≥ 97%; run 1 never samples the move
 ///   onto the goal, (2, 11) down, in any of its 40 batches and ends at −1
-///   (an exploration failure of the sampled algorithm: 3 of 200 runs);
+///   (an exploration failure of the sampled algorithm: 10 of 200 runs over
+///   seeds 0–4 end below 97%, all of them below 90%);
 /// * frozenlake: 8 runs end at ≥ 97%; the other two reached the optimum and
 ///   lost it in the last iterations (η ≈ 2e-5), when an action of
 ///   probability ~5e-5 is sampled once with a lucky outcome and the nearly
