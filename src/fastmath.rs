@@ -509,6 +509,32 @@ pub fn ln_1p(z: f64) -> f64 {
     ln_core(u.to_bits(), 0, e)
 }
 
+/// `max(a, b)` as `f64::max` defines it (IEEE 754 maxNum: a NaN operand
+/// gives the other one), written as a comparison so that it is inlined on
+/// every target. wasm has no instruction with these semantics (its `f64.max`
+/// propagates NaN), so `f64::max` there is a call to a `fmax` routine at each
+/// of its uses; the solver's loops over the arms take two per arm. On ties
+/// (`+0` and `−0`) it returns `a`, on both targets.
+#[inline]
+pub fn max(a: f64, b: f64) -> f64 {
+    if a < b || a.is_nan() {
+        b
+    } else {
+        a
+    }
+}
+
+/// `min(a, b)` as `f64::min` defines it (a NaN operand gives the other one),
+/// inlined on every target (see [`max`]); on ties it returns `a`.
+#[inline]
+pub fn min(a: f64, b: f64) -> f64 {
+    if b < a || a.is_nan() {
+        b
+    } else {
+        a
+    }
+}
+
 /// `π/2 = P1 + P2 + P3 + P4` to about 160 bits; P1, P2 and P3 have 33 significant
 /// bits, so `k·P1`, `k·P2`, `k·P3` are exact for `|k| < 2²⁰`.
 const PIO2_1: f64 = f64::from_bits(0x3ff921fb54400000);

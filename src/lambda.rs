@@ -40,7 +40,7 @@
 use std::f64::consts::LN_2;
 
 use crate::divergence::expm1_over;
-use crate::fastmath::{exp, exp_m1, ln, ln_1p};
+use crate::fastmath::{exp, exp_m1, ln, ln_1p, max, min};
 use crate::termination::Termination;
 
 /// Above this `c = α − 1` (α > 5) the weights `b^{1/c}` are so steep at the
@@ -187,7 +187,7 @@ impl Lambda {
         if base.is_nan() || base <= 0.0 {
             0.0
         } else {
-            1.0 / base.max(MIN_BASE)
+            1.0 / max(base, MIN_BASE)
         }
     }
 }
@@ -222,12 +222,12 @@ pub(crate) fn solve_from(
     let (mut amin, mut amax) = (f64::INFINITY, f64::NEG_INFINITY);
     for (&b, &a) in base.iter().zip(adv) {
         if b > 0.0 {
-            amin = amin.min(a);
-            amax = amax.max(a);
+            amin = min(amin, a);
+            amax = max(amax, a);
         }
     }
     // The unit of μ: η, unless the range in units of η would overflow.
-    let sigma = eta.max((0.5 * amax - 0.5 * amin) / SCALED_RANGE_MAX);
+    let sigma = max(eta, (0.5 * amax - 0.5 * amin) / SCALED_RANGE_MAX);
     let (mut mean, mut mean_adv) = (0.0, 0.0);
     for (&b, &a) in base.iter().zip(adv) {
         if b > 0.0 {
@@ -437,7 +437,7 @@ fn pearson(
     let mut dual = 0.0;
     for (i, (wi, &bi)) in w.iter_mut().zip(base).enumerate() {
         if bi > 0.0 {
-            let g = (1.0 + e(i) - mu).max(0.0);
+            let g = max(1.0 + e(i) - mu, 0.0);
             *wi = bi * g;
             dual += bi * 0.5 * (g * g - 1.0);
         } else {
@@ -545,7 +545,7 @@ fn newton(
         // precision (checked before the bracket, which may end at x itself) —
         // if h is small too; far out on a flat power law a local step can be
         // that small with h of order 1, and a bisection is due instead.
-        let tiny_step = (step - x).abs() <= 2.0 * f64::EPSILON * x.abs().max(f64::MIN_POSITIVE);
+        let tiny_step = (step - x).abs() <= 2.0 * f64::EPSILON * max(x.abs(), f64::MIN_POSITIVE);
         if tiny_step && h.abs() <= STEP_ROOT_TOL {
             return (x, it, Termination::Converged);
         }
@@ -557,7 +557,7 @@ fn newton(
         if !x.is_finite() {
             return (x, it, Termination::NotFinite);
         }
-        if hi - lo <= 2.0 * f64::EPSILON * lo.abs().max(hi.abs()) {
+        if hi - lo <= 2.0 * f64::EPSILON * max(lo.abs(), hi.abs()) {
             return (x, it, Termination::Converged);
         }
     }
@@ -577,7 +577,7 @@ fn split(lo: f64, hi: f64) -> f64 {
     } else if hi < 0.0 && lo < SPLIT_RATIO * hi {
         -((-lo).sqrt() * (-hi).sqrt())
     } else if lo <= 0.0 && hi >= 0.0 {
-        let (big, small) = (lo.abs().max(hi), lo.abs().min(hi));
+        let (big, small) = (max(lo.abs(), hi), min(lo.abs(), hi));
         let g = big.sqrt();
         if big > SPLIT_RATIO && small < g {
             if hi > -lo {
@@ -787,7 +787,7 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
                     }
                 }
             };
-            let t_lo = (c * (-700.0 - lb_m) - ln(c / eta)).min(t_hi - 1.0);
+            let t_lo = min(c * (-700.0 - lb_m) - ln(c / eta), t_hi - 1.0);
             let t0 = kink_start(h_hi, dh_hi, lb_m + ln(c / eta) / c, c).clamp(t_lo, t_hi);
             let near = Near {
                 a_ref: a_m,
@@ -846,7 +846,7 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
     };
     let lb_top = largest_base_at(lnb, adv, amax);
     let nu_b = expm1_over(-lb_top, c) * (1.0 + BOUND_SLACK) / rho;
-    let mu_lo = scaled(lo, amax, sigma).max(-nu_b);
+    let mu_lo = max(scaled(lo, amax, sigma), -nu_b);
     let start = p.hint.map_or(mean, |l| scaled(l, amax, sigma));
     let (mut mu, it, termination) = newton(mu_lo, 0.0, start.clamp(mu_lo, 0.0), |m| {
         h(&mut last, amax, m)
@@ -909,12 +909,14 @@ fn solve_gap(p: &Problem, w: &mut [f64], out: &mut Lambda) {
     let lb_max = largest_base_at(w, adv, amax);
     let t_hi = ln(eta / k);
     let t_floor = c * (1.0 - lb_max) - ln(k / eta) - 1.0;
-    let t_lo = if amin > edge {
-        ln(amin - edge).max(t_floor)
-    } else {
-        t_floor
-    }
-    .min(t_hi);
+    let t_lo = min(
+        if amin > edge {
+            max(ln(amin - edge), t_floor)
+        } else {
+            t_floor
+        },
+        t_hi,
+    );
     let t0 = if mean > edge {
         ln(mean - edge).clamp(t_lo, t_hi)
     } else {
@@ -960,7 +962,7 @@ fn largest_base_at(lnb: &[f64], adv: &[f64], a: f64) -> f64 {
         .zip(adv)
         .filter(|&(_, &x)| x == a)
         .map(|(&lb, _)| lb)
-        .fold(f64::NEG_INFINITY, f64::max)
+        .fold(f64::NEG_INFINITY, max)
 }
 
 /// Solves in `x = s·t` (so that h decreases in x) over `t ∈ [t_lo, t_hi]`,

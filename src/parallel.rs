@@ -80,11 +80,14 @@ where
 }
 
 /// Feeds `f(0), …, f(n−1)` in run order to `fold` on the calling thread,
-/// computing them `threads` at a time (0: all cores) in blocks of about
-/// `block_per_thread` runs per thread, so that at most one block of results
-/// is held at once. `fold(run, result)` returning `false` cancels (also after
-/// the last run, as the serial progress callbacks always did).
-/// The thread pool is built once per call, not per block.
+/// computing them on `threads` threads (0: all cores) while the calling
+/// thread folds: a pipeline, with no pause of the workers between groups of
+/// runs. A worker starts run `r` only once `r < folded + threads ·
+/// block_per_thread` (`folded` the runs folded so far), so that at most that
+/// many results wait at once; results that arrive ahead of their turn wait in
+/// a reorder buffer. `fold(run, result)` returning `false` cancels (also after
+/// the last run, as the serial progress callbacks always did): no run starts
+/// after that.
 ///
 /// # Errors
 /// [`Cancelled`] when `fold` returned `false` before the last run.
@@ -100,15 +103,20 @@ where
     F: Fn(usize) -> T + Sync,
     G: FnMut(usize, T) -> bool,
 {
-    let pool = Pool::new(threads);
-    let block = pool.threads() * block_per_thread.max(1);
-    let control = Control::default();
-    let range = |b: usize| b * block..((b + 1) * block).min(n);
-    for b in 0..n.div_ceil(block) {
-        for (r, t) in range(b).zip(pool.map(range(b), &control, &f)?) {
-            if !fold(r, t) {
-                return Err(Cancelled);
-            }
+    // One thread, or wasm32 (one thread per instance): the serial loop.
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        let threads = resolve_threads(threads).min(n);
+        if threads > 1 {
+            let window = threads * block_per_thread.max(1);
+            return pipeline::fold(n, threads, window, &f, fold);
+        }
+    }
+    #[cfg(target_arch = "wasm32")]
+    let _ = (threads, block_per_thread);
+    for r in 0..n {
+        if !fold(r, f(r)) {
+            return Err(Cancelled);
         }
     }
     Ok(())
@@ -190,10 +198,6 @@ impl Pool {
         Pool { pool }
     }
 
-    fn threads(&self) -> usize {
-        self.pool.as_ref().map_or(1, |p| p.current_num_threads())
-    }
-
     fn map<T, F>(
         &self,
         runs: std::ops::Range<usize>,
@@ -225,10 +229,6 @@ impl Pool {
         Pool {}
     }
 
-    fn threads(&self) -> usize {
-        1
-    }
-
     fn map<T, F>(
         &self,
         runs: std::ops::Range<usize>,
@@ -239,6 +239,101 @@ impl Pool {
         F: Fn(usize) -> T,
     {
         serial(runs, control, f)
+    }
+}
+
+/// The native pipeline of [`fold_runs`]: scoped worker threads claim runs in
+/// order from a shared counter and send `(run, result)` to the calling thread,
+/// which folds them in run order.
+#[cfg(not(target_arch = "wasm32"))]
+mod pipeline {
+    use super::Cancelled;
+    use std::collections::BTreeMap;
+    use std::sync::{mpsc, Condvar, Mutex, PoisonError};
+
+    /// What the workers and the folding thread share.
+    struct Claims {
+        /// The next run to start.
+        next: usize,
+        /// Runs folded so far.
+        folded: usize,
+        /// The fold said stop (or ended): start nothing more.
+        stop: bool,
+    }
+
+    pub(super) fn fold<T, F, G>(
+        n: usize,
+        threads: usize,
+        window: usize,
+        f: &F,
+        mut fold: G,
+    ) -> Result<(), Cancelled>
+    where
+        T: Send,
+        F: Fn(usize) -> T + Sync,
+        G: FnMut(usize, T) -> bool,
+    {
+        let claims = Mutex::new(Claims {
+            next: 0,
+            folded: 0,
+            stop: false,
+        });
+        let turn = Condvar::new();
+        // A worker that panicked poisons nothing that matters here: the
+        // scope re-raises its panic when it joins.
+        let lock = || claims.lock().unwrap_or_else(PoisonError::into_inner);
+        let claim = || {
+            let mut c = lock();
+            loop {
+                if c.stop || c.next >= n {
+                    return None;
+                }
+                if c.next < c.folded + window {
+                    c.next += 1;
+                    return Some(c.next - 1);
+                }
+                c = turn.wait(c).unwrap_or_else(PoisonError::into_inner);
+            }
+        };
+        let outcome = std::thread::scope(|s| {
+            let (tx, rx) = mpsc::channel();
+            for _ in 0..threads {
+                let tx = tx.clone();
+                s.spawn(move || {
+                    while let Some(r) = claim() {
+                        if tx.send((r, f(r))).is_err() {
+                            return;
+                        }
+                    }
+                });
+            }
+            drop(tx);
+            let mut early = BTreeMap::new();
+            let mut want = 0;
+            let mut outcome = Ok(());
+            'recv: for (r, t) in rx {
+                early.insert(r, t);
+                while let Some(t) = early.remove(&want) {
+                    let go_on = fold(want, t);
+                    want += 1;
+                    let mut c = lock();
+                    c.folded = want;
+                    if !go_on {
+                        c.stop = true;
+                        outcome = Err(Cancelled);
+                    }
+                    drop(c);
+                    turn.notify_all();
+                    if outcome.is_err() {
+                        break 'recv;
+                    }
+                }
+            }
+            lock().stop = true;
+            turn.notify_all();
+            outcome
+        });
+        outcome
     }
 }
 
@@ -307,7 +402,36 @@ mod tests {
             |r, _| r < 3,
         );
         assert_eq!(r, Err(Cancelled));
-        // Blocks of 2: {0, 1}, {2, 3} (cancelled at 3), none after.
-        assert_eq!(calls.load(Ordering::Relaxed), 4);
+        // A window of 2 runs: run r starts once r < folded + 2, so nothing
+        // after run 4 (which may start once 0, 1 and 2 are folded) starts.
+        assert!((4..=5).contains(&calls.load(Ordering::Relaxed)));
+    }
+
+    #[test]
+    fn no_run_starts_more_than_a_window_ahead_of_the_fold() {
+        // Run 0 is slow, so the others pile up behind it unless held back.
+        let folded = AtomicUsize::new(0);
+        let ahead = AtomicUsize::new(0);
+        fold_runs(
+            40,
+            3,
+            2,
+            |r| {
+                ahead.fetch_max(r - folded.load(Ordering::SeqCst), Ordering::SeqCst);
+                if r == 0 {
+                    std::thread::sleep(std::time::Duration::from_millis(20));
+                }
+                r
+            },
+            |r, t| {
+                assert_eq!(r, t);
+                folded.fetch_add(1, Ordering::SeqCst);
+                true
+            },
+        )
+        .unwrap();
+        assert_eq!(folded.load(Ordering::SeqCst), 40);
+        // A window of 3 threads × 2 runs: r < folded + 6.
+        assert!(ahead.load(Ordering::SeqCst) < 6);
     }
 }

@@ -126,10 +126,8 @@ pub fn regret_threads(
 ) -> Result<Curve, Error> {
     check(cfg, learner)?;
     let mut acc = CurveAccumulator::new(cfg.horizon);
-    // At most 1 M values of C_n in flight per thread, and at most 64 runs
-    // per thread per block: fewer blocks mean fewer pauses of the pool while
-    // the calling thread folds (at T = 1000, 2 threads: 16 runs per block
-    // gave 1.15–1.48× over one thread, 128 give 1.4–1.7×).
+    // At most 1 M values of C_n (and at most 64 runs) waiting per thread:
+    // the window by which the workers may run ahead of the fold.
     let block = (1 << 20) / cfg.horizon;
     crate::parallel::fold_runs(
         cfg.runs,
@@ -288,7 +286,11 @@ impl Run {
         for q in &mut self.q {
             *q = gauss.sample(&mut arms_rng);
         }
-        let q_max = self.q.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let q_max = self
+            .q
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, fastmath::max);
         let mut rng = stream(cfg.seed, 2 * r + 1);
         let mut gauss = Gauss::default();
         self.estimate.fill(0.0);
@@ -313,7 +315,7 @@ impl Run {
                     std::mem::swap(&mut self.policy, &mut self.next);
                     cumulative(&self.policy, &mut self.cdf);
                     // η is floored so that the schedule never leaves the solver's range.
-                    eta = (eta * cfg.decay).max(ETA_MIN);
+                    eta = fastmath::max(eta * cfg.decay, ETA_MIN);
                 }
             }
         }
