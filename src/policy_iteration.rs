@@ -20,10 +20,9 @@
 use crate::dual::{max_abs, Dual, Pair, Solution};
 use crate::error::{check_alpha, check_range, Error};
 use crate::mdp::{Mdp, Outcome};
-use crate::sampling::{categorical, stream};
+use crate::sampling::{categorical, Stream};
 use crate::termination::Termination;
 use rand::Rng;
-use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 /// How η is chosen at iteration `i`.
@@ -189,7 +188,7 @@ pub struct Runner {
     /// η of the last trust-region search (its next search starts there).
     eta: f64,
     iteration: usize,
-    rng: ChaCha8Rng,
+    rng: Stream,
 }
 
 impl Runner {
@@ -206,7 +205,7 @@ impl Runner {
             warm: vec![0.0; mdp.states()],
             eta: 1.0,
             iteration: 0,
-            rng: stream(cfg.seed, 0),
+            rng: Stream::new(cfg.seed, 0),
             mdp,
             cfg,
         })
@@ -218,7 +217,7 @@ impl Runner {
     /// An invalid configuration.
     pub fn for_run(mdp: Mdp, cfg: Config, run: u64) -> Result<Runner, Error> {
         let mut r = Runner::new(mdp, cfg)?;
-        r.rng = stream(cfg.seed, run);
+        r.rng = Stream::new(cfg.seed, run);
         Ok(r)
     }
 

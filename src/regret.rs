@@ -12,7 +12,7 @@ use crate::bandit::improve_into;
 use crate::error::{check_alpha, Error, ETA_MIN};
 use crate::fastmath;
 use crate::ranges::{self, product};
-use crate::sampling::{categorical, cumulative, stream, Gauss};
+use crate::sampling::{categorical, cumulative, Gauss, Stream};
 use serde::{Deserialize, Serialize};
 
 /// Which learner plays.
@@ -282,7 +282,7 @@ impl Run {
     fn play(&mut self, cfg: &Config, learner: Learner, r: u64, regret: &mut [f64]) {
         let k = cfg.arms;
         let mut gauss = Gauss::default();
-        let mut arms_rng = stream(cfg.seed, 2 * r);
+        let mut arms_rng = Stream::new(cfg.seed, 2 * r);
         for q in &mut self.q {
             *q = gauss.sample(&mut arms_rng);
         }
@@ -291,7 +291,7 @@ impl Run {
             .iter()
             .copied()
             .fold(f64::NEG_INFINITY, fastmath::max);
-        let mut rng = stream(cfg.seed, 2 * r + 1);
+        let mut rng = Stream::new(cfg.seed, 2 * r + 1);
         let mut gauss = Gauss::default();
         self.estimate.fill(0.0);
         self.pulls.fill(0);

@@ -16,6 +16,219 @@ pub fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
     rng
 }
 
+/// Stream `stream` of experiment `seed` as [`stream`] draws it (the same
+/// numbers, bit for bit), with a faster block function on wasm32: there
+/// `rand_chacha` has no SIMD code (natively it uses SSE2/AVX2) and its
+/// portable one took a fifth of the sampled policy iteration's time, three
+/// times its share natively. On wasm32 the four blocks of each 256-byte
+/// refill are computed side by side in simd128 lanes ([`wasm_chacha`]);
+/// natively this is `rand_chacha`'s generator itself.
+#[derive(Clone)]
+pub struct Stream {
+    #[cfg(not(target_arch = "wasm32"))]
+    inner: ChaCha8Rng,
+    #[cfg(target_arch = "wasm32")]
+    inner: rand::rand_core::block::BlockRng<wasm_chacha::Core>,
+}
+
+impl std::fmt::Debug for Stream {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // As rand_chacha's: the key is not shown.
+        f.write_str("Stream {}")
+    }
+}
+
+impl Stream {
+    /// The generator for stream `stream` of experiment `seed`.
+    pub fn new(seed: u64, stream_id: u64) -> Stream {
+        #[cfg(not(target_arch = "wasm32"))]
+        return Stream {
+            inner: stream(seed, stream_id),
+        };
+        #[cfg(target_arch = "wasm32")]
+        Stream {
+            inner: rand::rand_core::block::BlockRng::new(wasm_chacha::Core::new(
+                ChaCha8Rng::seed_from_u64(seed).get_seed(),
+                stream_id,
+                0,
+            )),
+        }
+    }
+}
+
+impl rand::RngCore for Stream {
+    #[inline]
+    fn next_u32(&mut self) -> u32 {
+        self.inner.next_u32()
+    }
+    #[inline]
+    fn next_u64(&mut self) -> u64 {
+        self.inner.next_u64()
+    }
+    fn fill_bytes(&mut self, dst: &mut [u8]) {
+        self.inner.fill_bytes(dst);
+    }
+}
+
+/// ChaCha with 8 rounds (Bernstein 2008) for wasm32's simd128: the state
+/// words of four consecutive blocks side by side, one block per lane, so
+/// that the quarter rounds are lane-wise additions, xors and rotations, with
+/// no shuffles. The key and the 64-bit stream id are the state's words 4–11
+/// and 14–15, the 64-bit block counter words 12–13, as in `rand_chacha`,
+/// whose output order (block after block, each in word order) this keeps.
+/// The lane arithmetic is written once over `[u32; 4]` lanes (the portable
+/// reference, tested natively against `rand_chacha`) and once over `v128`.
+// Natively only the tests use it ([`Stream`] is rand_chacha's generator there).
+#[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
+pub(crate) mod wasm_chacha {
+    /// The words "expand 32-byte k".
+    const SIGMA: [u32; 4] = [0x6170_7865, 0x3320_646e, 0x7962_2d32, 0x6b20_6574];
+    /// Double rounds of ChaCha8.
+    const DOUBLE_ROUNDS: usize = 4;
+
+    /// 64 words: four blocks.
+    #[derive(Clone)]
+    pub struct Words(pub [u32; 64]);
+
+    impl Default for Words {
+        fn default() -> Self {
+            Words([0; 64])
+        }
+    }
+    impl AsRef<[u32]> for Words {
+        fn as_ref(&self) -> &[u32] {
+            &self.0
+        }
+    }
+    impl AsMut<[u32]> for Words {
+        fn as_mut(&mut self) -> &mut [u32] {
+            &mut self.0
+        }
+    }
+
+    /// Key, stream and the next block's counter.
+    #[derive(Clone)]
+    pub struct Core {
+        key: [u32; 8],
+        stream: u64,
+        block: u64,
+    }
+
+    impl Core {
+        /// From rand_chacha's 32-byte seed (the key, little-endian words).
+        pub fn new(seed: [u8; 32], stream: u64, block: u64) -> Core {
+            let mut key = [0; 8];
+            for (k, b) in key.iter_mut().zip(seed.chunks_exact(4)) {
+                *k = u32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+            }
+            Core { key, stream, block }
+        }
+
+        /// The 16 initial state words of blocks `block … block + 3`, lane j
+        /// holding block `block + j`.
+        fn state(&self) -> [[u32; 4]; 16] {
+            let mut x = [[0; 4]; 16];
+            for (i, w) in SIGMA.iter().chain(&self.key).enumerate() {
+                x[i] = [*w; 4];
+            }
+            let n: [u64; 4] = std::array::from_fn(|j| self.block.wrapping_add(j as u64));
+            x[12] = n.map(|n| n as u32);
+            x[13] = n.map(|n| (n >> 32) as u32);
+            x[14] = [self.stream as u32; 4];
+            x[15] = [(self.stream >> 32) as u32; 4];
+            x
+        }
+    }
+
+    /// The quarter rounds of one double round on the words `x` (columns,
+    /// then diagonals), over any lane type.
+    macro_rules! double_round {
+        ($x:ident, $add:ident, $xor:ident, $rotl:ident) => {
+            for (a, b, c, d) in [
+                (0, 4, 8, 12),
+                (1, 5, 9, 13),
+                (2, 6, 10, 14),
+                (3, 7, 11, 15),
+                (0, 5, 10, 15),
+                (1, 6, 11, 12),
+                (2, 7, 8, 13),
+                (3, 4, 9, 14),
+            ] {
+                $x[a] = $add($x[a], $x[b]);
+                $x[d] = $rotl::<16>($xor($x[d], $x[a]));
+                $x[c] = $add($x[c], $x[d]);
+                $x[b] = $rotl::<12>($xor($x[b], $x[c]));
+                $x[a] = $add($x[a], $x[b]);
+                $x[d] = $rotl::<8>($xor($x[d], $x[a]));
+                $x[c] = $add($x[c], $x[d]);
+                $x[b] = $rotl::<7>($xor($x[b], $x[c]));
+            }
+        };
+    }
+
+    /// Four blocks into `out` with plain `[u32; 4]` lanes: the reference the
+    /// simd128 version is checked against, on every target.
+    #[cfg(any(test, not(target_arch = "wasm32")))]
+    pub fn blocks_portable(core: &Core, out: &mut [u32; 64]) {
+        fn add(a: [u32; 4], b: [u32; 4]) -> [u32; 4] {
+            std::array::from_fn(|j| a[j].wrapping_add(b[j]))
+        }
+        fn xor(a: [u32; 4], b: [u32; 4]) -> [u32; 4] {
+            std::array::from_fn(|j| a[j] ^ b[j])
+        }
+        fn rotl<const N: u32>(a: [u32; 4]) -> [u32; 4] {
+            a.map(|v| v.rotate_left(N))
+        }
+        let init = core.state();
+        let mut x = init;
+        for _ in 0..DOUBLE_ROUNDS {
+            double_round!(x, add, xor, rotl);
+        }
+        for (i, (v, v0)) in x.iter().zip(&init).enumerate() {
+            let v = add(*v, *v0);
+            for (j, w) in v.iter().enumerate() {
+                out[16 * j + i] = *w;
+            }
+        }
+    }
+
+    /// Four blocks into `out` in simd128 lanes.
+    #[cfg(target_arch = "wasm32")]
+    fn blocks_simd(core: &Core, out: &mut [u32; 64]) {
+        use std::arch::wasm32::{
+            u32x4, u32x4_add, u32x4_extract_lane, u32x4_shl, u32x4_shr, v128, v128_or, v128_xor,
+        };
+        fn rotl<const N: u32>(a: v128) -> v128 {
+            v128_or(u32x4_shl(a, N), u32x4_shr(a, 32 - N))
+        }
+        let init = core.state().map(|[a, b, c, d]| u32x4(a, b, c, d));
+        let mut x = init;
+        for _ in 0..DOUBLE_ROUNDS {
+            double_round!(x, u32x4_add, v128_xor, rotl);
+        }
+        for (i, (v, v0)) in x.iter().zip(&init).enumerate() {
+            let v = u32x4_add(*v, *v0);
+            out[i] = u32x4_extract_lane::<0>(v);
+            out[16 + i] = u32x4_extract_lane::<1>(v);
+            out[32 + i] = u32x4_extract_lane::<2>(v);
+            out[48 + i] = u32x4_extract_lane::<3>(v);
+        }
+    }
+
+    impl rand::rand_core::block::BlockRngCore for Core {
+        type Item = u32;
+        type Results = Words;
+
+        fn generate(&mut self, results: &mut Words) {
+            #[cfg(target_arch = "wasm32")]
+            blocks_simd(self, &mut results.0);
+            #[cfg(not(target_arch = "wasm32"))]
+            blocks_portable(self, &mut results.0);
+            self.block = self.block.wrapping_add(4);
+        }
+    }
+}
+
 /// A fresh seed from the operating system (or the browser's crypto).
 pub fn os_seed() -> u64 {
     let mut b = [0u8; 8];
@@ -124,5 +337,68 @@ pub fn cumulative(p: &[f64], cdf: &mut [f64]) {
     for (c, &x) in cdf.iter_mut().zip(p) {
         s += x;
         *c = s;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::rand_core::block::BlockRngCore;
+    use rand::RngCore;
+    use wasm_bindgen_test::wasm_bindgen_test;
+
+    /// [`Stream`] draws rand_chacha's numbers: u64 and u32 draws mixed so
+    /// that u64s also straddle the 64-word refills, over seeds and streams.
+    #[wasm_bindgen_test(unsupported = test)]
+    fn stream_draws_rand_chachas_numbers() {
+        for (seed, id) in [
+            (0, 0),
+            (0, 1),
+            (7, 2 * 399 + 1),
+            (u64::MAX, u64::MAX),
+            (3, 1 << 40),
+        ] {
+            let (mut ours, mut theirs) = (Stream::new(seed, id), stream(seed, id));
+            for k in 0..3000 {
+                if k % 7 == 3 {
+                    assert_eq!(
+                        ours.next_u32(),
+                        theirs.next_u32(),
+                        "seed {seed} stream {id}"
+                    );
+                } else {
+                    assert_eq!(
+                        ours.next_u64(),
+                        theirs.next_u64(),
+                        "seed {seed} stream {id}"
+                    );
+                }
+            }
+            assert_eq!(
+                ours.random::<f64>().to_bits(),
+                theirs.random::<f64>().to_bits()
+            );
+        }
+    }
+
+    /// The block function (simd128 on wasm32) against rand_chacha where the
+    /// 64-bit block counter carries into its high word and where it wraps.
+    #[wasm_bindgen_test(unsupported = test)]
+    fn blocks_match_across_the_counters_carry_and_wrap() {
+        let seed = ChaCha8Rng::seed_from_u64(11).get_seed();
+        for block in [0, (1 << 32) - 2, u64::MAX - 1] {
+            let mut core = wasm_chacha::Core::new(seed, 5, block);
+            let mut ours = wasm_chacha::Words::default();
+            core.generate(&mut ours);
+            let mut portable = [0; 64];
+            wasm_chacha::blocks_portable(&wasm_chacha::Core::new(seed, 5, block), &mut portable);
+            let mut theirs = ChaCha8Rng::from_seed(seed);
+            theirs.set_stream(5);
+            theirs.set_word_pos(u128::from(block) * 16);
+            for (k, (w, p)) in ours.0.iter().zip(&portable).enumerate() {
+                assert_eq!(*w, theirs.next_u32(), "block {block} word {k}");
+                assert_eq!(w, p);
+            }
+        }
     }
 }
