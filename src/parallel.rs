@@ -80,9 +80,9 @@ where
 }
 
 /// Feeds `f(0), …, f(n−1)` in run order to `fold` on the calling thread,
-/// computing them on `threads` threads (0: all cores) while the calling
-/// thread folds: a pipeline, with no pause of the workers between groups of
-/// runs. A worker starts run `r` only once `r < folded + threads ·
+/// computing them on `threads` threads (0: all cores; the calling thread is
+/// one of them, folding between its runs): a pipeline, with no pause of the
+/// workers between groups of runs. A worker starts run `r` only once `r < folded + threads ·
 /// block_per_thread` (`folded` the runs folded so far), so that at most that
 /// many results wait at once; results that arrive ahead of their turn wait in
 /// a reorder buffer. `fold(run, result)` returning `false` cancels (also after
@@ -242,16 +242,19 @@ impl Pool {
     }
 }
 
-/// The native pipeline of [`fold_runs`]: scoped worker threads claim runs in
-/// order from a shared counter and send `(run, result)` to the calling thread,
-/// which folds them in run order.
+/// The native pipeline of [`fold_runs`]: the calling thread and `threads − 1`
+/// scoped workers claim runs in order from a shared counter; the workers send
+/// `(run, result)` to the calling thread, which between its own runs folds
+/// whatever has arrived, in run order. No thread waits for a block to end,
+/// and none is woken per result (the calling thread looks at the channel
+/// between its runs and only blocks on it when it has nothing to run).
 #[cfg(not(target_arch = "wasm32"))]
 mod pipeline {
     use super::Cancelled;
     use std::collections::BTreeMap;
-    use std::sync::{mpsc, Condvar, Mutex, PoisonError};
+    use std::sync::{mpsc, Condvar, Mutex, MutexGuard, PoisonError};
 
-    /// What the workers and the folding thread share.
+    /// What the threads share.
     struct Claims {
         /// The next run to start.
         next: usize,
@@ -259,6 +262,58 @@ mod pipeline {
         folded: usize,
         /// The fold said stop (or ended): start nothing more.
         stop: bool,
+    }
+
+    /// What a claim found.
+    enum Claim {
+        Run(usize),
+        /// The window is full: the fold must catch up first.
+        Full,
+        Done,
+    }
+
+    struct Shared {
+        claims: Mutex<Claims>,
+        turn: Condvar,
+        n: usize,
+        window: usize,
+    }
+
+    impl Shared {
+        // A worker that panicked poisons nothing that matters here: the scope
+        // re-raises its panic when it joins.
+        fn lock(&self) -> MutexGuard<'_, Claims> {
+            self.claims.lock().unwrap_or_else(PoisonError::into_inner)
+        }
+        fn try_claim(&self, c: &mut Claims) -> Claim {
+            if c.stop || c.next >= self.n {
+                Claim::Done
+            } else if c.next < c.folded + self.window {
+                c.next += 1;
+                Claim::Run(c.next - 1)
+            } else {
+                Claim::Full
+            }
+        }
+        /// A worker's claim: waits while the window is full.
+        fn claim(&self) -> Option<usize> {
+            let mut c = self.lock();
+            loop {
+                match self.try_claim(&mut c) {
+                    Claim::Run(r) => return Some(r),
+                    Claim::Done => return None,
+                    Claim::Full => c = self.turn.wait(c).unwrap_or_else(PoisonError::into_inner),
+                }
+            }
+        }
+        /// Records `folded` runs folded (and `stop`), waking waiting workers.
+        fn folded(&self, folded: usize, stop: bool) {
+            let mut c = self.lock();
+            c.folded = folded;
+            c.stop |= stop;
+            drop(c);
+            self.turn.notify_all();
+        }
     }
 
     pub(super) fn fold<T, F, G>(
@@ -273,34 +328,23 @@ mod pipeline {
         F: Fn(usize) -> T + Sync,
         G: FnMut(usize, T) -> bool,
     {
-        let claims = Mutex::new(Claims {
-            next: 0,
-            folded: 0,
-            stop: false,
-        });
-        let turn = Condvar::new();
-        // A worker that panicked poisons nothing that matters here: the
-        // scope re-raises its panic when it joins.
-        let lock = || claims.lock().unwrap_or_else(PoisonError::into_inner);
-        let claim = || {
-            let mut c = lock();
-            loop {
-                if c.stop || c.next >= n {
-                    return None;
-                }
-                if c.next < c.folded + window {
-                    c.next += 1;
-                    return Some(c.next - 1);
-                }
-                c = turn.wait(c).unwrap_or_else(PoisonError::into_inner);
-            }
+        let shared = Shared {
+            claims: Mutex::new(Claims {
+                next: 0,
+                folded: 0,
+                stop: false,
+            }),
+            turn: Condvar::new(),
+            n,
+            window,
         };
-        let outcome = std::thread::scope(|s| {
+        let shared = &shared;
+        std::thread::scope(|s| {
             let (tx, rx) = mpsc::channel();
-            for _ in 0..threads {
+            for _ in 1..threads {
                 let tx = tx.clone();
                 s.spawn(move || {
-                    while let Some(r) = claim() {
+                    while let Some(r) = shared.claim() {
                         if tx.send((r, f(r))).is_err() {
                             return;
                         }
@@ -310,30 +354,50 @@ mod pipeline {
             drop(tx);
             let mut early = BTreeMap::new();
             let mut want = 0;
-            let mut outcome = Ok(());
-            'recv: for (r, t) in rx {
-                early.insert(r, t);
-                while let Some(t) = early.remove(&want) {
-                    let go_on = fold(want, t);
-                    want += 1;
-                    let mut c = lock();
-                    c.folded = want;
-                    if !go_on {
-                        c.stop = true;
-                        outcome = Err(Cancelled);
+            // Folds the results that are next in run order; false once the
+            // fold said stop.
+            let mut catch_up = |early: &mut BTreeMap<usize, T>, want: &mut usize| {
+                let before = *want;
+                let mut go_on = true;
+                while go_on {
+                    let Some(t) = early.remove(want) else { break };
+                    go_on = fold(*want, t);
+                    *want += 1;
+                }
+                if *want > before || !go_on {
+                    shared.folded(*want, !go_on);
+                }
+                go_on
+            };
+            loop {
+                while let Ok((r, t)) = rx.try_recv() {
+                    early.insert(r, t);
+                }
+                if !catch_up(&mut early, &mut want) {
+                    return Err(Cancelled);
+                }
+                let claim = {
+                    let mut c = shared.lock();
+                    shared.try_claim(&mut c)
+                };
+                match claim {
+                    Claim::Run(r) => {
+                        early.insert(r, f(r));
                     }
-                    drop(c);
-                    turn.notify_all();
-                    if outcome.is_err() {
-                        break 'recv;
-                    }
+                    // Wait for a worker's result (none left: a worker
+                    // panicked, which the scope re-raises).
+                    Claim::Full | Claim::Done if want < n => match rx.recv() {
+                        Ok((r, t)) => {
+                            early.insert(r, t);
+                        }
+                        Err(_) => break,
+                    },
+                    Claim::Full | Claim::Done => break,
                 }
             }
-            lock().stop = true;
-            turn.notify_all();
-            outcome
-        });
-        outcome
+            shared.folded(want, true);
+            Ok(())
+        })
     }
 }
 
