@@ -28,7 +28,9 @@ fn cpu_jiffies() -> Option<(u64, u64)> {
 /// The calling thread's time on a CPU in ns (first field of
 /// `/proc/thread-self/schedstat`; Linux, `None` elsewhere): unlike the wall
 /// time, it leaves out the time the thread waited for a core that other
-/// jobs on a shared machine held.
+/// jobs on a shared machine held. It is brought up to date at the
+/// scheduler's ticks and switches only, so it is read around all the calls
+/// of a workload (at least 0.3 s), not around each.
 fn thread_cpu_ns() -> Option<u64> {
     let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
     s.split_whitespace().next()?.parse().ok()
