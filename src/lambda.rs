@@ -228,13 +228,6 @@ pub(crate) fn solve_from(
     }
     // The unit of μ: η, unless the range in units of η would overflow.
     let sigma = max(eta, (0.5 * amax - 0.5 * amin) / SCALED_RANGE_MAX);
-    let (mut mean, mut mean_adv) = (0.0, 0.0);
-    for (&b, &a) in base.iter().zip(adv) {
-        if b > 0.0 {
-            mean += b * scaled(a, amax, sigma);
-            mean_adv += b * a;
-        }
-    }
     let mut out = Lambda {
         lambda: amax,
         dual: amax,
@@ -268,6 +261,14 @@ pub(crate) fn solve_from(
     let is_pearson = c == 1.0;
     if is_pearson && pearson(base, adv, amax, eta, w, &mut out) {
         return clamped(out, w);
+    }
+    // The iterative modes start from the means (the closed forms need none).
+    let (mut mean, mut mean_adv) = (0.0, 0.0);
+    for (&b, &a) in base.iter().zip(adv) {
+        if b > 0.0 {
+            mean += b * scaled(a, amax, sigma);
+            mean_adv += b * a;
+        }
     }
     // ln b_i, kept in w while iterating.
     for (wi, &b) in w.iter_mut().zip(base) {
