@@ -386,6 +386,9 @@ fn kl_result(amax: f64, eta: f64, mu: f64, out: &mut Lambda) {
     };
 }
 
+/// The most arms whose order [`pearson`] keeps on the stack.
+const PEARSON_STACK: usize = 64;
+
 /// α = 2: `Σ b_i max(0, 1 + e_i − μ) = 1` (`e_i = (A_i − max A)/η`,
 /// `λ = max A + η μ`) is piecewise linear in μ, so it is solved exactly: with
 /// the arms sorted by advantage, the active set is the largest prefix S whose
@@ -403,8 +406,21 @@ fn pearson(
     out: &mut Lambda,
 ) -> bool {
     let e = |i: usize| scaled(adv[i], amax, eta);
-    let mut order: Vec<usize> = (0..base.len()).filter(|&i| base[i] > 0.0).collect();
-    // Ties by index: the order of a stable sort, without its buffer.
+    // The support's indices: on the stack for up to PEARSON_STACK arms, so
+    // that an update allocates nothing.
+    let support = base.iter().filter(|&&b| b > 0.0).count();
+    let (mut stack, mut heap) = ([0; PEARSON_STACK], Vec::new());
+    let order: &mut [usize] = if support <= PEARSON_STACK {
+        &mut stack[..support]
+    } else {
+        heap.resize(support, 0);
+        &mut heap
+    };
+    for (slot, i) in order.iter_mut().zip((0..base.len()).filter(|&i| base[i] > 0.0)) {
+        *slot = i;
+    }
+    // Ties by index: the order of a stable sort, without its buffer (the
+    // order is total, so any sort gives this one).
     order.sort_unstable_by(|&i, &j| adv[j].total_cmp(&adv[i]).then(i.cmp(&j)));
     let (mut b, mut m) = (0.0, 0.0);
     let mut mu = 0.0;
