@@ -405,7 +405,13 @@ fn pearson(
     w: &mut [f64],
     out: &mut Lambda,
 ) -> bool {
-    let e = |i: usize| scaled(adv[i], amax, eta);
+    // e_i once per arm, in w until the weights are written (the search and
+    // the choice of the anchor read each several times).
+    for (wi, &a) in w.iter_mut().zip(adv) {
+        *wi = scaled(a, amax, eta);
+    }
+    let e_max: &[f64] = w;
+    let e = |i: usize| e_max[i];
     // The support's indices: on the stack for up to PEARSON_STACK arms, so
     // that an update allocates nothing.
     let support = base.iter().filter(|&&b| b > 0.0).count();
@@ -416,7 +422,10 @@ fn pearson(
         heap.resize(support, 0);
         &mut heap
     };
-    for (slot, i) in order.iter_mut().zip((0..base.len()).filter(|&i| base[i] > 0.0)) {
+    for (slot, i) in order
+        .iter_mut()
+        .zip((0..base.len()).filter(|&i| base[i] > 0.0))
+    {
         *slot = i;
     }
     // Ties by index: the order of a stable sort, without its buffer (the
