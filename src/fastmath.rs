@@ -623,3 +623,42 @@ pub fn cos(x: f64) -> f64 {
 fn sin_cos_edge(x: f64) -> (f64, f64) {
     x.sin_cos()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{max, min};
+    use wasm_bindgen_test::wasm_bindgen_test;
+
+    /// `max`/`min` are `f64::max`/`f64::min` (IEEE maxNum/minNum): the larger
+    /// or smaller of two numbers, the other operand for one NaN, NaN for two;
+    /// on the tie of `+0` and `−0` the first operand.
+    #[wasm_bindgen_test(unsupported = test)]
+    fn max_and_min_are_the_standard_librarys() {
+        let xs = [
+            -f64::INFINITY,
+            -1e308,
+            -1.5,
+            -f64::MIN_POSITIVE,
+            0.0,
+            1e-310,
+            2.0,
+            f64::MAX,
+            f64::INFINITY,
+            f64::NAN,
+        ];
+        for &a in &xs {
+            for &b in &xs {
+                let (hi, lo) = (max(a, b), min(a, b));
+                if a.is_nan() && b.is_nan() {
+                    assert!(hi.is_nan() && lo.is_nan());
+                } else {
+                    assert_eq!(hi.to_bits(), a.max(b).to_bits(), "max({a}, {b})");
+                    assert_eq!(lo.to_bits(), a.min(b).to_bits(), "min({a}, {b})");
+                }
+            }
+        }
+        assert_eq!(max(-0.0, 0.0).to_bits(), (-0.0f64).to_bits());
+        assert_eq!(max(0.0, -0.0).to_bits(), 0f64.to_bits());
+        assert_eq!(min(0.0, -0.0).to_bits(), 0f64.to_bits());
+    }
+}
