@@ -509,6 +509,32 @@ pub fn ln_1p(z: f64) -> f64 {
     ln_core(u.to_bits(), 0, e)
 }
 
+/// `max(a, b)` as `f64::max` defines it (IEEE 754 maxNum: a NaN operand
+/// gives the other one), written as a comparison so that it is inlined on
+/// every target. wasm has no instruction with these semantics (its `f64.max`
+/// propagates NaN), so `f64::max` there is a call to a `fmax` routine at each
+/// of its uses; the solver's loops over the arms take two per arm. On ties
+/// (`+0` and `−0`) it returns `a`, on both targets.
+#[inline]
+pub fn max(a: f64, b: f64) -> f64 {
+    if a < b || a.is_nan() {
+        b
+    } else {
+        a
+    }
+}
+
+/// `min(a, b)` as `f64::min` defines it (a NaN operand gives the other one),
+/// inlined on every target (see [`max`]); on ties it returns `a`.
+#[inline]
+pub fn min(a: f64, b: f64) -> f64 {
+    if b < a || a.is_nan() {
+        b
+    } else {
+        a
+    }
+}
+
 /// `π/2 = P1 + P2 + P3 + P4` to about 160 bits; P1, P2 and P3 have 33 significant
 /// bits, so `k·P1`, `k·P2`, `k·P3` are exact for `|k| < 2²⁰`.
 const PIO2_1: f64 = f64::from_bits(0x3ff921fb54400000);
@@ -596,4 +622,43 @@ pub fn cos(x: f64) -> f64 {
 #[allow(clippy::disallowed_methods)] // the one documented fallback to the platform
 fn sin_cos_edge(x: f64) -> (f64, f64) {
     x.sin_cos()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{max, min};
+    use wasm_bindgen_test::wasm_bindgen_test;
+
+    /// `max`/`min` are `f64::max`/`f64::min` (IEEE maxNum/minNum): the larger
+    /// or smaller of two numbers, the other operand for one NaN, NaN for two;
+    /// on the tie of `+0` and `−0` the first operand.
+    #[wasm_bindgen_test(unsupported = test)]
+    fn max_and_min_are_the_standard_librarys() {
+        let xs = [
+            -f64::INFINITY,
+            -1e308,
+            -1.5,
+            -f64::MIN_POSITIVE,
+            0.0,
+            1e-310,
+            2.0,
+            f64::MAX,
+            f64::INFINITY,
+            f64::NAN,
+        ];
+        for &a in &xs {
+            for &b in &xs {
+                let (hi, lo) = (max(a, b), min(a, b));
+                if a.is_nan() && b.is_nan() {
+                    assert!(hi.is_nan() && lo.is_nan());
+                } else {
+                    assert_eq!(hi.to_bits(), a.max(b).to_bits(), "max({a}, {b})");
+                    assert_eq!(lo.to_bits(), a.min(b).to_bits(), "min({a}, {b})");
+                }
+            }
+        }
+        assert_eq!(max(-0.0, 0.0).to_bits(), (-0.0f64).to_bits());
+        assert_eq!(max(0.0, -0.0).to_bits(), 0f64.to_bits());
+        assert_eq!(min(0.0, -0.0).to_bits(), 0f64.to_bits());
+    }
 }
