@@ -361,7 +361,7 @@ pub struct Iteration {
 }
 
 /// One batch of transitions (row-major, one row per sample).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Batch {
     /// `Δφ_t = (1 − p) φ(s′_t) + p E_μ₀[φ] − φ(s_t)`, `N × d`.
     pub dphi: Vec<f64>,
@@ -393,6 +393,9 @@ pub struct Runner {
     rng: ChaCha8Rng,
     gauss: Gauss,
     riccati: Option<Riccati>,
+    /// The last iteration's batch and dual, whose buffers the next iteration
+    /// refills (no allocation of the N × d arrays per iteration).
+    spare: Option<(Batch, SampleDual)>,
 }
 
 impl Runner {
@@ -461,6 +464,7 @@ impl Runner {
             rng,
             gauss,
             riccati,
+            spare: None,
         })
     }
 
@@ -574,13 +578,28 @@ impl Runner {
     /// # Errors
     /// A batch the dual cannot be built from (non-finite rewards).
     pub fn step(&mut self) -> Result<Iteration, Error> {
-        let batch = self.sample();
-        self.improve(&batch)
+        let (mut batch, dual) = match self.spare.take() {
+            Some((b, d)) => (b, Some(d)),
+            None => (Batch::default(), None),
+        };
+        self.sample_into(&mut batch);
+        let (it, dual) = self.improve_with(&batch, dual);
+        if let Some(dual) = dual {
+            self.spare = Some((batch, dual));
+        }
+        it
     }
 
     /// N transitions under the current policy, from a fresh draw of μ₀ and
     /// restarting with probability p after each step.
     pub fn sample(&mut self) -> Batch {
+        let mut batch = Batch::default();
+        self.sample_into(&mut batch);
+        batch
+    }
+
+    /// [`Runner::sample`] into the buffers of `batch` (every entry is overwritten).
+    fn sample_into(&mut self, batch: &mut Batch) {
         let n = self.settings.samples;
         let d = self.critic_features.len();
         let dp = self.psi_len();
@@ -590,12 +609,25 @@ impl Runner {
             ActionSpace::Discrete(_) => 1,
         };
         let p = self.settings.restart;
-        let mut dphi = vec![0.0; n * d];
-        let mut psi = vec![0.0; n * dp];
-        let mut actions = vec![0.0; n * am];
-        let mut rewards = vec![0.0; n];
-        let mut states = vec![0.0; n * sd];
-        let mut next_states = vec![0.0; n * sd];
+        let Batch {
+            dphi,
+            psi,
+            actions,
+            rewards,
+            states,
+            next_states,
+        } = batch;
+        for (v, len) in [
+            (&mut *dphi, n * d),
+            (&mut *psi, n * dp),
+            (&mut *actions, n * am),
+            (&mut *rewards, n),
+            (&mut *states, n * sd),
+            (&mut *next_states, n * sd),
+        ] {
+            v.clear();
+            v.resize(len, 0.0);
+        }
         let (mut s, mut s2) = (vec![0.0; sd], vec![0.0; sd]);
         let mut o = vec![0.0; obs];
         let (mut phi, mut phi2) = (vec![0.0; d], vec![0.0; d]);
@@ -649,14 +681,6 @@ impl Runner {
         }
         self.rng = rng;
         self.gauss = gauss;
-        Batch {
-            dphi,
-            psi,
-            actions,
-            rewards,
-            states,
-            next_states,
-        }
     }
 
     /// Policy evaluation (the critic's dual) and improvement (the WML fit) on a batch.
@@ -664,6 +688,16 @@ impl Runner {
     /// # Errors
     /// A batch the dual cannot be built from (non-finite rewards).
     pub fn improve(&mut self, batch: &Batch) -> Result<Iteration, Error> {
+        self.improve_with(batch, None).0
+    }
+
+    /// [`Runner::improve`] with the buffers of an earlier dual (`None`: new
+    /// ones); hands the dual back for the next batch (`None` after an error).
+    fn improve_with(
+        &mut self,
+        batch: &Batch,
+        dual: Option<SampleDual>,
+    ) -> (Result<Iteration, Error>, Option<SampleDual>) {
         let d = self.critic_features.len();
         let Batch {
             dphi,
@@ -682,7 +716,16 @@ impl Runner {
         } else {
             (dphi, rewards)
         };
-        let mut dual = SampleDual::new(dphi, rewards, d)?;
+        let mut dual = match dual {
+            Some(mut dual) => match dual.refill(dphi, rewards, d) {
+                Ok(()) => dual,
+                Err(e) => return (Err(e), None),
+            },
+            None => match SampleDual::new(dphi, rewards, d) {
+                Ok(dual) => dual,
+                Err(e) => return (Err(e), None),
+            },
+        };
         let sol = dual.solve(alpha, temp, &self.w, self.eta);
         let converged = sol.termination.converged();
         let mut actor_fit = None;
@@ -701,8 +744,11 @@ impl Runner {
             self.eta = Some(sol.eta);
         }
         self.iteration += 1;
-        let (exact, exact_mean) = self.exact_average_rewards()?;
-        Ok(Iteration {
+        let (exact, exact_mean) = match self.exact_average_rewards() {
+            Ok(e) => e,
+            Err(e) => return (Err(e), Some(dual)),
+        };
+        let it = Ok(Iteration {
             eta: sol.eta,
             lambda: sol.lambda,
             divergence: sol.divergence,
@@ -719,7 +765,8 @@ impl Runner {
             actor: self.actor.clone(),
             exact_average_reward: exact,
             exact_average_reward_mean: exact_mean,
-        })
+        });
+        (it, Some(dual))
     }
 
     /// Rewards and `Δφ` averaged over the samples of each (s, a) (tabular).

@@ -132,7 +132,34 @@ impl SampleDual {
     /// # Errors
     /// Fewer than 2 samples, mismatched lengths, non-finite entries.
     pub fn new(dphi: &[f64], rewards: &[f64], d: usize) -> Result<SampleDual, Error> {
+        let mut dual = SampleDual {
+            d,
+            x: Vec::new(),
+            col_scale: Vec::new(),
+            r: Vec::new(),
+            reward_scale: 1.0,
+            base: Vec::new(),
+            adv: Vec::new(),
+            rho: Vec::new(),
+            u: Vec::new(),
+            lam: None,
+            eta: 1.0,
+            noise: 0.0,
+            scratch: Vec::new(),
+        };
+        dual.refill(dphi, rewards, d)?;
+        Ok(dual)
+    }
+
+    /// [`SampleDual::new`] on a new batch in this dual's buffers (the state
+    /// afterwards is the same as a new dual's; nothing of the old batch
+    /// remains, and nothing is allocated when the sizes do not grow).
+    ///
+    /// # Errors
+    /// As [`SampleDual::new`]; the dual is then unusable until a refill succeeds.
+    pub fn refill(&mut self, dphi: &[f64], rewards: &[f64], d: usize) -> Result<(), Error> {
         let n = rewards.len();
+        self.lam = None;
         check_finite_vec("rewards", rewards)?;
         check_finite_vec("feature differences", dphi)?;
         if n < 2 || d == 0 || dphi.len() != n * d {
@@ -145,26 +172,32 @@ impl SampleDual {
             });
         }
         let nf = n as f64;
-        let mut mean = vec![0.0; d];
-        let mut sq = vec![0.0; d];
+        // mean and mean square per column, into `scratch` (2d entries).
+        let acc = &mut self.scratch;
+        acc.clear();
+        acc.resize(2 * d, 0.0);
+        let (mean, sq) = acc.split_at_mut(d);
         for row in dphi.chunks_exact(d) {
             for j in 0..d {
                 mean[j] += row[j] / nf;
                 sq[j] += row[j] * row[j] / nf;
             }
         }
-        let col_scale: Vec<f64> = (0..d)
-            .map(|j| (sq[j] - mean[j] * mean[j]).max(0.0).sqrt())
-            .collect();
-        let top = col_scale.iter().fold(0.0f64, |m, &s| m.max(s));
+        self.col_scale.clear();
+        self.col_scale
+            .extend((0..d).map(|j| (sq[j] - mean[j] * mean[j]).max(0.0).sqrt()));
+        let top = self.col_scale.iter().fold(0.0f64, |m, &s| m.max(s));
         // A constant column shifts every advantage equally (absorbed by λ) and
         // a zero column carries nothing: both are left out.
-        let col_scale: Vec<f64> = col_scale
-            .iter()
-            .map(|&s| if s > 1e-12 * top { s } else { 0.0 })
-            .collect();
-        let mut x = vec![0.0; n * d];
-        for (xr, row) in x.chunks_exact_mut(d).zip(dphi.chunks_exact(d)) {
+        for s in self.col_scale.iter_mut() {
+            if *s <= 1e-12 * top {
+                *s = 0.0;
+            }
+        }
+        let col_scale = &self.col_scale;
+        self.x.clear();
+        self.x.resize(n * d, 0.0);
+        for (xr, row) in self.x.chunks_exact_mut(d).zip(dphi.chunks_exact(d)) {
             for j in 0..d {
                 if col_scale[j] > 0.0 {
                     xr[j] = row[j] / col_scale[j];
@@ -174,21 +207,19 @@ impl SampleDual {
         let rm = rewards.iter().sum::<f64>() / nf;
         let rv = rewards.iter().map(|r| (r - rm).powi(2)).sum::<f64>() / nf;
         let reward_scale = if rv > 0.0 { rv.sqrt() } else { 1.0 };
-        Ok(SampleDual {
-            d,
-            x,
-            col_scale,
-            r: rewards.iter().map(|r| r / reward_scale).collect(),
-            reward_scale,
-            base: vec![1.0 / nf; n],
-            adv: vec![0.0; n],
-            rho: vec![0.0; n],
-            u: vec![0.0; n],
-            lam: None,
-            eta: 1.0,
-            noise: 0.0,
-            scratch: Vec::new(),
-        })
+        self.d = d;
+        self.reward_scale = reward_scale;
+        self.r.clear();
+        self.r.extend(rewards.iter().map(|r| r / reward_scale));
+        self.base.clear();
+        self.base.resize(n, 1.0 / nf);
+        for v in [&mut self.adv, &mut self.rho, &mut self.u] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+        self.eta = 1.0;
+        self.noise = 0.0;
+        Ok(())
     }
 
     /// The rewards' standard deviation, the unit of the standardised η and λ.

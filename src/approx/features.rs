@@ -36,6 +36,8 @@ enum Kind {
         inv_width: Vec<f64>,
     },
     Fourier {
+        /// `ω_jk` stored by input dimension (`omega[k·D + j]`), so that the
+        /// loop over the features j runs over contiguous memory.
         omega: Vec<f64>,
         phase: Vec<f64>,
         scale: f64,
@@ -133,11 +135,11 @@ impl Features {
         let d = bandwidth.len();
         let mut rng = stream(seed, 0xF0F0);
         let mut g = Gauss::default();
-        let mut omega = Vec::with_capacity(count * d);
+        let mut omega = vec![0.0; count * d];
         let mut phase = Vec::with_capacity(count);
-        for _ in 0..count {
-            for &b in bandwidth {
-                omega.push(g.sample(&mut rng) / b);
+        for j in 0..count {
+            for (k, &b) in bandwidth.iter().enumerate() {
+                omega[k * count + j] = g.sample(&mut rng) / b;
             }
             phase.push(std::f64::consts::TAU * rng.random::<f64>());
         }
@@ -211,14 +213,17 @@ impl Features {
                 phase,
                 scale,
             } => {
-                let d = self.input;
-                for (j, x) in out.iter_mut().enumerate() {
-                    let w = &omega[j * d..(j + 1) * d];
-                    let mut a = phase[j];
-                    for k in 0..d {
-                        a += w[k] * o[k];
+                // `a_j = b_j + Σ_k ω_jk o_k` (k in order), one input
+                // dimension at a time over all j: the loops vectorise.
+                out.copy_from_slice(phase);
+                for (k, &ok) in o[..self.input].iter().enumerate() {
+                    let w = &omega[k * self.len..(k + 1) * self.len];
+                    for (x, &wk) in out.iter_mut().zip(w) {
+                        *x += wk * ok;
                     }
-                    *x = scale * cos(a);
+                }
+                for x in out.iter_mut() {
+                    *x = scale * cos(*x);
                 }
             }
             Kind::Quadratic => {
