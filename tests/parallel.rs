@@ -219,8 +219,8 @@ fn results_are_pinned_and_the_same_on_every_target() {
         0x81f174aff66e69a4, // bandit alpha=1
         0x904b629db6f9405e, // bandit alpha=2
         0x0525fa1d1c12923e, // bandit alpha=10
-        0xc345a5a620dfd06f, // fa Pendulum alpha=1
-        0xfecc8ac2b0fc3408, // fa Lqr1 alpha=0.5
+        0x64e0153bb98027f9, // fa Pendulum alpha=1
+        0x98e8095d7db134d3, // fa Lqr1 alpha=0.5
     ];
     let table: Vec<String> = got
         .iter()

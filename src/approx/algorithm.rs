@@ -340,8 +340,11 @@ pub struct Iteration {
     pub clamped: usize,
     /// Newton steps of the critic's dual.
     pub critic_newton_steps: u32,
-    /// Hessians the critic built (the other steps reused the last one).
+    /// Hessians the critic built (the other steps solved the Newton system
+    /// by conjugate gradients preconditioned with the last one).
     pub critic_hessians: u32,
+    /// The Hessian–vector products of those conjugate-gradient steps.
+    pub critic_hessian_products: u32,
     /// `max |∇G|` of the dual at the critic's solution.
     pub critic_gradient_norm: f64,
     /// Why the critic's solve stopped; an unconverged critic is not used.
@@ -625,7 +628,7 @@ impl Runner {
             (&mut *states, n * sd),
             (&mut *next_states, n * sd),
         ] {
-            v.clear();
+            // Every entry is written below: no need to clear.
             v.resize(len, 0.0);
         }
         let (mut s, mut s2) = (vec![0.0; sd], vec![0.0; sd]);
@@ -758,6 +761,7 @@ impl Runner {
             clamped: sol.clamped,
             critic_newton_steps: sol.newton_steps,
             critic_hessians: sol.hessians,
+            critic_hessian_products: sol.hessian_products,
             critic_gradient_norm: sol.gradient_norm,
             critic_termination: sol.termination,
             actor_fit,

@@ -47,6 +47,14 @@ pub const GRAD_TOL: f64 = 1e-9;
 pub const DECREMENT_TOL: f64 = 1e-14;
 /// Newton steps before the solve reports [`Termination::IterationCap`].
 pub const MAX_NEWTON: u32 = 100;
+/// Hessian–vector products per conjugate-gradient solve before the Hessian
+/// is rebuilt at the current point (one Hessian costs about as much as
+/// 10–15 products).
+pub const CG_MAX: usize = 8;
+/// The conjugate-gradient steps solve the Newton system to a residual of
+/// `min(CG_FORCING, √‖∇G‖∞)` relative to the gradient (an inexact Newton
+/// method with superlinear convergence).
+pub const CG_FORCING: f64 = 0.1;
 /// The range of the standardised η in the trust-region search.
 pub const ETA_RANGE: (f64, f64) = (1e-8, 1e8);
 
@@ -81,8 +89,11 @@ pub struct CriticSolution {
     pub clamped: usize,
     /// Newton steps taken.
     pub newton_steps: u32,
-    /// Hessians built (a step may reuse the last one, a chord step).
+    /// Hessians built (the other steps solve the Newton system by
+    /// conjugate gradients preconditioned with the last one).
     pub hessians: u32,
+    /// Hessian–vector products of those conjugate-gradient solves.
+    pub hessian_products: u32,
     /// `max |∇G|` at the returned point (standardised units).
     pub gradient_norm: f64,
     /// Why the solve stopped.
@@ -109,6 +120,27 @@ pub struct SampleDual {
     /// The rounding error of the last value (see [`SampleDual::value`]).
     noise: f64,
     scratch: Vec<f64>,
+    /// `y_t = (A_t − λ)/η` at the last point whose curvature was prepared.
+    y: Vec<f64>,
+    /// `x_t·p_w` of the last Hessian–vector product (the step's `XΔw` is
+    /// accumulated from them for the line search).
+    xp: Vec<f64>,
+    /// `m = Σ u_t v′_t` of the prepared curvature (filled by the first product).
+    m: Vec<f64>,
+    /// `Σ u_t` of the prepared curvature.
+    total: f64,
+    /// The Cholesky factor of the last Hessian built in this solve (the
+    /// preconditioner of the conjugate-gradient steps).
+    factor: Vec<f64>,
+}
+
+/// The conjugate-gradient solver's vectors (kept across steps).
+#[derive(Debug, Clone, Default)]
+struct Pcg {
+    r: Vec<f64>,
+    z: Vec<f64>,
+    p: Vec<f64>,
+    q: Vec<f64>,
 }
 
 /// Which unknowns a solve has: w alone (η given, standardised) or (w, η).
@@ -146,6 +178,11 @@ impl SampleDual {
             eta: 1.0,
             noise: 0.0,
             scratch: Vec::new(),
+            y: Vec::new(),
+            xp: Vec::new(),
+            m: Vec::new(),
+            total: 0.0,
+            factor: Vec::new(),
         };
         dual.refill(dphi, rewards, d)?;
         Ok(dual)
@@ -172,36 +209,44 @@ impl SampleDual {
             });
         }
         let nf = n as f64;
-        // mean and mean square per column, into `scratch` (2d entries).
+        // Σ Δφ and Σ Δφ² per column, into `scratch` (2d entries).
         let acc = &mut self.scratch;
         acc.clear();
         acc.resize(2 * d, 0.0);
-        let (mean, sq) = acc.split_at_mut(d);
+        let (sum, sq) = acc.split_at_mut(d);
         for row in dphi.chunks_exact(d) {
             for j in 0..d {
-                mean[j] += row[j] / nf;
-                sq[j] += row[j] * row[j] / nf;
+                sum[j] += row[j];
+                sq[j] += row[j] * row[j];
             }
         }
+        let inv_n = 1.0 / nf;
         self.col_scale.clear();
-        self.col_scale
-            .extend((0..d).map(|j| (sq[j] - mean[j] * mean[j]).max(0.0).sqrt()));
+        self.col_scale.extend((0..d).map(|j| {
+            let mean = sum[j] * inv_n;
+            (sq[j] * inv_n - mean * mean).max(0.0).sqrt()
+        }));
         let top = self.col_scale.iter().fold(0.0f64, |m, &s| m.max(s));
         // A constant column shifts every advantage equally (absorbed by λ) and
-        // a zero column carries nothing: both are left out.
+        // a zero column carries nothing: both are left out (their x is 0).
         for s in self.col_scale.iter_mut() {
             if *s <= 1e-12 * top {
                 *s = 0.0;
             }
         }
-        let col_scale = &self.col_scale;
-        self.x.clear();
+        // 1/σ_j (0 for a column left out), into `scratch`.
+        let inv = &mut self.scratch;
+        inv.clear();
+        inv.extend(
+            self.col_scale
+                .iter()
+                .map(|&s| if s > 0.0 { 1.0 / s } else { 0.0 }),
+        );
+        // Every entry is written: no need to clear.
         self.x.resize(n * d, 0.0);
         for (xr, row) in self.x.chunks_exact_mut(d).zip(dphi.chunks_exact(d)) {
-            for j in 0..d {
-                if col_scale[j] > 0.0 {
-                    xr[j] = row[j] / col_scale[j];
-                }
+            for ((x, &v), &i) in xr.iter_mut().zip(row).zip(inv.iter()) {
+                *x = v * i;
             }
         }
         let rm = rewards.iter().sum::<f64>() / nf;
@@ -213,7 +258,13 @@ impl SampleDual {
         self.r.extend(rewards.iter().map(|r| r / reward_scale));
         self.base.clear();
         self.base.resize(n, 1.0 / nf);
-        for v in [&mut self.adv, &mut self.rho, &mut self.u] {
+        for v in [
+            &mut self.adv,
+            &mut self.rho,
+            &mut self.u,
+            &mut self.y,
+            &mut self.xp,
+        ] {
             v.clear();
             v.resize(n, 0.0);
         }
@@ -247,19 +298,54 @@ impl SampleDual {
     /// error is about `ε_mach (|G| + |λ| + η ln N + max|A|)`: below that no
     /// step can show a decrease, and the solver stops there.
     pub fn value(&mut self, z: &[f64], alpha: f64, u: Unknowns) -> f64 {
+        if !self.valid_point(z, u) {
+            return f64::INFINITY;
+        }
         let d = self.d;
+        let w = &z[..d];
+        for ((a, row), &r) in self.adv.iter_mut().zip(self.x.chunks_exact(d)).zip(&self.r) {
+            *a = r + dot(w, row);
+        }
+        self.value_of_advantages(z, alpha, u)
+    }
+
+    /// [`SampleDual::value`] at `z = z₀ + t·s` from the advantages at `z₀`
+    /// and `X s_w` (O(N) instead of a pass over the N × d batch; the same
+    /// advantages up to rounding in the last bits).
+    fn value_along(
+        &mut self,
+        z: &[f64],
+        alpha: f64,
+        u: Unknowns,
+        adv0: &[f64],
+        t: f64,
+        xs: &[f64],
+    ) -> f64 {
+        if !self.valid_point(z, u) {
+            return f64::INFINITY;
+        }
+        for ((a, &a0), &q) in self.adv.iter_mut().zip(adv0).zip(xs) {
+            *a = a0 + t * q;
+        }
+        self.value_of_advantages(z, alpha, u)
+    }
+
+    /// η̃ > 0 and z finite (otherwise the point is outside the domain and
+    /// forgets the last λ).
+    fn valid_point(&mut self, z: &[f64], u: Unknowns) -> bool {
         let eta = self.eta_of(z, u);
         if eta.is_nan() || eta <= 0.0 || !eta.is_finite() || z.iter().any(|v| !v.is_finite()) {
             self.lam = None;
-            return f64::INFINITY;
+            return false;
         }
-        let w = &z[..d];
-        let mut amax = 0.0f64;
-        for ((a, row), &r) in self.adv.iter_mut().zip(self.x.chunks_exact(d)).zip(&self.r) {
-            let s = r + dot(w, row);
-            *a = s;
-            amax = amax.max(s.abs());
-        }
+        true
+    }
+
+    /// G from the advantages in `self.adv` at `z`.
+    fn value_of_advantages(&mut self, z: &[f64], alpha: f64, u: Unknowns) -> f64 {
+        let eta = self.eta_of(z, u);
+        let w = &z[..self.d];
+        let amax = self.adv.iter().fold(0.0f64, |m, a| m.max(a.abs()));
         // The last point's λ starts the solve: Newton's trial points are close.
         let hint = self.lam.map(|l| l.lambda);
         let lam = lambda::solve_from(&self.base, &self.adv, alpha, eta, &mut self.rho, hint);
@@ -368,6 +454,151 @@ impl SampleDual {
         }
     }
 
+    /// Prepares the Hessian–vector products at the last evaluated point:
+    /// `u_t`, `y_t` and `Σ u_t` (O(N); `m` follows in the first product).
+    /// `false` if there is no evaluated point.
+    fn prepare_curvature(&mut self) -> bool {
+        let Some(lam) = self.lam else {
+            return false;
+        };
+        let eta = self.eta;
+        for (((ut, yt), &p), &a) in self
+            .u
+            .iter_mut()
+            .zip(self.y.iter_mut())
+            .zip(&self.rho)
+            .zip(&self.adv)
+        {
+            *ut = if p > 0.0 {
+                p * lam.inv_base(a) / eta
+            } else {
+                0.0
+            };
+            *yt = (a - lam.lambda) / eta;
+        }
+        self.total = self.u.iter().sum();
+        self.m.clear();
+        true
+    }
+
+    /// `out = ∇²G p` at the prepared point without forming the Hessian: one
+    /// pass over the samples, `Σ_t u_t v′_t (v′_tᵀp) − m (mᵀp)/Σu + ν p_w`
+    /// with `v′_t = (Δφ_t, −y_t)` (2·N·d multiply-adds; the first product
+    /// also accumulates `m`). Leaves `x_t·p_w` in `self.xp`.
+    fn hessian_vector(&mut self, u: Unknowns, p: &[f64], out: &mut [f64]) {
+        let d = self.d;
+        let k = self.unknowns(u);
+        let pe = if k > d { p[d] } else { 0.0 };
+        let first = self.m.is_empty();
+        if first {
+            self.m.resize(k, 0.0);
+        }
+        out.fill(0.0);
+        let (mut out_e, mut my) = (0.0, 0.0);
+        for (((row, &ut), &yt), xp) in self
+            .x
+            .chunks_exact(d)
+            .zip(&self.u)
+            .zip(&self.y)
+            .zip(self.xp.iter_mut())
+        {
+            let q = dot(row, &p[..d]);
+            *xp = q;
+            if ut == 0.0 {
+                continue;
+            }
+            let c = ut * (q - yt * pe);
+            for (o, &x) in out[..d].iter_mut().zip(row) {
+                *o += c * x;
+            }
+            out_e -= c * yt;
+            if first {
+                for (mj, &x) in self.m[..d].iter_mut().zip(row) {
+                    *mj += ut * x;
+                }
+                my -= ut * yt;
+            }
+        }
+        if k > d {
+            out[d] = out_e;
+            if first {
+                self.m[d] = my;
+            }
+        }
+        if self.total > 0.0 {
+            let mp = dot(&self.m, p) / self.total;
+            for (o, &mj) in out.iter_mut().zip(&self.m) {
+                *o -= mj * mp;
+            }
+        }
+        for j in 0..d {
+            out[j] += CRITIC_RIDGE * p[j];
+        }
+    }
+
+    /// Solves `∇²G s = −g` at the prepared point by conjugate gradients
+    /// preconditioned with the kept factor `M = LLᵀ` (the Hessian at an
+    /// earlier point), to `‖r‖₂ ≤ tol·‖g‖₂` in at most [`CG_MAX`] products.
+    /// Returns whether it reached the tolerance; `s` is a descent direction
+    /// either way (a CG iterate) unless the curvature came out non-positive
+    /// (then `s` is zero and the answer `false`).
+    fn pcg(
+        &mut self,
+        u: Unknowns,
+        g: &[f64],
+        tol: f64,
+        s: &mut [f64],
+        xs: &mut [f64],
+        work: &mut Pcg,
+    ) -> (bool, u32) {
+        let k = g.len();
+        let Pcg { r, z, p, q } = work;
+        for v in [&mut *r, &mut *z, &mut *p, &mut *q] {
+            v.clear();
+            v.resize(k, 0.0);
+        }
+        s.fill(0.0);
+        xs.fill(0.0);
+        for (rj, &gj) in r.iter_mut().zip(g) {
+            *rj = -gj;
+        }
+        let gn = dot(r, r).sqrt();
+        z.copy_from_slice(r);
+        cholesky_solve(&self.factor, k, z);
+        p.copy_from_slice(z);
+        let mut rz = dot(r, z);
+        for i in 1..=CG_MAX as u32 {
+            self.hessian_vector(u, p, q);
+            let pq = dot(p, q);
+            if pq.is_nan() || pq <= 0.0 || rz.is_nan() || rz <= 0.0 {
+                s.fill(0.0);
+                return (false, i);
+            }
+            let a = rz / pq;
+            for (sj, &pj) in s.iter_mut().zip(p.iter()) {
+                *sj += a * pj;
+            }
+            for (q, &xp) in xs.iter_mut().zip(&self.xp) {
+                *q += a * xp;
+            }
+            for (rj, &qj) in r.iter_mut().zip(q.iter()) {
+                *rj -= a * qj;
+            }
+            if dot(r, r).sqrt() <= tol * gn {
+                return (true, i);
+            }
+            z.copy_from_slice(r);
+            cholesky_solve(&self.factor, k, z);
+            let rz_new = dot(r, z);
+            let beta = rz_new / rz;
+            rz = rz_new;
+            for (pj, &zj) in p.iter_mut().zip(z.iter()) {
+                *pj = zj + beta * *pj;
+            }
+        }
+        (false, CG_MAX as u32)
+    }
+
     /// Standardised `(w̃, η̃)` of weights and η in their own units.
     pub fn standardise(&self, w: &[f64], eta: f64) -> (Vec<f64>, f64) {
         let z = w
@@ -409,11 +640,13 @@ impl SampleDual {
         let mut trial = vec![0.0; k];
         let mut value = self.value(&z, alpha, unknowns);
         let mut termination = Termination::IterationCap;
-        let (mut steps, mut hessians) = (0, 0);
-        let mut factor = Vec::new();
-        // Whether `factor` holds the Hessian at the current z, at an earlier
-        // point (a chord step), or nothing yet.
-        let (mut fresh, mut have) = (false, false);
+        let (mut steps, mut hessians, mut products) = (0, 0, 0);
+        let mut work = Pcg::default();
+        let n = self.adv.len();
+        let (mut adv0, mut xs) = (vec![0.0; n], vec![0.0; n]);
+        let mut g_trial = vec![0.0; k];
+        // A Hessian at the first step (a factor kept from the last batch
+        // preconditions this one's badly: measured, it only adds products).
         let mut refresh = true;
         if !value.is_finite() {
             termination = Termination::NotFinite;
@@ -425,22 +658,35 @@ impl SampleDual {
                 termination = Termination::Converged;
                 break;
             }
-            if refresh || !have {
+            // Whether the step is an exact Newton step (a Hessian at this z).
+            let fresh = refresh;
+            if refresh {
                 self.hessian(unknowns, &mut h);
                 hessians += 1;
-                if factor_damped(&h, k, &mut factor).is_none() {
+                if factor_damped(&h, k, &mut self.factor).is_none() {
                     termination = Termination::NotFinite;
                     break;
                 }
-                (fresh, have, refresh) = (true, true, false);
+                refresh = false;
+                for (s, &gj) in step.iter_mut().zip(&g) {
+                    *s = -gj;
+                }
+                cholesky_solve(&self.factor, k, &mut step);
+            } else {
+                if !self.prepare_curvature() {
+                    termination = Termination::NotFinite;
+                    break;
+                }
+                let tol = CG_FORCING.min(gnorm.sqrt());
+                let (ok, used) = self.pcg(unknowns, &g, tol, &mut step, &mut xs, &mut work);
+                products += used;
+                // The preconditioner is too far from this Hessian: rebuild
+                // it at the next step (this one still descends).
+                refresh = !ok;
             }
-            for (s, &gj) in step.iter_mut().zip(&g) {
-                *s = -gj;
-            }
-            cholesky_solve(&factor, k, &mut step);
             let slope: f64 = step.iter().zip(&g).map(|(a, b)| a * b).sum();
             if slope.is_nan() || slope >= 0.0 {
-                // Not a descent direction: only a stale factor can do that.
+                // Not a descent direction: only an inexact solve can do that.
                 if fresh {
                     termination = Termination::NotFinite;
                     break;
@@ -453,37 +699,60 @@ impl SampleDual {
                 break;
             }
             steps += 1;
+            if fresh {
+                // X s_w for the line search (the CG steps accumulate it).
+                for (q, row) in xs.iter_mut().zip(self.x.chunks_exact(d)) {
+                    *q = dot(row, &step[..d]);
+                }
+            }
+            adv0.copy_from_slice(&self.adv);
             // η may shrink at most fourfold in one step (it must stay positive).
             let mut t: f64 = 1.0;
             if k > d && step[d] < 0.0 {
                 t = t.min(0.75 * z[d] / -step[d]);
             }
             let mut accepted = false;
-            for _ in 0..50 {
+            if !fresh && -0.5 * slope <= self.noise {
+                // The predicted decrease is below G's rounding, so no value
+                // can confirm it: the step is taken if it cuts the gradient.
                 for ((tr, &zj), &sj) in trial.iter_mut().zip(&z).zip(&step) {
                     *tr = zj + t * sj;
                 }
                 if k > d {
                     trial[d] = trial[d].clamp(ETA_RANGE.0, ETA_RANGE.1);
                 }
-                let v = self.value(&trial, alpha, unknowns);
-                if v.is_finite() && v < value && v <= value + 1e-4 * t * slope {
-                    value = v;
-                    accepted = true;
-                    break;
+                let v = self.value_along(&trial, alpha, unknowns, &adv0, t, &xs);
+                if v.is_finite() {
+                    self.gradient(&trial, alpha, unknowns, &mut g_trial);
+                    if max_abs(&g_trial) < gnorm {
+                        value = v;
+                        accepted = true;
+                    }
                 }
-                t *= 0.5;
+            } else {
+                for _ in 0..50 {
+                    for ((tr, &zj), &sj) in trial.iter_mut().zip(&z).zip(&step) {
+                        *tr = zj + t * sj;
+                    }
+                    if k > d {
+                        trial[d] = trial[d].clamp(ETA_RANGE.0, ETA_RANGE.1);
+                    }
+                    let v = self.value_along(&trial, alpha, unknowns, &adv0, t, &xs);
+                    if v.is_finite() && v < value && v <= value + 1e-4 * t * slope {
+                        value = v;
+                        accepted = true;
+                        break;
+                    }
+                    t *= 0.5;
+                }
             }
             if accepted {
                 std::mem::swap(&mut z, &mut trial);
                 self.gradient(&z, alpha, unknowns, &mut g);
-                // Keep the factor (a chord step) while it still cuts the
-                // gradient fourfold per step; refresh it otherwise.
-                refresh = max_abs(&g) > 0.25 * gnorm;
-                fresh = false;
             } else {
                 // Back to z: no step decreased G.
-                value = self.value(&z, alpha, unknowns);
+                self.adv.copy_from_slice(&adv0);
+                value = self.value_of_advantages(&z, alpha, unknowns);
                 if !fresh {
                     refresh = true;
                     continue;
@@ -495,6 +764,11 @@ impl SampleDual {
                     Termination::LineSearchFailed
                 };
             }
+        }
+        // The advantages were updated along the steps: recompute them at z
+        // exactly for the reported point.
+        if self.valid_point(&z, unknowns) {
+            self.value(&z, alpha, unknowns);
         }
         self.gradient(&z, alpha, unknowns, &mut g);
         let lam = self.lam.map_or(f64::NAN, |l| l.lambda);
@@ -527,6 +801,7 @@ impl SampleDual {
             rho: self.rho.clone(),
             newton_steps: steps,
             hessians,
+            hessian_products: products,
             gradient_norm: max_abs(&g),
             termination,
         }
