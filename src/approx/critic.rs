@@ -55,6 +55,8 @@ pub const CG_MAX: usize = 8;
 /// `min(CG_FORCING, √‖∇G‖∞)` relative to the gradient (an inexact Newton
 /// method with superlinear convergence).
 pub const CG_FORCING: f64 = 0.1;
+/// The shortest line-search step tried (2⁻⁵⁰ of the Newton step).
+pub const MIN_STEP: f64 = 8.881_784_197_001_252e-16;
 /// The range of the standardised η in the trust-region search.
 pub const ETA_RANGE: (f64, f64) = (1e-8, 1e8);
 
@@ -610,9 +612,22 @@ impl SampleDual {
     }
 
     /// Minimises G by Newton's method with a backtracking (Armijo) line search
-    /// (a step reuses the last Hessian while that still cuts the gradient
-    /// fourfold: a chord step; the Hessian is rebuilt otherwise) from `w0` (own units) and, for the trust region, `eta0` (own units;
+    /// from `w0` (own units) and, for the trust region, `eta0` (own units;
     /// `None`: the Pearson estimate `σ_r/√(2ε)`).
+    ///
+    /// The first step builds the Hessian and factors it; later steps solve
+    /// the Newton system inexactly by conjugate gradients preconditioned with
+    /// that factor ([`CG_FORCING`]; products of 2·N·d instead of a Hessian
+    /// of N·k²/2), and the Hessian is rebuilt at the current point when CG
+    /// needs more than [`CG_MAX`] products, gives no descent, or its step
+    /// finds no decrease. Convergence is `max|∇G| ≤ GRAD_TOL`, or the
+    /// decrement of an exact Newton step (a Hessian at this point) below
+    /// `DECREMENT_TOL` or G's rounding. The line search's trial points take
+    /// their advantages from `A(z) + t·X s` (O(N)), backtracks by the
+    /// safeguarded quadratic model, and where the predicted decrease of an
+    /// inexact step is below G's rounding (so no value can confirm it) takes
+    /// the step if it cuts `max|∇G|`. The reported point is re-evaluated
+    /// exactly.
     pub fn solve(
         &mut self,
         alpha: f64,
@@ -743,7 +758,18 @@ impl SampleDual {
                         accepted = true;
                         break;
                     }
-                    t *= 0.5;
+                    // The minimiser of the quadratic through G(z), its slope
+                    // and G(z + t s), kept within [t/10, t/2].
+                    let curve = v - value - slope * t;
+                    let tq = if v.is_finite() && curve > 0.0 {
+                        -slope * t * t / (2.0 * curve)
+                    } else {
+                        0.5 * t
+                    };
+                    t = tq.clamp(0.1 * t, 0.5 * t);
+                    if t < MIN_STEP {
+                        break;
+                    }
                 }
             }
             if accepted {
@@ -810,4 +836,70 @@ impl SampleDual {
 
 fn max_abs(v: &[f64]) -> f64 {
     v.iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::normals;
+    use wasm_bindgen_test::wasm_bindgen_test;
+
+    /// The Hessian–vector product of the conjugate-gradient steps is the
+    /// dense Hessian times the vector, for every α (κ-clamped samples at
+    /// α > 1) and both sets of unknowns; the line search's `X s` is `X s_w`.
+    #[wasm_bindgen_test(unsupported = test)]
+    fn hessian_vector_products_are_the_dense_hessian_times_the_vector() {
+        let (d, n) = (5, 200);
+        let dphi = normals(n * d, 3);
+        let rewards: Vec<f64> = normals(n, 4).iter().map(|r| 2.0 * r).collect();
+        for alpha in [-2.0, 0.5, 1.0, 2.0, 5.0] {
+            for u in [
+                Unknowns::Weights { eta: 0.4 },
+                Unknowns::WeightsAndEta { epsilon: 0.2 },
+            ] {
+                let mut dual = SampleDual::new(&dphi, &rewards, d).unwrap();
+                let k = dual.unknowns(u);
+                let mut z = vec![0.3, -0.2, 0.1, 0.05, -0.1];
+                if k > d {
+                    z.push(0.4);
+                }
+                assert!(dual.value(&z, alpha, u).is_finite());
+                if alpha > 1.0 {
+                    assert!(dual.weights().iter().any(|&w| w == 0.0), "α {alpha}");
+                }
+                let mut h = vec![0.0; k * k];
+                dual.hessian(u, &mut h);
+                assert!(dual.prepare_curvature());
+                for seed in [5, 6] {
+                    let p = normals(k, seed);
+                    let mut hp = vec![0.0; k];
+                    dual.hessian_vector(u, &p, &mut hp);
+                    // The size of the terms that cancel in H (m mᵀ/Σu
+                    // against Σ u v vᵀ): the rounding of both sides scales with it.
+                    let v = |t: usize, j: usize| if j < d { dual.x[t * d + j] } else { -dual.y[t] };
+                    let vp: Vec<f64> = (0..n)
+                        .map(|t| (0..k).map(|l| v(t, l) * p[l]).sum::<f64>().abs())
+                        .collect();
+                    let mp: f64 = (0..k).map(|l| (dual.m[l] * p[l]).abs()).sum();
+                    for j in 0..k {
+                        let want: f64 = (0..k).map(|l| h[j * k + l] * p[l]).sum();
+                        let bound: f64 = (0..n)
+                            .map(|t| dual.u[t] * v(t, j).abs() * vp[t])
+                            .sum::<f64>()
+                            + dual.m[j].abs() * mp / dual.total
+                            + (0..k).map(|l| (h[j * k + l] * p[l]).abs()).sum::<f64>();
+                        assert!(
+                            (hp[j] - want).abs() <= 1e-13 * bound,
+                            "α {alpha}, {u:?}, row {j}: {} against {want} (terms {bound})",
+                            hp[j]
+                        );
+                    }
+                    for (t, row) in dual.x.chunks_exact(d).enumerate() {
+                        let q: f64 = row.iter().zip(&p).map(|(a, b)| a * b).sum();
+                        assert!((dual.xp[t] - q).abs() <= 1e-13 * (1.0 + q.abs()));
+                    }
+                }
+            }
+        }
+    }
 }
