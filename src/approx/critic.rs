@@ -865,7 +865,7 @@ mod tests {
                 }
                 assert!(dual.value(&z, alpha, u).is_finite());
                 if alpha > 1.0 {
-                    assert!(dual.weights().iter().any(|&w| w == 0.0), "α {alpha}");
+                    assert!(dual.weights().contains(&0.0), "α {alpha}");
                 }
                 let mut h = vec![0.0; k * k];
                 dual.hessian(u, &mut h);
