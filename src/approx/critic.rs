@@ -55,6 +55,10 @@ pub const CG_MAX: usize = 8;
 /// `min(CG_FORCING, √‖∇G‖∞)` relative to the gradient (an inexact Newton
 /// method with superlinear convergence).
 pub const CG_FORCING: f64 = 0.1;
+/// An accepted step shorter than this fraction of the Newton step is
+/// damped: the next step builds the Hessian (exact Newton far from the
+/// solution, conjugate gradients near it).
+pub const DAMPED_STEP: f64 = 0.1;
 /// The shortest line-search step tried (2⁻⁵⁰ of the Newton step).
 pub const MIN_STEP: f64 = 8.881_784_197_001_252e-16;
 /// The range of the standardised η in the trust-region search.
@@ -729,7 +733,8 @@ impl SampleDual {
             let mut accepted = false;
             if !fresh && -0.5 * slope <= self.noise {
                 // The predicted decrease is below G's rounding, so no value
-                // can confirm it: the step is taken if it cuts the gradient.
+                // can confirm it: the step is taken if G rises by no more
+                // than its rounding and the step cuts the gradient.
                 for ((tr, &zj), &sj) in trial.iter_mut().zip(&z).zip(&step) {
                     *tr = zj + t * sj;
                 }
@@ -737,7 +742,7 @@ impl SampleDual {
                     trial[d] = trial[d].clamp(ETA_RANGE.0, ETA_RANGE.1);
                 }
                 let v = self.value_along(&trial, alpha, unknowns, &adv0, t, &xs);
-                if v.is_finite() {
+                if v.is_finite() && v <= value + self.noise {
                     self.gradient(&trial, alpha, unknowns, &mut g_trial);
                     if max_abs(&g_trial) < gnorm {
                         value = v;
@@ -775,6 +780,9 @@ impl SampleDual {
             if accepted {
                 std::mem::swap(&mut z, &mut trial);
                 self.gradient(&z, alpha, unknowns, &mut g);
+                // A strongly damped step: far from the solution, where exact
+                // Newton steps are worth their Hessian.
+                refresh |= t < DAMPED_STEP;
             } else {
                 // Back to z: no step decreased G.
                 self.adv.copy_from_slice(&adv0);
