@@ -55,10 +55,6 @@ pub const CG_MAX: usize = 8;
 /// `min(CG_FORCING, √‖∇G‖∞)` relative to the gradient (an inexact Newton
 /// method with superlinear convergence).
 pub const CG_FORCING: f64 = 0.1;
-/// An accepted step shorter than this fraction of the Newton step is
-/// damped: the next step builds the Hessian (exact Newton far from the
-/// solution, conjugate gradients near it).
-pub const DAMPED_STEP: f64 = 0.1;
 /// The shortest line-search step tried (2⁻⁵⁰ of the Newton step).
 pub const MIN_STEP: f64 = 8.881_784_197_001_252e-16;
 /// The range of the standardised η in the trust-region search.
@@ -780,9 +776,6 @@ impl SampleDual {
             if accepted {
                 std::mem::swap(&mut z, &mut trial);
                 self.gradient(&z, alpha, unknowns, &mut g);
-                // A strongly damped step: far from the solution, where exact
-                // Newton steps are worth their Hessian.
-                refresh |= t < DAMPED_STEP;
             } else {
                 // Back to z: no step decreased G.
                 self.adv.copy_from_slice(&adv0);
