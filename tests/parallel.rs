@@ -219,6 +219,10 @@ fn results_are_pinned_and_the_same_on_every_target() {
         0x81f174aff66e69a4, // bandit alpha=1
         0x904b629db6f9405e, // bandit alpha=2
         0x0525fa1d1c12923e, // bandit alpha=10
+        // The fa rows were re-pinned for the critic's conjugate-gradient
+        // steps: on the first batch (same samples) η, λ and the gain move by
+        // ≤ 1e-7 relative, within the solve's tolerance; later batches are
+        // sampled under those slightly different policies.
         0x64e0153bb98027f9, // fa Pendulum alpha=1
         0x98e8095d7db134d3, // fa Lqr1 alpha=0.5
     ];
