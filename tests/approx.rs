@@ -621,6 +621,40 @@ fn whole_cycle_batches_run_on_to_the_start_state() {
 }
 
 #[wasm_bindgen_test(unsupported = test)]
+fn a_converged_critic_has_a_small_gradient_even_beside_the_kappa_kinks() {
+    // At α ≥ 50 and tiny η, f*″ is unbounded beside the κ kinks: the Newton
+    // decrement can vanish at a gradient of 0.1 (lqr1, α = 100, η = 10⁻⁶,
+    // iteration 2 stopped there as "converged"). Every solve that says
+    // converged must be stationary, and one that is not keeps the policy.
+    let mut failed = 0;
+    for (alpha, eta) in [(100.0, 1e-6), (50.0, 1e-6), (100.0, 1e-3)] {
+        let mut s = Settings::for_task(TaskName::Lqr1);
+        s.alpha = alpha;
+        s.temperature = Temperature::Fixed { eta };
+        let mut r = Runner::new(&s, 0).unwrap();
+        for _ in 0..4 {
+            let k0 = r.actor().clone();
+            let it = r.step().unwrap();
+            if it.critic_termination.converged() {
+                assert!(
+                    it.critic_gradient_norm <= eppo::approx::critic::DECREMENT_GRAD_MAX,
+                    "α = {alpha}, η = {eta}: converged at max |∇G| = {}",
+                    it.critic_gradient_norm
+                );
+            } else {
+                failed += 1;
+                assert!(!it.policy_updated);
+                assert_eq!(r.actor(), &k0, "a failed critic keeps the actor");
+            }
+        }
+    }
+    assert!(
+        failed > 0,
+        "these settings are meant to reach the stiff case"
+    );
+}
+
+#[wasm_bindgen_test(unsupported = test)]
 fn settings_defaults_round_trip_and_bad_input_is_refused() {
     for t in TaskName::ALL {
         let s = Settings::for_task(t);

@@ -43,8 +43,15 @@ use serde::Serialize;
 pub const CRITIC_RIDGE: f64 = 1e-6;
 /// Converged when `max |∇G| ≤ GRAD_TOL` (standardised units)...
 pub const GRAD_TOL: f64 = 1e-9;
-/// ...or when half the squared Newton decrement is below `DECREMENT_TOL·(1 + |G|)`.
+/// ...or when half the squared Newton decrement is below `DECREMENT_TOL·(1 + |G|)`
+/// (or G's rounding) while `max |∇G| ≤ DECREMENT_GRAD_MAX`.
 pub const DECREMENT_TOL: f64 = 1e-14;
+/// The largest gradient a vanishing Newton decrement may stop at. Near the κ
+/// kinks of α > 2, `f*″` is unbounded, so the Hessian can be huge while the
+/// gradient is not: the decrement `½gᵀH⁻¹g` then vanishes beside a gradient
+/// of 0.1 (lqr1 at α = 100, η = 10⁻⁶), far from the minimum. Converged solves
+/// at the rounding floor end with gradients of at most about 10⁻⁵.
+pub const DECREMENT_GRAD_MAX: f64 = 1e-4;
 /// Newton steps before the solve reports [`Termination::IterationCap`].
 pub const MAX_NEWTON: u32 = 100;
 /// Hessian–vector products per conjugate-gradient solve before the Hessian
@@ -709,7 +716,10 @@ impl SampleDual {
                 refresh = true;
                 continue;
             }
-            if fresh && -0.5 * slope <= (DECREMENT_TOL * (1.0 + value.abs())).max(self.noise) {
+            if fresh
+                && gnorm <= DECREMENT_GRAD_MAX
+                && -0.5 * slope <= (DECREMENT_TOL * (1.0 + value.abs())).max(self.noise)
+            {
                 termination = Termination::Converged;
                 break;
             }
@@ -785,7 +795,7 @@ impl SampleDual {
                     continue;
                 }
                 // At G's rounding floor that is convergence, otherwise a failure.
-                termination = if -0.5 * slope <= 1e3 * self.noise {
+                termination = if gnorm <= DECREMENT_GRAD_MAX && -0.5 * slope <= 1e3 * self.noise {
                     Termination::Converged
                 } else {
                     Termination::LineSearchFailed
