@@ -49,6 +49,11 @@ use crate::termination::Termination;
 const KINK_MODE_C: f64 = 4.0;
 /// Model Newton steps of [`kink_start`] (scalar work, no pass over the arms).
 const KINK_START_STEPS: usize = 4;
+/// The most arms whose order the kink search keeps on the stack.
+const KINK_STACK: usize = 64;
+/// The kink search decides the sign of `h = ln S` from S directly where
+/// `|S − 1| > PROBE_TOL`, far beyond the rounding of either sum.
+const PROBE_TOL: f64 = 1e-9;
 /// Below this `c = α − 1` the gap parametrisation is used.
 const GAP_MODE_C: f64 = -1e-3;
 /// Stop when `|ln Σ w| ≤ ROOT_TOL` (a few ulps of the sum; the weights are
@@ -145,6 +150,7 @@ impl Near {
 }
 
 /// `ln(x − y)` for `x ≥ y`, halving first when `x − y` overflows.
+#[inline]
 pub(crate) fn ln_sub(x: f64, y: f64) -> f64 {
     let d = x - y;
     if d.is_finite() {
@@ -749,17 +755,41 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
         // h is smooth between the kinks κ_i = A_i + η/c where arms clamp:
         // bisect over the kinks for the pair around the root, then solve in
         // the distance to the upper kink, where h is steep (b^{1/c} at b → 0).
-        let mut kinks: Vec<(f64, f64)> = lnb
-            .iter()
-            .zip(adv)
-            .filter(|&(&lb, _)| lb > f64::NEG_INFINITY)
-            .map(|(_, &a)| (a + eta / c, a))
-            // κ_i > min A always; κ_i < max A iff max A − A_i > η/c. Decided
-            // from the advantages, not the kinks, which may round onto A_i.
-            .filter(|&(_, a)| hi - a > eta / c)
-            .collect();
-        // Equal advantages give equal entries: any order of them is the same.
-        kinks.sort_unstable_by(|x, y| x.1.total_cmp(&y.1));
+        // The support as `(A_i, ln b_i, B_i, M_i)`, sorted by advantage, with
+        // the suffix sums `B_i = Σ_{j ≥ i} b_j` and `M_i = Σ_{j ≥ i} b_j (A_j −
+        // max A)` (on the stack for up to KINK_STACK arms, so that an update
+        // allocates nothing).
+        let support = lnb.iter().filter(|&&lb| lb > f64::NEG_INFINITY).count();
+        let (mut stack, mut heap) = ([(0.0, 0.0, 0.0, 0.0); KINK_STACK], Vec::new());
+        let arms: &mut [(f64, f64, f64, f64)] = if support <= KINK_STACK {
+            &mut stack[..support]
+        } else {
+            heap.resize(support, (0.0, 0.0, 0.0, 0.0));
+            &mut heap
+        };
+        for (slot, (&lb, &a)) in arms.iter_mut().zip(
+            lnb.iter()
+                .zip(adv)
+                .filter(|&(&lb, _)| lb > f64::NEG_INFINITY),
+        ) {
+            *slot = (a, lb, 0.0, 0.0);
+        }
+        // Equal advantages with different bases: the kinks read only A, and
+        // the sign probe's sums are certified below, so their order is immaterial.
+        arms.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+        let (mut sb, mut sm) = (0.0, 0.0);
+        for arm in arms.iter_mut().rev() {
+            let b = exp(arm.1);
+            sb += b;
+            sm += b * (arm.0 - amax);
+            (arm.2, arm.3) = (sb, sm);
+        }
+        let arms: &[(f64, f64, f64, f64)] = arms;
+        // The kinks are those of the lowest arms: κ_i > min A always; κ_i <
+        // max A iff max A − A_i > η/c. Decided from the advantages, not the
+        // kinks, which may round onto A_i.
+        let n_kinks = arms.partition_point(|&(a, ..)| hi - a > eta / c);
+        let kink_of = |m: usize| (arms[m].0 + eta / c, arms[m].0);
         // h at arm m's kink, with m and every arm below it clamped exactly
         // (evaluating h at the rounded kink could leave m a weight b^{1/c} > 0).
         let ln_c_eta = ln(c / eta);
@@ -778,27 +808,64 @@ fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
             let (h, dh, _) = lse.finish();
             (h, dh)
         };
-        let (mut i, mut j) = (0, kinks.len());
+        // Whether h > 0 at the kink of arm m (sorted index), from the sum
+        // `S = Σ_{A_i > A_m} b_i x_i^{1/c}`, `x_i = c(A_i − A_m)/η`, of the
+        // weights there. First Jensen's bound for the concave power,
+        // `S ≤ B (c(M/B + max A − A_m)/η)^{1/c}` with B and M the suffix sums
+        // above m (arms tied with m add b to B and nothing to M or S), with
+        // M/B + max A − A_m widened by its rounding: below 1,
+        // the kink is above the root, with no pass over the arms. Else S itself,
+        // heaviest (largest A) first, stopping once it exceeds 1. Only the
+        // sign of S − 1 is used, so where S is within PROBE_TOL of 1 (or
+        // not finite) the decision is h_at_kink's own, and the search takes
+        // the very steps it takes with h_at_kink alone.
+        let above_root = |m: usize| {
+            let a_m = arms[m].0;
+            let (_, _, b_up, m_up) = arms[m + 1];
+            // Widened by the rounding of the sums (n terms of one sign), so
+            // that the bound stays one.
+            let (mean_up, gap) = (m_up / b_up, amax - a_m);
+            let slack = (arms.len() + 4) as f64 * f64::EPSILON * (gap - mean_up);
+            let spread = mean_up + gap + slack;
+            if spread > 0.0 {
+                let bound = exp(ln(b_up) + (ln_c_eta + ln(spread)) / c);
+                if bound < 1.0 - PROBE_TOL {
+                    return false;
+                }
+            }
+            let mut sum = 0.0;
+            for &(a, lb, ..) in arms.iter().rev().take_while(|&&(a, ..)| a > a_m) {
+                sum += exp(lb + (ln_c_eta + ln_sub(a, a_m)) / c);
+                if sum > 1.0 + PROBE_TOL && sum.is_finite() {
+                    return true;
+                }
+            }
+            if sum < 1.0 - PROBE_TOL {
+                false
+            } else {
+                h_at_kink(a_m).0 > 0.0
+            }
+        };
+        let (mut i, mut j) = (0, n_kinks);
         let mut upper = None;
-        // The advantage whose kink is `lo` (None while lo = min A), and h
-        // with its slope at the upper kink probed last.
+        // The advantage whose kink is `lo` (None while lo = min A).
         let mut lo_arm = None;
-        let (mut h_hi, mut dh_hi) = (f64::NAN, f64::NAN);
         while i < j {
             let m = (i + j) / 2;
             out.iterations += 1;
-            let (h_m, dh_m) = h_at_kink(kinks[m].1);
-            if h_m > 0.0 {
-                lo = kinks[m].0;
-                lo_arm = Some(kinks[m].1);
+            let (kink, a_m) = kink_of(m);
+            if above_root(m) {
+                lo = kink;
+                lo_arm = Some(a_m);
                 i = m + 1;
             } else {
-                upper = Some(kinks[m]);
-                (h_hi, dh_hi) = (h_m, dh_m);
+                upper = Some((kink, a_m));
                 j = m;
             }
         }
         if let Some((kink, a_m)) = upper {
+            // h with its slope at the upper kink, for the start.
+            let (h_hi, dh_hi) = h_at_kink(a_m);
             let lb_m = largest_base_at(lnb, adv, a_m);
             // ln(κ_m − lo), from the advantages: κ_m − κ_l = A_m − A_l and
             // κ_m − min A = (A_m − min A) + η/c, free of the kinks' rounding.
@@ -1165,6 +1232,54 @@ mod tests {
                     assert_relative_eq!(*a, *b, epsilon = 1e-13, max_relative = 1e-10);
                 }
             }
+        }
+    }
+
+    /// The kink search (Jensen's bound, the early-stopping sum, the exact
+    /// probe near `S = 1`) finds the root of `Σ b_i (1 + c(A_i − λ)/η)₊^{1/c} = 1`
+    /// given by plain bisection with the platform's `powf`: on the stack (20
+    /// arms) and on the heap (100 arms), with tied advantages, and with two
+    /// arms (where Jensen's bound is the sum itself).
+    #[wasm_bindgen_test(unsupported = test)]
+    fn kink_search_finds_the_bisection_root() {
+        let reference = |base: &[f64], adv: &[f64], alpha: f64, eta: f64| {
+            let c = alpha - 1.0;
+            let sum = |l: f64| -> f64 {
+                base.iter()
+                    .zip(adv)
+                    .map(|(&b, &a)| b * (1.0 + c * (a - l) / eta).max(0.0).powf(1.0 / c))
+                    .sum()
+            };
+            let (mut lo, mut hi) = (-10.0, 10.0);
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if sum(mid) > 1.0 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            0.5 * (lo + hi)
+        };
+        for (n, alpha) in [(20, 10.0), (100, 10.0), (20, 50.0), (2, 6.0)] {
+            let base = vec![1.0 / n as f64; n];
+            // Quasi-random advantages in [−2, 2], every fifth tied with its neighbour.
+            let adv: Vec<f64> = (0..n)
+                .map(|i| {
+                    let k = if i % 5 == 4 { i - 1 } else { i };
+                    ((k * 37 % 101) as f64 / 25.0) - 2.0
+                })
+                .collect();
+            let mut w = vec![0.0; n];
+            let l = solve(&base, &adv, alpha, 0.3, &mut w);
+            assert_eq!(l.termination, Termination::Converged, "n {n} alpha {alpha}");
+            let want = reference(&base, &adv, alpha, 0.3);
+            assert_relative_eq!(l.lambda, want, epsilon = 1e-12, max_relative = 1e-12);
+            assert!(
+                n < 20 || w.contains(&0.0),
+                "n {n} alpha {alpha}: none clamped"
+            );
+            assert_relative_eq!(w.iter().sum::<f64>(), 1.0, max_relative = 1e-14);
         }
     }
 }
