@@ -374,7 +374,7 @@ impl Dual {
             steps += 1;
             self.hessian(&cur, eta, &mut h);
             // Levenberg damping: tiny, raised only if the system is singular.
-            let diag = (0..m).fold(0.0f64, |x, j| x.max(h[j * m + j]));
+            let diag = (0..m).fold(0.0f64, |x, j| fastmath::max(x, h[j * m + j]));
             let mut damp = 1e-12 * diag.max(f64::MIN_POSITIVE);
             loop {
                 let mut a = h.clone();
@@ -536,9 +536,9 @@ impl Dual {
                 }
             }
         }
-        for j in 0..m {
-            for l in 0..m {
-                h[j * m + l] -= mean[j] * mean[l] / total;
+        for (row, mj) in h.chunks_exact_mut(m.max(1)).zip(&mean) {
+            for (x, ml) in row.iter_mut().zip(&mean) {
+                *x -= mj * ml / total;
             }
         }
     }
@@ -701,7 +701,7 @@ pub fn max_abs(v: &[f64]) -> f64 {
         if x.is_nan() || m.is_nan() {
             f64::NAN
         } else {
-            m.max(x.abs())
+            fastmath::max(m, x.abs())
         }
     })
 }

@@ -5,42 +5,113 @@
 /// is below `tol` times the largest entry of `A` (numerically singular).
 pub fn lu_solve(a: &mut [f64], b: &mut [f64], n: usize, tol: f64) -> bool {
     debug_assert_eq!(a.len(), n * n);
-    let scale = a
-        .iter()
-        .fold(0.0f64, |m, x| m.max(x.abs()))
-        .max(f64::MIN_POSITIVE);
+    let scale = max_scaled(a, None).max(f64::MIN_POSITIVE);
     for k in 0..n {
-        let (p, pv) = (k..n)
-            .map(|r| (r, a[r * n + k].abs()))
-            .fold((k, -1.0), |best, c| if c.1 > best.1 { c } else { best });
+        let (p, pv) = pivot(a, n, k);
         if pv <= tol * scale {
             return false;
         }
         if p != k {
-            for j in 0..n {
-                a.swap(k * n + j, p * n + j);
-            }
+            swap_rows(a, n, k, p);
             b.swap(k, p);
         }
-        let inv = 1.0 / a[k * n + k];
-        for r in k + 1..n {
-            let f = a[r * n + k] * inv;
+        let (top, bottom) = a.split_at_mut((k + 1) * n);
+        let row_k = &top[k * n..];
+        let inv = 1.0 / row_k[k];
+        let (b_top, b_bottom) = b.split_at_mut(k + 1);
+        let bk = b_top[k];
+        for (row, br) in bottom.chunks_exact_mut(n).zip(b_bottom) {
+            let f = row[k] * inv;
             if f != 0.0 {
-                for j in k + 1..n {
-                    a[r * n + j] -= f * a[k * n + j];
-                }
-                b[r] -= f * b[k];
+                eliminate(&mut row[k + 1..], f, &row_k[k + 1..]);
+                *br -= f * bk;
             }
         }
     }
-    for k in (0..n).rev() {
-        let mut s = b[k];
-        for j in k + 1..n {
-            s -= a[k * n + j] * b[j];
-        }
-        b[k] = s / a[k * n + k];
-    }
+    back_substitute(a, b, n);
     true
+}
+
+/// `maxᵢ |xᵢ sᵢ|` (`|xᵢ|` without `s`) over the entries that are not NaN, 0
+/// if there are none: the fold of `f64::max` from 0. Max is exact and does
+/// not depend on the order, so four interleaved accumulators give the same
+/// bits while breaking the fold's chain of dependent maxima (and `f64::max`
+/// is a call to `fmax` in wasm; `x > m` is one comparison on both targets).
+pub fn max_scaled(x: &[f64], s: Option<&[f64]>) -> f64 {
+    fn bigger(m: f64, v: f64) -> f64 {
+        if v > m {
+            v
+        } else {
+            m
+        }
+    }
+    let mut acc = [0.0f64; 4];
+    let mut rest = 0.0f64;
+    match s {
+        None => {
+            let chunks = x.chunks_exact(4);
+            for &v in chunks.remainder() {
+                rest = bigger(rest, v.abs());
+            }
+            for c in chunks {
+                for (m, v) in acc.iter_mut().zip(c) {
+                    *m = bigger(*m, v.abs());
+                }
+            }
+        }
+        Some(s) => {
+            let (xs, ss) = (x.chunks_exact(4), s.chunks_exact(4));
+            for (v, w) in xs.remainder().iter().zip(ss.remainder()) {
+                rest = bigger(rest, (v * w).abs());
+            }
+            for (c, d) in xs.zip(ss) {
+                for ((m, v), w) in acc.iter_mut().zip(c).zip(d) {
+                    *m = bigger(*m, (v * w).abs());
+                }
+            }
+        }
+    }
+    bigger(bigger(bigger(acc[0], acc[1]), bigger(acc[2], acc[3])), rest)
+}
+
+/// The row `p ≥ k` with the largest `|a[p][k]|` (the first on ties), and that
+/// magnitude.
+fn pivot(a: &[f64], n: usize, k: usize) -> (usize, f64) {
+    a[k * n + k..]
+        .iter()
+        .step_by(n)
+        .enumerate()
+        .map(|(o, x)| (k + o, x.abs()))
+        .fold((k, -1.0), |best, c| if c.1 > best.1 { c } else { best })
+}
+
+/// Swaps rows `k < p` of the row-major `n`-column matrix `a`.
+fn swap_rows(a: &mut [f64], n: usize, k: usize, p: usize) {
+    let (top, bottom) = a.split_at_mut(p * n);
+    top[k * n..(k + 1) * n].swap_with_slice(&mut bottom[..n]);
+}
+
+/// `row ← row − f · pivot`, entry by entry (iterators rather than indices:
+/// no bounds checks in the O(n³) loop, and it vectorises on both targets
+/// with the same bits as the scalar loop).
+fn eliminate(row: &mut [f64], f: f64, pivot: &[f64]) {
+    for (x, &u) in row.iter_mut().zip(pivot) {
+        *x -= f * u;
+    }
+}
+
+/// Solves `U x = b` in place, `U` the upper triangle of the row-major
+/// `n × n` matrix `a` (diagonal included), from the last row up.
+fn back_substitute(a: &[f64], b: &mut [f64], n: usize) {
+    for k in (0..n).rev() {
+        let (head, tail) = b.split_at_mut(k + 1);
+        let row = &a[k * n + k + 1..(k + 1) * n];
+        let mut s = head[k];
+        for (u, x) in row.iter().zip(tail.iter()) {
+            s -= u * x;
+        }
+        head[k] = s / a[k * n + k];
+    }
 }
 
 /// An LU factorisation with partial pivoting, kept so that one matrix can be
@@ -57,32 +128,25 @@ impl Lu {
     /// `tol` times the largest entry (numerically singular) or not finite.
     pub fn new(mut a: Vec<f64>, n: usize, tol: f64) -> Option<Lu> {
         debug_assert_eq!(a.len(), n * n);
-        let scale = a
-            .iter()
-            .fold(0.0f64, |m, x| m.max(x.abs()))
-            .max(f64::MIN_POSITIVE);
+        let scale = max_scaled(&a, None).max(f64::MIN_POSITIVE);
         let mut piv = vec![0; n];
         for k in 0..n {
-            let (p, pv) = (k..n)
-                .map(|r| (r, a[r * n + k].abs()))
-                .fold((k, -1.0), |best, c| if c.1 > best.1 { c } else { best });
+            let (p, pv) = pivot(&a, n, k);
             if pv.is_nan() || pv <= tol * scale || !pv.is_finite() {
                 return None;
             }
             piv[k] = p;
             if p != k {
-                for j in 0..n {
-                    a.swap(k * n + j, p * n + j);
-                }
+                swap_rows(&mut a, n, k, p);
             }
-            let inv = 1.0 / a[k * n + k];
-            for r in k + 1..n {
-                let f = a[r * n + k] * inv;
-                a[r * n + k] = f;
+            let (top, bottom) = a.split_at_mut((k + 1) * n);
+            let row_k = &top[k * n..];
+            let inv = 1.0 / row_k[k];
+            for row in bottom.chunks_exact_mut(n) {
+                let f = row[k] * inv;
+                row[k] = f;
                 if f != 0.0 {
-                    for j in k + 1..n {
-                        a[r * n + j] -= f * a[k * n + j];
-                    }
+                    eliminate(&mut row[k + 1..], f, &row_k[k + 1..]);
                 }
             }
         }
@@ -97,21 +161,18 @@ impl Lu {
         for k in 0..n {
             b.swap(k, self.piv[k]);
         }
-        for k in 0..n {
-            let bk = b[k];
+        // (The last row has nothing below it.)
+        for k in 0..n.saturating_sub(1) {
+            let (head, tail) = b.split_at_mut(k + 1);
+            let bk = head[k];
             if bk != 0.0 {
-                for r in k + 1..n {
-                    b[r] -= a[r * n + k] * bk;
+                let column = a[(k + 1) * n + k..].iter().step_by(n);
+                for (br, l) in tail.iter_mut().zip(column) {
+                    *br -= l * bk;
                 }
             }
         }
-        for k in (0..n).rev() {
-            let mut s = b[k];
-            for j in k + 1..n {
-                s -= a[k * n + j] * b[j];
-            }
-            b[k] = s / a[k * n + k];
-        }
+        back_substitute(a, b, n);
     }
 }
 
@@ -119,6 +180,36 @@ impl Lu {
 mod tests {
     use super::*;
     use wasm_bindgen_test::wasm_bindgen_test;
+
+    /// `max_scaled` is the fold of `f64::max` from 0, NaN entries skipped,
+    /// for every length modulo the four lanes.
+    #[wasm_bindgen_test(unsupported = test)]
+    fn max_scaled_is_the_max_fold() {
+        let x = [
+            0.5,
+            -3.0,
+            f64::NAN,
+            2.0,
+            -0.0,
+            7.5,
+            -7.75,
+            1.0,
+            f64::NAN,
+            4.0,
+            -9.0,
+        ];
+        let s = [2.0, 1.0, 1.0, -4.0, 3.0, 1.0, 1.0, 0.5, 2.0, 2.0, 0.25];
+        for n in 0..=x.len() {
+            let plain = x[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let scaled = (0..n).fold(0.0f64, |m, i| m.max((x[i] * s[i]).abs()));
+            assert_eq!(max_scaled(&x[..n], None).to_bits(), plain.to_bits(), "{n}");
+            let got = max_scaled(&x[..n], Some(&s[..n]));
+            assert_eq!(got.to_bits(), scaled.to_bits(), "{n}");
+        }
+        assert_eq!(max_scaled(&x, None).to_bits(), 9.0f64.to_bits());
+        assert_eq!(max_scaled(&x, Some(&s)).to_bits(), 8.0f64.to_bits());
+        assert_eq!(max_scaled(&[f64::NAN; 5], None).to_bits(), 0.0f64.to_bits());
+    }
 
     #[wasm_bindgen_test(unsupported = test)]
     fn solves_and_detects_singularity() {

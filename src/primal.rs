@@ -33,7 +33,7 @@
 
 use crate::divergence::{conj_prime, f, f_prime, f_second};
 use crate::fastmath;
-use crate::linalg::Lu;
+use crate::linalg::{max_scaled, Lu};
 use crate::termination::Termination;
 
 /// `η/dᵢ` (the inverse relative curvature, 1 at `r = 1` without barrier)
@@ -333,7 +333,7 @@ impl Solver<'_, '_> {
             if v.is_nan() {
                 return f64::NAN;
             }
-            worst = worst.max(v);
+            worst = fastmath::max(worst, v);
         }
         worst
     }
@@ -415,7 +415,7 @@ impl Solver<'_, '_> {
                 if r + d <= 0.0 {
                     blocked.push(i);
                 }
-                t_max = t_max.min(TO_BOUNDARY * r / -d);
+                t_max = fastmath::min(t_max, TO_BOUNDARY * r / -d);
             }
         }
         if !barrier && self.alpha > 1.0 && !blocked.is_empty() {
@@ -577,21 +577,17 @@ impl Solver<'_, '_> {
         for _ in 0..2 {
             for j in 0..size {
                 let row = &k[j * size..(j + 1) * size];
-                let big = row
-                    .iter()
-                    .zip(&scale)
-                    .fold(0.0f64, |a, (x, s)| a.max((x * s).abs()))
-                    * scale[j];
+                let big = max_scaled(row, Some(&scale)) * scale[j];
                 if big > 0.0 && big.is_finite() {
                     scale[j] /= big.sqrt();
                 }
             }
         }
-        for j in 0..size {
-            for l in 0..size {
-                k[j * size + l] *= scale[j] * scale[l];
+        for ((row, sj), rj) in k.chunks_exact_mut(size).zip(&scale).zip(rhs.iter_mut()) {
+            for (x, sl) in row.iter_mut().zip(&scale) {
+                *x *= sj * sl;
             }
-            rhs[j] *= scale[j];
+            *rj *= sj;
         }
         let lu = Lu::new(k.clone(), size, 1e-300)?;
         let mut x = rhs.clone();
@@ -645,7 +641,7 @@ impl Solver<'_, '_> {
             if !self.zero[i] {
                 let (qy, mag) = self.qy(i, &y);
                 let scale = self.eta + p.reward[i].abs() + mag + (c[i] - p.reward[i]).abs();
-                stationarity = stationarity.max((c[i] + qy).abs() / scale);
+                stationarity = fastmath::max(stationarity, (c[i] + qy).abs() / scale);
             }
         }
         Some(Step {
@@ -666,7 +662,7 @@ fn max_abs(v: &[f64]) -> f64 {
         if x.is_nan() || m.is_nan() {
             f64::NAN
         } else {
-            m.max(x.abs())
+            fastmath::max(m, x.abs())
         }
     })
 }
