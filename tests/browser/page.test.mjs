@@ -5,8 +5,7 @@ import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
 import os from 'node:os';
-import { chromium } from 'playwright-core';
-import { ROOT, serve } from './static-server.mjs';
+import { ROOT, serve, launch } from './static-server.mjs';
 
 const SHOTS = path.join(ROOT, 'test-output', 'screenshots');
 
@@ -39,11 +38,7 @@ const median = (v) => { const s = [...v].sort((a, b) => a - b); return s[Math.fl
 before(async () => {
   fs.mkdirSync(SHOTS, { recursive: true });
   ({ server, base } = await serve());
-  browser = await chromium.launch({
-    executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
-      '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic'],
-  });
+  browser = await launch();
   page = await open(`${base}/index.html`);
 });
 

@@ -6,8 +6,7 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
-import { chromium } from 'playwright-core';
-import { ROOT, serve } from './static-server.mjs';
+import { ROOT, serve, launch } from './static-server.mjs';
 
 // A blank page of the same origin to import the modules into.
 const BLANK = '<!doctype html><meta charset="utf-8"><title>pool</title>';
@@ -27,11 +26,7 @@ before(async () => {
     }
     return false;
   }));
-  browser = await chromium.launch({
-    executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
-      '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic'],
-  });
+  browser = await launch();
   page = await browser.newPage();
   page.on('console', (m) => { if (m.type() === 'error') problems.push(m.text()); });
   page.on('pageerror', (e) => problems.push(e.message));

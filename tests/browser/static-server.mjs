@@ -1,9 +1,11 @@
 // The browser tests' static server: the repository served on loopback, as
-// any static host would serve it (`/` is index.html). Not a test file itself.
+// any static host would serve it (`/` is index.html), and the headless
+// Chromium they drive. Not a test file itself.
 import http from 'node:http';
 import fs from 'node:fs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
 
 export const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const TYPES = { '.html': 'text/html', '.js': 'text/javascript', '.css': 'text/css', '.wasm': 'application/wasm', '.json': 'application/json' };
@@ -24,5 +26,15 @@ export function serve(special = () => false) {
       fs.createReadStream(file).pipe(res);
     });
     server.listen(0, '127.0.0.1', () => ok({ server, base: `http://127.0.0.1:${server.address().port}` }));
+  });
+}
+
+/** Headless Chromium (`$CHROMIUM`, else /usr/bin/chromium), quiet: no
+ * background networking, updates or sync. */
+export function launch() {
+  return chromium.launch({
+    executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
+      '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic'],
   });
 }
