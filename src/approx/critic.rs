@@ -404,17 +404,10 @@ impl SampleDual {
     pub fn hessian(&mut self, u: Unknowns, h: &mut [f64]) {
         let d = self.d;
         let k = self.unknowns(u);
-        let Some(lam) = self.lam else {
+        // u_t, y_t and Σu, as for the Hessian–vector products.
+        if !self.prepare_curvature() {
             h.fill(f64::NAN);
             return;
-        };
-        let eta = self.eta;
-        for ((ut, &p), &a) in self.u.iter_mut().zip(&self.rho).zip(&self.adv) {
-            *ut = if p > 0.0 {
-                p * lam.inv_base(a) / eta
-            } else {
-                0.0
-            };
         }
         h.fill(0.0);
         // Σ u x xᵀ into the leading d × d block (its own row stride k).
@@ -428,14 +421,13 @@ impl SampleDual {
                 h[j * k..j * k + d].copy_from_slice(&self.scratch[j * d..(j + 1) * d]);
             }
         }
-        let total: f64 = self.u.iter().sum();
+        let total = self.total;
         let mut m = vec![0.0; k];
         let (mut xy, mut yy, mut my) = (vec![0.0; d], 0.0, 0.0);
-        for ((row, &ut), &a) in self.x.chunks_exact(d).zip(&self.u).zip(&self.adv) {
+        for ((row, &ut), &y) in self.x.chunks_exact(d).zip(&self.u).zip(&self.y) {
             if ut == 0.0 {
                 continue;
             }
-            let y = (a - lam.lambda) / eta;
             for j in 0..d {
                 m[j] += ut * row[j];
                 xy[j] -= ut * y * row[j];
@@ -463,8 +455,8 @@ impl SampleDual {
         }
     }
 
-    /// Prepares the Hessian–vector products at the last evaluated point:
-    /// `u_t`, `y_t` and `Σ u_t` (O(N); `m` follows in the first product).
+    /// Prepares the curvature at the last evaluated point for [`SampleDual::hessian`]
+    /// and the Hessian–vector products: `u_t`, `y_t` and `Σ u_t` (O(N); `m` follows in the first product).
     /// `false` if there is no evaluated point.
     fn prepare_curvature(&mut self) -> bool {
         let Some(lam) = self.lam else {
