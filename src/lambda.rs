@@ -16,7 +16,9 @@
 //!   once converged, μ is re-measured from the heaviest arm and polished, so
 //!   that the weight which sets all others through `Σ w = 1` has no
 //!   cancellation. For α > 5 the clamping kinks `A_i + η/c` are bracketed
-//!   first and the root is solved in its distance to the upper kink;
+//!   first and the root is solved in its distance to the upper kink, with
+//!   the weights `b_i x_i^{1/c}` summed as they are (they can neither
+//!   overflow nor all underflow there);
 //! * `c < −10⁻³`: λ may sit closer to the domain edge `λ_e = max A − η/(1−α)`
 //!   than its own float spacing (seen at α = −1 on cliffwalking, when a pair of mass ~1e-18 has the largest advantage), so the
 //!   unknown is `t = ln(λ − λ_e)` and each base is formed without cancellation as
@@ -276,10 +278,6 @@ pub(crate) fn solve_from(
             mean_adv += b * a;
         }
     }
-    // ln b_i, kept in w while iterating.
-    for (wi, &b) in w.iter_mut().zip(base) {
-        *wi = if b > 0.0 { ln(b) } else { f64::NEG_INFINITY };
-    }
     let p = Problem {
         base,
         adv,
@@ -294,11 +292,28 @@ pub(crate) fn solve_from(
         hint: hint.filter(|h| h.is_finite()),
     };
     if c < GAP_MODE_C {
+        write_ln_base(base, w);
         solve_gap(&p, w, &mut out);
     } else {
-        solve_direct(&p, w, &mut out);
+        // The kink mode leaves to the direct mode a root above every kink.
+        let lo = if c > KINK_MODE_C {
+            solve_kinks(&p, w, &mut out)
+        } else {
+            Some(amin)
+        };
+        if let Some(lo) = lo {
+            write_ln_base(base, w);
+            solve_direct(&p, lo, w, &mut out);
+        }
     }
     clamped(out, w)
+}
+
+/// `ln b_i` into `w` (`−∞` off the support), where the iterations keep it.
+fn write_ln_base(base: &[f64], w: &mut [f64]) {
+    for (wi, &b) in w.iter_mut().zip(base) {
+        *wi = if b > 0.0 { ln(b) } else { f64::NEG_INFINITY };
+    }
 }
 
 /// Marks a result whose λ or weights are not finite as [`Termination::NotFinite`].
@@ -734,164 +749,21 @@ struct Problem<'a> {
 }
 
 /// Direct mode (`c ≥ −10⁻³`): Halley on `μ = (λ − max A)/σ` over
-/// `[max(e_lo, −ν_b), 0]`, where `−ν_b` (in units of σ) is where the
-/// largest-advantage arm alone has weight 1, `b_top f*'(ν) = 1`, so the root
-/// cannot lie below it. For `c > KINK_MODE_C` the kinks are bracketed first.
-fn solve_direct(p: &Problem, w: &mut [f64], out: &mut Lambda) {
+/// `[max(e_lo, −ν_b), 0]`, where `e_lo = (lo − max A)/σ` (`lo` is min A, or
+/// the highest kink, below the root, that [`solve_kinks`] found) and `−ν_b`
+/// (in units of σ) is where the largest-advantage arm alone has weight 1,
+/// `b_top f*'(ν) = 1`, so the root cannot lie below it.
+fn solve_direct(p: &Problem, lo: f64, w: &mut [f64], out: &mut Lambda) {
     let Problem {
         adv,
         eta,
         c,
-        amin,
         amax,
         sigma,
         mean,
         ..
     } = *p;
     let lnb: &[f64] = w;
-    // The λ bracket of the kink search.
-    let (mut lo, hi) = (amin, amax);
-    if c > KINK_MODE_C {
-        // h is smooth between the kinks κ_i = A_i + η/c where arms clamp:
-        // bisect over the kinks for the pair around the root, then solve in
-        // the distance to the upper kink, where h is steep (b^{1/c} at b → 0).
-        // The support as `(A_i, ln b_i, B_i, M_i)`, sorted by advantage, with
-        // the suffix sums `B_i = Σ_{j ≥ i} b_j` and `M_i = Σ_{j ≥ i} b_j (A_j −
-        // max A)` (on the stack for up to KINK_STACK arms, so that an update
-        // allocates nothing).
-        let support = lnb.iter().filter(|&&lb| lb > f64::NEG_INFINITY).count();
-        let (mut stack, mut heap) = ([(0.0, 0.0, 0.0, 0.0); KINK_STACK], Vec::new());
-        let arms: &mut [(f64, f64, f64, f64)] = if support <= KINK_STACK {
-            &mut stack[..support]
-        } else {
-            heap.resize(support, (0.0, 0.0, 0.0, 0.0));
-            &mut heap
-        };
-        for (slot, (&lb, &a)) in arms.iter_mut().zip(
-            lnb.iter()
-                .zip(adv)
-                .filter(|&(&lb, _)| lb > f64::NEG_INFINITY),
-        ) {
-            *slot = (a, lb, 0.0, 0.0);
-        }
-        // Equal advantages with different bases: the kinks read only A, and
-        // the sign probe's sums are certified below, so their order is immaterial.
-        arms.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
-        let (mut sb, mut sm) = (0.0, 0.0);
-        for arm in arms.iter_mut().rev() {
-            let b = exp(arm.1);
-            sb += b;
-            sm += b * (arm.0 - amax);
-            (arm.2, arm.3) = (sb, sm);
-        }
-        let arms: &[(f64, f64, f64, f64)] = arms;
-        // The kinks are those of the lowest arms: κ_i > min A always; κ_i <
-        // max A iff max A − A_i > η/c. Decided from the advantages, not the
-        // kinks, which may round onto A_i.
-        let n_kinks = arms.partition_point(|&(a, ..)| hi - a > eta / c);
-        let kink_of = |m: usize| (arms[m].0 + eta / c, arms[m].0);
-        // h at arm m's kink, with m and every arm below it clamped exactly
-        // (evaluating h at the rounded kink could leave m a weight b^{1/c} > 0).
-        let ln_c_eta = ln(c / eta);
-        let h_at_kink = |a_m: f64| {
-            let mut lse = Lse::new();
-            for (&lb, &a) in lnb.iter().zip(adv) {
-                if lb > f64::NEG_INFINITY && a > a_m {
-                    // dψ_i/d(−λ) = 1/(η(1 + c y_i)) = 1/(c(A_i − A_m)).
-                    lse.add(
-                        lb + (ln_c_eta + ln_sub(a, a_m)) / c,
-                        1.0 / (c * (a - a_m)),
-                        0.0,
-                    );
-                }
-            }
-            let (h, dh, _) = lse.finish();
-            (h, dh)
-        };
-        // Whether h > 0 at the kink of arm m (sorted index), from the sum
-        // `S = Σ_{A_i > A_m} b_i x_i^{1/c}`, `x_i = c(A_i − A_m)/η`, of the
-        // weights there. First Jensen's bound for the concave power,
-        // `S ≤ B (c(M/B + max A − A_m)/η)^{1/c}` with B and M the suffix sums
-        // above m (arms tied with m add b to B and nothing to M or S), with
-        // M/B + max A − A_m widened by its rounding: below 1,
-        // the kink is above the root, with no pass over the arms. Else S itself,
-        // heaviest (largest A) first, stopping once it exceeds 1. Only the
-        // sign of S − 1 is used, so where S is within PROBE_TOL of 1 (or
-        // not finite) the decision is h_at_kink's own, and the search takes
-        // the very steps it takes with h_at_kink alone.
-        let above_root = |m: usize| {
-            let a_m = arms[m].0;
-            let (_, _, b_up, m_up) = arms[m + 1];
-            // Widened by the rounding of the sums (n terms of one sign), so
-            // that the bound stays one.
-            let (mean_up, gap) = (m_up / b_up, amax - a_m);
-            let slack = (arms.len() + 4) as f64 * f64::EPSILON * (gap - mean_up);
-            let spread = mean_up + gap + slack;
-            if spread > 0.0 {
-                let bound = exp(ln(b_up) + (ln_c_eta + ln(spread)) / c);
-                if bound < 1.0 - PROBE_TOL {
-                    return false;
-                }
-            }
-            let mut sum = 0.0;
-            for &(a, lb, ..) in arms.iter().rev().take_while(|&&(a, ..)| a > a_m) {
-                sum += exp(lb + (ln_c_eta + ln_sub(a, a_m)) / c);
-                if sum > 1.0 + PROBE_TOL && sum.is_finite() {
-                    return true;
-                }
-            }
-            if sum < 1.0 - PROBE_TOL {
-                false
-            } else {
-                h_at_kink(a_m).0 > 0.0
-            }
-        };
-        let (mut i, mut j) = (0, n_kinks);
-        let mut upper = None;
-        // The advantage whose kink is `lo` (None while lo = min A).
-        let mut lo_arm = None;
-        while i < j {
-            let m = (i + j) / 2;
-            out.iterations += 1;
-            let (kink, a_m) = kink_of(m);
-            if above_root(m) {
-                lo = kink;
-                lo_arm = Some(a_m);
-                i = m + 1;
-            } else {
-                upper = Some((kink, a_m));
-                j = m;
-            }
-        }
-        if let Some((kink, a_m)) = upper {
-            // h with its slope at the upper kink, for the start.
-            let (h_hi, dh_hi) = h_at_kink(a_m);
-            let lb_m = largest_base_at(lnb, adv, a_m);
-            // ln(κ_m − lo), from the advantages: κ_m − κ_l = A_m − A_l and
-            // κ_m − min A = (A_m − min A) + η/c, free of the kinks' rounding.
-            let t_hi = match lo_arm {
-                Some(a_l) => ln_sub(a_m, a_l),
-                None => {
-                    let gap = (a_m - amin) + eta / c;
-                    if gap.is_finite() {
-                        ln(gap)
-                    } else {
-                        ln_sub(a_m, amin)
-                    }
-                }
-            };
-            let t_lo = min(c * (-700.0 - lb_m) - ln(c / eta), t_hi - 1.0);
-            let t0 = kink_start(h_hi, dh_hi, lb_m + ln(c / eta) / c, c).clamp(t_lo, t_hi);
-            let near = Near {
-                a_ref: a_m,
-                anchor: kink,
-                s: -1.0,
-                t: t0,
-            };
-            solve_near(p, near, (t_lo, t_hi), w, out);
-            return;
-        }
-    }
     let rho = sigma / eta;
     // ψ_i = ln(1 + c y_i)/c with y_i = ρ(e_i − μ), e_i = (A_i − anchor)/σ, and
     // q_i = ρ/(1 + c y_i); ψ = −∞ where clamped, +∞ beyond the domain edge
@@ -1022,6 +894,275 @@ fn solve_gap(p: &Problem, w: &mut [f64], out: &mut Lambda) {
         t: t0,
     };
     solve_near(p, near, (t_lo, t_hi), w, out);
+}
+
+/// An arm of the kink mode's sorted support: `A_i`, `b_i`, the suffix sums
+/// `B = Σ_{j ≥ i} b_j` and `M = Σ_{j ≥ i} b_j (A_j − max A)` over the arms
+/// sorted by advantage, and its index.
+#[derive(Clone, Copy, Default)]
+struct Arm {
+    a: f64,
+    b: f64,
+    up_b: f64,
+    up_m: f64,
+    i: usize,
+}
+
+/// Kink mode (`c > KINK_MODE_C`, α > 5). `h` is smooth between the kinks
+/// `κ_i = A_i + η/c` where arms clamp: find the pair of kinks around the
+/// root, then solve in the distance to the upper one, `λ = κ_m − e^t`,
+/// where h is steep (arm m's weight `b_m (c e^t/η)^{1/c}`). Returns the
+/// lower end of the bracket, for the direct mode, when the root lies above
+/// every kink (no arm is clamped there); else writes the weights and `out`.
+///
+/// Every term here is a plain product `b_i x_i^{1/c}` with `x_i = c(A_i −
+/// λ)/η`: for c > 4, `x_i^{1/c} ≤ (10³¹⁰·10¹²)^{1/4}` cannot overflow, and
+/// on the bracket the weight of arm m alone is at least `e^{−700}`, so no
+/// sum needs a log-sum-exp shift, and no `ln b_i` is taken.
+fn solve_kinks(p: &Problem, w: &mut [f64], out: &mut Lambda) -> Option<f64> {
+    let Problem {
+        base,
+        adv,
+        alpha,
+        eta,
+        c,
+        amin,
+        amax,
+        ..
+    } = *p;
+    let inv_c = 1.0 / c;
+    // The support sorted by advantage, with its suffix sums, on the stack
+    // for up to KINK_STACK arms (an update allocates nothing); and `x^{1/c}`
+    // of the last evaluation, for the weights.
+    let support = base.iter().filter(|&&b| b > 0.0).count();
+    let (mut stack, mut heap) = ([Arm::default(); KINK_STACK], Vec::new());
+    let arms: &mut [Arm] = if support <= KINK_STACK {
+        &mut stack[..support]
+    } else {
+        heap.resize(support, Arm::default());
+        &mut heap
+    };
+    for (slot, (i, (&b, &a))) in arms.iter_mut().zip(
+        base.iter()
+            .zip(adv)
+            .enumerate()
+            .filter(|(_, (&b, _))| b > 0.0),
+    ) {
+        *slot = Arm {
+            a,
+            b,
+            up_b: 0.0,
+            up_m: 0.0,
+            i,
+        };
+    }
+    // Equal advantages with different bases: the kinks read only A, and
+    // the sign probe's sums are certified below, so their order is immaterial.
+    arms.sort_unstable_by(|x, y| x.a.total_cmp(&y.a));
+    let (mut sb, mut sm) = (0.0, 0.0);
+    for arm in arms.iter_mut().rev() {
+        sb += arm.b;
+        sm += arm.b * (arm.a - amax);
+        (arm.up_b, arm.up_m) = (sb, sm);
+    }
+    let arms: &[Arm] = arms;
+    // The kinks are those of the lowest arms: κ_i > min A always; κ_i <
+    // max A iff max A − A_i > η/c. Decided from the advantages, not the
+    // kinks, which may round onto A_i.
+    let n_kinks = arms.partition_point(|arm| amax - arm.a > eta / c);
+    let ln_c_eta = ln(c / eta);
+    // `(S, Σ_i w_i/(c(A_i − A_m)))` at arm m's kink, with m and every arm
+    // below it clamped exactly (evaluating at the rounded kink could leave m
+    // a weight): `w_i = b_i (c(A_i − A_m)/η)^{1/c}`, heaviest (largest A)
+    // first; `dh/d(−λ)` there is the second over the first.
+    let at_kink = |a_m: f64| {
+        let (mut s, mut s1) = (0.0, 0.0);
+        for arm in arms.iter().rev().take_while(|arm| arm.a > a_m) {
+            let e = arm.b * exp((ln_c_eta + ln_sub(arm.a, a_m)) * inv_c);
+            s += e;
+            s1 += e / (c * (arm.a - a_m));
+        }
+        (s, s1)
+    };
+    // Whether `S < 1` at the kink of arm m (sorted index) by more than
+    // PROBE_TOL, from Jensen's bound for the concave power, `S ≤ B (c(M/B +
+    // max A − A_m)/η)^{1/c}` with the suffix sums above m (arms tied with m
+    // add b to B and nothing to M or S), `M/B + max A − A_m` widened by its
+    // rounding: no pass over the arms.
+    let below_by_jensen = |m: usize| {
+        let a_m = arms[m].a;
+        let Arm { up_b, up_m, .. } = arms[m + 1];
+        let (mean_up, gap) = (up_m / up_b, amax - a_m);
+        // Widened by the rounding of the sums (n terms of one sign).
+        let slack = (arms.len() + 4) as f64 * f64::EPSILON * (gap - mean_up);
+        let spread = mean_up + gap + slack;
+        spread > 0.0 && ln(up_b) + (ln_c_eta + ln(spread)) * inv_c < -PROBE_TOL
+    };
+    // Whether `S > 1` at the kink of arm m: Jensen's bound, else S itself,
+    // stopping once it exceeds 1; where S is within PROBE_TOL of 1 (or not
+    // finite), the whole sum decides.
+    let above_root = |m: usize| {
+        if below_by_jensen(m) {
+            return false;
+        }
+        let a_m = arms[m].a;
+        let mut sum = 0.0;
+        for arm in arms.iter().rev().take_while(|arm| arm.a > a_m) {
+            sum += arm.b * exp((ln_c_eta + ln_sub(arm.a, a_m)) * inv_c);
+            if sum > 1.0 + PROBE_TOL && sum.is_finite() {
+                return true;
+            }
+        }
+        if sum < 1.0 - PROBE_TOL {
+            false
+        } else {
+            at_kink(a_m).0 > 1.0
+        }
+    };
+    // The first kink j with S ≤ 1 (S decreases along the kinks; j =
+    // n_kinks: none). Jensen's bound is tight enough that j is mostly its
+    // first kink below 1, or the kink below that (3 in 4 and 1 in 4 of the
+    // updates with 20 arms and Q ~ N(0, 1) at α = 10): bisect for that kink
+    // with the bound alone, then probe downwards from it in doubling steps,
+    // and bisect what is left.
+    let (mut i, mut j) = (0, n_kinks);
+    while i < j {
+        let m = (i + j) / 2;
+        out.iterations += 1;
+        if below_by_jensen(m) {
+            j = m;
+        } else {
+            i = m + 1;
+        }
+    }
+    let mut i = j;
+    let mut step = 1;
+    while i > 0 {
+        let m = i.saturating_sub(step);
+        out.iterations += 1;
+        if above_root(m) {
+            i = m + 1;
+            break;
+        }
+        (i, j, step) = (m, m, 2 * step);
+    }
+    while i < j {
+        let m = (i + j) / 2;
+        out.iterations += 1;
+        if above_root(m) {
+            i = m + 1;
+        } else {
+            j = m;
+        }
+    }
+    // The root lies between the kinks of arms j − 1 (or min A) and j.
+    if j == n_kinks {
+        return Some(if j > 0 { arms[j - 1].a + eta / c } else { amin });
+    }
+    let a_m = arms[j].a;
+    let kink = a_m + eta / c;
+    let (s_hi, s1_hi) = at_kink(a_m);
+    let (h_hi, dh_hi) = if s_hi > 0.0 {
+        (ln(s_hi), s1_hi / s_hi)
+    } else {
+        (f64::NEG_INFINITY, 0.0)
+    };
+    // The arms from j up are the ones with weight in the bracket (those tied
+    // with arm j first): ln b of the heaviest of the ties sets the floor of t.
+    let active = &arms[j..];
+    let lb_m = ln(active
+        .iter()
+        .take_while(|arm| arm.a <= a_m)
+        .fold(0.0, |b, arm| max(b, arm.b)));
+    // ln(κ_m − lo), from the advantages: κ_m − κ_l = A_m − A_l and
+    // κ_m − min A = (A_m − min A) + η/c, free of the kinks' rounding.
+    let t_hi = if j > 0 {
+        ln_sub(a_m, arms[j - 1].a)
+    } else {
+        let gap = (a_m - amin) + eta / c;
+        if gap.is_finite() {
+            ln(gap)
+        } else {
+            ln_sub(a_m, amin)
+        }
+    };
+    let t_lo = min(c * (-700.0 - lb_m) - ln_c_eta, t_hi - 1.0);
+    let t0 = kink_start(h_hi, dh_hi, lb_m + ln_c_eta * inv_c, c).clamp(t_lo, t_hi);
+    let near = Near {
+        a_ref: a_m,
+        anchor: kink,
+        s: -1.0,
+        t: t0,
+    };
+    // Newton in x = −t (h decreases in x): `ψ_i = ln(c(Δ_i + d)/η)/c` with
+    // `Δ_i = A_i − A_m ≥ 0`, `d = e^t`; `dψ_i/dx = −u_i/c` and `d²ψ_i/dx² =
+    // u_i(1 − u_i)/c` with `u_i = d/(Δ_i + d)`, so with `w_i = b_i e^{ψ_i}`,
+    // `S = Σ w`, `S₁ = Σ w u` and `S₂ = Σ w u²`: `h = ln S`, `h' = −S₁/(cS)`
+    // and `h'' = (S₁/c + (1/c² − 1/c) S₂)/S − h'²`. The powers `e^{ψ_i}` of
+    // the last evaluation stay in `pow`, with their sum.
+    let (mut pow_stack, mut pow_heap) = ([0.0; KINK_STACK], Vec::new());
+    let pow: &mut [f64] = if active.len() <= KINK_STACK {
+        &mut pow_stack[..active.len()]
+    } else {
+        pow_heap.resize(active.len(), 0.0);
+        &mut pow_heap
+    };
+    let last = std::cell::Cell::new((f64::NAN, 0.0));
+    let eval = |x: f64, pow: &mut [f64]| {
+        let t = -x;
+        let (d, inv_d) = (exp(t), exp(x));
+        let (mut s, mut s1, mut s2) = (0.0, 0.0, 0.0);
+        for (arm, r) in active.iter().zip(pow.iter_mut()) {
+            let delta = arm.a - a_m;
+            let ln_gap = near.ln_gap(arm.a, t, d).unwrap_or(f64::NEG_INFINITY);
+            *r = exp((ln_c_eta + ln_gap) * inv_c);
+            let e = arm.b * *r;
+            let u = 1.0 / (1.0 + delta * inv_d);
+            s += e;
+            s1 += e * u;
+            s2 += e * u * u;
+        }
+        last.set((x, s));
+        let h1 = -s1 / (c * s);
+        (
+            ln(s),
+            h1,
+            (s1 * inv_c + (inv_c * inv_c - inv_c) * s2) / s - h1 * h1,
+        )
+    };
+    let (x, it, termination) = newton(-t_hi, -t_lo, -t0, |x| eval(x, pow));
+    if last.get().0.to_bits() != x.to_bits() {
+        eval(x, pow);
+    }
+    let t = -x;
+    let d = exp(t);
+    out.lambda = kink - d;
+    out.iterations += it;
+    out.termination = termination;
+    out.param = Param::Near(Near { t, ..near });
+    // The weights `w_i/S`, and the dual value `λ + η Σ b_i f*_+(y_i)` with
+    // `f*_+ = (e^{αψ} − 1)/α = (x^{1/c} x − 1)/α` for `x = c(Δ + d)/η`, and
+    // `−1/α` where clamped.
+    let sum = last.get().1;
+    w.fill(0.0);
+    let mut conj = -arms[..j].iter().map(|arm| arm.b).sum::<f64>();
+    let c_eta = c / eta;
+    for (arm, &r) in active.iter().zip(pow.iter()) {
+        w[arm.i] = arm.b * r / sum;
+        conj += arm.b * (r * (c_eta * ((arm.a - a_m) + d)) - 1.0);
+    }
+    out.dual = out.lambda + eta * conj / alpha;
+    if !out.dual.is_finite() {
+        // x^{1/c} x overflows although g is finite: the terms in logarithms.
+        write_ln_base(base, w);
+        let ln_k_eta = ln_c_eta;
+        let psi = |i: usize| {
+            near.ln_gap(adv[i], t, d)
+                .map_or(f64::NEG_INFINITY, |ln| (ln_k_eta + ln) / c)
+        };
+        out.dual = finalize(w, p, out.lambda, None, psi);
+    }
+    None
 }
 
 /// A start for the solve in `t = ln(κ_m − λ)` below arm m's kink, from h and

@@ -164,6 +164,12 @@ fn policy_iteration_runs_are_bit_identical_for_one_two_and_four_threads() {
 /// of h below the bracketing kink (issue 14): λ by 2.4·10⁻¹⁴ relative and the
 /// weights by at most 1.4·10⁻¹³ relative, towards the 50-digit root (errors
 /// 2.6·10⁻¹⁴ → 1.2·10⁻¹⁵ in λ, 1.5·10⁻¹³ → 7.5·10⁻¹⁵ in the weights).
+/// It moved again when the kink mode summed its weights `b x^{1/c}` directly
+/// instead of in logarithms (issue 14): against 50-digit roots of 940
+/// updates at α ∈ [5.5, 1000], the largest errors went from 3.0·10⁻¹² to
+/// 2.6·10⁻¹² in λ (relative to max(|λ|, η)), 2.7·10⁻¹² to 2.0·10⁻¹² in the
+/// weights (relative, of arms not within 10⁻⁶ of their kink) and 2.3·10⁻¹² to 1.1·10⁻¹³ in the dual value; the regret curves
+/// at α = 10 kept their bits.
 #[wasm_bindgen_test(unsupported = test)]
 fn results_are_pinned_and_the_same_on_every_target() {
     let mut got: Vec<(String, u64)> = Vec::new();
@@ -218,7 +224,7 @@ fn results_are_pinned_and_the_same_on_every_target() {
         0xc83f3bfce7cb4601, // bandit alpha=0.5
         0x81f174aff66e69a4, // bandit alpha=1
         0x904b629db6f9405e, // bandit alpha=2
-        0x0525fa1d1c12923e, // bandit alpha=10
+        0xcba55040edb9e512, // bandit alpha=10
         // The fa rows were re-pinned for the critic's conjugate-gradient
         // steps: on the first batch (same samples) η, λ and the gain move by
         // ≤ 1e-7 relative, within the solve's tolerance; later batches are
