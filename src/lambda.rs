@@ -1421,6 +1421,54 @@ mod tests {
                 "n {n} alpha {alpha}: none clamped"
             );
             assert_relative_eq!(w.iter().sum::<f64>(), 1.0, max_relative = 1e-14);
+            // The weights at that root, away from their kinks (the
+            // reference's rounding of λ moves a weight by δλ/(η x) relative),
+            // and the dual value against the primal `E_π[A] − η D_α(π‖b)`.
+            let c = alpha - 1.0;
+            let mut primal = 0.0;
+            for i in 0..n {
+                let x = 1.0 + c * (adv[i] - want) / 0.3;
+                if x > 1e-3 {
+                    let wi = base[i] * x.powf(1.0 / c);
+                    assert_relative_eq!(w[i], wi, max_relative = 1e-11);
+                }
+                primal += w[i] * adv[i]
+                    - 0.3 * base[i] * ((w[i] / base[i]).powf(alpha) - 1.0) / (alpha * c);
+            }
+            assert_relative_eq!(l.dual, primal, max_relative = 1e-12);
+        }
+    }
+
+    /// Where the kink mode's power `x^{1/c}·x` of the dual value overflows
+    /// (advantages ±1e308 at η = 1e-9) the terms are taken in logarithms: the
+    /// value is finite, in `[E_b[A], max A]`, and equals the primal `E_π[A] −
+    /// η D_α(π‖b)` with `D_α = (Σ π^α b^{1−α} − 1)/(α(α − 1))` summed in
+    /// logarithms.
+    #[wasm_bindgen_test(unsupported = test)]
+    fn kink_mode_dual_value_survives_an_overflowing_power() {
+        let (base, adv) = ([0.3, 0.3, 0.4], [1e308, 0.0, -1e308]);
+        let mut w = [0.0; 3];
+        for (alpha, eta) in [(1000.0, 1e-9), (1000.0, 1.0), (100.0, 1.0)] {
+            let l = solve(&base, &adv, alpha, eta, &mut w);
+            assert_eq!(
+                l.termination,
+                Termination::Converged,
+                "alpha {alpha} eta {eta}"
+            );
+            let mean_b: f64 = base.iter().zip(&adv).map(|(b, a)| b * a).sum();
+            assert!(
+                l.dual.is_finite() && l.dual >= mean_b && l.dual <= 1e308,
+                "{l:?}"
+            );
+            let terms: Vec<f64> = (0..3)
+                .filter(|&i| w[i] > 0.0)
+                .map(|i| alpha * w[i].ln() + (1.0 - alpha) * base[i].ln())
+                .collect();
+            let top = terms.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let ln_sum = top + terms.iter().map(|t| (t - top).exp()).sum::<f64>().ln();
+            let eta_d = (eta.ln() + ln_sum - (alpha * (alpha - 1.0)).ln()).exp();
+            let mean_pi: f64 = w.iter().zip(&adv).map(|(p, a)| p * a).sum();
+            assert_relative_eq!(l.dual, mean_pi - eta_d, max_relative = 1e-12);
         }
     }
 }
