@@ -679,7 +679,7 @@ fn finalize(
     p: &Problem,
     lambda: f64,
     known: Option<(&[f64], f64)>,
-    psi: impl Fn(usize) -> f64,
+    psi: &dyn Fn(usize) -> f64,
 ) -> f64 {
     let ell = |i: usize, lb: f64| known.map_or_else(|| lb + psi(i), |(e, _)| e[i]);
     let h = known.map_or_else(
@@ -854,7 +854,7 @@ fn solve_direct(p: &Problem, lo: f64, w: &mut [f64], out: &mut Lambda) {
         sigma,
         mu,
     };
-    out.dual = finalize(w, p, out.lambda, last.at(mu), |i| psi(adv[i], anchor, mu).0);
+    out.dual = finalize(w, p, out.lambda, last.at(mu), &|i| psi(adv[i], anchor, mu).0);
 }
 
 fn solve_gap(p: &Problem, w: &mut [f64], out: &mut Lambda) {
@@ -1160,7 +1160,7 @@ fn solve_kinks(p: &Problem, w: &mut [f64], out: &mut Lambda) -> Option<f64> {
             near.ln_gap(adv[i], t, d)
                 .map_or(f64::NEG_INFINITY, |ln| (ln_k_eta + ln) / c)
         };
-        out.dual = finalize(w, p, out.lambda, None, psi);
+        out.dual = finalize(w, p, out.lambda, None, &psi);
     }
     None
 }
@@ -1242,7 +1242,7 @@ fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], 
     out.iterations += it;
     out.termination = termination;
     out.param = Param::Near(Near { t, ..near });
-    out.dual = finalize(w, p, out.lambda, last.at(x), |i| psi(adv[i], t, d));
+    out.dual = finalize(w, p, out.lambda, last.at(x), &|i| psi(adv[i], t, d));
 }
 
 #[cfg(test)]
