@@ -407,6 +407,12 @@ fn kl_result(amax: f64, eta: f64, mu: f64, out: &mut Lambda) {
     };
 }
 
+/// Sorts `(key, index)` pairs by key, ties by index: a total order, so any
+/// sort gives it (one sort for [`pearson`] and the kink mode).
+fn sort_keyed(pairs: &mut [(f64, usize)]) {
+    pairs.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+}
+
 /// The most arms whose order [`pearson`] keeps on the stack.
 const PEARSON_STACK: usize = 64;
 
@@ -436,30 +442,33 @@ fn pearson(
     // The support's indices: on the stack for up to PEARSON_STACK arms, so
     // that an update allocates nothing.
     let support = base.iter().filter(|&&b| b > 0.0).count();
-    let (mut stack, mut heap) = ([0; PEARSON_STACK], Vec::new());
-    let order: &mut [usize] = if support <= PEARSON_STACK {
+    let (mut stack, mut heap) = ([(0.0, 0); PEARSON_STACK], Vec::new());
+    let keyed: &mut [(f64, usize)] = if support <= PEARSON_STACK {
         &mut stack[..support]
     } else {
-        heap.resize(support, 0);
+        heap.resize(support, (0.0, 0));
         &mut heap
     };
-    for (slot, i) in order
+    for (slot, i) in keyed
         .iter_mut()
         .zip((0..base.len()).filter(|&i| base[i] > 0.0))
     {
-        *slot = i;
+        *slot = (-adv[i], i);
     }
-    // Ties by index: the order of a stable sort, without its buffer (the
-    // order is total, so any sort gives this one).
-    order.sort_unstable_by(|&i, &j| adv[j].total_cmp(&adv[i]).then(i.cmp(&j)));
+    // Largest advantage first, ties by index: the order of a stable sort.
+    sort_keyed(keyed);
+    let order: &[(f64, usize)] = keyed;
     let (mut b, mut m) = (0.0, 0.0);
     let mut mu = 0.0;
     let mut active = order.len();
-    for (k, &i) in order.iter().enumerate() {
+    for (k, &(_, i)) in order.iter().enumerate() {
         b += base[i];
         m += base[i] * e(i);
         mu = (b - 1.0 + m) / b;
-        if order.get(k + 1).is_none_or(|&next| e(next) - mu <= -1.0) {
+        if order
+            .get(k + 1)
+            .is_none_or(|&(_, next)| e(next) - mu <= -1.0)
+        {
             active = k + 1;
             break;
         }
@@ -471,12 +480,12 @@ fn pearson(
     // sets every other weight through the normalisation, has no cancellation.
     let j = order[..active]
         .iter()
-        .copied()
+        .map(|&(_, i)| i)
         .max_by(|&i, &k| (base[i] * (1.0 + e(i) - mu)).total_cmp(&(base[k] * (1.0 + e(k) - mu))))
-        .unwrap_or(order[0]);
+        .unwrap_or(order[0].1);
     let anchor = adv[j];
     let e = |i: usize| scaled(adv[i], anchor, eta);
-    let m: f64 = order[..active].iter().map(|&i| base[i] * e(i)).sum();
+    let m: f64 = order[..active].iter().map(|&(_, i)| base[i] * e(i)).sum();
     let mu = (b - 1.0 + m) / b;
     if !mu.is_finite() {
         return false;
@@ -854,7 +863,9 @@ fn solve_direct(p: &Problem, lo: f64, w: &mut [f64], out: &mut Lambda) {
         sigma,
         mu,
     };
-    out.dual = finalize(w, p, out.lambda, last.at(mu), &|i| psi(adv[i], anchor, mu).0);
+    out.dual = finalize(w, p, out.lambda, last.at(mu), &|i| {
+        psi(adv[i], anchor, mu).0
+    });
 }
 
 fn solve_gap(p: &Problem, w: &mut [f64], out: &mut Lambda) {
@@ -935,35 +946,35 @@ fn solve_kinks(p: &Problem, w: &mut [f64], out: &mut Lambda) -> Option<f64> {
     // for up to KINK_STACK arms (an update allocates nothing); and `x^{1/c}`
     // of the last evaluation, for the weights.
     let support = base.iter().filter(|&&b| b > 0.0).count();
+    let (mut key_stack, mut key_heap) = ([(0.0, 0); KINK_STACK], Vec::new());
     let (mut stack, mut heap) = ([Arm::default(); KINK_STACK], Vec::new());
-    let arms: &mut [Arm] = if support <= KINK_STACK {
-        &mut stack[..support]
+    let (keyed, arms): (&mut [(f64, usize)], &mut [Arm]) = if support <= KINK_STACK {
+        (&mut key_stack[..support], &mut stack[..support])
     } else {
+        key_heap.resize(support, (0.0, 0));
         heap.resize(support, Arm::default());
-        &mut heap
+        (&mut key_heap, &mut heap)
     };
-    for (slot, (i, (&b, &a))) in arms.iter_mut().zip(
-        base.iter()
-            .zip(adv)
-            .enumerate()
-            .filter(|(_, (&b, _))| b > 0.0),
-    ) {
-        *slot = Arm {
+    for (slot, i) in keyed
+        .iter_mut()
+        .zip((0..base.len()).filter(|&i| base[i] > 0.0))
+    {
+        *slot = (adv[i], i);
+    }
+    // Ties by index (the kinks read only A; the order fixes the sums' rounding).
+    sort_keyed(keyed);
+    let (mut sb, mut sm) = (0.0, 0.0);
+    for (arm, &(a, i)) in arms.iter_mut().zip(keyed.iter()).rev() {
+        let b = base[i];
+        sb += b;
+        sm += b * (a - amax);
+        *arm = Arm {
             a,
             b,
-            up_b: 0.0,
-            up_m: 0.0,
+            up_b: sb,
+            up_m: sm,
             i,
         };
-    }
-    // Equal advantages with different bases: the kinks read only A, and
-    // the sign probe's sums are certified below, so their order is immaterial.
-    arms.sort_unstable_by(|x, y| x.a.total_cmp(&y.a));
-    let (mut sb, mut sm) = (0.0, 0.0);
-    for arm in arms.iter_mut().rev() {
-        sb += arm.b;
-        sm += arm.b * (arm.a - amax);
-        (arm.up_b, arm.up_m) = (sb, sm);
     }
     let arms: &[Arm] = arms;
     // The kinks are those of the lowest arms: κ_i > min A always; κ_i <
