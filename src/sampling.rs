@@ -196,10 +196,17 @@ pub(crate) mod wasm_chacha {
     #[cfg(target_arch = "wasm32")]
     fn blocks_simd(core: &Core, out: &mut [u32; 64]) {
         use std::arch::wasm32::{
-            u32x4, u32x4_add, u32x4_extract_lane, u32x4_shl, u32x4_shr, v128, v128_or, v128_xor,
+            i8x16_shuffle, u32x4, u32x4_add, u32x4_extract_lane, u32x4_shl, u32x4_shr, v128,
+            v128_or, v128_xor,
         };
+        // Rotations by whole bytes are one byte shuffle of each lane
+        // (little-endian: byte k of the result is byte k − N/8 mod 4).
         fn rotl<const N: u32>(a: v128) -> v128 {
-            v128_or(u32x4_shl(a, N), u32x4_shr(a, 32 - N))
+            match N {
+                16 => i8x16_shuffle::<2, 3, 0, 1, 6, 7, 4, 5, 10, 11, 8, 9, 14, 15, 12, 13>(a, a),
+                8 => i8x16_shuffle::<3, 0, 1, 2, 7, 4, 5, 6, 11, 8, 9, 10, 15, 12, 13, 14>(a, a),
+                _ => v128_or(u32x4_shl(a, N), u32x4_shr(a, 32 - N)),
+            }
         }
         let init = core.state().map(|[a, b, c, d]| u32x4(a, b, c, d));
         let mut x = init;
