@@ -943,8 +943,7 @@ fn solve_kinks(p: &Problem, w: &mut [f64], out: &mut Lambda) -> Option<f64> {
     } = *p;
     let inv_c = 1.0 / c;
     // The support sorted by advantage, with its suffix sums, on the stack
-    // for up to KINK_STACK arms (an update allocates nothing); and `x^{1/c}`
-    // of the last evaluation, for the weights.
+    // for up to KINK_STACK arms (an update allocates nothing).
     let support = base.iter().filter(|&&b| b > 0.0).count();
     let (mut key_stack, mut key_heap) = ([(0.0, 0); KINK_STACK], Vec::new());
     let (mut stack, mut heap) = ([Arm::default(); KINK_STACK], Vec::new());
