@@ -924,12 +924,14 @@ struct Arm {
 /// root, then solve in the distance to the upper one, `λ = κ_m − e^t`,
 /// where h is steep (arm m's weight `b_m (c e^t/η)^{1/c}`). Returns the
 /// lower end of the bracket, for the direct mode, when the root lies above
-/// every kink (no arm is clamped there); else writes the weights and `out`.
+/// every kink (no kink lies between it and max A); else writes the weights
+/// and `out`.
 ///
 /// Every term here is a plain product `b_i x_i^{1/c}` with `x_i = c(A_i −
-/// λ)/η`: for c > 4, `x_i^{1/c} ≤ (10³¹⁰·10¹²)^{1/4}` cannot overflow, and
-/// on the bracket the weight of arm m alone is at least `e^{−700}`, so no
-/// sum needs a log-sum-exp shift, and no `ln b_i` is taken.
+/// λ)/η`: for c > 4, `x_i^{1/c} ≤ (10³²²)^{1/4}` cannot overflow, so no sum
+/// needs a log-sum-exp shift and no `ln b_i` is taken. A sum can underflow
+/// only far below 1 (bases near 10⁻³²⁴ at their kinks), where `h = −∞`
+/// still says on which side the root lies.
 fn solve_kinks(p: &Problem, w: &mut [f64], out: &mut Lambda) -> Option<f64> {
     let Problem {
         base,
@@ -997,8 +999,8 @@ fn solve_kinks(p: &Problem, w: &mut [f64], out: &mut Lambda) -> Option<f64> {
     // Whether `S < 1` at the kink of arm m (sorted index) by more than
     // PROBE_TOL, from Jensen's bound for the concave power, `S ≤ B (c(M/B +
     // max A − A_m)/η)^{1/c}` with the suffix sums above m (arms tied with m
-    // add b to B and nothing to M or S), `M/B + max A − A_m` widened by its
-    // rounding: no pass over the arms.
+    // add b to B and nothing to S or to `M/B + max A − A_m`, the mean
+    // distance above A_m), widened by its rounding: no pass over the arms.
     let below_by_jensen = |m: usize| {
         let a_m = arms[m].a;
         let Arm { up_b, up_m, .. } = arms[m + 1];
@@ -1078,7 +1080,7 @@ fn solve_kinks(p: &Problem, w: &mut [f64], out: &mut Lambda) -> Option<f64> {
         (f64::NEG_INFINITY, 0.0)
     };
     // The arms from j up are the ones with weight in the bracket (those tied
-    // with arm j first): ln b of the heaviest of the ties sets the floor of t.
+    // with arm j first); ln b of the heaviest of the ties, for the start.
     let active = &arms[j..];
     let lb_m = ln(active
         .iter()
@@ -1096,7 +1098,11 @@ fn solve_kinks(p: &Problem, w: &mut [f64], out: &mut Lambda) -> Option<f64> {
             ln_sub(a_m, amin)
         }
     };
-    let t_lo = min(c * (-700.0 - lb_m) - ln_c_eta, t_hi - 1.0);
+    // The floor: there `(c e^t/η)^{1/c} ≤ e^{−700}`, so arm m and its ties
+    // weigh below e^{−700}, and `d = e^t ≤ (η/c) e^{−2800}` is below every
+    // positive gap `Δ_i ≥ 5·10⁻³²⁴` by far: S is S(κ_m) ≤ 1 to within
+    // e^{−700}, and the root is not below it, however small b_m is.
+    let t_lo = min(-700.0 * c - ln_c_eta, t_hi - 1.0);
     let t0 = kink_start(h_hi, dh_hi, lb_m + ln_c_eta * inv_c, c).clamp(t_lo, t_hi);
     let near = Near {
         a_ref: a_m,
@@ -1127,7 +1133,13 @@ fn solve_kinks(p: &Problem, w: &mut [f64], out: &mut Lambda) -> Option<f64> {
             let ln_gap = near.ln_gap(arm.a, t, d).unwrap_or(f64::NEG_INFINITY);
             *r = exp((ln_c_eta + ln_gap) * inv_c);
             let e = arm.b * *r;
-            let u = 1.0 / (1.0 + delta * inv_d);
+            // u = 1 exactly for Δ = 0 (arm m and its ties), also where
+            // 1/d overflows.
+            let u = if delta > 0.0 {
+                1.0 / (1.0 + delta * inv_d)
+            } else {
+                1.0
+            };
             s += e;
             s1 += e * u;
             s2 += e * u * u;
@@ -1165,10 +1177,9 @@ fn solve_kinks(p: &Problem, w: &mut [f64], out: &mut Lambda) -> Option<f64> {
     if !out.dual.is_finite() {
         // x^{1/c} x overflows although g is finite: the terms in logarithms.
         write_ln_base(base, w);
-        let ln_k_eta = ln_c_eta;
         let psi = |i: usize| {
             near.ln_gap(adv[i], t, d)
-                .map_or(f64::NEG_INFINITY, |ln| (ln_k_eta + ln) / c)
+                .map_or(f64::NEG_INFINITY, |ln| (ln_c_eta + ln) / c)
         };
         out.dual = finalize(w, p, out.lambda, None, &psi);
     }
@@ -1238,7 +1249,13 @@ fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], 
                 continue; // outside the support, or clamped
             }
             // dψ/dx = s·u/c and d²ψ/dx² = u(1 − u)/c with u = 1/(1 + Δ_i/d).
-            let u = 1.0 / (1.0 + near.delta(a) * inv_d);
+            // u = 1 exactly at Δ = 0, also where 1/d overflows.
+            let delta = near.delta(a);
+            let u = if delta > 0.0 {
+                1.0 / (1.0 + delta * inv_d)
+            } else {
+                1.0
+            };
             *l = lb + psi(a, t, d);
             lse.add(*l, s * u / c, u * u / (c * c) + u * (1.0 - u) / c);
         }
@@ -1447,6 +1464,40 @@ mod tests {
             }
             assert_relative_eq!(l.dual, primal, max_relative = 1e-12);
         }
+    }
+
+    /// A root just above a kink whose arm has a tiny base (1e-306): the
+    /// bracket's floor must hold the root even where that arm's own weight
+    /// is negligible everywhere near it (found in review: λ was 6.43 instead
+    /// of 10.02, reported as converged). `D` puts S at arm 1's kink at 0.999.
+    #[wasm_bindgen_test(unsupported = test)]
+    fn a_tiny_base_at_the_upper_kink_keeps_the_root_in_the_bracket() {
+        let (alpha, eta, c) = (10.0, 1.0, 9.0f64);
+        // S(κ₁) = 0.3 (c D/η)^{1/c} + 0.3 (2 c D/η)^{1/c} = 0.999.
+        let unit = 0.999 / (0.3 * (1.0 + 2f64.powf(1.0 / c)));
+        let d = unit.powf(c) * eta / c;
+        let base = [0.4, 1e-306, 0.3, 0.3];
+        let adv = [0.0, 10.0, 10.0 + d, 10.0 + 2.0 * d];
+        let mut w = [0.0; 4];
+        let l = solve(&base, &adv, alpha, eta, &mut w);
+        assert_eq!(l.termination, Termination::Converged);
+        let sum = |lam: f64| -> f64 {
+            base.iter()
+                .zip(&adv)
+                .map(|(&b, &a)| b * (1.0 + c * (a - lam) / eta).max(0.0).powf(1.0 / c))
+                .sum()
+        };
+        let (mut lo, mut hi) = (0.0, 30.0);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if sum(mid) > 1.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        assert_relative_eq!(l.lambda, lo, max_relative = 1e-12);
+        assert_relative_eq!(sum(l.lambda), 1.0, max_relative = 1e-12);
     }
 
     /// Where the kink mode's power `x^{1/c}·x` of the dual value overflows

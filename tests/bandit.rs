@@ -441,3 +441,62 @@ fn regime_labels_follow_the_paper_at_the_fig1_preset() {
     // The rest within 10% of the top, but spanning more than a decade: not ε-greedy.
     assert_eq!(regime(&[0.8, 0.1, 0.05, 0.045, 0.005]), ValueWeighted);
 }
+
+/// Seeded random updates at α > 5 against plain bisection of
+/// `Σ b (1 + c(Q − λ)/η)₊^{1/c} = 1` with `powf`: bases down to 10⁻³⁰⁸ on
+/// random arms (the case a review found the kink mode's bracket losing the
+/// root, reported as converged), ties, and η over twelve decades. Every
+/// update is converged, sums to 1 and has the bisection's λ.
+#[wasm_bindgen_test(unsupported = test)]
+fn kink_mode_matches_bisection_on_random_updates_with_tiny_bases() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(14);
+    for case in 0..3000 {
+        let k = rng.random_range(2..24);
+        let alpha = 5.0 + 10f64.powf(rng.random_range(-3.0..2.99));
+        let eta = 10f64.powf(rng.random_range(-6.0..6.0));
+        let scale = eta * 10f64.powf(rng.random_range(-2.0..2.0));
+        let mut q: Vec<f64> = (0..k)
+            .map(|_| scale * rng.random_range(-1.0..1.0))
+            .collect();
+        if k > 2 && case % 5 == 0 {
+            q[1] = q[0];
+        }
+        let mut pi0: Vec<f64> = (0..k).map(|_| rng.random_range(0.05..1.0)).collect();
+        for _ in 0..rng.random_range(0..3) {
+            pi0[rng.random_range(0..k)] = 10f64.powf(-rng.random_range(280.0..308.0));
+        }
+        let total: f64 = pi0.iter().sum();
+        pi0.iter_mut().for_each(|p| *p /= total);
+        let u = improve(&pi0, &q, alpha, eta).unwrap();
+        let c = alpha - 1.0;
+        let sum = |l: f64| -> f64 {
+            pi0.iter()
+                .zip(&q)
+                .map(|(&b, &a)| b * (1.0 + c * (a - l) / eta).max(0.0).powf(1.0 / c))
+                .sum()
+        };
+        let (mut lo, mut hi) = (
+            q.iter().copied().fold(f64::INFINITY, f64::min),
+            q.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        );
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if sum(mid) > 1.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let tol = 1e-9 * (lo.abs() + eta);
+        assert!(
+            (u.lambda - lo).abs() <= tol,
+            "case {case}: alpha {alpha} eta {eta} q {q:?} pi0 {pi0:?}: lambda {} vs bisection {lo}",
+            u.lambda
+        );
+        assert!(
+            (u.policy.iter().sum::<f64>() - 1.0).abs() < 1e-12,
+            "case {case}"
+        );
+    }
+}
