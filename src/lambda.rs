@@ -17,8 +17,8 @@
 //!   that the weight which sets all others through `Σ w = 1` has no
 //!   cancellation. For α > 5 the clamping kinks `A_i + η/c` are bracketed
 //!   first and the root is solved in its distance to the upper kink, with
-//!   the weights `b_i x_i^{1/c}` summed as they are (they can neither
-//!   overflow nor all underflow there);
+//!   the weights `b_i x_i^{1/c}` summed as they are (they cannot overflow
+//!   there);
 //! * `c < −10⁻³`: λ may sit closer to the domain edge `λ_e = max A − η/(1−α)`
 //!   than its own float spacing (seen at α = −1 on cliffwalking, when a pair of mass ~1e-18 has the largest advantage), so the
 //!   unknown is `t = ln(λ − λ_e)` and each base is formed without cancellation as
