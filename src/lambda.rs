@@ -1403,6 +1403,34 @@ mod tests {
         }
     }
 
+    /// `Σ b_i (1 + c(A_i − λ)/η)₊^{1/c}` (α > 1) with the platform's `powf`.
+    fn weight_sum(base: &[f64], adv: &[f64], alpha: f64, eta: f64, lambda: f64) -> f64 {
+        let c = alpha - 1.0;
+        base.iter()
+            .zip(adv)
+            .map(|(&b, &a)| b * (1.0 + c * (a - lambda) / eta).max(0.0).powf(1.0 / c))
+            .sum()
+    }
+
+    /// The root of [`weight_sum`] = 1 in `[lo, hi]` by 200 bisections.
+    fn bisection_root(
+        base: &[f64],
+        adv: &[f64],
+        alpha: f64,
+        eta: f64,
+        (mut lo, mut hi): (f64, f64),
+    ) -> f64 {
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if weight_sum(base, adv, alpha, eta, mid) > 1.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    }
+
     /// The kink search (Jensen's bound, the early-stopping sum, the exact
     /// probe near `S = 1`) finds the root of `Σ b_i (1 + c(A_i − λ)/η)₊^{1/c} = 1`
     /// given by plain bisection with the platform's `powf`: on the stack (20
@@ -1410,25 +1438,6 @@ mod tests {
     /// arms (where Jensen's bound is the sum itself).
     #[wasm_bindgen_test(unsupported = test)]
     fn kink_search_finds_the_bisection_root() {
-        let reference = |base: &[f64], adv: &[f64], alpha: f64, eta: f64| {
-            let c = alpha - 1.0;
-            let sum = |l: f64| -> f64 {
-                base.iter()
-                    .zip(adv)
-                    .map(|(&b, &a)| b * (1.0 + c * (a - l) / eta).max(0.0).powf(1.0 / c))
-                    .sum()
-            };
-            let (mut lo, mut hi) = (-10.0, 10.0);
-            for _ in 0..200 {
-                let mid = 0.5 * (lo + hi);
-                if sum(mid) > 1.0 {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            0.5 * (lo + hi)
-        };
         for (n, alpha) in [(20, 10.0), (100, 10.0), (20, 50.0), (2, 6.0)] {
             let base = vec![1.0 / n as f64; n];
             // Quasi-random advantages in [−2, 2], every fifth tied with its neighbour.
@@ -1441,7 +1450,7 @@ mod tests {
             let mut w = vec![0.0; n];
             let l = solve(&base, &adv, alpha, 0.3, &mut w);
             assert_eq!(l.termination, Termination::Converged, "n {n} alpha {alpha}");
-            let want = reference(&base, &adv, alpha, 0.3);
+            let want = bisection_root(&base, &adv, alpha, 0.3, (-10.0, 10.0));
             assert_relative_eq!(l.lambda, want, epsilon = 1e-12, max_relative = 1e-12);
             assert!(
                 n < 20 || w.contains(&0.0),
@@ -1481,23 +1490,13 @@ mod tests {
         let mut w = [0.0; 4];
         let l = solve(&base, &adv, alpha, eta, &mut w);
         assert_eq!(l.termination, Termination::Converged);
-        let sum = |lam: f64| -> f64 {
-            base.iter()
-                .zip(&adv)
-                .map(|(&b, &a)| b * (1.0 + c * (a - lam) / eta).max(0.0).powf(1.0 / c))
-                .sum()
-        };
-        let (mut lo, mut hi) = (0.0, 30.0);
-        for _ in 0..200 {
-            let mid = 0.5 * (lo + hi);
-            if sum(mid) > 1.0 {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        assert_relative_eq!(l.lambda, lo, max_relative = 1e-12);
-        assert_relative_eq!(sum(l.lambda), 1.0, max_relative = 1e-12);
+        let want = bisection_root(&base, &adv, alpha, eta, (0.0, 30.0));
+        assert_relative_eq!(l.lambda, want, max_relative = 1e-12);
+        assert_relative_eq!(
+            weight_sum(&base, &adv, alpha, eta, l.lambda),
+            1.0,
+            max_relative = 1e-12
+        );
     }
 
     /// Where the kink mode's power `x^{1/c}·x` of the dual value overflows
