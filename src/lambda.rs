@@ -149,6 +149,23 @@ impl Near {
             Some(ln_delta + ln_1p(exp(t - ln_delta)))
         }
     }
+    /// `ψ = ln(1 + c y)/c = (ln(|c|/η) + ln(Δ + d))/c` at `d = e^t`, with
+    /// `ln_k_eta = ln(|c|/η)`; `−∞` where clamped.
+    fn psi(&self, a: f64, t: f64, d: f64, ln_k_eta: f64, c: f64) -> f64 {
+        self.ln_gap(a, t, d)
+            .map_or(f64::NEG_INFINITY, |ln| (ln_k_eta + ln) / c)
+    }
+    /// `u = d/(Δ + d) = 1/(1 + Δ/d)` for an arm with `Δ ≥ 0`, given `1/d`:
+    /// the share of e^t in the base, whose derivatives in t it sets; exactly 1
+    /// at Δ = 0, also where 1/d overflows.
+    fn share(&self, a: f64, inv_d: f64) -> f64 {
+        let delta = self.delta(a);
+        if delta > 0.0 {
+            1.0 / (1.0 + delta * inv_d)
+        } else {
+            1.0
+        }
+    }
 }
 
 /// `ln(x − y)` for `x ≥ y`, halving first when `x − y` overflows.
@@ -983,14 +1000,16 @@ fn solve_kinks(p: &Problem, w: &mut [f64], out: &mut Lambda) -> Option<f64> {
     // kinks, which may round onto A_i.
     let n_kinks = arms.partition_point(|arm| amax - arm.a > eta / c);
     let ln_c_eta = ln(c / eta);
+    // The weight `b_i (c(A_i − A_m)/η)^{1/c}` of an arm above arm m's kink.
+    let at_kink_of = |arm: &Arm, a_m: f64| arm.b * exp((ln_c_eta + ln_sub(arm.a, a_m)) * inv_c);
     // `(S, Σ_i w_i/(c(A_i − A_m)))` at arm m's kink, with m and every arm
     // below it clamped exactly (evaluating at the rounded kink could leave m
-    // a weight): `w_i = b_i (c(A_i − A_m)/η)^{1/c}`, heaviest (largest A)
-    // first; `dh/d(−λ)` there is the second over the first.
+    // a weight), heaviest (largest A) first; `dh/d(−λ)` there is the second
+    // over the first.
     let at_kink = |a_m: f64| {
         let (mut s, mut s1) = (0.0, 0.0);
         for arm in arms.iter().rev().take_while(|arm| arm.a > a_m) {
-            let e = arm.b * exp((ln_c_eta + ln_sub(arm.a, a_m)) * inv_c);
+            let e = at_kink_of(arm, a_m);
             s += e;
             s1 += e / (c * (arm.a - a_m));
         }
@@ -1020,7 +1039,7 @@ fn solve_kinks(p: &Problem, w: &mut [f64], out: &mut Lambda) -> Option<f64> {
         let a_m = arms[m].a;
         let mut sum = 0.0;
         for arm in arms.iter().rev().take_while(|arm| arm.a > a_m) {
-            sum += arm.b * exp((ln_c_eta + ln_sub(arm.a, a_m)) * inv_c);
+            sum += at_kink_of(arm, a_m);
             if sum > 1.0 + PROBE_TOL && sum.is_finite() {
                 return true;
             }
@@ -1129,17 +1148,10 @@ fn solve_kinks(p: &Problem, w: &mut [f64], out: &mut Lambda) -> Option<f64> {
         let (d, inv_d) = (exp(t), exp(x));
         let (mut s, mut s1, mut s2) = (0.0, 0.0, 0.0);
         for (arm, r) in active.iter().zip(pow.iter_mut()) {
-            let delta = arm.a - a_m;
             let ln_gap = near.ln_gap(arm.a, t, d).unwrap_or(f64::NEG_INFINITY);
             *r = exp((ln_c_eta + ln_gap) * inv_c);
             let e = arm.b * *r;
-            // u = 1 exactly for Δ = 0 (arm m and its ties), also where
-            // 1/d overflows.
-            let u = if delta > 0.0 {
-                1.0 / (1.0 + delta * inv_d)
-            } else {
-                1.0
-            };
+            let u = near.share(arm.a, inv_d);
             s += e;
             s1 += e * u;
             s2 += e * u * u;
@@ -1177,11 +1189,9 @@ fn solve_kinks(p: &Problem, w: &mut [f64], out: &mut Lambda) -> Option<f64> {
     if !out.dual.is_finite() {
         // x^{1/c} x overflows although g is finite: the terms in logarithms.
         write_ln_base(base, w);
-        let psi = |i: usize| {
-            near.ln_gap(adv[i], t, d)
-                .map_or(f64::NEG_INFINITY, |ln| (ln_c_eta + ln) / c)
-        };
-        out.dual = finalize(w, p, out.lambda, None, &psi);
+        out.dual = finalize(w, p, out.lambda, None, &|i| {
+            near.psi(adv[i], t, d, ln_c_eta, c)
+        });
     }
     None
 }
@@ -1220,26 +1230,15 @@ fn largest_base_at(lnb: &[f64], adv: &[f64], a: f64) -> f64 {
         .fold(f64::NEG_INFINITY, max)
 }
 
-/// Solves in `x = s·t` (so that h decreases in x) over `t ∈ [t_lo, t_hi]`,
-/// starting from `near.t`, with ln b in `w`; writes the weights and `out`.
+/// The gap mode's solve in `t` over `[t_lo, t_hi]` (`λ = edge + e^t`, h
+/// decreasing in t), starting from `near.t`, with ln b in `w`; writes the
+/// weights and `out`.
 fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], out: &mut Lambda) {
     let Problem { adv, eta, c, .. } = *p;
     let ln_k_eta = ln(c.abs() / eta);
-    let s = near.s;
-    // ψ_i = ln(1 + c y_i)/c = (ln(|c|/η) + ln(Δ_i + d))/c, d = e^t; −∞ if clamped.
-    let psi = move |a: f64, t: f64, d: f64| {
-        near.ln_gap(a, t, d)
-            .map_or(f64::NEG_INFINITY, |ln| (ln_k_eta + ln) / c)
-    };
     let lnb: &[f64] = w;
     let mut last = Last::new(lnb.len());
-    let (lo, hi) = if s > 0.0 {
-        (t_lo, t_hi)
-    } else {
-        (-t_hi, -t_lo)
-    };
-    let (x, it, termination) = newton(lo, hi, s * near.t, |x| {
-        let t = s * x;
+    let (t, it, termination) = newton(t_lo, t_hi, near.t, |t| {
         let d = exp(t);
         let inv_d = exp(-t);
         let mut lse = Lse::new();
@@ -1248,28 +1247,23 @@ fn solve_near(p: &Problem, near: Near, (t_lo, t_hi): (f64, f64), w: &mut [f64], 
             if lb == f64::NEG_INFINITY || near.delta(a) < 0.0 {
                 continue; // outside the support, or clamped
             }
-            // dψ/dx = s·u/c and d²ψ/dx² = u(1 − u)/c with u = 1/(1 + Δ_i/d).
-            // u = 1 exactly at Δ = 0, also where 1/d overflows.
-            let delta = near.delta(a);
-            let u = if delta > 0.0 {
-                1.0 / (1.0 + delta * inv_d)
-            } else {
-                1.0
-            };
-            *l = lb + psi(a, t, d);
-            lse.add(*l, s * u / c, u * u / (c * c) + u * (1.0 - u) / c);
+            // dψ/dt = u/c and d²ψ/dt² = u(1 − u)/c.
+            let u = near.share(a, inv_d);
+            *l = lb + near.psi(a, t, d, ln_k_eta, c);
+            lse.add(*l, u / c, u * u / (c * c) + u * (1.0 - u) / c);
         }
         let out = lse.finish();
-        (last.x, last.h) = (x, out.0);
+        (last.x, last.h) = (t, out.0);
         out
     });
-    let t = s * x;
     let d = exp(t);
-    out.lambda = near.anchor + s * d;
+    out.lambda = near.anchor + d;
     out.iterations += it;
     out.termination = termination;
     out.param = Param::Near(Near { t, ..near });
-    out.dual = finalize(w, p, out.lambda, last.at(x), &|i| psi(adv[i], t, d));
+    out.dual = finalize(w, p, out.lambda, last.at(t), &|i| {
+        near.psi(adv[i], t, d, ln_k_eta, c)
+    });
 }
 
 #[cfg(test)]
