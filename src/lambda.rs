@@ -51,8 +51,9 @@ use crate::termination::Termination;
 const KINK_MODE_C: f64 = 4.0;
 /// Model Newton steps of [`kink_start`] (scalar work, no pass over the arms).
 const KINK_START_STEPS: usize = 4;
-/// The most arms whose order the kink search keeps on the stack.
-const KINK_STACK: usize = 64;
+/// The most arms whose per-arm scratch ([`stack_or_heap`]) is kept on the
+/// stack: an update of up to this many arms allocates nothing.
+const STACK: usize = 64;
 /// The kink search decides the sign of `h = ln S` from S directly where
 /// `|S − 1| > PROBE_TOL`, far beyond the rounding of either sum.
 const PROBE_TOL: f64 = 1e-9;
@@ -430,8 +431,21 @@ fn sort_keyed(pairs: &mut [(f64, usize)]) {
     pairs.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
 }
 
-/// The most arms whose order [`pearson`] keeps on the stack.
-const PEARSON_STACK: usize = 64;
+/// The first `n` entries of `stack` for `n ≤ STACK`, else `heap` resized to
+/// `n` (with `fill`); the caller writes every entry.
+fn stack_or_heap<'a, T: Copy>(
+    stack: &'a mut [T; STACK],
+    heap: &'a mut Vec<T>,
+    n: usize,
+    fill: T,
+) -> &'a mut [T] {
+    if n <= STACK {
+        &mut stack[..n]
+    } else {
+        heap.resize(n, fill);
+        heap
+    }
+}
 
 /// α = 2: `Σ b_i max(0, 1 + e_i − μ) = 1` (`e_i = (A_i − max A)/η`,
 /// `λ = max A + η μ`) is piecewise linear in μ, so it is solved exactly: with
@@ -456,16 +470,10 @@ fn pearson(
     }
     let e_max: &[f64] = w;
     let e = |i: usize| e_max[i];
-    // The support's indices: on the stack for up to PEARSON_STACK arms, so
-    // that an update allocates nothing.
+    // The support's indices.
     let support = base.iter().filter(|&&b| b > 0.0).count();
-    let (mut stack, mut heap) = ([(0.0, 0); PEARSON_STACK], Vec::new());
-    let keyed: &mut [(f64, usize)] = if support <= PEARSON_STACK {
-        &mut stack[..support]
-    } else {
-        heap.resize(support, (0.0, 0));
-        &mut heap
-    };
+    let (mut stack, mut heap) = ([(0.0, 0); STACK], Vec::new());
+    let keyed = stack_or_heap(&mut stack, &mut heap, support, (0.0, 0));
     for (slot, i) in keyed
         .iter_mut()
         .zip((0..base.len()).filter(|&i| base[i] > 0.0))
@@ -961,18 +969,12 @@ fn solve_kinks(p: &Problem, w: &mut [f64], out: &mut Lambda) -> Option<f64> {
         ..
     } = *p;
     let inv_c = 1.0 / c;
-    // The support sorted by advantage, with its suffix sums, on the stack
-    // for up to KINK_STACK arms (an update allocates nothing).
+    // The support sorted by advantage, with its suffix sums.
     let support = base.iter().filter(|&&b| b > 0.0).count();
-    let (mut key_stack, mut key_heap) = ([(0.0, 0); KINK_STACK], Vec::new());
-    let (mut stack, mut heap) = ([Arm::default(); KINK_STACK], Vec::new());
-    let (keyed, arms): (&mut [(f64, usize)], &mut [Arm]) = if support <= KINK_STACK {
-        (&mut key_stack[..support], &mut stack[..support])
-    } else {
-        key_heap.resize(support, (0.0, 0));
-        heap.resize(support, Arm::default());
-        (&mut key_heap, &mut heap)
-    };
+    let (mut key_stack, mut key_heap) = ([(0.0, 0); STACK], Vec::new());
+    let keyed = stack_or_heap(&mut key_stack, &mut key_heap, support, (0.0, 0));
+    let (mut stack, mut heap) = ([Arm::default(); STACK], Vec::new());
+    let arms = stack_or_heap(&mut stack, &mut heap, support, Arm::default());
     for (slot, i) in keyed
         .iter_mut()
         .zip((0..base.len()).filter(|&i| base[i] > 0.0))
@@ -1135,13 +1137,8 @@ fn solve_kinks(p: &Problem, w: &mut [f64], out: &mut Lambda) -> Option<f64> {
     // `S = Σ w`, `S₁ = Σ w u` and `S₂ = Σ w u²`: `h = ln S`, `h' = −S₁/(cS)`
     // and `h'' = (S₁/c + (1/c² − 1/c) S₂)/S − h'²`. The powers `e^{ψ_i}` of
     // the last evaluation stay in `pow`, with their sum.
-    let (mut pow_stack, mut pow_heap) = ([0.0; KINK_STACK], Vec::new());
-    let pow: &mut [f64] = if active.len() <= KINK_STACK {
-        &mut pow_stack[..active.len()]
-    } else {
-        pow_heap.resize(active.len(), 0.0);
-        &mut pow_heap
-    };
+    let (mut pow_stack, mut pow_heap) = ([0.0; STACK], Vec::new());
+    let pow = stack_or_heap(&mut pow_stack, &mut pow_heap, active.len(), 0.0);
     let last = std::cell::Cell::new((f64::NAN, 0.0));
     let eval = |x: f64, pow: &mut [f64]| {
         let t = -x;
