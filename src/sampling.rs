@@ -73,7 +73,8 @@ impl rand::RngCore for Stream {
 /// ChaCha with 8 rounds (Bernstein 2008) for wasm32's simd128: the state
 /// words of four consecutive blocks side by side, one block per lane, so
 /// that the quarter rounds are lane-wise additions, xors and rotations, with
-/// no shuffles. The key and the 64-bit stream id are the state's words 4–11
+/// no data moving between lanes (the rotations by 16 and 8 bits are byte
+/// shuffles within each lane). The key and the 64-bit stream id are the state's words 4–11
 /// and 14–15, the 64-bit block counter words 12–13, as in `rand_chacha`,
 /// whose output order (block after block, each in word order) this keeps.
 /// The lane arithmetic is written once over `[u32; 4]` lanes (the portable
