@@ -5,6 +5,7 @@
 // worker is the wasm-bindgen glue followed by www/worker.js (with the
 // modules it imports pasted in) as one classic script, started from a blob:
 // URL, and gets the compiled module by postMessage (see www/wasm.js).
+import crypto from 'node:crypto';
 import fs from 'node:fs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -83,8 +84,19 @@ globalThis.EPPO_INLINE = { wasm: ${js(wasm)}, worker: ${js(worker)} };
 let html = read('index.html');
 const css = read('www/style.css');
 html = html.replace(/<link rel="stylesheet" href="\.\/www\/style\.css">/, () => `<style>\n${css}</style>`);
-html = html.replace(/<script id="file-check">[\s\S]*?<\/script>\n/, '');
+html = html.replace(/ *<script id="file-check"[^>]*><\/script>\n/, '');
 html = html.replace(/<script type="module" src="\.\/www\/main\.js"><\/script>/, () => `<script>${loader}</script>`);
 if (html.includes('src="./www/') || html.includes('href="./www/')) throw new Error('index.html still refers to www/');
+// The page's CSP, for one file: its inline loader and stylesheet by hash, the
+// modules and the worker from the blob: URLs the loader makes, no fetches.
+const sha = (text) => `'sha256-${crypto.createHash('sha256').update(text, 'utf8').digest('base64')}'`;
+const csp = [
+  "default-src 'none'", `script-src ${sha(loader)} blob: 'wasm-unsafe-eval'`, 'worker-src blob:', "img-src data: blob:",
+  `style-src ${sha(`\n${css}`)}`, "base-uri 'none'", "form-action 'none'", "object-src 'none'",
+  "require-trusted-types-for 'script'", 'trusted-types eppo',
+].join('; ');
+const meta = /<meta http-equiv="Content-Security-Policy" content="[^"]*">/;
+if (!meta.test(html)) throw new Error('index.html: its Content-Security-Policy meta tag is missing');
+html = html.replace(meta, () => `<meta http-equiv="Content-Security-Policy" content="${csp}">`);
 fs.writeFileSync(path.join(OUT, 'eppo.html'), html);
 console.log(`dist/eppo/ (static host) and dist/eppo.html (${(html.length / 1e6).toFixed(2)} MB, ${Object.keys(modules).length} modules, worker and wasm inlined)`);

@@ -2,6 +2,7 @@
 // first iterations and a later one at the current α, and the weight f*′.
 import { Chart, figure, fmt, PALETTE, svgEl } from './plot.js';
 import { weight, weightEdge } from './explain.js';
+import { check } from './state.js';
 
 /** Fig. 1's rows (the paper's α set) and columns (iterations; the last is `later`). */
 export const FIG1_ALPHAS = [-50, -10, -1, 0, 0.5, 1, 2, 10, 50];
@@ -24,39 +25,18 @@ export function createBandit(ctx) {
     inputs.q.value = qValues().map((v) => +v.toFixed(3)).join(', ');
   }
 
-  inputs.arms.addEventListener('change', () => {
-    const k = Number(inputs.arms.value);
-    if (!Number.isInteger(k) || k < 2 || k > 50) { ctx.setStatus('arms must be an integer in [2, 50]', 'error'); sync(); return; }
-    state.arms = k;
-    state.q = null;
-    sync();
-    ctx.changed();
-  });
-  inputs.seed.addEventListener('change', () => {
-    const s = Number(inputs.seed.value);
-    if (!Number.isInteger(s) || s < 0 || s > 2 ** 32 - 1) { ctx.setStatus('seed must be an integer in [0, 2³²)', 'error'); sync(); return; }
-    state.seed = s;
-    state.q = null;
-    sync();
-    ctx.changed();
-  });
-  inputs.later.addEventListener('change', () => {
-    const n = Number(inputs.later.value);
-    if (!Number.isInteger(n) || n < 5 || n > 1000) { ctx.setStatus('the later iteration must be an integer in [5, 1000]', 'error'); sync(); return; }
-    state.later = n;
-    ctx.changed();
-  });
-  inputs.q.addEventListener('change', () => {
-    const q = inputs.q.value.split(/[,\s]+/).filter(Boolean).map(Number);
-    if (q.length < 2 || q.length > 50 || !q.every((v) => Number.isFinite(v) && Math.abs(v) <= 1e6)) {
-      ctx.setStatus('Q must be 2 to 50 finite numbers (|Q| ≤ 1e6), separated by commas', 'error');
+  // Each box is checked against the page's one table (www/state.js); a
+  // refused value names the box and restores the last good one.
+  for (const [k, box, name] of [['arms', inputs.arms, 'arms'], ['seed', inputs.seed, 'seed'], ['later', inputs.later, 'the later iteration'], ['q', inputs.q, 'Q']]) {
+    box.addEventListener('change', () => {
+      const r = check(k, box.value);
+      if (r.error) { ctx.setStatus(`Bandit: ${r.error.replace(k, name)}`, 'error'); sync(); return; }
+      state[k] = r.value;
+      if (k === 'arms' || k === 'seed') state.q = null;
       sync();
-      return;
-    }
-    state.q = q;
-    sync();
-    ctx.changed();
-  });
+      ctx.changed();
+    });
+  }
   $('reroll').addEventListener('click', () => {
     state.seed = api.randomSeed();
     state.q = null;

@@ -2,6 +2,7 @@
 // panel's run (α) next to a second run (α₂) computed in its own worker.
 import { figure, fmt, svgEl } from './plot.js';
 import { newWorker, route } from './wasm.js';
+import { check } from './state.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -55,9 +56,9 @@ export function createCompare(ctx, grid) {
   }
 
   $('alpha2').addEventListener('change', () => {
-    const v = Number($('alpha2').value);
-    if ($('alpha2').value === '' || !Number.isFinite(v) || Math.abs(v) > 100) { ctx.setStatus('the second α must be a number in [−100, 100]', 'error'); panel.sync(); return; }
-    state.alpha2 = v;
+    const r = check('alpha2', $('alpha2').value);
+    if (r.error) { ctx.setStatus(`Side by side: ${r.error.replace('alpha2', 'the second α')}`, 'error'); panel.sync(); return; }
+    state.alpha2 = r.value;
     ctx.changed();
   });
 

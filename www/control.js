@@ -7,7 +7,7 @@
 // pendulum the heat maps of V^w and of the mean action over (θ, θ̇), and the
 // mean policy's rollout, animated with requestAnimationFrame.
 import { Chart, figure, fmt, PALETTE, svgEl, colorBar, heat } from './plot.js';
-import { CC_TASKS, RANGES } from './state.js';
+import { CC_TASKS, check } from './state.js';
 import { createJobs } from './jobs.js';
 import { newWorker, route } from './wasm.js';
 import { createPendulumChart, MAX_TORQUE } from './pendulum.js';
@@ -19,9 +19,8 @@ export const GRID_N = 40;
 /** Seeds of the "Runs over 10 seeds" button. */
 export const CC_RUNS = 10;
 const TASK_NAME = { pendulum: 'pendulum swing-up', lqr1: 'LQR 1-D', lqr2: 'LQR 2-D' };
-/** The view's number fields: state key, element id, range (null: checked by the solver). */
-const NUMBERS = [['ceps', 'cc-epsilon', 'fa_epsilon'], ['csamples', 'cc-samples', 'fa_samples'], ['cfeat', 'cc-features', 'fa_features'],
-  ['cseed', 'cc-seed', null], ['citers', 'cc-iterations', 'iterations']];
+/** The view's number fields: state key, element id. */
+const NUMBERS = [['ceps', 'cc-epsilon'], ['csamples', 'cc-samples'], ['cfeat', 'cc-features'], ['cseed', 'cc-seed'], ['citers', 'cc-iterations']];
 
 /** Why an iteration kept the old policy ('' when it updated it): the
  * critic's dual or the actor's fit did not converge. */
@@ -200,20 +199,18 @@ export function createControl(ctx) {
     ctx.changed();
   });
   $('cc-temp').addEventListener('change', () => { state.ctemp = $('cc-temp').value; sync(); ctx.changed(); });
-  for (const [k, id, range] of NUMBERS) {
+  for (const [k, id] of NUMBERS) {
     $(id).addEventListener('change', () => {
-      const v = Number($(id).value);
-      const r = range && RANGES[range];
-      const integer = k !== 'ceps';
-      if ($(id).value === '' || !Number.isFinite(v) || (integer && !Number.isInteger(v)) || v < 0 || (r && (v < r.min || v > r.max))) {
+      const r = check(k, $(id).value);
+      if (r.error) {
         const name = $(id).closest('label').firstChild.textContent.trim();
-        ctx.setStatus(`Continuous control: ${name} must be ${r ? r.allowed : 'an integer ≥ 0'} (got ${$(id).value || 'nothing'}).`, 'error');
+        ctx.setStatus(`Continuous control: ${r.error.replace(k, name)}.`, 'error');
         $(id).setAttribute('aria-invalid', 'true');
         saidBusy = false;
         return;
       }
       $(id).removeAttribute('aria-invalid');
-      state[k] = v;
+      state[k] = r.value;
       ctx.changed();
     });
   }

@@ -3,7 +3,7 @@
 // Every iteration runs in a worker (a PolicyIteration handle living there):
 // the page only asks for "iterations up to n" and draws what comes back.
 import { Chart, figure, fmt, PALETTE, svgEl, colorBar, heat, stageHeight, onStage } from './plot.js';
-import { ENV_PRESETS } from './state.js';
+import { ENV_PRESETS, check } from './state.js';
 import { createJobs } from './jobs.js';
 import { newWorker, route } from './wasm.js';
 
@@ -226,9 +226,9 @@ export function createGrid(ctx) {
   }
   for (const [k, id] of NUMBERS) {
     $(id).addEventListener('change', () => {
-      const v = Number($(id).value);
-      if ($(id).value === '' || !Number.isFinite(v)) { ctx.setStatus(`${id} must be a number`, 'error'); sync(); return; }
-      state[k] = v;
+      const r = check(k, $(id).value);
+      if (r.error) { ctx.setStatus(`Grid: ${r.error.replace(k, id)}`, 'error'); sync(); return; }
+      state[k] = r.value;
       ctx.changed();
     });
   }

@@ -3,14 +3,14 @@
 // animation frame, and every error lands in the status line. Long work runs
 // in workers; the main thread only draws.
 import { loadSolver } from './wasm.js';
-import { fromUrl, toUrl, loadCatalog, PRESETS, RANGES, CC_TASKS } from './state.js';
+import { fromUrl, toUrl, loadCatalog, check, plainText, PRESETS, CC_TASKS } from './state.js';
 import { createBandit } from './bandit.js';
 import { createRegret } from './regret.js';
 import { createGrid } from './grid.js';
 import { createCompare } from './compare.js';
 import { createDivergence } from './divergence.js';
 import { createControl } from './control.js';
-import { createPresenter } from './presenter.js';
+import { createPresenter, SLIDES } from './presenter.js';
 import { notesWindow } from './notes.js';
 import { NAMED, SNAP, ALPHA_STOPS, alphaName } from './names.js';
 import { explain } from './explain.js';
@@ -30,7 +30,7 @@ const etaFromSlider = (u) => +(10 ** (-3 + u / 100)).toPrecision(3);
 const sliderFromEta = (e) => Math.round((Math.log10(e) + 3) * 100);
 
 function setStatus(msg, kind = 'info') {
-  status.textContent = msg;
+  status.textContent = plainText(msg);
   status.className = kind;
 }
 
@@ -54,11 +54,16 @@ async function main() {
   // The speaker notes window (presenter mode's N) is this page with ?notes.
   if (new URLSearchParams(location.search).has('notes')) { notesWindow(); return; }
   const t0 = performance.now();
-  const api = await loadSolver();
-  loadCatalog(api.catalog());
-  const state = fromUrl(location.hash);
+  const api = await loadSolver().catch((e) => { throw new Error(`The solver failed to load: ${e?.message ?? e}`); });
+  loadCatalog(api.catalog(), { slides: SLIDES.map((s) => s.id) });
+  const opened = fromUrl(location.hash);
+  const state = opened.state;
   const panels = {};
   let dirty = false;
+  // (Declared before anything can schedule a render.)
+  let renderToken = 0;
+  let textTimer = 0;
+  let lastText = '';
   let urlTimer = 0;
 
   const ctx = {
@@ -142,22 +147,14 @@ async function main() {
   alphaRange.addEventListener('input', () => ctx.setAlpha(alphaFromSlider(Number(alphaRange.value))));
   etaRange.addEventListener('input', () => { state.eta = etaFromSlider(Number(etaRange.value)); syncGlobal(); ctx.changed(); });
   alphaNumber.addEventListener('change', () => {
-    const a = Number(alphaNumber.value);
-    if (alphaNumber.value === '' || !Number.isFinite(a) || a < RANGES.alpha.min || a > RANGES.alpha.max) {
-      setStatus(`α must be ${RANGES.alpha.allowed}`, 'error');
-      syncGlobal();
-      return;
-    }
-    ctx.setAlpha(a);
+    const r = check('alpha', alphaNumber.value);
+    if (r.error) { setStatus(r.error.replace(/^alpha/, 'α'), 'error'); syncGlobal(); return; }
+    ctx.setAlpha(r.value);
   });
   etaNumber.addEventListener('change', () => {
-    const e = Number(etaNumber.value);
-    if (etaNumber.value === '' || !(e >= RANGES.eta.min && e <= RANGES.eta.max)) {
-      setStatus(`η must be ${RANGES.eta.allowed}`, 'error');
-      syncGlobal();
-      return;
-    }
-    state.eta = e;
+    const r = check('eta', etaNumber.value);
+    if (r.error) { setStatus(r.error.replace(/^eta/, 'η'), 'error'); syncGlobal(); return; }
+    state.eta = r.value;
     syncGlobal();
     ctx.changed();
   });
@@ -217,8 +214,6 @@ async function main() {
   }
   /** Each panel renders in its own task, so no single task holds the main
    * thread for long (a frame's worth at most, even at α = 50). */
-  let renderToken = 0;
-  let textTimer = 0;
   function renderAll() {
     const token = ++renderToken;
     // The explanations (MathML, text shaping) follow once α stops moving.
@@ -234,7 +229,6 @@ async function main() {
   ctx.renderText = () => { lastText = ''; renderText(); };
   /** The explanations follow a view's new numbers (a worker's iteration) once they settle. */
   ctx.textLater = () => { clearTimeout(textTimer); textTimer = setTimeout(() => guard(renderText), 120); };
-  let lastText = '';
   /** False when nothing the explanations show has changed. */
   function textKey() {
     const h = panels.grid.history();
@@ -286,8 +280,16 @@ async function main() {
   });
   // Space on a button must not also click it (it would re-run the last preset).
   document.addEventListener('keyup', (ev) => { if (ev.key === ' ' && !typing(ev.target)) ev.preventDefault(); });
+  /** Says which values of a link were refused (their defaults apply). */
+  const linkNotice = (rejected) => {
+    const el = $('link-notice');
+    el.hidden = !rejected.length;
+    el.textContent = rejected.length ? `The link's ${rejected.length === 1 ? 'value' : 'values'} refused, defaults used: ${rejected.join('; ')}.` : '';
+  };
   window.addEventListener('hashchange', () => {
-    Object.assign(state, fromUrl(location.hash));
+    const next = fromUrl(location.hash);
+    Object.assign(state, next.state);
+    linkNotice(next.rejected);
     syncGlobal();
     for (const p of [...order, panels.compare]) p.sync?.();
     panels.presenter.fromState();
@@ -297,6 +299,7 @@ async function main() {
   renderAll();
   panels.loadMs = performance.now() - t0;
   setStatus('Ready. Move α and η: every view follows.');
+  linkNotice(opened.rejected);
   // What the link promised and the page does not store: recompute it.
   if (state.rdone) panels.regret.run();
   panels.grid.restoreKept();
@@ -305,4 +308,4 @@ async function main() {
   window.eppo = { state, api, panels, ctx };
 }
 
-main().catch((e) => setStatus(`The solver failed to load: ${e?.message ?? e}`, 'error'));
+main().catch((e) => setStatus(String(e?.message ?? e).startsWith('The solver failed') ? e.message : `The page failed to start: ${e?.message ?? e}`, 'error'));

@@ -290,9 +290,16 @@ export function figure(container, id, caption) {
   if (!fig) {
     fig = document.createElement('figure');
     fig.id = id;
-    fig.innerHTML = `<div class="plot"></div><figcaption><span></span>
-      <details class="export"><summary aria-label="Export this figure">Export</summary><div>
-      <button data-x="png">PNG</button><button data-x="svg">SVG</button><button data-x="csv">CSV</button></div></details></figcaption>`;
+    const el = (tag, props = {}, ...children) => {
+      const e = Object.assign(document.createElement(tag), props);
+      e.append(...children);
+      return e;
+    };
+    const button = (x, label) => { const e = el('button', { textContent: label }); e.dataset.x = x; return e; };
+    const summary = el('summary', { textContent: 'Export' });
+    summary.setAttribute('aria-label', 'Export this figure');
+    fig.append(el('div', { className: 'plot' }), el('figcaption', {}, el('span'),
+      el('details', { className: 'export' }, summary, el('div', {}, button('png', 'PNG'), button('svg', 'SVG'), button('csv', 'CSV')))));
     container.appendChild(fig);
     fig.querySelector('figcaption').addEventListener('click', async (ev) => {
       const kind = ev.target.dataset?.x;

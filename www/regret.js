@@ -4,6 +4,7 @@
 import { Chart, figure, fmt, PALETTE, stageHeight } from './plot.js';
 import { createPool, Cancelled } from './pool.js';
 import { newWorker } from './wasm.js';
+import { check } from './state.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -34,9 +35,9 @@ export function createRegret(ctx) {
   }
   for (const [k, id] of FIELDS) {
     $(id).addEventListener('change', () => {
-      const v = k === 'ralphas' ? $(id).value : Number($(id).value);
-      if (k !== 'ralphas' && !Number.isFinite(v)) { ctx.setStatus(`${id.replace('regret-', '')} must be a number`, 'error'); sync(); return; }
-      state[k] = v;
+      const r = check(k, $(id).value);
+      if (r.error) { ctx.setStatus(`Regret: ${$(id).closest('label').textContent.trim()} — ${r.error}`, 'error'); sync(); return; }
+      state[k] = r.value;
       if (k !== 'at') stale();
       ctx.changed();
     });

@@ -16,8 +16,9 @@ export const RANGES = {};
  * task's own trust-region schedule. */
 export const CC_TASKS = {};
 
-/** Fills DEFAULTS, PRESETS, ENV_PRESETS and RANGES from `catalog()`. */
-export function loadCatalog(cat) {
+/** Fills DEFAULTS, PRESETS, ENV_PRESETS, RANGES and SCHEMA from `catalog()`;
+ * `slides` are the presenter's slide ids. */
+export function loadCatalog(cat, { slides = [] } = {}) {
   const d = cat.defaults, p = cat.presets, r = d.regret, pi = d.policy_iteration;
   const envPreset = (b) => ({ eta0: b.eta0, decay: b.decay, samples: b.samples, iters: b.iterations });
   for (const [name, b] of Object.entries(p.appendix_b)) ENV_PRESETS[name] = envPreset(b);
@@ -59,6 +60,7 @@ export function loadCatalog(cat) {
   }
   Object.assign(RANGES, cat.ranges.reals);
   loadControl(cat);
+  loadSchema(cat, slides);
 }
 
 /** The continuous-control view's keys (www/control.js), its presets and ranges. */
@@ -88,30 +90,168 @@ function loadControl(cat) {
   });
 }
 
-/** Parses the hash `#k=v&…` over the defaults; unknown keys and bad values are ignored. */
+/** What each state key accepts, filled by loadCatalog from the catalog's
+ * ranges: `{kind, …}` with kind one of real, int (min, max, allowed), bool,
+ * choice (choices), numbers (q), alphas (ralphas), map, rewards (rw),
+ * curves (kc, ckc: kept curves as JSON) and text (slide ids). Links and
+ * boxes are checked against this one table. */
+export const SCHEMA = {};
+
+/** The longest value of one key a link may carry (a 16×16 map is ~270). */
+const MAX_RAW = 20000;
+/** Kept curves a link may ask to recompute, and their sizes. */
+const MAX_KEPT = 16;
+const MAX_KEPT_RUNS = 100;
+const MAX_LABEL = 120;
+/** Map cells the page accepts (the solver's limit: 256 cells). */
+const MAP_CHARS = /^[SFHGC#]+$/;
+
+const real = (r) => ({ kind: 'real', min: r.min, max: r.max, allowed: r.allowed });
+const int = (min, max) => ({ kind: 'int', min, max, allowed: `an integer in [${min}, ${max}]` });
+const SEED = int(0, 2 ** 32 - 1);
+
+/** Fills SCHEMA; `slides` are the presenter's slide ids. */
+function loadSchema(cat, slides) {
+  const r = cat.ranges.reals, c = cat.ranges.counts;
+  const count = (k) => int(c[k].min, c[k].max);
+  const choice = (...choices) => ({ kind: 'choice', choices, allowed: `one of ${choices.join(', ')}` });
+  const bool = { kind: 'bool', allowed: '0 or 1' };
+  const cells = cat.ranges.budgets.find((b) => b.name === 'map').limit;
+  Object.assign(SCHEMA, {
+    alpha: real(r.alpha), eta: real(r.eta),
+    // The bandit's boxes: up to 50 arms keep every chart legible.
+    arms: int(2, 50), seed: SEED, later: int(5, 1000),
+    q: { kind: 'numbers', minLength: 2, maxLength: 50, bound: 1e6, allowed: '2 to 50 finite numbers (|Q| ≤ 1e6), separated by commas' },
+    ralphas: { kind: 'alphas', maxLength: 40, min: r.alpha.min, max: r.alpha.max, allowed: '1 to 40 numbers in [−100, 100], separated by commas' },
+    ucb: bool, rarms: count('regret_arms'), runs: count('regret_runs'), horizon: count('horizon'),
+    every: count('update_every'), reta0: real(r.eta0), rdecay: real(r.decay), noise: real(r.noise),
+    at: int(1, c.horizon.max), rseed: SEED, rdone: bool,
+    env: choice(...Object.keys(cat.presets.appendix_b)), mode: choice('exact', 'sampled'),
+    temp: choice('schedule', 'fixed', 'tr'), fit: choice('proximal', 'ml'),
+    eta0: real(r.eta0), decay: real(r.decay), epsilon: real(r.epsilon), samples: count('samples'),
+    iters: count('iterations'), gseed: SEED, speed: int(1, 60), gi: int(0, c.iterations.max),
+    map: { kind: 'map', cells, allowed: `rows of S, F, H, G, C or # of equal length joined by /, at most ${cells} cells` },
+    rw: { kind: 'rewards', cells, bound: 1e6, allowed: `cell:reward pairs (cells in [0, ${cells - 1}], |reward| ≤ 1e6) separated by commas` },
+    kc: { kind: 'curves', allowed: `a list of at most ${MAX_KEPT} kept curves` },
+    alpha2: real(r.alpha), slide: { kind: 'choice', choices: ['', ...slides], allowed: 'a slide of the presentation' },
+    projector: bool,
+    ctask: choice('pendulum', 'lqr1', 'lqr2'), ctemp: choice('tr', 'fixed'), cseed: SEED,
+    ceps: real(cat.ranges.fa_epsilon), csamples: count('fa_samples'), cfeat: count('fa_features'),
+    citers: count('iterations'), ci: int(0, c.iterations.max),
+    ckc: { kind: 'curves', allowed: `a list of at most ${MAX_KEPT} kept curves` },
+  });
+}
+
+/** Thrown by `parse` for a value its key does not accept. */
+class Rejected extends Error {}
+const reject = (k) => { throw new Rejected(`${k} must be ${SCHEMA[k].allowed}`); };
+
+/** A number typed or linked: finite, not empty (Number('') is 0). */
+function number(raw) {
+  const t = String(raw).trim();
+  return t === '' ? NaN : Number(t);
+}
+
+/** The value of key `k` from its text (a link's or a box's), or throws a
+ * Rejected naming the key and what it accepts. */
+function parse(k, raw) {
+  const sc = SCHEMA[k];
+  if (raw.length > MAX_RAW) reject(k);
+  switch (sc.kind) {
+    case 'real': case 'int': {
+      const v = number(raw);
+      if (!Number.isFinite(v) || v < sc.min || v > sc.max || (sc.kind === 'int' && !Number.isInteger(v))) reject(k);
+      return v;
+    }
+    case 'bool':
+      if (raw === '1' || raw === 'true') return true;
+      if (raw === '0' || raw === 'false') return false;
+      return reject(k);
+    case 'choice':
+      if (!sc.choices.includes(raw)) reject(k);
+      return raw;
+    case 'numbers': {
+      const q = raw.split(/[,\s]+/).filter(Boolean).map(number);
+      if (q.length < sc.minLength || q.length > sc.maxLength || !q.every((v) => Number.isFinite(v) && Math.abs(v) <= sc.bound)) reject(k);
+      return q;
+    }
+    case 'alphas': {
+      const a = raw.split(/[,\s]+/).filter(Boolean).map(number);
+      if (!a.length || a.length > sc.maxLength || !a.every((v) => Number.isFinite(v) && v >= sc.min && v <= sc.max)) reject(k);
+      return a.join(',');
+    }
+    case 'map': {
+      const rows = raw.split('/');
+      const w = rows[0].length;
+      if (!w || rows.length * w > sc.cells || !rows.every((row) => row.length === w && MAP_CHARS.test(row))) reject(k);
+      return rows;
+    }
+    case 'rewards': {
+      if (raw === '') return '';
+      const pairs = raw.split(',').map((p) => p.split(':').map(number));
+      if (pairs.length > sc.cells || !pairs.every((p) => p.length === 2 && Number.isInteger(p[0]) && p[0] >= 0 && p[0] < sc.cells
+        && Number.isFinite(p[1]) && Math.abs(p[1]) <= sc.bound)) reject(k);
+      return pairs.map(([i, v]) => `${i}:${v}`).join(',');
+    }
+    case 'curves': return raw === '' ? '' : keptCurves(k, raw);
+    default: return reject(k);
+  }
+}
+
+/** Kept curves `[{l, s, n, r}]` (label, solver settings, iterations, runs) as
+ * normalised JSON. The settings are a plain object the solver checks in full
+ * when it recomputes the curve. */
+function keptCurves(k, raw) {
+  let list;
+  try { list = JSON.parse(raw); } catch { reject(k); }
+  const plain = (o) => o !== null && typeof o === 'object' && !Array.isArray(o);
+  const ok = (c) => plain(c) && typeof c.l === 'string' && c.l.length <= MAX_LABEL && plain(c.s)
+    && Number.isInteger(c.n) && c.n >= 1 && c.n <= SCHEMA.iters.max
+    && Number.isInteger(c.r) && c.r >= 1 && c.r <= MAX_KEPT_RUNS;
+  if (!Array.isArray(list) || list.length > MAX_KEPT || !list.every(ok)) reject(k);
+  return list.length ? JSON.stringify(list.map((c) => ({ l: plainText(c.l), s: c.s, n: c.n, r: c.r }))) : '';
+}
+
+/** `text` without control characters or bidirectional overrides (for
+ * anything echoed from a link, a box, wasm or a worker). */
+export function plainText(text) {
+  return String(text).replace(/[\u0000-\u001f\u007f-\u009f\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]/g, '');
+}
+
+/**
+ * Checks a box's text for key `k`: `{value}`, or `{error}` naming the key and
+ * what it accepts (an empty box is an error, not 0).
+ */
+export function check(k, raw) {
+  try {
+    return { value: parse(k, String(raw)) };
+  } catch (e) {
+    if (e instanceof Rejected) return { error: e.message };
+    throw e;
+  }
+}
+
+/**
+ * Parses the hash `#k=v&…` over the defaults: `{state, rejected}`. Unknown
+ * keys are ignored; a value its key does not accept falls back to the
+ * default and is listed in `rejected` (messages naming the key), and the
+ * rest of the link still applies.
+ */
 export function fromUrl(hash) {
   const s = { ...DEFAULTS };
-  const params = new URLSearchParams(hash.replace(/^#/, ''));
+  const rejected = [];
+  let params;
+  try { params = new URLSearchParams(String(hash).replace(/^#/, '')); } catch { params = new URLSearchParams(); }
+  const seen = new Set();
   for (const [k, raw] of params) {
-    if (!(k in DEFAULTS)) continue;
-    const d = DEFAULTS[k];
-    if (typeof d === 'number') {
-      const v = Number(raw);
-      if (Number.isFinite(v)) s[k] = v;
-    } else if (typeof d === 'boolean') {
-      s[k] = raw === '1';
-    } else if (k === 'q' || k === 'map') {
-      s[k] = raw ? raw.split(k === 'q' ? ',' : '/') : null;
-      if (k === 'q') s.q = s.q.map(Number);
-      if (k === 'q' && !s.q.every(Number.isFinite)) s.q = null;
-    } else {
-      s[k] = raw;
-    }
+    if (!Object.hasOwn(SCHEMA, k) || seen.has(k)) continue;
+    seen.add(k);
+    const r = check(k, raw);
+    if ('error' in r) rejected.push(r.error); else s[k] = r.value;
   }
   // The continuous-control numbers a link leaves out are its task's own defaults.
-  const cc = CC_TASKS[s.ctask];
-  if (cc) for (const [k, v] of Object.entries(cc.keys)) if (!params.has(k)) s[k] = v;
-  return s;
+  for (const [k, v] of Object.entries(CC_TASKS[s.ctask].keys)) if (!seen.has(k)) s[k] = v;
+  return { state: s, rejected };
 }
 
 /** The hash for `s`, listing only what differs from the defaults. */

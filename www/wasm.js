@@ -2,6 +2,7 @@
 // bytes inlined into the single-file build) and hands the same compiled
 // module to every worker, so a worker starts without fetching anything.
 import init, * as api from '../pkg/eppo.js';
+import { scriptUrl } from './dom.js';
 
 let compiled = null;
 
@@ -39,7 +40,7 @@ export function newWorker() {
       : new URL('./worker.js', import.meta.url);
   }
   // The inlined worker is a classic script (file:// pages cannot start module workers from blob: URLs).
-  const w = new Worker(workerUrl, inline() ? {} : { type: 'module' });
+  const w = new Worker(scriptUrl(workerUrl), inline() ? {} : { type: 'module' });
   w.postMessage({ job: 'init', module: compiled });
   return w;
 }
