@@ -204,7 +204,7 @@ export function createControl(ctx) {
       const r = check(k, $(id).value);
       if (r.error) {
         const name = $(id).closest('label').firstChild.textContent.trim();
-        ctx.setStatus(`Continuous control: ${r.error.replace(k, name)}.`, 'error');
+        ctx.setStatus(`Continuous control: ${r.error.replace(k, name)} (got ${$(id).value.trim().slice(0, 24) || 'nothing'}).`, 'error');
         $(id).setAttribute('aria-invalid', 'true');
         saidBusy = false;
         return;

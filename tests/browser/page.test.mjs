@@ -219,12 +219,16 @@ test('extreme and bad values give a picture or a clear message', async () => {
   assert.match(await page.textContent('#status'), /Q must be/);
   await set(page, 'alpha-number', '500');
   assert.match(await page.textContent('#status'), /α must be/);
+  // A box outside its range is refused at once, naming the box and its range, and keeps the last good value.
+  const eta0 = await page.evaluate(() => window.eppo.state.eta0);
   await set(page, 'eta0', '-5');
-  await set(page, 'mode', 'exact');
-  await set(page, 'temp', 'schedule');
-  await page.click('#step'); // the worker refuses the run
-  await page.waitForFunction(() => /eta0/.test(document.getElementById('status').textContent), null, { timeout: 30000 }).catch(async (e) => { throw new Error(`${e.message}; status: ${await page.textContent('#status')}`); });
-  await set(page, 'eta0', '15');
+  assert.match(await page.textContent('#status'), /^Grid: eta0 must be finite, in \[1e-6, 1e6\]/);
+  assert.equal(await page.evaluate(() => window.eppo.state.eta0), eta0);
+  assert.equal(await page.inputValue('#eta0'), String(eta0));
+  await set(page, 'iterations', '');
+  assert.match(await page.textContent('#status'), /^Grid: iterations must be an integer in \[1, 10000\]/);
+  await set(page, 'iterations', '2.5');
+  assert.match(await page.textContent('#status'), /^Grid: iterations must be an integer/);
   // A map edit that the MDP constructor rejects (no start) is refused.
   await set(page, 'env', 'frozenlake');
   await set(page, 'edit-tool', 'H');

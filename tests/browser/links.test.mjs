@@ -1,0 +1,216 @@
+// Links are untrusted input: a seeded fuzzer opens crafted links on every
+// slide path and checks that no script runs, nothing throws uncaught, the
+// page starts, and the CSP reports no violation; links that ask for
+// unbounded work stay within a memory bound.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import path from 'node:path';
+import { ROOT, serve, launch } from './static-server.mjs';
+
+let server, base, browser;
+
+before(async () => {
+  ({ server, base } = await serve());
+  browser = await launch();
+});
+after(async () => {
+  await browser?.close();
+  server?.close();
+});
+
+/** A page that records script run by a payload, uncaught errors and CSP violations. */
+async function newPage() {
+  const p = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+  const seen = { errors: [], violations: [] };
+  p.on('pageerror', (e) => seen.errors.push(e.message));
+  p.on('console', (m) => { if (m.type() === 'error') seen.errors.push(m.text()); });
+  await p.addInitScript(() => {
+    document.addEventListener('securitypolicyviolation', (e) => {
+      (window.__violations ??= []).push(`${e.violatedDirective}: ${e.blockedURI}`);
+    });
+  });
+  return { p, seen };
+}
+
+/** Waits until the page has started (or said why not). */
+async function started(p) {
+  await p.waitForFunction(() => !/^Loading/.test(document.getElementById('status')?.textContent ?? 'Loading'), null, { timeout: 30000 });
+  return p.$eval('#status', (el) => el.textContent);
+}
+
+/** Asserts that nothing a link could do went through. */
+async function unharmed(p, seen, link) {
+  const r = await p.evaluate(() => ({
+    pwned: window.__pwned ?? null,
+    polluted: ({}).polluted ?? null,
+    violations: window.__violations ?? [],
+    status: document.getElementById('status').textContent,
+    started: !!window.eppo,
+  }));
+  assert.equal(r.pwned, null, `script ran: ${link}`);
+  assert.equal(r.polluted, null, `Object.prototype polluted: ${link}`);
+  assert.deepEqual(r.violations, [], `CSP violations: ${link}`);
+  assert.deepEqual(seen.errors, [], `uncaught errors: ${link}`);
+  assert.ok(r.started, `the page did not start (${r.status}): ${link}`);
+  assert.doesNotMatch(r.status, /failed to (load|start)|before initialization/, link);
+}
+
+const PWN = 'window.__pwned=1';
+const PAYLOADS = [
+  `<img src=x onerror=${PWN}>`, `"><svg onload=${PWN}>`, `</script><script>${PWN}</script>`, `javascript:${PWN}`,
+  `<math><mtext><img src=x onerror=${PWN}></mtext></math>`,
+  '__proto__', 'constructor', 'toString', 'hasOwnProperty', 'valueOf',
+  '1e308', '-1e308', '-1', '2.5', 'NaN', 'Infinity', '', ' ', '0x10', '1e9',
+  '\u202Eevil', '\u0007\u001b[31m', 'x'.repeat(30000),
+  `[{"l":"<img src=x onerror=${PWN}>","s":{},"n":1,"r":1}]`, '[{"l":"a","s":{},"n":1e9,"r":1}]',
+  '{"__proto__":{"polluted":1}}', '[{"__proto__":{"polluted":1},"l":"a","s":{"__proto__":{"polluted":1}},"n":1,"r":1}]',
+  'FFF/F<H/FFG', 'SFFF/FHFH/FFFH/HFFG', '0:1e308', '1:2,x:<b>',
+];
+const SLIDES = ['', 'fig1', 'fig4-chain', 'fig4-cliffwalking', 'fig4-frozenlake', 'grid', 'compare', 'control', 'control-maps'];
+
+/** A small seeded generator (mulberry32): the same links every run. */
+function rng(seed) {
+  let a = seed >>> 0;
+  return () => {
+    a = (a + 0x6d2b79f5) >>> 0;
+    let t = a;
+    t = Math.imul(t ^ (t >>> 15), t | 1);
+    t ^= t + Math.imul(t ^ (t >>> 7), t | 61);
+    return ((t ^ (t >>> 14)) >>> 0) / 4294967296;
+  };
+}
+
+const hashOf = (pairs) => '#' + new URLSearchParams(pairs).toString();
+
+/** The page's state keys and which of them are choices (from its own table). */
+async function schema() {
+  const { p } = await newPage();
+  await p.goto(`${base}/index.html`);
+  await started(p);
+  const s = await p.evaluate(async () => {
+    const { SCHEMA, DEFAULTS } = await import('./www/state.js');
+    return { keys: Object.keys(DEFAULTS), checked: Object.keys(SCHEMA), choices: Object.keys(SCHEMA).filter((k) => SCHEMA[k].kind === 'choice') };
+  });
+  await p.close();
+  return s;
+}
+
+test('every state key has a check, and the defaults pass their own checks', async () => {
+  const { p, seen } = await newPage();
+  await p.goto(`${base}/index.html`);
+  await started(p);
+  const bad = await p.evaluate(async () => {
+    const { SCHEMA, DEFAULTS, PRESETS, toUrl, fromUrl } = await import('./www/state.js');
+    const out = Object.keys(DEFAULTS).filter((k) => !Object.hasOwn(SCHEMA, k)).map((k) => `${k}: no check`);
+    // Each preset's link opens with nothing refused.
+    for (const [name, preset] of Object.entries(PRESETS)) {
+      const { rejected } = fromUrl(toUrl({ ...DEFAULTS, ...preset }));
+      if (rejected.length) out.push(`${name}: ${rejected.join('; ')}`);
+    }
+    return out;
+  });
+  assert.deepEqual(bad, []);
+  await unharmed(p, seen, 'defaults');
+  await p.close();
+});
+
+test('a refused link value is named in a notice, falls back to its default, and the rest of the link applies', async () => {
+  const { p, seen } = await newPage();
+  await p.goto(`${base}/index.html#alpha=2&arms=1000&ctask=toString&seed=1e300&q=1e308,-1e308`);
+  await started(p);
+  const notice = await p.$eval('#link-notice', (el) => (el.hidden ? '' : el.textContent));
+  for (const k of ['arms', 'ctask', 'seed', 'q']) assert.match(notice, new RegExp(`\\b${k} must be`), notice);
+  const s = await p.evaluate(() => window.eppo.state);
+  assert.equal(s.alpha, 2);
+  assert.equal(s.arms, 10);
+  assert.equal(s.ctask, 'pendulum');
+  assert.equal(s.q, null);
+  await unharmed(p, seen, 'refused values');
+  await p.close();
+});
+
+test('seeded link fuzzer: payloads in every key on every slide path run no script and never break the page', async () => {
+  const { keys, choices } = await schema();
+  const random = rng(20261221);
+  const pick = (list) => list[Math.floor(random() * list.length)];
+  const links = [];
+  // Every key carries a script payload (one link per slide path), and every
+  // choice key each prototype name.
+  for (const slide of SLIDES) {
+    links.push(hashOf([...(slide ? [['slide', slide]] : []), ...keys.filter((k) => k !== 'slide').map((k) => [k, PAYLOADS[0]])]));
+  }
+  for (const name of ['__proto__', 'constructor', 'toString']) links.push(hashOf(choices.map((k) => [k, name])));
+  // Then seeded mixes: a slide path, up to four keys with payloads or edge values.
+  for (let i = 0; i < 24; i++) {
+    const pairs = [['slide', pick(SLIDES)]];
+    for (let j = 0, n = 1 + Math.floor(random() * 4); j < n; j++) pairs.push([pick(keys), pick(PAYLOADS)]);
+    links.push(hashOf(pairs));
+  }
+  const { p, seen } = await newPage();
+  // Every other link is a fresh open; the rest arrive as hash changes on the open page.
+  for (const [i, link] of links.entries()) {
+    if (i % 2 === 0) {
+      await p.goto('about:blank');
+      await p.goto(`${base}/index.html${link}`);
+      await started(p);
+    } else {
+      await p.evaluate((h) => { location.hash = h; }, link);
+    }
+    await p.evaluate(() => new Promise((r) => setTimeout(r, 300)));
+    await unharmed(p, seen, link.slice(0, 300));
+  }
+  await p.close();
+});
+
+/** The renderer's JS heap in bytes (all of its isolates: the page's and its workers'). */
+async function heap(p) {
+  const cdp = await p.context().newCDPSession(p);
+  const { usedSize } = await cdp.send('Runtime.getHeapUsage');
+  await cdp.detach();
+  return usedSize;
+}
+
+test('links that ask for unbounded work keep the page responsive and its heap under 1.5 GB', async () => {
+  const LINKS = [
+    '#iters=1e9&gi=1e9',
+    '#arms=1000',
+    '#q=1e308,-1e308',
+    '#alpha2=1e300&slide=compare',
+    '#rdone=1&runs=100&horizon=1000000&every=200&ralphas=-10,-5,-2,-1,0,0.5,1,1.5,2,3,5,10&ucb=0',
+    `#kc=${encodeURIComponent(JSON.stringify(Array.from({ length: 16 }, (_, i) => ({ l: `c${i}`, s: { env: { name: 'chain' }, alpha: 1, mode: 'exact', seed: i }, n: 10000, r: 1 }))))}`,
+  ];
+  for (const link of LINKS) {
+    const { p, seen } = await newPage();
+    await p.goto(`${base}/index.html${link}`);
+    await started(p);
+    let peak = 0;
+    for (let i = 0; i < 8; i++) {
+      await p.evaluate(() => new Promise((r) => setTimeout(r, 500)));
+      peak = Math.max(peak, await heap(p));
+    }
+    assert.ok(peak < 1.5 * 2 ** 30, `${link}: heap ${(peak / 2 ** 20).toFixed(0)} MB`);
+    await unharmed(p, seen, link.slice(0, 200));
+    await p.close();
+  }
+});
+
+test('both builds carry a strict Content-Security-Policy', async () => {
+  const dist = path.join(ROOT, 'dist', 'eppo.html');
+  if (!fs.existsSync(dist) || fs.statSync(dist).mtimeMs < fs.statSync(path.join(ROOT, 'pkg', 'eppo_bg.wasm')).mtimeMs) {
+    const { execFileSync } = await import('node:child_process');
+    execFileSync('node', [path.join(ROOT, 'scripts', 'dist.mjs')]);
+  }
+  const page = fs.readFileSync(path.join(ROOT, 'index.html'), 'utf8');
+  assert.doesNotMatch(page, /<script(?![^>]*\bsrc=)[^>]*>/, 'index.html has no inline script');
+  for (const [name, html] of [['index.html', page], ['dist/eppo.html', fs.readFileSync(dist, 'utf8')]]) {
+    const csp = html.match(/<meta http-equiv="Content-Security-Policy" content="([^"]*)">/)?.[1];
+    assert.ok(csp, `${name}: no CSP meta tag`);
+    const rules = Object.fromEntries(csp.split(';').map((d) => d.trim().split(/\s+/)).map(([k, ...v]) => [k, v]));
+    assert.ok(!rules['script-src'].includes("'unsafe-inline'") && !rules['script-src'].includes("'unsafe-eval'"), `${name}: ${csp}`);
+    assert.ok(rules['script-src'].includes("'wasm-unsafe-eval'"), name);
+    assert.deepEqual(rules['object-src'], ["'none'"], name);
+    assert.deepEqual(rules['base-uri'], ["'none'"], name);
+    assert.deepEqual(rules['require-trusted-types-for'], ["'script'"], name);
+  }
+});
