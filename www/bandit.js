@@ -91,7 +91,7 @@ export function createBandit(ctx) {
     // α matters only through the highlighted row, which is moved, not redrawn.
     const key = JSON.stringify([q, state.eta, state.later]);
     if (key === rowsKey) { markRow(); return; }
-    const runs = FIG1_ALPHAS.map((a) => guard(() => api.banditRun({ step: { alpha: a, eta: state.eta, q: Array.from(q) }, iterations: state.later })));
+    const runs = FIG1_ALPHAS.map((a) => guard('Bandit', () => api.banditRun({ step: { alpha: a, eta: state.eta, q: Array.from(q) }, iterations: state.later })));
     if (runs.some((r) => !r)) return;
     rowsKey = key;
     const cols = [...FIG1_FIRST, state.later];
@@ -180,7 +180,7 @@ export function createBandit(ctx) {
     // Off screen, only the numbers (regime, λ) follow; the charts wait.
     const visible = ctx.shows('bandit');
     if (visible) drawRows(q);
-    const run = guard(() => api.banditRun({ step: { alpha: state.alpha, eta: state.eta, q: Array.from(q) }, iterations: state.later }));
+    const run = guard('Bandit', () => api.banditRun({ step: { alpha: state.alpha, eta: state.eta, q: Array.from(q) }, iterations: state.later }));
     if (!run) return;
     panel.lastRun = run;
     const label = run.regimes[state.later];

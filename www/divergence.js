@@ -17,8 +17,8 @@ export function createDivergence(ctx) {
     if (key === last || !ctx.shows('divergence')) return;
     last = key;
     const size = { width: 460, height: 300 };
-    const f = guard(() => api.generatorCurve({ alpha: state.alpha, xs }));
-    const kl = guard(() => api.generatorCurve({ alpha: 1, xs }));
+    const f = guard('Divergences', () => api.generatorCurve({ alpha: state.alpha, xs }));
+    const kl = guard('Divergences', () => api.generatorCurve({ alpha: 1, xs }));
     if (!f || !kl) return;
     const c = new Chart({ ...size, margin: { r: 110 }, title: `f_α(x) at α = ${fmt(state.alpha)}`, x: { min: 0, max: 4, label: 'x = π/π₀' }, y: { min: 0, max: 3, label: 'f_α(x)' } });
     c.line(xs.map((x, i) => [x, kl[i]]), { color: '#999', width: 1.5, dash: '5 4' });

@@ -140,7 +140,7 @@ export function createGrid(ctx) {
   function ensureView() {
     const k = envKey();
     if (k === viewKey && view) return true;
-    const v = guard(() => api.envView(envSpec()));
+    const v = guard('Grid', () => api.envView(envSpec()));
     if (!v) return false;
     view = v;
     viewKey = k;
@@ -328,7 +328,7 @@ export function createGrid(ctx) {
       map[r] = map[r].slice(0, c) + tool + map[r].slice(c + 1);
       state.map = map;
     }
-    if (!guard(() => api.envView(envSpec()))) { Object.assign(state, before); return; }
+    if (!guard('Grid map', () => api.envView(envSpec()))) { Object.assign(state, before); return; }
     ctx.setStatus(tool === 'reward' ? `Cell (${r}, ${c}) now rewards ${state.rw.split(',').pop().split(':')[1]} on entry.` : `Cell (${r}, ${c}) is now ${CELL_NAME[tool] ?? 'free'}.`);
     ctx.changed();
   }

@@ -34,12 +34,13 @@ function setStatus(msg, kind = 'info') {
   status.className = kind;
 }
 
-/** Runs `f`, showing any error (a JS Error from the wasm module included). */
-export function guard(f) {
+/** Runs `f`, showing any error (a JS Error from the wasm module included)
+ * under the name of the section it came from. */
+export function guard(section, f) {
   try {
     return f();
   } catch (e) {
-    setStatus(`Error: ${e?.message ?? e}`, 'error');
+    setStatus(`${section}: ${e?.message ?? e}`, 'error');
     return undefined;
   }
 }
@@ -92,7 +93,7 @@ async function main() {
     },
     /** Events for the presenter and the tests (`eppo:name` on window). */
     emit(name) {
-      if (name === 'grid-drawn') guard(() => panels.compare?.render());
+      if (name === 'grid-drawn') guard('Side by side', () => panels.compare?.render());
       if (name === 'grid-drawn' || name === 'curves-done' || name === 'regret-done' || name === 'cc-drawn') panels.presenter?.place();
       window.dispatchEvent(new CustomEvent(`eppo:${name}`));
     },
@@ -184,6 +185,7 @@ async function main() {
   ctx.presenting = () => panels.presenter?.current() ?? '';
   panels.control = createControl(ctx);
   const order = [panels.bandit, panels.regret, panels.grid, panels.control, panels.divergence];
+  const names = ['Bandit', 'Regret', 'Grid', 'Continuous control', 'Divergences', 'Explanations', 'Presenter'];
 
   /** The explanations next to each section, with the live α, η and λ. */
   function renderText() {
@@ -217,10 +219,10 @@ async function main() {
   function renderAll() {
     const token = ++renderToken;
     // The explanations (MathML, text shaping) follow once α stops moving.
-    const steps = [...order.map((p) => () => p.render()), () => { clearTimeout(textTimer); textTimer = setTimeout(() => guard(renderText), 120); }, () => { panels.presenter?.place(); overlay(); }];
+    const steps = [...order.map((p) => () => p.render()), () => { clearTimeout(textTimer); textTimer = setTimeout(() => guard('Explanations', renderText), 120); }, () => { panels.presenter?.place(); overlay(); }];
     const next = (i) => {
       if (token !== renderToken || i >= steps.length) return;
-      guard(steps[i]);
+      guard(names[i], steps[i]);
       if (i === 0) next(1);
       else setTimeout(() => next(i + 1), 0);
     };
@@ -228,7 +230,7 @@ async function main() {
   }
   ctx.renderText = () => { lastText = ''; renderText(); };
   /** The explanations follow a view's new numbers (a worker's iteration) once they settle. */
-  ctx.textLater = () => { clearTimeout(textTimer); textTimer = setTimeout(() => guard(renderText), 120); };
+  ctx.textLater = () => { clearTimeout(textTimer); textTimer = setTimeout(() => guard('Explanations', renderText), 120); };
   /** False when nothing the explanations show has changed. */
   function textKey() {
     const h = panels.grid.history();

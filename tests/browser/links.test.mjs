@@ -157,7 +157,13 @@ test('seeded link fuzzer: payloads in every key on every slide path run no scrip
     } else {
       await p.evaluate((h) => { location.hash = h; }, link);
     }
-    await p.evaluate(() => new Promise((r) => setTimeout(r, 300)));
+    // Every section scrolls into view, so each draws its charts and explanation.
+    await p.evaluate(async () => {
+      for (const sec of document.querySelectorAll('main > section')) {
+        sec.scrollIntoView();
+        await new Promise((r) => setTimeout(r, 60));
+      }
+    });
     await unharmed(p, seen, link.slice(0, 300));
   }
   await p.close();
@@ -193,6 +199,17 @@ test('links that ask for unbounded work keep the page responsive and its heap un
     await unharmed(p, seen, link.slice(0, 200));
     await p.close();
   }
+});
+
+test('Trusted Types are enforced: a string assigned to innerHTML throws', async () => {
+  const { p } = await newPage();
+  await p.goto(`${base}/index.html`);
+  await started(p);
+  const refused = await p.evaluate(() => {
+    try { document.createElement('div').innerHTML = '<b>x</b>'; return false; } catch (e) { return e instanceof TypeError; }
+  });
+  assert.ok(refused);
+  await p.close();
 });
 
 test('both builds carry a strict Content-Security-Policy', async () => {

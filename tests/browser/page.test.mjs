@@ -209,12 +209,12 @@ test('extreme and bad values give a picture or a clear message', async () => {
   for (const [a, e] of [['-100', '0.001'], ['100', '0.001'], ['100', '1000'], ['0', '1000'], ['1', '0.001']]) {
     await set(page, 'alpha-number', a);
     await set(page, 'eta-number', e);
-    assert.doesNotMatch(await page.textContent('#status'), /Error/, `alpha ${a} eta ${e}`);
+    assert.notEqual(await page.$eval('#status', (el) => el.className), 'error', `alpha ${a} eta ${e}: ${await page.textContent('#status')}`);
     const p = await later(page);
     assert.ok(p.every(Number.isFinite) && Math.abs(p.reduce((s, x) => s + x, 0) - 1) < 1e-9);
   }
   await set(page, 'q-text', '1e6, -1e6, 0, 5');
-  assert.doesNotMatch(await page.textContent('#status'), /Error/);
+  assert.notEqual(await page.$eval('#status', (el) => el.className), 'error', await page.textContent('#status'));
   await set(page, 'q-text', 'a, b');
   assert.match(await page.textContent('#status'), /Q must be/);
   await set(page, 'alpha-number', '500');
