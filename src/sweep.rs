@@ -157,8 +157,19 @@ pub struct Record {
 
 impl Grid {
     /// The cells in expansion order (see the module docs).
-    pub fn cells(&self) -> Vec<Cell> {
-        let mut out = Vec::new();
+    ///
+    /// # Errors
+    /// No cell or more than [`MAX_CELLS`], refused before any is made.
+    pub fn cells(&self) -> Result<Vec<Cell>, Error> {
+        let n = self.count();
+        if n == 0 || n > MAX_CELLS {
+            return Err(Error::Parameter {
+                name: "cells",
+                value: n as f64,
+                allowed: "between 1 and 1000000 grid cells (give alphas, seeds and at least one experiment)",
+            });
+        }
+        let mut out = Vec::with_capacity(n);
         if let Some(r) = &self.regret {
             for &seed in &self.seeds {
                 for s in &r.schedules {
@@ -213,26 +224,26 @@ impl Grid {
                 }
             }
         }
-        out
+        Ok(out)
     }
 
-    /// The number of cells, without expanding them.
+    /// The number of cells, without expanding them; saturates at `usize::MAX`,
+    /// so a grid too large to count is still too large.
     fn count(&self) -> usize {
+        let product = |axes: &[usize]| axes.iter().fold(1usize, |x, &y| x.saturating_mul(y));
         let (a, s) = (self.alphas.len(), self.seeds.len());
         let r = self.regret.as_ref().map_or(0, |r| {
-            s.saturating_mul(r.schedules.len()).saturating_mul(a) + if r.ucb { s } else { 0 }
+            product(&[s, r.schedules.len(), a]).saturating_add(if r.ucb { s } else { 0 })
         });
         let p = self.policy_iteration.as_ref().map_or(0, |p| {
-            [
+            product(&[
                 p.envs.len(),
                 p.modes.len(),
                 p.fits.len(),
                 p.temperatures.len(),
                 s,
                 a,
-            ]
-            .iter()
-            .fold(1usize, |x, &y| x.saturating_mul(y))
+            ])
         });
         r.saturating_add(p)
     }
@@ -243,15 +254,7 @@ impl Grid {
     /// # Errors
     /// No cell, more than [`MAX_CELLS`], or the first invalid cell's error.
     pub fn check(&self) -> Result<(), Error> {
-        let n = self.count();
-        if n == 0 || n > MAX_CELLS {
-            return Err(Error::Parameter {
-                name: "cells",
-                value: n as f64,
-                allowed: "between 1 and 1000000 grid cells (give alphas, seeds and at least one experiment)",
-            });
-        }
-        for cell in self.cells() {
+        for cell in self.cells()? {
             match &cell {
                 Cell::Regret { alpha, config } => {
                     config.validate()?;
@@ -407,7 +410,7 @@ pub fn run_lines(
     mut write_line: impl FnMut(&str) -> std::io::Result<()>,
 ) -> Result<usize, Error> {
     grid.check()?;
-    let cells = grid.cells();
+    let cells = grid.cells()?;
     let of = cells.len();
     let mut written = 0;
     for (cell, settings) in cells.into_iter().enumerate() {

@@ -567,3 +567,61 @@ fn three_shards_make_the_unsharded_sweep() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Runs `eppo` under a 2 GiB address-space cap (`ulimit -v` in `sh`, which
+/// needs no tool beyond the shell), so that an allocation proportional to the
+/// input aborts instead of passing on a large machine.
+fn eppo_capped(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new("sh")
+        .args(["-c", "ulimit -v 2097152 && exec \"$0\" \"$@\""])
+        .arg(env!("CARGO_BIN_EXE_eppo"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    )
+}
+
+/// The one `error:` line of a refused command, run under the memory cap.
+fn refused_capped(args: &[&str]) -> String {
+    let (code, out, err) = eppo_capped(args);
+    assert_eq!(code, 2, "{args:?}: stdout {out:.200} stderr {err:.300}");
+    assert!(out.is_empty(), "{args:?}: {out:.200}");
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "{args:?}: {err:.300}");
+    assert!(lines[0].starts_with("error: "), "{err:.300}");
+    lines[0].to_owned()
+}
+
+/// A fresh temporary folder for one test.
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("eppo-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn sweep_refuses_a_grid_whose_cell_count_overflows() {
+    // 7.4e6 α × 1e6 seeds × 2.5e6 schedules ≥ 2⁶⁴ cells, plus 1e6 UCB1 cells:
+    // a count that wrapped would come out as 1e6 − 1, under the limit.
+    let list = |entry: &str, n: usize| format!("[{}]", &entry.repeat(n)[1..]);
+    let dir = temp_dir("sweep-overflow");
+    let path = dir.join("grid.json");
+    let grid = format!(
+        r#"{{"alphas": {}, "seeds": {}, "regret": {{"ucb": true, "schedules": {}}}}}"#,
+        list(",0", 7_400_000),
+        list(",0", 1_000_000),
+        list(",[1,1]", 2_500_000)
+    );
+    std::fs::write(&path, grid).unwrap();
+    let e = refused_capped(&["sweep", "--grid", path.to_str().unwrap()]);
+    assert!(
+        e.contains("cells = 18446744073709552000 is not allowed")
+            && e.contains("1000000 grid cells"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -39,7 +39,7 @@ fn lines(g: &Grid, shard: Shard, threads: usize) -> Vec<String> {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn the_grid_expands_in_its_documented_order() {
-    let cells = grid().cells();
+    let cells = grid().cells().unwrap();
     // 2 seeds × 2 schedules × 2 α, 2 UCB1, 1 env × 1 mode × 1 temperature × 2 seeds × 2 α.
     assert_eq!(cells.len(), 8 + 2 + 4);
     let first = serde_json::to_value(&cells[0]).unwrap();
@@ -150,4 +150,18 @@ fn bad_grids_are_refused_before_any_cell_runs() {
         Err(std::io::Error::other("disk full"))
     });
     assert!(failing.unwrap_err().to_string().contains("disk full"));
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn a_grid_whose_cell_count_overflows_is_refused_before_any_cell_is_made() {
+    // 6.1e6 α × 1e6 seeds × 3.1e6 schedules ≥ 2⁶⁴ cells; with the 1e6 UCB1
+    // cells a wrapping count would be 1e6 − 1, under the limit.
+    let mut g = grid();
+    g.alphas = vec![0.0; 6_100_000];
+    g.seeds = vec![0; 1_000_000];
+    let r = g.regret.as_mut().unwrap();
+    r.schedules = vec![r.schedules[0]; 3_100_000];
+    for e in [g.cells().unwrap_err(), g.check().unwrap_err()] {
+        assert!(e.to_string().contains("grid cells"), "{e}");
+    }
 }
