@@ -27,7 +27,7 @@ use serde::{Deserialize, Serialize};
 
 /// How η is chosen at iteration `i`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum Temperature {
     /// `η_i = η₀ aⁱ` (a = 1: fixed η).
     Schedule {
@@ -45,7 +45,7 @@ pub enum Temperature {
 
 /// Exact (model known) or sampled (Algorithm 1 as written).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum Mode {
     /// ρ₀ = μ₀π₀ with the true model.
     Exact,

@@ -26,7 +26,7 @@ pub enum Learner {
 
 /// The protocol's parameters; [`Default`] is the paper's.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct Config {
     /// Number of arms K.
     pub arms: usize,

@@ -625,3 +625,18 @@ fn sweep_refuses_a_grid_whose_cell_count_overflows() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn sweep_refuses_a_protocol_with_an_unknown_field() {
+    let dir = temp_dir("sweep-horizn");
+    let path = dir.join("grid.json");
+    std::fs::write(
+        &path,
+        r#"{"alphas": [1], "seeds": [0],
+            "regret": {"protocol": {"horizn": 10}, "schedules": [{"eta0": 1, "decay": 1}]}}"#,
+    )
+    .unwrap();
+    let e = refused_capped(&["sweep", "--grid", path.to_str().unwrap()]);
+    assert!(e.contains("unknown field `horizn`"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

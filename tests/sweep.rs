@@ -165,3 +165,96 @@ fn a_grid_whose_cell_count_overflows_is_refused_before_any_cell_is_made() {
         assert!(e.to_string().contains("grid cells"), "{e}");
     }
 }
+
+#[wasm_bindgen_test(unsupported = test)]
+fn unknown_fields_are_refused_at_every_depth_of_the_grid() {
+    let sched = r#"{"schedule": {"eta0": 1, "decay": 1}}"#;
+    let pi = |modes: &str, rest: &str| {
+        format!(
+            r#""policy_iteration": {{"envs": ["chain"], "modes": {modes}, "iterations": 1, "runs": 1, {rest}}}"#
+        )
+    };
+    for (field, axes) in [
+        ("typo", r#""typo": 1"#.to_owned()),
+        (
+            "horizn",
+            r#""regret": {"protocol": {"horizn": 10}, "schedules": []}"#.to_owned(),
+        ),
+        (
+            "typo",
+            r#""regret": {"schedules": [], "typo": 1}"#.to_owned(),
+        ),
+        (
+            "typo",
+            r#""regret": {"schedules": [{"eta0": 1, "decay": 1, "typo": 1}]}"#.to_owned(),
+        ),
+        (
+            "typo",
+            pi(
+                r#"["exact"]"#,
+                &format!(r#""temperatures": [{sched}], "typo": 1"#),
+            ),
+        ),
+        (
+            "typo",
+            pi(
+                r#"["exact"]"#,
+                r#""temperatures": [{"schedule": {"eta0": 1, "decay": 1, "typo": 1}}]"#,
+            ),
+        ),
+        (
+            "typo",
+            pi(
+                r#"["exact"]"#,
+                r#""temperatures": [{"trust_region": {"epsilon": 0.1, "typo": 1}}]"#,
+            ),
+        ),
+        (
+            "typo",
+            pi(
+                r#"[{"sampled": {"samples": 100, "typo": 1}}]"#,
+                &format!(r#""temperatures": [{sched}]"#),
+            ),
+        ),
+        (
+            "typo",
+            pi(
+                r#"["exact"]"#,
+                &format!(r#""temperatures": [{sched}], "fits": ["typo"]"#),
+            ),
+        ),
+        (
+            "typo",
+            pi(r#"["typo"]"#, &format!(r#""temperatures": [{sched}]"#)),
+        ),
+    ] {
+        let grid = format!(r#"{{"alphas": [1], "seeds": [0], {axes}}}"#);
+        let e = serde_json::from_str::<Grid>(&grid).unwrap_err().to_string();
+        assert!(e.contains(&format!("`{field}`")), "{grid}: {e}");
+    }
+    // An unknown environment too.
+    let grid = r#"{"alphas": [1], "seeds": [0], "policy_iteration": {"envs": ["typo"], "modes": ["exact"],
+        "temperatures": [{"schedule": {"eta0": 1, "decay": 1}}], "iterations": 1, "runs": 1}}"#;
+    let e = serde_json::from_str::<Grid>(grid).unwrap_err().to_string();
+    assert!(e.contains("`typo`"), "{e}");
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn a_protocol_takes_the_defaults_of_the_fields_it_leaves_out() {
+    let g: Grid = serde_json::from_str(
+        r#"{"alphas": [1], "seeds": [0], "regret": {"protocol": {"arms": 5}, "schedules": []}}"#,
+    )
+    .unwrap();
+    let protocol = g.regret.unwrap().protocol;
+    assert_eq!(
+        protocol,
+        regret::Config {
+            arms: 5,
+            ..regret::Config::default()
+        }
+    );
+    let g: Grid =
+        serde_json::from_str(r#"{"alphas": [1], "seeds": [0], "regret": {"schedules": []}}"#)
+            .unwrap();
+    assert_eq!(g.regret.unwrap().protocol, regret::Config::default());
+}
