@@ -28,6 +28,9 @@ use std::str::FromStr;
 /// At most this many cells per grid.
 pub const MAX_CELLS: usize = 1_000_000;
 
+/// At most this many bytes per grid file: room for [`MAX_CELLS`] schedules with all their digits.
+pub const MAX_GRID_BYTES: u64 = 64 << 20;
+
 /// A grid of settings. Axes shared by every kind of cell sit at the top.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -2,6 +2,7 @@
 //! bad input. Native only: it runs the built executable.
 #![cfg(not(target_arch = "wasm32"))]
 
+use eppo::sweep::MAX_GRID_BYTES;
 use serde_json::Value;
 use std::process::Command;
 
@@ -638,5 +639,32 @@ fn sweep_refuses_a_protocol_with_an_unknown_field() {
     .unwrap();
     let e = refused_capped(&["sweep", "--grid", path.to_str().unwrap()]);
     assert!(e.contains("unknown field `horizn`"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn sweep_refuses_a_grid_file_larger_than_the_cap() {
+    let dir = temp_dir("sweep-size");
+    let over = dir.join("over.json");
+    // Sparse: a file one byte over the cap that takes no disk space.
+    std::fs::File::create(&over)
+        .unwrap()
+        .set_len(MAX_GRID_BYTES + 1)
+        .unwrap();
+    for path in [over.to_str().unwrap(), "/dev/zero"] {
+        let e = refused_capped(&["sweep", "--grid", path]);
+        assert!(
+            e.contains(&format!("the grid {path} is larger than 64 MiB"))
+                && e.contains("split its axes over several grids"),
+            "{e}"
+        );
+    }
+    // A grid of exactly the cap is read.
+    let at = dir.join("at.json");
+    let grid = r#"{"alphas": [1], "seeds": [0], "regret": {"protocol": {"arms": 2, "horizon": 2, "runs": 1}, "schedules": [{"eta0": 1, "decay": 1}]}}"#;
+    let padded = grid.to_owned() + &" ".repeat(MAX_GRID_BYTES as usize - grid.len());
+    std::fs::write(&at, padded).unwrap();
+    let (code, out, err) = eppo_capped(&["sweep", "--grid", at.to_str().unwrap()]);
+    assert_eq!((code, out.lines().count()), (0, 1), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -12,9 +12,9 @@ use eppo::envs::EnvName;
 use eppo::settings::{
     BanditRun, BanditStep, Divergence, FunctionApproximation, PolicyIteration, Regret, TaskView,
 };
-use eppo::sweep::{Grid, Shard};
+use eppo::sweep::{Grid, Shard, MAX_GRID_BYTES};
 use serde::Serialize;
-use std::io::Write;
+use std::io::{Read, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -181,9 +181,19 @@ fn sweep(path: &std::path::Path, shard: Shard, threads: usize) -> Result<(), Str
     eppo::ranges::THREADS
         .check(threads)
         .map_err(|e| e.to_string())?;
-    let text = std::fs::read_to_string(path)
+    let mut bytes = Vec::new();
+    // `take` bounds what is read even from a file with no size, such as /dev/zero.
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_GRID_BYTES + 1).read_to_end(&mut bytes))
         .map_err(|e| format!("cannot read the grid {}: {e}", path.display()))?;
-    let grid: Grid = serde_json::from_str(&text)
+    if bytes.len() as u64 > MAX_GRID_BYTES {
+        return Err(format!(
+            "the grid {} is larger than {} MiB, the limit of a grid file; split its axes over several grids",
+            path.display(),
+            MAX_GRID_BYTES >> 20
+        ));
+    }
+    let grid: Grid = serde_json::from_slice(&bytes)
         .map_err(|e| format!("the grid {} is not valid: {e}", path.display()))?;
     let mut out = std::io::stdout().lock();
     eppo::sweep::run_lines(&grid, shard, threads, |line| {
