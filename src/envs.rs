@@ -6,7 +6,7 @@
 //! goal) and walls keep their place in the state indexing but are never
 //! occupied; their rows lead to the start with reward 0.
 
-use crate::error::{check_range, Error};
+use crate::error::{check_range, printable, Error};
 use crate::mdp::{Mdp, Outcome};
 use serde::{Deserialize, Serialize};
 
@@ -38,7 +38,7 @@ impl EnvName {
             "frozenlake" => Ok(EnvName::Frozenlake),
             _ => Err(Error::UnknownName {
                 kind: "environment",
-                name: s.escape_debug().to_string(),
+                name: printable(s),
                 expected: "chain, cliffwalking or frozenlake".into(),
             }),
         }

@@ -82,7 +82,8 @@ impl fmt::Display for Error {
                 allowed,
             } => write!(
                 f,
-                "{name} = {value} is not allowed: {name} must be {allowed}"
+                "{name} = {} is not allowed: {name} must be {allowed}",
+                short(*value)
             ),
             Error::Vector { name, reason } => write!(f, "{name}: {reason}"),
             Error::NotDistribution { name, reason } => {
@@ -119,6 +120,38 @@ impl fmt::Display for Error {
 
 impl std::error::Error for Error {}
 
+/// A number as a message echoes it: as `{}` prints it if that is at most 12
+/// characters, else the shorter of that and `{:e}` (`1e308`, not 309 digits).
+pub fn short(x: f64) -> String {
+    let plain = x.to_string();
+    let sci = format!("{x:e}");
+    if plain.len() <= 12 || plain.len() <= sci.len() {
+        plain
+    } else {
+        sci
+    }
+}
+
+/// `s` as a message echoes it: control characters and Unicode bidirectional
+/// overrides escaped (`\u{202e}`), so that the text cannot restyle, reorder or
+/// split the terminal's line.
+pub fn printable(s: &str) -> String {
+    let hidden = |c: char| {
+        c.is_control()
+            || ('\u{202a}'..='\u{202e}').contains(&c)
+            || ('\u{2066}'..='\u{2069}').contains(&c)
+    };
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        if hidden(c) {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
 /// Checks that `value` is finite and lies in `[lo, hi]`.
 pub(crate) fn check_range(
     name: &'static str,
@@ -149,7 +182,7 @@ pub(crate) fn check_finite_vec(name: &'static str, v: &[f64]) -> Result<(), Erro
     if let Some(i) = v.iter().position(|x| !x.is_finite()) {
         return Err(Error::Vector {
             name,
-            reason: format!("entry {i} is {}, entries must be finite", v[i]),
+            reason: format!("entry {i} is {}, entries must be finite", short(v[i])),
         });
     }
     Ok(())
@@ -164,14 +197,14 @@ pub(crate) fn check_distribution(name: &'static str, p: &[f64]) -> Result<(), Er
     if let Some(i) = p.iter().position(|&x| x < 0.0) {
         return Err(Error::NotDistribution {
             name,
-            reason: format!("entry {i} is {} < 0", p[i]),
+            reason: format!("entry {i} is {} < 0", short(p[i])),
         });
     }
     let s: f64 = p.iter().sum();
     if (s - 1.0).abs() > DISTRIBUTION_TOL {
         return Err(Error::NotDistribution {
             name,
-            reason: format!("entries sum to {s}, not 1"),
+            reason: format!("entries sum to {}, not 1", short(s)),
         });
     }
     Ok(())
@@ -198,4 +231,48 @@ pub(crate) fn check_alpha(alpha: f64) -> Result<f64, Error> {
 
 pub(crate) fn check_eta(eta: f64) -> Result<f64, Error> {
     check_range("eta", eta, ETA_MIN, ETA_MAX, "finite, in [1e-9, 1e9]")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn short_keeps_short_numbers_and_writes_long_ones_with_an_exponent() {
+        for (x, want) in [
+            (1e308, "1e308"),
+            (0.5, "0.5"),
+            (-1e-300, "-1e-300"),
+            (-1.5e-300, "-1.5e-300"),
+            (1_000_000.0, "1000000"),
+            (123_456_789_012.0, "123456789012"),
+            (0.1 + 0.2, "0.30000000000000004"),
+            (1e21, "1e21"),
+            (f64::NAN, "NaN"),
+            (f64::INFINITY, "inf"),
+            (f64::NEG_INFINITY, "-inf"),
+        ] {
+            assert_eq!(short(x), want);
+        }
+        let e = Error::Parameter {
+            name: "eta",
+            value: 1e308,
+            allowed: "finite, in [1e-9, 1e9]",
+        };
+        assert_eq!(
+            e.to_string(),
+            "eta = 1e308 is not allowed: eta must be finite, in [1e-9, 1e9]"
+        );
+    }
+
+    #[test]
+    fn printable_escapes_control_characters_and_bidirectional_overrides() {
+        assert_eq!(printable("ab\u{202e}cd"), "ab\\u{202e}cd");
+        assert_eq!(printable("\x1b[31mred"), "\\u{1b}[31mred");
+        assert_eq!(
+            printable("a\nb\u{2066}c\u{2069}"),
+            "a\\nb\\u{2066}c\\u{2069}"
+        );
+        assert_eq!(printable("α = 1 'ok' \\"), "α = 1 'ok' \\");
+    }
 }

@@ -3,7 +3,7 @@
 //!
 //! A policy is a flat row-major `S × A` table, `π[s·A + a] = π(a|s)`.
 
-use crate::error::Error;
+use crate::error::{short, Error};
 use serde::{Deserialize, Serialize};
 
 /// Tolerance on `|Σ p − 1|` of a transition row.
@@ -79,7 +79,7 @@ impl Mdp {
                     if !o.p.is_finite() || o.p < 0.0 {
                         return Err(Error::Mdp(format!(
                             "row (state {s}, action {a}): probability {} must be finite and ≥ 0",
-                            o.p
+                            short(o.p)
                         )));
                     }
                     if o.next >= states {
@@ -91,7 +91,7 @@ impl Mdp {
                     if !o.reward.is_finite() {
                         return Err(Error::Mdp(format!(
                             "row (state {s}, action {a}): reward {} must be finite",
-                            o.reward
+                            short(o.reward)
                         )));
                     }
                     total += o.p;
@@ -99,7 +99,8 @@ impl Mdp {
                 }
                 if (total - 1.0).abs() > ROW_TOL {
                     return Err(Error::Mdp(format!(
-                        "row (state {s}, action {a}) sums to {total}, not 1"
+                        "row (state {s}, action {a}) sums to {}, not 1",
+                        short(total)
                     )));
                 }
                 reward.push(r);
@@ -166,7 +167,10 @@ impl Mdp {
             if !ok {
                 return Err(Error::NotDistribution {
                     name: "policy",
-                    reason: format!("row of state {s} is {row:?}"),
+                    reason: format!(
+                        "row of state {s} is [{}]",
+                        row.iter().map(|&p| short(p)).collect::<Vec<_>>().join(", ")
+                    ),
                 });
             }
         }

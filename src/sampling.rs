@@ -6,7 +6,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::error::{check_finite_vec, Error};
+use crate::error::{check_finite_vec, short, Error};
 use crate::fastmath;
 
 /// The generator for stream `stream` of experiment `seed`.
@@ -318,7 +318,7 @@ impl Categorical {
         if let Some(i) = weights.iter().position(|&w| w < 0.0) {
             return Err(Error::NotDistribution {
                 name: "weights",
-                reason: format!("entry {i} is {} < 0", weights[i]),
+                reason: format!("entry {i} is {} < 0", short(weights[i])),
             });
         }
         let mut cdf = vec![0.0; weights.len()];
@@ -327,7 +327,10 @@ impl Categorical {
         if !(total > 0.0 && total.is_finite()) {
             return Err(Error::NotDistribution {
                 name: "weights",
-                reason: format!("entries sum to {total}, need a positive finite sum"),
+                reason: format!(
+                    "entries sum to {}, need a positive finite sum",
+                    short(total)
+                ),
             });
         }
         Ok(Categorical { cdf })

@@ -18,7 +18,7 @@ use crate::approx::{
 };
 use crate::bandit::{self, regime, Trajectory, Update};
 use crate::envs::{chain, ChainParams, EnvName, Grid, Preset};
-use crate::error::Error;
+use crate::error::{printable, short, Error};
 use crate::mdp::Mdp;
 use crate::policy_iteration::{self as pi, Iteration, Mode, Runner, Temperature};
 use crate::ranges::{self, product};
@@ -38,12 +38,9 @@ pub type Numbers = Vec<f64>;
 pub fn parse_numbers(s: &str) -> Result<Numbers, String> {
     s.split(',')
         .map(|x| {
-            x.trim().parse::<f64>().map_err(|_| {
-                format!(
-                    "expected comma-separated numbers, got '{}'",
-                    x.escape_debug()
-                )
-            })
+            x.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("expected comma-separated numbers, got '{}'", printable(x)))
         })
         .collect()
 }
@@ -279,7 +276,7 @@ pub fn parse_seed(s: &str) -> Result<u64, String> {
     s.trim().parse().map_err(|_| {
         format!(
             "expected a non-negative integer or 'random', got '{}'",
-            s.escape_debug()
+            printable(s)
         )
     })
 }
@@ -1038,7 +1035,7 @@ impl GeneratorCurve {
         if let Some(i) = self.xs.iter().position(|x| x.is_nan() || *x < 0.0) {
             return Err(Error::Vector {
                 name: "xs",
-                reason: format!("entry {i} is {}, points must be ≥ 0", self.xs[i]),
+                reason: format!("entry {i} is {}, points must be ≥ 0", short(self.xs[i])),
             });
         }
         Ok(())
@@ -1076,11 +1073,11 @@ where
     serde_path_to_error::deserialize(d).map_err(|e| {
         let path = e.path().to_string();
         let msg = plain(&e.inner().to_string());
-        Error::Settings(if path == "." || path.is_empty() {
+        Error::Settings(printable(&if path == "." || path.is_empty() {
             msg
         } else {
             format!("{path}: {msg}")
-        })
+        }))
     })
 }
 
@@ -1146,7 +1143,7 @@ pub fn known_keys<'a>(
             };
             return Err(Error::Settings(format!(
                 "{at}unknown setting '{}' (is it misspelt?); the settings are {}",
-                k.escape_debug(),
+                printable(k),
                 known.join(", ")
             )));
         }
@@ -1194,7 +1191,11 @@ fn received(got: &str) -> String {
     if g == "unit value" || g == "null" {
         return "nothing (null or undefined)".into();
     }
-    for prefix in ["floating point ", "integer ", "boolean ", "string "] {
+    if let Some(v) = g.strip_prefix("floating point ") {
+        let v = unquote(v);
+        return v.parse().map_or(v, short);
+    }
+    for prefix in ["integer ", "boolean ", "string "] {
         if let Some(v) = g.strip_prefix(prefix) {
             return unquote(v);
         }

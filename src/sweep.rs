@@ -18,7 +18,7 @@
 //! in [`Cell::evaluate`]; the existing cells keep their indices.
 
 use crate::envs::EnvName;
-use crate::error::Error;
+use crate::error::{printable, Error};
 use crate::policy_iteration::{self, Fit, Mode, Temperature};
 use crate::regret::{self, Learner};
 use serde::{Deserialize, Serialize};
@@ -376,7 +376,7 @@ impl FromStr for Shard {
 
     /// Parses `i/n` with `0 ≤ i < n`.
     fn from_str(s: &str) -> Result<Shard, ParseShardError> {
-        let bad = |why: String| ParseShardError(format!("'{s}' {why}"));
+        let bad = |why: String| ParseShardError(printable(&format!("'{s}' {why}")));
         let (i, n) = s
             .split_once('/')
             .ok_or_else(|| bad("is not of the form i/n (e.g. 0/3)".into()))?;

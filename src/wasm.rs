@@ -168,7 +168,8 @@ fn run_index(name: &str, v: f64) -> Result<usize, Error> {
         Ok(v as usize)
     } else {
         Err(Error::Settings(format!(
-            "{name} must be a whole number ≥ 0, got {v}"
+            "{name} must be a whole number ≥ 0, got {}",
+            crate::error::short(v)
         )))
     }
 }

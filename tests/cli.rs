@@ -668,3 +668,65 @@ fn sweep_refuses_a_grid_file_larger_than_the_cap() {
     assert_eq!((code, out.lines().count()), (0, 1), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn error_lines_escape_control_characters_and_bidirectional_overrides() {
+    let dir = temp_dir("sweep-escape");
+    let path = dir.join("grid\u{202e}.json");
+    std::fs::write(
+        &path,
+        r#"{"alphas": [1], "seeds": [0], "\u001b[31m\u202e": 1}"#,
+    )
+    .unwrap();
+    for (args, shown) in [
+        (
+            vec!["env", "--name", "\u{1b}[31mchain\u{202e}"],
+            "\\u{1b}[31mchain\\u{202e}",
+        ),
+        (
+            vec!["sweep", "--grid", path.to_str().unwrap()],
+            "grid\\u{202e}.json",
+        ),
+        (
+            vec!["sweep", "--grid", path.to_str().unwrap()],
+            "`\\u{1b}[31m\\u{202e}`",
+        ),
+        (
+            vec!["sweep", "--grid", "g", "--shard", "\u{2066}1/2"],
+            "'\\u{2066}1/2'",
+        ),
+        (vec!["regret", "--ucb", "--runs", "\u{1b}[2J"], "\\u{1b}[2J"),
+    ] {
+        let e = refused_capped(&args);
+        assert!(e.contains(shown), "{args:?}: {e}");
+        assert!(
+            !e.contains(['\u{1b}', '\u{202e}', '\u{2066}']),
+            "{args:?}: {e}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn error_lines_print_long_numbers_with_an_exponent() {
+    let divergence = |p| ["divergence", "--alpha", "1", "--p", p, "--q", "0.5,0.5"];
+    for (args, shown) in [
+        (
+            [
+                "bandit-step",
+                "--alpha",
+                "1",
+                "--eta",
+                "1e308",
+                "--q",
+                "1,2",
+            ],
+            "eta = 1e308 is not allowed",
+        ),
+        (divergence("1,-1.5e-300"), "entry 1 is -1.5e-300 < 0"),
+        (divergence("1e308,-1e308"), "entry 1 is -1e308 < 0"),
+    ] {
+        let e = refused_capped(&args);
+        assert!(e.contains(shown) && e.len() < 200, "{args:?}: {e}");
+    }
+}

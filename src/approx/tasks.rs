@@ -20,7 +20,7 @@
 
 use crate::approx::dense::{cholesky, matmul, solve_damped, trace, transpose};
 use crate::envs::EnvName;
-use crate::error::{check_finite_vec, Error};
+use crate::error::{check_finite_vec, printable, Error};
 use crate::fastmath;
 use crate::mdp::Mdp;
 use crate::sampling::Gauss;
@@ -66,7 +66,8 @@ impl TaskName {
             .ok_or_else(|| Error::Vector {
                 name: "task",
                 reason: format!(
-                    "unknown task '{s}': expected lqr1, lqr2, pendulum, chain, cliffwalking or frozenlake"
+                    "unknown task '{}': expected lqr1, lqr2, pendulum, chain, cliffwalking or frozenlake",
+                    printable(s)
                 ),
             })
     }

@@ -9,6 +9,7 @@ mod figures;
 use clap::{Parser, Subcommand};
 use eppo::approx::TaskName;
 use eppo::envs::EnvName;
+use eppo::error::printable;
 use eppo::settings::{
     BanditRun, BanditStep, Divergence, FunctionApproximation, PolicyIteration, Regret, TaskView,
 };
@@ -107,7 +108,7 @@ fn parse_env(s: &str) -> Result<EnvArg, String> {
         Ok(t) => Ok(t.env().map_or(EnvArg::Continuous(t), EnvArg::Tabular)),
         Err(_) => Err(format!(
             "unknown environment '{}': expected chain, cliffwalking, frozenlake, lqr1, lqr2 or pendulum",
-            s.escape_debug()
+            printable(s)
         )),
     }
 }
@@ -240,8 +241,9 @@ fn emit(text: &str) {
     let _ = writeln!(out, "{text}");
 }
 
+/// Prints the one `error:` line, with any echoed control character escaped.
 fn fail(msg: &str) -> ExitCode {
-    eprintln!("error: {msg}");
+    eprintln!("error: {}", printable(msg));
     ExitCode::from(2)
 }
 
