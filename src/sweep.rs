@@ -18,7 +18,7 @@
 //! in [`Cell::evaluate`]; the existing cells keep their indices.
 
 use crate::envs::EnvName;
-use crate::error::Error;
+use crate::error::{printable, Error};
 use crate::policy_iteration::{self, Fit, Mode, Temperature};
 use crate::regret::{self, Learner};
 use serde::{Deserialize, Serialize};
@@ -27,6 +27,9 @@ use std::str::FromStr;
 
 /// At most this many cells per grid.
 pub const MAX_CELLS: usize = 1_000_000;
+
+/// At most this many bytes per grid file: room for [`MAX_CELLS`] schedules with all their digits.
+pub const MAX_GRID_BYTES: u64 = 64 << 20;
 
 /// A grid of settings. Axes shared by every kind of cell sit at the top.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -157,8 +160,19 @@ pub struct Record {
 
 impl Grid {
     /// The cells in expansion order (see the module docs).
-    pub fn cells(&self) -> Vec<Cell> {
-        let mut out = Vec::new();
+    ///
+    /// # Errors
+    /// No cell or more than [`MAX_CELLS`], refused before any is made.
+    pub fn cells(&self) -> Result<Vec<Cell>, Error> {
+        let n = self.count();
+        if n == 0 || n > MAX_CELLS {
+            return Err(Error::Parameter {
+                name: "cells",
+                value: n as f64,
+                allowed: "between 1 and 1000000 grid cells (give alphas, seeds and at least one experiment)",
+            });
+        }
+        let mut out = Vec::with_capacity(n);
         if let Some(r) = &self.regret {
             for &seed in &self.seeds {
                 for s in &r.schedules {
@@ -213,26 +227,26 @@ impl Grid {
                 }
             }
         }
-        out
+        Ok(out)
     }
 
-    /// The number of cells, without expanding them.
+    /// The number of cells, without expanding them; saturates at `usize::MAX`,
+    /// so a grid too large to count is still too large.
     fn count(&self) -> usize {
+        let product = |axes: &[usize]| axes.iter().fold(1usize, |x, &y| x.saturating_mul(y));
         let (a, s) = (self.alphas.len(), self.seeds.len());
         let r = self.regret.as_ref().map_or(0, |r| {
-            s.saturating_mul(r.schedules.len()).saturating_mul(a) + if r.ucb { s } else { 0 }
+            product(&[s, r.schedules.len(), a]).saturating_add(if r.ucb { s } else { 0 })
         });
         let p = self.policy_iteration.as_ref().map_or(0, |p| {
-            [
+            product(&[
                 p.envs.len(),
                 p.modes.len(),
                 p.fits.len(),
                 p.temperatures.len(),
                 s,
                 a,
-            ]
-            .iter()
-            .fold(1usize, |x, &y| x.saturating_mul(y))
+            ])
         });
         r.saturating_add(p)
     }
@@ -243,15 +257,7 @@ impl Grid {
     /// # Errors
     /// No cell, more than [`MAX_CELLS`], or the first invalid cell's error.
     pub fn check(&self) -> Result<(), Error> {
-        let n = self.count();
-        if n == 0 || n > MAX_CELLS {
-            return Err(Error::Parameter {
-                name: "cells",
-                value: n as f64,
-                allowed: "between 1 and 1000000 grid cells (give alphas, seeds and at least one experiment)",
-            });
-        }
-        for cell in self.cells() {
+        for cell in self.cells()? {
             match &cell {
                 Cell::Regret { alpha, config } => {
                     config.validate()?;
@@ -370,7 +376,7 @@ impl FromStr for Shard {
 
     /// Parses `i/n` with `0 ≤ i < n`.
     fn from_str(s: &str) -> Result<Shard, ParseShardError> {
-        let bad = |why: String| ParseShardError(format!("'{s}' {why}"));
+        let bad = |why: String| ParseShardError(printable(&format!("'{s}' {why}")));
         let (i, n) = s
             .split_once('/')
             .ok_or_else(|| bad("is not of the form i/n (e.g. 0/3)".into()))?;
@@ -407,7 +413,7 @@ pub fn run_lines(
     mut write_line: impl FnMut(&str) -> std::io::Result<()>,
 ) -> Result<usize, Error> {
     grid.check()?;
-    let cells = grid.cells();
+    let cells = grid.cells()?;
     let of = cells.len();
     let mut written = 0;
     for (cell, settings) in cells.into_iter().enumerate() {

@@ -2,6 +2,7 @@
 //! bad input. Native only: it runs the built executable.
 #![cfg(not(target_arch = "wasm32"))]
 
+use eppo::sweep::MAX_GRID_BYTES;
 use serde_json::Value;
 use std::process::Command;
 
@@ -566,4 +567,166 @@ fn three_shards_make_the_unsharded_sweep() {
         assert_eq!(err.lines().count(), 1, "{err}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Runs `eppo` under a 2 GiB address-space cap (`ulimit -v` in `sh`, which
+/// needs no tool beyond the shell), so that an allocation proportional to the
+/// input aborts instead of passing on a large machine.
+fn eppo_capped(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new("sh")
+        .args(["-c", "ulimit -v 2097152 && exec \"$0\" \"$@\""])
+        .arg(env!("CARGO_BIN_EXE_eppo"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    )
+}
+
+/// The one `error:` line of a refused command, run under the memory cap.
+fn refused_capped(args: &[&str]) -> String {
+    let (code, out, err) = eppo_capped(args);
+    assert_eq!(code, 2, "{args:?}: stdout {out:.200} stderr {err:.300}");
+    assert!(out.is_empty(), "{args:?}: {out:.200}");
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "{args:?}: {err:.300}");
+    assert!(lines[0].starts_with("error: "), "{err:.300}");
+    lines[0].to_owned()
+}
+
+/// A fresh temporary folder for one test.
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("eppo-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn sweep_refuses_a_grid_whose_cell_count_overflows() {
+    // 7.4e6 α × 1e6 seeds × 2.5e6 schedules ≥ 2⁶⁴ cells, plus 1e6 UCB1 cells:
+    // a count that wrapped would come out as 1e6 − 1, under the limit.
+    let list = |entry: &str, n: usize| format!("[{}]", &entry.repeat(n)[1..]);
+    let dir = temp_dir("sweep-overflow");
+    let path = dir.join("grid.json");
+    let grid = format!(
+        r#"{{"alphas": {}, "seeds": {}, "regret": {{"ucb": true, "schedules": {}}}}}"#,
+        list(",0", 7_400_000),
+        list(",0", 1_000_000),
+        list(",[1,1]", 2_500_000)
+    );
+    std::fs::write(&path, grid).unwrap();
+    let e = refused_capped(&["sweep", "--grid", path.to_str().unwrap()]);
+    assert!(
+        e.contains("cells = 18446744073709552000 is not allowed")
+            && e.contains("1000000 grid cells"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn sweep_refuses_a_protocol_with_an_unknown_field() {
+    let dir = temp_dir("sweep-horizn");
+    let path = dir.join("grid.json");
+    std::fs::write(
+        &path,
+        r#"{"alphas": [1], "seeds": [0],
+            "regret": {"protocol": {"horizn": 10}, "schedules": [{"eta0": 1, "decay": 1}]}}"#,
+    )
+    .unwrap();
+    let e = refused_capped(&["sweep", "--grid", path.to_str().unwrap()]);
+    assert!(e.contains("unknown field `horizn`"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn sweep_refuses_a_grid_file_larger_than_the_cap() {
+    let dir = temp_dir("sweep-size");
+    let over = dir.join("over.json");
+    // Sparse: a file one byte over the cap that takes no disk space.
+    std::fs::File::create(&over)
+        .unwrap()
+        .set_len(MAX_GRID_BYTES + 1)
+        .unwrap();
+    for path in [over.to_str().unwrap(), "/dev/zero"] {
+        let e = refused_capped(&["sweep", "--grid", path]);
+        assert!(
+            e.contains(&format!("the grid {path} is larger than 64 MiB"))
+                && e.contains("split its axes over several grids"),
+            "{e}"
+        );
+    }
+    // A grid of exactly the cap is read.
+    let at = dir.join("at.json");
+    let grid = r#"{"alphas": [1], "seeds": [0], "regret": {"protocol": {"arms": 2, "horizon": 2, "runs": 1}, "schedules": [{"eta0": 1, "decay": 1}]}}"#;
+    let padded = grid.to_owned() + &" ".repeat(MAX_GRID_BYTES as usize - grid.len());
+    std::fs::write(&at, padded).unwrap();
+    let (code, out, err) = eppo_capped(&["sweep", "--grid", at.to_str().unwrap()]);
+    assert_eq!((code, out.lines().count()), (0, 1), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn error_lines_escape_control_characters_and_bidirectional_overrides() {
+    let dir = temp_dir("sweep-escape");
+    let path = dir.join("grid\u{202e}.json");
+    std::fs::write(
+        &path,
+        r#"{"alphas": [1], "seeds": [0], "\u001b[31m\u202e": 1}"#,
+    )
+    .unwrap();
+    for (args, shown) in [
+        (
+            vec!["env", "--name", "\u{1b}[31mchain\u{202e}"],
+            "\\u{1b}[31mchain\\u{202e}",
+        ),
+        (
+            vec!["sweep", "--grid", path.to_str().unwrap()],
+            "grid\\u{202e}.json",
+        ),
+        (
+            vec!["sweep", "--grid", path.to_str().unwrap()],
+            "`\\u{1b}[31m\\u{202e}`",
+        ),
+        (
+            vec!["sweep", "--grid", "g", "--shard", "\u{2066}1/2"],
+            "'\\u{2066}1/2'",
+        ),
+        (vec!["regret", "--ucb", "--runs", "\u{1b}[2J"], "\\u{1b}[2J"),
+    ] {
+        let e = refused_capped(&args);
+        assert!(e.contains(shown), "{args:?}: {e}");
+        assert!(
+            !e.contains(['\u{1b}', '\u{202e}', '\u{2066}']),
+            "{args:?}: {e}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn error_lines_print_long_numbers_with_an_exponent() {
+    let divergence = |p| ["divergence", "--alpha", "1", "--p", p, "--q", "0.5,0.5"];
+    for (args, shown) in [
+        (
+            [
+                "bandit-step",
+                "--alpha",
+                "1",
+                "--eta",
+                "1e308",
+                "--q",
+                "1,2",
+            ],
+            "eta = 1e308 is not allowed",
+        ),
+        (divergence("1,-1.5e-300"), "entry 1 is -1.5e-300 < 0"),
+        (divergence("1e308,-1e308"), "entry 1 is -1e308 < 0"),
+    ] {
+        let e = refused_capped(&args);
+        assert!(e.contains(shown) && e.len() < 200, "{args:?}: {e}");
+    }
 }

@@ -9,12 +9,13 @@ mod figures;
 use clap::{Parser, Subcommand};
 use eppo::approx::TaskName;
 use eppo::envs::EnvName;
+use eppo::error::printable;
 use eppo::settings::{
     BanditRun, BanditStep, Divergence, FunctionApproximation, PolicyIteration, Regret, TaskView,
 };
-use eppo::sweep::{Grid, Shard};
+use eppo::sweep::{Grid, Shard, MAX_GRID_BYTES};
 use serde::Serialize;
-use std::io::Write;
+use std::io::{Read, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -107,7 +108,7 @@ fn parse_env(s: &str) -> Result<EnvArg, String> {
         Ok(t) => Ok(t.env().map_or(EnvArg::Continuous(t), EnvArg::Tabular)),
         Err(_) => Err(format!(
             "unknown environment '{}': expected chain, cliffwalking, frozenlake, lqr1, lqr2 or pendulum",
-            s.escape_debug()
+            printable(s)
         )),
     }
 }
@@ -181,9 +182,19 @@ fn sweep(path: &std::path::Path, shard: Shard, threads: usize) -> Result<(), Str
     eppo::ranges::THREADS
         .check(threads)
         .map_err(|e| e.to_string())?;
-    let text = std::fs::read_to_string(path)
+    let mut bytes = Vec::new();
+    // `take` bounds what is read even from a file with no size, such as /dev/zero.
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_GRID_BYTES + 1).read_to_end(&mut bytes))
         .map_err(|e| format!("cannot read the grid {}: {e}", path.display()))?;
-    let grid: Grid = serde_json::from_str(&text)
+    if bytes.len() as u64 > MAX_GRID_BYTES {
+        return Err(format!(
+            "the grid {} is larger than {} MiB, the limit of a grid file; split its axes over several grids",
+            path.display(),
+            MAX_GRID_BYTES >> 20
+        ));
+    }
+    let grid: Grid = serde_json::from_slice(&bytes)
         .map_err(|e| format!("the grid {} is not valid: {e}", path.display()))?;
     let mut out = std::io::stdout().lock();
     eppo::sweep::run_lines(&grid, shard, threads, |line| {
@@ -230,8 +241,9 @@ fn emit(text: &str) {
     let _ = writeln!(out, "{text}");
 }
 
+/// Prints the one `error:` line, with any echoed control character escaped.
 fn fail(msg: &str) -> ExitCode {
-    eprintln!("error: {msg}");
+    eprintln!("error: {}", printable(msg));
     ExitCode::from(2)
 }
 
