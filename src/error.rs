@@ -132,14 +132,15 @@ pub fn short(x: f64) -> String {
     }
 }
 
-/// `s` as a message echoes it: control characters and Unicode bidirectional
-/// overrides escaped (`\u{202e}`), so that the text cannot restyle, reorder or
-/// split the terminal's line.
+/// `s` as a message echoes it: control characters, Unicode bidirectional
+/// overrides and direction marks escaped (`\u{202e}`), so that the text
+/// cannot restyle, reorder or split the terminal's line.
 pub fn printable(s: &str) -> String {
     let hidden = |c: char| {
         c.is_control()
             || ('\u{202a}'..='\u{202e}').contains(&c)
             || ('\u{2066}'..='\u{2069}').contains(&c)
+            || matches!(c, '\u{200e}' | '\u{200f}' | '\u{061c}')
     };
     let mut out = String::with_capacity(s.len());
     for c in s.chars() {
