@@ -101,8 +101,33 @@ function notesUrl() {
   return u.href;
 }
 
+// Same-origin by construction; it carries the slides shown and the notes
+// window's hello and keys, checked like window messages.
 const CHANNEL = 'eppo-presenter';
 const channel = () => (typeof BroadcastChannel === 'function' ? new BroadcastChannel(CHANNEL) : null);
+
+/** The keys the notes window forwards to the presenter. */
+const KEYS = ['PageDown', 'PageUp', 'ArrowRight', 'ArrowLeft'];
+// file:// origins are opaque (events say 'null'), which postMessage cannot target: there the event.source checks alone protect.
+const FILE = location.protocol === 'file:';
+const TARGET = FILE ? '*' : location.origin;
+/** A message from this page's origin (from file://: from an opaque one). */
+const ours = (ev) => ev.origin === (FILE ? 'null' : location.origin);
+const short = (s) => typeof s === 'string' && s.length <= 300;
+const small = (n) => Number.isInteger(n) && n >= 0 && n < 1000;
+
+/** What the presenter takes from the notes window: its hello or a key; else null. */
+function fromNotes(m) {
+  if (m?.type === 'eppo-notes-hello') return { type: m.type };
+  if (m?.type === 'eppo-notes-key' && KEYS.includes(m.key)) return { type: m.type, key: m.key };
+  return null;
+}
+
+/** What the notes window takes from the presenter: the slide shown; else null. */
+function fromPresenter(m) {
+  if (m?.type !== 'eppo-slide' || ![m.id, m.title, m.next].every(short) || !small(m.index) || !small(m.count)) return null;
+  return { type: m.type, id: m.id, index: m.index, count: m.count, title: m.title, next: m.next };
+}
 
 /**
  * The presenter's end: `open()` shows the notes window, `tell(slide)` sends
@@ -114,21 +139,26 @@ export function createNotesLink(onKey) {
   let last = null;
   const bc = channel();
   const send = (m) => {
-    if (win && !win.closed) win.postMessage(m, '*');
+    if (win && !win.closed) win.postMessage(m, TARGET);
     bc?.postMessage(m);
   };
   const hear = (m) => {
     if (m?.type === 'eppo-notes-hello' && last) send(last);
     if (m?.type === 'eppo-notes-key') onKey(m.key);
   };
-  // A notes window whose opener is this window (also after this page
-  // reloaded) writes here; one opened by hand uses the channel. Each key comes one way only.
-  window.addEventListener('message', ({ data, source }) => {
-    if (!String(data?.type).startsWith('eppo-notes')) return;
-    if (source && (!win || win.closed)) win = source;
-    hear(data);
+  window.addEventListener('message', (ev) => {
+    const m = fromNotes(ev.data);
+    if (!m || !ev.source || !ours(ev)) return;
+    // Only the notes window this page opened; after this page reloaded, its
+    // notes window is still the one whose opener is this window.
+    if (ev.source !== win) {
+      if ((win && !win.closed) || ev.source.opener !== window) return;
+      win = ev.source;
+    }
+    hear(m);
   });
-  if (bc) bc.onmessage = ({ data }) => hear(data);
+  // A notes window opened by hand uses the channel. Each key comes one way only.
+  if (bc) bc.onmessage = ({ data }) => hear(fromNotes(data));
   return {
     open() {
       if (win && !win.closed) { win.focus(); return win; }
@@ -173,21 +203,21 @@ export function notesWindow() {
   function show(m) {
     $('notes-count').textContent = `Slide ${m.index + 1} of ${m.count}`;
     $('notes-title').textContent = m.title;
-    $('notes-lines').innerHTML = (NOTES[m.id] ?? ['No notes for this slide.']).map((l) => `<li>${esc(l)}</li>`).join('');
+    $('notes-lines').innerHTML = (Object.hasOwn(NOTES, m.id) ? NOTES[m.id] : ['No notes for this slide.']).map((l) => `<li>${esc(l)}</li>`).join('');
     $('notes-next').textContent = m.next ? `Next: ${m.next}` : 'Last slide.';
     document.body.dataset.slide = m.id;
   }
   const bc = channel();
-  const hear = (m) => { if (m?.type === 'eppo-slide') show(m); };
-  window.addEventListener('message', ({ data, source }) => { if (source && source === window.opener) hear(data); });
-  if (bc) bc.onmessage = ({ data }) => hear(data);
+  const hear = (m) => { if (m) show(m); };
+  window.addEventListener('message', (ev) => { if (ev.source && ev.source === window.opener && ours(ev)) hear(fromPresenter(ev.data)); });
+  if (bc) bc.onmessage = ({ data }) => hear(fromPresenter(data));
   const say = (m) => {
-    if (window.opener && !window.opener.closed) window.opener.postMessage(m, '*');
+    if (window.opener && !window.opener.closed) window.opener.postMessage(m, TARGET);
     else bc?.postMessage(m);
   };
   say({ type: 'eppo-notes-hello' });
   document.addEventListener('keydown', (ev) => {
-    if (['PageDown', 'PageUp', 'ArrowRight', 'ArrowLeft'].includes(ev.key)) {
+    if (KEYS.includes(ev.key)) {
       ev.preventDefault();
       say({ type: 'eppo-notes-key', key: ev.key });
     }

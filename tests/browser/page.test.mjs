@@ -520,6 +520,77 @@ test('speaker notes: N opens a second window that follows the slides, with the n
   await p.close();
 });
 
+/** A page on another origin (a second server): `/frame` embeds eppo at
+ * `src` in an iframe; every page there records the messages it receives. */
+async function otherOrigin(src) {
+  const html = (body) => `<!doctype html><body><script>window.got = []; addEventListener('message', (e) => got.push(e.data));</script>${body}</body>`;
+  return serve((pathname, res) => {
+    res.writeHead(200, { 'content-type': 'text/html' });
+    res.end(html(pathname === '/frame' ? `<iframe id="f" src="${src}" width="1400" height="900"></iframe>` : ''));
+    return true;
+  });
+}
+
+test('a page on another origin that frames eppo can neither step its slides nor read them, and N still opens the notes', async () => {
+  const other = await otherOrigin(`${base}/index.html#slide=fig1`);
+  const p = await browser.newPage({ viewport: { width: 1500, height: 1000 } });
+  p.on('pageerror', (e) => problems.push(`framing pageerror: ${e.message}`));
+  try {
+    await p.goto(`${other.base}/frame`);
+    const f = p.frames().find((x) => x.url().startsWith(base));
+    await f.waitForFunction(() => document.getElementById('slide-title').textContent.startsWith('Fig. 1'), null, { timeout: 30000 });
+    // The attack, then a marker: messages from one window arrive in order, so
+    // once the frame has the marker it has handled the attack, and once the
+    // framing page has the frame's answer any reply would have come before it.
+    await f.evaluate(() => addEventListener('message', (e) => { if (e.data === 'marker') parent.postMessage('answer', '*'); }));
+    await p.evaluate(() => {
+      const w = document.getElementById('f').contentWindow;
+      for (const m of [{ type: 'eppo-notes-key', key: 'PageDown' }, { type: 'eppo-notes-hello' }, 'marker']) w.postMessage(m, '*');
+    });
+    await p.waitForFunction(() => window.got.includes('answer'), null, { timeout: 10000 });
+    assert.deepEqual(await p.evaluate(() => window.got), ['answer'], 'the framing page received nothing from eppo');
+    assert.equal(await f.evaluate(() => window.eppo.state.slide), 'fig1');
+    // N in the frame opens the real notes window, which follows the slides and steps them.
+    await f.click('#slide-title');
+    const [notes] = await Promise.all([p.context().waitForEvent('page'), p.keyboard.press('n')]);
+    notes.on('pageerror', (e) => problems.push(`notes pageerror: ${e.message}`));
+    await notes.waitForFunction(() => document.body.dataset.slide === 'fig1', null, { timeout: 10000 });
+    await p.keyboard.press('PageDown');
+    await notes.waitForFunction(() => document.body.dataset.slide === 'fig2', null, { timeout: 10000 });
+    await notes.keyboard.press('PageDown');
+    await f.waitForFunction(() => window.eppo.state.slide === 'fig3', null, { timeout: 10000 });
+    await notes.waitForFunction(() => document.body.dataset.slide === 'fig3', null, { timeout: 10000 });
+    assert.deepEqual(await p.evaluate(() => window.got), ['answer']);
+    await notes.close();
+  } finally {
+    await p.close();
+    other.server.close();
+  }
+});
+
+test('a notes window opened by a page on another origin neither shows its slides nor sends it keys', async () => {
+  const other = await otherOrigin('');
+  const p = await browser.newPage();
+  try {
+    await p.goto(`${other.base}/`);
+    const [notes] = await Promise.all([p.context().waitForEvent('page'), p.evaluate((u) => { window.w = window.open(u, 'x', 'popup'); }, `${base}/index.html?notes`)]);
+    notes.on('pageerror', (e) => problems.push(`notes pageerror: ${e.message}`));
+    await notes.waitForFunction(() => document.body.className === 'notes-window', null, { timeout: 20000 });
+    await notes.evaluate(() => addEventListener('message', (e) => { if (e.data === 'marker') opener.postMessage('answer', '*'); }));
+    await notes.keyboard.press('PageDown');
+    await p.evaluate(() => {
+      for (const m of [{ type: 'eppo-slide', id: 'fig1', index: 0, count: 14, title: 'Injected', next: '' }, 'marker']) window.w.postMessage(m, '*');
+    });
+    await p.waitForFunction(() => window.got.includes('answer'), null, { timeout: 10000 });
+    assert.deepEqual(await p.evaluate(() => window.got), ['answer'], 'no hello and no key reached the opener');
+    assert.equal(await notes.textContent('#notes-title'), 'Waiting for the presenter…');
+    await notes.close();
+  } finally {
+    await p.close();
+    other.server.close();
+  }
+});
+
 test('390 px phone: no horizontal overflow, header at most 20% of the screen', async () => {
   const p = await open(`${base}/index.html`, { width: 390, height: 844 });
   const m = await p.evaluate(() => ({ sw: document.documentElement.scrollWidth, header: document.querySelector('header').getBoundingClientRect().height }));
