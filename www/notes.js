@@ -173,21 +173,28 @@ export function createNotesLink(onKey) {
 }
 
 const two = (n) => String(n).padStart(2, '0');
-const esc = (s) => String(s).replace(/[&<>"]/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;' })[c]);
+/** An element with properties (id, textContent, …) and children. */
+const el = (tag, props = {}, ...kids) => {
+  const e = Object.assign(document.createElement(tag), props);
+  e.append(...kids);
+  return e;
+};
 
 /** The notes window (the page opened with `?notes`): replaces the page. */
 export function notesWindow() {
   document.title = 'eppo — speaker notes';
   document.body.className = 'notes-window';
-  document.body.innerHTML = `<main id="notes" aria-live="polite">
-    <p id="notes-clock"><span id="notes-time"></span> · <span id="notes-elapsed" title="time since the notes opened"></span>
-      <button id="notes-restart">Restart timer</button></p>
-    <p id="notes-count"></p>
-    <h1 id="notes-title">Waiting for the presenter…</h1>
-    <ul id="notes-lines"></ul>
-    <p id="notes-next"></p>
-    <p class="hint">PageDown / → and PageUp / ← here step the slides too. Press N in presenter mode to bring this window back.</p>
-  </main>`;
+  const main = el('main', { id: 'notes' },
+    el('p', { id: 'notes-clock' },
+      el('span', { id: 'notes-time' }), ' · ', el('span', { id: 'notes-elapsed', title: 'time since the notes opened' }), ' ',
+      el('button', { id: 'notes-restart', textContent: 'Restart timer' })),
+    el('p', { id: 'notes-count' }),
+    el('h1', { id: 'notes-title', textContent: 'Waiting for the presenter…' }),
+    el('ul', { id: 'notes-lines' }),
+    el('p', { id: 'notes-next' }),
+    el('p', { className: 'hint', textContent: 'PageDown / → and PageUp / ← here step the slides too. Press N in presenter mode to bring this window back.' }));
+  main.setAttribute('aria-live', 'polite');
+  document.body.replaceChildren(main);
   const $ = (id) => document.getElementById(id);
   let t0 = Date.now();
   const tick = () => {
@@ -203,7 +210,8 @@ export function notesWindow() {
   function show(m) {
     $('notes-count').textContent = `Slide ${m.index + 1} of ${m.count}`;
     $('notes-title').textContent = m.title;
-    $('notes-lines').innerHTML = (Object.hasOwn(NOTES, m.id) ? NOTES[m.id] : ['No notes for this slide.']).map((l) => `<li>${esc(l)}</li>`).join('');
+    const lines = Object.hasOwn(NOTES, m.id) ? NOTES[m.id] : ['No notes for this slide.'];
+    $('notes-lines').replaceChildren(...lines.map((l) => el('li', { textContent: l })));
     $('notes-next').textContent = m.next ? `Next: ${m.next}` : 'Last slide.';
     document.body.dataset.slide = m.id;
   }

@@ -591,6 +591,28 @@ test('a notes window opened by a page on another origin neither shows its slides
   }
 });
 
+test('the notes window builds its page under Trusted Types (require-trusted-types-for \'script\')', async () => {
+  const p = await browser.newPage();
+  const errs = [];
+  p.on('pageerror', (e) => errs.push(e.message));
+  p.on('console', (m) => { if (m.type() === 'error') errs.push(m.text()); });
+  await p.route(/\/index\.html\?notes$/, async (route) => {
+    const response = await route.fetch();
+    await route.fulfill({ response, headers: { ...response.headers(), 'content-security-policy': "require-trusted-types-for 'script'" } });
+  });
+  await p.goto(`${base}/index.html?notes`);
+  await p.waitForFunction(() => document.body.className === 'notes-window', null, { timeout: 20000 });
+  // A slide from another window of this origin (the channel a notes window opened by hand listens to).
+  await p.evaluate(() => new BroadcastChannel('eppo-presenter').postMessage({ type: 'eppo-slide', id: 'fig1', index: 0, count: 14, title: 'Fig. 1 <b>x</b>', next: '' }));
+  await p.waitForFunction(() => document.body.dataset.slide === 'fig1', null, { timeout: 10000 });
+  assert.equal(await p.textContent('#notes-title'), 'Fig. 1 <b>x</b>');
+  assert.equal(await p.$$eval('#notes-lines li', (li) => li.length), 5);
+  assert.equal(await p.textContent('#notes-next'), 'Last slide.');
+  assert.equal(await p.evaluate(() => document.querySelector('main#notes').getAttribute('aria-live')), 'polite');
+  assert.deepEqual(errs, []);
+  await p.close();
+});
+
 test('390 px phone: no horizontal overflow, header at most 20% of the screen', async () => {
   const p = await open(`${base}/index.html`, { width: 390, height: 844 });
   const m = await p.evaluate(() => ({ sw: document.documentElement.scrollWidth, header: document.querySelector('header').getBoundingClientRect().height }));
