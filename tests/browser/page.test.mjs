@@ -520,6 +520,25 @@ test('speaker notes: N opens a second window that follows the slides, with the n
   await p.close();
 });
 
+test('after the presenting page reloads, keys in its notes window still step the slides, and N brings that window back', async () => {
+  const p = await open(`${base}/index.html#slide=fig1`);
+  const [notes] = await Promise.all([p.context().waitForEvent('page'), p.keyboard.press('n')]);
+  await notes.waitForFunction(() => document.body.dataset.slide === 'fig1', null, { timeout: 10000 });
+  await p.reload();
+  await p.waitForFunction(() => window.eppo?.state.slide === 'fig1', null, { timeout: 20000 });
+  // The reloaded page adopts the window it opened (its opener is this window) from its first key.
+  await notes.keyboard.press('PageDown');
+  await p.waitForFunction(() => window.eppo.state.slide === 'fig2', null, { timeout: 10000 });
+  await notes.waitForFunction(() => document.body.dataset.slide === 'fig2', null, { timeout: 10000 });
+  const pages = p.context().pages().length;
+  await p.keyboard.press('n');
+  await p.keyboard.press('PageDown');
+  await notes.waitForFunction(() => document.body.dataset.slide === 'fig3', null, { timeout: 10000 });
+  assert.equal(p.context().pages().length, pages, 'N opened no second notes window');
+  await notes.close();
+  await p.close();
+});
+
 /** A page on another origin (a second server): `/frame` embeds eppo at
  * `src` in an iframe; every page there records the messages it receives. */
 async function otherOrigin(src) {
@@ -534,7 +553,8 @@ async function otherOrigin(src) {
 test('a page on another origin that frames eppo can neither step its slides nor read them, and N still opens the notes', async () => {
   const other = await otherOrigin(`${base}/index.html#slide=fig1`);
   const p = await browser.newPage({ viewport: { width: 1500, height: 1000 } });
-  p.on('pageerror', (e) => problems.push(`framing pageerror: ${e.message}`));
+  const errs = [];
+  p.on('pageerror', (e) => errs.push(e.message));
   try {
     await p.goto(`${other.base}/frame`);
     const f = p.frames().find((x) => x.url().startsWith(base));
@@ -553,7 +573,7 @@ test('a page on another origin that frames eppo can neither step its slides nor 
     // N in the frame opens the real notes window, which follows the slides and steps them.
     await f.click('#slide-title');
     const [notes] = await Promise.all([p.context().waitForEvent('page'), p.keyboard.press('n')]);
-    notes.on('pageerror', (e) => problems.push(`notes pageerror: ${e.message}`));
+    notes.on('pageerror', (e) => errs.push(`notes: ${e.message}`));
     await notes.waitForFunction(() => document.body.dataset.slide === 'fig1', null, { timeout: 10000 });
     await p.keyboard.press('PageDown');
     await notes.waitForFunction(() => document.body.dataset.slide === 'fig2', null, { timeout: 10000 });
@@ -562,6 +582,7 @@ test('a page on another origin that frames eppo can neither step its slides nor 
     await notes.waitForFunction(() => document.body.dataset.slide === 'fig3', null, { timeout: 10000 });
     assert.deepEqual(await p.evaluate(() => window.got), ['answer']);
     await notes.close();
+    assert.deepEqual(errs, []);
   } finally {
     await p.close();
     other.server.close();
@@ -571,10 +592,11 @@ test('a page on another origin that frames eppo can neither step its slides nor 
 test('a notes window opened by a page on another origin neither shows its slides nor sends it keys', async () => {
   const other = await otherOrigin('');
   const p = await browser.newPage();
+  const errs = [];
   try {
     await p.goto(`${other.base}/`);
     const [notes] = await Promise.all([p.context().waitForEvent('page'), p.evaluate((u) => { window.w = window.open(u, 'x', 'popup'); }, `${base}/index.html?notes`)]);
-    notes.on('pageerror', (e) => problems.push(`notes pageerror: ${e.message}`));
+    notes.on('pageerror', (e) => errs.push(`notes: ${e.message}`));
     await notes.waitForFunction(() => document.body.className === 'notes-window', null, { timeout: 20000 });
     await notes.evaluate(() => addEventListener('message', (e) => { if (e.data === 'marker') opener.postMessage('answer', '*'); }));
     await notes.keyboard.press('PageDown');
@@ -585,6 +607,7 @@ test('a notes window opened by a page on another origin neither shows its slides
     assert.deepEqual(await p.evaluate(() => window.got), ['answer'], 'no hello and no key reached the opener');
     assert.equal(await notes.textContent('#notes-title'), 'Waiting for the presenter…');
     await notes.close();
+    assert.deepEqual(errs, []);
   } finally {
     await p.close();
     other.server.close();
