@@ -6,7 +6,7 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
-import { ROOT, serve, launch } from './static-server.mjs';
+import { ROOT, serve, launch, distHtml } from './static-server.mjs';
 
 const SHOTS = path.join(ROOT, 'test-output', 'screenshots');
 
@@ -293,12 +293,7 @@ test('presenter slide at 1920×1080 and the 390 px phone', async () => {
 });
 
 test('dist/eppo.html from file:// runs the control view', async () => {
-  const html = path.join(ROOT, 'dist', 'eppo.html');
-  const newer = (f) => fs.statSync(path.join(ROOT, f)).mtimeMs > (fs.existsSync(html) ? fs.statSync(html).mtimeMs : 0);
-  if (['pkg/eppo_bg.wasm', 'index.html', ...fs.readdirSync(path.join(ROOT, 'www')).map((f) => `www/${f}`)].some(newer)) {
-    const { execFileSync } = await import('node:child_process');
-    execFileSync('node', [path.join(ROOT, 'scripts', 'dist.mjs')]);
-  }
+  const html = distHtml();
   const p = await browser.newPage({ viewport: { width: 1366, height: 768 } });
   const errs = [];
   p.on('console', (m) => { if (m.type() === 'error' || m.type() === 'warning') errs.push(m.text()); });

@@ -6,7 +6,7 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
-import { ROOT, serve, launch } from './static-server.mjs';
+import { ROOT, serve, launch, distHtml } from './static-server.mjs';
 
 let server, base, browser;
 
@@ -213,11 +213,7 @@ test('Trusted Types are enforced: a string assigned to innerHTML throws', async 
 });
 
 test('both builds carry a strict Content-Security-Policy', async () => {
-  const dist = path.join(ROOT, 'dist', 'eppo.html');
-  if (!fs.existsSync(dist) || fs.statSync(dist).mtimeMs < fs.statSync(path.join(ROOT, 'pkg', 'eppo_bg.wasm')).mtimeMs) {
-    const { execFileSync } = await import('node:child_process');
-    execFileSync('node', [path.join(ROOT, 'scripts', 'dist.mjs')]);
-  }
+  const dist = distHtml();
   const page = fs.readFileSync(path.join(ROOT, 'index.html'), 'utf8');
   assert.doesNotMatch(page, /<script(?![^>]*\bsrc=)[^>]*>/, 'index.html has no inline script');
   for (const [name, html] of [['index.html', page], ['dist/eppo.html', fs.readFileSync(dist, 'utf8')]]) {

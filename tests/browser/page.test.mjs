@@ -5,7 +5,7 @@ import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
 import os from 'node:os';
-import { ROOT, serve, launch } from './static-server.mjs';
+import { ROOT, serve, launch, distHtml } from './static-server.mjs';
 
 const SHOTS = path.join(ROOT, 'test-output', 'screenshots');
 
@@ -651,11 +651,7 @@ test('390 px phone: no horizontal overflow, header at most 20% of the screen', a
 });
 
 test('dist/eppo.html from file:// loads with no console errors and plays a grid run', async () => {
-  const html = path.join(ROOT, 'dist', 'eppo.html');
-  if (!fs.existsSync(html) || fs.statSync(html).mtimeMs < fs.statSync(path.join(ROOT, 'pkg', 'eppo_bg.wasm')).mtimeMs) {
-    const { execFileSync } = await import('node:child_process');
-    execFileSync('node', [path.join(ROOT, 'scripts', 'dist.mjs')]);
-  }
+  const html = distHtml();
   const p = await browser.newPage({ viewport: { width: 1366, height: 900 } });
   const errs = [];
   p.on('console', (m) => { if (m.type() === 'error' || m.type() === 'warning') errs.push(m.text()); });

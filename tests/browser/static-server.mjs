@@ -5,6 +5,7 @@ import http from 'node:http';
 import fs from 'node:fs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { execFileSync } from 'node:child_process';
 import { chromium } from 'playwright-core';
 
 export const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
@@ -37,4 +38,14 @@ export function launch() {
     args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
       '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic'],
   });
+}
+
+/** dist/eppo.html, rebuilt by scripts/dist.mjs when the page, www/ or the
+ * wasm package is newer than it. Resolves to its path. */
+export function distHtml() {
+  const html = path.join(ROOT, 'dist', 'eppo.html');
+  const built = fs.existsSync(html) ? fs.statSync(html).mtimeMs : 0;
+  const inputs = ['pkg/eppo_bg.wasm', 'pkg/eppo.js', 'index.html', ...fs.readdirSync(path.join(ROOT, 'www')).map((f) => `www/${f}`)];
+  if (inputs.some((f) => fs.statSync(path.join(ROOT, f)).mtimeMs > built)) execFileSync('node', [path.join(ROOT, 'scripts', 'dist.mjs')]);
+  return html;
 }
