@@ -63,12 +63,17 @@ const jobs = {
     runner = new PolicyIteration(data.spec);
     self.postMessage({ type: 'started' });
   },
-  /** Steps the grid run until it has done `to` iterations, posting each. */
+  /** Steps the grid run until it has done `to` iterations, posting each:
+   * only what the page shows (not ρ), the arrays moved, not copied. */
   'grid-to'(data) {
     while (runner.iteration < data.to) {
       const t0 = performance.now();
-      const it = runner.step();
-      self.postMessage({ type: 'iter', index: runner.iteration, ms: performance.now() - t0, it });
+      const { policy, values, average_reward, converged, termination, applied, eta, lambda, newton_steps, flow_residual } = runner.step();
+      const it = {
+        policy: Float64Array.from(policy), values: Float64Array.from(values),
+        average_reward, converged, termination, applied, eta, lambda, newton_steps, flow_residual,
+      };
+      self.postMessage({ type: 'iter', index: runner.iteration, ms: performance.now() - t0, it }, [it.policy.buffer, it.values.buffer]);
     }
     self.postMessage({ type: 'idle' });
   },
