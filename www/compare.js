@@ -5,6 +5,18 @@ import { newWorker, route } from './wasm.js';
 
 const $ = (id) => document.getElementById(id);
 
+/** The message `text` in lines of about `width` characters, broken at spaces (a longer word is cut). */
+function wrap(text, width = 40) {
+  const lines = [''];
+  for (const w of text.split(' ')) {
+    const word = w.length > width ? `${w.slice(0, width - 1)}…` : w;
+    const i = lines.length - 1;
+    if (lines[i] && lines[i].length + word.length >= width) lines.push(word);
+    else lines[i] = lines[i] ? `${lines[i]} ${word}` : word;
+  }
+  return lines;
+}
+
 export function createCompare(ctx, grid) {
   const { state } = ctx;
   const box = $('compare-charts');
@@ -12,46 +24,101 @@ export function createCompare(ctx, grid) {
   let key = '';
   let history = [];
   let requested = 0;
-  const panel = {};
+  let error = ''; // why the second run failed
+  let drawn = ''; // what the pair shows
+  let queued = false;
+  // draws: redraws of the pair, for tests.
+  const panel = { draws: 0 };
 
   function start(spec) {
     worker?.terminate();
     history = [];
     requested = 0;
+    error = '';
     const w = newWorker();
     worker = w;
     route(w, () => worker, (m) => {
-      if (m.type === 'iter' && m.index > history.length) { history.push(m.it); draw(); }
-      if (m.type === 'error') { ctx.setStatus(`Second α: ${m.message}`, 'error'); w.terminate(); worker = null; }
+      if (m.type === 'iter' && m.index > history.length) { history.push(m.it); later(); }
+      if (m.type === 'error') {
+        error = m.message;
+        // The grid run's own error already says it when both fail alike.
+        if (m.message !== grid.error()) ctx.setStatus(`Side by side (α₂ = ${fmt(state.alpha2)}): ${m.message}`, 'error');
+        w.terminate();
+        worker = null;
+        later();
+      }
     });
     w.postMessage({ job: 'grid-start', spec });
   }
 
-  function draw() {
-    const view = grid.view();
-    if (!view) return;
-    const h1 = grid.history();
-    const n = h1.length;
-    const h2 = history.slice(0, n);
-    const a = grid.worldChart(h1[n - 1] ?? null, `α = ${fmt(state.alpha)}, iteration ${n}`);
-    const ready = h2.length === n;
-    const b = grid.worldChart(ready ? h2[n - 1] ?? null : null, ready ? `α = ${fmt(state.alpha2)}, iteration ${n}` : `α = ${fmt(state.alpha2)}: computing ${h2.length}/${n}…`);
-    if (!a || !b) return;
+  /** Draws on the next frame, once however often asked (each message and grid render asks). */
+  function later() {
+    if (queued) return;
+    queued = true;
+    requestAnimationFrame(() => { queued = false; draw(); });
+  }
+
+  /** A `w`×`h` chart titled with why the second run has no world to show. */
+  function failedChart(w, h, title) {
+    const svg = svgEl('svg', { viewBox: `0 0 ${w} ${h}`, width: w, height: h, role: 'img', 'aria-label': title });
+    svgEl('rect', { x: 0, y: 0, width: w, height: h, fill: '#fff' }, svg);
+    wrap(title).forEach((line, i) => {
+      svgEl('text', { x: w / 2, y: 20 + 22 * i, 'text-anchor': 'middle', 'font-weight': 600, fill: '#b00020' }, svg).textContent = line;
+    });
+    return svg;
+  }
+
+  let pair = null; // {view, a, b, right}: the two world charts in one SVG, for `view`
+  let shownPair = null; // what the pair shows (for its CSV)
+  function makePair(view) {
+    const [a, b] = [grid.worldChart(), grid.worldChart()];
     // One SVG holding both worlds, so the pair scales (and exports) together:
     // side by side, or stacked when that leaves them larger on a 3:2 stage.
     const [w1, h] = [a.chart.w, a.chart.h];
     const side = Math.min(3 / (2 * w1 + 20), 2 / h) >= Math.min(3 / w1, 2 / (2 * h + 20));
     const [W, H] = side ? [2 * w1 + 20, h] : [w1, 2 * h + 20];
     const svg = svgEl('svg', { xmlns: 'http://www.w3.org/2000/svg', viewBox: `0 0 ${W} ${H}`, width: W, height: H, 'font-family': 'system-ui, sans-serif', 'font-size': 16, role: 'img', 'aria-label': 'two α side by side' });
-    const g1 = svgEl('g', {}, svg);
-    const g2 = svgEl('g', { transform: side ? `translate(${w1 + 20},0)` : `translate(0,${h + 20})` }, svg);
-    for (const [g, c] of [[g1, a.chart], [g2, b.chart]]) {
-      c.svg.setAttribute('width', w1);
-      c.svg.setAttribute('height', h);
-      g.appendChild(c.svg);
+    const left = svgEl('g', {}, svg);
+    const right = svgEl('g', { transform: side ? `translate(${w1 + 20},0)` : `translate(0,${h + 20})` }, svg);
+    for (const c of [a.chart.svg, b.chart.svg]) {
+      c.setAttribute('width', w1);
+      c.setAttribute('height', h);
     }
-    const rows = [['state', `V alpha=${state.alpha}`, `V alpha=${state.alpha2}`], ...Array.from({ length: view.states }, (_, s) => [s, h1[n - 1]?.values[s] ?? 0, h2[n - 1]?.values[s] ?? ''])];
-    figure(box, 'fig-compare', `Left α = ${fmt(state.alpha)}, right α = ${fmt(state.alpha2)}: same ${state.env}, seed ${state.gseed}, iteration ${n}; each with its own colour bar.`).show(svg, rows);
+    left.appendChild(a.chart.svg);
+    // The CSV rows are built on export only.
+    const rowsFn = () => {
+      const { it1, it2, alpha, alpha2 } = shownPair;
+      return [['state', `V alpha=${alpha}`, `V alpha=${alpha2}`], ...Array.from({ length: view.states }, (_, s) => [s, it1?.values[s] ?? 0, it2?.values[s] ?? ''])];
+    };
+    return { view, a, b, right, svg, rowsFn };
+  }
+
+  function draw() {
+    const view = grid.view();
+    if (!view || !grid.seen('fig-compare')) return;
+    const n = grid.shown();
+    const done = Math.min(history.length, n);
+    const k = JSON.stringify([grid.key(), key, n, done, error, state.alpha, state.alpha2, state.env, state.gseed]);
+    if (k === drawn) return;
+    drawn = k;
+    panel.draws++;
+    const [alpha, alpha2] = [state.alpha, state.alpha2];
+    const it1 = grid.last();
+    const it2 = done === n && !error ? history[n - 1] ?? null : null;
+    shownPair = { it1, it2, alpha, alpha2 };
+    const fresh = pair?.view !== view;
+    if (fresh) pair = makePair(view);
+    pair.a.update(it1, `α = ${fmt(alpha)}, iteration ${n}`);
+    if (error) {
+      const { w, h } = pair.a.chart;
+      pair.right.replaceChildren(failedChart(w, h, `α₂ = ${fmt(alpha2)}: ${error}`));
+    } else {
+      pair.b.update(it2, done === n ? `α = ${fmt(alpha2)}, iteration ${n}` : `α = ${fmt(alpha2)}: computing ${done}/${n}…`);
+      if (pair.b.chart.svg.parentNode !== pair.right) pair.right.replaceChildren(pair.b.chart.svg);
+    }
+    const f = figure(box, 'fig-compare', `Left α = ${fmt(alpha)}, right α = ${fmt(alpha2)}: same ${state.env}, seed ${state.gseed}, iteration ${n}; each with its own colour bar.`);
+    if (fresh) f.show(pair.svg, pair.rowsFn);
+    ctx.emit?.('compare-drawn');
   }
 
   $('alpha2').addEventListener('change', () => {
@@ -68,13 +135,15 @@ export function createCompare(ctx, grid) {
     if (k !== key) { key = k; start(spec); }
     // The grid run restarts (throttled) while α moves; draw once it has.
     if (JSON.stringify(grid.runSpec()) !== grid.key()) return;
-    const n = grid.history().length;
-    if (worker && n > requested) { requested = Math.max(n, requested); worker.postMessage({ job: 'grid-to', to: n }); }
-    draw();
+    const n = grid.shown();
+    if (worker && n > requested) { requested = n; worker.postMessage({ job: 'grid-to', to: n }); }
+    later();
   };
-  /** The second run's iterations against the first's (the presenter's progress bar). */
-  panel.progress = () => ({ done: Math.min(history.length, grid.history().length), total: grid.history().length });
-  panel.busy = () => worker !== null && history.length < grid.history().length;
+  /** The second run's iterations against the first's (the presenter's progress bar); nothing is pending once it failed. */
+  panel.progress = () => (error ? { done: 0, total: 0 } : { done: Math.min(history.length, grid.shown()), total: grid.shown() });
+  panel.busy = () => worker !== null && history.length < grid.shown();
+  /** Why the second run failed ('' when it did not). */
+  panel.error = () => error;
   panel.sync = () => { $('alpha2').value = state.alpha2; };
   panel.sync();
   return panel;

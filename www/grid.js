@@ -32,7 +32,8 @@ export function createGrid(ctx) {
   const { api, state, guard } = ctx;
   const box = $('grid-charts');
   const jobs = createJobs();
-  const panel = { stepTimes: [] };
+  // draws: chart redraws, for tests (each chart is redrawn only when what it shows changed).
+  const panel = { stepTimes: [], draws: { world: 0, curve: 0 } };
   let view = null; // envView result
   let viewKey = '';
   let key = ''; // the run spec the history belongs to
@@ -42,9 +43,11 @@ export function createGrid(ctx) {
   let worker = null;
   let playing = false;
   let failed = false;
+  let error = ''; // the worker's message when the run failed
   let atLast = false; // new runs open at their last iteration (panel.showLast)
   // Kept curves: {env, label, spec, iterations, runs, mean, ci95?, unconverged?}.
   let kept = [];
+  let keptVersion = 0; // counts changes of `kept` (the curve redraws on one)
   let keptPending = 0;
 
   const envSpec = () => ({ name: state.env, map: state.map, rewards: parseRewards(state.rw) });
@@ -84,6 +87,7 @@ export function createGrid(ctx) {
   function startWorker() {
     stopWorker();
     failed = false;
+    error = '';
     const w = newWorker();
     worker = w;
     route(w, () => worker, onMessage);
@@ -101,6 +105,7 @@ export function createGrid(ctx) {
       later();
     } else if (m.type === 'error') {
       failed = true;
+      error = m.message;
       requested = history.length;
       wanted = Math.min(wanted, history.length);
       setPlaying(false);
@@ -131,9 +136,10 @@ export function createGrid(ctx) {
     wanted = atLast ? state.iters : n;
     stopWorker();
     failed = false;
-    if (!ensureView()) { failed = true; setPlaying(false); draw(); return; }
+    error = '';
+    if (!ensureView()) { failed = true; setPlaying(false); later(); return; }
     request(playing ? state.iters : wanted); // a run playing through a change keeps playing
-    draw();
+    later();
   }
 
   /** The environment view (with its optimal gain), rebuilt when the environment changes. */
@@ -165,7 +171,7 @@ export function createGrid(ctx) {
         owed -= 1;
         moved = true;
       }
-      if (moved) draw();
+      if (moved) later();
       if (wanted >= state.iters) setPlaying(false);
       else requestAnimationFrame(tick);
     };
@@ -181,7 +187,7 @@ export function createGrid(ctx) {
     if (!on || failed || !key) return;
     wanted = state.iters;
     request(state.iters);
-    draw();
+    later();
   };
   /** Iterations computed of those asked for (the presenter's progress bar). */
   panel.progress = () => ({ done: Math.min(history.length, wanted), total: Math.min(wanted, state.iters) });
@@ -196,9 +202,9 @@ export function createGrid(ctx) {
     if (wanted >= state.iters) return;
     wanted++; // presses queue up: the view follows as iterations arrive
     request(wanted);
-    draw();
+    later();
   };
-  panel.reset = () => { atLast = false; setPlaying(false); wanted = 0; draw(); };
+  panel.reset = () => { atLast = false; setPlaying(false); wanted = 0; later(); };
   panel.cancel = () => {
     if (!computing() && !keptPending) return;
     setPlaying(false);
@@ -207,12 +213,14 @@ export function createGrid(ctx) {
     keptPending = 0;
     $('grid-progress').value = 0;
     wanted = history.length;
-    draw();
+    later();
     ctx.setStatus(`Cancelled at iteration ${history.length}.`);
   };
   /** The iterations shown, for tests and the presenter. */
   panel.history = () => history.slice(0, shown());
   panel.busy = () => computing() || keptPending > 0;
+  /** Why the run failed in the worker ('' when it did not). */
+  panel.error = () => error;
 
   // Settings only change the state; render() sees the new run spec and replays.
   $('env').addEventListener('change', () => {
@@ -245,16 +253,17 @@ export function createGrid(ctx) {
       mean: h.map((x) => x.average_reward), unconverged: h.flatMap((x, i) => (x.converged === false ? [i + 1] : [])),
     });
     saveKept();
-    draw();
   });
-  $('clear-curves').addEventListener('click', () => { kept = kept.filter((k) => k.env !== envKey()); saveKept(); draw(); });
+  $('clear-curves').addEventListener('click', () => { kept = kept.filter((k) => k.env !== envKey()); saveKept(); });
   $('reset-map').addEventListener('click', () => { state.map = null; state.rw = ''; ctx.changed(); });
   $('average-runs').addEventListener('click', () => {
     computeCurves([{ alpha: state.alpha, runs: 10, label: `α = ${fmt(state.alpha)}, 10 ${state.mode} runs` }]);
   });
 
-  /** Kept curves go into the link as their specs (recomputed on open). */
+  /** Kept curves go into the link as their specs (recomputed on open), and into the curve chart. */
   function saveKept() {
+    keptVersion++;
+    later();
     state.kc = kept.length ? JSON.stringify(kept.map((k) => ({ l: k.label, s: k.spec, n: k.iterations, r: k.runs }))) : '';
     ctx.saveUrl();
   }
@@ -281,7 +290,6 @@ export function createGrid(ctx) {
         kept.push({ env, label: it.label, spec: it.spec, iterations: it.iterations, runs: it.runs, mean: m.mean, ci95: m.ci95, unconverged: m.unconverged });
         keptPending--;
         saveKept();
-        draw();
       }
       if (m.type === 'done') {
         keptPending = 0;
@@ -333,90 +341,144 @@ export function createGrid(ctx) {
     ctx.changed();
   }
 
-  /** The world at iteration `it` (null: the uniform start) as a chart. */
-  function worldChart(it, title, onClick) {
-    const k = view.actions;
-    const policy = it ? it.policy : Array(view.states * k).fill(1 / k);
-    const values = it ? it.values : Array(view.states).fill(0);
-    const isGrid = !!view.map;
-    const rows = isGrid ? view.map.length : 1;
-    const cols = isGrid ? view.map[0].length : view.states;
+  /** The world of the current view as a chart, `update(it, title)` redrawing
+   * it in place at iteration `it` (null: the uniform start): only the fills
+   * that changed, the arrows and the colour bar's labels are touched, so a
+   * frame restyles a few dozen nodes instead of building thousands. */
+  function worldChart(onClick) {
+    const v = view;
+    const k = v.actions;
+    const isGrid = !!v.map;
+    const rows = isGrid ? v.map.length : 1;
+    const cols = isGrid ? v.map[0].length : v.states;
     const cell = Math.min(56, Math.floor(520 / cols));
     const barW = 96;
     const W = Math.max(cols * cell + 20, 340) + barW, H = rows * cell + 44 + (isGrid ? 0 : 30);
     // (font 16: the world stays legible when two share a slide)
     const chart = new Chart({ width: W, height: H, title: '', x: { min: 0, max: 1, hideTicks: true }, y: { min: 0, max: 1, ticks: [] }, margin: { l: 10, r: 10, t: 26, b: 18 }, axes: false, fontSize: 16 });
     // The title centred over the cells, clear of the colour bar.
-    chart.text((W - barW) / 2, 20, title, { 'text-anchor': 'middle', 'font-weight': 600 });
-    chart.svg.setAttribute('aria-label', title);
+    const heading = svgEl('text', { x: (W - barW) / 2, y: 20, fill: '#222', 'text-anchor': 'middle', 'font-weight': 600 }, chart.svg);
     const g = chart.layer();
-    const marks = svgEl('g', { 'pointer-events': 'none' });
-    const occupied = (s) => !isGrid || !'HGC#'.includes(view.map[Math.floor(s / cols)][s % cols]);
-    const vs = values.filter((_, s) => occupied(s));
-    const vmin = Math.min(...vs), vmax = Math.max(...vs);
-    const vmid = (vmax + vmin) / 2;
-    const vspan = (vmax - vmin) / 2 || 1;
+    g.setAttribute('stroke', '#fff');
+    const marks = svgEl('g', { 'pointer-events': 'none', stroke: 'none' });
+    // The arrows: one path per shaft width (probability to 0.1) and one for
+    // all heads, a few dozen nodes instead of two per arrow (2 000 on 16×16).
+    const arrows = svgEl('g', {}, marks);
+    const kinds = [], cells = [], fills = [], centres = [];
     const x0 = (W - barW - cols * cell) / 2;
-    for (let s = 0; s < view.states; s++) {
+    for (let s = 0; s < v.states; s++) {
       const [r, c] = [Math.floor(s / cols), s % cols];
       const x = x0 + c * cell, y = 26 + r * cell;
-      const kind = isGrid ? view.map[r][c] : s === view.start ? 'S' : 'F';
-      const fill = CELL_FILL[kind] && kind !== 'S' ? CELL_FILL[kind] : heat((values[s] - vmid) / vspan);
-      const rect = svgEl('rect', { x, y, width: cell - 2, height: cell - 2, fill, stroke: kind === 'S' ? '#2e7d32' : '#fff', 'stroke-width': kind === 'S' ? 3 : 1 }, g);
+      const kind = isGrid ? v.map[r][c] : s === v.start ? 'S' : 'F';
+      const rect = svgEl('rect', { x, y, width: cell - 2, height: cell - 2, ...(kind === 'S' ? { stroke: '#2e7d32', 'stroke-width': 3 } : {}) }, g);
       rect.dataset.cell = s;
-      const tip = svgEl('title', {}, rect);
-      tip.textContent = `state ${s} (${CELL_NAME[kind] ?? 'free'}): V = ${fmt(values[s], 4)}`;
+      kinds.push(kind);
+      cells.push(rect);
+      svgEl('title', {}, rect);
+      centres.push([x + cell / 2 - 1, y + cell / 2 - 1]);
       if (kind in CELL_NAME && kind !== 'S') {
         svgEl('text', { x: x + cell / 2 - 1, y: y + cell / 2 + 5, 'text-anchor': 'middle', fill: kind === 'G' ? '#000' : '#fff', 'font-size': 18, 'font-weight': 700 }, marks).textContent = kind;
-        continue;
-      }
-      const cx = x + cell / 2 - 1, cy = y + cell / 2 - 1;
-      const moves = isGrid ? view.moves : [[0, 1], [0, -1]];
-      for (let a = 0; a < k; a++) {
-        const p = policy[s * k + a];
-        if (!(p > 0.01)) continue;
-        const [dr, dc] = moves[a];
-        const len = p * cell * 0.45;
-        const [ex, ey] = [cx + dc * len, cy + dr * len];
-        svgEl('line', { x1: cx, y1: cy, x2: ex, y2: ey, stroke: '#111', 'stroke-width': 1 + 2.5 * p, 'stroke-linecap': 'round' }, marks);
-        const hs = 3 + 3 * p;
-        svgEl('path', { d: `M${ex + dc * hs},${ey + dr * hs} L${ex - dr * hs},${ey + dc * hs} L${ex + dr * hs},${ey - dc * hs}Z`, fill: '#111' }, marks);
-      }
-      if (!isGrid) svgEl('text', { x: cx, y: y + cell + 16, 'text-anchor': 'middle', 'font-size': 16 }, marks).textContent = `s${s}`;
+      } else if (!isGrid) svgEl('text', { x: x + cell / 2 - 1, y: y + cell + 16, 'text-anchor': 'middle', 'font-size': 16 }, marks).textContent = `s${s}`;
     }
     g.appendChild(marks);
-    colorBar(chart, { x: W - barW + 6, y: 30, h: rows * cell - 8, lo: vmin, hi: vmax, label: 'V' });
+    // A cell's tip is written when the pointer reaches it.
+    g.addEventListener('mouseover', (ev) => {
+      const s = ev.target?.dataset?.cell;
+      if (s !== undefined) ev.target.firstChild.textContent = `state ${s} (${CELL_NAME[kinds[s]] ?? 'free'}): V = ${fmt(values[s], 4)}`;
+    });
     if (onClick) {
       chart.svg.addEventListener('click', (ev) => {
         const s = ev.target?.dataset?.cell;
         if (s !== undefined) onClick(Number(s));
       });
     }
-    const rowsCsv = [['state', 'value', ...Array.from({ length: k }, (_, a) => `pi(a=${a})`)],
-      ...Array.from({ length: view.states }, (_, s) => [s, values[s], ...policy.slice(s * k, (s + 1) * k)])];
-    return { chart, rowsCsv };
+    const occupied = (s) => !'HGC#'.includes(kinds[s]);
+    const moves = isGrid ? v.moves : [[0, 1], [0, -1]];
+    const xy = (x, y) => `${Math.round(x * 10) / 10},${Math.round(y * 10) / 10}`;
+    let policy, values, bar = '';
+    function update(it, title) {
+      policy = it ? it.policy : Array(v.states * k).fill(1 / k);
+      values = it ? it.values : Array(v.states).fill(0);
+      heading.textContent = title;
+      chart.svg.setAttribute('aria-label', title);
+      const vs = values.filter((_, s) => occupied(s));
+      const vmin = Math.min(...vs), vmax = Math.max(...vs);
+      const vmid = (vmax + vmin) / 2;
+      const vspan = (vmax - vmin) / 2 || 1;
+      const shafts = new Map();
+      let heads = '';
+      for (let s = 0; s < v.states; s++) {
+        const kind = kinds[s];
+        const fill = !CELL_FILL[kind] || kind === 'S' ? heat((values[s] - vmid) / vspan) : CELL_FILL[kind];
+        if (fill !== fills[s]) cells[s].setAttribute('fill', (fills[s] = fill));
+        if (kind in CELL_NAME && kind !== 'S') continue;
+        const [cx, cy] = centres[s];
+        for (let a = 0; a < k; a++) {
+          const p = policy[s * k + a];
+          if (!(p > 0.01)) continue;
+          const [dr, dc] = moves[a];
+          const len = p * cell * 0.45;
+          const [ex, ey] = [cx + dc * len, cy + dr * len];
+          const q = Math.round(p * 10) / 10;
+          shafts.set(q, `${shafts.get(q) ?? ''}M${xy(cx, cy)}L${xy(ex, ey)}`);
+          const hs = 3 + 3 * p;
+          heads += `M${xy(ex + dc * hs, ey + dr * hs)}L${xy(ex - dr * hs, ey + dc * hs)}L${xy(ex + dr * hs, ey - dc * hs)}Z`;
+        }
+      }
+      arrows.replaceChildren(...[...shafts].map(([q, d]) => svgEl('path', { d, fill: 'none', stroke: '#111', 'stroke-width': 1 + 2.5 * q, 'stroke-linecap': 'round' })));
+      if (heads) svgEl('path', { d: heads, fill: '#111' }, arrows);
+      const labels = [vmin, (vmin + vmax) / 2, vmax].map((x) => fmt(x, 2)).join(' ');
+      if (labels !== bar) {
+        bar = labels;
+        chart.svg.querySelector('.colorbar')?.remove();
+        colorBar(chart, { x: W - barW + 6, y: 30, h: rows * cell - 8, lo: vmin, hi: vmax, label: 'V' });
+      }
+    }
+    // The CSV rows (of the iteration drawn last) are built on export only.
+    const rowsFn = () => [['state', 'value', ...Array.from({ length: k }, (_, a) => `pi(a=${a})`)],
+      ...Array.from({ length: v.states }, (_, s) => [s, values[s], ...policy.slice(s * k, (s + 1) * k)])];
+    return { chart, view: v, update, rowsFn };
   }
 
-  function drawWorld() {
-    const h = panel.history();
-    const { chart, rowsCsv } = worldChart(h[h.length - 1], `${state.env}, α = ${fmt(state.alpha)}, iteration ${h.length}`, editCell);
-    figure(box, 'fig-grid-world', view.map ? 'Start: green border; G goal, H hole, C cliff, grey wall. Colour: value V (colour bar); arrow length: action probability.' : 'Chain: forward (→) and back (←) probabilities; colour = value V (colour bar).').show(chart.svg, rowsCsv);
+  /** Whether figure `id` is in sight: on the stage when presenting (one not
+   * made yet is made, for the stage to take), else with its section on screen. */
+  function seen(id) {
+    if (!ctx.presenting()) return ctx.shows('grid');
+    const fig = document.getElementById(id);
+    return !fig || $('slide-figs').contains(fig);
   }
 
-  function drawCurve() {
+  let world = null; // the world chart, for `view`
+  function drawWorld(n) {
+    const k = JSON.stringify([key, n, viewKey, state.env, state.alpha]);
+    if (k === drawn.world || !seen('fig-grid-world')) return;
+    drawn.world = k;
+    panel.draws.world++;
+    if (world?.view !== view) {
+      world = worldChart(editCell);
+      figure(box, 'fig-grid-world', view.map ? 'Start: green border; G goal, H hole, C cliff, grey wall. Colour: value V (colour bar); arrow length: action probability.' : 'Chain: forward (→) and back (←) probabilities; colour = value V (colour bar).').show(world.chart.svg, world.rowsFn);
+    }
+    world.update(history[n - 1], `${state.env}, α = ${fmt(state.alpha)}, iteration ${n}`);
+  }
+
+  function drawCurve(n) {
+    // On a presenter slide the chart takes the stage's shape (620 units wide
+    // keep its text ≥ 24 px at 1920×1080); on the page, 620×330.
+    const height = stageHeight('fig-grid-curve', 620, 330);
+    const staged = onStage('fig-grid-curve');
+    const k = JSON.stringify([key, n, viewKey, state.alpha, state.iters, keptVersion, height, staged]);
+    if (k === drawn.curve || !seen('fig-grid-curve')) return;
+    drawn.curve = k;
+    panel.draws.curve++;
     const opt = view.optimal_average_reward;
-    const h = panel.history();
+    const h = history.slice(0, n);
     const cur = h.map((x) => x.average_reward);
     const mine = panel.kept();
     const lo = Math.min(opt, ...cur, ...mine.flatMap((c) => c.mean.map((m, i) => m - (c.ci95?.[i] ?? 0))));
     const hi = Math.max(opt, ...cur, ...mine.flatMap((c) => c.mean));
     const pad = (hi - lo) * 0.08 || Math.abs(hi) * 0.5 || 1;
-    const n = Math.max(state.iters, ...mine.map((c) => c.mean.length));
-    // On a presenter slide the chart takes the stage's shape (620 units wide
-    // keep its text ≥ 24 px at 1920×1080); on the page, 620×330.
-    const height = stageHeight('fig-grid-curve', 620, 330);
-    const staged = onStage('fig-grid-curve');
-    const c = new Chart({ width: 620, height, title: 'Average reward J(π) per iteration', margin: { r: staged ? 140 : 180 }, x: { min: 0, max: n, label: 'iteration' }, y: { min: lo - pad, max: hi + pad, label: 'average reward J(π)' } });
+    const len = Math.max(state.iters, ...mine.map((c) => c.mean.length));
+    const c = new Chart({ width: 620, height, title: 'Average reward J(π) per iteration', margin: { r: staged ? 140 : 180 }, x: { min: 0, max: len, label: 'iteration' }, y: { min: lo - pad, max: hi + pad, label: 'average reward J(π)' } });
     c.hline(opt, { label: `optimum ${fmt(opt, 4)}`, color: '#000' });
     const colour = (i) => PALETTE[(i + 1) % PALETTE.length];
     mine.forEach((kc, i) => {
@@ -432,17 +494,21 @@ export function createGrid(ctx) {
     const entries = [...(cur.length ? [[`α = ${fmt(state.alpha)} (current run)`, PALETTE[0]]] : []), ...mine.map((kc, i) => [kc.label, colour(i)])];
     if (bad.length || mine.some((k) => k.unconverged?.length)) entries.push(['× not converged', UNCONVERGED]);
     c.legend(entries);
-    const rows = [['iteration', 'current', 'current converged', ...mine.flatMap((kc) => [kc.label, `${kc.label} ci95`])]];
-    for (let i = 0; i < n; i++) rows.push([i + 1, cur[i] ?? '', h[i] ? String(h[i].converged) : '', ...mine.flatMap((kc) => [kc.mean[i] ?? '', kc.ci95?.[i] ?? ''])]);
+    const rowsFn = () => {
+      const rows = [['iteration', 'current', 'current converged', ...mine.flatMap((kc) => [kc.label, `${kc.label} ci95`])]];
+      for (let i = 0; i < len; i++) rows.push([i + 1, cur[i] ?? '', h[i] ? String(h[i].converged) : '', ...mine.flatMap((kc) => [kc.mean[i] ?? '', kc.ci95?.[i] ?? ''])]);
+      return rows;
+    };
     const f = figure(box, 'fig-grid-curve', 'Learning curves; dashed: optimal average reward; bands: 95% over runs, cut at the optimum (no policy exceeds it); × an iteration whose solver did not converge.');
-    f.show(c.svg, rows);
+    f.show(c.svg, rowsFn);
     f.element.dataset.unconverged = JSON.stringify(bad);
   }
 
+  const drawn = { world: '', curve: '' }; // what each chart shows
   let drawQueued = false;
   let saidBusy = false;
   let warnedAt = -1; // the iteration whose non-convergence the status last named
-  /** Draws on the next frame (worker messages arrive faster than frames). */
+  /** Draws on the next frame, once however often asked (worker messages arrive faster than frames). */
   function later() {
     if (drawQueued) return;
     drawQueued = true;
@@ -451,14 +517,14 @@ export function createGrid(ctx) {
 
   function draw() {
     if (!view) return;
-    const h = panel.history();
+    const n = shown();
     if (state.gi !== wanted && !computing()) {
-      state.gi = h.length; // the iteration reached is part of the link
+      state.gi = n; // the iteration reached is part of the link
       ctx.saveUrl();
     }
-    const last = h[h.length - 1];
+    const last = history[n - 1];
     const set = (id, v) => { $(id).textContent = v; };
-    set('grid-iteration', h.length);
+    set('grid-iteration', n);
     set('grid-eta', last ? fmt(last.eta) : '–');
     set('grid-lambda', last ? fmt(last.lambda, 4) : '–');
     set('grid-reward', last ? fmt(last.average_reward, 5) : '–');
@@ -477,22 +543,20 @@ export function createGrid(ctx) {
       warnedAt = -1;
     } else if (last?.converged === false) {
       // Once per iteration reached: a later message (Cancelled, an error) stays.
-      if (warnedAt !== h.length) {
-        warnedAt = h.length;
-        ctx.setStatus(`Iteration ${h.length}: the dual solver stopped without converging (${stopped(last)}); its numbers are not a solution.`, 'warn');
+      if (warnedAt !== n) {
+        warnedAt = n;
+        ctx.setStatus(`Iteration ${n}: the dual solver stopped without converging (${stopped(last)}); its numbers are not a solution.`, 'warn');
         saidBusy = true;
       }
     } else if (saidBusy) {
       saidBusy = false;
-      ctx.setStatus(`Iteration ${h.length} of ${state.iters}.`);
+      ctx.setStatus(`Iteration ${n} of ${state.iters}.`);
     }
-    if (!ctx.shows('grid')) { chartsStale = true; return; }
-    chartsStale = false;
-    drawWorld();
-    drawCurve();
+    if (!ctx.shows('grid')) return;
+    drawWorld(n);
+    drawCurve(n);
     ctx.emit?.('grid-drawn');
   }
-  let chartsStale = true;
 
   /** Restarts follow a moving α at most every RESTART_MS (a new worker costs
    * the main thread ~20 ms); the last change always gets its run. */
@@ -502,7 +566,7 @@ export function createGrid(ctx) {
   panel.render = () => {
     // α, the fixed η and the settings restart the run and replay it.
     const k = JSON.stringify(runSpec());
-    if (k === key) { if (!ensureView() || (chartsStale && ctx.shows('grid'))) draw(); return; }
+    if (k === key) { ensureView(); later(); return; }
     clearTimeout(pendingRestart);
     const wait = lastRestart + RESTART_MS - performance.now();
     if (key && wait > 0) { pendingRestart = setTimeout(() => panel.render(), wait); return; }
@@ -510,8 +574,12 @@ export function createGrid(ctx) {
     const sameEnv = key && JSON.stringify(JSON.parse(key).env) === envKey();
     restart(!key ? state.gi : sameEnv ? Math.max(shown(), wanted) : 0);
   };
-  /** The world at iteration `n` for α₂, run in its own worker (side by side). */
-  panel.worldChart = (it, title) => (view ? worldChart(it, title, null) : null);
+  /** A world chart of the current view (for the side-by-side pair). */
+  panel.worldChart = () => (view ? worldChart(null) : null);
+  panel.seen = seen;
+  /** The iteration shown (its number, and it: null before the first). */
+  panel.shown = shown;
+  panel.last = () => history[shown() - 1] ?? null;
   panel.runSpec = runSpec;
   panel.key = () => key;
   panel.view = () => view;

@@ -88,7 +88,7 @@ async function main() {
     /** Events for the presenter and the tests (`eppo:name` on window). */
     emit(name) {
       if (name === 'grid-drawn') guard(() => panels.compare?.render());
-      if (name === 'grid-drawn' || name === 'curves-done' || name === 'regret-done' || name === 'cc-drawn') panels.presenter?.place();
+      if (name === 'grid-drawn' || name === 'compare-drawn' || name === 'curves-done' || name === 'regret-done' || name === 'cc-drawn') panels.presenter?.place();
       window.dispatchEvent(new CustomEvent(`eppo:${name}`));
     },
   };

@@ -283,7 +283,7 @@ function csvText(rows) {
 /**
  * A figure slot inside `container` with id `id`: `slot.show(svg, rows)` puts a
  * chart in it; its buttons save the current chart as PNG or SVG and `rows`
- * (header first) as CSV.
+ * (header first, or a function returning them) as CSV.
  */
 export function figure(container, id, caption) {
   let fig = document.getElementById(id);
@@ -300,7 +300,7 @@ export function figure(container, id, caption) {
       if (!kind || !svg) return;
       if (kind === 'svg') download(`${id}.svg`, new Blob([svgText(svg)], { type: 'image/svg+xml' }));
       if (kind === 'png') download(`${id}.png`, await pngBlob(svg));
-      if (kind === 'csv') download(`${id}.csv`, new Blob([csvText(fig.rows ?? [])], { type: 'text/csv' }));
+      if (kind === 'csv') download(`${id}.csv`, new Blob([csvText((typeof fig.rows === 'function' ? fig.rows() : fig.rows) ?? [])], { type: 'text/csv' }));
       fig.querySelector('details').open = false;
     });
   }
