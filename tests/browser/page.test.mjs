@@ -409,6 +409,76 @@ test('an iteration that did not converge is marked on the plot and in the status
   await p.close();
 });
 
+/** A 16×16 frozenlake map: free cells, the start top left, the goal bottom right. */
+const MAP16 = Array.from({ length: 16 }, (_, r) => Array.from({ length: 16 }, (_, c) => (r + c === 0 ? 'S' : r + c === 30 ? 'G' : 'F')).join('')).join('/');
+
+test('playing a 16×16 map redraws the world once per iteration shown, and no chart while the grid section is off screen', async () => {
+  const p = await open(`${base}/index.html#env=frozenlake&mode=exact&map=${MAP16}&iters=12&speed=30`);
+  await p.locator('#grid').scrollIntoViewIfNeeded();
+  await p.waitForFunction(() => document.querySelector('#fig-grid-world svg') && window.eppo.panels.compare.draws > 0, null, { timeout: 30000 });
+  const draws = () => p.evaluate(() => ({ ...window.eppo.panels.grid.draws, pair: window.eppo.panels.compare.draws }));
+  // The iteration in the world's title at each of its redraws.
+  await p.evaluate(() => {
+    window.titles = [];
+    const svg = document.querySelector('#fig-grid-world svg');
+    new MutationObserver(() => window.titles.push(svg.getAttribute('aria-label'))).observe(svg, { attributeFilter: ['aria-label'] });
+  });
+  const d0 = await draws();
+  await p.keyboard.press(' '); // Play (the header's button would scroll the page to the top)
+  await p.waitForFunction(() => document.getElementById('grid-iteration').textContent === '12' && !window.eppo.panels.grid.busy() && !window.eppo.panels.compare.busy(), null, { timeout: 120000 });
+  await frames(p);
+  await frames(p);
+  const d1 = await draws();
+  const shown = (await p.evaluate(() => window.titles)).map((t) => Number(t.match(/iteration (\d+)$/)[1]));
+  assert.equal(shown.at(-1), 12);
+  assert.ok(shown.every((n, i) => i === 0 || n > shown[i - 1]), `each redraw shows a new iteration: ${shown}`);
+  assert.equal(d1.world - d0.world, shown.length);
+  assert.ok(d1.curve - d0.curve <= 12, `curve redrawn ${d1.curve - d0.curve} times`);
+  // The pair redraws when either run's iteration arrives: at most twice per iteration.
+  assert.ok(d1.pair - d0.pair <= 24, `pair redrawn ${d1.pair - d0.pair} times`);
+
+  // Off screen the run plays (the readout follows) and no chart is redrawn.
+  await p.evaluate(() => window.scrollTo(0, 0));
+  await p.waitForFunction(() => !window.eppo.ctx.shows('grid'));
+  await p.evaluate(() => {
+    window.readouts = 0;
+    new MutationObserver(() => window.readouts++).observe(document.getElementById('grid-iteration'), { childList: true, characterData: true, subtree: true });
+  });
+  await p.keyboard.press(' '); // plays again from the start
+  await p.waitForFunction(() => window.readouts > 0 && document.getElementById('grid-iteration').textContent === '12' && document.getElementById('play').getAttribute('aria-pressed') === 'false', null, { timeout: 30000 });
+  await p.evaluate(() => window.eppo.panels.grid.reset());
+  await frames(p);
+  assert.deepEqual(await draws(), d1);
+  // Back on screen, the world catches up with one redraw.
+  await p.locator('#grid').scrollIntoViewIfNeeded();
+  await p.waitForFunction(() => /iteration 0$/.test(document.querySelector('#fig-grid-world svg').getAttribute('aria-label')), null, { timeout: 10000 });
+  assert.equal((await draws()).world, d1.world + 1);
+  await p.close();
+});
+
+test('a failing second run shows its reason in the pair\'s right half instead of computing forever', async () => {
+  const p = await open(`${base}/index.html#alpha2=1e300&slide=compare`, { width: 1920, height: 1080 });
+  const label = await p.waitForFunction(() => document.querySelector('#slide-figs #fig-compare svg svg[aria-label^="α₂ ="]')?.getAttribute('aria-label'), null, { timeout: 60000 });
+  assert.match(await label.jsonValue(), /^α₂ = 1\.00e\+300: .*alpha must be finite/);
+  await p.waitForFunction(() => document.getElementById('slide-busy').hidden, null, { timeout: 60000 }); // nothing pending
+  assert.deepEqual(await p.evaluate(() => window.eppo.panels.compare.progress()), { done: 0, total: 0 });
+  await p.close();
+});
+
+test('the status names the side-by-side run when it fails, and keeps the grid run\'s error when both fail alike', async () => {
+  const p = await open(`${base}/index.html#eta0=-1`);
+  await p.locator('#grid').scrollIntoViewIfNeeded();
+  // The pair's run starts at once and is refused; the grid run has not started.
+  await p.waitForFunction(() => /^Side by side \(α₂ = 10\): .*eta0/.test(document.getElementById('status').textContent), null, { timeout: 30000 });
+  await p.keyboard.press('ArrowRight'); // a step: the grid run is refused too
+  await p.waitForFunction(() => /^Grid run: .*eta0/.test(document.getElementById('status').textContent), null, { timeout: 30000 });
+  const grid = await p.textContent('#status');
+  await set(p, 'alpha2', '5'); // a new second run, refused with the grid run's message
+  await p.waitForFunction(() => document.querySelector('#fig-compare svg svg[aria-label^="α₂ = 5:"]'), null, { timeout: 30000 });
+  assert.equal(await p.textContent('#status'), grid);
+  await p.close();
+});
+
 test('Copy link round-trips the regret curves and the kept curves', async () => {
   const p = await open(`${base}/index.html#ralphas=0,2&ucb=0&runs=40&horizon=200&at=200&env=chain&mode=exact&iters=10`);
   await p.click('#regret-run');
