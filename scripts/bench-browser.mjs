@@ -8,6 +8,15 @@
 // prints why and exits 0).
 //
 // node scripts/bench-browser.mjs [repeats=3]   (after wasm-pack build --target web --release)
+//
+// With --link [hash] it instead opens the page at a regret link that runs on
+// open (by default 12 α × 100 runs of horizon 10⁶) and waits for
+// 'eppo:regret-done': wall time, the longest main-thread tasks ('longtask'
+// entries), the peak of the main thread's JS heap and of the renderer
+// process's memory (its VmRSS, which holds the workers and their wasm memory)
+// during the run, and both again after the run and a forced GC.
+//
+// node scripts/bench-browser.mjs --link ['#rdone=1&runs=…']
 import http from 'node:http';
 import fs from 'node:fs';
 import os from 'node:os';
@@ -15,8 +24,100 @@ import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 
 const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
+const LINK = process.argv[2] === '--link';
 const REPEATS = Math.max(1, Number(process.argv[2]) || 3);
-const TYPES = { '.html': 'text/html', '.js': 'text/javascript', '.wasm': 'application/wasm' };
+const HASH = (LINK && process.argv[3]) || '#rdone=1&runs=100&horizon=1000000&every=200&ralphas=-10,-5,-2,-1,0,0.5,1,1.5,2,3,5,10&ucb=0';
+const TYPES = { '.html': 'text/html', '.js': 'text/javascript', '.wasm': 'application/wasm', '.css': 'text/css', '.json': 'application/json' };
+
+/** The pids of `root` and its descendants (from /proc's parent links). */
+function descendants(root) {
+  const parent = new Map();
+  for (const pid of fs.readdirSync('/proc').filter((d) => /^\d+$/.test(d))) {
+    try { parent.set(pid, fs.readFileSync(`/proc/${pid}/stat`, 'utf8').split(') ')[1].split(' ')[1]); } catch { /* it ended */ }
+  }
+  const out = new Set([String(root)]);
+  for (let grew = true; grew;) {
+    grew = false;
+    for (const [pid, pp] of parent) if (!out.has(pid) && out.has(pp)) { out.add(pid); grew = true; }
+  }
+  return out;
+}
+
+/** MB of VmRSS of the renderer processes under `root`, and of all its processes. */
+function rss(root) {
+  let renderer = 0, all = 0;
+  for (const pid of descendants(root)) {
+    try {
+      const kb = Number(/VmRSS:\s+(\d+)/.exec(fs.readFileSync(`/proc/${pid}/status`, 'utf8'))?.[1] ?? 0);
+      all += kb;
+      if (fs.readFileSync(`/proc/${pid}/cmdline`, 'utf8').includes('--type=renderer')) renderer += kb;
+    } catch { /* it ended */ }
+  }
+  return { renderer: renderer / 1024, all: all / 1024 };
+}
+
+// A flag Chromium ignores, to find this browser's processes in /proc.
+const MARK = `--eppo-bench=${process.pid}`;
+
+/** The pid of the browser process started with MARK; null without /proc. */
+function browserPid() {
+  try {
+    for (const pid of fs.readdirSync('/proc').filter((d) => /^\d+$/.test(d))) {
+      try {
+        const cmd = fs.readFileSync(`/proc/${pid}/cmdline`, 'utf8').split('\0');
+        if (cmd.includes(MARK) && !cmd.some((a) => a.startsWith('--type='))) return pid;
+      } catch { /* it ended */ }
+    }
+  } catch { /* no /proc */ }
+  return null;
+}
+
+/** The page at `HASH`, measured while its regret run runs on open. */
+async function link(browser, base) {
+  const page = await browser.newPage({ viewport: { width: 1280, height: 900 } });
+  const cdp = await page.context().newCDPSession(page);
+  await cdp.send('HeapProfiler.enable');
+  await page.addInitScript(() => {
+    window.bench = { tasks: [], done: null };
+    new PerformanceObserver((list) => { for (const e of list.getEntries()) window.bench.tasks.push(e.duration); })
+      .observe({ type: 'longtask', buffered: true });
+    window.addEventListener('eppo:regret-done', () => { window.bench.done = performance.now(); });
+  });
+  const pid = browserPid();
+  const mb = (b) => b / 2 ** 20;
+  const heap = async () => mb((await cdp.send('Runtime.getHeapUsage')).usedSize);
+  let peakHeap = 0, peakRenderer = 0, peakAll = 0, sampling = true;
+  const sampler = (async () => {
+    while (sampling) {
+      peakHeap = Math.max(peakHeap, await heap().catch(() => 0));
+      if (pid) { const r = rss(pid); peakRenderer = Math.max(peakRenderer, r.renderer); peakAll = Math.max(peakAll, r.all); }
+      await new Promise((r) => setTimeout(r, 250));
+    }
+  })();
+  const t0 = Date.now();
+  await page.goto(`${base}/index.html${HASH}`);
+  await page.waitForFunction(() => window.bench.done !== null, null, { timeout: 3_600_000, polling: 1000 });
+  const wall = (Date.now() - t0) / 1000;
+  sampling = false;
+  await sampler;
+  const status = await page.$eval('#status', (el) => el.textContent);
+  // Idle workers may be let go a moment after the run: settle, then collect.
+  await page.waitForTimeout(3000);
+  await cdp.send('HeapProfiler.collectGarbage');
+  await page.waitForTimeout(1000);
+  const after = { heap: await heap(), ...(pid ? rss(pid) : {}) };
+  const { tasks, memory } = await page.evaluate(() => ({ tasks: window.bench.tasks, memory: performance.memory?.usedJSHeapSize ?? null }));
+  const top = [...tasks].sort((a, b) => b - a);
+  const f = (v) => (v === undefined ? 'n/a' : `${v.toFixed(0)} MB`);
+  console.log([
+    `regret link in headless Chromium (${os.cpus().length} cores, load average ${os.loadavg()[0].toFixed(1)}): ${HASH}`,
+    `page status: ${status}`,
+    `wall time, navigation to 'eppo:regret-done': ${wall.toFixed(1)} s`,
+    `longest main-thread tasks: ${top.slice(0, 5).map((t) => `${t.toFixed(0)} ms`).join(', ') || 'none ≥ 50 ms'} (${tasks.length} tasks ≥ 50 ms)`,
+    `peak during the run: main-thread JS heap ${f(peakHeap)}, renderer VmRSS ${pid ? f(peakRenderer) : 'n/a'}, all Chromium processes ${pid ? f(peakAll) : 'n/a'}`,
+    `after the run and a forced GC: main-thread JS heap ${f(after.heap)} (performance.memory ${memory === null ? 'n/a' : f(mb(memory))}), renderer VmRSS ${f(after.renderer)}, all Chromium processes ${f(after.all)}`,
+  ].join('\n'));
+}
 
 /** CPU seconds (user + system) of every Web Worker thread of Chromium's
  * renderers, by thread id; null where /proc is not there. */
@@ -52,6 +153,7 @@ async function main() {
   }
   const server = http.createServer((req, res) => {
     const url = new URL(req.url, 'http://x');
+    if (url.pathname === '/') url.pathname = '/index.html';
     if (url.pathname === '/bench.html') return res.writeHead(200, { 'content-type': 'text/html' }).end('<!doctype html><meta charset="utf-8"><title>bench</title>');
     const file = path.join(ROOT, decodeURIComponent(url.pathname));
     if (!file.startsWith(ROOT) || !fs.existsSync(file) || fs.statSync(file).isDirectory()) return res.writeHead(404).end();
@@ -61,9 +163,10 @@ async function main() {
   await new Promise((ok) => server.listen(0, '127.0.0.1', ok));
   const browser = await chromium.launch({
     executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update', '--no-first-run'],
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update', '--no-first-run', MARK],
   });
   try {
+    if (LINK) return await link(browser, `http://127.0.0.1:${server.address().port}`);
     const page = await browser.newPage();
     await page.goto(`http://127.0.0.1:${server.address().port}/bench.html`);
     const load0 = os.loadavg()[0];
