@@ -145,7 +145,7 @@ pub fn regret_threads(
 
 /// The pseudo-regret curves `C_1 … C_T` of runs `runs` (a sub-range of
 /// `0..cfg.runs`), one vector per run in run order: the piece of the
-/// experiment one worker computes. [`CurveAccumulator`] merges them.
+/// experiment one worker computes; [`fold`] merges them.
 ///
 /// # Errors
 /// As [`regret`], or `runs` not inside `0..cfg.runs`.
@@ -165,24 +165,48 @@ pub fn regret_runs(
     Ok(runs.map(|r| play_one(cfg, learner, r)).collect())
 }
 
-/// The mean and band of per-run curves given flat, run after run
-/// (`runs × horizon` values in run order, as [`regret_runs`] makes them):
-/// the merge of the pieces the page's workers compute.
+/// Folds the next runs' curves into `acc`, which holds runs `0..acc.runs()`:
+/// `flat` is whole runs, run after run (`k × horizon` values, as
+/// [`regret_runs`] makes them), so that folding the pieces of any split of
+/// `0..cfg.runs` in run order gives the bits of [`regret`].
 ///
 /// # Errors
-/// A configuration out of range, or `flat` not `runs × horizon` long.
-pub fn curve_from_runs(cfg: &Config, flat: &[f64]) -> Result<Curve, Error> {
+/// A configuration out of range, an accumulator of another horizon, `flat`
+/// not whole runs, or more runs than `cfg.runs` in all.
+pub fn fold(cfg: &Config, acc: &mut CurveAccumulator, flat: &[f64]) -> Result<(), Error> {
     cfg.validate()?;
-    if flat.len() != cfg.runs * cfg.horizon {
-        return Err(Error::Parameter {
+    acc.check_horizon(cfg.horizon)?;
+    if flat.len() % cfg.horizon != 0 || acc.runs + flat.len() / cfg.horizon > cfg.runs {
+        return Err(Error::Vector {
             name: "runs",
-            value: (flat.len() / cfg.horizon) as f64,
-            allowed: "exactly runs × horizon regret values",
+            reason: format!(
+                "{} values do not complete whole runs of {} steps within the {} runs of the experiment ({} folded already)",
+                flat.len(),
+                cfg.horizon,
+                cfg.runs,
+                acc.runs
+            ),
         });
     }
-    let mut acc = CurveAccumulator::new(cfg.horizon);
     for c in flat.chunks_exact(cfg.horizon) {
         acc.push(c);
+    }
+    Ok(())
+}
+
+/// The curve of an accumulator that holds all `cfg.runs` runs.
+///
+/// # Errors
+/// A configuration out of range, an accumulator of another horizon, or
+/// runs missing.
+pub fn finish(cfg: &Config, acc: CurveAccumulator) -> Result<Curve, Error> {
+    cfg.validate()?;
+    acc.check_horizon(cfg.horizon)?;
+    if acc.runs != cfg.runs {
+        return Err(Error::Vector {
+            name: "runs",
+            reason: format!("{} of {} runs folded", acc.runs, cfg.runs),
+        });
     }
     Ok(acc.finish())
 }
@@ -221,6 +245,46 @@ impl CurveAccumulator {
             m2: vec![0.0; horizon],
             runs: 0,
         }
+    }
+
+    /// The accumulator whose state is `(m_k, M_k, k)`: its [`Self::mean`],
+    /// [`Self::m2`] and [`Self::runs`] handed back (e.g. across a worker boundary).
+    ///
+    /// # Errors
+    /// `mean` and `m2` of different lengths.
+    pub fn from_parts(mean: Vec<f64>, m2: Vec<f64>, runs: usize) -> Result<Self, Error> {
+        if mean.len() != m2.len() {
+            return Err(Error::Vector {
+                name: "m2",
+                reason: format!("{} values for a mean of {}", m2.len(), mean.len()),
+            });
+        }
+        Ok(CurveAccumulator { mean, m2, runs })
+    }
+
+    /// The running mean `m_k` of `C_1 … C_T`.
+    pub fn mean(&self) -> &[f64] {
+        &self.mean
+    }
+
+    /// The running sums of squared deviations `M_k`.
+    pub fn m2(&self) -> &[f64] {
+        &self.m2
+    }
+
+    /// The runs folded, k.
+    pub fn runs(&self) -> usize {
+        self.runs
+    }
+
+    fn check_horizon(&self, horizon: usize) -> Result<(), Error> {
+        if self.mean.len() == horizon {
+            return Ok(());
+        }
+        Err(Error::Vector {
+            name: "mean",
+            reason: format!("{} values for a horizon of {horizon}", self.mean.len()),
+        })
     }
 
     /// Adds the next run's `C_1 … C_T`.

@@ -7,6 +7,7 @@
 
 use crate::approx;
 use crate::policy_iteration::Runner;
+use crate::regret::CurveAccumulator;
 use crate::settings::{self, Arms, BanditRun, BanditStep, Divergence, Env, GeneratorCurve};
 use crate::settings::{PolicyIteration as Settings, Regret};
 use crate::Error;
@@ -206,12 +207,65 @@ pub fn regret_runs(
     })?)
 }
 
-/// The mean and band of all runs' curves, given flat in run order as
-/// [`regret_runs`] returns them: `{mean, ci95}`, the same bits as `regret`.
-#[wasm_bindgen(js_name = regretMerge)]
-pub fn regret_merge(settings: JsValue, runs: &[f64]) -> Result<JsValue, JsError> {
-    let s: Regret = from_js("regretMerge", settings)?;
-    to_js(&crate::regret::curve_from_runs(&s.config(), runs)?)
+/// An object with the given fields.
+fn object(fields: &[(&str, JsValue)]) -> Result<JsValue, JsError> {
+    let o = js_sys::Object::new();
+    for (name, v) in fields {
+        js_sys::Reflect::set(&o, &(*name).into(), v).map_err(|e| JsError::new(&thrown(&e)))?;
+    }
+    Ok(o.into())
+}
+
+/// The accumulator `{mean, m2, runs}` of [`regret_fold`]; `null` or
+/// `undefined`: none yet (no run folded).
+fn accumulator(v: &JsValue, horizon: usize) -> Result<CurveAccumulator, Error> {
+    if v.is_undefined() || v.is_null() {
+        return Ok(CurveAccumulator::new(horizon));
+    }
+    let field = |name: &str| js_sys::Reflect::get(v, &name.into()).unwrap_or(JsValue::UNDEFINED);
+    let values = |name: &str| {
+        field(name)
+            .dyn_into::<js_sys::Float64Array>()
+            .map(|a| a.to_vec())
+            .map_err(|_| {
+                Error::Settings(format!("the accumulator's {name} must be a Float64Array"))
+            })
+    };
+    let runs = field("runs")
+        .as_f64()
+        .ok_or_else(|| Error::Settings("the accumulator's runs must be a number".into()))?;
+    CurveAccumulator::from_parts(values("mean")?, values("m2")?, run_index("runs", runs)?)
+}
+
+/// Folds the next runs' curves `runs` (flat, run after run, as
+/// [`regret_runs`] returns them) into the accumulator `acc` of the regret
+/// experiment `settings` (`null` before the first run): the new accumulator
+/// `{mean, m2, runs}` (Welford's `m_k`, `M_k` as Float64Arrays, and k). Folding
+/// every run in run order and then [`regret_finish`] gives the bits of `regret`.
+#[wasm_bindgen(js_name = regretFold)]
+pub fn regret_fold(settings: JsValue, acc: JsValue, runs: &[f64]) -> Result<JsValue, JsError> {
+    let s: Regret = from_js("regretFold", settings)?;
+    let cfg = s.config();
+    let mut acc = accumulator(&acc, cfg.horizon)?;
+    crate::regret::fold(&cfg, &mut acc, runs)?;
+    object(&[
+        ("mean", js_sys::Float64Array::from(acc.mean()).into()),
+        ("m2", js_sys::Float64Array::from(acc.m2()).into()),
+        ("runs", (acc.runs() as f64).into()),
+    ])
+}
+
+/// The mean and band `{mean, ci95}` (Float64Arrays) of an accumulator of
+/// [`regret_fold`] that holds all the runs of `settings`.
+#[wasm_bindgen(js_name = regretFinish)]
+pub fn regret_finish(settings: JsValue, acc: JsValue) -> Result<JsValue, JsError> {
+    let s: Regret = from_js("regretFinish", settings)?;
+    let cfg = s.config();
+    let curve = crate::regret::finish(&cfg, accumulator(&acc, cfg.horizon)?)?;
+    object(&[
+        ("mean", js_sys::Float64Array::from(&curve.mean[..]).into()),
+        ("ci95", js_sys::Float64Array::from(&curve.ci95[..]).into()),
+    ])
 }
 
 /// `{name, map?, rewards?}` → `{states, actions, start, map, moves,

@@ -91,33 +91,67 @@ fn regret_curves_are_bit_identical_for_one_two_and_four_threads() {
     }
 }
 
-#[wasm_bindgen_test(unsupported = test)]
-fn regret_pieces_merged_in_run_order_give_the_whole_curve() {
-    // The split the page's worker pool makes: ranges of runs, concatenated.
-    let cfg = small_regret();
-    let l = Learner::Alpha(0.5);
-    let whole = regret::regret(&cfg, l).unwrap();
-    let mut flat = Vec::new();
-    for range in [0..5, 5..5, 5..17, 17..24] {
-        for c in regret::regret_runs(&cfg, l, range).unwrap() {
-            flat.extend(c);
-        }
-    }
-    let merged = regret::curve_from_runs(&cfg, &flat).unwrap();
-    assert_eq!(digest(&whole.mean), digest(&merged.mean));
-    assert_eq!(digest(&whole.ci95), digest(&merged.ci95));
+/// The curves of runs `range`, flat, run after run (what a worker of the page's pool returns).
+fn flat_runs(cfg: &regret::Config, l: Learner, range: std::ops::Range<usize>) -> Vec<f64> {
+    regret::regret_runs(cfg, l, range).unwrap().concat()
 }
 
 #[wasm_bindgen_test(unsupported = test)]
-fn regret_pieces_out_of_range_or_short_are_errors() {
+fn regret_pieces_of_any_split_folded_in_run_order_give_the_bits_of_one_call() {
+    let cfg = small_regret();
+    // Every split below: one piece, empty pieces, one run each, and random cuts.
+    let mut splits = vec![
+        vec![0, cfg.runs],
+        vec![0, 5, 5, 17, cfg.runs],
+        (0..=cfg.runs).collect::<Vec<_>>(),
+    ];
+    let mut x: u64 = 1;
+    for _ in 0..4 {
+        let mut cuts = vec![0, cfg.runs];
+        for _ in 0..5 {
+            x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            cuts.push((x >> 33) as usize % (cfg.runs + 1));
+        }
+        cuts.sort_unstable();
+        splits.push(cuts);
+    }
+    for l in [Learner::Alpha(0.5), Learner::Ucb] {
+        let whole = regret::regret(&cfg, l).unwrap();
+        for cuts in &splits {
+            let mut acc = regret::CurveAccumulator::new(cfg.horizon);
+            for w in cuts.windows(2) {
+                let flat = flat_runs(&cfg, l, w[0]..w[1]);
+                // Across a worker boundary the state travels as its parts.
+                let (mean, m2, runs) = (acc.mean().to_vec(), acc.m2().to_vec(), acc.runs());
+                acc = regret::CurveAccumulator::from_parts(mean, m2, runs).unwrap();
+                regret::fold(&cfg, &mut acc, &flat).unwrap();
+            }
+            let merged = regret::finish(&cfg, acc).unwrap();
+            assert_eq!(digest(&whole.mean), digest(&merged.mean), "{l:?}, {cuts:?}");
+            assert_eq!(digest(&whole.ci95), digest(&merged.ci95), "{l:?}, {cuts:?}");
+        }
+    }
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn regret_pieces_out_of_range_partial_or_of_another_horizon_are_errors() {
     let cfg = small_regret();
     let l = Learner::Ucb;
     assert!(regret::regret_runs(&cfg, l, 20..25).is_err());
     #[allow(clippy::reversed_empty_ranges)]
     let backwards = 5..3;
     assert!(regret::regret_runs(&cfg, l, backwards).is_err());
-    assert!(regret::curve_from_runs(&cfg, &[0.0; 300]).is_err());
     assert!(regret::regret_runs(&cfg, Learner::Alpha(f64::NAN), 0..1).is_err());
+    let mut acc = regret::CurveAccumulator::new(cfg.horizon);
+    // Not whole runs; more runs than the experiment has.
+    assert!(regret::fold(&cfg, &mut acc, &[0.0; 301]).is_err());
+    assert!(regret::fold(&cfg, &mut acc, &vec![0.0; 25 * 300]).is_err());
+    assert_eq!(acc.runs(), 0, "a refused piece folds nothing");
+    regret::fold(&cfg, &mut acc, &flat_runs(&cfg, l, 0..3)).unwrap();
+    assert!(regret::finish(&cfg, acc.clone()).is_err(), "runs missing");
+    let mut other = regret::CurveAccumulator::new(200);
+    assert!(regret::fold(&cfg, &mut other, &[]).is_err());
+    assert!(regret::CurveAccumulator::from_parts(vec![0.0; 3], vec![0.0; 2], 1).is_err());
 }
 
 #[wasm_bindgen_test(unsupported = test)]

@@ -229,6 +229,70 @@ fn progress_false_cancels_and_a_throwing_callback_is_its_own_error() {
     );
 }
 
+#[wasm_bindgen_test]
+fn regret_pieces_folded_across_the_boundary_give_the_bits_of_one_call() {
+    let settings = js("{alpha: 0.5, arms: 10, horizon: 40, runs: 9, update_every: 5, eta0: 1, decay: 0.8, noise: 0.5, seed: 3}");
+    let whole = wasm::regret(settings.clone(), JsValue::UNDEFINED).unwrap();
+    let mut acc = JsValue::NULL;
+    for (start, end) in [(0.0, 4.0), (4.0, 4.0), (4.0, 5.0), (5.0, 9.0)] {
+        let flat = wasm::regret_runs(settings.clone(), start, end, JsValue::UNDEFINED).unwrap();
+        acc = wasm::regret_fold(settings.clone(), acc, &flat).unwrap();
+        assert_eq!(get(&acc, "runs").as_f64(), Some(end));
+    }
+    let curve = wasm::regret_finish(settings.clone(), acc.clone()).unwrap();
+    for key in ["mean", "ci95"] {
+        let got = js_sys::Float64Array::from(get(&curve, key)).to_vec();
+        let want: Vec<f64> = js_sys::Array::from(&get(&whole, key))
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert_eq!(got.len(), 40);
+        assert!(
+            got.iter()
+                .zip(&want)
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
+            "{key}"
+        );
+    }
+    refuses(
+        "too many runs",
+        wasm::regret_fold(settings.clone(), acc.clone(), &[0.0; 40]),
+        "within the 9 runs",
+    );
+    refuses(
+        "part of a run",
+        wasm::regret_fold(settings.clone(), JsValue::NULL, &[0.0; 41]),
+        "whole runs of 40 steps",
+    );
+    refuses(
+        "runs missing",
+        wasm::regret_finish(settings.clone(), JsValue::NULL),
+        "0 of 9 runs folded",
+    );
+    refuses(
+        "a plain array",
+        wasm::regret_fold(settings.clone(), js("{mean: [0], m2: [0], runs: 1}"), &[]),
+        "the accumulator's mean must be a Float64Array",
+    );
+    refuses(
+        "another horizon",
+        wasm::regret_fold(
+            settings.clone(),
+            js("{mean: new Float64Array(3), m2: new Float64Array(3), runs: 1}"),
+            &[],
+        ),
+        "3 values for a horizon of 40",
+    );
+    refuses(
+        "a fractional count",
+        wasm::regret_finish(
+            settings,
+            js("{mean: new Float64Array(40), m2: new Float64Array(40), runs: 1.5}"),
+        ),
+        "runs must be a whole number",
+    );
+}
+
 /// SplitMix64, for reproducible fuzz cases.
 struct Rng(u64);
 impl Rng {

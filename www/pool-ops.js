@@ -4,25 +4,19 @@
 // nothing and scripts/dist.mjs can paste it into the single-file build's
 // classic worker.
 //
-// In:  {id, op: 'runs', request, start, end}  the curves C_1 … C_T of runs start..end, flat, in run order
-//      {id, op: 'merge', request, runs}       their mean and 95% band (the bits of one `regret` call);
-//                                             runs: one flat Float64Array, or the ranges' arrays in run order
+// In:  {id, op: 'runs', request, start, end}         the curves C_1 … C_T of runs start..end, flat, in run order
+//      {id, op: 'fold', request, acc, runs, finish}  acc ({mean, m2, runs}: Welford's state after runs 0..acc.runs,
+//                                                    null before the first) with the next runs' flat curves `runs`
+//                                                    folded in; with `finish`, the curve {mean, ci95} instead (when
+//                                                    every run is folded: the bits of one `regret` call)
 // Out: {id, type: 'progress', done}, {id, type: 'result', value}, {id, type: 'error', message}.
+// Every Float64Array goes both ways transferred, not copied.
 
 /** True for a message of the pool's protocol. */
 export const isPoolOp = (data) => typeof data?.op === 'string';
 
-/** The ranges' curves as one array, in run order. */
-function join(runs) {
-  if (!Array.isArray(runs)) return runs;
-  if (runs.length === 1) return runs[0];
-  const flat = new Float64Array(runs.reduce((n, r) => n + r.length, 0));
-  let at = 0;
-  for (const r of runs) { flat.set(r, at); at += r.length; }
-  return flat;
-}
-
-/** Answers one pool message with `wasm` ({regretRuns, regretMerge}); `post(message, transfer)` sends. */
+/** Answers one pool message with `wasm` ({regretRuns, regretFold, regretFinish});
+ * `post(message, transfer)` sends. */
 export function poolOp(wasm, data, post) {
   const { id } = data;
   try {
@@ -37,8 +31,10 @@ export function poolOp(wasm, data, post) {
         return true;
       });
       post({ id, type: 'result', value: flat }, [flat.buffer]);
-    } else if (data.op === 'merge') {
-      post({ id, type: 'result', value: wasm.regretMerge(data.request, join(data.runs)) });
+    } else if (data.op === 'fold') {
+      const acc = wasm.regretFold(data.request, data.acc, data.runs);
+      const value = data.finish ? wasm.regretFinish(data.request, acc) : acc;
+      post({ id, type: 'result', value }, [value.mean.buffer, (value.m2 ?? value.ci95).buffer]);
     } else {
       throw new Error(`unknown operation ${data.op}`);
     }

@@ -1,6 +1,6 @@
 // One worker of the pool (www/pool.js): its own wasm instance, no shared
 // memory; the protocol is www/pool-ops.js's.
-import init, { regretRuns, regretMerge } from '../pkg/eppo.js';
+import init, { regretRuns, regretFold, regretFinish } from '../pkg/eppo.js';
 import { poolOp } from './pool-ops.js';
 
 const ready = init();
@@ -12,5 +12,5 @@ self.onmessage = async ({ data }) => {
     self.postMessage({ id: data.id, type: 'error', message: `the solver failed to load: ${e?.message ?? e}` });
     return;
   }
-  poolOp({ regretRuns, regretMerge }, data, (m, transfer) => self.postMessage(m, transfer ?? []));
+  poolOp({ regretRuns, regretFold, regretFinish }, data, (m, transfer) => self.postMessage(m, transfer ?? []));
 };

@@ -1,9 +1,11 @@
 // A pool of Web Workers, each with its own instance of the wasm module (no
 // SharedArrayBuffer, so no cross-origin isolation needed), splitting the runs
-// of regret experiments by run-index ranges. Each worker returns its runs'
-// curves C_1 … C_T in run order; one worker joins the ranges in run order and
-// merges them (wasm `regretMerge`), so every curve has the same bits as one
-// worker computing all runs (`regret`).
+// of regret experiments into pieces of consecutive runs. Each worker returns a
+// piece's curves C_1 … C_T in run order; as soon as a piece's predecessors are
+// folded, a worker folds it into its request's Welford accumulator (wasm
+// `regretFold`, `regretFinish`), so every curve has the same bits as one worker
+// computing all runs (`regret`), and a request holds its accumulator (2 × T
+// doubles) and a few pieces, never runs × T. The protocol is www/pool-ops.js's.
 //
 // const pool = createPool();                       // navigator.hardwareConcurrency, at most 8
 // const curves = await pool.regret(requests, { onProgress, onCurve });
@@ -33,15 +35,17 @@ export class Cancelled extends Error {
 
 /** `spawn()` makes one worker that speaks pool-worker.js's protocol (the page
  * passes its own worker.js, which does, so the single-file build's blob
- * workers can join the pool); by default a module worker from `url`. */
+ * workers can join the pool); by default a module worker from `url`. A piece
+ * is at most `pieceValues` doubles (or one run). */
 export function createPool({
   size = defaultSize(),
   url = null,
+  pieceValues = 2 ** 20,
   // (The default URL is made only when used: relative to a blob: module, as in
   // the single-file build, new URL() throws.)
   spawn: make = () => new Worker(url ?? new URL('./pool-worker.js', import.meta.url), { type: 'module' }),
 } = {}) {
-  let workers = [];      // {worker, busy}
+  let workers = [];      // {worker, job}
   let queue = [];        // {msg, transfer, onProgress, resolve, reject}
   const pending = new Map(); // id -> the job running on a worker
   let nextId = 1;
@@ -69,7 +73,7 @@ export function createPool({
 
   /** Hands queued jobs to idle workers. */
   function pump() {
-    if (!workers.length && queue.length) workers = Array.from({ length: size }, spawn);
+    if (queue.length) while (workers.length < size) workers.push(spawn());
     for (const w of workers) {
       if (w.job || !queue.length) continue;
       const job = queue.shift();
@@ -90,31 +94,85 @@ export function createPool({
     });
   }
 
+  /** Terminates the workers that have no job. */
+  function release() {
+    workers = workers.filter((w) => w.job || void w.worker.terminate());
+  }
+
   /**
    * The regret curves of `requests` ({...config, alpha}; alpha null for UCB1), each split
-   * into ranges of runs over the workers. `onProgress(done, total)` counts runs over all
-   * requests and workers; `onCurve(index, curve)` fires as each curve is merged.
-   * Resolves with the curves {mean, ci95} in request order.
+   * into pieces of runs over the workers. `onProgress(done, total)` counts runs over all
+   * requests and workers; `onCurve(index, curve)` fires as each curve is finished.
+   * Resolves with the curves {mean, ci95} (Float64Arrays) in request order.
    */
-  async function regret(requests, { onProgress, onCurve } = {}) {
+  function regret(requests, { onProgress, onCurve } = {}) {
     const total = requests.reduce((s, r) => s + r.runs, 0);
     let done = 0;
     const tick = (d) => { done += d; onProgress?.(done, total); };
     // Every request in `size` pieces at least (two workers share even a sweep
     // of many α, so the last piece leaves little idle time; runs cost differ by
-    // α), and at least 2 × size pieces in all, so a worker finishing early finds more.
-    const pieces = size === 1 ? 1 : Math.max(size, Math.ceil((2 * size) / requests.length));
-    return Promise.all(requests.map(async (request, index) => {
-      const ranges = splitRuns(request.runs, pieces);
-      const parts = await Promise.all(ranges.map(([start, end]) =>
-        submit({ op: 'runs', request, start, end }, { onProgress: tick })));
-      // The parts go to a worker as they are (transferred, not copied); it
-      // joins them in run order and merges. Merges jump the queue, so each
-      // curve shows as soon as its runs are done.
-      const curve = await submit({ op: 'merge', request, runs: parts }, { transfer: parts.map((p) => p.buffer), first: true });
-      onCurve?.(index, curve);
-      return curve;
-    }));
+    // α), and at least 2 × size pieces in all, so a worker finishing early finds
+    // more; and pieces of at most max(1, ⌊pieceValues / T⌋) runs.
+    const spread = size === 1 ? 1 : Math.max(size, Math.ceil((2 * size) / requests.length));
+    const pieces = []; // {r, k, start, end} in request order, then run order
+    let largest = 0; // doubles of the largest piece or accumulator
+    const folds = requests.map((request, r) => {
+      const cap = Math.max(1, Math.floor(pieceValues / request.horizon));
+      const ranges = splitRuns(request.runs, Math.max(spread, Math.ceil(request.runs / cap)));
+      if (!ranges.length) ranges.push([0, request.runs]); // runs not a count: regretRuns says so
+      ranges.forEach(([start, end], k) => {
+        pieces.push({ r, k, start, end });
+        largest = Math.max(largest, (end - start) * request.horizon, 2 * request.horizon);
+      });
+      return { request, count: ranges.length, next: 0, acc: null, ready: new Map(), busy: false };
+    });
+    return new Promise((resolve, reject) => {
+      const curves = new Array(requests.length);
+      let sent = 0, held = 0, left = requests.length, failed = false;
+      const fail = (e) => { if (!failed) { failed = true; reject(e); } };
+      // Pieces go out in run order, at most 2 × size of them computing or
+      // waiting for their fold: the earliest is always among them, so the fold
+      // always moves on, and the memory held stays a few pieces.
+      function feed() {
+        while (!failed && held < 2 * size && sent < pieces.length) {
+          const p = pieces[sent++];
+          held++;
+          submit({ op: 'runs', request: requests[p.r], start: p.start, end: p.end }, { onProgress: tick })
+            .then((flat) => { folds[p.r].ready.set(p.k, flat); fold(p.r); }, fail);
+        }
+      }
+      /** Folds request r's next piece if it is there and no fold of r is under way. */
+      function fold(r) {
+        const f = folds[r];
+        const flat = f.ready.get(f.next);
+        if (failed || f.busy || !flat) return;
+        f.ready.delete(f.next);
+        f.busy = true;
+        const finish = f.next === f.count - 1;
+        const transfer = [flat.buffer, ...(f.acc ? [f.acc.mean.buffer, f.acc.m2.buffer] : [])];
+        // Folds jump the queue: they free memory, and each curve shows as soon as its runs are done.
+        submit({ op: 'fold', request: f.request, acc: f.acc, runs: flat, finish }, { transfer, first: true }).then((value) => {
+          f.busy = false;
+          f.next++;
+          held--;
+          if (!finish) {
+            f.acc = value;
+            fold(r);
+          } else {
+            f.acc = null;
+            curves[r] = value;
+            onCurve?.(r, value);
+            if (--left === 0) {
+              // A worker's wasm memory never shrinks: one that held ≥ 4 MB of curves would keep it while idle.
+              if (largest >= 2 ** 19) release();
+              resolve(curves);
+            }
+          }
+          feed();
+        }, fail);
+      }
+      feed();
+    });
   }
 
   /** Terminates every worker; every pending or queued call rejects with Cancelled. */
@@ -131,6 +189,8 @@ export function createPool({
     regret,
     cancel,
     get size() { return size; },
+    /** Workers alive (idle ones included). */
+    get workers() { return workers.length; },
     get running() { return pending.size + queue.length > 0; },
   };
 }

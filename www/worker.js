@@ -4,7 +4,7 @@
 // terminates the worker and the page starts a fresh one. The same worker also
 // serves as a member of the regret pool (www/pool.js): messages with `op`
 // follow www/pool-ops.js's protocol.
-import init, { regret, regretRuns, regretMerge, learningCurve, PolicyIteration } from '../pkg/eppo.js';
+import init, { regret, regretRuns, regretFold, regretFinish, learningCurve, PolicyIteration } from '../pkg/eppo.js';
 import { poolOp, isPoolOp } from './pool-ops.js';
 
 let ready = null;
@@ -86,7 +86,7 @@ self.onmessage = async ({ data }) => {
       self.postMessage({ id: data.id, type: 'error', message: e?.message ?? String(e) });
       return;
     }
-    poolOp({ regretRuns, regretMerge }, data, (m, transfer) => self.postMessage(m, transfer ?? []));
+    poolOp({ regretRuns, regretFold, regretFinish }, data, (m, transfer) => self.postMessage(m, transfer ?? []));
     return;
   }
   try {

@@ -1,6 +1,7 @@
 // The worker pool (www/pool.js) in headless Chromium: curves split over 1, 2
-// and 4 workers have the bits of the single-call `regret`, progress adds up
-// to every run, and cancel() stops every worker. The timing of the benchmark
+// and 4 workers, and over many pieces finishing out of order, have the bits of
+// the single-call `regret`, progress adds up to every run, cancel() stops
+// every worker, and idle workers end after a run of large pieces. The timing of the benchmark
 // sweep on 1 and 2 workers is scripts/bench-browser.mjs (a benchmark, not a test).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -67,6 +68,63 @@ test('pooled curves have the bits of one regret call for 1, 2 and 4 workers', as
   }
   assert.equal(out.total, 4 * CONFIG.runs);
   assert.deepEqual(problems, []);
+});
+
+test('pieces finishing out of order fold in run order into the bits of one regret call', async () => {
+  const out = await page.evaluate(async (config) => {
+    const { createPool } = await import('/www/pool.js');
+    const wasm = await import('/pkg/eppo.js');
+    await wasm.default();
+    const requests = [-2, 10, null].map((alpha) => ({ ...config, alpha }));
+    const bits = (c) => [...new Uint32Array(Float64Array.from([...c.mean, ...c.ci95]).buffer)].join(',');
+    const reference = requests.map((r) => bits(wasm.regret(r, () => true)));
+    // Workers whose pieces' results arrive after a delay that varies from
+    // piece to piece, so later pieces often arrive first.
+    const arrived = []; // [request alpha, start] of each piece, as delivered
+    let n = 0;
+    const spawn = () => {
+      const w = new Worker('/www/pool-worker.js', { type: 'module' });
+      const runs = new Map();
+      return {
+        postMessage(m, t) { if (m.op === 'runs') runs.set(m.id, m); w.postMessage(m, t); },
+        terminate() { w.terminate(); },
+        set onerror(f) { w.onerror = f; },
+        set onmessage(f) {
+          w.onmessage = (e) => {
+            const m = runs.get(e.data.id);
+            if (!m || e.data.type !== 'result') { f(e); return; }
+            setTimeout(() => { arrived.push([m.request.alpha, m.start]); f(e); }, (n++ * 17) % 29);
+          };
+        },
+      };
+    };
+    // 600 values: pieces of 3 runs, 13 per request.
+    const pool = createPool({ size: 3, spawn, pieceValues: 3 * config.horizon });
+    const curves = await pool.regret(requests);
+    const late = arrived.filter(([a, s], i) => arrived.slice(i + 1).some(([b, t]) => b === a && t < s)).length;
+    return { same: curves.map((c, i) => bits(c) === reference[i]), pieces: arrived.length, late, workers: pool.workers };
+  }, CONFIG);
+  assert.deepEqual(out.same, [true, true, true]);
+  assert.equal(out.pieces, 3 * Math.ceil(CONFIG.runs / 3));
+  assert.ok(out.late > 0, 'some pieces arrived before an earlier piece of their request');
+  assert.equal(out.workers, 3, 'small pieces: the workers stay warm');
+  assert.deepEqual(problems, []);
+});
+
+test('after a run of large pieces the idle workers end, and the next run starts new ones', async () => {
+  const out = await page.evaluate(async (config) => {
+    const { createPool } = await import('/www/pool.js');
+    const pool = createPool({ size: 2 });
+    // 2 × T = 2^19 doubles (4 MB) per accumulator: large.
+    const big = { ...config, horizon: 2 ** 18, runs: 2, update_every: 1000, alpha: 1 };
+    await pool.regret([big]);
+    const after = pool.workers;
+    const again = await pool.regret([{ ...config, alpha: 1 }]);
+    const warm = pool.workers;
+    pool.cancel();
+    return { after, warm, again: again[0].mean.length };
+  }, CONFIG);
+  assert.deepEqual(out, { after: 0, warm: 2, again: CONFIG.horizon });
 });
 
 test('cancel stops every worker and the pool runs again afterwards', async () => {
