@@ -138,7 +138,7 @@ export function createPool({
           const p = pieces[sent++];
           held++;
           submit({ op: 'runs', request: requests[p.r], start: p.start, end: p.end }, { onProgress: tick })
-            .then((flat) => { folds[p.r].ready.set(p.k, flat); fold(p.r); }, fail);
+            .then((flat) => { folds[p.r].ready.set(p.k, flat); fold(p.r); }).catch(fail);
         }
       }
       /** Folds request r's next piece if it is there and no fold of r is under way. */
@@ -169,8 +169,9 @@ export function createPool({
             }
           }
           feed();
-        }, fail);
+        }).catch(fail);
       }
+      if (!requests.length) resolve(curves);
       feed();
     });
   }
