@@ -277,13 +277,13 @@ async function pngBlob(svg) {
 }
 
 function csvText(rows) {
-  return rows.map((r) => r.map((v) => (typeof v === 'number' ? String(v) : `"${String(v).replace(/"/g, '""')}"`)).join(',')).join('\n') + '\n';
+  return (typeof rows === 'function' ? rows() : rows).map((r) => r.map((v) => (typeof v === 'number' ? String(v) : `"${String(v).replace(/"/g, '""')}"`)).join(',')).join('\n') + '\n';
 }
 
 /**
  * A figure slot inside `container` with id `id`: `slot.show(svg, rows)` puts a
  * chart in it; its buttons save the current chart as PNG or SVG and `rows`
- * (header first) as CSV.
+ * (header first; or a function returning them, called on export) as CSV.
  */
 export function figure(container, id, caption) {
   let fig = document.getElementById(id);

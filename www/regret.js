@@ -1,6 +1,6 @@
 // Regret view (paper Figs. 2 and 3), computed by a pool of Web Workers
-// (www/pool.js: the runs of each α split over the cores, merged in run order,
-// bit-identical to one worker).
+// (www/pool.js: the runs of each α split over the cores and folded in run
+// order as they finish, bit-identical to one worker).
 import { Chart, figure, fmt, PALETTE, stageHeight } from './plot.js';
 import { createPool, Cancelled } from './pool.js';
 import { newWorker } from './wasm.js';
@@ -75,7 +75,7 @@ export function createRegret(ctx) {
     progress.value = 0;
     ctx.setStatus(`Regret: running ${requests.length} learners × ${config.runs} runs on ${pool.size} worker${pool.size === 1 ? '' : 's'}…`, 'busy');
     const t0 = performance.now();
-    const slots = []; // curves in request order, as each is merged
+    const slots = []; // curves in request order, as each is finished
     const finish = () => { runBtn.disabled = false; cancelBtn.disabled = true; };
     const run = ++runId;
     // A previous run's workers stop; idle ones are kept (warm: their wasm is
@@ -137,20 +137,25 @@ export function createRegret(ctx) {
     const T = curves[0].mean.length;
     const ymax = Math.max(...curves.map((c) => c.mean[T - 1] + c.ci95[T - 1])) * 1.05 || 1;
     const c = new Chart({ ...size, margin: { r: 96 }, title: `Mean pseudo-regret, 95% bands${staleCurves ? ' (old settings)' : ''}`, x: { min: 1, max: T, label: 'step n' }, y: { min: 0, max: ymax, label: 'regret Cₙ' } });
-    const xs = Array.from({ length: T }, (_, i) => i + 1);
+    // The chart shows every stride-th step and the last (~400 of the T); the CSV has every step, built on export.
     const stride = Math.max(1, Math.floor(T / 400));
-    const sub = (v) => v.filter((_, i) => i % stride === 0 || i === T - 1);
-    const sx = sub(xs);
+    const idx = [];
+    for (let i = 0; i < T; i += stride) idx.push(i);
+    if (idx[idx.length - 1] !== T - 1) idx.push(T - 1);
+    const sx = idx.map((i) => i + 1);
     const colour = (c2, i) => (c2.alpha === null ? '#000' : PALETTE[i % PALETTE.length]);
     curves.forEach((cv, i) => {
-      const m = sub(cv.mean), h = sub(cv.ci95);
+      const m = idx.map((j) => cv.mean[j]), h = idx.map((j) => cv.ci95[j]);
       c.band(sx, m.map((v, j) => v - h[j]), m.map((v, j) => v + h[j]), colour(cv, i));
       c.line(sx.map((x, j) => [x, m[j]]), { color: colour(cv, i), dash: cv.alpha === null ? '6 3' : '' });
     });
     c.legend(curves.map((cv, i) => [label(cv.alpha), colour(cv, i)]));
-    const header = ['step', ...curves.flatMap((cv) => [`mean ${label(cv.alpha)}`, `ci95 ${label(cv.alpha)}`])];
-    const rows = xs.map((x, i) => [x, ...curves.flatMap((cv) => [cv.mean[i], cv.ci95[i]])]);
-    figure(box, 'fig-regret', 'Regret over time with 95% bands').show(c.svg, [header, ...rows]);
+    const shown = curves;
+    const rows = () => [
+      ['step', ...shown.flatMap((cv) => [`mean ${label(cv.alpha)}`, `ci95 ${label(cv.alpha)}`])],
+      ...Array.from({ length: T }, (_, i) => [i + 1, ...shown.flatMap((cv) => [cv.mean[i], cv.ci95[i]])]),
+    ];
+    figure(box, 'fig-regret', 'Regret over time with 95% bands').show(c.svg, rows);
 
     const at = Math.min(T, Math.max(1, Math.round(state.at))) - 1;
     const pts = curves.filter((cv) => cv.alpha !== null);

@@ -194,6 +194,14 @@ test('the page\'s regret sweep runs on the worker pool, with the bits of one cal
   assert.deepEqual(r.alphas, [-10, 0.5, 10, null]);
   assert.deepEqual(r.same, [true, true, true, true], 'pool curves differ from one call');
   assert.match(r.status, new RegExp(`on ${Math.min(8, r.cores)} worker`));
+  // The CSV, built on export, has every step of every curve.
+  await p.click('#fig-regret details.export summary');
+  const [download] = await Promise.all([p.waitForEvent('download'), p.click('#fig-regret button[data-x=csv]')]);
+  const csv = fs.readFileSync(await download.path(), 'utf8').trim().split('\n').map((line) => line.split(','));
+  const last = await p.evaluate(() => window.eppo.panels.regret.curves().flatMap((c) => [c.mean[199], c.ci95[199]]));
+  assert.equal(csv.length, 1 + 200);
+  assert.equal(csv[0].length, 1 + 2 * 4);
+  assert.deepEqual(csv[200].map(Number), [200, ...last]);
   // Cancel stops every worker of the pool.
   await set(p, 'regret-runs', '400');
   await set(p, 'regret-horizon', '4000'); // long enough that the run cannot end before the click
