@@ -78,8 +78,12 @@ async function link(browser, base) {
   const cdp = await page.context().newCDPSession(page);
   await cdp.send('HeapProfiler.enable');
   await page.addInitScript(() => {
-    window.bench = { tasks: [], done: null };
-    new PerformanceObserver((list) => { for (const e of list.getEntries()) window.bench.tasks.push(e.duration); })
+    window.bench = { tasks: [], done: null, start: null };
+    // The run starts when the status line says so (the page's load comes before).
+    new MutationObserver(() => {
+      if (window.bench.start === null && document.getElementById('status')?.textContent.startsWith('Regret: running')) window.bench.start = performance.now();
+    }).observe(document, { subtree: true, childList: true, characterData: true });
+    new PerformanceObserver((list) => { for (const e of list.getEntries()) window.bench.tasks.push([e.duration, e.startTime]); })
       .observe({ type: 'longtask', buffered: true });
     window.addEventListener('eppo:regret-done', () => { window.bench.done = performance.now(); });
   });
@@ -87,10 +91,12 @@ async function link(browser, base) {
   const mb = (b) => b / 2 ** 20;
   const heap = async () => mb((await cdp.send('Runtime.getHeapUsage')).usedSize);
   let peakHeap = 0, peakRenderer = 0, peakAll = 0, sampling = true;
+  const cpu = new Map(); // worker thread id -> its CPU seconds, last seen (workers may end before the run does)
   const sampler = (async () => {
     while (sampling) {
       peakHeap = Math.max(peakHeap, await heap().catch(() => 0));
       if (pid) { const r = rss(pid); peakRenderer = Math.max(peakRenderer, r.renderer); peakAll = Math.max(peakAll, r.all); }
+      if (pid) for (const [tid, v] of workerCpu(pid) ?? []) cpu.set(tid, v);
       await new Promise((r) => setTimeout(r, 250));
     }
   })();
@@ -106,26 +112,29 @@ async function link(browser, base) {
   await cdp.send('HeapProfiler.collectGarbage');
   await page.waitForTimeout(1000);
   const after = { heap: await heap(), ...(pid ? rss(pid) : {}) };
-  const { tasks, memory } = await page.evaluate(() => ({ tasks: window.bench.tasks, memory: performance.memory?.usedJSHeapSize ?? null }));
-  const top = [...tasks].sort((a, b) => b - a);
+  const { tasks, memory, start } = await page.evaluate(() => ({ ...window.bench, memory: performance.memory?.usedJSHeapSize ?? null }));
+  const top = [...tasks].sort((a, b) => b[0] - a[0]);
+  const during = top.filter(([d, t]) => t + d > start);
   const f = (v) => (v === undefined ? 'n/a' : `${v.toFixed(0)} MB`);
+  const list = (l) => l.slice(0, 5).map(([d, t]) => `${d.toFixed(0)} ms at ${(t / 1000).toFixed(1)} s`).join(', ') || 'none ≥ 50 ms';
   console.log([
     `regret link in headless Chromium (${os.cpus().length} cores, load average ${os.loadavg()[0].toFixed(1)}): ${HASH}`,
     `page status: ${status}`,
-    `wall time, navigation to 'eppo:regret-done': ${wall.toFixed(1)} s`,
-    `longest main-thread tasks: ${top.slice(0, 5).map((t) => `${t.toFixed(0)} ms`).join(', ') || 'none ≥ 50 ms'} (${tasks.length} tasks ≥ 50 ms)`,
+    `wall time, navigation to 'eppo:regret-done': ${wall.toFixed(1)} s; the workers' CPU time ${[...cpu.values()].reduce((a, b) => a + b, 0).toFixed(1)} s (${cpu.size} worker threads)`,
+    `longest main-thread tasks during the run (from ${(start / 1000).toFixed(1)} s after navigation): ${list(during)} (${during.length} tasks ≥ 50 ms); with the page's load: ${list(top)}`,
     `peak during the run: main-thread JS heap ${f(peakHeap)}, renderer VmRSS ${pid ? f(peakRenderer) : 'n/a'}, all Chromium processes ${pid ? f(peakAll) : 'n/a'}`,
     `after the run and a forced GC: main-thread JS heap ${f(after.heap)} (performance.memory ${memory === null ? 'n/a' : f(mb(memory))}), renderer VmRSS ${f(after.renderer)}, all Chromium processes ${f(after.all)}`,
   ].join('\n'));
 }
 
 /** CPU seconds (user + system) of every Web Worker thread of Chromium's
- * renderers, by thread id; null where /proc is not there. */
-function workerCpu() {
+ * renderers (those under the browser process `root` if given), by thread id;
+ * null where /proc is not there. */
+function workerCpu(root = null) {
   const tick = 100; // USER_HZ: /proc's clock ticks per second on Linux
   try {
     const out = new Map();
-    for (const pid of fs.readdirSync('/proc').filter((d) => /^\d+$/.test(d))) {
+    for (const pid of root ? descendants(root) : fs.readdirSync('/proc').filter((d) => /^\d+$/.test(d))) {
       let cmd;
       try { cmd = fs.readFileSync(`/proc/${pid}/cmdline`, 'utf8'); } catch { continue; }
       if (!cmd.includes('--type=renderer')) continue;
@@ -190,6 +199,7 @@ async function main() {
       };
     });
     const sizes = await page.evaluate(() => window.bench.sizes);
+    const root = browserPid(); // this browser's workers only
     const ms = Object.fromEntries(sizes.map((s) => [s, []]));
     const cpu = Object.fromEntries(sizes.map((s) => [s, []])); // per repeat: CPU seconds of each worker
     const same = {};
@@ -197,9 +207,9 @@ async function main() {
     for (let r = 0; r < REPEATS; r++) {
       for (const size of sizes) {
         await page.evaluate((n) => window.bench.start(n), size);
-        const before = workerCpu();
+        const before = workerCpu(root);
         const { ms: t, bits } = await page.evaluate(() => window.bench.sweep());
-        const after = workerCpu(); // before the workers end
+        const after = workerCpu(root); // before the workers end
         await page.evaluate(() => window.bench.stop());
         ms[size].push(t);
         if (before && after) cpu[size].push([...after].filter(([tid]) => before.has(tid)).map(([tid, v]) => v - before.get(tid)));
