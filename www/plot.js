@@ -276,14 +276,19 @@ async function pngBlob(svg) {
   return new Promise((ok) => c.toBlob(ok, 'image/png'));
 }
 
-function csvText(rows) {
-  return rows.map((r) => r.map((v) => (typeof v === 'number' ? String(v) : `"${String(v).replace(/"/g, '""')}"`)).join(',')).join('\n') + '\n';
+/** The CSV of `rows` (or of those a function returns), one Blob part per
+ * row (a long table need not fit one string). A text cell that a spreadsheet
+ * would read as a formula (= + - @) gets a leading apostrophe. */
+function csvBlob(rows) {
+  const list = (typeof rows === 'function' ? rows() : rows) ?? [];
+  const cell = (v) => (typeof v === 'number' ? String(v) : `"${String(v).replace(/^[=+\-@\t\r]/, "'$&").replace(/"/g, '""')}"`);
+  return new Blob(list.map((r) => `${r.map(cell).join(',')}\n`), { type: 'text/csv' });
 }
 
 /**
  * A figure slot inside `container` with id `id`: `slot.show(svg, rows)` puts a
  * chart in it; its buttons save the current chart as PNG or SVG and `rows`
- * (header first, or a function returning them) as CSV.
+ * (header first; or a function returning them, called on export) as CSV.
  */
 export function figure(container, id, caption) {
   let fig = document.getElementById(id);
@@ -307,7 +312,7 @@ export function figure(container, id, caption) {
       if (!kind || !svg) return;
       if (kind === 'svg') download(`${id}.svg`, new Blob([svgText(svg)], { type: 'image/svg+xml' }));
       if (kind === 'png') download(`${id}.png`, await pngBlob(svg));
-      if (kind === 'csv') download(`${id}.csv`, new Blob([csvText((typeof fig.rows === 'function' ? fig.rows() : fig.rows) ?? [])], { type: 'text/csv' }));
+      if (kind === 'csv') download(`${id}.csv`, csvBlob(fig.rows));
       fig.querySelector('details').open = false;
     });
   }
