@@ -6,16 +6,18 @@ use eppo::sweep::MAX_GRID_BYTES;
 use serde_json::Value;
 use std::process::Command;
 
-fn eppo(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_eppo"))
-        .args(args)
-        .output()
-        .unwrap();
+/// Exit code, stdout and stderr of `cmd`.
+fn output(cmd: &mut Command) -> (i32, String, String) {
+    let out = cmd.output().unwrap();
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8(out.stdout).unwrap(),
         String::from_utf8(out.stderr).unwrap(),
     )
+}
+
+fn eppo(args: &[&str]) -> (i32, String, String) {
+    output(Command::new(env!("CARGO_BIN_EXE_eppo")).args(args))
 }
 
 fn json(args: &[&str]) -> Value {
@@ -573,16 +575,11 @@ fn three_shards_make_the_unsharded_sweep() {
 /// needs no tool beyond the shell), so that an allocation proportional to the
 /// input aborts instead of passing on a large machine.
 fn eppo_capped(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new("sh")
-        .args(["-c", "ulimit -v 2097152 && exec \"$0\" \"$@\""])
-        .arg(env!("CARGO_BIN_EXE_eppo"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8(out.stdout).unwrap(),
-        String::from_utf8(out.stderr).unwrap(),
+    output(
+        Command::new("sh")
+            .args(["-c", "ulimit -v 2097152 && exec \"$0\" \"$@\""])
+            .arg(env!("CARGO_BIN_EXE_eppo"))
+            .args(args),
     )
 }
 

@@ -1,5 +1,5 @@
-//! A seeded adversarial fuzz of the `eppo` binary (issue 13, "Fuzzing in the
-//! suite"): every category of the issue, plus random flag soups, each
+//! A seeded adversarial fuzz of the `eppo` binary: every category of bad
+//! input (numbers, lists, files, budgets, encodings), plus random flag soups, each
 //! invocation spawned and checked against the invariants
 //! * the exit code is 0 or 2; on 2, stderr is one `error: …` line, never a panic;
 //! * on 0, stdout is one JSON value with no `null` where a number is required
@@ -138,7 +138,7 @@ fn case(item: &'static str, args: &[&str]) -> Case {
     }
 }
 
-/// The regression cases of issue 13, one or more per item.
+/// Regression cases: inputs that once broke one of the invariants above.
 fn regressions() -> Vec<Case> {
     use std::os::unix::ffi::OsStringExt;
     let bad = OsString::from_vec(vec![0xff]);
@@ -915,7 +915,7 @@ fn close(x: f64, want: f64) -> bool {
 }
 
 #[test]
-fn issue13_item1_a_non_utf8_argument_is_an_error_not_a_panic() {
+fn a_non_utf8_argument_is_an_error_not_a_panic() {
     use std::os::unix::ffi::OsStringExt;
     let bad = OsString::from_vec(vec![0xff]);
     let args: Vec<OsString> = vec![
@@ -933,7 +933,7 @@ fn issue13_item1_a_non_utf8_argument_is_an_error_not_a_panic() {
 }
 
 #[test]
-fn issue13_item2_pearson_policies_sum_to_one() {
+fn pearson_policies_sum_to_one() {
     // The issue's η = 1e-9 is now below the η range and refused by name.
     assert!(refused(&[
         "bandit-step",
@@ -998,7 +998,7 @@ fn issue13_item2_pearson_policies_sum_to_one() {
 }
 
 #[test]
-fn issue13_item3_large_finite_q_gives_numbers_not_null() {
+fn large_finite_q_gives_numbers_not_null() {
     // Printed {"lambda": null, "policy": [null, null]}.
     let v = ok_json(&[
         "bandit-step",
@@ -1052,7 +1052,7 @@ fn issue13_item3_large_finite_q_gives_numbers_not_null() {
 }
 
 #[test]
-fn issue13_item4_lambda_is_right_when_an_arm_is_far_below() {
+fn lambda_is_right_when_an_arm_is_far_below() {
     // Printed λ = −3.76e63; the second arm clamps and 0.5·(1 + 2(0 − λ))^½ = 1.
     let v = ok_json(&[
         "bandit-step",
@@ -1114,7 +1114,7 @@ fn certified_run(v: &Value) -> usize {
 }
 
 #[test]
-fn issue13_item5_no_convergence_claimed_on_nan() {
+fn no_convergence_claimed_on_nan() {
     // η reached its floor and λ, η and the residual printed null from
     // iteration 29, with flow_residual 0 and converged: true.
     let v = ok_json(&[
@@ -1156,7 +1156,7 @@ fn issue13_item5_no_convergence_claimed_on_nan() {
 }
 
 #[test]
-fn issue13_item6_an_unconverged_step_is_not_applied() {
+fn an_unconverged_step_is_not_applied() {
     // Optimal up to iteration 54, then a step with flow residual 0.99 was
     // applied and the gain fell to 4.94.
     let v = ok_json(&[
@@ -1175,7 +1175,7 @@ fn issue13_item6_an_unconverged_step_is_not_applied() {
 }
 
 #[test]
-fn issue13_item7_a_nearly_singular_chain_does_not_abort_the_run() {
+fn a_nearly_singular_chain_does_not_abort_the_run() {
     // Exited 2 with "stationary distribution is singular".
     let v = ok_json(&[
         "mdp",
@@ -1193,7 +1193,7 @@ fn issue13_item7_a_nearly_singular_chain_does_not_abort_the_run() {
 }
 
 #[test]
-fn issue13_item8_a_finite_divergence_is_printed_finite() {
+fn a_finite_divergence_is_printed_finite() {
     // Printed null; D₂ = 1e-200·(1e200 − 1)²/2 + … = 5e199.
     let v = ok_json(&[
         "divergence",
@@ -1226,7 +1226,7 @@ fn issue13_item8_a_finite_divergence_is_printed_finite() {
 }
 
 #[test]
-fn issue13_item9_accepted_work_is_bounded_and_over_budget_is_refused() {
+fn accepted_work_is_bounded_and_over_budget_is_refused() {
     use eppo::dual::{MAX_EVALUATIONS, MAX_NEWTON, MAX_TRUST_EVALS, MAX_TRUST_EVALUATIONS};
     // |α| = 508.56 is outside the α range now, refused by name.
     let e = refused(&[
@@ -1327,7 +1327,7 @@ fn issue13_item9_accepted_work_is_bounded_and_over_budget_is_refused() {
 }
 
 #[test]
-fn issue13_item11_errors_read_in_the_users_words() {
+fn errors_read_in_the_users_words() {
     // The newline is escaped, not echoed into a second line.
     let e = refused(&["env", "--name", "chain\n"]);
     assert!(e.contains("chain\\n"), "{e}");

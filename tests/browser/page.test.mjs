@@ -471,7 +471,9 @@ test('playing a 16×16 map redraws the world once per iteration shown, and no ch
 });
 
 test('a failing second run shows its reason in the pair\'s right half instead of computing forever', async () => {
-  const p = await open(`${base}/index.html#alpha2=1e300&slide=compare`, { width: 1920, height: 1080 });
+  // A link cannot carry α₂ = 1e300 (it is refused there); set it as a bad state would.
+  const p = await open(`${base}/index.html#slide=compare`, { width: 1920, height: 1080 });
+  await p.evaluate(() => { window.eppo.state.alpha2 = 1e300; window.eppo.ctx.changed(); });
   const label = await p.waitForFunction(() => document.querySelector('#slide-figs #fig-compare svg svg[aria-label^="α₂ ="]')?.getAttribute('aria-label'), null, { timeout: 60000 });
   assert.match(await label.jsonValue(), /^α₂ = 1\.00e\+300: .*alpha must be finite/);
   await p.waitForFunction(() => document.getElementById('slide-busy').hidden, null, { timeout: 60000 }); // nothing pending
@@ -480,8 +482,10 @@ test('a failing second run shows its reason in the pair\'s right half instead of
 });
 
 test('the status names the side-by-side run when it fails, and keeps the grid run\'s error when both fail alike', async () => {
-  const p = await open(`${base}/index.html#eta0=-1`);
+  // η₀ = −1 is refused by the link and the box; set it as a bad state would.
+  const p = await open(`${base}/index.html`);
   await p.locator('#grid').scrollIntoViewIfNeeded();
+  await p.evaluate(() => { window.eppo.state.eta0 = -1; window.eppo.ctx.changed(); });
   // The pair's run starts at once and is refused; the grid run has not started.
   await p.waitForFunction(() => /^Side by side \(α₂ = 10\): .*eta0/.test(document.getElementById('status').textContent), null, { timeout: 30000 });
   await p.keyboard.press('ArrowRight'); // a step: the grid run is refused too
