@@ -392,8 +392,9 @@ test('dragging α from 4 to 50 with a cliffwalking run at iteration 40 never fre
   // The run replays to iteration 40 at the new α in the worker, with a busy status and a cancel.
   assert.ok(await p.evaluate(() => window.busySeen), 'no busy status with Cancel during the replay');
   if (await p.evaluate(() => window.eppo.panels.grid.busy())) {
-    await p.click('#grid-cancel');
-    assert.match(await p.textContent('#status'), /Cancelled/);
+    // (The replay may end between the check and the click: then nothing is left to cancel.)
+    await p.click('#grid-cancel', { timeout: 5000 }).catch(() => {});
+    assert.match(await p.textContent('#status'), /Cancelled|without converging|Iteration 40/);
   } else {
     // The replay already ended (fast since the dual solver stops at its caps at α = 50): the
     // status then names the unconverged iteration or the iteration reached.
