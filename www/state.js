@@ -198,14 +198,21 @@ function parse(k, raw) {
   }
 }
 
+/** Nesting of kept-curve settings: the deepest real one is 4 (`temperature.trust_region.epsilon`, `env.rewards[i][j]`). */
+const MAX_DEPTH = 4;
+const plain = (o) => o !== null && typeof o === 'object' && !Array.isArray(o);
+/** True for JSON nested at most `depth` deep (so cloning it to a worker and
+ * reading it in the solver cannot exhaust a stack). */
+const shallow = (v, depth) => v === null || typeof v !== 'object'
+  || (depth > 0 && Object.values(v).every((x) => shallow(x, depth - 1)));
+
 /** Kept curves `[{l, s, n, r}]` (label, solver settings, iterations, runs) as
  * normalised JSON. The settings are a plain object the solver checks in full
  * when it recomputes the curve. */
 function keptCurves(k, raw) {
   let list;
   try { list = JSON.parse(raw); } catch { reject(k); }
-  const plain = (o) => o !== null && typeof o === 'object' && !Array.isArray(o);
-  const ok = (c) => plain(c) && typeof c.l === 'string' && c.l.length <= MAX_LABEL && plain(c.s)
+  const ok = (c) => plain(c) && typeof c.l === 'string' && c.l.length <= MAX_LABEL && plain(c.s) && shallow(c.s, MAX_DEPTH)
     && Number.isInteger(c.n) && c.n >= 1 && c.n <= SCHEMA.iters.max
     && Number.isInteger(c.r) && c.r >= 1 && c.r <= MAX_KEPT_RUNS;
   if (!Array.isArray(list) || list.length > MAX_KEPT || !list.every(ok)) reject(k);
@@ -226,8 +233,8 @@ export function check(k, raw) {
   try {
     return { value: parse(k, String(raw)) };
   } catch (e) {
-    if (e instanceof Rejected) return { error: e.message };
-    throw e;
+    // Anything else a value can make the parse throw (a RangeError, say) refuses it too.
+    return { error: e instanceof Rejected ? e.message : `${k} must be ${SCHEMA[k].allowed}` };
   }
 }
 

@@ -130,6 +130,22 @@ test('a refused link value is named in a notice, falls back to its default, and 
   await p.close();
 });
 
+test('kept curves whose settings nest deep are refused by name, and the page starts', async () => {
+  const nested = (depth) => `{"x":${'['.repeat(depth)}${']'.repeat(depth)}}`;
+  const { p, seen } = await newPage();
+  for (const key of ['kc', 'ckc']) {
+    for (const depth of [5, 3000, 9000]) {
+      const link = `#${key}=${encodeURIComponent(`[{"l":"a","s":${nested(depth)},"n":1,"r":1}]`)}`;
+      await p.goto('about:blank');
+      await p.goto(`${base}/index.html${link}`);
+      await started(p);
+      assert.match(await p.textContent('#link-notice'), new RegExp(`\\b${key} must be`), `${key} at depth ${depth}`);
+      await unharmed(p, seen, `${key} at depth ${depth}`);
+    }
+  }
+  await p.close();
+});
+
 test('seeded link fuzzer: payloads in every key on every slide path run no script and never break the page', async () => {
   const { keys, choices } = await schema();
   const random = rng(20261221);
