@@ -16,7 +16,8 @@ export function createBandit(ctx) {
   const inputs = { arms: $('arms'), seed: $('bandit-seed'), later: $('later'), q: $('q-text') };
   const panel = { lastRenderMs: 0 };
 
-  const qValues = () => state.q ?? api.armValues({ arms: state.arms, seed: state.seed });
+  // (armValues gives a Float64Array, whose map() cannot make rows.)
+  const qValues = () => state.q ?? Array.from(api.armValues({ arms: state.arms, seed: state.seed }));
 
   function sync() {
     inputs.arms.value = state.q ? state.q.length : state.arms;

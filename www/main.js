@@ -304,8 +304,8 @@ async function main() {
   linkNotice(opened.rejected);
   // What the link promised and the page does not store: recompute it.
   if (state.rdone) panels.regret.run();
-  panels.grid.restoreKept();
-  panels.control.restoreKept();
+  guard('Kept curves', () => panels.grid.restoreKept());
+  guard('Kept control curves', () => panels.control.restoreKept());
   panels.presenter.fromState();
   window.eppo = { state, api, panels, ctx };
 }

@@ -101,15 +101,17 @@ function notesUrl() {
   return u.href;
 }
 
-// Same-origin by construction; it carries the slides shown and the notes
-// window's hello and keys, checked like window messages.
-const CHANNEL = 'eppo-presenter';
-const channel = () => (typeof BroadcastChannel === 'function' ? new BroadcastChannel(CHANNEL) : null);
-
 /** The keys the notes window forwards to the presenter. */
 const KEYS = ['PageDown', 'PageUp', 'ArrowRight', 'ArrowLeft'];
 // file:// origins are opaque (events say 'null'), which postMessage cannot target: there the event.source checks alone protect.
 const FILE = location.protocol === 'file:';
+
+// Same-origin by construction (and a same-origin page could script this one
+// anyway); it carries the slides shown and the notes window's hello and keys,
+// checked like window messages. Not from file://, where every local file
+// shares one channel origin: there only the window messages are used.
+const CHANNEL = 'eppo-presenter';
+const channel = () => (typeof BroadcastChannel === 'function' && !FILE ? new BroadcastChannel(CHANNEL) : null);
 const TARGET = FILE ? '*' : location.origin;
 /** A message from this page's origin (from file://: from an opaque one). */
 const ours = (ev) => ev.origin === (FILE ? 'null' : location.origin);

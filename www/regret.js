@@ -8,6 +8,9 @@ import { check } from './state.js';
 
 const $ = (id) => document.getElementById(id);
 
+/** The most numbers a CSV export holds (a spreadsheet's size, and a few seconds to write). */
+const CSV_CELLS = 4e6;
+
 const FIELDS = [
   ['ralphas', 'regret-alphas'], ['rarms', 'regret-arms'], ['runs', 'regret-runs'], ['horizon', 'regret-horizon'],
   ['every', 'regret-every'], ['reta0', 'regret-eta0'], ['rdecay', 'regret-decay'], ['noise', 'regret-noise'],
@@ -138,7 +141,7 @@ export function createRegret(ctx) {
     const T = curves[0].mean.length;
     const ymax = Math.max(...curves.map((c) => c.mean[T - 1] + c.ci95[T - 1])) * 1.05 || 1;
     const c = new Chart({ ...size, margin: { r: 96 }, title: `Mean pseudo-regret, 95% bands${staleCurves ? ' (old settings)' : ''}`, x: { min: 1, max: T, label: 'step n' }, y: { min: 0, max: ymax, label: 'regret Cₙ' } });
-    // The chart shows every stride-th step and the last (~400 of the T); the CSV has every step, built on export.
+    // The chart shows every stride-th step and the last (~400 of the T); the CSV, built on export, every step up to CSV_CELLS numbers.
     const stride = Math.max(1, Math.floor(T / 400));
     const idx = [];
     for (let i = 0; i < T; i += stride) idx.push(i);
@@ -152,10 +155,15 @@ export function createRegret(ctx) {
     });
     c.legend(curves.map((cv, i) => [label(cv.alpha), colour(cv, i)]));
     const shown = curves;
-    const rows = () => [
-      ['step', ...shown.flatMap((cv) => [`mean ${label(cv.alpha)}`, `ci95 ${label(cv.alpha)}`])],
-      ...Array.from({ length: T }, (_, i) => [i + 1, ...shown.flatMap((cv) => [cv.mean[i], cv.ci95[i]])]),
-    ];
+    // At most CSV_CELLS numbers: a long horizon exports every k-th step (and the last), its step in the first column.
+    const rows = () => {
+      const every = Math.ceil((T * (1 + 2 * shown.length)) / CSV_CELLS);
+      const steps = Array.from({ length: Math.ceil(T / every) }, (_, j) => Math.min(T, (j + 1) * every));
+      return [
+        ['step', ...shown.flatMap((cv) => [`mean ${label(cv.alpha)}`, `ci95 ${label(cv.alpha)}`])],
+        ...steps.map((n) => [n, ...shown.flatMap((cv) => [cv.mean[n - 1], cv.ci95[n - 1]])]),
+      ];
+    };
     figure(box, 'fig-regret', 'Regret over time with 95% bands').show(c.svg, rows);
 
     const at = Math.min(T, Math.max(1, Math.round(state.at))) - 1;

@@ -50,4 +50,5 @@ export function newWorker() {
 export function route(w, current, on) {
   w.onmessage = ({ data }) => { if (current() === w) on(data); };
   w.onerror = (e) => { if (current() === w) on({ type: 'error', message: e.message || 'the worker failed' }); };
+  w.onmessageerror = () => { if (current() === w) on({ type: 'error', message: 'a message from the worker could not be read' }); };
 }

@@ -80,6 +80,8 @@ const jobs = {
 };
 
 self.onmessage = async ({ data }) => {
+  // (A message that could not be cloned arrives as null.)
+  if (data === null || typeof data !== 'object') { self.postMessage({ type: 'error', message: 'the worker received an unreadable message' }); return; }
   if (data.job === 'init') {
     ready = init({ module_or_path: data.module });
     return;

@@ -215,6 +215,32 @@ test('the page\'s regret sweep runs on the worker pool, with the bits of one cal
   await p.close();
 });
 
+/** The CSV that figure `id`'s Export menu downloads, as rows of cells. */
+async function exportCsv(p, id) {
+  await p.click(`#${id} details.export summary`);
+  const [download] = await Promise.all([p.waitForEvent('download'), p.click(`#${id} button[data-x=csv]`)]);
+  assert.equal(await download.failure(), null);
+  return fs.readFileSync(await download.path(), 'utf8').trim().split('\n').map((line) => line.split(','));
+}
+
+test('a long regret run exports every k-th step up to 4e6 numbers, ending at the horizon; the arm values export too', async () => {
+  const p = await open(`${base}/index.html#ralphas=0,1&ucb=0&horizon=1000000&runs=1&rarms=2&every=1000000&rdone=1`);
+  await p.locator('#regret').scrollIntoViewIfNeeded();
+  await p.waitForFunction(() => document.getElementById('status').textContent.startsWith('Regret: done'), null, { timeout: 120000 });
+  const csv = await exportCsv(p, 'fig-regret');
+  const every = Math.ceil((1e6 * 5) / 4e6);
+  assert.equal(csv.length, 1 + 1e6 / every);
+  assert.deepEqual(csv.slice(1, 3).map((r) => Number(r[0])), [every, 2 * every]);
+  const last = await p.evaluate(() => window.eppo.panels.regret.curves().flatMap((c) => [c.mean[999999], c.ci95[999999]]));
+  assert.deepEqual(csv.at(-1).map(Number), [1e6, ...last]);
+  await p.locator('#bandit').scrollIntoViewIfNeeded();
+  const q = await exportCsv(p, 'fig-bandit-q');
+  assert.deepEqual(q[0], ['"arm"', '"Q"']);
+  assert.equal(q.length, 11);
+  assert.ok(q.slice(1).every((r) => r.every((v) => Number.isFinite(Number(v)))), JSON.stringify(q));
+  await p.close();
+});
+
 test('extreme and bad values give a picture or a clear message', async () => {
   for (const [a, e] of [['-100', '0.001'], ['100', '0.001'], ['100', '1000'], ['0', '1000'], ['1', '0.001']]) {
     await set(page, 'alpha-number', a);
@@ -675,6 +701,36 @@ test('a page on another origin that frames eppo can neither step its slides nor 
   } finally {
     await p.close();
     other.server.close();
+  }
+});
+
+test('from file://, another local file on the presenter\'s channel neither steps the slides nor hears them', async () => {
+  const html = distHtml();
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'eppo-other-'));
+  const other = path.join(dir, 'other.html');
+  fs.writeFileSync(other, '<!doctype html><title>other</title>');
+  const context = await browser.newContext(); // one context: the two pages share the channel's partition
+  const p = await context.newPage();
+  try {
+    await p.goto(`file://${html}#slide=fig1`);
+    await p.waitForFunction(() => window.eppo?.state.slide === 'fig1', null, { timeout: 30000 });
+    const q = await context.newPage();
+    await q.goto(`file://${other}`);
+    await q.evaluate(() => {
+      window.heard = [];
+      const bc = new BroadcastChannel('eppo-presenter');
+      bc.onmessage = ({ data }) => window.heard.push(data);
+      for (let i = 0; i < 3; i++) bc.postMessage({ type: 'eppo-notes-key', key: 'PageDown' });
+      bc.postMessage({ type: 'eppo-notes-hello' });
+    });
+    await p.keyboard.press('PageDown'); // the presenter's own key still steps, and tells its notes link
+    await p.waitForFunction(() => window.eppo.state.slide === 'fig2', null, { timeout: 10000 });
+    await q.evaluate(() => new Promise((r) => setTimeout(r, 300)));
+    assert.equal(await p.evaluate(() => window.eppo.state.slide), 'fig2');
+    assert.deepEqual(await q.evaluate(() => window.heard), []);
+  } finally {
+    await context.close();
+    fs.rmSync(dir, { recursive: true, force: true });
   }
 });
 
