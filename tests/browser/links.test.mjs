@@ -185,12 +185,12 @@ test('seeded link fuzzer: payloads in every key on every slide path run no scrip
   await p.close();
 });
 
-/** The renderer's JS heap in bytes (all of its isolates: the page's and its workers'). */
+/** The page's JS heap in bytes, with the ArrayBuffers it holds (where curves live). */
 async function heap(p) {
   const cdp = await p.context().newCDPSession(p);
-  const { usedSize } = await cdp.send('Runtime.getHeapUsage');
+  const { usedSize, backingStorageSize = 0 } = await cdp.send('Runtime.getHeapUsage');
   await cdp.detach();
-  return usedSize;
+  return usedSize + backingStorageSize;
 }
 
 test('links that ask for unbounded work keep the page responsive and its heap under 1.5 GB', async () => {
