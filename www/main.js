@@ -284,9 +284,12 @@ async function main() {
   document.addEventListener('keyup', (ev) => { if (ev.key === ' ' && !typing(ev.target)) ev.preventDefault(); });
   /** Says which values of a link were refused (their defaults apply). */
   const linkNotice = (rejected) => {
-    const el = $('link-notice');
-    el.hidden = !rejected.length;
-    el.textContent = rejected.length ? `The link's ${rejected.length === 1 ? 'value' : 'values'} refused, defaults used: ${rejected.join('; ')}.` : '';
+    const text = rejected.length ? `The link's ${rejected.length === 1 ? 'value' : 'values'} refused, defaults used: ${rejected.join('; ')}.` : '';
+    // On the page under the status line; on a slide above its keys.
+    for (const el of [$('link-notice'), $('slide-notice')]) {
+      el.hidden = !text;
+      el.textContent = text;
+    }
   };
   window.addEventListener('hashchange', () => {
     const next = fromUrl(location.hash);

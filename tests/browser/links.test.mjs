@@ -126,6 +126,12 @@ test('a refused link value is named in a notice, falls back to its default, and 
   assert.equal(s.arms, 10);
   assert.equal(s.ctask, 'pendulum');
   assert.equal(s.q, null);
+  // A slide's link says so on the slide (the page's header is hidden there).
+  await p.goto('about:blank');
+  await p.goto(`${base}/index.html#slide=fig1&arms=1000`);
+  await p.waitForFunction(() => window.eppo?.state.slide === 'fig1', null, { timeout: 30000 });
+  assert.ok(await p.isVisible('#slide-notice'));
+  assert.match(await p.textContent('#slide-notice'), /arms must be an integer in \[2, 50\]/);
   await unharmed(p, seen, 'refused values');
   await p.close();
 });
