@@ -26,6 +26,8 @@ echo "== wasm-pack test --node"
 wasm-pack test --node --release 2>&1 | tee "$log/node.txt"
 echo "== the page in headless Chromium"
 env -u CARGO_PROFILE_RELEASE_LTO -u CARGO_PROFILE_RELEASE_CODEGEN_UNITS wasm-pack build --target web --release
+echo "== the page's modules under Node (the URL codec)"
+node --test tests/www/ 2>&1 | tee "$log/modules.txt"
 node --test tests/browser/ 2>&1 | tee "$log/browser.txt"
 
 count() { # sums "test result: ok. N passed" lines of the wasm-bindgen/cargo runners
@@ -35,11 +37,12 @@ native=$(count "$log/native.txt")
 # wasm-pack also runs the doctests natively; count only the wasm runs (no "measured").
 node=$(grep -E 'test result: ok\. [0-9]+ passed; 0 failed; [0-9]+ ignored; [0-9]+ filtered out' "$log/node.txt" \
   | grep -v measured | grep -Eo 'ok\. [0-9]+' | awk '{ s += $2 } END { print s + 0 }')
+modules=$(grep -Eo '^# pass [0-9]+' "$log/modules.txt" | awk '{ print $3 }')
 browser=$(grep -Eo '^# pass [0-9]+' "$log/browser.txt" | awk '{ print $3 }')
 echo
-echo "tests run: native $native, wasm under Node $node, browser $browser"
-if [ "$native" -eq 0 ] || [ "$node" -eq 0 ] || [ "${browser:-0}" -eq 0 ]; then
+echo "tests run: native $native, wasm under Node $node, page modules under Node $modules, browser $browser"
+if [ "$native" -eq 0 ] || [ "$node" -eq 0 ] || [ "${modules:-0}" -eq 0 ] || [ "${browser:-0}" -eq 0 ]; then
   echo "error: a runner ran no test" >&2
   exit 1
 fi
-echo "$((native + node + browser)) passed, 0 failed"
+echo "$((native + node + modules + browser)) passed, 0 failed"

@@ -161,7 +161,7 @@ function parse(k, raw) {
     case 'real': case 'int': {
       const v = number(raw);
       if (!Number.isFinite(v) || v < sc.min || v > sc.max || (sc.kind === 'int' && !Number.isInteger(v))) reject(k);
-      return v;
+      return v + 0; // −0 is 0 (its link would read back as 0)
     }
     case 'bool':
       if (raw === '1' || raw === 'true') return true;
@@ -173,7 +173,7 @@ function parse(k, raw) {
     case 'numbers': {
       const q = raw.split(/[,\s]+/).filter(Boolean).map(number);
       if (q.length < sc.minLength || q.length > sc.maxLength || !q.every((v) => Number.isFinite(v) && Math.abs(v) <= sc.bound)) reject(k);
-      return q;
+      return q.map((v) => v + 0);
     }
     case 'alphas': {
       const a = raw.split(/[,\s]+/).filter(Boolean).map(number);
