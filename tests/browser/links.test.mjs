@@ -7,6 +7,7 @@ import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
 import { ROOT, serve, launch, distHtml } from './static-server.mjs';
+import { rng } from '../rng.mjs';
 
 let server, base, browser;
 
@@ -68,18 +69,6 @@ const PAYLOADS = [
   'FFF/F<H/FFG', 'SFFF/FHFH/FFFH/HFFG', '0:1e308', '1:2,x:<b>',
 ];
 const SLIDES = ['', 'fig1', 'fig4-chain', 'fig4-cliffwalking', 'fig4-frozenlake', 'grid', 'compare', 'control', 'control-maps'];
-
-/** A small seeded generator (mulberry32): the same links every run. */
-function rng(seed) {
-  let a = seed >>> 0;
-  return () => {
-    a = (a + 0x6d2b79f5) >>> 0;
-    let t = a;
-    t = Math.imul(t ^ (t >>> 15), t | 1);
-    t ^= t + Math.imul(t ^ (t >>> 7), t | 61);
-    return ((t ^ (t >>> 14)) >>> 0) / 4294967296;
-  };
-}
 
 const hashOf = (pairs) => '#' + new URLSearchParams(pairs).toString();
 

@@ -7,6 +7,7 @@ import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { rng } from '../rng.mjs';
 
 const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 let S;
@@ -17,18 +18,6 @@ before(async () => {
   S = await import(path.join(ROOT, 'www/state.js'));
   S.loadCatalog(wasm.catalog(), { slides: ['fig1', 'fig4-chain', 'grid', 'compare', 'control'] });
 });
-
-/** A small seeded generator (mulberry32). */
-function rng(seed) {
-  let a = seed >>> 0;
-  return () => {
-    a = (a + 0x6d2b79f5) >>> 0;
-    let t = a;
-    t = Math.imul(t ^ (t >>> 15), t | 1);
-    t ^= t + Math.imul(t ^ (t >>> 7), t | 61);
-    return ((t ^ (t >>> 14)) >>> 0) / 4294967296;
-  };
-}
 
 test('every state key has a check, the defaults write an empty link, and each preset round-trips', () => {
   for (const k of Object.keys(S.DEFAULTS)) assert.ok(Object.hasOwn(S.SCHEMA, k), k);
