@@ -20,6 +20,7 @@
 use crate::envs::EnvName;
 use crate::error::{printable, Error};
 use crate::policy_iteration::{self, Fit, Mode, Temperature};
+use crate::ranges::product;
 use crate::regret::{self, Learner};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -165,14 +166,14 @@ impl Grid {
     /// No cell or more than [`MAX_CELLS`], refused before any is made.
     pub fn cells(&self) -> Result<Vec<Cell>, Error> {
         let n = self.count();
-        if n == 0 || n > MAX_CELLS {
+        if n == 0 || n > MAX_CELLS as u64 {
             return Err(Error::Parameter {
                 name: "cells",
                 value: n as f64,
                 allowed: "between 1 and 1000000 grid cells (give alphas, seeds and at least one experiment)",
             });
         }
-        let mut out = Vec::with_capacity(n);
+        let mut out = Vec::with_capacity(n as usize);
         if let Some(r) = &self.regret {
             for &seed in &self.seeds {
                 for s in &r.schedules {
@@ -230,20 +231,20 @@ impl Grid {
         Ok(out)
     }
 
-    /// The number of cells, without expanding them; saturates at `usize::MAX`,
+    /// The number of cells, without expanding them; saturates at `u64::MAX`,
     /// so a grid too large to count is still too large.
-    fn count(&self) -> usize {
-        let product = |axes: &[usize]| axes.iter().fold(1usize, |x, &y| x.saturating_mul(y));
-        let (a, s) = (self.alphas.len(), self.seeds.len());
+    fn count(&self) -> u64 {
+        let len = |n: usize| n as u64;
+        let (a, s) = (len(self.alphas.len()), len(self.seeds.len()));
         let r = self.regret.as_ref().map_or(0, |r| {
-            product(&[s, r.schedules.len(), a]).saturating_add(if r.ucb { s } else { 0 })
+            product(&[s, len(r.schedules.len()), a]).saturating_add(if r.ucb { s } else { 0 })
         });
         let p = self.policy_iteration.as_ref().map_or(0, |p| {
             product(&[
-                p.envs.len(),
-                p.modes.len(),
-                p.fits.len(),
-                p.temperatures.len(),
+                len(p.envs.len()),
+                len(p.modes.len()),
+                len(p.fits.len()),
+                len(p.temperatures.len()),
                 s,
                 a,
             ])
