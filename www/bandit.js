@@ -30,8 +30,8 @@ export function createBandit(ctx) {
   // refused value names the box and restores the last good one.
   for (const [k, box, name] of [['arms', inputs.arms, 'arms'], ['seed', inputs.seed, 'seed'], ['later', inputs.later, 'the later iteration'], ['q', inputs.q, 'Q']]) {
     box.addEventListener('change', () => {
-      const r = check(k, box.value);
-      if (r.error) { ctx.setStatus(`Bandit: ${r.error.replace(k, name)}`, 'error'); sync(); return; }
+      const r = check(k, box.value, name);
+      if (r.error) { ctx.setStatus(`Bandit: ${r.error}`, 'error'); sync(); return; }
       state[k] = r.value;
       if (k === 'arms' || k === 'seed') state.q = null;
       sync();

@@ -3,6 +3,7 @@
 import { figure, fmt, svgEl } from './plot.js';
 import { newWorker, route } from './wasm.js';
 import { check } from './state.js';
+import { nextFrame } from './dom.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -27,7 +28,6 @@ export function createCompare(ctx, grid) {
   let requested = 0;
   let error = ''; // why the second run failed
   let drawn = ''; // what the pair shows
-  let queued = false;
   // draws: redraws of the pair, for tests.
   const panel = { draws: 0 };
 
@@ -53,11 +53,7 @@ export function createCompare(ctx, grid) {
   }
 
   /** Draws on the next frame, once however often asked (each message and grid render asks). */
-  function later() {
-    if (queued) return;
-    queued = true;
-    requestAnimationFrame(() => { queued = false; draw(); });
-  }
+  const later = nextFrame(() => draw());
 
   /** A `w`×`h` chart titled with why the second run has no world to show. */
   function failedChart(w, h, title) {
@@ -123,8 +119,8 @@ export function createCompare(ctx, grid) {
   }
 
   $('alpha2').addEventListener('change', () => {
-    const r = check('alpha2', $('alpha2').value);
-    if (r.error) { ctx.setStatus(`Side by side: ${r.error.replace('alpha2', 'the second α')}`, 'error'); panel.sync(); return; }
+    const r = check('alpha2', $('alpha2').value, 'the second α');
+    if (r.error) { ctx.setStatus(`Side by side: ${r.error}`, 'error'); panel.sync(); return; }
     state.alpha2 = r.value;
     ctx.changed();
   });

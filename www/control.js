@@ -10,6 +10,7 @@ import { Chart, figure, fmt, PALETTE, svgEl, colorBar, heat } from './plot.js';
 import { CC_TASKS, check } from './state.js';
 import { createJobs } from './jobs.js';
 import { newWorker, route } from './wasm.js';
+import { nextFrame } from './dom.js';
 import { createPendulumChart, MAX_TORQUE } from './pendulum.js';
 import { UNCONVERGED } from './grid.js';
 
@@ -201,10 +202,9 @@ export function createControl(ctx) {
   $('cc-temp').addEventListener('change', () => { state.ctemp = $('cc-temp').value; sync(); ctx.changed(); });
   for (const [k, id] of NUMBERS) {
     $(id).addEventListener('change', () => {
-      const r = check(k, $(id).value);
+      const r = check(k, $(id).value, $(id).closest('label').firstChild.textContent.trim());
       if (r.error) {
-        const name = $(id).closest('label').firstChild.textContent.trim();
-        ctx.setStatus(`Continuous control: ${r.error.replace(k, name)} (got ${$(id).value.trim().slice(0, 24) || 'nothing'}).`, 'error');
+        ctx.setStatus(`Continuous control: ${r.error} (got ${$(id).value.trim().slice(0, 24) || 'nothing'}).`, 'error');
         $(id).setAttribute('aria-invalid', 'true');
         saidBusy = false;
         return;
@@ -581,14 +581,9 @@ export function createControl(ctx) {
     set('cc-sigma', last ? `[${last.actor.Sigma.map((v) => fmt(v, 3)).join(', ')}]` : '–');
   }
 
-  let drawQueued = false;
   let saidBusy = false;
   let warnedAt = -1;
-  function later() {
-    if (drawQueued) return;
-    drawQueued = true;
-    requestAnimationFrame(() => { drawQueued = false; draw(); });
-  }
+  const later = nextFrame(() => draw());
 
   function draw() {
     const h = panel.history();

@@ -27,6 +27,23 @@ export function html(strings, ...values) {
   return new Markup(text);
 }
 
+/** An element with properties (id, className, textContent, …) and children. */
+export function el(tag, props = {}, ...children) {
+  const e = Object.assign(document.createElement(tag), props);
+  e.append(...children);
+  return e;
+}
+
+/** `f`, called on the next animation frame, once however often it is asked for before then. */
+export function nextFrame(f) {
+  let queued = false;
+  return () => {
+    if (queued) return;
+    queued = true;
+    requestAnimationFrame(() => { queued = false; f(); });
+  };
+}
+
 /** True for markup made by `html`. */
 export const isMarkup = (v) => v instanceof Markup;
 

@@ -6,6 +6,7 @@ import { Chart, figure, fmt, PALETTE, svgEl, colorBar, heat, stageHeight, onStag
 import { ENV_PRESETS, check } from './state.js';
 import { createJobs } from './jobs.js';
 import { newWorker, route } from './wasm.js';
+import { nextFrame } from './dom.js';
 
 const $ = (id) => document.getElementById(id);
 const NUMBERS = [['eta0', 'eta0'], ['decay', 'decay'], ['epsilon', 'epsilon'], ['samples', 'samples'], ['gseed', 'grid-seed'], ['iters', 'iterations']];
@@ -234,8 +235,8 @@ export function createGrid(ctx) {
   }
   for (const [k, id] of NUMBERS) {
     $(id).addEventListener('change', () => {
-      const r = check(k, $(id).value);
-      if (r.error) { ctx.setStatus(`Grid: ${r.error.replace(k, id)}`, 'error'); sync(); return; }
+      const r = check(k, $(id).value, id);
+      if (r.error) { ctx.setStatus(`Grid: ${r.error}`, 'error'); sync(); return; }
       state[k] = r.value;
       ctx.changed();
     });
@@ -505,15 +506,10 @@ export function createGrid(ctx) {
   }
 
   const drawn = { world: '', curve: '' }; // what each chart shows
-  let drawQueued = false;
   let saidBusy = false;
   let warnedAt = -1; // the iteration whose non-convergence the status last named
   /** Draws on the next frame, once however often asked (worker messages arrive faster than frames). */
-  function later() {
-    if (drawQueued) return;
-    drawQueued = true;
-    requestAnimationFrame(() => { drawQueued = false; draw(); });
-  }
+  const later = nextFrame(() => draw());
 
   function draw() {
     if (!view) return;

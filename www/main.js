@@ -51,11 +51,15 @@ function typing(t) {
   return t instanceof HTMLTextAreaElement || t instanceof HTMLSelectElement || t?.isContentEditable;
 }
 
+/** Whether the solver has loaded (what a failure of main() says). */
+let loaded = false;
+
 async function main() {
   // The speaker notes window (presenter mode's N) is this page with ?notes.
   if (new URLSearchParams(location.search).has('notes')) { notesWindow(); return; }
   const t0 = performance.now();
-  const api = await loadSolver().catch((e) => { throw new Error(`The solver failed to load: ${e?.message ?? e}`); });
+  const api = await loadSolver();
+  loaded = true;
   loadCatalog(api.catalog(), { slides: SLIDES.map((s) => s.id) });
   const opened = fromUrl(location.hash);
   const state = opened.state;
@@ -148,13 +152,13 @@ async function main() {
   alphaRange.addEventListener('input', () => ctx.setAlpha(alphaFromSlider(Number(alphaRange.value))));
   etaRange.addEventListener('input', () => { state.eta = etaFromSlider(Number(etaRange.value)); syncGlobal(); ctx.changed(); });
   alphaNumber.addEventListener('change', () => {
-    const r = check('alpha', alphaNumber.value);
-    if (r.error) { setStatus(r.error.replace(/^alpha/, 'α'), 'error'); syncGlobal(); return; }
+    const r = check('alpha', alphaNumber.value, 'α');
+    if (r.error) { setStatus(r.error, 'error'); syncGlobal(); return; }
     ctx.setAlpha(r.value);
   });
   etaNumber.addEventListener('change', () => {
-    const r = check('eta', etaNumber.value);
-    if (r.error) { setStatus(r.error.replace(/^eta/, 'η'), 'error'); syncGlobal(); return; }
+    const r = check('eta', etaNumber.value, 'η');
+    if (r.error) { setStatus(r.error, 'error'); syncGlobal(); return; }
     state.eta = r.value;
     syncGlobal();
     ctx.changed();
@@ -185,7 +189,7 @@ async function main() {
   ctx.presenting = () => panels.presenter?.current() ?? '';
   panels.control = createControl(ctx);
   const order = [panels.bandit, panels.regret, panels.grid, panels.control, panels.divergence];
-  const names = ['Bandit', 'Regret', 'Grid', 'Continuous control', 'Divergences', 'Explanations', 'Presenter'];
+  const sections = ['Bandit', 'Regret', 'Grid', 'Continuous control', 'Divergences'];
 
   /** The explanations next to each section, with the live α, η and λ. */
   function renderText() {
@@ -214,23 +218,23 @@ async function main() {
     if (ctx.shows('control')) explain($('explain-control'), 'control', state, controlLive);
     panels.presenter?.text({ bandit: { alpha: state.alpha, eta: state.eta, lambda: lamB }, grid: gridLive, control: controlLive });
   }
+  /** The explanations follow a view's new numbers (a worker's iteration) once they settle. */
+  ctx.textLater = () => { clearTimeout(textTimer); textTimer = setTimeout(() => guard('Explanations', renderText), 120); };
   /** Each panel renders in its own task, so no single task holds the main
    * thread for long (a frame's worth at most, even at α = 50). */
   function renderAll() {
     const token = ++renderToken;
     // The explanations (MathML, text shaping) follow once α stops moving.
-    const steps = [...order.map((p) => () => p.render()), () => { clearTimeout(textTimer); textTimer = setTimeout(() => guard('Explanations', renderText), 120); }, () => { panels.presenter?.place(); overlay(); }];
+    const steps = [...order.map((p, i) => [sections[i], () => p.render()]), ['Explanations', ctx.textLater], ['Presenter', () => { panels.presenter?.place(); overlay(); }]];
     const next = (i) => {
       if (token !== renderToken || i >= steps.length) return;
-      guard(names[i], steps[i]);
+      guard(...steps[i]);
       if (i === 0) next(1);
       else setTimeout(() => next(i + 1), 0);
     };
     next(0);
   }
   ctx.renderText = () => { lastText = ''; renderText(); };
-  /** The explanations follow a view's new numbers (a worker's iteration) once they settle. */
-  ctx.textLater = () => { clearTimeout(textTimer); textTimer = setTimeout(() => guard('Explanations', renderText), 120); };
   /** False when nothing the explanations show has changed. */
   function textKey() {
     const h = panels.grid.history();
@@ -313,4 +317,4 @@ async function main() {
   window.eppo = { state, api, panels, ctx };
 }
 
-main().catch((e) => setStatus(String(e?.message ?? e).startsWith('The solver failed') ? e.message : `The page failed to start: ${e?.message ?? e}`, 'error'));
+main().catch((e) => setStatus(`${loaded ? 'The page failed to start' : 'The solver failed to load'}: ${e?.message ?? e}`, 'error'));

@@ -3,8 +3,10 @@
 // that the lecturer keeps on the laptop screen, never on the projected slide.
 // `N` in presenter mode opens this page again with `?notes` in a popup; the
 // presenter tells it the slide shown (window.postMessage to the popup, and a
-// BroadcastChannel for a notes window opened by hand or reloaded), and the
-// notes window sends PageDown/PageUp/→/← back, so either window steps the talk.
+// BroadcastChannel for a notes window opened by hand or reloaded, but not from
+// file://), and the notes window sends PageDown/PageUp/→/← back, so either
+// window steps the talk.
+import { el } from './dom.js';
 
 /** The notes of each slide, by slide id (www/presenter.js SLIDES). */
 export const NOTES = {
@@ -175,12 +177,6 @@ export function createNotesLink(onKey) {
 }
 
 const two = (n) => String(n).padStart(2, '0');
-/** An element with properties (id, textContent, …) and children. */
-const el = (tag, props = {}, ...kids) => {
-  const e = Object.assign(document.createElement(tag), props);
-  e.append(...kids);
-  return e;
-};
 
 /** The notes window (the page opened with `?notes`): replaces the page. */
 export function notesWindow() {

@@ -4,6 +4,8 @@
 // y range are clipped visibly: the line leaves the frame with a ▲/▼ mark
 // instead of running flat along the edge.
 
+import { el as htmlEl } from './dom.js';
+
 const NS = 'http://www.w3.org/2000/svg';
 export const PALETTE = ['#1f77b4', '#d62728', '#2ca02c', '#9467bd', '#ff7f0e', '#17becf',
   '#8c564b', '#e377c2', '#7f7f7f', '#bcbd22', '#393b79', '#637939', '#843c39'];
@@ -295,16 +297,11 @@ export function figure(container, id, caption) {
   if (!fig) {
     fig = document.createElement('figure');
     fig.id = id;
-    const el = (tag, props = {}, ...children) => {
-      const e = Object.assign(document.createElement(tag), props);
-      e.append(...children);
-      return e;
-    };
-    const button = (x, label) => { const e = el('button', { textContent: label }); e.dataset.x = x; return e; };
-    const summary = el('summary', { textContent: 'Export' });
+    const button = (x, label) => { const e = htmlEl('button', { textContent: label }); e.dataset.x = x; return e; };
+    const summary = htmlEl('summary', { textContent: 'Export' });
     summary.setAttribute('aria-label', 'Export this figure');
-    fig.append(el('div', { className: 'plot' }), el('figcaption', {}, el('span'),
-      el('details', { className: 'export' }, summary, el('div', {}, button('png', 'PNG'), button('svg', 'SVG'), button('csv', 'CSV')))));
+    fig.append(htmlEl('div', { className: 'plot' }), htmlEl('figcaption', {}, htmlEl('span'),
+      htmlEl('details', { className: 'export' }, summary, htmlEl('div', {}, button('png', 'PNG'), button('svg', 'SVG'), button('csv', 'CSV')))));
     container.appendChild(fig);
     fig.querySelector('figcaption').addEventListener('click', async (ev) => {
       const kind = ev.target.dataset?.x;

@@ -17,12 +17,6 @@ const FIELDS = [
   ['rseed', 'regret-seed'], ['at', 'regret-at'],
 ];
 
-export function parseAlphas(text) {
-  const list = text.split(/[,\s]+/).filter(Boolean).map(Number);
-  if (!list.length || list.length > 40 || !list.every((a) => Number.isFinite(a) && Math.abs(a) <= 100)) return null;
-  return [...new Set(list)].sort((a, b) => a - b);
-}
-
 export function createRegret(ctx) {
   const { state } = ctx;
   const pool = createPool({ spawn: newWorker });
@@ -59,8 +53,9 @@ export function createRegret(ctx) {
   let staleCurves = false;
 
   panel.run = () => {
-    const alphas = parseAlphas(state.ralphas);
-    if (!alphas) { ctx.setStatus('α values: 1 to 40 numbers in [−100, 100], separated by commas', 'error'); return; }
+    const r = check('ralphas', state.ralphas, 'α values');
+    if (r.error) { ctx.setStatus(`Regret: ${r.error}`, 'error'); return; }
+    const alphas = [...new Set(r.value.split(',').map(Number))].sort((a, b) => a - b);
     const config = {
       arms: state.rarms, horizon: state.horizon, runs: state.runs, update_every: state.every,
       eta0: state.reta0, decay: state.rdecay, noise: state.noise, seed: state.rseed,
@@ -154,7 +149,7 @@ export function createRegret(ctx) {
       c.line(sx.map((x, j) => [x, m[j]]), { color: colour(cv, i), dash: cv.alpha === null ? '6 3' : '' });
     });
     c.legend(curves.map((cv, i) => [label(cv.alpha), colour(cv, i)]));
-    const shown = curves;
+    const shown = curves; // the curves drawn (`curves` is replaced as more arrive)
     // At most CSV_CELLS numbers: a long horizon exports every k-th step (and the last), its step in the first column.
     const rows = () => {
       const every = Math.ceil((T * (1 + 2 * shown.length)) / CSV_CELLS);

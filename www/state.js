@@ -92,9 +92,9 @@ function loadControl(cat) {
 
 /** What each state key accepts, filled by loadCatalog from the catalog's
  * ranges: `{kind, …}` with kind one of real, int (min, max, allowed), bool,
- * choice (choices), numbers (q), alphas (ralphas), map, rewards (rw),
- * curves (kc, ckc: kept curves as JSON) and text (slide ids). Links and
- * boxes are checked against this one table. */
+ * choice (choices: env, mode, …, slide), numbers (q), alphas (ralphas), map,
+ * rewards (rw) and curves (kc, ckc: kept curves as JSON). Links and boxes are
+ * checked against this one table. */
 export const SCHEMA = {};
 
 /** The longest value of one key a link may carry (a 16×16 map is ~270). */
@@ -103,7 +103,7 @@ const MAX_RAW = 20000;
 const MAX_KEPT = 16;
 const MAX_KEPT_RUNS = 100;
 const MAX_LABEL = 120;
-/** Map cells the page accepts (the solver's limit: 256 cells). */
+/** The letters of a map's cells (the solver's: start, free, hole, goal, cliff, wall). */
 const MAP_CHARS = /^[SFHGC#]+$/;
 
 const real = (r) => ({ kind: 'real', min: r.min, max: r.max, allowed: r.allowed });
@@ -117,6 +117,7 @@ function loadSchema(cat, slides) {
   const choice = (...choices) => ({ kind: 'choice', choices, allowed: `one of ${choices.join(', ')}` });
   const bool = { kind: 'bool', allowed: '0 or 1' };
   const cells = cat.ranges.budgets.find((b) => b.name === 'map').limit;
+  const curves = { kind: 'curves', allowed: `a list of at most ${MAX_KEPT} kept curves` };
   Object.assign(SCHEMA, {
     alpha: real(r.alpha), eta: real(r.eta),
     // The bandit's boxes: up to 50 arms keep every chart legible.
@@ -132,69 +133,69 @@ function loadSchema(cat, slides) {
     iters: count('iterations'), gseed: SEED, speed: int(1, 60), gi: int(0, c.iterations.max),
     map: { kind: 'map', cells, allowed: `rows of S, F, H, G, C or # of equal length joined by /, at most ${cells} cells` },
     rw: { kind: 'rewards', cells, bound: 1e6, allowed: `cell:reward pairs (cells in [0, ${cells - 1}], |reward| ≤ 1e6) separated by commas` },
-    kc: { kind: 'curves', allowed: `a list of at most ${MAX_KEPT} kept curves` },
+    kc: curves,
     alpha2: real(r.alpha), slide: { kind: 'choice', choices: ['', ...slides], allowed: 'a slide of the presentation' },
     projector: bool,
     ctask: choice('pendulum', 'lqr1', 'lqr2'), ctemp: choice('tr', 'fixed'), cseed: SEED,
     ceps: real(cat.ranges.fa_epsilon), csamples: count('fa_samples'), cfeat: count('fa_features'),
     citers: count('iterations'), ci: int(0, c.iterations.max),
-    ckc: { kind: 'curves', allowed: `a list of at most ${MAX_KEPT} kept curves` },
+    ckc: curves,
   });
 }
 
-/** Thrown by `parse` for a value its key does not accept. */
-class Rejected extends Error {}
-const reject = (k) => { throw new Rejected(`${k} must be ${SCHEMA[k].allowed}`); };
+/** `parse`'s refusal of a value its key does not accept. */
+const reject = () => { throw new Error('refused'); };
 
 /** A number typed or linked: finite, not empty (Number('') is 0). */
 function number(raw) {
   const t = String(raw).trim();
   return t === '' ? NaN : Number(t);
 }
+/** The numbers of a list typed or linked, separated by commas or spaces. */
+const numbers = (raw) => raw.split(/[,\s]+/).filter(Boolean).map(number);
 
-/** The value of key `k` from its text (a link's or a box's), or throws a
- * Rejected naming the key and what it accepts. */
+/** The value of key `k` from its text (a link's or a box's); throws if `k` does not accept it. */
 function parse(k, raw) {
   const sc = SCHEMA[k];
-  if (raw.length > MAX_RAW) reject(k);
+  if (raw.length > MAX_RAW) reject();
   switch (sc.kind) {
     case 'real': case 'int': {
       const v = number(raw);
-      if (!Number.isFinite(v) || v < sc.min || v > sc.max || (sc.kind === 'int' && !Number.isInteger(v))) reject(k);
+      if (!Number.isFinite(v) || v < sc.min || v > sc.max || (sc.kind === 'int' && !Number.isInteger(v))) reject();
       return v + 0; // −0 is 0 (its link would read back as 0)
     }
     case 'bool':
       if (raw === '1' || raw === 'true') return true;
       if (raw === '0' || raw === 'false') return false;
-      return reject(k);
+      return reject();
     case 'choice':
-      if (!sc.choices.includes(raw)) reject(k);
+      if (!sc.choices.includes(raw)) reject();
       return raw;
     case 'numbers': {
-      const q = raw.split(/[,\s]+/).filter(Boolean).map(number);
-      if (q.length < sc.minLength || q.length > sc.maxLength || !q.every((v) => Number.isFinite(v) && Math.abs(v) <= sc.bound)) reject(k);
+      const q = numbers(raw);
+      if (q.length < sc.minLength || q.length > sc.maxLength || !q.every((v) => Number.isFinite(v) && Math.abs(v) <= sc.bound)) reject();
       return q.map((v) => v + 0);
     }
     case 'alphas': {
-      const a = raw.split(/[,\s]+/).filter(Boolean).map(number);
-      if (!a.length || a.length > sc.maxLength || !a.every((v) => Number.isFinite(v) && v >= sc.min && v <= sc.max)) reject(k);
+      const a = numbers(raw);
+      if (!a.length || a.length > sc.maxLength || !a.every((v) => Number.isFinite(v) && v >= sc.min && v <= sc.max)) reject();
       return a.join(',');
     }
     case 'map': {
       const rows = raw.split('/');
       const w = rows[0].length;
-      if (!w || rows.length * w > sc.cells || !rows.every((row) => row.length === w && MAP_CHARS.test(row))) reject(k);
+      if (!w || rows.length * w > sc.cells || !rows.every((row) => row.length === w && MAP_CHARS.test(row))) reject();
       return rows;
     }
     case 'rewards': {
       if (raw === '') return '';
       const pairs = raw.split(',').map((p) => p.split(':').map(number));
       if (pairs.length > sc.cells || !pairs.every((p) => p.length === 2 && Number.isInteger(p[0]) && p[0] >= 0 && p[0] < sc.cells
-        && Number.isFinite(p[1]) && Math.abs(p[1]) <= sc.bound)) reject(k);
+        && Number.isFinite(p[1]) && Math.abs(p[1]) <= sc.bound)) reject();
       return pairs.map(([i, v]) => `${i}:${v}`).join(',');
     }
-    case 'curves': return raw === '' ? '' : keptCurves(k, raw);
-    default: return reject(k);
+    case 'curves': return raw === '' ? '' : keptCurves(raw);
+    default: return reject();
   }
 }
 
@@ -209,13 +210,13 @@ const shallow = (v, depth) => v === null || typeof v !== 'object'
 /** Kept curves `[{l, s, n, r}]` (label, solver settings, iterations, runs) as
  * normalised JSON. The settings are a plain object the solver checks in full
  * when it recomputes the curve. */
-function keptCurves(k, raw) {
+function keptCurves(raw) {
   let list;
-  try { list = JSON.parse(raw); } catch { reject(k); }
+  try { list = JSON.parse(raw); } catch { reject(); }
   const ok = (c) => plain(c) && typeof c.l === 'string' && c.l.length <= MAX_LABEL && plain(c.s) && shallow(c.s, MAX_DEPTH)
     && Number.isInteger(c.n) && c.n >= 1 && c.n <= SCHEMA.iters.max
     && Number.isInteger(c.r) && c.r >= 1 && c.r <= MAX_KEPT_RUNS;
-  if (!Array.isArray(list) || list.length > MAX_KEPT || !list.every(ok)) reject(k);
+  if (!Array.isArray(list) || list.length > MAX_KEPT || !list.every(ok)) reject();
   return list.length ? JSON.stringify(list.map((c) => ({ l: plainText(c.l), s: c.s, n: c.n, r: c.r }))) : '';
 }
 
@@ -226,15 +227,16 @@ export function plainText(text) {
 }
 
 /**
- * Checks a box's text for key `k`: `{value}`, or `{error}` naming the key and
- * what it accepts (an empty box is an error, not 0).
+ * Checks a box's or a link's text for key `k`: `{value}`, or `{error}` saying
+ * what `name` (the key, or the box's label) accepts (an empty box is an
+ * error, not 0).
  */
-export function check(k, raw) {
+export function check(k, raw, name = k) {
   try {
     return { value: parse(k, String(raw)) };
-  } catch (e) {
-    // Anything else a value can make the parse throw (a RangeError, say) refuses it too.
-    return { error: e instanceof Rejected ? e.message : `${k} must be ${SCHEMA[k].allowed}` };
+  } catch {
+    // A refusal, or anything else a value can make the parse throw (a RangeError, say).
+    return { error: `${name} must be ${SCHEMA[k].allowed}` };
   }
 }
 
@@ -247,8 +249,7 @@ export function check(k, raw) {
 export function fromUrl(hash) {
   const s = { ...DEFAULTS };
   const rejected = [];
-  let params;
-  try { params = new URLSearchParams(String(hash).replace(/^#/, '')); } catch { params = new URLSearchParams(); }
+  const params = new URLSearchParams(String(hash).replace(/^#/, ''));
   const seen = new Set();
   for (const [k, raw] of params) {
     if (!Object.hasOwn(SCHEMA, k) || seen.has(k)) continue;
