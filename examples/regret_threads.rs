@@ -3,8 +3,8 @@
 //! gives the same bits. `cargo run --release --example regret_threads`
 //! (a measurement, not a test: on a loaded machine the times are noisy).
 
-use eppo::parallel::resolve_threads;
-use eppo::regret::{regret_threads, Config, Curve, Learner};
+use eppo::bandit::regret::{regret_threads, Config, Curve, Learner};
+use eppo::experiment::parallel::resolve_threads;
 use std::time::Instant;
 
 const SWEEP: [f64; 13] = [

@@ -7,7 +7,7 @@
 // the 1-worker run. Prints a table; never fails (a missing browser or pkg/
 // prints why and exits 0).
 //
-// node scripts/bench-browser.mjs [repeats=3]   (after wasm-pack build --target web --release)
+// node scripts/bench-browser.mjs [repeats=3]   (after scripts/pkg.sh)
 //
 // With --link [hash] it instead opens the page at a regret link that runs on
 // open (by default 12 α × 100 runs of horizon 10⁶) and waits for
@@ -153,7 +153,7 @@ function workerCpu(root = null) {
 }
 
 async function main() {
-  if (!fs.existsSync(path.join(ROOT, 'pkg', 'eppo_bg.wasm'))) return console.log('browser pool: skipped (pkg/ missing: wasm-pack build --target web --release)');
+  if (!fs.existsSync(path.join(ROOT, 'pkg', 'eppo_bg.wasm'))) return console.log('browser pool: skipped (pkg/ missing: scripts/pkg.sh)');
   let chromium;
   try {
     ({ chromium } = await import('playwright-core'));

@@ -10,8 +10,8 @@ export PATH="$PWD/node_modules/.bin:$PATH"
 scripts/setup.sh
 out=$(mktemp -d)
 cargo build --release --features bench --bin eppo-bench
-wasm-pack build --target nodejs --release --out-dir target/bench-pkg --out-name eppo -- --features bench >/dev/null 2>&1
-wasm-pack build --target web --release >/dev/null 2>&1
+wasm-pack build crates/wasm --target nodejs --release --out-dir ../../target/bench-pkg --out-name eppo -- --features bench >/dev/null 2>&1
+scripts/pkg.sh >/dev/null 2>&1
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'); single-threaded"
 target/release/eppo-bench > "$out/native.json"
 node scripts/bench.mjs "$out/native.json" "$PWD/target/bench-pkg" "$PWD/pkg/eppo_bg.wasm"

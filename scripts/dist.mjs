@@ -15,7 +15,7 @@ const OUT = path.join(ROOT, 'dist');
 const read = (f) => fs.readFileSync(path.join(ROOT, f), 'utf8');
 
 for (const f of ['pkg/eppo.js', 'pkg/eppo_bg.wasm']) {
-  if (!fs.existsSync(path.join(ROOT, f))) throw new Error(`${f} is missing: run wasm-pack build --target web --release`);
+  if (!fs.existsSync(path.join(ROOT, f))) throw new Error(`${f} is missing: run scripts/pkg.sh`);
 }
 fs.rmSync(OUT, { recursive: true, force: true });
 

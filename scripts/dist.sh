@@ -8,6 +8,6 @@ cd "$(dirname "$0")/.."
 export PATH="$PWD/node_modules/.bin:$PATH"
 if [ "${SKIP_BUILD:-0}" != 1 ]; then
   scripts/setup.sh
-  wasm-pack build --target web --release
+  scripts/pkg.sh
 fi
 node scripts/dist.mjs

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Prints the constant tables of src/fastmath.rs, computed with 60-digit
+"""Prints the constant tables of src/numerics/fastmath.rs, computed with 60-digit
 decimal arithmetic (Python's decimal module) and rounded to the nearest double.
 
 exp: 2^(j/128) = H_j (1 + T_j) for j = 0..127, H_j the nearest double, T_j the

@@ -12,8 +12,10 @@ log=$(mktemp -d)
 echo "== cargo fmt --check"
 cargo fmt --check
 echo "== cargo clippy (native, wasm32)"
-cargo clippy --all-targets -- -D warnings
-cargo clippy --all-targets --target wasm32-unknown-unknown -- -D warnings
+cargo clippy --workspace --all-targets -- -D warnings
+cargo clippy --workspace --all-targets --target wasm32-unknown-unknown -- -D warnings
+echo "== cargo doc"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --lib --no-deps --quiet
 
 # The suite's optimised builds skip LTO and use parallel codegen units: the
 # same IEEE arithmetic (Rust never contracts or reorders float operations), so
@@ -21,11 +23,11 @@ cargo clippy --all-targets --target wasm32-unknown-unknown -- -D warnings
 # release profile below.
 export CARGO_PROFILE_RELEASE_LTO=false CARGO_PROFILE_RELEASE_CODEGEN_UNITS=16
 echo "== cargo test (native)"
-cargo test --release 2>&1 | tee "$log/native.txt"
-echo "== wasm-pack test --node"
-wasm-pack test --node --release 2>&1 | tee "$log/node.txt"
+cargo test --workspace --release 2>&1 | tee "$log/native.txt"
+echo "== wasm-pack test --node (the library, then the wasm boundary)"
+{ wasm-pack test --node --release && wasm-pack test --node --release crates/wasm; } 2>&1 | tee "$log/node.txt"
 echo "== the page in headless Chromium"
-env -u CARGO_PROFILE_RELEASE_LTO -u CARGO_PROFILE_RELEASE_CODEGEN_UNITS wasm-pack build --target web --release
+env -u CARGO_PROFILE_RELEASE_LTO -u CARGO_PROFILE_RELEASE_CODEGEN_UNITS scripts/pkg.sh
 echo "== the page's modules under Node (the URL codec)"
 node --test tests/www/ 2>&1 | tee "$log/modules.txt"
 node --test tests/browser/ 2>&1 | tee "$log/browser.txt"

@@ -4,10 +4,10 @@
 //! work is not optimised away and native and wasm can be compared.
 
 use crate::bandit::{improve_into, uniform};
-use crate::envs::EnvName;
-use crate::policy_iteration::{run, Runs};
-use crate::sampling::normals;
-use crate::settings::{PolicyIteration, Regret, SWEEP_ALPHAS as SWEEP};
+use crate::experiment::{PolicyIteration, Regret, SWEEP_ALPHAS as SWEEP};
+use crate::numerics::random::normals;
+use crate::tabular::envs::EnvName;
+use crate::tabular::policy_iteration::{run, Runs};
 
 /// A workload: its name, how many operations one call does (figures are per
 /// operation), the unit of an operation, and the target per operation in ms.
@@ -221,8 +221,8 @@ const fn worst_step_row(name: &'static str) -> Workload {
 /// Newton steps (ties: the most evaluations) of the 40. Built by the
 /// harness's untimed warm-up call; a clock is not available in wasm, so the
 /// step is chosen by its work.
-fn worst_step_runners() -> &'static [crate::policy_iteration::Runner] {
-    static CACHE: std::sync::OnceLock<Vec<crate::policy_iteration::Runner>> =
+fn worst_step_runners() -> &'static [crate::tabular::policy_iteration::Runner] {
+    static CACHE: std::sync::OnceLock<Vec<crate::tabular::policy_iteration::Runner>> =
         std::sync::OnceLock::new();
     CACHE.get_or_init(|| {
         WORST_STEP_ALPHAS

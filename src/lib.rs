@@ -5,27 +5,42 @@
 //! update from ε-greedy (α → −∞) through KL (α = 1) and Pearson χ² (α = 2) to
 //! ε-elimination (α → +∞); η is the temperature.
 //!
-//! * [`divergence`]: `f_α`, its derivatives and conjugate, `D_α(p‖q)`;
-//! * [`lambda`]: the normalising multiplier λ shared by all updates;
-//! * [`bandit`]: the bandit policy improvement and its iteration;
-//! * [`regret`]: the paper's regret experiment and UCB1;
-//! * [`mdp`]: tabular MDPs, long-run distributions, gains, the optimal gain;
-//! * [`envs`]: the paper's chain, cliffwalking and frozenlake, and grid worlds;
-//! * [`dual`]: one policy-iteration step's problem (eq. 6) and its certificates;
-//! * [`primal`]: its interior-point Newton solve in the weights ρ/ρ₀;
-//! * [`policy_iteration`]: exact and sampled policy iteration with temperature control;
-//! * [`sampling`]: seeded portable randomness; [`linalg`]: dense solves;
-//! * [`approx`]: Algorithm 1 with function approximation (features, critic, actors, LQR, pendulum);
-//! * [`fastmath`]: table-driven `exp`, `ln`, `ln_1p`, `exp_m1` and `sin_cos`, the same bits on every target;
-//! * [`termination`]: why a solver stopped;
-//! * [`parallel`]: independent runs over threads, merged in run order;
-//! * [`sweep`]: grids of settings as JSON Lines, split into shards;
-//! * [`ranges`]: the one table of accepted ranges and work budgets;
-//! * [`settings`]: one typed settings struct per experiment, shared by the CLI,
-//!   the wasm boundary, the figures and the benchmarks, and its [`settings::catalog`].
+//! The folders, each using only those above it:
 //!
-//! The maths is pure Rust; only the `wasm` module (built for wasm32) touches JS.
-//! The figures (plotting) live in the `eppo` binary, not in this library.
+//! * [`core`]: `f_α`, its conjugate and `D_α(p‖q)` ([`core::divergence`]), the
+//!   normaliser λ every update shares ([`core::lambda`]), why a solver stopped,
+//!   the error type and the one table of accepted ranges;
+//! * [`numerics`]: table-driven `exp`, `ln`, `sin_cos` with the same bits on
+//!   every target, seeded random streams, dense linear algebra;
+//! * [`bandit`]: the bandit improvement (§5.1, Fig. 1) and the regret protocol
+//!   with UCB1 (Figs. 2, 3);
+//! * [`tabular`]: MDPs, the paper's environments, one policy-iteration step
+//!   (eq. 6) with its dual and primal solvers, exact and sampled policy iteration;
+//! * [`approx`]: Algorithm 1 with function approximation (LQR, the pendulum);
+//! * [`experiment`]: one settings type per experiment, the paper's presets, the
+//!   catalog the page reads, sweeps and the parallel runs.
+//!
+//! The maths is pure Rust with no JS or CLI dependency: the `eppo` binary
+//! (crates/cli) and the wasm boundary (crates/wasm) are crates of their own.
+//!
+//! # Quick start
+//!
+//! One bandit improvement at α = ½ (§5.1): arms worth more than λ gain
+//! probability, and the new policy stays close to the uniform one in `D_½`.
+//!
+//! ```
+//! use eppo::bandit::{improve, uniform};
+//! use eppo::core::divergence::divergence;
+//!
+//! let q = [1.0, 0.5, 0.0];
+//! let pi0 = uniform(3);
+//! let step = improve(&pi0, &q, 0.5, 1.0)?;
+//! assert!((step.policy.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+//! assert!(step.policy[0] > pi0[0] && step.policy[2] < pi0[2]);
+//! let d = divergence(0.5, &step.policy, &pi0)?;
+//! assert!(d > 0.0);
+//! # Ok::<(), eppo::Error>(())
+//! ```
 #![forbid(unsafe_code)]
 #![deny(clippy::float_cmp)]
 // The platforms' exp, ln, sin... differ in the last bit between native and
@@ -37,25 +52,9 @@ pub mod approx;
 pub mod bandit;
 #[cfg(feature = "bench")]
 pub mod bench;
-pub mod divergence;
-pub mod dual;
-pub mod envs;
-pub mod error;
-pub mod fastmath;
-pub mod lambda;
-pub mod linalg;
-pub mod mdp;
-pub mod parallel;
-pub mod policy_iteration;
-pub mod primal;
-pub mod ranges;
-pub mod regret;
-pub mod sampling;
-pub mod settings;
-pub mod sweep;
-pub mod termination;
+pub mod core;
+pub mod experiment;
+pub mod numerics;
+pub mod tabular;
 
-#[cfg(target_arch = "wasm32")]
-pub mod wasm;
-
-pub use error::Error;
+pub use crate::core::error::Error;

@@ -7,10 +7,10 @@ use eppo::approx::actor::{Gaussian, Softmax, SOFTMAX_RIDGE};
 use eppo::approx::critic::{SampleDual, Temperature as CriticTemperature, Unknowns};
 use eppo::approx::tasks::{angle_normalize, lyapunov, Lqr, Pendulum};
 use eppo::approx::{Runner, Settings, TaskName, Temperature};
-use eppo::dual::{Dual, Pair};
-use eppo::envs::EnvName;
-use eppo::policy_iteration as pi;
-use eppo::sampling::{stream, Gauss};
+use eppo::numerics::random::{stream, Gauss};
+use eppo::tabular::dual::{Dual, Pair};
+use eppo::tabular::envs::EnvName;
+use eppo::tabular::policy_iteration as pi;
 use rand::Rng;
 use wasm_bindgen_test::wasm_bindgen_test;
 
@@ -396,7 +396,7 @@ fn pendulum_defaults_swing_up_in_8_of_10_runs() {
     assert!(ups >= 8, "{ups} of 10 swing up");
 }
 
-/// The tabular dual of `eppo::dual` on the empirical model of a batch.
+/// The tabular dual of `eppo::tabular::dual` on the empirical model of a batch.
 fn tabular_dual(b: &eppo::approx::algorithm::Batch, states: usize, actions: usize) -> Dual {
     let n = b.rewards.len();
     let mut count = vec![0usize; states * actions];

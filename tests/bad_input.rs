@@ -1,8 +1,8 @@
 //! Bad input: each case asserts its error, natively and under Node.
 
+use eppo::bandit::regret::{regret, Config, Learner};
 use eppo::bandit::{improve, iterate};
-use eppo::divergence::divergence;
-use eppo::regret::{regret, Config, Learner};
+use eppo::core::divergence::divergence;
 use eppo::Error;
 use wasm_bindgen_test::wasm_bindgen_test;
 

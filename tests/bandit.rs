@@ -1,10 +1,10 @@
 //! The bandit policy improvement and the regret experiment, natively and under Node.
 
 use approx::{abs_diff_eq, assert_relative_eq};
+use eppo::bandit::regret::{regret, Config, Learner};
 use eppo::bandit::{improve, iterate, regime, uniform, Regime, DETERMINISTIC};
-use eppo::divergence::{conj_prime, divergence};
-use eppo::regret::{regret, Config, Learner};
-use eppo::settings::Arms;
+use eppo::core::divergence::{conj_prime, divergence};
+use eppo::experiment::Arms;
 use wasm_bindgen_test::wasm_bindgen_test;
 
 /// Ten arm values in the spirit of Figure 1 (a fixed draw of N(0, 1)).

@@ -2,7 +2,7 @@
 //! Runs natively (`cargo test`) and under Node (`wasm-pack test --node`).
 
 use approx::assert_relative_eq;
-use eppo::divergence::*;
+use eppo::core::divergence::*;
 use wasm_bindgen_test::wasm_bindgen_test;
 
 const ALPHAS: &[f64] = &[

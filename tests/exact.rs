@@ -2,11 +2,13 @@
 //! over the α slider, the sampled fits against the paper's Fig. 4, and the
 //! regressions of issue 13 (natively and under Node).
 
-use eppo::dual::{Dual, Pair, MAX_EVALUATIONS, MAX_NEWTON, MAX_TRUST_EVALS, MAX_TRUST_EVALUATIONS};
-use eppo::envs::EnvName;
-use eppo::mdp::Mdp;
-use eppo::policy_iteration::{run, Config, Fit, Iteration, Mode, Runner, Temperature};
-use eppo::termination::Termination;
+use eppo::core::termination::Termination;
+use eppo::tabular::dual::{
+    Dual, Pair, MAX_EVALUATIONS, MAX_NEWTON, MAX_TRUST_EVALS, MAX_TRUST_EVALUATIONS,
+};
+use eppo::tabular::envs::EnvName;
+use eppo::tabular::mdp::Mdp;
+use eppo::tabular::policy_iteration::{run, Config, Fit, Iteration, Mode, Runner, Temperature};
 use wasm_bindgen_test::wasm_bindgen_test;
 
 /// The exact dual of `policy` on `mdp` (ρ₀ = μπ), as policy iteration builds it.
@@ -316,28 +318,28 @@ fn nearly_decomposable_policies_have_a_stationary_distribution() {
     certified("α=−1 ε=0.1", &its, 1e-9);
     assert!(its.iter().any(|it| it.applied));
     // A two-state chain linked by 1e-200 both ways: π = (1/2, 1/2).
-    let m = eppo::mdp::Mdp::new(
+    let m = eppo::tabular::mdp::Mdp::new(
         0,
         vec![
             vec![vec![
-                eppo::mdp::Outcome {
+                eppo::tabular::mdp::Outcome {
                     p: 1.0 - 1e-200,
                     next: 0,
                     reward: 0.0,
                 },
-                eppo::mdp::Outcome {
+                eppo::tabular::mdp::Outcome {
                     p: 1e-200,
                     next: 1,
                     reward: 1.0,
                 },
             ]],
             vec![vec![
-                eppo::mdp::Outcome {
+                eppo::tabular::mdp::Outcome {
                     p: 1e-200,
                     next: 0,
                     reward: 0.0,
                 },
-                eppo::mdp::Outcome {
+                eppo::tabular::mdp::Outcome {
                     p: 1.0 - 1e-200,
                     next: 1,
                     reward: 1.0,

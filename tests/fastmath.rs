@@ -3,7 +3,7 @@
 //! reference is glibc, itself within about 0.5 ulp; under Node it is Rust's
 //! libm), with the IEEE special values exact.
 
-use eppo::fastmath;
+use eppo::numerics::fastmath;
 use wasm_bindgen_test::wasm_bindgen_test;
 
 /// Points per function and family: millions natively, fewer under Node.

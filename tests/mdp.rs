@@ -1,9 +1,9 @@
 //! MDPs, environments and entropic policy iteration, natively and under Node.
 
-use eppo::envs::{chain, ChainParams, EnvName, Grid};
-use eppo::mdp::{Mdp, Outcome};
-use eppo::policy_iteration::{run, Config, Iteration, Mode, Runner, Temperature};
-use eppo::settings::{ModeName, PolicyIteration};
+use eppo::experiment::{ModeName, PolicyIteration};
+use eppo::tabular::envs::{chain, ChainParams, EnvName, Grid};
+use eppo::tabular::mdp::{Mdp, Outcome};
+use eppo::tabular::policy_iteration::{run, Config, Iteration, Mode, Runner, Temperature};
 use wasm_bindgen_test::wasm_bindgen_test;
 
 /// Exact mode with a fixed η (`decay = 1`), from the settings model.
@@ -485,7 +485,7 @@ fn sampled_steps_vanish_as_the_temperature_grows() {
                 samples: name.preset().samples,
             },
             seed: 0,
-            fit: eppo::policy_iteration::Fit::Proximal,
+            fit: eppo::tabular::policy_iteration::Fit::Proximal,
         };
         let mut r = Runner::new(mdp.clone(), cfg).unwrap();
         let it = r.step().unwrap();

@@ -2,9 +2,9 @@
 //! digests that are the same natively and in wasm.
 
 use eppo::approx::{Runner, Settings, TaskName};
-use eppo::envs::EnvName;
-use eppo::policy_iteration::{self, Fit, Mode, Temperature};
-use eppo::regret::{self, Learner};
+use eppo::bandit::regret::{self, Learner};
+use eppo::tabular::envs::EnvName;
+use eppo::tabular::policy_iteration::{self, Fit, Mode, Temperature};
 use wasm_bindgen_test::wasm_bindgen_test;
 
 /// FNV-1a over the bit patterns: equal digests mean equal bits (up to an
@@ -180,7 +180,7 @@ fn policy_iteration_runs_are_bit_identical_for_one_two_and_four_threads() {
 }
 
 /// The digests of these runs, pinned, and the same natively and under Node:
-/// the library's transcendentals are `eppo::fastmath` on both targets.
+/// the library's transcendentals are `eppo::numerics::fastmath` on both targets.
 ///
 /// Re-pinned when fastmath replaced the platforms' exp/ln/ln_1p/exp_m1/sin/cos
 /// (natively glibc): against the glibc build the regret curves, the tabular
@@ -218,7 +218,7 @@ fn results_are_pinned_and_the_same_on_every_target() {
     for (name, d) in ["mean", "ci95", "first"].iter().zip(pi_digests(&out)) {
         got.push((format!("frozenlake sampled {name}"), d));
     }
-    let q = eppo::sampling::normals(20, 5);
+    let q = eppo::numerics::random::normals(20, 5);
     for alpha in [-10.0, 0.0, 0.5, 1.0, 2.0, 10.0] {
         let u = eppo::bandit::improve(&eppo::bandit::uniform(20), &q, alpha, 0.7).unwrap();
         let mut v = u.policy.clone();

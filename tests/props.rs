@@ -5,7 +5,7 @@
 
 use approx::{abs_diff_eq, relative_eq};
 use eppo::bandit::{improve, iterate};
-use eppo::divergence::divergence;
+use eppo::core::divergence::divergence;
 use proptest::prelude::*;
 
 /// `|Σπ − 1|` allowed (issue 13).

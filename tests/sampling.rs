@@ -2,7 +2,7 @@
 //! streams are ChaCha8, so the same seeds give the same statistics on both.
 
 use approx::assert_abs_diff_eq;
-use eppo::sampling::{normals, stream, Categorical};
+use eppo::numerics::random::{normals, stream, Categorical};
 use wasm_bindgen_test::wasm_bindgen_test;
 
 /// Draws per test.

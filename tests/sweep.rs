@@ -1,8 +1,8 @@
 //! Grid sweeps: a fixed expansion order, shards whose union is the whole
 //! output, and clear errors for bad shard strings.
 
-use eppo::regret::{self, Learner};
-use eppo::sweep::{run_lines, Grid, Shard};
+use eppo::bandit::regret::{self, Learner};
+use eppo::experiment::sweep::{run_lines, Grid, Shard};
 use wasm_bindgen_test::wasm_bindgen_test;
 
 fn grid() -> Grid {

@@ -15,13 +15,13 @@
 //! the batch says nothing about (a one-hot state never visited) keep their
 //! old value, as the tabular fit keeps the old policy there.
 
-use crate::approx::dense::{
+use crate::core::error::{check_finite_vec, check_range, Error};
+use crate::core::termination::Termination;
+use crate::numerics::dense::{
     cholesky, dot, floor_eigenvalues, mirror_upper, rank_one_upper_bordered, solve_damped,
 };
-use crate::error::{check_finite_vec, check_range, Error};
-use crate::fastmath;
-use crate::sampling::Gauss;
-use crate::termination::Termination;
+use crate::numerics::fastmath;
+use crate::numerics::random::Gauss;
 use rand::Rng;
 use serde::Serialize;
 

@@ -28,10 +28,10 @@ use crate::approx::actor::{Fit, Gaussian, Softmax, SOFTMAX_RIDGE};
 use crate::approx::critic::{self, SampleDual};
 use crate::approx::features::Features;
 use crate::approx::tasks::{ActionSpace, Riccati, Task, TaskName};
-use crate::error::{check_range, Error};
-use crate::ranges::{self, product};
-use crate::sampling::{categorical, cumulative, stream, Gauss};
-use crate::termination::Termination;
+use crate::core::error::{check_range, Error};
+use crate::core::ranges::{self, product};
+use crate::core::termination::Termination;
+use crate::numerics::random::{categorical, cumulative, stream, Gauss};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -105,7 +105,7 @@ pub struct Settings {
     /// Tabular tasks only: after the N samples, run on until the chain is
     /// back at the start state (at most N more), so that the batch is a union
     /// of whole cycles from the start state, as in the tabular sampled mode
-    /// ([`crate::policy_iteration`]); otherwise exactly N samples.
+    /// ([`crate::tabular::policy_iteration`]); otherwise exactly N samples.
     pub whole_cycles: bool,
     /// The softmax actor's ridge ν toward its previous θ
     /// ([`crate::approx::actor::Softmax::fit`]).
@@ -164,7 +164,7 @@ impl Default for Settings {
 }
 
 /// The ranges [`Settings::check`] enforces (as tuples, for readers of the
-/// old names; the named ranges are in [`crate::ranges`]).
+/// old names; the named ranges are in [`crate::core::ranges`]).
 pub const SAMPLES_RANGE: (usize, usize) = (
     ranges::FA_SAMPLES.min as usize,
     ranges::FA_SAMPLES.max as usize,

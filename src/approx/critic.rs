@@ -8,7 +8,7 @@
 //!
 //! `G(w, η) = min_λ η Σ_t b_t f*_+((A_t − λ)/η) + λ [+ ηε] + (ν/2)‖w‖²`,
 //!
-//! λ solved by [`crate::lambda::solve`] (the κ clamp of α > 1 is the clamped
+//! λ solved by `core::lambda::solve` (the κ clamp of α > 1 is the clamped
 //! `f*_+`, exactly as in the tabular dual). `[+ ηε]` is the trust-region form
 //! of §3.5, where η is an unknown too; otherwise η is fixed. With
 //! `ρ_t = b_t f*′_+(y_t)` (`Σ ρ = 1`) and `y_t = (A_t − λ)/η`:
@@ -20,7 +20,7 @@
 //!   with `u_t = ρ_t/(η(1 + (α−1)y_t))` and `m = Σ u_t v′_t`, plus `νI` on w.
 //!
 //! Both are sums of rank-one terms over the samples, built in one pass
-//! without allocation ([`crate::approx::dense::rank_one_upper`]).
+//! without allocation ([`crate::numerics::dense::rank_one_upper`]).
 //!
 //! The dual is solved in standardised units: each column of Δφ is divided by
 //! its standard deviation over the batch and the rewards by theirs (η and λ
@@ -29,12 +29,12 @@
 //! constant zero (one-hot states never met) are left out and keep their old
 //! weight.
 
-use crate::approx::dense::{cholesky_solve, dot, factor_damped, mirror_upper, rank_one_upper};
-use crate::divergence::divergence_unchecked;
-use crate::error::{check_finite_vec, Error};
-use crate::fastmath;
-use crate::lambda::{self, Lambda};
-use crate::termination::Termination;
+use crate::core::divergence::divergence_unchecked;
+use crate::core::error::{check_finite_vec, Error};
+use crate::core::lambda::{self, Lambda};
+use crate::core::termination::Termination;
+use crate::numerics::dense::{cholesky_solve, dot, factor_damped, mirror_upper, rank_one_upper};
+use crate::numerics::fastmath;
 use serde::Serialize;
 
 /// The ridge ν on the standardised critic weights: keeps the dual strictly
@@ -844,7 +844,7 @@ fn max_abs(v: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sampling::normals;
+    use crate::numerics::random::normals;
     use wasm_bindgen_test::wasm_bindgen_test;
 
     /// The Hessian–vector product of the conjugate-gradient steps is the

@@ -12,9 +12,9 @@
 //! * quadratic: `x_i x_j` (i ≤ j) followed by `x_i` (the value of an LQR policy
 //!   with an offset lies in their span).
 
-use crate::error::{check_finite_vec, Error};
-use crate::fastmath;
-use crate::sampling::{stream, Gauss};
+use crate::core::error::{check_finite_vec, Error};
+use crate::numerics::fastmath;
+use crate::numerics::random::{stream, Gauss};
 use rand::Rng;
 
 /// The most features a set may have.

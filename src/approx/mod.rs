@@ -9,7 +9,7 @@
 //! * [`tasks`]: LQR with its Riccati and Lyapunov certificates, the pendulum, the tabular tasks;
 //! * [`algorithm`]: the iteration, its settings and temperature control;
 //! * [`report`]: a whole experiment as one serialisable result ([`run`]);
-//! * [`dense`]: the small dense linear algebra they share.
+//! * the small dense linear algebra they share is [`crate::numerics::dense`].
 
 // Dense matrix code reads best with explicit indices (`a[i * n + j]`).
 #![allow(clippy::needless_range_loop)]
@@ -17,7 +17,6 @@
 pub mod actor;
 pub mod algorithm;
 pub mod critic;
-pub mod dense;
 pub mod features;
 pub mod report;
 pub mod tasks;

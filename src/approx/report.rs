@@ -10,10 +10,10 @@
 
 use crate::approx::algorithm::{Iteration, Runner, Settings};
 use crate::approx::tasks::{Pendulum, Task};
-use crate::error::Error;
-use crate::policy_iteration::mean_ci95;
-use crate::sampling::{stream, Gauss};
-use crate::termination::Termination;
+use crate::core::error::Error;
+use crate::core::termination::Termination;
+use crate::numerics::random::{stream, Gauss};
+use crate::tabular::policy_iteration::mean_ci95;
 use serde::Serialize;
 
 /// Steps of the final rollout.
@@ -228,7 +228,7 @@ pub fn run_threads(
 ) -> Result<Report, Error> {
     settings.check()?;
     let mut runs = Vec::with_capacity(settings.runs);
-    crate::parallel::try_fold_runs(
+    crate::experiment::parallel::try_fold_runs(
         settings.runs,
         threads,
         1,

@@ -18,13 +18,13 @@
 //!   `(cos θ, sin θ, θ̇)`.
 //! * Tabular: the state index as a one-entry vector, an action index likewise.
 
-use crate::approx::dense::{cholesky, matmul, solve_damped, trace, transpose};
-use crate::envs::EnvName;
-use crate::error::{check_finite_vec, printable, Error};
-use crate::fastmath;
-use crate::mdp::Mdp;
-use crate::sampling::Gauss;
-use crate::termination::Termination;
+use crate::core::error::{check_finite_vec, printable, Error};
+use crate::core::termination::Termination;
+use crate::numerics::dense::{cholesky, matmul, solve_damped, trace, transpose};
+use crate::numerics::fastmath;
+use crate::numerics::random::Gauss;
+use crate::tabular::envs::EnvName;
+use crate::tabular::mdp::Mdp;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -194,7 +194,7 @@ impl Lqr {
                 reason: "must be positive definite".into(),
             });
         }
-        crate::error::check_range("initial_std", initial_std, 1e-9, 1e9, "in [1e-9, 1e9]")?;
+        crate::core::error::check_range("initial_std", initial_std, 1e-9, 1e9, "in [1e-9, 1e9]")?;
         Ok(Lqr {
             n,
             m,
@@ -344,7 +344,7 @@ impl Lqr {
         }
         let mut xbar = matmul(&self.b, offset, n, m, 1);
         let mut lu = imf.clone();
-        if !crate::linalg::lu_solve(&mut lu, &mut xbar, n, 1e-14) {
+        if !crate::numerics::linalg::lu_solve(&mut lu, &mut xbar, n, 1e-14) {
             return None;
         }
         let mut ubar = matmul(gain, &xbar, m, n, 1);

@@ -1,7 +1,7 @@
 //! Calls one of fastmath::{exp, ln, ln_1p, exp_m1} or its std counterpart n times
 //! over a fixed sweep of inputs; the same code natively and as a bare wasm export.
 
-use eppo::fastmath;
+use eppo::numerics::fastmath;
 
 fn input(which: u32, i: u32, n: u32) -> f64 {
     let t = (i as f64 + 0.5) / n as f64;

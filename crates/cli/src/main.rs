@@ -1,19 +1,18 @@
 //! `eppo`: the solver from the command line. Each subcommand is a settings
-//! struct of `eppo::settings` (clap derive) and prints, as one JSON object,
+//! struct of `eppo::experiment` (clap derive) and prints, as one JSON object,
 //! what the library's result type serialises to: the same object the wasm
 //! boundary hands the page. Bad input exits with code 2 and one `error: …` line.
 
-#[cfg(not(target_arch = "wasm32"))]
-mod figures;
+use eppo_cli::figures;
 
 use clap::{Parser, Subcommand};
 use eppo::approx::TaskName;
-use eppo::envs::EnvName;
-use eppo::error::printable;
-use eppo::settings::{
+use eppo::core::error::printable;
+use eppo::experiment::sweep::{Grid, Shard, MAX_GRID_BYTES};
+use eppo::experiment::{
     BanditRun, BanditStep, Divergence, FunctionApproximation, PolicyIteration, Regret, TaskView,
 };
-use eppo::sweep::{Grid, Shard, MAX_GRID_BYTES};
+use eppo::tabular::envs::EnvName;
 use serde::Serialize;
 use std::io::{Read, Write};
 use std::path::PathBuf;
@@ -120,11 +119,10 @@ struct EnvTable<'a> {
     states: usize,
     actions: usize,
     start: usize,
-    transitions: &'a [Vec<Vec<eppo::mdp::Outcome>>],
+    transitions: &'a [Vec<Vec<eppo::tabular::mdp::Outcome>>],
 }
 
 /// `eppo figures`' output.
-#[cfg(not(target_arch = "wasm32"))]
 #[derive(Serialize)]
 struct Written {
     files: Vec<String>,
@@ -146,7 +144,7 @@ fn run(command: Command) -> Result<Option<String>, String> {
         Command::RegretRuns { settings, threads } => json(settings.run_threads(threads, |_| true)),
         Command::Mdp { settings, threads } => json(settings.run_threads(threads, |_| true)),
         Command::Fa { settings, threads } => json(settings.run(threads, |_| true)),
-        Command::Catalog => json(Ok(eppo::settings::catalog())),
+        Command::Catalog => json(Ok(eppo::experiment::catalog())),
         Command::Env {
             name: EnvArg::Continuous(t),
         } => json(TaskView::of(t)),
@@ -179,7 +177,7 @@ fn run(command: Command) -> Result<Option<String>, String> {
 
 /// `eppo sweep`: the shard's cells as JSON Lines on stdout.
 fn sweep(path: &std::path::Path, shard: Shard, threads: usize) -> Result<(), String> {
-    eppo::ranges::THREADS
+    eppo::core::ranges::THREADS
         .check(threads)
         .map_err(|e| e.to_string())?;
     let mut bytes = Vec::new();
@@ -197,7 +195,7 @@ fn sweep(path: &std::path::Path, shard: Shard, threads: usize) -> Result<(), Str
     let grid: Grid = serde_json::from_slice(&bytes)
         .map_err(|e| format!("the grid {} is not valid: {e}", path.display()))?;
     let mut out = std::io::stdout().lock();
-    eppo::sweep::run_lines(&grid, shard, threads, |line| {
+    eppo::experiment::sweep::run_lines(&grid, shard, threads, |line| {
         writeln!(out, "{line}")?;
         out.flush()
     })
@@ -205,13 +203,6 @@ fn sweep(path: &std::path::Path, shard: Shard, threads: usize) -> Result<(), Str
     .map_err(|e| e.to_string())
 }
 
-#[cfg(target_arch = "wasm32")]
-fn figures_to(_: PathBuf, _: bool, _: u64) -> Result<String, String> {
-    Err("figures are drawn by the native build only".into())
-}
-
-/// Computes and writes the figures.
-#[cfg(not(target_arch = "wasm32"))]
 fn figures_to(out: PathBuf, quick: bool, seed: u64) -> Result<String, String> {
     let figs = figures::compute(quick, seed).map_err(|e| e.to_string())?;
     let files = figures::write(&figs, &out).map_err(|e| e.to_string())?;

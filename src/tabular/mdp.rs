@@ -3,7 +3,7 @@
 //!
 //! A policy is a flat row-major `S × A` table, `π[s·A + a] = π(a|s)`.
 
-use crate::error::{short, Error};
+use crate::core::error::{short, Error};
 use serde::{Deserialize, Serialize};
 
 /// Tolerance on `|Σ p − 1|` of a transition row.
@@ -163,7 +163,7 @@ impl Mdp {
         }
         for (s, row) in policy.chunks(self.actions).enumerate() {
             let ok = row.iter().all(|p| p.is_finite() && *p >= 0.0)
-                && (row.iter().sum::<f64>() - 1.0).abs() <= crate::error::DISTRIBUTION_TOL;
+                && (row.iter().sum::<f64>() - 1.0).abs() <= crate::core::error::DISTRIBUTION_TOL;
             if !ok {
                 return Err(Error::NotDistribution {
                     name: "policy",

@@ -1,6 +1,6 @@
 //! The one table of what every experiment accepts: the range of each
 //! parameter and the budgets that bound the work and the output of an
-//! accepted input. [`crate::settings`] checks settings against it, the CLI's
+//! accepted input. [`crate::experiment`] checks settings against it, the CLI's
 //! help and the page's sliders read it (the page through `catalog()`).
 //!
 //! ## How the old disagreements were resolved
@@ -8,11 +8,11 @@
 //!   updates are ε-greedy / ε-elimination to machine precision and the
 //!   trust-region search costs seconds per iteration; the maths functions
 //!   themselves (`divergence`, `bandit::improve`) keep their wider domain
-//!   `[−1000, 1000]` ([`crate::error::ALPHA_MAX`]).
+//!   `[−1000, 1000]` ([`crate::core::error::ALPHA_MAX`]).
 //! * η, η₀: one range `[1e-6, 1e6]` for the bandit step, the regret schedule and
 //!   policy iteration (the policy-iteration solver's range, which the
 //!   trust-region search also uses). The λ solve's own domain `[1e-9, 1e9]`
-//!   ([`crate::error::ETA_MIN`]) stays wider so that decaying schedules, floored
+//!   ([`crate::core::error::ETA_MIN`]) stays wider so that decaying schedules, floored
 //!   there, never leave it.
 //!
 //! ## Budgets
@@ -29,7 +29,7 @@
 //! | function-approximation work | runs × iterations × samples × features² | 2·10¹¹ |
 //! | function-approximation output | iterations × (features + 1) × actions | 2 000 000 |
 
-use crate::error::Error;
+use crate::core::error::Error;
 use serde::Serialize;
 
 /// The range of a real parameter.
@@ -51,7 +51,7 @@ impl Real {
     /// # Errors
     /// [`Error::Parameter`] naming the parameter and its range.
     pub fn check(&self, v: f64) -> Result<f64, Error> {
-        crate::error::check_range(self.name, v, self.min, self.max, self.allowed)
+        crate::core::error::check_range(self.name, v, self.min, self.max, self.allowed)
     }
 }
 
@@ -210,7 +210,7 @@ pub const SAMPLED_TRANSITIONS: Budget = budget(
     200_000_000,
 );
 /// Dense solves of policy iteration, each `O(states³)`: one solve per step
-/// with a schedule, up to [`crate::dual::MAX_TRUST_EVALS`] with a trust region.
+/// with a schedule, up to [`crate::tabular::dual::MAX_TRUST_EVALS`] with a trust region.
 pub const PI_WORK: Budget = budget(
     "policy iteration",
     "runs × iterations × solves per step (1, or 60 with a trust region) × states³",
@@ -223,8 +223,12 @@ pub const PI_OUTPUT: Budget = budget(
     2_000_000,
 );
 /// A grid map, checked before it is parsed (4 actions per cell, at most
-/// [`crate::mdp::MAX_PAIRS`] pairs).
-pub const MAP_CELLS: Budget = budget("map", "rows × columns", (crate::mdp::MAX_PAIRS / 4) as u64);
+/// [`crate::tabular::mdp::MAX_PAIRS`] pairs).
+pub const MAP_CELLS: Budget = budget(
+    "map",
+    "rows × columns",
+    (crate::tabular::mdp::MAX_PAIRS / 4) as u64,
+);
 
 /// Function approximation: one batch holds `samples × features` feature
 /// differences (8 bytes each), allocated before the dual is built.

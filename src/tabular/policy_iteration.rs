@@ -1,11 +1,11 @@
 //! Entropic proximal policy iteration (paper §3, Algorithm 1, Figure 4).
 //!
 //! Each iteration takes the state-action distribution ρ₀ of the current
-//! policy, minimises the dual of [`crate::dual`] and sets `π(a|s) ∝ ρ(s, a)`.
+//! policy, minimises the dual of [`crate::tabular::dual`] and sets `π(a|s) ∝ ρ(s, a)`.
 //! * exact mode: ρ₀ = μ₀(s)π₀(a|s) with μ₀ the long-run distribution of π₀ and
 //!   the true model; at the optimum ρ is stationary (the flow certificate);
 //! * sampled mode: N transitions from the start state under π₀, continued
-//!   to the end of the cycle in progress (see [`Runner::sampled_pairs`]), the
+//!   to the end of the cycle in progress (see `Runner::sampled_pairs`), the
 //!   empirical model of the batch, and a policy fit chosen by [`Fit`]: the proximal
 //!   update `π(a|s) ∝ π₀(a|s) w(s, a)` with the known π₀ (the default), or the
 //!   weighted maximum-likelihood fit `π(a|s) ∝ Σ_{t: s_t = s, a_t = a} w_t` of
@@ -17,11 +17,11 @@
 //!
 //! `average_reward` is always the exact gain of the new policy under the true model.
 
-use crate::dual::{max_abs, Dual, Pair, Solution};
-use crate::error::{check_alpha, check_range, Error};
-use crate::mdp::{Mdp, Outcome};
-use crate::sampling::{categorical, Stream};
-use crate::termination::Termination;
+use crate::core::error::{check_alpha, check_range, Error};
+use crate::core::termination::Termination;
+use crate::numerics::random::{categorical, Stream};
+use crate::tabular::dual::{max_abs, Dual, Pair, Solution};
+use crate::tabular::mdp::{Mdp, Outcome};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -63,7 +63,8 @@ pub enum Mode {
 /// The dual of a batch gives, for each sampled pair, the weight
 /// `w(s, a) = ρ(s, a)/ρ₀(s, a) = f*'_+((A_V(s, a) − λ)/η)` (paper §3, the
 /// closed form of ρ).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum Fit {
     /// The proximal update itself, `π(a|s) ∝ π₀(a|s) w(s, a)`, with the known
@@ -411,7 +412,7 @@ impl Runner {
         let mut taken = 0;
         while taken < samples || (s != start && taken < 2 * samples) {
             taken += 1;
-            crate::sampling::cumulative(&self.policy[s * a_n..(s + 1) * a_n], &mut cdf_a);
+            crate::numerics::random::cumulative(&self.policy[s * a_n..(s + 1) * a_n], &mut cdf_a);
             let a = categorical(&cdf_a, &mut self.rng);
             let o = pick_outcome(self.mdp.outcomes(s, a), &mut self.rng);
             let i = s * a_n + a;
@@ -584,7 +585,7 @@ pub fn run_threads(
     };
     let mut first = Vec::new();
     let mut gains = vec![Vec::with_capacity(runs); iterations];
-    crate::parallel::try_fold_runs(runs, threads, 1, one, |r, (g, its)| {
+    crate::experiment::parallel::try_fold_runs(runs, threads, 1, one, |r, (g, its)| {
         for (column, v) in gains.iter_mut().zip(g) {
             column.push(v);
         }

@@ -5,7 +5,7 @@
 //! words; a trap ("unreachable") fails the run.
 #![cfg(target_arch = "wasm32")]
 
-use eppo::wasm::{self, PolicyIteration};
+use eppo_wasm::{self as wasm, PolicyIteration};
 use js_sys::{Function, Reflect};
 use wasm_bindgen::prelude::*;
 use wasm_bindgen_test::wasm_bindgen_test;

@@ -31,10 +31,10 @@
 //! side `gᵢ = cᵢ + qᵢ·y`), so its rounding shrinks with the step, and the line
 //! search tests Armijo on the exact-penalty merit `Φ_μ − ν‖h‖₁`, `ν = 2‖y⁺‖∞`.
 
-use crate::divergence::{conj_prime, f, f_prime, f_second};
-use crate::fastmath;
-use crate::linalg::{max_scaled, Lu};
-use crate::termination::Termination;
+use crate::core::divergence::{conj_prime, f, f_prime, f_second};
+use crate::core::termination::Termination;
+use crate::numerics::fastmath;
+use crate::numerics::linalg::{max_scaled, Lu};
 
 /// `η/dᵢ` (the inverse relative curvature, 1 at `r = 1` without barrier)
 /// above which a pair is kept as an unknown of the Newton system.
@@ -61,7 +61,7 @@ pub const STATIONARITY_ACCEPT: f64 = 1e-10;
 /// which a point counts as feasible). The rounding floor of h after a step
 /// reached 5e-12 on frozenlake at α = 50 (η ≈ 1e-4, weights up to 1/ρ₀);
 /// 1e-12 left those steps uncentred for ever. The certificate in
-/// [`crate::dual`] is from ρ itself.
+/// [`crate::tabular::dual`] is from ρ itself.
 pub const CONSTRAINT_TOL: f64 = 1e-10;
 /// Largest scaled violation of `κᵢ ≥ 0` on a clamped pair accepted.
 pub const KAPPA_TOL: f64 = 1e-9;

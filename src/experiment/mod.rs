@@ -3,7 +3,7 @@
 //!
 //! Each struct is `Serialize + Deserialize` (unknown fields refused) with a
 //! [`Default`], the paper's presets as constructors, one `check()` against the
-//! table of [`crate::ranges`] (ranges and work budgets, checked before anything
+//! table of [`crate::core::ranges`] (ranges and work budgets, checked before anything
 //! is allocated), and a `run()` returning the serialisable result that the CLI
 //! prints and the page receives. [`catalog`] gathers the defaults, presets,
 //! ranges and budgets for the page.
@@ -11,20 +11,22 @@
 //! A new option is one field here (with its doc comment, which is also the
 //! CLI's help) plus its use.
 
+pub mod parallel;
+pub mod sweep;
+
 use crate::approx::{
     self,
     tasks::{Lqr, Pendulum, Riccati, Task},
     TaskName,
 };
+use crate::bandit::regret::{self, Curve, Learner};
 use crate::bandit::{self, regime, Trajectory, Update};
-use crate::envs::{chain, ChainParams, EnvName, Grid, Preset};
-use crate::error::{printable, short, Error};
-use crate::mdp::Mdp;
-use crate::policy_iteration::{self as pi, Iteration, Mode, Runner, Temperature};
-use crate::ranges::{self, product};
-use crate::regret::{self, Curve, Learner};
-use crate::sampling::normals;
-use clap::{Args, ValueEnum};
+use crate::core::error::{printable, short, Error};
+use crate::core::ranges::{self, product};
+use crate::numerics::random::normals;
+use crate::tabular::envs::{chain, ChainParams, EnvName, Grid, Preset};
+use crate::tabular::mdp::Mdp;
+use crate::tabular::policy_iteration::{self as pi, Iteration, Mode, Runner, Temperature};
 use serde::{Deserialize, Serialize};
 
 /// A list of numbers, given on the command line as `1,2,3`. (A type alias so
@@ -56,17 +58,18 @@ fn check_len(name: &'static str, v: &[f64], count: ranges::Count) -> Result<(), 
 }
 
 /// `D_α(p‖q)` between two distributions (`eppo divergence`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Args)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(default, deny_unknown_fields)]
 pub struct Divergence {
     /// The divergence's alpha.
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub alpha: f64,
     /// Comma-separated distribution p.
-    #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
+    #[cfg_attr(feature = "clap", arg(long, value_parser = parse_numbers, allow_hyphen_values = true))]
     pub p: Numbers,
     /// Comma-separated distribution q.
-    #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
+    #[cfg_attr(feature = "clap", arg(long, value_parser = parse_numbers, allow_hyphen_values = true))]
     pub q: Numbers,
 }
 
@@ -102,10 +105,10 @@ impl Divergence {
     }
 
     /// # Errors
-    /// As [`Divergence::check`] and [`crate::divergence::divergence`].
+    /// As [`Divergence::check`] and [`crate::core::divergence::divergence`].
     pub fn run(&self) -> Result<DivergenceValue, Error> {
         self.check()?;
-        let value = crate::divergence::divergence(self.alpha, &self.p, &self.q)?;
+        let value = crate::core::divergence::divergence(self.alpha, &self.p, &self.q)?;
         Ok(DivergenceValue {
             alpha: self.alpha,
             value,
@@ -115,14 +118,15 @@ impl Divergence {
 }
 
 /// Arm values `Q(a) ~ N(0, 1)` drawn from a seed (the page's bandit).
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, Args)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(default, deny_unknown_fields)]
 pub struct Arms {
     /// Number of arms.
-    #[arg(long, default_value_t = Arms::default().arms, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = Arms::default().arms, allow_negative_numbers = true))]
     pub arms: usize,
     /// Seed of the values (stream 0).
-    #[arg(long, default_value_t = Arms::default().seed, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = Arms::default().seed, allow_negative_numbers = true))]
     pub seed: u64,
 }
 
@@ -149,20 +153,21 @@ impl Arms {
 }
 
 /// One bandit policy improvement step (`eppo bandit-step`, paper §5.1).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Args)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(default, deny_unknown_fields)]
 pub struct BanditStep {
     /// The divergence's alpha.
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub alpha: f64,
     /// Temperature eta > 0.
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub eta: f64,
     /// Comma-separated arm values.
-    #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
+    #[cfg_attr(feature = "clap", arg(long, value_parser = parse_numbers, allow_hyphen_values = true))]
     pub q: Numbers,
     /// Comma-separated current policy [default: uniform].
-    #[arg(long, value_parser = parse_numbers, allow_hyphen_values = true)]
+    #[cfg_attr(feature = "clap", arg(long, value_parser = parse_numbers, allow_hyphen_values = true))]
     pub pi0: Option<Numbers>,
 }
 
@@ -199,14 +204,15 @@ impl BanditStep {
 }
 
 /// Improvement steps with fixed values (`eppo bandit-run`, paper Fig. 1).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Args)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(default, deny_unknown_fields)]
 pub struct BanditRun {
     /// The step repeated (`pi0` is the initial policy).
-    #[command(flatten)]
+    #[cfg_attr(feature = "clap", command(flatten))]
     pub step: BanditStep,
     /// Number of steps.
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub iterations: usize,
 }
 
@@ -271,7 +277,7 @@ impl BanditRun {
 /// Not a non-negative integer.
 pub fn parse_seed(s: &str) -> Result<u64, String> {
     if s == "random" {
-        return Ok(crate::sampling::os_seed());
+        return Ok(crate::numerics::random::os_seed());
     }
     s.trim().parse().map_err(|_| {
         format!(
@@ -282,39 +288,43 @@ pub fn parse_seed(s: &str) -> Result<u64, String> {
 }
 
 /// The regret experiment (`eppo regret`, paper Figs. 2 and 3); `alpha: null` is UCB1.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Args)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(default, deny_unknown_fields)]
 pub struct Regret {
     /// Alpha of the learner (or --ucb; in JSON, null for UCB1).
-    #[arg(long, allow_negative_numbers = true, required_unless_present = "ucb")]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, allow_negative_numbers = true, required_unless_present = "ucb")
+    )]
     pub alpha: Option<f64>,
     /// Run UCB1 instead.
-    #[arg(long, conflicts_with = "alpha")]
+    #[cfg_attr(feature = "clap", arg(long, conflicts_with = "alpha"))]
     #[serde(skip)]
     pub ucb: bool,
     /// Number of arms.
-    #[arg(long, default_value_t = Regret::default().arms, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = Regret::default().arms, allow_negative_numbers = true))]
     pub arms: usize,
     /// Steps per run.
-    #[arg(long, default_value_t = Regret::default().horizon, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = Regret::default().horizon, allow_negative_numbers = true))]
     pub horizon: usize,
     /// Independent runs.
-    #[arg(long, default_value_t = Regret::default().runs, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = Regret::default().runs, allow_negative_numbers = true))]
     pub runs: usize,
     /// Steps between policy updates.
-    #[arg(long, default_value_t = Regret::default().update_every, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = Regret::default().update_every, allow_negative_numbers = true))]
     pub update_every: usize,
     /// Initial temperature.
-    #[arg(long, default_value_t = Regret::default().eta0, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = Regret::default().eta0, allow_negative_numbers = true))]
     pub eta0: f64,
     /// Eta multiplier after each update.
-    #[arg(long, default_value_t = Regret::default().decay, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = Regret::default().decay, allow_negative_numbers = true))]
     pub decay: f64,
     /// Reward standard deviation.
-    #[arg(long, default_value_t = Regret::default().noise, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = Regret::default().noise, allow_negative_numbers = true))]
     pub noise: f64,
     /// Seed (printed back).
-    #[arg(long, default_value = "random", value_parser = parse_seed, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, default_value = "random", value_parser = parse_seed, allow_negative_numbers = true))]
     pub seed: u64,
 }
 
@@ -417,20 +427,21 @@ impl Regret {
 }
 
 /// The environment: a named one, optionally with an edited grid.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Args)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(default, deny_unknown_fields)]
 pub struct Env {
     /// chain, cliffwalking or frozenlake.
-    #[arg(long = "env", value_parser = EnvName::parse)]
+    #[cfg_attr(feature = "clap", arg(long = "env", value_parser = EnvName::parse))]
     pub name: EnvName,
     /// Edited map rows (grid environments only).
-    #[arg(skip)]
+    #[cfg_attr(feature = "clap", arg(skip))]
     pub map: Option<Vec<String>>,
     /// Entering-reward overrides `(row·width + column, reward)`.
-    #[arg(skip)]
+    #[cfg_attr(feature = "clap", arg(skip))]
     pub rewards: Vec<(usize, f64)>,
     /// Probability that the intended move happens [default: the environment's].
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub success: Option<f64>,
 }
 
@@ -528,7 +539,8 @@ impl Env {
 }
 
 /// Exact (model known) or sampled (Algorithm 1 as written).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ValueEnum, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum ModeName {
     /// ρ₀ from the long-run distribution under the true model.
@@ -540,42 +552,49 @@ pub enum ModeName {
 
 /// Entropic proximal policy iteration (`eppo mdp`, paper §3, Fig. 4). Fields
 /// left out (`null`) take the environment's Appendix B preset.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Args)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(default, deny_unknown_fields)]
 pub struct PolicyIteration {
     /// The environment.
-    #[command(flatten)]
+    #[cfg_attr(feature = "clap", command(flatten))]
     pub env: Env,
     /// The divergence's alpha.
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub alpha: f64,
     /// exact or sampled.
-    #[arg(long, value_enum, default_value_t = ModeName::Exact)]
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = ModeName::Exact))]
     pub mode: ModeName,
     /// Initial temperature of eta_i = eta0 * decay^i [default: the environment's preset].
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub eta0: Option<f64>,
     /// Temperature decay (1: fixed eta) [default: the environment's preset].
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub decay: Option<f64>,
     /// Trust region D(rho||rho0) <= EPS instead of a schedule.
-    #[arg(long, allow_negative_numbers = true, conflicts_with_all = ["eta0", "decay"])]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true, conflicts_with_all = ["eta0", "decay"]))]
     pub epsilon: Option<f64>,
     /// Policy iterations [default: the environment's preset].
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub iterations: Option<usize>,
     /// Transitions per iteration, sampled mode [default: the environment's preset].
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub samples: Option<usize>,
     /// Independent runs (mean and 95% band when > 1).
-    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = 1, allow_negative_numbers = true)
+    )]
     pub runs: usize,
     /// Seed of the sampled mode.
-    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = 0, allow_negative_numbers = true)
+    )]
     pub seed: u64,
     /// Policy fit of the sampled mode: proximal (pi0 times the weights, the
     /// default) or ml (weighted maximum likelihood, Algorithm 1 as written).
-    #[arg(long, value_enum, default_value_t = pi::Fit::default())]
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = pi::Fit::default()))]
     #[serde(default)]
     pub fit: pi::Fit,
 }
@@ -715,7 +734,7 @@ impl PolicyIteration {
         // A trust-region step runs up to MAX_TRUST_EVALS inner solves.
         let solves = match cfg.temperature {
             Temperature::Schedule { .. } => 1,
-            Temperature::TrustRegion { .. } => u64::from(crate::dual::MAX_TRUST_EVALS),
+            Temperature::TrustRegion { .. } => u64::from(crate::tabular::dual::MAX_TRUST_EVALS),
         };
         ranges::PI_WORK.check(product(&[runs, iterations, solves, s, s, s]))?;
         ranges::PI_OUTPUT.check(product(&[iterations, s, a]))?;
@@ -772,50 +791,57 @@ impl PolicyIteration {
 /// of `eta` (fixed), `eta0`/`decay` (schedule `η_i = η₀ aⁱ`) or `epsilon`
 /// (trust region `D_α ≤ ε aⁱ`, with `decay` its decay); with none given the
 /// task's default temperature is used (`decay` alone changes its decay).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Args)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(default, deny_unknown_fields)]
 pub struct FunctionApproximation {
     /// lqr1, lqr2, pendulum, chain, cliffwalking or frozenlake.
-    #[arg(long, value_parser = parse_task)]
+    #[cfg_attr(feature = "clap", arg(long, value_parser = parse_task))]
     pub task: TaskName,
     /// The divergence's alpha [default: 1].
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub alpha: Option<f64>,
     /// Fixed temperature eta.
-    #[arg(long, allow_negative_numbers = true, conflicts_with_all = ["eta0", "epsilon"])]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true, conflicts_with_all = ["eta0", "epsilon"]))]
     pub eta: Option<f64>,
     /// Initial temperature of eta_i = eta0 * decay^i.
-    #[arg(long, allow_negative_numbers = true, conflicts_with = "epsilon")]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, allow_negative_numbers = true, conflicts_with = "epsilon")
+    )]
     pub eta0: Option<f64>,
     /// Decay of the schedule or of the trust region's epsilon.
-    #[arg(long, allow_negative_numbers = true, conflicts_with = "eta")]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, allow_negative_numbers = true, conflicts_with = "eta")
+    )]
     pub decay: Option<f64>,
     /// Trust region D(rho||rho0) <= EPS (eta optimised with the critic).
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub epsilon: Option<f64>,
     /// Random Fourier features (pendulum; the other tasks fix their own count).
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub features: Option<usize>,
     /// One-step transitions per iteration [default: the task's].
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub samples: Option<usize>,
     /// Iterations per run [default: the task's].
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub iterations: Option<usize>,
     /// Independent runs (mean and 95% band per iteration) [default: the task's].
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub runs: Option<usize>,
     /// Seed of the samples and of the Fourier features.
-    #[arg(long, default_value_t = 0, value_parser = parse_seed)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 0, value_parser = parse_seed))]
     pub seed: u64,
     /// Tabular tasks: each sample's reward and next-state features replaced by their means over the batch's samples of the same (s, a), the empirical model of `eppo mdp --mode sampled`, instead of one sample of s'.
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub model_expectation: bool,
     /// Tabular tasks: after the samples, run on until back at the start state (at most as many again), as `eppo mdp --mode sampled` does.
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub whole_cycles: bool,
     /// The softmax actor's ridge toward its previous parameters (discrete actions) [default: 1e-7].
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub softmax_ridge: Option<f64>,
 }
 
@@ -1052,7 +1078,7 @@ impl GeneratorCurve {
                 if x.is_infinite() {
                     f64::INFINITY
                 } else {
-                    crate::divergence::f(self.alpha, x)
+                    crate::core::divergence::f(self.alpha, x)
                 }
             })
             .collect())

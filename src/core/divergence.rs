@@ -15,8 +15,8 @@
 
 #![deny(clippy::float_cmp)]
 
-use crate::error::{check_alpha, check_distribution, Error};
-use crate::fastmath;
+use crate::core::error::{check_alpha, check_distribution, Error};
+use crate::numerics::fastmath;
 
 /// `(e^{c t} − 1)/c`, equal to `t` at `c = 0` and accurate for small `c`.
 #[inline]
@@ -60,7 +60,7 @@ pub fn log1p_over(y: f64, c: f64) -> f64 {
 ///
 /// # Examples
 /// ```
-/// let kl = eppo::divergence::f(1.0, 2.0);
+/// let kl = eppo::core::divergence::f(1.0, 2.0);
 /// assert!((kl - (2.0 * 2f64.ln() - 1.0)).abs() < 1e-15);
 /// ```
 pub fn f(alpha: f64, x: f64) -> f64 {
@@ -260,7 +260,7 @@ pub(crate) fn divergence_unchecked(alpha: f64, p: &[f64], q: &[f64]) -> f64 {
 ///
 /// # Examples
 /// ```
-/// let d = eppo::divergence::divergence(2.0, &[0.5, 0.5], &[0.25, 0.75]).unwrap();
+/// let d = eppo::core::divergence::divergence(2.0, &[0.5, 0.5], &[0.25, 0.75]).unwrap();
 /// assert!((d - 0.5 * (0.25 * 1.0 + 0.75 * (1.0f64 / 3.0).powi(2))).abs() < 1e-15);
 /// ```
 pub fn divergence(alpha: f64, p: &[f64], q: &[f64]) -> Result<f64, Error> {

@@ -6,8 +6,8 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::error::{check_finite_vec, short, Error};
-use crate::fastmath;
+use crate::core::error::{check_finite_vec, short, Error};
+use crate::numerics::fastmath;
 
 /// The generator for stream `stream` of experiment `seed`.
 pub fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
@@ -21,7 +21,7 @@ pub fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
 /// `rand_chacha` has no SIMD code (natively it uses SSE2/AVX2) and its
 /// portable one took a fifth of the sampled policy iteration's time, three
 /// times its share natively. On wasm32 the four blocks of each 256-byte
-/// refill are computed side by side in simd128 lanes ([`wasm_chacha`]);
+/// refill are computed side by side in simd128 lanes (`wasm_chacha`);
 /// natively this is `rand_chacha`'s generator itself.
 #[derive(Clone)]
 pub struct Stream {
@@ -299,8 +299,8 @@ pub(crate) fn categorical(cdf: &[f64], rng: &mut impl Rng) -> usize {
 ///
 /// # Examples
 /// ```
-/// let c = eppo::sampling::Categorical::new(&[0.0, 3.0, 1.0]).unwrap();
-/// let mut rng = eppo::sampling::stream(1, 0);
+/// let c = eppo::numerics::random::Categorical::new(&[0.0, 3.0, 1.0]).unwrap();
+/// let mut rng = eppo::numerics::random::stream(1, 0);
 /// assert_ne!(c.sample(&mut rng), 0);
 /// ```
 #[derive(Debug, Clone, PartialEq)]

@@ -1,44 +1,48 @@
-//! The paper's figures regenerated as SVG (`eppo figures`; part of the binary,
+//! The paper's figures regenerated as SVG (`eppo figures`; in the CLI crate,
 //! so that the library stays the maths).
 //!
 //! [`compute`] produces the data behind each figure with the paper's settings
-//! (fewer runs with `quick`), and [`write`] draws it with plotters' SVG backend.
+//! (fewer runs with `quick`), and [`write()`] draws it with plotters' SVG backend.
 
 use eppo::approx::{self, TaskName};
+use eppo::bandit::regret::Curve;
 use eppo::bandit::Regime;
-use eppo::envs::EnvName;
-use eppo::regret::Curve;
-use eppo::sampling::normals;
-use eppo::settings::{BanditRun, PolicyIteration, Regret};
-pub use eppo::settings::{
+use eppo::experiment::{BanditRun, PolicyIteration, Regret};
+pub use eppo::experiment::{
     FIG1_ALPHAS, FIG1_ITERATIONS, FIG2_ALPHAS, FIG3_HORIZONS, FIG4_ALPHAS, SWEEP_ALPHAS,
 };
+use eppo::numerics::random::normals;
+use eppo::tabular::envs::EnvName;
 use eppo::Error;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
+/// Figure 1: the bandit policies per α (row) and iteration (column).
 pub struct Fig1 {
-    /// The arm values (read by tests/figures.rs, not drawn).
-    #[allow(dead_code)]
+    /// The arm values (read by the tests, not drawn).
     pub q: Vec<f64>,
     /// `policies[row][column]`.
     pub policies: Vec<Vec<Vec<f64>>>,
 }
 
+/// One panel of Figure 4: the sampled learning curves on one environment.
 pub struct Fig4Panel {
+    /// The environment.
     pub env: EnvName,
+    /// Its optimal gain, drawn as a line.
     pub optimum: f64,
     /// Per α in [`FIG4_ALPHAS`]: mean and 95% half-width per iteration.
     pub curves: Vec<(Vec<f64>, Vec<f64>)>,
 }
 
-/// The α of the function-approximation figure (the tables).
+/// The α of the function-approximation figure (those of the results' tables).
 pub const FA_ALPHAS: [f64; 6] = [-1.0, 0.0, 0.5, 1.0, 2.0, 5.0];
 
 /// One panel of the function-approximation figure.
 pub struct FaPanel {
+    /// The task.
     pub task: TaskName,
     /// Runs averaged.
     pub runs: usize,
@@ -74,13 +78,17 @@ pub fn fa_settings(task: TaskName, alpha: f64, quick: bool, seed: u64) -> approx
 
 /// The data behind every figure.
 pub struct Figures {
+    /// Figure 1.
     pub fig1: Fig1,
     /// Per α in [`SWEEP_ALPHAS`].
     pub regret: Vec<Curve>,
+    /// UCB1 beside them.
     pub ucb: Curve,
+    /// Figure 4, per environment.
     pub fig4: Vec<Fig4Panel>,
     /// LQR (1-D, 2-D) and the pendulum across [`FA_ALPHAS`].
     pub fa: Vec<FaPanel>,
+    /// Regret runs and policy-iteration runs averaged.
     pub runs: (usize, usize),
 }
 

@@ -1,16 +1,16 @@
 //! The wasm boundary: every export takes one settings object of
-//! [`crate::settings`] (read with [`settings::read`]: unknown fields refused,
+//! [`eppo::experiment`] (read with [`experiment::read`]: unknown fields refused,
 //! exact integer types, messages in the page's words), runs it and returns
 //! what the result type serialises to — the same object the CLI prints.
 //! Errors are thrown as JS `Error`s carrying the crate's message. The only
 //! module that names `wasm_bindgen` or `js_sys`.
 
-use crate::approx;
-use crate::policy_iteration::Runner;
-use crate::regret::CurveAccumulator;
-use crate::settings::{self, Arms, BanditRun, BanditStep, Divergence, Env, GeneratorCurve};
-use crate::settings::{PolicyIteration as Settings, Regret};
-use crate::Error;
+use eppo::approx;
+use eppo::bandit::regret::CurveAccumulator;
+use eppo::experiment::{self, Arms, BanditRun, BanditStep, Divergence, Env, GeneratorCurve};
+use eppo::experiment::{PolicyIteration as Settings, Regret};
+use eppo::tabular::policy_iteration::Runner;
+use eppo::Error;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 use wasm_bindgen::prelude::*;
@@ -52,20 +52,20 @@ fn from_js<T: for<'de> Deserialize<'de>>(what: &str, v: JsValue) -> Result<T, Er
             v.js_typeof().as_string().unwrap_or_default()
         )));
     }
-    let known = settings::fields::<T>();
-    settings::known_keys("", keys(&v).iter().map(String::as_str), known)?;
+    let known = experiment::fields::<T>();
+    experiment::known_keys("", keys(&v).iter().map(String::as_str), known)?;
     let nested = [
-        ("env", settings::fields::<Env>()),
-        ("step", settings::fields::<BanditStep>()),
+        ("env", experiment::fields::<Env>()),
+        ("step", experiment::fields::<BanditStep>()),
     ];
     for (name, fields) in nested.into_iter().filter(|(n, _)| known.contains(n)) {
         let inner = js_sys::Reflect::get(&v, &name.into()).unwrap_or(JsValue::UNDEFINED);
         if inner.is_object() && !js_sys::Array::is_array(&inner) {
             let inner_keys = keys(&inner);
-            settings::known_keys(name, inner_keys.iter().map(String::as_str), fields)?;
+            experiment::known_keys(name, inner_keys.iter().map(String::as_str), fields)?;
         }
     }
-    settings::read(serde_wasm_bindgen::Deserializer::from(v))
+    experiment::read(serde_wasm_bindgen::Deserializer::from(v))
 }
 
 /// The message of a thrown JS value.
@@ -111,16 +111,16 @@ fn with_progress<T>(
     }
 }
 
-/// Defaults, presets, ranges and budgets: see [`settings::catalog`].
+/// Defaults, presets, ranges and budgets: see [`experiment::catalog`].
 #[wasm_bindgen]
 pub fn catalog() -> Result<JsValue, JsError> {
-    to_js(&settings::catalog())
+    to_js(&experiment::catalog())
 }
 
 /// A seed from the browser's crypto.
 #[wasm_bindgen(js_name = randomSeed)]
 pub fn random_seed() -> u32 {
-    crate::sampling::os_seed() as u32
+    eppo::numerics::random::os_seed() as u32
 }
 
 /// `{arms, seed}` → `arms` values `Q(a) ~ N(0, 1)` (stream 0 of the seed).
@@ -170,7 +170,7 @@ fn run_index(name: &str, v: f64) -> Result<usize, Error> {
     } else {
         Err(Error::Settings(format!(
             "{name} must be a whole number ≥ 0, got {}",
-            crate::error::short(v)
+            eppo::core::error::short(v)
         )))
     }
 }
@@ -193,11 +193,11 @@ pub fn regret_runs(
         return Err(Error::Settings("regretRuns: start must not exceed end".into()).into());
     }
     // Validates the settings and `end ≤ runs` (an empty range runs nothing).
-    crate::regret::regret_runs(&cfg, learner, end..end)?;
+    eppo::bandit::regret::regret_runs(&cfg, learner, end..end)?;
     Ok(with_progress(&progress, |report| {
         let mut flat = Vec::with_capacity((end - start) * cfg.horizon);
         for run in start..end {
-            for c in crate::regret::regret_runs(&cfg, learner, run..run + 1)? {
+            for c in eppo::bandit::regret::regret_runs(&cfg, learner, run..run + 1)? {
                 flat.extend(c);
             }
             if !report(run + 1 - start) {
@@ -248,7 +248,7 @@ pub fn regret_fold(settings: JsValue, acc: JsValue, runs: &[f64]) -> Result<JsVa
     let s: Regret = from_js("regretFold", settings)?;
     let cfg = s.config();
     let mut acc = accumulator(&acc, cfg.horizon)?;
-    crate::regret::fold(&cfg, &mut acc, runs)?;
+    eppo::bandit::regret::fold(&cfg, &mut acc, runs)?;
     object(&[
         ("mean", js_sys::Float64Array::from(acc.mean()).into()),
         ("m2", js_sys::Float64Array::from(acc.m2()).into()),
@@ -262,7 +262,7 @@ pub fn regret_fold(settings: JsValue, acc: JsValue, runs: &[f64]) -> Result<JsVa
 pub fn regret_finish(settings: JsValue, acc: JsValue) -> Result<JsValue, JsError> {
     let s: Regret = from_js("regretFinish", settings)?;
     let cfg = s.config();
-    let curve = crate::regret::finish(&cfg, accumulator(&acc, cfg.horizon)?)?;
+    let curve = eppo::bandit::regret::finish(&cfg, accumulator(&acc, cfg.horizon)?)?;
     object(&[
         ("mean", js_sys::Float64Array::from(&curve.mean[..]).into()),
         ("ci95", js_sys::Float64Array::from(&curve.ci95[..]).into()),
@@ -285,7 +285,7 @@ pub struct PolicyIteration {
 #[wasm_bindgen]
 impl PolicyIteration {
     /// `{env: {name, map?, rewards?}, alpha, mode, eta0?, decay?, epsilon?,
-    /// samples?, seed}` (see [`settings::PolicyIteration`]).
+    /// samples?, seed}` (see [`experiment::PolicyIteration`]).
     ///
     /// # Errors
     /// An invalid environment or setting, with the parameter named.
@@ -295,7 +295,7 @@ impl PolicyIteration {
         Ok(PolicyIteration { inner: s.runner()? })
     }
 
-    /// One iteration: what [`crate::policy_iteration::Iteration`] serialises to.
+    /// One iteration: what [`eppo::tabular::policy_iteration::Iteration`] serialises to.
     pub fn step(&mut self) -> Result<JsValue, JsError> {
         let it = self.inner.step()?;
         to_js(&it)
@@ -324,10 +324,10 @@ pub fn learning_curve(settings: JsValue, progress: JsValue) -> Result<JsValue, J
 }
 
 /// Algorithm 1 with function approximation: the settings of
-/// [`crate::approx::Settings`] (`{task, alpha, temperature, features,
+/// [`eppo::approx::Settings`] (`{task, alpha, temperature, features,
 /// samples, iterations, runs, seed, …}`; missing fields take the task's
 /// defaults, `catalog().defaults.function_approximation[task]`) → the
-/// [`crate::approx::Report`] that `eppo fa` prints; `progress(iterationsDone)`
+/// [`eppo::approx::Report`] that `eppo fa` prints; `progress(iterationsDone)`
 /// after every iteration of every run (out of `runs × iterations`), `false`
 /// cancels.
 #[wasm_bindgen(js_name = faRun)]
@@ -363,7 +363,7 @@ impl FaRun {
         })
     }
 
-    /// One iteration: what [`crate::approx::Iteration`] serialises to.
+    /// One iteration: what [`eppo::approx::Iteration`] serialises to.
     pub fn step(&mut self) -> Result<JsValue, JsError> {
         let it = self.inner.step()?;
         to_js(&it)
@@ -390,7 +390,7 @@ impl FaRun {
         struct Optimum<'a> {
             optimal_average_reward: f64,
             optimal_gain: &'a [f64],
-            riccati_termination: crate::termination::Termination,
+            riccati_termination: eppo::core::termination::Termination,
         }
         match self.inner.riccati() {
             Some(r) => to_js(&Optimum {
@@ -421,7 +421,7 @@ pub fn bench_workloads() -> Result<JsValue, JsError> {
         unit: &'static str,
         target_ms: f64,
     }
-    let list: Vec<W> = crate::bench::WORKLOADS
+    let list: Vec<W> = eppo::bench::WORKLOADS
         .iter()
         .map(|w| W {
             name: w.name,
@@ -437,5 +437,5 @@ pub fn bench_workloads() -> Result<JsValue, JsError> {
 #[cfg(feature = "bench")]
 #[wasm_bindgen(js_name = benchRun)]
 pub fn bench_run(index: usize) -> Result<f64, JsError> {
-    crate::bench::run_workload(index).ok_or_else(|| JsError::new("unknown workload"))
+    eppo::bench::run_workload(index).ok_or_else(|| JsError::new("unknown workload"))
 }

@@ -1,7 +1,7 @@
 //! Independent runs spread over threads, merged in run order.
 //!
 //! Every many-run experiment in eppo draws run `r` from its own random stream
-//! (see [`crate::sampling::stream`]), so runs are independent and their results
+//! (see [`crate::numerics::random::stream`]), so runs are independent and their results
 //! do not depend on which thread computes them. [`map_runs`] computes
 //! `f(0), f(1), …, f(n−1)` on up to `threads` threads and returns them in run
 //! order; [`fold_runs`] feeds them, in run order, to a fold on the calling
@@ -178,11 +178,11 @@ fn one<T>(r: usize, control: &Control, f: &impl Fn(usize) -> T) -> Option<T> {
 /// The threads of one map or fold: a rayon pool natively (none for one
 /// thread), nothing on wasm32.
 struct Pool {
-    #[cfg(not(target_arch = "wasm32"))]
+    #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
     pool: Option<rayon::ThreadPool>,
 }
 
-#[cfg(not(target_arch = "wasm32"))]
+#[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
 impl Pool {
     fn new(threads: usize) -> Pool {
         let threads = resolve_threads(threads);
@@ -223,7 +223,7 @@ impl Pool {
     }
 }
 
-#[cfg(target_arch = "wasm32")]
+#[cfg(any(not(feature = "parallel"), target_arch = "wasm32"))]
 impl Pool {
     fn new(_threads: usize) -> Pool {
         Pool {}

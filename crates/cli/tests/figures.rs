@@ -3,10 +3,9 @@
 #![cfg(not(target_arch = "wasm32"))]
 
 use eppo::bandit::{regime, Regime};
-// The figures are part of the binary; the test compiles the same module.
-#[path = "../src/bin/eppo/figures.rs"]
-mod figures;
-use figures::{compute, fa_settings, write, FA_ALPHAS, FIG1_ALPHAS, FIG4_ALPHAS, SWEEP_ALPHAS};
+use eppo_cli::figures::{
+    compute, fa_settings, write, FA_ALPHAS, FIG1_ALPHAS, FIG4_ALPHAS, SWEEP_ALPHAS,
+};
 use std::process::Command;
 
 /// A minimal well-formedness check: one root <svg>, every tag closed in order.

@@ -9,10 +9,10 @@
 //! of the seed, so every learner sees the same arms.
 
 use crate::bandit::improve_into;
-use crate::error::{check_alpha, Error, ETA_MIN};
-use crate::fastmath;
-use crate::ranges::{self, product};
-use crate::sampling::{categorical, cumulative, Gauss, Stream};
+use crate::core::error::{check_alpha, Error, ETA_MIN};
+use crate::core::ranges::{self, product};
+use crate::numerics::fastmath;
+use crate::numerics::random::{categorical, cumulative, Gauss, Stream};
 use serde::{Deserialize, Serialize};
 
 /// Which learner plays.
@@ -62,7 +62,7 @@ impl Default for Config {
 }
 
 impl Config {
-    /// Checks the table of [`crate::ranges`], budgets included.
+    /// Checks the table of [`crate::core::ranges`], budgets included.
     ///
     /// # Errors
     /// Names the first parameter out of range or budget exceeded.
@@ -129,7 +129,7 @@ pub fn regret_threads(
     // At most 1 M values of C_n (and at most 64 runs) waiting per thread:
     // the window by which the workers may run ahead of the fold.
     let block = (1 << 20) / cfg.horizon;
-    crate::parallel::fold_runs(
+    crate::experiment::parallel::fold_runs(
         cfg.runs,
         threads,
         block.clamp(1, 64),

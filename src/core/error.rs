@@ -13,7 +13,7 @@ pub enum Error {
         name: &'static str,
         /// The value given.
         value: f64,
-        /// What it may be (from the range table of [`crate::ranges`]).
+        /// What it may be (from the range table of [`crate::core::ranges`]).
         allowed: &'static str,
     },
     /// A vector is empty, has a non-finite entry, or has the wrong length.
@@ -40,7 +40,7 @@ pub enum Error {
         expected: String,
     },
     /// An accepted-looking input whose work or output exceeds a documented budget
-    /// ([`crate::ranges::BUDGETS`]), refused before anything is allocated.
+    /// ([`crate::core::ranges::BUDGETS`]), refused before anything is allocated.
     Budget {
         /// The budget's name, e.g. "bandit-run output".
         name: &'static str,
@@ -212,10 +212,10 @@ pub(crate) fn check_distribution(name: &'static str, p: &[f64]) -> Result<(), Er
 }
 
 /// The α domain of the maths functions (`divergence`, `bandit::improve`). The
-/// experiments accept the narrower [`crate::ranges::ALPHA`].
+/// experiments accept the narrower [`crate::core::ranges::ALPHA`].
 pub const ALPHA_MAX: f64 = 1000.0;
 /// The lower end of the η domain of the maths functions; also the floor of
-/// decaying schedules. The experiments accept the narrower [`crate::ranges::ETA`].
+/// decaying schedules. The experiments accept the narrower [`crate::core::ranges::ETA`].
 pub const ETA_MIN: f64 = 1e-9;
 /// The upper end of the η domain of the maths functions.
 pub const ETA_MAX: f64 = 1e9;

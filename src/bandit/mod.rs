@@ -5,8 +5,10 @@
 
 #![deny(clippy::float_cmp)]
 
-use crate::error::{check_alpha, check_distribution, check_eta, check_finite_vec, Error};
-use crate::lambda;
+pub mod regret;
+
+use crate::core::error::{check_alpha, check_distribution, check_eta, check_finite_vec, Error};
+use crate::core::lambda;
 
 /// One improvement step.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]

@@ -17,11 +17,11 @@
 //! one more optional axis block in [`Grid`] expanded after these, and one arm
 //! in [`Cell::evaluate`]; the existing cells keep their indices.
 
-use crate::envs::EnvName;
-use crate::error::{printable, Error};
-use crate::policy_iteration::{self, Fit, Mode, Temperature};
-use crate::ranges::product;
-use crate::regret::{self, Learner};
+use crate::bandit::regret::{self, Learner};
+use crate::core::error::{printable, Error};
+use crate::core::ranges::product;
+use crate::tabular::envs::EnvName;
+use crate::tabular::policy_iteration::{self, Fit, Mode, Temperature};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
@@ -263,7 +263,7 @@ impl Grid {
                 Cell::Regret { alpha, config } => {
                     config.validate()?;
                     if let Some(a) = alpha {
-                        crate::error::check_alpha(*a)?;
+                        crate::core::error::check_alpha(*a)?;
                     }
                 }
                 Cell::PolicyIteration {

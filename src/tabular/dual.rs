@@ -1,5 +1,5 @@
 //! The per-iteration problem of paper eq. (6) over a list of pairs: solved in
-//! the weights `r = ρ/ρ₀` by [`crate::primal`] (its multipliers are V and λ),
+//! the weights `r = ρ/ρ₀` by [`crate::tabular::primal`] (its multipliers are V and λ),
 //! with the λ-eliminated dual over V below as the fallback when the primal
 //! does not converge, and the dual's derivatives for the tests.
 //!
@@ -8,7 +8,7 @@
 //!
 //! `G(V) = min_λ η Σ ρ₀ᵢ f*_+((A_V(i) − λ)/η) + λ`,
 //!
-//! solved for λ by [`crate::lambda::solve`]. With `ρᵢ = ρ₀ᵢ f*'_+((A_V(i) − λ)/η)`
+//! solved for λ by `core::lambda::solve`. With `ρᵢ = ρ₀ᵢ f*'_+((A_V(i) − λ)/η)`
 //! (so `Σ ρ = 1`), the gradient is the flow balance
 //! `∂G/∂V(s') = Σᵢ ρᵢ P(s'|i) − Σ_a ρ(s', a)`, and with
 //! `uᵢ = ρ₀ᵢ f*''/η = ρᵢ/(η(1 + (α−1)yᵢ))` the Hessian is the weighted covariance
@@ -16,12 +16,12 @@
 //! constant, so the first state that occurs is pinned to 0; states that occur
 //! in no pair carry no term and are left out of the system.
 
-use crate::divergence::divergence_unchecked;
-use crate::fastmath;
-use crate::lambda;
-use crate::linalg::lu_solve;
-use crate::primal;
-use crate::termination::Termination;
+use crate::core::divergence::divergence_unchecked;
+use crate::core::lambda;
+use crate::core::termination::Termination;
+use crate::numerics::fastmath;
+use crate::numerics::linalg::lu_solve;
+use crate::tabular::primal;
 
 /// One state-action pair of the dual.
 #[derive(Debug, Clone, PartialEq)]
@@ -90,7 +90,7 @@ pub struct Solution {
     /// `|Σ ρ − 1|`.
     pub normalization_residual: f64,
     /// The relative error of eq. (7) on free pairs and of `κ ≥ 0` on clamped
-    /// ones (see [`crate::primal::Primal::stationarity_residual`]).
+    /// ones (see [`crate::tabular::primal::Primal::stationarity_residual`]).
     pub stationarity_residual: f64,
     /// Pairs with ρ exactly 0 (α > 1: clamped by the bound ρ ≥ 0).
     pub clamped: usize,
@@ -218,7 +218,7 @@ impl Dual {
     }
 
     /// Solves paper eq. (6) for this list of pairs by the primal-dual Newton
-    /// method of [`crate::primal`] (the weights `r = ρ/ρ₀` are the unknowns;
+    /// method of [`crate::tabular::primal`] (the weights `r = ρ/ρ₀` are the unknowns;
     /// V and λ are its multipliers), and certifies the result from ρ itself.
     /// The primal starts from `r = 1`, feasible in exact mode; if it does not
     /// converge, the dual in V is minimised from `v0` (`solve_in_v`) and used
@@ -273,7 +273,7 @@ impl Dual {
         )
     }
 
-    /// The primal solve of [`crate::primal`] on the merged pairs.
+    /// The primal solve of [`crate::tabular::primal`] on the merged pairs.
     #[allow(clippy::needless_range_loop)] // parallel per-pair arrays
     fn solve_primal(&self, alpha: f64, eta: f64) -> Solution {
         // Pairs with the same state, reward and outcomes (a move into a wall

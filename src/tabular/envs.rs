@@ -6,8 +6,8 @@
 //! goal) and walls keep their place in the state indexing but are never
 //! occupied; their rows lead to the start with reward 0.
 
-use crate::error::{check_range, printable, Error};
-use crate::mdp::{Mdp, Outcome};
+use crate::core::error::{check_range, printable, Error};
+use crate::tabular::mdp::{Mdp, Outcome};
 use serde::{Deserialize, Serialize};
 
 /// A named environment.

@@ -41,9 +41,9 @@
 
 use std::f64::consts::LN_2;
 
-use crate::divergence::expm1_over;
-use crate::fastmath::{exp, exp_m1, ln, ln_1p, max, min};
-use crate::termination::Termination;
+use crate::core::divergence::expm1_over;
+use crate::core::termination::Termination;
+use crate::numerics::fastmath::{exp, exp_m1, ln, ln_1p, max, min};
 
 /// Above this `c = α − 1` (α > 5) the weights `b^{1/c}` are so steep at the
 /// clamping kinks that the kinks are bracketed first and the root solved in

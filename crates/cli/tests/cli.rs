@@ -2,7 +2,7 @@
 //! bad input. Native only: it runs the built executable.
 #![cfg(not(target_arch = "wasm32"))]
 
-use eppo::sweep::MAX_GRID_BYTES;
+use eppo::experiment::sweep::MAX_GRID_BYTES;
 use serde_json::Value;
 use std::process::Command;
 
