@@ -11,6 +11,8 @@ log=$(mktemp -d)
 
 echo "== cargo fmt --check"
 cargo fmt --check
+echo "== fastmath's tables are what their generator prints"
+python3 src/numerics/fastmath/tables.py | cmp - src/numerics/fastmath/tables.rs
 echo "== cargo clippy (native, wasm32)"
 cargo clippy --workspace --all-targets -- -D warnings
 cargo clippy --workspace --all-targets --target wasm32-unknown-unknown -- -D warnings

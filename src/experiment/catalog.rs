@@ -1,0 +1,183 @@
+//! The paper's presets and the catalog: everything the page reads instead of
+//! copying (defaults, presets, ranges, budgets).
+
+use crate::approx::{self, TaskName};
+use crate::bandit::regret::{self};
+use crate::core::ranges::{self};
+use crate::tabular::envs::{EnvName, Preset};
+use serde::Serialize;
+
+use super::*;
+
+/// Figure 1: α per row.
+pub const FIG1_ALPHAS: [f64; 9] = [-50.0, -10.0, -1.0, 0.0, 0.5, 1.0, 2.0, 10.0, 50.0];
+/// Figure 1: iterations per column.
+pub const FIG1_ITERATIONS: [usize; 5] = [1, 2, 3, 4, 10];
+/// Figures 2 and 3: the α sweep (Fig. 2 draws [`FIG2_ALPHAS`] of it).
+pub const SWEEP_ALPHAS: [f64; 13] = [
+    -10.0, -5.0, -3.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 10.0,
+];
+/// Figure 2's learners (with UCB1).
+pub const FIG2_ALPHAS: [f64; 7] = [-10.0, -1.0, 0.0, 0.5, 1.0, 2.0, 10.0];
+/// Figure 3: the horizons at which regret is read.
+pub const FIG3_HORIZONS: [usize; 4] = [50, 200, 500, 1000];
+/// Figure 4: α per curve, sampled mode, the paper's Appendix B settings.
+pub const FIG4_ALPHAS: [f64; 6] = [-1.0, 0.0, 0.5, 1.0, 2.0, 10.0];
+/// Figure A1's α.
+pub const FIGA1_ALPHA: f64 = 0.5;
+/// The trust region `D_α(ρ‖ρ₀) ≤ ε` the page offers first.
+pub const TRUST_REGION_EPSILON: f64 = 0.1;
+
+/// Every experiment's defaults.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Defaults {
+    /// `divergence`.
+    pub divergence: Divergence,
+    /// `armValues`.
+    pub arms: Arms,
+    /// `banditStep`.
+    pub bandit_step: BanditStep,
+    /// `banditRun`.
+    pub bandit_run: BanditRun,
+    /// `regret`.
+    pub regret: Regret,
+    /// `PolicyIteration`, `learningCurve`.
+    pub policy_iteration: PolicyIteration,
+    /// `faRun`, `FaRun`: every task's published defaults, by task name.
+    pub function_approximation: std::collections::BTreeMap<&'static str, approx::Settings>,
+}
+
+/// Figure 2's preset: the learners and the protocol.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Fig2 {
+    /// α of each α-learner.
+    pub alphas: Vec<f64>,
+    /// Whether UCB1 is drawn too.
+    pub ucb: bool,
+    /// The protocol.
+    pub regret: Regret,
+}
+
+/// The paper's presets.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Presets {
+    /// Figure 1 (at α = −10, as the page opens it).
+    pub fig1: BanditRun,
+    /// Figure 2.
+    pub fig2: Fig2,
+    /// Figure 4, per environment (α = 0.5).
+    pub fig4: Vec<PolicyIteration>,
+    /// Figure A1's α.
+    pub fig_a1_alpha: f64,
+    /// The trust region's ε that the page offers first.
+    pub epsilon: f64,
+    /// Appendix B, per environment name.
+    pub appendix_b: std::collections::BTreeMap<&'static str, Preset>,
+}
+
+/// Ranges and budgets.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Limits {
+    /// Real parameters, by name.
+    pub reals: std::collections::BTreeMap<&'static str, ranges::Real>,
+    /// Integer parameters, by purpose.
+    pub counts: std::collections::BTreeMap<&'static str, ranges::Count>,
+    /// The work and output budgets.
+    pub budgets: Vec<ranges::Budget>,
+    /// The function-approximation trust region's ε (named `epsilon` too).
+    pub fa_epsilon: ranges::Real,
+}
+
+/// Everything the page reads instead of copying: defaults, presets, ranges.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Catalog {
+    /// Every experiment's defaults.
+    pub defaults: Defaults,
+    /// The paper's presets.
+    pub presets: Presets,
+    /// Ranges and budgets.
+    pub ranges: Limits,
+}
+
+/// The catalog.
+pub fn catalog() -> Catalog {
+    Catalog {
+        defaults: Defaults {
+            divergence: Divergence::default(),
+            arms: Arms::default(),
+            bandit_step: BanditStep::default(),
+            bandit_run: BanditRun::default(),
+            regret: Regret::default(),
+            policy_iteration: PolicyIteration::default(),
+            function_approximation: TaskName::ALL
+                .iter()
+                .map(|&t| (t.as_str(), approx::Settings::for_task(t)))
+                .collect(),
+        },
+        presets: Presets {
+            fig1: BanditRun::fig1(-10.0),
+            fig2: Fig2 {
+                alphas: FIG2_ALPHAS.to_vec(),
+                ucb: true,
+                regret: Regret::paper(Some(1.0), regret::Config::default().runs, 0),
+            },
+            fig4: EnvName::ALL
+                .iter()
+                .map(|&n| PolicyIteration::fig4(n, FIGA1_ALPHA))
+                .collect(),
+            fig_a1_alpha: FIGA1_ALPHA,
+            epsilon: TRUST_REGION_EPSILON,
+            appendix_b: EnvName::ALL
+                .iter()
+                .map(|&n| (n.as_str(), n.preset()))
+                .collect(),
+        },
+        ranges: Limits {
+            reals: ranges::REALS.iter().map(|r| (r.name, *r)).collect(),
+            counts: ranges::COUNTS.into_iter().collect(),
+            budgets: ranges::BUDGETS.to_vec(),
+            fa_epsilon: ranges::FA_EPSILON,
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_and_presets_pass_their_checks() {
+        Divergence::default().check().unwrap();
+        Arms::default().check().unwrap();
+        BanditStep::default().check().unwrap();
+        BanditRun::default().check().unwrap();
+        BanditRun::fig1(-50.0).check().unwrap();
+        Regret::default().check().unwrap();
+        PolicyIteration::default().check().unwrap();
+        for n in EnvName::ALL {
+            PolicyIteration::fig4(n, 0.5).check().unwrap();
+            PolicyIteration::exact(n, 0.5).check().unwrap();
+        }
+    }
+
+    #[test]
+    fn budgets_are_checked_before_allocating() {
+        let mut big = BanditRun {
+            iterations: 100_000,
+            ..BanditRun::default()
+        };
+        big.step.q = vec![0.0; 1000];
+        assert!(matches!(big.check(), Err(Error::Budget { .. })));
+        let map = PolicyIteration {
+            env: Env {
+                map: Some(vec!["F".repeat(2000); 2000]),
+                ..Env::default()
+            },
+            ..PolicyIteration::default()
+        };
+        assert!(matches!(
+            map.check(),
+            Err(Error::Budget { name: "map", .. })
+        ));
+    }
+}
