@@ -4,7 +4,7 @@
 //! (a measurement, not a test: on a loaded machine the times are noisy).
 
 use eppo::bandit::regret::{regret_threads, Config, Curve, Learner};
-use eppo::experiment::parallel::resolve_threads;
+use eppo::core::parallel::resolve_threads;
 use std::time::Instant;
 
 const SWEEP: [f64; 13] = [

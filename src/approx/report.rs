@@ -228,7 +228,7 @@ pub fn run_threads(
 ) -> Result<Report, Error> {
     settings.check()?;
     let mut runs = Vec::with_capacity(settings.runs);
-    crate::experiment::parallel::try_fold_runs(
+    crate::core::parallel::try_fold_runs(
         settings.runs,
         threads,
         1,

@@ -129,7 +129,7 @@ pub fn regret_threads(
     // At most 1 M values of C_n (and at most 64 runs) waiting per thread:
     // the window by which the workers may run ahead of the fold.
     let block = (1 << 20) / cfg.horizon;
-    crate::experiment::parallel::fold_runs(
+    crate::core::parallel::fold_runs(
         cfg.runs,
         threads,
         block.clamp(1, 64),

@@ -54,7 +54,7 @@ fn cpu_seconds() -> Option<f64> {
 /// work would reach on n idle cores (1 thread's CPU time over the n threads'
 /// CPU time, times n: the cost of spreading the work, not of the neighbours).
 fn scaling() {
-    let all = eppo::experiment::parallel::resolve_threads(0);
+    let all = eppo::core::parallel::resolve_threads(0);
     let mut counts = vec![1, 2];
     if all > 2 {
         counts.push(all);

@@ -1,8 +1,10 @@
 //! The update's core: the α-divergence, the normaliser λ, why a solver stopped,
-//! the crate's error, and the one table of accepted ranges.
+//! the crate's error, the one table of accepted ranges, and how many-run
+//! experiments execute (threads, observer, cancel flag).
 
 pub mod divergence;
 pub mod error;
 pub mod lambda;
+pub mod parallel;
 pub mod ranges;
 pub mod termination;

@@ -14,7 +14,6 @@
 mod approx;
 mod bandit;
 mod catalog;
-pub mod parallel;
 mod read;
 mod regret;
 pub mod sweep;

@@ -585,7 +585,7 @@ pub fn run_threads(
     };
     let mut first = Vec::new();
     let mut gains = vec![Vec::with_capacity(runs); iterations];
-    crate::experiment::parallel::try_fold_runs(runs, threads, 1, one, |r, (g, its)| {
+    crate::core::parallel::try_fold_runs(runs, threads, 1, one, |r, (g, its)| {
         for (column, v) in gains.iter_mut().zip(g) {
             column.push(v);
         }

@@ -28,6 +28,96 @@ impl std::fmt::Display for Cancelled {
 
 impl std::error::Error for Cancelled {}
 
+/// How a many-run experiment executes: on how many threads, who is told of
+/// each finished run, and a flag that stops it. Every experiment's one `run`
+/// takes it (argmin's `Executor` with its observers is the model):
+///
+/// ```
+/// use eppo::core::parallel::Execution;
+/// use std::sync::atomic::AtomicBool;
+///
+/// let stop = AtomicBool::new(false);
+/// let mut seen = 0;
+/// let mut exec = Execution::new()
+///     .threads(2)
+///     .observe(|done| seen = done)
+///     .cancel_on(&stop);
+/// assert!(exec.report(1));
+/// drop(exec);
+/// assert_eq!(seen, 1);
+/// ```
+pub struct Execution<'a> {
+    threads: usize,
+    observer: Option<Box<dyn FnMut(usize) + 'a>>,
+    cancel: Option<&'a AtomicBool>,
+}
+
+impl Default for Execution<'_> {
+    fn default() -> Self {
+        Execution::new()
+    }
+}
+
+impl std::fmt::Debug for Execution<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Execution")
+            .field("threads", &self.thread_count())
+            .field("observed", &self.observer.is_some())
+            .field("cancelled", &self.is_cancelled())
+            .finish()
+    }
+}
+
+impl<'a> Execution<'a> {
+    /// One thread, no observer, no cancel flag.
+    pub fn new() -> Self {
+        Execution {
+            threads: 1,
+            observer: None,
+            cancel: None,
+        }
+    }
+
+    /// On `threads` threads (0: all cores; wasm32 always runs serially).
+    /// The results are the same bits for every count.
+    pub fn threads(mut self, threads: usize) -> Self {
+        self.threads = threads;
+        self
+    }
+
+    /// Calls `observer(done)` on the calling thread after each finished run,
+    /// in run order.
+    pub fn observe(mut self, observer: impl FnMut(usize) + 'a) -> Self {
+        self.observer = Some(Box::new(observer));
+        self
+    }
+
+    /// Stops once `flag` is set (by the observer or another thread): no run
+    /// starts after that, and the experiment returns [`Error::Cancelled`].
+    pub fn cancel_on(mut self, flag: &'a AtomicBool) -> Self {
+        self.cancel = Some(flag);
+        self
+    }
+
+    /// The threads asked for (0 for all cores).
+    pub fn thread_count(&self) -> usize {
+        self.threads
+    }
+
+    /// Whether the cancel flag is set.
+    pub fn is_cancelled(&self) -> bool {
+        self.cancel.is_some_and(|f| f.load(Ordering::Relaxed))
+    }
+
+    /// Tells the observer that `done` runs have finished, and whether to go on.
+    pub fn report(&mut self, done: usize) -> bool {
+        if let Some(observe) = self.observer.as_mut() {
+            observe(done);
+        }
+        !self.is_cancelled()
+    }
+}
+
 /// Progress and cancellation shared between the runs and whoever watches
 /// them (another thread may poll [`Control::done`] and call [`Control::cancel`]).
 #[derive(Debug, Default)]
