@@ -1285,6 +1285,8 @@ pub struct Defaults {
     pub policy_iteration: PolicyIteration,
     /// `faRun`, `FaRun`: every task's published defaults, by task name.
     pub function_approximation: std::collections::BTreeMap<&'static str, approx::Settings>,
+    /// The pendulum swing-up's constants (its time step and torque bound, for the page's animation).
+    pub pendulum: approx::tasks::Pendulum,
 }
 
 /// Figure 2's preset: the learners and the protocol.
@@ -1303,10 +1305,14 @@ pub struct Fig2 {
 pub struct Presets {
     /// Figure 1 (at α = −10, as the page opens it).
     pub fig1: BanditRun,
+    /// Figure 1's rows: one α each.
+    pub fig1_alphas: Vec<f64>,
     /// Figure 2.
     pub fig2: Fig2,
     /// Figure 4, per environment (α = 0.5).
     pub fig4: Vec<PolicyIteration>,
+    /// Figure 4's curves: one α each.
+    pub fig4_alphas: Vec<f64>,
     /// Figure A1's α.
     pub fig_a1_alpha: f64,
     /// The trust region's ε that the page offers first.
@@ -1353,9 +1359,11 @@ pub fn catalog() -> Catalog {
                 .iter()
                 .map(|&t| (t.as_str(), approx::Settings::for_task(t)))
                 .collect(),
+            pendulum: approx::tasks::Pendulum::default(),
         },
         presets: Presets {
             fig1: BanditRun::fig1(-10.0),
+            fig1_alphas: FIG1_ALPHAS.to_vec(),
             fig2: Fig2 {
                 alphas: FIG2_ALPHAS.to_vec(),
                 ucb: true,
@@ -1365,6 +1373,7 @@ pub fn catalog() -> Catalog {
                 .iter()
                 .map(|&n| PolicyIteration::fig4(n, FIGA1_ALPHA))
                 .collect(),
+            fig4_alphas: FIG4_ALPHAS.to_vec(),
             fig_a1_alpha: FIGA1_ALPHA,
             epsilon: TRUST_REGION_EPSILON,
             appendix_b: EnvName::ALL
