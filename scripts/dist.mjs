@@ -50,18 +50,24 @@ const glue = read('pkg/eppo.js')
   .replace(/^export (class|function|const|let|async function) /gm, '$1 ')
   .replace(/import\.meta\.url/g, 'self.location.href');
 if (/^\s*(export|import)\b/m.test(glue)) throw new Error('pkg/eppo.js: module syntax left in the classic worker');
-// The worker's own modules (www/pool-ops.js) are pasted in place of their
-// import lines, without their export keywords; they import nothing themselves.
-const classic = (file) => read(file).replace(/^export (class|function|const|let|async function) /gm, '$1 ');
+// The worker's own modules (www/pool-ops.js, www/protocol.js) are pasted in
+// place of their import lines, once each, before the module that imports them
+// first, without their export keywords.
+const pasted = new Set();
+function pasteImports(file, src) {
+  return src.replace(/^import \{[^}]*\} from '\.\/([\w-]+\.js)';$/gm, (_, f) => {
+    if (pasted.has(f)) return '';
+    pasted.add(f);
+    const dep = pasteImports(`www/${f}`, read(`www/${f}`)).replace(/^export (class|function|const|let|async function) /gm, '$1 ');
+    if (/^\s*(export|import)\b/m.test(dep)) throw new Error(`www/${f}: module syntax left for the classic worker`);
+    return `// ---- www/${f}\n${dep}// ---- ${file}\n`;
+  });
+}
 let workerBody = read('www/worker.js').replace(/^import init, \{([^}]*)\} from '\.\.\/pkg\/eppo\.js';$/m, 'const init = __wbg_init;');
 if (workerBody === read('www/worker.js')) throw new Error('www/worker.js: its import line changed; update scripts/dist.mjs');
 // Further imports of the glue (a view's own block in the worker) name what the glue already defines.
 workerBody = workerBody.replace(/^import \{[^}]*\} from '\.\.\/pkg\/eppo\.js';$/gm, '');
-workerBody = workerBody.replace(/^import \{[^}]*\} from '\.\/([\w-]+\.js)';$/gm, (_, f) => {
-  const src = classic(`www/${f}`);
-  if (/^\s*(export|import)\b/m.test(src)) throw new Error(`www/${f}: module syntax left for the classic worker (it must import nothing)`);
-  return `// ---- www/${f}\n${src}// ---- www/worker.js\n`;
-});
+workerBody = pasteImports('www/worker.js', workerBody);
 if (/^\s*(export|import)\b/m.test(workerBody)) throw new Error('www/worker.js: an import that scripts/dist.mjs cannot inline');
 const worker = `${glue}\n${workerBody}`;
 const wasm = fs.readFileSync(path.join(ROOT, 'pkg/eppo_bg.wasm')).toString('base64');

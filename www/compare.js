@@ -4,6 +4,7 @@ import { figure, fmt, svgEl } from './plot.js';
 import { newWorker, route } from './wasm.js';
 import { check } from './state.js';
 import { nextFrame } from './dom.js';
+import { JOB, REPLY } from './protocol.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -39,8 +40,8 @@ export function createCompare(ctx, grid) {
     const w = newWorker();
     worker = w;
     route(w, () => worker, (m) => {
-      if (m.type === 'iter' && m.index > history.length) { history.push(m.it); later(); }
-      if (m.type === 'error') {
+      if (m.type === REPLY.ITERATION && m.index > history.length) { history.push(m.it); later(); }
+      if (m.type === REPLY.ERROR) {
         error = m.message;
         // The grid run's own error already says it when both fail alike.
         if (m.message !== grid.error()) ctx.setStatus(`Side by side (α₂ = ${fmt(state.alpha2)}): ${m.message}`, 'error');
@@ -49,7 +50,7 @@ export function createCompare(ctx, grid) {
         later();
       }
     });
-    w.postMessage({ job: 'grid-start', spec });
+    w.postMessage({ job: JOB.GRID_START, spec });
   }
 
   /** Draws on the next frame, once however often asked (each message and grid render asks). */
@@ -133,7 +134,7 @@ export function createCompare(ctx, grid) {
     // The grid run restarts (throttled) while α moves; draw once it has.
     if (JSON.stringify(grid.runSpec()) !== grid.key()) return;
     const n = grid.shown();
-    if (worker && n > requested) { requested = n; worker.postMessage({ job: 'grid-to', to: n }); }
+    if (worker && n > requested) { requested = n; worker.postMessage({ job: JOB.GRID_TO, to: n }); }
     later();
   };
   /** The second run's iterations against the first's (the presenter's progress bar); nothing is pending once it failed. */

@@ -1,7 +1,7 @@
 // Continuous-control view (paper §3.3–3.6, Algorithm 1 with function
 // approximation): the LQR tasks and the pendulum swing-up, with the page's α
 // and (in the fixed-η mode) its η. Every iteration runs in a worker (a FaRun
-// handle living there, www/worker.js 'fa-*' jobs): the page asks for
+// handle living there, www/worker.js's FA_* jobs): the page asks for
 // "iterations up to n" and draws what comes back — the learning curve, for
 // LQR each iterate's exact J against J* and its gain against K*, for the
 // pendulum the heat maps of V^w and of the mean action over (θ, θ̇), and the
@@ -11,6 +11,7 @@ import { CC_TASKS, check } from './state.js';
 import { createJobs } from './jobs.js';
 import { newWorker, route } from './wasm.js';
 import { nextFrame } from './dom.js';
+import { JOB, REPLY } from './protocol.js';
 import { createPendulumChart, MAX_TORQUE } from './pendulum.js';
 import { UNCONVERGED } from './grid.js';
 
@@ -87,16 +88,16 @@ export function createControl(ctx) {
     const w = newWorker();
     worker = w;
     route(w, () => worker, onMessage);
-    w.postMessage({ job: 'fa-start', settings: settings(), gridN: gridN() });
+    w.postMessage({ job: JOB.FA_START, settings: settings(), gridN: gridN() });
     requested = 0;
   }
 
   function onMessage(m) {
-    if (m.type === 'fa-started') {
+    if (m.type === REPLY.STARTED) {
       optimum = m.optimum;
       if (!frames.length) frames.push({ it: null, rollout: m.rollout, grid: m.grid });
       later();
-    } else if (m.type === 'fa-iter') {
+    } else if (m.type === REPLY.ITERATION) {
       if (m.index > done()) {
         frames.push({ it: m.it, rollout: m.rollout, grid: m.grid });
         panel.stepTimes.push(m.ms);
@@ -104,9 +105,9 @@ export function createControl(ctx) {
       if (playing && done() >= state.citers) setPlaying(false);
       else if (playing && m.index >= requested) ask(Math.min(state.citers, done() + 1));
       later();
-    } else if (m.type === 'fa-idle') {
+    } else if (m.type === REPLY.IDLE) {
       later();
-    } else if (m.type === 'error') {
+    } else if (m.type === REPLY.ERROR) {
       failed = m.message;
       wanted = Math.min(wanted, done());
       setPlaying(false);
@@ -121,7 +122,7 @@ export function createControl(ctx) {
   function ask(n) {
     if (n > requested && worker) {
       requested = n;
-      worker.postMessage({ job: 'fa-to', to: n, gridN: gridN() });
+      worker.postMessage({ job: JOB.FA_TO, to: n, gridN: gridN() });
     }
   }
   function request(n) {
@@ -248,25 +249,25 @@ export function createControl(ctx) {
     ctx.setStatus(`${message}…`, 'busy');
     const t0 = performance.now();
     draw();
-    jobs.start({ job: 'fa-curves', items: list.map((c, i) => ({ key: i, settings: c.settings, iterations: c.iterations, runs: c.runs })) }, (m) => {
-      if (m.type === 'progress') {
+    jobs.start({ job: JOB.FA_CURVES, items: list.map((c, i) => ({ key: i, settings: c.settings, iterations: c.iterations, runs: c.runs })) }, (m) => {
+      if (m.type === REPLY.PROGRESS) {
         $('cc-progress').value = m.done / m.total;
         ctx.setStatus(`${message}: ${m.done} of ${m.total} iterations…`, 'busy');
-      } else if (m.type === 'fa-curve') {
+      } else if (m.type === REPLY.FA_CURVE) {
         const c = list[m.key];
         kept = kept.filter((k) => !(k.task === c.settings.task && k.label === c.label));
         kept.push({ task: c.settings.task, label: c.label, settings: c.settings, iterations: c.iterations, runs: c.runs, ...m.curve });
         keptPending--;
         saveKept();
         draw();
-      } else if (m.type === 'done') {
+      } else if (m.type === REPLY.DONE) {
         keptPending = 0;
         panel.lastCurvesMs = performance.now() - t0;
         const bad = kept.filter((k) => k.unconvergedTotal).map((k) => `${k.label}: ${k.unconvergedTotal} iterations whose solve did not converge`);
         ctx.setStatus(`${message}: done in ${(panel.lastCurvesMs / 1000).toFixed(1)} s.${bad.length ? ` ${bad.join('; ')} (those iterations kept the old policy).` : ''}`, bad.length ? 'warn' : 'info');
         draw();
         ctx.emit?.('cc-curves-done');
-      } else if (m.type === 'error') {
+      } else if (m.type === REPLY.ERROR) {
         keptPending = 0;
         ctx.setStatus(`Continuous control runs: ${m.message}`, 'error');
         draw();

@@ -7,6 +7,7 @@ import { ENV_PRESETS, check } from './state.js';
 import { createJobs } from './jobs.js';
 import { newWorker, route } from './wasm.js';
 import { nextFrame } from './dom.js';
+import { JOB, REPLY } from './protocol.js';
 
 const $ = (id) => document.getElementById(id);
 const NUMBERS = [['eta0', 'eta0'], ['decay', 'decay'], ['epsilon', 'epsilon'], ['samples', 'samples'], ['gseed', 'grid-seed'], ['iters', 'iterations']];
@@ -92,19 +93,19 @@ export function createGrid(ctx) {
     const w = newWorker();
     worker = w;
     route(w, () => worker, onMessage);
-    w.postMessage({ job: 'grid-start', spec: runSpec() });
+    w.postMessage({ job: JOB.GRID_START, spec: runSpec() });
   }
 
   function onMessage(m) {
-    if (m.type === 'iter') {
+    if (m.type === REPLY.ITERATION) {
       if (m.index > history.length) {
         history.push(m.it);
         panel.stepTimes.push(m.ms);
       }
       later();
-    } else if (m.type === 'idle') {
+    } else if (m.type === REPLY.IDLE) {
       later();
-    } else if (m.type === 'error') {
+    } else if (m.type === REPLY.ERROR) {
       failed = true;
       error = m.message;
       requested = history.length;
@@ -124,7 +125,7 @@ export function createGrid(ctx) {
     if (!worker) startWorker();
     if (n > requested) {
       requested = n;
-      worker.postMessage({ job: 'grid-to', to: n });
+      worker.postMessage({ job: JOB.GRID_TO, to: n });
     }
     later();
   }
@@ -279,12 +280,12 @@ export function createGrid(ctx) {
     $('grid-progress').value = 0;
     ctx.setStatus(`${message}…`, 'busy');
     const t0 = performance.now();
-    jobs.start({ job: 'curves', items: items.map(({ key: k, spec, iterations, runs }) => ({ key: k, spec, iterations, runs })) }, (m) => {
-      if (m.type === 'progress') {
+    jobs.start({ job: JOB.CURVES, items: items.map(({ key: k, spec, iterations, runs }) => ({ key: k, spec, iterations, runs })) }, (m) => {
+      if (m.type === REPLY.PROGRESS) {
         $('grid-progress').value = m.done / m.total;
         ctx.setStatus(`${message}: ${m.done} of ${m.total} runs…`, 'busy');
       }
-      if (m.type === 'learning') {
+      if (m.type === REPLY.LEARNING) {
         const it = items[m.key];
         const env = JSON.stringify(it.spec.env);
         kept = kept.filter((k) => !(k.env === env && k.label === it.label));
@@ -292,13 +293,13 @@ export function createGrid(ctx) {
         keptPending--;
         saveKept();
       }
-      if (m.type === 'done') {
+      if (m.type === REPLY.DONE) {
         keptPending = 0;
         panel.lastCurvesMs = performance.now() - t0;
         ctx.setStatus(`${message}: done in ${(panel.lastCurvesMs / 1000).toFixed(1)} s.`);
         ctx.emit?.('curves-done');
       }
-      if (m.type === 'error') { keptPending = 0; ctx.setStatus(`Runs: ${m.message}`, 'error'); }
+      if (m.type === REPLY.ERROR) { keptPending = 0; ctx.setStatus(`Runs: ${m.message}`, 'error'); }
     });
   }
 

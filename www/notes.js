@@ -7,6 +7,7 @@
 // file://), and the notes window sends PageDown/PageUp/→/← back, so either
 // window steps the talk.
 import { el } from './dom.js';
+import { NOTE } from './protocol.js';
 
 /** The notes of each slide, by slide id (www/presenter.js SLIDES). */
 export const NOTES = {
@@ -122,14 +123,14 @@ const small = (n) => Number.isInteger(n) && n >= 0 && n < 1000;
 
 /** What the presenter takes from the notes window: its hello or a key; else null. */
 function fromNotes(m) {
-  if (m?.type === 'eppo-notes-hello') return { type: m.type };
-  if (m?.type === 'eppo-notes-key' && KEYS.includes(m.key)) return { type: m.type, key: m.key };
+  if (m?.type === NOTE.HELLO) return { type: m.type };
+  if (m?.type === NOTE.KEY && KEYS.includes(m.key)) return { type: m.type, key: m.key };
   return null;
 }
 
 /** What the notes window takes from the presenter: the slide shown; else null. */
 function fromPresenter(m) {
-  if (m?.type !== 'eppo-slide' || ![m.id, m.title, m.next].every(short) || !small(m.index) || !small(m.count)) return null;
+  if (m?.type !== NOTE.SLIDE || ![m.id, m.title, m.next].every(short) || !small(m.index) || !small(m.count)) return null;
   return { type: m.type, id: m.id, index: m.index, count: m.count, title: m.title, next: m.next };
 }
 
@@ -147,8 +148,8 @@ export function createNotesLink(onKey) {
     bc?.postMessage(m);
   };
   const hear = (m) => {
-    if (m?.type === 'eppo-notes-hello' && last) send(last);
-    if (m?.type === 'eppo-notes-key') onKey(m.key);
+    if (m?.type === NOTE.HELLO && last) send(last);
+    if (m?.type === NOTE.KEY) onKey(m.key);
   };
   window.addEventListener('message', (ev) => {
     const m = fromNotes(ev.data);
@@ -170,7 +171,7 @@ export function createNotesLink(onKey) {
       return win;
     },
     tell(slide) {
-      last = { type: 'eppo-slide', ...slide };
+      last = { type: NOTE.SLIDE, ...slide };
       send(last);
     },
   };
@@ -221,11 +222,11 @@ export function notesWindow() {
     if (window.opener && !window.opener.closed) window.opener.postMessage(m, TARGET);
     else bc?.postMessage(m);
   };
-  say({ type: 'eppo-notes-hello' });
+  say({ type: NOTE.HELLO });
   document.addEventListener('keydown', (ev) => {
     if (KEYS.includes(ev.key)) {
       ev.preventDefault();
-      say({ type: 'eppo-notes-key', key: ev.key });
+      say({ type: NOTE.KEY, key: ev.key });
     }
   });
 }

@@ -1,16 +1,17 @@
 // The regret pool's two operations (www/pool.js), answered alike by
 // www/pool-worker.js and www/worker.js (the page's worker, which joins the
-// pool). The wasm functions come in as an argument, so this file imports
-// nothing and scripts/dist.mjs can paste it into the single-file build's
-// classic worker.
+// pool). The wasm functions come in as an argument, so this file imports only
+// www/protocol.js, and scripts/dist.mjs can paste both into the single-file
+// build's classic worker.
 //
-// In:  {id, op: 'runs', request, start, end}         the curves C_1 … C_T of runs start..end, flat, in run order
-//      {id, op: 'fold', request, acc, runs, finish}  acc ({mean, m2, runs}: Welford's state after runs 0..acc.runs,
+// In:  {id, op: OP.RUNS, request, start, end}        the curves C_1 … C_T of runs start..end, flat, in run order
+//      {id, op: OP.FOLD, request, acc, runs, finish} acc ({mean, m2, runs}: Welford's state after runs 0..acc.runs,
 //                                                    null before the first) with the next runs' flat curves `runs`
 //                                                    folded in; with `finish`, the curve {mean, ci95} instead (when
 //                                                    every run is folded: the bits of one `regret` call)
-// Out: {id, type: 'progress', done}, {id, type: 'result', value}, {id, type: 'error', message}.
+// Out: {id, type: REPLY.PROGRESS, done}, {id, type: REPLY.RESULT, value}, {id, type: REPLY.ERROR, message}.
 // Every Float64Array goes both ways transferred, not copied.
+import { OP, REPLY } from './protocol.js';
 
 /** True for a message of the pool's protocol. */
 export const isPoolOp = (data) => typeof data?.op === 'string';
@@ -20,25 +21,25 @@ export const isPoolOp = (data) => typeof data?.op === 'string';
 export function poolOp(wasm, data, post) {
   const { id } = data;
   try {
-    if (data.op === 'runs') {
+    if (data.op === OP.RUNS) {
       let last = 0;
       const flat = wasm.regretRuns(data.request, data.start, data.end, (done) => {
         // Progress in steps of 10 runs keeps the messages few.
         if (done - last >= 10 || done === data.end - data.start) {
-          post({ id, type: 'progress', done: done - last });
+          post({ id, type: REPLY.PROGRESS, done: done - last });
           last = done;
         }
         return true;
       });
-      post({ id, type: 'result', value: flat }, [flat.buffer]);
-    } else if (data.op === 'fold') {
+      post({ id, type: REPLY.RESULT, value: flat }, [flat.buffer]);
+    } else if (data.op === OP.FOLD) {
       const acc = wasm.regretFold(data.request, data.acc, data.runs);
       const value = data.finish ? wasm.regretFinish(data.request, acc) : acc;
-      post({ id, type: 'result', value }, [value.mean.buffer, (value.m2 ?? value.ci95).buffer]);
+      post({ id, type: REPLY.RESULT, value }, [value.mean.buffer, (value.m2 ?? value.ci95).buffer]);
     } else {
       throw new Error(`unknown operation ${data.op}`);
     }
   } catch (e) {
-    post({ id, type: 'error', message: e?.message ?? String(e) });
+    post({ id, type: REPLY.ERROR, message: e?.message ?? String(e) });
   }
 }

@@ -11,6 +11,8 @@
 // const curves = await pool.regret(requests, { onProgress, onCurve });
 // pool.cancel();                                   // terminates every worker; pending calls reject
 
+import { OP, REPLY } from './protocol.js';
+
 /** Workers for this machine: its logical cores, between 1 and `cap`. */
 export function defaultSize(cap = 8) {
   const n = Number(globalThis.navigator?.hardwareConcurrency) || 1;
@@ -55,10 +57,10 @@ export function createPool({
     w.worker.onmessage = ({ data }) => {
       const job = pending.get(data.id);
       if (!job) return;
-      if (data.type === 'progress') { job.onProgress?.(data.done); return; }
+      if (data.type === REPLY.PROGRESS) { job.onProgress?.(data.done); return; }
       pending.delete(data.id);
       w.job = null;
-      if (data.type === 'result') job.resolve(data.value); else job.reject(new Error(data.message));
+      if (data.type === REPLY.RESULT) job.resolve(data.value); else job.reject(new Error(data.message));
       pump();
     };
     w.worker.onerror = (e) => {
@@ -137,7 +139,7 @@ export function createPool({
         while (!failed && held < 2 * size && sent < pieces.length) {
           const p = pieces[sent++];
           held++;
-          submit({ op: 'runs', request: requests[p.r], start: p.start, end: p.end }, { onProgress: tick })
+          submit({ op: OP.RUNS, request: requests[p.r], start: p.start, end: p.end }, { onProgress: tick })
             .then((flat) => { folds[p.r].ready.set(p.k, flat); fold(p.r); }).catch(fail);
         }
       }
@@ -151,7 +153,7 @@ export function createPool({
         const finish = f.next === f.count - 1;
         const transfer = [flat.buffer, ...(f.acc ? [f.acc.mean.buffer, f.acc.m2.buffer] : [])];
         // Folds jump the queue: they free memory, and each curve shows as soon as its runs are done.
-        submit({ op: 'fold', request: f.request, acc: f.acc, runs: flat, finish }, { transfer, first: true }).then((value) => {
+        submit({ op: OP.FOLD, request: f.request, acc: f.acc, runs: flat, finish }, { transfer, first: true }).then((value) => {
           f.busy = false;
           f.next++;
           held--;

@@ -3,6 +3,7 @@
 // module to every worker, so a worker starts without fetching anything.
 import init, * as api from '../pkg/eppo.js';
 import { scriptUrl } from './dom.js';
+import { JOB, REPLY } from './protocol.js';
 
 let compiled = null;
 
@@ -41,14 +42,14 @@ export function newWorker() {
   }
   // The inlined worker is a classic script (file:// pages cannot start module workers from blob: URLs).
   const w = new Worker(scriptUrl(workerUrl), inline() ? {} : { type: 'module' });
-  w.postMessage({ job: 'init', module: compiled });
+  w.postMessage({ job: JOB.INIT, module: compiled });
   return w;
 }
 
-/** Routes `w`'s messages, and its failure as `{type: 'error', message}`, to
+/** Routes `w`'s messages, and its failure as an ERROR reply, to
  * `on` while `current()` is `w` (a replaced worker's late messages are dropped). */
 export function route(w, current, on) {
   w.onmessage = ({ data }) => { if (current() === w) on(data); };
-  w.onerror = (e) => { if (current() === w) on({ type: 'error', message: e.message || 'the worker failed' }); };
-  w.onmessageerror = () => { if (current() === w) on({ type: 'error', message: 'a message from the worker could not be read' }); };
+  w.onerror = (e) => { if (current() === w) on({ type: REPLY.ERROR, message: e.message || 'the worker failed' }); };
+  w.onmessageerror = () => { if (current() === w) on({ type: REPLY.ERROR, message: 'a message from the worker could not be read' }); };
 }

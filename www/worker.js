@@ -1,10 +1,11 @@
 // Long work off the main thread: regret curves, learning curves, and the grid
 // run the page plays (a PolicyIteration handle that lives here). The page
-// sends the compiled wasm module first ({job: 'init', module}); cancelling
+// sends the compiled wasm module first ({job: JOB.INIT, module}); cancelling
 // terminates the worker and the page starts a fresh one. The same worker also
 // serves as a member of the regret pool (www/pool.js): messages with `op`
-// follow www/pool-ops.js's protocol.
+// follow www/pool-ops.js's protocol. Every message type is named in www/protocol.js.
 import init, { regret, regretRuns, regretFold, regretFinish, learningCurve, PolicyIteration } from '../pkg/eppo.js';
+import { JOB, REPLY } from './protocol.js';
 import { poolOp, isPoolOp } from './pool-ops.js';
 
 let ready = null;
@@ -32,40 +33,40 @@ function curve(spec, iterations, runs, progress) {
 }
 
 const jobs = {
-  regret(data) {
+  [JOB.REGRET](data) {
     const total = data.requests.length * data.requests[0].runs;
     let before = 0;
     for (const req of data.requests) {
       const t0 = performance.now();
       const c = regret(req, (done) => {
-        if (done % 20 === 0 || done === req.runs) self.postMessage({ type: 'progress', done: before + done, total });
+        if (done % 20 === 0 || done === req.runs) self.postMessage({ type: REPLY.PROGRESS, done: before + done, total });
         return true;
       });
       before += req.runs;
-      self.postMessage({ type: 'curve', alpha: req.alpha, mean: c.mean, ci95: c.ci95, ms: performance.now() - t0 });
+      self.postMessage({ type: REPLY.CURVE, alpha: req.alpha, mean: c.mean, ci95: c.ci95, ms: performance.now() - t0 });
     }
   },
-  /** `items: [{key, spec, iterations, runs}]`, answered one 'learning' message each. */
-  curves(data) {
+  /** `items: [{key, spec, iterations, runs}]`, answered one LEARNING message each. */
+  [JOB.CURVES](data) {
     const total = data.items.reduce((s, it) => s + it.runs, 0);
     let before = 0;
     for (const item of data.items) {
       const t0 = performance.now();
-      const c = curve(item.spec, item.iterations, item.runs, (done) => self.postMessage({ type: 'progress', done: before + done, total }));
+      const c = curve(item.spec, item.iterations, item.runs, (done) => self.postMessage({ type: REPLY.PROGRESS, done: before + done, total }));
       before += item.runs;
-      self.postMessage({ type: 'progress', done: before, total });
-      self.postMessage({ type: 'learning', key: item.key, mean: c.mean, ci95: c.ci95, unconverged: c.unconverged, ms: performance.now() - t0 });
+      self.postMessage({ type: REPLY.PROGRESS, done: before, total });
+      self.postMessage({ type: REPLY.LEARNING, key: item.key, mean: c.mean, ci95: c.ci95, unconverged: c.unconverged, ms: performance.now() - t0 });
     }
   },
   /** The grid run: a new handle for `spec`. */
-  'grid-start'(data) {
+  [JOB.GRID_START](data) {
     runner?.free();
     runner = new PolicyIteration(data.spec);
-    self.postMessage({ type: 'started' });
+    self.postMessage({ type: REPLY.STARTED });
   },
   /** Steps the grid run until it has done `to` iterations, posting each:
    * only what the page shows (not ρ), the arrays moved, not copied. */
-  'grid-to'(data) {
+  [JOB.GRID_TO](data) {
     while (runner.iteration < data.to) {
       const t0 = performance.now();
       const { policy, values, average_reward, converged, termination, applied, eta, lambda, newton_steps, flow_residual } = runner.step();
@@ -73,16 +74,19 @@ const jobs = {
         policy: Float64Array.from(policy), values: Float64Array.from(values),
         average_reward, converged, termination, applied, eta, lambda, newton_steps, flow_residual,
       };
-      self.postMessage({ type: 'iter', index: runner.iteration, ms: performance.now() - t0, it }, [it.policy.buffer, it.values.buffer]);
+      self.postMessage({ type: REPLY.ITERATION, index: runner.iteration, ms: performance.now() - t0, it }, [it.policy.buffer, it.values.buffer]);
     }
-    self.postMessage({ type: 'idle' });
+    self.postMessage({ type: REPLY.IDLE });
   },
 };
 
+/** A stepped run's jobs (its handle lives on between them) answer IDLE, not DONE. */
+const STEPPED = new Set([JOB.GRID_START, JOB.GRID_TO, JOB.FA_START, JOB.FA_TO]);
+
 self.onmessage = async ({ data }) => {
   // (A message that could not be cloned arrives as null.)
-  if (data === null || typeof data !== 'object') { self.postMessage({ type: 'error', message: 'the worker received an unreadable message' }); return; }
-  if (data.job === 'init') {
+  if (data === null || typeof data !== 'object') { self.postMessage({ type: REPLY.ERROR, message: 'the worker received an unreadable message' }); return; }
+  if (data.job === JOB.INIT) {
     ready = init({ module_or_path: data.module });
     return;
   }
@@ -90,7 +94,7 @@ self.onmessage = async ({ data }) => {
     try {
       await ready;
     } catch (e) {
-      self.postMessage({ id: data.id, type: 'error', message: e?.message ?? String(e) });
+      self.postMessage({ id: data.id, type: REPLY.ERROR, message: e?.message ?? String(e) });
       return;
     }
     poolOp({ regretRuns, regretFold, regretFinish }, data, (m, transfer) => self.postMessage(m, transfer ?? []));
@@ -98,10 +102,11 @@ self.onmessage = async ({ data }) => {
   }
   try {
     await ready;
+    if (!Object.hasOwn(jobs, data.job)) throw new Error(`unknown job ${String(data.job).slice(0, 40)}`);
     jobs[data.job](data);
-    if (!data.job.startsWith('grid')) self.postMessage({ type: 'done' });
+    if (!STEPPED.has(data.job)) self.postMessage({ type: REPLY.DONE });
   } catch (e) {
-    self.postMessage({ type: 'error', message: e?.message ?? String(e) });
+    self.postMessage({ type: REPLY.ERROR, message: e?.message ?? String(e) });
   }
 };
 
@@ -131,26 +136,26 @@ function faSeries(it) {
 
 const faJobs = {
   /** A new handle for `settings`; answers its iteration 0 (the initial policy). */
-  'fa-start'(data) {
+  [JOB.FA_START](data) {
     faRunner?.free();
     faRunner = null;
     faRunner = new FaRun(data.settings);
-    self.postMessage({ type: 'fa-started', optimum: faRunner.optimum(), ...faFrame(data.gridN) });
+    self.postMessage({ type: REPLY.STARTED, optimum: faRunner.optimum(), ...faFrame(data.gridN) });
   },
   /** Steps until `to` iterations are done, posting each. */
-  'fa-to'(data) {
+  [JOB.FA_TO](data) {
     while (faRunner && faRunner.iteration < data.to) {
       const t0 = performance.now();
       const it = faRunner.step();
       const ms = performance.now() - t0;
-      self.postMessage({ type: 'fa-iter', index: faRunner.iteration, ms, it, ...faFrame(data.gridN) });
+      self.postMessage({ type: REPLY.ITERATION, index: faRunner.iteration, ms, it, ...faFrame(data.gridN) });
     }
-    self.postMessage({ type: 'fa-idle' });
+    self.postMessage({ type: REPLY.IDLE });
   },
-  /** `items: [{key, settings, iterations, runs}]`: one 'fa-curve' message
+  /** `items: [{key, settings, iterations, runs}]`: one FA_CURVE message
    * each. One run is stepped here (it equals the run the page plays); more
    * runs are faRun's mean and 95% band. */
-  'fa-curves'(data) {
+  [JOB.FA_CURVES](data) {
     const total = data.items.reduce((s, it) => s + it.runs * it.iterations, 0);
     let before = 0;
     for (const item of data.items) {
@@ -158,7 +163,7 @@ const faJobs = {
       const settings = { ...item.settings, iterations: item.iterations, runs: item.runs };
       let curve;
       if (item.runs > 1) {
-        const r = faRun(settings, (done) => { self.postMessage({ type: 'progress', done: before + done, total }); return true; });
+        const r = faRun(settings, (done) => { self.postMessage({ type: REPLY.PROGRESS, done: before + done, total }); return true; });
         const s = r.summary;
         curve = {
           batch: s.batch_average_reward, exact: s.exact_average_reward, exactMean: s.exact_average_reward_mean,
@@ -170,7 +175,7 @@ const faJobs = {
           const series = [];
           for (let i = 0; i < item.iterations; i++) {
             series.push(faSeries(r.step()));
-            self.postMessage({ type: 'progress', done: before + i + 1, total });
+            self.postMessage({ type: REPLY.PROGRESS, done: before + i + 1, total });
           }
           curve = { series, unconvergedTotal: series.filter((x) => !x.converged).length };
         } finally {
@@ -178,7 +183,7 @@ const faJobs = {
         }
       }
       before += item.runs * item.iterations;
-      self.postMessage({ type: 'fa-curve', key: item.key, curve, ms: performance.now() - t0 });
+      self.postMessage({ type: REPLY.FA_CURVE, key: item.key, curve, ms: performance.now() - t0 });
     }
   },
 };
