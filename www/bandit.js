@@ -2,47 +2,44 @@
 // first iterations and a later one at the current α, and the weight f*′.
 import { Chart, figure, fmt, PALETTE, svgEl } from './plot.js';
 import { weight, weightEdge } from './explain.js';
-import { check } from './state.js';
+import { FIGURES } from './store.js';
+import { check } from './url.js';
 
-/** Fig. 1's rows (the paper's α set) and columns (iterations; the last is `later`). */
-export const FIG1_ALPHAS = [-50, -10, -1, 0, 0.5, 1, 2, 10, 50];
+/** Fig. 1's first columns (iterations; the last is `bandit.iterations`); its rows are the catalog's α. */
 const FIG1_FIRST = [1, 2, 3, 4];
 
 const $ = (id) => document.getElementById(id);
 
 export function createBandit(ctx) {
-  const { api, state, guard } = ctx;
+  const { api, state, store, guard } = ctx;
   const box = $('bandit-charts');
   const inputs = { arms: $('arms'), seed: $('bandit-seed'), later: $('later'), q: $('q-text') };
   const panel = { lastRenderMs: 0 };
 
   // (armValues gives a Float64Array, whose map() cannot make rows.)
-  const qValues = () => state.q ?? Array.from(api.armValues({ arms: state.arms, seed: state.seed }));
+  const qValues = () => state.bandit.q ?? Array.from(api.armValues({ arms: state.bandit.arms, seed: state.bandit.seed }));
 
   function sync() {
-    inputs.arms.value = state.q ? state.q.length : state.arms;
-    inputs.seed.value = state.seed;
-    inputs.later.value = state.later;
+    inputs.arms.value = state.bandit.q ? state.bandit.q.length : state.bandit.arms;
+    inputs.seed.value = state.bandit.seed;
+    inputs.later.value = state.bandit.iterations;
     inputs.q.value = qValues().map((v) => +v.toFixed(3)).join(', ');
   }
 
-  // Each box is checked against the page's one table (www/state.js); a
+  // Each box is checked against the page's one table (www/url.js); a
   // refused value names the box and restores the last good one.
-  for (const [k, box, name] of [['arms', inputs.arms, 'arms'], ['seed', inputs.seed, 'seed'], ['later', inputs.later, 'the later iteration'], ['q', inputs.q, 'Q']]) {
+  for (const [k, box, name] of [['arms', inputs.arms, 'arms'], ['seed', inputs.seed, 'seed'], ['iterations', inputs.later, 'the later iteration'], ['q', inputs.q, 'Q']]) {
     box.addEventListener('change', () => {
-      const r = check(k, box.value, name);
+      const r = check(`bandit.${k}`, box.value, name);
       if (r.error) { ctx.setStatus(`Bandit: ${r.error}`, 'error'); sync(); return; }
-      state[k] = r.value;
-      if (k === 'arms' || k === 'seed') state.q = null;
+      // New arms or a new seed draw new arm values.
+      store.update({ bandit: { [k]: r.value, ...(k === 'arms' || k === 'seed' ? { q: null } : {}) } });
       sync();
-      ctx.changed();
     });
   }
   $('reroll').addEventListener('click', () => {
-    state.seed = api.randomSeed();
-    state.q = null;
+    store.update({ bandit: { seed: api.randomSeed(), q: null } });
     sync();
-    ctx.changed();
   });
 
   /** Dragging a Q bar sets its value. */
@@ -57,21 +54,23 @@ export function createBandit(ctx) {
       const v = chart.y.min + ((chart.h - chart.m.b - py) / (chart.h - chart.m.t - chart.m.b)) * (chart.y.max - chart.y.min);
       return [i, Math.max(chart.y.min, Math.min(chart.y.max, +v.toFixed(2)))];
     };
+    const setArm = (from, v) => {
+      const next = from.slice();
+      next[arm] = v;
+      store.update({ bandit: { q: next } });
+    };
     svg.style.touchAction = 'none';
     svg.addEventListener('pointerdown', (ev) => {
       const [i, v] = valueAt(ev);
       if (i < 0 || i >= q.length) return;
       arm = i;
       svg.setPointerCapture(ev.pointerId);
-      state.q = q.slice();
-      state.q[arm] = v;
-      ctx.changed();
+      setArm(q, v);
     });
     svg.addEventListener('pointermove', (ev) => {
       if (arm < 0) return;
-      state.q[arm] = valueAt(ev)[1];
-      inputs.q.value = state.q.map((x) => +x.toFixed(3)).join(', ');
-      ctx.changed();
+      setArm(state.bandit.q, valueAt(ev)[1]);
+      inputs.q.value = state.bandit.q.map((x) => +x.toFixed(3)).join(', ');
     });
     svg.addEventListener('pointerup', () => { arm = -1; sync(); });
   }
@@ -90,23 +89,23 @@ export function createBandit(ctx) {
   }
   function drawRows(q) {
     // α matters only through the highlighted row, which is moved, not redrawn.
-    const key = JSON.stringify([q, state.eta, state.later]);
+    const key = JSON.stringify([q, state.eta, state.bandit.iterations]);
     if (key === rowsKey) { markRow(); return; }
-    const runs = FIG1_ALPHAS.map((a) => guard('Bandit', () => api.banditRun({ step: { alpha: a, eta: state.eta, q: Array.from(q) }, iterations: state.later })));
+    const runs = FIGURES.fig1Alphas.map((a) => guard('Bandit', () => api.banditRun({ step: { alpha: a, eta: state.eta, q: Array.from(q) }, iterations: state.bandit.iterations })));
     if (runs.some((r) => !r)) return;
     rowsKey = key;
-    const cols = [...FIG1_FIRST, state.later];
+    const cols = [...FIG1_FIRST, state.bandit.iterations];
     const [W, top, rowH, left, right] = [1500, 44, 92, 150, 330];
-    const H = top + rowH * FIG1_ALPHAS.length + 6;
+    const H = top + rowH * FIGURES.fig1Alphas.length + 6;
     const cw = (W - left - right) / cols.length;
     const c = new Chart({ width: W, height: H, x: { min: 0, max: 1 }, y: { min: 0, max: 1 }, axes: false, margin: { l: 0, r: 0, t: 0, b: 0 } });
     c.svg.setAttribute('font-size', 28);
     const g = c.layer();
     const k = q.length;
     cols.forEach((n, j) => { svgEl('text', { x: left + cw * (j + 0.5), y: 32, 'text-anchor': 'middle', 'font-weight': 600 }, g).textContent = `π${subscript(n)}`; });
-    svgEl('text', { x: W - right + 12, y: 32, 'font-weight': 600 }, g).textContent = `regime at π${subscript(state.later)}`;
+    svgEl('text', { x: W - right + 12, y: 32, 'font-weight': 600 }, g).textContent = `regime at π${subscript(state.bandit.iterations)}`;
     const rowsCsv = [['alpha', 'iteration', ...q.map((_, i) => `arm ${i}`), 'regime']];
-    FIG1_ALPHAS.forEach((a, r) => {
+    FIGURES.fig1Alphas.forEach((a, r) => {
       const y0 = top + r * rowH;
       const run = runs[r];
       const ymax = Math.max(...cols.flatMap((n) => run.policies[n]));
@@ -126,7 +125,7 @@ export function createBandit(ctx) {
         });
         rowsCsv.push([a, n, ...p, run.regimes[n]]);
       });
-      const label = run.regimes[state.later];
+      const label = run.regimes[state.bandit.iterations];
       const t = svgEl('text', { x: W - right + 12, y: y0 + rowH / 2 + 10, class: 'regime' }, g);
       const [first, second] = label.split(' (');
       t.textContent = first;
@@ -139,9 +138,9 @@ export function createBandit(ctx) {
     rowsSvg = c.svg;
     markedAlpha = NaN;
     markRow();
-    const f = figure($('bandit-rows'), 'fig-bandit-rows', `Fig. 1: one row per α (the paper's set), policies after 1–4 and ${state.later} updates at η = ${fmt(state.eta)}; each row scaled to its largest bar; red tick: probability exactly 0.`);
+    const f = figure($('bandit-rows'), 'fig-bandit-rows', `Fig. 1: one row per α (the paper's set), policies after 1–4 and ${state.bandit.iterations} updates at η = ${fmt(state.eta)}; each row scaled to its largest bar; red tick: probability exactly 0.`);
     f.show(c.svg, rowsCsv);
-    f.element.dataset.rows = JSON.stringify(FIG1_ALPHAS.map((a, r) => ({ alpha: a, regime: runs[r].regimes[state.later], policies: cols.map((n) => runs[r].policies[n]) })));
+    f.element.dataset.rows = JSON.stringify(FIGURES.fig1Alphas.map((a, r) => ({ alpha: a, regime: runs[r].regimes[state.bandit.iterations], policies: cols.map((n) => runs[r].policies[n]) })));
   }
 
   /** f*′ for the current α, the clamp or domain edge, and where the arms of
@@ -181,15 +180,15 @@ export function createBandit(ctx) {
     // Off screen, only the numbers (regime, λ) follow; the charts wait.
     const visible = ctx.shows('bandit');
     if (visible) drawRows(q);
-    const run = guard('Bandit', () => api.banditRun({ step: { alpha: state.alpha, eta: state.eta, q: Array.from(q) }, iterations: state.later }));
+    const run = guard('Bandit', () => api.banditRun({ step: { alpha: state.alpha, eta: state.eta, q: Array.from(q) }, iterations: state.bandit.iterations }));
     if (!run) return;
     panel.lastRun = run;
-    const label = run.regimes[state.later];
+    const label = run.regimes[state.bandit.iterations];
     $('regime').textContent = label;
     $('regime').dataset.regime = label;
     if (!visible) {
       const later = document.getElementById('fig-bandit-later');
-      if (later) later.dataset.policy = JSON.stringify(run.policies[state.later]);
+      if (later) later.dataset.policy = JSON.stringify(run.policies[state.bandit.iterations]);
       return;
     }
     const k = q.length;
@@ -210,7 +209,7 @@ export function createBandit(ctx) {
       figure(box, 'fig-bandit-q', 'Arm values').show(qc.svg, [['arm', 'Q'], ...q.map((v, i) => [i, v])]);
     }
 
-    const shown = [0, 1, 2, 3, 4, state.later];
+    const shown = [0, 1, 2, 3, 4, state.bandit.iterations];
     const ymax = Math.min(1, Math.max(...shown.flatMap((n) => run.policies[n])) * 1.1);
     shown.forEach((n, j) => {
       const p = run.policies[n];

@@ -2,7 +2,7 @@
 // panel's run (α) next to a second run (α₂) computed in its own worker.
 import { figure, fmt, svgEl } from './plot.js';
 import { newWorker, route } from './wasm.js';
-import { check } from './state.js';
+import { check } from './url.js';
 import { nextFrame } from './dom.js';
 import { JOB, REPLY } from './protocol.js';
 
@@ -21,7 +21,7 @@ function wrap(text, width = 40) {
 }
 
 export function createCompare(ctx, grid) {
-  const { state } = ctx;
+  const { state, store } = ctx;
   const box = $('compare-charts');
   let worker = null;
   let key = '';
@@ -44,7 +44,7 @@ export function createCompare(ctx, grid) {
       if (m.type === REPLY.ERROR) {
         error = m.message;
         // The grid run's own error already says it when both fail alike.
-        if (m.message !== grid.error()) ctx.setStatus(`Side by side (α₂ = ${fmt(state.alpha2)}): ${m.message}`, 'error');
+        if (m.message !== grid.error()) ctx.setStatus(`Side by side (α₂ = ${fmt(state.compare.alpha)}): ${m.message}`, 'error');
         w.terminate();
         worker = null;
         later();
@@ -96,11 +96,11 @@ export function createCompare(ctx, grid) {
     if (!view || !grid.seen('fig-compare')) return;
     const n = grid.shown();
     const done = Math.min(history.length, n);
-    const k = JSON.stringify([grid.key(), key, n, done, error, state.alpha, state.alpha2, state.env, state.gseed]);
+    const k = JSON.stringify([grid.key(), key, n, done, error, state.alpha, state.compare.alpha, state.grid.env, state.grid.seed]);
     if (k === drawn) return;
     drawn = k;
     panel.draws++;
-    const [alpha, alpha2] = [state.alpha, state.alpha2];
+    const [alpha, alpha2] = [state.alpha, state.compare.alpha];
     const it1 = grid.last();
     const it2 = done === n && !error ? history[n - 1] ?? null : null;
     shownPair = { it1, it2, alpha, alpha2 };
@@ -114,21 +114,20 @@ export function createCompare(ctx, grid) {
       pair.b.update(it2, done === n ? `α = ${fmt(alpha2)}, iteration ${n}` : `α = ${fmt(alpha2)}: computing ${done}/${n}…`);
       if (pair.b.chart.svg.parentNode !== pair.right) pair.right.replaceChildren(pair.b.chart.svg);
     }
-    const f = figure(box, 'fig-compare', `Left α = ${fmt(alpha)}, right α = ${fmt(alpha2)}: same ${state.env}, seed ${state.gseed}, iteration ${n}; each with its own colour bar.`);
+    const f = figure(box, 'fig-compare', `Left α = ${fmt(alpha)}, right α = ${fmt(alpha2)}: same ${state.grid.env}, seed ${state.grid.seed}, iteration ${n}; each with its own colour bar.`);
     if (fresh) f.show(pair.svg, pair.rowsFn);
     ctx.emit?.('compare-drawn');
   }
 
   $('alpha2').addEventListener('change', () => {
-    const r = check('alpha2', $('alpha2').value, 'the second α');
+    const r = check('compare.alpha', $('alpha2').value, 'the second α');
     if (r.error) { ctx.setStatus(`Side by side: ${r.error}`, 'error'); panel.sync(); return; }
-    state.alpha2 = r.value;
-    ctx.changed();
+    store.update({ compare: { alpha: r.value } });
   });
 
   panel.render = () => {
     if (!grid.view()) return;
-    const spec = grid.runSpec(state.alpha2);
+    const spec = grid.runSpec(state.compare.alpha);
     const k = JSON.stringify(spec);
     if (k !== key) { key = k; start(spec); }
     // The grid run restarts (throttled) while α moves; draw once it has.
@@ -142,7 +141,7 @@ export function createCompare(ctx, grid) {
   panel.busy = () => worker !== null && history.length < grid.shown();
   /** Why the second run failed ('' when it did not). */
   panel.error = () => error;
-  panel.sync = () => { $('alpha2').value = state.alpha2; };
+  panel.sync = () => { $('alpha2').value = state.compare.alpha; };
   panel.sync();
   return panel;
 }

@@ -7,12 +7,13 @@
 // pendulum the heat maps of V^w and of the mean action over (θ, θ̇), and the
 // mean policy's rollout, animated with requestAnimationFrame.
 import { Chart, figure, fmt, PALETTE, svgEl, colorBar, heat } from './plot.js';
-import { CC_TASKS, check } from './state.js';
+import { CC_TASKS, PENDULUM } from './store.js';
+import { check } from './url.js';
 import { createJobs } from './jobs.js';
 import { newWorker, route } from './wasm.js';
 import { nextFrame } from './dom.js';
 import { JOB, REPLY } from './protocol.js';
-import { createPendulumChart, MAX_TORQUE } from './pendulum.js';
+import { createPendulumChart } from './pendulum.js';
 import { UNCONVERGED } from './grid.js';
 
 const $ = (id) => document.getElementById(id);
@@ -21,8 +22,8 @@ export const GRID_N = 40;
 /** Seeds of the "Runs over 10 seeds" button. */
 export const CC_RUNS = 10;
 const TASK_NAME = { pendulum: 'pendulum swing-up', lqr1: 'LQR 1-D', lqr2: 'LQR 2-D' };
-/** The view's number fields: state key, element id. */
-const NUMBERS = [['ceps', 'cc-epsilon'], ['csamples', 'cc-samples'], ['cfeat', 'cc-features'], ['cseed', 'cc-seed'], ['citers', 'cc-iterations']];
+/** The view's number fields: its `control` setting, element id. */
+const NUMBERS = [['epsilon', 'cc-epsilon'], ['samples', 'cc-samples'], ['features', 'cc-features'], ['seed', 'cc-seed'], ['iterations', 'cc-iterations']];
 
 /** Why an iteration kept the old policy ('' when it updated it): the
  * critic's dual or the actor's fit did not converge. */
@@ -33,7 +34,7 @@ export function policyKept(it) {
 }
 
 export function createControl(ctx) {
-  const { state } = ctx;
+  const { state, store } = ctx;
   const box = $('cc-charts');
   const jobs = createJobs();
   const panel = { stepTimes: [], framesDrawn: 0 };
@@ -53,28 +54,28 @@ export function createControl(ctx) {
 
   /** The solver's settings for the current state (α, the temperature, the task's numbers). */
   function settings(alpha = state.alpha) {
-    const t = CC_TASKS[state.ctask];
-    const temperature = state.ctemp === 'fixed'
+    const t = CC_TASKS[state.control.task];
+    const temperature = state.control.temperature === 'fixed'
       ? { fixed: { eta: state.eta } }
-      : { trust_region: { epsilon: state.ceps, decay: t.decay, epsilon_min: Math.min(t.epsilonMin, state.ceps) } };
-    const s = { task: state.ctask, alpha, temperature, samples: state.csamples, seed: state.cseed, iterations: state.citers, runs: 1 };
-    if (state.ctask === 'pendulum') s.features = state.cfeat;
+      : { trust_region: { epsilon: state.control.epsilon, decay: t.decay, epsilon_min: Math.min(t.epsilonMin, state.control.epsilon) } };
+    const s = { task: state.control.task, alpha, temperature, samples: state.control.samples, seed: state.control.seed, iterations: state.control.iterations, runs: 1 };
+    if (state.control.task === 'pendulum') s.features = state.control.features;
     return s;
   }
   /** What the frames depend on (the iteration count only bounds them). */
   const keyOf = (s) => JSON.stringify({ ...s, iterations: 0 });
-  const gridN = () => (state.ctask === 'pendulum' ? GRID_N : 0);
+  const gridN = () => (state.control.task === 'pendulum' ? GRID_N : 0);
   const done = () => Math.max(0, frames.length - 1); // iterations computed
-  const shown = () => Math.min(wanted, done(), state.citers);
+  const shown = () => Math.min(wanted, done(), state.control.iterations);
   const computing = () => worker !== null && requested > done();
-  const isLqr = () => state.ctask !== 'pendulum';
+  const isLqr = () => state.control.task !== 'pendulum';
 
   function sync() {
-    $('cc-task').value = state.ctask;
-    $('cc-temp').value = state.ctemp;
-    for (const [k, id] of NUMBERS) $(id).value = state[k];
-    $('cc-epsilon').disabled = state.ctemp !== 'tr';
-    $('cc-features').disabled = state.ctask !== 'pendulum';
+    $('cc-task').value = state.control.task;
+    $('cc-temp').value = state.control.temperature;
+    for (const [k, id] of NUMBERS) $(id).value = state.control[k];
+    $('cc-epsilon').disabled = state.control.temperature !== 'tr';
+    $('cc-features').disabled = state.control.task !== 'pendulum';
   }
 
   function stopWorker() {
@@ -102,8 +103,8 @@ export function createControl(ctx) {
         frames.push({ it: m.it, rollout: m.rollout, grid: m.grid });
         panel.stepTimes.push(m.ms);
       }
-      if (playing && done() >= state.citers) setPlaying(false);
-      else if (playing && m.index >= requested) ask(Math.min(state.citers, done() + 1));
+      if (playing && done() >= state.control.iterations) setPlaying(false);
+      else if (playing && m.index >= requested) ask(Math.min(state.control.iterations, done() + 1));
       later();
     } else if (m.type === REPLY.IDLE) {
       later();
@@ -126,7 +127,7 @@ export function createControl(ctx) {
     }
   }
   function request(n) {
-    n = Math.min(n, state.citers);
+    n = Math.min(n, state.control.iterations);
     if (failed) return;
     if (!worker && (n > done() || !frames.length)) startWorker();
     ask(playing ? Math.min(n, done() + 1) : n);
@@ -147,24 +148,24 @@ export function createControl(ctx) {
   }
 
   function setPlaying(on) {
-    playing = on && shown() < state.citers && !failed;
+    playing = on && shown() < state.control.iterations && !failed;
     $('cc-play').textContent = playing ? 'Pause' : 'Play';
     $('cc-play').setAttribute('aria-pressed', String(playing));
-    if (playing) { wanted = state.citers; request(state.citers); }
+    if (playing) { wanted = state.control.iterations; request(state.control.iterations); }
     // Pausing: the iteration under way still arrives and is shown; nothing more is asked.
     else wanted = Math.min(wanted, Math.max(done(), requested));
     draw();
   }
   panel.togglePlay = () => {
-    if (!playing && shown() >= state.citers) {
-      ctx.setStatus(`Continuous control: at the last iteration (${state.citers}); raise the iteration count to go on, or Reset.`);
+    if (!playing && shown() >= state.control.iterations) {
+      ctx.setStatus(`Continuous control: at the last iteration (${state.control.iterations}); raise the iteration count to go on, or Reset.`);
       return;
     }
     setPlaying(!playing);
   };
   panel.stepOnce = () => {
     if (playing) setPlaying(false);
-    if (wanted >= state.citers) return;
+    if (wanted >= state.control.iterations) return;
     wanted = Math.max(wanted, shown()) + 1;
     request(wanted);
     draw();
@@ -191,19 +192,18 @@ export function createControl(ctx) {
   panel.history = () => frames.slice(1, shown() + 1).map((f) => f.it);
   panel.frame = () => frames[shown()] ?? null;
   panel.optimum = () => optimum;
-  panel.kept = () => kept.filter((k) => k.task === state.ctask);
+  panel.kept = () => kept.filter((k) => k.task === state.control.task);
   panel.error = () => failed;
 
   $('cc-task').addEventListener('change', () => {
-    state.ctask = $('cc-task').value;
-    Object.assign(state, CC_TASKS[state.ctask].keys, { ci: 0 });
+    const task = $('cc-task').value;
+    store.update({ control: { task, ...CC_TASKS[task].settings, iteration: 0 } });
     sync();
-    ctx.changed();
   });
-  $('cc-temp').addEventListener('change', () => { state.ctemp = $('cc-temp').value; sync(); ctx.changed(); });
+  $('cc-temp').addEventListener('change', () => { store.update({ control: { temperature: $('cc-temp').value } }); sync(); });
   for (const [k, id] of NUMBERS) {
     $(id).addEventListener('change', () => {
-      const r = check(k, $(id).value, $(id).closest('label').firstChild.textContent.trim());
+      const r = check(`control.${k}`, $(id).value, $(id).closest('label').firstChild.textContent.trim());
       if (r.error) {
         ctx.setStatus(`Continuous control: ${r.error} (got ${$(id).value.trim().slice(0, 24) || 'nothing'}).`, 'error');
         $(id).setAttribute('aria-invalid', 'true');
@@ -211,8 +211,7 @@ export function createControl(ctx) {
         return;
       }
       $(id).removeAttribute('aria-invalid');
-      state[k] = r.value;
-      ctx.changed();
+      store.update({ control: { [k]: r.value } });
     });
   }
   $('cc-play').addEventListener('click', () => panel.togglePlay());
@@ -222,24 +221,23 @@ export function createControl(ctx) {
   $('cc-keep').addEventListener('click', () => {
     const h = panel.history();
     if (!h.length) return;
-    const label = `α = ${fmt(state.alpha)}${state.ctemp === 'fixed' ? `, η = ${fmt(state.eta)}` : ''}`;
-    kept = kept.filter((k) => !(k.task === state.ctask && k.label === label && k.runs === 1));
+    const label = `α = ${fmt(state.alpha)}${state.control.temperature === 'fixed' ? `, η = ${fmt(state.eta)}` : ''}`;
+    kept = kept.filter((k) => !(k.task === state.control.task && k.label === label && k.runs === 1));
     kept.push({
-      task: state.ctask, label, settings: settings(), iterations: h.length, runs: 1,
+      task: state.control.task, label, settings: settings(), iterations: h.length, runs: 1,
       series: h.map((it) => ({ batch: it.batch_average_reward, exact: it.exact_average_reward ?? null, exactMean: it.exact_average_reward_mean ?? null, converged: !policyKept(it) })),
     });
     saveKept();
     draw();
   });
-  $('cc-clear').addEventListener('click', () => { kept = kept.filter((k) => k.task !== state.ctask); saveKept(); draw(); });
+  $('cc-clear').addEventListener('click', () => { kept = kept.filter((k) => k.task !== state.control.task); saveKept(); draw(); });
   $('cc-runs').addEventListener('click', () => {
-    computeCurves([{ settings: settings(), iterations: state.citers, runs: CC_RUNS, label: `α = ${fmt(state.alpha)}, ${CC_RUNS} seeds` }],
-      `${CC_RUNS} runs of ${TASK_NAME[state.ctask]} at α = ${fmt(state.alpha)} in a worker`);
+    computeCurves([{ settings: settings(), iterations: state.control.iterations, runs: CC_RUNS, label: `α = ${fmt(state.alpha)}, ${CC_RUNS} seeds` }],
+      `${CC_RUNS} runs of ${TASK_NAME[state.control.task]} at α = ${fmt(state.alpha)} in a worker`);
   });
 
   function saveKept() {
-    state.ckc = kept.length ? JSON.stringify(kept.map((k) => ({ l: k.label, s: k.settings, n: k.iterations, r: k.runs }))) : '';
-    ctx.saveUrl();
+    store.record({ control: { kept: kept.length ? JSON.stringify(kept.map((k) => ({ l: k.label, s: k.settings, n: k.iterations, r: k.runs }))) : '' } });
   }
 
   /** Computes curves `[{settings, iterations, runs, label}]` in a worker and keeps them. */
@@ -275,9 +273,9 @@ export function createControl(ctx) {
     });
   }
   panel.restoreKept = () => {
-    if (!state.ckc) return;
+    if (!state.control.kept) return;
     let list;
-    try { list = JSON.parse(state.ckc); } catch { ctx.setStatus('The link\'s kept control curves are unreadable; skipped.', 'error'); return; }
+    try { list = JSON.parse(state.control.kept); } catch { ctx.setStatus('The link\'s kept control curves are unreadable; skipped.', 'error'); return; }
     if (!Array.isArray(list) || !list.length) return;
     computeCurves(list.map((k) => ({ settings: k.s, iterations: k.n, runs: k.r, label: k.l })), `Recomputing ${list.length} kept control curve${list.length === 1 ? '' : 's'} from the link`);
   };
@@ -338,7 +336,7 @@ export function createControl(ctx) {
     let lo = lqr ? 0 : Math.min(...all, 0), hi = Math.max(...all, lqr ? 1 : 0);
     if (!all.length) { lo = lqr ? 0 : -10; hi = lqr ? 1 : 0; }
     const pad = (hi - lo) * 0.06 || 1;
-    const n = Math.max(state.citers, ...mine.map((k) => k.iterations));
+    const n = Math.max(state.control.iterations, ...mine.map((k) => k.iterations));
     const entries = [];
     if (cur.length) entries.push([`α = ${fmt(state.alpha)} (this run${lqr ? ', mean policy' : ''})`, PALETTE[0]]);
     if (lqr && cur.length) entries.push(['this run with its exploration noise', PALETTE[0], '5 3']);
@@ -415,7 +413,7 @@ export function createControl(ctx) {
     const rows = legendRows(entries, 620);
     const H = 280 + 16 * rows;
     const c = new Chart({ width: 620, height: H, title: 'Gain K per iteration against K*', margin: { b: 50 + 16 * rows, l: 58 },
-      x: { min: 0, max: state.citers, label: 'iteration' }, y: { min: lo - pad, max: hi + pad, label: 'gain' } });
+      x: { min: 0, max: state.control.iterations, label: 'iteration' }, y: { min: lo - pad, max: hi + pad, label: 'gain' } });
     kStar.forEach((k, e) => {
       c.hline(k, { color: PALETTE[e] });
       c.line(series[e], { color: PALETTE[e], width: 2.5 });
@@ -431,7 +429,7 @@ export function createControl(ctx) {
     const fr = frames[shown()];
     const cap = isLqr()
       ? 'The current mean policy (no exploration noise) from x = (1, …, 1), without process noise: states and actions per step.'
-      : 'The current mean policy from hanging down (θ = π, θ̇ = 0), 200 steps of 0.05 s, replayed in real time. Red arc: the torque acting (its sweep is |u|/2 of the largest; clipped to ±2); green tick: upright, the goal.';
+      : `The current mean policy from hanging down (θ = π, θ̇ = 0), 200 steps of ${fmt(PENDULUM.dt)} s, replayed in real time. Red arc: the torque acting (its sweep is |u|/${fmt(PENDULUM.maxTorque)} of the largest; clipped to ±${fmt(PENDULUM.maxTorque)}); green tick: upright, the goal.`;
     const f = figure(box, 'fig-cc-motion', cap);
     f.element.hidden = false;
     if (!fr) return;
@@ -531,12 +529,13 @@ export function createControl(ctx) {
       title: `Critic Vʷ(θ, θ̇), iteration ${shown()}`, label: 'Vʷ', lo: vlo, hi: vhi,
       caption: 'The critic Vʷ(s) = wᵀφ(s) on a 40 × 40 grid over (θ, θ̇) (colour bar); black: the rollout\'s path from hanging down. Vʷ is defined up to a constant.',
     }, size);
-    const clipped = g.mean_action.map((u) => Math.max(-MAX_TORQUE, Math.min(MAX_TORQUE, u)));
-    const over = g.mean_action.filter((u) => Math.abs(u) > MAX_TORQUE).length;
+    const top = PENDULUM.maxTorque;
+    const clipped = g.mean_action.map((u) => Math.max(-top, Math.min(top, u)));
+    const over = g.mean_action.filter((u) => Math.abs(u) > top).length;
     heatMap('fig-cc-action', g, clipped, {
-      title: `Mean action Kψ(s) + k, iteration ${shown()}`, label: 'u', lo: -MAX_TORQUE, hi: MAX_TORQUE,
+      title: `Mean action Kψ(s) + k, iteration ${shown()}`, label: 'u', lo: -top, hi: top,
       clipNote: over ? [`${over} cells`, 'clipped'] : null,
-      caption: `The policy's mean torque over (θ, θ̇); the colour bar is the torque limit ±2 (the dynamics clip the action there${over ? `; ${over} of ${g.mean_action.length} cells ask for more` : ''}).`,
+      caption: `The policy's mean torque over (θ, θ̇); the colour bar is the torque limit ±${fmt(top)} (the dynamics clip the action there${over ? `; ${over} of ${g.mean_action.length} cells ask for more` : ''}).`,
     }, size);
   }
 
@@ -589,10 +588,7 @@ export function createControl(ctx) {
   function draw() {
     const h = panel.history();
     // The iteration reached is part of the link (a replay from a link does not lower it on the way).
-    if (state.ci !== shown() && frames.length && (!computing() || shown() > state.ci)) {
-      state.ci = shown();
-      ctx.saveUrl();
-    }
+    if (state.control.iteration !== shown() && frames.length && (!computing() || shown() > state.control.iteration)) store.record({ control: { iteration: shown() } });
     readout();
     const busy = computing();
     $('cc-cancel').disabled = !busy && !keptPending;
@@ -604,7 +600,7 @@ export function createControl(ctx) {
       // the message stays in the status line
     } else if (busy && wanted > done()) {
       const per = panel.stepTimes.length ? panel.stepTimes.reduce((a, b) => a + b, 0) / panel.stepTimes.length : 0;
-      ctx.setStatus(`Continuous control: computing iteration ${done() + 1} of ${Math.min(wanted, state.citers)} in the worker${per ? ` (${Math.round(per)} ms each)` : ''}… (Cancel stops it)`, 'busy');
+      ctx.setStatus(`Continuous control: computing iteration ${done() + 1} of ${Math.min(wanted, state.control.iterations)} in the worker${per ? ` (${Math.round(per)} ms each)` : ''}… (Cancel stops it)`, 'busy');
       saidBusy = true;
       warnedAt = -1;
     } else if (last && policyKept(last)) {
@@ -615,7 +611,7 @@ export function createControl(ctx) {
       }
     } else if (saidBusy && !keptPending) {
       saidBusy = false;
-      ctx.setStatus(`Continuous control: iteration ${shown()} of ${state.citers}.`);
+      ctx.setStatus(`Continuous control: iteration ${shown()} of ${state.control.iterations}.`);
     }
     if (!ctx.shows('control')) { chartsStale = true; return; }
     chartsStale = false;
@@ -635,7 +631,7 @@ export function createControl(ctx) {
   let pendingRestart = 0;
   let lastSize = '';
   panel.render = () => {
-    if (!ctx.shows('control') && !key && !state.ci) return; // nothing asked for yet: start on first sight
+    if (!ctx.shows('control') && !key && !state.control.iteration) return; // nothing asked for yet: start on first sight
     const k = keyOf(settings());
     if (k === key) {
       const size = JSON.stringify(stageBox());
@@ -649,12 +645,12 @@ export function createControl(ctx) {
     const wait = lastRestart + RESTART_MS - performance.now();
     if (key && wait > 0) { pendingRestart = setTimeout(() => panel.render(), wait); return; }
     lastRestart = performance.now();
-    const sameTask = key && JSON.parse(key).task === state.ctask;
-    restart(!key ? Math.min(state.ci, state.citers) : sameTask ? Math.max(shown(), wanted) : Math.min(state.ci, state.citers));
+    const sameTask = key && JSON.parse(key).task === state.control.task;
+    restart(!key ? Math.min(state.control.iteration, state.control.iterations) : sameTask ? Math.max(shown(), wanted) : Math.min(state.control.iteration, state.control.iterations));
   };
   /** A preset: replay to its iteration. */
   panel.preset = () => {
-    const n = Math.min(state.ci, state.citers);
+    const n = Math.min(state.control.iteration, state.control.iterations);
     if (key && keyOf(settings()) === key && !failed) { wanted = Math.max(wanted, n); request(wanted); draw(); return; }
     key = '';
     panel.render();

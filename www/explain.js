@@ -79,7 +79,7 @@ function scheduleRule(eta0, decay) {
 export const TEXT = {
   fig1: (s, live) => ({
     title: 'Fig. 1 — the choice of α shapes each policy update',
-    body: html`<p>Each row is one α; the columns are the policies after 1, 2, 3, 4 and ${s.later} updates from the uniform policy, on the same 10 arm values Q, at temperature η = ${fmt(s.eta)}.</p>
+    body: html`<p>Each row is one α; the columns are the policies after 1, 2, 3, 4 and ${s.bandit.iterations} updates from the uniform policy, on the same 10 arm values Q, at temperature η = ${fmt(s.eta)}.</p>
       <p>Large negative α puts almost all mass on the best arm and shares the rest equally (ε-greedy). Large positive α drops arms to exactly 0 one by one (red ticks) and keeps the survivors equal (ε-elimination). In between, probabilities follow the values.</p>`,
     rule: banditRule(live),
   }),
@@ -102,29 +102,29 @@ export const TEXT = {
   },
   fig2: (s) => ({
     title: 'Fig. 2 — regret over time',
-    body: html`<p>Mean pseudo-regret Cₙ = n·Q_max − Σ Q(aₜ) over ${s.runs} runs of a ${s.rarms}-armed Gaussian bandit (noise sd ${s.noise}), with 95% bands. The policy is updated every ${s.every} steps from the arms' sample means.</p>
+    body: html`<p>Mean pseudo-regret Cₙ = n·Q_max − Σ Q(aₜ) over ${s.regret.runs} runs of a ${s.regret.arms}-armed Gaussian bandit (noise sd ${s.regret.noise}), with 95% bands. The policy is updated every ${s.regret.updateEvery} steps from the arms' sample means.</p>
       <p>Extreme α accumulate more regret but flatten out once they commit to one arm; moderate α regret less but keep exploring longer. The dashed black curve is UCB1.</p>`,
-    rule: scheduleRule(s.reta0, s.rdecay),
+    rule: scheduleRule(s.regret.eta0, s.regret.decay),
   }),
   fig3: (s) => ({
-    title: `Fig. 3 — regret after ${s.at} steps against α`,
+    title: `Fig. 3 — regret after ${s.regret.at} steps against α`,
     body: html`<p>The same runs, read at one horizon: each point is the mean regret of one α with its 95% interval; the dashed line is UCB1. The paper finds extreme α accumulating more regret than moderate ones; the red line marks the current α.</p>`,
-    rule: scheduleRule(s.reta0, s.rdecay),
+    rule: scheduleRule(s.regret.eta0, s.regret.decay),
   }),
   fig4: (s, live) => ({
-    title: `Fig. 4 — policy iteration on ${s.env}`,
-    body: html`<p>Average reward J(π) per iteration for the paper's α set, each the mean of 10 sampled runs (batches of ${s.samples} transitions run on to the start state, ${s.fit} fit) with its 95% band; the dashed line is the optimum.</p>
-      <p>The paper: negative α improve fastest at first, then moderate α ∈ [0, 1] overtake them; α &gt; 1 vary most, because clamped actions never come back. ${s.fit === 'ml' ? 'The ml fit also kills every action a batch did not sample, which stalls runs below the optimum. ' : ''}η follows η₀·aⁱ — a temperature that cools.</p>`,
+    title: `Fig. 4 — policy iteration on ${s.grid.env}`,
+    body: html`<p>Average reward J(π) per iteration for the paper's α set, each the mean of 10 sampled runs (batches of ${s.grid.samples} transitions run on to the start state, ${s.grid.fit} fit) with its 95% band; the dashed line is the optimum.</p>
+      <p>The paper: negative α improve fastest at first, then moderate α ∈ [0, 1] overtake them; α &gt; 1 vary most, because clamped actions never come back. ${s.grid.fit === 'ml' ? 'The ml fit also kills every action a batch did not sample, which stalls runs below the optimum. ' : ''}η follows η₀·aⁱ — a temperature that cools.</p>`,
     rule: gridRule(live),
   }),
   grid: (s, live) => ({
-    title: `Policy iteration on ${s.env}, α = ${fmt(s.alpha)}`,
+    title: `Policy iteration on ${s.grid.env}, α = ${fmt(s.alpha)}`,
     body: html`<p>Each iteration evaluates the current policy, solves the dual for the values V and the normaliser λ with Newton steps, and reweights every state-action pair by f*′ of its advantage A_V. Colour is V; arrow length is the action's probability.</p>
-      <p>${s.mode === 'exact' ? 'Exact mode uses the known model, so J(π) can only rise.' : `Sampled mode estimates the model from ${s.samples} transitions per iteration, continued until the walk is back at the start state (whole cycles, so the batch's flow balances); the fit is ${s.fit}.`}</p>`,
+      <p>${s.grid.mode === 'exact' ? 'Exact mode uses the known model, so J(π) can only rise.' : `Sampled mode estimates the model from ${s.grid.samples} transitions per iteration, continued until the walk is back at the start state (whole cycles, so the batch's flow balances); the fit is ${s.grid.fit}.`}</p>`,
     rule: gridRule(live),
   }),
   compare: (s, live) => ({
-    title: `α = ${fmt(s.alpha)} and α = ${fmt(s.alpha2)} side by side`,
+    title: `α = ${fmt(s.alpha)} and α = ${fmt(s.compare.alpha)} side by side`,
     body: html`<p>The same environment, seed and iteration for two α, so the policies can be compared cell by cell. Press Space to play both.</p>`,
     rule: gridRule(live),
   }),
@@ -134,10 +134,10 @@ export const TEXT = {
     rule: generatorRule(s),
   }),
   control: (s, live) => ({
-    title: `Algorithm 1 on the ${{ pendulum: 'pendulum swing-up', lqr1: 'LQR 1-D', lqr2: 'LQR 2-D' }[s.ctask]}, α = ${fmt(s.alpha)}`,
-    body: html`<p>Each iteration samples N = ${s.csamples} transitions under the Gaussian policy, fits the critic V<sup>w</sup>(s) = wᵀφ(s) by minimising the sample dual G(w) (plus a tiny ridge on w that keeps it strictly convex), and refits the policy by weighted maximum likelihood, each sample weighted by f*′ of its advantage.</p>
-      <p>${s.ctemp === 'fixed' ? `η is the global slider's ${fmt(s.eta)}.` : `η is solved for: the step's divergence D_α(ρ‖ρ₀) equals ε = ${fmt(live.epsilon ?? s.ceps)}${live.decay < 1 ? ` (this task shrinks it, ε_i = max(${fmt(s.ceps)}·${fmt(live.decay)}ⁱ, ${fmt(live.epsilonMin)}))` : ''}.`}
-      ${s.ctask === 'pendulum' ? 'The pendulum must swing up from hanging down and stay upright.' : 'J* and K* come from the Riccati equation, each iterate\'s exact J from a Lyapunov equation: the plots are certificates.'}</p>`,
+    title: `Algorithm 1 on the ${{ pendulum: 'pendulum swing-up', lqr1: 'LQR 1-D', lqr2: 'LQR 2-D' }[s.control.task]}, α = ${fmt(s.alpha)}`,
+    body: html`<p>Each iteration samples N = ${s.control.samples} transitions under the Gaussian policy, fits the critic V<sup>w</sup>(s) = wᵀφ(s) by minimising the sample dual G(w) (plus a tiny ridge on w that keeps it strictly convex), and refits the policy by weighted maximum likelihood, each sample weighted by f*′ of its advantage.</p>
+      <p>${s.control.temperature === 'fixed' ? `η is the global slider's ${fmt(s.eta)}.` : `η is solved for: the step's divergence D_α(ρ‖ρ₀) equals ε = ${fmt(live.epsilon ?? s.control.epsilon)}${live.decay < 1 ? ` (this task shrinks it, ε_i = max(${fmt(s.control.epsilon)}·${fmt(live.decay)}ⁱ, ${fmt(live.epsilonMin)}))` : ''}.`}
+      ${s.control.task === 'pendulum' ? 'The pendulum must swing up from hanging down and stay upright.' : 'J* and K* come from the Riccati equation, each iterate\'s exact J from a Lyapunov equation: the plots are certificates.'}</p>`,
     rule: controlRule(live),
   }),
   controlMaps: (s, live) => ({

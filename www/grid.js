@@ -3,18 +3,20 @@
 // Every iteration runs in a worker (a PolicyIteration handle living there):
 // the page only asks for "iterations up to n" and draws what comes back.
 import { Chart, figure, fmt, PALETTE, svgEl, colorBar, heat, stageHeight, onStage } from './plot.js';
-import { ENV_PRESETS, check } from './state.js';
+import { ENV_PRESETS, FIGURES } from './store.js';
+import { check } from './url.js';
 import { createJobs } from './jobs.js';
 import { newWorker, route } from './wasm.js';
 import { nextFrame } from './dom.js';
 import { JOB, REPLY } from './protocol.js';
 
 const $ = (id) => document.getElementById(id);
-const NUMBERS = [['eta0', 'eta0'], ['decay', 'decay'], ['epsilon', 'epsilon'], ['samples', 'samples'], ['gseed', 'grid-seed'], ['iters', 'iterations']];
+/** The view's boxes: its `grid` setting, element id. */
+const NUMBERS = [['eta0', 'eta0'], ['decay', 'decay'], ['epsilon', 'epsilon'], ['samples', 'samples'], ['seed', 'grid-seed'], ['iterations', 'iterations']];
+const CHOICES = [['mode', 'mode'], ['temperature', 'temp'], ['fit', 'fit']];
 const CELL_FILL = { S: '#c7e9c0', G: '#fdd835', H: '#1a237e', C: '#6d2c1c', '#': '#9e9e9e' };
 const CELL_NAME = { S: 'start', G: 'goal', H: 'hole', C: 'cliff', '#': 'wall' };
-/** The paper's Fig. 4 curves (mean of 10 sampled runs each). */
-export const FIG4_ALPHAS = [-1, 0, 0.5, 1, 2, 10];
+/** The sampled runs of each of the paper's Fig. 4 curves (their α are the catalog's). */
 const FIG4_RUNS = 10;
 /** Marks an iteration whose solver did not converge. */
 export const UNCONVERGED = '#d00000';
@@ -31,7 +33,7 @@ function stopped(it) {
 }
 
 export function createGrid(ctx) {
-  const { api, state, guard } = ctx;
+  const { api, state, store, guard } = ctx;
   const box = $('grid-charts');
   const jobs = createJobs();
   // draws: chart redraws, for tests (each chart is redrawn only when what it shows changed).
@@ -52,30 +54,28 @@ export function createGrid(ctx) {
   let keptVersion = 0; // counts changes of `kept` (the curve redraws on one)
   let keptPending = 0;
 
-  const envSpec = () => ({ name: state.env, map: state.map, rewards: parseRewards(state.rw) });
+  /** The environment of the state's grid settings, or of a map and rewards being tried. */
+  const envSpec = ({ map, rewards } = state.grid) => ({ name: state.grid.env, map, rewards: parseRewards(rewards) });
   const envKey = () => JSON.stringify(envSpec());
   function runSpec(alpha = state.alpha) {
-    const spec = { env: envSpec(), alpha, mode: state.mode, samples: state.samples, seed: state.gseed };
-    if (state.mode === 'sampled') spec.fit = state.fit;
-    if (state.temp === 'tr') spec.epsilon = state.epsilon;
-    else if (state.temp === 'fixed') Object.assign(spec, { eta0: state.eta, decay: 1 });
-    else Object.assign(spec, { eta0: state.eta0, decay: state.decay });
+    const spec = { env: envSpec(), alpha, mode: state.grid.mode, samples: state.grid.samples, seed: state.grid.seed };
+    if (state.grid.mode === 'sampled') spec.fit = state.grid.fit;
+    if (state.grid.temperature === 'tr') spec.epsilon = state.grid.epsilon;
+    else if (state.grid.temperature === 'fixed') Object.assign(spec, { eta0: state.eta, decay: 1 });
+    else Object.assign(spec, { eta0: state.grid.eta0, decay: state.grid.decay });
     return spec;
   }
   const shown = () => Math.min(wanted, history.length);
   const computing = () => worker !== null && requested > history.length;
 
   function sync() {
-    $('env').value = state.env;
-    $('mode').value = state.mode;
-    $('temp').value = state.temp;
-    $('fit').value = state.fit;
-    for (const [k, id] of NUMBERS) $(id).value = state[k];
-    $('speed').value = state.speed;
-    $('speed-out').textContent = `${state.speed}/s`;
-    $('eta0').disabled = $('decay').disabled = state.temp !== 'schedule';
-    $('epsilon').disabled = state.temp !== 'tr';
-    $('samples').disabled = $('fit').disabled = state.mode !== 'sampled';
+    $('env').value = state.grid.env;
+    for (const [k, id] of [...CHOICES, ...NUMBERS]) $(id).value = state.grid[k];
+    $('speed').value = state.grid.speed;
+    $('speed-out').textContent = `${state.grid.speed}/s`;
+    $('eta0').disabled = $('decay').disabled = state.grid.temperature !== 'schedule';
+    $('epsilon').disabled = state.grid.temperature !== 'tr';
+    $('samples').disabled = $('fit').disabled = state.grid.mode !== 'sampled';
   }
 
   function stopWorker() {
@@ -120,7 +120,7 @@ export function createGrid(ctx) {
 
   /** Asks the worker for iterations up to `n` (at most the iteration count). */
   function request(n) {
-    n = Math.min(n, state.iters);
+    n = Math.min(n, state.grid.iterations);
     if (failed || n <= history.length) return;
     if (!worker) startWorker();
     if (n > requested) {
@@ -135,12 +135,12 @@ export function createGrid(ctx) {
     key = JSON.stringify(runSpec());
     history = [];
     panel.stepTimes = [];
-    wanted = atLast ? state.iters : n;
+    wanted = atLast ? state.grid.iterations : n;
     stopWorker();
     failed = false;
     error = '';
     if (!ensureView()) { failed = true; setPlaying(false); later(); return; }
-    request(playing ? state.iters : wanted); // a run playing through a change keeps playing
+    request(playing ? state.grid.iterations : wanted); // a run playing through a change keeps playing
     later();
   }
 
@@ -156,25 +156,25 @@ export function createGrid(ctx) {
   }
 
   function setPlaying(on) {
-    playing = on && shown() < state.iters && !failed;
+    playing = on && shown() < state.grid.iterations && !failed;
     $('play').textContent = playing ? 'Pause' : 'Play';
     $('play').setAttribute('aria-pressed', String(playing));
     if (!playing) return;
-    request(state.iters);
+    request(state.grid.iterations);
     let last = performance.now();
     let owed = 1; // the first iteration shows at once
     const tick = (now) => {
       if (!playing) return;
-      owed = Math.min(owed + ((now - last) / 1000) * state.speed, 2);
+      owed = Math.min(owed + ((now - last) / 1000) * state.grid.speed, 2);
       last = now;
       let moved = false;
-      while (owed >= 1 && wanted < state.iters && history.length > wanted) {
+      while (owed >= 1 && wanted < state.grid.iterations && history.length > wanted) {
         wanted++;
         owed -= 1;
         moved = true;
       }
       if (moved) later();
-      if (wanted >= state.iters) setPlaying(false);
+      if (wanted >= state.grid.iterations) setPlaying(false);
       else requestAnimationFrame(tick);
     };
     requestAnimationFrame(tick);
@@ -187,21 +187,21 @@ export function createGrid(ctx) {
   panel.showLast = (on) => {
     atLast = on;
     if (!on || failed || !key) return;
-    wanted = state.iters;
-    request(state.iters);
+    wanted = state.grid.iterations;
+    request(state.grid.iterations);
     later();
   };
   /** Iterations computed of those asked for (the presenter's progress bar). */
-  panel.progress = () => ({ done: Math.min(history.length, wanted), total: Math.min(wanted, state.iters) });
+  panel.progress = () => ({ done: Math.min(history.length, wanted), total: Math.min(wanted, state.grid.iterations) });
   panel.togglePlay = () => {
     atLast = false;
-    if (!playing && shown() >= state.iters) wanted = 0; // play again from the start
+    if (!playing && shown() >= state.grid.iterations) wanted = 0; // play again from the start
     setPlaying(!playing);
   };
   panel.stepOnce = () => {
     atLast = false;
     setPlaying(false);
-    if (wanted >= state.iters) return;
+    if (wanted >= state.grid.iterations) return;
     wanted++; // presses queue up: the view follows as iterations arrive
     request(wanted);
     later();
@@ -226,23 +226,21 @@ export function createGrid(ctx) {
 
   // Settings only change the state; render() sees the new run spec and replays.
   $('env').addEventListener('change', () => {
-    state.env = $('env').value;
-    Object.assign(state, ENV_PRESETS[state.env], { map: null, rw: '' });
+    const env = $('env').value;
+    store.update({ grid: { env, ...ENV_PRESETS[env], map: null, rewards: '' } });
     sync();
-    ctx.changed();
   });
-  for (const id of ['mode', 'temp', 'fit']) {
-    $(id).addEventListener('change', () => { state[id] = $(id).value; sync(); ctx.changed(); });
+  for (const [k, id] of CHOICES) {
+    $(id).addEventListener('change', () => { store.update({ grid: { [k]: $(id).value } }); sync(); });
   }
   for (const [k, id] of NUMBERS) {
     $(id).addEventListener('change', () => {
-      const r = check(k, $(id).value, id);
+      const r = check(`grid.${k}`, $(id).value, id);
       if (r.error) { ctx.setStatus(`Grid: ${r.error}`, 'error'); sync(); return; }
-      state[k] = r.value;
-      ctx.changed();
+      store.update({ grid: { [k]: r.value } });
     });
   }
-  $('speed').addEventListener('input', () => { state.speed = Number($('speed').value); $('speed-out').textContent = `${state.speed}/s`; ctx.changed(); });
+  $('speed').addEventListener('input', () => { store.update({ grid: { speed: Number($('speed').value) } }); $('speed-out').textContent = `${state.grid.speed}/s`; });
   $('play').addEventListener('click', () => panel.togglePlay());
   $('step').addEventListener('click', () => panel.stepOnce());
   $('reset').addEventListener('click', () => panel.reset());
@@ -251,30 +249,29 @@ export function createGrid(ctx) {
     const h = panel.history();
     if (!h.length) return;
     kept.push({
-      env: envKey(), label: `α = ${fmt(state.alpha)} (${state.mode})`, spec: runSpec(), iterations: h.length, runs: 1,
+      env: envKey(), label: `α = ${fmt(state.alpha)} (${state.grid.mode})`, spec: runSpec(), iterations: h.length, runs: 1,
       mean: h.map((x) => x.average_reward), unconverged: h.flatMap((x, i) => (x.converged === false ? [i + 1] : [])),
     });
     saveKept();
   });
   $('clear-curves').addEventListener('click', () => { kept = kept.filter((k) => k.env !== envKey()); saveKept(); });
-  $('reset-map').addEventListener('click', () => { state.map = null; state.rw = ''; ctx.changed(); });
+  $('reset-map').addEventListener('click', () => store.update({ grid: { map: null, rewards: '' } }));
   $('average-runs').addEventListener('click', () => {
-    computeCurves([{ alpha: state.alpha, runs: 10, label: `α = ${fmt(state.alpha)}, 10 ${state.mode} runs` }]);
+    computeCurves([{ alpha: state.alpha, runs: 10, label: `α = ${fmt(state.alpha)}, 10 ${state.grid.mode} runs` }]);
   });
 
   /** Kept curves go into the link as their specs (recomputed on open), and into the curve chart. */
   function saveKept() {
     keptVersion++;
     later();
-    state.kc = kept.length ? JSON.stringify(kept.map((k) => ({ l: k.label, s: k.spec, n: k.iterations, r: k.runs }))) : '';
-    ctx.saveUrl();
+    store.record({ grid: { kept: kept.length ? JSON.stringify(kept.map((k) => ({ l: k.label, s: k.spec, n: k.iterations, r: k.runs }))) : '' } });
   }
 
   /** Computes curves in a worker and keeps them: `[{alpha, runs, label}]` for
    * the current settings, or `[{spec, iterations, runs, label}]` as stored. */
   function computeCurves(list, message = 'Averaging runs in a worker') {
     const items = list.map((c, i) => ({
-      key: i, spec: c.spec ?? runSpec(c.alpha), iterations: c.iterations ?? state.iters, runs: c.runs, label: c.label,
+      key: i, spec: c.spec ?? runSpec(c.alpha), iterations: c.iterations ?? state.grid.iterations, runs: c.runs, label: c.label,
     }));
     keptPending = items.length;
     $('grid-progress').value = 0;
@@ -306,14 +303,14 @@ export function createGrid(ctx) {
   /** The paper's Fig. 4 for the current environment: its α set, 10 runs each. */
   panel.paperCurves = () => {
     const have = new Set(kept.filter((k) => k.env === envKey()).map((k) => k.label));
-    const todo = FIG4_ALPHAS.map((a) => ({ alpha: a, runs: FIG4_RUNS, label: `α = ${fmt(a)}` })).filter((c) => !have.has(c.label));
-    if (todo.length) computeCurves(todo, `Fig. 4 (${state.env}): ${FIG4_ALPHAS.length} α × ${FIG4_RUNS} sampled runs in a worker`);
+    const todo = FIGURES.fig4Alphas.map((a) => ({ alpha: a, runs: FIG4_RUNS, label: `α = ${fmt(a)}` })).filter((c) => !have.has(c.label));
+    if (todo.length) computeCurves(todo, `Fig. 4 (${state.grid.env}): ${FIGURES.fig4Alphas.length} α × ${FIG4_RUNS} sampled runs in a worker`);
   };
   /** Restores the kept curves of a link. */
   panel.restoreKept = () => {
-    if (!state.kc) return;
+    if (!state.grid.kept) return;
     let list;
-    try { list = JSON.parse(state.kc); } catch { ctx.setStatus('The link\'s kept curves are unreadable; skipped.', 'error'); return; }
+    try { list = JSON.parse(state.grid.kept); } catch { ctx.setStatus('The link\'s kept curves are unreadable; skipped.', 'error'); return; }
     if (!Array.isArray(list) || !list.length) return;
     computeCurves(list.map((k) => ({ spec: k.s, iterations: k.n, runs: k.r, label: k.l })), `Recomputing ${list.length} kept curve${list.length === 1 ? '' : 's'} from the link`);
   };
@@ -325,22 +322,22 @@ export function createGrid(ctx) {
     if (!tool || !view.map) return;
     const w = view.map[0].length;
     const [r, c] = [Math.floor(cell / w), cell % w];
-    const before = { map: state.map, rw: state.rw };
+    const next = { map: state.grid.map, rewards: state.grid.rewards };
     if (tool === 'reward') {
       const v = Number($('edit-reward').value);
       if ($('edit-reward').value === '' || !Number.isFinite(v)) { ctx.setStatus('type the reward for entering the cell first', 'error'); return; }
-      const rw = parseRewards(state.rw).filter(([i]) => i !== cell);
+      const rw = parseRewards(state.grid.rewards).filter(([i]) => i !== cell);
       rw.push([cell, v]);
-      state.rw = rw.map(([i, x]) => `${i}:${x}`).join(',');
+      next.rewards = rw.map(([i, x]) => `${i}:${x}`).join(',');
     } else {
       const map = view.map.slice();
       if (tool === 'S') for (let i = 0; i < map.length; i++) map[i] = map[i].replace('S', 'F');
       map[r] = map[r].slice(0, c) + tool + map[r].slice(c + 1);
-      state.map = map;
+      next.map = map;
     }
-    if (!guard('Grid map', () => api.envView(envSpec()))) { Object.assign(state, before); return; }
-    ctx.setStatus(tool === 'reward' ? `Cell (${r}, ${c}) now rewards ${state.rw.split(',').pop().split(':')[1]} on entry.` : `Cell (${r}, ${c}) is now ${CELL_NAME[tool] ?? 'free'}.`);
-    ctx.changed();
+    if (!guard('Grid map', () => api.envView(envSpec(next)))) return;
+    store.update({ grid: next });
+    ctx.setStatus(tool === 'reward' ? `Cell (${r}, ${c}) now rewards ${state.grid.rewards.split(',').pop().split(':')[1]} on entry.` : `Cell (${r}, ${c}) is now ${CELL_NAME[tool] ?? 'free'}.`);
   }
 
   /** The world of the current view as a chart, `update(it, title)` redrawing
@@ -452,7 +449,7 @@ export function createGrid(ctx) {
 
   let world = null; // the world chart, for `view`
   function drawWorld(n) {
-    const k = JSON.stringify([key, n, viewKey, state.env, state.alpha]);
+    const k = JSON.stringify([key, n, viewKey, state.grid.env, state.alpha]);
     if (k === drawn.world || !seen('fig-grid-world')) return;
     drawn.world = k;
     panel.draws.world++;
@@ -460,7 +457,7 @@ export function createGrid(ctx) {
       world = worldChart(editCell);
       figure(box, 'fig-grid-world', view.map ? 'Start: green border; G goal, H hole, C cliff, grey wall. Colour: value V (colour bar); arrow length: action probability.' : 'Chain: forward (→) and back (←) probabilities; colour = value V (colour bar).').show(world.chart.svg, world.rowsFn);
     }
-    world.update(history[n - 1], `${state.env}, α = ${fmt(state.alpha)}, iteration ${n}`);
+    world.update(history[n - 1], `${state.grid.env}, α = ${fmt(state.alpha)}, iteration ${n}`);
   }
 
   function drawCurve(n) {
@@ -468,7 +465,7 @@ export function createGrid(ctx) {
     // keep its text ≥ 24 px at 1920×1080); on the page, 620×330.
     const height = stageHeight('fig-grid-curve', 620, 330);
     const staged = onStage('fig-grid-curve');
-    const k = JSON.stringify([key, n, viewKey, state.alpha, state.iters, keptVersion, height, staged]);
+    const k = JSON.stringify([key, n, viewKey, state.alpha, state.grid.iterations, keptVersion, height, staged]);
     if (k === drawn.curve || !seen('fig-grid-curve')) return;
     drawn.curve = k;
     panel.draws.curve++;
@@ -479,7 +476,7 @@ export function createGrid(ctx) {
     const lo = Math.min(opt, ...cur, ...mine.flatMap((c) => c.mean.map((m, i) => m - (c.ci95?.[i] ?? 0))));
     const hi = Math.max(opt, ...cur, ...mine.flatMap((c) => c.mean));
     const pad = (hi - lo) * 0.08 || Math.abs(hi) * 0.5 || 1;
-    const len = Math.max(state.iters, ...mine.map((c) => c.mean.length));
+    const len = Math.max(state.grid.iterations, ...mine.map((c) => c.mean.length));
     const c = new Chart({ width: 620, height, title: 'Average reward J(π) per iteration', margin: { r: staged ? 140 : 180 }, x: { min: 0, max: len, label: 'iteration' }, y: { min: lo - pad, max: hi + pad, label: 'average reward J(π)' } });
     c.hline(opt, { label: `optimum ${fmt(opt, 4)}`, color: '#000' });
     const colour = (i) => PALETTE[(i + 1) % PALETTE.length];
@@ -515,10 +512,8 @@ export function createGrid(ctx) {
   function draw() {
     if (!view) return;
     const n = shown();
-    if (state.gi !== wanted && !computing()) {
-      state.gi = n; // the iteration reached is part of the link
-      ctx.saveUrl();
-    }
+    // The iteration reached is part of the link.
+    if (state.grid.iteration !== wanted && !computing()) store.record({ grid: { iteration: n } });
     const last = history[n - 1];
     const set = (id, v) => { $(id).textContent = v; };
     set('grid-iteration', n);
@@ -535,7 +530,7 @@ export function createGrid(ctx) {
     $('grid-cancel').disabled = !busy && !keptPending;
     $('grid').setAttribute('aria-busy', String(busy));
     if (busy && wanted > history.length) {
-      ctx.setStatus(`Computing iteration ${history.length + 1} of ${Math.min(wanted, state.iters)} in the worker… (Cancel stops it)`, 'busy');
+      ctx.setStatus(`Computing iteration ${history.length + 1} of ${Math.min(wanted, state.grid.iterations)} in the worker… (Cancel stops it)`, 'busy');
       saidBusy = true;
       warnedAt = -1;
     } else if (last?.converged === false) {
@@ -547,7 +542,7 @@ export function createGrid(ctx) {
       }
     } else if (saidBusy) {
       saidBusy = false;
-      ctx.setStatus(`Iteration ${n} of ${state.iters}.`);
+      ctx.setStatus(`Iteration ${n} of ${state.grid.iterations}.`);
     }
     if (!ctx.shows('grid')) return;
     drawWorld(n);
@@ -569,7 +564,7 @@ export function createGrid(ctx) {
     if (key && wait > 0) { pendingRestart = setTimeout(() => panel.render(), wait); return; }
     lastRestart = performance.now();
     const sameEnv = key && JSON.stringify(JSON.parse(key).env) === envKey();
-    restart(!key ? state.gi : sameEnv ? Math.max(shown(), wanted) : 0);
+    restart(!key ? state.grid.iteration : sameEnv ? Math.max(shown(), wanted) : 0);
   };
   /** A world chart of the current view (for the side-by-side pair). */
   panel.worldChart = () => (view ? worldChart(null) : null);

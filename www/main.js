@@ -1,9 +1,10 @@
-// Loads the wasm solver once, owns the global state (α, η, URL), and hands the
-// API to the panels. Every input is read with Number(), recomputed once per
+// Loads the wasm solver once, owns the store (www/store.js) and its link
+// (www/url.js), and hands the API to the panels. Every input is read with Number(), recomputed once per
 // animation frame, and every error lands in the status line. Long work runs
 // in workers; the main thread only draws.
 import { loadSolver } from './wasm.js';
-import { fromUrl, toUrl, loadCatalog, check, plainText, PRESETS, CC_TASKS } from './state.js';
+import { loadCatalog, createStore, PRESETS, CC_TASKS } from './store.js';
+import { fromUrl, toUrl, loadSchema, check, plainText } from './url.js';
 import { createBandit } from './bandit.js';
 import { createRegret } from './regret.js';
 import { createGrid } from './grid.js';
@@ -60,9 +61,12 @@ async function main() {
   const t0 = performance.now();
   const api = await loadSolver();
   loaded = true;
-  loadCatalog(api.catalog(), { slides: SLIDES.map((s) => s.id) });
+  const cat = api.catalog();
+  loadCatalog(cat);
+  loadSchema(cat, { slides: SLIDES.map((s) => s.id) });
   const opened = fromUrl(location.hash);
-  const state = opened.state;
+  const store = createStore(opened.state);
+  const state = store.state;
   const panels = {};
   let dirty = false;
   // (Declared before anything can schedule a render.)
@@ -72,7 +76,7 @@ async function main() {
   let urlTimer = 0;
 
   const ctx = {
-    api, state, guard, setStatus,
+    api, store, state, guard, setStatus,
     statusKind: () => status.className,
     /** Something changed: redraw everything on the next frame and update the URL. */
     changed() {
@@ -102,6 +106,8 @@ async function main() {
       window.dispatchEvent(new CustomEvent(`eppo:${name}`));
     },
   };
+  // A setting changed: everything redraws; a view recorded how far it got: only the link changes.
+  store.subscribe((patch, { record }) => (record ? ctx.saveUrl() : ctx.changed()));
   // Sections off screen skip their charts until they scroll into view (the
   // numbers and runs go on); in presenter mode every figure counts as shown.
   const onScreen = new Set();
@@ -141,16 +147,16 @@ async function main() {
   function overlay() {
     $('ov-alpha').textContent = `α = ${fmt(state.alpha)}${alphaName(state.alpha) ? ` (${alphaName(state.alpha)})` : ''}`;
     const slide = panels.presenter?.current() ?? '';
-    const fig4 = /^(fig4|grid|compare)/.test(slide) && state.temp === 'schedule';
-    const trustRegion = slide.startsWith('control') && state.ctemp === 'tr';
-    const eps = trustRegion ? panels.control.history().at(-1)?.epsilon ?? state.ceps : 0;
-    $('ov-eta').textContent = fig4 ? `η = η₀·aⁱ = ${fmt(state.eta0)}·${fmt(state.decay)}ⁱ` : trustRegion ? `D_α ≤ ε = ${fmt(eps)}` : `η = ${fmt(state.eta)}`;
+    const fig4 = /^(fig4|grid|compare)/.test(slide) && state.grid.temperature === 'schedule';
+    const trustRegion = slide.startsWith('control') && state.control.temperature === 'tr';
+    const eps = trustRegion ? panels.control.history().at(-1)?.epsilon ?? state.control.epsilon : 0;
+    $('ov-eta').textContent = fig4 ? `η = η₀·aⁱ = ${fmt(state.grid.eta0)}·${fmt(state.grid.decay)}ⁱ` : trustRegion ? `D_α ≤ ε = ${fmt(eps)}` : `η = ${fmt(state.eta)}`;
   }
   ctx.overlay = overlay;
   /** Sets α (from any control or key) and redraws. */
-  ctx.setAlpha = (a) => { state.alpha = a; syncGlobal(); ctx.changed(); };
+  ctx.setAlpha = (a) => { store.update({ alpha: a }); syncGlobal(); };
   alphaRange.addEventListener('input', () => ctx.setAlpha(alphaFromSlider(Number(alphaRange.value))));
-  etaRange.addEventListener('input', () => { state.eta = etaFromSlider(Number(etaRange.value)); syncGlobal(); ctx.changed(); });
+  etaRange.addEventListener('input', () => { store.update({ eta: etaFromSlider(Number(etaRange.value)) }); syncGlobal(); });
   alphaNumber.addEventListener('change', () => {
     const r = check('alpha', alphaNumber.value, 'α');
     if (r.error) { setStatus(r.error, 'error'); syncGlobal(); return; }
@@ -159,19 +165,18 @@ async function main() {
   etaNumber.addEventListener('change', () => {
     const r = check('eta', etaNumber.value, 'η');
     if (r.error) { setStatus(r.error, 'error'); syncGlobal(); return; }
-    state.eta = r.value;
+    store.update({ eta: r.value });
     syncGlobal();
-    ctx.changed();
   });
   /** [ and ]: α to the previous / next of the named values and ±10, ±50. */
   ctx.snapAlpha = (dir) => {
     const next = dir > 0 ? SNAP.find((a) => a > state.alpha + 1e-12) : [...SNAP].reverse().find((a) => a < state.alpha - 1e-12);
     if (next !== undefined) ctx.setAlpha(next);
   };
-  $('projector').addEventListener('click', () => { state.projector = !state.projector; syncGlobal(); ctx.changed(); });
+  $('projector').addEventListener('click', () => { store.update({ projector: !state.projector }); syncGlobal(); });
   $('share').addEventListener('click', async () => {
     history.replaceState(null, '', toUrl(state));
-    const what = [state.rdone && 'the regret curves', state.kc && 'the kept curves', state.ckc && 'the kept control curves', state.ci && 'the control run'].filter(Boolean);
+    const what = [state.regret.done && 'the regret curves', state.grid.kept && 'the kept curves', state.control.kept && 'the kept control curves', state.control.iteration && 'the control run'].filter(Boolean);
     const note = what.length ? ` (${what.join(' and ')} are recomputed on open, with the same seeds)` : '';
     try {
       await navigator.clipboard.writeText(location.href);
@@ -197,7 +202,7 @@ async function main() {
     const lamB = panels.bandit.lastRun?.lambdas?.[0];
     const h = panels.grid.history();
     const last = h[h.length - 1];
-    const gridLive = { alpha: state.alpha, eta: last?.eta ?? (state.temp === 'fixed' ? state.eta : state.eta0), lambda: last?.lambda };
+    const gridLive = { alpha: state.alpha, eta: last?.eta ?? (state.grid.temperature === 'fixed' ? state.eta : state.grid.eta0), lambda: last?.lambda };
     // Only the sections on screen: parsing and laying out MathML was the
     // largest piece of main-thread work while α is dragged. A section that
     // scrolls into view changes textKey(), so it is filled then.
@@ -211,9 +216,9 @@ async function main() {
     const cc = panels.control.history();
     const ccLast = cc[cc.length - 1];
     const controlLive = {
-      alpha: state.alpha, eta: ccLast?.eta ?? (state.ctemp === 'fixed' ? state.eta : NaN), lambda: ccLast?.lambda,
-      epsilon: state.ctemp === 'tr' ? ccLast?.epsilon ?? state.ceps : undefined,
-      decay: CC_TASKS[state.ctask]?.decay, epsilonMin: Math.min(CC_TASKS[state.ctask]?.epsilonMin ?? Infinity, state.ceps),
+      alpha: state.alpha, eta: ccLast?.eta ?? (state.control.temperature === 'fixed' ? state.eta : NaN), lambda: ccLast?.lambda,
+      epsilon: state.control.temperature === 'tr' ? ccLast?.epsilon ?? state.control.epsilon : undefined,
+      decay: CC_TASKS[state.control.task]?.decay, epsilonMin: Math.min(CC_TASKS[state.control.task]?.epsilonMin ?? Infinity, state.control.epsilon),
     };
     if (ctx.shows('control')) explain($('explain-control'), 'control', state, controlLive);
     panels.presenter?.text({ bandit: { alpha: state.alpha, eta: state.eta, lambda: lamB }, grid: gridLive, control: controlLive });
@@ -247,7 +252,7 @@ async function main() {
 
   /** A paper preset: its settings, and whatever it needs computed. */
   ctx.preset = (name, { scroll = true } = {}) => {
-    Object.assign(state, PRESETS[name]);
+    store.update(PRESETS[name]);
     syncGlobal();
     for (const p of [...order, panels.compare]) p.sync?.();
     if (name.startsWith('cc-')) panels.control.preset();
@@ -258,7 +263,6 @@ async function main() {
     }
     const target = { fig1: 'bandit', fig2: 'regret', figA1: 'divergence' }[name] ?? (name.startsWith('cc-') ? 'control' : 'grid');
     if (scroll) $(target).scrollIntoView({ behavior: 'smooth' });
-    ctx.changed();
   };
   for (const b of document.querySelectorAll('[data-preset]')) {
     b.addEventListener('click', () => {
@@ -297,12 +301,11 @@ async function main() {
   };
   window.addEventListener('hashchange', () => {
     const next = fromUrl(location.hash);
-    Object.assign(state, next.state);
+    store.update(next.state);
     linkNotice(next.rejected);
     syncGlobal();
     for (const p of [...order, panels.compare]) p.sync?.();
     panels.presenter.fromState();
-    ctx.changed();
   });
   syncGlobal();
   renderAll();
@@ -310,11 +313,11 @@ async function main() {
   setStatus('Ready. Move α and η: every view follows.');
   linkNotice(opened.rejected);
   // What the link promised and the page does not store: recompute it.
-  if (state.rdone) panels.regret.run();
+  if (state.regret.done) panels.regret.run();
   guard('Kept curves', () => panels.grid.restoreKept());
   guard('Kept control curves', () => panels.control.restoreKept());
   panels.presenter.fromState();
-  window.eppo = { state, api, panels, ctx };
+  window.eppo = { state, store, api, panels, ctx };
 }
 
 main().catch((e) => setStatus(`${loaded ? 'The page failed to start' : 'The solver failed to load'}: ${e?.message ?? e}`, 'error'));

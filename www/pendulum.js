@@ -1,15 +1,13 @@
 // The pendulum (gymnasium's Pendulum-v1: θ = 0 upright, θ grows
 // counter-clockwise) drawn as SVG and animated with requestAnimationFrame
-// along a rollout of the mean policy: one step per dt = 0.05 s of wall time,
-// as the dynamics integrate. The torque acting (the action clipped to ±2) is
+// along a rollout of the mean policy: one step per dt (the catalog's 0.05 s)
+// of wall time, as the dynamics integrate. The torque acting (the action clipped to ±2) is
 // an arc around the pivot whose sweep is |u|/2 of the largest, with an arrow
 // head in the direction it turns.
 import { Chart, svgEl, fmt } from './plot.js';
+import { PENDULUM } from './store.js';
 
-/** The pendulum's step (s) and largest torque: Pendulum-v1's dt and max_torque. */
-export const DT = 0.05;
-export const MAX_TORQUE = 2;
-/** The arc's sweep at |u| = MAX_TORQUE (radians). */
+/** The arc's sweep at the torque bound (radians). */
 const FULL_SWEEP = 1.6 * Math.PI;
 /** A pause (s) at the end of the rollout before it starts again. */
 const HOLD = 1;
@@ -20,10 +18,10 @@ export function tip(theta, r, cx, cy) {
 }
 
 /** The arc for torque u about (cx, cy): from the top, counter-clockwise for
- * u > 0, sweeping |u|/MAX_TORQUE of FULL_SWEEP; '' for u = 0. */
+ * u > 0, sweeping |u|/max torque of FULL_SWEEP; '' for u = 0. */
 export function torqueArc(u, r, cx, cy) {
-  const c = Math.max(-MAX_TORQUE, Math.min(MAX_TORQUE, u));
-  const sweep = (Math.abs(c) / MAX_TORQUE) * FULL_SWEEP;
+  const c = Math.max(-PENDULUM.maxTorque, Math.min(PENDULUM.maxTorque, u));
+  const sweep = (Math.abs(c) / PENDULUM.maxTorque) * FULL_SWEEP;
   if (!(sweep > 1e-3)) return { d: '', head: '' };
   const dir = Math.sign(c);
   const a0 = 0, a1 = dir * sweep;
@@ -77,8 +75,8 @@ export function createPendulumChart({ size = 300, title = '' } = {}) {
     head.setAttribute('d', a.head);
     const wrapped = Math.atan2(Math.sin(theta), Math.cos(theta));
     const two = (v) => (Math.abs(v) < 5e-3 ? '0' : fmt(v, 2));
-    readout.textContent = `t = ${(i * DT).toFixed(2)} s   θ = ${two(wrapped)}   θ̇ = ${two(dot)}`;
-    const clipped = Math.abs(u) > MAX_TORQUE ? ` (clipped to ${fmt(Math.sign(u) * MAX_TORQUE)})` : '';
+    readout.textContent = `t = ${(i * PENDULUM.dt).toFixed(2)} s   θ = ${two(wrapped)}   θ̇ = ${two(dot)}`;
+    const clipped = Math.abs(u) > PENDULUM.maxTorque ? ` (clipped to ${fmt(Math.sign(u) * PENDULUM.maxTorque)})` : '';
     readout2.textContent = `torque u = ${two(u)}${clipped}`;
     chart.svg.dataset.step = i;
     chart.svg.dataset.theta = theta;
@@ -98,9 +96,9 @@ export function createPendulumChart({ size = 300, title = '' } = {}) {
     frame(now) {
       if (!steps.length) return -1;
       if (start === null) start = now;
-      const period = steps.length * DT + HOLD;
+      const period = steps.length * PENDULUM.dt + HOLD;
       const t = ((now - start) / 1000) % period;
-      const i = Math.min(steps.length - 1, Math.floor(t / DT));
+      const i = Math.min(steps.length - 1, Math.floor(t / PENDULUM.dt));
       if (i !== shown) {
         draw(i);
         shown = i;

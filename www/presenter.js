@@ -1,10 +1,10 @@
 // Presenter mode: one figure per full screen, in the paper's order, stepped
 // with PageDown/PageUp and → ← (what a clicker sends); each slide has its own
-// link (#slide=…). The slide borrows the page's live figure elements and puts
+// link (#v=2&slide=…). The slide borrows the page's live figure elements and puts
 // them back when it ends, so everything stays interactive and in one place.
 // `N` opens the speaker notes in a second window (www/notes.js).
 import { explain, TEXT } from './explain.js';
-import { PRESETS } from './state.js';
+import { PRESETS, withPatch } from './store.js';
 import { createNotesLink } from './notes.js';
 
 const $ = (id) => document.getElementById(id);
@@ -32,7 +32,7 @@ export const SLIDES = [
 ];
 
 export function createPresenter(ctx, panels) {
-  const { state } = ctx;
+  const { state, store } = ctx;
   let current = null;
   const borrowed = []; // [figure, its home parent, the node after it]
   let live = {};
@@ -91,7 +91,7 @@ export function createPresenter(ctx, panels) {
     const i = SLIDES.indexOf(current);
     const after = SLIDES[i + 1];
     // The next slide's title with its preset applied (as it will read).
-    const next = after && TEXT[after.text]?.({ ...state, ...PRESETS[after.preset] }, { alpha: state.alpha, eta: state.eta }).title;
+    const next = after && TEXT[after.text]?.(withPatch(state, PRESETS[after.preset] ?? {}), { alpha: state.alpha, eta: state.eta }).title;
     notes.tell({ id: current.id, index: i, count: SLIDES.length, title: $('slide-title').textContent, next: next ?? '' });
   }
 
@@ -103,12 +103,11 @@ export function createPresenter(ctx, panels) {
     document.body.classList.add('present');
     $('stage').hidden = false;
     $('slide-count').textContent = `${i + 1} / ${SLIDES.length}`;
-    state.slide = slide.id;
+    store.update({ slide: slide.id });
     if (slide.preset) ctx.preset(slide.preset, { scroll: false });
     panels.grid.showLast(!!slide.last);
     ctx.saveUrlNow();
     if (slide.regret && !panels.regret.curves().length && !panels.regret.running()) panels.regret.run();
-    ctx.changed();
     place();
     ctx.renderText();
     clearInterval(ticker);
@@ -129,9 +128,7 @@ export function createPresenter(ctx, panels) {
       current = null;
       document.body.classList.remove('present');
       $('stage').hidden = true;
-      state.slide = '';
-      ctx.saveUrl();
-      ctx.changed();
+      store.update({ slide: '' });
     },
     next(d) {
       const i = SLIDES.findIndex((s) => s.id === current.id) + d;

@@ -4,21 +4,22 @@
 import { Chart, figure, fmt, PALETTE, stageHeight } from './plot.js';
 import { createPool, Cancelled } from './pool.js';
 import { newWorker } from './wasm.js';
-import { check } from './state.js';
+import { check } from './url.js';
 
 const $ = (id) => document.getElementById(id);
 
 /** The most numbers a CSV export holds (a spreadsheet's size, and a few seconds to write). */
 const CSV_CELLS = 4e6;
 
+/** The view's boxes: its `regret` setting, element id. */
 const FIELDS = [
-  ['ralphas', 'regret-alphas'], ['rarms', 'regret-arms'], ['runs', 'regret-runs'], ['horizon', 'regret-horizon'],
-  ['every', 'regret-every'], ['reta0', 'regret-eta0'], ['rdecay', 'regret-decay'], ['noise', 'regret-noise'],
-  ['rseed', 'regret-seed'], ['at', 'regret-at'],
+  ['alphas', 'regret-alphas'], ['arms', 'regret-arms'], ['runs', 'regret-runs'], ['horizon', 'regret-horizon'],
+  ['updateEvery', 'regret-every'], ['eta0', 'regret-eta0'], ['decay', 'regret-decay'], ['noise', 'regret-noise'],
+  ['seed', 'regret-seed'], ['at', 'regret-at'],
 ];
 
 export function createRegret(ctx) {
-  const { state } = ctx;
+  const { state, store } = ctx;
   const pool = createPool({ spawn: newWorker });
   const box = $('regret-charts');
   const progress = $('regret-progress');
@@ -27,25 +28,24 @@ export function createRegret(ctx) {
   const panel = { timings: [] };
 
   function sync() {
-    for (const [k, id] of FIELDS) $(id).value = state[k];
-    $('regret-ucb').checked = state.ucb;
+    for (const [k, id] of FIELDS) $(id).value = state.regret[k];
+    $('regret-ucb').checked = state.regret.ucb;
   }
   for (const [k, id] of FIELDS) {
     $(id).addEventListener('change', () => {
-      const r = check(k, $(id).value);
+      const r = check(`regret.${k}`, $(id).value);
       if (r.error) { ctx.setStatus(`Regret: ${$(id).closest('label').textContent.trim()} — ${r.error}`, 'error'); sync(); return; }
-      state[k] = r.value;
       if (k !== 'at') stale();
-      ctx.changed();
+      store.update({ regret: { [k]: r.value } });
     });
   }
-  $('regret-ucb').addEventListener('change', () => { state.ucb = $('regret-ucb').checked; stale(); ctx.changed(); });
+  $('regret-ucb').addEventListener('change', () => { stale(); store.update({ regret: { ucb: $('regret-ucb').checked } }); });
 
   /** The settings no longer match the curves: say so, and the link no longer
    * promises them. */
   function stale() {
     if (!curves.length) return;
-    state.rdone = false;
+    store.record({ regret: { done: false } });
     staleCurves = true;
     drawn = '';
     ctx.setStatus('Regret: the settings changed; the curves shown are from the previous settings (press Run).', 'warn');
@@ -53,18 +53,18 @@ export function createRegret(ctx) {
   let staleCurves = false;
 
   panel.run = () => {
-    const r = check('ralphas', state.ralphas, 'α values');
+    const r = check('regret.alphas', state.regret.alphas, 'α values');
     if (r.error) { ctx.setStatus(`Regret: ${r.error}`, 'error'); return; }
     const alphas = [...new Set(r.value.split(',').map(Number))].sort((a, b) => a - b);
     const config = {
-      arms: state.rarms, horizon: state.horizon, runs: state.runs, update_every: state.every,
-      eta0: state.reta0, decay: state.rdecay, noise: state.noise, seed: state.rseed,
+      arms: state.regret.arms, horizon: state.regret.horizon, runs: state.regret.runs, update_every: state.regret.updateEvery,
+      eta0: state.regret.eta0, decay: state.regret.decay, noise: state.regret.noise, seed: state.regret.seed,
     };
     if (![config.arms, config.horizon, config.runs, config.update_every, config.seed].every((v) => Number.isInteger(v) && v >= 0)) {
       ctx.setStatus('arms, runs, horizon, update every and seed must be non-negative integers', 'error');
       return;
     }
-    const requests = [...alphas.map((alpha) => ({ ...config, alpha })), ...(state.ucb ? [{ ...config, alpha: null }] : [])];
+    const requests = [...alphas.map((alpha) => ({ ...config, alpha })), ...(state.regret.ucb ? [{ ...config, alpha: null }] : [])];
     curves = [];
     staleCurves = false;
     drawn = '';
@@ -93,8 +93,7 @@ export function createRegret(ctx) {
       if (run !== runId) return;
       finish();
       progress.value = 1;
-      state.rdone = true; // the link now reopens these curves (recomputed, same seed)
-      ctx.saveUrl();
+      store.record({ regret: { done: true } }); // the link now reopens these curves (recomputed, same seed)
       ctx.emit?.('regret-done');
       ctx.setStatus(`Regret: done in ${((performance.now() - t0) / 1000).toFixed(1)} s on ${pool.size} worker${pool.size === 1 ? '' : 's'}.`);
     }, (e) => {
@@ -124,12 +123,12 @@ export function createRegret(ctx) {
     const over = stageHeight('fig-regret', 560, 320);
     const against = stageHeight('fig-regret-alpha', 560, 320);
     // Redraw only when the data or what is shown of it changed.
-    const key = JSON.stringify([curves.length, state.at, state.horizon, state.alpha, staleCurves, over, against]);
+    const key = JSON.stringify([curves.length, state.regret.at, state.regret.horizon, state.alpha, staleCurves, over, against]);
     if (key === drawn) return;
     drawn = key;
     const size = { width: 560, height: over };
     if (!curves.length) {
-      const c = new Chart({ ...size, title: 'Mean pseudo-regret (press Run)', x: { min: 0, max: state.horizon, label: 'step n' }, y: { min: 0, max: 1, label: 'regret Cₙ' } });
+      const c = new Chart({ ...size, title: 'Mean pseudo-regret (press Run)', x: { min: 0, max: state.regret.horizon, label: 'step n' }, y: { min: 0, max: 1, label: 'regret Cₙ' } });
       figure(box, 'fig-regret', 'Regret over time with 95% bands').show(c.svg, []);
       return;
     }
@@ -161,7 +160,7 @@ export function createRegret(ctx) {
     };
     figure(box, 'fig-regret', 'Regret over time with 95% bands').show(c.svg, rows);
 
-    const at = Math.min(T, Math.max(1, Math.round(state.at))) - 1;
+    const at = Math.min(T, Math.max(1, Math.round(state.regret.at))) - 1;
     const pts = curves.filter((cv) => cv.alpha !== null);
     const ucb = curves.find((cv) => cv.alpha === null);
     if (pts.length) {

@@ -236,8 +236,9 @@ test('the URL replays the run: task, α, η, iteration, kept curves', async () =
   await p.click('#share');
   await p.waitForTimeout(300);
   const url = p.url();
-  assert.match(url, /ctask=lqr1/);
-  assert.match(url, /ci=3/);
+  assert.match(url, /#v=2&/);
+  assert.match(url, /control\.task=lqr1/);
+  assert.match(url, /control\.iteration=3/);
   const before = await p.evaluate(() => window.eppo.panels.control.history().map((it) => [it.eta, it.lambda, it.exact_average_reward_mean]));
   assert.ok(before.every(([eta]) => Math.abs(eta - 2) < 1e-12), `fixed η is the global slider: ${JSON.stringify(before)}`);
   const p2 = await browser.newPage({ viewport: { width: 1366, height: 768 } });

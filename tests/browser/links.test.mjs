@@ -72,14 +72,16 @@ const SLIDES = ['', 'fig1', 'fig4-chain', 'fig4-cliffwalking', 'fig4-frozenlake'
 
 const hashOf = (pairs) => '#' + new URLSearchParams(pairs).toString();
 
-/** The page's state keys and which of them are choices (from its own table). */
+/** The link's keys, version 2's and version 1's, with the version key itself, and which of them are choices (from the page's own table). */
 async function schema() {
   const { p } = await newPage();
   await p.goto(`${base}/index.html`);
   await started(p);
   const s = await p.evaluate(async () => {
-    const { SCHEMA, DEFAULTS } = await import('./www/state.js');
-    return { keys: Object.keys(DEFAULTS), checked: Object.keys(SCHEMA), choices: Object.keys(SCHEMA).filter((k) => SCHEMA[k].kind === 'choice') };
+    const { SCHEMA, V1_KEYS } = await import('./www/url.js');
+    const choice = (k) => SCHEMA[k].kind === 'choice';
+    const old = Object.keys(V1_KEYS);
+    return { keys: ['v', ...Object.keys(SCHEMA), ...old], choices: [...Object.keys(SCHEMA).filter(choice), ...old.filter((k) => choice(V1_KEYS[k]))] };
   });
   await p.close();
   return s;
@@ -90,11 +92,13 @@ test('every state key has a check, and the defaults pass their own checks', asyn
   await p.goto(`${base}/index.html`);
   await started(p);
   const bad = await p.evaluate(async () => {
-    const { SCHEMA, DEFAULTS, PRESETS, toUrl, fromUrl } = await import('./www/state.js');
-    const out = Object.keys(DEFAULTS).filter((k) => !Object.hasOwn(SCHEMA, k)).map((k) => `${k}: no check`);
+    const { DEFAULTS, PRESETS, withPatch } = await import('./www/store.js');
+    const { SCHEMA, toUrl, fromUrl } = await import('./www/url.js');
+    const paths = Object.entries(DEFAULTS).flatMap(([k, v]) => (v !== null && typeof v === 'object' ? Object.keys(v).map((n) => `${k}.${n}`) : [k]));
+    const out = paths.filter((k) => !Object.hasOwn(SCHEMA, k)).map((k) => `${k}: no check`);
     // Each preset's link opens with nothing refused.
     for (const [name, preset] of Object.entries(PRESETS)) {
-      const { rejected } = fromUrl(toUrl({ ...DEFAULTS, ...preset }));
+      const { rejected } = fromUrl(toUrl(withPatch(DEFAULTS, preset)));
       if (rejected.length) out.push(`${name}: ${rejected.join('; ')}`);
     }
     return out;
@@ -112,9 +116,9 @@ test('a refused link value is named in a notice, falls back to its default, and 
   for (const k of ['arms', 'ctask', 'seed', 'q']) assert.match(notice, new RegExp(`\\b${k} must be`), notice);
   const s = await p.evaluate(() => window.eppo.state);
   assert.equal(s.alpha, 2);
-  assert.equal(s.arms, 10);
-  assert.equal(s.ctask, 'pendulum');
-  assert.equal(s.q, null);
+  assert.equal(s.bandit.arms, 10);
+  assert.equal(s.control.task, 'pendulum');
+  assert.equal(s.bandit.q, null);
   // A slide's link says so on the slide (the page's header is hidden there).
   await p.goto('about:blank');
   await p.goto(`${base}/index.html#slide=fig1&arms=1000`);
@@ -146,10 +150,11 @@ test('seeded link fuzzer: payloads in every key on every slide path run no scrip
   const random = rng(20261221);
   const pick = (list) => list[Math.floor(random() * list.length)];
   const links = [];
-  // Every key carries a script payload (one link per slide path), and every
-  // choice key each prototype name.
+  // Every key carries a script payload (one link per slide path, read as
+  // version 1, which takes both versions' keys), and every choice key each
+  // prototype name.
   for (const slide of SLIDES) {
-    links.push(hashOf([...(slide ? [['slide', slide]] : []), ...keys.filter((k) => k !== 'slide').map((k) => [k, PAYLOADS[0]])]));
+    links.push(hashOf([...(slide ? [['slide', slide]] : []), ...keys.filter((k) => k !== 'slide' && k !== 'v').map((k) => [k, PAYLOADS[0]])]));
   }
   for (const name of ['__proto__', 'constructor', 'toString']) links.push(hashOf(choices.map((k) => [k, name])));
   // Then seeded mixes: a slide path, up to four keys with payloads or edge values.

@@ -186,7 +186,8 @@ test('the page\'s regret sweep runs on the worker pool, with the bits of one cal
   await p.waitForFunction(() => document.getElementById('status').textContent.startsWith('Regret: done'), null, { timeout: 60000 });
   const r = await p.evaluate(() => {
     const { api, state, panels } = window.eppo;
-    const config = { arms: state.rarms, horizon: state.horizon, runs: state.runs, update_every: state.every, eta0: state.reta0, decay: state.rdecay, noise: state.noise, seed: state.rseed };
+    const r = state.regret;
+    const config = { arms: r.arms, horizon: r.horizon, runs: r.runs, update_every: r.updateEvery, eta0: r.eta0, decay: r.decay, noise: r.noise, seed: r.seed };
     const same = panels.regret.curves().map((c) => {
       const one = api.regret({ ...config, alpha: c.alpha }, null);
       return one.mean.every((v, i) => Object.is(v, c.mean[i])) && one.ci95.every((v, i) => Object.is(v, c.ci95[i]));
@@ -256,10 +257,10 @@ test('extreme and bad values give a picture or a clear message', async () => {
   await set(page, 'alpha-number', '500');
   assert.match(await page.textContent('#status'), /α must be/);
   // A box outside its range is refused at once, naming the box and its range, and keeps the last good value.
-  const eta0 = await page.evaluate(() => window.eppo.state.eta0);
+  const eta0 = await page.evaluate(() => window.eppo.state.grid.eta0);
   await set(page, 'eta0', '-5');
   assert.match(await page.textContent('#status'), /^Grid: eta0 must be finite, in \[1e-6, 1e6\]/);
-  assert.equal(await page.evaluate(() => window.eppo.state.eta0), eta0);
+  assert.equal(await page.evaluate(() => window.eppo.state.grid.eta0), eta0);
   assert.equal(await page.inputValue('#eta0'), String(eta0));
   await set(page, 'iterations', '');
   assert.match(await page.textContent('#status'), /^Grid: iterations must be an integer in \[1, 10000\]/);
@@ -500,7 +501,7 @@ test('playing a 16×16 map redraws the world once per iteration shown, and no ch
 test('a failing second run shows its reason in the pair\'s right half instead of computing forever', async () => {
   // A link cannot carry α₂ = 1e300 (it is refused there); set it as a bad state would.
   const p = await open(`${base}/index.html#slide=compare`, { width: 1920, height: 1080 });
-  await p.evaluate(() => { window.eppo.state.alpha2 = 1e300; window.eppo.ctx.changed(); });
+  await p.evaluate(() => window.eppo.store.update({ compare: { alpha: 1e300 } }));
   const label = await p.waitForFunction(() => document.querySelector('#slide-figs #fig-compare svg svg[aria-label^="α₂ ="]')?.getAttribute('aria-label'), null, { timeout: 60000 });
   assert.match(await label.jsonValue(), /^α₂ = 1\.00e\+300: .*alpha must be finite/);
   await p.waitForFunction(() => document.getElementById('slide-busy').hidden, null, { timeout: 60000 }); // nothing pending
@@ -512,7 +513,7 @@ test('the status names the side-by-side run when it fails, and keeps the grid ru
   // η₀ = −1 is refused by the link and the box; set it as a bad state would.
   const p = await open(`${base}/index.html`);
   await p.locator('#grid').scrollIntoViewIfNeeded();
-  await p.evaluate(() => { window.eppo.state.eta0 = -1; window.eppo.ctx.changed(); });
+  await p.evaluate(() => window.eppo.store.update({ grid: { eta0: -1 } }));
   // The pair's run starts at once and is refused; the grid run has not started.
   await p.waitForFunction(() => /^Side by side \(α₂ = 10\): .*eta0/.test(document.getElementById('status').textContent), null, { timeout: 30000 });
   await p.keyboard.press('ArrowRight'); // a step: the grid run is refused too
@@ -581,7 +582,7 @@ test('presenter mode at 1920×1080: every slide renders with chart text ≥ 24 p
     }
     if (slides[i] === 'grid' || slides[i] === 'compare') {
       // The paper's picture on arrival: the run at its last iteration, both α of the pair.
-      const it = await p.evaluate(() => ({ n: window.eppo.panels.grid.history().length, iters: window.eppo.state.iters, second: window.eppo.panels.compare.progress() }));
+      const it = await p.evaluate(() => ({ n: window.eppo.panels.grid.history().length, iters: window.eppo.state.grid.iterations, second: window.eppo.panels.compare.progress() }));
       assert.equal(it.n, it.iters, `${slides[i]}: iterations shown`);
       if (slides[i] === 'compare') assert.deepEqual(it.second, { done: it.iters, total: it.iters });
       await p.waitForFunction(() => document.getElementById('slide-busy').hidden, null, { timeout: 5000 }); // the progress bar goes once done

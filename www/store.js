@@ -1,0 +1,126 @@
+// The page's one state, grouped by view, and what the catalog says of it.
+// The defaults, the paper's presets, the ranges and the constants the views
+// draw with come from the wasm module's catalog() (src/settings.rs):
+// loadCatalog() fills the objects below, which main.js calls once after
+// init(), before anything reads them. The URL codec is www/url.js.
+//
+// The state: α and η (every view follows them), the presenter's slide and
+// the high-contrast theme at the top; each view's own settings in its group:
+//   bandit   arms, seed, iterations (Fig. 1's later column), q (arm values; null: from the seed)
+//   regret   alphas, ucb, arms, runs, horizon, updateEvery, eta0, decay, noise, seed,
+//            at (the step Fig. 3 reads), done (the curves shown belong to these settings)
+//   grid     env, mode, temperature, eta0, decay, epsilon, samples, fit, seed, iterations,
+//            speed, map, rewards, iteration (the one shown), kept (kept curves as JSON)
+//   compare  alpha (the second α)
+//   control  task, temperature, seed, epsilon, samples, features, iterations, iteration, kept
+
+/** The views' groups of the state. */
+export const GROUPS = ['bandit', 'regret', 'grid', 'compare', 'control'];
+
+/** The state's defaults. */
+export const DEFAULTS = {};
+/** The paper's figures as partial states. */
+export const PRESETS = {};
+/** The paper's Appendix B settings per environment (a partial `grid` group). */
+export const ENV_PRESETS = {};
+/** The accepted ranges, by parameter name ({min, max, allowed}). */
+export const RANGES = {};
+/** The continuous-control view's settings per task (lqr1, lqr2, pendulum),
+ * from `catalog().defaults.function_approximation`: its `control` settings,
+ * and the task's own trust-region schedule. */
+export const CC_TASKS = {};
+/** The α of Fig. 1's rows and of Fig. 4's curves. */
+export const FIGURES = {};
+/** The pendulum's time step `dt` (s) and torque bound `maxTorque`. */
+export const PENDULUM = {};
+
+/** Fills DEFAULTS, PRESETS, ENV_PRESETS, RANGES, CC_TASKS, FIGURES and PENDULUM from `catalog()`. */
+export function loadCatalog(cat) {
+  const d = cat.defaults, p = cat.presets, r = d.regret, pi = d.policy_iteration, fa = d.function_approximation;
+  const envPreset = (b) => ({ eta0: b.eta0, decay: b.decay, samples: b.samples, iterations: b.iterations });
+  for (const [name, b] of Object.entries(p.appendix_b)) ENV_PRESETS[name] = envPreset(b);
+  const regret = (g) => ({
+    arms: g.arms, runs: g.runs, horizon: g.horizon, updateEvery: g.update_every,
+    eta0: g.eta0, decay: g.decay, noise: g.noise, at: g.horizon,
+  });
+  for (const task of ['pendulum', 'lqr1', 'lqr2']) {
+    const tr = fa[task].temperature.trust_region;
+    CC_TASKS[task] = {
+      settings: { epsilon: tr.epsilon, samples: fa[task].samples, features: fa[task].features, iterations: fa[task].iterations },
+      decay: tr.decay, epsilonMin: tr.epsilon_min,
+    };
+  }
+  Object.assign(DEFAULTS, {
+    alpha: d.bandit_run.step.alpha, eta: d.bandit_run.step.eta,
+    // presenter mode: the slide shown ('' = the normal page)
+    slide: '',
+    projector: false,
+    bandit: { arms: d.arms.arms, seed: d.arms.seed, iterations: d.bandit_run.iterations, q: null },
+    regret: { alphas: p.fig2.alphas.join(','), ucb: p.fig2.ucb, ...regret(r), seed: r.seed, done: false },
+    grid: {
+      env: pi.env.name, mode: pi.mode, temperature: 'schedule', ...ENV_PRESETS[pi.env.name], epsilon: p.epsilon,
+      // sampled-mode policy fit: 'proximal' or 'ml' (src/policy_iteration.rs Fit)
+      fit: pi.fit, seed: pi.seed, speed: 20, map: null, rewards: '', iteration: 0,
+      // kept learning curves as JSON [{l: label, s: spec, n: iterations, r: runs}], recomputed on open
+      kept: '',
+    },
+    compare: { alpha: 10 },
+    // temperature: 'tr' (trust region D_α ≤ ε) or 'fixed' (the global η)
+    control: { task: 'pendulum', temperature: 'tr', seed: fa.pendulum.seed, ...CC_TASKS.pendulum.settings, iteration: 0, kept: '' },
+  });
+  const ccPreset = (task) => ({
+    alpha: 1, control: { task, temperature: 'tr', seed: fa[task].seed, ...CC_TASKS[task].settings, iteration: fa[task].iterations },
+  });
+  Object.assign(PRESETS, {
+    fig1: { alpha: p.fig1.step.alpha, eta: p.fig1.step.eta, bandit: { arms: d.arms.arms, seed: d.arms.seed, iterations: p.fig1.iterations, q: null } },
+    fig2: { regret: { alphas: p.fig2.alphas.join(','), ucb: p.fig2.ucb, ...regret(p.fig2.regret) } },
+    figA1: { alpha: p.fig_a1_alpha },
+    'cc-pendulum': ccPreset('pendulum'),
+    'cc-lqr2': ccPreset('lqr2'),
+  });
+  for (const f of p.fig4) {
+    PRESETS[`fig4-${f.env.name}`] = {
+      alpha: f.alpha, grid: { env: f.env.name, mode: f.mode, ...envPreset(f), temperature: 'schedule', map: null, rewards: '' },
+    };
+  }
+  Object.assign(RANGES, cat.ranges.reals, {
+    fa_epsilon: cat.ranges.fa_epsilon, fa_samples: cat.ranges.counts.fa_samples,
+    fa_features: cat.ranges.counts.fa_features, iterations: cat.ranges.counts.iterations,
+  });
+  Object.assign(FIGURES, { fig1Alphas: p.fig1_alphas, fig4Alphas: p.fig4_alphas });
+  Object.assign(PENDULUM, { dt: d.pendulum.dt, maxTorque: d.pendulum.max_torque });
+}
+
+/** A copy of state `s` (its groups copied, not shared). */
+export const copyState = (s) => structuredClone(s);
+
+/** Writes partial state `patch` into `s`: top-level values replace, groups merge. */
+function assign(s, patch) {
+  for (const [k, v] of Object.entries(patch)) {
+    if (GROUPS.includes(k)) Object.assign(s[k], v);
+    else s[k] = v;
+  }
+  return s;
+}
+
+/** State `s` with partial state `patch` applied, as a copy (`s` is unchanged). */
+export const withPatch = (s, patch) => assign(copyState(s), patch);
+
+/**
+ * The page's store over `initial` (kept, not copied: `store.state` is it).
+ * `update(patch)` changes settings; `record(patch)` notes what a view has
+ * reached (an iteration, kept curves) for the link, without a redraw. Both
+ * tell every subscriber `fn(patch, {record})`.
+ */
+export function createStore(initial) {
+  const state = initial;
+  const listeners = new Set();
+  const notify = (patch, record) => { for (const fn of listeners) fn(patch, { record }); };
+  return {
+    state,
+    update(patch) { assign(state, patch); notify(patch, false); },
+    record(patch) { assign(state, patch); notify(patch, true); },
+    /** `fn(patch, {record})` after each change; returns the unsubscribe. */
+    subscribe(fn) { listeners.add(fn); return () => listeners.delete(fn); },
+  };
+}
