@@ -1,8 +1,8 @@
 // Continuous-control view (paper §3.3–3.6, Algorithm 1 with function
 // approximation): the LQR tasks and the pendulum swing-up, with the page's α
 // and (in the fixed-η mode) its η. Every iteration runs in a worker (a FaRun
-// handle living there, www/worker.js's FA_* jobs): the page asks for
-// "iterations up to n" and draws what comes back — the learning curve, for
+// handle living there, www/worker.js's FA_* jobs, stepped by
+// www/stepped-run.js): this view draws what comes back — the learning curve, for
 // LQR each iterate's exact J against J* and its gain against K*, for the
 // pendulum the heat maps of V^w and of the mean action over (θ, θ̇), and the
 // mean policy's rollout, animated with requestAnimationFrame.
@@ -10,9 +10,9 @@ import { Chart, figure, fmt, PALETTE, svgEl, colorBar, heat } from './plot.js';
 import { CC_TASKS, PENDULUM } from './store.js';
 import { check } from './url.js';
 import { createJobs } from './jobs.js';
-import { newWorker, route } from './wasm.js';
 import { nextFrame } from './dom.js';
 import { JOB, REPLY } from './protocol.js';
+import { createSteppedRun, runStatus } from './stepped-run.js';
 import { createPendulumChart } from './pendulum.js';
 import { UNCONVERGED } from './grid.js';
 
@@ -37,16 +37,6 @@ export function createControl(ctx) {
   const { state, store } = ctx;
   const box = $('cc-charts');
   const jobs = createJobs();
-  const panel = { stepTimes: [], framesDrawn: 0 };
-  let key = ''; // the settings the frames belong to
-  // frames[i]: what the worker sent after i iterations ({it, rollout, grid}; frames[0] has no it).
-  let frames = [];
-  let optimum = null; // LQR: {optimal_average_reward, optimal_gain}
-  let wanted = 0; // the iteration the user asked to see
-  let requested = 0; // iterations asked of the worker
-  let worker = null;
-  let playing = false;
-  let failed = '';
   // Kept curves: {task, label, settings, iterations, runs, series, batch?, exactMean?, unconvergedTotal}.
   let kept = [];
   let keptPending = 0;
@@ -65,10 +55,33 @@ export function createControl(ctx) {
   /** What the frames depend on (the iteration count only bounds them). */
   const keyOf = (s) => JSON.stringify({ ...s, iterations: 0 });
   const gridN = () => (state.control.task === 'pendulum' ? GRID_N : 0);
-  const done = () => Math.max(0, frames.length - 1); // iterations computed
-  const shown = () => Math.min(wanted, done(), state.control.iterations);
-  const computing = () => worker !== null && requested > done();
+  const iterations = () => state.control.iterations;
   const isLqr = () => state.control.task !== 'pendulum';
+  const say = runStatus(ctx.setStatus);
+  // A frame is what the worker sent of an iterate ({it, rollout, grid}); iteration 0's is STARTED's, with the LQR optimum.
+  const run = createSteppedRun({
+    start: () => ({ job: JOB.FA_START, settings: settings(), gridN: gridN() }),
+    stepTo: (to) => ({ job: JOB.FA_TO, to, gridN: gridN() }),
+    limit: iterations,
+    keep: ({ it, rollout, grid }) => ({ it, rollout, grid }),
+    initial: true,
+    onChange: () => later(),
+    onPlaying: (on) => {
+      $('cc-play').textContent = on ? 'Pause' : 'Play';
+      $('cc-play').setAttribute('aria-pressed', String(on));
+    },
+    onError: (message) => {
+      ctx.setStatus(`Continuous control: ${message}`, 'error');
+      say.forget();
+    },
+    rerender: () => panel.render(),
+  });
+  const panel = { get stepTimes() { return run.stepTimes; }, framesDrawn: 0 };
+  const done = () => run.history.length; // iterations computed
+  /** The frame after `n` iterations (null before the worker sent it). */
+  const frameAt = (n) => (n === 0 ? run.started : run.history[n - 1]) ?? null;
+  /** LQR: {optimal_average_reward, optimal_gain}. */
+  const optimum = () => run.started?.optimum ?? null;
 
   function sync() {
     $('cc-task').value = state.control.task;
@@ -78,122 +91,44 @@ export function createControl(ctx) {
     $('cc-features').disabled = state.control.task !== 'pendulum';
   }
 
-  function stopWorker() {
-    worker?.terminate();
-    worker = null;
-    requested = 0;
-  }
-
-  function startWorker() {
-    stopWorker();
-    const w = newWorker();
-    worker = w;
-    route(w, () => worker, onMessage);
-    w.postMessage({ job: JOB.FA_START, settings: settings(), gridN: gridN() });
-    requested = 0;
-  }
-
-  function onMessage(m) {
-    if (m.type === REPLY.STARTED) {
-      optimum = m.optimum;
-      if (!frames.length) frames.push({ it: null, rollout: m.rollout, grid: m.grid });
-      later();
-    } else if (m.type === REPLY.ITERATION) {
-      if (m.index > done()) {
-        frames.push({ it: m.it, rollout: m.rollout, grid: m.grid });
-        panel.stepTimes.push(m.ms);
-      }
-      if (playing && done() >= state.control.iterations) setPlaying(false);
-      else if (playing && m.index >= requested) ask(Math.min(state.control.iterations, done() + 1));
-      later();
-    } else if (m.type === REPLY.IDLE) {
-      later();
-    } else if (m.type === REPLY.ERROR) {
-      failed = m.message;
-      wanted = Math.min(wanted, done());
-      setPlaying(false);
-      stopWorker();
-      ctx.setStatus(`Continuous control: ${m.message}`, 'error');
-      saidBusy = false;
-      later();
-    }
-  }
-
-  /** Asks the worker for iterations up to `n` (playing asks one at a time, so Pause stops after the current one). */
-  function ask(n) {
-    if (n > requested && worker) {
-      requested = n;
-      worker.postMessage({ job: JOB.FA_TO, to: n, gridN: gridN() });
-    }
-  }
-  function request(n) {
-    n = Math.min(n, state.control.iterations);
-    if (failed) return;
-    if (!worker && (n > done() || !frames.length)) startWorker();
-    ask(playing ? Math.min(n, done() + 1) : n);
-    later();
-  }
-
   /** The settings changed: a new run, replayed to iteration `n`. */
   function restart(n) {
-    key = keyOf(settings());
-    frames = [];
-    optimum = null;
-    panel.stepTimes = [];
-    wanted = n;
-    failed = '';
-    stopWorker();
-    request(n);
+    run.restart(keyOf(settings()), n);
     draw();
   }
 
-  function setPlaying(on) {
-    playing = on && shown() < state.control.iterations && !failed;
-    $('cc-play').textContent = playing ? 'Pause' : 'Play';
-    $('cc-play').setAttribute('aria-pressed', String(playing));
-    if (playing) { wanted = state.control.iterations; request(state.control.iterations); }
-    // Pausing: the iteration under way still arrives and is shown; nothing more is asked.
-    else wanted = Math.min(wanted, Math.max(done(), requested));
-    draw();
-  }
   panel.togglePlay = () => {
-    if (!playing && shown() >= state.control.iterations) {
-      ctx.setStatus(`Continuous control: at the last iteration (${state.control.iterations}); raise the iteration count to go on, or Reset.`);
+    if (!run.playing && run.shown() >= iterations()) {
+      ctx.setStatus(`Continuous control: at the last iteration (${iterations()}); raise the iteration count to go on, or Reset.`);
       return;
     }
-    setPlaying(!playing);
+    run.play(!run.playing);
+    draw();
   };
   panel.stepOnce = () => {
-    if (playing) setPlaying(false);
-    if (wanted >= state.control.iterations) return;
-    wanted = Math.max(wanted, shown()) + 1;
-    request(wanted);
+    run.step();
     draw();
   };
   /** Back to the initial policy: a fresh run (the same settings give the same iterations). */
   panel.reset = () => {
-    setPlaying(false);
-    key = '';
+    run.play(false);
     restart(0);
   };
   panel.cancel = () => {
-    if (!computing() && !keptPending) return;
-    playing = false;
-    setPlaying(false);
-    stopWorker();
+    if (!run.computing() && !keptPending) return;
+    run.cancel();
     jobs.cancel();
     keptPending = 0;
     $('cc-progress').value = 0;
-    wanted = done();
     draw();
     ctx.setStatus(`Continuous control: cancelled at iteration ${done()}.`);
   };
-  panel.busy = () => computing() || keptPending > 0 || (worker !== null && !frames.length && !failed);
-  panel.history = () => frames.slice(1, shown() + 1).map((f) => f.it);
-  panel.frame = () => frames[shown()] ?? null;
-  panel.optimum = () => optimum;
+  panel.busy = () => run.computing() || keptPending > 0;
+  panel.history = () => run.history.slice(0, run.shown()).map((f) => f.it);
+  panel.frame = () => frameAt(run.shown());
+  panel.optimum = optimum;
   panel.kept = () => kept.filter((k) => k.task === state.control.task);
-  panel.error = () => failed;
+  panel.error = () => run.error;
 
   $('cc-task').addEventListener('change', () => {
     const task = $('cc-task').value;
@@ -207,7 +142,7 @@ export function createControl(ctx) {
       if (r.error) {
         ctx.setStatus(`Continuous control: ${r.error} (got ${$(id).value.trim().slice(0, 24) || 'nothing'}).`, 'error');
         $(id).setAttribute('aria-invalid', 'true');
-        saidBusy = false;
+        say.forget();
         return;
       }
       $(id).removeAttribute('aria-invalid');
@@ -313,8 +248,8 @@ export function createControl(ctx) {
   function drawCurve(size) {
     const h = panel.history();
     const mine = panel.kept();
-    const lqr = isLqr() && optimum;
-    const jStar = optimum?.optimal_average_reward;
+    const lqr = isLqr() && optimum();
+    const jStar = optimum()?.optimal_average_reward;
     // LQR: log10(J/J*) ≥ 0 (J* is the best average reward, J ≤ J* < 0); 0 is optimal.
     const ratio = (j) => (j == null || !Number.isFinite(j) ? NaN : Math.log10(Math.max(1, j / jStar)));
     const value = (x) => (lqr ? ratio(x.exactMean) : x.batch);
@@ -400,10 +335,10 @@ export function createControl(ctx) {
   /** LQR: every entry of the gain K (u = Kx + k) per iteration, against K* (dashed). */
   function drawGain() {
     const f = figure(box, 'fig-cc-gain', 'The actor\'s gain K per iteration (u = Kx + k + noise); dashed: the optimal gain K* of the Riccati equation.');
-    if (!isLqr() || !optimum) { f.element.hidden = true; return; }
+    if (!isLqr() || !optimum()) { f.element.hidden = true; return; }
     f.element.hidden = false;
     const h = panel.history();
-    const kStar = optimum.optimal_gain;
+    const kStar = optimum().optimal_gain;
     const ks = h.map((it) => it.actor.K);
     const series = kStar.map((_, e) => ks.map((k, j) => [j + 1, k[e]]));
     const vals = [...kStar, ...series.flatMap((s) => s.map((p) => p[1]))].filter(Number.isFinite);
@@ -426,7 +361,7 @@ export function createControl(ctx) {
 
   /** The mean policy's rollout: the pendulum animated; LQR x(t) and u(t). */
   function drawMotion(size) {
-    const fr = frames[shown()];
+    const fr = frameAt(run.shown());
     const cap = isLqr()
       ? 'The current mean policy (no exploration noise) from x = (1, …, 1), without process noise: states and actions per step.'
       : `The current mean policy from hanging down (θ = π, θ̇ = 0), 200 steps of ${fmt(PENDULUM.dt)} s, replayed in real time. Red arc: the torque acting (its sweep is |u|/${fmt(PENDULUM.maxTorque)} of the largest; clipped to ±${fmt(PENDULUM.maxTorque)}); green tick: upright, the goal.`;
@@ -446,7 +381,7 @@ export function createControl(ctx) {
       if (pend.rollout !== fr.rollout) { pend.set(fr.rollout); pend.rollout = fr.rollout; }
       if (f.element.querySelector('svg') !== pend.svg) f.show(pend.svg, csv);
       else f.element.rows = csv;
-      f.element.dataset.iteration = String(shown());
+      f.element.dataset.iteration = String(run.shown());
       animate();
       return;
     }
@@ -459,7 +394,7 @@ export function createControl(ctx) {
     const entries = [...steps[0].state.map((_, i) => [`x${dims > 1 ? i + 1 : ''}`, PALETTE[i]]), ...steps[0].action.map((_, i) => [`u${steps[0].action.length > 1 ? i + 1 : ''}`, PALETTE[4 + i], '5 3'])];
     const rows = legendRows(entries, W);
     const H = size?.h ?? 240 + 16 * rows;
-    const c = new Chart({ width: W, height: H, title: `Rollout of the mean policy, iteration ${shown()}`, margin: { b: 50 + 16 * rows, l: 58 },
+    const c = new Chart({ width: W, height: H, title: `Rollout of the mean policy, iteration ${run.shown()}`, margin: { b: 50 + 16 * rows, l: 58 },
       x: { min: 0, max: T, label: 'step' }, y: { min: lo - pad, max: hi + pad, label: 'state, action' } });
     for (let i = 0; i < dims; i++) c.line(steps.map((s, t) => [t, s.state[i]]), { color: PALETTE[i], width: 2.5 });
     steps[0].action.forEach((_, i) => c.line(steps.map((s, t) => [t, s.action[i]]), { color: PALETTE[4 + i], width: 2, dash: '5 3' }));
@@ -498,7 +433,7 @@ export function createControl(ctx) {
       width: (n * dx).toFixed(2), height: (n * dy).toFixed(2), preserveAspectRatio: 'none', 'image-rendering': 'pixelated', class: 'heat',
     }, g);
     // The rollout's path (θ wrapped to [−π, π); the line breaks where it wraps).
-    const fr = frames[shown()];
+    const fr = frameAt(run.shown());
     if (fr) {
       let d = '', prev = null;
       for (const s of fr.rollout.steps) {
@@ -520,20 +455,20 @@ export function createControl(ctx) {
   }
 
   function drawHeat(size) {
-    const fr = frames[shown()];
+    const fr = frameAt(run.shown());
     for (const id of ['fig-cc-value', 'fig-cc-action']) { const e = $(id); if (e) e.hidden = isLqr() || !fr?.grid; }
     if (isLqr() || !fr?.grid) return;
     const g = fr.grid;
     const vlo = Math.min(...g.value), vhi = Math.max(...g.value);
     heatMap('fig-cc-value', g, g.value, {
-      title: `Critic Vʷ(θ, θ̇), iteration ${shown()}`, label: 'Vʷ', lo: vlo, hi: vhi,
+      title: `Critic Vʷ(θ, θ̇), iteration ${run.shown()}`, label: 'Vʷ', lo: vlo, hi: vhi,
       caption: 'The critic Vʷ(s) = wᵀφ(s) on a 40 × 40 grid over (θ, θ̇) (colour bar); black: the rollout\'s path from hanging down. Vʷ is defined up to a constant.',
     }, size);
     const top = PENDULUM.maxTorque;
     const clipped = g.mean_action.map((u) => Math.max(-top, Math.min(top, u)));
     const over = g.mean_action.filter((u) => Math.abs(u) > top).length;
     heatMap('fig-cc-action', g, clipped, {
-      title: `Mean action Kψ(s) + k, iteration ${shown()}`, label: 'u', lo: -top, hi: top,
+      title: `Mean action Kψ(s) + k, iteration ${run.shown()}`, label: 'u', lo: -top, hi: top,
       clipNote: over ? [`${over} cells`, 'clipped'] : null,
       caption: `The policy's mean torque over (θ, θ̇); the colour bar is the torque limit ±${fmt(top)} (the dynamics clip the action there${over ? `; ${over} of ${g.mean_action.length} cells ask for more` : ''}).`,
     }, size);
@@ -544,7 +479,7 @@ export function createControl(ctx) {
   const still = window.matchMedia?.('(prefers-reduced-motion: reduce)');
   function animate() {
     if (raf) return;
-    if (still?.matches) { pend?.still(Math.max(0, (frames[shown()]?.rollout.steps.length ?? 1) - 1)); return; }
+    if (still?.matches) { pend?.still(Math.max(0, (frameAt(run.shown())?.rollout.steps.length ?? 1) - 1)); return; }
     const tick = (now) => {
       raf = 0;
       if (!pend || isLqr() || !ctx.shows('control') || document.hidden) return;
@@ -560,7 +495,7 @@ export function createControl(ctx) {
     const h = panel.history();
     const last = h[h.length - 1];
     const set = (id, v) => { $(id).textContent = v; };
-    set('cc-iteration', shown());
+    set('cc-iteration', run.shown());
     set('cc-eta', last ? fmt(last.eta) : '–');
     set('cc-lambda', last ? fmt(last.lambda, 4) : '–');
     set('cc-div', last ? fmt(last.divergence, 3) : '–');
@@ -569,49 +504,42 @@ export function createControl(ctx) {
     set('cc-newton', last ? `${last.critic_newton_steps}${policyKept(last) ? ` (${policyKept(last)}; policy kept)` : ''}` : '–');
     $('cc-newton').classList.toggle('bad', !!last && !!policyKept(last));
     set('cc-batch', last ? fmt(last.batch_average_reward, 4) : '–');
-    const lqr = isLqr() && optimum;
+    const lqr = isLqr() && optimum();
     $('cc-lqr-readout').hidden = !lqr;
     if (lqr) {
       const j = last?.exact_average_reward_mean;
-      set('cc-exact', j != null ? `${fmt(j, 5)} (J/J* = ${fmt(j / optimum.optimal_average_reward, 4)})` : last ? 'unstable' : '–');
-      set('cc-jstar', fmt(optimum.optimal_average_reward, 5));
+      set('cc-exact', j != null ? `${fmt(j, 5)} (J/J* = ${fmt(j / optimum().optimal_average_reward, 4)})` : last ? 'unstable' : '–');
+      set('cc-jstar', fmt(optimum().optimal_average_reward, 5));
       set('cc-gain', last ? `[${last.actor.K.map((k) => fmt(k, 4)).join(', ')}]` : '–');
-      set('cc-kstar', `[${optimum.optimal_gain.map((k) => fmt(k, 4)).join(', ')}]`);
+      set('cc-kstar', `[${optimum().optimal_gain.map((k) => fmt(k, 4)).join(', ')}]`);
     }
     set('cc-sigma', last ? `[${last.actor.Sigma.map((v) => fmt(v, 3)).join(', ')}]` : '–');
   }
 
-  let saidBusy = false;
-  let warnedAt = -1;
   const later = nextFrame(() => draw());
 
   function draw() {
     const h = panel.history();
     // The iteration reached is part of the link (a replay from a link does not lower it on the way).
-    if (state.control.iteration !== shown() && frames.length && (!computing() || shown() > state.control.iteration)) store.record({ control: { iteration: shown() } });
+    const n = run.shown();
+    if (state.control.iteration !== n && run.started && (!run.computing() || n > state.control.iteration)) store.record({ control: { iteration: n } });
     readout();
-    const busy = computing();
+    const busy = run.computing();
     $('cc-cancel').disabled = !busy && !keptPending;
     $('control').setAttribute('aria-busy', String(busy || keptPending > 0));
-    $('cc-error').hidden = !failed;
-    $('cc-error').textContent = failed ? `The run stopped: ${failed}` : '';
+    $('cc-error').hidden = !run.failed;
+    $('cc-error').textContent = run.failed ? `The run stopped: ${run.error}` : '';
     const last = h[h.length - 1];
-    if (failed) {
+    if (run.failed) {
       // the message stays in the status line
-    } else if (busy && wanted > done()) {
-      const per = panel.stepTimes.length ? panel.stepTimes.reduce((a, b) => a + b, 0) / panel.stepTimes.length : 0;
-      ctx.setStatus(`Continuous control: computing iteration ${done() + 1} of ${Math.min(wanted, state.control.iterations)} in the worker${per ? ` (${Math.round(per)} ms each)` : ''}… (Cancel stops it)`, 'busy');
-      saidBusy = true;
-      warnedAt = -1;
+    } else if (busy && run.wanted > done()) {
+      const times = run.stepTimes;
+      const per = times.length ? times.reduce((a, b) => a + b, 0) / times.length : 0;
+      say.busy(`Continuous control: computing iteration ${done() + 1} of ${Math.min(run.wanted, iterations())} in the worker${per ? ` (${Math.round(per)} ms each)` : ''}… (Cancel stops it)`);
     } else if (last && policyKept(last)) {
-      if (warnedAt !== h.length) {
-        warnedAt = h.length;
-        ctx.setStatus(`Continuous control, iteration ${h.length}: ${policyKept(last)}; the policy was kept.`, 'warn');
-        saidBusy = true;
-      }
-    } else if (saidBusy && !keptPending) {
-      saidBusy = false;
-      ctx.setStatus(`Continuous control: iteration ${shown()} of ${state.control.iterations}.`);
+      say.warn(h.length, `Continuous control, iteration ${h.length}: ${policyKept(last)}; the policy was kept.`);
+    } else if (!keptPending) {
+      say.idle(`Continuous control: iteration ${n} of ${iterations()}.`);
     }
     if (!ctx.shows('control')) { chartsStale = true; return; }
     chartsStale = false;
@@ -626,34 +554,28 @@ export function createControl(ctx) {
   }
   let chartsStale = true;
 
-  const RESTART_MS = 150;
-  let lastRestart = 0;
-  let pendingRestart = 0;
   let lastSize = '';
+  /** The link's iteration (replayed on open and by a preset). */
+  const linked = () => Math.min(state.control.iteration, iterations());
   panel.render = () => {
-    if (!ctx.shows('control') && !key && !state.control.iteration) return; // nothing asked for yet: start on first sight
-    const k = keyOf(settings());
-    if (k === key) {
-      const size = JSON.stringify(stageBox());
-      if (chartsStale && ctx.shows('control')) draw();
-      else if (size !== lastSize) draw();
-      lastSize = size;
-      if (wanted > done() && !computing() && !failed) request(wanted);
-      return;
-    }
-    clearTimeout(pendingRestart);
-    const wait = lastRestart + RESTART_MS - performance.now();
-    if (key && wait > 0) { pendingRestart = setTimeout(() => panel.render(), wait); return; }
-    lastRestart = performance.now();
-    const sameTask = key && JSON.parse(key).task === state.control.task;
-    restart(!key ? Math.min(state.control.iteration, state.control.iterations) : sameTask ? Math.max(shown(), wanted) : Math.min(state.control.iteration, state.control.iterations));
+    if (!ctx.shows('control') && !run.key && !state.control.iteration) return; // nothing asked for yet: start on first sight
+    const restarted = run.follow(keyOf(settings()), (before) => {
+      const sameTask = before && JSON.parse(before).task === state.control.task;
+      restart(sameTask ? Math.max(run.shown(), run.wanted) : linked());
+    });
+    if (restarted) return;
+    const size = JSON.stringify(stageBox());
+    if (chartsStale && ctx.shows('control')) draw();
+    else if (size !== lastSize) draw();
+    lastSize = size;
+    if (run.wanted > done() && !run.computing()) run.request(run.wanted);
   };
   /** A preset: replay to its iteration. */
   panel.preset = () => {
-    const n = Math.min(state.control.iteration, state.control.iterations);
-    if (key && keyOf(settings()) === key && !failed) { wanted = Math.max(wanted, n); request(wanted); draw(); return; }
-    key = '';
-    panel.render();
+    const k = keyOf(settings());
+    if (run.key !== k || run.failed) { restart(linked()); return; }
+    run.show(Math.max(run.wanted, linked()));
+    draw();
   };
   panel.sync = sync;
   panel.settings = settings;

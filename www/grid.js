@@ -1,14 +1,14 @@
 // Grid-world view (paper Fig. 4): the environment with values and policy
 // arrows, played step by step, and learning curves against the optimum.
-// Every iteration runs in a worker (a PolicyIteration handle living there):
-// the page only asks for "iterations up to n" and draws what comes back.
+// Every iteration runs in a worker (a PolicyIteration handle living there,
+// stepped by www/stepped-run.js): this view draws what comes back.
 import { Chart, figure, fmt, PALETTE, svgEl, colorBar, heat, stageHeight, onStage } from './plot.js';
 import { ENV_PRESETS, FIGURES } from './store.js';
 import { check } from './url.js';
 import { createJobs } from './jobs.js';
-import { newWorker, route } from './wasm.js';
 import { nextFrame } from './dom.js';
 import { JOB, REPLY } from './protocol.js';
+import { createSteppedRun, runStatus } from './stepped-run.js';
 
 const $ = (id) => document.getElementById(id);
 /** The view's boxes: its `grid` setting, element id. */
@@ -36,18 +36,8 @@ export function createGrid(ctx) {
   const { api, state, store, guard } = ctx;
   const box = $('grid-charts');
   const jobs = createJobs();
-  // draws: chart redraws, for tests (each chart is redrawn only when what it shows changed).
-  const panel = { stepTimes: [], draws: { world: 0, curve: 0 } };
   let view = null; // envView result
   let viewKey = '';
-  let key = ''; // the run spec the history belongs to
-  let history = []; // iterations computed for `key`
-  let wanted = 0; // the iteration the user asked to see
-  let requested = 0; // iterations asked of the worker
-  let worker = null;
-  let playing = false;
-  let failed = false;
-  let error = ''; // the worker's message when the run failed
   let atLast = false; // new runs open at their last iteration (panel.showLast)
   // Kept curves: {env, label, spec, iterations, runs, mean, ci95?, unconverged?}.
   let kept = [];
@@ -65,8 +55,27 @@ export function createGrid(ctx) {
     else Object.assign(spec, { eta0: state.grid.eta0, decay: state.grid.decay });
     return spec;
   }
-  const shown = () => Math.min(wanted, history.length);
-  const computing = () => worker !== null && requested > history.length;
+  const iterations = () => state.grid.iterations;
+  const say = runStatus(ctx.setStatus);
+  const run = createSteppedRun({
+    start: () => ({ job: JOB.GRID_START, spec: runSpec() }),
+    stepTo: (to) => ({ job: JOB.GRID_TO, to }),
+    limit: iterations,
+    pace: () => state.grid.speed,
+    onChange: () => later(),
+    onPlaying: (on) => {
+      $('play').textContent = on ? 'Pause' : 'Play';
+      $('play').setAttribute('aria-pressed', String(on));
+    },
+    onError: (message) => {
+      ctx.setStatus(`Grid run: ${message}`, 'error');
+      say.forget(); // the error stays in the status line (the next draw must not replace it)
+    },
+    rerender: () => panel.render(),
+  });
+  const history = () => run.history;
+  // draws: chart redraws, for tests (each chart is redrawn only when what it shows changed).
+  const panel = { get stepTimes() { return run.stepTimes; }, draws: { world: 0, curve: 0 } };
 
   function sync() {
     $('env').value = state.grid.env;
@@ -78,70 +87,9 @@ export function createGrid(ctx) {
     $('samples').disabled = $('fit').disabled = state.grid.mode !== 'sampled';
   }
 
-  function stopWorker() {
-    worker?.terminate();
-    worker = null;
-    requested = 0;
-  }
-
-  /** A fresh worker for the current run spec (the history is kept when the
-   * spec did not change: a replay after a cancel skips what is known). */
-  function startWorker() {
-    stopWorker();
-    failed = false;
-    error = '';
-    const w = newWorker();
-    worker = w;
-    route(w, () => worker, onMessage);
-    w.postMessage({ job: JOB.GRID_START, spec: runSpec() });
-  }
-
-  function onMessage(m) {
-    if (m.type === REPLY.ITERATION) {
-      if (m.index > history.length) {
-        history.push(m.it);
-        panel.stepTimes.push(m.ms);
-      }
-      later();
-    } else if (m.type === REPLY.IDLE) {
-      later();
-    } else if (m.type === REPLY.ERROR) {
-      failed = true;
-      error = m.message;
-      requested = history.length;
-      wanted = Math.min(wanted, history.length);
-      setPlaying(false);
-      stopWorker();
-      ctx.setStatus(`Grid run: ${m.message}`, 'error');
-      saidBusy = false; // the error stays in the status line (the next draw must not replace it)
-      later();
-    }
-  }
-
-  /** Asks the worker for iterations up to `n` (at most the iteration count). */
-  function request(n) {
-    n = Math.min(n, state.grid.iterations);
-    if (failed || n <= history.length) return;
-    if (!worker) startWorker();
-    if (n > requested) {
-      requested = n;
-      worker.postMessage({ job: JOB.GRID_TO, to: n });
-    }
-    later();
-  }
-
   /** The settings changed: a new run, shown at iteration `n` once computed. */
   function restart(n) {
-    key = JSON.stringify(runSpec());
-    history = [];
-    panel.stepTimes = [];
-    wanted = atLast ? state.grid.iterations : n;
-    stopWorker();
-    failed = false;
-    error = '';
-    if (!ensureView()) { failed = true; setPlaying(false); later(); return; }
-    request(playing ? state.grid.iterations : wanted); // a run playing through a change keeps playing
-    later();
+    run.restart(JSON.stringify(runSpec()), atLast ? iterations() : n, { ok: ensureView() });
   }
 
   /** The environment view (with its optimal gain), rebuilt when the environment changes. */
@@ -155,74 +103,40 @@ export function createGrid(ctx) {
     return true;
   }
 
-  function setPlaying(on) {
-    playing = on && shown() < state.grid.iterations && !failed;
-    $('play').textContent = playing ? 'Pause' : 'Play';
-    $('play').setAttribute('aria-pressed', String(playing));
-    if (!playing) return;
-    request(state.grid.iterations);
-    let last = performance.now();
-    let owed = 1; // the first iteration shows at once
-    const tick = (now) => {
-      if (!playing) return;
-      owed = Math.min(owed + ((now - last) / 1000) * state.grid.speed, 2);
-      last = now;
-      let moved = false;
-      while (owed >= 1 && wanted < state.grid.iterations && history.length > wanted) {
-        wanted++;
-        owed -= 1;
-        moved = true;
-      }
-      if (moved) later();
-      if (wanted >= state.grid.iterations) setPlaying(false);
-      else requestAnimationFrame(tick);
-    };
-    requestAnimationFrame(tick);
-  }
-
   /** `on`: show every run at its last iteration (the presenter's grid
    * slides open on the paper's picture), computed in the worker and drawn as
    * the iterations arrive; a new run (α changed) goes there too. Play, Step
    * and Reset end it. */
   panel.showLast = (on) => {
     atLast = on;
-    if (!on || failed || !key) return;
-    wanted = state.grid.iterations;
-    request(state.grid.iterations);
-    later();
+    if (!on || run.failed || !run.key) return;
+    run.show(iterations());
   };
   /** Iterations computed of those asked for (the presenter's progress bar). */
-  panel.progress = () => ({ done: Math.min(history.length, wanted), total: Math.min(wanted, state.grid.iterations) });
+  panel.progress = () => ({ done: Math.min(history().length, run.wanted), total: Math.min(run.wanted, iterations()) });
   panel.togglePlay = () => {
     atLast = false;
-    if (!playing && shown() >= state.grid.iterations) wanted = 0; // play again from the start
-    setPlaying(!playing);
+    if (!run.playing && run.shown() >= iterations()) run.rewind(); // play again from the start
+    run.play(!run.playing);
   };
   panel.stepOnce = () => {
     atLast = false;
-    setPlaying(false);
-    if (wanted >= state.grid.iterations) return;
-    wanted++; // presses queue up: the view follows as iterations arrive
-    request(wanted);
-    later();
+    run.step();
   };
-  panel.reset = () => { atLast = false; setPlaying(false); wanted = 0; later(); };
+  panel.reset = () => { atLast = false; run.rewind(); };
   panel.cancel = () => {
-    if (!computing() && !keptPending) return;
-    setPlaying(false);
-    stopWorker();
+    if (!run.computing() && !keptPending) return;
+    run.cancel();
     jobs.cancel();
     keptPending = 0;
     $('grid-progress').value = 0;
-    wanted = history.length;
-    later();
-    ctx.setStatus(`Cancelled at iteration ${history.length}.`);
+    ctx.setStatus(`Cancelled at iteration ${history().length}.`);
   };
   /** The iterations shown, for tests and the presenter. */
-  panel.history = () => history.slice(0, shown());
-  panel.busy = () => computing() || keptPending > 0;
+  panel.history = () => history().slice(0, run.shown());
+  panel.busy = () => run.computing() || keptPending > 0;
   /** Why the run failed in the worker ('' when it did not). */
-  panel.error = () => error;
+  panel.error = () => run.error;
 
   // Settings only change the state; render() sees the new run spec and replays.
   $('env').addEventListener('change', () => {
@@ -449,7 +363,7 @@ export function createGrid(ctx) {
 
   let world = null; // the world chart, for `view`
   function drawWorld(n) {
-    const k = JSON.stringify([key, n, viewKey, state.grid.env, state.alpha]);
+    const k = JSON.stringify([run.key, n, viewKey, state.grid.env, state.alpha]);
     if (k === drawn.world || !seen('fig-grid-world')) return;
     drawn.world = k;
     panel.draws.world++;
@@ -457,7 +371,7 @@ export function createGrid(ctx) {
       world = worldChart(editCell);
       figure(box, 'fig-grid-world', view.map ? 'Start: green border; G goal, H hole, C cliff, grey wall. Colour: value V (colour bar); arrow length: action probability.' : 'Chain: forward (→) and back (←) probabilities; colour = value V (colour bar).').show(world.chart.svg, world.rowsFn);
     }
-    world.update(history[n - 1], `${state.grid.env}, α = ${fmt(state.alpha)}, iteration ${n}`);
+    world.update(history()[n - 1], `${state.grid.env}, α = ${fmt(state.alpha)}, iteration ${n}`);
   }
 
   function drawCurve(n) {
@@ -465,12 +379,12 @@ export function createGrid(ctx) {
     // keep its text ≥ 24 px at 1920×1080); on the page, 620×330.
     const height = stageHeight('fig-grid-curve', 620, 330);
     const staged = onStage('fig-grid-curve');
-    const k = JSON.stringify([key, n, viewKey, state.alpha, state.grid.iterations, keptVersion, height, staged]);
+    const k = JSON.stringify([run.key, n, viewKey, state.alpha, state.grid.iterations, keptVersion, height, staged]);
     if (k === drawn.curve || !seen('fig-grid-curve')) return;
     drawn.curve = k;
     panel.draws.curve++;
     const opt = view.optimal_average_reward;
-    const h = history.slice(0, n);
+    const h = history().slice(0, n);
     const cur = h.map((x) => x.average_reward);
     const mine = panel.kept();
     const lo = Math.min(opt, ...cur, ...mine.flatMap((c) => c.mean.map((m, i) => m - (c.ci95?.[i] ?? 0))));
@@ -504,17 +418,15 @@ export function createGrid(ctx) {
   }
 
   const drawn = { world: '', curve: '' }; // what each chart shows
-  let saidBusy = false;
-  let warnedAt = -1; // the iteration whose non-convergence the status last named
   /** Draws on the next frame, once however often asked (worker messages arrive faster than frames). */
   const later = nextFrame(() => draw());
 
   function draw() {
     if (!view) return;
-    const n = shown();
+    const n = run.shown();
     // The iteration reached is part of the link.
-    if (state.grid.iteration !== wanted && !computing()) store.record({ grid: { iteration: n } });
-    const last = history[n - 1];
+    if (state.grid.iteration !== run.wanted && !run.computing()) store.record({ grid: { iteration: n } });
+    const last = history()[n - 1];
     const set = (id, v) => { $(id).textContent = v; };
     set('grid-iteration', n);
     set('grid-eta', last ? fmt(last.eta) : '–');
@@ -526,54 +438,36 @@ export function createGrid(ctx) {
     set('grid-newton', last ? `${last.newton_steps}${last.converged === false ? ` (${stopped(last)})` : ''}` : '–');
     $('grid-newton').classList.toggle('bad', last?.converged === false);
     set('grid-flow', last ? fmt(last.flow_residual, 2) : '–');
-    const busy = computing();
+    const busy = run.computing();
     $('grid-cancel').disabled = !busy && !keptPending;
     $('grid').setAttribute('aria-busy', String(busy));
-    if (busy && wanted > history.length) {
-      ctx.setStatus(`Computing iteration ${history.length + 1} of ${Math.min(wanted, state.grid.iterations)} in the worker… (Cancel stops it)`, 'busy');
-      saidBusy = true;
-      warnedAt = -1;
-    } else if (last?.converged === false) {
-      // Once per iteration reached: a later message (Cancelled, an error) stays.
-      if (warnedAt !== n) {
-        warnedAt = n;
-        ctx.setStatus(`Iteration ${n}: the dual solver stopped without converging (${stopped(last)}); its numbers are not a solution.`, 'warn');
-        saidBusy = true;
-      }
-    } else if (saidBusy) {
-      saidBusy = false;
-      ctx.setStatus(`Iteration ${n} of ${state.grid.iterations}.`);
-    }
+    const done = history().length;
+    if (busy && run.wanted > done) say.busy(`Computing iteration ${done + 1} of ${Math.min(run.wanted, iterations())} in the worker… (Cancel stops it)`);
+    else if (last?.converged === false) say.warn(n, `Iteration ${n}: the dual solver stopped without converging (${stopped(last)}); its numbers are not a solution.`);
+    else say.idle(`Iteration ${n} of ${iterations()}.`);
     if (!ctx.shows('grid')) return;
     drawWorld(n);
     drawCurve(n);
     ctx.emit?.('grid-drawn');
   }
 
-  /** Restarts follow a moving α at most every RESTART_MS (a new worker costs
-   * the main thread ~20 ms); the last change always gets its run. */
-  const RESTART_MS = 150;
-  let lastRestart = 0;
-  let pendingRestart = 0;
   panel.render = () => {
-    // α, the fixed η and the settings restart the run and replay it.
-    const k = JSON.stringify(runSpec());
-    if (k === key) { ensureView(); later(); return; }
-    clearTimeout(pendingRestart);
-    const wait = lastRestart + RESTART_MS - performance.now();
-    if (key && wait > 0) { pendingRestart = setTimeout(() => panel.render(), wait); return; }
-    lastRestart = performance.now();
-    const sameEnv = key && JSON.stringify(JSON.parse(key).env) === envKey();
-    restart(!key ? state.grid.iteration : sameEnv ? Math.max(shown(), wanted) : 0);
+    // α, the fixed η and the settings restart the run and replay it: from the
+    // link's iteration at first, on the same environment where it was.
+    const restarted = run.follow(JSON.stringify(runSpec()), (before) => {
+      const sameEnv = before && JSON.stringify(JSON.parse(before).env) === envKey();
+      restart(!before ? state.grid.iteration : sameEnv ? Math.max(run.shown(), run.wanted) : 0);
+    });
+    if (!restarted) { ensureView(); later(); }
   };
   /** A world chart of the current view (for the side-by-side pair). */
   panel.worldChart = () => (view ? worldChart(null) : null);
   panel.seen = seen;
   /** The iteration shown (its number, and it: null before the first). */
-  panel.shown = shown;
-  panel.last = () => history[shown() - 1] ?? null;
+  panel.shown = run.shown;
+  panel.last = () => history()[run.shown() - 1] ?? null;
   panel.runSpec = runSpec;
-  panel.key = () => key;
+  panel.key = () => run.key;
   panel.view = () => view;
   panel.sync = sync;
   sync();
