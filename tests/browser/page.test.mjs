@@ -567,7 +567,7 @@ test('presenter mode at 1920×1080: every slide renders with chart text ≥ 24 p
       && !window.eppo.panels.grid.busy() && !window.eppo.panels.regret.running() && !window.eppo.panels.compare.busy(), slides[i], { timeout: 120000 });
     await frames(p);
     await frames(p);
-    assert.ok(p.url().includes(`slide=${slides[i]}`), `slide ${slides[i]} has its own link`);
+    assert.match(p.url(), new RegExp(`#v=2&(.+&)?slide=${slides[i]}(&|$)`), `slide ${slides[i]} has its own link, in version 2`);
     const px = await minTextPx(p, '#slide-figs');
     sizes.push(`${slides[i]} ${px.toFixed(0)}`);
     assert.ok(px >= 24, `${slides[i]}: chart text ${px} px`);

@@ -35,7 +35,7 @@ test('every state key has a check, the defaults write an empty link, and each pr
   for (const [name, preset] of Object.entries(S.PRESETS)) {
     const want = S.withPatch(S.DEFAULTS, preset);
     const link = U.toUrl(want);
-    assert.match(link, /^#v=2&/, name);
+    assert.match(link, /^#(v=2&|$)/, name);
     const { state, rejected } = U.fromUrl(link);
     assert.deepEqual(rejected, [], name);
     assert.deepEqual(state, want, name);
@@ -53,8 +53,8 @@ test('a version 2 link names each value by its path in the state', () => {
   assert.equal(state.compare.alpha, -1);
   // The control numbers a link leaves out are its task's.
   assert.deepEqual({ ...state.control, task: undefined }, { ...S.DEFAULTS.control, ...S.CC_TASKS.lqr1.settings, task: undefined });
-  assert.equal(U.toUrl(state), '#v=2&alpha=0.5&grid.env=frozenlake&grid.iterations=30&compare.alpha=-1&control.task=lqr1&regret.arms=20&regret.updateEvery=5'
-    .replace(/&.*/, '') + U.toUrl(state).slice(U.toUrl(state).indexOf('&')));
+  // Its link lists what differs from the defaults (20 arms are the default), in the table's order.
+  assert.equal(U.toUrl(state), '#v=2&alpha=0.5&regret.updateEvery=5&grid.env=frozenlake&grid.iterations=30&compare.alpha=-1&control.task=lqr1');
 });
 
 test('every version 1 key opens as its version 2 key, alone and all together', () => {
@@ -71,7 +71,8 @@ test('every version 1 key opens as its version 2 key, alone and all together', (
     assert.notDeepEqual(U.get(one.state, key), U.get(S.DEFAULTS, key), `${old}=${raw} changed nothing`);
     // Its link is written in version 2.
     assert.equal(U.toUrl(one.state), U.toUrl(two.state));
-    if (old !== 'ctask') { all1.push([old, raw]); all2.push([key, raw]); }
+    all1.push([old, raw]);
+    all2.push([key, raw]);
   }
   const one = U.fromUrl(`#${new URLSearchParams(all1)}`), two = U.fromUrl(`#${new URLSearchParams([['v', '2'], ...all2])}`);
   assert.deepEqual(one.rejected, []);
