@@ -1,10 +1,11 @@
 // Two α side by side on the same environment, seed and iteration: the grid
-// panel's run (α) next to a second run (α₂) computed in its own worker.
+// panel's run (α) next to a second run (α₂) stepped in its own worker
+// (www/stepped-run.js) as far as the grid's is shown.
 import { figure, fmt, svgEl } from './plot.js';
-import { newWorker, route } from './wasm.js';
 import { check } from './url.js';
 import { nextFrame } from './dom.js';
-import { JOB, REPLY } from './protocol.js';
+import { JOB } from './protocol.js';
+import { createSteppedRun } from './stepped-run.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -23,35 +24,23 @@ function wrap(text, width = 40) {
 export function createCompare(ctx, grid) {
   const { state, store } = ctx;
   const box = $('compare-charts');
-  let worker = null;
-  let key = '';
-  let history = [];
-  let requested = 0;
-  let error = ''; // why the second run failed
+  let spec = null; // the second run's
   let drawn = ''; // what the pair shows
   // draws: redraws of the pair, for tests.
   const panel = { draws: 0 };
-
-  function start(spec) {
-    worker?.terminate();
-    history = [];
-    requested = 0;
-    error = '';
-    const w = newWorker();
-    worker = w;
-    route(w, () => worker, (m) => {
-      if (m.type === REPLY.ITERATION && m.index > history.length) { history.push(m.it); later(); }
-      if (m.type === REPLY.ERROR) {
-        error = m.message;
-        // The grid run's own error already says it when both fail alike.
-        if (m.message !== grid.error()) ctx.setStatus(`Side by side (α₂ = ${fmt(state.compare.alpha)}): ${m.message}`, 'error');
-        w.terminate();
-        worker = null;
-        later();
-      }
-    });
-    w.postMessage({ job: JOB.GRID_START, spec });
-  }
+  const run = createSteppedRun({
+    start: () => ({ job: JOB.GRID_START, spec }),
+    stepTo: (to) => ({ job: JOB.GRID_TO, to }),
+    limit: () => state.grid.iterations,
+    // Its worker starts with the run (iteration 0 is the uniform policy): a refused α₂ says so at once.
+    initial: true,
+    onChange: () => later(),
+    onError: (message) => {
+      // The grid run's own error already says it when both fail alike.
+      if (message !== grid.error()) ctx.setStatus(`Side by side (α₂ = ${fmt(state.compare.alpha)}): ${message}`, 'error');
+    },
+  });
+  const history = () => run.history;
 
   /** Draws on the next frame, once however often asked (each message and grid render asks). */
   const later = nextFrame(() => draw());
@@ -95,14 +84,15 @@ export function createCompare(ctx, grid) {
     const view = grid.view();
     if (!view || !grid.seen('fig-compare')) return;
     const n = grid.shown();
-    const done = Math.min(history.length, n);
-    const k = JSON.stringify([grid.key(), key, n, done, error, state.alpha, state.compare.alpha, state.grid.env, state.grid.seed]);
+    const done = Math.min(history().length, n);
+    const error = run.error;
+    const k = JSON.stringify([grid.key(), run.key, n, done, error, state.alpha, state.compare.alpha, state.grid.env, state.grid.seed]);
     if (k === drawn) return;
     drawn = k;
     panel.draws++;
     const [alpha, alpha2] = [state.alpha, state.compare.alpha];
     const it1 = grid.last();
-    const it2 = done === n && !error ? history[n - 1] ?? null : null;
+    const it2 = done === n && !error ? history()[n - 1] ?? null : null;
     shownPair = { it1, it2, alpha, alpha2 };
     const fresh = pair?.view !== view;
     if (fresh) pair = makePair(view);
@@ -127,20 +117,18 @@ export function createCompare(ctx, grid) {
 
   panel.render = () => {
     if (!grid.view()) return;
-    const spec = grid.runSpec(state.compare.alpha);
-    const k = JSON.stringify(spec);
-    if (k !== key) { key = k; start(spec); }
-    // The grid run restarts (throttled) while α moves; draw once it has.
+    const next = grid.runSpec(state.compare.alpha);
+    const k = JSON.stringify(next);
+    if (k !== run.key) { spec = next; run.restart(k, 0); }
+    // The grid run restarts (throttled) while α moves; step once it has.
     if (JSON.stringify(grid.runSpec()) !== grid.key()) return;
-    const n = grid.shown();
-    if (worker && n > requested) { requested = n; worker.postMessage({ job: JOB.GRID_TO, to: n }); }
-    later();
+    run.show(grid.shown());
   };
   /** The second run's iterations against the first's (the presenter's progress bar); nothing is pending once it failed. */
-  panel.progress = () => (error ? { done: 0, total: 0 } : { done: Math.min(history.length, grid.shown()), total: grid.shown() });
-  panel.busy = () => worker !== null && history.length < grid.shown();
+  panel.progress = () => (run.failed ? { done: 0, total: 0 } : { done: Math.min(history().length, grid.shown()), total: grid.shown() });
+  panel.busy = () => !run.failed && history().length < grid.shown();
   /** Why the second run failed ('' when it did not). */
-  panel.error = () => error;
+  panel.error = () => run.error;
   panel.sync = () => { $('alpha2').value = state.compare.alpha; };
   panel.sync();
   return panel;

@@ -17,12 +17,12 @@ const RESTART_MS = 150;
  * `pace()` is the iterations shown per second while playing (all are asked
  * at once); without it, playing asks one iteration at a time and shows each
  * as it arrives, so Pause stops after the one under way. With `initial`, the
- * worker's STARTED reply is the run's iteration 0 (`run.started`), asked for
- * even when no iteration is. `onChange()` hears of everything to redraw,
+ * worker starts with the run, even when no iteration is asked for, and its
+ * STARTED reply is the run's iteration 0 (`run.started`). `onChange()` hears of everything to redraw,
  * `onPlaying(on)` of play and pause, `onError(message)` of a failed run, and
- * `rerender()` is called for a restart that was held back.
+ * `rerender()` is called for a restart that `follow` held back.
  */
-export function createSteppedRun({ start, stepTo, limit, keep = (m) => m.it, pace = null, initial = false, onChange, onPlaying, onError, rerender }) {
+export function createSteppedRun({ start, stepTo, limit, keep = (m) => m.it, pace = null, initial = false, onChange, onPlaying = () => {}, onError, rerender = () => {} }) {
   let key = ''; // the settings the iterations belong to
   let history = []; // what `keep` kept of each iteration computed for `key`
   let started = null; // the STARTED reply (with `initial`)

@@ -4,7 +4,7 @@
 // A link is `#v=2&key=value&…`: a key is the value's path in the state
 // (www/store.js), `alpha`, `eta`, `slide` and `projector` at the top and a
 // view's setting under its group, e.g.
-//   #v=2&alpha=0.5&regret.arms=20&grid.env=frozenlake&grid.iterations=30
+//   #v=2&alpha=0.5&regret.arms=5&grid.env=frozenlake&grid.iterations=30
 // Only values that differ from their defaults are written; booleans are 0 or
 // 1, Q is comma-separated, a map's rows are joined by /, kept curves are JSON.
 // A link without `v` is version 1, whose keys were abbreviations (V1_KEYS):
