@@ -26,7 +26,7 @@ echo "== wasm-pack test --node"
 wasm-pack test --node --release 2>&1 | tee "$log/node.txt"
 echo "== the page in headless Chromium"
 env -u CARGO_PROFILE_RELEASE_LTO -u CARGO_PROFILE_RELEASE_CODEGEN_UNITS wasm-pack build --target web --release
-echo "== the page's modules under Node (the URL codec)"
+echo "== the page's modules under Node (the URL codec, the store, the stepped run)"
 node --test tests/www/ 2>&1 | tee "$log/modules.txt"
 node --test tests/browser/ 2>&1 | tee "$log/browser.txt"
 

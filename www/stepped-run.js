@@ -20,9 +20,13 @@ const RESTART_MS = 150;
  * worker starts with the run, even when no iteration is asked for, and its
  * STARTED reply is the run's iteration 0 (`run.started`). `onChange()` hears of everything to redraw,
  * `onPlaying(on)` of play and pause, `onError(message)` of a failed run, and
- * `rerender()` is called for a restart that `follow` held back.
+ * `rerender()` is called for a restart that `follow` held back. `spawn()`
+ * makes a worker with the solver (www/wasm.js's; the tests pass their own).
  */
-export function createSteppedRun({ start, stepTo, limit, keep = (m) => m.it, pace = null, initial = false, onChange, onPlaying = () => {}, onError, rerender = () => {} }) {
+export function createSteppedRun({
+  start, stepTo, limit, keep = (m) => m.it, pace = null, initial = false,
+  onChange, onPlaying = () => {}, onError, rerender = () => {}, spawn = newWorker,
+}) {
   let key = ''; // the settings the iterations belong to
   let history = []; // what `keep` kept of each iteration computed for `key`
   let started = null; // the STARTED reply (with `initial`)
@@ -48,7 +52,7 @@ export function createSteppedRun({ start, stepTo, limit, keep = (m) => m.it, pac
   /** A fresh worker for the current settings (what is known is kept: a replay skips it). */
   function startWorker() {
     stopWorker();
-    const w = newWorker();
+    const w = spawn();
     worker = w;
     route(w, () => worker, onMessage);
     w.postMessage(start());
