@@ -23,8 +23,6 @@ export const DEFAULTS = {};
 export const PRESETS = {};
 /** The paper's Appendix B settings per environment (a partial `grid` group). */
 export const ENV_PRESETS = {};
-/** The accepted ranges, by parameter name ({min, max, allowed}). */
-export const RANGES = {};
 /** The continuous-control view's settings per task (lqr1, lqr2, pendulum),
  * from `catalog().defaults.function_approximation`: its `control` settings,
  * and the task's own trust-region schedule. */
@@ -34,7 +32,7 @@ export const FIGURES = {};
 /** The pendulum's time step `dt` (s) and torque bound `maxTorque`. */
 export const PENDULUM = {};
 
-/** Fills DEFAULTS, PRESETS, ENV_PRESETS, RANGES, CC_TASKS, FIGURES and PENDULUM from `catalog()`. */
+/** Fills DEFAULTS, PRESETS, ENV_PRESETS, CC_TASKS, FIGURES and PENDULUM from `catalog()` (its ranges are www/url.js's SCHEMA). */
 export function loadCatalog(cat) {
   const d = cat.defaults, p = cat.presets, r = d.regret, pi = d.policy_iteration, fa = d.function_approximation;
   const envPreset = (b) => ({ eta0: b.eta0, decay: b.decay, samples: b.samples, iterations: b.iterations });
@@ -83,10 +81,6 @@ export function loadCatalog(cat) {
       alpha: f.alpha, grid: { env: f.env.name, mode: f.mode, ...envPreset(f), temperature: 'schedule', map: null, rewards: '' },
     };
   }
-  Object.assign(RANGES, cat.ranges.reals, {
-    fa_epsilon: cat.ranges.fa_epsilon, fa_samples: cat.ranges.counts.fa_samples,
-    fa_features: cat.ranges.counts.fa_features, iterations: cat.ranges.counts.iterations,
-  });
   Object.assign(FIGURES, { fig1Alphas: p.fig1_alphas, fig4Alphas: p.fig4_alphas });
   Object.assign(PENDULUM, { dt: d.pendulum.dt, maxTorque: d.pendulum.max_torque });
 }
