@@ -18,10 +18,11 @@ const RESTART_MS = 150;
  * at once); without it, playing asks one iteration at a time and shows each
  * as it arrives, so Pause stops after the one under way. With `initial`, the
  * worker starts with the run, even when no iteration is asked for, and its
- * STARTED reply is the run's iteration 0 (`run.started`). `onChange()` hears of everything to redraw,
- * `onPlaying(on)` of play and pause, `onError(message)` of a failed run, and
- * `rerender()` is called for a restart that `follow` held back. `spawn()`
- * makes a worker with the solver (www/wasm.js's; the tests pass their own).
+ * STARTED reply is the run's iteration 0 (`run.started`). `onChange()` hears
+ * of everything to redraw, `onPlaying(on)` of play and pause,
+ * `onError(message)` of a failed run, and `rerender()` is called for a
+ * restart that `follow` held back. `spawn()` makes a worker with the solver
+ * (www/wasm.js's; the tests pass their own).
  */
 export function createSteppedRun({
   start, stepTo, limit, keep = (m) => m.it, pace = null, initial = false,
