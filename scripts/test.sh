@@ -30,7 +30,7 @@ echo "== wasm-pack test --node (the library, then the wasm boundary)"
 { wasm-pack test --node --release && wasm-pack test --node --release crates/wasm; } 2>&1 | tee "$log/node.txt"
 echo "== the page in headless Chromium"
 env -u CARGO_PROFILE_RELEASE_LTO -u CARGO_PROFILE_RELEASE_CODEGEN_UNITS scripts/pkg.sh
-echo "== the page's modules under Node (the URL codec)"
+echo "== the page's modules under Node (the URL codec, the store, the stepped run)"
 node --test tests/www/ 2>&1 | tee "$log/modules.txt"
 node --test tests/browser/ 2>&1 | tee "$log/browser.txt"
 

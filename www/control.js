@@ -1,17 +1,19 @@
 // Continuous-control view (paper §3.3–3.6, Algorithm 1 with function
 // approximation): the LQR tasks and the pendulum swing-up, with the page's α
 // and (in the fixed-η mode) its η. Every iteration runs in a worker (a FaRun
-// handle living there, www/worker.js 'fa-*' jobs): the page asks for
-// "iterations up to n" and draws what comes back — the learning curve, for
+// handle living there, www/worker.js's FA_* jobs, stepped by
+// www/stepped-run.js): this view draws what comes back — the learning curve, for
 // LQR each iterate's exact J against J* and its gain against K*, for the
 // pendulum the heat maps of V^w and of the mean action over (θ, θ̇), and the
 // mean policy's rollout, animated with requestAnimationFrame.
 import { Chart, figure, fmt, PALETTE, svgEl, colorBar, heat } from './plot.js';
-import { CC_TASKS, check } from './state.js';
+import { CC_TASKS, PENDULUM } from './store.js';
+import { check } from './url.js';
 import { createJobs } from './jobs.js';
-import { newWorker, route } from './wasm.js';
 import { nextFrame } from './dom.js';
-import { createPendulumChart, MAX_TORQUE } from './pendulum.js';
+import { JOB, REPLY } from './protocol.js';
+import { createSteppedRun, runStatus } from './stepped-run.js';
+import { createPendulumChart } from './pendulum.js';
 import { UNCONVERGED } from './grid.js';
 
 const $ = (id) => document.getElementById(id);
@@ -20,8 +22,8 @@ export const GRID_N = 40;
 /** Seeds of the "Runs over 10 seeds" button. */
 export const CC_RUNS = 10;
 const TASK_NAME = { pendulum: 'pendulum swing-up', lqr1: 'LQR 1-D', lqr2: 'LQR 2-D' };
-/** The view's number fields: state key, element id. */
-const NUMBERS = [['ceps', 'cc-epsilon'], ['csamples', 'cc-samples'], ['cfeat', 'cc-features'], ['cseed', 'cc-seed'], ['citers', 'cc-iterations']];
+/** The view's number fields: its `control` setting, element id. */
+const NUMBERS = [['epsilon', 'cc-epsilon'], ['samples', 'cc-samples'], ['features', 'cc-features'], ['seed', 'cc-seed'], ['iterations', 'cc-iterations']];
 
 /** Why an iteration kept the old policy ('' when it updated it): the
  * critic's dual or the actor's fit did not converge. */
@@ -32,19 +34,9 @@ export function policyKept(it) {
 }
 
 export function createControl(ctx) {
-  const { state } = ctx;
+  const { state, store } = ctx;
   const box = $('cc-charts');
   const jobs = createJobs();
-  const panel = { stepTimes: [], framesDrawn: 0 };
-  let key = ''; // the settings the frames belong to
-  // frames[i]: what the worker sent after i iterations ({it, rollout, grid}; frames[0] has no it).
-  let frames = [];
-  let optimum = null; // LQR: {optimal_average_reward, optimal_gain}
-  let wanted = 0; // the iteration the user asked to see
-  let requested = 0; // iterations asked of the worker
-  let worker = null;
-  let playing = false;
-  let failed = '';
   // Kept curves: {task, label, settings, iterations, runs, series, batch?, exactMean?, unconvergedTotal}.
   let kept = [];
   let keptPending = 0;
@@ -52,166 +44,109 @@ export function createControl(ctx) {
 
   /** The solver's settings for the current state (α, the temperature, the task's numbers). */
   function settings(alpha = state.alpha) {
-    const t = CC_TASKS[state.ctask];
-    const temperature = state.ctemp === 'fixed'
+    const t = CC_TASKS[state.control.task];
+    const temperature = state.control.temperature === 'fixed'
       ? { fixed: { eta: state.eta } }
-      : { trust_region: { epsilon: state.ceps, decay: t.decay, epsilon_min: Math.min(t.epsilonMin, state.ceps) } };
-    const s = { task: state.ctask, alpha, temperature, samples: state.csamples, seed: state.cseed, iterations: state.citers, runs: 1 };
-    if (state.ctask === 'pendulum') s.features = state.cfeat;
+      : { trust_region: { epsilon: state.control.epsilon, decay: t.decay, epsilon_min: Math.min(t.epsilonMin, state.control.epsilon) } };
+    const s = { task: state.control.task, alpha, temperature, samples: state.control.samples, seed: state.control.seed, iterations: state.control.iterations, runs: 1 };
+    if (state.control.task === 'pendulum') s.features = state.control.features;
     return s;
   }
   /** What the frames depend on (the iteration count only bounds them). */
   const keyOf = (s) => JSON.stringify({ ...s, iterations: 0 });
-  const gridN = () => (state.ctask === 'pendulum' ? GRID_N : 0);
-  const done = () => Math.max(0, frames.length - 1); // iterations computed
-  const shown = () => Math.min(wanted, done(), state.citers);
-  const computing = () => worker !== null && requested > done();
-  const isLqr = () => state.ctask !== 'pendulum';
+  const gridN = () => (state.control.task === 'pendulum' ? GRID_N : 0);
+  const iterations = () => state.control.iterations;
+  const isLqr = () => state.control.task !== 'pendulum';
+  const say = runStatus(ctx.setStatus);
+  // A frame is what the worker sent of an iterate ({it, rollout, grid}); iteration 0's is STARTED's, with the LQR optimum.
+  const run = createSteppedRun({
+    start: () => ({ job: JOB.FA_START, settings: settings(), gridN: gridN() }),
+    stepTo: (to) => ({ job: JOB.FA_TO, to, gridN: gridN() }),
+    limit: iterations,
+    keep: ({ it, rollout, grid }) => ({ it, rollout, grid }),
+    initial: true,
+    onChange: () => later(),
+    onPlaying: (on) => {
+      $('cc-play').textContent = on ? 'Pause' : 'Play';
+      $('cc-play').setAttribute('aria-pressed', String(on));
+    },
+    onError: (message) => {
+      ctx.setStatus(`Continuous control: ${message}`, 'error');
+      say.forget();
+    },
+    rerender: () => panel.render(),
+  });
+  const panel = { get stepTimes() { return run.stepTimes; }, framesDrawn: 0 };
+  const done = () => run.history.length; // iterations computed
+  /** The frame after `n` iterations (null before the worker sent it). */
+  const frameAt = (n) => (n === 0 ? run.started : run.history[n - 1]) ?? null;
+  /** LQR: {optimal_average_reward, optimal_gain}. */
+  const optimum = () => run.started?.optimum ?? null;
 
   function sync() {
-    $('cc-task').value = state.ctask;
-    $('cc-temp').value = state.ctemp;
-    for (const [k, id] of NUMBERS) $(id).value = state[k];
-    $('cc-epsilon').disabled = state.ctemp !== 'tr';
-    $('cc-features').disabled = state.ctask !== 'pendulum';
-  }
-
-  function stopWorker() {
-    worker?.terminate();
-    worker = null;
-    requested = 0;
-  }
-
-  function startWorker() {
-    stopWorker();
-    const w = newWorker();
-    worker = w;
-    route(w, () => worker, onMessage);
-    w.postMessage({ job: 'fa-start', settings: settings(), gridN: gridN() });
-    requested = 0;
-  }
-
-  function onMessage(m) {
-    if (m.type === 'fa-started') {
-      optimum = m.optimum;
-      if (!frames.length) frames.push({ it: null, rollout: m.rollout, grid: m.grid });
-      later();
-    } else if (m.type === 'fa-iter') {
-      if (m.index > done()) {
-        frames.push({ it: m.it, rollout: m.rollout, grid: m.grid });
-        panel.stepTimes.push(m.ms);
-      }
-      if (playing && done() >= state.citers) setPlaying(false);
-      else if (playing && m.index >= requested) ask(Math.min(state.citers, done() + 1));
-      later();
-    } else if (m.type === 'fa-idle') {
-      later();
-    } else if (m.type === 'error') {
-      failed = m.message;
-      wanted = Math.min(wanted, done());
-      setPlaying(false);
-      stopWorker();
-      ctx.setStatus(`Continuous control: ${m.message}`, 'error');
-      saidBusy = false;
-      later();
-    }
-  }
-
-  /** Asks the worker for iterations up to `n` (playing asks one at a time, so Pause stops after the current one). */
-  function ask(n) {
-    if (n > requested && worker) {
-      requested = n;
-      worker.postMessage({ job: 'fa-to', to: n, gridN: gridN() });
-    }
-  }
-  function request(n) {
-    n = Math.min(n, state.citers);
-    if (failed) return;
-    if (!worker && (n > done() || !frames.length)) startWorker();
-    ask(playing ? Math.min(n, done() + 1) : n);
-    later();
+    $('cc-task').value = state.control.task;
+    $('cc-temp').value = state.control.temperature;
+    for (const [k, id] of NUMBERS) $(id).value = state.control[k];
+    $('cc-epsilon').disabled = state.control.temperature !== 'tr';
+    $('cc-features').disabled = state.control.task !== 'pendulum';
   }
 
   /** The settings changed: a new run, replayed to iteration `n`. */
   function restart(n) {
-    key = keyOf(settings());
-    frames = [];
-    optimum = null;
-    panel.stepTimes = [];
-    wanted = n;
-    failed = '';
-    stopWorker();
-    request(n);
+    run.restart(keyOf(settings()), n);
     draw();
   }
 
-  function setPlaying(on) {
-    playing = on && shown() < state.citers && !failed;
-    $('cc-play').textContent = playing ? 'Pause' : 'Play';
-    $('cc-play').setAttribute('aria-pressed', String(playing));
-    if (playing) { wanted = state.citers; request(state.citers); }
-    // Pausing: the iteration under way still arrives and is shown; nothing more is asked.
-    else wanted = Math.min(wanted, Math.max(done(), requested));
-    draw();
-  }
   panel.togglePlay = () => {
-    if (!playing && shown() >= state.citers) {
-      ctx.setStatus(`Continuous control: at the last iteration (${state.citers}); raise the iteration count to go on, or Reset.`);
+    if (!run.playing && run.shown() >= iterations()) {
+      ctx.setStatus(`Continuous control: at the last iteration (${iterations()}); raise the iteration count to go on, or Reset.`);
       return;
     }
-    setPlaying(!playing);
+    run.play(!run.playing);
+    draw();
   };
   panel.stepOnce = () => {
-    if (playing) setPlaying(false);
-    if (wanted >= state.citers) return;
-    wanted = Math.max(wanted, shown()) + 1;
-    request(wanted);
+    run.step();
     draw();
   };
   /** Back to the initial policy: a fresh run (the same settings give the same iterations). */
   panel.reset = () => {
-    setPlaying(false);
-    key = '';
+    run.play(false);
     restart(0);
   };
   panel.cancel = () => {
-    if (!computing() && !keptPending) return;
-    playing = false;
-    setPlaying(false);
-    stopWorker();
+    if (!run.computing() && !keptPending) return;
+    run.cancel();
     jobs.cancel();
     keptPending = 0;
     $('cc-progress').value = 0;
-    wanted = done();
     draw();
     ctx.setStatus(`Continuous control: cancelled at iteration ${done()}.`);
   };
-  panel.busy = () => computing() || keptPending > 0 || (worker !== null && !frames.length && !failed);
-  panel.history = () => frames.slice(1, shown() + 1).map((f) => f.it);
-  panel.frame = () => frames[shown()] ?? null;
-  panel.optimum = () => optimum;
-  panel.kept = () => kept.filter((k) => k.task === state.ctask);
-  panel.error = () => failed;
+  panel.busy = () => run.computing() || keptPending > 0;
+  panel.history = () => run.history.slice(0, run.shown()).map((f) => f.it);
+  panel.frame = () => frameAt(run.shown());
+  panel.optimum = optimum;
+  panel.kept = () => kept.filter((k) => k.task === state.control.task);
+  panel.error = () => run.error;
 
   $('cc-task').addEventListener('change', () => {
-    state.ctask = $('cc-task').value;
-    Object.assign(state, CC_TASKS[state.ctask].keys, { ci: 0 });
+    const task = $('cc-task').value;
+    store.update({ control: { task, ...CC_TASKS[task].settings, iteration: 0 } });
     sync();
-    ctx.changed();
   });
-  $('cc-temp').addEventListener('change', () => { state.ctemp = $('cc-temp').value; sync(); ctx.changed(); });
+  $('cc-temp').addEventListener('change', () => { store.update({ control: { temperature: $('cc-temp').value } }); sync(); });
   for (const [k, id] of NUMBERS) {
     $(id).addEventListener('change', () => {
-      const r = check(k, $(id).value, $(id).closest('label').firstChild.textContent.trim());
+      const r = check(`control.${k}`, $(id).value, $(id).closest('label').firstChild.textContent.trim());
       if (r.error) {
         ctx.setStatus(`Continuous control: ${r.error} (got ${$(id).value.trim().slice(0, 24) || 'nothing'}).`, 'error');
         $(id).setAttribute('aria-invalid', 'true');
-        saidBusy = false;
+        say.forget();
         return;
       }
       $(id).removeAttribute('aria-invalid');
-      state[k] = r.value;
-      ctx.changed();
+      store.update({ control: { [k]: r.value } });
     });
   }
   $('cc-play').addEventListener('click', () => panel.togglePlay());
@@ -221,24 +156,23 @@ export function createControl(ctx) {
   $('cc-keep').addEventListener('click', () => {
     const h = panel.history();
     if (!h.length) return;
-    const label = `α = ${fmt(state.alpha)}${state.ctemp === 'fixed' ? `, η = ${fmt(state.eta)}` : ''}`;
-    kept = kept.filter((k) => !(k.task === state.ctask && k.label === label && k.runs === 1));
+    const label = `α = ${fmt(state.alpha)}${state.control.temperature === 'fixed' ? `, η = ${fmt(state.eta)}` : ''}`;
+    kept = kept.filter((k) => !(k.task === state.control.task && k.label === label && k.runs === 1));
     kept.push({
-      task: state.ctask, label, settings: settings(), iterations: h.length, runs: 1,
+      task: state.control.task, label, settings: settings(), iterations: h.length, runs: 1,
       series: h.map((it) => ({ batch: it.batch_average_reward, exact: it.exact_average_reward ?? null, exactMean: it.exact_average_reward_mean ?? null, converged: !policyKept(it) })),
     });
     saveKept();
     draw();
   });
-  $('cc-clear').addEventListener('click', () => { kept = kept.filter((k) => k.task !== state.ctask); saveKept(); draw(); });
+  $('cc-clear').addEventListener('click', () => { kept = kept.filter((k) => k.task !== state.control.task); saveKept(); draw(); });
   $('cc-runs').addEventListener('click', () => {
-    computeCurves([{ settings: settings(), iterations: state.citers, runs: CC_RUNS, label: `α = ${fmt(state.alpha)}, ${CC_RUNS} seeds` }],
-      `${CC_RUNS} runs of ${TASK_NAME[state.ctask]} at α = ${fmt(state.alpha)} in a worker`);
+    computeCurves([{ settings: settings(), iterations: state.control.iterations, runs: CC_RUNS, label: `α = ${fmt(state.alpha)}, ${CC_RUNS} seeds` }],
+      `${CC_RUNS} runs of ${TASK_NAME[state.control.task]} at α = ${fmt(state.alpha)} in a worker`);
   });
 
   function saveKept() {
-    state.ckc = kept.length ? JSON.stringify(kept.map((k) => ({ l: k.label, s: k.settings, n: k.iterations, r: k.runs }))) : '';
-    ctx.saveUrl();
+    store.record({ control: { kept: kept.length ? JSON.stringify(kept.map((k) => ({ l: k.label, s: k.settings, n: k.iterations, r: k.runs }))) : '' } });
   }
 
   /** Computes curves `[{settings, iterations, runs, label}]` in a worker and keeps them. */
@@ -248,25 +182,25 @@ export function createControl(ctx) {
     ctx.setStatus(`${message}…`, 'busy');
     const t0 = performance.now();
     draw();
-    jobs.start({ job: 'fa-curves', items: list.map((c, i) => ({ key: i, settings: c.settings, iterations: c.iterations, runs: c.runs })) }, (m) => {
-      if (m.type === 'progress') {
+    jobs.start({ job: JOB.FA_CURVES, items: list.map((c, i) => ({ key: i, settings: c.settings, iterations: c.iterations, runs: c.runs })) }, (m) => {
+      if (m.type === REPLY.PROGRESS) {
         $('cc-progress').value = m.done / m.total;
         ctx.setStatus(`${message}: ${m.done} of ${m.total} iterations…`, 'busy');
-      } else if (m.type === 'fa-curve') {
+      } else if (m.type === REPLY.FA_CURVE) {
         const c = list[m.key];
         kept = kept.filter((k) => !(k.task === c.settings.task && k.label === c.label));
         kept.push({ task: c.settings.task, label: c.label, settings: c.settings, iterations: c.iterations, runs: c.runs, ...m.curve });
         keptPending--;
         saveKept();
         draw();
-      } else if (m.type === 'done') {
+      } else if (m.type === REPLY.DONE) {
         keptPending = 0;
         panel.lastCurvesMs = performance.now() - t0;
         const bad = kept.filter((k) => k.unconvergedTotal).map((k) => `${k.label}: ${k.unconvergedTotal} iterations whose solve did not converge`);
         ctx.setStatus(`${message}: done in ${(panel.lastCurvesMs / 1000).toFixed(1)} s.${bad.length ? ` ${bad.join('; ')} (those iterations kept the old policy).` : ''}`, bad.length ? 'warn' : 'info');
         draw();
         ctx.emit?.('cc-curves-done');
-      } else if (m.type === 'error') {
+      } else if (m.type === REPLY.ERROR) {
         keptPending = 0;
         ctx.setStatus(`Continuous control runs: ${m.message}`, 'error');
         draw();
@@ -274,9 +208,9 @@ export function createControl(ctx) {
     });
   }
   panel.restoreKept = () => {
-    if (!state.ckc) return;
+    if (!state.control.kept) return;
     let list;
-    try { list = JSON.parse(state.ckc); } catch { ctx.setStatus('The link\'s kept control curves are unreadable; skipped.', 'error'); return; }
+    try { list = JSON.parse(state.control.kept); } catch { ctx.setStatus('The link\'s kept control curves are unreadable; skipped.', 'error'); return; }
     if (!Array.isArray(list) || !list.length) return;
     computeCurves(list.map((k) => ({ settings: k.s, iterations: k.n, runs: k.r, label: k.l })), `Recomputing ${list.length} kept control curve${list.length === 1 ? '' : 's'} from the link`);
   };
@@ -314,8 +248,8 @@ export function createControl(ctx) {
   function drawCurve(size) {
     const h = panel.history();
     const mine = panel.kept();
-    const lqr = isLqr() && optimum;
-    const jStar = optimum?.optimal_average_reward;
+    const lqr = isLqr() && optimum();
+    const jStar = optimum()?.optimal_average_reward;
     // LQR: log10(J/J*) ≥ 0 (J* is the best average reward, J ≤ J* < 0); 0 is optimal.
     const ratio = (j) => (j == null || !Number.isFinite(j) ? NaN : Math.log10(Math.max(1, j / jStar)));
     const value = (x) => (lqr ? ratio(x.exactMean) : x.batch);
@@ -337,7 +271,7 @@ export function createControl(ctx) {
     let lo = lqr ? 0 : Math.min(...all, 0), hi = Math.max(...all, lqr ? 1 : 0);
     if (!all.length) { lo = lqr ? 0 : -10; hi = lqr ? 1 : 0; }
     const pad = (hi - lo) * 0.06 || 1;
-    const n = Math.max(state.citers, ...mine.map((k) => k.iterations));
+    const n = Math.max(state.control.iterations, ...mine.map((k) => k.iterations));
     const entries = [];
     if (cur.length) entries.push([`α = ${fmt(state.alpha)} (this run${lqr ? ', mean policy' : ''})`, PALETTE[0]]);
     if (lqr && cur.length) entries.push(['this run with its exploration noise', PALETTE[0], '5 3']);
@@ -401,10 +335,10 @@ export function createControl(ctx) {
   /** LQR: every entry of the gain K (u = Kx + k) per iteration, against K* (dashed). */
   function drawGain() {
     const f = figure(box, 'fig-cc-gain', 'The actor\'s gain K per iteration (u = Kx + k + noise); dashed: the optimal gain K* of the Riccati equation.');
-    if (!isLqr() || !optimum) { f.element.hidden = true; return; }
+    if (!isLqr() || !optimum()) { f.element.hidden = true; return; }
     f.element.hidden = false;
     const h = panel.history();
-    const kStar = optimum.optimal_gain;
+    const kStar = optimum().optimal_gain;
     const ks = h.map((it) => it.actor.K);
     const series = kStar.map((_, e) => ks.map((k, j) => [j + 1, k[e]]));
     const vals = [...kStar, ...series.flatMap((s) => s.map((p) => p[1]))].filter(Number.isFinite);
@@ -414,7 +348,7 @@ export function createControl(ctx) {
     const rows = legendRows(entries, 620);
     const H = 280 + 16 * rows;
     const c = new Chart({ width: 620, height: H, title: 'Gain K per iteration against K*', margin: { b: 50 + 16 * rows, l: 58 },
-      x: { min: 0, max: state.citers, label: 'iteration' }, y: { min: lo - pad, max: hi + pad, label: 'gain' } });
+      x: { min: 0, max: state.control.iterations, label: 'iteration' }, y: { min: lo - pad, max: hi + pad, label: 'gain' } });
     kStar.forEach((k, e) => {
       c.hline(k, { color: PALETTE[e] });
       c.line(series[e], { color: PALETTE[e], width: 2.5 });
@@ -427,10 +361,10 @@ export function createControl(ctx) {
 
   /** The mean policy's rollout: the pendulum animated; LQR x(t) and u(t). */
   function drawMotion(size) {
-    const fr = frames[shown()];
+    const fr = frameAt(run.shown());
     const cap = isLqr()
       ? 'The current mean policy (no exploration noise) from x = (1, …, 1), without process noise: states and actions per step.'
-      : 'The current mean policy from hanging down (θ = π, θ̇ = 0), 200 steps of 0.05 s, replayed in real time. Red arc: the torque acting (its sweep is |u|/2 of the largest; clipped to ±2); green tick: upright, the goal.';
+      : `The current mean policy from hanging down (θ = π, θ̇ = 0), 200 steps of ${fmt(PENDULUM.dt)} s, replayed in real time. Red arc: the torque acting (its sweep is |u|/${fmt(PENDULUM.maxTorque)} of the largest; clipped to ±${fmt(PENDULUM.maxTorque)}); green tick: upright, the goal.`;
     const f = figure(box, 'fig-cc-motion', cap);
     f.element.hidden = false;
     if (!fr) return;
@@ -447,7 +381,7 @@ export function createControl(ctx) {
       if (pend.rollout !== fr.rollout) { pend.set(fr.rollout); pend.rollout = fr.rollout; }
       if (f.element.querySelector('svg') !== pend.svg) f.show(pend.svg, csv);
       else f.element.rows = csv;
-      f.element.dataset.iteration = String(shown());
+      f.element.dataset.iteration = String(run.shown());
       animate();
       return;
     }
@@ -460,7 +394,7 @@ export function createControl(ctx) {
     const entries = [...steps[0].state.map((_, i) => [`x${dims > 1 ? i + 1 : ''}`, PALETTE[i]]), ...steps[0].action.map((_, i) => [`u${steps[0].action.length > 1 ? i + 1 : ''}`, PALETTE[4 + i], '5 3'])];
     const rows = legendRows(entries, W);
     const H = size?.h ?? 240 + 16 * rows;
-    const c = new Chart({ width: W, height: H, title: `Rollout of the mean policy, iteration ${shown()}`, margin: { b: 50 + 16 * rows, l: 58 },
+    const c = new Chart({ width: W, height: H, title: `Rollout of the mean policy, iteration ${run.shown()}`, margin: { b: 50 + 16 * rows, l: 58 },
       x: { min: 0, max: T, label: 'step' }, y: { min: lo - pad, max: hi + pad, label: 'state, action' } });
     for (let i = 0; i < dims; i++) c.line(steps.map((s, t) => [t, s.state[i]]), { color: PALETTE[i], width: 2.5 });
     steps[0].action.forEach((_, i) => c.line(steps.map((s, t) => [t, s.action[i]]), { color: PALETTE[4 + i], width: 2, dash: '5 3' }));
@@ -499,7 +433,7 @@ export function createControl(ctx) {
       width: (n * dx).toFixed(2), height: (n * dy).toFixed(2), preserveAspectRatio: 'none', 'image-rendering': 'pixelated', class: 'heat',
     }, g);
     // The rollout's path (θ wrapped to [−π, π); the line breaks where it wraps).
-    const fr = frames[shown()];
+    const fr = frameAt(run.shown());
     if (fr) {
       let d = '', prev = null;
       for (const s of fr.rollout.steps) {
@@ -521,21 +455,22 @@ export function createControl(ctx) {
   }
 
   function drawHeat(size) {
-    const fr = frames[shown()];
+    const fr = frameAt(run.shown());
     for (const id of ['fig-cc-value', 'fig-cc-action']) { const e = $(id); if (e) e.hidden = isLqr() || !fr?.grid; }
     if (isLqr() || !fr?.grid) return;
     const g = fr.grid;
     const vlo = Math.min(...g.value), vhi = Math.max(...g.value);
     heatMap('fig-cc-value', g, g.value, {
-      title: `Critic Vʷ(θ, θ̇), iteration ${shown()}`, label: 'Vʷ', lo: vlo, hi: vhi,
+      title: `Critic Vʷ(θ, θ̇), iteration ${run.shown()}`, label: 'Vʷ', lo: vlo, hi: vhi,
       caption: 'The critic Vʷ(s) = wᵀφ(s) on a 40 × 40 grid over (θ, θ̇) (colour bar); black: the rollout\'s path from hanging down. Vʷ is defined up to a constant.',
     }, size);
-    const clipped = g.mean_action.map((u) => Math.max(-MAX_TORQUE, Math.min(MAX_TORQUE, u)));
-    const over = g.mean_action.filter((u) => Math.abs(u) > MAX_TORQUE).length;
+    const top = PENDULUM.maxTorque;
+    const clipped = g.mean_action.map((u) => Math.max(-top, Math.min(top, u)));
+    const over = g.mean_action.filter((u) => Math.abs(u) > top).length;
     heatMap('fig-cc-action', g, clipped, {
-      title: `Mean action Kψ(s) + k, iteration ${shown()}`, label: 'u', lo: -MAX_TORQUE, hi: MAX_TORQUE,
+      title: `Mean action Kψ(s) + k, iteration ${run.shown()}`, label: 'u', lo: -top, hi: top,
       clipNote: over ? [`${over} cells`, 'clipped'] : null,
-      caption: `The policy's mean torque over (θ, θ̇); the colour bar is the torque limit ±2 (the dynamics clip the action there${over ? `; ${over} of ${g.mean_action.length} cells ask for more` : ''}).`,
+      caption: `The policy's mean torque over (θ, θ̇); the colour bar is the torque limit ±${fmt(top)} (the dynamics clip the action there${over ? `; ${over} of ${g.mean_action.length} cells ask for more` : ''}).`,
     }, size);
   }
 
@@ -544,7 +479,7 @@ export function createControl(ctx) {
   const still = window.matchMedia?.('(prefers-reduced-motion: reduce)');
   function animate() {
     if (raf) return;
-    if (still?.matches) { pend?.still(Math.max(0, (frames[shown()]?.rollout.steps.length ?? 1) - 1)); return; }
+    if (still?.matches) { pend?.still(Math.max(0, (frameAt(run.shown())?.rollout.steps.length ?? 1) - 1)); return; }
     const tick = (now) => {
       raf = 0;
       if (!pend || isLqr() || !ctx.shows('control') || document.hidden) return;
@@ -560,7 +495,7 @@ export function createControl(ctx) {
     const h = panel.history();
     const last = h[h.length - 1];
     const set = (id, v) => { $(id).textContent = v; };
-    set('cc-iteration', shown());
+    set('cc-iteration', run.shown());
     set('cc-eta', last ? fmt(last.eta) : '–');
     set('cc-lambda', last ? fmt(last.lambda, 4) : '–');
     set('cc-div', last ? fmt(last.divergence, 3) : '–');
@@ -569,52 +504,42 @@ export function createControl(ctx) {
     set('cc-newton', last ? `${last.critic_newton_steps}${policyKept(last) ? ` (${policyKept(last)}; policy kept)` : ''}` : '–');
     $('cc-newton').classList.toggle('bad', !!last && !!policyKept(last));
     set('cc-batch', last ? fmt(last.batch_average_reward, 4) : '–');
-    const lqr = isLqr() && optimum;
+    const lqr = isLqr() && optimum();
     $('cc-lqr-readout').hidden = !lqr;
     if (lqr) {
       const j = last?.exact_average_reward_mean;
-      set('cc-exact', j != null ? `${fmt(j, 5)} (J/J* = ${fmt(j / optimum.optimal_average_reward, 4)})` : last ? 'unstable' : '–');
-      set('cc-jstar', fmt(optimum.optimal_average_reward, 5));
+      set('cc-exact', j != null ? `${fmt(j, 5)} (J/J* = ${fmt(j / optimum().optimal_average_reward, 4)})` : last ? 'unstable' : '–');
+      set('cc-jstar', fmt(optimum().optimal_average_reward, 5));
       set('cc-gain', last ? `[${last.actor.K.map((k) => fmt(k, 4)).join(', ')}]` : '–');
-      set('cc-kstar', `[${optimum.optimal_gain.map((k) => fmt(k, 4)).join(', ')}]`);
+      set('cc-kstar', `[${optimum().optimal_gain.map((k) => fmt(k, 4)).join(', ')}]`);
     }
     set('cc-sigma', last ? `[${last.actor.Sigma.map((v) => fmt(v, 3)).join(', ')}]` : '–');
   }
 
-  let saidBusy = false;
-  let warnedAt = -1;
   const later = nextFrame(() => draw());
 
   function draw() {
     const h = panel.history();
     // The iteration reached is part of the link (a replay from a link does not lower it on the way).
-    if (state.ci !== shown() && frames.length && (!computing() || shown() > state.ci)) {
-      state.ci = shown();
-      ctx.saveUrl();
-    }
+    const n = run.shown();
+    if (state.control.iteration !== n && run.started && (!run.computing() || n > state.control.iteration)) store.record({ control: { iteration: n } });
     readout();
-    const busy = computing();
+    const busy = run.computing();
     $('cc-cancel').disabled = !busy && !keptPending;
     $('control').setAttribute('aria-busy', String(busy || keptPending > 0));
-    $('cc-error').hidden = !failed;
-    $('cc-error').textContent = failed ? `The run stopped: ${failed}` : '';
+    $('cc-error').hidden = !run.failed;
+    $('cc-error').textContent = run.failed ? `The run stopped: ${run.error}` : '';
     const last = h[h.length - 1];
-    if (failed) {
+    if (run.failed) {
       // the message stays in the status line
-    } else if (busy && wanted > done()) {
-      const per = panel.stepTimes.length ? panel.stepTimes.reduce((a, b) => a + b, 0) / panel.stepTimes.length : 0;
-      ctx.setStatus(`Continuous control: computing iteration ${done() + 1} of ${Math.min(wanted, state.citers)} in the worker${per ? ` (${Math.round(per)} ms each)` : ''}… (Cancel stops it)`, 'busy');
-      saidBusy = true;
-      warnedAt = -1;
+    } else if (busy && run.wanted > done()) {
+      const times = run.stepTimes;
+      const per = times.length ? times.reduce((a, b) => a + b, 0) / times.length : 0;
+      say.busy(`Continuous control: computing iteration ${done() + 1} of ${Math.min(run.wanted, iterations())} in the worker${per ? ` (${Math.round(per)} ms each)` : ''}… (Cancel stops it)`);
     } else if (last && policyKept(last)) {
-      if (warnedAt !== h.length) {
-        warnedAt = h.length;
-        ctx.setStatus(`Continuous control, iteration ${h.length}: ${policyKept(last)}; the policy was kept.`, 'warn');
-        saidBusy = true;
-      }
-    } else if (saidBusy && !keptPending) {
-      saidBusy = false;
-      ctx.setStatus(`Continuous control: iteration ${shown()} of ${state.citers}.`);
+      say.warn(h.length, `Continuous control, iteration ${h.length}: ${policyKept(last)}; the policy was kept.`);
+    } else if (!keptPending) {
+      say.idle(`Continuous control: iteration ${n} of ${iterations()}.`);
     }
     if (!ctx.shows('control')) { chartsStale = true; return; }
     chartsStale = false;
@@ -629,34 +554,28 @@ export function createControl(ctx) {
   }
   let chartsStale = true;
 
-  const RESTART_MS = 150;
-  let lastRestart = 0;
-  let pendingRestart = 0;
   let lastSize = '';
+  /** The link's iteration (replayed on open and by a preset). */
+  const linked = () => Math.min(state.control.iteration, iterations());
   panel.render = () => {
-    if (!ctx.shows('control') && !key && !state.ci) return; // nothing asked for yet: start on first sight
-    const k = keyOf(settings());
-    if (k === key) {
-      const size = JSON.stringify(stageBox());
-      if (chartsStale && ctx.shows('control')) draw();
-      else if (size !== lastSize) draw();
-      lastSize = size;
-      if (wanted > done() && !computing() && !failed) request(wanted);
-      return;
-    }
-    clearTimeout(pendingRestart);
-    const wait = lastRestart + RESTART_MS - performance.now();
-    if (key && wait > 0) { pendingRestart = setTimeout(() => panel.render(), wait); return; }
-    lastRestart = performance.now();
-    const sameTask = key && JSON.parse(key).task === state.ctask;
-    restart(!key ? Math.min(state.ci, state.citers) : sameTask ? Math.max(shown(), wanted) : Math.min(state.ci, state.citers));
+    if (!ctx.shows('control') && !run.key && !state.control.iteration) return; // nothing asked for yet: start on first sight
+    const restarted = run.follow(keyOf(settings()), (before) => {
+      const sameTask = before && JSON.parse(before).task === state.control.task;
+      restart(sameTask ? Math.max(run.shown(), run.wanted) : linked());
+    });
+    if (restarted) return;
+    const size = JSON.stringify(stageBox());
+    if (chartsStale && ctx.shows('control')) draw();
+    else if (size !== lastSize) draw();
+    lastSize = size;
+    if (run.wanted > done() && !run.computing()) run.request(run.wanted);
   };
   /** A preset: replay to its iteration. */
   panel.preset = () => {
-    const n = Math.min(state.ci, state.citers);
-    if (key && keyOf(settings()) === key && !failed) { wanted = Math.max(wanted, n); request(wanted); draw(); return; }
-    key = '';
-    panel.render();
+    const k = keyOf(settings());
+    if (run.key !== k || run.failed) { restart(linked()); return; }
+    run.show(Math.max(run.wanted, linked()));
+    draw();
   };
   panel.sync = sync;
   panel.settings = settings;
