@@ -17,10 +17,10 @@
 
 use crate::core::error::{check_finite_vec, check_range, Error};
 use crate::core::termination::Termination;
-use crate::numerics::dense::{
+use crate::numerics::fastmath;
+use crate::numerics::linalg::{
     cholesky, dot, floor_eigenvalues, mirror_upper, rank_one_upper_bordered, solve_damped,
 };
-use crate::numerics::fastmath;
 use crate::numerics::random::Gauss;
 use rand::Rng;
 use serde::Serialize;

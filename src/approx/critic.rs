@@ -20,7 +20,7 @@
 //!   with `u_t = ρ_t/(η(1 + (α−1)y_t))` and `m = Σ u_t v′_t`, plus `νI` on w.
 //!
 //! Both are sums of rank-one terms over the samples, built in one pass
-//! without allocation ([`crate::numerics::dense::rank_one_upper`]).
+//! without allocation ([`crate::numerics::linalg::rank_one_upper`]).
 //!
 //! The dual is solved in standardised units: each column of Δφ is divided by
 //! its standard deviation over the batch and the rewards by theirs (η and λ
@@ -33,8 +33,8 @@ use crate::core::divergence::divergence_unchecked;
 use crate::core::error::{check_finite_vec, Error};
 use crate::core::lambda::{self, Lambda};
 use crate::core::termination::Termination;
-use crate::numerics::dense::{cholesky_solve, dot, factor_damped, mirror_upper, rank_one_upper};
 use crate::numerics::fastmath;
+use crate::numerics::linalg::{cholesky_solve, dot, factor_damped, mirror_upper, rank_one_upper};
 use serde::Serialize;
 
 /// The ridge ν on the standardised critic weights: keeps the dual strictly

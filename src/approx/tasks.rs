@@ -20,8 +20,8 @@
 
 use crate::core::error::{check_finite_vec, printable, Error};
 use crate::core::termination::Termination;
-use crate::numerics::dense::{cholesky, matmul, solve_damped, trace, transpose};
 use crate::numerics::fastmath;
+use crate::numerics::linalg::{cholesky, matmul, solve_damped, trace, transpose};
 use crate::numerics::random::Gauss;
 use crate::tabular::envs::EnvName;
 use crate::tabular::mdp::Mdp;

@@ -1,4 +1,7 @@
-//! Dense linear solves for the small systems here (≤ a few hundred unknowns).
+//! LU with partial pivoting: one solve in place ([`lu_solve`]) or a kept
+//! factorisation for several right-hand sides ([`Lu`]).
+
+use super::max_scaled;
 
 /// Solves `A x = b` in place by LU with partial pivoting; `a` is row-major
 /// `n × n` and is overwritten, `b` becomes `x`. Returns `false` when a pivot
@@ -30,48 +33,6 @@ pub fn lu_solve(a: &mut [f64], b: &mut [f64], n: usize, tol: f64) -> bool {
     }
     back_substitute(a, b, n);
     true
-}
-
-/// `maxᵢ |xᵢ sᵢ|` (`|xᵢ|` without `s`) over the entries that are not NaN, 0
-/// if there are none: the fold of `f64::max` from 0. Max is exact and does
-/// not depend on the order, so four interleaved accumulators give the same
-/// bits while breaking the fold's chain of dependent maxima (and `f64::max`
-/// is a call to `fmax` in wasm; `x > m` is one comparison on both targets).
-pub fn max_scaled(x: &[f64], s: Option<&[f64]>) -> f64 {
-    fn bigger(m: f64, v: f64) -> f64 {
-        if v > m {
-            v
-        } else {
-            m
-        }
-    }
-    let mut acc = [0.0f64; 4];
-    let mut rest = 0.0f64;
-    match s {
-        None => {
-            let chunks = x.chunks_exact(4);
-            for &v in chunks.remainder() {
-                rest = bigger(rest, v.abs());
-            }
-            for c in chunks {
-                for (m, v) in acc.iter_mut().zip(c) {
-                    *m = bigger(*m, v.abs());
-                }
-            }
-        }
-        Some(s) => {
-            let (xs, ss) = (x.chunks_exact(4), s.chunks_exact(4));
-            for (v, w) in xs.remainder().iter().zip(ss.remainder()) {
-                rest = bigger(rest, (v * w).abs());
-            }
-            for (c, d) in xs.zip(ss) {
-                for ((m, v), w) in acc.iter_mut().zip(c).zip(d) {
-                    *m = bigger(*m, (v * w).abs());
-                }
-            }
-        }
-    }
-    bigger(bigger(bigger(acc[0], acc[1]), bigger(acc[2], acc[3])), rest)
 }
 
 /// The row `p ≥ k` with the largest `|a[p][k]|` (the first on ties), and that
@@ -180,36 +141,6 @@ impl Lu {
 mod tests {
     use super::*;
     use wasm_bindgen_test::wasm_bindgen_test;
-
-    /// `max_scaled` is the fold of `f64::max` from 0, NaN entries skipped,
-    /// for every length modulo the four lanes.
-    #[wasm_bindgen_test(unsupported = test)]
-    fn max_scaled_is_the_max_fold() {
-        let x = [
-            0.5,
-            -3.0,
-            f64::NAN,
-            2.0,
-            -0.0,
-            7.5,
-            -7.75,
-            1.0,
-            f64::NAN,
-            4.0,
-            -9.0,
-        ];
-        let s = [2.0, 1.0, 1.0, -4.0, 3.0, 1.0, 1.0, 0.5, 2.0, 2.0, 0.25];
-        for n in 0..=x.len() {
-            let plain = x[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            let scaled = (0..n).fold(0.0f64, |m, i| m.max((x[i] * s[i]).abs()));
-            assert_eq!(max_scaled(&x[..n], None).to_bits(), plain.to_bits(), "{n}");
-            let got = max_scaled(&x[..n], Some(&s[..n]));
-            assert_eq!(got.to_bits(), scaled.to_bits(), "{n}");
-        }
-        assert_eq!(max_scaled(&x, None).to_bits(), 9.0f64.to_bits());
-        assert_eq!(max_scaled(&x, Some(&s)).to_bits(), 8.0f64.to_bits());
-        assert_eq!(max_scaled(&[f64::NAN; 5], None).to_bits(), 0.0f64.to_bits());
-    }
 
     #[wasm_bindgen_test(unsupported = test)]
     fn solves_and_detects_singularity() {

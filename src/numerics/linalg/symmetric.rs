@@ -1,6 +1,6 @@
-//! Dense symmetric helpers for the critic and the actors: the rank-one
-//! accumulation `H += Σ_t u_t v_t v_tᵀ`, Cholesky solves with damping, and the
-//! eigenvalue floor of a small covariance (cyclic Jacobi).
+//! Symmetric matrices: the rank-one accumulation `H += Σ_t u_t v_t v_tᵀ`,
+//! Cholesky solves with damping, and the eigenvalue floor of a small
+//! covariance (cyclic Jacobi).
 
 /// Adds `Σ_t u_t v_t v_tᵀ` to the upper triangle of the `m × m` row-major `h`,
 /// where `v` holds the rows `v_t` (length `m` each) and `u` the weights.
@@ -87,38 +87,6 @@ fn rank_one(v: &[f64], m: usize, u: &[f64], h: &mut [f64], border: bool) {
 #[inline]
 fn sum8(a: &[f64; 8]) -> f64 {
     (a[0] + a[1]) + (a[2] + a[3]) + ((a[4] + a[5]) + (a[6] + a[7]))
-}
-
-/// `Σ a_i b_i` with four partial sums (a single running sum is bound by the
-/// latency of one addition per term).
-#[inline]
-pub fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut s = [0.0; 4];
-    let mut ca = a.chunks_exact(4);
-    let mut cb = b.chunks_exact(4);
-    for (x, y) in (&mut ca).zip(&mut cb) {
-        for i in 0..4 {
-            s[i] += x[i] * y[i];
-        }
-    }
-    let tail: f64 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
-    (s[0] + s[1]) + (s[2] + s[3]) + tail
-}
-
-/// Copies the upper triangle of `h` into its lower triangle.
-pub fn mirror_upper(h: &mut [f64], m: usize) {
-    for j in 0..m {
-        for k in j + 1..m {
-            h[k * m + j] = h[j * m + k];
-        }
-    }
 }
 
 /// In-place Cholesky `A = L Lᵀ` of a symmetric `n × n` row-major matrix (the
@@ -258,39 +226,10 @@ pub fn floor_eigenvalues(a: &mut [f64], n: usize, floor: f64) {
     }
 }
 
-/// `C = A B` for row-major `A (r × k)`, `B (k × c)`.
-pub fn matmul(a: &[f64], b: &[f64], r: usize, k: usize, c: usize) -> Vec<f64> {
-    let mut out = vec![0.0; r * c];
-    for i in 0..r {
-        for l in 0..k {
-            let x = a[i * k + l];
-            for j in 0..c {
-                out[i * c + j] += x * b[l * c + j];
-            }
-        }
-    }
-    out
-}
-
-/// The transpose of a row-major `r × c` matrix.
-pub fn transpose(a: &[f64], r: usize, c: usize) -> Vec<f64> {
-    let mut out = vec![0.0; r * c];
-    for i in 0..r {
-        for j in 0..c {
-            out[j * r + i] = a[i * c + j];
-        }
-    }
-    out
-}
-
-/// The trace of a square `n × n` matrix.
-pub fn trace(a: &[f64], n: usize) -> f64 {
-    (0..n).map(|i| a[i * n + i]).sum()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::numerics::linalg::mirror_upper;
     use wasm_bindgen_test::wasm_bindgen_test;
 
     #[wasm_bindgen_test(unsupported = test)]
