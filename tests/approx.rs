@@ -8,9 +8,9 @@ use eppo::approx::critic::{SampleDual, Temperature as CriticTemperature, Unknown
 use eppo::approx::tasks::{angle_normalize, lyapunov, Lqr, Pendulum};
 use eppo::approx::{Runner, Settings, TaskName, Temperature};
 use eppo::numerics::random::{stream, Gauss};
-use eppo::tabular::dual::{Dual, Pair};
 use eppo::tabular::envs::EnvName;
 use eppo::tabular::policy_iteration as pi;
+use eppo::tabular::step::{Dual, Pair};
 use rand::Rng;
 use wasm_bindgen_test::wasm_bindgen_test;
 

@@ -3,12 +3,12 @@
 //! regressions of issue 13 (natively and under Node).
 
 use eppo::core::termination::Termination;
-use eppo::tabular::dual::{
-    Dual, Pair, MAX_EVALUATIONS, MAX_NEWTON, MAX_TRUST_EVALS, MAX_TRUST_EVALUATIONS,
-};
 use eppo::tabular::envs::EnvName;
 use eppo::tabular::mdp::Mdp;
 use eppo::tabular::policy_iteration::{run, Config, Fit, Iteration, Mode, Runner, Temperature};
+use eppo::tabular::step::{
+    Dual, Pair, MAX_EVALUATIONS, MAX_NEWTON, MAX_TRUST_EVALS, MAX_TRUST_EVALUATIONS,
+};
 use wasm_bindgen_test::wasm_bindgen_test;
 
 /// The exact dual of `policy` on `mdp` (ρ₀ = μπ), as policy iteration builds it.

@@ -210,7 +210,7 @@ pub const SAMPLED_TRANSITIONS: Budget = budget(
     200_000_000,
 );
 /// Dense solves of policy iteration, each `O(states³)`: one solve per step
-/// with a schedule, up to [`crate::tabular::dual::MAX_TRUST_EVALS`] with a trust region.
+/// with a schedule, up to [`crate::tabular::step::MAX_TRUST_EVALS`] with a trust region.
 pub const PI_WORK: Budget = budget(
     "policy iteration",
     "runs × iterations × solves per step (1, or 60 with a trust region) × states³",

@@ -316,7 +316,7 @@ impl PolicyIteration {
         // A trust-region step runs up to MAX_TRUST_EVALS inner solves.
         let solves = match cfg.temperature {
             Temperature::Schedule { .. } => 1,
-            Temperature::TrustRegion { .. } => u64::from(crate::tabular::dual::MAX_TRUST_EVALS),
+            Temperature::TrustRegion { .. } => u64::from(crate::tabular::step::MAX_TRUST_EVALS),
         };
         ranges::PI_WORK.check(product(&[runs, iterations, solves, s, s, s]))?;
         ranges::PI_OUTPUT.check(product(&[iterations, s, a]))?;

@@ -1,7 +1,7 @@
 //! Entropic proximal policy iteration (paper §3, Algorithm 1, Figure 4).
 //!
 //! Each iteration takes the state-action distribution ρ₀ of the current
-//! policy, minimises the dual of [`crate::tabular::dual`] and sets `π(a|s) ∝ ρ(s, a)`.
+//! policy, minimises the dual of [`crate::tabular::step`] and sets `π(a|s) ∝ ρ(s, a)`.
 //! * exact mode: ρ₀ = μ₀(s)π₀(a|s) with μ₀ the long-run distribution of π₀ and
 //!   the true model; at the optimum ρ is stationary (the flow certificate);
 //! * sampled mode: N transitions from the start state under π₀, continued
@@ -19,9 +19,10 @@
 
 use crate::core::error::{check_alpha, check_range, Error};
 use crate::core::termination::Termination;
+use crate::numerics::linalg::max_abs;
 use crate::numerics::random::{categorical, Stream};
-use crate::tabular::dual::{max_abs, Dual, Pair, Solution};
 use crate::tabular::mdp::{Mdp, Outcome};
+use crate::tabular::step::{Dual, Pair, Solution};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 

@@ -1227,7 +1227,7 @@ fn a_finite_divergence_is_printed_finite() {
 
 #[test]
 fn accepted_work_is_bounded_and_over_budget_is_refused() {
-    use eppo::tabular::dual::{
+    use eppo::tabular::step::{
         MAX_EVALUATIONS, MAX_NEWTON, MAX_TRUST_EVALS, MAX_TRUST_EVALUATIONS,
     };
     // |α| = 508.56 is outside the α range now, refused by name.

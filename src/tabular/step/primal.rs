@@ -34,53 +34,53 @@
 use crate::core::divergence::{conj_prime, f, f_prime, f_second};
 use crate::core::termination::Termination;
 use crate::numerics::fastmath;
-use crate::numerics::linalg::{max_scaled, Lu};
+use crate::numerics::linalg::{max_abs, max_scaled, Lu};
 
 /// `η/dᵢ` (the inverse relative curvature, 1 at `r = 1` without barrier)
 /// above which a pair is kept as an unknown of the Newton system.
-pub const FLAT_RATIO: f64 = 1e3;
+const FLAT_RATIO: f64 = 1e3;
 /// Fraction of the distance to `r = 0` a step may go (fraction to boundary).
-pub const TO_BOUNDARY: f64 = 0.995;
+const TO_BOUNDARY: f64 = 0.995;
 /// The first barrier weight, relative to η (α > 1).
-pub const MU_START: f64 = 1e-1;
+const MU_START: f64 = 1e-1;
 /// The barrier weight's reduction per centring.
-pub const MU_FACTOR: f64 = 0.05;
+const MU_FACTOR: f64 = 0.05;
 /// The last barrier weight, relative to η, before the polish.
-pub const MU_END: f64 = 1e-13;
+const MU_END: f64 = 1e-13;
 /// A barrier problem counts as centred when `Λ² ≤ CENTRED·μ`.
-pub const CENTRED: f64 = 0.1;
+const CENTRED: f64 = 0.1;
 /// Converged (polish, or α ≤ 1) when the relative residual of eq. (7),
 /// `max_i |cᵢ + qᵢ·y⁺|/scaleᵢ`, is below this (see
 /// [`Primal::stationarity_residual`]) and the constraints hold: a
 /// per-pair test, since the decrement weighs a pair by its mass bᵢ.
-pub const STATIONARITY_TOL: f64 = 1e-13;
+const STATIONARITY_TOL: f64 = 1e-13;
 /// A residual below this also counts once Newton stalls at the rounding
 /// floor (three steps without halving it) or no step improves Φ.
-pub const STATIONARITY_ACCEPT: f64 = 1e-10;
+const STATIONARITY_ACCEPT: f64 = 1e-10;
 /// Largest constraint residual `max |h|` of a converged solve (and below
 /// which a point counts as feasible). The rounding floor of h after a step
 /// reached 5e-12 on frozenlake at α = 50 (η ≈ 1e-4, weights up to 1/ρ₀);
 /// 1e-12 left those steps uncentred for ever. The certificate in
-/// [`crate::tabular::dual`] is from ρ itself.
-pub const CONSTRAINT_TOL: f64 = 1e-10;
+/// of the step (in `step/mod.rs`) is from ρ itself.
+const CONSTRAINT_TOL: f64 = 1e-10;
 /// Largest scaled violation of `κᵢ ≥ 0` on a clamped pair accepted.
-pub const KAPPA_TOL: f64 = 1e-9;
+const KAPPA_TOL: f64 = 1e-9;
 /// For α in `[ROOT_RESET_MIN_ALPHA, 1]` a pair whose Newton step crosses 0 is
 /// sent to the root of its own eq. (7) (see `line_search`). Measured on the
 /// paper's schedules: it removes the crawl at the fraction to the boundary
 /// on frozenlake α ∈ {−5, −3} (46 → 50 and 37 → 50 of 50 steps certified)
 /// but costs steps for α ≤ −10 (frozenlake −10: 49 → 37, cliffwalking −100:
 /// 40 → 0), where f*' is nearly flat and the reset lands far off.
-pub const ROOT_RESET_MIN_ALPHA: f64 = -5.0;
+const ROOT_RESET_MIN_ALPHA: f64 = -5.0;
 /// Rounds of iterative refinement of one Newton system at most.
-pub const MAX_REFINE: u32 = 6;
+const MAX_REFINE: u32 = 6;
 /// Rounds of the polish (clamping pairs that Newton drives to 0, releasing
 /// pairs whose κ is negative).
-pub const MAX_POLISH: u32 = 8;
+const MAX_POLISH: u32 = 8;
 
 /// The problem data (see the module docs).
 #[derive(Debug, Clone)]
-pub struct Problem<'a> {
+pub(super) struct Problem<'a> {
     /// `ρ₀ᵢ > 0` per pair, summing to 1.
     pub base: &'a [f64],
     /// The expected reward `Rᵢ` per pair.
@@ -93,7 +93,7 @@ pub struct Problem<'a> {
 
 /// A primal solve's result.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Primal {
+pub(super) struct Primal {
     /// `rᵢ = ρᵢ/ρ₀ᵢ`, exactly 0 on clamped pairs.
     pub r: Vec<f64>,
     /// `(V over the unknowns, λ)`.
@@ -117,7 +117,13 @@ pub struct Primal {
 /// Solves the primal from `r = 1` (feasible in exact mode, where ρ₀ is
 /// stationary; infeasible start otherwise), with at most `max_steps` Newton
 /// steps and `max_evaluations` evaluations of Φ.
-pub fn solve(p: &Problem, alpha: f64, eta: f64, max_steps: u32, max_evaluations: u32) -> Primal {
+pub(super) fn solve(
+    p: &Problem,
+    alpha: f64,
+    eta: f64,
+    max_steps: u32,
+    max_evaluations: u32,
+) -> Primal {
     let n = p.base.len();
     let mut s = Solver {
         p,
@@ -654,17 +660,6 @@ impl Solver<'_, '_> {
             penalty,
         })
     }
-}
-
-/// `max |v_i|`, NaN if any entry is NaN.
-fn max_abs(v: &[f64]) -> f64 {
-    v.iter().fold(0.0, |m: f64, x| {
-        if x.is_nan() || m.is_nan() {
-            f64::NAN
-        } else {
-            fastmath::max(m, x.abs())
-        }
-    })
 }
 
 /// Neumaier's compensated sum.
