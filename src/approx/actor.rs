@@ -14,6 +14,9 @@
 //! Both ridges pull toward the previous parameters θ₀, so that parameters
 //! the batch says nothing about (a one-hot state never visited) keep their
 //! old value, as the tabular fit keeps the old policy there.
+//!
+//! Public: the two actors and their [`Fit`] report, and the softmax ridge's
+//! default a caller may pass; the Newton tolerances and the Gaussian ridge stay inside.
 
 use crate::core::error::{check_finite_vec, check_range, Error};
 use crate::core::termination::Termination;
@@ -26,16 +29,16 @@ use rand::Rng;
 use serde::Serialize;
 
 /// The Gaussian mean's ridge, relative to the mean diagonal of `Σ ρ z zᵀ`.
-pub const GAUSSIAN_RIDGE: f64 = 1e-6;
+pub(crate) const GAUSSIAN_RIDGE: f64 = 1e-6;
 /// The softmax ridge's default (the weights ρ sum to 1, so the likelihood is
 /// O(1)). An action never sampled in a visited state keeps a probability of
 /// order `ν·|θ − θ₀|/ρ(s)` per fit instead of the tabular ml fit's exact 0
 /// (see [`Softmax::fit`]).
 pub const SOFTMAX_RIDGE: f64 = 1e-7;
 /// Softmax Newton: converged when `max |∇| ≤ SOFTMAX_TOL`.
-pub const SOFTMAX_TOL: f64 = 1e-10;
+pub(crate) const SOFTMAX_TOL: f64 = 1e-10;
 /// Softmax Newton steps before [`Termination::IterationCap`].
-pub const SOFTMAX_MAX_NEWTON: u32 = 100;
+pub(crate) const SOFTMAX_MAX_NEWTON: u32 = 100;
 
 /// How a fit ended.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -20,7 +20,7 @@
 //!   with `u_t = ρ_t/(η(1 + (α−1)y_t))` and `m = Σ u_t v′_t`, plus `νI` on w.
 //!
 //! Both are sums of rank-one terms over the samples, built in one pass
-//! without allocation ([`crate::numerics::linalg::rank_one_upper`]).
+//! without allocation (`numerics::linalg::rank_one_upper`).
 //!
 //! The dual is solved in standardised units: each column of Δφ is divided by
 //! its standard deviation over the batch and the rewards by theirs (η and λ
@@ -28,6 +28,11 @@
 //! the ridge, which acts on the standardised weights). Columns that are
 //! constant zero (one-hot states never met) are left out and keep their old
 //! weight.
+//!
+//! Public: [`SampleDual`] (the dual over a batch, with G's value and
+//! derivatives for the tests), its [`Unknowns`] and [`Temperature`], the
+//! [`CriticSolution`] and the Newton budgets a caller may check; the
+//! tolerances and the conjugate-gradient settings stay inside.
 
 use crate::core::divergence::divergence_unchecked;
 use crate::core::error::{check_finite_vec, Error};
@@ -40,12 +45,12 @@ use serde::Serialize;
 /// The ridge ν on the standardised critic weights: keeps the dual strictly
 /// convex when features are collinear (one-hot features sum to 1, so their
 /// differences have a null direction).
-pub const CRITIC_RIDGE: f64 = 1e-6;
+pub(crate) const CRITIC_RIDGE: f64 = 1e-6;
 /// Converged when `max |∇G| ≤ GRAD_TOL` (standardised units)...
-pub const GRAD_TOL: f64 = 1e-9;
+pub(crate) const GRAD_TOL: f64 = 1e-9;
 /// ...or when half the squared Newton decrement is below `DECREMENT_TOL·(1 + |G|)`
 /// (or G's rounding) while `max |∇G| ≤ DECREMENT_GRAD_MAX`.
-pub const DECREMENT_TOL: f64 = 1e-14;
+pub(crate) const DECREMENT_TOL: f64 = 1e-14;
 /// The largest gradient a vanishing Newton decrement may stop at. Near the κ
 /// kinks of α > 2, `f*″` is unbounded, so the Hessian can be huge while the
 /// gradient is not: the decrement `½gᵀH⁻¹g` then vanishes beside a gradient
@@ -57,15 +62,15 @@ pub const MAX_NEWTON: u32 = 100;
 /// Hessian–vector products per conjugate-gradient solve before the Hessian
 /// is rebuilt at the current point (one Hessian costs about as much as
 /// 10–15 products).
-pub const CG_MAX: usize = 8;
+pub(crate) const CG_MAX: usize = 8;
 /// The conjugate-gradient steps solve the Newton system to a residual of
 /// `min(CG_FORCING, √‖∇G‖∞)` relative to the gradient (an inexact Newton
 /// method with superlinear convergence).
-pub const CG_FORCING: f64 = 0.1;
+pub(crate) const CG_FORCING: f64 = 0.1;
 /// The shortest line-search step tried (2⁻⁵⁰ of the Newton step).
-pub const MIN_STEP: f64 = 8.881_784_197_001_252e-16;
+pub(crate) const MIN_STEP: f64 = 8.881_784_197_001_252e-16;
 /// The range of the standardised η in the trust-region search.
-pub const ETA_RANGE: (f64, f64) = (1e-8, 1e8);
+pub(crate) const ETA_RANGE: (f64, f64) = (1e-8, 1e8);
 
 /// How η is set in one solve (in the rewards' own units).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -203,7 +208,7 @@ impl SampleDual {
     ///
     /// # Errors
     /// As [`SampleDual::new`]; the dual is then unusable until a refill succeeds.
-    pub fn refill(&mut self, dphi: &[f64], rewards: &[f64], d: usize) -> Result<(), Error> {
+    pub(crate) fn refill(&mut self, dphi: &[f64], rewards: &[f64], d: usize) -> Result<(), Error> {
         let n = rewards.len();
         self.lam = None;
         check_finite_vec("rewards", rewards)?;
@@ -539,7 +544,7 @@ impl SampleDual {
 
     /// Solves `∇²G s = −g` at the prepared point by conjugate gradients
     /// preconditioned with the kept factor `M = LLᵀ` (the Hessian at an
-    /// earlier point), to `‖r‖₂ ≤ tol·‖g‖₂` in at most [`CG_MAX`] products.
+    /// earlier point), to `‖r‖₂ ≤ tol·‖g‖₂` in at most `CG_MAX` products.
     /// Returns whether it reached the tolerance; `s` is a descent direction
     /// either way (a CG iterate) unless the curvature came out non-positive
     /// (then `s` is zero and the answer `false`).
@@ -601,7 +606,7 @@ impl SampleDual {
     }
 
     /// Standardised `(w̃, η̃)` of weights and η in their own units.
-    pub fn standardise(&self, w: &[f64], eta: f64) -> (Vec<f64>, f64) {
+    pub(crate) fn standardise(&self, w: &[f64], eta: f64) -> (Vec<f64>, f64) {
         let z = w
             .iter()
             .zip(&self.col_scale)
@@ -616,9 +621,9 @@ impl SampleDual {
     ///
     /// The first step builds the Hessian and factors it; later steps solve
     /// the Newton system inexactly by conjugate gradients preconditioned with
-    /// that factor ([`CG_FORCING`]; products of 2·N·d instead of a Hessian
+    /// that factor (`CG_FORCING`; products of 2·N·d instead of a Hessian
     /// of N·k²/2), and the Hessian is rebuilt at the current point when CG
-    /// needs more than [`CG_MAX`] products, gives no descent, or its step
+    /// needs more than `CG_MAX` products, gives no descent, or its step
     /// finds no decrease. Convergence is `max|∇G| ≤ GRAD_TOL`, or the
     /// decrement of an exact Newton step (a Hessian at this point) below
     /// `DECREMENT_TOL` or G's rounding. The line search's trial points take

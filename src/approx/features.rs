@@ -11,6 +11,9 @@
 //!   drawn from a seed (Rahimi & Recht's approximation of a Gaussian kernel);
 //! * quadratic: `x_i x_j` (i ≤ j) followed by `x_i` (the value of an LQR policy
 //!   with an offset lies in their span).
+//!
+//! Public: [`Features`] (its size, its input dimension and its evaluation);
+//! the tasks build them, so the kind-specific constructors stay inside.
 
 use crate::core::error::{check_finite_vec, Error};
 use crate::numerics::fastmath;
@@ -18,7 +21,7 @@ use crate::numerics::random::{stream, Gauss};
 use rand::Rng;
 
 /// The most features a set may have.
-pub const MAX_FEATURES: usize = 4096;
+pub(crate) const MAX_FEATURES: usize = 4096;
 
 /// A feature map.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,7 +64,7 @@ impl Features {
     ///
     /// # Errors
     /// `states` is 0 or above [`MAX_FEATURES`].
-    pub fn one_hot(states: usize) -> Result<Features, Error> {
+    pub(crate) fn one_hot(states: usize) -> Result<Features, Error> {
         too_many(states)?;
         Ok(Features {
             kind: Kind::OneHot,
@@ -123,7 +126,7 @@ impl Features {
     ///
     /// # Errors
     /// Empty or non-positive bandwidths, `count` out of range.
-    pub fn fourier(bandwidth: &[f64], count: usize, seed: u64) -> Result<Features, Error> {
+    pub(crate) fn fourier(bandwidth: &[f64], count: usize, seed: u64) -> Result<Features, Error> {
         check_finite_vec("bandwidth", bandwidth)?;
         if bandwidth.iter().any(|&b| b <= 0.0) {
             return Err(Error::Vector {
@@ -159,7 +162,7 @@ impl Features {
     ///
     /// # Errors
     /// `dim` is 0 or too large.
-    pub fn quadratic(dim: usize) -> Result<Features, Error> {
+    pub(crate) fn quadratic(dim: usize) -> Result<Features, Error> {
         let len = dim * (dim + 1) / 2 + dim;
         too_many(len)?;
         Ok(Features {
@@ -246,7 +249,7 @@ impl Features {
 /// the feature loop vectorises, and the same bits natively and in wasm (the
 /// platforms' `cos` may differ in the last bit). Accurate for `|x| < 10⁶`.
 #[inline]
-pub fn cos(x: f64) -> f64 {
+pub(crate) fn cos(x: f64) -> f64 {
     use std::f64::consts::PI;
     // Round to nearest by the 1.5·2⁵² trick (exact for |x/π| < 2⁵¹).
     const SHIFT: f64 = 6_755_399_441_055_744.0;

@@ -9,7 +9,7 @@
 //! * [`tasks`]: LQR with its Riccati and Lyapunov certificates, the pendulum, the tabular tasks;
 //! * [`algorithm`]: the iteration, its settings and temperature control;
 //! * [`report`]: a whole experiment as one serialisable result ([`run`]);
-//! * the small dense linear algebra they share is [`crate::numerics::linalg`].
+//! * the small dense linear algebra they share is `crate::numerics::linalg`.
 
 // Dense matrix code reads best with explicit indices (`a[i * n + j]`).
 #![allow(clippy::needless_range_loop)]

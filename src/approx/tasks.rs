@@ -17,6 +17,10 @@
 //!   to `[−π, π)`, start `θ ~ U[−π, π]`, `θ̇ ~ U[−1, 1]`; observation
 //!   `(cos θ, sin θ, θ̇)`.
 //! * Tabular: the state index as a one-entry vector, an action index likewise.
+//!
+//! Public: [`TaskName`], the tasks with their exact answers ([`Lqr`],
+//! [`Riccati`], [`lyapunov`], [`Pendulum`]) for tests that check against
+//! them, and [`Task`], what Algorithm 1 runs; the recursions' tolerances stay inside.
 
 use crate::core::error::{check_finite_vec, printable, Error};
 use crate::core::termination::Termination;
@@ -148,14 +152,14 @@ pub struct Riccati {
     pub iterations: u32,
     /// `max |P − Q − AᵀPA + AᵀPB(R + BᵀPB)⁻¹BᵀPA|`.
     pub residual: f64,
-    /// Whether the recursion converged (to [`RICCATI_TOL`]).
+    /// Whether the recursion converged (to `RICCATI_TOL`).
     pub termination: Termination,
 }
 
 /// Stop the Riccati recursion when an update changes P by less than this (relative).
-pub const RICCATI_TOL: f64 = 1e-14;
+pub(crate) const RICCATI_TOL: f64 = 1e-14;
 /// Riccati recursion steps before [`Termination::IterationCap`].
-pub const RICCATI_MAX: u32 = 100_000;
+pub(crate) const RICCATI_MAX: u32 = 100_000;
 
 impl Lqr {
     /// # Errors
@@ -364,7 +368,7 @@ impl Lqr {
     }
 
     /// `x′ = Ax + Bu` (no process noise); returns the reward `−(xᵀQx + uᵀRu)`.
-    pub fn step_noise_free(&self, x: &[f64], u: &[f64], next: &mut [f64]) -> f64 {
+    pub(crate) fn step_noise_free(&self, x: &[f64], u: &[f64], next: &mut [f64]) -> f64 {
         let (n, m) = (self.n, self.m);
         for i in 0..n {
             next[i] = (0..n).map(|j| self.a[i * n + j] * x[j]).sum::<f64>()
@@ -536,7 +540,7 @@ pub enum Task {
 
 impl Task {
     /// The state's length.
-    pub fn state_dim(&self) -> usize {
+    pub(crate) fn state_dim(&self) -> usize {
         match self {
             Task::Lqr(l) => l.n,
             Task::Pendulum(_) => 2,
@@ -545,7 +549,7 @@ impl Task {
     }
 
     /// The observation's length (the features' input).
-    pub fn obs_dim(&self) -> usize {
+    pub(crate) fn obs_dim(&self) -> usize {
         match self {
             Task::Lqr(l) => l.n,
             Task::Pendulum(_) => 3,
@@ -554,7 +558,7 @@ impl Task {
     }
 
     /// Continuous or discrete actions, and how many.
-    pub fn action_space(&self) -> ActionSpace {
+    pub(crate) fn action_space(&self) -> ActionSpace {
         match self {
             Task::Lqr(l) => ActionSpace::Continuous(l.m),
             Task::Pendulum(_) => ActionSpace::Continuous(1),

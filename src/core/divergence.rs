@@ -3,8 +3,8 @@
 //! `f_α(x) = ((x^α − 1) − α(x − 1)) / (α(α − 1))`, its derivatives, its convex
 //! conjugate `f_α*` and `f_α*'`, and `D_α(p‖q) = Σ q f_α(p/q)`.
 //!
-//! Every formula is written through the two helpers [`expm1_over`] and
-//! [`log1p_over`], so that α passes through 0 and 1 continuously instead of
+//! Every formula is written through the two helpers `expm1_over` and
+//! `log1p_over`, so that α passes through 0 and 1 continuously instead of
 //! jumping to a special case: `x^α − 1 = α·expm1_over(ln x, α)` and
 //! `(1 + (α−1)y)^{1/(α−1)} = exp(log1p_over(y, α − 1))`.
 //!
@@ -12,6 +12,10 @@
 //! `f*'` is 0 below the kink `y = −1/(α−1)` and `f*` is the constant `−1/α`
 //! there (that is the true conjugate of `f_α` on `x ≥ 0`); for α ≤ 1 both are
 //! `+∞` outside the domain `y(1 − α) < 1`.
+//!
+//! Public: the formulas themselves (`f`, its two derivatives, the conjugate
+//! and its derivatives, the domain test) for tests and callers that check the
+//! closed forms, and [`divergence`], which validates its input.
 
 #![deny(clippy::float_cmp)]
 
@@ -20,7 +24,7 @@ use crate::numerics::fastmath;
 
 /// `(e^{c t} − 1)/c`, equal to `t` at `c = 0` and accurate for small `c`.
 #[inline]
-pub fn expm1_over(t: f64, c: f64) -> f64 {
+pub(crate) fn expm1_over(t: f64, c: f64) -> f64 {
     if c == 0.0 {
         t
     } else {
@@ -32,7 +36,7 @@ pub fn expm1_over(t: f64, c: f64) -> f64 {
 /// `c > 0` (a clamped weight) and `+∞` for `c < 0` (outside the domain). When
 /// `c y` overflows (to `+∞`), `ln(1 + c y) = ln|c| + ln|y|` to within 10⁻³⁰⁸.
 #[inline]
-pub fn log1p_over(y: f64, c: f64) -> f64 {
+pub(crate) fn log1p_over(y: f64, c: f64) -> f64 {
     if c == 0.0 {
         y
     } else {

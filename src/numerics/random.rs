@@ -1,5 +1,8 @@
 //! Portable seeded randomness: ChaCha8 streams (the same numbers natively, under
 //! Node and in the browser), standard normals, and categorical draws.
+//!
+//! Public: the seeded [`stream`]s, [`Gauss`], [`normals`] and [`Categorical`]
+//! that experiments and tests draw from, and [`os_seed`] for unseeded runs.
 
 #![deny(clippy::float_cmp)]
 
@@ -24,7 +27,7 @@ pub fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
 /// refill are computed side by side in simd128 lanes (`wasm_chacha`);
 /// natively this is `rand_chacha`'s generator itself.
 #[derive(Clone)]
-pub struct Stream {
+pub(crate) struct Stream {
     #[cfg(not(target_arch = "wasm32"))]
     inner: ChaCha8Rng,
     #[cfg(target_arch = "wasm32")]
@@ -109,7 +112,7 @@ pub(crate) mod wasm_chacha {
 
     /// Key, stream and the next block's counter.
     #[derive(Clone)]
-    pub struct Core {
+    pub(crate) struct Core {
         key: [u32; 8],
         stream: u64,
         block: u64,
@@ -170,7 +173,7 @@ pub(crate) mod wasm_chacha {
     /// Four blocks into `out` with plain `[u32; 4]` lanes: the reference the
     /// simd128 version is checked against, on every target.
     #[cfg(any(test, not(target_arch = "wasm32")))]
-    pub fn blocks_portable(core: &Core, out: &mut [u32; 64]) {
+    pub(crate) fn blocks_portable(core: &Core, out: &mut [u32; 64]) {
         fn add(a: [u32; 4], b: [u32; 4]) -> [u32; 4] {
             std::array::from_fn(|j| a[j].wrapping_add(b[j]))
         }
@@ -343,7 +346,7 @@ impl Categorical {
 }
 
 /// Fills `cdf` with the running sums of `p`.
-pub fn cumulative(p: &[f64], cdf: &mut [f64]) {
+pub(crate) fn cumulative(p: &[f64], cdf: &mut [f64]) {
     let mut s = 0.0;
     for (c, &x) in cdf.iter_mut().zip(p) {
         s += x;

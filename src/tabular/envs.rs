@@ -5,6 +5,9 @@
 //! reward and lands in the start state. Cells that end episodes (holes, cliff,
 //! goal) and walls keep their place in the state indexing but are never
 //! occupied; their rows lead to the start with reward 0.
+//!
+//! Public: [`EnvName`] and its [`Preset`] (what the CLI and the page offer),
+//! the [`chain`] and [`Grid`] builders, and the [`Cell`]s of a grid.
 
 use crate::core::error::{check_range, printable, Error};
 use crate::tabular::mdp::{Mdp, Outcome};
@@ -179,7 +182,7 @@ impl Cell {
         })
     }
     /// Whether entering the cell ends the episode.
-    pub fn ends_episode(self) -> bool {
+    pub(crate) fn ends_episode(self) -> bool {
         matches!(self, Cell::Hole | Cell::Cliff | Cell::Goal)
     }
 }

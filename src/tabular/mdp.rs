@@ -2,12 +2,16 @@
 //! distribution of a policy from the start state, its gain, and the optimal gain.
 //!
 //! A policy is a flat row-major `S × A` table, `π[s·A + a] = π(a|s)`.
+//!
+//! Public: [`Mdp`] (built and validated from [`Outcome`]s) with what a caller
+//! asks of it, the [`Optimum`] it reports, and the size limit [`MAX_PAIRS`]
+//! the range table quotes; the tolerances stay inside.
 
 use crate::core::error::{short, Error};
 use serde::{Deserialize, Serialize};
 
 /// Tolerance on `|Σ p − 1|` of a transition row.
-pub const ROW_TOL: f64 = 1e-12;
+pub(crate) const ROW_TOL: f64 = 1e-12;
 /// The largest MDP accepted (states × actions), so that dense solves stay fast.
 pub const MAX_PAIRS: usize = 1024;
 
@@ -149,7 +153,7 @@ impl Mdp {
     ///
     /// # Errors
     /// Wrong length, or a row that is not a distribution (names the state).
-    pub fn check_policy(&self, policy: &[f64]) -> Result<(), Error> {
+    pub(crate) fn check_policy(&self, policy: &[f64]) -> Result<(), Error> {
         if policy.len() != self.states * self.actions {
             return Err(Error::Vector {
                 name: "policy",
@@ -218,7 +222,7 @@ impl Mdp {
     }
 
     /// `Σ_s μ(s) Σ_a π(a|s) R(s, a)` for a given `μ`.
-    pub fn gain_with(&self, mu: &[f64], policy: &[f64]) -> f64 {
+    pub(crate) fn gain_with(&self, mu: &[f64], policy: &[f64]) -> f64 {
         let mut j = 0.0;
         for (s, &m) in mu.iter().enumerate() {
             if m > 0.0 {

@@ -36,6 +36,8 @@
 //! are taken in logarithms (`ln_sub`), so no input with finite A, α and η
 //! yields NaN. The returned λ is clamped to `[min A, max A]`, where the root
 //! lies, and carries a [`Termination`].
+//!
+//! Public: only the result type [`Lambda`]; the solve is the crate's own.
 
 #![deny(clippy::float_cmp)]
 
@@ -162,7 +164,7 @@ fn unscaled(amax: f64, sigma: f64, mu: f64) -> f64 {
 impl Lambda {
     /// `1/(1 + c y)` at advantage `a`: the factor with `f*'' = f*'/(1 + c y)`.
     /// 0 where the weight is clamped.
-    pub fn inv_base(&self, a: f64) -> f64 {
+    pub(crate) fn inv_base(&self, a: f64) -> f64 {
         let base = match self.param {
             Param::Near(n) => self.c.abs() * (n.delta(a) + exp(n.t)) / self.eta,
             Param::Scaled { amax, sigma, mu } => {

@@ -2,7 +2,7 @@
 //! hundred unknowns): LU solves for the tabular step's Newton systems
 //! ([`lu_solve`], [`Lu`]); Cholesky, rank-one accumulation and eigenvalue
 //! floors for Algorithm 1's critic and actors; and the reductions and
-//! products they share.
+//! products they share. Crate-private: the solvers' building blocks, not API.
 
 mod lu;
 mod symmetric;
@@ -10,7 +10,7 @@ mod symmetric;
 pub use lu::{lu_solve, Lu};
 pub use symmetric::{
     cholesky, cholesky_solve, factor_damped, floor_eigenvalues, rank_one_upper,
-    rank_one_upper_bordered, solve_damped, symmetric_eigen,
+    rank_one_upper_bordered, solve_damped,
 };
 
 use crate::numerics::fastmath;

@@ -166,7 +166,7 @@ pub fn solve_damped(h: &[f64], n: usize, x: &mut [f64], scratch: &mut Vec<f64>) 
 
 /// Eigenvalues and eigenvectors (columns of the row-major `vectors`) of a
 /// symmetric `n × n` matrix by cyclic Jacobi rotations.
-pub fn symmetric_eigen(a: &[f64], n: usize) -> (Vec<f64>, Vec<f64>) {
+fn symmetric_eigen(a: &[f64], n: usize) -> (Vec<f64>, Vec<f64>) {
     let mut m = a.to_vec();
     let mut v = vec![0.0; n * n];
     for i in 0..n {

@@ -1,5 +1,5 @@
 //! The λ-eliminated dual of the step over V, minimised by damped Newton: the
-//! fallback of the primal (or its precursor inside [`super::V_FIRST`]), and
+//! fallback of the primal (or its precursor inside `V_FIRST`), and
 //! G's derivatives for the tests.
 //!
 //! `G(V) = min_λ η Σ ρ₀ᵢ f*_+((A_V(i) − λ)/η) + λ`,

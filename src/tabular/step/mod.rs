@@ -14,7 +14,7 @@
 //!
 //! Whichever runs first, the other is the fallback, and a result counts only
 //! if it is certified from ρ itself: converged, with flow and normalisation
-//! residuals below [`residual_tol`]. `trust_region.rs` searches the η whose
+//! residuals below `residual_tol(α)`. `trust_region.rs` searches the η whose
 //! step has `D_α(ρ‖ρ₀) = ε`.
 //!
 //! The public items: [`Dual`] (the problem; its `solve*` entries, its
@@ -47,11 +47,11 @@ pub struct Pair {
 }
 
 /// The α range where [`Dual::solve`] tries the dual in V before the primal.
-pub const V_FIRST: (f64, f64) = (-5.0, 3.0);
+pub(crate) const V_FIRST: (f64, f64) = (-5.0, 3.0);
 
 /// The flow and normalisation residuals a certified step may have: 1e-10 for
 /// |α| ≤ 20, 1e-8 beyond.
-pub fn residual_tol(alpha: f64) -> f64 {
+pub(crate) fn residual_tol(alpha: f64) -> f64 {
     if alpha.abs() <= 20.0 {
         1e-10
     } else {
@@ -188,7 +188,7 @@ impl Dual {
     /// converge, the dual in V is minimised from `v0` (`solve_in_v`) and used
     /// when it converges with the same residual bounds.
     ///
-    /// Inside [`V_FIRST`] the dual in V is tried first (it converged on every
+    /// Inside `V_FIRST` (α ∈ [−5, 3]) the dual in V is tried first (it converged on every
     /// step of the paper's schedules there and is 3–7× faster: cliffwalking
     /// α = 0.5, a 40-step run in 9.6 ms against 69 ms primal-first), with the
     /// primal as its fallback; outside it the order is reversed.
