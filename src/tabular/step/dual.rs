@@ -207,7 +207,7 @@ impl Dual {
     /// directly, one pair near its domain edge (α ≪ 0) or kink (α > 2) with
     /// `u_k ~ 10¹⁷` made both terms ~u_k and their difference pure rounding:
     /// an indefinite "Hessian", an ascent direction, and a line search that
-    /// failed after one step (α = −10 on cliffwalking stopped at −1.57 of 6.77).
+    /// failed after one step.
     fn hessian(&self, e: &Eval, eta: f64, h: &mut [f64]) {
         let m = self.unknowns;
         h.fill(0.0);

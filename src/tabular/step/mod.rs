@@ -188,15 +188,11 @@ impl Dual {
     /// converge, the dual in V is minimised from `v0` (`solve_in_v`) and used
     /// when it converges with the same residual bounds.
     ///
-    /// Inside `V_FIRST` (α ∈ [−5, 3]) the dual in V is tried first (it converged on every
-    /// step of the paper's schedules there and is 3–7× faster: cliffwalking
-    /// α = 0.5, a 40-step run in 9.6 ms against 69 ms primal-first), with the
-    /// primal as its fallback; outside it the order is reversed.
+    /// Inside `V_FIRST` (α ∈ [−5, 3]) the dual in V is tried first (there it
+    /// converges on the paper's schedules and is several times faster from a
+    /// warm V), with the primal as its fallback; outside it the order is reversed.
     pub fn solve(&self, alpha: f64, eta: f64, v0: &[f64]) -> Solution {
-        let tol = residual_tol(alpha);
-        let certified = |s: &Solution| {
-            s.converged() && s.flow_residual <= tol && s.normalization_residual <= tol
-        };
+        let certified = certifies(alpha);
         let in_v = || self.solve_in_v(alpha, eta, v0);
         let primal = || self.solve_primal(alpha, eta);
         if (V_FIRST.0..=V_FIRST.1).contains(&alpha) {
@@ -218,17 +214,12 @@ impl Dual {
     /// `f*_+(y) = ((1 − (1−α)y)^{α/(α−1)} − 1)/α` grows only like
     /// `|y|^{α/(α−1)}` (`|y|^{5/6}` at α = −5) for `y → −∞`, so far from its
     /// minimiser G is nearly flat along V, Newton's quadratic model
-    /// overshoots and the line search cuts every step to 1/4–1/64: the first
-    /// step of cliffwalking (V = 0 against a solution with |V| ≈ 10², η = 50)
-    /// took 171 Newton steps and 682 evaluations at α = −5 (54 at α = −3),
-    /// 12–20 ms. The primal's barrier-like `f_α(r)` has no such flat
+    /// overshoots and the line search cuts every step short, for a hundred
+    /// steps and more from V = 0. The primal's barrier-like `f_α(r)` has no such flat
     /// region; once one step is solved, the next starts V from it and the
     /// dual in V takes 4–5 Newton steps.
     pub fn solve_cold(&self, alpha: f64, eta: f64) -> Solution {
-        let tol = residual_tol(alpha);
-        let certified = |s: &Solution| {
-            s.converged() && s.flow_residual <= tol && s.normalization_residual <= tol
-        };
+        let certified = certifies(alpha);
         let zeros = vec![0.0; self.states];
         first_certified(
             || self.solve_primal(alpha, eta),
@@ -323,6 +314,13 @@ impl Dual {
     pub fn divergence(&self, alpha: f64, rho: &[f64]) -> f64 {
         divergence_unchecked(alpha, rho, &self.base)
     }
+}
+
+/// The certificate of a step at α: converged, with the flow and normalisation
+/// residuals, from ρ itself, at most `residual_tol(α)`.
+fn certifies(alpha: f64) -> impl Fn(&Solution) -> bool {
+    let tol = residual_tol(alpha);
+    move |s| s.converged() && s.flow_residual <= tol && s.normalization_residual <= tol
 }
 
 /// `first()` if it is certified, else `second()` if that is; otherwise

@@ -58,19 +58,16 @@ const STATIONARITY_TOL: f64 = 1e-13;
 /// floor (three steps without halving it) or no step improves Φ.
 const STATIONARITY_ACCEPT: f64 = 1e-10;
 /// Largest constraint residual `max |h|` of a converged solve (and below
-/// which a point counts as feasible). The rounding floor of h after a step
-/// reached 5e-12 on frozenlake at α = 50 (η ≈ 1e-4, weights up to 1/ρ₀);
-/// 1e-12 left those steps uncentred for ever. The certificate in
-/// of the step (in `step/mod.rs`) is from ρ itself.
+/// which a point counts as feasible): above the rounding floor of h after a
+/// step at large α and small η, where weights reach 1/ρ₀. The step's
+/// certificate (in `step/mod.rs`) is from ρ itself.
 const CONSTRAINT_TOL: f64 = 1e-10;
 /// Largest scaled violation of `κᵢ ≥ 0` on a clamped pair accepted.
 const KAPPA_TOL: f64 = 1e-9;
 /// For α in `[ROOT_RESET_MIN_ALPHA, 1]` a pair whose Newton step crosses 0 is
-/// sent to the root of its own eq. (7) (see `line_search`). Measured on the
-/// paper's schedules: it removes the crawl at the fraction to the boundary
-/// on frozenlake α ∈ {−5, −3} (46 → 50 and 37 → 50 of 50 steps certified)
-/// but costs steps for α ≤ −10 (frozenlake −10: 49 → 37, cliffwalking −100:
-/// 40 → 0), where f*' is nearly flat and the reset lands far off.
+/// sent to the root of its own eq. (7) (see `line_search`): it removes the
+/// crawl at the fraction to the boundary for moderate α < 0 but costs steps
+/// for α ≤ −10, where f*' is nearly flat and the reset lands far off.
 const ROOT_RESET_MIN_ALPHA: f64 = -5.0;
 /// Rounds of iterative refinement of one Newton system at most.
 const MAX_REFINE: u32 = 6;
