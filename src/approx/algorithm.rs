@@ -246,7 +246,7 @@ impl Settings {
     }
 
     /// The most samples a batch can hold: N, or 2N with [`Settings::whole_cycles`].
-    pub fn max_batch(&self) -> usize {
+    pub(crate) fn max_batch(&self) -> usize {
         if self.whole_cycles {
             2 * self.samples
         } else {

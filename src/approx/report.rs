@@ -294,7 +294,7 @@ pub fn rollout(r: &Runner, seed: u64) -> Rollout {
 }
 
 /// Cells per side of [`pendulum_grid`]: at least 2, at most this.
-pub const GRID_MAX: usize = 200;
+pub(crate) const GRID_MAX: usize = 200;
 
 /// `V^w` and the mean action of the current policy on an `n × n` grid over
 /// the pendulum's `(θ, θ̇) ∈ [−π, π] × [−max_speed, max_speed]` (the page's

@@ -190,7 +190,7 @@ pub(crate) fn check_finite_vec(name: &'static str, v: &[f64]) -> Result<(), Erro
 }
 
 /// Tolerance on `|Σp − 1|` for a vector to count as a distribution.
-pub const DISTRIBUTION_TOL: f64 = 1e-9;
+pub(crate) const DISTRIBUTION_TOL: f64 = 1e-9;
 
 /// Checks a probability vector: finite, non-negative, summing to 1.
 pub(crate) fn check_distribution(name: &'static str, p: &[f64]) -> Result<(), Error> {

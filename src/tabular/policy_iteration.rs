@@ -88,7 +88,7 @@ pub enum Fit {
 }
 
 /// The range η may take, in schedules and in the trust-region search.
-pub const ETA_RANGE: (f64, f64) = (1e-6, 1e6);
+pub(crate) const ETA_RANGE: (f64, f64) = (1e-6, 1e6);
 
 /// A run's settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -109,7 +109,7 @@ pub struct Config {
 impl Config {
     /// # Errors
     /// Names the parameter out of range.
-    pub fn validate(&self) -> Result<(), Error> {
+    pub(crate) fn validate(&self) -> Result<(), Error> {
         check_alpha(self.alpha)?;
         match self.temperature {
             Temperature::Schedule { eta0, decay } => {
