@@ -1,5 +1,7 @@
-//! Tabular MDPs: the models, the paper's environments, one policy-iteration
-//! step's problem (eq. 6) with its dual and primal solvers, and policy iteration.
+//! Tabular MDPs: the models ([`mdp`]), the paper's environments ([`envs`]),
+//! one policy-iteration step's problem (eq. 6) with its primal and dual
+//! solvers ([`step`]), and policy iteration, exact and sampled
+//! ([`policy_iteration`]).
 
 pub mod envs;
 pub mod mdp;
