@@ -182,7 +182,7 @@ impl Dual {
     }
 
     /// Solves paper eq. (6) for this list of pairs by the primal-dual Newton
-    /// method of the primal (`primal.rs`) (the weights `r = ρ/ρ₀` are the unknowns;
+    /// method of `primal.rs` (the weights `r = ρ/ρ₀` are the unknowns;
     /// V and λ are its multipliers), and certifies the result from ρ itself.
     /// The primal starts from `r = 1`, feasible in exact mode; if it does not
     /// converge, the dual in V is minimised from `v0` (`solve_in_v`) and used
@@ -228,7 +228,7 @@ impl Dual {
         )
     }
 
-    /// The primal solve of the primal (`primal.rs`) on the merged pairs.
+    /// The primal solve (`primal.rs`) on the merged pairs.
     #[allow(clippy::needless_range_loop)] // parallel per-pair arrays
     fn solve_primal(&self, alpha: f64, eta: f64) -> Solution {
         // Pairs with the same state, reward and outcomes (a move into a wall
