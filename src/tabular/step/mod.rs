@@ -47,11 +47,11 @@ pub struct Pair {
 }
 
 /// The α range where [`Dual::solve`] tries the dual in V before the primal.
-pub(crate) const V_FIRST: (f64, f64) = (-5.0, 3.0);
+const V_FIRST: (f64, f64) = (-5.0, 3.0);
 
 /// The flow and normalisation residuals a certified step may have: 1e-10 for
 /// |α| ≤ 20, 1e-8 beyond.
-pub(crate) fn residual_tol(alpha: f64) -> f64 {
+fn residual_tol(alpha: f64) -> f64 {
     if alpha.abs() <= 20.0 {
         1e-10
     } else {
