@@ -12,7 +12,7 @@ import { check } from './url.js';
 import { createJobs } from './jobs.js';
 import { nextFrame } from './dom.js';
 import { JOB, REPLY } from './protocol.js';
-import { createSteppedRun, runStatus } from './stepped-run.js';
+import { createSteppedRun, playButton, runStatus } from './stepped-run.js';
 import { createPendulumChart } from './pendulum.js';
 import { UNCONVERGED } from './grid.js';
 
@@ -66,14 +66,8 @@ export function createControl(ctx) {
     keep: ({ it, rollout, grid }) => ({ it, rollout, grid }),
     initial: true,
     onChange: () => later(),
-    onPlaying: (on) => {
-      $('cc-play').textContent = on ? 'Pause' : 'Play';
-      $('cc-play').setAttribute('aria-pressed', String(on));
-    },
-    onError: (message) => {
-      ctx.setStatus(`Continuous control: ${message}`, 'error');
-      say.forget();
-    },
+    onPlaying: playButton($('cc-play')),
+    onError: (message) => say.failed(`Continuous control: ${message}`),
     rerender: () => panel.render(),
   });
   const panel = { get stepTimes() { return run.stepTimes; }, framesDrawn: 0 };

@@ -8,7 +8,7 @@ import { check } from './url.js';
 import { createJobs } from './jobs.js';
 import { nextFrame } from './dom.js';
 import { JOB, REPLY } from './protocol.js';
-import { createSteppedRun, runStatus } from './stepped-run.js';
+import { createSteppedRun, playButton, runStatus } from './stepped-run.js';
 
 const $ = (id) => document.getElementById(id);
 /** The view's boxes: its `grid` setting, element id. */
@@ -63,14 +63,8 @@ export function createGrid(ctx) {
     limit: iterations,
     pace: () => state.grid.speed,
     onChange: () => later(),
-    onPlaying: (on) => {
-      $('play').textContent = on ? 'Pause' : 'Play';
-      $('play').setAttribute('aria-pressed', String(on));
-    },
-    onError: (message) => {
-      ctx.setStatus(`Grid run: ${message}`, 'error');
-      say.forget(); // the error stays in the status line (the next draw must not replace it)
-    },
+    onPlaying: playButton($('play')),
+    onError: (message) => say.failed(`Grid run: ${message}`),
     rerender: () => panel.render(),
   });
   const history = () => run.history;

@@ -213,7 +213,8 @@ export function createSteppedRun({
  * A stepped run's status line, through `setStatus`: `busy(text)` while it
  * computes, `warn(n, text)` once per iteration reached (a later message, an
  * error or Cancelled, stays), and `idle(text)` after either, once. `forget()`:
- * the line shows someone else's message now (an error), which idle must not replace.
+ * the line shows someone else's message now (an error), which idle must not replace;
+ * `failed(text)` shows the run's own error so.
  */
 export function runStatus(setStatus) {
   let said = false;
@@ -236,5 +237,16 @@ export function runStatus(setStatus) {
       setStatus(text);
     },
     forget() { said = false; },
+    /** An error, which stays in the line (the next draw must not replace it). */
+    failed(text) {
+      setStatus(text, 'error');
+      said = false;
+    },
   };
 }
+
+/** An `onPlaying` that shows play or pause on `button` (its text and aria-pressed). */
+export const playButton = (button) => (on) => {
+  button.textContent = on ? 'Pause' : 'Play';
+  button.setAttribute('aria-pressed', String(on));
+};

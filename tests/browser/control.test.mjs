@@ -6,7 +6,7 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
-import { ROOT, serve, launch, distHtml } from './static-server.mjs';
+import { ROOT, collectProblems, distHtml, launch, serve } from './static-server.mjs';
 
 const SHOTS = path.join(ROOT, 'test-output', 'screenshots');
 
@@ -16,8 +16,7 @@ const figures = [];
 
 async function open(hash = '', viewport = { width: 1366, height: 768 }) {
   const p = await browser.newPage({ viewport, acceptDownloads: true });
-  p.on('console', (m) => { if (m.type() === 'error' || m.type() === 'warning') problems.push(`${m.type()}: ${m.text()}`); });
-  p.on('pageerror', (e) => problems.push(`pageerror: ${e.message}`));
+  collectProblems(p, problems);
   await p.goto(`${base}/index.html${hash}`);
   await p.waitForFunction(() => window.eppo?.panels?.control, null, { timeout: 20000 });
   return p;
@@ -296,9 +295,7 @@ test('presenter slide at 1920×1080 and the 390 px phone', async () => {
 test('dist/eppo.html from file:// runs the control view', async () => {
   const html = distHtml();
   const p = await browser.newPage({ viewport: { width: 1366, height: 768 } });
-  const errs = [];
-  p.on('console', (m) => { if (m.type() === 'error' || m.type() === 'warning') errs.push(m.text()); });
-  p.on('pageerror', (e) => errs.push(e.message));
+  const errs = collectProblems(p);
   await p.goto(`file://${html}#ctask=lqr2&ci=2`);
   await p.waitForFunction(() => window.eppo?.panels?.control, null, { timeout: 20000 });
   await idle(p, 2);

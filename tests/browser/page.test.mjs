@@ -5,7 +5,7 @@ import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
 import os from 'node:os';
-import { ROOT, serve, launch, distHtml } from './static-server.mjs';
+import { ROOT, collectProblems, distHtml, launch, serve } from './static-server.mjs';
 
 const SHOTS = path.join(ROOT, 'test-output', 'screenshots');
 
@@ -15,8 +15,7 @@ const figures = [];
 
 async function open(url, viewport = { width: 1400, height: 1000 }) {
   const p = await browser.newPage({ viewport });
-  p.on('console', (m) => { if (m.type() === 'error' || m.type() === 'warning') problems.push(`${m.type()}: ${m.text()}`); });
-  p.on('pageerror', (e) => problems.push(`pageerror: ${e.message}`));
+  collectProblems(p, problems);
   await p.goto(url);
   await p.waitForFunction(() => window.eppo, null, { timeout: 20000 });
   return p;
@@ -795,9 +794,7 @@ test('390 px phone: no horizontal overflow, header at most 20% of the screen', a
 test('dist/eppo.html from file:// loads with no console errors and plays a grid run', async () => {
   const html = distHtml();
   const p = await browser.newPage({ viewport: { width: 1366, height: 900 } });
-  const errs = [];
-  p.on('console', (m) => { if (m.type() === 'error' || m.type() === 'warning') errs.push(m.text()); });
-  p.on('pageerror', (e) => errs.push(e.message));
+  const errs = collectProblems(p);
   const t0 = Date.now();
   await p.goto(`file://${html}#env=chain&mode=exact&iters=20&speed=60`);
   await p.waitForFunction(() => window.eppo, null, { timeout: 20000 });

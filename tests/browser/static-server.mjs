@@ -49,3 +49,10 @@ export function distHtml() {
   if (inputs.some((f) => fs.statSync(path.join(ROOT, f)).mtimeMs > built)) execFileSync('node', [path.join(ROOT, 'scripts', 'dist.mjs')]);
   return html;
 }
+
+/** Pushes the page's console errors and warnings and its uncaught exceptions onto `into` (returned). */
+export function collectProblems(p, into = []) {
+  p.on('console', (m) => { if (m.type() === 'error' || m.type() === 'warning') into.push(`${m.type()}: ${m.text()}`); });
+  p.on('pageerror', (e) => into.push(`pageerror: ${e.message}`));
+  return into;
+}
