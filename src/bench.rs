@@ -4,6 +4,7 @@
 //! work is not optimised away and native and wasm can be compared.
 
 use crate::bandit::{improve_into, uniform};
+use crate::core::parallel::Execution;
 use crate::experiment::{PolicyIteration, Regret, SWEEP_ALPHAS as SWEEP};
 use crate::numerics::random::normals;
 use crate::tabular::envs::EnvName;
@@ -135,8 +136,8 @@ fn bandit(alpha: f64) -> f64 {
 /// The runs of `s`, without the optimal gain that `settings::PolicyIteration::run`
 /// also computes (not part of the timed work).
 fn out(s: &PolicyIteration) -> Runs {
-    let (cfg, mdp) = s.check().expect("valid preset");
-    run(&mdp, cfg, s.iterations(), s.runs).expect("valid preset")
+    let cfg = s.check().expect("valid preset");
+    run(&cfg, &mut Execution::new()).expect("valid preset")
 }
 
 fn exact(name: EnvName) -> f64 {

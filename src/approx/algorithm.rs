@@ -25,11 +25,13 @@
 //! (`policy_updated = false` with the critic's termination).
 
 use crate::approx::actor::{Fit, Gaussian, Softmax, SOFTMAX_RIDGE};
-use crate::approx::critic::{self, SampleDual};
+use crate::approx::critic::SampleDual;
 use crate::approx::features::Features;
 use crate::approx::tasks::{ActionSpace, Riccati, Task, TaskName};
-use crate::core::error::{check_range, Error};
+use crate::core::error::Error;
 use crate::core::ranges::{self, product};
+use crate::core::temperature::Step;
+pub use crate::core::temperature::Temperature;
 use crate::core::termination::Termination;
 use crate::numerics::random::{categorical, cumulative, stream, Gauss};
 use rand::Rng;
@@ -38,33 +40,6 @@ use serde::{Deserialize, Serialize};
 
 /// Draws from μ₀ that estimate `E_μ₀[φ]`.
 pub const MU0_DRAWS: usize = 2000;
-
-/// How η is chosen at iteration i.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
-pub enum Temperature {
-    /// A fixed η.
-    Fixed {
-        /// η.
-        eta: f64,
-    },
-    /// `η_i = η₀ aⁱ`.
-    Schedule {
-        /// η₀.
-        eta0: f64,
-        /// a.
-        decay: f64,
-    },
-    /// `D_α(ρ‖ρ₀) ≤ ε_i = max(ε aⁱ, ε_min)`, η optimised.
-    TrustRegion {
-        /// ε of iteration 0.
-        epsilon: f64,
-        /// ε's factor per iteration, a.
-        decay: f64,
-        /// The floor ε_min of the decayed ε.
-        epsilon_min: f64,
-    },
-}
 
 /// Every setting of a run. Missing fields in JSON take the task's published
 /// defaults ([`Settings::for_task`]); unknown fields are an error.
@@ -176,8 +151,6 @@ pub const ITERATIONS_RANGE: (usize, usize) = (
 );
 /// Independent runs.
 pub const RUNS_RANGE: (usize, usize) = (ranges::RUNS.min as usize, ranges::RUNS.max as usize);
-/// A fixed η and the schedule's η₀.
-pub const ETA_RANGE: (f64, f64) = (ranges::ETA.min, ranges::ETA.max);
 
 impl Settings {
     /// The published defaults of a task (the settings the tests certify).
@@ -258,30 +231,7 @@ impl Settings {
     /// Names the first field out of its range.
     pub fn check(&self) -> Result<(), Error> {
         ranges::ALPHA.check(self.alpha)?;
-        match self.temperature {
-            Temperature::Fixed { eta } => {
-                ranges::ETA.check(eta)?;
-            }
-            Temperature::Schedule { eta0, decay } => {
-                ranges::ETA0.check(eta0)?;
-                ranges::DECAY.check(decay)?;
-            }
-            Temperature::TrustRegion {
-                epsilon,
-                decay,
-                epsilon_min,
-            } => {
-                ranges::FA_EPSILON.check(epsilon)?;
-                ranges::DECAY.check(decay)?;
-                check_range(
-                    "epsilon_min",
-                    epsilon_min,
-                    ranges::FA_EPSILON.min,
-                    epsilon,
-                    "finite, in [1e-6, epsilon]",
-                )?;
-            }
-        }
+        self.temperature.check(ranges::FA_EPSILON)?;
         ranges::FA_SAMPLES.check(self.samples)?;
         ranges::ITERATIONS.check(self.iterations)?;
         ranges::RUNS.check(self.runs)?;
@@ -594,23 +544,12 @@ impl Runner {
         Some(pol)
     }
 
-    /// The temperature of iteration i.
-    fn temperature(&self) -> (critic::Temperature, Option<f64>) {
-        let i = self.iteration as i32;
-        match self.settings.temperature {
-            Temperature::Fixed { eta } => (critic::Temperature::Fixed(eta), None),
-            Temperature::Schedule { eta0, decay } => (
-                critic::Temperature::Fixed((eta0 * decay.powi(i)).max(ETA_RANGE.0)),
-                None,
-            ),
-            Temperature::TrustRegion {
-                epsilon,
-                decay,
-                epsilon_min,
-            } => {
-                let e = (epsilon * decay.powi(i)).max(epsilon_min);
-                (critic::Temperature::TrustRegion(e), Some(e))
-            }
+    /// What iteration i solves for, and its trust region's ε if any.
+    fn temperature(&self) -> (Step, Option<f64>) {
+        let step = self.settings.temperature.at(self.iteration);
+        match step {
+            Step::Eta(_) => (step, None),
+            Step::TrustRegion(e) => (step, Some(e)),
         }
     }
 

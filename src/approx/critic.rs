@@ -32,6 +32,8 @@
 use crate::core::divergence::divergence_unchecked;
 use crate::core::error::{check_finite_vec, Error};
 use crate::core::lambda::{self, Lambda};
+use crate::core::ranges::CRITIC_TRUST_ETA as ETA_SEARCH;
+use crate::core::temperature::Step;
 use crate::core::termination::Termination;
 use crate::numerics::dense::{cholesky_solve, dot, factor_damped, mirror_upper, rank_one_upper};
 use crate::numerics::fastmath;
@@ -64,18 +66,6 @@ pub const CG_MAX: usize = 8;
 pub const CG_FORCING: f64 = 0.1;
 /// The shortest line-search step tried (2⁻⁵⁰ of the Newton step).
 pub const MIN_STEP: f64 = 8.881_784_197_001_252e-16;
-/// The range of the standardised η in the trust-region search.
-pub const ETA_RANGE: (f64, f64) = (1e-8, 1e8);
-
-/// How η is set in one solve (in the rewards' own units).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Temperature {
-    /// A given η.
-    Fixed(f64),
-    /// `D_α(ρ‖b) ≤ ε`, η optimised jointly with w.
-    TrustRegion(f64),
-}
-
 /// The solved critic, in the rewards' and features' own units.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CriticSolution {
@@ -630,20 +620,20 @@ impl SampleDual {
     pub fn solve(
         &mut self,
         alpha: f64,
-        temperature: Temperature,
+        step: Step,
         w0: &[f64],
         eta0: Option<f64>,
     ) -> CriticSolution {
         let d = self.d;
-        let (mut z, unknowns) = match temperature {
-            Temperature::Fixed(eta) => {
+        let (mut z, unknowns) = match step {
+            Step::Eta(eta) => {
                 let (w, e) = self.standardise(w0, eta);
                 (w, Unknowns::Weights { eta: e })
             }
-            Temperature::TrustRegion(epsilon) => {
+            Step::TrustRegion(epsilon) => {
                 let guess = eta0.unwrap_or(self.reward_scale / (2.0 * epsilon).sqrt());
                 let (mut w, e) = self.standardise(w0, guess);
-                w.push(e.clamp(ETA_RANGE.0, ETA_RANGE.1));
+                w.push(e.clamp(ETA_SEARCH.min, ETA_SEARCH.max));
                 (w, Unknowns::WeightsAndEta { epsilon })
             }
         };
@@ -737,7 +727,7 @@ impl SampleDual {
                     *tr = zj + t * sj;
                 }
                 if k > d {
-                    trial[d] = trial[d].clamp(ETA_RANGE.0, ETA_RANGE.1);
+                    trial[d] = trial[d].clamp(ETA_SEARCH.min, ETA_SEARCH.max);
                 }
                 let v = self.value_along(&trial, alpha, unknowns, &adv0, t, &xs);
                 if v.is_finite() && v <= value + self.noise {
@@ -753,7 +743,7 @@ impl SampleDual {
                         *tr = zj + t * sj;
                     }
                     if k > d {
-                        trial[d] = trial[d].clamp(ETA_RANGE.0, ETA_RANGE.1);
+                        trial[d] = trial[d].clamp(ETA_SEARCH.min, ETA_SEARCH.max);
                     }
                     let v = self.value_along(&trial, alpha, unknowns, &adv0, t, &xs);
                     if v.is_finite() && v < value && v <= value + 1e-4 * t * slope {

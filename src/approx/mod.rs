@@ -22,7 +22,7 @@ pub mod report;
 pub mod tasks;
 
 pub use algorithm::{Iteration, Runner, Settings, Temperature};
-pub use report::{pendulum_grid, run, run_threads, run_with_progress, PendulumGrid, Report};
+pub use report::{pendulum_grid, run, PendulumGrid, Report};
 pub use tasks::TaskName;
 
 /// Iterations per call of [`bench_pendulum`].

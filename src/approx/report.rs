@@ -11,6 +11,8 @@
 use crate::approx::algorithm::{Iteration, Runner, Settings};
 use crate::approx::tasks::{Pendulum, Task};
 use crate::core::error::Error;
+use crate::core::parallel::{resolve_threads, try_fold_runs, Execution};
+use crate::core::ranges;
 use crate::core::termination::Termination;
 use crate::numerics::random::{stream, Gauss};
 use crate::tabular::policy_iteration::mean_ci95;
@@ -106,14 +108,6 @@ pub struct Report {
     pub rollout: Rollout,
 }
 
-/// Runs the experiment of `settings` on one thread.
-///
-/// # Errors
-/// Invalid settings, a Riccati solve that fails.
-pub fn run(settings: &Settings) -> Result<Report, Error> {
-    run_with_progress(settings, |_, _| true)
-}
-
 /// One run's record: per iteration the batch's average reward and the exact
 /// average rewards (LQR), its count of unconverged critic solves, and for
 /// run 0 every iteration and the final runner (for the rollout).
@@ -198,46 +192,37 @@ fn assemble(settings: &Settings, runs: Vec<OneRun>) -> Report {
     }
 }
 
-/// As [`run`], calling `progress(runs_done, iterations_done_in_this_run)`
-/// after every iteration; returning `false` cancels. One thread.
+/// Runs the experiment of `settings` on `exec`'s threads, merged in run
+/// order: the same report for every thread count. Its observer counts
+/// iterations (`runs × iterations` in all): on one thread it hears after every
+/// iteration, on several after each run.
 ///
 /// # Errors
-/// As [`run`], or [`Error::Cancelled`].
-pub fn run_with_progress(
-    settings: &Settings,
-    mut progress: impl FnMut(usize, usize) -> bool,
-) -> Result<Report, Error> {
-    settings.check()?;
-    let runs = (0..settings.runs)
-        .map(|r| one_run(settings, r, |i| progress(r, i)))
-        .collect::<Result<Vec<_>, _>>()?;
-    Ok(assemble(settings, runs))
-}
-
-/// As [`run`], with the runs spread over `threads` threads (0: all cores)
-/// and merged in run order, so the report is bit-identical to [`run`]'s for
-/// every thread count; `progress(runs_done)` after each run, `false` cancels.
-///
-/// # Errors
-/// As [`run`]; of several failing runs, the first in run order;
+/// Invalid settings; `exec`'s threads out of [`ranges::THREADS`]; a Riccati
+/// solve that fails; of several failing runs, the first in run order;
 /// [`Error::Cancelled`].
-pub fn run_threads(
-    settings: &Settings,
-    threads: usize,
-    mut progress: impl FnMut(usize) -> bool,
-) -> Result<Report, Error> {
+pub fn run(settings: &Settings, exec: &mut Execution) -> Result<Report, Error> {
     settings.check()?;
-    let mut runs = Vec::with_capacity(settings.runs);
-    crate::core::parallel::try_fold_runs(
-        settings.runs,
-        threads,
-        1,
-        |r| one_run(settings, r, |_| true),
-        |r, one| {
-            runs.push(one);
-            progress(r + 1)
-        },
-    )?;
+    let threads = ranges::THREADS.check(exec.thread_count())?;
+    let n_it = settings.iterations;
+    let runs = if resolve_threads(threads).min(settings.runs) <= 1 {
+        (0..settings.runs)
+            .map(|r| one_run(settings, r, |i| exec.report(r * n_it + i)))
+            .collect::<Result<Vec<_>, _>>()?
+    } else {
+        let mut runs = Vec::with_capacity(settings.runs);
+        try_fold_runs(
+            settings.runs,
+            threads,
+            1,
+            |r| one_run(settings, r, |_| true),
+            |r, one| {
+                runs.push(one);
+                exec.report((r + 1) * n_it)
+            },
+        )?;
+        runs
+    };
     Ok(assemble(settings, runs))
 }
 

@@ -192,6 +192,12 @@ pub const INITIAL_VARIANCE: Real = real("initial_variance", 1e-6, 1e6, "finite, 
 pub const VARIANCE_FLOOR: Real = real("variance_floor", 1e-9, 1e3, "finite, in [1e-9, 1e3]");
 /// The softmax actor's ridge toward its previous parameters.
 pub const SOFTMAX_RIDGE: Real = real("softmax_ridge", 1e-12, 1.0, "finite, in [1e-12, 1]");
+/// The policy-iteration trust region's search range for η: the accepted η.
+pub const PI_TRUST_ETA: Real = ETA;
+/// The critic's trust-region search range for the standardised η (the
+/// rewards divided by their spread): wider than the accepted η, since it is
+/// in other units.
+pub const CRITIC_TRUST_ETA: Real = real("eta", 1e-8, 1e8, "finite, in [1e-8, 1e8]");
 
 /// `bandit-run` prints every policy.
 pub const BANDIT_OUTPUT: Budget = budget("bandit-run output", "arms × (iterations + 1)", 2_000_000);

@@ -7,7 +7,8 @@ use crate::approx::{
     TaskName,
 };
 use crate::core::error::{short, Error};
-use crate::core::ranges::{self};
+use crate::core::parallel::Execution;
+use crate::core::ranges;
 use serde::{Deserialize, Serialize};
 
 use super::*;
@@ -192,20 +193,13 @@ impl FunctionApproximation {
         Ok(s)
     }
 
-    /// Runs it on `threads` threads (0: all cores), calling
-    /// `progress(runs_done)` after each run (`false` cancels). The report is
-    /// the same for every thread count.
+    /// Runs it on `exec`'s threads ([`approx::run`]): the same report for
+    /// every thread count.
     ///
     /// # Errors
-    /// As [`FunctionApproximation::check`]; a solver's error; [`Error::Cancelled`].
-    pub fn run(
-        &self,
-        threads: usize,
-        progress: impl FnMut(usize) -> bool,
-    ) -> Result<approx::Report, Error> {
-        let s = self.check()?;
-        ranges::THREADS.check(threads)?;
-        approx::run_threads(&s, threads, progress)
+    /// As [`FunctionApproximation::check`]; as [`approx::run`].
+    pub fn run(&self, exec: &mut Execution) -> Result<approx::Report, Error> {
+        approx::run(&self.check()?, exec)
     }
 }
 

@@ -19,9 +19,12 @@
 
 use crate::bandit::regret::{self, Learner};
 use crate::core::error::{printable, Error};
+use crate::core::parallel::Execution;
 use crate::core::ranges::product;
+use crate::core::temperature::Temperature;
+use crate::experiment::tabular::{Env, ModeName, PolicyIteration};
 use crate::tabular::envs::EnvName;
-use crate::tabular::policy_iteration::{self, Fit, Mode, Temperature};
+use crate::tabular::policy_iteration::{Fit, Mode};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
@@ -110,14 +113,8 @@ pub enum Cell {
     },
     /// Mean gain per iteration over `runs` runs.
     PolicyIteration {
-        /// The environment.
-        env: EnvName,
-        /// The solver's settings.
-        config: policy_iteration::Config,
-        /// Iterations per run.
-        iterations: usize,
-        /// Runs.
-        runs: usize,
+        /// The settings.
+        config: PolicyIteration,
     },
 }
 
@@ -209,18 +206,28 @@ impl Grid {
                         for &temperature in &p.temperatures {
                             for &seed in &self.seeds {
                                 for &alpha in &self.alphas {
-                                    out.push(Cell::PolicyIteration {
-                                        env,
-                                        config: policy_iteration::Config {
-                                            alpha,
-                                            temperature,
-                                            mode,
-                                            fit,
-                                            seed,
+                                    let (mode, samples) = match mode {
+                                        Mode::Exact => (ModeName::Exact, None),
+                                        Mode::Sampled { samples } => {
+                                            (ModeName::Sampled, Some(samples))
+                                        }
+                                    };
+                                    let config = PolicyIteration {
+                                        env: Env {
+                                            name: env,
+                                            ..Env::default()
                                         },
-                                        iterations: p.iterations,
+                                        alpha,
+                                        mode,
+                                        samples,
+                                        fit,
+                                        seed,
+                                        iterations: Some(p.iterations),
                                         runs: p.runs,
-                                    });
+                                        ..PolicyIteration::default()
+                                    }
+                                    .with_temperature(temperature)?;
+                                    out.push(Cell::PolicyIteration { config });
                                 }
                             }
                         }
@@ -266,21 +273,8 @@ impl Grid {
                         crate::core::error::check_alpha(*a)?;
                     }
                 }
-                Cell::PolicyIteration {
-                    config,
-                    iterations,
-                    runs,
-                    ..
-                } => {
-                    config.validate()?;
-                    // The same bounds as `policy_iteration::run`.
-                    if !(1..=10_000).contains(iterations) || !(1..=1000).contains(runs) {
-                        return Err(Error::Parameter {
-                            name: "iterations",
-                            value: *iterations as f64,
-                            allowed: "iterations in [1, 10000] and runs in [1, 1000]",
-                        });
-                    }
+                Cell::PolicyIteration { config } => {
+                    config.check()?;
                 }
             }
         }
@@ -300,28 +294,11 @@ impl Cell {
                 regret::regret_threads(config, learner, threads, |_| true)
                     .map_or_else(failed, Outcome::Regret)
             }
-            Cell::PolicyIteration {
-                env,
-                config,
-                iterations,
-                runs,
-            } => {
-                let mdp = env.build();
-                let optimum = match mdp.optimal() {
-                    Ok(o) => o.gain,
-                    Err(e) => return failed(e),
-                };
-                match policy_iteration::run_threads(
-                    &mdp,
-                    *config,
-                    *iterations,
-                    *runs,
-                    threads,
-                    |_| true,
-                ) {
+            Cell::PolicyIteration { config } => {
+                match config.run(&mut Execution::new().threads(threads)) {
                     Ok(out) => Outcome::PolicyIteration {
                         first_run_unconverged: out
-                            .first
+                            .iterations
                             .iter()
                             .enumerate()
                             .filter(|(_, it)| !it.converged)
@@ -329,7 +306,7 @@ impl Cell {
                             .collect(),
                         mean_average_reward: out.mean_average_reward,
                         ci95: out.ci95,
-                        optimal_average_reward: optimum,
+                        optimal_average_reward: out.optimal_average_reward,
                     },
                     Err(e) => failed(e),
                 }

@@ -2,10 +2,12 @@
 //! iteration on it (paper §5.2, Fig. 4).
 
 use crate::core::error::Error;
+use crate::core::parallel::Execution;
 use crate::core::ranges::{self, product};
+use crate::core::temperature::Temperature;
 use crate::tabular::envs::{chain, ChainParams, EnvName, Grid, Preset};
 use crate::tabular::mdp::Mdp;
-use crate::tabular::policy_iteration::{self as pi, Iteration, Mode, Runner, Temperature};
+use crate::tabular::policy_iteration::{self as pi, Checked, Iteration, Mode, Runner};
 use serde::{Deserialize, Serialize};
 
 /// The environment: a named one, optionally with an edited grid.
@@ -254,36 +256,50 @@ impl PolicyIteration {
         self.iterations.unwrap_or(self.env.name.preset().iterations)
     }
 
-    /// The solver's configuration, with the preset filled in.
+    /// How η is chosen: the trust region `epsilon`, or the schedule
+    /// `eta0`/`decay` with the preset filling what is left out.
     ///
     /// # Errors
     /// Both a trust region and a schedule given.
-    pub fn config(&self) -> Result<pi::Config, Error> {
+    pub fn temperature(&self) -> Result<Temperature, Error> {
         let p = self.env.name.preset();
-        let temperature = match (self.epsilon, self.eta0.or(self.decay)) {
-            (Some(_), Some(_)) => {
-                return Err(Error::Settings(
-                    "give either epsilon (trust region) or eta0/decay (schedule), not both".into(),
-                ))
-            }
-            (Some(epsilon), None) => Temperature::TrustRegion { epsilon },
-            (None, _) => Temperature::Schedule {
+        match (self.epsilon, self.eta0.or(self.decay)) {
+            (Some(_), Some(_)) => Err(Error::Settings(
+                "give either epsilon (trust region) or eta0/decay (schedule), not both".into(),
+            )),
+            (Some(epsilon), None) => Ok(Temperature::trust_region(epsilon)),
+            (None, _) => Ok(Temperature::Schedule {
                 eta0: self.eta0.unwrap_or(p.eta0),
                 decay: self.decay.unwrap_or(p.decay),
-            },
+            }),
+        }
+    }
+
+    /// These settings with the temperature `t` (a fixed η is the schedule
+    /// with decay 1).
+    ///
+    /// # Errors
+    /// A trust region with a decay: policy iteration's trust region is constant.
+    pub fn with_temperature(self, t: Temperature) -> Result<PolicyIteration, Error> {
+        let (eta0, decay, epsilon) = match t {
+            Temperature::Fixed { eta } => (Some(eta), Some(1.0), None),
+            Temperature::Schedule { eta0, decay } => (Some(eta0), Some(decay), None),
+            Temperature::TrustRegion {
+                epsilon,
+                decay,
+                epsilon_min,
+            } if decay == 1.0 && epsilon_min <= epsilon => (None, None, Some(epsilon)),
+            Temperature::TrustRegion { .. } => {
+                return Err(Error::Settings(
+                    "policy iteration's trust region has no decay: give decay 1".into(),
+                ))
+            }
         };
-        let mode = match self.mode {
-            ModeName::Exact => Mode::Exact,
-            ModeName::Sampled => Mode::Sampled {
-                samples: self.samples.unwrap_or(p.samples),
-            },
-        };
-        Ok(pi::Config {
-            alpha: self.alpha,
-            temperature,
-            mode,
-            fit: self.fit,
-            seed: self.seed,
+        Ok(PolicyIteration {
+            eta0,
+            decay,
+            epsilon,
+            ..self
         })
     }
 
@@ -291,37 +307,52 @@ impl PolicyIteration {
     ///
     /// # Errors
     /// The first parameter out of range or budget exceeded.
-    pub fn check(&self) -> Result<(pi::Config, Mdp), Error> {
-        let cfg = self.config()?;
-        ranges::ALPHA.check(cfg.alpha)?;
-        match cfg.temperature {
-            Temperature::Schedule { eta0, decay } => {
-                ranges::ETA0.check(eta0)?;
-                ranges::DECAY.check(decay)?;
+    pub fn check(&self) -> Result<Checked, Error> {
+        self.check_on(self.env.build()?)
+    }
+
+    /// As [`PolicyIteration::check`], on `mdp` instead of the environment's
+    /// MDP (whose preset still fills the fields left out).
+    ///
+    /// # Errors
+    /// As [`PolicyIteration::check`].
+    pub fn check_on(&self, mdp: Mdp) -> Result<Checked, Error> {
+        let p = self.env.name.preset();
+        let temperature = self.temperature()?;
+        let alpha = ranges::ALPHA.check(self.alpha)?;
+        temperature.check(ranges::EPSILON)?;
+        let iterations = ranges::ITERATIONS.check(self.iterations())?;
+        let runs = ranges::RUNS.check(self.runs)?;
+        let (n, it) = (runs as u64, iterations as u64);
+        let mode = match self.mode {
+            ModeName::Exact => Mode::Exact,
+            ModeName::Sampled => {
+                let samples = ranges::SAMPLES.check(self.samples.unwrap_or(p.samples))?;
+                // A batch is `samples` transitions, then at most `samples` more
+                // back to the start state.
+                ranges::SAMPLED_TRANSITIONS.check(product(&[n, it, 2 * samples as u64]))?;
+                Mode::Sampled { samples }
             }
-            Temperature::TrustRegion { epsilon } => {
-                ranges::EPSILON.check(epsilon)?;
-            }
-        }
-        let iterations = ranges::ITERATIONS.check(self.iterations())? as u64;
-        let runs = ranges::RUNS.check(self.runs)? as u64;
-        if let Mode::Sampled { samples } = cfg.mode {
-            ranges::SAMPLES.check(samples)?;
-            // A batch is `samples` transitions, then at most `samples` more
-            // back to the start state.
-            ranges::SAMPLED_TRANSITIONS.check(product(&[runs, iterations, 2 * samples as u64]))?;
-        }
-        let mdp = self.env.build()?;
+        };
         let (s, a) = (mdp.states() as u64, mdp.actions() as u64);
         // A trust-region step runs up to MAX_TRUST_EVALS inner solves.
-        let solves = match cfg.temperature {
-            Temperature::Schedule { .. } => 1,
-            Temperature::TrustRegion { .. } => u64::from(crate::tabular::dual::MAX_TRUST_EVALS),
+        let solves = if temperature.is_trust_region() {
+            u64::from(crate::tabular::dual::MAX_TRUST_EVALS)
+        } else {
+            1
         };
-        ranges::PI_WORK.check(product(&[runs, iterations, solves, s, s, s]))?;
-        ranges::PI_OUTPUT.check(product(&[iterations, s, a]))?;
-        cfg.validate()?;
-        Ok((cfg, mdp))
+        ranges::PI_WORK.check(product(&[n, it, solves, s, s, s]))?;
+        ranges::PI_OUTPUT.check(product(&[it, s, a]))?;
+        Ok(Checked {
+            mdp,
+            alpha,
+            temperature,
+            mode,
+            fit: self.fit,
+            seed: self.seed,
+            iterations,
+            runs,
+        })
     }
 
     /// A runner for stepping one run (the page's animation).
@@ -329,32 +360,19 @@ impl PolicyIteration {
     /// # Errors
     /// As [`PolicyIteration::check`].
     pub fn runner(&self) -> Result<Runner, Error> {
-        let (cfg, mdp) = self.check()?;
-        Runner::new(mdp, cfg)
+        Ok(Runner::new(&self.check()?, 0))
     }
 
-    /// Runs it, calling `progress(runs_done)` after each run (`false` cancels).
+    /// Runs it on `exec`'s threads, telling its observer after each run: the
+    /// same report for every thread count.
     ///
     /// # Errors
-    /// As [`PolicyIteration::check`]; a solver's error; [`Error::Cancelled`].
-    pub fn run(&self, progress: impl FnMut(usize) -> bool) -> Result<PolicyIterationReport, Error> {
-        self.run_threads(1, progress)
-    }
-
-    /// As [`PolicyIteration::run`], the runs on `threads` threads (0: all
-    /// cores), merged in run order: the same report for every thread count.
-    ///
-    /// # Errors
-    /// As [`PolicyIteration::run`], or `threads` out of [`ranges::THREADS`].
-    pub fn run_threads(
-        &self,
-        threads: usize,
-        progress: impl FnMut(usize) -> bool,
-    ) -> Result<PolicyIterationReport, Error> {
-        let (cfg, mdp) = self.check()?;
-        ranges::THREADS.check(threads)?;
-        let optimum = mdp.optimal()?;
-        let out = pi::run_threads(&mdp, cfg, self.iterations(), self.runs, threads, progress)?;
+    /// As [`PolicyIteration::check`]; as [`pi::run`].
+    pub fn run(&self, exec: &mut Execution) -> Result<PolicyIterationReport, Error> {
+        let cfg = self.check()?;
+        let optimum = cfg.mdp().optimal()?;
+        let out = pi::run(&cfg, exec)?;
+        let mdp = cfg.mdp();
         Ok(PolicyIterationReport {
             optimal_average_reward: optimum.gain,
             states: mdp.states(),

@@ -17,31 +17,16 @@
 //!
 //! `average_reward` is always the exact gain of the new policy under the true model.
 
-use crate::core::error::{check_alpha, check_range, Error};
+use crate::core::error::Error;
+use crate::core::parallel::Execution;
+use crate::core::ranges;
+use crate::core::temperature::{Step, Temperature};
 use crate::core::termination::Termination;
 use crate::numerics::random::{categorical, Stream};
 use crate::tabular::dual::{max_abs, Dual, Pair, Solution};
 use crate::tabular::mdp::{Mdp, Outcome};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
-
-/// How η is chosen at iteration `i`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
-pub enum Temperature {
-    /// `η_i = η₀ aⁱ` (a = 1: fixed η).
-    Schedule {
-        /// η₀.
-        eta0: f64,
-        /// a.
-        decay: f64,
-    },
-    /// `D_α(ρ‖ρ₀) ≤ ε` with η optimised.
-    TrustRegion {
-        /// ε.
-        epsilon: f64,
-    },
-}
 
 /// Exact (model known) or sampled (Algorithm 1 as written).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -86,55 +71,53 @@ pub enum Fit {
     Ml,
 }
 
-/// The range η may take, in schedules and in the trust-region search.
-pub const ETA_RANGE: (f64, f64) = (1e-6, 1e6);
-
-/// A run's settings.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Config {
-    /// The divergence's α.
-    pub alpha: f64,
-    /// How η is chosen.
-    pub temperature: Temperature,
-    /// Exact or sampled.
-    pub mode: Mode,
-    /// Seed of the sampled mode's streams.
-    pub seed: u64,
-    /// The sampled mode's policy fit (ignored in exact mode).
-    #[serde(default)]
-    pub fit: Fit,
+/// Policy iteration checked against [`crate::core::ranges`], the presets
+/// filled in: what the solver takes. Built only by
+/// [`crate::experiment::PolicyIteration::check`] (or `check_on` for an MDP of one's own).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Checked {
+    pub(crate) mdp: Mdp,
+    pub(crate) alpha: f64,
+    pub(crate) temperature: Temperature,
+    pub(crate) mode: Mode,
+    pub(crate) fit: Fit,
+    pub(crate) seed: u64,
+    pub(crate) iterations: usize,
+    pub(crate) runs: usize,
 }
 
-impl Config {
-    /// # Errors
-    /// Names the parameter out of range.
-    pub fn validate(&self) -> Result<(), Error> {
-        check_alpha(self.alpha)?;
-        match self.temperature {
-            Temperature::Schedule { eta0, decay } => {
-                check_range(
-                    "eta0",
-                    eta0,
-                    ETA_RANGE.0,
-                    ETA_RANGE.1,
-                    "finite, in [1e-6, 1e6]",
-                )?;
-                check_range("decay", decay, 0.01, 1.0, "finite, in [0.01, 1]")?;
-            }
-            Temperature::TrustRegion { epsilon } => {
-                check_range("epsilon", epsilon, 1e-9, 100.0, "finite, in [1e-9, 100]")?;
-            }
-        }
-        if let Mode::Sampled { samples } = self.mode {
-            if !(10..=10_000_000).contains(&samples) {
-                return Err(Error::Parameter {
-                    name: "samples",
-                    value: samples as f64,
-                    allowed: "an integer in [10, 10000000]",
-                });
-            }
-        }
-        Ok(())
+impl Checked {
+    /// The MDP being solved.
+    pub fn mdp(&self) -> &Mdp {
+        &self.mdp
+    }
+    /// The divergence's α.
+    pub fn alpha(&self) -> f64 {
+        self.alpha
+    }
+    /// How η is chosen per iteration.
+    pub fn temperature(&self) -> Temperature {
+        self.temperature
+    }
+    /// Exact or sampled.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+    /// The sampled mode's policy fit.
+    pub fn fit(&self) -> Fit {
+        self.fit
+    }
+    /// Seed of the sampled mode's streams.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+    /// Iterations per run.
+    pub fn iterations(&self) -> usize {
+        self.iterations
+    }
+    /// Independent runs.
+    pub fn runs(&self) -> usize {
+        self.runs
     }
 }
 
@@ -177,8 +160,7 @@ pub struct Iteration {
 /// A running policy iteration: state that lives across animation frames.
 #[derive(Debug, Clone)]
 pub struct Runner {
-    mdp: Mdp,
-    cfg: Config,
+    cfg: Checked,
     policy: Vec<f64>,
     values: Vec<f64>,
     /// λ of the last applied step.
@@ -193,38 +175,25 @@ pub struct Runner {
 }
 
 impl Runner {
-    /// Starts from the uniform policy.
-    ///
-    /// # Errors
-    /// An invalid configuration.
-    pub fn new(mdp: Mdp, cfg: Config) -> Result<Runner, Error> {
-        cfg.validate()?;
-        Ok(Runner {
+    /// Run `run` from the uniform policy, its samples drawn from stream
+    /// `run` of the seed.
+    pub fn new(cfg: &Checked, run: u64) -> Runner {
+        let mdp = &cfg.mdp;
+        Runner {
             policy: mdp.uniform_policy(),
             values: vec![0.0; mdp.states()],
             lambda: 0.0,
             warm: vec![0.0; mdp.states()],
             eta: 1.0,
             iteration: 0,
-            rng: Stream::new(cfg.seed, 0),
-            mdp,
-            cfg,
-        })
-    }
-
-    /// As [`Runner::new`], with the samples of run `run` drawn from stream `run`.
-    ///
-    /// # Errors
-    /// An invalid configuration.
-    pub fn for_run(mdp: Mdp, cfg: Config, run: u64) -> Result<Runner, Error> {
-        let mut r = Runner::new(mdp, cfg)?;
-        r.rng = Stream::new(cfg.seed, run);
-        Ok(r)
+            rng: Stream::new(cfg.seed, run),
+            cfg: cfg.clone(),
+        }
     }
 
     /// The MDP being solved.
     pub fn mdp(&self) -> &Mdp {
-        &self.mdp
+        &self.cfg.mdp
     }
     /// The current policy, flat `S × A`.
     pub fn policy(&self) -> &[f64] {
@@ -245,9 +214,8 @@ impl Runner {
             Mode::Sampled { samples } => self.sampled_pairs(samples),
         };
         let alpha = self.cfg.alpha;
-        let (eta, sol) = match self.cfg.temperature {
-            Temperature::Schedule { eta0, decay } => {
-                let eta = (eta0 * decay.powi(self.iteration as i32)).max(ETA_RANGE.0);
+        let (eta, sol) = match self.cfg.temperature.at(self.iteration) {
+            Step::Eta(eta) => {
                 // No V to start from yet: see `Dual::solve_cold`. (A sampled
                 // batch's ρ₀ need not be stationary under its model when its
                 // last cycle did not close, so r = 1 is not always feasible
@@ -260,8 +228,9 @@ impl Runner {
                 };
                 (eta, sol)
             }
-            Temperature::TrustRegion { epsilon } => {
-                dual.solve_trust_region(alpha, epsilon, &self.warm, ETA_RANGE, self.eta)
+            Step::TrustRegion(epsilon) => {
+                let search = (ranges::PI_TRUST_ETA.min, ranges::PI_TRUST_ETA.max);
+                dual.solve_trust_region(alpha, epsilon, &self.warm, search, self.eta)
             }
         };
         self.iteration += 1;
@@ -279,7 +248,7 @@ impl Runner {
             let base: Vec<f64> = dual.pairs().iter().map(|p| p.base).collect();
             (base, 0.0)
         };
-        let (s_n, a_n) = (self.mdp.states(), self.mdp.actions());
+        let (s_n, a_n) = (self.cfg.mdp.states(), self.cfg.mdp.actions());
         let mut rho = vec![0.0; s_n * a_n];
         for (p, &r) in dual.pairs().iter().zip(&rho_pairs) {
             rho[p.state * a_n + p.action] = r;
@@ -299,7 +268,7 @@ impl Runner {
             policy: self.policy.clone(),
             divergence,
             rho,
-            average_reward: self.mdp.gain(&self.policy)?,
+            average_reward: self.cfg.mdp.gain(&self.policy)?,
             newton_steps: sol.newton_steps,
             evaluations: sol.evaluations,
             flow_residual: max_abs(&flow),
@@ -313,7 +282,7 @@ impl Runner {
     /// The new policy from a converged solve: ρ's rows in exact mode (where
     /// ρ = ρ₀ w over every pair with π₀ > 0), the chosen [`Fit`] in sampled mode.
     fn apply(&mut self, dual: &Dual, sol: &Solution) {
-        let a_n = self.mdp.actions();
+        let a_n = self.cfg.mdp.actions();
         let proximal =
             matches!(self.cfg.mode, Mode::Sampled { .. }) && self.cfg.fit == Fit::Proximal;
         // Per pair: the weight to multiply π₀ by (proximal) or ρ itself.
@@ -357,8 +326,8 @@ impl Runner {
 
     /// ρ₀ = μ₀ π₀ with the true model.
     fn exact_pairs(&self) -> Result<Dual, Error> {
-        let mu = self.mdp.stationary(&self.policy)?;
-        let a_n = self.mdp.actions();
+        let mu = self.cfg.mdp.stationary(&self.policy)?;
+        let a_n = self.cfg.mdp.actions();
         let mut pairs = Vec::new();
         for (s, &m) in mu.iter().enumerate() {
             for a in 0..a_n {
@@ -368,8 +337,9 @@ impl Runner {
                         state: s,
                         action: a,
                         base,
-                        reward: self.mdp.rewards()[s * a_n + a],
+                        reward: self.cfg.mdp.rewards()[s * a_n + a],
                         next: self
+                            .cfg
                             .mdp
                             .outcomes(s, a)
                             .iter()
@@ -380,7 +350,7 @@ impl Runner {
             }
         }
         normalise(&mut pairs);
-        Ok(Dual::new(self.mdp.states(), pairs))
+        Ok(Dual::new(self.cfg.mdp.states(), pairs))
     }
 
     /// The empirical model of a batch: `samples` transitions from the start
@@ -401,20 +371,20 @@ impl Runner {
     /// that has not closed after `samples` more transitions (a policy that
     /// no longer returns to the start) is kept as it is.
     fn sampled_pairs(&mut self, samples: usize) -> Dual {
-        let (s_n, a_n) = (self.mdp.states(), self.mdp.actions());
+        let (s_n, a_n) = (self.cfg.mdp.states(), self.cfg.mdp.actions());
         // counts[(s, a)] -> (n, Σ r, next-state counts)
         let mut count = vec![0u32; s_n * a_n];
         let mut reward = vec![0.0; s_n * a_n];
         let mut next: Vec<Vec<(usize, u32)>> = vec![Vec::new(); s_n * a_n];
         let mut cdf_a = vec![0.0; a_n];
-        let start = self.mdp.start();
+        let start = self.cfg.mdp.start();
         let mut s = start;
         let mut taken = 0;
         while taken < samples || (s != start && taken < 2 * samples) {
             taken += 1;
             crate::numerics::random::cumulative(&self.policy[s * a_n..(s + 1) * a_n], &mut cdf_a);
             let a = categorical(&cdf_a, &mut self.rng);
-            let o = pick_outcome(self.mdp.outcomes(s, a), &mut self.rng);
+            let o = pick_outcome(self.cfg.mdp.outcomes(s, a), &mut self.rng);
             let i = s * a_n + a;
             count[i] += 1;
             reward[i] += o.reward;
@@ -516,62 +486,19 @@ pub struct Runs {
     pub ci95: Vec<f64>,
 }
 
-/// Runs `runs` independent runs of `iterations` each (run `r` samples from
-/// stream `r` of the seed).
+/// Runs `cfg.runs()` independent runs of `cfg.iterations()` each (run `r`
+/// samples from stream `r` of the seed), on `exec`'s threads, merged in run
+/// order: bit-identical for every thread count.
 ///
 /// # Errors
-/// An invalid configuration, `iterations` outside [1, 10000], `runs` outside
-/// [1, 1000], or a step's error.
-pub fn run(mdp: &Mdp, cfg: Config, iterations: usize, runs: usize) -> Result<Runs, Error> {
-    run_with_progress(mdp, cfg, iterations, runs, |_| true)
-}
-
-/// As [`run`], calling `progress(runs_done)` after each run; `false` cancels.
-/// One thread (see [`run_threads`]).
-///
-/// # Errors
-/// As [`run`], or [`Error::Cancelled`].
-pub fn run_with_progress(
-    mdp: &Mdp,
-    cfg: Config,
-    iterations: usize,
-    runs: usize,
-    progress: impl FnMut(usize) -> bool,
-) -> Result<Runs, Error> {
-    run_threads(mdp, cfg, iterations, runs, 1, progress)
-}
-
-/// As [`run_with_progress`], with the runs spread over `threads` threads (0:
-/// all cores), merged in run order: bit-identical for every thread count.
-///
-/// # Errors
-/// As [`run_with_progress`]; of several failing runs, the first in run order.
-pub fn run_threads(
-    mdp: &Mdp,
-    cfg: Config,
-    iterations: usize,
-    runs: usize,
-    threads: usize,
-    mut progress: impl FnMut(usize) -> bool,
-) -> Result<Runs, Error> {
-    if !(1..=10_000).contains(&iterations) {
-        return Err(Error::Parameter {
-            name: "iterations",
-            value: iterations as f64,
-            allowed: "an integer in [1, 10000]",
-        });
-    }
-    if !(1..=1000).contains(&runs) {
-        return Err(Error::Parameter {
-            name: "runs",
-            value: runs as f64,
-            allowed: "an integer in [1, 1000]",
-        });
-    }
-    cfg.validate()?;
+/// `exec`'s threads out of [`ranges::THREADS`]; a step's error (of several
+/// failing runs, the first in run order); [`Error::Cancelled`].
+pub fn run(cfg: &Checked, exec: &mut Execution) -> Result<Runs, Error> {
+    let threads = ranges::THREADS.check(exec.thread_count())?;
+    let (iterations, runs) = (cfg.iterations, cfg.runs);
     // Run r: its gain per iteration, and every iteration for run 0.
     let one = |r: usize| -> Result<(Vec<f64>, Vec<Iteration>), Error> {
-        let mut runner = Runner::for_run(mdp.clone(), cfg, r as u64)?;
+        let mut runner = Runner::new(cfg, r as u64);
         let mut gains = Vec::with_capacity(iterations);
         let mut its = Vec::new();
         for _ in 0..iterations {
@@ -592,7 +519,7 @@ pub fn run_threads(
         if r == 0 {
             first = its;
         }
-        progress(r + 1)
+        exec.report(r + 1)
     })?;
     let (mean, ci95) = gains.iter().map(|g| mean_ci95(g)).unzip();
     Ok(Runs {

@@ -7,6 +7,7 @@
 use eppo::approx::{self, TaskName};
 use eppo::bandit::regret::Curve;
 use eppo::bandit::Regime;
+use eppo::core::parallel::Execution;
 use eppo::experiment::{BanditRun, PolicyIteration, Regret};
 pub use eppo::experiment::{
     FIG1_ALPHAS, FIG1_ITERATIONS, FIG2_ALPHAS, FIG3_HORIZONS, FIG4_ALPHAS, SWEEP_ALPHAS,
@@ -134,7 +135,7 @@ pub fn compute(quick: bool, seed: u64) -> Result<Figures, Error> {
                         seed,
                         ..PolicyIteration::fig4(env, alpha)
                     }
-                    .run_threads(0, |_| true)?;
+                    .run(&mut Execution::new().threads(0))?;
                     optimum = r.optimal_average_reward;
                     Ok((r.mean_average_reward, r.ci95))
                 })
@@ -155,7 +156,7 @@ pub fn compute(quick: bool, seed: u64) -> Result<Figures, Error> {
                 .map(|&alpha| {
                     let s = fa_settings(task, alpha, quick, seed);
                     runs = s.runs;
-                    let r = approx::run_threads(&s, 0, |_| true)?;
+                    let r = approx::run(&s, &mut Execution::new().threads(0))?;
                     Ok(match r.optimal_average_reward {
                         Some(j_star) => {
                             let b = &r.summary.exact_average_reward_mean;

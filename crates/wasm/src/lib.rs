@@ -7,12 +7,14 @@
 
 use eppo::approx;
 use eppo::bandit::regret::CurveAccumulator;
+use eppo::core::parallel::Execution;
 use eppo::experiment::{self, Arms, BanditRun, BanditStep, Divergence, Env, GeneratorCurve};
 use eppo::experiment::{PolicyIteration as Settings, Regret};
 use eppo::tabular::policy_iteration::Runner;
 use eppo::Error;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
+use std::sync::atomic::{AtomicBool, Ordering};
 use wasm_bindgen::prelude::*;
 use wasm_bindgen::JsCast;
 
@@ -75,6 +77,26 @@ fn thrown(e: &JsValue) -> String {
     }
     e.as_string()
         .unwrap_or_else(|| "it threw a value that is not an Error".into())
+}
+
+/// Runs `f` with an [`Execution`] whose observer calls the progress callback
+/// built from `progress` (see [`with_progress`]); the callback returning
+/// `false` sets the cancel flag.
+fn with_execution<T>(
+    progress: &JsValue,
+    f: impl FnOnce(&mut Execution) -> Result<T, Error>,
+) -> Result<T, Error> {
+    with_progress(progress, |p| {
+        let stop = AtomicBool::new(false);
+        let mut exec = Execution::new()
+            .observe(|done| {
+                if !p(done) {
+                    stop.store(true, Ordering::Relaxed);
+                }
+            })
+            .cancel_on(&stop);
+        f(&mut exec)
+    })
 }
 
 /// Runs `f` with a progress callback built from the JS value `progress`
@@ -320,7 +342,7 @@ impl PolicyIteration {
 #[wasm_bindgen(js_name = learningCurve)]
 pub fn learning_curve(settings: JsValue, progress: JsValue) -> Result<JsValue, JsError> {
     let s: Settings = from_js("learningCurve", settings)?;
-    to_js(&with_progress(&progress, |p| s.run(p))?)
+    to_js(&with_execution(&progress, |exec| s.run(exec))?)
 }
 
 /// Algorithm 1 with function approximation: the settings of
@@ -333,11 +355,7 @@ pub fn learning_curve(settings: JsValue, progress: JsValue) -> Result<JsValue, J
 #[wasm_bindgen(js_name = faRun)]
 pub fn fa_run(settings: JsValue, progress: JsValue) -> Result<JsValue, JsError> {
     let s: approx::Settings = from_js("faRun", settings)?;
-    s.check()?;
-    let per_run = s.iterations;
-    to_js(&with_progress(&progress, |p| {
-        approx::run_with_progress(&s, |run, i| p(run * per_run + i))
-    })?)
+    to_js(&with_execution(&progress, |exec| approx::run(&s, exec))?)
 }
 
 /// A running function-approximation experiment (its first run), stepped by
