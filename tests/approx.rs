@@ -4,9 +4,11 @@
 //! the learning results the defaults are published with.
 
 use eppo::approx::actor::{Gaussian, Softmax, SOFTMAX_RIDGE};
-use eppo::approx::critic::{SampleDual, Temperature as CriticTemperature, Unknowns};
+use eppo::approx::critic::{SampleDual, Unknowns};
 use eppo::approx::tasks::{angle_normalize, lyapunov, Lqr, Pendulum};
 use eppo::approx::{Runner, Settings, TaskName, Temperature};
+use eppo::core::parallel::Execution;
+use eppo::core::temperature::Step;
 use eppo::numerics::random::{stream, Gauss};
 use eppo::tabular::dual::{Dual, Pair};
 use eppo::tabular::envs::EnvName;
@@ -94,7 +96,7 @@ fn critic_solve_reaches_the_trust_region_and_stationarity() {
     let (dphi, rewards) = batch(n, d, 3);
     for &alpha in &ALPHAS {
         let mut dual = SampleDual::new(&dphi, &rewards, d).unwrap();
-        let sol = dual.solve(alpha, CriticTemperature::TrustRegion(0.1), &[0.0; 4], None);
+        let sol = dual.solve(alpha, Step::TrustRegion(0.1), &[0.0; 4], None);
         assert!(sol.termination.converged(), "alpha {alpha}: {sol:?}");
         assert!(
             (sol.divergence - 0.1).abs() < 1e-7,
@@ -107,7 +109,7 @@ fn critic_solve_reaches_the_trust_region_and_stationarity() {
             let flow: f64 = (0..n).map(|t| sol.rho[t] * dphi[t * d + j]).sum();
             assert!(flow.abs() < 1e-5, "alpha {alpha}: flow {j} = {flow}");
         }
-        let fixed = dual.solve(alpha, CriticTemperature::Fixed(sol.eta), &sol.w, None);
+        let fixed = dual.solve(alpha, Step::Eta(sol.eta), &sol.w, None);
         assert!(fixed.termination.converged());
         // At the trust region's η, the fixed-η solve is the same point.
         for (a, b) in fixed.w.iter().zip(&sol.w) {
@@ -513,24 +515,20 @@ fn one_hot_frozenlake_learning_curve_lies_in_the_tabular_ml_band() {
     // 0.0040, 0.0055, 0.0033, 0.0032), FA 0.0030, 0.0178, 0.0991, 0.1139,
     // 0.1140; the optimum is 0.1155.
     let env = EnvName::Frozenlake;
-    let (mdp, p) = (env.build(), env.preset());
-    let cfg = pi::Config {
-        alpha: 1.0,
-        temperature: pi::Temperature::Schedule {
-            eta0: p.eta0,
-            decay: p.decay,
-        },
-        mode: pi::Mode::Sampled { samples: p.samples },
-        seed: 0,
+    let p = env.preset();
+    let cfg = eppo::experiment::PolicyIteration {
         fit: pi::Fit::Ml,
-    };
+        ..eppo::experiment::PolicyIteration::fig4(env, 1.0)
+    }
+    .check()
+    .unwrap();
     let mut s = Settings::for_task(TaskName::Frozenlake);
     s.model_expectation = true;
     s.whole_cycles = true;
     s.softmax_ridge = 1e-12;
     assert_eq!(
         (s.alpha, s.samples, s.iterations, s.runs),
-        (cfg.alpha, p.samples, p.iterations, p.runs)
+        (cfg.alpha(), p.samples, p.iterations, p.runs)
     );
     assert_eq!(
         s.temperature,
@@ -547,7 +545,7 @@ fn one_hot_frozenlake_learning_curve_lies_in_the_tabular_ml_band() {
     let mut coupled = 0;
     let mut revived = 0.0f64;
     for r in 0..runs {
-        let mut t = pi::Runner::for_run(mdp.clone(), cfg, r as u64 + 1).unwrap();
+        let mut t = pi::Runner::new(&cfg, r as u64 + 1);
         let mut f = Runner::new(&s, r as u64).unwrap();
         let mut together = true;
         for i in 0..its {
@@ -716,7 +714,7 @@ fn report_serialises_runs_bands_and_a_replayable_rollout() {
     let mut s = Settings::for_task(TaskName::Lqr1);
     s.runs = 3;
     s.iterations = 4;
-    let rep = eppo::approx::run(&s).unwrap();
+    let rep = eppo::approx::run(&s, &mut Execution::new()).unwrap();
     assert_eq!(rep.iterations.len(), 4);
     assert_eq!(rep.summary.exact_average_reward_mean.mean.len(), 4);
     assert!(rep.summary.exact_average_reward_mean.ci95[3].unwrap() > 0.0);
@@ -751,7 +749,7 @@ fn report_serialises_runs_bands_and_a_replayable_rollout() {
     // The pendulum rollout replays with the gymnasium step.
     let mut s = Settings::for_task(TaskName::Pendulum);
     (s.runs, s.iterations, s.samples) = (1, 1, 500);
-    let rep = eppo::approx::run(&s).unwrap();
+    let rep = eppo::approx::run(&s, &mut Execution::new()).unwrap();
     let p = Pendulum::default();
     assert_eq!(rep.rollout.steps[0].state, vec![std::f64::consts::PI, 0.0]);
     for w in rep.rollout.steps.windows(2) {
@@ -760,7 +758,7 @@ fn report_serialises_runs_bands_and_a_replayable_rollout() {
     }
     // Bad settings are refused before anything runs.
     s.samples = 0;
-    assert!(eppo::approx::run(&s).is_err());
+    assert!(eppo::approx::run(&s, &mut Execution::new()).is_err());
 }
 
 /// Runs on threads are merged in run order: the same report as one thread,
@@ -773,12 +771,13 @@ fn threaded_runs_equal_the_serial_report_and_the_grid_has_its_axes() {
         runs: 3,
         ..Settings::for_task(TaskName::Lqr1)
     };
-    let serial = serde_json::to_string(&eppo::approx::run(&s).unwrap()).unwrap();
-    let threaded =
-        serde_json::to_string(&eppo::approx::run_threads(&s, 2, |_| true).unwrap()).unwrap();
-    assert_eq!(serial, threaded);
+    let serial =
+        serde_json::to_string(&eppo::approx::run(&s, &mut Execution::new()).unwrap()).unwrap();
+    let threaded = eppo::approx::run(&s, &mut Execution::new().threads(2)).unwrap();
+    assert_eq!(serial, serde_json::to_string(&threaded).unwrap());
+    let stop = std::sync::atomic::AtomicBool::new(true);
     assert!(matches!(
-        eppo::approx::run_threads(&s, 1, |_| false),
+        eppo::approx::run(&s, &mut Execution::new().cancel_on(&stop)),
         Err(eppo::Error::Cancelled)
     ));
     let p = Settings {

@@ -2,13 +2,15 @@
 //! over the α slider, the sampled fits against the paper's Fig. 4, and the
 //! regressions of issue 13 (natively and under Node).
 
+use eppo::core::parallel::Execution;
 use eppo::core::termination::Termination;
+use eppo::experiment::{ModeName, PolicyIteration};
 use eppo::tabular::dual::{
     Dual, Pair, MAX_EVALUATIONS, MAX_NEWTON, MAX_TRUST_EVALS, MAX_TRUST_EVALUATIONS,
 };
 use eppo::tabular::envs::EnvName;
 use eppo::tabular::mdp::Mdp;
-use eppo::tabular::policy_iteration::{run, Config, Fit, Iteration, Mode, Runner, Temperature};
+use eppo::tabular::policy_iteration::{Fit, Iteration, Runner};
 use wasm_bindgen_test::wasm_bindgen_test;
 
 /// The exact dual of `policy` on `mdp` (ρ₀ = μπ), as policy iteration builds it.
@@ -36,18 +38,34 @@ fn dual_of(mdp: &Mdp, policy: &[f64]) -> Dual {
     Dual::new(mdp.states(), pairs)
 }
 
-fn schedule(name: EnvName, alpha: f64, mode: Mode, fit: Fit) -> Config {
-    let p = name.preset();
-    Config {
-        alpha,
-        temperature: Temperature::Schedule {
-            eta0: p.eta0,
-            decay: p.decay,
-        },
+/// The environment's Appendix B schedule in `mode` with `fit`, seed 0.
+fn schedule(name: EnvName, alpha: f64, mode: ModeName, fit: Fit) -> PolicyIteration {
+    PolicyIteration {
         mode,
-        seed: 0,
         fit,
+        ..PolicyIteration::exact(name, alpha)
     }
+}
+
+/// The constant trust region `D_α ≤ epsilon` in exact mode.
+fn trust_region(name: EnvName, alpha: f64, epsilon: f64) -> PolicyIteration {
+    PolicyIteration {
+        epsilon: Some(epsilon),
+        eta0: None,
+        decay: None,
+        ..PolicyIteration::exact(name, alpha)
+    }
+}
+
+/// Every iteration of the first run of `n` iterations.
+fn first(s: PolicyIteration, n: usize) -> Vec<Iteration> {
+    PolicyIteration {
+        iterations: Some(n),
+        ..s
+    }
+    .run(&mut Execution::new())
+    .unwrap()
+    .iterations
 }
 
 /// Central differences of G and of ∂G/∂V match the analytic gradient and
@@ -149,12 +167,10 @@ fn exact_steps_over_the_alpha_slider_are_certified() {
         -100.0, -50.0, -20.0, -10.0, -5.0, -3.0, 3.0, 5.0, 10.0, 20.0, 50.0, 100.0,
     ];
     for name in EnvName::ALL {
-        let mdp = name.build();
         for alpha in alphas {
             let n = name.preset().iterations;
             let tol = if f64::abs(alpha) <= 20.0 { 1e-9 } else { 1e-7 };
-            let cfg = schedule(name, alpha, Mode::Exact, Fit::Proximal);
-            let its = run(&mdp, cfg, n, 1).unwrap().first;
+            let its = first(schedule(name, alpha, ModeName::Exact, Fit::Proximal), n);
             let label = format!("{name:?} α={alpha}");
             let applied = certified(&label, &its, tol);
             assert_eq!(applied, n, "{label}: {applied} of {n} applied");
@@ -171,8 +187,8 @@ fn exact_steps_over_the_alpha_slider_are_certified() {
 fn a_cold_first_step_is_cheap_and_certified() {
     let name = EnvName::Cliffwalking;
     for (alpha, most) in [(-5.0, 40), (-3.0, 20)] {
-        let cfg = schedule(name, alpha, Mode::Exact, Fit::Proximal);
-        let mut runner = Runner::new(name.build(), cfg).unwrap();
+        let cfg = schedule(name, alpha, ModeName::Exact, Fit::Proximal);
+        let mut runner = cfg.runner().unwrap();
         let its: Vec<Iteration> = (0..3).map(|_| runner.step().unwrap()).collect();
         let label = format!("cliffwalking α={alpha}");
         assert_eq!(certified(&label, &its, 1e-9), 3, "{label}");
@@ -195,14 +211,7 @@ fn epsilon_elimination_removes_actions_for_good() {
     let name = EnvName::Chain;
     let mdp = name.build();
     let best = mdp.optimal().unwrap().gain;
-    let its = run(
-        &mdp,
-        schedule(name, 10.0, Mode::Exact, Fit::Proximal),
-        30,
-        1,
-    )
-    .unwrap()
-    .first;
+    let its = first(schedule(name, 10.0, ModeName::Exact, Fit::Proximal), 30);
     assert_eq!(certified("chain α=10", &its, 1e-9), 30);
     let k = mdp.actions();
     let mut removed = Vec::new();
@@ -235,27 +244,16 @@ fn epsilon_elimination_removes_actions_for_good() {
 /// sampled run with η → 1e-6, give no NaN and never `converged` on NaN.
 #[wasm_bindgen_test(unsupported = test)]
 fn tiny_temperatures_give_no_nan_and_no_false_convergence() {
-    let cliff = EnvName::Cliffwalking.build();
-    let wide = Config {
-        alpha: 0.0,
-        temperature: Temperature::TrustRegion { epsilon: 100.0 },
-        mode: Mode::Exact,
-        seed: 0,
-        fit: Fit::Proximal,
+    let wide = trust_region(EnvName::Cliffwalking, 0.0, 100.0);
+    let sampled = PolicyIteration {
+        eta0: Some(15.0),
+        decay: Some(0.5),
+        mode: ModeName::Sampled,
+        samples: Some(10),
+        ..PolicyIteration::exact(EnvName::Chain, 1.0)
     };
-    let chain = EnvName::Chain.build();
-    let sampled = Config {
-        alpha: 1.0,
-        temperature: Temperature::Schedule {
-            eta0: 15.0,
-            decay: 0.5,
-        },
-        mode: Mode::Sampled { samples: 10 },
-        seed: 0,
-        fit: Fit::Proximal,
-    };
-    for (mdp, cfg, n) in [(&cliff, wide, 3), (&chain, sampled, 80)] {
-        let its = run(mdp, cfg, n, 1).unwrap().first;
+    for (cfg, n) in [(wide, 3), (sampled, 80)] {
+        let its = first(cfg, n);
         for it in &its {
             let numbers = [
                 it.eta,
@@ -286,14 +284,10 @@ fn tiny_temperatures_give_no_nan_and_no_false_convergence() {
 fn an_unconverged_step_is_not_applied() {
     let mdp = EnvName::Cliffwalking.build();
     let best = mdp.optimal().unwrap().gain;
-    let its = run(
-        &mdp,
-        schedule(EnvName::Cliffwalking, 0.5, Mode::Exact, Fit::Proximal),
+    let its = first(
+        schedule(EnvName::Cliffwalking, 0.5, ModeName::Exact, Fit::Proximal),
         60,
-        1,
-    )
-    .unwrap()
-    .first;
+    );
     certified("α=0.5 ×60", &its, 1e-9);
     assert!(
         (its[59].average_reward - best).abs() < 1e-6,
@@ -306,15 +300,7 @@ fn an_unconverged_step_is_not_applied() {
 /// "stationary distribution is singular" (GTH now keeps the 1e-200 links).
 #[wasm_bindgen_test(unsupported = test)]
 fn nearly_decomposable_policies_have_a_stationary_distribution() {
-    let mdp = EnvName::Cliffwalking.build();
-    let cfg = Config {
-        alpha: -1.0,
-        temperature: Temperature::TrustRegion { epsilon: 0.1 },
-        mode: Mode::Exact,
-        seed: 0,
-        fit: Fit::Proximal,
-    };
-    let its = run(&mdp, cfg, 12, 1).unwrap().first;
+    let its = first(trust_region(EnvName::Cliffwalking, -1.0, 0.1), 12);
     certified("α=−1 ε=0.1", &its, 1e-9);
     assert!(its.iter().any(|it| it.applied));
     // A two-state chain linked by 1e-200 both ways: π = (1/2, 1/2).
@@ -355,18 +341,13 @@ fn nearly_decomposable_policies_have_a_stationary_distribution() {
     );
 }
 
-/// Issue 13 (9): |α| ≳ 100 with a trust region does bounded work per step.
+/// Issue 13 (9): |α| at the edge of its range with a trust region does
+/// bounded work per step.
 #[wasm_bindgen_test(unsupported = test)]
 fn trust_region_work_is_bounded() {
-    let mdp = EnvName::Cliffwalking.build();
-    let cfg = Config {
-        alpha: -508.56,
-        temperature: Temperature::TrustRegion { epsilon: 0.0097 },
-        mode: Mode::Exact,
-        seed: 0,
-        fit: Fit::Proximal,
-    };
-    let mut r = Runner::new(mdp, cfg).unwrap();
+    let mut r = trust_region(EnvName::Cliffwalking, -100.0, 0.0097)
+        .runner()
+        .unwrap();
     let it = r.step().unwrap();
     assert!(it.newton_steps <= MAX_TRUST_EVALS * MAX_NEWTON);
     assert!(it.evaluations <= MAX_TRUST_EVALUATIONS + MAX_EVALUATIONS);
@@ -381,10 +362,12 @@ fn trust_region_work_is_bounded() {
 /// `pair` (flat `s·A + a`; a sampled pair has ρ > 0 for α ≤ 1).
 fn sampled_runs(name: EnvName, alpha: f64, fit: Fit, pair: usize) -> Vec<(Vec<f64>, Vec<bool>)> {
     let p = name.preset();
-    let cfg = schedule(name, alpha, Mode::Sampled { samples: p.samples }, fit);
+    let cfg = schedule(name, alpha, ModeName::Sampled, fit)
+        .check()
+        .unwrap();
     (0..10)
         .map(|r| {
-            let mut runner = Runner::for_run(name.build(), cfg, r).unwrap();
+            let mut runner = Runner::new(&cfg, r);
             (0..p.iterations)
                 .map(|_| {
                     let it = runner.step().unwrap();

@@ -1,9 +1,10 @@
 //! MDPs, environments and entropic policy iteration, natively and under Node.
 
+use eppo::core::parallel::Execution;
 use eppo::experiment::{ModeName, PolicyIteration};
 use eppo::tabular::envs::{chain, ChainParams, EnvName, Grid};
 use eppo::tabular::mdp::{Mdp, Outcome};
-use eppo::tabular::policy_iteration::{run, Config, Iteration, Mode, Runner, Temperature};
+use eppo::tabular::policy_iteration::{Iteration, Runner};
 use wasm_bindgen_test::wasm_bindgen_test;
 
 /// Exact mode with a fixed η (`decay = 1`), from the settings model.
@@ -20,7 +21,9 @@ fn fixed_eta(name: EnvName, alpha: f64, eta: f64) -> Runner {
 /// The environment's Appendix B schedule in exact mode
 /// ([`PolicyIteration::exact`]), for its preset number of iterations.
 fn exact_run(name: EnvName, alpha: f64) -> (Mdp, Vec<Iteration>) {
-    let report = PolicyIteration::exact(name, alpha).run(|_| true).unwrap();
+    let report = PolicyIteration::exact(name, alpha)
+        .run(&mut Execution::new())
+        .unwrap();
     (name.build(), report.iterations)
 }
 
@@ -258,14 +261,14 @@ fn sampled_mode_is_reproducible_and_approaches_the_exact_step() {
         seed: 1,
         ..PolicyIteration::fig4(EnvName::Chain, 0.5)
     };
-    let a = fig4.run(|_| true).unwrap();
-    let b = fig4.run(|_| true).unwrap();
+    let a = fig4.run(&mut Execution::new()).unwrap();
+    let b = fig4.run(&mut Execution::new()).unwrap();
     assert_eq!(a, b);
     let c = PolicyIteration {
         seed: 2,
         ..fig4.clone()
     }
-    .run(|_| true)
+    .run(&mut Execution::new())
     .unwrap();
     assert_ne!(a.iterations[4].policy, c.iterations[4].policy);
     assert_eq!(a.mean_average_reward.len(), 5);
@@ -402,65 +405,66 @@ fn invalid_mdps_and_parameters_give_their_error() {
         .contains("unknown environment 'taxi'"));
 
     let mdp = EnvName::Chain.build();
-    // The solver's own validation, below the settings' ranges.
-    let base = PolicyIteration::exact(EnvName::Chain, 0.5)
-        .config()
-        .unwrap();
+    // Each range of the table, checked once into the solver's settings.
+    let base = PolicyIteration::exact(EnvName::Chain, 0.5);
     let bad = [
         (
-            Config {
+            PolicyIteration {
                 alpha: f64::NAN,
-                ..base
+                ..base.clone()
             },
             "alpha",
         ),
         (
-            Config {
-                temperature: Temperature::Schedule {
-                    eta0: 0.0,
-                    decay: 0.9,
-                },
-                ..base
+            PolicyIteration {
+                eta0: Some(0.0),
+                ..base.clone()
             },
             "eta0",
         ),
         (
-            Config {
-                temperature: Temperature::Schedule {
-                    eta0: 1.0,
-                    decay: 0.0,
-                },
-                ..base
+            PolicyIteration {
+                decay: Some(0.0),
+                ..base.clone()
             },
             "decay",
         ),
         (
-            Config {
-                temperature: Temperature::TrustRegion { epsilon: -1.0 },
-                ..base
+            PolicyIteration {
+                epsilon: Some(-1.0),
+                eta0: None,
+                decay: None,
+                ..base.clone()
             },
             "epsilon",
         ),
         (
-            Config {
-                mode: Mode::Sampled { samples: 1 },
-                ..base
+            PolicyIteration {
+                mode: ModeName::Sampled,
+                samples: Some(1),
+                ..base.clone()
             },
             "samples",
         ),
+        (
+            PolicyIteration {
+                iterations: Some(0),
+                ..base.clone()
+            },
+            "iterations",
+        ),
+        (
+            PolicyIteration {
+                runs: 0,
+                ..base.clone()
+            },
+            "runs",
+        ),
     ];
-    for (cfg, msg) in bad {
-        let e = Runner::new(mdp.clone(), cfg).unwrap_err().to_string();
+    for (settings, msg) in bad {
+        let e = settings.check_on(mdp.clone()).unwrap_err().to_string();
         assert!(e.contains(msg), "expected '{msg}', got '{e}'");
     }
-    assert!(run(&mdp, base, 0, 1)
-        .unwrap_err()
-        .to_string()
-        .contains("iterations"));
-    assert!(run(&mdp, base, 1, 0)
-        .unwrap_err()
-        .to_string()
-        .contains("runs"));
     let e = mdp.gain(&[0.5; 3]).unwrap_err().to_string();
     assert!(e.contains("policy"), "{e}");
 }
@@ -475,19 +479,15 @@ fn invalid_mdps_and_parameters_give_their_error() {
 fn sampled_steps_vanish_as_the_temperature_grows() {
     for name in EnvName::ALL {
         let mdp = name.build();
-        let cfg = Config {
+        let mut r = PolicyIteration {
             alpha: 0.5,
-            temperature: Temperature::Schedule {
-                eta0: 1e6,
-                decay: 1.0,
-            },
-            mode: Mode::Sampled {
-                samples: name.preset().samples,
-            },
-            seed: 0,
-            fit: eppo::tabular::policy_iteration::Fit::Proximal,
-        };
-        let mut r = Runner::new(mdp.clone(), cfg).unwrap();
+            eta0: Some(1e6),
+            decay: Some(1.0),
+            mode: ModeName::Sampled,
+            ..PolicyIteration::fig4(name, 0.5)
+        }
+        .runner()
+        .unwrap();
         let it = r.step().unwrap();
         assert!(it.applied, "{name:?}");
         let moved = it

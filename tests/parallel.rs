@@ -3,8 +3,10 @@
 
 use eppo::approx::{Runner, Settings, TaskName};
 use eppo::bandit::regret::{self, Learner};
+use eppo::core::parallel::Execution;
+use eppo::experiment::{ModeName, PolicyIteration};
 use eppo::tabular::envs::EnvName;
-use eppo::tabular::policy_iteration::{self, Fit, Mode, Temperature};
+use eppo::tabular::policy_iteration::{self, Fit};
 use wasm_bindgen_test::wasm_bindgen_test;
 
 /// FNV-1a over the bit patterns: equal digests mean equal bits (up to an
@@ -36,20 +38,21 @@ const LEARNERS: [Learner; 4] = [
     Learner::Ucb,
 ];
 
-fn sampled_frozenlake() -> policy_iteration::Config {
-    let p = EnvName::Frozenlake.preset();
-    policy_iteration::Config {
-        alpha: 0.5,
-        temperature: Temperature::Schedule {
-            eta0: p.eta0,
-            decay: p.decay,
-        },
-        mode: Mode::Sampled { samples: 300 },
+/// 5 runs of 6 iterations.
+fn sampled_frozenlake() -> policy_iteration::Checked {
+    PolicyIteration {
+        mode: ModeName::Sampled,
+        samples: Some(300),
         // The fit the digests were taken with (the sampled mode before the
         // proximal fit became the default).
         fit: Fit::Ml,
         seed: 3,
+        iterations: Some(6),
+        runs: 5,
+        ..PolicyIteration::exact(EnvName::Frozenlake, 0.5)
     }
+    .check()
+    .unwrap()
 }
 
 fn pi_digests(out: &policy_iteration::Runs) -> [u64; 3] {
@@ -163,18 +166,25 @@ fn a_cancelled_parallel_regret_is_an_error() {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn policy_iteration_runs_are_bit_identical_for_one_two_and_four_threads() {
-    let mdp = EnvName::Frozenlake.build();
     let cfg = sampled_frozenlake();
-    let one = policy_iteration::run_threads(&mdp, cfg, 6, 5, 1, |_| true).unwrap();
+    let one = policy_iteration::run(&cfg, &mut Execution::new()).unwrap();
     for threads in [2, 4] {
-        let many = policy_iteration::run_threads(&mdp, cfg, 6, 5, threads, |_| true).unwrap();
+        let many = policy_iteration::run(&cfg, &mut Execution::new().threads(threads)).unwrap();
         assert_eq!(pi_digests(&one), pi_digests(&many), "{threads} threads");
     }
     let mut seen = Vec::new();
-    let stopped = policy_iteration::run_threads(&mdp, cfg, 6, 5, 2, |d| {
-        seen.push(d);
-        d < 2
-    });
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let mut exec = Execution::new()
+        .threads(2)
+        .observe(|d| {
+            seen.push(d);
+            if d >= 2 {
+                stop.store(true, std::sync::atomic::Ordering::Relaxed);
+            }
+        })
+        .cancel_on(&stop);
+    let stopped = policy_iteration::run(&cfg, &mut exec);
+    drop(exec);
     assert!(stopped.is_err());
     assert_eq!(seen, [1, 2]);
 }
@@ -213,8 +223,7 @@ fn results_are_pinned_and_the_same_on_every_target() {
         got.push((format!("regret {l:?} mean"), digest(&c.mean)));
         got.push((format!("regret {l:?} ci95"), digest(&c.ci95)));
     }
-    let mdp = EnvName::Frozenlake.build();
-    let out = policy_iteration::run_threads(&mdp, sampled_frozenlake(), 6, 5, 1, |_| true).unwrap();
+    let out = policy_iteration::run(&sampled_frozenlake(), &mut Execution::new()).unwrap();
     for (name, d) in ["mean", "ci95", "first"].iter().zip(pi_digests(&out)) {
         got.push((format!("frozenlake sampled {name}"), d));
     }
