@@ -280,6 +280,8 @@ impl PolicyIteration {
     ///
     /// # Errors
     /// A trust region with a decay: policy iteration's trust region is constant.
+    // Exactly 1: only a constant region is policy iteration's trust region.
+    #[allow(clippy::float_cmp)]
     pub fn with_temperature(self, t: Temperature) -> Result<PolicyIteration, Error> {
         let (eta0, decay, epsilon) = match t {
             Temperature::Fixed { eta } => (Some(eta), Some(1.0), None),
