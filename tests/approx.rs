@@ -9,6 +9,7 @@ use eppo::approx::tasks::{angle_normalize, lyapunov, Lqr, Pendulum};
 use eppo::approx::{Runner, Settings, TaskName, Temperature};
 use eppo::core::parallel::Execution;
 use eppo::core::temperature::Step;
+use eppo::experiment::FunctionApproximation;
 use eppo::numerics::random::{stream, Gauss};
 use eppo::tabular::dual::{Dual, Pair};
 use eppo::tabular::envs::EnvName;
@@ -310,7 +311,7 @@ fn restarts_enter_the_feature_differences_in_expectation() {
     let mut s = Settings::for_task(TaskName::Chain);
     s.restart = 0.2;
     s.samples = 2000;
-    let mut runner = Runner::new(&s, 0).unwrap();
+    let mut runner = Runner::new(&s.check().unwrap(), 0).unwrap();
     let b = runner.sample();
     let states = 8;
     let mut restarts = 0;
@@ -334,7 +335,7 @@ fn lqr_runs(task: TaskName, alpha: f64) -> Vec<f64> {
     s.alpha = alpha;
     (0..s.runs as u64)
         .map(|run| {
-            let mut r = Runner::new(&s, run).unwrap();
+            let mut r = Runner::new(&s.check().unwrap(), run).unwrap();
             let jstar = r.riccati().unwrap().optimal_average_reward;
             let mut last = None;
             for _ in 0..s.iterations {
@@ -389,7 +390,7 @@ fn pendulum_defaults_swing_up_in_8_of_10_runs() {
     assert_eq!(s.alpha, 1.0);
     let mut ups = 0;
     for run in 0..10 {
-        let mut r = Runner::new(&s, run).unwrap();
+        let mut r = Runner::new(&s.check().unwrap(), run).unwrap();
         for _ in 0..s.iterations {
             r.step().unwrap();
         }
@@ -446,7 +447,7 @@ fn one_hot_frozenlake_iteration_is_the_tabular_ml_fit() {
         _ => unreachable!("tabular tasks default to the paper's schedule"),
     };
     let (states, actions) = (16, 4);
-    let mut r = Runner::new(&s, 3).unwrap();
+    let mut r = Runner::new(&s.check().unwrap(), 3).unwrap();
     // Two iterations: from the uniform policy, then from a learnt one.
     for step in 0..2 {
         let b = r.sample();
@@ -546,7 +547,7 @@ fn one_hot_frozenlake_learning_curve_lies_in_the_tabular_ml_band() {
     let mut revived = 0.0f64;
     for r in 0..runs {
         let mut t = pi::Runner::new(&cfg, r as u64 + 1);
-        let mut f = Runner::new(&s, r as u64).unwrap();
+        let mut f = Runner::new(&s.check().unwrap(), r as u64).unwrap();
         let mut together = true;
         for i in 0..its {
             let a = t.step().unwrap();
@@ -590,7 +591,7 @@ fn whole_cycle_batches_run_on_to_the_start_state() {
         s.samples = 200;
         s.whole_cycles = true;
         let start = task.env().unwrap().build().start() as f64;
-        let mut r = Runner::new(&s, 0).unwrap();
+        let mut r = Runner::new(&s.check().unwrap(), 0).unwrap();
         let mut ran_on = false;
         for _ in 0..3 {
             let b = r.sample();
@@ -614,7 +615,14 @@ fn whole_cycle_batches_run_on_to_the_start_state() {
         }
         assert!(ran_on, "{task:?}: no batch ran on past N");
         s.whole_cycles = false;
-        assert_eq!(Runner::new(&s, 0).unwrap().sample().rewards.len(), 200);
+        assert_eq!(
+            Runner::new(&s.check().unwrap(), 0)
+                .unwrap()
+                .sample()
+                .rewards
+                .len(),
+            200
+        );
     }
 }
 
@@ -629,7 +637,7 @@ fn a_converged_critic_has_a_small_gradient_even_beside_the_kappa_kinks() {
         let mut s = Settings::for_task(TaskName::Lqr1);
         s.alpha = alpha;
         s.temperature = Temperature::Fixed { eta };
-        let mut r = Runner::new(&s, 0).unwrap();
+        let mut r = Runner::new(&s.check().unwrap(), 0).unwrap();
         for _ in 0..4 {
             let k0 = r.actor().clone();
             let it = r.step().unwrap();
@@ -657,22 +665,23 @@ fn settings_defaults_round_trip_and_bad_input_is_refused() {
     for t in TaskName::ALL {
         let s = Settings::for_task(t);
         s.check().unwrap();
+        // The defaults as JSON (the catalog's) read back as the params type.
         let json = serde_json::to_string(&s).unwrap();
-        let back: Settings = serde_json::from_str(&json).unwrap();
-        assert_eq!(back, s);
+        let back: FunctionApproximation = serde_json::from_str(&json).unwrap();
+        assert_eq!(back.settings().unwrap(), s);
         // Missing fields take the task's own defaults.
-        let partial: Settings =
+        let partial: FunctionApproximation =
             serde_json::from_str(&format!("{{\"task\": \"{}\"}}", t.as_str())).unwrap();
-        assert_eq!(partial, s);
+        assert_eq!(partial.settings().unwrap(), s);
     }
     assert_eq!(Settings::default(), Settings::for_task(TaskName::Pendulum));
-    assert!(serde_json::from_str::<Settings>("{\"task\": \"lqr1\", \"bogus\": 1}").is_err());
+    let bogus = "{\"task\": \"lqr1\", \"bogus\": 1}";
+    assert!(serde_json::from_str::<FunctionApproximation>(bogus).is_err());
     let bad = |f: &dyn Fn(&mut Settings), name: &str| {
         let mut s = Settings::for_task(TaskName::Lqr1);
         f(&mut s);
         let e = s.check().unwrap_err().to_string();
         assert!(e.contains(name), "{e}");
-        assert!(Runner::new(&s, 0).is_err());
     };
     bad(&|s| s.alpha = f64::NAN, "alpha");
     bad(&|s| s.samples = 1, "samples");
@@ -714,7 +723,7 @@ fn report_serialises_runs_bands_and_a_replayable_rollout() {
     let mut s = Settings::for_task(TaskName::Lqr1);
     s.runs = 3;
     s.iterations = 4;
-    let rep = eppo::approx::run(&s, &mut Execution::new()).unwrap();
+    let rep = eppo::approx::run(&s.check().unwrap(), &mut Execution::new()).unwrap();
     assert_eq!(rep.iterations.len(), 4);
     assert_eq!(rep.summary.exact_average_reward_mean.mean.len(), 4);
     assert!(rep.summary.exact_average_reward_mean.ci95[3].unwrap() > 0.0);
@@ -749,7 +758,7 @@ fn report_serialises_runs_bands_and_a_replayable_rollout() {
     // The pendulum rollout replays with the gymnasium step.
     let mut s = Settings::for_task(TaskName::Pendulum);
     (s.runs, s.iterations, s.samples) = (1, 1, 500);
-    let rep = eppo::approx::run(&s, &mut Execution::new()).unwrap();
+    let rep = eppo::approx::run(&s.check().unwrap(), &mut Execution::new()).unwrap();
     let p = Pendulum::default();
     assert_eq!(rep.rollout.steps[0].state, vec![std::f64::consts::PI, 0.0]);
     for w in rep.rollout.steps.windows(2) {
@@ -758,7 +767,7 @@ fn report_serialises_runs_bands_and_a_replayable_rollout() {
     }
     // Bad settings are refused before anything runs.
     s.samples = 0;
-    assert!(eppo::approx::run(&s, &mut Execution::new()).is_err());
+    assert!(s.check().is_err());
 }
 
 /// Runs on threads are merged in run order: the same report as one thread,
@@ -771,13 +780,16 @@ fn threaded_runs_equal_the_serial_report_and_the_grid_has_its_axes() {
         runs: 3,
         ..Settings::for_task(TaskName::Lqr1)
     };
-    let serial =
-        serde_json::to_string(&eppo::approx::run(&s, &mut Execution::new()).unwrap()).unwrap();
-    let threaded = eppo::approx::run(&s, &mut Execution::new().threads(2)).unwrap();
+    let serial = serde_json::to_string(
+        &eppo::approx::run(&s.check().unwrap(), &mut Execution::new()).unwrap(),
+    )
+    .unwrap();
+    let threaded =
+        eppo::approx::run(&s.check().unwrap(), &mut Execution::new().threads(2)).unwrap();
     assert_eq!(serial, serde_json::to_string(&threaded).unwrap());
     let stop = std::sync::atomic::AtomicBool::new(true);
     assert!(matches!(
-        eppo::approx::run(&s, &mut Execution::new().cancel_on(&stop)),
+        eppo::approx::run(&s.check().unwrap(), &mut Execution::new().cancel_on(&stop)),
         Err(eppo::Error::Cancelled)
     ));
     let p = Settings {
@@ -785,7 +797,7 @@ fn threaded_runs_equal_the_serial_report_and_the_grid_has_its_axes() {
         features: 10,
         ..Settings::for_task(TaskName::Pendulum)
     };
-    let r = Runner::new(&p, 0).unwrap();
+    let r = Runner::new(&p.check().unwrap(), 0).unwrap();
     let g = eppo::approx::pendulum_grid(&r, 3).unwrap();
     assert_eq!(
         g.theta,
@@ -798,6 +810,6 @@ fn threaded_runs_equal_the_serial_report_and_the_grid_has_its_axes() {
         r.mean_action(&[0.0, 0.0])[0].to_bits()
     );
     assert!(eppo::approx::pendulum_grid(&r, 1).is_err());
-    let l = Runner::new(&s, 0).unwrap();
+    let l = Runner::new(&s.check().unwrap(), 0).unwrap();
     assert!(eppo::approx::pendulum_grid(&l, 3).is_err());
 }

@@ -240,7 +240,7 @@ fn results_are_pinned_and_the_same_on_every_target() {
             samples: 1000,
             ..Settings::for_task(task)
         };
-        let mut run = Runner::new(&s, 0).unwrap();
+        let mut run = Runner::new(&s.check().unwrap(), 0).unwrap();
         let mut v = Vec::new();
         for _ in 0..3 {
             let it = run.step().unwrap();

@@ -36,15 +36,15 @@ use crate::core::termination::Termination;
 use crate::numerics::random::{categorical, cumulative, stream, Gauss};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 /// Draws from μ₀ that estimate `E_μ₀[φ]`.
 pub const MU0_DRAWS: usize = 2000;
 
-/// Every setting of a run. Missing fields in JSON take the task's published
-/// defaults ([`Settings::for_task`]); unknown fields are an error.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(from = "PartialSettings")]
+/// Every setting of a run, the task's published defaults filled in
+/// ([`Settings::for_task`]); read from JSON or the command line as
+/// [`crate::experiment::FunctionApproximation`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Settings {
     /// The task.
     pub task: TaskName,
@@ -87,47 +87,16 @@ pub struct Settings {
     pub softmax_ridge: f64,
 }
 
-/// [`Settings`] as read from JSON: every field optional.
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct PartialSettings {
-    task: Option<TaskName>,
-    alpha: Option<f64>,
-    temperature: Option<Temperature>,
-    features: Option<usize>,
-    bandwidth: Option<Vec<f64>>,
-    samples: Option<usize>,
-    iterations: Option<usize>,
-    runs: Option<usize>,
-    seed: Option<u64>,
-    restart: Option<f64>,
-    initial_variance: Option<f64>,
-    variance_floor: Option<f64>,
-    model_expectation: Option<bool>,
-    whole_cycles: Option<bool>,
-    softmax_ridge: Option<f64>,
-}
+/// [`Settings`] checked against [`crate::core::ranges`]: what [`Runner::new`]
+/// and [`crate::approx::run`] take. Built only by [`Settings::check`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(transparent)]
+pub struct Checked(Settings);
 
-impl From<PartialSettings> for Settings {
-    fn from(p: PartialSettings) -> Settings {
-        let d = Settings::for_task(p.task.unwrap_or(TaskName::Pendulum));
-        Settings {
-            task: d.task,
-            alpha: p.alpha.unwrap_or(d.alpha),
-            temperature: p.temperature.unwrap_or(d.temperature),
-            features: p.features.unwrap_or(d.features),
-            bandwidth: p.bandwidth.unwrap_or(d.bandwidth),
-            samples: p.samples.unwrap_or(d.samples),
-            iterations: p.iterations.unwrap_or(d.iterations),
-            runs: p.runs.unwrap_or(d.runs),
-            seed: p.seed.unwrap_or(d.seed),
-            restart: p.restart.unwrap_or(d.restart),
-            initial_variance: p.initial_variance.unwrap_or(d.initial_variance),
-            variance_floor: p.variance_floor.unwrap_or(d.variance_floor),
-            model_expectation: p.model_expectation.unwrap_or(d.model_expectation),
-            whole_cycles: p.whole_cycles.unwrap_or(d.whole_cycles),
-            softmax_ridge: p.softmax_ridge.unwrap_or(d.softmax_ridge),
-        }
+impl std::ops::Deref for Checked {
+    type Target = Settings;
+    fn deref(&self) -> &Settings {
+        &self.0
     }
 }
 
@@ -227,9 +196,11 @@ impl Settings {
         }
     }
 
+    /// These settings, checked against every range and budget.
+    ///
     /// # Errors
     /// Names the first field out of its range.
-    pub fn check(&self) -> Result<(), Error> {
+    pub fn check(&self) -> Result<Checked, Error> {
         ranges::ALPHA.check(self.alpha)?;
         self.temperature.check(ranges::FA_EPSILON)?;
         ranges::FA_SAMPLES.check(self.samples)?;
@@ -294,7 +265,7 @@ impl Settings {
             ActionSpace::Continuous(m) | ActionSpace::Discrete(m) => m as u64,
         };
         ranges::FA_OUTPUT.check(product(&[iterations, features + 1, actions]))?;
-        Ok(())
+        Ok(Checked(self.clone()))
     }
 }
 
@@ -393,9 +364,8 @@ impl Runner {
     /// Run `run` of the settings (its samples from stream `run + 1` of the seed).
     ///
     /// # Errors
-    /// Invalid settings; a Riccati solve that fails (LQR).
-    pub fn new(settings: &Settings, run: u64) -> Result<Runner, Error> {
-        settings.check()?;
+    /// A Riccati solve that fails (LQR).
+    pub fn new(settings: &Checked, run: u64) -> Result<Runner, Error> {
         let task = settings.task.build();
         let obs = task.obs_dim();
         // The actor's ψ is the critic's φ, except on LQR where it is x itself.
@@ -444,7 +414,7 @@ impl Runner {
             }
         }
         Ok(Runner {
-            settings: settings.clone(),
+            settings: (**settings).clone(),
             task,
             critic_features,
             actor,

@@ -21,7 +21,7 @@ pub mod features;
 pub mod report;
 pub mod tasks;
 
-pub use algorithm::{Iteration, Runner, Settings, Temperature};
+pub use algorithm::{Checked, Iteration, Runner, Settings, Temperature};
 pub use report::{pendulum_grid, run, PendulumGrid, Report};
 pub use tasks::TaskName;
 
@@ -43,7 +43,7 @@ pub fn bench_pendulum_at(alpha: f64, iterations: u32) -> f64 {
         alpha,
         ..Settings::default()
     };
-    let mut r = Runner::new(&s, 0).expect("valid defaults");
+    let mut r = Runner::new(&s.check().expect("valid defaults"), 0).expect("valid defaults");
     let mut check = 0.0;
     for _ in 0..iterations {
         let it = r.step().expect("valid batch");

@@ -8,7 +8,7 @@
 //! final mean policy from a fixed start, listing state, action and reward per
 //! step so that it can be replayed in another simulator.
 
-use crate::approx::algorithm::{Iteration, Runner, Settings};
+use crate::approx::algorithm::{Checked, Iteration, Runner, Settings};
 use crate::approx::tasks::{Pendulum, Task};
 use crate::core::error::Error;
 use crate::core::parallel::{resolve_threads, try_fold_runs, Execution};
@@ -121,7 +121,7 @@ struct OneRun {
 
 /// Run `run`, calling `progress(iterations_done)` after every iteration.
 fn one_run(
-    settings: &Settings,
+    settings: &Checked,
     run: usize,
     mut progress: impl FnMut(usize) -> bool,
 ) -> Result<OneRun, Error> {
@@ -198,11 +198,9 @@ fn assemble(settings: &Settings, runs: Vec<OneRun>) -> Report {
 /// iteration, on several after each run.
 ///
 /// # Errors
-/// Invalid settings; `exec`'s threads out of [`ranges::THREADS`]; a Riccati
-/// solve that fails; of several failing runs, the first in run order;
-/// [`Error::Cancelled`].
-pub fn run(settings: &Settings, exec: &mut Execution) -> Result<Report, Error> {
-    settings.check()?;
+/// `exec`'s threads out of [`ranges::THREADS`]; a Riccati solve that fails;
+/// of several failing runs, the first in run order; [`Error::Cancelled`].
+pub fn run(settings: &Checked, exec: &mut Execution) -> Result<Report, Error> {
     let threads = ranges::THREADS.check(exec.thread_count())?;
     let n_it = settings.iterations;
     let runs = if resolve_threads(threads).min(settings.runs) <= 1 {

@@ -9,16 +9,19 @@ use crate::approx::{
 use crate::core::error::{short, Error};
 use crate::core::parallel::Execution;
 use crate::core::ranges;
+use crate::core::temperature::Temperature;
 use serde::{Deserialize, Serialize};
 
 use super::*;
 
-/// Algorithm 1 with function approximation (`eppo fa`, paper §3.3–3.6):
-/// the overrides of a task's published defaults ([`approx::Settings::for_task`]).
-/// Fields left out (`null`) keep the task's default. The temperature is one
-/// of `eta` (fixed), `eta0`/`decay` (schedule `η_i = η₀ aⁱ`) or `epsilon`
-/// (trust region `D_α ≤ ε aⁱ`, with `decay` its decay); with none given the
-/// task's default temperature is used (`decay` alone changes its decay).
+/// Algorithm 1 with function approximation (`eppo fa`, the page's `faRun`,
+/// paper §3.3–3.6): the overrides of a task's published defaults
+/// ([`approx::Settings::for_task`]), checked into [`approx::Checked`]. Fields
+/// left out (`null`) keep the task's default. The temperature is either
+/// `temperature` (the JSON form of [`Temperature`]) or, as on the command
+/// line, one of `eta` (fixed), `eta0`/`decay` (schedule `η_i = η₀ aⁱ`) or
+/// `epsilon` (trust region `D_α ≤ ε aⁱ`, with `decay` its decay); with none
+/// given the task's default temperature is used (`decay` alone changes its decay).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(default, deny_unknown_fields)]
@@ -29,6 +32,9 @@ pub struct FunctionApproximation {
     /// The divergence's alpha [default: 1].
     #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub alpha: Option<f64>,
+    /// How η is chosen (JSON only; the command line spells it with the flags below).
+    #[cfg_attr(feature = "clap", arg(skip))]
+    pub temperature: Option<Temperature>,
     /// Fixed temperature eta.
     #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true, conflicts_with_all = ["eta0", "epsilon"]))]
     pub eta: Option<f64>,
@@ -50,6 +56,9 @@ pub struct FunctionApproximation {
     /// Random Fourier features (pendulum; the other tasks fix their own count).
     #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub features: Option<usize>,
+    /// Fourier bandwidths on (cos θ, sin θ, θ̇) (pendulum; JSON only).
+    #[cfg_attr(feature = "clap", arg(skip))]
+    pub bandwidth: Option<Vec<f64>>,
     /// One-step transitions per iteration [default: the task's].
     #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub samples: Option<usize>,
@@ -62,6 +71,15 @@ pub struct FunctionApproximation {
     /// Seed of the samples and of the Fourier features.
     #[cfg_attr(feature = "clap", arg(long, default_value_t = 0, value_parser = parse_seed))]
     pub seed: u64,
+    /// The restart probability per step [default: the task's] (JSON only).
+    #[cfg_attr(feature = "clap", arg(skip))]
+    pub restart: Option<f64>,
+    /// The Gaussian actor's initial variance [default: the task's] (JSON only).
+    #[cfg_attr(feature = "clap", arg(skip))]
+    pub initial_variance: Option<f64>,
+    /// The floor on the Gaussian actor's covariance eigenvalues [default: the task's] (JSON only).
+    #[cfg_attr(feature = "clap", arg(skip))]
+    pub variance_floor: Option<f64>,
     /// Tabular tasks: each sample's reward and next-state features replaced by their means over the batch's samples of the same (s, a), the empirical model of `eppo mdp --mode sampled`, instead of one sample of s'.
     #[cfg_attr(feature = "clap", arg(long))]
     pub model_expectation: bool,
@@ -84,15 +102,20 @@ impl Default for FunctionApproximation {
         FunctionApproximation {
             task: TaskName::Pendulum,
             alpha: None,
+            temperature: None,
             eta: None,
             eta0: None,
             decay: None,
             epsilon: None,
             features: None,
+            bandwidth: None,
             samples: None,
             iterations: None,
             runs: None,
             seed: 0,
+            restart: None,
+            initial_variance: None,
+            variance_floor: None,
             model_expectation: false,
             whole_cycles: false,
             softmax_ridge: None,
@@ -106,8 +129,20 @@ impl FunctionApproximation {
     /// # Errors
     /// More than one kind of temperature given.
     pub fn settings(&self) -> Result<approx::Settings, Error> {
-        use approx::Temperature as T;
+        use Temperature as T;
         let d = approx::Settings::for_task(self.task);
+        let flags = [self.eta, self.eta0, self.decay, self.epsilon];
+        if let Some(t) = self.temperature {
+            if flags.iter().any(Option::is_some) {
+                return Err(Error::Settings(
+                    "give temperature or eta/eta0/decay/epsilon, not both".into(),
+                ));
+            }
+            return Ok(approx::Settings {
+                temperature: t,
+                ..self.with_defaults(d)
+            });
+        }
         let kinds = [
             self.eta.is_some(),
             self.eta0.is_some(),
@@ -169,28 +204,37 @@ impl FunctionApproximation {
             },
         };
         Ok(approx::Settings {
-            alpha: self.alpha.unwrap_or(d.alpha),
             temperature,
+            ..self.with_defaults(d)
+        })
+    }
+
+    /// Every field but the temperature, the task's default `d` where left out.
+    fn with_defaults(&self, d: approx::Settings) -> approx::Settings {
+        approx::Settings {
+            alpha: self.alpha.unwrap_or(d.alpha),
             features: self.features.unwrap_or(d.features),
+            bandwidth: self.bandwidth.clone().unwrap_or(d.bandwidth),
             samples: self.samples.unwrap_or(d.samples),
             iterations: self.iterations.unwrap_or(d.iterations),
             runs: self.runs.unwrap_or(d.runs),
             seed: self.seed,
+            restart: self.restart.unwrap_or(d.restart),
+            initial_variance: self.initial_variance.unwrap_or(d.initial_variance),
+            variance_floor: self.variance_floor.unwrap_or(d.variance_floor),
             model_expectation: self.model_expectation,
             whole_cycles: self.whole_cycles,
             softmax_ridge: self.softmax_ridge.unwrap_or(d.softmax_ridge),
             ..d
-        })
+        }
     }
 
     /// Checks every range and budget ([`approx::Settings::check`]).
     ///
     /// # Errors
     /// The first parameter out of range or budget exceeded.
-    pub fn check(&self) -> Result<approx::Settings, Error> {
-        let s = self.settings()?;
-        s.check()?;
-        Ok(s)
+    pub fn check(&self) -> Result<approx::Checked, Error> {
+        self.settings()?.check()
     }
 
     /// Runs it on `exec`'s threads ([`approx::run`]): the same report for

@@ -156,7 +156,7 @@ pub fn compute(quick: bool, seed: u64) -> Result<Figures, Error> {
                 .map(|&alpha| {
                     let s = fa_settings(task, alpha, quick, seed);
                     runs = s.runs;
-                    let r = approx::run(&s, &mut Execution::new().threads(0))?;
+                    let r = approx::run(&s.check()?, &mut Execution::new().threads(0))?;
                     Ok(match r.optimal_average_reward {
                         Some(j_star) => {
                             let b = &r.summary.exact_average_reward_mean;

@@ -346,7 +346,7 @@ pub fn learning_curve(settings: JsValue, progress: JsValue) -> Result<JsValue, J
 }
 
 /// Algorithm 1 with function approximation: the settings of
-/// [`eppo::approx::Settings`] (`{task, alpha, temperature, features,
+/// [`experiment::FunctionApproximation`] (`{task, alpha, temperature, features,
 /// samples, iterations, runs, seed, …}`; missing fields take the task's
 /// defaults, `catalog().defaults.function_approximation[task]`) → the
 /// [`eppo::approx::Report`] that `eppo fa` prints; `progress(iterationsDone)`
@@ -354,7 +354,8 @@ pub fn learning_curve(settings: JsValue, progress: JsValue) -> Result<JsValue, J
 /// cancels.
 #[wasm_bindgen(js_name = faRun)]
 pub fn fa_run(settings: JsValue, progress: JsValue) -> Result<JsValue, JsError> {
-    let s: approx::Settings = from_js("faRun", settings)?;
+    let s: experiment::FunctionApproximation = from_js("faRun", settings)?;
+    let s = s.check()?;
     to_js(&with_execution(&progress, |exec| approx::run(&s, exec))?)
 }
 
@@ -374,7 +375,8 @@ impl FaRun {
     /// An invalid setting, with the parameter named.
     #[wasm_bindgen(constructor)]
     pub fn new(settings: JsValue) -> Result<FaRun, JsError> {
-        let s: approx::Settings = from_js("FaRun", settings)?;
+        let s: experiment::FunctionApproximation = from_js("FaRun", settings)?;
+        let s = s.check()?;
         Ok(FaRun {
             inner: approx::Runner::new(&s, 0)?,
             seed: s.seed,
