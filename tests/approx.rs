@@ -4,9 +4,12 @@
 //! the learning results the defaults are published with.
 
 use eppo::approx::actor::{Gaussian, Softmax, SOFTMAX_RIDGE};
-use eppo::approx::critic::{SampleDual, Temperature as CriticTemperature, Unknowns};
+use eppo::approx::critic::{SampleDual, Unknowns};
 use eppo::approx::tasks::{angle_normalize, lyapunov, Lqr, Pendulum};
 use eppo::approx::{Runner, Settings, TaskName, Temperature};
+use eppo::core::parallel::Execution;
+use eppo::core::temperature::Step;
+use eppo::experiment::FunctionApproximation;
 use eppo::numerics::random::{stream, Gauss};
 use eppo::tabular::envs::EnvName;
 use eppo::tabular::policy_iteration as pi;
@@ -94,7 +97,7 @@ fn critic_solve_reaches_the_trust_region_and_stationarity() {
     let (dphi, rewards) = batch(n, d, 3);
     for &alpha in &ALPHAS {
         let mut dual = SampleDual::new(&dphi, &rewards, d).unwrap();
-        let sol = dual.solve(alpha, CriticTemperature::TrustRegion(0.1), &[0.0; 4], None);
+        let sol = dual.solve(alpha, Step::TrustRegion(0.1), &[0.0; 4], None);
         assert!(sol.termination.converged(), "alpha {alpha}: {sol:?}");
         assert!(
             (sol.divergence - 0.1).abs() < 1e-7,
@@ -107,7 +110,7 @@ fn critic_solve_reaches_the_trust_region_and_stationarity() {
             let flow: f64 = (0..n).map(|t| sol.rho[t] * dphi[t * d + j]).sum();
             assert!(flow.abs() < 1e-5, "alpha {alpha}: flow {j} = {flow}");
         }
-        let fixed = dual.solve(alpha, CriticTemperature::Fixed(sol.eta), &sol.w, None);
+        let fixed = dual.solve(alpha, Step::Eta(sol.eta), &sol.w, None);
         assert!(fixed.termination.converged());
         // At the trust region's η, the fixed-η solve is the same point.
         for (a, b) in fixed.w.iter().zip(&sol.w) {
@@ -308,7 +311,7 @@ fn restarts_enter_the_feature_differences_in_expectation() {
     let mut s = Settings::for_task(TaskName::Chain);
     s.restart = 0.2;
     s.samples = 2000;
-    let mut runner = Runner::new(&s, 0).unwrap();
+    let mut runner = Runner::new(&s.check().unwrap(), 0).unwrap();
     let b = runner.sample();
     let states = 8;
     let mut restarts = 0;
@@ -332,7 +335,7 @@ fn lqr_runs(task: TaskName, alpha: f64) -> Vec<f64> {
     s.alpha = alpha;
     (0..s.runs as u64)
         .map(|run| {
-            let mut r = Runner::new(&s, run).unwrap();
+            let mut r = Runner::new(&s.check().unwrap(), run).unwrap();
             let jstar = r.riccati().unwrap().optimal_average_reward;
             let mut last = None;
             for _ in 0..s.iterations {
@@ -387,7 +390,7 @@ fn pendulum_defaults_swing_up_in_8_of_10_runs() {
     assert_eq!(s.alpha, 1.0);
     let mut ups = 0;
     for run in 0..10 {
-        let mut r = Runner::new(&s, run).unwrap();
+        let mut r = Runner::new(&s.check().unwrap(), run).unwrap();
         for _ in 0..s.iterations {
             r.step().unwrap();
         }
@@ -444,7 +447,7 @@ fn one_hot_frozenlake_iteration_is_the_tabular_ml_fit() {
         _ => unreachable!("tabular tasks default to the paper's schedule"),
     };
     let (states, actions) = (16, 4);
-    let mut r = Runner::new(&s, 3).unwrap();
+    let mut r = Runner::new(&s.check().unwrap(), 3).unwrap();
     // Two iterations: from the uniform policy, then from a learnt one.
     for step in 0..2 {
         let b = r.sample();
@@ -513,24 +516,20 @@ fn one_hot_frozenlake_learning_curve_lies_in_the_tabular_ml_band() {
     // 0.0040, 0.0055, 0.0033, 0.0032), FA 0.0030, 0.0178, 0.0991, 0.1139,
     // 0.1140; the optimum is 0.1155.
     let env = EnvName::Frozenlake;
-    let (mdp, p) = (env.build(), env.preset());
-    let cfg = pi::Config {
-        alpha: 1.0,
-        temperature: pi::Temperature::Schedule {
-            eta0: p.eta0,
-            decay: p.decay,
-        },
-        mode: pi::Mode::Sampled { samples: p.samples },
-        seed: 0,
+    let p = env.preset();
+    let cfg = eppo::experiment::PolicyIteration {
         fit: pi::Fit::Ml,
-    };
+        ..eppo::experiment::PolicyIteration::fig4(env, 1.0)
+    }
+    .check()
+    .unwrap();
     let mut s = Settings::for_task(TaskName::Frozenlake);
     s.model_expectation = true;
     s.whole_cycles = true;
     s.softmax_ridge = 1e-12;
     assert_eq!(
         (s.alpha, s.samples, s.iterations, s.runs),
-        (cfg.alpha, p.samples, p.iterations, p.runs)
+        (cfg.alpha(), p.samples, p.iterations, p.runs)
     );
     assert_eq!(
         s.temperature,
@@ -547,8 +546,8 @@ fn one_hot_frozenlake_learning_curve_lies_in_the_tabular_ml_band() {
     let mut coupled = 0;
     let mut revived = 0.0f64;
     for r in 0..runs {
-        let mut t = pi::Runner::for_run(mdp.clone(), cfg, r as u64 + 1).unwrap();
-        let mut f = Runner::new(&s, r as u64).unwrap();
+        let mut t = pi::Runner::new(&cfg, r as u64 + 1);
+        let mut f = Runner::new(&s.check().unwrap(), r as u64).unwrap();
         let mut together = true;
         for i in 0..its {
             let a = t.step().unwrap();
@@ -592,7 +591,7 @@ fn whole_cycle_batches_run_on_to_the_start_state() {
         s.samples = 200;
         s.whole_cycles = true;
         let start = task.env().unwrap().build().start() as f64;
-        let mut r = Runner::new(&s, 0).unwrap();
+        let mut r = Runner::new(&s.check().unwrap(), 0).unwrap();
         let mut ran_on = false;
         for _ in 0..3 {
             let b = r.sample();
@@ -616,7 +615,14 @@ fn whole_cycle_batches_run_on_to_the_start_state() {
         }
         assert!(ran_on, "{task:?}: no batch ran on past N");
         s.whole_cycles = false;
-        assert_eq!(Runner::new(&s, 0).unwrap().sample().rewards.len(), 200);
+        assert_eq!(
+            Runner::new(&s.check().unwrap(), 0)
+                .unwrap()
+                .sample()
+                .rewards
+                .len(),
+            200
+        );
     }
 }
 
@@ -631,7 +637,7 @@ fn a_converged_critic_has_a_small_gradient_even_beside_the_kappa_kinks() {
         let mut s = Settings::for_task(TaskName::Lqr1);
         s.alpha = alpha;
         s.temperature = Temperature::Fixed { eta };
-        let mut r = Runner::new(&s, 0).unwrap();
+        let mut r = Runner::new(&s.check().unwrap(), 0).unwrap();
         for _ in 0..4 {
             let k0 = r.actor().clone();
             let it = r.step().unwrap();
@@ -659,22 +665,23 @@ fn settings_defaults_round_trip_and_bad_input_is_refused() {
     for t in TaskName::ALL {
         let s = Settings::for_task(t);
         s.check().unwrap();
+        // The defaults as JSON (the catalog's) read back as the params type.
         let json = serde_json::to_string(&s).unwrap();
-        let back: Settings = serde_json::from_str(&json).unwrap();
-        assert_eq!(back, s);
+        let back: FunctionApproximation = serde_json::from_str(&json).unwrap();
+        assert_eq!(back.settings().unwrap(), s);
         // Missing fields take the task's own defaults.
-        let partial: Settings =
+        let partial: FunctionApproximation =
             serde_json::from_str(&format!("{{\"task\": \"{}\"}}", t.as_str())).unwrap();
-        assert_eq!(partial, s);
+        assert_eq!(partial.settings().unwrap(), s);
     }
     assert_eq!(Settings::default(), Settings::for_task(TaskName::Pendulum));
-    assert!(serde_json::from_str::<Settings>("{\"task\": \"lqr1\", \"bogus\": 1}").is_err());
+    let bogus = "{\"task\": \"lqr1\", \"bogus\": 1}";
+    assert!(serde_json::from_str::<FunctionApproximation>(bogus).is_err());
     let bad = |f: &dyn Fn(&mut Settings), name: &str| {
         let mut s = Settings::for_task(TaskName::Lqr1);
         f(&mut s);
         let e = s.check().unwrap_err().to_string();
         assert!(e.contains(name), "{e}");
-        assert!(Runner::new(&s, 0).is_err());
     };
     bad(&|s| s.alpha = f64::NAN, "alpha");
     bad(&|s| s.samples = 1, "samples");
@@ -716,7 +723,7 @@ fn report_serialises_runs_bands_and_a_replayable_rollout() {
     let mut s = Settings::for_task(TaskName::Lqr1);
     s.runs = 3;
     s.iterations = 4;
-    let rep = eppo::approx::run(&s).unwrap();
+    let rep = eppo::approx::run(&s.check().unwrap(), &mut Execution::new()).unwrap();
     assert_eq!(rep.iterations.len(), 4);
     assert_eq!(rep.summary.exact_average_reward_mean.mean.len(), 4);
     assert!(rep.summary.exact_average_reward_mean.ci95[3].unwrap() > 0.0);
@@ -751,7 +758,7 @@ fn report_serialises_runs_bands_and_a_replayable_rollout() {
     // The pendulum rollout replays with the gymnasium step.
     let mut s = Settings::for_task(TaskName::Pendulum);
     (s.runs, s.iterations, s.samples) = (1, 1, 500);
-    let rep = eppo::approx::run(&s).unwrap();
+    let rep = eppo::approx::run(&s.check().unwrap(), &mut Execution::new()).unwrap();
     let p = Pendulum::default();
     assert_eq!(rep.rollout.steps[0].state, vec![std::f64::consts::PI, 0.0]);
     for w in rep.rollout.steps.windows(2) {
@@ -760,7 +767,7 @@ fn report_serialises_runs_bands_and_a_replayable_rollout() {
     }
     // Bad settings are refused before anything runs.
     s.samples = 0;
-    assert!(eppo::approx::run(&s).is_err());
+    assert!(s.check().is_err());
 }
 
 /// Runs on threads are merged in run order: the same report as one thread,
@@ -773,12 +780,16 @@ fn threaded_runs_equal_the_serial_report_and_the_grid_has_its_axes() {
         runs: 3,
         ..Settings::for_task(TaskName::Lqr1)
     };
-    let serial = serde_json::to_string(&eppo::approx::run(&s).unwrap()).unwrap();
+    let serial = serde_json::to_string(
+        &eppo::approx::run(&s.check().unwrap(), &mut Execution::new()).unwrap(),
+    )
+    .unwrap();
     let threaded =
-        serde_json::to_string(&eppo::approx::run_threads(&s, 2, |_| true).unwrap()).unwrap();
-    assert_eq!(serial, threaded);
+        eppo::approx::run(&s.check().unwrap(), &mut Execution::new().threads(2)).unwrap();
+    assert_eq!(serial, serde_json::to_string(&threaded).unwrap());
+    let stop = std::sync::atomic::AtomicBool::new(true);
     assert!(matches!(
-        eppo::approx::run_threads(&s, 1, |_| false),
+        eppo::approx::run(&s.check().unwrap(), &mut Execution::new().cancel_on(&stop)),
         Err(eppo::Error::Cancelled)
     ));
     let p = Settings {
@@ -786,7 +797,7 @@ fn threaded_runs_equal_the_serial_report_and_the_grid_has_its_axes() {
         features: 10,
         ..Settings::for_task(TaskName::Pendulum)
     };
-    let r = Runner::new(&p, 0).unwrap();
+    let r = Runner::new(&p.check().unwrap(), 0).unwrap();
     let g = eppo::approx::pendulum_grid(&r, 3).unwrap();
     assert_eq!(
         g.theta,
@@ -799,6 +810,6 @@ fn threaded_runs_equal_the_serial_report_and_the_grid_has_its_axes() {
         r.mean_action(&[0.0, 0.0])[0].to_bits()
     );
     assert!(eppo::approx::pendulum_grid(&r, 1).is_err());
-    let l = Runner::new(&s, 0).unwrap();
+    let l = Runner::new(&s.check().unwrap(), 0).unwrap();
     assert!(eppo::approx::pendulum_grid(&l, 3).is_err());
 }

@@ -25,51 +25,26 @@
 //! (`policy_updated = false` with the critic's termination).
 
 use crate::approx::actor::{Fit, Gaussian, Softmax, SOFTMAX_RIDGE};
-use crate::approx::critic::{self, SampleDual};
+use crate::approx::critic::SampleDual;
 use crate::approx::features::Features;
 use crate::approx::tasks::{ActionSpace, Riccati, Task, TaskName};
-use crate::core::error::{check_range, Error};
+use crate::core::error::Error;
 use crate::core::ranges::{self, product};
+use crate::core::temperature::Step;
+pub use crate::core::temperature::Temperature;
 use crate::core::termination::Termination;
 use crate::numerics::random::{categorical, cumulative, stream, Gauss};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 /// Draws from μ₀ that estimate `E_μ₀[φ]`.
 pub const MU0_DRAWS: usize = 2000;
 
-/// How η is chosen at iteration i.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
-pub enum Temperature {
-    /// A fixed η.
-    Fixed {
-        /// η.
-        eta: f64,
-    },
-    /// `η_i = η₀ aⁱ`.
-    Schedule {
-        /// η₀.
-        eta0: f64,
-        /// a.
-        decay: f64,
-    },
-    /// `D_α(ρ‖ρ₀) ≤ ε_i = max(ε aⁱ, ε_min)`, η optimised.
-    TrustRegion {
-        /// ε of iteration 0.
-        epsilon: f64,
-        /// ε's factor per iteration, a.
-        decay: f64,
-        /// The floor ε_min of the decayed ε.
-        epsilon_min: f64,
-    },
-}
-
-/// Every setting of a run. Missing fields in JSON take the task's published
-/// defaults ([`Settings::for_task`]); unknown fields are an error.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(from = "PartialSettings")]
+/// Every setting of a run, the task's published defaults filled in
+/// ([`Settings::for_task`]); read from JSON or the command line as
+/// [`crate::experiment::FunctionApproximation`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Settings {
     /// The task.
     pub task: TaskName,
@@ -112,47 +87,16 @@ pub struct Settings {
     pub softmax_ridge: f64,
 }
 
-/// [`Settings`] as read from JSON: every field optional.
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct PartialSettings {
-    task: Option<TaskName>,
-    alpha: Option<f64>,
-    temperature: Option<Temperature>,
-    features: Option<usize>,
-    bandwidth: Option<Vec<f64>>,
-    samples: Option<usize>,
-    iterations: Option<usize>,
-    runs: Option<usize>,
-    seed: Option<u64>,
-    restart: Option<f64>,
-    initial_variance: Option<f64>,
-    variance_floor: Option<f64>,
-    model_expectation: Option<bool>,
-    whole_cycles: Option<bool>,
-    softmax_ridge: Option<f64>,
-}
+/// [`Settings`] checked against [`crate::core::ranges`]: what [`Runner::new`]
+/// and [`crate::approx::run`] take. Built only by [`Settings::check`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(transparent)]
+pub struct Checked(Settings);
 
-impl From<PartialSettings> for Settings {
-    fn from(p: PartialSettings) -> Settings {
-        let d = Settings::for_task(p.task.unwrap_or(TaskName::Pendulum));
-        Settings {
-            task: d.task,
-            alpha: p.alpha.unwrap_or(d.alpha),
-            temperature: p.temperature.unwrap_or(d.temperature),
-            features: p.features.unwrap_or(d.features),
-            bandwidth: p.bandwidth.unwrap_or(d.bandwidth),
-            samples: p.samples.unwrap_or(d.samples),
-            iterations: p.iterations.unwrap_or(d.iterations),
-            runs: p.runs.unwrap_or(d.runs),
-            seed: p.seed.unwrap_or(d.seed),
-            restart: p.restart.unwrap_or(d.restart),
-            initial_variance: p.initial_variance.unwrap_or(d.initial_variance),
-            variance_floor: p.variance_floor.unwrap_or(d.variance_floor),
-            model_expectation: p.model_expectation.unwrap_or(d.model_expectation),
-            whole_cycles: p.whole_cycles.unwrap_or(d.whole_cycles),
-            softmax_ridge: p.softmax_ridge.unwrap_or(d.softmax_ridge),
-        }
+impl std::ops::Deref for Checked {
+    type Target = Settings;
+    fn deref(&self) -> &Settings {
+        &self.0
     }
 }
 
@@ -176,8 +120,6 @@ pub const ITERATIONS_RANGE: (usize, usize) = (
 );
 /// Independent runs.
 pub const RUNS_RANGE: (usize, usize) = (ranges::RUNS.min as usize, ranges::RUNS.max as usize);
-/// A fixed η and the schedule's η₀.
-pub const ETA_RANGE: (f64, f64) = (ranges::ETA.min, ranges::ETA.max);
 
 impl Settings {
     /// The published defaults of a task (the settings the tests certify).
@@ -254,34 +196,13 @@ impl Settings {
         }
     }
 
+    /// These settings, checked against every range and budget.
+    ///
     /// # Errors
     /// Names the first field out of its range.
-    pub fn check(&self) -> Result<(), Error> {
+    pub fn check(&self) -> Result<Checked, Error> {
         ranges::ALPHA.check(self.alpha)?;
-        match self.temperature {
-            Temperature::Fixed { eta } => {
-                ranges::ETA.check(eta)?;
-            }
-            Temperature::Schedule { eta0, decay } => {
-                ranges::ETA0.check(eta0)?;
-                ranges::DECAY.check(decay)?;
-            }
-            Temperature::TrustRegion {
-                epsilon,
-                decay,
-                epsilon_min,
-            } => {
-                ranges::FA_EPSILON.check(epsilon)?;
-                ranges::DECAY.check(decay)?;
-                check_range(
-                    "epsilon_min",
-                    epsilon_min,
-                    ranges::FA_EPSILON.min,
-                    epsilon,
-                    "finite, in [1e-6, epsilon]",
-                )?;
-            }
-        }
+        self.temperature.check(ranges::FA_EPSILON)?;
         ranges::FA_SAMPLES.check(self.samples)?;
         ranges::ITERATIONS.check(self.iterations)?;
         ranges::RUNS.check(self.runs)?;
@@ -344,7 +265,7 @@ impl Settings {
             ActionSpace::Continuous(m) | ActionSpace::Discrete(m) => m as u64,
         };
         ranges::FA_OUTPUT.check(product(&[iterations, features + 1, actions]))?;
-        Ok(())
+        Ok(Checked(self.clone()))
     }
 }
 
@@ -443,9 +364,8 @@ impl Runner {
     /// Run `run` of the settings (its samples from stream `run + 1` of the seed).
     ///
     /// # Errors
-    /// Invalid settings; a Riccati solve that fails (LQR).
-    pub fn new(settings: &Settings, run: u64) -> Result<Runner, Error> {
-        settings.check()?;
+    /// A Riccati solve that fails (LQR).
+    pub fn new(settings: &Checked, run: u64) -> Result<Runner, Error> {
         let task = settings.task.build();
         let obs = task.obs_dim();
         // The actor's ψ is the critic's φ, except on LQR where it is x itself.
@@ -494,7 +414,7 @@ impl Runner {
             }
         }
         Ok(Runner {
-            settings: settings.clone(),
+            settings: (**settings).clone(),
             task,
             critic_features,
             actor,
@@ -594,23 +514,12 @@ impl Runner {
         Some(pol)
     }
 
-    /// The temperature of iteration i.
-    fn temperature(&self) -> (critic::Temperature, Option<f64>) {
-        let i = self.iteration as i32;
-        match self.settings.temperature {
-            Temperature::Fixed { eta } => (critic::Temperature::Fixed(eta), None),
-            Temperature::Schedule { eta0, decay } => (
-                critic::Temperature::Fixed((eta0 * decay.powi(i)).max(ETA_RANGE.0)),
-                None,
-            ),
-            Temperature::TrustRegion {
-                epsilon,
-                decay,
-                epsilon_min,
-            } => {
-                let e = (epsilon * decay.powi(i)).max(epsilon_min);
-                (critic::Temperature::TrustRegion(e), Some(e))
-            }
+    /// What iteration i solves for, and its trust region's ε if any.
+    fn temperature(&self) -> (Step, Option<f64>) {
+        let step = self.settings.temperature.at(self.iteration);
+        match step {
+            Step::Eta(_) => (step, None),
+            Step::TrustRegion(e) => (step, Some(e)),
         }
     }
 
