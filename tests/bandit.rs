@@ -442,7 +442,7 @@ fn regime_labels_follow_the_paper_at_the_fig1_preset() {
     assert_eq!(regime(&[0.8, 0.1, 0.05, 0.045, 0.005]), ValueWeighted);
 }
 
-/// Seeded random updates at α > 5 against plain bisection of
+/// Seeded random updates at α ∈ (5, 100] against plain bisection of
 /// `Σ b (1 + c(Q − λ)/η)₊^{1/c} = 1` with `powf`: bases down to 10⁻³⁰⁸ on
 /// random arms (the case a review found the kink mode's bracket losing the
 /// root, reported as converged), ties, and η over twelve decades. Every
@@ -453,7 +453,8 @@ fn kink_mode_matches_bisection_on_random_updates_with_tiny_bases() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(14);
     for case in 0..3000 {
         let k = rng.random_range(2..24);
-        let alpha = 5.0 + 10f64.powf(rng.random_range(-3.0..2.99));
+        // Up to the top of the α range, 100.
+        let alpha = 5.0 + 10f64.powf(rng.random_range(-3.0..95f64.log10()));
         let eta = 10f64.powf(rng.random_range(-6.0..6.0));
         let scale = eta * 10f64.powf(rng.random_range(-2.0..2.0));
         let mut q: Vec<f64> = (0..k)

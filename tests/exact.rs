@@ -355,12 +355,12 @@ fn nearly_decomposable_policies_have_a_stationary_distribution() {
     );
 }
 
-/// Issue 13 (9): |α| ≳ 100 with a trust region does bounded work per step.
+/// |α| at the edge of the α range with a trust region does bounded work per step.
 #[wasm_bindgen_test(unsupported = test)]
 fn trust_region_work_is_bounded() {
     let mdp = EnvName::Cliffwalking.build();
     let cfg = Config {
-        alpha: -508.56,
+        alpha: -100.0,
         temperature: Temperature::TrustRegion { epsilon: 0.0097 },
         mode: Mode::Exact,
         seed: 0,

@@ -7,8 +7,9 @@
 
 pub mod regret;
 
-use crate::core::error::{check_alpha, check_distribution, check_eta, check_finite_vec, Error};
+use crate::core::error::{check_distribution, check_finite_vec, Error};
 use crate::core::lambda;
+use crate::core::ranges;
 
 /// One improvement step.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -31,8 +32,8 @@ pub fn uniform(k: usize) -> Vec<f64> {
 }
 
 fn check_inputs(pi0: &[f64], q: &[f64], alpha: f64, eta: f64) -> Result<(), Error> {
-    check_alpha(alpha)?;
-    check_eta(eta)?;
+    ranges::ALPHA.check(alpha)?;
+    ranges::SOLVE_ETA.check(eta)?;
     check_finite_vec("q", q)?;
     check_distribution("pi0", pi0)?;
     if pi0.len() != q.len() {
@@ -70,7 +71,7 @@ fn certified(l: lambda::Lambda) -> Result<(), Error> {
 /// The policy improvement step from `pi0` with values `q`.
 ///
 /// # Errors
-/// α outside [−1000, 1000], η outside [1e-9, 1e9], `q` empty or non-finite,
+/// α outside [`ranges::ALPHA`], η outside [`ranges::SOLVE_ETA`], `q` empty or non-finite,
 /// `pi0` not a distribution or of another length than `q`;
 /// [`Error::NoConvergence`] if the λ solve did not converge (not seen for any
 /// accepted input; the property tests look for it).

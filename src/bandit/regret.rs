@@ -9,7 +9,7 @@
 //! of the seed, so every learner sees the same arms.
 
 use crate::bandit::improve_into;
-use crate::core::error::{check_alpha, Error, ETA_MIN};
+use crate::core::error::Error;
 use crate::core::ranges::{self, product};
 use crate::numerics::fastmath;
 use crate::numerics::random::{categorical, cumulative, Gauss, Stream};
@@ -214,7 +214,7 @@ pub fn finish(cfg: &Config, acc: CurveAccumulator) -> Result<Curve, Error> {
 fn check(cfg: &Config, learner: Learner) -> Result<(), Error> {
     cfg.validate()?;
     if let Learner::Alpha(a) = learner {
-        check_alpha(a)?;
+        ranges::ALPHA.check(a)?;
     }
     Ok(())
 }
@@ -378,8 +378,8 @@ impl Run {
                     improve_into(&self.policy, &self.estimate, alpha, eta, &mut self.next);
                     std::mem::swap(&mut self.policy, &mut self.next);
                     cumulative(&self.policy, &mut self.cdf);
-                    // η is floored so that the schedule never leaves the solver's range.
-                    eta = fastmath::max(eta * cfg.decay, ETA_MIN);
+                    // η is floored so that the schedule never leaves the λ solve's range.
+                    eta = fastmath::max(eta * cfg.decay, ranges::SOLVE_ETA.min);
                 }
             }
         }

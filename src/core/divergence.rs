@@ -15,7 +15,8 @@
 
 #![deny(clippy::float_cmp)]
 
-use crate::core::error::{check_alpha, check_distribution, Error};
+use crate::core::error::{check_distribution, Error};
+use crate::core::ranges;
 use crate::numerics::fastmath;
 
 /// `(e^{c t} − 1)/c`, equal to `t` at `c = 0` and accurate for small `c`.
@@ -254,7 +255,7 @@ pub(crate) fn divergence_unchecked(alpha: f64, p: &[f64], q: &[f64]) -> f64 {
 /// logarithms where `f(p/q)` overflows).
 ///
 /// # Errors
-/// α non-finite or outside [−1000, 1000]; p or q empty, of different lengths,
+/// α outside [`ranges::ALPHA`]; p or q empty, of different lengths,
 /// or not a probability distribution; [`Error::Overflow`] when the divergence
 /// is finite but exceeds `f64::MAX` (the error carries its natural logarithm).
 ///
@@ -264,7 +265,7 @@ pub(crate) fn divergence_unchecked(alpha: f64, p: &[f64], q: &[f64]) -> f64 {
 /// assert!((d - 0.5 * (0.25 * 1.0 + 0.75 * (1.0f64 / 3.0).powi(2))).abs() < 1e-15);
 /// ```
 pub fn divergence(alpha: f64, p: &[f64], q: &[f64]) -> Result<f64, Error> {
-    check_alpha(alpha)?;
+    ranges::ALPHA.check(alpha)?;
     check_distribution("p", p)?;
     check_distribution("q", q)?;
     if p.len() != q.len() {

@@ -211,29 +211,6 @@ pub(crate) fn check_distribution(name: &'static str, p: &[f64]) -> Result<(), Er
     Ok(())
 }
 
-/// The α domain of the maths functions (`divergence`, `bandit::improve`). The
-/// experiments accept the narrower [`crate::core::ranges::ALPHA`].
-pub const ALPHA_MAX: f64 = 1000.0;
-/// The lower end of the η domain of the maths functions; also the floor of
-/// decaying schedules. The experiments accept the narrower [`crate::core::ranges::ETA`].
-pub const ETA_MIN: f64 = 1e-9;
-/// The upper end of the η domain of the maths functions.
-pub const ETA_MAX: f64 = 1e9;
-
-pub(crate) fn check_alpha(alpha: f64) -> Result<f64, Error> {
-    check_range(
-        "alpha",
-        alpha,
-        -ALPHA_MAX,
-        ALPHA_MAX,
-        "finite, in [-1000, 1000]",
-    )
-}
-
-pub(crate) fn check_eta(eta: f64) -> Result<f64, Error> {
-    check_range("eta", eta, ETA_MIN, ETA_MAX, "finite, in [1e-9, 1e9]")
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,16 +4,15 @@
 //! help and the page's sliders read it (the page through `catalog()`).
 //!
 //! ## How the old disagreements were resolved
-//! * α: the experiments accept `[−100, 100]` (the page's range). Beyond it the
-//!   updates are ε-greedy / ε-elimination to machine precision and the
-//!   trust-region search costs seconds per iteration; the maths functions
-//!   themselves (`divergence`, `bandit::improve`) keep their wider domain
-//!   `[−1000, 1000]` ([`crate::core::error::ALPHA_MAX`]).
+//! * α: `[−100, 100]` everywhere, the maths functions (`divergence`,
+//!   `bandit::improve`) included. Beyond it the updates are ε-greedy /
+//!   ε-elimination to machine precision and the trust-region search costs
+//!   seconds per iteration.
 //! * η, η₀: one range `[1e-6, 1e6]` for the bandit step, the regret schedule and
 //!   policy iteration (the policy-iteration solver's range, which the
-//!   trust-region search also uses). The λ solve's own domain `[1e-9, 1e9]`
-//!   ([`crate::core::error::ETA_MIN`]) stays wider so that decaying schedules, floored
-//!   there, never leave it.
+//!   trust-region search also uses). The λ solve's own domain [`SOLVE_ETA`],
+//!   `[1e-9, 1e9]`, is wider so that decaying schedules, floored at its
+//!   minimum, never leave it; `bandit::improve` and `bandit::iterate` accept it.
 //!
 //! ## Budgets
 //! | budget | product | limit |
@@ -146,6 +145,9 @@ const fn budget(name: &'static str, product: &'static str, limit: u64) -> Budget
 pub const ALPHA: Real = real("alpha", -100.0, 100.0, "finite, in [-100, 100]");
 /// The bandit step size η.
 pub const ETA: Real = real("eta", 1e-6, 1e6, "finite, in [1e-6, 1e6]");
+/// The η of the λ solve (`bandit::improve`, `bandit::iterate`): wider than
+/// [`ETA`] because a decaying schedule `η₀ aⁱ` is floored at its minimum, not at [`ETA`]'s.
+pub const SOLVE_ETA: Real = real("eta", 1e-9, 1e9, "finite, in [1e-9, 1e9]");
 /// The initial temperature η₀ of a schedule `η_i = η₀ aⁱ`.
 pub const ETA0: Real = real("eta0", 1e-6, 1e6, "finite, in [1e-6, 1e6]");
 /// The schedule's decay `a`.
@@ -266,7 +268,8 @@ pub const BUDGETS: [Budget; 10] = [
 ];
 
 /// Every range, for the catalog (keyed by name there, so [`FA_EPSILON`], an
-/// `epsilon` of its own, is listed in the catalog's function-approximation part).
+/// `epsilon` of its own, is listed in the catalog's function-approximation part,
+/// and [`SOLVE_ETA`], no setting of the page, is not listed).
 pub const REALS: [Real; 11] = [
     ALPHA,
     ETA,
@@ -309,7 +312,7 @@ mod tests {
     /// The words of each range say the numbers of the range.
     #[test]
     fn allowed_texts_match_the_numbers() {
-        for r in REALS {
+        for r in REALS.iter().chain([&SOLVE_ETA]) {
             let (lo, hi) = (format!("{:e}", r.min), format!("{:e}", r.max));
             let text = r.allowed.replace(' ', "");
             let parse = |s: &str| s.parse::<f64>().unwrap();

@@ -263,7 +263,7 @@ impl Grid {
                 Cell::Regret { alpha, config } => {
                     config.validate()?;
                     if let Some(a) = alpha {
-                        crate::core::error::check_alpha(*a)?;
+                        crate::core::ranges::ALPHA.check(*a)?;
                     }
                 }
                 Cell::PolicyIteration {

@@ -17,7 +17,7 @@
 //!
 //! `average_reward` is always the exact gain of the new policy under the true model.
 
-use crate::core::error::{check_alpha, check_range, Error};
+use crate::core::error::{check_range, Error};
 use crate::core::termination::Termination;
 use crate::numerics::random::{categorical, Stream};
 use crate::tabular::dual::{max_abs, Dual, Pair, Solution};
@@ -109,7 +109,7 @@ impl Config {
     /// # Errors
     /// Names the parameter out of range.
     pub fn validate(&self) -> Result<(), Error> {
-        check_alpha(self.alpha)?;
+        crate::core::ranges::ALPHA.check(self.alpha)?;
         match self.temperature {
             Temperature::Schedule { eta0, decay } => {
                 check_range(
