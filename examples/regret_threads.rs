@@ -3,8 +3,8 @@
 //! gives the same bits. `cargo run --release --example regret_threads`
 //! (a measurement, not a test: on a loaded machine the times are noisy).
 
-use eppo::bandit::regret::{regret_threads, Config, Curve, Learner};
-use eppo::core::parallel::resolve_threads;
+use eppo::bandit::regret::{Curve, Regret};
+use eppo::core::parallel::{resolve_threads, Execution};
 use std::time::Instant;
 
 const SWEEP: [f64; 13] = [
@@ -12,12 +12,18 @@ const SWEEP: [f64; 13] = [
 ];
 
 fn sweep(threads: usize) -> Vec<Curve> {
-    let cfg = Config::default();
     SWEEP
         .iter()
-        .map(|&a| Learner::Alpha(a))
-        .chain([Learner::Ucb])
-        .map(|l| regret_threads(&cfg, l, threads, |_| true).expect("valid defaults"))
+        .map(|&a| Some(a))
+        .chain([None])
+        .map(|alpha| {
+            let s = Regret {
+                alpha,
+                ..Regret::default()
+            };
+            let exec = &mut Execution::new().threads(threads);
+            s.run(exec).expect("valid defaults").curve
+        })
         .collect()
 }
 

@@ -4,6 +4,7 @@
 //! work is not optimised away and native and wasm can be compared.
 
 use crate::bandit::{improve_into, uniform};
+use crate::core::parallel::Execution;
 use crate::experiment::{PolicyIteration, Regret, SWEEP_ALPHAS as SWEEP};
 use crate::numerics::random::normals;
 use crate::tabular::envs::EnvName;
@@ -153,7 +154,7 @@ fn regret_curve(alpha: Option<f64>) -> f64 {
         alpha,
         ..Regret::default()
     };
-    let c = s.run(|_| true).expect("valid defaults").curve;
+    let c = s.run(&mut Execution::new()).expect("valid defaults").curve;
     c.mean[c.mean.len() - 1]
 }
 
@@ -167,7 +168,7 @@ pub fn regret_sweep_threads(threads: usize) -> f64 {
             ..Regret::default()
         };
         let c = s
-            .run_threads(threads, |_| true)
+            .run(&mut Execution::new().threads(threads))
             .expect("valid defaults")
             .curve;
         c.mean[c.mean.len() - 1]

@@ -1,6 +1,6 @@
 //! Bad input: each case asserts its error, natively and under Node.
 
-use eppo::bandit::regret::{regret, Config, Learner};
+use eppo::bandit::regret::Regret;
 use eppo::bandit::{improve, iterate};
 use eppo::core::divergence::divergence;
 use eppo::Error;
@@ -85,73 +85,76 @@ fn divergence_rejects_bad_input() {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn regret_rejects_bad_config() {
-    let d = Config::default();
+    let d = Regret {
+        alpha: None,
+        ..Regret::default()
+    };
     let cases = [
         (
-            Config {
+            Regret {
                 arms: 1,
                 ..d.clone()
             },
             "arms",
         ),
         (
-            Config {
+            Regret {
                 horizon: 0,
                 ..d.clone()
             },
             "horizon",
         ),
         (
-            Config {
+            Regret {
                 runs: 0,
                 ..d.clone()
             },
             "runs",
         ),
         (
-            Config {
+            Regret {
                 update_every: 0,
                 ..d.clone()
             },
             "update-every",
         ),
         (
-            Config {
+            Regret {
                 eta0: 0.0,
                 ..d.clone()
             },
             "eta0",
         ),
         (
-            Config {
+            Regret {
                 eta0: f64::NAN,
                 ..d.clone()
             },
             "eta0",
         ),
         (
-            Config {
+            Regret {
                 decay: 1.5,
                 ..d.clone()
             },
             "decay",
         ),
         (
-            Config {
+            Regret {
                 noise: -1.0,
                 ..d.clone()
             },
             "noise",
         ),
         (
-            Config {
+            Regret {
                 noise: f64::INFINITY,
                 ..d.clone()
             },
             "noise",
         ),
         (
-            Config {
+            Regret {
                 runs: 100_000,
                 horizon: 100_000,
                 ..d.clone()
@@ -160,12 +163,16 @@ fn regret_rejects_bad_config() {
         ),
     ];
     for (cfg, which) in cases {
-        match regret(&cfg, Learner::Ucb).unwrap_err() {
+        match cfg.check().unwrap_err() {
             Error::Parameter { name, .. } => assert_eq!(name, which),
             Error::Budget { product, .. } => assert_eq!(product, which),
             e => panic!("{which}: {e:?}"),
         }
     }
-    let e = regret(&d, Learner::Alpha(f64::NAN)).unwrap_err();
+    let nan = Regret {
+        alpha: Some(f64::NAN),
+        ..d
+    };
+    let e = nan.check().unwrap_err();
     assert!(matches!(e, Error::Parameter { name: "alpha", .. }), "{e}");
 }

@@ -1,9 +1,10 @@
 //! The bandit policy improvement and the regret experiment, natively and under Node.
 
 use approx::{abs_diff_eq, assert_relative_eq};
-use eppo::bandit::regret::{regret, Config, Learner};
+use eppo::bandit::regret::{Curve, Regret};
 use eppo::bandit::{improve, iterate, regime, uniform, Regime, DETERMINISTIC};
 use eppo::core::divergence::{conj_prime, divergence};
+use eppo::core::parallel::Execution;
 use eppo::experiment::Arms;
 use wasm_bindgen_test::wasm_bindgen_test;
 
@@ -252,13 +253,20 @@ fn continuity_of_the_update_in_alpha() {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn regret_is_reproducible_and_ucb_is_sublinear() {
-    let cfg = Config {
+    let regret = |cfg: &Regret, alpha| -> Curve {
+        let s = Regret {
+            alpha,
+            ..cfg.clone()
+        };
+        s.run(&mut Execution::new()).unwrap().curve
+    };
+    let cfg = Regret {
         runs: 40,
         seed: 7,
-        ..Config::default()
+        ..Regret::default()
     };
-    let a = regret(&cfg, Learner::Alpha(0.5)).unwrap();
-    let b = regret(&cfg, Learner::Alpha(0.5)).unwrap();
+    let a = regret(&cfg, Some(0.5));
+    let b = regret(&cfg, Some(0.5));
     assert_eq!(a, b);
     assert_eq!(a.mean.len(), 1000);
     assert!(
@@ -267,16 +275,15 @@ fn regret_is_reproducible_and_ucb_is_sublinear() {
     );
     assert!(a.ci95.iter().all(|c| c.is_finite() && *c >= 0.0));
     let other = regret(
-        &Config {
+        &Regret {
             seed: 8,
             ..cfg.clone()
         },
-        Learner::Alpha(0.5),
-    )
-    .unwrap();
+        Some(0.5),
+    );
     assert_ne!(a.mean, other.mean);
 
-    let u = regret(&cfg, Learner::Ucb).unwrap();
+    let u = regret(&cfg, None);
     let c = |n: usize| u.mean[n - 1];
     // Sub-linear: the second half adds far less than the first.
     assert!(
@@ -289,14 +296,13 @@ fn regret_is_reproducible_and_ucb_is_sublinear() {
     // Every learner sees the same arms: a learner that always plays uniformly
     // (eta huge, no decay) has regret Q_max − mean(Q) per step on average.
     let flat = regret(
-        &Config {
+        &Regret {
             eta0: 1e3,
             decay: 1.0,
             ..cfg.clone()
         },
-        Learner::Alpha(1.0),
-    )
-    .unwrap();
+        Some(1.0),
+    );
     assert!(flat.mean[999] > 3.0 * a.mean[999]);
 }
 
@@ -470,6 +476,11 @@ fn kink_mode_matches_bisection_on_random_updates_with_tiny_bases() {
         let total: f64 = pi0.iter().sum();
         pi0.iter_mut().for_each(|p| *p /= total);
         let u = improve(&pi0, &q, alpha, eta).unwrap();
+        assert!(
+            u.termination.converged(),
+            "case {case}: {:?}",
+            u.termination
+        );
         let c = alpha - 1.0;
         let sum = |l: f64| -> f64 {
             pi0.iter()

@@ -2,9 +2,11 @@
 //! digests that are the same natively and in wasm.
 
 use eppo::approx::{Runner, Settings, TaskName};
-use eppo::bandit::regret::{self, Learner};
+use eppo::bandit::regret::{self, Curve, Learner, Regret};
+use eppo::core::parallel::Execution;
 use eppo::tabular::envs::EnvName;
 use eppo::tabular::policy_iteration::{self, Fit, Mode, Temperature};
+use std::sync::atomic::{AtomicBool, Ordering};
 use wasm_bindgen_test::wasm_bindgen_test;
 
 /// FNV-1a over the bit patterns: equal digests mean equal bits (up to an
@@ -20,13 +22,31 @@ fn digest(xs: &[f64]) -> u64 {
     h
 }
 
-fn small_regret() -> regret::Config {
-    regret::Config {
+fn small_regret() -> Regret {
+    Regret {
         runs: 24,
         horizon: 300,
         seed: 7,
-        ..regret::Config::default()
+        ..Regret::default()
     }
+}
+
+/// The settings `cfg` with learner `l`.
+fn learning(cfg: &Regret, l: Learner) -> Regret {
+    let alpha = match l {
+        Learner::Alpha(a) => Some(a),
+        Learner::Ucb => None,
+    };
+    Regret {
+        alpha,
+        ..cfg.clone()
+    }
+}
+
+/// The curve of `cfg` with learner `l`, its runs on `threads` threads.
+fn curve(cfg: &Regret, l: Learner, threads: usize) -> Curve {
+    let exec = &mut Execution::new().threads(threads);
+    learning(cfg, l).run(exec).unwrap().curve
 }
 
 const LEARNERS: [Learner; 4] = [
@@ -74,9 +94,9 @@ fn pi_digests(out: &policy_iteration::Runs) -> [u64; 3] {
 fn regret_curves_are_bit_identical_for_one_two_and_four_threads() {
     let cfg = small_regret();
     for l in LEARNERS {
-        let one = regret::regret_threads(&cfg, l, 1, |_| true).unwrap();
+        let one = curve(&cfg, l, 1);
         for threads in [2, 4] {
-            let many = regret::regret_threads(&cfg, l, threads, |_| true).unwrap();
+            let many = curve(&cfg, l, threads);
             assert_eq!(
                 digest(&one.mean),
                 digest(&many.mean),
@@ -92,8 +112,9 @@ fn regret_curves_are_bit_identical_for_one_two_and_four_threads() {
 }
 
 /// The curves of runs `range`, flat, run after run (what a worker of the page's pool returns).
-fn flat_runs(cfg: &regret::Config, l: Learner, range: std::ops::Range<usize>) -> Vec<f64> {
-    regret::regret_runs(cfg, l, range).unwrap().concat()
+fn flat_runs(cfg: &Regret, l: Learner, range: std::ops::Range<usize>) -> Vec<f64> {
+    let valid = learning(cfg, l).check().unwrap();
+    valid.runs(range, &mut Execution::new()).unwrap().concat()
 }
 
 #[wasm_bindgen_test(unsupported = test)]
@@ -116,17 +137,18 @@ fn regret_pieces_of_any_split_folded_in_run_order_give_the_bits_of_one_call() {
         splits.push(cuts);
     }
     for l in [Learner::Alpha(0.5), Learner::Ucb] {
-        let whole = regret::regret(&cfg, l).unwrap();
+        let whole = curve(&cfg, l, 1);
+        let valid = learning(&cfg, l).check().unwrap();
         for cuts in &splits {
-            let mut acc = regret::CurveAccumulator::new(cfg.horizon);
+            let mut acc = valid.accumulator();
             for w in cuts.windows(2) {
                 let flat = flat_runs(&cfg, l, w[0]..w[1]);
                 // Across a worker boundary the state travels as its parts.
                 let (mean, m2, runs) = (acc.mean().to_vec(), acc.m2().to_vec(), acc.runs());
                 acc = regret::CurveAccumulator::from_parts(mean, m2, runs).unwrap();
-                regret::fold(&cfg, &mut acc, &flat).unwrap();
+                valid.fold(&mut acc, &flat).unwrap();
             }
-            let merged = regret::finish(&cfg, acc).unwrap();
+            let merged = valid.finish(acc).unwrap();
             assert_eq!(digest(&whole.mean), digest(&merged.mean), "{l:?}, {cuts:?}");
             assert_eq!(digest(&whole.ci95), digest(&merged.ci95), "{l:?}, {cuts:?}");
         }
@@ -137,28 +159,38 @@ fn regret_pieces_of_any_split_folded_in_run_order_give_the_bits_of_one_call() {
 fn regret_pieces_out_of_range_partial_or_of_another_horizon_are_errors() {
     let cfg = small_regret();
     let l = Learner::Ucb;
-    assert!(regret::regret_runs(&cfg, l, 20..25).is_err());
+    let valid = learning(&cfg, l).check().unwrap();
+    let exec = &mut Execution::new();
+    assert!(valid.runs(20..25, exec).is_err());
     #[allow(clippy::reversed_empty_ranges)]
     let backwards = 5..3;
-    assert!(regret::regret_runs(&cfg, l, backwards).is_err());
-    assert!(regret::regret_runs(&cfg, Learner::Alpha(f64::NAN), 0..1).is_err());
-    let mut acc = regret::CurveAccumulator::new(cfg.horizon);
+    assert!(valid.runs(backwards, exec).is_err());
+    assert!(learning(&cfg, Learner::Alpha(f64::NAN)).check().is_err());
+    let mut acc = valid.accumulator();
     // Not whole runs; more runs than the experiment has.
-    assert!(regret::fold(&cfg, &mut acc, &[0.0; 301]).is_err());
-    assert!(regret::fold(&cfg, &mut acc, &vec![0.0; 25 * 300]).is_err());
+    assert!(valid.fold(&mut acc, &[0.0; 301]).is_err());
+    assert!(valid.fold(&mut acc, &vec![0.0; 25 * 300]).is_err());
     assert_eq!(acc.runs(), 0, "a refused piece folds nothing");
-    regret::fold(&cfg, &mut acc, &flat_runs(&cfg, l, 0..3)).unwrap();
-    assert!(regret::finish(&cfg, acc.clone()).is_err(), "runs missing");
+    valid.fold(&mut acc, &flat_runs(&cfg, l, 0..3)).unwrap();
+    assert!(valid.finish(acc.clone()).is_err(), "runs missing");
     let mut other = regret::CurveAccumulator::new(200);
-    assert!(regret::fold(&cfg, &mut other, &[]).is_err());
+    assert!(valid.fold(&mut other, &[]).is_err());
     assert!(regret::CurveAccumulator::from_parts(vec![0.0; 3], vec![0.0; 2], 1).is_err());
 }
 
 #[wasm_bindgen_test(unsupported = test)]
 fn a_cancelled_parallel_regret_is_an_error() {
-    let cfg = small_regret();
-    let r = regret::regret_threads(&cfg, Learner::Ucb, 2, |done| done < 5);
-    assert!(r.is_err());
+    let cfg = learning(&small_regret(), Learner::Ucb);
+    let stop = AtomicBool::new(false);
+    let mut exec = Execution::new()
+        .threads(2)
+        .observe(|done| {
+            if done >= 5 {
+                stop.store(true, Ordering::Relaxed);
+            }
+        })
+        .cancel_on(&stop);
+    assert_eq!(cfg.run(&mut exec), Err(eppo::Error::Cancelled));
 }
 
 #[wasm_bindgen_test(unsupported = test)]
@@ -209,7 +241,7 @@ fn results_are_pinned_and_the_same_on_every_target() {
     let mut got: Vec<(String, u64)> = Vec::new();
     let cfg = small_regret();
     for l in LEARNERS {
-        let c = regret::regret_threads(&cfg, l, 1, |_| true).unwrap();
+        let c = curve(&cfg, l, 1);
         got.push((format!("regret {l:?} mean"), digest(&c.mean)));
         got.push((format!("regret {l:?} ci95"), digest(&c.ci95)));
     }

@@ -145,6 +145,7 @@ proptest! {
     #[test]
     fn update_is_a_stationary_distribution((alpha, eta, q, pi0) in case()) {
         let u = improve(&pi0, &q, alpha, eta).unwrap();
+        prop_assert!(u.termination.converged(), "{:?}", u.termination);
         let s: f64 = u.policy.iter().sum();
         prop_assert!(u.policy.iter().all(|p| p.is_finite() && *p >= 0.0), "{:?}", u.policy);
         prop_assert!(abs_diff_eq!(s, 1.0, epsilon = NORMALISATION_TOL), "sum {}", s);
@@ -170,6 +171,8 @@ proptest! {
     #[test]
     fn iterated_updates_stay_on_the_simplex((alpha, eta, q, pi0) in case()) {
         let t = iterate(Some(&pi0), &q, alpha, eta, 4).unwrap();
+        prop_assert!(t.termination.converged(), "{:?}", t.termination);
+        prop_assert_eq!(t.policies.len(), 5);
         for w in t.policies.windows(2) {
             let s: f64 = w[1].iter().sum();
             prop_assert!(w[1].iter().all(|p| p.is_finite() && *p >= 0.0));

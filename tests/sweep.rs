@@ -1,7 +1,8 @@
 //! Grid sweeps: a fixed expansion order, shards whose union is the whole
 //! output, and clear errors for bad shard strings.
 
-use eppo::bandit::regret::{self, Learner};
+use eppo::bandit::regret::Regret;
+use eppo::core::parallel::Execution;
 use eppo::experiment::sweep::{run_lines, Grid, Shard};
 use wasm_bindgen_test::wasm_bindgen_test;
 
@@ -86,14 +87,15 @@ fn a_regret_line_holds_the_same_curve_as_a_direct_run() {
     let g = grid();
     let first = lines(&g, "0/14".parse().unwrap(), 1);
     let v: serde_json::Value = serde_json::from_str(&first[0]).unwrap();
-    let cfg = regret::Config {
+    let cfg = Regret {
+        alpha: Some(-1.0),
         arms: 5,
         horizon: 60,
         runs: 6,
         seed: 1,
-        ..regret::Config::default()
+        ..Regret::default()
     };
-    let direct = regret::regret(&cfg, Learner::Alpha(-1.0)).unwrap();
+    let direct = cfg.run(&mut Execution::new()).unwrap().curve;
     assert_eq!(v["cell"], 0);
     // The line's text holds the curve's shortest round-trip decimals (serde_json's
     // default parser may miss the last bit, so compare the text, not parsed floats).
@@ -248,13 +250,13 @@ fn a_protocol_takes_the_defaults_of_the_fields_it_leaves_out() {
     let protocol = g.regret.unwrap().protocol;
     assert_eq!(
         protocol,
-        regret::Config {
+        Regret {
             arms: 5,
-            ..regret::Config::default()
+            ..Regret::default()
         }
     );
     let g: Grid =
         serde_json::from_str(r#"{"alphas": [1], "seeds": [0], "regret": {"schedules": []}}"#)
             .unwrap();
-    assert_eq!(g.regret.unwrap().protocol, regret::Config::default());
+    assert_eq!(g.regret.unwrap().protocol, Regret::default());
 }

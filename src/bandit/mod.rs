@@ -10,6 +10,7 @@ pub mod regret;
 use crate::core::error::{check_distribution, check_finite_vec, Error};
 use crate::core::lambda;
 use crate::core::ranges;
+use crate::core::termination::Termination;
 
 /// One improvement step.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -21,10 +22,9 @@ pub struct Update {
     /// The dual value `η Σ π₀ f*_+((Q − λ)/η) + λ`, equal to
     /// `E_π[Q] − η D_α(π‖π₀)` at the optimum (strong duality).
     pub dual: f64,
+    /// How the λ solve ended; only [`Termination::Converged`] certifies `policy`.
+    pub termination: Termination,
 }
-
-/// The most iterations [`iterate`] runs.
-pub const MAX_ITERATIONS: usize = 100_000;
 
 /// The uniform policy over `k` arms.
 pub fn uniform(k: usize) -> Vec<f64> {
@@ -56,30 +56,20 @@ pub(crate) fn improve_into(
     lambda::solve(pi0, q, alpha, eta, out)
 }
 
-/// A step whose λ solve did not converge is an error, never a policy.
-fn certified(l: lambda::Lambda) -> Result<(), Error> {
-    if l.termination.converged() {
-        Ok(())
-    } else {
-        Err(Error::NoConvergence(format!(
-            "the normalising multiplier lambda: {:?}",
-            l.termination
-        )))
-    }
-}
-
-/// The policy improvement step from `pi0` with values `q`.
+/// The policy improvement step from `pi0` with values `q`; the result says
+/// how the λ solve ended ([`Update::termination`]), the caller decides what a
+/// step that did not converge means (none is known for accepted input; the
+/// property tests look for one).
 ///
 /// # Errors
-/// α outside [`ranges::ALPHA`], η outside [`ranges::SOLVE_ETA`], `q` empty or non-finite,
-/// `pi0` not a distribution or of another length than `q`;
-/// [`Error::NoConvergence`] if the λ solve did not converge (not seen for any
-/// accepted input; the property tests look for it).
+/// α outside [`ranges::ALPHA`], η outside [`ranges::SOLVE_ETA`], `q` empty or
+/// non-finite, `pi0` not a distribution or of another length than `q`.
 ///
 /// # Examples
 /// ```
 /// let u = eppo::bandit::improve(&[0.5, 0.5], &[1.0, 0.0], 1.0, 1.0).unwrap();
 /// let e = 1f64.exp();
+/// assert!(u.termination.converged());
 /// assert!((u.policy[0] - e / (e + 1.0)).abs() < 1e-15);
 /// ```
 pub fn improve(pi0: &[f64], q: &[f64], alpha: f64, eta: f64) -> Result<Update, Error> {
@@ -88,11 +78,11 @@ pub fn improve(pi0: &[f64], q: &[f64], alpha: f64, eta: f64) -> Result<Update, E
     let base: Vec<f64> = pi0.iter().map(|p| p / total).collect();
     let mut policy = vec![0.0; q.len()];
     let l = improve_into(&base, q, alpha, eta, &mut policy);
-    certified(l)?;
     Ok(Update {
         policy,
         lambda: l.lambda,
         dual: l.dual,
+        termination: l.termination,
     })
 }
 
@@ -103,13 +93,16 @@ pub struct Trajectory {
     pub policies: Vec<Vec<f64>>,
     /// The λ of each step (N values).
     pub lambdas: Vec<f64>,
+    /// [`Termination::Converged`] if every step's λ solve converged; else the
+    /// first step's that did not, where the trajectory stops (its policy left out).
+    pub termination: Termination,
 }
 
 /// `iterations` improvement steps with fixed `q` and η, from `pi0` (uniform
-/// when `None`).
+/// when `None`), stopping at the first step whose λ solve does not converge.
 ///
 /// # Errors
-/// As [`improve`] (for any step), and `iterations` above [`MAX_ITERATIONS`].
+/// As [`improve`], and `iterations` outside [`ranges::BANDIT_ITERATIONS`].
 pub fn iterate(
     pi0: Option<&[f64]>,
     q: &[f64],
@@ -117,29 +110,31 @@ pub fn iterate(
     eta: f64,
     iterations: usize,
 ) -> Result<Trajectory, Error> {
-    if iterations > MAX_ITERATIONS {
-        return Err(Error::Parameter {
-            name: "iterations",
-            value: iterations as f64,
-            allowed: "at most 100000",
-        });
-    }
+    ranges::BANDIT_ITERATIONS.check(iterations)?;
     let start = pi0.map_or_else(|| uniform(q.len()), <[f64]>::to_vec);
     check_inputs(&start, q, alpha, eta)?;
     let total: f64 = start.iter().sum();
     let mut current: Vec<f64> = start.iter().map(|p| p / total).collect();
     let mut policies = Vec::with_capacity(iterations + 1);
     let mut lambdas = Vec::with_capacity(iterations);
+    let mut termination = Termination::Converged;
     policies.push(start);
     for _ in 0..iterations {
         let mut next = vec![0.0; q.len()];
         let l = improve_into(&current, q, alpha, eta, &mut next);
-        certified(l)?;
+        if !l.termination.converged() {
+            termination = l.termination;
+            break;
+        }
         lambdas.push(l.lambda);
         current.clone_from(&next);
         policies.push(next);
     }
-    Ok(Trajectory { policies, lambdas })
+    Ok(Trajectory {
+        policies,
+        lambdas,
+        termination,
+    })
 }
 
 /// The shape of a policy, read from its probabilities alone (the shapes of

@@ -10,6 +10,7 @@
 
 use crate::bandit::improve_into;
 use crate::core::error::Error;
+use crate::core::parallel::Execution;
 use crate::core::ranges::{self, product};
 use crate::numerics::fastmath;
 use crate::numerics::random::{categorical, cumulative, Gauss, Stream};
@@ -24,31 +25,55 @@ pub enum Learner {
     Ucb,
 }
 
-/// The protocol's parameters; [`Default`] is the paper's.
+/// The regret experiment's parameters (`eppo regret`, the page's regret run,
+/// a sweep's protocol); [`Default`] is the paper's protocol (Fig. 2) with the
+/// KL learner; `alpha: null` is UCB1. [`Regret::check`] validates it once into
+/// the [`ValidRegret`] that the runs take.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(default, deny_unknown_fields)]
-pub struct Config {
-    /// Number of arms K.
+pub struct Regret {
+    /// Alpha of the learner (or --ucb; in JSON, null for UCB1).
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, allow_negative_numbers = true, required_unless_present = "ucb")
+    )]
+    pub alpha: Option<f64>,
+    /// Run UCB1 instead.
+    #[cfg_attr(feature = "clap", arg(long, conflicts_with = "alpha"))]
+    #[serde(skip)]
+    pub ucb: bool,
+    /// Number of arms.
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = Regret::default().arms, allow_negative_numbers = true))]
     pub arms: usize,
-    /// Steps per run T.
+    /// Steps per run.
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = Regret::default().horizon, allow_negative_numbers = true))]
     pub horizon: usize,
     /// Independent runs.
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = Regret::default().runs, allow_negative_numbers = true))]
     pub runs: usize,
     /// Steps between policy updates.
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = Regret::default().update_every, allow_negative_numbers = true))]
     pub update_every: usize,
-    /// Initial temperature η₀.
+    /// Initial temperature.
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = Regret::default().eta0, allow_negative_numbers = true))]
     pub eta0: f64,
-    /// η multiplier after each update.
+    /// Eta multiplier after each update.
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = Regret::default().decay, allow_negative_numbers = true))]
     pub decay: f64,
     /// Reward standard deviation.
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = Regret::default().noise, allow_negative_numbers = true))]
     pub noise: f64,
-    /// Seed of arms and pulls.
+    /// Seed (printed back).
+    #[cfg_attr(feature = "clap", arg(long, default_value = "random", value_parser = crate::numerics::random::parse_seed, allow_negative_numbers = true))]
     pub seed: u64,
 }
 
-impl Default for Config {
+impl Default for Regret {
     fn default() -> Self {
-        Config {
+        Regret {
+            alpha: Some(1.0),
+            ucb: false,
             arms: 20,
             horizon: 1000,
             runs: 400,
@@ -61,12 +86,33 @@ impl Default for Config {
     }
 }
 
-impl Config {
-    /// Checks the table of [`crate::core::ranges`], budgets included.
+impl Regret {
+    /// The paper's protocol for learner `alpha` (`None`: UCB1) with `runs` runs.
+    pub fn paper(alpha: Option<f64>, runs: usize, seed: u64) -> Regret {
+        Regret {
+            alpha,
+            runs,
+            seed,
+            ..Regret::default()
+        }
+    }
+
+    /// The learner: UCB1 for `alpha: None` or `ucb`.
+    pub fn learner(&self) -> Learner {
+        match self.alpha {
+            Some(a) if !self.ucb => Learner::Alpha(a),
+            _ => Learner::Ucb,
+        }
+    }
+
+    /// Checks the table of [`crate::core::ranges`], budgets included, once.
     ///
     /// # Errors
     /// Names the first parameter out of range or budget exceeded.
-    pub fn validate(&self) -> Result<(), Error> {
+    pub fn check(&self) -> Result<ValidRegret, Error> {
+        if let Learner::Alpha(a) = self.learner() {
+            ranges::ALPHA.check(a)?;
+        }
         ranges::REGRET_ARMS.check(self.arms)?;
         ranges::HORIZON.check(self.horizon)?;
         ranges::REGRET_RUNS.check(self.runs)?;
@@ -78,8 +124,58 @@ impl Config {
         ranges::ETA0.check(self.eta0)?;
         ranges::DECAY.check(self.decay)?;
         ranges::NOISE.check(self.noise)?;
-        Ok(())
+        Ok(ValidRegret {
+            params: self.clone(),
+            learner: self.learner(),
+        })
     }
+
+    /// Checks the settings and runs the experiment: the one way to run it.
+    /// The runs go on `exec`'s threads and are merged in run order, so the
+    /// report has the same bits for every thread count; `exec` hears of each
+    /// finished run and its cancel flag stops the runs.
+    ///
+    /// # Errors
+    /// As [`Regret::check`]; `exec`'s threads out of [`ranges::THREADS`];
+    /// [`Error::Cancelled`] when `exec` was cancelled before the last run.
+    ///
+    /// # Examples
+    /// ```
+    /// use eppo::bandit::regret::Regret;
+    /// use eppo::core::parallel::Execution;
+    ///
+    /// let small = Regret { runs: 2, horizon: 30, ..Regret::default() };
+    /// let report = small.run(&mut Execution::new()).unwrap();
+    /// assert_eq!(report.curve.mean.len(), 30);
+    /// ```
+    pub fn run(&self, exec: &mut Execution) -> Result<RegretReport, Error> {
+        let valid = self.check()?;
+        ranges::THREADS.check(exec.thread_count())?;
+        Ok(RegretReport {
+            seed: self.seed,
+            curve: valid.curve(exec)?,
+        })
+    }
+}
+
+/// What the regret experiment returns.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RegretReport {
+    /// The seed used.
+    pub seed: u64,
+    /// The curve.
+    #[serde(flatten)]
+    pub curve: Curve,
+}
+
+/// Settings that passed [`Regret::check`]: what the runs take, so nothing
+/// validates twice. Also the piece API of a worker pool that computes runs
+/// `start..end` apart ([`ValidRegret::runs`]) and folds them in run order
+/// ([`ValidRegret::fold`], [`ValidRegret::finish`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidRegret {
+    params: Regret,
+    learner: Learner,
 }
 
 /// Mean pseudo-regret `C_1 … C_T` over runs and its 95% half-width.
@@ -91,139 +187,125 @@ pub struct Curve {
     pub ci95: Vec<f64>,
 }
 
-/// Runs the experiment.
-///
-/// # Errors
-/// A parameter out of range (see [`Config::validate`]), or α out of range.
-pub fn regret(cfg: &Config, learner: Learner) -> Result<Curve, Error> {
-    regret_with_progress(cfg, learner, |_| true)
-}
-
-/// As [`regret`], calling `progress(runs_done)` after each run; returning
-/// `false` stops early with an error. One thread (see [`regret_threads`]).
-///
-/// # Errors
-/// As [`regret`], or [`Error::Cancelled`] when `progress` says stop.
-pub fn regret_with_progress(
-    cfg: &Config,
-    learner: Learner,
-    progress: impl FnMut(usize) -> bool,
-) -> Result<Curve, Error> {
-    regret_threads(cfg, learner, 1, progress)
-}
-
-/// As [`regret_with_progress`], with the runs spread over `threads` threads
-/// (0: all cores). Per-run curves are merged in run order, so the result is
-/// bit-identical for every thread count.
-///
-/// # Errors
-/// As [`regret_with_progress`].
-pub fn regret_threads(
-    cfg: &Config,
-    learner: Learner,
-    threads: usize,
-    mut progress: impl FnMut(usize) -> bool,
-) -> Result<Curve, Error> {
-    check(cfg, learner)?;
-    let mut acc = CurveAccumulator::new(cfg.horizon);
-    // At most 1 M values of C_n (and at most 64 runs) waiting per thread:
-    // the window by which the workers may run ahead of the fold.
-    let block = (1 << 20) / cfg.horizon;
-    crate::core::parallel::fold_runs(
-        cfg.runs,
-        threads,
-        block.clamp(1, 64),
-        |r| play_one(cfg, learner, r),
-        |r, c| {
-            acc.push(&c);
-            progress(r + 1)
-        },
-    )
-    .map_err(|_| Error::Cancelled)?;
-    Ok(acc.finish())
-}
-
-/// The pseudo-regret curves `C_1 … C_T` of runs `runs` (a sub-range of
-/// `0..cfg.runs`), one vector per run in run order: the piece of the
-/// experiment one worker computes; [`fold`] merges them.
-///
-/// # Errors
-/// As [`regret`], or `runs` not inside `0..cfg.runs`.
-pub fn regret_runs(
-    cfg: &Config,
-    learner: Learner,
-    runs: std::ops::Range<usize>,
-) -> Result<Vec<Vec<f64>>, Error> {
-    check(cfg, learner)?;
-    if runs.start > runs.end || runs.end > cfg.runs {
-        return Err(Error::Parameter {
-            name: "runs",
-            value: runs.end as f64,
-            allowed: "a range start..end with start ≤ end ≤ runs",
-        });
+impl ValidRegret {
+    /// The settings checked.
+    pub fn params(&self) -> &Regret {
+        &self.params
     }
-    Ok(runs.map(|r| play_one(cfg, learner, r)).collect())
-}
 
-/// Folds the next runs' curves into `acc`, which holds runs `0..acc.runs()`:
-/// `flat` is whole runs, run after run (`k × horizon` values, as
-/// [`regret_runs`] makes them), so that folding the pieces of any split of
-/// `0..cfg.runs` in run order gives the bits of [`regret`].
-///
-/// # Errors
-/// A configuration out of range, an accumulator of another horizon, `flat`
-/// not whole runs, or more runs than `cfg.runs` in all.
-pub fn fold(cfg: &Config, acc: &mut CurveAccumulator, flat: &[f64]) -> Result<(), Error> {
-    cfg.validate()?;
-    acc.check_horizon(cfg.horizon)?;
-    if flat.len() % cfg.horizon != 0 || acc.runs + flat.len() / cfg.horizon > cfg.runs {
-        return Err(Error::Vector {
-            name: "runs",
-            reason: format!(
-                "{} values do not complete whole runs of {} steps within the {} runs of the experiment ({} folded already)",
-                flat.len(),
-                cfg.horizon,
-                cfg.runs,
-                acc.runs
-            ),
-        });
+    /// The learner.
+    pub fn learner(&self) -> Learner {
+        self.learner
     }
-    for c in flat.chunks_exact(cfg.horizon) {
-        acc.push(c);
-    }
-    Ok(())
-}
 
-/// The curve of an accumulator that holds all `cfg.runs` runs.
-///
-/// # Errors
-/// A configuration out of range, an accumulator of another horizon, or
-/// runs missing.
-pub fn finish(cfg: &Config, acc: CurveAccumulator) -> Result<Curve, Error> {
-    cfg.validate()?;
-    acc.check_horizon(cfg.horizon)?;
-    if acc.runs != cfg.runs {
-        return Err(Error::Vector {
-            name: "runs",
-            reason: format!("{} of {} runs folded", acc.runs, cfg.runs),
-        });
+    /// All runs on `exec`'s threads, folded in run order; `exec.report(done)`
+    /// after each run is the fold's go-on test.
+    fn curve(&self, exec: &mut Execution) -> Result<Curve, Error> {
+        let horizon = self.params.horizon;
+        let mut acc = CurveAccumulator::new(horizon);
+        // At most 1 M values of C_n (and at most 64 runs) waiting per thread:
+        // the window by which the workers may run ahead of the fold.
+        let block = (1 << 20) / horizon;
+        crate::core::parallel::fold_runs(
+            self.params.runs,
+            exec.thread_count(),
+            block.clamp(1, 64),
+            |r| self.play_one(r),
+            |r, c| {
+                acc.push(&c);
+                exec.report(r + 1)
+            },
+        )
+        .map_err(|_| Error::Cancelled)?;
+        Ok(acc.finish())
     }
-    Ok(acc.finish())
-}
 
-fn check(cfg: &Config, learner: Learner) -> Result<(), Error> {
-    cfg.validate()?;
-    if let Learner::Alpha(a) = learner {
-        ranges::ALPHA.check(a)?;
+    /// The pseudo-regret curves `C_1 … C_T` of runs `runs` (a sub-range of
+    /// `0..runs`), one vector per run in run order: the piece of the
+    /// experiment one worker computes; [`ValidRegret::fold`] merges them.
+    /// `exec.report(done)` after each run of the piece (its threads unused:
+    /// a piece is one worker's).
+    ///
+    /// # Errors
+    /// `runs` not inside `0..runs`; [`Error::Cancelled`] when `exec` says stop.
+    pub fn runs(
+        &self,
+        runs: std::ops::Range<usize>,
+        exec: &mut Execution,
+    ) -> Result<Vec<Vec<f64>>, Error> {
+        if runs.start > runs.end || runs.end > self.params.runs {
+            return Err(Error::Parameter {
+                name: "runs",
+                value: runs.end as f64,
+                allowed: "a range start..end with start ≤ end ≤ runs",
+            });
+        }
+        let start = runs.start;
+        let mut out = Vec::with_capacity(runs.len());
+        for r in runs {
+            out.push(self.play_one(r));
+            if !exec.report(r + 1 - start) {
+                return Err(Error::Cancelled);
+            }
+        }
+        Ok(out)
     }
-    Ok(())
-}
 
-/// Run `r` alone.
-fn play_one(cfg: &Config, learner: Learner, r: usize) -> Vec<f64> {
-    let mut regret = vec![0.0; cfg.horizon];
-    Run::new(cfg.arms).play(cfg, learner, r as u64, &mut regret);
-    regret
+    /// An empty accumulator for this experiment's curves.
+    pub fn accumulator(&self) -> CurveAccumulator {
+        CurveAccumulator::new(self.params.horizon)
+    }
+
+    /// Folds the next runs' curves into `acc`, which holds runs `0..acc.runs()`:
+    /// `flat` is whole runs, run after run (`k × horizon` values, as
+    /// [`ValidRegret::runs`] makes them), so that folding the pieces of any
+    /// split of `0..runs` in run order gives the bits of [`Regret::run`].
+    ///
+    /// # Errors
+    /// An accumulator of another horizon, `flat` not whole runs, or more runs
+    /// than `runs` in all.
+    pub fn fold(&self, acc: &mut CurveAccumulator, flat: &[f64]) -> Result<(), Error> {
+        let (horizon, runs) = (self.params.horizon, self.params.runs);
+        acc.check_horizon(horizon)?;
+        if flat.len() % horizon != 0 || acc.runs + flat.len() / horizon > runs {
+            return Err(Error::Vector {
+                name: "runs",
+                reason: format!(
+                    "{} values do not complete whole runs of {} steps within the {} runs of the experiment ({} folded already)",
+                    flat.len(),
+                    horizon,
+                    runs,
+                    acc.runs
+                ),
+            });
+        }
+        for c in flat.chunks_exact(horizon) {
+            acc.push(c);
+        }
+        Ok(())
+    }
+
+    /// The curve of an accumulator that holds all the runs.
+    ///
+    /// # Errors
+    /// An accumulator of another horizon, or runs missing.
+    pub fn finish(&self, acc: CurveAccumulator) -> Result<Curve, Error> {
+        acc.check_horizon(self.params.horizon)?;
+        if acc.runs != self.params.runs {
+            return Err(Error::Vector {
+                name: "runs",
+                reason: format!("{} of {} runs folded", acc.runs, self.params.runs),
+            });
+        }
+        Ok(acc.finish())
+    }
+
+    /// Run `r` alone.
+    fn play_one(&self, r: usize) -> Vec<f64> {
+        let mut regret = vec![0.0; self.params.horizon];
+        Run::new(self.params.arms).play(&self.params, self.learner, r as u64, &mut regret);
+        regret
+    }
 }
 
 /// Welford's running mean and sum of squared deviations of `C_n` over runs,
@@ -343,7 +425,7 @@ impl Run {
     }
 
     /// One run; writes `C_1 … C_T` into `regret`.
-    fn play(&mut self, cfg: &Config, learner: Learner, r: u64, regret: &mut [f64]) {
+    fn play(&mut self, cfg: &Regret, learner: Learner, r: u64, regret: &mut [f64]) {
         let k = cfg.arms;
         let mut gauss = Gauss::default();
         let mut arms_rng = Stream::new(cfg.seed, 2 * r);

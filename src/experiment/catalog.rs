@@ -2,7 +2,6 @@
 //! copying (defaults, presets, ranges, budgets).
 
 use crate::approx::{self, TaskName};
-use crate::bandit::regret::{self};
 use crate::core::ranges::{self};
 use crate::tabular::envs::{EnvName, Preset};
 use serde::Serialize;
@@ -119,7 +118,7 @@ pub fn catalog() -> Catalog {
             fig2: Fig2 {
                 alphas: FIG2_ALPHAS.to_vec(),
                 ucb: true,
-                regret: Regret::paper(Some(1.0), regret::Config::default().runs, 0),
+                regret: Regret::paper(Some(1.0), Regret::default().runs, 0),
             },
             fig4: EnvName::ALL
                 .iter()

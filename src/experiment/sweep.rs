@@ -17,8 +17,9 @@
 //! one more optional axis block in [`Grid`] expanded after these, and one arm
 //! in [`Cell::evaluate`]; the existing cells keep their indices.
 
-use crate::bandit::regret::{self, Learner};
+use crate::bandit::regret::{self, Regret};
 use crate::core::error::{printable, Error};
+use crate::core::parallel::Execution;
 use crate::core::ranges::product;
 use crate::tabular::envs::EnvName;
 use crate::tabular::policy_iteration::{self, Fit, Mode, Temperature};
@@ -48,15 +49,15 @@ pub struct Grid {
     pub policy_iteration: Option<PolicyIterationAxes>,
 }
 
-/// The regret experiment's axes: the protocol (its `eta0`, `decay` and `seed`
-/// are replaced per cell) and the η schedules.
+/// The regret experiment's axes: the protocol (its `alpha`, `eta0`, `decay`
+/// and `seed` are replaced per cell) and the η schedules.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RegretAxes {
-    /// The protocol (arms, horizon, runs, …); its η schedule and seed are
-    /// replaced per cell.
+    /// The protocol (arms, horizon, runs, …); its learner, η schedule and
+    /// seed are replaced per cell.
     #[serde(default)]
-    pub protocol: regret::Config,
+    pub protocol: Regret,
     /// The η schedules to sweep.
     pub schedules: Vec<Schedule>,
     /// Adds a UCB1 cell per seed.
@@ -105,8 +106,8 @@ pub enum Cell {
     Regret {
         /// The learner's α; `None` for UCB1.
         alpha: Option<f64>,
-        /// The protocol.
-        config: regret::Config,
+        /// The settings of the run (its `alpha` the cell's).
+        config: Regret,
     },
     /// Mean gain per iteration over `runs` runs.
     PolicyIteration {
@@ -180,7 +181,9 @@ impl Grid {
                     for &alpha in &self.alphas {
                         out.push(Cell::Regret {
                             alpha: Some(alpha),
-                            config: regret::Config {
+                            config: Regret {
+                                alpha: Some(alpha),
+                                ucb: false,
                                 eta0: s.eta0,
                                 decay: s.decay,
                                 seed,
@@ -194,7 +197,9 @@ impl Grid {
                 for &seed in &self.seeds {
                     out.push(Cell::Regret {
                         alpha: None,
-                        config: regret::Config {
+                        config: Regret {
+                            alpha: None,
+                            ucb: false,
                             seed,
                             ..r.protocol.clone()
                         },
@@ -260,11 +265,8 @@ impl Grid {
     pub fn check(&self) -> Result<(), Error> {
         for cell in self.cells()? {
             match &cell {
-                Cell::Regret { alpha, config } => {
-                    config.validate()?;
-                    if let Some(a) = alpha {
-                        crate::core::ranges::ALPHA.check(*a)?;
-                    }
+                Cell::Regret { config, .. } => {
+                    config.check()?;
                 }
                 Cell::PolicyIteration {
                     config,
@@ -295,11 +297,9 @@ impl Cell {
             error: e.to_string(),
         };
         match self {
-            Cell::Regret { alpha, config } => {
-                let learner = alpha.map_or(Learner::Ucb, Learner::Alpha);
-                regret::regret_threads(config, learner, threads, |_| true)
-                    .map_or_else(failed, Outcome::Regret)
-            }
+            Cell::Regret { config, .. } => config
+                .run(&mut Execution::new().threads(threads))
+                .map_or_else(failed, |r| Outcome::Regret(r.curve)),
             Cell::PolicyIteration {
                 env,
                 config,

@@ -237,6 +237,22 @@ pub(crate) mod wasm_chacha {
     }
 }
 
+/// Parses a seed, or `random` for one from the operating system.
+///
+/// # Errors
+/// Not a non-negative integer.
+pub fn parse_seed(s: &str) -> Result<u64, String> {
+    if s == "random" {
+        return Ok(os_seed());
+    }
+    s.trim().parse().map_err(|_| {
+        format!(
+            "expected a non-negative integer or 'random', got '{}'",
+            crate::core::error::printable(s)
+        )
+    })
+}
+
 /// A fresh seed from the operating system (or the browser's crypto).
 pub fn os_seed() -> u64 {
     let mut b = [0u8; 8];

@@ -7,6 +7,7 @@
 use eppo::approx::{self, TaskName};
 use eppo::bandit::regret::Curve;
 use eppo::bandit::Regime;
+use eppo::core::parallel::Execution;
 use eppo::experiment::{BanditRun, PolicyIteration, Regret};
 pub use eppo::experiment::{
     FIG1_ALPHAS, FIG1_ITERATIONS, FIG2_ALPHAS, FIG3_HORIZONS, FIG4_ALPHAS, SWEEP_ALPHAS,
@@ -114,7 +115,7 @@ pub fn compute(quick: bool, seed: u64) -> Result<Figures, Error> {
     let (regret_runs, pi_runs) = if quick { (40, 3) } else { (400, 10) };
     let curve = |alpha| -> Result<Curve, Error> {
         Ok(Regret::paper(alpha, regret_runs, seed)
-            .run_threads(0, |_| true)?
+            .run(&mut Execution::new().threads(0))?
             .curve)
     };
     let regret = SWEEP_ALPHAS

@@ -8,6 +8,7 @@ use eppo_cli::figures;
 use clap::{Parser, Subcommand};
 use eppo::approx::TaskName;
 use eppo::core::error::printable;
+use eppo::core::parallel::Execution;
 use eppo::experiment::sweep::{Grid, Shard, MAX_GRID_BYTES};
 use eppo::experiment::{
     BanditRun, BanditStep, Divergence, FunctionApproximation, PolicyIteration, Regret, TaskView,
@@ -141,7 +142,9 @@ fn run(command: Command) -> Result<Option<String>, String> {
         Command::Divergence(s) => json(s.run()),
         Command::BanditStep(s) => json(s.run()),
         Command::BanditRun(s) => json(s.run()),
-        Command::RegretRuns { settings, threads } => json(settings.run_threads(threads, |_| true)),
+        Command::RegretRuns { settings, threads } => {
+            json(settings.run(&mut Execution::new().threads(threads)))
+        }
         Command::Mdp { settings, threads } => json(settings.run_threads(threads, |_| true)),
         Command::Fa { settings, threads } => json(settings.run(threads, |_| true)),
         Command::Catalog => json(Ok(eppo::experiment::catalog())),

@@ -6,13 +6,15 @@
 //! module that names `wasm_bindgen` or `js_sys`.
 
 use eppo::approx;
-use eppo::bandit::regret::CurveAccumulator;
+use eppo::bandit::regret::{CurveAccumulator, ValidRegret};
+use eppo::core::parallel::Execution;
 use eppo::experiment::{self, Arms, BanditRun, BanditStep, Divergence, Env, GeneratorCurve};
 use eppo::experiment::{PolicyIteration as Settings, Regret};
 use eppo::tabular::policy_iteration::Runner;
 use eppo::Error;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
+use std::sync::atomic::{AtomicBool, Ordering};
 use wasm_bindgen::prelude::*;
 use wasm_bindgen::JsCast;
 
@@ -77,12 +79,13 @@ fn thrown(e: &JsValue) -> String {
         .unwrap_or_else(|| "it threw a value that is not an Error".into())
 }
 
-/// Runs `f` with a progress callback built from the JS value `progress`
-/// (`undefined` for none): the callback returning `false` cancels
-/// ([`Error::Cancelled`]); throwing stops the run with [`Error::Callback`].
+/// Runs `f` with an [`Execution`] whose observer calls the JS function
+/// `progress(runsDone)` (`undefined` for none): the callback returning `false`
+/// sets the cancel flag ([`Error::Cancelled`]); throwing sets it too and the
+/// run ends with [`Error::Callback`].
 fn with_progress<T>(
     progress: &JsValue,
-    f: impl FnOnce(&mut dyn FnMut(usize) -> bool) -> Result<T, Error>,
+    f: impl FnOnce(&mut Execution) -> Result<T, Error>,
 ) -> Result<T, Error> {
     let callback = if progress.is_undefined() || progress.is_null() {
         None
@@ -94,17 +97,22 @@ fn with_progress<T>(
         )
     };
     let failure = RefCell::new(None);
-    let mut report = |done: usize| match callback {
-        None => true,
-        Some(cb) => match cb.call1(&JsValue::NULL, &JsValue::from(done as u32)) {
-            Ok(v) => v.as_bool() != Some(false),
-            Err(e) => {
-                *failure.borrow_mut() = Some(thrown(&e));
-                false
+    let stop = AtomicBool::new(false);
+    let observe = |done: usize| {
+        if let Some(cb) = callback {
+            let go_on = match cb.call1(&JsValue::NULL, &JsValue::from(done as u32)) {
+                Ok(v) => v.as_bool() != Some(false),
+                Err(e) => {
+                    *failure.borrow_mut() = Some(thrown(&e));
+                    false
+                }
+            };
+            if !go_on {
+                stop.store(true, Ordering::Relaxed);
             }
-        },
+        }
     };
-    let out = f(&mut report);
+    let out = f(&mut Execution::new().observe(observe).cancel_on(&stop));
     match (out, failure.into_inner()) {
         (Err(Error::Cancelled), Some(msg)) => Err(Error::Callback(msg)),
         (out, _) => out,
@@ -159,7 +167,7 @@ pub fn bandit_run(settings: JsValue) -> Result<JsValue, JsError> {
 #[wasm_bindgen]
 pub fn regret(settings: JsValue, progress: JsValue) -> Result<JsValue, JsError> {
     let s: Regret = from_js("regret", settings)?;
-    to_js(&with_progress(&progress, |p| s.run(p))?)
+    to_js(&with_progress(&progress, |exec| s.run(exec))?)
 }
 
 /// A run index from JS: a whole number in `[0, 2³²)` (a JS number would
@@ -188,24 +196,12 @@ pub fn regret_runs(
 ) -> Result<Vec<f64>, JsError> {
     let s: Regret = from_js("regretRuns", settings)?;
     let (start, end) = (run_index("start", start)?, run_index("end", end)?);
-    let (cfg, learner) = (s.config(), s.learner());
     if start > end {
         return Err(Error::Settings("regretRuns: start must not exceed end".into()).into());
     }
-    // Validates the settings and `end ≤ runs` (an empty range runs nothing).
-    eppo::bandit::regret::regret_runs(&cfg, learner, end..end)?;
-    Ok(with_progress(&progress, |report| {
-        let mut flat = Vec::with_capacity((end - start) * cfg.horizon);
-        for run in start..end {
-            for c in eppo::bandit::regret::regret_runs(&cfg, learner, run..run + 1)? {
-                flat.extend(c);
-            }
-            if !report(run + 1 - start) {
-                return Err(Error::Cancelled);
-            }
-        }
-        Ok(flat)
-    })?)
+    let valid = s.check()?;
+    let runs = with_progress(&progress, |exec| valid.runs(start..end, exec))?;
+    Ok(runs.concat())
 }
 
 /// An object with the given fields.
@@ -219,9 +215,9 @@ fn object(fields: &[(&str, JsValue)]) -> Result<JsValue, JsError> {
 
 /// The accumulator `{mean, m2, runs}` of [`regret_fold`]; `null` or
 /// `undefined`: none yet (no run folded).
-fn accumulator(v: &JsValue, horizon: usize) -> Result<CurveAccumulator, Error> {
+fn accumulator(v: &JsValue, valid: &ValidRegret) -> Result<CurveAccumulator, Error> {
     if v.is_undefined() || v.is_null() {
-        return Ok(CurveAccumulator::new(horizon));
+        return Ok(valid.accumulator());
     }
     let field = |name: &str| js_sys::Reflect::get(v, &name.into()).unwrap_or(JsValue::UNDEFINED);
     let values = |name: &str| {
@@ -245,10 +241,9 @@ fn accumulator(v: &JsValue, horizon: usize) -> Result<CurveAccumulator, Error> {
 /// every run in run order and then [`regret_finish`] gives the bits of `regret`.
 #[wasm_bindgen(js_name = regretFold)]
 pub fn regret_fold(settings: JsValue, acc: JsValue, runs: &[f64]) -> Result<JsValue, JsError> {
-    let s: Regret = from_js("regretFold", settings)?;
-    let cfg = s.config();
-    let mut acc = accumulator(&acc, cfg.horizon)?;
-    eppo::bandit::regret::fold(&cfg, &mut acc, runs)?;
+    let valid = from_js::<Regret>("regretFold", settings)?.check()?;
+    let mut acc = accumulator(&acc, &valid)?;
+    valid.fold(&mut acc, runs)?;
     object(&[
         ("mean", js_sys::Float64Array::from(acc.mean()).into()),
         ("m2", js_sys::Float64Array::from(acc.m2()).into()),
@@ -260,9 +255,8 @@ pub fn regret_fold(settings: JsValue, acc: JsValue, runs: &[f64]) -> Result<JsVa
 /// [`regret_fold`] that holds all the runs of `settings`.
 #[wasm_bindgen(js_name = regretFinish)]
 pub fn regret_finish(settings: JsValue, acc: JsValue) -> Result<JsValue, JsError> {
-    let s: Regret = from_js("regretFinish", settings)?;
-    let cfg = s.config();
-    let curve = eppo::bandit::regret::finish(&cfg, accumulator(&acc, cfg.horizon)?)?;
+    let valid = from_js::<Regret>("regretFinish", settings)?.check()?;
+    let curve = valid.finish(accumulator(&acc, &valid)?)?;
     object(&[
         ("mean", js_sys::Float64Array::from(&curve.mean[..]).into()),
         ("ci95", js_sys::Float64Array::from(&curve.ci95[..]).into()),
@@ -320,7 +314,9 @@ impl PolicyIteration {
 #[wasm_bindgen(js_name = learningCurve)]
 pub fn learning_curve(settings: JsValue, progress: JsValue) -> Result<JsValue, JsError> {
     let s: Settings = from_js("learningCurve", settings)?;
-    to_js(&with_progress(&progress, |p| s.run(p))?)
+    to_js(&with_progress(&progress, |exec| {
+        s.run(|done| exec.report(done))
+    })?)
 }
 
 /// Algorithm 1 with function approximation: the settings of
@@ -335,8 +331,8 @@ pub fn fa_run(settings: JsValue, progress: JsValue) -> Result<JsValue, JsError> 
     let s: approx::Settings = from_js("faRun", settings)?;
     s.check()?;
     let per_run = s.iterations;
-    to_js(&with_progress(&progress, |p| {
-        approx::run_with_progress(&s, |run, i| p(run * per_run + i))
+    to_js(&with_progress(&progress, |exec| {
+        approx::run_with_progress(&s, |run, i| exec.report(run * per_run + i))
     })?)
 }
 
