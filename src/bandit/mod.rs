@@ -34,6 +34,11 @@ pub fn uniform(k: usize) -> Vec<f64> {
 fn check_inputs(pi0: &[f64], q: &[f64], alpha: f64, eta: f64) -> Result<(), Error> {
     ranges::ALPHA.check(alpha)?;
     ranges::SOLVE_ETA.check(eta)?;
+    check_vectors(pi0, q)
+}
+
+/// `q` non-empty and finite, `pi0` a distribution of the same length.
+pub(crate) fn check_vectors(pi0: &[f64], q: &[f64]) -> Result<(), Error> {
     check_finite_vec("q", q)?;
     check_distribution("pi0", pi0)?;
     if pi0.len() != q.len() {
@@ -74,16 +79,21 @@ pub(crate) fn improve_into(
 /// ```
 pub fn improve(pi0: &[f64], q: &[f64], alpha: f64, eta: f64) -> Result<Update, Error> {
     check_inputs(pi0, q, alpha, eta)?;
+    Ok(step(pi0, q, alpha, eta))
+}
+
+/// [`improve`] on inputs already checked.
+pub(crate) fn step(pi0: &[f64], q: &[f64], alpha: f64, eta: f64) -> Update {
     let total: f64 = pi0.iter().sum();
     let base: Vec<f64> = pi0.iter().map(|p| p / total).collect();
     let mut policy = vec![0.0; q.len()];
     let l = improve_into(&base, q, alpha, eta, &mut policy);
-    Ok(Update {
+    Update {
         policy,
         lambda: l.lambda,
         dual: l.dual,
         termination: l.termination,
-    })
+    }
 }
 
 /// Policies `[π₀, π₁, …, π_N]` and the multipliers `[λ₁, …, λ_N]` of the steps.
@@ -113,6 +123,17 @@ pub fn iterate(
     ranges::BANDIT_ITERATIONS.check(iterations)?;
     let start = pi0.map_or_else(|| uniform(q.len()), <[f64]>::to_vec);
     check_inputs(&start, q, alpha, eta)?;
+    Ok(steps(start, q, alpha, eta, iterations))
+}
+
+/// [`iterate`] from `start` on inputs already checked.
+pub(crate) fn steps(
+    start: Vec<f64>,
+    q: &[f64],
+    alpha: f64,
+    eta: f64,
+    iterations: usize,
+) -> Trajectory {
     let total: f64 = start.iter().sum();
     let mut current: Vec<f64> = start.iter().map(|p| p / total).collect();
     let mut policies = Vec::with_capacity(iterations + 1);
@@ -130,11 +151,11 @@ pub fn iterate(
         current.clone_from(&next);
         policies.push(next);
     }
-    Ok(Trajectory {
+    Trajectory {
         policies,
         lambdas,
         termination,
-    })
+    }
 }
 
 /// The shape of a policy, read from its probabilities alone (the shapes of

@@ -266,6 +266,12 @@ pub(crate) fn divergence_unchecked(alpha: f64, p: &[f64], q: &[f64]) -> f64 {
 /// ```
 pub fn divergence(alpha: f64, p: &[f64], q: &[f64]) -> Result<f64, Error> {
     ranges::ALPHA.check(alpha)?;
+    check_pair(p, q)?;
+    divergence_of_checked(alpha, p, q)
+}
+
+/// `p` and `q` distributions of the same length.
+pub(crate) fn check_pair(p: &[f64], q: &[f64]) -> Result<(), Error> {
     check_distribution("p", p)?;
     check_distribution("q", q)?;
     if p.len() != q.len() {
@@ -274,6 +280,11 @@ pub fn divergence(alpha: f64, p: &[f64], q: &[f64]) -> Result<f64, Error> {
             reason: format!("has {} entries but q has {}", p.len(), q.len()),
         });
     }
+    Ok(())
+}
+
+/// [`divergence`] of inputs already checked.
+pub(crate) fn divergence_of_checked(alpha: f64, p: &[f64], q: &[f64]) -> Result<f64, Error> {
     match sum(alpha, p, q) {
         Sum::Finite(v) => Ok(v),
         Sum::Infinite => Ok(f64::INFINITY),

@@ -2,6 +2,7 @@
 //! improvement step and its iteration (paper §5.1, Fig. 1).
 
 use crate::bandit::{self, regime, Trajectory, Update};
+use crate::core::divergence;
 use crate::core::error::Error;
 use crate::core::ranges::{self, product};
 use crate::numerics::random::normals;
@@ -48,19 +49,23 @@ pub struct DivergenceValue {
 }
 
 impl Divergence {
+    /// Everything the divergence needs, checked once.
+    ///
     /// # Errors
-    /// α outside [`ranges::ALPHA`], vectors longer than [`ranges::LENGTH`].
+    /// α outside [`ranges::ALPHA`], vectors longer than [`ranges::LENGTH`],
+    /// `p` or `q` not distributions of the same length.
     pub fn check(&self) -> Result<(), Error> {
         ranges::ALPHA.check(self.alpha)?;
         check_len("p", &self.p, ranges::LENGTH)?;
-        check_len("q", &self.q, ranges::LENGTH)
+        check_len("q", &self.q, ranges::LENGTH)?;
+        divergence::check_pair(&self.p, &self.q)
     }
 
     /// # Errors
-    /// As [`Divergence::check`] and [`crate::core::divergence::divergence`].
+    /// As [`Divergence::check`]; [`Error::Overflow`] as [`divergence::divergence`].
     pub fn run(&self) -> Result<DivergenceValue, Error> {
         self.check()?;
-        let value = crate::core::divergence::divergence(self.alpha, &self.p, &self.q)?;
+        let value = divergence::divergence_of_checked(self.alpha, &self.p, &self.q)?;
         Ok(DivergenceValue {
             alpha: self.alpha,
             value,
@@ -135,23 +140,32 @@ impl Default for BanditStep {
 }
 
 impl BanditStep {
+    /// The initial policy: `pi0`, or uniform.
+    fn start(&self) -> Vec<f64> {
+        self.pi0
+            .clone()
+            .unwrap_or_else(|| bandit::uniform(self.q.len()))
+    }
+
+    /// Everything the step needs, checked once (the step itself then checks nothing).
+    ///
     /// # Errors
-    /// α, η out of range, more than [`ranges::ARMS`] arms.
+    /// α, η out of range, more than [`ranges::ARMS`] arms, `q` empty or not
+    /// finite, `pi0` not a distribution or of another length than `q`.
     pub fn check(&self) -> Result<(), Error> {
         ranges::ALPHA.check(self.alpha)?;
         ranges::ETA.check(self.eta)?;
-        check_len("q", &self.q, ranges::ARMS)
+        check_len("q", &self.q, ranges::ARMS)?;
+        bandit::check_vectors(&self.start(), &self.q)
     }
 
+    /// The step, with the λ solve's [`crate::core::termination::Termination`].
+    ///
     /// # Errors
-    /// As [`BanditStep::check`] and [`bandit::improve`].
+    /// As [`BanditStep::check`].
     pub fn run(&self) -> Result<Update, Error> {
         self.check()?;
-        let pi0 = self
-            .pi0
-            .clone()
-            .unwrap_or_else(|| bandit::uniform(self.q.len()));
-        bandit::improve(&pi0, &self.q, self.alpha, self.eta)
+        Ok(bandit::step(&self.start(), &self.q, self.alpha, self.eta))
     }
 }
 
@@ -209,12 +223,15 @@ impl BanditRun {
         ranges::BANDIT_OUTPUT.check(product(&[arms, self.iterations as u64 + 1]))
     }
 
+    /// The steps, up to the first whose λ solve does not converge
+    /// ([`Trajectory::termination`]).
+    ///
     /// # Errors
-    /// As [`BanditRun::check`] and [`bandit::iterate`].
+    /// As [`BanditRun::check`].
     pub fn run(&self) -> Result<BanditRunReport, Error> {
         self.check()?;
         let s = &self.step;
-        let t = bandit::iterate(s.pi0.as_deref(), &s.q, s.alpha, s.eta, self.iterations)?;
+        let t = bandit::steps(s.start(), &s.q, s.alpha, s.eta, self.iterations);
         let regimes = t.policies.iter().map(|p| regime(p).label()).collect();
         Ok(BanditRunReport {
             trajectory: t,
