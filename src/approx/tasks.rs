@@ -18,7 +18,7 @@
 //!   `(cos θ, sin θ, θ̇)`.
 //! * Tabular: the state index as a one-entry vector, an action index likewise.
 
-use crate::core::error::{check_finite_vec, printable, Error};
+use crate::core::error::{check_finite_vec, printable, Error, Unconverged};
 use crate::core::termination::Termination;
 use crate::numerics::dense::{cholesky, matmul, solve_damped, trace, transpose};
 use crate::numerics::fastmath;
@@ -279,7 +279,7 @@ impl Lqr {
         let mut p = self.q.clone();
         let mut termination = Termination::IterationCap;
         let mut it = 0;
-        let fail = || Error::NoConvergence("the Riccati recursion met a singular R + BᵀPB".into());
+        let fail = || Error::NoConvergence(Unconverged::Riccati);
         while it < RICCATI_MAX {
             it += 1;
             let (_, next) = self.riccati_map(&p).ok_or_else(fail)?;

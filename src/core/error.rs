@@ -37,7 +37,7 @@ pub enum Error {
         /// The name given, printable (control characters escaped).
         name: String,
         /// The names accepted.
-        expected: String,
+        expected: &'static str,
     },
     /// An accepted-looking input whose work or output exceeds a documented budget
     /// ([`crate::core::ranges::BUDGETS`]), refused before anything is allocated.
@@ -55,12 +55,13 @@ pub enum Error {
     Settings(String),
     /// The caller cancelled the run (a progress callback returned `false`).
     Cancelled,
-    /// A progress callback failed (threw); the run was stopped.
+    /// A progress callback failed (threw); the run was stopped. The message
+    /// is the thrown JS error's own, as the caller's code wrote it.
     Callback(String),
-    /// An MDP row or field is malformed.
-    Mdp(String),
+    /// An MDP or a grid map is malformed.
+    Mdp(MdpReason),
     /// A numerical method did not reach its tolerance.
-    NoConvergence(String),
+    NoConvergence(Unconverged),
     /// Writing a file or drawing a figure failed.
     Output(String),
     /// A result is finite but exceeds `f64::MAX`; `ln_value` is its natural
@@ -106,8 +107,8 @@ impl fmt::Display for Error {
             Error::Settings(msg) => write!(f, "invalid settings: {msg}"),
             Error::Cancelled => write!(f, "cancelled"),
             Error::Callback(msg) => write!(f, "the progress callback failed: {msg}"),
-            Error::Mdp(msg) => write!(f, "invalid MDP: {msg}"),
-            Error::NoConvergence(msg) => write!(f, "no convergence: {msg}"),
+            Error::Mdp(reason) => write!(f, "invalid MDP: {reason}"),
+            Error::NoConvergence(what) => write!(f, "no convergence: {what}"),
             Error::Output(msg) => write!(f, "output failed: {msg}"),
             Error::Overflow { quantity, ln_value } => write!(
                 f,
@@ -119,6 +120,228 @@ impl fmt::Display for Error {
 }
 
 impl std::error::Error for Error {}
+
+/// What is wrong with an MDP or a grid map ([`Error::Mdp`]).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum MdpReason {
+    /// No state.
+    NoState,
+    /// No action.
+    NoAction,
+    /// More state-action pairs than the limit.
+    TooManyPairs {
+        /// States.
+        states: usize,
+        /// Actions per state.
+        actions: usize,
+        /// The limit on `states × actions`.
+        limit: usize,
+    },
+    /// The start state is not a state.
+    StartOutside {
+        /// The start state.
+        start: usize,
+        /// States.
+        states: usize,
+    },
+    /// A state with another number of actions than state 0.
+    Ragged {
+        /// The state.
+        state: usize,
+        /// Its actions.
+        actions: usize,
+        /// State 0's actions.
+        expected: usize,
+    },
+    /// A row `(state, action)` with no outcome.
+    NoOutcome {
+        /// The state.
+        state: usize,
+        /// The action.
+        action: usize,
+    },
+    /// A row's probability that is negative or not finite.
+    Probability {
+        /// The state.
+        state: usize,
+        /// The action.
+        action: usize,
+        /// The probability.
+        p: f64,
+    },
+    /// A row's next state that is not a state.
+    NextOutside {
+        /// The state.
+        state: usize,
+        /// The action.
+        action: usize,
+        /// The next state.
+        next: usize,
+        /// States.
+        states: usize,
+    },
+    /// A row's reward that is not finite.
+    Reward {
+        /// The state.
+        state: usize,
+        /// The action.
+        action: usize,
+        /// The reward.
+        reward: f64,
+    },
+    /// A row whose probabilities do not sum to 1.
+    RowSum {
+        /// The state.
+        state: usize,
+        /// The action.
+        action: usize,
+        /// Their sum.
+        total: f64,
+    },
+    /// A map with no cell.
+    EmptyMap,
+    /// A map row of another width than row 0.
+    RaggedMap {
+        /// The row.
+        row: usize,
+        /// Its cells.
+        cells: usize,
+        /// Row 0's cells.
+        width: usize,
+    },
+    /// A map cell that is not one of `S F . # H C G`.
+    UnknownCell {
+        /// The row.
+        row: usize,
+        /// The column.
+        column: usize,
+        /// The character.
+        cell: char,
+    },
+    /// A map without exactly one start cell.
+    Starts(usize),
+    /// A reward for a cell the map does not have.
+    RewardCell {
+        /// The cell index.
+        cell: usize,
+        /// The map's cells.
+        cells: usize,
+    },
+    /// A map or rewards given for the chain.
+    ChainHasNoMap,
+}
+
+impl fmt::Display for MdpReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        use MdpReason::*;
+        match *self {
+            NoState => write!(f, "there must be at least one state"),
+            NoAction => write!(f, "there must be at least one action"),
+            TooManyPairs {
+                states,
+                actions,
+                limit,
+            } => write!(
+                f,
+                "{states} states × {actions} actions exceeds {limit} pairs"
+            ),
+            StartOutside { start, states } => {
+                write!(f, "start state {start} is not below {states}")
+            }
+            Ragged {
+                state,
+                actions,
+                expected,
+            } => write!(
+                f,
+                "state {state} has {actions} actions, state 0 has {expected}"
+            ),
+            NoOutcome { state, action } => {
+                write!(f, "row (state {state}, action {action}) has no outcome")
+            }
+            Probability { state, action, p } => write!(
+                f,
+                "row (state {state}, action {action}): probability {} must be finite and ≥ 0",
+                short(p)
+            ),
+            NextOutside {
+                state,
+                action,
+                next,
+                states,
+            } => write!(
+                f,
+                "row (state {state}, action {action}): next state {next} is not below {states}"
+            ),
+            Reward {
+                state,
+                action,
+                reward,
+            } => write!(
+                f,
+                "row (state {state}, action {action}): reward {} must be finite",
+                short(reward)
+            ),
+            RowSum {
+                state,
+                action,
+                total,
+            } => write!(
+                f,
+                "row (state {state}, action {action}) sums to {}, not 1",
+                short(total)
+            ),
+            EmptyMap => write!(f, "the map is empty"),
+            RaggedMap { row, cells, width } => {
+                write!(f, "map row {row} has {cells} cells, row 0 has {width}")
+            }
+            UnknownCell { row, column, cell } => write!(
+                f,
+                "map cell ({row}, {column}) is '{cell}': expected one of S F . # H C G"
+            ),
+            Starts(n) => write!(f, "the map has {n} start cells, expected 1"),
+            RewardCell { cell, cells } => {
+                write!(f, "reward for cell {cell}: the map has {cells} cells")
+            }
+            ChainHasNoMap => write!(
+                f,
+                "the chain has no map: give map and rewards for grid environments only"
+            ),
+        }
+    }
+}
+
+/// Which numerical method did not reach its tolerance ([`Error::NoConvergence`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Unconverged {
+    /// Relative value iteration did not settle in its sweeps.
+    RelativeValueIteration,
+    /// The absorption probabilities' linear system is singular.
+    Absorption,
+    /// The stationary distribution's linear system is singular.
+    Stationary,
+    /// The Riccati recursion met a singular `R + BᵀPB`.
+    Riccati,
+}
+
+impl fmt::Display for Unconverged {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Unconverged::RelativeValueIteration => {
+                "relative value iteration did not settle in 10^5 sweeps (is the MDP multichain?)"
+            }
+            Unconverged::Absorption => {
+                "absorption probabilities are singular (a transition underflowed to 0)"
+            }
+            Unconverged::Stationary => {
+                "stationary distribution is singular (a transition underflowed to 0)"
+            }
+            Unconverged::Riccati => "the Riccati recursion met a singular R + BᵀPB",
+        })
+    }
+}
 
 /// A number as a message echoes it: as `{}` prints it if that is at most 12
 /// characters, else the shorter of that and `{:e}` (`1e308`, not 309 digits).

@@ -1,7 +1,7 @@
 //! The tabular experiments: an environment, and exact or sampled policy
 //! iteration on it (paper §5.2, Fig. 4).
 
-use crate::core::error::Error;
+use crate::core::error::{Error, MdpReason};
 use crate::core::ranges::{self, product};
 use crate::tabular::envs::{chain, ChainParams, EnvName, Grid, Preset};
 use crate::tabular::mdp::Mdp;
@@ -65,9 +65,9 @@ impl Env {
     /// a map or reward list given for the chain.
     pub fn grid(&self) -> Result<Option<Grid>, Error> {
         match self.name.grid() {
-            None if self.map.is_some() || !self.rewards.is_empty() => Err(Error::Mdp(
-                "the chain has no map: give map and rewards for grid environments only".into(),
-            )),
+            None if self.map.is_some() || !self.rewards.is_empty() => {
+                Err(Error::Mdp(MdpReason::ChainHasNoMap))
+            }
             None => Ok(None),
             Some(mut g) => {
                 if let Some(m) = &self.map {

@@ -6,7 +6,7 @@
 //! goal) and walls keep their place in the state indexing but are never
 //! occupied; their rows lead to the start with reward 0.
 
-use crate::core::error::{check_range, printable, Error};
+use crate::core::error::{check_range, printable, Error, MdpReason};
 use crate::tabular::mdp::{Mdp, Outcome};
 use serde::{Deserialize, Serialize};
 
@@ -39,7 +39,7 @@ impl EnvName {
             _ => Err(Error::UnknownName {
                 kind: "environment",
                 name: printable(s),
-                expected: "chain, cliffwalking or frozenlake".into(),
+                expected: "chain, cliffwalking or frozenlake",
             }),
         }
     }
@@ -263,29 +263,28 @@ impl Grid {
     pub fn cells(&self) -> Result<Vec<Cell>, Error> {
         let w = self.width();
         if self.map.is_empty() || w == 0 {
-            return Err(Error::Mdp("the map is empty".into()));
+            return Err(Error::Mdp(MdpReason::EmptyMap));
         }
         let mut cells = Vec::with_capacity(w * self.height());
         for (r, row) in self.map.iter().enumerate() {
             if row.chars().count() != w {
-                return Err(Error::Mdp(format!(
-                    "map row {r} has {} cells, row 0 has {w}",
-                    row.chars().count()
-                )));
+                return Err(Error::Mdp(MdpReason::RaggedMap {
+                    row: r,
+                    cells: row.chars().count(),
+                    width: w,
+                }));
             }
             for (c, ch) in row.chars().enumerate() {
-                cells.push(Cell::parse(ch).ok_or_else(|| {
-                    Error::Mdp(format!(
-                        "map cell ({r}, {c}) is '{ch}': expected one of S F . # H C G"
-                    ))
-                })?);
+                cells.push(Cell::parse(ch).ok_or(Error::Mdp(MdpReason::UnknownCell {
+                    row: r,
+                    column: c,
+                    cell: ch,
+                }))?);
             }
         }
         let starts = cells.iter().filter(|&&c| c == Cell::Start).count();
         if starts != 1 {
-            return Err(Error::Mdp(format!(
-                "the map has {starts} start cells, expected 1"
-            )));
+            return Err(Error::Mdp(MdpReason::Starts(starts)));
         }
         Ok(cells)
     }
@@ -309,10 +308,10 @@ impl Grid {
         let mut entering_override = vec![None; cells.len()];
         for &(i, r) in &self.rewards {
             if i >= cells.len() {
-                return Err(Error::Mdp(format!(
-                    "reward for cell {i}: the map has {} cells",
-                    cells.len()
-                )));
+                return Err(Error::Mdp(MdpReason::RewardCell {
+                    cell: i,
+                    cells: cells.len(),
+                }));
             }
             check_range("reward", r, -1e6, 1e6, "finite, |reward| ≤ 1e6")?;
             entering_override[i] = Some(r);

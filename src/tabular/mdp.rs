@@ -3,7 +3,7 @@
 //!
 //! A policy is a flat row-major `S × A` table, `π[s·A + a] = π(a|s)`.
 
-use crate::core::error::{short, Error};
+use crate::core::error::{short, Error, MdpReason, Unconverged};
 use serde::{Deserialize, Serialize};
 
 /// Tolerance on `|Σ p − 1|` of a transition row.
@@ -43,65 +43,72 @@ impl Mdp {
     pub fn new(start: usize, transitions: Vec<Vec<Vec<Outcome>>>) -> Result<Mdp, Error> {
         let states = transitions.len();
         if states == 0 {
-            return Err(Error::Mdp("there must be at least one state".into()));
+            return Err(Error::Mdp(MdpReason::NoState));
         }
         let actions = transitions[0].len();
         if actions == 0 {
-            return Err(Error::Mdp("there must be at least one action".into()));
+            return Err(Error::Mdp(MdpReason::NoAction));
         }
         if states * actions > MAX_PAIRS {
-            return Err(Error::Mdp(format!(
-                "{states} states × {actions} actions exceeds {MAX_PAIRS} pairs"
-            )));
+            return Err(Error::Mdp(MdpReason::TooManyPairs {
+                states,
+                actions,
+                limit: MAX_PAIRS,
+            }));
         }
         if start >= states {
-            return Err(Error::Mdp(format!(
-                "start state {start} is not below {states}"
-            )));
+            return Err(Error::Mdp(MdpReason::StartOutside { start, states }));
         }
         let mut reward = Vec::with_capacity(states * actions);
         for (s, row) in transitions.iter().enumerate() {
             if row.len() != actions {
-                return Err(Error::Mdp(format!(
-                    "state {s} has {} actions, state 0 has {actions}",
-                    row.len()
-                )));
+                return Err(Error::Mdp(MdpReason::Ragged {
+                    state: s,
+                    actions: row.len(),
+                    expected: actions,
+                }));
             }
             for (a, outs) in row.iter().enumerate() {
                 if outs.is_empty() {
-                    return Err(Error::Mdp(format!(
-                        "row (state {s}, action {a}) has no outcome"
-                    )));
+                    return Err(Error::Mdp(MdpReason::NoOutcome {
+                        state: s,
+                        action: a,
+                    }));
                 }
                 let mut total = 0.0;
                 let mut r = 0.0;
                 for o in outs {
                     if !o.p.is_finite() || o.p < 0.0 {
-                        return Err(Error::Mdp(format!(
-                            "row (state {s}, action {a}): probability {} must be finite and ≥ 0",
-                            short(o.p)
-                        )));
+                        return Err(Error::Mdp(MdpReason::Probability {
+                            state: s,
+                            action: a,
+                            p: o.p,
+                        }));
                     }
                     if o.next >= states {
-                        return Err(Error::Mdp(format!(
-                            "row (state {s}, action {a}): next state {} is not below {states}",
-                            o.next
-                        )));
+                        return Err(Error::Mdp(MdpReason::NextOutside {
+                            state: s,
+                            action: a,
+                            next: o.next,
+                            states,
+                        }));
                     }
                     if !o.reward.is_finite() {
-                        return Err(Error::Mdp(format!(
-                            "row (state {s}, action {a}): reward {} must be finite",
-                            short(o.reward)
-                        )));
+                        return Err(Error::Mdp(MdpReason::Reward {
+                            state: s,
+                            action: a,
+                            reward: o.reward,
+                        }));
                     }
                     total += o.p;
                     r += o.p * o.reward;
                 }
                 if (total - 1.0).abs() > ROW_TOL {
-                    return Err(Error::Mdp(format!(
-                        "row (state {s}, action {a}) sums to {}, not 1",
-                        short(total)
-                    )));
+                    return Err(Error::Mdp(MdpReason::RowSum {
+                        state: s,
+                        action: a,
+                        total,
+                    }));
                 }
                 reward.push(r);
             }
@@ -284,10 +291,7 @@ impl Mdp {
                 h[s] = th[s] - shift;
             }
         }
-        Err(Error::NoConvergence(
-            "relative value iteration did not settle in 10^5 sweeps (is the MDP multichain?)"
-                .into(),
-        ))
+        Err(Error::NoConvergence(Unconverged::RelativeValueIteration))
     }
 }
 
@@ -335,9 +339,7 @@ fn long_run(p: &[f64], n: usize, start: usize) -> Result<Vec<f64>, Error> {
         for &k in transient.iter().filter(|&&k| k != start) {
             let leave: f64 = a[k * n..(k + 1) * n].iter().sum();
             if leave.is_nan() || leave <= 0.0 {
-                return Err(Error::NoConvergence(
-                    "absorption probabilities are singular (a transition underflowed to 0)".into(),
-                ));
+                return Err(Error::NoConvergence(Unconverged::Absorption));
             }
             for i in 0..n {
                 let f = a[i * n + k] / leave;
@@ -356,9 +358,7 @@ fn long_run(p: &[f64], n: usize, start: usize) -> Result<Vec<f64>, Error> {
         let row = &a[start * n..(start + 1) * n];
         let total: f64 = row.iter().sum();
         if total.is_nan() || total <= 0.0 {
-            return Err(Error::NoConvergence(
-                "absorption probabilities are singular (a transition underflowed to 0)".into(),
-            ));
+            return Err(Error::NoConvergence(Unconverged::Absorption));
         }
         for (t, &q) in row.iter().enumerate() {
             if in_class[t] != usize::MAX {
@@ -407,9 +407,7 @@ fn class_stationary(p: &[f64], n: usize, class: &[usize]) -> Result<Vec<f64>, Er
     for k in (1..m).rev() {
         let s: f64 = a[k * m..k * m + k].iter().sum();
         if s.is_nan() || s <= 0.0 {
-            return Err(Error::NoConvergence(
-                "stationary distribution is singular (a transition underflowed to 0)".into(),
-            ));
+            return Err(Error::NoConvergence(Unconverged::Stationary));
         }
         out[k] = s;
         for i in 0..k {
