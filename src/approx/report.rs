@@ -10,7 +10,7 @@
 
 use crate::approx::algorithm::{Iteration, Runner, Settings};
 use crate::approx::tasks::{Pendulum, Task};
-use crate::core::error::Error;
+use crate::core::error::{Error, SettingsReason};
 use crate::core::termination::Termination;
 use crate::numerics::random::{stream, Gauss};
 use crate::tabular::policy_iteration::mean_ci95;
@@ -318,9 +318,9 @@ pub struct PendulumGrid {
 /// Not the pendulum, or `n` outside `[2, GRID_MAX]`.
 pub fn pendulum_grid(r: &Runner, n: usize) -> Result<PendulumGrid, Error> {
     let Task::Pendulum(p) = r.task() else {
-        return Err(Error::Settings(
-            "the (θ, θ̇) grid is drawn for the pendulum only".into(),
-        ));
+        return Err(Error::settings(SettingsReason::Rule(
+            "the (θ, θ̇) grid is drawn for the pendulum only",
+        )));
     };
     if !(2..=GRID_MAX).contains(&n) {
         return Err(Error::Parameter {

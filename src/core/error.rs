@@ -52,7 +52,12 @@ pub enum Error {
         limit: u64,
     },
     /// A settings object (JSON or JS) that does not have the expected shape.
-    Settings(String),
+    Settings {
+        /// The field's path (`env.name`); empty for the object as a whole.
+        path: String,
+        /// What is wrong there.
+        reason: SettingsReason,
+    },
     /// The caller cancelled the run (a progress callback returned `false`).
     Cancelled,
     /// A progress callback failed (threw); the run was stopped. The message
@@ -63,7 +68,13 @@ pub enum Error {
     /// A numerical method did not reach its tolerance.
     NoConvergence(Unconverged),
     /// Writing a file or drawing a figure failed.
-    Output(String),
+    Output {
+        /// The file or folder, if the failure concerns one.
+        path: Option<String>,
+        /// The cause, in the words of the library that failed (std's I/O,
+        /// serde_json, plotters).
+        cause: String,
+    },
     /// A result is finite but exceeds `f64::MAX`; `ln_value` is its natural
     /// logarithm (a true infinity is returned as `+∞`, not as this error).
     Overflow {
@@ -104,12 +115,19 @@ impl fmt::Display for Error {
                 f,
                 "{name} too large: {product} = {value} exceeds the limit of {limit}; lower one of them"
             ),
-            Error::Settings(msg) => write!(f, "invalid settings: {msg}"),
+            Error::Settings { path, reason } if path.is_empty() => {
+                write!(f, "invalid settings: {reason}")
+            }
+            Error::Settings { path, reason } => write!(f, "invalid settings: {path}: {reason}"),
             Error::Cancelled => write!(f, "cancelled"),
             Error::Callback(msg) => write!(f, "the progress callback failed: {msg}"),
             Error::Mdp(reason) => write!(f, "invalid MDP: {reason}"),
             Error::NoConvergence(what) => write!(f, "no convergence: {what}"),
-            Error::Output(msg) => write!(f, "output failed: {msg}"),
+            Error::Output { path: None, cause } => write!(f, "output failed: {cause}"),
+            Error::Output {
+                path: Some(path),
+                cause,
+            } => write!(f, "output failed: {path}: {cause}"),
             Error::Overflow { quantity, ln_value } => write!(
                 f,
                 "{quantity} is finite but too large for a double: about 1e{:.0}",
@@ -120,6 +138,98 @@ impl fmt::Display for Error {
 }
 
 impl std::error::Error for Error {}
+
+impl Error {
+    /// [`Error::Settings`] about the settings object as a whole.
+    pub fn settings(reason: SettingsReason) -> Error {
+        Error::Settings {
+            path: String::new(),
+            reason,
+        }
+    }
+
+    /// [`Error::Output`] with no path: `cause` is the failing library's message.
+    pub fn output(cause: impl fmt::Display) -> Error {
+        Error::Output {
+            path: None,
+            cause: cause.to_string(),
+        }
+    }
+}
+
+/// What is wrong with a settings object ([`Error::Settings`]).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum SettingsReason {
+    /// A value of the wrong type or shape: the deserializer's message, put
+    /// in the page's words by [`crate::experiment::read`].
+    Shape(String),
+    /// A key that is not a setting.
+    UnknownKey {
+        /// The key given, printable.
+        key: String,
+        /// The settings there are.
+        known: &'static [&'static str],
+    },
+    /// Settings that contradict each other or do not apply: the rule broken.
+    Rule(&'static str),
+    /// An export of the wasm boundary called without a settings object.
+    Missing {
+        /// The export.
+        export: &'static str,
+    },
+    /// An export of the wasm boundary called with something else than an object.
+    NotAnObject {
+        /// The export.
+        export: &'static str,
+        /// The JS type given.
+        got: String,
+    },
+    /// A run index that is not a whole number in `[0, 2³²)`.
+    NotAnIndex {
+        /// The index, as the caller names it.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A field of the regret accumulator that is not a Float64Array.
+    NotAnArray(&'static str),
+    /// The function-approximation task named has no view of its own (a tabular task).
+    TabularView(&'static str),
+}
+
+impl fmt::Display for SettingsReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SettingsReason::Shape(msg) => f.write_str(msg),
+            SettingsReason::UnknownKey { key, known } => write!(
+                f,
+                "unknown setting '{key}' (is it misspelt?); the settings are {}",
+                known.join(", ")
+            ),
+            SettingsReason::Rule(rule) => f.write_str(rule),
+            SettingsReason::Missing { export } => {
+                write!(f, "{export} needs a settings object, got nothing")
+            }
+            SettingsReason::NotAnObject { export, got } => {
+                write!(f, "{export} needs a settings object {{…}}, got {got}")
+            }
+            SettingsReason::NotAnIndex { name, value } => {
+                write!(
+                    f,
+                    "{name} must be a whole number ≥ 0, got {}",
+                    short(*value)
+                )
+            }
+            SettingsReason::NotAnArray(name) => {
+                write!(f, "the accumulator's {name} must be a Float64Array")
+            }
+            SettingsReason::TabularView(task) => {
+                write!(f, "{task} is tabular: its view is the transition table")
+            }
+        }
+    }
+}
 
 /// What is wrong with an MDP or a grid map ([`Error::Mdp`]).
 #[derive(Debug, Clone, PartialEq)]

@@ -6,7 +6,7 @@ use crate::approx::{
     tasks::{Lqr, Pendulum, Riccati, Task},
     TaskName,
 };
-use crate::core::error::{short, Error};
+use crate::core::error::{short, Error, SettingsReason};
 use crate::core::ranges::{self};
 use serde::{Deserialize, Serialize};
 
@@ -113,15 +113,15 @@ impl FunctionApproximation {
             self.epsilon.is_some(),
         ];
         if kinds.iter().filter(|&&k| k).count() > 1 {
-            return Err(Error::Settings(
-                "give one of eta (fixed), eta0/decay (schedule) or epsilon (trust region)".into(),
-            ));
+            return Err(Error::settings(SettingsReason::Rule(
+                "give one of eta (fixed), eta0/decay (schedule) or epsilon (trust region)",
+            )));
         }
         let temperature = match (self.eta, self.eta0, self.epsilon) {
             (Some(_), _, _) if self.decay.is_some() => {
-                return Err(Error::Settings(
-                    "a fixed eta has no decay: give eta0 and decay for a schedule".into(),
-                ))
+                return Err(Error::settings(SettingsReason::Rule(
+                    "a fixed eta has no decay: give eta0 and decay for a schedule",
+                )))
             }
             (Some(eta), _, _) => T::Fixed { eta },
             (_, Some(eta0), _) => T::Schedule {
@@ -147,10 +147,9 @@ impl FunctionApproximation {
             (None, None, None) => match (d.temperature, self.decay) {
                 (t, None) => t,
                 (T::Fixed { .. }, Some(_)) => {
-                    return Err(Error::Settings(
-                        "this task's default temperature is a fixed eta: give eta0 with decay"
-                            .into(),
-                    ))
+                    return Err(Error::settings(SettingsReason::Rule(
+                        "this task's default temperature is a fixed eta: give eta0 with decay",
+                    )))
                 }
                 (T::Schedule { eta0, .. }, Some(decay)) => T::Schedule { eta0, decay },
                 (
@@ -253,10 +252,7 @@ impl TaskView {
                 riccati: None,
                 pendulum: Some(p),
             }),
-            Task::Tabular(..) => Err(Error::Settings(format!(
-                "{} is tabular: its view is the transition table",
-                task.as_str()
-            ))),
+            Task::Tabular(..) => Err(Error::settings(SettingsReason::TabularView(task.as_str()))),
         }
     }
 }

@@ -1,7 +1,7 @@
 //! Reading settings: unknown fields refused, with field paths and messages in
 //! the page's words instead of serde's.
 
-use crate::core::error::{printable, short, Error};
+use crate::core::error::{printable, short, Error, SettingsReason};
 use serde::Deserialize;
 
 /// Reads settings from any serde deserializer (a JS object at the wasm
@@ -17,12 +17,11 @@ where
 {
     serde_path_to_error::deserialize(d).map_err(|e| {
         let path = e.path().to_string();
-        let msg = plain(&e.inner().to_string());
-        Error::Settings(printable(&if path == "." || path.is_empty() {
-            msg
-        } else {
-            format!("{path}: {msg}")
-        }))
+        let path = if path == "." { String::new() } else { path };
+        Error::Settings {
+            path: printable(&path),
+            reason: SettingsReason::Shape(printable(&plain(&e.inner().to_string()))),
+        }
     })
 }
 
@@ -77,20 +76,17 @@ pub fn fields<'de, T: Deserialize<'de>>() -> &'static [&'static str] {
 pub fn known_keys<'a>(
     path: &str,
     keys: impl IntoIterator<Item = &'a str>,
-    known: &[&str],
+    known: &'static [&'static str],
 ) -> Result<(), Error> {
     for k in keys {
         if !known.contains(&k) {
-            let at = if path.is_empty() {
-                String::new()
-            } else {
-                format!("{path}: ")
-            };
-            return Err(Error::Settings(format!(
-                "{at}unknown setting '{}' (is it misspelt?); the settings are {}",
-                printable(k),
-                known.join(", ")
-            )));
+            return Err(Error::Settings {
+                path: path.to_owned(),
+                reason: SettingsReason::UnknownKey {
+                    key: printable(k),
+                    known,
+                },
+            });
         }
     }
     Ok(())
@@ -249,7 +245,7 @@ mod tests {
             "q: expected a list, got an object",
         ];
         for ((what, e), want) in cases.iter().zip(expected) {
-            assert!(matches!(e, Error::Settings(_)), "{what}: {e:?}");
+            assert!(matches!(e, Error::Settings { .. }), "{what}: {e:?}");
             let text = e.to_string();
             assert!(text.contains(want), "{what}: {text}");
             for leak in ["usize", "f64", "struct", "`", "serde", "invalid type"] {

@@ -428,8 +428,8 @@ pub fn run_lines(
             settings,
             result,
         };
-        let line = serde_json::to_string(&record).map_err(|e| Error::Output(e.to_string()))?;
-        write_line(&line).map_err(|e| Error::Output(e.to_string()))?;
+        let line = serde_json::to_string(&record).map_err(Error::output)?;
+        write_line(&line).map_err(Error::output)?;
         written += 1;
     }
     Ok(written)

@@ -1,7 +1,7 @@
 //! The tabular experiments: an environment, and exact or sampled policy
 //! iteration on it (paper §5.2, Fig. 4).
 
-use crate::core::error::{Error, MdpReason};
+use crate::core::error::{Error, MdpReason, SettingsReason};
 use crate::core::ranges::{self, product};
 use crate::tabular::envs::{chain, ChainParams, EnvName, Grid, Preset};
 use crate::tabular::mdp::Mdp;
@@ -262,9 +262,9 @@ impl PolicyIteration {
         let p = self.env.name.preset();
         let temperature = match (self.epsilon, self.eta0.or(self.decay)) {
             (Some(_), Some(_)) => {
-                return Err(Error::Settings(
-                    "give either epsilon (trust region) or eta0/decay (schedule), not both".into(),
-                ))
+                return Err(Error::settings(SettingsReason::Rule(
+                    "give either epsilon (trust region) or eta0/decay (schedule), not both",
+                )))
             }
             (Some(epsilon), None) => Temperature::TrustRegion { epsilon },
             (None, _) => Temperature::Schedule {

@@ -204,7 +204,7 @@ const COLORS: [RGBColor; 8] = [
 ];
 
 fn out_err<E: std::fmt::Display>(e: E) -> Error {
-    Error::Output(e.to_string())
+    Error::output(e)
 }
 
 type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
@@ -220,7 +220,10 @@ fn alpha_label(a: f64) -> String {
 /// # Errors
 /// The folder cannot be created or a file cannot be written.
 pub fn write(f: &Figures, dir: &Path) -> Result<Vec<PathBuf>, Error> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::Output(format!("{}: {e}", dir.display())))?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::Output {
+        path: Some(dir.display().to_string()),
+        cause: e.to_string(),
+    })?;
     let files: [(&str, Draw, (u32, u32)); 6] = [
         ("fig1-bandit-alpha.svg", draw_fig1, (1300, 1500)),
         ("fig2-regret.svg", draw_fig2, (1000, 650)),

@@ -7,6 +7,7 @@
 
 use eppo::approx;
 use eppo::bandit::regret::{CurveAccumulator, ValidRegret};
+use eppo::core::error::SettingsReason;
 use eppo::core::parallel::Execution;
 use eppo::experiment::{self, Arms, BanditRun, BanditStep, Divergence, Env, GeneratorCurve};
 use eppo::experiment::{PolicyIteration as Settings, Regret};
@@ -42,17 +43,15 @@ fn keys(v: &JsValue) -> Vec<String> {
 /// Reads the settings object `v` of the export `what`. serde-wasm-bindgen
 /// looks up the known fields only, so unknown keys are refused here first, at
 /// the top and in the nested `env` and `step` objects.
-fn from_js<T: for<'de> Deserialize<'de>>(what: &str, v: JsValue) -> Result<T, Error> {
+fn from_js<T: for<'de> Deserialize<'de>>(what: &'static str, v: JsValue) -> Result<T, Error> {
     if v.is_undefined() || v.is_null() {
-        return Err(Error::Settings(format!(
-            "{what} needs a settings object, got nothing"
-        )));
+        return Err(Error::settings(SettingsReason::Missing { export: what }));
     }
     if !v.is_object() || js_sys::Array::is_array(&v) {
-        return Err(Error::Settings(format!(
-            "{what} needs a settings object {{…}}, got {}",
-            v.js_typeof().as_string().unwrap_or_default()
-        )));
+        return Err(Error::settings(SettingsReason::NotAnObject {
+            export: what,
+            got: v.js_typeof().as_string().unwrap_or_default(),
+        }));
     }
     let known = experiment::fields::<T>();
     experiment::known_keys("", keys(&v).iter().map(String::as_str), known)?;
@@ -93,7 +92,9 @@ fn with_progress<T>(
         Some(
             progress
                 .dyn_ref::<js_sys::Function>()
-                .ok_or_else(|| Error::Settings("progress must be a function".into()))?,
+                .ok_or(Error::settings(SettingsReason::Rule(
+                    "progress must be a function",
+                )))?,
         )
     };
     let failure = RefCell::new(None);
@@ -172,14 +173,14 @@ pub fn regret(settings: JsValue, progress: JsValue) -> Result<JsValue, JsError> 
 
 /// A run index from JS: a whole number in `[0, 2³²)` (a JS number would
 /// otherwise be truncated or wrapped silently on its way to `usize`).
-fn run_index(name: &str, v: f64) -> Result<usize, Error> {
+fn run_index(name: &'static str, v: f64) -> Result<usize, Error> {
     if v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v < 4_294_967_296.0 {
         Ok(v as usize)
     } else {
-        Err(Error::Settings(format!(
-            "{name} must be a whole number ≥ 0, got {}",
-            eppo::core::error::short(v)
-        )))
+        Err(Error::settings(SettingsReason::NotAnIndex {
+            name,
+            value: v,
+        }))
     }
 }
 
@@ -197,7 +198,10 @@ pub fn regret_runs(
     let s: Regret = from_js("regretRuns", settings)?;
     let (start, end) = (run_index("start", start)?, run_index("end", end)?);
     if start > end {
-        return Err(Error::Settings("regretRuns: start must not exceed end".into()).into());
+        return Err(Error::settings(SettingsReason::Rule(
+            "regretRuns: start must not exceed end",
+        ))
+        .into());
     }
     let valid = s.check()?;
     let runs = with_progress(&progress, |exec| valid.runs(start..end, exec))?;
@@ -220,17 +224,17 @@ fn accumulator(v: &JsValue, valid: &ValidRegret) -> Result<CurveAccumulator, Err
         return Ok(valid.accumulator());
     }
     let field = |name: &str| js_sys::Reflect::get(v, &name.into()).unwrap_or(JsValue::UNDEFINED);
-    let values = |name: &str| {
+    let values = |name: &'static str| {
         field(name)
             .dyn_into::<js_sys::Float64Array>()
             .map(|a| a.to_vec())
-            .map_err(|_| {
-                Error::Settings(format!("the accumulator's {name} must be a Float64Array"))
-            })
+            .map_err(|_| Error::settings(SettingsReason::NotAnArray(name)))
     };
     let runs = field("runs")
         .as_f64()
-        .ok_or_else(|| Error::Settings("the accumulator's runs must be a number".into()))?;
+        .ok_or(Error::settings(SettingsReason::Rule(
+            "the accumulator's runs must be a number",
+        )))?;
     CurveAccumulator::from_parts(values("mean")?, values("m2")?, run_index("runs", runs)?)
 }
 
