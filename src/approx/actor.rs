@@ -15,7 +15,7 @@
 //! the batch says nothing about (a one-hot state never visited) keep their
 //! old value, as the tabular fit keeps the old policy there.
 
-use crate::core::error::{check_finite_vec, check_range, Error};
+use crate::core::error::{check_finite_vec, check_range, Error, VectorReason};
 use crate::core::termination::Termination;
 use crate::numerics::dense::{
     cholesky, dot, floor_eigenvalues, mirror_upper, rank_one_upper_bordered, solve_damped,
@@ -80,7 +80,7 @@ impl Gaussian {
         if cov.len() != m * m || gain.len() % m != 0 {
             return Err(Error::Vector {
                 name: "Sigma",
-                reason: format!("K, k and Sigma must be m × d, m, m × m with m = {m}"),
+                reason: VectorReason::ActorShapes { actions: m },
             });
         }
         let mut chol = cov.clone();
@@ -89,7 +89,7 @@ impl Gaussian {
         if !sym || !cholesky(&mut chol, m) {
             return Err(Error::Vector {
                 name: "Sigma",
-                reason: "must be symmetric positive definite".into(),
+                reason: VectorReason::Rule("must be symmetric positive definite"),
             });
         }
         Ok(Gaussian {
@@ -117,7 +117,7 @@ impl Gaussian {
         if actions == 0 || inputs == 0 {
             return Err(Error::Vector {
                 name: "K",
-                reason: "needs at least one action and one input".into(),
+                reason: VectorReason::Rule("needs at least one action and one input"),
             });
         }
         let mut cov = vec![0.0; actions * actions];
@@ -268,7 +268,7 @@ impl Softmax {
         if actions == 0 || inputs == 0 {
             return Err(Error::Vector {
                 name: "theta",
-                reason: "needs at least one action and one input".into(),
+                reason: VectorReason::Rule("needs at least one action and one input"),
             });
         }
         Ok(Softmax {

@@ -28,7 +28,7 @@ use crate::approx::actor::{Fit, Gaussian, Softmax, SOFTMAX_RIDGE};
 use crate::approx::critic::{self, SampleDual};
 use crate::approx::features::Features;
 use crate::approx::tasks::{ActionSpace, Riccati, Task, TaskName};
-use crate::core::error::{check_range, Error};
+use crate::core::error::{check_range, Error, VectorReason};
 use crate::core::ranges::{self, product};
 use crate::core::termination::Termination;
 use crate::numerics::random::{categorical, cumulative, stream, Gauss};
@@ -296,9 +296,9 @@ impl Settings {
             if on && self.task.env().is_none() {
                 return Err(Error::Vector {
                     name,
-                    reason:
-                        "is only defined for the tabular tasks (chain, cliffwalking, frozenlake)"
-                            .into(),
+                    reason: VectorReason::Rule(
+                        "is only defined for the tabular tasks (chain, cliffwalking, frozenlake)",
+                    ),
                 });
             }
         }
@@ -306,7 +306,7 @@ impl Settings {
         if self.softmax_ridge != SOFTMAX_RIDGE && self.task.env().is_none() {
             return Err(Error::Vector {
                 name: "softmax_ridge",
-                reason: "is only used by the softmax actor of the tabular tasks (chain, cliffwalking, frozenlake)".into(),
+                reason: VectorReason::Rule("is only used by the softmax actor of the tabular tasks (chain, cliffwalking, frozenlake)"),
             });
         }
         let fixed = Settings::for_task(self.task).features;
@@ -318,8 +318,9 @@ impl Settings {
                 {
                     return Err(Error::Vector {
                         name: "bandwidth",
-                        reason: "the pendulum needs 3 positive bandwidths, on (cos θ, sin θ, θ̇)"
-                            .into(),
+                        reason: VectorReason::Rule(
+                            "the pendulum needs 3 positive bandwidths, on (cos θ, sin θ, θ̇)",
+                        ),
                     });
                 }
             }

@@ -30,7 +30,7 @@
 //! weight.
 
 use crate::core::divergence::divergence_unchecked;
-use crate::core::error::{check_finite_vec, Error};
+use crate::core::error::{check_finite_vec, Error, VectorReason};
 use crate::core::lambda::{self, Lambda};
 use crate::core::termination::Termination;
 use crate::numerics::dense::{cholesky_solve, dot, factor_damped, mirror_upper, rank_one_upper};
@@ -211,10 +211,11 @@ impl SampleDual {
         if n < 2 || d == 0 || dphi.len() != n * d {
             return Err(Error::Vector {
                 name: "feature differences",
-                reason: format!(
-                    "need at least 2 samples and N × d = {n} × {d} entries, got {}",
-                    dphi.len()
-                ),
+                reason: VectorReason::Batch {
+                    len: dphi.len(),
+                    samples: n,
+                    features: d,
+                },
             });
         }
         let nf = n as f64;

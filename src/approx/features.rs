@@ -12,7 +12,7 @@
 //! * quadratic: `x_i x_j` (i ≤ j) followed by `x_i` (the value of an LQR policy
 //!   with an offset lies in their span).
 
-use crate::core::error::{check_finite_vec, Error};
+use crate::core::error::{check_finite_vec, Error, VectorReason};
 use crate::numerics::fastmath;
 use crate::numerics::random::{stream, Gauss};
 use rand::Rng;
@@ -81,7 +81,9 @@ impl Features {
         if low.len() != high.len() || low.iter().zip(high).any(|(l, h)| l >= h) {
             return Err(Error::Vector {
                 name: "high",
-                reason: "must have the length of low and exceed it in every entry".into(),
+                reason: VectorReason::Rule(
+                    "must have the length of low and exceed it in every entry",
+                ),
             });
         }
         if per_dim < 2 {
@@ -128,7 +130,7 @@ impl Features {
         if bandwidth.iter().any(|&b| b <= 0.0) {
             return Err(Error::Vector {
                 name: "bandwidth",
-                reason: "entries must be positive".into(),
+                reason: VectorReason::Rule("entries must be positive"),
             });
         }
         too_many(count)?;

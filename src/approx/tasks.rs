@@ -18,7 +18,7 @@
 //!   `(cos θ, sin θ, θ̇)`.
 //! * Tabular: the state index as a one-entry vector, an action index likewise.
 
-use crate::core::error::{check_finite_vec, printable, Error, Unconverged};
+use crate::core::error::{check_finite_vec, printable, Error, Unconverged, VectorReason};
 use crate::core::termination::Termination;
 use crate::numerics::dense::{cholesky, matmul, solve_damped, trace, transpose};
 use crate::numerics::fastmath;
@@ -65,10 +65,10 @@ impl TaskName {
             .find(|t| t.as_str() == s)
             .ok_or_else(|| Error::Vector {
                 name: "task",
-                reason: format!(
-                    "unknown task '{}': expected lqr1, lqr2, pendulum, chain, cliffwalking or frozenlake",
-                    printable(s)
-                ),
+                reason: VectorReason::UnknownTask {
+                    given: printable(s),
+                    expected: "lqr1, lqr2, pendulum, chain, cliffwalking or frozenlake",
+                },
             })
     }
 
@@ -183,7 +183,10 @@ impl Lqr {
             if v.len() != len {
                 return Err(Error::Vector {
                     name,
-                    reason: format!("has {} entries, expected {len}", v.len()),
+                    reason: VectorReason::Length {
+                        len: v.len(),
+                        expected: len,
+                    },
                 });
             }
         }
@@ -191,7 +194,7 @@ impl Lqr {
         if !cholesky(&mut noise_chol, n) {
             return Err(Error::Vector {
                 name: "noise_cov",
-                reason: "must be positive definite".into(),
+                reason: VectorReason::Rule("must be positive definite"),
             });
         }
         crate::core::error::check_range("initial_std", initial_std, 1e-9, 1e9, "in [1e-9, 1e9]")?;

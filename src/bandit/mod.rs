@@ -7,7 +7,7 @@
 
 pub mod regret;
 
-use crate::core::error::{check_distribution, check_finite_vec, Error};
+use crate::core::error::{check_distribution, check_finite_vec, Error, VectorReason};
 use crate::core::lambda;
 use crate::core::ranges;
 use crate::core::termination::Termination;
@@ -44,7 +44,11 @@ pub(crate) fn check_vectors(pi0: &[f64], q: &[f64]) -> Result<(), Error> {
     if pi0.len() != q.len() {
         return Err(Error::Vector {
             name: "pi0",
-            reason: format!("has {} entries but q has {}", pi0.len(), q.len()),
+            reason: VectorReason::LengthMismatch {
+                len: pi0.len(),
+                other: "q",
+                other_len: q.len(),
+            },
         });
     }
     Ok(())

@@ -9,7 +9,7 @@
 //! of the seed, so every learner sees the same arms.
 
 use crate::bandit::improve_into;
-use crate::core::error::Error;
+use crate::core::error::{Error, VectorReason};
 use crate::core::parallel::Execution;
 use crate::core::ranges::{self, product};
 use crate::numerics::fastmath;
@@ -270,13 +270,12 @@ impl ValidRegret {
         if flat.len() % horizon != 0 || acc.runs + flat.len() / horizon > runs {
             return Err(Error::Vector {
                 name: "runs",
-                reason: format!(
-                    "{} values do not complete whole runs of {} steps within the {} runs of the experiment ({} folded already)",
-                    flat.len(),
+                reason: VectorReason::NotWholeRuns {
+                    values: flat.len(),
                     horizon,
                     runs,
-                    acc.runs
-                ),
+                    folded: acc.runs,
+                },
             });
         }
         for c in flat.chunks_exact(horizon) {
@@ -294,7 +293,10 @@ impl ValidRegret {
         if acc.runs != self.params.runs {
             return Err(Error::Vector {
                 name: "runs",
-                reason: format!("{} of {} runs folded", acc.runs, self.params.runs),
+                reason: VectorReason::RunsMissing {
+                    folded: acc.runs,
+                    runs: self.params.runs,
+                },
             });
         }
         Ok(acc.finish())
@@ -338,7 +340,11 @@ impl CurveAccumulator {
         if mean.len() != m2.len() {
             return Err(Error::Vector {
                 name: "m2",
-                reason: format!("{} values for a mean of {}", m2.len(), mean.len()),
+                reason: VectorReason::CurveLength {
+                    len: m2.len(),
+                    of: "a mean",
+                    expected: mean.len(),
+                },
             });
         }
         Ok(CurveAccumulator { mean, m2, runs })
@@ -365,7 +371,11 @@ impl CurveAccumulator {
         }
         Err(Error::Vector {
             name: "mean",
-            reason: format!("{} values for a horizon of {horizon}", self.mean.len()),
+            reason: VectorReason::CurveLength {
+                len: self.mean.len(),
+                of: "a horizon",
+                expected: horizon,
+            },
         })
     }
 

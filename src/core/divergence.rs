@@ -15,7 +15,7 @@
 
 #![deny(clippy::float_cmp)]
 
-use crate::core::error::{check_distribution, Error};
+use crate::core::error::{check_distribution, Error, VectorReason};
 use crate::core::ranges;
 use crate::numerics::fastmath;
 
@@ -277,7 +277,11 @@ pub(crate) fn check_pair(p: &[f64], q: &[f64]) -> Result<(), Error> {
     if p.len() != q.len() {
         return Err(Error::Vector {
             name: "p",
-            reason: format!("has {} entries but q has {}", p.len(), q.len()),
+            reason: VectorReason::LengthMismatch {
+                len: p.len(),
+                other: "q",
+                other_len: q.len(),
+            },
         });
     }
     Ok(())

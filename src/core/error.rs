@@ -21,14 +21,14 @@ pub enum Error {
         /// The vector, as the user spells it.
         name: &'static str,
         /// What is wrong with it.
-        reason: String,
+        reason: VectorReason,
     },
     /// A probability vector does not sum to 1 or has a negative entry.
     NotDistribution {
         /// The vector, as the user spells it.
         name: &'static str,
         /// What is wrong with it.
-        reason: String,
+        reason: DistributionReason,
     },
     /// A name (environment, mode, learner, setting) that is not one of the known ones.
     UnknownName {
@@ -138,6 +138,215 @@ impl fmt::Display for Error {
 }
 
 impl std::error::Error for Error {}
+
+/// What is wrong with a vector ([`Error::Vector`]).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum VectorReason {
+    /// No entry.
+    Empty,
+    /// An entry that is NaN or infinite.
+    NotFinite {
+        /// Its index.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// A point below 0 where points must be ≥ 0.
+    NegativePoint {
+        /// Its index.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// Another length than the vector it goes with.
+    LengthMismatch {
+        /// Its length.
+        len: usize,
+        /// The other vector.
+        other: &'static str,
+        /// The other's length.
+        other_len: usize,
+    },
+    /// Another length than the one required.
+    Length {
+        /// Its length.
+        len: usize,
+        /// The length required.
+        expected: usize,
+    },
+    /// Longer than its range allows.
+    TooLong {
+        /// Its length.
+        len: usize,
+        /// The most allowed.
+        max: u64,
+    },
+    /// A policy of another shape than `states × actions`.
+    PolicyShape {
+        /// Its length.
+        len: usize,
+        /// States.
+        states: usize,
+        /// Actions.
+        actions: usize,
+    },
+    /// A batch of feature differences of another size than `samples × features`.
+    Batch {
+        /// Its length.
+        len: usize,
+        /// Samples N.
+        samples: usize,
+        /// Features d.
+        features: usize,
+    },
+    /// The Gaussian actor's `K`, `k` and `Σ` of inconsistent shapes.
+    ActorShapes {
+        /// Actions m.
+        actions: usize,
+    },
+    /// Curves that are not whole runs of the regret experiment, or more runs than it has.
+    NotWholeRuns {
+        /// Values given.
+        values: usize,
+        /// Steps per run.
+        horizon: usize,
+        /// Runs of the experiment.
+        runs: usize,
+        /// Runs folded already.
+        folded: usize,
+    },
+    /// Fewer runs folded than the regret experiment has.
+    RunsMissing {
+        /// Runs folded.
+        folded: usize,
+        /// Runs of the experiment.
+        runs: usize,
+    },
+    /// A running curve of another length than the horizon or than its partner.
+    CurveLength {
+        /// Its length.
+        len: usize,
+        /// What it must match ("a horizon", "a mean").
+        of: &'static str,
+        /// That length.
+        expected: usize,
+    },
+    /// A task name that is not one of the known ones.
+    UnknownTask {
+        /// The name given, printable.
+        given: String,
+        /// The names accepted.
+        expected: &'static str,
+    },
+    /// A fixed requirement the vector does not meet, in words.
+    Rule(&'static str),
+}
+
+impl fmt::Display for VectorReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        use VectorReason::*;
+        match self {
+            Empty => write!(f, "must not be empty"),
+            NotFinite { index, value } => write!(
+                f,
+                "entry {index} is {}, entries must be finite",
+                short(*value)
+            ),
+            NegativePoint { index, value } => {
+                write!(f, "entry {index} is {}, points must be ≥ 0", short(*value))
+            }
+            LengthMismatch {
+                len,
+                other,
+                other_len,
+            } => write!(f, "has {len} entries but {other} has {other_len}"),
+            Length { len, expected } => write!(f, "has {len} entries, expected {expected}"),
+            TooLong { len, max } => write!(f, "has {len} entries, at most {max} are allowed"),
+            PolicyShape {
+                len,
+                states,
+                actions,
+            } => write!(
+                f,
+                "has {len} entries, expected {states} states × {actions} actions"
+            ),
+            Batch {
+                len,
+                samples,
+                features,
+            } => write!(
+                f,
+                "need at least 2 samples and N × d = {samples} × {features} entries, got {len}"
+            ),
+            ActorShapes { actions } => write!(
+                f,
+                "K, k and Sigma must be m × d, m, m × m with m = {actions}"
+            ),
+            NotWholeRuns {
+                values,
+                horizon,
+                runs,
+                folded,
+            } => write!(
+                f,
+                "{values} values do not complete whole runs of {horizon} steps within the {runs} runs of the experiment ({folded} folded already)"
+            ),
+            RunsMissing { folded, runs } => write!(f, "{folded} of {runs} runs folded"),
+            CurveLength { len, of, expected } => {
+                write!(f, "{len} values for {of} of {expected}")
+            }
+            UnknownTask { given, expected } => {
+                write!(f, "unknown task '{given}': expected {expected}")
+            }
+            Rule(rule) => f.write_str(rule),
+        }
+    }
+}
+
+/// Why a vector is not a probability distribution ([`Error::NotDistribution`]).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum DistributionReason {
+    /// A negative entry.
+    Negative {
+        /// Its index.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// Entries that do not sum to 1.
+    Sum(f64),
+    /// Weights whose sum is not positive and finite.
+    WeightSum(f64),
+    /// A row of a policy table that is not a distribution.
+    Row {
+        /// The row's state.
+        state: usize,
+        /// The row.
+        row: Vec<f64>,
+    },
+}
+
+impl fmt::Display for DistributionReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            DistributionReason::Negative { index, value } => {
+                write!(f, "entry {index} is {} < 0", short(*value))
+            }
+            DistributionReason::Sum(total) => write!(f, "entries sum to {}, not 1", short(*total)),
+            DistributionReason::WeightSum(total) => write!(
+                f,
+                "entries sum to {}, need a positive finite sum",
+                short(*total)
+            ),
+            DistributionReason::Row { state, row } => {
+                let row: Vec<String> = row.iter().map(|&p| short(p)).collect();
+                write!(f, "row of state {state} is [{}]", row.join(", "))
+            }
+        }
+    }
+}
 
 impl Error {
     /// [`Error::Settings`] about the settings object as a whole.
@@ -510,13 +719,16 @@ pub(crate) fn check_finite_vec(name: &'static str, v: &[f64]) -> Result<(), Erro
     if v.is_empty() {
         return Err(Error::Vector {
             name,
-            reason: "must not be empty".into(),
+            reason: VectorReason::Empty,
         });
     }
     if let Some(i) = v.iter().position(|x| !x.is_finite()) {
         return Err(Error::Vector {
             name,
-            reason: format!("entry {i} is {}, entries must be finite", short(v[i])),
+            reason: VectorReason::NotFinite {
+                index: i,
+                value: v[i],
+            },
         });
     }
     Ok(())
@@ -531,14 +743,17 @@ pub(crate) fn check_distribution(name: &'static str, p: &[f64]) -> Result<(), Er
     if let Some(i) = p.iter().position(|&x| x < 0.0) {
         return Err(Error::NotDistribution {
             name,
-            reason: format!("entry {i} is {} < 0", short(p[i])),
+            reason: DistributionReason::Negative {
+                index: i,
+                value: p[i],
+            },
         });
     }
     let s: f64 = p.iter().sum();
     if (s - 1.0).abs() > DISTRIBUTION_TOL {
         return Err(Error::NotDistribution {
             name,
-            reason: format!("entries sum to {}, not 1", short(s)),
+            reason: DistributionReason::Sum(s),
         });
     }
     Ok(())

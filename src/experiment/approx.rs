@@ -6,7 +6,7 @@ use crate::approx::{
     tasks::{Lqr, Pendulum, Riccati, Task},
     TaskName,
 };
-use crate::core::error::{short, Error, SettingsReason};
+use crate::core::error::{Error, SettingsReason, VectorReason};
 use crate::core::ranges::{self};
 use serde::{Deserialize, Serialize};
 
@@ -285,7 +285,10 @@ impl GeneratorCurve {
         if let Some(i) = self.xs.iter().position(|x| x.is_nan() || *x < 0.0) {
             return Err(Error::Vector {
                 name: "xs",
-                reason: format!("entry {i} is {}, points must be ≥ 0", short(self.xs[i])),
+                reason: VectorReason::NegativePoint {
+                    index: i,
+                    value: self.xs[i],
+                },
             });
         }
         Ok(())

@@ -26,7 +26,7 @@ pub use read::*;
 pub use regret::*;
 pub use tabular::*;
 
-use crate::core::error::{printable, Error};
+use crate::core::error::{printable, Error, VectorReason};
 use crate::core::ranges;
 
 /// A list of numbers, given on the command line as `1,2,3`. (A type alias so
@@ -51,7 +51,10 @@ fn check_len(name: &'static str, v: &[f64], count: ranges::Count) -> Result<(), 
     if v.len() as u64 > count.max {
         return Err(Error::Vector {
             name,
-            reason: format!("has {} entries, at most {} are allowed", v.len(), count.max),
+            reason: VectorReason::TooLong {
+                len: v.len(),
+                max: count.max,
+            },
         });
     }
     Ok(())

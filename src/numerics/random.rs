@@ -6,7 +6,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::core::error::{check_finite_vec, short, Error};
+use crate::core::error::{check_finite_vec, DistributionReason, Error};
 use crate::numerics::fastmath;
 
 /// The generator for stream `stream` of experiment `seed`.
@@ -334,7 +334,10 @@ impl Categorical {
         if let Some(i) = weights.iter().position(|&w| w < 0.0) {
             return Err(Error::NotDistribution {
                 name: "weights",
-                reason: format!("entry {i} is {} < 0", short(weights[i])),
+                reason: DistributionReason::Negative {
+                    index: i,
+                    value: weights[i],
+                },
             });
         }
         let mut cdf = vec![0.0; weights.len()];
@@ -343,10 +346,7 @@ impl Categorical {
         if !(total > 0.0 && total.is_finite()) {
             return Err(Error::NotDistribution {
                 name: "weights",
-                reason: format!(
-                    "entries sum to {}, need a positive finite sum",
-                    short(total)
-                ),
+                reason: DistributionReason::WeightSum(total),
             });
         }
         Ok(Categorical { cdf })

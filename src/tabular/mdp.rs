@@ -3,7 +3,7 @@
 //!
 //! A policy is a flat row-major `S × A` table, `π[s·A + a] = π(a|s)`.
 
-use crate::core::error::{short, Error, MdpReason, Unconverged};
+use crate::core::error::{DistributionReason, Error, MdpReason, Unconverged, VectorReason};
 use serde::{Deserialize, Serialize};
 
 /// Tolerance on `|Σ p − 1|` of a transition row.
@@ -160,12 +160,11 @@ impl Mdp {
         if policy.len() != self.states * self.actions {
             return Err(Error::Vector {
                 name: "policy",
-                reason: format!(
-                    "has {} entries, expected {} states × {} actions",
-                    policy.len(),
-                    self.states,
-                    self.actions
-                ),
+                reason: VectorReason::PolicyShape {
+                    len: policy.len(),
+                    states: self.states,
+                    actions: self.actions,
+                },
             });
         }
         for (s, row) in policy.chunks(self.actions).enumerate() {
@@ -174,10 +173,10 @@ impl Mdp {
             if !ok {
                 return Err(Error::NotDistribution {
                     name: "policy",
-                    reason: format!(
-                        "row of state {s} is [{}]",
-                        row.iter().map(|&p| short(p)).collect::<Vec<_>>().join(", ")
-                    ),
+                    reason: DistributionReason::Row {
+                        state: s,
+                        row: row.to_vec(),
+                    },
                 });
             }
         }
