@@ -3,6 +3,7 @@
 use eppo::bandit::regret::Regret;
 use eppo::bandit::{improve, iterate};
 use eppo::core::divergence::divergence;
+use eppo::core::error::{DistributionReason, MdpReason, VectorReason};
 use eppo::Error;
 use wasm_bindgen_test::wasm_bindgen_test;
 
@@ -175,4 +176,50 @@ fn regret_rejects_bad_config() {
     };
     let e = nan.check().unwrap_err();
     assert!(matches!(e, Error::Parameter { name: "alpha", .. }), "{e}");
+}
+
+/// The library's functions accept the ranges the CLI and the page accept:
+/// α beyond ±100 is refused by `improve` and `divergence` too.
+#[wasm_bindgen_test(unsupported = test)]
+fn the_maths_functions_refuse_alpha_outside_the_range_table() {
+    let u = [0.5, 0.5];
+    let e = improve(&u, &[1.0, 0.0], 101.0, 1.0).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "alpha = 101 is not allowed: alpha must be finite, in [-100, 100]"
+    );
+    assert!(divergence(-101.0, &u, &u).is_err());
+    assert!(improve(&u, &[1.0, 0.0], 100.0, 1.0).is_ok());
+}
+
+/// Errors are data: a caller matches on the reason, and the message says the same.
+#[wasm_bindgen_test(unsupported = test)]
+fn errors_carry_their_reasons_as_data() {
+    let e = improve(&[0.5, 0.5, 0.0], &[1.0, 0.0], 1.0, 1.0).unwrap_err();
+    assert_eq!(
+        e,
+        Error::Vector {
+            name: "pi0",
+            reason: VectorReason::LengthMismatch {
+                len: 3,
+                other: "q",
+                other_len: 2
+            }
+        }
+    );
+    assert_eq!(e.to_string(), "pi0: has 3 entries but q has 2");
+    let e = divergence(1.0, &[0.5, 0.5], &[0.2, 0.3]).unwrap_err();
+    assert!(matches!(
+        e,
+        Error::NotDistribution {
+            name: "q",
+            reason: DistributionReason::Sum(_)
+        }
+    ));
+    let e = eppo::tabular::mdp::Mdp::new(0, vec![]).unwrap_err();
+    assert_eq!(e, Error::Mdp(MdpReason::NoState));
+    assert_eq!(
+        e.to_string(),
+        "invalid MDP: there must be at least one state"
+    );
 }

@@ -5,6 +5,7 @@ use eppo::bandit::regret::{Curve, Regret};
 use eppo::bandit::{improve, iterate, regime, uniform, Regime, DETERMINISTIC};
 use eppo::core::divergence::{conj_prime, divergence};
 use eppo::core::parallel::Execution;
+use eppo::core::termination::Termination;
 use eppo::experiment::Arms;
 use wasm_bindgen_test::wasm_bindgen_test;
 
@@ -511,4 +512,17 @@ fn kink_mode_matches_bisection_on_random_updates_with_tiny_bases() {
             "case {case}"
         );
     }
+}
+
+/// A step says how its λ solve ended, and says it in the JSON the CLI prints
+/// and the page receives; a run of converged steps says converged.
+#[wasm_bindgen_test(unsupported = test)]
+fn every_step_carries_its_termination() {
+    let u = improve(&uniform(3), &[1.0, 0.0, -1.0], 0.5, 1.0).unwrap();
+    assert_eq!(u.termination, Termination::Converged);
+    let json = serde_json::to_value(&u).unwrap();
+    assert_eq!(json["termination"], "converged");
+    let t = iterate(None, &[1.0, 0.0, -1.0], 2.0, 0.5, 6).unwrap();
+    assert_eq!(t.termination, Termination::Converged);
+    assert_eq!((t.policies.len(), t.lambdas.len()), (7, 6));
 }
