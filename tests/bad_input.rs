@@ -1,8 +1,9 @@
 //! Bad input: each case asserts its error, natively and under Node.
 
-use eppo::bandit::regret::{regret, Config, Learner};
+use eppo::bandit::regret::Regret;
 use eppo::bandit::{improve, iterate};
 use eppo::core::divergence::divergence;
+use eppo::core::error::{DistributionReason, MdpReason, VectorReason};
 use eppo::Error;
 use wasm_bindgen_test::wasm_bindgen_test;
 
@@ -85,73 +86,76 @@ fn divergence_rejects_bad_input() {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn regret_rejects_bad_config() {
-    let d = Config::default();
+    let d = Regret {
+        alpha: None,
+        ..Regret::default()
+    };
     let cases = [
         (
-            Config {
+            Regret {
                 arms: 1,
                 ..d.clone()
             },
             "arms",
         ),
         (
-            Config {
+            Regret {
                 horizon: 0,
                 ..d.clone()
             },
             "horizon",
         ),
         (
-            Config {
+            Regret {
                 runs: 0,
                 ..d.clone()
             },
             "runs",
         ),
         (
-            Config {
+            Regret {
                 update_every: 0,
                 ..d.clone()
             },
             "update-every",
         ),
         (
-            Config {
+            Regret {
                 eta0: 0.0,
                 ..d.clone()
             },
             "eta0",
         ),
         (
-            Config {
+            Regret {
                 eta0: f64::NAN,
                 ..d.clone()
             },
             "eta0",
         ),
         (
-            Config {
+            Regret {
                 decay: 1.5,
                 ..d.clone()
             },
             "decay",
         ),
         (
-            Config {
+            Regret {
                 noise: -1.0,
                 ..d.clone()
             },
             "noise",
         ),
         (
-            Config {
+            Regret {
                 noise: f64::INFINITY,
                 ..d.clone()
             },
             "noise",
         ),
         (
-            Config {
+            Regret {
                 runs: 100_000,
                 horizon: 100_000,
                 ..d.clone()
@@ -160,12 +164,62 @@ fn regret_rejects_bad_config() {
         ),
     ];
     for (cfg, which) in cases {
-        match regret(&cfg, Learner::Ucb).unwrap_err() {
+        match cfg.check().unwrap_err() {
             Error::Parameter { name, .. } => assert_eq!(name, which),
             Error::Budget { product, .. } => assert_eq!(product, which),
             e => panic!("{which}: {e:?}"),
         }
     }
-    let e = regret(&d, Learner::Alpha(f64::NAN)).unwrap_err();
+    let nan = Regret {
+        alpha: Some(f64::NAN),
+        ..d
+    };
+    let e = nan.check().unwrap_err();
     assert!(matches!(e, Error::Parameter { name: "alpha", .. }), "{e}");
+}
+
+/// The library's functions accept the ranges the CLI and the page accept:
+/// α beyond ±100 is refused by `improve` and `divergence` too.
+#[wasm_bindgen_test(unsupported = test)]
+fn the_maths_functions_refuse_alpha_outside_the_range_table() {
+    let u = [0.5, 0.5];
+    let e = improve(&u, &[1.0, 0.0], 101.0, 1.0).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "alpha = 101 is not allowed: alpha must be finite, in [-100, 100]"
+    );
+    assert!(divergence(-101.0, &u, &u).is_err());
+    assert!(improve(&u, &[1.0, 0.0], 100.0, 1.0).is_ok());
+}
+
+/// Errors are data: a caller matches on the reason, and the message says the same.
+#[wasm_bindgen_test(unsupported = test)]
+fn errors_carry_their_reasons_as_data() {
+    let e = improve(&[0.5, 0.5, 0.0], &[1.0, 0.0], 1.0, 1.0).unwrap_err();
+    assert_eq!(
+        e,
+        Error::Vector {
+            name: "pi0",
+            reason: VectorReason::LengthMismatch {
+                len: 3,
+                other: "q",
+                other_len: 2
+            }
+        }
+    );
+    assert_eq!(e.to_string(), "pi0: has 3 entries but q has 2");
+    let e = divergence(1.0, &[0.5, 0.5], &[0.2, 0.3]).unwrap_err();
+    assert!(matches!(
+        e,
+        Error::NotDistribution {
+            name: "q",
+            reason: DistributionReason::Sum(_)
+        }
+    ));
+    let e = eppo::tabular::mdp::Mdp::new(0, vec![]).unwrap_err();
+    assert_eq!(e, Error::Mdp(MdpReason::NoState));
+    assert_eq!(
+        e.to_string(),
+        "invalid MDP: there must be at least one state"
+    );
 }

@@ -1,9 +1,11 @@
 //! The bandit policy improvement and the regret experiment, natively and under Node.
 
 use approx::{abs_diff_eq, assert_relative_eq};
-use eppo::bandit::regret::{regret, Config, Learner};
+use eppo::bandit::regret::{Curve, Regret};
 use eppo::bandit::{improve, iterate, regime, uniform, Regime, DETERMINISTIC};
 use eppo::core::divergence::{conj_prime, divergence};
+use eppo::core::parallel::Execution;
+use eppo::core::termination::Termination;
 use eppo::experiment::Arms;
 use wasm_bindgen_test::wasm_bindgen_test;
 
@@ -252,13 +254,20 @@ fn continuity_of_the_update_in_alpha() {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn regret_is_reproducible_and_ucb_is_sublinear() {
-    let cfg = Config {
+    let regret = |cfg: &Regret, alpha| -> Curve {
+        let s = Regret {
+            alpha,
+            ..cfg.clone()
+        };
+        s.run(&mut Execution::new()).unwrap().curve
+    };
+    let cfg = Regret {
         runs: 40,
         seed: 7,
-        ..Config::default()
+        ..Regret::default()
     };
-    let a = regret(&cfg, Learner::Alpha(0.5)).unwrap();
-    let b = regret(&cfg, Learner::Alpha(0.5)).unwrap();
+    let a = regret(&cfg, Some(0.5));
+    let b = regret(&cfg, Some(0.5));
     assert_eq!(a, b);
     assert_eq!(a.mean.len(), 1000);
     assert!(
@@ -267,16 +276,15 @@ fn regret_is_reproducible_and_ucb_is_sublinear() {
     );
     assert!(a.ci95.iter().all(|c| c.is_finite() && *c >= 0.0));
     let other = regret(
-        &Config {
+        &Regret {
             seed: 8,
             ..cfg.clone()
         },
-        Learner::Alpha(0.5),
-    )
-    .unwrap();
+        Some(0.5),
+    );
     assert_ne!(a.mean, other.mean);
 
-    let u = regret(&cfg, Learner::Ucb).unwrap();
+    let u = regret(&cfg, None);
     let c = |n: usize| u.mean[n - 1];
     // Sub-linear: the second half adds far less than the first.
     assert!(
@@ -289,14 +297,13 @@ fn regret_is_reproducible_and_ucb_is_sublinear() {
     // Every learner sees the same arms: a learner that always plays uniformly
     // (eta huge, no decay) has regret Q_max − mean(Q) per step on average.
     let flat = regret(
-        &Config {
+        &Regret {
             eta0: 1e3,
             decay: 1.0,
             ..cfg.clone()
         },
-        Learner::Alpha(1.0),
-    )
-    .unwrap();
+        Some(1.0),
+    );
     assert!(flat.mean[999] > 3.0 * a.mean[999]);
 }
 
@@ -442,7 +449,7 @@ fn regime_labels_follow_the_paper_at_the_fig1_preset() {
     assert_eq!(regime(&[0.8, 0.1, 0.05, 0.045, 0.005]), ValueWeighted);
 }
 
-/// Seeded random updates at α > 5 against plain bisection of
+/// Seeded random updates at α ∈ (5, 100] against plain bisection of
 /// `Σ b (1 + c(Q − λ)/η)₊^{1/c} = 1` with `powf`: bases down to 10⁻³⁰⁸ on
 /// random arms (the case a review found the kink mode's bracket losing the
 /// root, reported as converged), ties, and η over twelve decades. Every
@@ -453,7 +460,8 @@ fn kink_mode_matches_bisection_on_random_updates_with_tiny_bases() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(14);
     for case in 0..3000 {
         let k = rng.random_range(2..24);
-        let alpha = 5.0 + 10f64.powf(rng.random_range(-3.0..2.99));
+        // Up to the top of the α range, 100.
+        let alpha = 5.0 + 10f64.powf(rng.random_range(-3.0..95f64.log10()));
         let eta = 10f64.powf(rng.random_range(-6.0..6.0));
         let scale = eta * 10f64.powf(rng.random_range(-2.0..2.0));
         let mut q: Vec<f64> = (0..k)
@@ -469,6 +477,11 @@ fn kink_mode_matches_bisection_on_random_updates_with_tiny_bases() {
         let total: f64 = pi0.iter().sum();
         pi0.iter_mut().for_each(|p| *p /= total);
         let u = improve(&pi0, &q, alpha, eta).unwrap();
+        assert!(
+            u.termination.converged(),
+            "case {case}: {:?}",
+            u.termination
+        );
         let c = alpha - 1.0;
         let sum = |l: f64| -> f64 {
             pi0.iter()
@@ -499,4 +512,17 @@ fn kink_mode_matches_bisection_on_random_updates_with_tiny_bases() {
             "case {case}"
         );
     }
+}
+
+/// A step says how its λ solve ended, and says it in the JSON the CLI prints
+/// and the page receives; a run of converged steps says converged.
+#[wasm_bindgen_test(unsupported = test)]
+fn every_step_carries_its_termination() {
+    let u = improve(&uniform(3), &[1.0, 0.0, -1.0], 0.5, 1.0).unwrap();
+    assert_eq!(u.termination, Termination::Converged);
+    let json = serde_json::to_value(&u).unwrap();
+    assert_eq!(json["termination"], "converged");
+    let t = iterate(None, &[1.0, 0.0, -1.0], 2.0, 0.5, 6).unwrap();
+    assert_eq!(t.termination, Termination::Converged);
+    assert_eq!((t.policies.len(), t.lambdas.len()), (7, 6));
 }

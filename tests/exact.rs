@@ -5,12 +5,12 @@
 use eppo::core::parallel::Execution;
 use eppo::core::termination::Termination;
 use eppo::experiment::{ModeName, PolicyIteration};
-use eppo::tabular::step::{
-    Dual, Pair, MAX_EVALUATIONS, MAX_NEWTON, MAX_TRUST_EVALS, MAX_TRUST_EVALUATIONS,
-};
 use eppo::tabular::envs::EnvName;
 use eppo::tabular::mdp::Mdp;
 use eppo::tabular::policy_iteration::{Fit, Iteration, Runner};
+use eppo::tabular::step::{
+    Dual, Pair, MAX_EVALUATIONS, MAX_NEWTON, MAX_TRUST_EVALS, MAX_TRUST_EVALUATIONS,
+};
 use wasm_bindgen_test::wasm_bindgen_test;
 
 /// The exact dual of `policy` on `mdp` (ρ₀ = μπ), as policy iteration builds it.
@@ -341,8 +341,7 @@ fn nearly_decomposable_policies_have_a_stationary_distribution() {
     );
 }
 
-/// Issue 13 (9): |α| at the edge of its range with a trust region does
-/// bounded work per step.
+/// |α| at the edge of the α range with a trust region does bounded work per step.
 #[wasm_bindgen_test(unsupported = test)]
 fn trust_region_work_is_bounded() {
     let mut r = trust_region(EnvName::Cliffwalking, -100.0, 0.0097)

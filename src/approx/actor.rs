@@ -18,7 +18,7 @@
 //! Public: the two actors and their [`Fit`] report, and the softmax ridge's
 //! default a caller may pass; the Newton tolerances and the Gaussian ridge stay inside.
 
-use crate::core::error::{check_finite_vec, check_range, Error};
+use crate::core::error::{check_finite_vec, check_range, Error, VectorReason};
 use crate::core::termination::Termination;
 use crate::numerics::fastmath;
 use crate::numerics::linalg::{
@@ -83,7 +83,7 @@ impl Gaussian {
         if cov.len() != m * m || gain.len() % m != 0 {
             return Err(Error::Vector {
                 name: "Sigma",
-                reason: format!("K, k and Sigma must be m × d, m, m × m with m = {m}"),
+                reason: VectorReason::ActorShapes { actions: m },
             });
         }
         let mut chol = cov.clone();
@@ -92,7 +92,7 @@ impl Gaussian {
         if !sym || !cholesky(&mut chol, m) {
             return Err(Error::Vector {
                 name: "Sigma",
-                reason: "must be symmetric positive definite".into(),
+                reason: VectorReason::Rule("must be symmetric positive definite"),
             });
         }
         Ok(Gaussian {
@@ -120,7 +120,7 @@ impl Gaussian {
         if actions == 0 || inputs == 0 {
             return Err(Error::Vector {
                 name: "K",
-                reason: "needs at least one action and one input".into(),
+                reason: VectorReason::Rule("needs at least one action and one input"),
             });
         }
         let mut cov = vec![0.0; actions * actions];
@@ -271,7 +271,7 @@ impl Softmax {
         if actions == 0 || inputs == 0 {
             return Err(Error::Vector {
                 name: "theta",
-                reason: "needs at least one action and one input".into(),
+                reason: VectorReason::Rule("needs at least one action and one input"),
             });
         }
         Ok(Softmax {

@@ -35,7 +35,7 @@
 //! tolerances and the conjugate-gradient settings stay inside.
 
 use crate::core::divergence::divergence_unchecked;
-use crate::core::error::{check_finite_vec, Error};
+use crate::core::error::{check_finite_vec, Error, VectorReason};
 use crate::core::lambda::{self, Lambda};
 use crate::core::ranges::CRITIC_TRUST_ETA as ETA_SEARCH;
 use crate::core::temperature::Step;
@@ -207,10 +207,11 @@ impl SampleDual {
         if n < 2 || d == 0 || dphi.len() != n * d {
             return Err(Error::Vector {
                 name: "feature differences",
-                reason: format!(
-                    "need at least 2 samples and N × d = {n} × {d} entries, got {}",
-                    dphi.len()
-                ),
+                reason: VectorReason::Batch {
+                    len: dphi.len(),
+                    samples: n,
+                    features: d,
+                },
             });
         }
         let nf = n as f64;

@@ -15,7 +15,7 @@
 //! Public: [`Features`] (its size, its input dimension and its evaluation);
 //! the tasks build them, so the kind-specific constructors stay inside.
 
-use crate::core::error::{check_finite_vec, Error};
+use crate::core::error::{check_finite_vec, Error, VectorReason};
 use crate::numerics::fastmath;
 use crate::numerics::random::{stream, Gauss};
 use rand::Rng;
@@ -84,7 +84,9 @@ impl Features {
         if low.len() != high.len() || low.iter().zip(high).any(|(l, h)| l >= h) {
             return Err(Error::Vector {
                 name: "high",
-                reason: "must have the length of low and exceed it in every entry".into(),
+                reason: VectorReason::Rule(
+                    "must have the length of low and exceed it in every entry",
+                ),
             });
         }
         if per_dim < 2 {
@@ -131,7 +133,7 @@ impl Features {
         if bandwidth.iter().any(|&b| b <= 0.0) {
             return Err(Error::Vector {
                 name: "bandwidth",
-                reason: "entries must be positive".into(),
+                reason: VectorReason::Rule("entries must be positive"),
             });
         }
         too_many(count)?;

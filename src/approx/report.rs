@@ -10,7 +10,7 @@
 
 use crate::approx::algorithm::{Checked, Iteration, Runner, Settings};
 use crate::approx::tasks::{Pendulum, Task};
-use crate::core::error::Error;
+use crate::core::error::{Error, SettingsReason};
 use crate::core::parallel::{resolve_threads, try_fold_runs, Execution};
 use crate::core::ranges;
 use crate::core::termination::Termination;
@@ -301,9 +301,9 @@ pub struct PendulumGrid {
 /// Not the pendulum, or `n` outside `[2, GRID_MAX]`.
 pub fn pendulum_grid(r: &Runner, n: usize) -> Result<PendulumGrid, Error> {
     let Task::Pendulum(p) = r.task() else {
-        return Err(Error::Settings(
-            "the (θ, θ̇) grid is drawn for the pendulum only".into(),
-        ));
+        return Err(Error::settings(SettingsReason::Rule(
+            "the (θ, θ̇) grid is drawn for the pendulum only",
+        )));
     };
     if !(2..=GRID_MAX).contains(&n) {
         return Err(Error::Parameter {

@@ -22,7 +22,7 @@
 //! [`Riccati`], [`lyapunov`], [`Pendulum`]) for tests that check against
 //! them, and [`Task`], what Algorithm 1 runs; the recursions' tolerances stay inside.
 
-use crate::core::error::{check_finite_vec, printable, Error};
+use crate::core::error::{check_finite_vec, printable, Error, Unconverged, VectorReason};
 use crate::core::termination::Termination;
 use crate::numerics::fastmath;
 use crate::numerics::linalg::{cholesky, matmul, solve_damped, trace, transpose};
@@ -69,10 +69,10 @@ impl TaskName {
             .find(|t| t.as_str() == s)
             .ok_or_else(|| Error::Vector {
                 name: "task",
-                reason: format!(
-                    "unknown task '{}': expected lqr1, lqr2, pendulum, chain, cliffwalking or frozenlake",
-                    printable(s)
-                ),
+                reason: VectorReason::UnknownTask {
+                    given: printable(s),
+                    expected: "lqr1, lqr2, pendulum, chain, cliffwalking or frozenlake",
+                },
             })
     }
 
@@ -187,7 +187,10 @@ impl Lqr {
             if v.len() != len {
                 return Err(Error::Vector {
                     name,
-                    reason: format!("has {} entries, expected {len}", v.len()),
+                    reason: VectorReason::Length {
+                        len: v.len(),
+                        expected: len,
+                    },
                 });
             }
         }
@@ -195,7 +198,7 @@ impl Lqr {
         if !cholesky(&mut noise_chol, n) {
             return Err(Error::Vector {
                 name: "noise_cov",
-                reason: "must be positive definite".into(),
+                reason: VectorReason::Rule("must be positive definite"),
             });
         }
         crate::core::error::check_range("initial_std", initial_std, 1e-9, 1e9, "in [1e-9, 1e9]")?;
@@ -283,7 +286,7 @@ impl Lqr {
         let mut p = self.q.clone();
         let mut termination = Termination::IterationCap;
         let mut it = 0;
-        let fail = || Error::NoConvergence("the Riccati recursion met a singular R + BᵀPB".into());
+        let fail = || Error::NoConvergence(Unconverged::Riccati);
         while it < RICCATI_MAX {
             it += 1;
             let (_, next) = self.riccati_map(&p).ok_or_else(fail)?;

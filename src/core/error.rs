@@ -21,14 +21,14 @@ pub enum Error {
         /// The vector, as the user spells it.
         name: &'static str,
         /// What is wrong with it.
-        reason: String,
+        reason: VectorReason,
     },
     /// A probability vector does not sum to 1 or has a negative entry.
     NotDistribution {
         /// The vector, as the user spells it.
         name: &'static str,
         /// What is wrong with it.
-        reason: String,
+        reason: DistributionReason,
     },
     /// A name (environment, mode, learner, setting) that is not one of the known ones.
     UnknownName {
@@ -37,7 +37,7 @@ pub enum Error {
         /// The name given, printable (control characters escaped).
         name: String,
         /// The names accepted.
-        expected: String,
+        expected: &'static str,
     },
     /// An accepted-looking input whose work or output exceeds a documented budget
     /// ([`crate::core::ranges::BUDGETS`]), refused before anything is allocated.
@@ -52,17 +52,29 @@ pub enum Error {
         limit: u64,
     },
     /// A settings object (JSON or JS) that does not have the expected shape.
-    Settings(String),
+    Settings {
+        /// The field's path (`env.name`); empty for the object as a whole.
+        path: String,
+        /// What is wrong there.
+        reason: SettingsReason,
+    },
     /// The caller cancelled the run (a progress callback returned `false`).
     Cancelled,
-    /// A progress callback failed (threw); the run was stopped.
+    /// A progress callback failed (threw); the run was stopped. The message
+    /// is the thrown JS error's own, as the caller's code wrote it.
     Callback(String),
-    /// An MDP row or field is malformed.
-    Mdp(String),
+    /// An MDP or a grid map is malformed.
+    Mdp(MdpReason),
     /// A numerical method did not reach its tolerance.
-    NoConvergence(String),
+    NoConvergence(Unconverged),
     /// Writing a file or drawing a figure failed.
-    Output(String),
+    Output {
+        /// The file or folder, if the failure concerns one.
+        path: Option<String>,
+        /// The cause, in the words of the library that failed (std's I/O,
+        /// serde_json, plotters).
+        cause: String,
+    },
     /// A result is finite but exceeds `f64::MAX`; `ln_value` is its natural
     /// logarithm (a true infinity is returned as `+∞`, not as this error).
     Overflow {
@@ -103,12 +115,19 @@ impl fmt::Display for Error {
                 f,
                 "{name} too large: {product} = {value} exceeds the limit of {limit}; lower one of them"
             ),
-            Error::Settings(msg) => write!(f, "invalid settings: {msg}"),
+            Error::Settings { path, reason } if path.is_empty() => {
+                write!(f, "invalid settings: {reason}")
+            }
+            Error::Settings { path, reason } => write!(f, "invalid settings: {path}: {reason}"),
             Error::Cancelled => write!(f, "cancelled"),
             Error::Callback(msg) => write!(f, "the progress callback failed: {msg}"),
-            Error::Mdp(msg) => write!(f, "invalid MDP: {msg}"),
-            Error::NoConvergence(msg) => write!(f, "no convergence: {msg}"),
-            Error::Output(msg) => write!(f, "output failed: {msg}"),
+            Error::Mdp(reason) => write!(f, "invalid MDP: {reason}"),
+            Error::NoConvergence(what) => write!(f, "no convergence: {what}"),
+            Error::Output { path: None, cause } => write!(f, "output failed: {cause}"),
+            Error::Output {
+                path: Some(path),
+                cause,
+            } => write!(f, "output failed: {path}: {cause}"),
             Error::Overflow { quantity, ln_value } => write!(
                 f,
                 "{quantity} is finite but too large for a double: about 1e{:.0}",
@@ -119,6 +138,529 @@ impl fmt::Display for Error {
 }
 
 impl std::error::Error for Error {}
+
+/// What is wrong with a vector ([`Error::Vector`]).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum VectorReason {
+    /// No entry.
+    Empty,
+    /// An entry that is NaN or infinite.
+    NotFinite {
+        /// Its index.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// A point below 0 where points must be ≥ 0.
+    NegativePoint {
+        /// Its index.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// Another length than the vector it goes with.
+    LengthMismatch {
+        /// Its length.
+        len: usize,
+        /// The other vector.
+        other: &'static str,
+        /// The other's length.
+        other_len: usize,
+    },
+    /// Another length than the one required.
+    Length {
+        /// Its length.
+        len: usize,
+        /// The length required.
+        expected: usize,
+    },
+    /// Longer than its range allows.
+    TooLong {
+        /// Its length.
+        len: usize,
+        /// The most allowed.
+        max: u64,
+    },
+    /// A policy of another shape than `states × actions`.
+    PolicyShape {
+        /// Its length.
+        len: usize,
+        /// States.
+        states: usize,
+        /// Actions.
+        actions: usize,
+    },
+    /// A batch of feature differences of another size than `samples × features`.
+    Batch {
+        /// Its length.
+        len: usize,
+        /// Samples N.
+        samples: usize,
+        /// Features d.
+        features: usize,
+    },
+    /// The Gaussian actor's `K`, `k` and `Σ` of inconsistent shapes.
+    ActorShapes {
+        /// Actions m.
+        actions: usize,
+    },
+    /// Curves that are not whole runs of the regret experiment, or more runs than it has.
+    NotWholeRuns {
+        /// Values given.
+        values: usize,
+        /// Steps per run.
+        horizon: usize,
+        /// Runs of the experiment.
+        runs: usize,
+        /// Runs folded already.
+        folded: usize,
+    },
+    /// Fewer runs folded than the regret experiment has.
+    RunsMissing {
+        /// Runs folded.
+        folded: usize,
+        /// Runs of the experiment.
+        runs: usize,
+    },
+    /// A running curve of another length than the horizon or than its partner.
+    CurveLength {
+        /// Its length.
+        len: usize,
+        /// What it must match ("a horizon", "a mean").
+        of: &'static str,
+        /// That length.
+        expected: usize,
+    },
+    /// A task name that is not one of the known ones.
+    UnknownTask {
+        /// The name given, printable.
+        given: String,
+        /// The names accepted.
+        expected: &'static str,
+    },
+    /// A fixed requirement the vector does not meet, in words.
+    Rule(&'static str),
+}
+
+impl fmt::Display for VectorReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        use VectorReason::*;
+        match self {
+            Empty => write!(f, "must not be empty"),
+            NotFinite { index, value } => write!(
+                f,
+                "entry {index} is {}, entries must be finite",
+                short(*value)
+            ),
+            NegativePoint { index, value } => {
+                write!(f, "entry {index} is {}, points must be ≥ 0", short(*value))
+            }
+            LengthMismatch {
+                len,
+                other,
+                other_len,
+            } => write!(f, "has {len} entries but {other} has {other_len}"),
+            Length { len, expected } => write!(f, "has {len} entries, expected {expected}"),
+            TooLong { len, max } => write!(f, "has {len} entries, at most {max} are allowed"),
+            PolicyShape {
+                len,
+                states,
+                actions,
+            } => write!(
+                f,
+                "has {len} entries, expected {states} states × {actions} actions"
+            ),
+            Batch {
+                len,
+                samples,
+                features,
+            } => write!(
+                f,
+                "need at least 2 samples and N × d = {samples} × {features} entries, got {len}"
+            ),
+            ActorShapes { actions } => write!(
+                f,
+                "K, k and Sigma must be m × d, m, m × m with m = {actions}"
+            ),
+            NotWholeRuns {
+                values,
+                horizon,
+                runs,
+                folded,
+            } => write!(
+                f,
+                "{values} values do not complete whole runs of {horizon} steps within the {runs} runs of the experiment ({folded} folded already)"
+            ),
+            RunsMissing { folded, runs } => write!(f, "{folded} of {runs} runs folded"),
+            CurveLength { len, of, expected } => {
+                write!(f, "{len} values for {of} of {expected}")
+            }
+            UnknownTask { given, expected } => {
+                write!(f, "unknown task '{given}': expected {expected}")
+            }
+            Rule(rule) => f.write_str(rule),
+        }
+    }
+}
+
+/// Why a vector is not a probability distribution ([`Error::NotDistribution`]).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum DistributionReason {
+    /// A negative entry.
+    Negative {
+        /// Its index.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// Entries that do not sum to 1.
+    Sum(f64),
+    /// Weights whose sum is not positive and finite.
+    WeightSum(f64),
+    /// A row of a policy table that is not a distribution.
+    Row {
+        /// The row's state.
+        state: usize,
+        /// The row.
+        row: Vec<f64>,
+    },
+}
+
+impl fmt::Display for DistributionReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            DistributionReason::Negative { index, value } => {
+                write!(f, "entry {index} is {} < 0", short(*value))
+            }
+            DistributionReason::Sum(total) => write!(f, "entries sum to {}, not 1", short(*total)),
+            DistributionReason::WeightSum(total) => write!(
+                f,
+                "entries sum to {}, need a positive finite sum",
+                short(*total)
+            ),
+            DistributionReason::Row { state, row } => {
+                let row: Vec<String> = row.iter().map(|&p| short(p)).collect();
+                write!(f, "row of state {state} is [{}]", row.join(", "))
+            }
+        }
+    }
+}
+
+impl Error {
+    /// [`Error::Settings`] about the settings object as a whole.
+    pub fn settings(reason: SettingsReason) -> Error {
+        Error::Settings {
+            path: String::new(),
+            reason,
+        }
+    }
+
+    /// [`Error::Output`] with no path: `cause` is the failing library's message.
+    pub fn output(cause: impl fmt::Display) -> Error {
+        Error::Output {
+            path: None,
+            cause: cause.to_string(),
+        }
+    }
+}
+
+/// What is wrong with a settings object ([`Error::Settings`]).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum SettingsReason {
+    /// A value of the wrong type or shape: the deserializer's message, put
+    /// in the page's words by [`crate::experiment::read`].
+    Shape(String),
+    /// A key that is not a setting.
+    UnknownKey {
+        /// The key given, printable.
+        key: String,
+        /// The settings there are.
+        known: &'static [&'static str],
+    },
+    /// Settings that contradict each other or do not apply: the rule broken.
+    Rule(&'static str),
+    /// An export of the wasm boundary called without a settings object.
+    Missing {
+        /// The export.
+        export: &'static str,
+    },
+    /// An export of the wasm boundary called with something else than an object.
+    NotAnObject {
+        /// The export.
+        export: &'static str,
+        /// The JS type given.
+        got: String,
+    },
+    /// A run index that is not a whole number in `[0, 2³²)`.
+    NotAnIndex {
+        /// The index, as the caller names it.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A field of the regret accumulator that is not a Float64Array.
+    NotAnArray(&'static str),
+    /// The function-approximation task named has no view of its own (a tabular task).
+    TabularView(&'static str),
+}
+
+impl fmt::Display for SettingsReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SettingsReason::Shape(msg) => f.write_str(msg),
+            SettingsReason::UnknownKey { key, known } => write!(
+                f,
+                "unknown setting '{key}' (is it misspelt?); the settings are {}",
+                known.join(", ")
+            ),
+            SettingsReason::Rule(rule) => f.write_str(rule),
+            SettingsReason::Missing { export } => {
+                write!(f, "{export} needs a settings object, got nothing")
+            }
+            SettingsReason::NotAnObject { export, got } => {
+                write!(f, "{export} needs a settings object {{…}}, got {got}")
+            }
+            SettingsReason::NotAnIndex { name, value } => {
+                write!(
+                    f,
+                    "{name} must be a whole number ≥ 0, got {}",
+                    short(*value)
+                )
+            }
+            SettingsReason::NotAnArray(name) => {
+                write!(f, "the accumulator's {name} must be a Float64Array")
+            }
+            SettingsReason::TabularView(task) => {
+                write!(f, "{task} is tabular: its view is the transition table")
+            }
+        }
+    }
+}
+
+/// What is wrong with an MDP or a grid map ([`Error::Mdp`]).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum MdpReason {
+    /// No state.
+    NoState,
+    /// No action.
+    NoAction,
+    /// More state-action pairs than the limit.
+    TooManyPairs {
+        /// States.
+        states: usize,
+        /// Actions per state.
+        actions: usize,
+        /// The limit on `states × actions`.
+        limit: usize,
+    },
+    /// The start state is not a state.
+    StartOutside {
+        /// The start state.
+        start: usize,
+        /// States.
+        states: usize,
+    },
+    /// A state with another number of actions than state 0.
+    Ragged {
+        /// The state.
+        state: usize,
+        /// Its actions.
+        actions: usize,
+        /// State 0's actions.
+        expected: usize,
+    },
+    /// A row `(state, action)` with no outcome.
+    NoOutcome {
+        /// The state.
+        state: usize,
+        /// The action.
+        action: usize,
+    },
+    /// A row's probability that is negative or not finite.
+    Probability {
+        /// The state.
+        state: usize,
+        /// The action.
+        action: usize,
+        /// The probability.
+        p: f64,
+    },
+    /// A row's next state that is not a state.
+    NextOutside {
+        /// The state.
+        state: usize,
+        /// The action.
+        action: usize,
+        /// The next state.
+        next: usize,
+        /// States.
+        states: usize,
+    },
+    /// A row's reward that is not finite.
+    Reward {
+        /// The state.
+        state: usize,
+        /// The action.
+        action: usize,
+        /// The reward.
+        reward: f64,
+    },
+    /// A row whose probabilities do not sum to 1.
+    RowSum {
+        /// The state.
+        state: usize,
+        /// The action.
+        action: usize,
+        /// Their sum.
+        total: f64,
+    },
+    /// A map with no cell.
+    EmptyMap,
+    /// A map row of another width than row 0.
+    RaggedMap {
+        /// The row.
+        row: usize,
+        /// Its cells.
+        cells: usize,
+        /// Row 0's cells.
+        width: usize,
+    },
+    /// A map cell that is not one of `S F . # H C G`.
+    UnknownCell {
+        /// The row.
+        row: usize,
+        /// The column.
+        column: usize,
+        /// The character.
+        cell: char,
+    },
+    /// A map without exactly one start cell.
+    Starts(usize),
+    /// A reward for a cell the map does not have.
+    RewardCell {
+        /// The cell index.
+        cell: usize,
+        /// The map's cells.
+        cells: usize,
+    },
+    /// A map or rewards given for the chain.
+    ChainHasNoMap,
+}
+
+impl fmt::Display for MdpReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        use MdpReason::*;
+        match *self {
+            NoState => write!(f, "there must be at least one state"),
+            NoAction => write!(f, "there must be at least one action"),
+            TooManyPairs {
+                states,
+                actions,
+                limit,
+            } => write!(
+                f,
+                "{states} states × {actions} actions exceeds {limit} pairs"
+            ),
+            StartOutside { start, states } => {
+                write!(f, "start state {start} is not below {states}")
+            }
+            Ragged {
+                state,
+                actions,
+                expected,
+            } => write!(
+                f,
+                "state {state} has {actions} actions, state 0 has {expected}"
+            ),
+            NoOutcome { state, action } => {
+                write!(f, "row (state {state}, action {action}) has no outcome")
+            }
+            Probability { state, action, p } => write!(
+                f,
+                "row (state {state}, action {action}): probability {} must be finite and ≥ 0",
+                short(p)
+            ),
+            NextOutside {
+                state,
+                action,
+                next,
+                states,
+            } => write!(
+                f,
+                "row (state {state}, action {action}): next state {next} is not below {states}"
+            ),
+            Reward {
+                state,
+                action,
+                reward,
+            } => write!(
+                f,
+                "row (state {state}, action {action}): reward {} must be finite",
+                short(reward)
+            ),
+            RowSum {
+                state,
+                action,
+                total,
+            } => write!(
+                f,
+                "row (state {state}, action {action}) sums to {}, not 1",
+                short(total)
+            ),
+            EmptyMap => write!(f, "the map is empty"),
+            RaggedMap { row, cells, width } => {
+                write!(f, "map row {row} has {cells} cells, row 0 has {width}")
+            }
+            UnknownCell { row, column, cell } => write!(
+                f,
+                "map cell ({row}, {column}) is '{cell}': expected one of S F . # H C G"
+            ),
+            Starts(n) => write!(f, "the map has {n} start cells, expected 1"),
+            RewardCell { cell, cells } => {
+                write!(f, "reward for cell {cell}: the map has {cells} cells")
+            }
+            ChainHasNoMap => write!(
+                f,
+                "the chain has no map: give map and rewards for grid environments only"
+            ),
+        }
+    }
+}
+
+/// Which numerical method did not reach its tolerance ([`Error::NoConvergence`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Unconverged {
+    /// Relative value iteration did not settle in its sweeps.
+    RelativeValueIteration,
+    /// The absorption probabilities' linear system is singular.
+    Absorption,
+    /// The stationary distribution's linear system is singular.
+    Stationary,
+    /// The Riccati recursion met a singular `R + BᵀPB`.
+    Riccati,
+}
+
+impl fmt::Display for Unconverged {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Unconverged::RelativeValueIteration => {
+                "relative value iteration did not settle in 10^5 sweeps (is the MDP multichain?)"
+            }
+            Unconverged::Absorption => {
+                "absorption probabilities are singular (a transition underflowed to 0)"
+            }
+            Unconverged::Stationary => {
+                "stationary distribution is singular (a transition underflowed to 0)"
+            }
+            Unconverged::Riccati => "the Riccati recursion met a singular R + BᵀPB",
+        })
+    }
+}
 
 /// A number as a message echoes it: as `{}` prints it if that is at most 12
 /// characters, else the shorter of that and `{:e}` (`1e308`, not 309 digits).
@@ -177,13 +719,16 @@ pub(crate) fn check_finite_vec(name: &'static str, v: &[f64]) -> Result<(), Erro
     if v.is_empty() {
         return Err(Error::Vector {
             name,
-            reason: "must not be empty".into(),
+            reason: VectorReason::Empty,
         });
     }
     if let Some(i) = v.iter().position(|x| !x.is_finite()) {
         return Err(Error::Vector {
             name,
-            reason: format!("entry {i} is {}, entries must be finite", short(v[i])),
+            reason: VectorReason::NotFinite {
+                index: i,
+                value: v[i],
+            },
         });
     }
     Ok(())
@@ -198,40 +743,20 @@ pub(crate) fn check_distribution(name: &'static str, p: &[f64]) -> Result<(), Er
     if let Some(i) = p.iter().position(|&x| x < 0.0) {
         return Err(Error::NotDistribution {
             name,
-            reason: format!("entry {i} is {} < 0", short(p[i])),
+            reason: DistributionReason::Negative {
+                index: i,
+                value: p[i],
+            },
         });
     }
     let s: f64 = p.iter().sum();
     if (s - 1.0).abs() > DISTRIBUTION_TOL {
         return Err(Error::NotDistribution {
             name,
-            reason: format!("entries sum to {}, not 1", short(s)),
+            reason: DistributionReason::Sum(s),
         });
     }
     Ok(())
-}
-
-/// The α domain of the maths functions (`divergence`, `bandit::improve`). The
-/// experiments accept the narrower [`crate::core::ranges::ALPHA`].
-pub const ALPHA_MAX: f64 = 1000.0;
-/// The lower end of the η domain of the maths functions; also the floor of
-/// decaying schedules. The experiments accept the narrower [`crate::core::ranges::ETA`].
-pub const ETA_MIN: f64 = 1e-9;
-/// The upper end of the η domain of the maths functions.
-pub const ETA_MAX: f64 = 1e9;
-
-pub(crate) fn check_alpha(alpha: f64) -> Result<f64, Error> {
-    check_range(
-        "alpha",
-        alpha,
-        -ALPHA_MAX,
-        ALPHA_MAX,
-        "finite, in [-1000, 1000]",
-    )
-}
-
-pub(crate) fn check_eta(eta: f64) -> Result<f64, Error> {
-    check_range("eta", eta, ETA_MIN, ETA_MAX, "finite, in [1e-9, 1e9]")
 }
 
 #[cfg(test)]

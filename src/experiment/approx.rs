@@ -6,7 +6,7 @@ use crate::approx::{
     tasks::{Lqr, Pendulum, Riccati, Task},
     TaskName,
 };
-use crate::core::error::{short, Error};
+use crate::core::error::{Error, SettingsReason, VectorReason};
 use crate::core::parallel::Execution;
 use crate::core::ranges;
 use crate::core::temperature::Temperature;
@@ -134,9 +134,9 @@ impl FunctionApproximation {
         let flags = [self.eta, self.eta0, self.decay, self.epsilon];
         if let Some(t) = self.temperature {
             if flags.iter().any(Option::is_some) {
-                return Err(Error::Settings(
-                    "give temperature or eta/eta0/decay/epsilon, not both".into(),
-                ));
+                return Err(Error::settings(SettingsReason::Rule(
+                    "give temperature or eta/eta0/decay/epsilon, not both",
+                )));
             }
             return Ok(approx::Settings {
                 temperature: t,
@@ -149,15 +149,15 @@ impl FunctionApproximation {
             self.epsilon.is_some(),
         ];
         if kinds.iter().filter(|&&k| k).count() > 1 {
-            return Err(Error::Settings(
-                "give one of eta (fixed), eta0/decay (schedule) or epsilon (trust region)".into(),
-            ));
+            return Err(Error::settings(SettingsReason::Rule(
+                "give one of eta (fixed), eta0/decay (schedule) or epsilon (trust region)",
+            )));
         }
         let temperature = match (self.eta, self.eta0, self.epsilon) {
             (Some(_), _, _) if self.decay.is_some() => {
-                return Err(Error::Settings(
-                    "a fixed eta has no decay: give eta0 and decay for a schedule".into(),
-                ))
+                return Err(Error::settings(SettingsReason::Rule(
+                    "a fixed eta has no decay: give eta0 and decay for a schedule",
+                )))
             }
             (Some(eta), _, _) => T::Fixed { eta },
             (_, Some(eta0), _) => T::Schedule {
@@ -183,10 +183,9 @@ impl FunctionApproximation {
             (None, None, None) => match (d.temperature, self.decay) {
                 (t, None) => t,
                 (T::Fixed { .. }, Some(_)) => {
-                    return Err(Error::Settings(
-                        "this task's default temperature is a fixed eta: give eta0 with decay"
-                            .into(),
-                    ))
+                    return Err(Error::settings(SettingsReason::Rule(
+                        "this task's default temperature is a fixed eta: give eta0 with decay",
+                    )))
                 }
                 (T::Schedule { eta0, .. }, Some(decay)) => T::Schedule { eta0, decay },
                 (
@@ -291,10 +290,7 @@ impl TaskView {
                 riccati: None,
                 pendulum: Some(p),
             }),
-            Task::Tabular(..) => Err(Error::Settings(format!(
-                "{} is tabular: its view is the transition table",
-                task.as_str()
-            ))),
+            Task::Tabular(..) => Err(Error::settings(SettingsReason::TabularView(task.as_str()))),
         }
     }
 }
@@ -327,7 +323,10 @@ impl GeneratorCurve {
         if let Some(i) = self.xs.iter().position(|x| x.is_nan() || *x < 0.0) {
             return Err(Error::Vector {
                 name: "xs",
-                reason: format!("entry {i} is {}, points must be ≥ 0", short(self.xs[i])),
+                reason: VectorReason::NegativePoint {
+                    index: i,
+                    value: self.xs[i],
+                },
             });
         }
         Ok(())

@@ -1,7 +1,7 @@
 //! The tabular experiments: an environment, and exact or sampled policy
 //! iteration on it (paper §5.2, Fig. 4).
 
-use crate::core::error::Error;
+use crate::core::error::{Error, MdpReason, SettingsReason};
 use crate::core::parallel::Execution;
 use crate::core::ranges::{self, product};
 use crate::core::temperature::Temperature;
@@ -67,9 +67,9 @@ impl Env {
     /// a map or reward list given for the chain.
     pub fn grid(&self) -> Result<Option<Grid>, Error> {
         match self.name.grid() {
-            None if self.map.is_some() || !self.rewards.is_empty() => Err(Error::Mdp(
-                "the chain has no map: give map and rewards for grid environments only".into(),
-            )),
+            None if self.map.is_some() || !self.rewards.is_empty() => {
+                Err(Error::Mdp(MdpReason::ChainHasNoMap))
+            }
             None => Ok(None),
             Some(mut g) => {
                 if let Some(m) = &self.map {
@@ -264,9 +264,9 @@ impl PolicyIteration {
     pub fn temperature(&self) -> Result<Temperature, Error> {
         let p = self.env.name.preset();
         match (self.epsilon, self.eta0.or(self.decay)) {
-            (Some(_), Some(_)) => Err(Error::Settings(
-                "give either epsilon (trust region) or eta0/decay (schedule), not both".into(),
-            )),
+            (Some(_), Some(_)) => Err(Error::settings(SettingsReason::Rule(
+                "give either epsilon (trust region) or eta0/decay (schedule), not both",
+            ))),
             (Some(epsilon), None) => Ok(Temperature::trust_region(epsilon)),
             (None, _) => Ok(Temperature::Schedule {
                 eta0: self.eta0.unwrap_or(p.eta0),
@@ -292,9 +292,9 @@ impl PolicyIteration {
                 epsilon_min,
             } if decay == 1.0 && epsilon_min <= epsilon => (None, None, Some(epsilon)),
             Temperature::TrustRegion { .. } => {
-                return Err(Error::Settings(
-                    "policy iteration's trust region has no decay: give decay 1".into(),
-                ))
+                return Err(Error::settings(SettingsReason::Rule(
+                    "policy iteration's trust region has no decay: give decay 1",
+                )))
             }
         };
         Ok(PolicyIteration {

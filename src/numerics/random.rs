@@ -9,7 +9,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::core::error::{check_finite_vec, short, Error};
+use crate::core::error::{check_finite_vec, DistributionReason, Error};
 use crate::numerics::fastmath;
 
 /// The generator for stream `stream` of experiment `seed`.
@@ -240,6 +240,22 @@ pub(crate) mod wasm_chacha {
     }
 }
 
+/// Parses a seed, or `random` for one from the operating system.
+///
+/// # Errors
+/// Not a non-negative integer.
+pub fn parse_seed(s: &str) -> Result<u64, String> {
+    if s == "random" {
+        return Ok(os_seed());
+    }
+    s.trim().parse().map_err(|_| {
+        format!(
+            "expected a non-negative integer or 'random', got '{}'",
+            crate::core::error::printable(s)
+        )
+    })
+}
+
 /// A fresh seed from the operating system (or the browser's crypto).
 pub fn os_seed() -> u64 {
     let mut b = [0u8; 8];
@@ -321,7 +337,10 @@ impl Categorical {
         if let Some(i) = weights.iter().position(|&w| w < 0.0) {
             return Err(Error::NotDistribution {
                 name: "weights",
-                reason: format!("entry {i} is {} < 0", short(weights[i])),
+                reason: DistributionReason::Negative {
+                    index: i,
+                    value: weights[i],
+                },
             });
         }
         let mut cdf = vec![0.0; weights.len()];
@@ -330,10 +349,7 @@ impl Categorical {
         if !(total > 0.0 && total.is_finite()) {
             return Err(Error::NotDistribution {
                 name: "weights",
-                reason: format!(
-                    "entries sum to {}, need a positive finite sum",
-                    short(total)
-                ),
+                reason: DistributionReason::WeightSum(total),
             });
         }
         Ok(Categorical { cdf })

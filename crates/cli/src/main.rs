@@ -142,7 +142,9 @@ fn run(command: Command) -> Result<Option<String>, String> {
         Command::Divergence(s) => json(s.run()),
         Command::BanditStep(s) => json(s.run()),
         Command::BanditRun(s) => json(s.run()),
-        Command::RegretRuns { settings, threads } => json(settings.run_threads(threads, |_| true)),
+        Command::RegretRuns { settings, threads } => {
+            json(settings.run(&mut Execution::new().threads(threads)))
+        }
         Command::Mdp { settings, threads } => {
             json(settings.run(&mut Execution::new().threads(threads)))
         }

@@ -6,7 +6,8 @@
 //! module that names `wasm_bindgen` or `js_sys`.
 
 use eppo::approx;
-use eppo::bandit::regret::CurveAccumulator;
+use eppo::bandit::regret::{CurveAccumulator, ValidRegret};
+use eppo::core::error::SettingsReason;
 use eppo::core::parallel::Execution;
 use eppo::experiment::{self, Arms, BanditRun, BanditStep, Divergence, Env, GeneratorCurve};
 use eppo::experiment::{PolicyIteration as Settings, Regret};
@@ -42,17 +43,15 @@ fn keys(v: &JsValue) -> Vec<String> {
 /// Reads the settings object `v` of the export `what`. serde-wasm-bindgen
 /// looks up the known fields only, so unknown keys are refused here first, at
 /// the top and in the nested `env` and `step` objects.
-fn from_js<T: for<'de> Deserialize<'de>>(what: &str, v: JsValue) -> Result<T, Error> {
+fn from_js<T: for<'de> Deserialize<'de>>(what: &'static str, v: JsValue) -> Result<T, Error> {
     if v.is_undefined() || v.is_null() {
-        return Err(Error::Settings(format!(
-            "{what} needs a settings object, got nothing"
-        )));
+        return Err(Error::settings(SettingsReason::Missing { export: what }));
     }
     if !v.is_object() || js_sys::Array::is_array(&v) {
-        return Err(Error::Settings(format!(
-            "{what} needs a settings object {{…}}, got {}",
-            v.js_typeof().as_string().unwrap_or_default()
-        )));
+        return Err(Error::settings(SettingsReason::NotAnObject {
+            export: what,
+            got: v.js_typeof().as_string().unwrap_or_default(),
+        }));
     }
     let known = experiment::fields::<T>();
     experiment::known_keys("", keys(&v).iter().map(String::as_str), known)?;
@@ -79,32 +78,13 @@ fn thrown(e: &JsValue) -> String {
         .unwrap_or_else(|| "it threw a value that is not an Error".into())
 }
 
-/// Runs `f` with an [`Execution`] whose observer calls the progress callback
-/// built from `progress` (see [`with_progress`]); the callback returning
-/// `false` sets the cancel flag.
-fn with_execution<T>(
-    progress: &JsValue,
-    f: impl FnOnce(&mut Execution) -> Result<T, Error>,
-) -> Result<T, Error> {
-    with_progress(progress, |p| {
-        let stop = AtomicBool::new(false);
-        let mut exec = Execution::new()
-            .observe(|done| {
-                if !p(done) {
-                    stop.store(true, Ordering::Relaxed);
-                }
-            })
-            .cancel_on(&stop);
-        f(&mut exec)
-    })
-}
-
-/// Runs `f` with a progress callback built from the JS value `progress`
-/// (`undefined` for none): the callback returning `false` cancels
-/// ([`Error::Cancelled`]); throwing stops the run with [`Error::Callback`].
+/// Runs `f` with an [`Execution`] whose observer calls the JS function
+/// `progress(runsDone)` (`undefined` for none): the callback returning `false`
+/// sets the cancel flag ([`Error::Cancelled`]); throwing sets it too and the
+/// run ends with [`Error::Callback`].
 fn with_progress<T>(
     progress: &JsValue,
-    f: impl FnOnce(&mut dyn FnMut(usize) -> bool) -> Result<T, Error>,
+    f: impl FnOnce(&mut Execution) -> Result<T, Error>,
 ) -> Result<T, Error> {
     let callback = if progress.is_undefined() || progress.is_null() {
         None
@@ -112,21 +92,28 @@ fn with_progress<T>(
         Some(
             progress
                 .dyn_ref::<js_sys::Function>()
-                .ok_or_else(|| Error::Settings("progress must be a function".into()))?,
+                .ok_or(Error::settings(SettingsReason::Rule(
+                    "progress must be a function",
+                )))?,
         )
     };
     let failure = RefCell::new(None);
-    let mut report = |done: usize| match callback {
-        None => true,
-        Some(cb) => match cb.call1(&JsValue::NULL, &JsValue::from(done as u32)) {
-            Ok(v) => v.as_bool() != Some(false),
-            Err(e) => {
-                *failure.borrow_mut() = Some(thrown(&e));
-                false
+    let stop = AtomicBool::new(false);
+    let observe = |done: usize| {
+        if let Some(cb) = callback {
+            let go_on = match cb.call1(&JsValue::NULL, &JsValue::from(done as u32)) {
+                Ok(v) => v.as_bool() != Some(false),
+                Err(e) => {
+                    *failure.borrow_mut() = Some(thrown(&e));
+                    false
+                }
+            };
+            if !go_on {
+                stop.store(true, Ordering::Relaxed);
             }
-        },
+        }
     };
-    let out = f(&mut report);
+    let out = f(&mut Execution::new().observe(observe).cancel_on(&stop));
     match (out, failure.into_inner()) {
         (Err(Error::Cancelled), Some(msg)) => Err(Error::Callback(msg)),
         (out, _) => out,
@@ -181,19 +168,19 @@ pub fn bandit_run(settings: JsValue) -> Result<JsValue, JsError> {
 #[wasm_bindgen]
 pub fn regret(settings: JsValue, progress: JsValue) -> Result<JsValue, JsError> {
     let s: Regret = from_js("regret", settings)?;
-    to_js(&with_progress(&progress, |p| s.run(p))?)
+    to_js(&with_progress(&progress, |exec| s.run(exec))?)
 }
 
 /// A run index from JS: a whole number in `[0, 2³²)` (a JS number would
 /// otherwise be truncated or wrapped silently on its way to `usize`).
-fn run_index(name: &str, v: f64) -> Result<usize, Error> {
+fn run_index(name: &'static str, v: f64) -> Result<usize, Error> {
     if v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v < 4_294_967_296.0 {
         Ok(v as usize)
     } else {
-        Err(Error::Settings(format!(
-            "{name} must be a whole number ≥ 0, got {}",
-            eppo::core::error::short(v)
-        )))
+        Err(Error::settings(SettingsReason::NotAnIndex {
+            name,
+            value: v,
+        }))
     }
 }
 
@@ -210,24 +197,15 @@ pub fn regret_runs(
 ) -> Result<Vec<f64>, JsError> {
     let s: Regret = from_js("regretRuns", settings)?;
     let (start, end) = (run_index("start", start)?, run_index("end", end)?);
-    let (cfg, learner) = (s.config(), s.learner());
     if start > end {
-        return Err(Error::Settings("regretRuns: start must not exceed end".into()).into());
+        return Err(Error::settings(SettingsReason::Rule(
+            "regretRuns: start must not exceed end",
+        ))
+        .into());
     }
-    // Validates the settings and `end ≤ runs` (an empty range runs nothing).
-    eppo::bandit::regret::regret_runs(&cfg, learner, end..end)?;
-    Ok(with_progress(&progress, |report| {
-        let mut flat = Vec::with_capacity((end - start) * cfg.horizon);
-        for run in start..end {
-            for c in eppo::bandit::regret::regret_runs(&cfg, learner, run..run + 1)? {
-                flat.extend(c);
-            }
-            if !report(run + 1 - start) {
-                return Err(Error::Cancelled);
-            }
-        }
-        Ok(flat)
-    })?)
+    let valid = s.check()?;
+    let runs = with_progress(&progress, |exec| valid.runs(start..end, exec))?;
+    Ok(runs.concat())
 }
 
 /// An object with the given fields.
@@ -241,22 +219,22 @@ fn object(fields: &[(&str, JsValue)]) -> Result<JsValue, JsError> {
 
 /// The accumulator `{mean, m2, runs}` of [`regret_fold`]; `null` or
 /// `undefined`: none yet (no run folded).
-fn accumulator(v: &JsValue, horizon: usize) -> Result<CurveAccumulator, Error> {
+fn accumulator(v: &JsValue, valid: &ValidRegret) -> Result<CurveAccumulator, Error> {
     if v.is_undefined() || v.is_null() {
-        return Ok(CurveAccumulator::new(horizon));
+        return Ok(valid.accumulator());
     }
     let field = |name: &str| js_sys::Reflect::get(v, &name.into()).unwrap_or(JsValue::UNDEFINED);
-    let values = |name: &str| {
+    let values = |name: &'static str| {
         field(name)
             .dyn_into::<js_sys::Float64Array>()
             .map(|a| a.to_vec())
-            .map_err(|_| {
-                Error::Settings(format!("the accumulator's {name} must be a Float64Array"))
-            })
+            .map_err(|_| Error::settings(SettingsReason::NotAnArray(name)))
     };
     let runs = field("runs")
         .as_f64()
-        .ok_or_else(|| Error::Settings("the accumulator's runs must be a number".into()))?;
+        .ok_or(Error::settings(SettingsReason::Rule(
+            "the accumulator's runs must be a number",
+        )))?;
     CurveAccumulator::from_parts(values("mean")?, values("m2")?, run_index("runs", runs)?)
 }
 
@@ -267,10 +245,9 @@ fn accumulator(v: &JsValue, horizon: usize) -> Result<CurveAccumulator, Error> {
 /// every run in run order and then [`regret_finish`] gives the bits of `regret`.
 #[wasm_bindgen(js_name = regretFold)]
 pub fn regret_fold(settings: JsValue, acc: JsValue, runs: &[f64]) -> Result<JsValue, JsError> {
-    let s: Regret = from_js("regretFold", settings)?;
-    let cfg = s.config();
-    let mut acc = accumulator(&acc, cfg.horizon)?;
-    eppo::bandit::regret::fold(&cfg, &mut acc, runs)?;
+    let valid = from_js::<Regret>("regretFold", settings)?.check()?;
+    let mut acc = accumulator(&acc, &valid)?;
+    valid.fold(&mut acc, runs)?;
     object(&[
         ("mean", js_sys::Float64Array::from(acc.mean()).into()),
         ("m2", js_sys::Float64Array::from(acc.m2()).into()),
@@ -282,9 +259,8 @@ pub fn regret_fold(settings: JsValue, acc: JsValue, runs: &[f64]) -> Result<JsVa
 /// [`regret_fold`] that holds all the runs of `settings`.
 #[wasm_bindgen(js_name = regretFinish)]
 pub fn regret_finish(settings: JsValue, acc: JsValue) -> Result<JsValue, JsError> {
-    let s: Regret = from_js("regretFinish", settings)?;
-    let cfg = s.config();
-    let curve = eppo::bandit::regret::finish(&cfg, accumulator(&acc, cfg.horizon)?)?;
+    let valid = from_js::<Regret>("regretFinish", settings)?.check()?;
+    let curve = valid.finish(accumulator(&acc, &valid)?)?;
     object(&[
         ("mean", js_sys::Float64Array::from(&curve.mean[..]).into()),
         ("ci95", js_sys::Float64Array::from(&curve.ci95[..]).into()),
@@ -342,7 +318,7 @@ impl PolicyIteration {
 #[wasm_bindgen(js_name = learningCurve)]
 pub fn learning_curve(settings: JsValue, progress: JsValue) -> Result<JsValue, JsError> {
     let s: Settings = from_js("learningCurve", settings)?;
-    to_js(&with_execution(&progress, |exec| s.run(exec))?)
+    to_js(&with_progress(&progress, |exec| s.run(exec))?)
 }
 
 /// Algorithm 1 with function approximation: the settings of
@@ -356,7 +332,7 @@ pub fn learning_curve(settings: JsValue, progress: JsValue) -> Result<JsValue, J
 pub fn fa_run(settings: JsValue, progress: JsValue) -> Result<JsValue, JsError> {
     let s: experiment::FunctionApproximation = from_js("faRun", settings)?;
     let s = s.check()?;
-    to_js(&with_execution(&progress, |exec| approx::run(&s, exec))?)
+    to_js(&with_progress(&progress, |exec| approx::run(&s, exec))?)
 }
 
 /// A running function-approximation experiment (its first run), stepped by
