@@ -5,11 +5,8 @@
 
 use eppo::bandit::regret::{Curve, Regret};
 use eppo::core::parallel::{resolve_threads, Execution};
+use eppo::experiment::SWEEP_ALPHAS as SWEEP;
 use std::time::Instant;
-
-const SWEEP: [f64; 13] = [
-    -10.0, -5.0, -3.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 10.0,
-];
 
 fn sweep(threads: usize) -> Vec<Curve> {
     SWEEP
