@@ -203,7 +203,8 @@ pub fn run_workload(index: usize) -> Option<f64> {
     })
 }
 
-/// Issue 9's α list, one "worst exact step" row each (workloads 15–26).
+/// The α of the "worst exact step" rows, one each (workloads 15–26): the
+/// slider's extremes and the regimes' edges.
 const WORST_STEP_ALPHAS: [f64; 12] = [
     -100.0, -50.0, -20.0, -10.0, -5.0, -3.0, 3.0, 5.0, 10.0, 20.0, 50.0, 100.0,
 ];
@@ -246,7 +247,7 @@ fn worst_step_runners() -> &'static [crate::tabular::policy_iteration::Runner] {
 }
 
 /// Workload `15 + i`: the worst exact step of α = `WORST_STEP_ALPHAS[i]` on
-/// cliffwalking, re-solved from its runner (issue 9: at most 20 ms natively).
+/// cliffwalking, re-solved from its runner (the target: at most 20 ms natively).
 fn worst_step(i: usize) -> f64 {
     let mut runner = worst_step_runners()[i].clone();
     runner.step().map_or(f64::NAN, |it| it.average_reward)

@@ -19,12 +19,16 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use wasm_bindgen::prelude::*;
 use wasm_bindgen::JsCast;
 
-/// Installs the panic hook (feature `panic-hook`), so that a panic is logged
-/// with its message rather than only "unreachable".
+/// Installs the panic hook (feature `panic-hook`): a panic is logged to the
+/// console with its message and the JS stack, rather than only "unreachable".
 #[wasm_bindgen(start)]
 pub fn start() {
     #[cfg(feature = "panic-hook")]
-    console_error_panic_hook::set_once();
+    std::panic::set_hook(Box::new(|info| {
+        let stack = js_sys::Reflect::get(&js_sys::Error::new(""), &"stack".into())
+            .unwrap_or(JsValue::UNDEFINED);
+        web_sys::console::error_2(&format!("eppo panicked: {info}").into(), &stack);
+    }));
 }
 
 fn to_js<T: Serialize>(v: &T) -> Result<JsValue, JsError> {

@@ -41,7 +41,7 @@ fn every_mode_converges_and_says_so() {
 /// The dual value stays finite where `(w/b)^α` overflows (α = −100, a weight
 /// 10⁻⁴ of its base gives 10⁴⁰⁰): it equals `E_π[A] − η D_α(π‖b)` (strong
 /// duality), whose dominant part `η b₂ (π₂/b₂)^α/(α(α − 1))` is formed in
-/// logarithms here. Issue 13 found it printed as null.
+/// logarithms here, never as null.
 #[wasm_bindgen_test(unsupported = test)]
 fn dual_value_is_finite_when_the_conjugate_power_overflows() {
     let base = [0.5, 0.5];
@@ -201,8 +201,8 @@ fn kink_search_finds_the_bisection_root() {
 
 /// A root just above a kink whose arm has a tiny base (1e-306): the
 /// bracket's floor must hold the root even where that arm's own weight
-/// is negligible everywhere near it (found in review: λ was 6.43 instead
-/// of 10.02, reported as converged). `D` puts S at arm 1's kink at 0.999.
+/// is negligible everywhere near it (a floor above the root returned λ =
+/// 6.43 for the root 10.02, reported as converged). `D` puts S at arm 1's kink at 0.999.
 #[wasm_bindgen_test(unsupported = test)]
 fn a_tiny_base_at_the_upper_kink_keeps_the_root_in_the_bracket() {
     let (alpha, eta, c) = (10.0, 1.0, 9.0f64);
