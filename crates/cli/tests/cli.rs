@@ -2,115 +2,57 @@
 //! bad input. Native only: it runs the built executable.
 #![cfg(not(target_arch = "wasm32"))]
 
+mod common;
+
+use common::{check_table, eppo, eppo_capped, floats, json, refused_capped, temp_dir, words};
 use eppo::experiment::sweep::MAX_GRID_BYTES;
 use serde_json::Value;
-use std::process::Command;
-
-/// Exit code, stdout and stderr of `cmd`.
-fn output(cmd: &mut Command) -> (i32, String, String) {
-    let out = cmd.output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8(out.stdout).unwrap(),
-        String::from_utf8(out.stderr).unwrap(),
-    )
-}
-
-fn eppo(args: &[&str]) -> (i32, String, String) {
-    output(Command::new(env!("CARGO_BIN_EXE_eppo")).args(args))
-}
-
-fn json(args: &[&str]) -> Value {
-    let (code, out, err) = eppo(args);
-    assert_eq!(code, 0, "{args:?}: {err}");
-    serde_json::from_str(&out).unwrap()
-}
 
 const Q10: &str = "0.3,-1.2,1.5,0.1,-0.4,0.9,-2,0.5,1.1,-0.7";
 
 #[test]
 fn subcommands_print_their_json() {
-    let d = json(&[
-        "divergence",
-        "--alpha",
-        "2",
-        "--p",
-        "0.5,0.5",
-        "--q",
-        "0.25,0.75",
-    ]);
+    let d = json(&words("divergence --alpha 2 --p 0.5,0.5 --q 0.25,0.75"));
     assert_eq!(d["alpha"], 2.0);
     assert!(d["value"].as_f64().unwrap() > 0.0);
     assert_eq!(d["infinite"], false);
     // KL(p‖q) with q = 0 where p > 0 is +∞: `null` with `infinite: true`.
-    let inf = json(&["divergence", "--alpha", "1", "--p", "0.5,0.5", "--q", "1,0"]);
+    let inf = json(&words("divergence --alpha 1 --p 0.5,0.5 --q 1,0"));
     assert!(inf["value"].is_null());
     assert_eq!(inf["infinite"], true);
-    let s = json(&["bandit-step", "--alpha", "1", "--eta", "1", "--q", "1,0"]);
+    let s = json(&words("bandit-step --alpha 1 --eta 1 --q 1,0"));
     assert_eq!(s["policy"].as_array().unwrap().len(), 2);
     assert!(s["lambda"].is_f64());
 
-    let r = json(&[
-        "bandit-run",
-        "--alpha",
-        "-50",
-        "--eta",
-        "2",
-        "--q",
-        Q10,
-        "--iterations",
-        "8",
-    ]);
+    let run = |alpha| {
+        json(&[
+            "bandit-run",
+            "--alpha",
+            alpha,
+            "--eta",
+            "2",
+            "--q",
+            Q10,
+            "--iterations",
+            "8",
+        ])
+    };
+    let r = run("-50");
     let ps = r["policies"].as_array().unwrap();
     assert_eq!(ps.len(), 9);
-    let last: Vec<f64> = ps[8]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect();
+    let last = floats(&ps[8]);
     let max = last.iter().cloned().fold(0.0, f64::max);
     assert!(last.iter().filter(|&&p| p < max).all(|&p| p < max / 5.0));
 
-    let r = json(&[
-        "bandit-run",
-        "--alpha",
-        "50",
-        "--eta",
-        "2",
-        "--q",
-        Q10,
-        "--iterations",
-        "8",
-    ]);
+    let r = run("50");
     let last = r["policies"][8].as_array().unwrap();
     assert!(last.iter().filter(|x| x.as_f64() == Some(0.0)).count() >= 3);
 
-    let g = json(&[
-        "regret",
-        "--ucb",
-        "--runs",
-        "5",
-        "--horizon",
-        "50",
-        "--seed",
-        "3",
-    ]);
+    let ucb = words("regret --ucb --runs 5 --horizon 50 --seed 3");
+    let g = json(&ucb);
     assert_eq!(g["mean"].as_array().unwrap().len(), 50);
     assert_eq!(g["seed"], 3);
-    assert_eq!(
-        g,
-        json(&[
-            "regret",
-            "--ucb",
-            "--runs",
-            "5",
-            "--horizon",
-            "50",
-            "--seed",
-            "3"
-        ])
-    );
+    assert_eq!(g, json(&ucb));
 
     let e = json(&["env", "--name", "frozenlake"]);
     assert_eq!(
@@ -126,7 +68,7 @@ fn subcommands_print_their_json() {
 
 #[test]
 fn mdp_cliffwalking_reaches_the_optimum_with_certificates() {
-    let m = json(&["mdp", "--env", "cliffwalking", "--alpha", "0.5"]);
+    let m = json(&words("mdp --env cliffwalking --alpha 0.5"));
     let opt = m["optimal_average_reward"].as_f64().unwrap();
     let its = m["iterations"].as_array().unwrap();
     assert_eq!(its.len(), 40);
@@ -142,159 +84,79 @@ fn mdp_cliffwalking_reaches_the_optimum_with_certificates() {
         (Some(48), Some(4))
     );
     assert_eq!(m["initial_policy"].as_array().unwrap().len(), 48 * 4);
-    let s = json(&[
-        "mdp",
-        "--env",
-        "chain",
-        "--alpha",
-        "1",
-        "--mode",
-        "sampled",
-        "--runs",
-        "3",
-        "--iterations",
-        "4",
-    ]);
+    let s = json(&words(
+        "mdp --env chain --alpha 1 --mode sampled --runs 3 --iterations 4",
+    ));
     assert!(s["mean_average_reward"][3].is_f64());
     assert!(s["ci95"][3].is_f64());
     // Nothing the library reports is dropped on the way out.
     for key in ["rho", "divergence"] {
         assert!(!s["iterations"][0][key].is_null(), "{key}");
     }
-    let t = json(&[
-        "mdp",
-        "--env",
-        "frozenlake",
-        "--alpha",
-        "1",
-        "--epsilon",
-        "0.1",
-        "--iterations",
-        "3",
-    ]);
+    let t = json(&words(
+        "mdp --env frozenlake --alpha 1 --epsilon 0.1 --iterations 3",
+    ));
     assert_eq!(t["iterations"].as_array().unwrap().len(), 3);
     // A deterministic frozenlake reaches the goal with certainty: gain 1/6 (6 moves).
-    let d = json(&[
-        "mdp",
-        "--env",
-        "frozenlake",
-        "--success",
-        "1",
-        "--alpha",
-        "1",
-    ]);
+    let d = json(&words("mdp --env frozenlake --success 1 --alpha 1"));
     let opt = d["optimal_average_reward"].as_f64().unwrap();
     assert!((opt - 1.0 / 6.0).abs() < 1e-9, "{opt}");
 }
 
-#[test]
-fn bad_input_exits_2_with_one_error_line() {
-    let cases: &[&[&str]] = &[
-        &[],
-        &["frobnicate"],
-        &["divergence", "--alpha", "x", "--p", "1", "--q", "1"],
-        &["divergence", "--alpha", "1", "--p", "0.5,0.5", "--q", "1"],
-        &["divergence", "--alpha", "nan", "--p", "1", "--q", "1"],
-        &["bandit-step", "--alpha", "1", "--eta", "0", "--q", "1,2"],
-        &["bandit-step", "--alpha", "inf", "--eta", "1", "--q", "1,2"],
-        &["bandit-step", "--alpha", "1", "--eta", "1", "--q", ""],
-        &[
-            "bandit-step",
-            "--alpha",
-            "1",
-            "--eta",
-            "1",
-            "--q",
-            "1,2",
-            "--pi0",
-            "0.9,0.9",
-        ],
-        &["bandit-step", "--alpha", "1", "--eta", "1"],
-        &[
-            "bandit-step",
-            "--alpha",
-            "1",
-            "--eta",
-            "1",
-            "--q",
-            "1",
-            "--bogus",
-            "2",
-        ],
-        &["bandit-step", "--alpha", "1", "--eta"],
-        &["bandit-run", "--alpha", "1", "--eta", "1", "--q", "1,2"],
-        &[
-            "bandit-run",
-            "--alpha",
-            "1",
-            "--eta",
-            "1",
-            "--q",
-            "1,2",
-            "--iterations",
-            "-3",
-        ],
-        &["regret", "--ucb", "--alpha", "1"],
-        &["regret"],
-        &["regret", "--ucb", "--arms", "1"],
-        &["regret", "--ucb", "--decay", "2"],
-        &["env", "--name", "taxi"],
-        &["mdp", "--env", "chain"],
-        &["mdp", "--env", "chain", "--alpha", "1", "--mode", "fast"],
-        &[
-            "mdp",
-            "--env",
-            "chain",
-            "--alpha",
-            "1",
-            "--epsilon",
-            "0.1",
-            "--eta0",
-            "2",
-        ],
-        &["mdp", "--env", "chain", "--alpha", "1", "--iterations", "0"],
-        &["mdp", "--env", "chain", "--alpha", "1", "--eta0", "-1"],
-        &[
-            "mdp",
-            "--env",
-            "chain",
-            "--alpha",
-            "1",
-            "--mode",
-            "sampled",
-            "--samples",
-            "2",
-        ],
-    ];
-    for args in cases {
-        let (code, out, err) = eppo(args);
-        assert_eq!(code, 2, "{args:?}: stdout {out} stderr {err}");
-        let lines: Vec<&str> = err.lines().collect();
-        assert_eq!(lines.len(), 1, "{args:?}: {err}");
-        assert!(lines[0].starts_with("error: "), "{args:?}: {err}");
-        assert!(!err.contains("panicked"));
-    }
-}
+/// Bad input to the bandit, regret and tabular commands: exit 2 and one
+/// `error:` line that contains the fragment.
+#[rustfmt::skip]
+const BAD_INPUT: &[(&str, i32, &str)] = &[
+    ("", 2, "no command given"),
+    ("frobnicate", 2, "unrecognized subcommand 'frobnicate'"),
+    ("divergence --alpha x --p 1 --q 1", 2, "invalid value 'x' for '--alpha <ALPHA>'"),
+    ("divergence --alpha 1 --p 0.5,0.5 --q 1", 2, "has 2 entries but q has 1"),
+    ("divergence --alpha nan --p 1 --q 1", 2, "alpha = NaN is not allowed"),
+    ("bandit-step --alpha 1 --eta 0 --q 1,2", 2, "eta = 0 is not allowed"),
+    ("bandit-step --alpha inf --eta 1 --q 1,2", 2, "alpha = inf is not allowed"),
+    ("bandit-step --alpha 1 --eta 1 --q ''", 2, "expected comma-separated numbers"),
+    ("bandit-step --alpha 1 --eta 1 --q 1,2 --pi0 0.9,0.9", 2, "entries sum to 1.8, not 1"),
+    ("bandit-step --alpha 1 --eta 1", 2, "required arguments were not provided"),
+    ("bandit-step --alpha 1 --eta 1 --q 1 --bogus 2", 2, "unexpected argument '--bogus'"),
+    ("bandit-step --alpha 1 --eta", 2, "a value is required for '--eta <ETA>'"),
+    ("bandit-run --alpha 1 --eta 1 --q 1,2", 2, "required arguments were not provided"),
+    ("bandit-run --alpha 1 --eta 1 --q 1,2 --iterations -3", 2, "invalid value '-3' for '--iterations"),
+    ("regret --ucb --alpha 1", 2, "'--ucb' cannot be used with '--alpha <ALPHA>'"),
+    ("regret", 2, "required arguments were not provided"),
+    ("regret --ucb --arms 1", 2, "arms = 1 is not allowed"),
+    ("regret --ucb --decay 2", 2, "decay = 2 is not allowed"),
+    ("env --name taxi", 2, "unknown environment 'taxi'"),
+    ("mdp --env chain", 2, "required arguments were not provided"),
+    ("mdp --env chain --alpha 1 --mode fast", 2, "invalid value 'fast' for '--mode <MODE>'"),
+    ("mdp --env chain --alpha 1 --epsilon 0.1 --eta0 2", 2, "cannot be used with '--eta0 <ETA0>'"),
+    ("mdp --env chain --alpha 1 --iterations 0", 2, "iterations = 0 is not allowed"),
+    ("mdp --env chain --alpha 1 --eta0 -1", 2, "eta0 = -1 is not allowed"),
+    ("mdp --env chain --alpha 1 --mode sampled --samples 2", 2, "samples = 2 is not allowed"),
+];
 
 #[test]
-fn help_shows_defaults() {
-    for cmd in [
-        "divergence",
-        "bandit-step",
-        "bandit-run",
-        "regret",
-        "env",
-        "mdp",
-    ] {
-        let (code, out, _) = eppo(&[cmd, "--help"]);
-        assert_eq!(code, 0);
-        assert!(out.contains("--help"), "{cmd}: {out}");
-    }
-    let (_, out, _) = eppo(&["regret", "--help"]);
-    assert!(out.contains("[default: 400]") && out.contains("[default: 0.8]"));
-    let (code, out, _) = eppo(&["--help"]);
-    assert_eq!(code, 0);
-    assert!(out.contains("bandit-run") && out.contains("mdp"));
+fn bad_input_exits_2_with_one_error_line_naming_the_problem() {
+    check_table(BAD_INPUT);
+}
+
+/// `--help` exits 0 and prints the flags with their defaults.
+#[rustfmt::skip]
+const HELP: &[(&str, i32, &str)] = &[
+    ("divergence --help", 0, "--help"),
+    ("bandit-step --help", 0, "--help"),
+    ("bandit-run --help", 0, "--help"),
+    ("regret --help", 0, "--help"),
+    ("env --help", 0, "--help"),
+    ("mdp --help", 0, "--help"),
+    ("regret --help", 0, "[default: 400]"),
+    ("regret --help", 0, "[default: 0.8]"),
+    ("--help", 0, "bandit-run"),
+    ("--help", 0, "mdp"),
+];
+
+#[test]
+fn help_exits_0_and_shows_the_defaults() {
+    check_table(HELP);
 }
 
 /// Cheap function-approximation settings (few samples and iterations).
@@ -429,98 +291,42 @@ fn fa_temperatures_and_tabular_tasks() {
     }
 }
 
+/// Bad input to the function-approximation commands, as [`BAD_INPUT`].
+#[rustfmt::skip]
+const FA_BAD_INPUT: &[(&str, i32, &str)] = &[
+    ("fa", 2, "required arguments were not provided"),
+    ("fa --task cartpole", 2, "unknown task 'cartpole'"),
+    ("fa --task lqr1 --alpha nan", 2, "alpha = NaN is not allowed"),
+    ("fa --task lqr1 --alpha 1000", 2, "alpha = 1000 is not allowed"),
+    ("fa --task lqr1 --eta 1 --epsilon 0.1", 2, "'--eta <ETA>' cannot be used with '--epsilon <EPSILON>'"),
+    ("fa --task lqr1 --eta 1 --decay 0.9", 2, "'--eta <ETA>' cannot be used with '--decay <DECAY>'"),
+    ("fa --task lqr1 --eta 0", 2, "eta = 0 is not allowed"),
+    ("fa --task lqr1 --epsilon -1", 2, "epsilon = -1 is not allowed"),
+    ("fa --task lqr1 --samples 5", 2, "samples = 5 is not allowed"),
+    ("fa --task lqr1 --features 3", 2, "features = 3 is not allowed"),
+    ("fa --task pendulum --features 0", 2, "features = 0 is not allowed"),
+    ("fa --task pendulum --samples 1000000 --features 1000", 2, "function-approximation batch too large"),
+    ("fa --task pendulum --runs 1000 --iterations 10000", 2, "function approximation too large"),
+    ("fa --task lqr1 --runs -1", 2, "invalid value '-1' for '--runs <RUNS>'"),
+    ("fa --task lqr1 --threads 5000", 2, "threads = 5000 is not allowed"),
+    ("env --name cartpole", 2, "unknown environment 'cartpole'"),
+];
+
 #[test]
-fn fa_bad_input_exits_2_with_one_error_line() {
-    let cases: &[&[&str]] = &[
-        &["fa"],
-        &["fa", "--task", "cartpole"],
-        &["fa", "--task", "lqr1", "--alpha", "nan"],
-        &["fa", "--task", "lqr1", "--alpha", "1000"],
-        &["fa", "--task", "lqr1", "--eta", "1", "--epsilon", "0.1"],
-        &["fa", "--task", "lqr1", "--eta", "1", "--decay", "0.9"],
-        &["fa", "--task", "lqr1", "--eta", "0"],
-        &["fa", "--task", "lqr1", "--epsilon", "-1"],
-        &["fa", "--task", "lqr1", "--samples", "5"],
-        &["fa", "--task", "lqr1", "--features", "3"],
-        &["fa", "--task", "pendulum", "--features", "0"],
-        &[
-            "fa",
-            "--task",
-            "pendulum",
-            "--samples",
-            "1000000",
-            "--features",
-            "1000",
-        ],
-        &[
-            "fa",
-            "--task",
-            "pendulum",
-            "--runs",
-            "1000",
-            "--iterations",
-            "10000",
-        ],
-        &["fa", "--task", "lqr1", "--runs", "-1"],
-        &["fa", "--task", "lqr1", "--threads", "5000"],
-        &["env", "--name", "cartpole"],
-    ];
-    for args in cases {
-        let (code, out, err) = eppo(args);
-        assert_eq!(code, 2, "{args:?}: {out}");
-        assert!(out.is_empty(), "{args:?}: {out}");
-        let lines: Vec<&str> = err.lines().collect();
-        assert_eq!(lines.len(), 1, "{args:?}: {err}");
-        assert!(lines[0].starts_with("error: "), "{args:?}: {err}");
-    }
+fn fa_bad_input_exits_2_with_one_error_line_naming_the_problem() {
+    check_table(FA_BAD_INPUT);
 }
 
 #[test]
 fn outputs_are_identical_for_one_and_two_threads() {
-    let cases: &[&[&str]] = &[
-        &[
-            "fa",
-            "--task",
-            "lqr1",
-            "--samples",
-            "200",
-            "--iterations",
-            "2",
-            "--runs",
-            "3",
-        ],
-        &[
-            "regret",
-            "--alpha",
-            "1",
-            "--arms",
-            "5",
-            "--horizon",
-            "50",
-            "--runs",
-            "7",
-            "--seed",
-            "3",
-        ],
-        &[
-            "mdp",
-            "--env",
-            "chain",
-            "--alpha",
-            "0.5",
-            "--mode",
-            "sampled",
-            "--iterations",
-            "3",
-            "--samples",
-            "200",
-            "--runs",
-            "3",
-        ],
-    ];
-    for args in cases {
+    for line in [
+        "fa --task lqr1 --samples 200 --iterations 2 --runs 3",
+        "regret --alpha 1 --arms 5 --horizon 50 --runs 7 --seed 3",
+        "mdp --env chain --alpha 0.5 --mode sampled --iterations 3 --samples 200 --runs 3",
+    ] {
+        let args = words(line);
         let run = |t: &str| {
-            let mut a = args.to_vec();
+            let mut a = args.clone();
             a.extend_from_slice(&["--threads", t]);
             let (code, out, err) = eppo(&a);
             assert_eq!(code, 0, "{a:?}: {err}");
@@ -532,8 +338,7 @@ fn outputs_are_identical_for_one_and_two_threads() {
 
 #[test]
 fn three_shards_make_the_unsharded_sweep() {
-    let dir = std::env::temp_dir().join(format!("eppo-sweep-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("sweep");
     let grid = dir.join("grid.json");
     std::fs::write(
         &grid,
@@ -569,36 +374,6 @@ fn three_shards_make_the_unsharded_sweep() {
         assert_eq!(err.lines().count(), 1, "{err}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
-}
-
-/// Runs `eppo` under a 2 GiB address-space cap (`ulimit -v` in `sh`, which
-/// needs no tool beyond the shell), so that an allocation proportional to the
-/// input aborts instead of passing on a large machine.
-fn eppo_capped(args: &[&str]) -> (i32, String, String) {
-    output(
-        Command::new("sh")
-            .args(["-c", "ulimit -v 2097152 && exec \"$0\" \"$@\""])
-            .arg(env!("CARGO_BIN_EXE_eppo"))
-            .args(args),
-    )
-}
-
-/// The one `error:` line of a refused command, run under the memory cap.
-fn refused_capped(args: &[&str]) -> String {
-    let (code, out, err) = eppo_capped(args);
-    assert_eq!(code, 2, "{args:?}: stdout {out:.200} stderr {err:.300}");
-    assert!(out.is_empty(), "{args:?}: {out:.200}");
-    let lines: Vec<&str> = err.lines().collect();
-    assert_eq!(lines.len(), 1, "{args:?}: {err:.300}");
-    assert!(lines[0].starts_with("error: "), "{err:.300}");
-    lines[0].to_owned()
-}
-
-/// A fresh temporary folder for one test.
-fn temp_dir(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("eppo-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 #[test]
