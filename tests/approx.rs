@@ -343,26 +343,25 @@ fn lqr_runs(task: TaskName, alpha: f64) -> Vec<f64> {
         .collect()
 }
 
-#[wasm_bindgen_test(unsupported = test)]
-fn lqr1_defaults_reach_within_5_percent_of_the_optimum() {
+/// At α ∈ {0, 0.5, 1} the defaults end every run within 5% of J*.
+fn assert_defaults_reach_within_5_percent(task: TaskName) {
     for alpha in [0.0, 0.5, 1.0] {
-        let ratios = lqr_runs(TaskName::Lqr1, alpha);
+        let ratios = lqr_runs(task, alpha);
         assert!(
             ratios.iter().all(|r| (r - 1.0).abs() < 0.05),
-            "alpha {alpha}: {ratios:?}"
+            "{task:?} alpha {alpha}: {ratios:?}"
         );
     }
 }
 
 #[wasm_bindgen_test(unsupported = test)]
+fn lqr1_defaults_reach_within_5_percent_of_the_optimum() {
+    assert_defaults_reach_within_5_percent(TaskName::Lqr1);
+}
+
+#[wasm_bindgen_test(unsupported = test)]
 fn lqr2_defaults_reach_within_5_percent_of_the_optimum() {
-    for alpha in [0.0, 0.5, 1.0] {
-        let ratios = lqr_runs(TaskName::Lqr2, alpha);
-        assert!(
-            ratios.iter().all(|r| (r - 1.0).abs() < 0.05),
-            "alpha {alpha}: {ratios:?}"
-        );
-    }
+    assert_defaults_reach_within_5_percent(TaskName::Lqr2);
 }
 
 /// Whether the final mean policy, started hanging down, holds |θ| < 0.3 for
@@ -484,7 +483,7 @@ fn one_hot_frozenlake_iteration_is_the_tabular_ml_fit() {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn one_hot_frozenlake_learning_curve_lies_in_the_tabular_ml_band() {
-    // Issue 10: one-hot features on frozenlake, the learning curve against the
+    // One-hot features on frozenlake, the learning curve against the
     // tabular `ml` sampled fit (`eppo mdp --mode sampled --fit ml`), at the
     // paper's settings (2000 samples, 50 iterations, η_i = 1.0·0.8ⁱ, 10 runs,
     // α = 1). The two paths are the same algorithm once three settings agree:

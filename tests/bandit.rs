@@ -1,6 +1,9 @@
 //! The bandit policy improvement and the regret experiment, natively and under Node.
 
+mod common;
+
 use approx::{abs_diff_eq, assert_relative_eq};
+use common::{expected, NORMALISATION_TOL};
 use eppo::bandit::regret::{regret, Config, Learner};
 use eppo::bandit::{improve, iterate, regime, uniform, Regime, DETERMINISTIC};
 use eppo::core::divergence::{conj_prime, divergence};
@@ -27,10 +30,6 @@ const ALPHAS: &[f64] = &[
 
 fn argmax(v: &[f64]) -> usize {
     (0..v.len()).max_by(|&a, &b| v[a].total_cmp(&v[b])).unwrap()
-}
-
-fn expected(p: &[f64], q: &[f64]) -> f64 {
-    p.iter().zip(q).map(|(p, q)| p * q).sum()
 }
 
 #[wasm_bindgen_test(unsupported = test)]
@@ -300,8 +299,6 @@ fn regret_is_reproducible_and_ucb_is_sublinear() {
     assert!(flat.mean[999] > 3.0 * a.mean[999]);
 }
 
-/// `|Σπ − 1|` allowed for every update (issue 13: policies sum to 1 within 1e-12).
-const NORMALISATION_TOL: f64 = 1e-12;
 /// Relative error allowed on a λ or a probability with a closed form.
 const CLOSED_FORM_TOL: f64 = 1e-14;
 
@@ -319,7 +316,7 @@ fn assert_distribution(p: &[f64], what: &str) {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn pearson_closed_form_is_normalised_at_any_scale() {
-    // Issue 13, item 2: the alpha = 2 closed form summed to 1.43, 1 + 1.8e-8, 0.8.
+    // The alpha = 2 closed form on the simplex at every scale of Q and eta.
     let u = improve(&uniform(2), &[0.0, 1e7], 2.0, 1e-9).unwrap();
     assert_distribution(&u.policy, "q = 0, 1e7");
     assert_eq!(u.policy, vec![0.0, 1.0]);
@@ -342,7 +339,7 @@ fn pearson_closed_form_is_normalised_at_any_scale() {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn huge_values_give_finite_normalised_updates() {
-    // Issue 13, item 3: these printed null (NaN) or summed to 0.99997.
+    // Values near f64::MAX: a finite λ and a policy on the simplex.
     let u = improve(&uniform(2), &[1e300, 0.0], 1.0, 1e-9).unwrap();
     assert_relative_eq!(u.lambda, 1e300, max_relative = CLOSED_FORM_TOL);
     assert_eq!(u.policy, vec![1.0, 0.0]);
@@ -367,7 +364,7 @@ fn huge_values_give_finite_normalised_updates() {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn lambda_is_right_when_the_other_arms_are_far() {
-    // Issue 13, item 4: lambda was -3.76e63. The second arm clamps and
+    // The second arm clamps and
     // 0.5 (1 + 2(0 - lambda))^(1/2) = 1 gives lambda = -1.5.
     let u = improve(&uniform(2), &[0.0, -1e100], 3.0, 1.0).unwrap();
     assert_relative_eq!(u.lambda, -1.5, max_relative = CLOSED_FORM_TOL);

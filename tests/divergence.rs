@@ -1,7 +1,10 @@
 //! The α-divergence family against closed forms, limits and identities.
 //! Runs natively (`cargo test`) and under Node (`wasm-pack test --node`).
 
+mod common;
+
 use approx::assert_relative_eq;
+use common::close;
 use eppo::core::divergence::*;
 use wasm_bindgen_test::wasm_bindgen_test;
 
@@ -27,10 +30,6 @@ const ALPHAS: &[f64] = &[
     50.0,
     100.0,
 ];
-
-fn close(a: f64, b: f64, tol: f64) -> bool {
-    (a - b).abs() <= tol * (1.0 + a.abs().max(b.abs()))
-}
 
 #[wasm_bindgen_test(unsupported = test)]
 fn generator_is_normalised_at_one() {
@@ -261,8 +260,8 @@ const LOG_PATH_TOL: f64 = 1e-12;
 
 #[wasm_bindgen_test(unsupported = test)]
 fn large_finite_divergences_are_finite_and_overflow_is_an_error() {
-    // Issue 13, item 8: D_2([1, 0] || [1e-200, 1]) = 1e-200 (1e200 - 1)^2 / 2
-    // + 1 * f_2(0) = 5e199 (+ 0.5 - 1 + ...), printed as null.
+    // D_2([1, 0] || [1e-200, 1]) = 1e-200 (1e200 - 1)^2 / 2
+    // + 1 * f_2(0) = 5e199 (+ 0.5 - 1 + ...), finite.
     let d = divergence(2.0, &[1.0, 0.0], &[1e-200, 1.0]).unwrap();
     assert_relative_eq!(d, 5e199, max_relative = LOG_PATH_TOL);
     // D_-1 mirrors it (the symmetry about 1/2 with p and q swapped).

@@ -1,6 +1,7 @@
 //! The exact dual's derivatives, the certificates of exact policy iteration
 //! over the α slider, the sampled fits against the paper's Fig. 4, and the
-//! regressions of issue 13 (natively and under Node).
+//! extremes of η and α, where no NaN is certified and the work stays bounded
+//! (natively and under Node).
 
 use eppo::core::termination::Termination;
 use eppo::tabular::dual::{
@@ -139,7 +140,7 @@ fn certified(label: &str, its: &[Iteration], tol: f64) -> usize {
     applied
 }
 
-/// Every α on the slider (issue 9's list) gives a certified step at every
+/// Every α on the slider gives a certified step at every
 /// iteration of the paper's schedule on every environment: each step is
 /// applied, with flow and normalisation residuals ≤ 1e-9 for |α| ≤ 20 and
 /// ≤ 1e-7 beyond, and the gain never decreases by more than 1e-9.
@@ -231,7 +232,7 @@ fn epsilon_elimination_removes_actions_for_good() {
     assert!(last < 0.9 * best, "{last} of {best}");
 }
 
-/// Issue 13 (5): a trust region so wide that η reaches its floor, and a
+/// A trust region so wide that η reaches its floor, and a
 /// sampled run with η → 1e-6, give no NaN and never `converged` on NaN.
 #[wasm_bindgen_test(unsupported = test)]
 fn tiny_temperatures_give_no_nan_and_no_false_convergence() {
@@ -280,8 +281,8 @@ fn tiny_temperatures_give_no_nan_and_no_false_convergence() {
     }
 }
 
-/// Issue 13 (6): at α = 0.5 with 60 iterations the gain stays at the optimum
-/// (an unconverged step used to be applied and lost it).
+/// At α = 0.5 with 60 iterations the gain stays at the optimum: a step whose
+/// solve did not converge is not applied.
 #[wasm_bindgen_test(unsupported = test)]
 fn an_unconverged_step_is_not_applied() {
     let mdp = EnvName::Cliffwalking.build();
@@ -302,8 +303,8 @@ fn an_unconverged_step_is_not_applied() {
     );
 }
 
-/// Issue 13 (7): the trust-region run at α = −1, ε = 0.1 used to abort with
-/// "stationary distribution is singular" (GTH now keeps the 1e-200 links).
+/// The trust-region run at α = −1, ε = 0.1 passes through nearly decomposable
+/// chains: GTH elimination keeps their 1e-200 links.
 #[wasm_bindgen_test(unsupported = test)]
 fn nearly_decomposable_policies_have_a_stationary_distribution() {
     let mdp = EnvName::Cliffwalking.build();
@@ -355,7 +356,7 @@ fn nearly_decomposable_policies_have_a_stationary_distribution() {
     );
 }
 
-/// Issue 13 (9): |α| ≳ 100 with a trust region does bounded work per step.
+/// |α| ≳ 100 with a trust region does bounded work per step.
 #[wasm_bindgen_test(unsupported = test)]
 fn trust_region_work_is_bounded() {
     let mdp = EnvName::Cliffwalking.build();

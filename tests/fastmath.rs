@@ -53,6 +53,15 @@ impl Points {
     fn positive(&mut self) -> f64 {
         f64::from_bits(self.next() >> 1)
     }
+    /// [`Points::positive`] with a random sign: every finite magnitude of both signs.
+    fn signed(&mut self) -> f64 {
+        let x = self.positive();
+        if self.next() & 1 == 0 {
+            x
+        } else {
+            -x
+        }
+    }
 }
 
 /// The worst distance of `fast` from `reference` over `xs`, and the
@@ -112,14 +121,7 @@ fn exp_is_within_one_ulp_over_its_whole_range() {
     );
     check(
         "exp, tiny and huge |x|",
-        (0..N).map(|_| {
-            let x = p.positive();
-            if p.next() & 1 == 0 {
-                x
-            } else {
-                -x
-            }
-        }),
+        (0..N).map(|_| p.signed()),
         fastmath::exp,
         f64::exp,
     );
@@ -201,14 +203,7 @@ fn exp_m1_is_within_one_ulp_over_its_whole_range() {
     );
     check(
         "exp_m1, ±every magnitude",
-        (0..N).map(|_| {
-            let x = p.positive();
-            if p.next() & 1 == 0 {
-                x
-            } else {
-                -x
-            }
-        }),
+        (0..N).map(|_| p.signed()),
         fastmath::exp_m1,
         f64::exp_m1,
     );

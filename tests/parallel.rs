@@ -182,28 +182,8 @@ fn policy_iteration_runs_are_bit_identical_for_one_two_and_four_threads() {
 /// The digests of these runs, pinned, and the same natively and under Node:
 /// the library's transcendentals are `eppo::numerics::fastmath` on both targets.
 ///
-/// Re-pinned when fastmath replaced the platforms' exp/ln/ln_1p/exp_m1/sin/cos
-/// (natively glibc): against the glibc build the regret curves, the tabular
-/// runs and the bandit updates moved by at most 4.2·10⁻¹⁶ relative (most
-/// entries not at all); the function-approximation runs moved within their
-/// solvers' tolerances (η of the first pendulum iteration by 6·10⁻¹⁰
-/// relative, the third iteration's batch reward by 6·10⁻⁶; critic weights
-/// along directions the dual barely determines by more).
-/// Before that: the regret curves from commit 82566e6, the policy-iteration
-/// runs from the exact-mode fixes (the ml fit). The α = 1 digests (bandit,
-/// pendulum) moved again when α = 1 formed its terms as `b e^{e}` directly.
-/// The sampled frozenlake digests moved again for issue 9 (the primal solved
-/// for the change of multipliers; batches of whole cycles to the start state).
-/// The bandit α = 10 digest moved when the kink-mode solve started from a model
-/// of h below the bracketing kink (issue 14): λ by 2.4·10⁻¹⁴ relative and the
-/// weights by at most 1.4·10⁻¹³ relative, towards the 50-digit root (errors
-/// 2.6·10⁻¹⁴ → 1.2·10⁻¹⁵ in λ, 1.5·10⁻¹³ → 7.5·10⁻¹⁵ in the weights).
-/// It moved again when the kink mode summed its weights `b x^{1/c}` directly
-/// instead of in logarithms (issue 14): against 50-digit roots of 940
-/// updates at α ∈ [5.5, 1000], the largest errors went from 3.0·10⁻¹² to
-/// 2.6·10⁻¹² in λ (relative to max(|λ|, η)), 2.7·10⁻¹² to 2.0·10⁻¹² in the
-/// weights (relative, of arms not within 10⁻⁶ of their kink) and 2.3·10⁻¹² to 1.1·10⁻¹³ in the dual value; the regret curves
-/// at α = 10 kept their bits.
+/// A change of a numerical algorithm that moves a digest re-pins it; its
+/// commit message gives how far each result moved.
 #[wasm_bindgen_test(unsupported = test)]
 fn results_are_pinned_and_the_same_on_every_target() {
     let mut got: Vec<(String, u64)> = Vec::new();

@@ -3,13 +3,14 @@
 
 #![cfg(not(target_arch = "wasm32"))]
 
+mod common;
+
 use approx::{abs_diff_eq, relative_eq};
+use common::{expected, NORMALISATION_TOL};
 use eppo::bandit::{improve, iterate};
 use eppo::core::divergence::divergence;
 use proptest::prelude::*;
 
-/// `|Σπ − 1|` allowed (issue 13).
-const NORMALISATION_TOL: f64 = 1e-12;
 /// Relative slack of the stationarity check `π = π₀ f*'_+((Q − λ)/η)`, on top
 /// of the rounding of λ itself (see [`stationary`]).
 const STATIONARITY_TOL: f64 = 1e-9;
@@ -131,10 +132,6 @@ fn cases() -> u32 {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(20_000)
-}
-
-fn expected(p: &[f64], q: &[f64]) -> f64 {
-    p.iter().zip(q).map(|(p, q)| p * q).sum()
 }
 
 proptest! {

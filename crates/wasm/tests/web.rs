@@ -344,7 +344,7 @@ fn has_nan(v: &JsValue) -> bool {
         .unwrap()
 }
 
-/// `|Σπ − 1|` allowed for a returned policy (issue 13).
+/// `|Σπ − 1|` allowed for a returned policy.
 const SIMPLEX_TOL: f64 = 1e-12;
 
 /// Whether `p` (an array of numbers) is a distribution within [`SIMPLEX_TOL`].
