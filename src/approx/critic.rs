@@ -30,7 +30,8 @@
 //! weight.
 //!
 //! Public: [`SampleDual`] (the dual over a batch, with G's value and
-//! derivatives for the tests), its [`Unknowns`] and [`Temperature`], the
+//! derivatives for the tests), its [`Unknowns`], the temperature step it solves at
+//! ([`crate::core::temperature::Step`]), the
 //! [`CriticSolution`] and the Newton budgets a caller may check; the
 //! tolerances and the conjugate-gradient settings stay inside.
 
