@@ -31,18 +31,23 @@
 use crate::core::error::Error;
 use serde::Serialize;
 
-/// The range of a real parameter.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Real {
+/// The range of a parameter: `name` accepts `[min, max]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Range<T> {
     /// The parameter, as the user spells it.
     pub name: &'static str,
     /// Smallest accepted value.
-    pub min: f64,
+    pub min: T,
     /// Largest accepted value.
-    pub max: f64,
+    pub max: T,
     /// The range in words, for messages.
     pub allowed: &'static str,
 }
+
+/// The range of a real parameter.
+pub type Real = Range<f64>;
+/// The range of an integer parameter.
+pub type Count = Range<u64>;
 
 impl Real {
     /// `v` if it is finite and in `[min, max]`.
@@ -52,19 +57,6 @@ impl Real {
     pub fn check(&self, v: f64) -> Result<f64, Error> {
         crate::core::error::check_range(self.name, v, self.min, self.max, self.allowed)
     }
-}
-
-/// The range of an integer parameter.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub struct Count {
-    /// The parameter, as the user spells it.
-    pub name: &'static str,
-    /// Smallest accepted value.
-    pub min: u64,
-    /// Largest accepted value.
-    pub max: u64,
-    /// The range in words, for messages.
-    pub allowed: &'static str,
 }
 
 impl Count {
@@ -115,17 +107,8 @@ impl Budget {
     }
 }
 
-const fn real(name: &'static str, min: f64, max: f64, allowed: &'static str) -> Real {
-    Real {
-        name,
-        min,
-        max,
-        allowed,
-    }
-}
-
-const fn count(name: &'static str, min: u64, max: u64, allowed: &'static str) -> Count {
-    Count {
+const fn range<T>(name: &'static str, min: T, max: T, allowed: &'static str) -> Range<T> {
+    Range {
         name,
         min,
         max,
@@ -142,64 +125,64 @@ const fn budget(name: &'static str, product: &'static str, limit: u64) -> Budget
 }
 
 /// The divergence's α in every experiment.
-pub const ALPHA: Real = real("alpha", -100.0, 100.0, "finite, in [-100, 100]");
+pub const ALPHA: Real = range("alpha", -100.0, 100.0, "finite, in [-100, 100]");
 /// The bandit step size η.
-pub const ETA: Real = real("eta", 1e-6, 1e6, "finite, in [1e-6, 1e6]");
+pub const ETA: Real = range("eta", 1e-6, 1e6, "finite, in [1e-6, 1e6]");
 /// The η of the λ solve (`bandit::improve`, `bandit::iterate`): wider than
 /// [`ETA`] because a decaying schedule `η₀ aⁱ` is floored at its minimum, not at [`ETA`]'s.
-pub const SOLVE_ETA: Real = real("eta", 1e-9, 1e9, "finite, in [1e-9, 1e9]");
+pub const SOLVE_ETA: Real = range("eta", 1e-9, 1e9, "finite, in [1e-9, 1e9]");
 /// The initial temperature η₀ of a schedule `η_i = η₀ aⁱ`.
-pub const ETA0: Real = real("eta0", 1e-6, 1e6, "finite, in [1e-6, 1e6]");
+pub const ETA0: Real = range("eta0", 1e-6, 1e6, "finite, in [1e-6, 1e6]");
 /// The schedule's decay `a`.
-pub const DECAY: Real = real("decay", 0.01, 1.0, "finite, in [0.01, 1]");
+pub const DECAY: Real = range("decay", 0.01, 1.0, "finite, in [0.01, 1]");
 /// The trust region's ε in `D_α(ρ‖ρ₀) ≤ ε`.
-pub const EPSILON: Real = real("epsilon", 1e-9, 100.0, "finite, in [1e-9, 100]");
+pub const EPSILON: Real = range("epsilon", 1e-9, 100.0, "finite, in [1e-9, 100]");
 /// The regret experiment's reward noise (standard deviation).
-pub const NOISE: Real = real("noise", 0.0, 100.0, "finite, in [0, 100]");
+pub const NOISE: Real = range("noise", 0.0, 100.0, "finite, in [0, 100]");
 /// Probability that an environment's intended move happens.
-pub const SUCCESS: Real = real("success", 0.0, 1.0, "finite, in [0, 1]");
+pub const SUCCESS: Real = range("success", 0.0, 1.0, "finite, in [0, 1]");
 /// Arms of a bandit (the length of Q).
-pub const ARMS: Count = count("arms", 1, 1000, "an integer in [1, 1000]");
+pub const ARMS: Count = range("arms", 1, 1000, "an integer in [1, 1000]");
 /// Arms of the regret experiment (a single arm has no regret).
-pub const REGRET_ARMS: Count = count("arms", 2, 1000, "an integer in [2, 1000]");
+pub const REGRET_ARMS: Count = range("arms", 2, 1000, "an integer in [2, 1000]");
 /// Length of a distribution given to `divergence`.
-pub const LENGTH: Count = count("length", 1, 1_000_000, "an integer in [1, 1000000]");
+pub const LENGTH: Count = range("length", 1, 1_000_000, "an integer in [1, 1000000]");
 /// Steps of `bandit-run`.
-pub const BANDIT_ITERATIONS: Count = count("iterations", 0, 100_000, "an integer in [0, 100000]");
+pub const BANDIT_ITERATIONS: Count = range("iterations", 0, 100_000, "an integer in [0, 100000]");
 /// Steps per regret run.
-pub const HORIZON: Count = count("horizon", 1, 1_000_000, "an integer in [1, 1000000]");
+pub const HORIZON: Count = range("horizon", 1, 1_000_000, "an integer in [1, 1000000]");
 /// Independent regret runs.
-pub const REGRET_RUNS: Count = count("runs", 1, 100_000, "an integer in [1, 100000]");
+pub const REGRET_RUNS: Count = range("runs", 1, 100_000, "an integer in [1, 100000]");
 /// Steps between the regret learner's policy updates.
-pub const UPDATE_EVERY: Count = count("update-every", 1, 1_000_000, "an integer in [1, 1000000]");
+pub const UPDATE_EVERY: Count = range("update-every", 1, 1_000_000, "an integer in [1, 1000000]");
 /// Policy iterations per run.
-pub const ITERATIONS: Count = count("iterations", 1, 10_000, "an integer in [1, 10000]");
+pub const ITERATIONS: Count = range("iterations", 1, 10_000, "an integer in [1, 10000]");
 /// Independent policy-iteration runs.
-pub const RUNS: Count = count("runs", 1, 1000, "an integer in [1, 1000]");
+pub const RUNS: Count = range("runs", 1, 1000, "an integer in [1, 1000]");
 /// Transitions per sampled policy iteration.
-pub const SAMPLES: Count = count("samples", 10, 10_000_000, "an integer in [10, 10000000]");
+pub const SAMPLES: Count = range("samples", 10, 10_000_000, "an integer in [10, 10000000]");
 /// Threads of the native runs (0: all cores).
-pub const THREADS: Count = count("threads", 0, 1024, "an integer in [0, 1024]");
+pub const THREADS: Count = range("threads", 0, 1024, "an integer in [0, 1024]");
 /// One-step transitions per function-approximation iteration.
-pub const FA_SAMPLES: Count = count("samples", 10, 1_000_000, "an integer in [10, 1000000]");
+pub const FA_SAMPLES: Count = range("samples", 10, 1_000_000, "an integer in [10, 1000000]");
 /// Random Fourier features of the pendulum's critic and actor.
-pub const FA_FEATURES: Count = count("features", 1, 1000, "an integer in [1, 1000]");
+pub const FA_FEATURES: Count = range("features", 1, 1000, "an integer in [1, 1000]");
 /// The function-approximation trust region's ε (and its floor `epsilon_min`).
-pub const FA_EPSILON: Real = real("epsilon", 1e-6, 10.0, "finite, in [1e-6, 10]");
+pub const FA_EPSILON: Real = range("epsilon", 1e-6, 10.0, "finite, in [1e-6, 10]");
 /// The restart probability per step of the function-approximation tasks.
-pub const RESTART: Real = real("restart", 0.0, 0.5, "finite, in [0, 0.5]");
+pub const RESTART: Real = range("restart", 0.0, 0.5, "finite, in [0, 0.5]");
 /// The Gaussian actor's initial variance.
-pub const INITIAL_VARIANCE: Real = real("initial_variance", 1e-6, 1e6, "finite, in [1e-6, 1e6]");
+pub const INITIAL_VARIANCE: Real = range("initial_variance", 1e-6, 1e6, "finite, in [1e-6, 1e6]");
 /// The floor on the Gaussian actor's covariance eigenvalues.
-pub const VARIANCE_FLOOR: Real = real("variance_floor", 1e-9, 1e3, "finite, in [1e-9, 1e3]");
+pub const VARIANCE_FLOOR: Real = range("variance_floor", 1e-9, 1e3, "finite, in [1e-9, 1e3]");
 /// The softmax actor's ridge toward its previous parameters.
-pub const SOFTMAX_RIDGE: Real = real("softmax_ridge", 1e-12, 1.0, "finite, in [1e-12, 1]");
+pub const SOFTMAX_RIDGE: Real = range("softmax_ridge", 1e-12, 1.0, "finite, in [1e-12, 1]");
 /// The policy-iteration trust region's search range for η: the accepted η.
 pub const PI_TRUST_ETA: Real = ETA;
 /// The critic's trust-region search range for the standardised η (the
 /// rewards divided by their spread): wider than the accepted η, since it is
 /// in other units.
-pub const CRITIC_TRUST_ETA: Real = real("eta", 1e-8, 1e8, "finite, in [1e-8, 1e8]");
+pub const CRITIC_TRUST_ETA: Real = range("eta", 1e-8, 1e8, "finite, in [1e-8, 1e8]");
 
 /// `bandit-run` prints every policy.
 pub const BANDIT_OUTPUT: Budget = budget("bandit-run output", "arms × (iterations + 1)", 2_000_000);
