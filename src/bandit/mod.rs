@@ -7,7 +7,7 @@
 
 pub mod regret;
 
-use crate::core::error::{check_distribution, check_finite_vec, Error, VectorReason};
+use crate::core::error::{check_distribution, check_finite_vec, check_same_len, Error};
 use crate::core::lambda;
 use crate::core::ranges;
 use crate::core::termination::Termination;
@@ -41,17 +41,7 @@ fn check_inputs(pi0: &[f64], q: &[f64], alpha: f64, eta: f64) -> Result<(), Erro
 pub(crate) fn check_vectors(pi0: &[f64], q: &[f64]) -> Result<(), Error> {
     check_finite_vec("q", q)?;
     check_distribution("pi0", pi0)?;
-    if pi0.len() != q.len() {
-        return Err(Error::Vector {
-            name: "pi0",
-            reason: VectorReason::LengthMismatch {
-                len: pi0.len(),
-                other: "q",
-                other_len: q.len(),
-            },
-        });
-    }
-    Ok(())
+    check_same_len("pi0", pi0, "q", q)
 }
 
 /// Writes the improved policy into `out` without validation; `pi0` must sum to 1.

@@ -19,7 +19,7 @@
 
 #![deny(clippy::float_cmp)]
 
-use crate::core::error::{check_distribution, Error, VectorReason};
+use crate::core::error::{check_distribution, check_same_len, Error};
 use crate::core::ranges;
 use crate::numerics::fastmath;
 
@@ -278,17 +278,7 @@ pub fn divergence(alpha: f64, p: &[f64], q: &[f64]) -> Result<f64, Error> {
 pub(crate) fn check_pair(p: &[f64], q: &[f64]) -> Result<(), Error> {
     check_distribution("p", p)?;
     check_distribution("q", q)?;
-    if p.len() != q.len() {
-        return Err(Error::Vector {
-            name: "p",
-            reason: VectorReason::LengthMismatch {
-                len: p.len(),
-                other: "q",
-                other_len: q.len(),
-            },
-        });
-    }
-    Ok(())
+    check_same_len("p", p, "q", q)
 }
 
 /// [`divergence`] of inputs already checked.

@@ -737,6 +737,26 @@ pub(crate) fn check_finite_vec(name: &'static str, v: &[f64]) -> Result<(), Erro
 /// Tolerance on `|Σp − 1|` for a vector to count as a distribution.
 pub(crate) const DISTRIBUTION_TOL: f64 = 1e-9;
 
+/// Checks that `v` (called `name`) is as long as `other_v` (called `other`).
+pub(crate) fn check_same_len(
+    name: &'static str,
+    v: &[f64],
+    other: &'static str,
+    other_v: &[f64],
+) -> Result<(), Error> {
+    if v.len() == other_v.len() {
+        return Ok(());
+    }
+    Err(Error::Vector {
+        name,
+        reason: VectorReason::LengthMismatch {
+            len: v.len(),
+            other,
+            other_len: other_v.len(),
+        },
+    })
+}
+
 /// Checks a probability vector: finite, non-negative, summing to 1.
 pub(crate) fn check_distribution(name: &'static str, p: &[f64]) -> Result<(), Error> {
     check_finite_vec(name, p)?;
