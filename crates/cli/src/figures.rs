@@ -363,6 +363,63 @@ fn band_and_line<DB: DrawingBackend>(
 type Chart2d<'a, 'b> =
     ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
+/// The sizes, in pixels, of a chart with axis titles: fonts and label areas.
+struct Look {
+    caption: i32,
+    margin: i32,
+    x_area: i32,
+    y_area: i32,
+    labels: i32,
+    descs: i32,
+}
+
+/// A figure's single chart.
+const WHOLE: Look = Look {
+    caption: 26,
+    margin: 16,
+    x_area: 52,
+    y_area: 70,
+    labels: 18,
+    descs: 20,
+};
+
+/// One panel of a figure with several.
+const PANEL: Look = Look {
+    caption: 24,
+    margin: 14,
+    x_area: 50,
+    y_area: 70,
+    labels: 17,
+    descs: 19,
+};
+
+/// A chart on `area` over `x × y`, captioned, with a light mesh and the axes' titles.
+fn titled_chart<'a, 'b>(
+    area: &'a Area<'b>,
+    look: &Look,
+    caption: impl AsRef<str>,
+    (x, y): (std::ops::Range<f64>, std::ops::Range<f64>),
+    (x_desc, y_desc): (&str, &str),
+) -> Result<Chart2d<'a, 'b>, Error> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", look.caption))
+        .margin(look.margin)
+        .x_label_area_size(look.x_area)
+        .y_label_area_size(look.y_area)
+        .build_cartesian_2d(x, y)
+        .map_err(out_err)?;
+    chart
+        .configure_mesh()
+        .light_line_style(RGBColor(238, 238, 238))
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style(("sans-serif", look.labels))
+        .axis_desc_style(("sans-serif", look.descs))
+        .draw()
+        .map_err(out_err)?;
+    Ok(chart)
+}
+
 /// The series legend, boxed, at `pos`.
 fn legend<'a, 'b: 'a>(
     chart: &mut Chart2d<'a, 'b>,
@@ -393,28 +450,16 @@ fn draw_fig2(f: &Figures, root: &Area) -> Result<(), Error> {
         .chain(std::iter::once(f.ucb.mean[t - 1]))
         .fold(0.0, f64::max)
         * 1.08;
-    let mut chart = ChartBuilder::on(root)
-        .caption(
-            format!(
-                "Mean pseudo-regret, 95% bands, 20 arms, {} runs (paper Fig. 2)",
-                f.runs.0
-            ),
-            ("sans-serif", 26),
-        )
-        .margin(16)
-        .x_label_area_size(52)
-        .y_label_area_size(70)
-        .build_cartesian_2d(1f64..t as f64, 0f64..ymax)
-        .map_err(out_err)?;
-    chart
-        .configure_mesh()
-        .light_line_style(RGBColor(238, 238, 238))
-        .x_desc("step n")
-        .y_desc("regret C_n")
-        .label_style(("sans-serif", 18))
-        .axis_desc_style(("sans-serif", 20))
-        .draw()
-        .map_err(out_err)?;
+    let mut chart = titled_chart(
+        root,
+        &WHOLE,
+        format!(
+            "Mean pseudo-regret, 95% bands, 20 arms, {} runs (paper Fig. 2)",
+            f.runs.0
+        ),
+        (1f64..t as f64, 0f64..ymax),
+        ("step n", "regret C_n"),
+    )?;
     for (i, (a, c)) in shown.iter().enumerate() {
         band_and_line(
             &mut chart,
@@ -445,28 +490,16 @@ fn draw_fig3(f: &Figures, root: &Area) -> Result<(), Error> {
         .flat_map(|&h| f.regret.iter().map(move |c| c.mean[h - 1] + c.ci95[h - 1]))
         .fold(0.0, f64::max)
         * 1.08;
-    let mut chart = ChartBuilder::on(root)
-        .caption(
-            format!(
-                "Regret after fixed horizons against α, {} runs (paper Fig. 3)",
-                f.runs.0
-            ),
-            ("sans-serif", 26),
-        )
-        .margin(16)
-        .x_label_area_size(52)
-        .y_label_area_size(70)
-        .build_cartesian_2d(-10.5f64..10.5f64, 0f64..top)
-        .map_err(out_err)?;
-    chart
-        .configure_mesh()
-        .light_line_style(RGBColor(238, 238, 238))
-        .x_desc("α")
-        .y_desc("regret C_n")
-        .label_style(("sans-serif", 18))
-        .axis_desc_style(("sans-serif", 20))
-        .draw()
-        .map_err(out_err)?;
+    let mut chart = titled_chart(
+        root,
+        &WHOLE,
+        format!(
+            "Regret after fixed horizons against α, {} runs (paper Fig. 3)",
+            f.runs.0
+        ),
+        (-10.5f64..10.5f64, 0f64..top),
+        ("α", "regret C_n"),
+    )?;
     for (i, &h) in FIG3_HORIZONS.iter().enumerate() {
         let color = COLORS[i];
         let pts: Vec<(f64, f64)> = SWEEP_ALPHAS
@@ -528,22 +561,13 @@ fn draw_fig4(f: &Figures, root: &Area) -> Result<(), Error> {
                 (l.min(v), h.max(v))
             });
         let pad = (hi - lo) * 0.06;
-        let mut chart = ChartBuilder::on(area)
-            .caption(panel.env.as_str(), ("sans-serif", 24))
-            .margin(14)
-            .x_label_area_size(50)
-            .y_label_area_size(70)
-            .build_cartesian_2d(1f64..n as f64, (lo - pad)..(hi + pad))
-            .map_err(out_err)?;
-        chart
-            .configure_mesh()
-            .light_line_style(RGBColor(238, 238, 238))
-            .x_desc("iteration")
-            .y_desc("average reward J(π)")
-            .label_style(("sans-serif", 17))
-            .axis_desc_style(("sans-serif", 19))
-            .draw()
-            .map_err(out_err)?;
+        let mut chart = titled_chart(
+            area,
+            &PANEL,
+            panel.env.as_str(),
+            (1f64..n as f64, (lo - pad)..(hi + pad)),
+            ("iteration", "average reward J(π)"),
+        )?;
         for (i, ((m, c), &a)) in panel.curves.iter().zip(&FIG4_ALPHAS).enumerate() {
             band_and_line(&mut chart, m, c, 1.0, COLORS[i], alpha_label(a), false)?;
         }
@@ -584,26 +608,20 @@ fn draw_fig5(f: &Figures, root: &Area) -> Result<(), Error> {
         let (lo, hi) = if lqr { (0.98, hi.min(3.0)) } else { (lo, hi) };
         let pad = (hi - lo).max(1e-9) * 0.06;
         let caption = format!("{} ({} runs)", panel.task.as_str(), panel.runs);
-        let mut chart = ChartBuilder::on(area)
-            .caption(caption, ("sans-serif", 24))
-            .margin(14)
-            .x_label_area_size(50)
-            .y_label_area_size(70)
-            .build_cartesian_2d(1f64..(n as f64).max(2.0), (lo - pad)..(hi + pad))
-            .map_err(out_err)?;
-        chart
-            .configure_mesh()
-            .light_line_style(RGBColor(238, 238, 238))
-            .x_desc("iteration")
-            .y_desc(if lqr {
-                "J(mean policy) / J*"
-            } else {
-                "batch average reward"
-            })
-            .label_style(("sans-serif", 17))
-            .axis_desc_style(("sans-serif", 19))
-            .draw()
-            .map_err(out_err)?;
+        let mut chart = titled_chart(
+            area,
+            &PANEL,
+            caption,
+            (1f64..(n as f64).max(2.0), (lo - pad)..(hi + pad)),
+            (
+                "iteration",
+                if lqr {
+                    "J(mean policy) / J*"
+                } else {
+                    "batch average reward"
+                },
+            ),
+        )?;
         let clip = |v: f64| v.clamp(lo - pad, hi + pad);
         for (i, (curve, &a)) in panel.curves.iter().zip(&FA_ALPHAS).enumerate() {
             let pts: Vec<(f64, f64, f64)> = curve
@@ -659,25 +677,16 @@ fn draw_fig5(f: &Figures, root: &Area) -> Result<(), Error> {
 }
 
 fn draw_fig_a1(_: &Figures, root: &Area) -> Result<(), Error> {
-    let mut chart = ChartBuilder::on(root)
-        .caption(
-            "α-divergences on the parabola y = α(α − 1) (paper Fig. A1)",
-            ("sans-serif", 26),
-        )
-        .margin(16)
-        .x_label_area_size(52)
-        .y_label_area_size(60)
-        .build_cartesian_2d(-1.5f64..2.5f64, -0.5f64..4.0f64)
-        .map_err(out_err)?;
-    chart
-        .configure_mesh()
-        .light_line_style(RGBColor(238, 238, 238))
-        .x_desc("α")
-        .y_desc("α(α − 1)")
-        .label_style(("sans-serif", 18))
-        .axis_desc_style(("sans-serif", 20))
-        .draw()
-        .map_err(out_err)?;
+    let mut chart = titled_chart(
+        root,
+        &Look {
+            y_area: 60,
+            ..WHOLE
+        },
+        "α-divergences on the parabola y = α(α − 1) (paper Fig. A1)",
+        (-1.5f64..2.5f64, -0.5f64..4.0f64),
+        ("α", "α(α − 1)"),
+    )?;
     let curve = (0..=200).map(|i| {
         let a = -1.5 + 4.0 * f64::from(i) / 200.0;
         (a, a * (a - 1.0))
