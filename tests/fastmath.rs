@@ -33,20 +33,16 @@ fn ulps(a: f64, b: f64) -> u64 {
     key(a).abs_diff(key(b))
 }
 
-/// splitmix64: a fixed, fast stream of test points.
-struct Points(u64);
+#[path = "common/splitmix.rs"]
+mod splitmix;
+
+// A fixed, fast stream of test points.
+use splitmix::SplitMix as Points;
 
 impl Points {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
     /// Uniform in `[lo, hi)`.
     fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * ((self.next() >> 11) as f64 / (1u64 << 53) as f64)
+        lo + (hi - lo) * self.unit()
     }
     /// A random bit pattern with the sign bit cleared: every positive double,
     /// subnormals included, by exponent.
