@@ -247,13 +247,12 @@ pub fn write(f: &Figures, dir: &Path) -> Result<Vec<PathBuf>, Error> {
 }
 
 fn draw_fig1(f: &Figures, root: &Area) -> Result<(), Error> {
-    let root = root
-        .titled(
-            "Bandit policy improvement, 10 arms, η = 2 (paper Fig. 1)",
-            ("sans-serif", 30),
-        )
-        .map_err(out_err)?;
-    let cells = root.split_evenly((FIG1_ALPHAS.len(), FIG1_ITERATIONS.len()));
+    let cells = titled_grid(
+        root,
+        "Bandit policy improvement, 10 arms, η = 2 (paper Fig. 1)",
+        30,
+        (FIG1_ALPHAS.len(), FIG1_ITERATIONS.len()),
+    )?;
     for (i, cell) in cells.iter().enumerate() {
         let (row, col) = (i / FIG1_ITERATIONS.len(), i % FIG1_ITERATIONS.len());
         let p = &f.fig1.policies[row][col];
@@ -362,6 +361,17 @@ fn band_and_line<DB: DrawingBackend>(
 
 type Chart2d<'a, 'b> =
     ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// `root` under a title of `size` pixels, split evenly into `(rows, columns)` panels.
+fn titled_grid<'b>(
+    root: &Area<'b>,
+    title: &str,
+    size: i32,
+    grid: (usize, usize),
+) -> Result<Vec<Area<'b>>, Error> {
+    let root = root.titled(title, ("sans-serif", size)).map_err(out_err)?;
+    Ok(root.split_evenly(grid))
+}
 
 /// The sizes, in pixels, of a chart with axis titles: fonts and label areas.
 struct Look {
@@ -543,13 +553,11 @@ fn draw_fig3(f: &Figures, root: &Area) -> Result<(), Error> {
 }
 
 fn draw_fig4(f: &Figures, root: &Area) -> Result<(), Error> {
-    let root = root
-        .titled(
-            &format!("Sampled policy iteration, paper settings, mean and 95% band over {} runs (paper Fig. 4)", f.runs.1),
-            ("sans-serif", 26),
-        )
-        .map_err(out_err)?;
-    let panels = root.split_evenly((1, f.fig4.len()));
+    let title = format!(
+        "Sampled policy iteration, paper settings, mean and 95% band over {} runs (paper Fig. 4)",
+        f.runs.1
+    );
+    let panels = titled_grid(root, &title, 26, (1, f.fig4.len()))?;
     for (panel, area) in f.fig4.iter().zip(panels.iter()) {
         let n = panel.curves[0].0.len();
         let (lo, hi) = panel
@@ -588,13 +596,12 @@ fn draw_fig4(f: &Figures, root: &Area) -> Result<(), Error> {
 }
 
 fn draw_fig5(f: &Figures, root: &Area) -> Result<(), Error> {
-    let root = root
-        .titled(
-            "Algorithm 1 with function approximation, mean and 95% band over runs",
-            ("sans-serif", 26),
-        )
-        .map_err(out_err)?;
-    let panels = root.split_evenly((1, f.fa.len()));
+    let panels = titled_grid(
+        root,
+        "Algorithm 1 with function approximation, mean and 95% band over runs",
+        26,
+        (1, f.fa.len()),
+    )?;
     for (panel, area) in f.fa.iter().zip(panels.iter()) {
         let lqr = panel.task != TaskName::Pendulum;
         let n = panel.curves[0].len();
