@@ -94,114 +94,83 @@ fn check(
     assert!(max <= 1, "{name}: {max} ulps at {at:e}");
 }
 
+/// A family of test points: its name, how many, and how each is drawn.
+type Family = (&'static str, usize, fn(&mut Points) -> f64);
+
+/// [`check`] on each family in turn, all drawn from the one stream `Points(seed)`.
+fn check_families(seed: u64, fast: fn(f64) -> f64, reference: fn(f64) -> f64, families: &[Family]) {
+    let mut p = Points(seed);
+    for &(name, n, draw) in families {
+        check(name, (0..n).map(|_| draw(&mut p)), fast, reference);
+    }
+}
+
 #[wasm_bindgen_test(unsupported = test)]
 fn exp_is_within_one_ulp_over_its_whole_range() {
-    let mut p = Points(1);
-    check(
-        "exp, [-746, 710]",
-        (0..N).map(|_| p.uniform(-746.0, 710.0)),
+    check_families(
+        1,
         fastmath::exp,
         f64::exp,
-    );
-    check(
-        "exp, [-1, 1]",
-        (0..N).map(|_| p.uniform(-1.0, 1.0)),
-        fastmath::exp,
-        f64::exp,
-    );
-    check(
-        "exp, subnormal results",
-        (0..N / 4).map(|_| p.uniform(-745.2, -708.0)),
-        fastmath::exp,
-        f64::exp,
-    );
-    check(
-        "exp, tiny and huge |x|",
-        (0..N).map(|_| p.signed()),
-        fastmath::exp,
-        f64::exp,
+        &[
+            ("exp, [-746, 710]", N, |p| p.uniform(-746.0, 710.0)),
+            ("exp, [-1, 1]", N, |p| p.uniform(-1.0, 1.0)),
+            ("exp, subnormal results", N / 4, |p| {
+                p.uniform(-745.2, -708.0)
+            }),
+            ("exp, tiny and huge |x|", N, |p| p.signed()),
+        ],
     );
 }
 
 #[wasm_bindgen_test(unsupported = test)]
 fn ln_is_within_one_ulp_for_every_positive_double() {
-    let mut p = Points(2);
-    check(
-        "ln, all positive bit patterns",
-        (0..N).map(|_| p.positive()),
+    check_families(
+        2,
         fastmath::ln,
         f64::ln,
-    );
-    check(
-        "ln, [0.5, 2]",
-        (0..N).map(|_| p.uniform(0.5, 2.0)),
-        fastmath::ln,
-        f64::ln,
-    );
-    check(
-        "ln, 1 ± 2^-20",
-        (0..N / 4).map(|_| p.uniform(1.0 - 1e-6, 1.0 + 1e-6)),
-        fastmath::ln,
-        f64::ln,
-    );
-    check(
-        "ln, subnormals",
-        (0..N / 4).map(|_| f64::from_bits(p.next() >> 12)),
-        fastmath::ln,
-        f64::ln,
+        &[
+            ("ln, all positive bit patterns", N, |p| p.positive()),
+            ("ln, [0.5, 2]", N, |p| p.uniform(0.5, 2.0)),
+            ("ln, 1 ± 2^-20", N / 4, |p| {
+                p.uniform(1.0 - 1e-6, 1.0 + 1e-6)
+            }),
+            ("ln, subnormals", N / 4, |p| f64::from_bits(p.next() >> 12)),
+        ],
     );
 }
 
 #[wasm_bindgen_test(unsupported = test)]
 fn ln_1p_is_within_one_ulp_from_minus_one_up() {
-    let mut p = Points(3);
-    check(
-        "ln_1p, (-1, 1)",
-        (0..N).map(|_| p.uniform(-1.0, 1.0)),
+    check_families(
+        3,
         fastmath::ln_1p,
         f64::ln_1p,
-    );
-    check(
-        "ln_1p, ±every magnitude",
-        (0..N).map(|_| {
-            let x = p.positive();
-            if p.next() & 1 == 0 {
-                x
-            } else {
-                -x.min(1.0)
-            }
-        }),
-        fastmath::ln_1p,
-        f64::ln_1p,
-    );
-    check(
-        "ln_1p, near -1",
-        (0..N / 4).map(|_| -1.0 + p.uniform(0.0, 1e-3)),
-        fastmath::ln_1p,
-        f64::ln_1p,
+        &[
+            ("ln_1p, (-1, 1)", N, |p| p.uniform(-1.0, 1.0)),
+            ("ln_1p, ±every magnitude", N, |p| {
+                let x = p.positive();
+                if p.next() & 1 == 0 {
+                    x
+                } else {
+                    -x.min(1.0)
+                }
+            }),
+            ("ln_1p, near -1", N / 4, |p| -1.0 + p.uniform(0.0, 1e-3)),
+        ],
     );
 }
 
 #[wasm_bindgen_test(unsupported = test)]
 fn exp_m1_is_within_one_ulp_over_its_whole_range() {
-    let mut p = Points(4);
-    check(
-        "exp_m1, [-40, 710]",
-        (0..N).map(|_| p.uniform(-40.0, 710.0)),
+    check_families(
+        4,
         fastmath::exp_m1,
         f64::exp_m1,
-    );
-    check(
-        "exp_m1, [-1, 1]",
-        (0..N).map(|_| p.uniform(-1.0, 1.0)),
-        fastmath::exp_m1,
-        f64::exp_m1,
-    );
-    check(
-        "exp_m1, ±every magnitude",
-        (0..N).map(|_| p.signed()),
-        fastmath::exp_m1,
-        f64::exp_m1,
+        &[
+            ("exp_m1, [-40, 710]", N, |p| p.uniform(-40.0, 710.0)),
+            ("exp_m1, [-1, 1]", N, |p| p.uniform(-1.0, 1.0)),
+            ("exp_m1, ±every magnitude", N, |p| p.signed()),
+        ],
     );
 }
 
