@@ -287,7 +287,18 @@ impl Pool {
             .flatten();
         Pool { pool }
     }
+}
 
+#[cfg(any(not(feature = "parallel"), target_arch = "wasm32"))]
+impl Pool {
+    fn new(_threads: usize) -> Pool {
+        Pool {}
+    }
+}
+
+impl Pool {
+    /// `f` of each run, in run order: on the pool when there is one and more
+    /// than one run, else on the calling thread.
     fn map<T, F>(
         &self,
         runs: std::ops::Range<usize>,
@@ -298,36 +309,18 @@ impl Pool {
         T: Send,
         F: Fn(usize) -> T + Sync,
     {
-        use rayon::prelude::*;
-        let Some(pool) = self.pool.as_ref().filter(|_| runs.len() > 1) else {
-            return serial(runs, control, f);
-        };
-        // `collect` on an indexed parallel iterator keeps the input order.
-        let out: Vec<Option<T>> = pool.install(|| {
-            runs.into_par_iter()
-                .with_max_len(1)
-                .map(|r| one(r, control, f))
-                .collect()
-        });
-        out.into_iter().collect::<Option<Vec<T>>>().ok_or(Cancelled)
-    }
-}
-
-#[cfg(any(not(feature = "parallel"), target_arch = "wasm32"))]
-impl Pool {
-    fn new(_threads: usize) -> Pool {
-        Pool {}
-    }
-
-    fn map<T, F>(
-        &self,
-        runs: std::ops::Range<usize>,
-        control: &Control,
-        f: &F,
-    ) -> Result<Vec<T>, Cancelled>
-    where
-        F: Fn(usize) -> T,
-    {
+        #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
+        if let Some(pool) = self.pool.as_ref().filter(|_| runs.len() > 1) {
+            use rayon::prelude::*;
+            // `collect` on an indexed parallel iterator keeps the input order.
+            let out: Vec<Option<T>> = pool.install(|| {
+                runs.into_par_iter()
+                    .with_max_len(1)
+                    .map(|r| one(r, control, f))
+                    .collect()
+            });
+            return out.into_iter().collect::<Option<Vec<T>>>().ok_or(Cancelled);
+        }
         serial(runs, control, f)
     }
 }
