@@ -148,44 +148,30 @@ fn bad_settings_throw_readable_errors() {
             &format!("iterations: expected a whole number ≥ 0, got {what}"),
         );
     }
-    refuses(
-        "2**32 + 5 arms",
-        wasm::arm_values(js("{arms: 2**32 + 5}")),
-        "arms",
-    );
-    refuses("1.5 arms", wasm::arm_values(js("{arms: 1.5}")), "got 1.5");
-    refuses(
-        "0 arms",
-        wasm::arm_values(js("{arms: 0}")),
-        "arms = 0 is not allowed",
-    );
+    for (what, settings, want) in [
+        ("2**32 + 5 arms", "{arms: 2**32 + 5}", "arms"),
+        ("1.5 arms", "{arms: 1.5}", "got 1.5"),
+        ("0 arms", "{arms: 0}", "arms = 0 is not allowed"),
+    ] {
+        refuses(what, wasm::arm_values(js(settings)), want);
+    }
     refuses(
         "misspelt field",
         wasm::regret(js("{alhpa: 0.5}"), JsValue::UNDEFINED),
         "unknown setting 'alhpa'",
     );
-    refuses(
-        "nothing",
-        wasm::env_view(JsValue::UNDEFINED),
-        "needs a settings object",
-    );
-    refuses(
-        "a number",
-        wasm::env_view(js("3")),
-        "needs a settings object",
-    );
-    refuses(
-        "unknown env",
-        wasm::env_view(js("{name: 'taxi'}")),
-        "unknown value 'taxi'",
-    );
-    refuses(
-        "2000 × 2000 map",
-        wasm::env_view(js(
-            "{name: 'cliffwalking', map: Array(2000).fill('F'.repeat(2000))}",
-        )),
-        "map too large",
-    );
+    for (what, settings, want) in [
+        ("nothing", JsValue::UNDEFINED, "needs a settings object"),
+        ("a number", js("3"), "needs a settings object"),
+        ("unknown env", js("{name: 'taxi'}"), "unknown value 'taxi'"),
+        (
+            "2000 × 2000 map",
+            js("{name: 'cliffwalking', map: Array(2000).fill('F'.repeat(2000))}"),
+            "map too large",
+        ),
+    ] {
+        refuses(what, wasm::env_view(settings), want);
+    }
     refuses(
         "NaN alpha",
         wasm::divergence(js("{alpha: NaN, p: [1], q: [1]}")),
