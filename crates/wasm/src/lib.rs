@@ -278,6 +278,36 @@ pub fn env_view(settings: JsValue) -> Result<JsValue, JsError> {
     to_js(&from_js::<Env>("envView", settings)?.view()?)
 }
 
+/// Exports a stepped runner's `step` (documented `$doc`) and its `iteration`
+/// getter, the iterations done so far.
+macro_rules! stepped {
+    ($runner:ident, $doc:literal) => {
+        #[wasm_bindgen]
+        impl $runner {
+            #[doc = $doc]
+            pub fn step(&mut self) -> Result<JsValue, JsError> {
+                let it = self.inner.step()?;
+                to_js(&it)
+            }
+
+            /// Iterations done so far.
+            #[wasm_bindgen(getter)]
+            pub fn iteration(&self) -> usize {
+                self.inner.iteration()
+            }
+        }
+    };
+}
+
+stepped!(
+    PolicyIteration,
+    "One iteration: what [`eppo::tabular::policy_iteration::Iteration`] serialises to."
+);
+stepped!(
+    FaRun,
+    "One iteration: what [`eppo::approx::Iteration`] serialises to."
+);
+
 /// A running policy iteration, stepped by the page once per animation frame.
 #[wasm_bindgen]
 pub struct PolicyIteration {
@@ -295,18 +325,6 @@ impl PolicyIteration {
     pub fn new(settings: JsValue) -> Result<PolicyIteration, JsError> {
         let s: Settings = from_js("PolicyIteration", settings)?;
         Ok(PolicyIteration { inner: s.runner()? })
-    }
-
-    /// One iteration: what [`eppo::tabular::policy_iteration::Iteration`] serialises to.
-    pub fn step(&mut self) -> Result<JsValue, JsError> {
-        let it = self.inner.step()?;
-        to_js(&it)
-    }
-
-    /// Iterations done so far.
-    #[wasm_bindgen(getter)]
-    pub fn iteration(&self) -> usize {
-        self.inner.iteration()
     }
 
     /// The current policy, flat `S × A`.
@@ -361,18 +379,6 @@ impl FaRun {
             inner: approx::Runner::new(&s, 0)?,
             seed: s.seed,
         })
-    }
-
-    /// One iteration: what [`eppo::approx::Iteration`] serialises to.
-    pub fn step(&mut self) -> Result<JsValue, JsError> {
-        let it = self.inner.step()?;
-        to_js(&it)
-    }
-
-    /// Iterations done so far.
-    #[wasm_bindgen(getter)]
-    pub fn iteration(&self) -> usize {
-        self.inner.iteration()
     }
 
     /// The current mean policy's 200-step rollout from the fixed start
