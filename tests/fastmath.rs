@@ -107,71 +107,55 @@ fn check_families(seed: u64, fast: fn(f64) -> f64, reference: fn(f64) -> f64, fa
 
 #[wasm_bindgen_test(unsupported = test)]
 fn exp_is_within_one_ulp_over_its_whole_range() {
-    check_families(
-        1,
-        fastmath::exp,
-        f64::exp,
-        &[
-            ("exp, [-746, 710]", N, |p| p.uniform(-746.0, 710.0)),
-            ("exp, [-1, 1]", N, |p| p.uniform(-1.0, 1.0)),
-            ("exp, subnormal results", N / 4, |p| {
-                p.uniform(-745.2, -708.0)
-            }),
-            ("exp, tiny and huge |x|", N, |p| p.signed()),
-        ],
-    );
+    let families: &[Family] = &[
+        ("exp, [-746, 710]", N, |p| p.uniform(-746.0, 710.0)),
+        ("exp, [-1, 1]", N, |p| p.uniform(-1.0, 1.0)),
+        ("exp, subnormal results", N / 4, |p| {
+            p.uniform(-745.2, -708.0)
+        }),
+        ("exp, tiny and huge |x|", N, |p| p.signed()),
+    ];
+    check_families(1, fastmath::exp, f64::exp, families);
 }
 
 #[wasm_bindgen_test(unsupported = test)]
 fn ln_is_within_one_ulp_for_every_positive_double() {
-    check_families(
-        2,
-        fastmath::ln,
-        f64::ln,
-        &[
-            ("ln, all positive bit patterns", N, |p| p.positive()),
-            ("ln, [0.5, 2]", N, |p| p.uniform(0.5, 2.0)),
-            ("ln, 1 ± 2^-20", N / 4, |p| {
-                p.uniform(1.0 - 1e-6, 1.0 + 1e-6)
-            }),
-            ("ln, subnormals", N / 4, |p| f64::from_bits(p.next() >> 12)),
-        ],
-    );
+    let families: &[Family] = &[
+        ("ln, all positive bit patterns", N, |p| p.positive()),
+        ("ln, [0.5, 2]", N, |p| p.uniform(0.5, 2.0)),
+        ("ln, 1 ± 2^-20", N / 4, |p| {
+            p.uniform(1.0 - 1e-6, 1.0 + 1e-6)
+        }),
+        ("ln, subnormals", N / 4, |p| f64::from_bits(p.next() >> 12)),
+    ];
+    check_families(2, fastmath::ln, f64::ln, families);
 }
 
 #[wasm_bindgen_test(unsupported = test)]
 fn ln_1p_is_within_one_ulp_from_minus_one_up() {
-    check_families(
-        3,
-        fastmath::ln_1p,
-        f64::ln_1p,
-        &[
-            ("ln_1p, (-1, 1)", N, |p| p.uniform(-1.0, 1.0)),
-            ("ln_1p, ±every magnitude", N, |p| {
-                let x = p.positive();
-                if p.next() & 1 == 0 {
-                    x
-                } else {
-                    -x.min(1.0)
-                }
-            }),
-            ("ln_1p, near -1", N / 4, |p| -1.0 + p.uniform(0.0, 1e-3)),
-        ],
-    );
+    let families: &[Family] = &[
+        ("ln_1p, (-1, 1)", N, |p| p.uniform(-1.0, 1.0)),
+        ("ln_1p, ±every magnitude", N, |p| {
+            let x = p.positive();
+            if p.next() & 1 == 0 {
+                x
+            } else {
+                -x.min(1.0)
+            }
+        }),
+        ("ln_1p, near -1", N / 4, |p| -1.0 + p.uniform(0.0, 1e-3)),
+    ];
+    check_families(3, fastmath::ln_1p, f64::ln_1p, families);
 }
 
 #[wasm_bindgen_test(unsupported = test)]
 fn exp_m1_is_within_one_ulp_over_its_whole_range() {
-    check_families(
-        4,
-        fastmath::exp_m1,
-        f64::exp_m1,
-        &[
-            ("exp_m1, [-40, 710]", N, |p| p.uniform(-40.0, 710.0)),
-            ("exp_m1, [-1, 1]", N, |p| p.uniform(-1.0, 1.0)),
-            ("exp_m1, ±every magnitude", N, |p| p.signed()),
-        ],
-    );
+    let families: &[Family] = &[
+        ("exp_m1, [-40, 710]", N, |p| p.uniform(-40.0, 710.0)),
+        ("exp_m1, [-1, 1]", N, |p| p.uniform(-1.0, 1.0)),
+        ("exp_m1, ±every magnitude", N, |p| p.signed()),
+    ];
+    check_families(4, fastmath::exp_m1, f64::exp_m1, families);
 }
 
 #[wasm_bindgen_test(unsupported = test)]

@@ -12,7 +12,7 @@ import { check } from './url.js';
 import { createJobs } from './jobs.js';
 import { nextFrame } from './dom.js';
 import { JOB, REPLY } from './protocol.js';
-import { createSteppedRun, playButton, runStatus } from './stepped-run.js';
+import { bindButtons, createSteppedRun, playButton, runStatus } from './stepped-run.js';
 import { createPendulumChart } from './pendulum.js';
 import { UNCONVERGED } from './grid.js';
 
@@ -143,10 +143,7 @@ export function createControl(ctx) {
       store.update({ control: { [k]: r.value } });
     });
   }
-  $('cc-play').addEventListener('click', () => panel.togglePlay());
-  $('cc-step').addEventListener('click', () => panel.stepOnce());
-  $('cc-reset').addEventListener('click', () => panel.reset());
-  $('cc-cancel').addEventListener('click', () => panel.cancel());
+  bindButtons(panel, { play: $('cc-play'), step: $('cc-step'), reset: $('cc-reset'), cancel: $('cc-cancel') });
   $('cc-keep').addEventListener('click', () => {
     const h = panel.history();
     if (!h.length) return;

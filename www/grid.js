@@ -8,7 +8,7 @@ import { check } from './url.js';
 import { createJobs } from './jobs.js';
 import { nextFrame } from './dom.js';
 import { JOB, REPLY } from './protocol.js';
-import { createSteppedRun, playButton, runStatus } from './stepped-run.js';
+import { bindButtons, createSteppedRun, playButton, runStatus } from './stepped-run.js';
 
 const $ = (id) => document.getElementById(id);
 /** The view's boxes: its `grid` setting, element id. */
@@ -149,10 +149,7 @@ export function createGrid(ctx) {
     });
   }
   $('speed').addEventListener('input', () => { store.update({ grid: { speed: Number($('speed').value) } }); $('speed-out').textContent = `${state.grid.speed}/s`; });
-  $('play').addEventListener('click', () => panel.togglePlay());
-  $('step').addEventListener('click', () => panel.stepOnce());
-  $('reset').addEventListener('click', () => panel.reset());
-  $('grid-cancel').addEventListener('click', () => panel.cancel());
+  bindButtons(panel, { play: $('play'), step: $('step'), reset: $('reset'), cancel: $('grid-cancel') });
   $('keep-curve').addEventListener('click', () => {
     const h = panel.history();
     if (!h.length) return;

@@ -250,3 +250,11 @@ export const playButton = (button) => (on) => {
   button.textContent = on ? 'Pause' : 'Play';
   button.setAttribute('aria-pressed', String(on));
 };
+
+/** Wires a view's Play, Step, Reset and Cancel buttons (elements) to `panel`. */
+export function bindButtons(panel, { play, step, reset, cancel }) {
+  play.addEventListener('click', () => panel.togglePlay());
+  step.addEventListener('click', () => panel.stepOnce());
+  reset.addEventListener('click', () => panel.reset());
+  cancel.addEventListener('click', () => panel.cancel());
+}

@@ -399,18 +399,13 @@ mod pipeline {
         }
     }
 
-    pub(super) fn fold<T, F, G>(
+    pub(super) fn fold<T: Send>(
         n: usize,
         threads: usize,
         window: usize,
-        f: &F,
-        mut fold: G,
-    ) -> Result<(), Cancelled>
-    where
-        T: Send,
-        F: Fn(usize) -> T + Sync,
-        G: FnMut(usize, T) -> bool,
-    {
+        f: &(impl Fn(usize) -> T + Sync),
+        mut fold: impl FnMut(usize, T) -> bool,
+    ) -> Result<(), Cancelled> {
         let shared = Shared {
             claims: Mutex::new(Claims {
                 next: 0,

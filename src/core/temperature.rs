@@ -4,14 +4,14 @@
 
 use crate::core::error::{check_range, Error};
 use crate::core::ranges::{self, Real};
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize};
 
 /// How η is chosen at iteration i.
 ///
 /// In JSON a trust region may leave out `decay` (1) and `epsilon_min` (ε):
 /// `{"trust_region": {"epsilon": 0.1}}` is the constant region `D_α ≤ 0.1`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", from = "Form")]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum Temperature {
     /// A fixed η.
     Fixed {
@@ -26,6 +26,7 @@ pub enum Temperature {
         decay: f64,
     },
     /// `D_α(ρ‖ρ₀) ≤ ε_i = max(ε aⁱ, ε_min)`, η optimised.
+    #[serde(deserialize_with = "trust_region_fields")]
     TrustRegion {
         /// ε of iteration 0.
         epsilon: f64,
@@ -111,40 +112,22 @@ impl Temperature {
     }
 }
 
-/// The JSON form: a trust region's `decay` and `epsilon_min` may be left out.
-#[derive(Deserialize)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
-enum Form {
-    Fixed {
-        eta: f64,
-    },
-    Schedule {
-        eta0: f64,
-        decay: f64,
-    },
-    TrustRegion {
+/// A trust region's fields from JSON, where `decay` (1) and `epsilon_min` (ε)
+/// may be left out.
+fn trust_region_fields<'de, D: Deserializer<'de>>(d: D) -> Result<(f64, f64, f64), D::Error> {
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Region {
         epsilon: f64,
         decay: Option<f64>,
         epsilon_min: Option<f64>,
-    },
-}
-
-impl From<Form> for Temperature {
-    fn from(f: Form) -> Temperature {
-        match f {
-            Form::Fixed { eta } => Temperature::Fixed { eta },
-            Form::Schedule { eta0, decay } => Temperature::Schedule { eta0, decay },
-            Form::TrustRegion {
-                epsilon,
-                decay,
-                epsilon_min,
-            } => Temperature::TrustRegion {
-                epsilon,
-                decay: decay.unwrap_or(1.0),
-                epsilon_min: epsilon_min.unwrap_or(epsilon),
-            },
-        }
     }
+    let r = Region::deserialize(d)?;
+    Ok((
+        r.epsilon,
+        r.decay.unwrap_or(1.0),
+        r.epsilon_min.unwrap_or(r.epsilon),
+    ))
 }
 
 #[cfg(test)]
@@ -171,6 +154,8 @@ mod tests {
     #[test]
     fn unknown_fields_and_a_floor_above_epsilon_are_refused() {
         let typo = r#"{"schedule": {"eta0": 1, "decay": 1, "typo": 1}}"#;
+        assert!(serde_json::from_str::<Temperature>(typo).is_err());
+        let typo = r#"{"trust_region": {"epsilon": 0.1, "typo": 1}}"#;
         assert!(serde_json::from_str::<Temperature>(typo).is_err());
         let t = Temperature::TrustRegion {
             epsilon: 0.1,

@@ -27,10 +27,22 @@ async function set(p, id, value) {
   await frames(p);
 }
 const frames = (p) => p.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+/** `open`, then `show`: the page at iteration 0. */
+async function shown(...args) {
+  const p = await open(...args);
+  await show(p);
+  return p;
+}
 /** Scrolls the view in (its charts draw when shown) and waits for iteration 0 from the worker. */
 async function show(p) {
   await p.$eval('#control', (el) => el.scrollIntoView());
   await p.waitForFunction(() => window.eppo.panels.control.frame() && !window.eppo.panels.control.busy(), null, { timeout: 20000 });
+  await frames(p);
+}
+/** Clicks Step `n` times and waits for the `n` iterations, drawn. */
+async function stepTimes(p, n) {
+  for (let i = 0; i < n; i++) await p.click('#cc-step');
+  await idle(p, n);
   await frames(p);
 }
 const idle = (p, n, timeout = 30000) => p.waitForFunction((k) => window.eppo.panels.control.history().length === k && !window.eppo.panels.control.busy(), n, { timeout });
@@ -50,8 +62,7 @@ after(async () => {
 });
 
 test('pendulum: 3 iterations in the worker update the curve and heat maps; the animation draws', async () => {
-  const p = await open();
-  await show(p);
+  const p = await shown();
   assert.equal(await p.$eval('#fig-cc-curve', (el) => el.dataset.points), '0');
   const value0 = await heatOf(p, 'fig-cc-value');
   const action0 = await heatOf(p, 'fig-cc-action');
@@ -71,9 +82,7 @@ test('pendulum: 3 iterations in the worker update the curve and heat maps; the a
     new PerformanceObserver((l) => { for (const e of l.getEntries()) window.ccLong.push(e.duration); }).observe({ type: 'longtask' });
   });
   const t0 = Date.now();
-  for (let i = 0; i < 3; i++) await p.click('#cc-step');
-  await idle(p, 3);
-  await frames(p);
+  await stepTimes(p, 3);
   const draws = await p.evaluate(() => {
     const t = performance.now();
     window.eppo.panels.control.redraw();
@@ -121,11 +130,8 @@ test('pendulum: 3 iterations in the worker update the curve and heat maps; the a
 });
 
 test('lqr1: J* and K* are drawn, kept curves and the 10-seed band belong to their task', async () => {
-  const p = await open('#ctask=lqr1');
-  await show(p);
-  for (let i = 0; i < 4; i++) await p.click('#cc-step');
-  await idle(p, 4);
-  await frames(p);
+  const p = await shown('#ctask=lqr1');
+  await stepTimes(p, 4);
   const opt = await p.evaluate(() => window.eppo.panels.control.optimum());
   assert.equal(opt.riccati_termination, 'converged');
   assert.ok(opt.optimal_average_reward < 0 && opt.optimal_gain.length === 1);
@@ -162,8 +168,7 @@ test('lqr1: J* and K* are drawn, kept curves and the 10-seed band belong to thei
 });
 
 test('play and pause from the keyboard; the 10-seed runs can be cancelled', async () => {
-  const p = await open('#ctask=pendulum');
-  await show(p);
+  const p = await shown('#ctask=pendulum');
   // Space with focus in the view plays its run (not the grid's) and pauses it.
   await p.focus('#cc-step');
   await p.keyboard.press(' ');
@@ -186,8 +191,7 @@ test('play and pause from the keyboard; the 10-seed runs can be cancelled', asyn
 });
 
 test('bad settings give a clear message', async () => {
-  const p = await open('#ctask=lqr1');
-  await show(p);
+  const p = await shown('#ctask=lqr1');
   await set(p, 'eta-number', '-1');
   assert.match(await p.textContent('#status'), /η must be finite, in \[1e-6, 1e6\]/);
   await set(p, 'cc-samples', '5');
@@ -210,11 +214,8 @@ test('bad settings give a clear message', async () => {
 test('an iteration whose critic did not converge is marked, and keeps the policy', async () => {
   // α = 100 at η = 1e-6 on lqr1: the dual overflows (not finite), then its Newton
   // decrement vanishes beside a large gradient (not converged either): the policy must stay.
-  const p = await open('#ctask=lqr1&alpha=100&ctemp=fixed&eta=0.000001');
-  await show(p);
-  for (let i = 0; i < 2; i++) await p.click('#cc-step');
-  await idle(p, 2);
-  await frames(p);
+  const p = await shown('#ctask=lqr1&alpha=100&ctemp=fixed&eta=0.000001');
+  await stepTimes(p, 2);
   const h = await p.evaluate(() => window.eppo.panels.control.history().map((it) => [it.critic_termination, it.policy_updated, it.actor.K[0]]));
   assert.ok(h.every(([t, u]) => t !== 'converged' && u === false), JSON.stringify(h));
   assert.equal(h[1][2], h[0][2], 'the gain did not move');
@@ -227,10 +228,8 @@ test('an iteration whose critic did not converge is marked, and keeps the policy
 });
 
 test('the URL replays the run: task, α, η, iteration, kept curves', async () => {
-  const p = await open('#ctask=lqr1&alpha=0.5&ctemp=fixed&eta=2');
-  await show(p);
-  for (let i = 0; i < 3; i++) await p.click('#cc-step');
-  await idle(p, 3);
+  const p = await shown('#ctask=lqr1&alpha=0.5&ctemp=fixed&eta=2');
+  await stepTimes(p, 3);
   await p.click('#cc-keep');
   await p.click('#share');
   await p.waitForTimeout(300);

@@ -4,9 +4,12 @@
 
 mod common;
 
-use common::{check_table, eppo, eppo_capped, floats, json, refused_capped, temp_dir, words};
+use common::{
+    check_printed, check_refused, eppo, eppo_capped, floats, json, refused_capped, temp_dir,
+    temp_file, words,
+};
 use eppo::experiment::sweep::MAX_GRID_BYTES;
-use serde_json::Value;
+use serde_json::{json, Value};
 
 const Q10: &str = "0.3,-1.2,1.5,0.1,-0.4,0.9,-2,0.5,1.1,-0.7";
 
@@ -105,58 +108,19 @@ fn mdp_cliffwalking_reaches_the_optimum_with_certificates() {
 
 /// Bad input to the bandit, regret and tabular commands: exit 2 and one
 /// `error:` line that contains the fragment.
-#[rustfmt::skip]
-const BAD_INPUT: &[(&str, i32, &str)] = &[
-    ("", 2, "no command given"),
-    ("frobnicate", 2, "unrecognized subcommand 'frobnicate'"),
-    ("divergence --alpha x --p 1 --q 1", 2, "invalid value 'x' for '--alpha <ALPHA>'"),
-    ("divergence --alpha 1 --p 0.5,0.5 --q 1", 2, "has 2 entries but q has 1"),
-    ("divergence --alpha nan --p 1 --q 1", 2, "alpha = NaN is not allowed"),
-    ("bandit-step --alpha 1 --eta 0 --q 1,2", 2, "eta = 0 is not allowed"),
-    ("bandit-step --alpha inf --eta 1 --q 1,2", 2, "alpha = inf is not allowed"),
-    ("bandit-step --alpha 1 --eta 1 --q ''", 2, "expected comma-separated numbers"),
-    ("bandit-step --alpha 1 --eta 1 --q 1,2 --pi0 0.9,0.9", 2, "entries sum to 1.8, not 1"),
-    ("bandit-step --alpha 1 --eta 1", 2, "required arguments were not provided"),
-    ("bandit-step --alpha 1 --eta 1 --q 1 --bogus 2", 2, "unexpected argument '--bogus'"),
-    ("bandit-step --alpha 1 --eta", 2, "a value is required for '--eta <ETA>'"),
-    ("bandit-run --alpha 1 --eta 1 --q 1,2", 2, "required arguments were not provided"),
-    ("bandit-run --alpha 1 --eta 1 --q 1,2 --iterations -3", 2, "invalid value '-3' for '--iterations"),
-    ("regret --ucb --alpha 1", 2, "'--ucb' cannot be used with '--alpha <ALPHA>'"),
-    ("regret", 2, "required arguments were not provided"),
-    ("regret --ucb --arms 1", 2, "arms = 1 is not allowed"),
-    ("regret --ucb --decay 2", 2, "decay = 2 is not allowed"),
-    ("env --name taxi", 2, "unknown environment 'taxi'"),
-    ("mdp --env chain", 2, "required arguments were not provided"),
-    ("mdp --env chain --alpha 1 --mode fast", 2, "invalid value 'fast' for '--mode <MODE>'"),
-    ("mdp --env chain --alpha 1 --epsilon 0.1 --eta0 2", 2, "cannot be used with '--eta0 <ETA0>'"),
-    ("mdp --env chain --alpha 1 --iterations 0", 2, "iterations = 0 is not allowed"),
-    ("mdp --env chain --alpha 1 --eta0 -1", 2, "eta0 = -1 is not allowed"),
-    ("mdp --env chain --alpha 1 --mode sampled --samples 2", 2, "samples = 2 is not allowed"),
-];
+const BAD_INPUT: &str = include_str!("cases/bad_input.txt");
 
 #[test]
 fn bad_input_exits_2_with_one_error_line_naming_the_problem() {
-    check_table(BAD_INPUT);
+    check_refused(BAD_INPUT);
 }
 
 /// `--help` exits 0 and prints the flags with their defaults.
-#[rustfmt::skip]
-const HELP: &[(&str, i32, &str)] = &[
-    ("divergence --help", 0, "--help"),
-    ("bandit-step --help", 0, "--help"),
-    ("bandit-run --help", 0, "--help"),
-    ("regret --help", 0, "--help"),
-    ("env --help", 0, "--help"),
-    ("mdp --help", 0, "--help"),
-    ("regret --help", 0, "[default: 400]"),
-    ("regret --help", 0, "[default: 0.8]"),
-    ("--help", 0, "bandit-run"),
-    ("--help", 0, "mdp"),
-];
+const HELP: &str = include_str!("cases/help.txt");
 
 #[test]
 fn help_exits_0_and_shows_the_defaults() {
-    check_table(HELP);
+    check_printed(HELP);
 }
 
 /// Cheap function-approximation settings (few samples and iterations).
@@ -172,14 +136,11 @@ fn fa(task: &str, extra: &[&str]) -> Value {
 #[test]
 fn env_prints_the_continuous_tasks() {
     let l = json(&["env", "--name", "lqr1"]);
-    for (k, v) in [
-        ("A", 0.9),
-        ("B", 1.0),
-        ("Q", 1.0),
-        ("R", 0.1),
-        ("noise_cov", 0.01),
-    ] {
-        assert_eq!(l[k].as_array().unwrap()[0].as_f64().unwrap(), v, "{k}");
+    for (k, v) in json!({"A": [0.9], "B": [1.0], "Q": [1.0], "R": [0.1], "noise_cov": [0.01]})
+        .as_object()
+        .unwrap()
+    {
+        assert_eq!(&l[k], v, "{k}");
     }
     // Scalar DARE: P = Q + A²P − (ABP)²/(R + B²P), J* = −PW.
     let p = l["riccati"]["p"][0].as_f64().unwrap();
@@ -292,29 +253,11 @@ fn fa_temperatures_and_tabular_tasks() {
 }
 
 /// Bad input to the function-approximation commands, as [`BAD_INPUT`].
-#[rustfmt::skip]
-const FA_BAD_INPUT: &[(&str, i32, &str)] = &[
-    ("fa", 2, "required arguments were not provided"),
-    ("fa --task cartpole", 2, "unknown task 'cartpole'"),
-    ("fa --task lqr1 --alpha nan", 2, "alpha = NaN is not allowed"),
-    ("fa --task lqr1 --alpha 1000", 2, "alpha = 1000 is not allowed"),
-    ("fa --task lqr1 --eta 1 --epsilon 0.1", 2, "'--eta <ETA>' cannot be used with '--epsilon <EPSILON>'"),
-    ("fa --task lqr1 --eta 1 --decay 0.9", 2, "'--eta <ETA>' cannot be used with '--decay <DECAY>'"),
-    ("fa --task lqr1 --eta 0", 2, "eta = 0 is not allowed"),
-    ("fa --task lqr1 --epsilon -1", 2, "epsilon = -1 is not allowed"),
-    ("fa --task lqr1 --samples 5", 2, "samples = 5 is not allowed"),
-    ("fa --task lqr1 --features 3", 2, "features = 3 is not allowed"),
-    ("fa --task pendulum --features 0", 2, "features = 0 is not allowed"),
-    ("fa --task pendulum --samples 1000000 --features 1000", 2, "function-approximation batch too large"),
-    ("fa --task pendulum --runs 1000 --iterations 10000", 2, "function approximation too large"),
-    ("fa --task lqr1 --runs -1", 2, "invalid value '-1' for '--runs <RUNS>'"),
-    ("fa --task lqr1 --threads 5000", 2, "threads = 5000 is not allowed"),
-    ("env --name cartpole", 2, "unknown environment 'cartpole'"),
-];
+const FA_BAD_INPUT: &str = include_str!("cases/fa_bad_input.txt");
 
 #[test]
 fn fa_bad_input_exits_2_with_one_error_line_naming_the_problem() {
-    check_table(FA_BAD_INPUT);
+    check_refused(FA_BAD_INPUT);
 }
 
 #[test]
@@ -338,18 +281,16 @@ fn outputs_are_identical_for_one_and_two_threads() {
 
 #[test]
 fn three_shards_make_the_unsharded_sweep() {
-    let dir = temp_dir("sweep");
-    let grid = dir.join("grid.json");
-    std::fs::write(
-        &grid,
+    let (dir, grid) = temp_file(
+        "sweep",
+        "grid.json",
         r#"{"alphas": [0.0, 1.0], "seeds": [1, 2],
             "regret": {"protocol": {"arms": 4, "horizon": 40, "runs": 3},
                        "schedules": [{"eta0": 1.0, "decay": 0.9}], "ucb": true},
             "policy_iteration": {"envs": ["chain"], "modes": ["exact"],
                        "temperatures": [{"schedule": {"eta0": 1.0, "decay": 1.0}}],
                        "iterations": 2, "runs": 1}}"#,
-    )
-    .unwrap();
+    );
     let g = grid.to_str().unwrap();
     let lines = |shard: &str, threads: &str| -> Vec<String> {
         let (code, out, err) =
@@ -381,37 +322,37 @@ fn sweep_refuses_a_grid_whose_cell_count_overflows() {
     // 7.4e6 α × 1e6 seeds × 2.5e6 schedules ≥ 2⁶⁴ cells, plus 1e6 UCB1 cells:
     // a count that wrapped would come out as 1e6 − 1, under the limit.
     let list = |entry: &str, n: usize| format!("[{}]", &entry.repeat(n)[1..]);
-    let dir = temp_dir("sweep-overflow");
-    let path = dir.join("grid.json");
     let grid = format!(
         r#"{{"alphas": {}, "seeds": {}, "regret": {{"ucb": true, "schedules": {}}}}}"#,
         list(",0", 7_400_000),
         list(",0", 1_000_000),
         list(",[1,1]", 2_500_000)
     );
-    std::fs::write(&path, grid).unwrap();
-    let e = refused_capped(&["sweep", "--grid", path.to_str().unwrap()]);
+    let e = refused_grid("sweep-overflow", &grid);
     assert!(
         e.contains("cells = 18446744073709552000 is not allowed")
             && e.contains("1000000 grid cells"),
         "{e}"
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn sweep_refuses_a_protocol_with_an_unknown_field() {
-    let dir = temp_dir("sweep-horizn");
-    let path = dir.join("grid.json");
-    std::fs::write(
-        &path,
+    let e = refused_grid(
+        "sweep-horizn",
         r#"{"alphas": [1], "seeds": [0],
             "regret": {"protocol": {"horizn": 10}, "schedules": [{"eta0": 1, "decay": 1}]}}"#,
-    )
-    .unwrap();
-    let e = refused_capped(&["sweep", "--grid", path.to_str().unwrap()]);
+    );
     assert!(e.contains("unknown field `horizn`"), "{e}");
+}
+
+/// The error line of `eppo sweep` on a grid file holding `grid` (in a fresh
+/// folder `name`, removed after).
+fn refused_grid(name: &str, grid: &str) -> String {
+    let (dir, path) = temp_file(name, "grid.json", grid);
+    let e = refused_capped(&["sweep", "--grid", path.to_str().unwrap()]);
     std::fs::remove_dir_all(&dir).unwrap();
+    e
 }
 
 #[test]
@@ -443,13 +384,11 @@ fn sweep_refuses_a_grid_file_larger_than_the_cap() {
 
 #[test]
 fn error_lines_escape_control_characters_and_bidirectional_overrides() {
-    let dir = temp_dir("sweep-escape");
-    let path = dir.join("grid\u{202e}.json");
-    std::fs::write(
-        &path,
+    let (dir, path) = temp_file(
+        "sweep-escape",
+        "grid\u{202e}.json",
         r#"{"alphas": [1], "seeds": [0], "\u001b[31m\u202e": 1}"#,
-    )
-    .unwrap();
+    );
     for (args, shown) in [
         (
             vec!["env", "--name", "\u{1b}[31mchain\u{202e}"],

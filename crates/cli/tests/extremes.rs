@@ -7,7 +7,7 @@
 mod common;
 
 use common::{
-    check_table, close, eppo, f, floats, ok_json, refused, refused_os, words, CERT_TOL, GAIN_TOL,
+    check_refused, close, eppo, f, floats, ok_json, refused, refused_os, words, CERT_TOL, GAIN_TOL,
     SIMPLEX_TOL,
 };
 use serde_json::Value;
@@ -15,31 +15,11 @@ use std::ffi::OsString;
 use std::process::Command;
 
 /// Refused before any work, each with the fragment its error line shows.
-#[rustfmt::skip]
-const OUT_OF_RANGE: &[(&str, i32, &str)] = &[
-    // Below the η range, refused by name.
-    ("bandit-step --alpha 2 --eta 1e-9 --q 0,1e7", 2, "eta"),
-    // Outside the α range, refused by name.
-    ("mdp --env cliffwalking --alpha -508.56 --epsilon 0.0097 --iterations 5", 2, "alpha"),
-    // Beyond f64::MAX: an error giving the size, not the null of +∞.
-    ("divergence --alpha 3 --p 1,0 --q 1e-200,1", 2, "too large"),
-    ("divergence --alpha 3 --p 1,0 --q 1e-200,1", 2, "1e399"),
-    // A trust-region step is budgeted as its inner solves: 9 runs × 10 000
-    // iterations at α = 50 are refused before they start.
-    ("mdp --env cliffwalking --alpha 50 --epsilon 1 --iterations 10000 --runs 9", 2, "policy iteration too large"),
-    // Over a budget: an error naming the limit, before any allocation.
-    ("regret --alpha 1 --runs 100000 --horizon 1000000", 2, "exceeds the limit"),
-    ("mdp --env frozenlake --alpha 1 --mode sampled --samples 10000000 --iterations 10000", 2, "exceeds the limit"),
-    // Flags are named as typed, not by their field names.
-    ("regret --ucb --update-every 0", 2, "update-every"),
-    // An unknown environment is called that, not an invalid MDP.
-    ("env --name taxi", 2, "unknown environment 'taxi'"),
-    ("mdp --env taxi --alpha 1", 2, "unknown environment 'taxi'"),
-];
+const OUT_OF_RANGE: &str = include_str!("cases/out_of_range.txt");
 
 #[test]
 fn out_of_range_inputs_are_refused_with_the_reason() {
-    check_table(OUT_OF_RANGE);
+    check_refused(OUT_OF_RANGE);
     assert!(!refused(&words("regret --ucb --update-every 0")).contains("update_every"));
     assert!(!refused(&words("env --name taxi")).contains("MDP"));
     let zeros = vec!["0"; 1000].join(",");

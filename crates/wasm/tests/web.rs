@@ -70,6 +70,15 @@ fn defaults(name: &str) -> JsValue {
     get(&wasm::catalog().unwrap(), &format!("defaults.{name}"))
 }
 
+/// The catalog's function-approximation defaults for `task`, made cheap:
+/// 200 samples, and `n` iterations and runs.
+fn cheap_fa(task: &str, n: u32) -> JsValue {
+    let d = defaults(&format!("function_approximation.{task}"));
+    let d = with(&d, "samples", 200.into());
+    let d = with(&d, "iterations", n.into());
+    with(&d, "runs", n.into())
+}
+
 #[wasm_bindgen_test]
 fn every_export_runs_its_catalog_defaults() {
     let cat = wasm::catalog().unwrap();
@@ -462,12 +471,7 @@ fn fuzzed_settings_never_trap() {
 /// pendulum's grids; bad settings throw readable errors.
 #[wasm_bindgen_test]
 fn function_approximation_round_trips() {
-    let cheap = |task: &str| {
-        let d = defaults(&format!("function_approximation.{task}"));
-        let d = with(&d, "samples", 200.into());
-        let d = with(&d, "iterations", 2.into());
-        with(&d, "runs", 2.into())
-    };
+    let cheap = |task: &str| cheap_fa(task, 2);
     let calls = std::rc::Rc::new(std::cell::Cell::new(0u32));
     let seen = calls.clone();
     let progress = Closure::<dyn FnMut(u32) -> bool>::new(move |_done: u32| {
@@ -551,12 +555,7 @@ fn function_approximation_round_trips() {
 /// off LQR.
 #[wasm_bindgen_test]
 fn fa_run_optimum_is_the_reports_certificate() {
-    let cheap = |task: &str| {
-        let d = defaults(&format!("function_approximation.{task}"));
-        let d = with(&d, "samples", 200.into());
-        let d = with(&d, "iterations", 1.into());
-        with(&d, "runs", 1.into())
-    };
+    let cheap = |task: &str| cheap_fa(task, 1);
     for (task, gain_len) in [("lqr1", 1), ("lqr2", 2)] {
         let report = wasm::fa_run(cheap(task), JsValue::UNDEFINED).unwrap();
         let o = wasm::FaRun::new(cheap(task)).unwrap().optimum().unwrap();

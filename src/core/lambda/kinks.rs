@@ -89,8 +89,6 @@ pub(super) struct Arm {
 pub(super) fn solve_kinks(p: &Problem, w: &mut [f64], out: &mut Lambda) -> Option<f64> {
     let Problem {
         base,
-        adv,
-        alpha,
         eta,
         c,
         amin,
@@ -108,7 +106,7 @@ pub(super) fn solve_kinks(p: &Problem, w: &mut [f64], out: &mut Lambda) -> Optio
         .iter_mut()
         .zip((0..base.len()).filter(|&i| base[i] > 0.0))
     {
-        *slot = (adv[i], i);
+        *slot = (p.adv[i], i);
     }
     // Ties by index (the kinks read only A; the order fixes the sums' rounding).
     sort_keyed(keyed);
@@ -311,12 +309,12 @@ pub(super) fn solve_kinks(p: &Problem, w: &mut [f64], out: &mut Lambda) -> Optio
         w[arm.i] = arm.b * r / sum;
         conj += arm.b * (r * (c_eta * ((arm.a - a_m) + d)) - 1.0);
     }
-    out.dual = out.lambda + eta * conj / alpha;
+    out.dual = out.lambda + eta * conj / p.alpha;
     if !out.dual.is_finite() {
         // x^{1/c} x overflows although g is finite: the terms in logarithms.
         write_ln_base(base, w);
         out.dual = finalize(w, p, out.lambda, None, &|i| {
-            near.psi(adv[i], t, d, ln_c_eta, c)
+            near.psi(p.adv[i], t, d, ln_c_eta, c)
         });
     }
     None

@@ -7,6 +7,7 @@
 use serde_json::Value;
 use std::ffi::OsString;
 use std::io::Read;
+use std::path::PathBuf;
 use std::process::{Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
@@ -150,20 +151,24 @@ pub fn refused_capped(args: &[&str]) -> String {
     one_error_line(&args, eppo_capped(args))
 }
 
-/// Checks a table of `(arguments, exit code, fragment)`: on 0 the fragment is
-/// in stdout, on 2 in the one `error:` line.
-pub fn check_table(rows: &[(&str, i32, &str)]) {
-    for &(line, code, fragment) in rows {
-        let args = words(line);
-        let shown = match code {
-            0 => {
-                let (got, out, err) = eppo(&args);
-                assert_eq!(got, 0, "{line}: {err}");
-                out
-            }
-            2 => refused(&args),
-            _ => unreachable!("a table expects exit 0 or 2"),
-        };
+/// The cases of a table file under `tests/cases`: one `arguments => fragment`
+/// a line; `#` starts a comment line.
+fn cases(table: &str) -> impl Iterator<Item = (&str, &str)> {
+    table
+        .lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
+        .map(|l| {
+            let (args, fragment) = l
+                .split_once("=>")
+                .unwrap_or_else(|| panic!("a case without '=>': {l:?}"));
+            (args.trim(), fragment.trim())
+        })
+}
+
+/// Every command of the table exits 2 with one `error:` line containing its fragment.
+pub fn check_refused(table: &str) {
+    for (line, fragment) in cases(table) {
+        let shown = refused(&words(line));
         assert!(
             shown.contains(fragment),
             "{line}: {fragment:?} not in {shown:.300}"
@@ -171,11 +176,31 @@ pub fn check_table(rows: &[(&str, i32, &str)]) {
     }
 }
 
+/// Every command of the table exits 0 and prints its fragment.
+pub fn check_printed(table: &str) {
+    for (line, fragment) in cases(table) {
+        let (code, out, err) = eppo(&words(line));
+        assert_eq!(code, 0, "{line}: {err}");
+        assert!(
+            out.contains(fragment),
+            "{line}: {fragment:?} not in {out:.300}"
+        );
+    }
+}
+
 /// A fresh temporary folder for one test.
-pub fn temp_dir(name: &str) -> std::path::PathBuf {
+pub fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("eppo-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir
+}
+
+/// A file `file` holding `contents` in a fresh [`temp_dir`] `name`: (the folder, the file).
+pub fn temp_file(name: &str, file: &str, contents: &str) -> (PathBuf, PathBuf) {
+    let dir = temp_dir(name);
+    let path = dir.join(file);
+    std::fs::write(&path, contents).unwrap();
+    (dir, path)
 }
 
 /// A printed number.
