@@ -227,7 +227,7 @@ impl Lqr {
             vec![0.01],
             1.0,
         )
-        .expect("valid")
+        .unwrap_or_else(|e| panic!("valid: {e}"))
     }
 
     /// `A = [[0.9, 0.2], [0, 0.9]]`, `B = [0, 1]ᵀ`, `Q = I`, `R = 0.1`,
@@ -244,7 +244,7 @@ impl Lqr {
             vec![0.01, 0.0, 0.0, 0.01],
             1.0,
         )
-        .expect("valid")
+        .unwrap_or_else(|e| panic!("valid: {e}"))
     }
 
     /// `(R + BᵀPB)⁻¹BᵀPA` and the right side of the DARE at P.

@@ -63,7 +63,8 @@ impl EnvName {
             EnvName::Cliffwalking => Grid::cliffwalking().build(),
             EnvName::Frozenlake => Grid::frozenlake().build(),
         }
-        .expect("the default environments are valid")
+        // Display, not Debug: the panic path keeps the error's Debug out of the wasm.
+        .unwrap_or_else(|e| panic!("the default environments are valid: {e}"))
     }
 
     /// The grid behind the environment (`None` for the chain).
