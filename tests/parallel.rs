@@ -178,6 +178,18 @@ fn regret_pieces_out_of_range_partial_or_of_another_horizon_are_errors() {
     let mut other = regret::CurveAccumulator::new(200);
     assert!(valid.fold(&mut other, &[]).is_err());
     assert!(regret::CurveAccumulator::from_parts(vec![0.0; 3], vec![0.0; 2], 1).is_err());
+    // Pieces and parts handed back by a caller: not finite, or a run count that
+    // would overflow when the piece's runs are added to it.
+    let mut nan = vec![0.0; 300];
+    nan[7] = f64::NAN;
+    assert!(valid.fold(&mut valid.accumulator(), &nan).is_err());
+    assert!(regret::CurveAccumulator::from_parts(vec![f64::NAN; 300], vec![0.0; 300], 1).is_err());
+    assert!(
+        regret::CurveAccumulator::from_parts(vec![0.0; 300], vec![f64::INFINITY; 300], 1).is_err()
+    );
+    let mut full =
+        regret::CurveAccumulator::from_parts(vec![0.0; 300], vec![0.0; 300], usize::MAX).unwrap();
+    assert!(valid.fold(&mut full, &[0.0; 300]).is_err());
 }
 
 #[wasm_bindgen_test(unsupported = test)]

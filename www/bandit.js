@@ -75,6 +75,16 @@ export function createBandit(ctx) {
     svg.addEventListener('pointerup', () => { arm = -1; sync(); });
   }
 
+  /** The run of `iterations` steps at α on `q`, or undefined with the reason in
+   * the status line: a λ solve that did not converge ends the trajectory early. */
+  const fullRun = (alpha, q) => guard('Bandit', () => {
+    const run = api.banditRun({ step: { alpha, eta: state.eta, q: Array.from(q) }, iterations: state.bandit.iterations });
+    if (run.termination !== 'converged') {
+      throw new Error(`at α = ${fmt(alpha)} the λ solve of step ${run.lambdas.length + 1} stopped without converging (${run.termination.replace(/_/g, ' ')}); no policy is shown`);
+    }
+    return run;
+  });
+
   /** Fig. 1 as small multiples: one row per α, iterations as columns, one SVG
    * sized so that its text stays ≥ 24 px when it fills a 1920×1080 slide. */
   let rowsKey = '';
@@ -91,7 +101,7 @@ export function createBandit(ctx) {
     // α matters only through the highlighted row, which is moved, not redrawn.
     const key = JSON.stringify([q, state.eta, state.bandit.iterations]);
     if (key === rowsKey) { markRow(); return; }
-    const runs = FIGURES.fig1Alphas.map((a) => guard('Bandit', () => api.banditRun({ step: { alpha: a, eta: state.eta, q: Array.from(q) }, iterations: state.bandit.iterations })));
+    const runs = FIGURES.fig1Alphas.map((a) => fullRun(a, q));
     if (runs.some((r) => !r)) return;
     rowsKey = key;
     const cols = [...FIG1_FIRST, state.bandit.iterations];
@@ -180,7 +190,7 @@ export function createBandit(ctx) {
     // Off screen, only the numbers (regime, λ) follow; the charts wait.
     const visible = ctx.shows('bandit');
     if (visible) drawRows(q);
-    const run = guard('Bandit', () => api.banditRun({ step: { alpha: state.alpha, eta: state.eta, q: Array.from(q) }, iterations: state.bandit.iterations }));
+    const run = fullRun(state.alpha, q);
     if (!run) return;
     panel.lastRun = run;
     const label = run.regimes[state.bandit.iterations];

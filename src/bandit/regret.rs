@@ -9,7 +9,7 @@
 //! of the seed, so every learner sees the same arms.
 
 use crate::bandit::improve_into;
-use crate::core::error::{Error, VectorReason};
+use crate::core::error::{check_finite_vec, Error, VectorReason};
 use crate::core::parallel::Execution;
 use crate::core::ranges::{self, product};
 use crate::numerics::fastmath;
@@ -262,12 +262,13 @@ impl ValidRegret {
     /// split of `0..runs` in run order gives the bits of [`Regret::run`].
     ///
     /// # Errors
-    /// An accumulator of another horizon, `flat` not whole runs, or more runs
-    /// than `runs` in all.
+    /// An accumulator of another horizon, `flat` not whole runs or not finite,
+    /// or more runs than `runs` in all.
     pub fn fold(&self, acc: &mut CurveAccumulator, flat: &[f64]) -> Result<(), Error> {
         let (horizon, runs) = (self.params.horizon, self.params.runs);
         acc.check_horizon(horizon)?;
-        if flat.len() % horizon != 0 || acc.runs + flat.len() / horizon > runs {
+        // Compared without adding: acc.runs comes from the caller (the page's workers).
+        if flat.len() % horizon != 0 || acc.runs > runs || flat.len() / horizon > runs - acc.runs {
             return Err(Error::Vector {
                 name: "runs",
                 reason: VectorReason::NotWholeRuns {
@@ -277,6 +278,9 @@ impl ValidRegret {
                     folded: acc.runs,
                 },
             });
+        }
+        if !flat.is_empty() {
+            check_finite_vec("runs", flat)?;
         }
         for c in flat.chunks_exact(horizon) {
             acc.push(c);
@@ -335,8 +339,10 @@ impl CurveAccumulator {
     /// [`Self::m2`] and [`Self::runs`] handed back (e.g. across a worker boundary).
     ///
     /// # Errors
-    /// `mean` and `m2` of different lengths.
+    /// `mean` or `m2` empty or not finite, or of different lengths.
     pub fn from_parts(mean: Vec<f64>, m2: Vec<f64>, runs: usize) -> Result<Self, Error> {
+        check_finite_vec("mean", &mean)?;
+        check_finite_vec("m2", &m2)?;
         if mean.len() != m2.len() {
             return Err(Error::Vector {
                 name: "m2",
@@ -467,9 +473,12 @@ impl Run {
             *slot = c;
             if let Learner::Alpha(alpha) = learner {
                 if (t + 1) % cfg.update_every == 0 {
-                    improve_into(&self.policy, &self.estimate, alpha, eta, &mut self.next);
-                    std::mem::swap(&mut self.policy, &mut self.next);
-                    cumulative(&self.policy, &mut self.cdf);
+                    // A step whose λ solve did not converge is not taken: the policy stays.
+                    let l = improve_into(&self.policy, &self.estimate, alpha, eta, &mut self.next);
+                    if l.termination.converged() {
+                        std::mem::swap(&mut self.policy, &mut self.next);
+                        cumulative(&self.policy, &mut self.cdf);
+                    }
                     // η is floored so that the schedule never leaves the λ solve's range.
                     eta = fastmath::max(eta * cfg.decay, ranges::SOLVE_ETA.min);
                 }

@@ -37,6 +37,15 @@ pub enum Temperature {
     },
 }
 
+/// Each variant's JSON tag and fields, for readers that look up the fields
+/// they know and so never see an unknown one (the wasm boundary checks a
+/// settings object's keys against these).
+pub const VARIANT_FIELDS: [(&str, &[&str]); 3] = [
+    ("fixed", &["eta"]),
+    ("schedule", &["eta0", "decay"]),
+    ("trust_region", &["epsilon", "decay", "epsilon_min"]),
+];
+
 /// What a [`Temperature`] asks of iteration i's solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Step {
@@ -149,6 +158,21 @@ mod tests {
         };
         assert_eq!(t.at(2), Step::Eta(0.25));
         assert_eq!(t.at(100), Step::Eta(ranges::ETA0.min));
+    }
+
+    #[test]
+    fn the_variant_fields_are_the_ones_json_accepts() {
+        for (tag, fields) in VARIANT_FIELDS {
+            let body: Vec<String> = fields.iter().map(|f| format!("\"{f}\": 0.5")).collect();
+            let all = format!("{{\"{tag}\": {{{}}}}}", body.join(", "));
+            assert!(serde_json::from_str::<Temperature>(&all).is_ok(), "{all}");
+            // The listed fields are accepted, and no other.
+            let extra = format!("{{\"{tag}\": {{{}, \"other\": 1}}}}", body.join(", "));
+            assert!(
+                serde_json::from_str::<Temperature>(&extra).is_err(),
+                "{extra}"
+            );
+        }
     }
 
     #[test]

@@ -9,6 +9,7 @@ use eppo::approx;
 use eppo::bandit::regret::{CurveAccumulator, ValidRegret};
 use eppo::core::error::SettingsReason;
 use eppo::core::parallel::Execution;
+use eppo::core::temperature::VARIANT_FIELDS;
 use eppo::experiment::{self, Arms, BanditRun, BanditStep, Divergence, Env, GeneratorCurve};
 use eppo::experiment::{PolicyIteration as Settings, Regret};
 use eppo::tabular::policy_iteration::Runner;
@@ -70,7 +71,33 @@ fn from_js<T: for<'de> Deserialize<'de>>(what: &'static str, v: JsValue) -> Resu
             experiment::known_keys(name, inner_keys.iter().map(String::as_str), fields)?;
         }
     }
+    if known.contains(&"temperature") {
+        check_temperature_keys(
+            &js_sys::Reflect::get(&v, &"temperature".into()).unwrap_or(JsValue::UNDEFINED),
+        )?;
+    }
     experiment::read(serde_wasm_bindgen::Deserializer::from(v))
+}
+
+/// The keys of a temperature's variant object (`{trust_region: {epsilon, …}}`)
+/// against the variant's fields; any other shape is left to serde's message.
+fn check_temperature_keys(t: &JsValue) -> Result<(), Error> {
+    if !t.is_object() || js_sys::Array::is_array(t) {
+        return Ok(());
+    }
+    let tags = keys(t);
+    let [tag] = tags.as_slice() else {
+        return Ok(());
+    };
+    let Some((_, fields)) = VARIANT_FIELDS.iter().find(|(name, _)| name == tag) else {
+        return Ok(());
+    };
+    let body = js_sys::Reflect::get(t, &tag.into()).unwrap_or(JsValue::UNDEFINED);
+    if body.is_object() && !js_sys::Array::is_array(&body) {
+        let path = format!("temperature.{tag}");
+        experiment::known_keys(&path, keys(&body).iter().map(String::as_str), fields)?;
+    }
+    Ok(())
 }
 
 /// The message of a thrown JS value.

@@ -146,6 +146,16 @@ fn bad_settings_throw_readable_errors() {
         wasm::bandit_run(js("{step: {alhpa: 0.5}, iterations: 2}")),
         "step: unknown setting 'alhpa'",
     );
+    // serde-wasm-bindgen reads the fields it knows only: a temperature's own
+    // keys are checked at the boundary, so a misspelt optional one is not ignored.
+    refuses(
+        "misspelt temperature field",
+        wasm::fa_run(
+            js("{task: 'lqr1', temperature: {trust_region: {epsilon: 0.1, decy: 0.5}}}"),
+            JsValue::UNDEFINED,
+        ),
+        "temperature.trust_region: unknown setting 'decy'",
+    );
     for (v, what) in [
         ("NaN", "NaN"),
         ("undefined", "nothing"),
