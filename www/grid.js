@@ -125,6 +125,7 @@ export function createGrid(ctx) {
     keptPending = 0;
     $('grid-progress').value = 0;
     ctx.setStatus(`Cancelled at iteration ${history().length}.`);
+    say.forget(); // the next draw's idle line must not replace it
   };
   /** The iterations shown, for tests and the presenter. */
   panel.history = () => history().slice(0, run.shown());
@@ -148,7 +149,7 @@ export function createGrid(ctx) {
       store.update({ grid: { [k]: r.value } });
     });
   }
-  $('speed').addEventListener('input', () => { store.update({ grid: { speed: Number($('speed').value) } }); $('speed-out').textContent = `${state.grid.speed}/s`; });
+  $('speed').addEventListener('input', () => { store.record({ grid: { speed: Number($('speed').value) } }); $('speed-out').textContent = `${state.grid.speed}/s`; });
   bindButtons(panel, { play: $('play'), step: $('step'), reset: $('reset'), cancel: $('grid-cancel') });
   $('keep-curve').addEventListener('click', () => {
     const h = panel.history();
@@ -416,7 +417,7 @@ export function createGrid(ctx) {
     if (!view) return;
     const n = run.shown();
     // The iteration reached is part of the link.
-    if (state.grid.iteration !== run.wanted && !run.computing()) store.record({ grid: { iteration: n } });
+    if (state.grid.iteration !== n && !run.computing()) store.record({ grid: { iteration: n } });
     const last = history()[n - 1];
     const set = (id, v) => { $(id).textContent = v; };
     set('grid-iteration', n);

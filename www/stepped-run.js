@@ -214,19 +214,22 @@ export function createSteppedRun({
  * computes, `warn(n, text)` once per iteration reached (a later message, an
  * error or Cancelled, stays), and `idle(text)` after either, once. `forget()`:
  * the line shows someone else's message now (an error), which idle must not replace;
- * `failed(text)` shows the run's own error so.
+ * `failed(text)` shows the run's own error, which neither warn nor idle replaces
+ * until the next `busy`.
  */
 export function runStatus(setStatus) {
   let said = false;
   let warnedAt = -1;
+  let failed = false;
   return {
     busy(text) {
       setStatus(text, 'busy');
       said = true;
       warnedAt = -1;
+      failed = false;
     },
     warn(n, text) {
-      if (warnedAt === n) return;
+      if (failed || warnedAt === n) return;
       warnedAt = n;
       setStatus(text, 'warn');
       said = true;
@@ -241,6 +244,7 @@ export function runStatus(setStatus) {
     failed(text) {
       setStatus(text, 'error');
       said = false;
+      failed = true;
     },
   };
 }

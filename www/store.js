@@ -1,6 +1,6 @@
 // The page's one state, grouped by view, and what the catalog says of it.
 // The defaults, the paper's presets, the ranges and the constants the views
-// draw with come from the wasm module's catalog() (src/settings.rs):
+// draw with come from the wasm module's catalog() (src/experiment/catalog.rs):
 // loadCatalog() fills the objects below, which main.js calls once after
 // init(), before anything reads them. The URL codec is www/url.js.
 //
@@ -57,7 +57,7 @@ export function loadCatalog(cat) {
     regret: { alphas: p.fig2.alphas.join(','), ucb: p.fig2.ucb, ...regret(r), seed: r.seed, done: false },
     grid: {
       env: pi.env.name, mode: pi.mode, temperature: 'schedule', ...ENV_PRESETS[pi.env.name], epsilon: p.epsilon,
-      // sampled-mode policy fit: 'proximal' or 'ml' (src/policy_iteration.rs Fit)
+      // sampled-mode policy fit: 'proximal' or 'ml' (src/tabular/policy_iteration.rs Fit)
       fit: pi.fit, seed: pi.seed, speed: 20, map: null, rewards: '', iteration: 0,
       // kept learning curves as JSON [{l: label, s: spec, n: iterations, r: runs}], recomputed on open
       kept: '',

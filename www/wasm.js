@@ -25,7 +25,7 @@ export async function loadSolver() {
   } else {
     const url = new URL('../pkg/eppo_bg.wasm', import.meta.url);
     const res = await fetch(url);
-    if (!res.ok) throw new Error(`${url.pathname}: HTTP ${res.status} (build it with wasm-pack build --target web --release)`);
+    if (!res.ok) throw new Error(`${url.pathname}: HTTP ${res.status} (build it with scripts/pkg.sh)`);
     compiled = await WebAssembly.compileStreaming(res);
   }
   await init({ module_or_path: compiled });

@@ -107,20 +107,6 @@ impl Default for Settings {
     }
 }
 
-/// The ranges [`Settings::check`] enforces (as tuples, for readers of the
-/// old names; the named ranges are in [`crate::core::ranges`]).
-pub const SAMPLES_RANGE: (usize, usize) = (
-    ranges::FA_SAMPLES.min as usize,
-    ranges::FA_SAMPLES.max as usize,
-);
-/// Iterations per run.
-pub const ITERATIONS_RANGE: (usize, usize) = (
-    ranges::ITERATIONS.min as usize,
-    ranges::ITERATIONS.max as usize,
-);
-/// Independent runs.
-pub const RUNS_RANGE: (usize, usize) = (ranges::RUNS.min as usize, ranges::RUNS.max as usize);
-
 impl Settings {
     /// The published defaults of a task (the settings the tests certify).
     pub fn for_task(task: TaskName) -> Settings {

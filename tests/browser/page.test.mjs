@@ -358,7 +358,7 @@ test('the Fig. 1 and Fig. 4 presets produce the paper\'s rows and curves without
   const rows = JSON.parse(await p.$eval('#fig-bandit-rows', (el) => el.dataset.rows));
   assert.deepEqual(rows.map((r) => r.alpha), [-50, -10, -1, 0, 0.5, 1, 2, 10, 50]);
   for (const r of rows) assert.equal(r.policies.length, 5, `α ${r.alpha}: columns π1–π4 and a later one`);
-  // The solver's labels at the later iteration (10), as the paper's rows read (src/bandit.rs regime()).
+  // The solver's labels at the later iteration (10), as the paper's rows read (src/bandit/mod.rs regime()).
   assert.deepEqual(rows.map((r) => r.regime), [
     'ε-greedy-like', 'ε-greedy-like', 'value-weighted', 'value-weighted', 'value-weighted',
     'value-weighted', 'value-weighted', 'ε-elimination-like', 'ε-elimination-like']);

@@ -1,5 +1,5 @@
 // The page's store and codec under Node, loaded from the real catalog of the
-// wasm package (needs pkg/: wasm-pack build --target web).
+// wasm package (needs pkg/: scripts/pkg.sh).
 import fs from 'node:fs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';

@@ -147,4 +147,12 @@ test('the status line says busy, warns once per iteration, and says idle once af
   say.forget();
   say.idle('idle 2');
   assert.deepEqual(said, ['busy: busy 1', 'warn: warn 1', 'info: idle 1', 'busy: busy 2']);
+  // The run's own error stays until it computes again.
+  said.length = 0;
+  say.failed('failed 2');
+  say.warn(2, 'warn 2');
+  say.idle('idle 2');
+  say.busy('busy 3');
+  say.warn(3, 'warn 3');
+  assert.deepEqual(said, ['error: failed 2', 'busy: busy 3', 'warn: warn 3']);
 });

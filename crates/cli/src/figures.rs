@@ -203,10 +203,6 @@ const COLORS: [RGBColor; 8] = [
     RGBColor(227, 119, 194),
 ];
 
-fn out_err<E: std::fmt::Display>(e: E) -> Error {
-    Error::output(e)
-}
-
 type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 /// Draws one figure from the data.
 type Draw = fn(&Figures, &Area) -> Result<(), Error>;
@@ -237,9 +233,9 @@ pub fn write(f: &Figures, dir: &Path) -> Result<Vec<PathBuf>, Error> {
         let path = dir.join(name);
         {
             let root = SVGBackend::new(&path, size).into_drawing_area();
-            root.fill(&WHITE).map_err(out_err)?;
+            root.fill(&WHITE).map_err(Error::output)?;
             draw(f, &root)?;
-            root.present().map_err(out_err)?;
+            root.present().map_err(Error::output)?;
         }
         paths.push(path);
     }
@@ -280,7 +276,7 @@ fn draw_fig1(f: &Figures, root: &Area) -> Result<(), Error> {
             .x_label_area_size(22)
             .y_label_area_size(42)
             .build_cartesian_2d(-0.5f64..9.5f64, 0f64..ymax)
-            .map_err(out_err)?;
+            .map_err(Error::output)?;
         chart
             .configure_mesh()
             .disable_x_mesh()
@@ -290,7 +286,7 @@ fn draw_fig1(f: &Figures, root: &Area) -> Result<(), Error> {
             .x_label_formatter(&|x| format!("{:.0}", x))
             .label_style(("sans-serif", 13))
             .draw()
-            .map_err(out_err)?;
+            .map_err(Error::output)?;
         let color = if col == 4 { COLORS[1] } else { COLORS[0] };
         chart
             .draw_series(p.iter().enumerate().map(|(a, &v)| {
@@ -299,7 +295,7 @@ fn draw_fig1(f: &Figures, root: &Area) -> Result<(), Error> {
                     color.filled(),
                 )
             }))
-            .map_err(out_err)?;
+            .map_err(Error::output)?;
     }
     Ok(())
 }
@@ -341,17 +337,17 @@ fn band_and_line<DB: DrawingBackend>(
     );
     chart
         .draw_series(std::iter::once(Polygon::new(poly, color.mix(0.18))))
-        .map_err(out_err)?;
+        .map_err(Error::output)?;
     let pts: Vec<(f64, f64)> = xs.zip(mean.iter().copied()).collect();
     let style = color.stroke_width(3);
     let series = if dashed {
         chart
             .draw_series(DashedLineSeries::new(pts, 10, 6, style))
-            .map_err(out_err)?
+            .map_err(Error::output)?
     } else {
         chart
             .draw_series(LineSeries::new(pts, style))
-            .map_err(out_err)?
+            .map_err(Error::output)?
     };
     series
         .label(label)
@@ -369,7 +365,9 @@ fn titled_grid<'b>(
     size: i32,
     grid: (usize, usize),
 ) -> Result<Vec<Area<'b>>, Error> {
-    let root = root.titled(title, ("sans-serif", size)).map_err(out_err)?;
+    let root = root
+        .titled(title, ("sans-serif", size))
+        .map_err(Error::output)?;
     Ok(root.split_evenly(grid))
 }
 
@@ -417,7 +415,7 @@ fn titled_chart<'a, 'b>(
         .x_label_area_size(look.x_area)
         .y_label_area_size(look.y_area)
         .build_cartesian_2d(x, y)
-        .map_err(out_err)?;
+        .map_err(Error::output)?;
     chart
         .configure_mesh()
         .light_line_style(RGBColor(238, 238, 238))
@@ -426,7 +424,7 @@ fn titled_chart<'a, 'b>(
         .label_style(("sans-serif", look.labels))
         .axis_desc_style(("sans-serif", look.descs))
         .draw()
-        .map_err(out_err)?;
+        .map_err(Error::output)?;
     Ok(chart)
 }
 
@@ -443,7 +441,7 @@ fn legend<'a, 'b: 'a>(
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()
-        .map_err(out_err)
+        .map_err(Error::output)
 }
 
 fn draw_fig2(f: &Figures, root: &Area) -> Result<(), Error> {
@@ -519,7 +517,7 @@ fn draw_fig3(f: &Figures, root: &Area) -> Result<(), Error> {
             .collect();
         chart
             .draw_series(LineSeries::new(pts.clone(), color.stroke_width(3)))
-            .map_err(out_err)?
+            .map_err(Error::output)?
             .label(format!("n = {h} (dashed: UCB1)"))
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
@@ -534,10 +532,10 @@ fn draw_fig3(f: &Figures, root: &Area) -> Result<(), Error> {
                     color.stroke_width(2),
                 )
             }))
-            .map_err(out_err)?;
+            .map_err(Error::output)?;
         chart
             .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
-            .map_err(out_err)?;
+            .map_err(Error::output)?;
         let u = f.ucb.mean[h - 1];
         chart
             .draw_series(DashedLineSeries::new(
@@ -546,7 +544,7 @@ fn draw_fig3(f: &Figures, root: &Area) -> Result<(), Error> {
                 6,
                 color.stroke_width(2),
             ))
-            .map_err(out_err)?;
+            .map_err(Error::output)?;
     }
     legend(&mut chart, SeriesLabelPosition::UpperMiddle, 18)?;
     Ok(())
@@ -587,7 +585,7 @@ fn draw_fig4(f: &Figures, root: &Area) -> Result<(), Error> {
                 6,
                 BLACK.stroke_width(2),
             ))
-            .map_err(out_err)?
+            .map_err(Error::output)?
             .label(format!("optimum {opt:.4}"))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(2)));
         legend(&mut chart, SeriesLabelPosition::LowerRight, 16)?;
@@ -643,14 +641,14 @@ fn draw_fig5(f: &Figures, root: &Area) -> Result<(), Error> {
                 .collect();
             chart
                 .draw_series(std::iter::once(Polygon::new(band, COLORS[i].mix(0.15))))
-                .map_err(out_err)?;
+                .map_err(Error::output)?;
             let color = COLORS[i];
             chart
                 .draw_series(LineSeries::new(
                     pts.iter().map(|&(x, m, _)| (x, clip(m))),
                     color.stroke_width(2),
                 ))
-                .map_err(out_err)?
+                .map_err(Error::output)?
                 .label(alpha_label(a))
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(2))
@@ -664,7 +662,7 @@ fn draw_fig5(f: &Figures, root: &Area) -> Result<(), Error> {
                     6,
                     BLACK.stroke_width(2),
                 ))
-                .map_err(out_err)?
+                .map_err(Error::output)?
                 .label("J* (Riccati)")
                 .legend(|(x, y)| {
                     PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(2))
@@ -700,7 +698,7 @@ fn draw_fig_a1(_: &Figures, root: &Area) -> Result<(), Error> {
     });
     chart
         .draw_series(LineSeries::new(curve, BLACK.stroke_width(2)))
-        .map_err(out_err)?;
+        .map_err(Error::output)?;
     let named = [
         (-1.0, "Neyman χ²"),
         (0.0, "reverse KL"),
@@ -720,7 +718,7 @@ fn draw_fig_a1(_: &Figures, root: &Area) -> Result<(), Error> {
                         ("sans-serif", 20),
                     ),
             ))
-            .map_err(out_err)?;
+            .map_err(Error::output)?;
     }
     Ok(())
 }

@@ -228,12 +228,6 @@ pub fn regret_runs(
 ) -> Result<Vec<f64>, JsError> {
     let s: Regret = from_js("regretRuns", settings)?;
     let (start, end) = (run_index("start", start)?, run_index("end", end)?);
-    if start > end {
-        return Err(Error::settings(SettingsReason::Rule(
-            "regretRuns: start must not exceed end",
-        ))
-        .into());
-    }
     let valid = s.check()?;
     let runs = with_progress(&progress, |exec| valid.runs(start..end, exec))?;
     Ok(runs.concat())
