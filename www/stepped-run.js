@@ -22,11 +22,13 @@ const RESTART_MS = 150;
  * of everything to redraw, `onPlaying(on)` of play and pause,
  * `onError(message)` of a failed run, and `rerender()` is called for a
  * restart that `follow` held back. `spawn()` makes a worker with the solver
- * (www/wasm.js's; the tests pass their own).
+ * (www/wasm.js's) and `now()` reads the clock of `follow`'s throttle; the
+ * tests pass their own.
  */
 export function createSteppedRun({
   start, stepTo, limit, keep = (m) => m.it, pace = null, initial = false,
   onChange, onPlaying = () => {}, onError, rerender = () => {}, spawn = newWorker,
+  now = () => performance.now(),
 }) {
   let key = ''; // the settings the iterations belong to
   let history = []; // what `keep` kept of each iteration computed for `key`
@@ -197,12 +199,12 @@ export function createSteppedRun({
     follow(k, restartFor) {
       if (k === key) return false;
       clearTimeout(pendingRestart);
-      const wait = lastRestart + RESTART_MS - performance.now();
+      const wait = lastRestart + RESTART_MS - now();
       if (key && wait > 0) {
         pendingRestart = setTimeout(rerender, wait);
         return true;
       }
-      lastRestart = performance.now();
+      lastRestart = now();
       restartFor(key);
       return true;
     },

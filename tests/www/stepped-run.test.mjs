@@ -120,16 +120,20 @@ test('a worker\'s error stops the run, keeps what it computed, says why once, an
 });
 
 test('follow restarts for new settings at most once per 150 ms, and the last settings always get their run', async () => {
-  const { run, heard } = setup();
+  // A clock of the test's own: a loaded machine cannot stretch the 150 ms.
+  let clock = 1000;
+  const { run, heard } = setup({ now: () => clock });
   const restarts = [];
   const follow = (k) => run.follow(k, (before) => { restarts.push([before, k]); run.restart(k, 0); });
   assert.equal(follow('a'), true);
   assert.equal(follow('a'), false, 'the same settings: nothing to do');
+  clock += 100;
   assert.equal(follow('b'), true);
   assert.equal(follow('c'), true);
   assert.deepEqual(restarts, [['', 'a']], 'held back');
   await until(() => heard.rerenders > 0);
   assert.equal(heard.rerenders, 1, 'one rerender for the changes held back');
+  clock += 50;
   follow('c');
   assert.deepEqual(restarts, [['', 'a'], ['a', 'c']]);
 });
