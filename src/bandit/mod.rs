@@ -5,6 +5,7 @@
 
 #![deny(clippy::float_cmp)]
 
+pub mod baselines;
 pub mod regret;
 
 use crate::core::error::{check_distribution, check_finite_vec, check_same_len, Error};
