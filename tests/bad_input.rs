@@ -1,5 +1,6 @@
 //! Bad input: each case asserts its error, natively and under Node.
 
+use eppo::bandit::learner::LearnerName;
 use eppo::bandit::regret::Regret;
 use eppo::bandit::{improve, iterate};
 use eppo::core::divergence::divergence;
@@ -86,14 +87,11 @@ fn divergence_rejects_bad_input() {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn regret_rejects_bad_config() {
-    let d = Regret {
-        alpha: None,
-        ..Regret::default()
-    };
+    let d = Regret::default();
     let cases = [
         (
             Regret {
-                arms: 1,
+                arms: Some(1),
                 ..d.clone()
             },
             "arms",
@@ -107,7 +105,7 @@ fn regret_rejects_bad_config() {
         ),
         (
             Regret {
-                runs: 0,
+                runs: Some(0),
                 ..d.clone()
             },
             "runs",
@@ -142,21 +140,21 @@ fn regret_rejects_bad_config() {
         ),
         (
             Regret {
-                noise: -1.0,
+                noise: Some(-1.0),
                 ..d.clone()
             },
             "noise",
         ),
         (
             Regret {
-                noise: f64::INFINITY,
+                noise: Some(f64::INFINITY),
                 ..d.clone()
             },
             "noise",
         ),
         (
             Regret {
-                runs: 100_000,
+                runs: Some(100_000),
                 horizon: 100_000,
                 ..d.clone()
             },
@@ -172,10 +170,43 @@ fn regret_rejects_bad_config() {
     }
     let nan = Regret {
         alpha: Some(f64::NAN),
-        ..d
+        ..d.clone()
     };
     let e = nan.check().unwrap_err();
     assert!(matches!(e, Error::Parameter { name: "alpha", .. }), "{e}");
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn regret_refuses_a_baselines_option_out_of_range_or_of_another_learner() {
+    let with = |learner, f: fn(&mut Regret)| {
+        let mut r = Regret::with_learner(learner, 10, 0);
+        f(&mut r);
+        r.check().unwrap_err().to_string()
+    };
+    use LearnerName::*;
+    let e = with(EpsilonGreedy, |r| r.epsilon = Some(1.5));
+    assert!(e.contains("epsilon") && e.contains("[0, 1]"), "{e}");
+    let e = with(Softmax, |r| r.tau = Some(0.0));
+    assert!(e.contains("tau"), "{e}");
+    let e = with(Thompson, |r| r.prior_sd = Some(-1.0));
+    assert!(e.contains("prior_sd"), "{e}");
+    let e = with(Exp3, |r| r.reward_bound = Some(f64::NAN));
+    assert!(e.contains("reward_bound"), "{e}");
+    let e = with(Thompson, |r| r.tau = Some(0.5));
+    assert!(e.contains("tau") && e.contains("thompson") && e.contains("prior_mean, prior_sd"), "{e}");
+    let e = with(EpsilonGreedy, |r| {
+        r.epsilon = Some(0.1);
+        r.epsilon_c = Some(5.0);
+    });
+    assert!(e.contains("epsilon_c"), "{e}");
+    let e = with(Alpha, |r| r.alpha = None);
+    assert!(e.contains("alpha"), "{e}");
+    let e = with(KlUcb, |r| {
+        r.runs = Some(10_000);
+        r.horizon = 10_000;
+        r.arms = Some(1000);
+    });
+    assert!(e.contains("runs × horizon × arms"), "{e}");
 }
 
 /// The library's functions accept the ranges the CLI and the page accept:

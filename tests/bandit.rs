@@ -261,7 +261,7 @@ fn regret_is_reproducible_and_ucb_is_sublinear() {
         s.run(&mut Execution::new()).unwrap().curve
     };
     let cfg = Regret {
-        runs: 40,
+        runs: Some(40),
         seed: 7,
         ..Regret::default()
     };

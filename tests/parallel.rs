@@ -2,7 +2,8 @@
 //! digests that are the same natively and in wasm.
 
 use eppo::approx::{Runner, Settings, TaskName};
-use eppo::bandit::regret::{self, Curve, Learner, Regret};
+use eppo::bandit::learner::LearnerName;
+use eppo::bandit::regret::{self, Curve, Regret};
 use eppo::core::parallel::Execution;
 use eppo::experiment::{ModeName, PolicyIteration};
 use eppo::tabular::envs::EnvName;
@@ -25,20 +26,20 @@ fn digest(xs: &[f64]) -> u64 {
 
 fn small_regret() -> Regret {
     Regret {
-        runs: 24,
+        runs: Some(24),
         horizon: 300,
         seed: 7,
         ..Regret::default()
     }
 }
 
+/// A learner: its name and, for the α learner, its α.
+type Learner = (LearnerName, Option<f64>);
+
 /// The settings `cfg` with learner `l`.
-fn learning(cfg: &Regret, l: Learner) -> Regret {
-    let alpha = match l {
-        Learner::Alpha(a) => Some(a),
-        Learner::Ucb => None,
-    };
+fn learning(cfg: &Regret, (name, alpha): Learner) -> Regret {
     Regret {
+        learner: Some(name),
         alpha,
         ..cfg.clone()
     }
@@ -50,11 +51,21 @@ fn curve(cfg: &Regret, l: Learner, threads: usize) -> Curve {
     learning(cfg, l).run(exec).unwrap().curve
 }
 
-const LEARNERS: [Learner; 4] = [
-    Learner::Alpha(0.5),
-    Learner::Alpha(-2.0),
-    Learner::Alpha(10.0),
-    Learner::Ucb,
+const ALPHA_05: Learner = (LearnerName::Alpha, Some(0.5));
+const UCB: Learner = (LearnerName::Ucb, None);
+
+/// The α learners and UCB1 first, as their digests were pinned before the baselines.
+const LEARNERS: [Learner; 10] = [
+    ALPHA_05,
+    (LearnerName::Alpha, Some(-2.0)),
+    (LearnerName::Alpha, Some(10.0)),
+    UCB,
+    (LearnerName::Thompson, None),
+    (LearnerName::EpsilonGreedy, None),
+    (LearnerName::Exp3, None),
+    (LearnerName::TsallisInf, None),
+    (LearnerName::KlUcb, None),
+    (LearnerName::Softmax, None),
 ];
 
 /// 5 runs of 6 iterations.
@@ -109,6 +120,8 @@ fn regret_curves_are_bit_identical_for_one_two_and_four_threads() {
                 digest(&many.ci95),
                 "{l:?}, {threads} threads"
             );
+            assert_eq!(one.average_reward, many.average_reward, "{l:?}");
+            assert_eq!(one.optimal_action, many.optimal_action, "{l:?}");
         }
     }
 }
@@ -122,23 +135,24 @@ fn flat_runs(cfg: &Regret, l: Learner, range: std::ops::Range<usize>) -> Vec<f64
 #[wasm_bindgen_test(unsupported = test)]
 fn regret_pieces_of_any_split_folded_in_run_order_give_the_bits_of_one_call() {
     let cfg = small_regret();
+    let n = cfg.runs.unwrap();
     // Every split below: one piece, empty pieces, one run each, and random cuts.
     let mut splits = vec![
-        vec![0, cfg.runs],
-        vec![0, 5, 5, 17, cfg.runs],
-        (0..=cfg.runs).collect::<Vec<_>>(),
+        vec![0, n],
+        vec![0, 5, 5, 17, n],
+        (0..=n).collect::<Vec<_>>(),
     ];
     let mut x: u64 = 1;
     for _ in 0..4 {
-        let mut cuts = vec![0, cfg.runs];
+        let mut cuts = vec![0, n];
         for _ in 0..5 {
             x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
-            cuts.push((x >> 33) as usize % (cfg.runs + 1));
+            cuts.push((x >> 33) as usize % (n + 1));
         }
         cuts.sort_unstable();
         splits.push(cuts);
     }
-    for l in [Learner::Alpha(0.5), Learner::Ucb] {
+    for l in [ALPHA_05, UCB, (LearnerName::TsallisInf, None)] {
         let whole = curve(&cfg, l, 1);
         let valid = learning(&cfg, l).check().unwrap();
         for cuts in &splits {
@@ -146,13 +160,21 @@ fn regret_pieces_of_any_split_folded_in_run_order_give_the_bits_of_one_call() {
             for w in cuts.windows(2) {
                 let flat = flat_runs(&cfg, l, w[0]..w[1]);
                 // Across a worker boundary the state travels as its parts.
-                let (mean, m2, runs) = (acc.mean().to_vec(), acc.m2().to_vec(), acc.runs());
-                acc = regret::CurveAccumulator::from_parts(mean, m2, runs).unwrap();
+                acc = regret::CurveAccumulator::from_parts(
+                    acc.mean().to_vec(),
+                    acc.m2().to_vec(),
+                    acc.reward().to_vec(),
+                    acc.optimal().to_vec(),
+                    acc.runs(),
+                )
+                .unwrap();
                 valid.fold(&mut acc, &flat).unwrap();
             }
             let merged = valid.finish(acc).unwrap();
             assert_eq!(digest(&whole.mean), digest(&merged.mean), "{l:?}, {cuts:?}");
             assert_eq!(digest(&whole.ci95), digest(&merged.ci95), "{l:?}, {cuts:?}");
+            assert_eq!(whole.average_reward, merged.average_reward, "{l:?}, {cuts:?}");
+            assert_eq!(whole.optimal_action, merged.optimal_action, "{l:?}, {cuts:?}");
         }
     }
 }
@@ -160,41 +182,45 @@ fn regret_pieces_of_any_split_folded_in_run_order_give_the_bits_of_one_call() {
 #[wasm_bindgen_test(unsupported = test)]
 fn regret_pieces_out_of_range_partial_or_of_another_horizon_are_errors() {
     let cfg = small_regret();
-    let l = Learner::Ucb;
+    let l = UCB;
     let valid = learning(&cfg, l).check().unwrap();
     let exec = &mut Execution::new();
     assert!(valid.runs(20..25, exec).is_err());
     #[allow(clippy::reversed_empty_ranges)]
     let backwards = 5..3;
     assert!(valid.runs(backwards, exec).is_err());
-    assert!(learning(&cfg, Learner::Alpha(f64::NAN)).check().is_err());
+    assert!(learning(&cfg, (LearnerName::Alpha, Some(f64::NAN))).check().is_err());
     let mut acc = valid.accumulator();
     // Not whole runs; more runs than the experiment has.
-    assert!(valid.fold(&mut acc, &[0.0; 301]).is_err());
-    assert!(valid.fold(&mut acc, &vec![0.0; 25 * 300]).is_err());
+    assert!(valid.fold(&mut acc, &[0.0; 901]).is_err());
+    assert!(valid.fold(&mut acc, &vec![0.0; 25 * 900]).is_err());
     assert_eq!(acc.runs(), 0, "a refused piece folds nothing");
     valid.fold(&mut acc, &flat_runs(&cfg, l, 0..3)).unwrap();
     assert!(valid.finish(acc.clone()).is_err(), "runs missing");
     let mut other = regret::CurveAccumulator::new(200);
     assert!(valid.fold(&mut other, &[]).is_err());
-    assert!(regret::CurveAccumulator::from_parts(vec![0.0; 3], vec![0.0; 2], 1).is_err());
+    let parts = |mean: Vec<f64>, m2: Vec<f64>, runs| {
+        let n = mean.len();
+        regret::CurveAccumulator::from_parts(mean, m2, vec![0.0; n], vec![0.0; n], runs)
+    };
+    assert!(parts(vec![0.0; 3], vec![0.0; 2], 1).is_err());
+    assert!(parts(vec![0.0; 3], vec![0.0, -1.0, 0.0], 1).is_err(), "a negative sum of squares");
+    let short = regret::CurveAccumulator::from_parts(vec![0.0; 3], vec![0.0; 3], vec![0.0; 2], vec![0.0; 3], 1);
+    assert!(short.is_err());
     // Pieces and parts handed back by a caller: not finite, or a run count that
     // would overflow when the piece's runs are added to it.
-    let mut nan = vec![0.0; 300];
-    nan[7] = f64::NAN;
+    let mut nan = vec![0.0; 900];
+    nan[607] = f64::NAN;
     assert!(valid.fold(&mut valid.accumulator(), &nan).is_err());
-    assert!(regret::CurveAccumulator::from_parts(vec![f64::NAN; 300], vec![0.0; 300], 1).is_err());
-    assert!(
-        regret::CurveAccumulator::from_parts(vec![0.0; 300], vec![f64::INFINITY; 300], 1).is_err()
-    );
-    let mut full =
-        regret::CurveAccumulator::from_parts(vec![0.0; 300], vec![0.0; 300], usize::MAX).unwrap();
-    assert!(valid.fold(&mut full, &[0.0; 300]).is_err());
+    assert!(parts(vec![f64::NAN; 300], vec![0.0; 300], 1).is_err());
+    assert!(parts(vec![0.0; 300], vec![f64::INFINITY; 300], 1).is_err());
+    let mut full = parts(vec![0.0; 300], vec![0.0; 300], usize::MAX).unwrap();
+    assert!(valid.fold(&mut full, &[0.0; 900]).is_err());
 }
 
 #[wasm_bindgen_test(unsupported = test)]
 fn a_cancelled_parallel_regret_is_an_error() {
-    let cfg = learning(&small_regret(), Learner::Ucb);
+    let cfg = learning(&small_regret(), UCB);
     let stop = AtomicBool::new(false);
     let mut exec = Execution::new()
         .threads(2)
@@ -273,7 +299,7 @@ fn results_are_pinned_and_the_same_on_every_target() {
         got.push((format!("fa {task:?} alpha={alpha}"), digest(&v)));
     }
     #[rustfmt::skip]
-    let pinned: [u64; 19] = [
+    let pinned: [u64; 31] = [
         0x37067ac72e43046a, // regret Alpha(0.5) mean
         0x894a245b3ff4a0d4, // regret Alpha(0.5) ci95
         0xc360f23be3ffbdc1, // regret Alpha(-2.0) mean
@@ -282,6 +308,18 @@ fn results_are_pinned_and_the_same_on_every_target() {
         0x42a2d359afd5ef34, // regret Alpha(10.0) ci95
         0xb763b137edbacaad, // regret Ucb mean
         0x55e9deb5e9182acf, // regret Ucb ci95
+        0xeb3cc8995e197b2d, // regret Thompson mean
+        0x87321850b01c28dc, // regret Thompson ci95
+        0xdeecfccfd943eab1, // regret EpsilonGreedy mean
+        0xfdf013e1345d492b, // regret EpsilonGreedy ci95
+        0x41d1be7e9b033db1, // regret Exp3 mean
+        0xc04e307dbf85f6f3, // regret Exp3 ci95
+        0x9036d60f63499d16, // regret TsallisInf mean
+        0x30e0490266454919, // regret TsallisInf ci95
+        0x15aa8dc1f3cbe66e, // regret KlUcb mean
+        0x6e4bccd3d03c6a77, // regret KlUcb ci95
+        0x498d701e52519baf, // regret Softmax mean
+        0xbde04b62d1268700, // regret Softmax ci95
         0x80e22aba2bf29daf, // frozenlake sampled mean
         0x54ef238577a933c6, // frozenlake sampled ci95
         0xc9e3dcabfec6b0bd, // frozenlake sampled first

@@ -89,9 +89,9 @@ fn a_regret_line_holds_the_same_curve_as_a_direct_run() {
     let v: serde_json::Value = serde_json::from_str(&first[0]).unwrap();
     let cfg = Regret {
         alpha: Some(-1.0),
-        arms: 5,
+        arms: Some(5),
         horizon: 60,
-        runs: 6,
+        runs: Some(6),
         seed: 1,
         ..Regret::default()
     };
@@ -145,7 +145,7 @@ fn bad_grids_are_refused_before_any_cell_runs() {
     let e = run_lines(&g, Shard::ALL, 1, |_| Ok(())).unwrap_err();
     assert!(e.to_string().contains("grid cells"), "{e}");
     let mut g = grid();
-    g.regret.as_mut().unwrap().protocol.runs = 0;
+    g.regret.as_mut().unwrap().protocol.runs = Some(0);
     assert!(run_lines(&g, Shard::ALL, 1, |_| Ok(())).is_err());
     assert!(serde_json::from_str::<Grid>(r#"{"alphas": [1], "seeds": [0], "typo": 1}"#).is_err());
     let failing = run_lines(&grid(), Shard::ALL, 1, |_| {
@@ -251,7 +251,7 @@ fn a_protocol_takes_the_defaults_of_the_fields_it_leaves_out() {
     assert_eq!(
         protocol,
         Regret {
-            arms: 5,
+            arms: Some(5),
             ..Regret::default()
         }
     );

@@ -6,6 +6,7 @@
 #![deny(clippy::float_cmp)]
 
 pub mod baselines;
+pub mod learner;
 pub mod regret;
 
 use crate::core::error::{check_distribution, check_finite_vec, check_same_len, Error};

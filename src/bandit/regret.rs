@@ -8,50 +8,106 @@
 //! Run `r` draws its arms from stream `2r` and its pulls from stream `2r + 1`
 //! of the seed, so every learner sees the same arms.
 
-use crate::bandit::improve_into;
-use crate::core::error::{check_finite_vec, Error, VectorReason};
+use crate::bandit::learner::{Learner, LearnerName, Player};
+use crate::core::error::{check_finite_vec, Error, SettingsReason, VectorReason};
 use crate::core::parallel::Execution;
 use crate::core::ranges::{self, product};
 use crate::numerics::fastmath;
-use crate::numerics::random::{categorical, cumulative, Gauss, Stream};
+use crate::numerics::random::{Gauss, Stream};
 use serde::{Deserialize, Serialize};
 
-/// Which learner plays.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Learner {
-    /// The α-divergence policy update.
-    Alpha(f64),
-    /// UCB1: each arm once, then `argmax Q̂ + sqrt(2 ln t / n_a)`.
-    Ucb,
+/// The arms, noise and runs of an experiment, unless given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "kebab-case")]
+pub enum Protocol {
+    /// The paper's (§5.1): 20 arms, `Q ~ N(0, 1)`, noise 0.5, 400 runs.
+    #[default]
+    Paper,
+    /// Sutton and Barto's 10-armed testbed (§2.3): 10 arms, `q* ~ N(0, 1)`,
+    /// noise 1, 2000 runs.
+    SuttonBarto,
+}
+
+/// What a protocol sets: arms, noise, runs and horizon.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ProtocolSizes {
+    /// The protocol.
+    pub protocol: Protocol,
+    /// Arms.
+    pub arms: usize,
+    /// Reward standard deviation.
+    pub noise: f64,
+    /// Runs.
+    pub runs: usize,
+    /// Steps per run.
+    pub horizon: usize,
+}
+
+impl Protocol {
+    /// Every protocol.
+    pub const ALL: [Protocol; 2] = [Protocol::Paper, Protocol::SuttonBarto];
+
+    /// The name as the CLI and JSON spell it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Protocol::Paper => "paper",
+            Protocol::SuttonBarto => "sutton-barto",
+        }
+    }
+
+    /// What the protocol sets.
+    pub fn sizes(self) -> ProtocolSizes {
+        let (arms, noise, runs) = match self {
+            Protocol::Paper => (20, 0.5, 400),
+            Protocol::SuttonBarto => (10, 1.0, 2000),
+        };
+        ProtocolSizes {
+            protocol: self,
+            arms,
+            noise,
+            runs,
+            horizon: 1000,
+        }
+    }
 }
 
 /// The regret experiment's parameters (`eppo regret`, the page's regret run,
 /// a sweep's protocol); [`Default`] is the paper's protocol (Fig. 2) with the
-/// KL learner; `alpha: null` is UCB1. [`Regret::check`] validates it once into
-/// the [`ValidRegret`] that the runs take.
+/// KL learner. `arms`, `noise` and `runs` left out are the protocol's; the
+/// learners' options left out are their defaults, and an option of another
+/// learner is refused. `alpha: null` with the α learner is UCB1, as before
+/// learners had names. [`Regret::check`] validates it once into the
+/// [`ValidRegret`] that the runs take.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(default, deny_unknown_fields)]
 pub struct Regret {
-    /// Alpha of the learner (or --ucb; in JSON, null for UCB1).
+    /// The learner.
+    #[cfg_attr(feature = "clap", arg(long, value_enum, conflicts_with = "ucb"))]
+    pub learner: Option<LearnerName>,
+    /// Alpha of the alpha learner (other learners ignore it, and eta0, decay, update-every).
     #[cfg_attr(
         feature = "clap",
-        arg(long, allow_negative_numbers = true, required_unless_present = "ucb")
+        arg(long, allow_negative_numbers = true, required_unless_present_any = ["ucb", "learner"], required_if_eq("learner", "alpha"))
     )]
     pub alpha: Option<f64>,
-    /// Run UCB1 instead.
+    /// Run UCB1: --learner ucb.
     #[cfg_attr(feature = "clap", arg(long, conflicts_with = "alpha"))]
     #[serde(skip)]
     pub ucb: bool,
-    /// Number of arms.
-    #[cfg_attr(feature = "clap", arg(long, default_value_t = Regret::default().arms, allow_negative_numbers = true))]
-    pub arms: usize,
+    /// The protocol: arms, noise and runs unless given.
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = Protocol::Paper))]
+    pub protocol: Protocol,
+    /// Number of arms [default: the protocol's, 20 or 10].
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
+    pub arms: Option<usize>,
     /// Steps per run.
     #[cfg_attr(feature = "clap", arg(long, default_value_t = Regret::default().horizon, allow_negative_numbers = true))]
     pub horizon: usize,
-    /// Independent runs.
-    #[cfg_attr(feature = "clap", arg(long, default_value_t = Regret::default().runs, allow_negative_numbers = true))]
-    pub runs: usize,
+    /// Independent runs [default: the protocol's, 400 or 2000].
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
+    pub runs: Option<usize>,
     /// Steps between policy updates.
     #[cfg_attr(feature = "clap", arg(long, default_value_t = Regret::default().update_every, allow_negative_numbers = true))]
     pub update_every: usize,
@@ -61,9 +117,33 @@ pub struct Regret {
     /// Eta multiplier after each update.
     #[cfg_attr(feature = "clap", arg(long, default_value_t = Regret::default().decay, allow_negative_numbers = true))]
     pub decay: f64,
-    /// Reward standard deviation.
-    #[cfg_attr(feature = "clap", arg(long, default_value_t = Regret::default().noise, allow_negative_numbers = true))]
-    pub noise: f64,
+    /// Reward standard deviation [default: the protocol's, 0.5 or 1].
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
+    pub noise: Option<f64>,
+    /// UCB's bonus factor c in c·sqrt(ln t / n) [default: sqrt(2), UCB1].
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
+    pub ucb_c: Option<f64>,
+    /// Thompson's prior mean [default: 0].
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
+    pub prior_mean: Option<f64>,
+    /// Thompson's prior standard deviation [default: 1].
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
+    pub prior_sd: Option<f64>,
+    /// Epsilon-greedy's epsilon [default: 0.1].
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true, conflicts_with = "epsilon_c"))]
+    pub epsilon: Option<f64>,
+    /// Epsilon-greedy's schedule epsilon_t = min(1, c/t) instead of a fixed epsilon.
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
+    pub epsilon_c: Option<f64>,
+    /// Exp3's and Tsallis-INF's bound b: rewards mapped from [-b, b] to [0, 1] [default: 4].
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
+    pub reward_bound: Option<f64>,
+    /// KL-UCB's c in the budget ln t + c ln ln t [default: 0].
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
+    pub kl_c: Option<f64>,
+    /// Softmax's temperature tau [default: 0.1].
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
+    pub tau: Option<f64>,
     /// Seed (printed back).
     #[cfg_attr(feature = "clap", arg(long, default_value = "random", value_parser = crate::numerics::random::parse_seed, allow_negative_numbers = true))]
     pub seed: u64,
@@ -72,61 +152,208 @@ pub struct Regret {
 impl Default for Regret {
     fn default() -> Self {
         Regret {
+            learner: None,
             alpha: Some(1.0),
             ucb: false,
-            arms: 20,
+            protocol: Protocol::Paper,
+            arms: None,
             horizon: 1000,
-            runs: 400,
+            runs: None,
             update_every: 20,
             eta0: 1.0,
             decay: 0.8,
-            noise: 0.5,
+            noise: None,
+            ucb_c: None,
+            prior_mean: None,
+            prior_sd: None,
+            epsilon: None,
+            epsilon_c: None,
+            reward_bound: None,
+            kl_c: None,
+            tau: None,
             seed: 0,
         }
     }
 }
+
+/// ε-greedy's ε.
+pub const DEFAULT_EPSILON: f64 = 0.1;
+/// Softmax's τ.
+pub const DEFAULT_TAU: f64 = 0.1;
+/// The bound b of the map `[−b, b] → [0, 1]` (4 sd of the rewards of either protocol's arms, clipped beyond).
+pub const DEFAULT_REWARD_BOUND: f64 = 4.0;
 
 impl Regret {
     /// The paper's protocol for learner `alpha` (`None`: UCB1) with `runs` runs.
     pub fn paper(alpha: Option<f64>, runs: usize, seed: u64) -> Regret {
         Regret {
             alpha,
-            runs,
+            runs: Some(runs),
             seed,
             ..Regret::default()
         }
     }
 
-    /// The learner: UCB1 for `alpha: None` or `ucb`.
-    pub fn learner(&self) -> Learner {
-        match self.alpha {
-            Some(a) if !self.ucb => Learner::Alpha(a),
-            _ => Learner::Ucb,
+    /// `learner` on the paper's protocol (α 1 unless the learner is the α learner given by `alpha`).
+    pub fn with_learner(learner: LearnerName, runs: usize, seed: u64) -> Regret {
+        Regret {
+            learner: Some(learner),
+            runs: Some(runs),
+            seed,
+            ..Regret::default()
         }
+    }
+
+    /// These settings for `learner`: the options of the other learners
+    /// dropped, `ucb` folded into the name.
+    pub fn for_learner(&self, learner: LearnerName) -> Regret {
+        let mut r = Regret {
+            learner: Some(learner),
+            ucb: false,
+            ..self.clone()
+        };
+        let own = |key: &str, v: Option<f64>| v.filter(|_| learner.options().contains(&key));
+        r.ucb_c = own("ucb_c", r.ucb_c);
+        r.prior_mean = own("prior_mean", r.prior_mean);
+        r.prior_sd = own("prior_sd", r.prior_sd);
+        r.epsilon = own("epsilon", r.epsilon);
+        r.epsilon_c = own("epsilon_c", r.epsilon_c);
+        r.reward_bound = own("reward_bound", r.reward_bound);
+        r.kl_c = own("kl_c", r.kl_c);
+        r.tau = own("tau", r.tau);
+        r
+    }
+
+    /// The learner named: `--learner`, else UCB1 for `ucb` or `alpha: None`, else the α learner.
+    pub fn learner_name(&self) -> LearnerName {
+        match (self.learner, self.ucb, self.alpha) {
+            (_, true, _) | (None, false, None) => LearnerName::Ucb,
+            (Some(name), false, _) => name,
+            (None, false, Some(_)) => LearnerName::Alpha,
+        }
+    }
+
+    /// The arms, noise, runs and horizon: the protocol's where not given.
+    pub fn sizes(&self) -> ProtocolSizes {
+        let p = self.protocol.sizes();
+        ProtocolSizes {
+            arms: self.arms.unwrap_or(p.arms),
+            noise: self.noise.unwrap_or(p.noise),
+            runs: self.runs.unwrap_or(p.runs),
+            horizon: self.horizon,
+            ..p
+        }
+    }
+
+    /// The baselines' options, by JSON name, for [`ranges::LEARNER_REALS`].
+    fn learner_options(&self) -> [(&'static str, Option<f64>); 8] {
+        [
+            ("ucb_c", self.ucb_c),
+            ("prior_mean", self.prior_mean),
+            ("prior_sd", self.prior_sd),
+            ("epsilon", self.epsilon),
+            ("epsilon_c", self.epsilon_c),
+            ("reward_bound", self.reward_bound),
+            ("kl_c", self.kl_c),
+            ("tau", self.tau),
+        ]
+    }
+
+    /// The learner with its options, the defaults where not given; an option
+    /// of another learner, or two of one, is refused.
+    fn resolve(&self) -> Result<Learner, Error> {
+        let name = self.learner_name();
+        for ((key, value), range) in self.learner_options().into_iter().zip(&ranges::LEARNER_REALS) {
+            let Some(v) = value else { continue };
+            if !name.options().contains(&key) {
+                return Err(Error::Settings {
+                    path: key.to_string(),
+                    reason: SettingsReason::OtherLearner {
+                        learner: name.as_str(),
+                        options: name.options(),
+                    },
+                });
+            }
+            range.check(v)?;
+        }
+        let bound = self.reward_bound.unwrap_or(DEFAULT_REWARD_BOUND);
+        Ok(match name {
+            LearnerName::Alpha => {
+                let alpha = self.alpha.ok_or(Error::Settings {
+                    path: "alpha".to_string(),
+                    reason: SettingsReason::Rule("the alpha learner needs an alpha"),
+                })?;
+                Learner::Alpha {
+                    alpha: ranges::ALPHA.check(alpha)?,
+                    eta0: ranges::ETA0.check(self.eta0)?,
+                    decay: ranges::DECAY.check(self.decay)?,
+                    update_every: ranges::UPDATE_EVERY.check(self.update_every)?,
+                }
+            }
+            LearnerName::Ucb => Learner::Ucb {
+                c: self.ucb_c.unwrap_or(std::f64::consts::SQRT_2),
+            },
+            LearnerName::Thompson => Learner::Thompson {
+                prior_mean: self.prior_mean.unwrap_or(0.0),
+                prior_sd: self.prior_sd.unwrap_or(1.0),
+            },
+            LearnerName::EpsilonGreedy => {
+                if self.epsilon.is_some() && self.epsilon_c.is_some() {
+                    return Err(Error::Settings {
+                        path: "epsilon_c".to_string(),
+                        reason: SettingsReason::Rule(
+                            "a fixed epsilon and a schedule epsilon_c are not both given",
+                        ),
+                    });
+                }
+                Learner::EpsilonGreedy {
+                    epsilon: self.epsilon.unwrap_or(DEFAULT_EPSILON),
+                    epsilon_c: self.epsilon_c,
+                }
+            }
+            LearnerName::Exp3 => Learner::Exp3 {
+                reward_bound: bound,
+            },
+            LearnerName::TsallisInf => Learner::TsallisInf {
+                reward_bound: bound,
+            },
+            LearnerName::KlUcb => Learner::KlUcb {
+                c: self.kl_c.unwrap_or(0.0),
+            },
+            LearnerName::Softmax => Learner::Softmax {
+                tau: self.tau.unwrap_or(DEFAULT_TAU),
+            },
+        })
     }
 
     /// Checks the table of [`crate::core::ranges`], budgets included, once.
     ///
     /// # Errors
-    /// Names the first parameter out of range or budget exceeded.
+    /// Names the first parameter out of range, option of another learner or
+    /// budget exceeded.
     pub fn check(&self) -> Result<ValidRegret, Error> {
-        if let Learner::Alpha(a) = self.learner() {
-            ranges::ALPHA.check(a)?;
-        }
-        ranges::REGRET_ARMS.check(self.arms)?;
-        ranges::HORIZON.check(self.horizon)?;
-        ranges::REGRET_RUNS.check(self.runs)?;
-        ranges::UPDATE_EVERY.check(self.update_every)?;
-        let (runs, horizon) = (self.runs as u64, self.horizon as u64);
+        let learner = self.resolve()?;
+        let sizes = self.sizes();
+        ranges::REGRET_ARMS.check(sizes.arms)?;
+        ranges::HORIZON.check(sizes.horizon)?;
+        ranges::REGRET_RUNS.check(sizes.runs)?;
+        ranges::NOISE.check(sizes.noise)?;
+        let (runs, horizon, arms) = (sizes.runs as u64, sizes.horizon as u64, sizes.arms as u64);
         ranges::REGRET_PULLS.check(product(&[runs, horizon]))?;
-        let updates = horizon / self.update_every as u64;
-        ranges::REGRET_UPDATES.check(product(&[runs, updates, self.arms as u64]))?;
-        ranges::ETA0.check(self.eta0)?;
-        ranges::DECAY.check(self.decay)?;
-        ranges::NOISE.check(self.noise)?;
+        match learner {
+            Learner::Alpha { update_every, .. } => {
+                let updates = horizon / update_every as u64;
+                ranges::REGRET_UPDATES.check(product(&[runs, updates, arms]))?;
+            }
+            _ => ranges::REGRET_ARM_STEPS.check(product(&[runs, horizon, arms]))?,
+        }
+        // UCB1's c² is exactly 2, so that its bonus has the bits of √(2 ln t / n).
+        let ucb_c2 = self.ucb_c.map_or(2.0, |c| c * c);
         Ok(ValidRegret {
             params: self.clone(),
-            learner: self.learner(),
+            learner,
+            sizes,
+            ucb_c2,
         })
     }
 
@@ -144,17 +371,14 @@ impl Regret {
     /// use eppo::bandit::regret::Regret;
     /// use eppo::core::parallel::Execution;
     ///
-    /// let small = Regret { runs: 2, horizon: 30, ..Regret::default() };
+    /// let small = Regret { runs: Some(2), horizon: 30, ..Regret::default() };
     /// let report = small.run(&mut Execution::new()).unwrap();
     /// assert_eq!(report.curve.mean.len(), 30);
     /// ```
     pub fn run(&self, exec: &mut Execution) -> Result<RegretReport, Error> {
         let valid = self.check()?;
         ranges::THREADS.check(exec.thread_count())?;
-        Ok(RegretReport {
-            seed: self.seed,
-            curve: valid.curve(exec)?,
-        })
+        Ok(valid.report(valid.curve(exec)?))
     }
 }
 
@@ -163,7 +387,12 @@ impl Regret {
 pub struct RegretReport {
     /// The seed used.
     pub seed: u64,
-    /// The curve.
+    /// The learner played, with its options.
+    pub learner: Learner,
+    /// The protocol, with the arms, noise, runs and horizon played.
+    #[serde(flatten)]
+    pub sizes: ProtocolSizes,
+    /// The curves.
     #[serde(flatten)]
     pub curve: Curve,
 }
@@ -176,16 +405,28 @@ pub struct RegretReport {
 pub struct ValidRegret {
     params: Regret,
     learner: Learner,
+    sizes: ProtocolSizes,
+    ucb_c2: f64,
 }
 
-/// Mean pseudo-regret `C_1 … C_T` over runs and its 95% half-width.
+/// Per step `n = 1 … T`, over runs: the mean pseudo-regret `C_n` and its 95%
+/// half-width, the mean reward of step n and the fraction of runs that pulled
+/// a best arm at step n (Sutton and Barto's Fig. 2.2).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Curve {
-    /// Mean of `C_n` over runs, n = 1 … T.
+    /// Mean of `C_n` over runs.
     pub mean: Vec<f64>,
     /// `1.96·sd/√runs` of `C_n`.
     pub ci95: Vec<f64>,
+    /// Mean reward received at step n.
+    pub average_reward: Vec<f64>,
+    /// Fraction of runs whose step-n arm has the largest `Q`.
+    pub optimal_action: Vec<f64>,
 }
+
+/// The values of one run in a piece: `C_1 … C_T`, then the rewards, then 1
+/// or 0 per step for a best arm pulled or not.
+pub const VALUES_PER_STEP: usize = 3;
 
 impl ValidRegret {
     /// The settings checked.
@@ -198,16 +439,31 @@ impl ValidRegret {
         self.learner
     }
 
+    /// The arms, noise, runs and horizon played.
+    pub fn sizes(&self) -> ProtocolSizes {
+        self.sizes
+    }
+
+    /// The report of `curve`, this experiment's.
+    pub fn report(&self, curve: Curve) -> RegretReport {
+        RegretReport {
+            seed: self.params.seed,
+            learner: self.learner,
+            sizes: self.sizes,
+            curve,
+        }
+    }
+
     /// All runs on `exec`'s threads, folded in run order; `exec.report(done)`
     /// after each run is the fold's go-on test.
     fn curve(&self, exec: &mut Execution) -> Result<Curve, Error> {
-        let horizon = self.params.horizon;
+        let horizon = self.sizes.horizon;
         let mut acc = CurveAccumulator::new(horizon);
-        // At most 1 M values of C_n (and at most 64 runs) waiting per thread:
+        // At most 3 M values waiting per thread (and at most 64 runs):
         // the window by which the workers may run ahead of the fold.
         let block = (1 << 20) / horizon;
         crate::core::parallel::fold_runs(
-            self.params.runs,
+            self.sizes.runs,
             exec.thread_count(),
             block.clamp(1, 64),
             |r| self.play_one(r),
@@ -220,8 +476,8 @@ impl ValidRegret {
         Ok(acc.finish())
     }
 
-    /// The pseudo-regret curves `C_1 … C_T` of runs `runs` (a sub-range of
-    /// `0..runs`), one vector per run in run order: the piece of the
+    /// The values of runs `runs` (a sub-range of `0..runs`), one vector of
+    /// [`VALUES_PER_STEP`]` × horizon` per run in run order: the piece of the
     /// experiment one worker computes; [`ValidRegret::fold`] merges them.
     /// `exec.report(done)` after each run of the piece (its threads unused:
     /// a piece is one worker's).
@@ -233,7 +489,7 @@ impl ValidRegret {
         runs: std::ops::Range<usize>,
         exec: &mut Execution,
     ) -> Result<Vec<Vec<f64>>, Error> {
-        if runs.start > runs.end || runs.end > self.params.runs {
+        if runs.start > runs.end || runs.end > self.sizes.runs {
             return Err(Error::Parameter {
                 name: "runs",
                 value: runs.end as f64,
@@ -253,11 +509,11 @@ impl ValidRegret {
 
     /// An empty accumulator for this experiment's curves.
     pub fn accumulator(&self) -> CurveAccumulator {
-        CurveAccumulator::new(self.params.horizon)
+        CurveAccumulator::new(self.sizes.horizon)
     }
 
-    /// Folds the next runs' curves into `acc`, which holds runs `0..acc.runs()`:
-    /// `flat` is whole runs, run after run (`k × horizon` values, as
+    /// Folds the next runs into `acc`, which holds runs `0..acc.runs()`:
+    /// `flat` is whole runs, run after run (`k × 3 × horizon` values, as
     /// [`ValidRegret::runs`] makes them), so that folding the pieces of any
     /// split of `0..runs` in run order gives the bits of [`Regret::run`].
     ///
@@ -265,15 +521,16 @@ impl ValidRegret {
     /// An accumulator of another horizon, `flat` not whole runs or not finite,
     /// or more runs than `runs` in all.
     pub fn fold(&self, acc: &mut CurveAccumulator, flat: &[f64]) -> Result<(), Error> {
-        let (horizon, runs) = (self.params.horizon, self.params.runs);
+        let (horizon, runs) = (self.sizes.horizon, self.sizes.runs);
+        let width = VALUES_PER_STEP * horizon;
         acc.check_horizon(horizon)?;
         // Compared without adding: acc.runs comes from the caller (the page's workers).
-        if flat.len() % horizon != 0 || acc.runs > runs || flat.len() / horizon > runs - acc.runs {
+        if flat.len() % width != 0 || acc.runs > runs || flat.len() / width > runs - acc.runs {
             return Err(Error::Vector {
                 name: "runs",
                 reason: VectorReason::NotWholeRuns {
                     values: flat.len(),
-                    horizon,
+                    horizon: width,
                     runs,
                     folded: acc.runs,
                 },
@@ -282,7 +539,7 @@ impl ValidRegret {
         if !flat.is_empty() {
             check_finite_vec("runs", flat)?;
         }
-        for c in flat.chunks_exact(horizon) {
+        for c in flat.chunks_exact(width) {
             acc.push(c);
         }
         Ok(())
@@ -293,13 +550,13 @@ impl ValidRegret {
     /// # Errors
     /// An accumulator of another horizon, or runs missing.
     pub fn finish(&self, acc: CurveAccumulator) -> Result<Curve, Error> {
-        acc.check_horizon(self.params.horizon)?;
-        if acc.runs != self.params.runs {
+        acc.check_horizon(self.sizes.horizon)?;
+        if acc.runs != self.sizes.runs {
             return Err(Error::Vector {
                 name: "runs",
                 reason: VectorReason::RunsMissing {
                     folded: acc.runs,
-                    runs: self.params.runs,
+                    runs: self.sizes.runs,
                 },
             });
         }
@@ -308,20 +565,30 @@ impl ValidRegret {
 
     /// Run `r` alone.
     fn play_one(&self, r: usize) -> Vec<f64> {
-        let mut regret = vec![0.0; self.params.horizon];
-        Run::new(self.params.arms).play(&self.params, self.learner, r as u64, &mut regret);
-        regret
+        let ProtocolSizes {
+            arms,
+            noise,
+            horizon,
+            ..
+        } = self.sizes;
+        let mut out = vec![0.0; VALUES_PER_STEP * horizon];
+        let mut player = Player::new(self.learner, self.ucb_c2, arms, noise, horizon);
+        play(&mut player, self.params.seed, r as u64, arms, noise, &mut out);
+        out
     }
 }
 
 /// Welford's running mean and sum of squared deviations of `C_n` over runs,
 /// fed run after run: `m_k = m_{k−1} + (c − m_{k−1})/k`,
-/// `M_k = M_{k−1} + (c − m_{k−1})(c − m_k)`. Fed in run order it is the same
-/// floating-point computation however the runs were computed.
+/// `M_k = M_{k−1} + (c − m_{k−1})(c − m_k)`, and the sums of the rewards and
+/// of the best-arm indicators. Fed in run order it is the same floating-point
+/// computation however the runs were computed.
 #[derive(Debug, Clone)]
 pub struct CurveAccumulator {
     mean: Vec<f64>,
     m2: Vec<f64>,
+    reward: Vec<f64>,
+    optimal: Vec<f64>,
     runs: usize,
 }
 
@@ -331,29 +598,52 @@ impl CurveAccumulator {
         CurveAccumulator {
             mean: vec![0.0; horizon],
             m2: vec![0.0; horizon],
+            reward: vec![0.0; horizon],
+            optimal: vec![0.0; horizon],
             runs: 0,
         }
     }
 
-    /// The accumulator whose state is `(m_k, M_k, k)`: its [`Self::mean`],
-    /// [`Self::m2`] and [`Self::runs`] handed back (e.g. across a worker boundary).
+    /// The accumulator whose state is `(m_k, M_k, rewards, optimal, k)`: its
+    /// [`Self::mean`], [`Self::m2`], [`Self::reward`], [`Self::optimal`] and
+    /// [`Self::runs`] handed back (e.g. across a worker boundary).
     ///
     /// # Errors
-    /// `mean` or `m2` empty or not finite, or of different lengths.
-    pub fn from_parts(mean: Vec<f64>, m2: Vec<f64>, runs: usize) -> Result<Self, Error> {
+    /// A vector empty or not finite, a negative `m2`, or lengths that differ.
+    pub fn from_parts(
+        mean: Vec<f64>,
+        m2: Vec<f64>,
+        reward: Vec<f64>,
+        optimal: Vec<f64>,
+        runs: usize,
+    ) -> Result<Self, Error> {
         check_finite_vec("mean", &mean)?;
-        check_finite_vec("m2", &m2)?;
-        if mean.len() != m2.len() {
+        for (name, v) in [("m2", &m2), ("reward", &reward), ("optimal", &optimal)] {
+            check_finite_vec(name, v)?;
+            if v.len() != mean.len() {
+                return Err(Error::Vector {
+                    name,
+                    reason: VectorReason::CurveLength {
+                        len: v.len(),
+                        of: "a mean",
+                        expected: mean.len(),
+                    },
+                });
+            }
+        }
+        if m2.iter().any(|&s| s < 0.0) {
             return Err(Error::Vector {
                 name: "m2",
-                reason: VectorReason::CurveLength {
-                    len: m2.len(),
-                    of: "a mean",
-                    expected: mean.len(),
-                },
+                reason: VectorReason::Rule("a sum of squares, never negative"),
             });
         }
-        Ok(CurveAccumulator { mean, m2, runs })
+        Ok(CurveAccumulator {
+            mean,
+            m2,
+            reward,
+            optimal,
+            runs,
+        })
     }
 
     /// The running mean `m_k` of `C_1 … C_T`.
@@ -364,6 +654,16 @@ impl CurveAccumulator {
     /// The running sums of squared deviations `M_k`.
     pub fn m2(&self) -> &[f64] {
         &self.m2
+    }
+
+    /// The sums of the rewards of each step.
+    pub fn reward(&self) -> &[f64] {
+        &self.reward
+    }
+
+    /// The runs that pulled a best arm, per step.
+    pub fn optimal(&self) -> &[f64] {
+        &self.optimal
     }
 
     /// The runs folded, k.
@@ -385,8 +685,11 @@ impl CurveAccumulator {
         })
     }
 
-    /// Adds the next run's `C_1 … C_T`.
-    pub fn push(&mut self, regret: &[f64]) {
+    /// Adds the next run: `C_1 … C_T`, its rewards and its best-arm indicators.
+    pub fn push(&mut self, run: &[f64]) {
+        let t = self.mean.len();
+        let (regret, rest) = run.split_at(t);
+        let (reward, optimal) = rest.split_at(t);
         self.runs += 1;
         let k = self.runs as f64;
         for ((m, s), &c) in self.mean.iter_mut().zip(self.m2.iter_mut()).zip(regret) {
@@ -394,9 +697,15 @@ impl CurveAccumulator {
             *m += d / k;
             *s += d * (c - *m);
         }
+        for (sum, &x) in self.reward.iter_mut().zip(reward) {
+            *sum += x;
+        }
+        for (sum, &x) in self.optimal.iter_mut().zip(optimal) {
+            *sum += x;
+        }
     }
 
-    /// The mean and `1.96·sd/√runs` (0 for one run).
+    /// The means and `1.96·sd/√runs` (0 for one run).
     pub fn finish(self) -> Curve {
         let n = self.runs as f64;
         let runs = self.runs;
@@ -411,93 +720,37 @@ impl CurveAccumulator {
                 }
             })
             .collect();
+        let per_run = |v: Vec<f64>| v.into_iter().map(|x| x / n).collect();
         Curve {
             mean: self.mean,
             ci95,
+            average_reward: per_run(self.reward),
+            optimal_action: per_run(self.optimal),
         }
     }
 }
 
-/// Buffers reused across runs.
-struct Run {
-    q: Vec<f64>,
-    estimate: Vec<f64>,
-    pulls: Vec<u32>,
-    policy: Vec<f64>,
-    next: Vec<f64>,
-    cdf: Vec<f64>,
-}
-
-impl Run {
-    fn new(k: usize) -> Self {
-        Run {
-            q: vec![0.0; k],
-            estimate: vec![0.0; k],
-            pulls: vec![0; k],
-            policy: vec![0.0; k],
-            next: vec![0.0; k],
-            cdf: vec![0.0; k],
-        }
-    }
-
-    /// One run; writes `C_1 … C_T` into `regret`.
-    fn play(&mut self, cfg: &Regret, learner: Learner, r: u64, regret: &mut [f64]) {
-        let k = cfg.arms;
-        let mut gauss = Gauss::default();
-        let mut arms_rng = Stream::new(cfg.seed, 2 * r);
-        for q in &mut self.q {
-            *q = gauss.sample(&mut arms_rng);
-        }
-        let q_max = self
-            .q
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, fastmath::max);
-        let mut rng = Stream::new(cfg.seed, 2 * r + 1);
-        let mut gauss = Gauss::default();
-        self.estimate.fill(0.0);
-        self.pulls.fill(0);
-        self.policy.fill(1.0 / k as f64);
-        cumulative(&self.policy, &mut self.cdf);
-        let mut eta = cfg.eta0;
-        let mut c = 0.0;
-        for (t, slot) in regret.iter_mut().enumerate() {
-            let a = match learner {
-                Learner::Alpha(_) => categorical(&self.cdf, &mut rng),
-                Learner::Ucb => self.ucb_choice(t),
-            };
-            let reward = self.q[a] + cfg.noise * gauss.sample(&mut rng);
-            self.pulls[a] += 1;
-            self.estimate[a] += (reward - self.estimate[a]) / f64::from(self.pulls[a]);
-            c += q_max - self.q[a];
-            *slot = c;
-            if let Learner::Alpha(alpha) = learner {
-                if (t + 1) % cfg.update_every == 0 {
-                    // A step whose λ solve did not converge is not taken: the policy stays.
-                    let l = improve_into(&self.policy, &self.estimate, alpha, eta, &mut self.next);
-                    if l.termination.converged() {
-                        std::mem::swap(&mut self.policy, &mut self.next);
-                        cumulative(&self.policy, &mut self.cdf);
-                    }
-                    // η is floored so that the schedule never leaves the λ solve's range.
-                    eta = fastmath::max(eta * cfg.decay, ranges::SOLVE_ETA.min);
-                }
-            }
-        }
-    }
-
-    fn ucb_choice(&self, t: usize) -> usize {
-        if let Some(a) = self.pulls.iter().position(|&n| n == 0) {
-            return a;
-        }
-        let log_t = 2.0 * fastmath::ln(t as f64);
-        let mut best = (0, f64::NEG_INFINITY);
-        for (a, (&m, &n)) in self.estimate.iter().zip(&self.pulls).enumerate() {
-            let u = m + (log_t / f64::from(n)).sqrt();
-            if u > best.1 {
-                best = (a, u);
-            }
-        }
-        best.0
+/// Run `r`: its arms from stream `2r`, its pulls from stream `2r + 1`;
+/// writes `C_1 … C_T`, the rewards and the best-arm indicators into `out`.
+fn play(player: &mut Player, seed: u64, r: u64, arms: usize, noise: f64, out: &mut [f64]) {
+    let mut gauss = Gauss::default();
+    let mut arms_rng = Stream::new(seed, 2 * r);
+    let q: Vec<f64> = (0..arms).map(|_| gauss.sample(&mut arms_rng)).collect();
+    let q_max = q.iter().copied().fold(f64::NEG_INFINITY, fastmath::max);
+    let mut rng = Stream::new(seed, 2 * r + 1);
+    let mut gauss = Gauss::default();
+    player.reset();
+    let horizon = out.len() / VALUES_PER_STEP;
+    let (regret, rest) = out.split_at_mut(horizon);
+    let (rewards, optimal) = rest.split_at_mut(horizon);
+    let mut c = 0.0;
+    for t in 0..horizon {
+        let a = player.choose(t, &mut rng, &mut gauss);
+        let reward = q[a] + noise * gauss.sample(&mut rng);
+        player.observe(t, a, reward);
+        c += q_max - q[a];
+        regret[t] = c;
+        rewards[t] = reward;
+        optimal[t] = if q[a] == q_max { 1.0 } else { 0.0 };
     }
 }

@@ -405,6 +405,13 @@ pub enum SettingsReason {
     NotAnArray(&'static str),
     /// The function-approximation task named has no view of its own (a tabular task).
     TabularView(&'static str),
+    /// An option given to a learner it does not belong to.
+    OtherLearner {
+        /// The learner chosen.
+        learner: &'static str,
+        /// Its options.
+        options: &'static [&'static str],
+    },
 }
 
 impl fmt::Display for SettingsReason {
@@ -436,6 +443,11 @@ impl fmt::Display for SettingsReason {
             SettingsReason::TabularView(task) => {
                 write!(f, "{task} is tabular: its view is the transition table")
             }
+            SettingsReason::OtherLearner { learner, options } => write!(
+                f,
+                "is not an option of the {learner} learner (its options: {})",
+                options.join(", ")
+            ),
         }
     }
 }

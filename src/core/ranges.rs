@@ -177,6 +177,17 @@ pub const INITIAL_VARIANCE: Real = range("initial_variance", 1e-6, 1e6, "finite,
 pub const VARIANCE_FLOOR: Real = range("variance_floor", 1e-9, 1e3, "finite, in [1e-9, 1e3]");
 /// The softmax actor's ridge toward its previous parameters.
 pub const SOFTMAX_RIDGE: Real = range("softmax_ridge", 1e-12, 1.0, "finite, in [1e-12, 1]");
+/// The bandit baselines' real options (`eppo regret --learner`), by JSON name.
+pub const LEARNER_REALS: [Real; 8] = [
+    range("ucb_c", 0.0, 1e6, "finite, in [0, 1e6]"),
+    range("prior_mean", -1e6, 1e6, "finite, in [-1e6, 1e6]"),
+    range("prior_sd", 1e-6, 1e6, "finite, in [1e-6, 1e6]"),
+    range("epsilon", 0.0, 1.0, "finite, in [0, 1]"),
+    range("epsilon_c", 0.0, 1e6, "finite, in [0, 1e6]"),
+    range("reward_bound", 1e-6, 1e6, "finite, in [1e-6, 1e6]"),
+    range("kl_c", 0.0, 1e6, "finite, in [0, 1e6]"),
+    range("tau", 1e-6, 1e6, "finite, in [1e-6, 1e6]"),
+];
 /// The policy-iteration trust region's search range for η: the accepted η.
 pub const PI_TRUST_ETA: Real = ETA;
 /// The critic's trust-region search range for the standardised η (the
@@ -188,6 +199,12 @@ pub const CRITIC_TRUST_ETA: Real = range("eta", 1e-8, 1e8, "finite, in [1e-8, 1e
 pub const BANDIT_OUTPUT: Budget = budget("bandit-run output", "arms × (iterations + 1)", 2_000_000);
 /// Pulls of the regret experiment.
 pub const REGRET_PULLS: Budget = budget("regret experiment", "runs × horizon", 100_000_000);
+/// Per-step work of the baselines that look at every arm every step.
+pub const REGRET_ARM_STEPS: Budget = budget(
+    "regret experiment",
+    "runs × horizon × arms (every learner but the α learner)",
+    1_000_000_000,
+);
 /// Policy updates of the regret experiment, each `O(arms)`.
 pub const REGRET_UPDATES: Budget = budget(
     "regret experiment",
@@ -243,9 +260,10 @@ pub const FA_OUTPUT: Budget = budget(
 );
 
 /// Every budget, for the catalog and the README.
-pub const BUDGETS: [Budget; 10] = [
+pub const BUDGETS: [Budget; 11] = [
     BANDIT_OUTPUT,
     REGRET_PULLS,
+    REGRET_ARM_STEPS,
     REGRET_UPDATES,
     SAMPLED_TRANSITIONS,
     PI_WORK,

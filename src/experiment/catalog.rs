@@ -2,6 +2,8 @@
 //! copying (defaults, presets, ranges, budgets).
 
 use crate::approx::{self, TaskName};
+use crate::bandit::learner::LearnerName;
+use crate::bandit::regret::{Protocol, ProtocolSizes};
 use crate::core::ranges::{self};
 use crate::tabular::envs::{EnvName, Preset};
 use serde::Serialize;
@@ -18,6 +20,19 @@ pub const SWEEP_ALPHAS: [f64; 13] = [
 ];
 /// Figure 2's learners (with UCB1).
 pub const FIG2_ALPHAS: [f64; 7] = [-10.0, -1.0, 0.0, 0.5, 1.0, 2.0, 10.0];
+/// Figure 2's baselines panel: the field's learners beside UCB1.
+pub const FIG2_BASELINES: [LearnerName; 6] = [
+    LearnerName::Thompson,
+    LearnerName::EpsilonGreedy,
+    LearnerName::Exp3,
+    LearnerName::TsallisInf,
+    LearnerName::KlUcb,
+    LearnerName::Softmax,
+];
+/// Sutton and Barto's Figure 2.2: ε-greedy's ε per curve.
+pub const SB_EPSILONS: [f64; 3] = [0.0, 0.01, 0.1];
+/// Sutton and Barto's Figure 2.4: UCB's c (against ε-greedy 0.1).
+pub const SB_UCB_C: f64 = 2.0;
 /// Figure 3: the horizons at which regret is read.
 pub const FIG3_HORIZONS: [usize; 4] = [50, 200, 500, 1000];
 /// Figure 4: α per curve, sampled mode, the paper's Appendix B settings.
@@ -55,8 +70,32 @@ pub struct Fig2 {
     pub alphas: Vec<f64>,
     /// Whether UCB1 is drawn too.
     pub ucb: bool,
+    /// The baselines panel's learners.
+    pub baselines: Vec<LearnerName>,
     /// The protocol.
     pub regret: Regret,
+}
+
+/// Sutton and Barto's testbed preset (their Figs. 2.2 and 2.4).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SuttonBarto {
+    /// ε-greedy's ε per curve (Fig. 2.2).
+    pub epsilons: Vec<f64>,
+    /// UCB's c (Fig. 2.4).
+    pub ucb_c: f64,
+    /// The protocol.
+    pub regret: Regret,
+}
+
+/// A learner as the page lists it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LearnerInfo {
+    /// Its name.
+    pub name: LearnerName,
+    /// What it does, in one line.
+    pub describe: &'static str,
+    /// Its options (JSON names).
+    pub options: &'static [&'static str],
 }
 
 /// The paper's presets.
@@ -68,6 +107,12 @@ pub struct Presets {
     pub fig1_alphas: Vec<f64>,
     /// Figure 2.
     pub fig2: Fig2,
+    /// Sutton and Barto's testbed.
+    pub sutton_barto: SuttonBarto,
+    /// The regret protocols' sizes, by name.
+    pub protocols: std::collections::BTreeMap<&'static str, ProtocolSizes>,
+    /// The regret experiment's learners.
+    pub learners: Vec<LearnerInfo>,
     /// Figure 4, per environment (α = 0.5).
     pub fig4: Vec<PolicyIteration>,
     /// Figure 4's curves: one α each.
@@ -91,6 +136,8 @@ pub struct Limits {
     pub budgets: Vec<ranges::Budget>,
     /// The function-approximation trust region's ε (named `epsilon` too).
     pub fa_epsilon: ranges::Real,
+    /// The regret baselines' real options, by JSON name.
+    pub learners: std::collections::BTreeMap<&'static str, ranges::Real>,
 }
 
 /// Everything the page reads instead of copying: defaults, presets, ranges.
@@ -126,8 +173,29 @@ pub fn catalog() -> Catalog {
             fig2: Fig2 {
                 alphas: FIG2_ALPHAS.to_vec(),
                 ucb: true,
-                regret: Regret::paper(Some(1.0), Regret::default().runs, 0),
+                baselines: FIG2_BASELINES.to_vec(),
+                regret: Regret::paper(Some(1.0), Protocol::Paper.sizes().runs, 0),
             },
+            sutton_barto: SuttonBarto {
+                epsilons: SB_EPSILONS.to_vec(),
+                ucb_c: SB_UCB_C,
+                regret: Regret {
+                    protocol: Protocol::SuttonBarto,
+                    ..Regret::default()
+                },
+            },
+            protocols: Protocol::ALL
+                .iter()
+                .map(|&p| (p.as_str(), p.sizes()))
+                .collect(),
+            learners: LearnerName::ALL
+                .iter()
+                .map(|&name| LearnerInfo {
+                    name,
+                    describe: name.describe(),
+                    options: name.options(),
+                })
+                .collect(),
             fig4: EnvName::ALL
                 .iter()
                 .map(|&n| PolicyIteration::fig4(n, FIGA1_ALPHA))
@@ -145,6 +213,7 @@ pub fn catalog() -> Catalog {
             counts: ranges::COUNTS.into_iter().collect(),
             budgets: ranges::BUDGETS.to_vec(),
             fa_epsilon: ranges::FA_EPSILON,
+            learners: ranges::LEARNER_REALS.iter().map(|r| (r.name, *r)).collect(),
         },
     }
 }

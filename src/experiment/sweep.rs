@@ -11,12 +11,14 @@
 //! output line for line; sorting by the `cell` field restores its order.
 //!
 //! Expansion order: first the regret cells (seed, then η schedule, then α, the
-//! innermost axis; then UCB1 once per seed, as it has no η), then the
+//! innermost axis; then UCB1 and the other learners once per seed, as they
+//! have no η), then the
 //! policy-iteration cells (environment, mode, fit, temperature, seed, α).
 //! A later kind of cell (function approximation) is one more [`Cell`] variant,
 //! one more optional axis block in [`Grid`] expanded after these, and one arm
 //! in [`Cell::evaluate`]; the existing cells keep their indices.
 
+use crate::bandit::learner::LearnerName;
 use crate::bandit::regret::{self, Regret};
 use crate::core::error::{printable, Error};
 use crate::core::parallel::Execution;
@@ -65,6 +67,10 @@ pub struct RegretAxes {
     /// Adds a UCB1 cell per seed.
     #[serde(default)]
     pub ucb: bool,
+    /// Adds a cell per seed for each of these learners (after UCB1's), each
+    /// with the protocol's options that are its own.
+    #[serde(default)]
+    pub learners: Vec<LearnerName>,
 }
 
 /// `η_i = eta0 · decayⁱ`.
@@ -104,9 +110,11 @@ fn default_fits() -> Vec<Fit> {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Cell {
-    /// A regret curve; `alpha: None` is UCB1.
+    /// A regret curve.
     Regret {
-        /// The learner's α; `None` for UCB1.
+        /// The learner.
+        learner: LearnerName,
+        /// The α learner's α; `None` for the others.
         alpha: Option<f64>,
         /// The settings of the run (its `alpha` the cell's).
         config: Regret,
@@ -176,28 +184,31 @@ impl Grid {
                 for s in &r.schedules {
                     for &alpha in &self.alphas {
                         out.push(Cell::Regret {
+                            learner: LearnerName::Alpha,
                             alpha: Some(alpha),
                             config: Regret {
+                                learner: Some(LearnerName::Alpha),
                                 alpha: Some(alpha),
-                                ucb: false,
                                 eta0: s.eta0,
                                 decay: s.decay,
                                 seed,
-                                ..r.protocol.clone()
+                                ..r.protocol.for_learner(LearnerName::Alpha)
                             },
                         });
                     }
                 }
             }
-            if r.ucb {
+            let ucb = r.ucb.then_some(LearnerName::Ucb);
+            for learner in ucb.into_iter().chain(r.learners.iter().copied()) {
                 for &seed in &self.seeds {
                     out.push(Cell::Regret {
+                        learner,
                         alpha: None,
                         config: Regret {
+                            learner: Some(learner),
                             alpha: None,
-                            ucb: false,
                             seed,
-                            ..r.protocol.clone()
+                            ..r.protocol.for_learner(learner)
                         },
                     });
                 }
@@ -248,7 +259,8 @@ impl Grid {
         let len = |n: usize| n as u64;
         let (a, s) = (len(self.alphas.len()), len(self.seeds.len()));
         let r = self.regret.as_ref().map_or(0, |r| {
-            product(&[s, len(r.schedules.len()), a]).saturating_add(if r.ucb { s } else { 0 })
+            let others = len(r.learners.len()) + u64::from(r.ucb);
+            product(&[s, len(r.schedules.len()), a]).saturating_add(product(&[others, s]))
         });
         let p = self.policy_iteration.as_ref().map_or(0, |p| {
             product(&[

@@ -193,8 +193,10 @@ pub fn bandit_run(settings: JsValue) -> Result<JsValue, JsError> {
     to_js(&from_js::<BanditRun>("banditRun", settings)?.run()?)
 }
 
-/// The regret experiment `{alpha (null: UCB1), arms, horizon, runs,
-/// update_every, eta0, decay, noise, seed}` → `{seed, mean, ci95}`;
+/// The regret experiment `{learner?, alpha (null: UCB1), protocol?, arms?,
+/// horizon, runs?, update_every, eta0, decay, noise?, the learner's options,
+/// seed}` → `{seed, learner, protocol, arms, noise, runs, horizon, mean, ci95,
+/// average_reward, optimal_action}`;
 /// `progress(runsDone)` after each run, `false` cancels.
 #[wasm_bindgen]
 pub fn regret(settings: JsValue, progress: JsValue) -> Result<JsValue, JsError> {
@@ -216,8 +218,8 @@ fn run_index(name: &'static str, v: f64) -> Result<usize, Error> {
 }
 
 /// Runs `start..end` of the regret experiment `settings` (for the page's
-/// worker pool): their curves `C_1 … C_T`, run after run, flat
-/// (`(end − start) × horizon` values); `progress(runsDone)` after each run,
+/// worker pool): their curves `C_1 … C_T`, rewards and best-arm indicators,
+/// run after run, flat (`(end − start) × 3 × horizon` values); `progress(runsDone)` after each run,
 /// `false` cancels.
 #[wasm_bindgen(js_name = regretRuns)]
 pub fn regret_runs(
@@ -242,7 +244,7 @@ fn object(fields: &[(&str, JsValue)]) -> Result<JsValue, JsError> {
     Ok(o.into())
 }
 
-/// The accumulator `{mean, m2, runs}` of [`regret_fold`]; `null` or
+/// The accumulator `{mean, m2, reward, optimal, runs}` of [`regret_fold`]; `null` or
 /// `undefined`: none yet (no run folded).
 fn accumulator(v: &JsValue, valid: &ValidRegret) -> Result<CurveAccumulator, Error> {
     if v.is_undefined() || v.is_null() {
@@ -260,13 +262,20 @@ fn accumulator(v: &JsValue, valid: &ValidRegret) -> Result<CurveAccumulator, Err
         .ok_or(Error::settings(SettingsReason::Rule(
             "the accumulator's runs must be a number",
         )))?;
-    CurveAccumulator::from_parts(values("mean")?, values("m2")?, run_index("runs", runs)?)
+    CurveAccumulator::from_parts(
+        values("mean")?,
+        values("m2")?,
+        values("reward")?,
+        values("optimal")?,
+        run_index("runs", runs)?,
+    )
 }
 
 /// Folds the next runs' curves `runs` (flat, run after run, as
 /// [`regret_runs`] returns them) into the accumulator `acc` of the regret
 /// experiment `settings` (`null` before the first run): the new accumulator
-/// `{mean, m2, runs}` (Welford's `m_k`, `M_k` as Float64Arrays, and k). Folding
+/// `{mean, m2, reward, optimal, runs}` (Welford's `m_k`, `M_k`, the sums of
+/// rewards and best-arm pulls per step as Float64Arrays, and k). Folding
 /// every run in run order and then [`regret_finish`] gives the bits of `regret`.
 #[wasm_bindgen(js_name = regretFold)]
 pub fn regret_fold(settings: JsValue, acc: JsValue, runs: &[f64]) -> Result<JsValue, JsError> {
@@ -276,11 +285,13 @@ pub fn regret_fold(settings: JsValue, acc: JsValue, runs: &[f64]) -> Result<JsVa
     object(&[
         ("mean", js_sys::Float64Array::from(acc.mean()).into()),
         ("m2", js_sys::Float64Array::from(acc.m2()).into()),
+        ("reward", js_sys::Float64Array::from(acc.reward()).into()),
+        ("optimal", js_sys::Float64Array::from(acc.optimal()).into()),
         ("runs", (acc.runs() as f64).into()),
     ])
 }
 
-/// The mean and band `{mean, ci95}` (Float64Arrays) of an accumulator of
+/// The curves `{mean, ci95, average_reward, optimal_action}` (Float64Arrays) of an accumulator of
 /// [`regret_fold`] that holds all the runs of `settings`.
 #[wasm_bindgen(js_name = regretFinish)]
 pub fn regret_finish(settings: JsValue, acc: JsValue) -> Result<JsValue, JsError> {
@@ -289,6 +300,14 @@ pub fn regret_finish(settings: JsValue, acc: JsValue) -> Result<JsValue, JsError
     object(&[
         ("mean", js_sys::Float64Array::from(&curve.mean[..]).into()),
         ("ci95", js_sys::Float64Array::from(&curve.ci95[..]).into()),
+        (
+            "average_reward",
+            js_sys::Float64Array::from(&curve.average_reward[..]).into(),
+        ),
+        (
+            "optimal_action",
+            js_sys::Float64Array::from(&curve.optimal_action[..]).into(),
+        ),
     ])
 }
 
