@@ -193,7 +193,10 @@ fn regret_refuses_a_baselines_option_out_of_range_or_of_another_learner() {
     let e = with(Exp3, |r| r.reward_bound = Some(f64::NAN));
     assert!(e.contains("reward_bound"), "{e}");
     let e = with(Thompson, |r| r.tau = Some(0.5));
-    assert!(e.contains("tau") && e.contains("thompson") && e.contains("prior_mean, prior_sd"), "{e}");
+    assert!(
+        e.contains("tau") && e.contains("thompson") && e.contains("prior_mean, prior_sd"),
+        "{e}"
+    );
     let e = with(EpsilonGreedy, |r| {
         r.epsilon = Some(0.1);
         r.epsilon_c = Some(5.0);

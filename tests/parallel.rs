@@ -173,8 +173,14 @@ fn regret_pieces_of_any_split_folded_in_run_order_give_the_bits_of_one_call() {
             let merged = valid.finish(acc).unwrap();
             assert_eq!(digest(&whole.mean), digest(&merged.mean), "{l:?}, {cuts:?}");
             assert_eq!(digest(&whole.ci95), digest(&merged.ci95), "{l:?}, {cuts:?}");
-            assert_eq!(whole.average_reward, merged.average_reward, "{l:?}, {cuts:?}");
-            assert_eq!(whole.optimal_action, merged.optimal_action, "{l:?}, {cuts:?}");
+            assert_eq!(
+                whole.average_reward, merged.average_reward,
+                "{l:?}, {cuts:?}"
+            );
+            assert_eq!(
+                whole.optimal_action, merged.optimal_action,
+                "{l:?}, {cuts:?}"
+            );
         }
     }
 }
@@ -189,7 +195,9 @@ fn regret_pieces_out_of_range_partial_or_of_another_horizon_are_errors() {
     #[allow(clippy::reversed_empty_ranges)]
     let backwards = 5..3;
     assert!(valid.runs(backwards, exec).is_err());
-    assert!(learning(&cfg, (LearnerName::Alpha, Some(f64::NAN))).check().is_err());
+    assert!(learning(&cfg, (LearnerName::Alpha, Some(f64::NAN)))
+        .check()
+        .is_err());
     let mut acc = valid.accumulator();
     // Not whole runs; more runs than the experiment has.
     assert!(valid.fold(&mut acc, &[0.0; 901]).is_err());
@@ -204,8 +212,17 @@ fn regret_pieces_out_of_range_partial_or_of_another_horizon_are_errors() {
         regret::CurveAccumulator::from_parts(mean, m2, vec![0.0; n], vec![0.0; n], runs)
     };
     assert!(parts(vec![0.0; 3], vec![0.0; 2], 1).is_err());
-    assert!(parts(vec![0.0; 3], vec![0.0, -1.0, 0.0], 1).is_err(), "a negative sum of squares");
-    let short = regret::CurveAccumulator::from_parts(vec![0.0; 3], vec![0.0; 3], vec![0.0; 2], vec![0.0; 3], 1);
+    assert!(
+        parts(vec![0.0; 3], vec![0.0, -1.0, 0.0], 1).is_err(),
+        "a negative sum of squares"
+    );
+    let short = regret::CurveAccumulator::from_parts(
+        vec![0.0; 3],
+        vec![0.0; 3],
+        vec![0.0; 2],
+        vec![0.0; 3],
+        1,
+    );
     assert!(short.is_err());
     // Pieces and parts handed back by a caller: not finite, or a run count that
     // would overflow when the piece's runs are added to it.

@@ -184,7 +184,13 @@ pub(crate) struct Player {
 
 impl Player {
     /// A player of `learner` on `arms` arms; `ucb_c2` is `c²` of UCB's bonus.
-    pub(crate) fn new(learner: Learner, ucb_c2: f64, arms: usize, noise: f64, horizon: usize) -> Self {
+    pub(crate) fn new(
+        learner: Learner,
+        ucb_c2: f64,
+        arms: usize,
+        noise: f64,
+        horizon: usize,
+    ) -> Self {
         Player {
             learner,
             ucb_c2,
@@ -223,9 +229,12 @@ impl Player {
             Learner::Ucb { .. } => self.ucb_choice(t),
             Learner::KlUcb { c } => {
                 let sigma = self.noise;
-                argmax(self.estimate.iter().zip(&self.pulls).map(|(&m, &n)| {
-                    rule::kl_ucb_gaussian(m, u64::from(n), t as u64, sigma, c)
-                }))
+                argmax(
+                    self.estimate
+                        .iter()
+                        .zip(&self.pulls)
+                        .map(|(&m, &n)| rule::kl_ucb_gaussian(m, u64::from(n), t as u64, sigma, c)),
+                )
             }
             Learner::Thompson {
                 prior_mean,
@@ -287,7 +296,13 @@ impl Player {
                 ..
             } if (t + 1) % update_every == 0 => {
                 // A step whose λ solve did not converge is not taken: the policy stays.
-                let l = improve_into(&self.policy, &self.estimate, alpha, self.eta, &mut self.next);
+                let l = improve_into(
+                    &self.policy,
+                    &self.estimate,
+                    alpha,
+                    self.eta,
+                    &mut self.next,
+                );
                 if l.termination.converged() {
                     std::mem::swap(&mut self.policy, &mut self.next);
                     cumulative(&self.policy, &mut self.cdf);

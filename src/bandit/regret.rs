@@ -130,7 +130,10 @@ pub struct Regret {
     #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub prior_sd: Option<f64>,
     /// Epsilon-greedy's epsilon [default: 0.1].
-    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true, conflicts_with = "epsilon_c"))]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, allow_negative_numbers = true, conflicts_with = "epsilon_c")
+    )]
     pub epsilon: Option<f64>,
     /// Epsilon-greedy's schedule epsilon_t = min(1, c/t) instead of a fixed epsilon.
     #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
@@ -263,7 +266,15 @@ impl Regret {
     /// of another learner, or two of one, is refused.
     fn resolve(&self) -> Result<Learner, Error> {
         let name = self.learner_name();
-        for ((key, value), range) in self.learner_options().into_iter().zip(&ranges::LEARNER_REALS) {
+        // Checked for every learner: a bad value is refused even where unused.
+        ranges::ETA0.check(self.eta0)?;
+        ranges::DECAY.check(self.decay)?;
+        ranges::UPDATE_EVERY.check(self.update_every)?;
+        for ((key, value), range) in self
+            .learner_options()
+            .into_iter()
+            .zip(&ranges::LEARNER_REALS)
+        {
             let Some(v) = value else { continue };
             if !name.options().contains(&key) {
                 return Err(Error::Settings {
@@ -285,9 +296,9 @@ impl Regret {
                 })?;
                 Learner::Alpha {
                     alpha: ranges::ALPHA.check(alpha)?,
-                    eta0: ranges::ETA0.check(self.eta0)?,
-                    decay: ranges::DECAY.check(self.decay)?,
-                    update_every: ranges::UPDATE_EVERY.check(self.update_every)?,
+                    eta0: self.eta0,
+                    decay: self.decay,
+                    update_every: self.update_every,
                 }
             }
             LearnerName::Ucb => Learner::Ucb {
@@ -573,7 +584,14 @@ impl ValidRegret {
         } = self.sizes;
         let mut out = vec![0.0; VALUES_PER_STEP * horizon];
         let mut player = Player::new(self.learner, self.ucb_c2, arms, noise, horizon);
-        play(&mut player, self.params.seed, r as u64, arms, noise, &mut out);
+        play(
+            &mut player,
+            self.params.seed,
+            r as u64,
+            arms,
+            noise,
+            &mut out,
+        );
         out
     }
 }

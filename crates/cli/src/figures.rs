@@ -5,12 +5,14 @@
 //! (fewer runs with `quick`), and [`write()`] draws it with plotters' SVG backend.
 
 use eppo::approx::{self, TaskName};
-use eppo::bandit::regret::Curve;
+use eppo::bandit::learner::LearnerName;
+use eppo::bandit::regret::{Curve, Protocol};
 use eppo::bandit::Regime;
 use eppo::core::parallel::Execution;
 use eppo::experiment::{BanditRun, PolicyIteration, Regret};
 pub use eppo::experiment::{
-    FIG1_ALPHAS, FIG1_ITERATIONS, FIG2_ALPHAS, FIG3_HORIZONS, FIG4_ALPHAS, SWEEP_ALPHAS,
+    FIG1_ALPHAS, FIG1_ITERATIONS, FIG2_ALPHAS, FIG2_BASELINES, FIG3_HORIZONS, FIG4_ALPHAS,
+    SB_EPSILONS, SB_UCB_C, SWEEP_ALPHAS,
 };
 use eppo::numerics::random::normals;
 use eppo::tabular::envs::EnvName;
@@ -85,16 +87,24 @@ pub struct Figures {
     pub regret: Vec<Curve>,
     /// UCB1 beside them.
     pub ucb: Curve,
+    /// Per learner in [`FIG2_BASELINES`], on the same arms.
+    pub baselines: Vec<Curve>,
+    /// Sutton and Barto's testbed: ε-greedy per ε in [`SB_EPSILONS`] (their Fig. 2.2).
+    pub sb_epsilon: Vec<Curve>,
+    /// Their Fig. 2.4: UCB with c = [`SB_UCB_C`].
+    pub sb_ucb: Curve,
     /// Figure 4, per environment.
     pub fig4: Vec<Fig4Panel>,
     /// LQR (1-D, 2-D) and the pendulum across [`FA_ALPHAS`].
     pub fa: Vec<FaPanel>,
     /// Regret runs and policy-iteration runs averaged.
     pub runs: (usize, usize),
+    /// Runs on Sutton and Barto's testbed.
+    pub sb_runs: usize,
 }
 
-/// Computes the data: 400 regret runs and 10 policy-iteration runs, or 40
-/// and 3 with `quick`.
+/// Computes the data: 400 regret runs (2000 on Sutton and Barto's testbed)
+/// and 10 policy-iteration runs, or 40 (200) and 3 with `quick`.
 ///
 /// # Errors
 /// Only if a solver rejects the paper's settings (it does not).
@@ -123,6 +133,34 @@ pub fn compute(quick: bool, seed: u64) -> Result<Figures, Error> {
         .map(|&a| curve(Some(a)))
         .collect::<Result<Vec<_>, Error>>()?;
     let ucb = curve(None)?;
+    let run =
+        |r: Regret| -> Result<Curve, Error> { Ok(r.run(&mut Execution::new().threads(0))?.curve) };
+    let baselines = FIG2_BASELINES
+        .iter()
+        .map(|&l| run(Regret::with_learner(l, regret_runs, seed)))
+        .collect::<Result<Vec<_>, Error>>()?;
+    let sb_runs = if quick {
+        200
+    } else {
+        Protocol::SuttonBarto.sizes().runs
+    };
+    let testbed = |learner| Regret {
+        protocol: Protocol::SuttonBarto,
+        ..Regret::with_learner(learner, sb_runs, seed)
+    };
+    let sb_epsilon = SB_EPSILONS
+        .iter()
+        .map(|&e| {
+            run(Regret {
+                epsilon: Some(e),
+                ..testbed(LearnerName::EpsilonGreedy)
+            })
+        })
+        .collect::<Result<Vec<_>, Error>>()?;
+    let sb_ucb = run(Regret {
+        ucb_c: Some(SB_UCB_C),
+        ..testbed(LearnerName::Ucb)
+    })?;
     let fig4 = EnvName::ALL
         .iter()
         .map(|&env| {
@@ -186,9 +224,13 @@ pub fn compute(quick: bool, seed: u64) -> Result<Figures, Error> {
         fig1: Fig1 { q, policies },
         regret,
         ucb,
+        baselines,
+        sb_epsilon,
+        sb_ucb,
         fig4,
         fa,
         runs: (regret_runs, pi_runs),
+        sb_runs,
     })
 }
 
@@ -211,7 +253,7 @@ fn alpha_label(a: f64) -> String {
     format!("α = {a}")
 }
 
-/// Writes the five SVG files into `dir` (created if missing) and returns their paths.
+/// Writes the SVG files into `dir` (created if missing) and returns their paths.
 ///
 /// # Errors
 /// The folder cannot be created or a file cannot be written.
@@ -220,9 +262,12 @@ pub fn write(f: &Figures, dir: &Path) -> Result<Vec<PathBuf>, Error> {
         path: Some(dir.display().to_string()),
         cause: e.to_string(),
     })?;
-    let files: [(&str, Draw, (u32, u32)); 6] = [
+    let files: [(&str, Draw, (u32, u32)); 9] = [
         ("fig1-bandit-alpha.svg", draw_fig1, (1300, 1500)),
         ("fig2-regret.svg", draw_fig2, (1000, 650)),
+        ("fig2-baselines.svg", draw_fig2_baselines, (1000, 650)),
+        ("sutton-barto-fig2.2.svg", draw_sb_epsilon, (1000, 1100)),
+        ("sutton-barto-fig2.4.svg", draw_sb_ucb, (1000, 650)),
         ("fig3-regret-vs-alpha.svg", draw_fig3, (1000, 650)),
         ("fig4-learning-curves.svg", draw_fig4, (1800, 620)),
         ("figA1-alpha-parabola.svg", draw_fig_a1, (900, 650)),
@@ -487,6 +532,170 @@ fn draw_fig2(f: &Figures, root: &Area) -> Result<(), Error> {
         RGBColor(0, 0, 0),
         "UCB1".into(),
         true,
+    )?;
+    legend(&mut chart, SeriesLabelPosition::LowerRight, 18)?;
+    Ok(())
+}
+
+/// Figure 2's baselines panel: the field's learners, UCB1 and the α that
+/// regret least at the horizon, on the same arms.
+fn draw_fig2_baselines(f: &Figures, root: &Area) -> Result<(), Error> {
+    let t = f.ucb.mean.len();
+    let (best, best_curve) = SWEEP_ALPHAS
+        .iter()
+        .zip(&f.regret)
+        .min_by(|a, b| a.1.mean[t - 1].total_cmp(&b.1.mean[t - 1]))
+        .expect("the sweep has α");
+    let mut shown: Vec<(String, &Curve, bool)> = FIG2_BASELINES
+        .iter()
+        .zip(&f.baselines)
+        .map(|(l, c)| (l.as_str().to_string(), c, false))
+        .collect();
+    shown.push(("UCB1".into(), &f.ucb, true));
+    shown.push((
+        format!("{} (least regret of the α sweep)", alpha_label(*best)),
+        best_curve,
+        false,
+    ));
+    let ymax = shown
+        .iter()
+        .map(|(_, c, _)| c.mean[t - 1] + c.ci95[t - 1])
+        .fold(0.0, f64::max)
+        * 1.08;
+    let mut chart = titled_chart(
+        root,
+        &WHOLE,
+        format!(
+            "The field's baselines, mean pseudo-regret, 95% bands, 20 arms, {} runs",
+            f.runs.0
+        ),
+        (1f64..t as f64, 0f64..ymax),
+        ("step n", "regret C_n"),
+    )?;
+    for (i, (label, c, dashed)) in shown.into_iter().enumerate() {
+        let color = if dashed {
+            RGBColor(0, 0, 0)
+        } else {
+            COLORS[i % COLORS.len()]
+        };
+        band_and_line(&mut chart, &c.mean, &c.ci95, 1.0, color, label, dashed)?;
+    }
+    legend(&mut chart, SeriesLabelPosition::UpperLeft, 18)?;
+    Ok(())
+}
+
+/// The per-step curve `values` as a line from step 1.
+fn step_line<'a, 'b>(
+    chart: &mut Chart2d<'a, 'b>,
+    values: &[f64],
+    scale: f64,
+    color: RGBColor,
+    label: String,
+) -> Result<(), Error> {
+    let pts: Vec<(f64, f64)> = values
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| (i as f64 + 1.0, v * scale))
+        .collect();
+    chart
+        .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+        .map_err(Error::output)?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3)));
+    Ok(())
+}
+
+/// Sutton and Barto's Figure 2.2: ε-greedy's average reward and % optimal action.
+fn draw_sb_epsilon(f: &Figures, root: &Area) -> Result<(), Error> {
+    let title = format!(
+        "ε-greedy on the 10-armed testbed, {} runs (Sutton and Barto, Fig. 2.2)",
+        f.sb_runs
+    );
+    let panels = titled_grid(root, &title, 26, (2, 1))?;
+    let t = f.sb_ucb.mean.len();
+    let curves = || SB_EPSILONS.iter().zip(&f.sb_epsilon).enumerate();
+    let top = f
+        .sb_epsilon
+        .iter()
+        .flat_map(|c| c.average_reward.iter().copied())
+        .fold(1.0, f64::max)
+        * 1.05;
+    let mut reward = titled_chart(
+        &panels[0],
+        &PANEL,
+        "Average reward",
+        (1f64..t as f64, 0f64..top),
+        ("steps", "average reward"),
+    )?;
+    for (i, (&e, c)) in curves() {
+        step_line(
+            &mut reward,
+            &c.average_reward,
+            1.0,
+            COLORS[i],
+            format!("ε = {e}"),
+        )?;
+    }
+    legend(&mut reward, SeriesLabelPosition::LowerRight, 17)?;
+    let mut optimal = titled_chart(
+        &panels[1],
+        &PANEL,
+        "% optimal action",
+        (1f64..t as f64, 0f64..100.0),
+        ("steps", "% optimal action"),
+    )?;
+    for (i, (&e, c)) in curves() {
+        step_line(
+            &mut optimal,
+            &c.optimal_action,
+            100.0,
+            COLORS[i],
+            format!("ε = {e}"),
+        )?;
+    }
+    legend(&mut optimal, SeriesLabelPosition::LowerRight, 17)?;
+    Ok(())
+}
+
+/// Sutton and Barto's Figure 2.4: UCB (c = 2) against ε-greedy (ε = 0.1).
+fn draw_sb_ucb(f: &Figures, root: &Area) -> Result<(), Error> {
+    let t = f.sb_ucb.mean.len();
+    let greedy = SB_EPSILONS
+        .iter()
+        .position(|&e| e == 0.1)
+        .map(|i| &f.sb_epsilon[i])
+        .expect("ε = 0.1 is drawn");
+    let top = f
+        .sb_ucb
+        .average_reward
+        .iter()
+        .chain(&greedy.average_reward)
+        .copied()
+        .fold(1.0, f64::max)
+        * 1.05;
+    let mut chart = titled_chart(
+        root,
+        &WHOLE,
+        format!(
+            "UCB against ε-greedy on the 10-armed testbed, {} runs (Sutton and Barto, Fig. 2.4)",
+            f.sb_runs
+        ),
+        (1f64..t as f64, 0f64..top),
+        ("steps", "average reward"),
+    )?;
+    step_line(
+        &mut chart,
+        &f.sb_ucb.average_reward,
+        1.0,
+        COLORS[0],
+        format!("UCB c = {SB_UCB_C}"),
+    )?;
+    step_line(
+        &mut chart,
+        &greedy.average_reward,
+        1.0,
+        COLORS[1],
+        "ε-greedy ε = 0.1".into(),
     )?;
     legend(&mut chart, SeriesLabelPosition::LowerRight, 18)?;
     Ok(())

@@ -56,6 +56,34 @@ fn subcommands_print_their_json() {
     assert_eq!(g["mean"].as_array().unwrap().len(), 50);
     assert_eq!(g["seed"], 3);
     assert_eq!(g, json(&ucb));
+    let named = json(&words(
+        "regret --learner ucb --runs 5 --horizon 50 --seed 3",
+    ));
+    assert_eq!(g, named, "--ucb is --learner ucb");
+    assert_eq!(g["learner"]["name"], "ucb");
+
+    let sb = json(&words(
+        "regret --learner epsilon-greedy --epsilon 0.01 --protocol sutton-barto --runs 20 --horizon 50 --seed 3",
+    ));
+    assert_eq!(
+        (
+            sb["arms"].as_u64(),
+            sb["noise"].as_f64(),
+            sb["runs"].as_u64()
+        ),
+        (Some(10), Some(1.0), Some(20))
+    );
+    assert_eq!(sb["protocol"], "sutton-barto");
+    assert_eq!(
+        sb["learner"],
+        json!({"name": "epsilon-greedy", "epsilon": 0.01, "epsilon_c": null})
+    );
+    let optimal = floats(&sb["optimal_action"]);
+    assert_eq!(optimal.len(), 50);
+    assert!(optimal
+        .iter()
+        .all(|&f| (0.0..=1.0).contains(&f) && (f * 20.0).fract() == 0.0));
+    assert_eq!(floats(&sb["average_reward"]).len(), 50);
 
     let e = json(&["env", "--name", "frozenlake"]);
     assert_eq!(

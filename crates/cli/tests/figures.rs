@@ -1,10 +1,12 @@
-//! `eppo figures --quick`: five files that parse as SVG, and data of the
+//! `eppo figures --quick`: nine files that parse as SVG, and data of the
 //! expected shape. Native only (plotters' SVG backend writes files).
 #![cfg(not(target_arch = "wasm32"))]
 
+use eppo::bandit::learner::LearnerName;
 use eppo::bandit::{regime, Regime};
 use eppo_cli::figures::{
-    compute, fa_settings, write, FA_ALPHAS, FIG1_ALPHAS, FIG4_ALPHAS, SWEEP_ALPHAS,
+    compute, fa_settings, write, FA_ALPHAS, FIG1_ALPHAS, FIG2_BASELINES, FIG4_ALPHAS, SB_EPSILONS,
+    SWEEP_ALPHAS,
 };
 use std::process::Command;
 
@@ -46,7 +48,7 @@ fn well_formed_svg(text: &str) -> Result<usize, String> {
 }
 
 #[test]
-fn the_cli_writes_six_svg_files() {
+fn the_cli_writes_nine_svg_files() {
     let dir = std::env::temp_dir().join(format!("eppo-figures-{}", std::process::id()));
     let out = Command::new(env!("CARGO_BIN_EXE_eppo"))
         .args(["figures", "--quick", "--out"])
@@ -61,6 +63,9 @@ fn the_cli_writes_six_svg_files() {
     for name in [
         "fig1-bandit-alpha.svg",
         "fig2-regret.svg",
+        "fig2-baselines.svg",
+        "sutton-barto-fig2.2.svg",
+        "sutton-barto-fig2.4.svg",
         "fig3-regret-vs-alpha.svg",
         "fig4-learning-curves.svg",
         "figA1-alpha-parabola.svg",
@@ -113,6 +118,20 @@ fn the_data_behind_the_figures_has_the_expected_shape() {
         at(0.5),
         at(10.0)
     );
+
+    // The baselines panel: one curve per baseline; Thompson sampling regrets
+    // less than UCB1 on the paper's arms, Exp3 (made for adversaries) more.
+    assert_eq!(f.baselines.len(), FIG2_BASELINES.len());
+    let baseline = |l| f.baselines[FIG2_BASELINES.iter().position(|&x| x == l).unwrap()].mean[999];
+    assert!(baseline(LearnerName::Thompson) < f.ucb.mean[999]);
+    assert!(baseline(LearnerName::Exp3) > f.ucb.mean[999]);
+    // Sutton and Barto's testbed: greedy (ε = 0) finds the best arm less often
+    // than ε = 0.1 by the end, and UCB (c = 2) earns more than ε = 0.1.
+    let last100 = |v: &[f64]| v[900..].iter().sum::<f64>() / 100.0;
+    let (greedy, e01) = (&f.sb_epsilon[0], &f.sb_epsilon[2]);
+    assert_eq!((SB_EPSILONS[0], SB_EPSILONS[2]), (0.0, 0.1));
+    assert!(last100(&greedy.optimal_action) < last100(&e01.optimal_action));
+    assert!(last100(&f.sb_ucb.average_reward) > last100(&e01.average_reward));
 
     // Fig. 4: three environments, one curve per alpha, gains below the optimum.
     assert_eq!(f.fig4.len(), 3);
