@@ -3,6 +3,7 @@
 //! times each call and takes medians. Each returns a checksum so that the
 //! work is not optimised away and native and wasm can be compared.
 
+use crate::bandit::learner::LearnerName;
 use crate::bandit::{improve_into, uniform};
 use crate::core::parallel::Execution;
 use crate::experiment::{PolicyIteration, Regret, SWEEP_ALPHAS as SWEEP};
@@ -116,7 +117,40 @@ pub const WORKLOADS: &[Workload] = &[
         unit: "iteration",
         target_ms: 20.0,
     },
+    baseline_row("regret protocol, ucb (20 arms, 400 runs, T=1000)"),
+    baseline_row("regret protocol, thompson (20 arms, 400 runs, T=1000)"),
+    baseline_row("regret protocol, epsilon-greedy (20 arms, 400 runs, T=1000)"),
+    baseline_row("regret protocol, exp3 (20 arms, 400 runs, T=1000)"),
+    baseline_row("regret protocol, tsallis-inf (20 arms, 400 runs, T=1000)"),
+    baseline_row("regret protocol, kl-ucb (20 arms, 400 runs, T=1000)"),
+    baseline_row("regret protocol, softmax (20 arms, 400 runs, T=1000)"),
 ];
+
+/// The learners of workloads 28–34, in [`LearnerName::ALL`]'s order after the α learner.
+const BASELINES: [LearnerName; 7] = [
+    LearnerName::Ucb,
+    LearnerName::Thompson,
+    LearnerName::EpsilonGreedy,
+    LearnerName::Exp3,
+    LearnerName::TsallisInf,
+    LearnerName::KlUcb,
+    LearnerName::Softmax,
+];
+
+const fn baseline_row(name: &'static str) -> Workload {
+    Workload {
+        name,
+        ops: 1,
+        unit: "run",
+        target_ms: 100.0,
+    }
+}
+
+fn baseline_curve(learner: LearnerName) -> f64 {
+    let s = Regret::with_learner(learner, 400, 0);
+    let c = s.run(&mut Execution::new()).expect("valid defaults").curve;
+    c.mean[c.mean.len() - 1]
+}
 
 /// The ends of the α slider, where exact steps are slowest.
 const EXTREME_ALPHAS: [f64; 4] = [-100.0, -50.0, 50.0, 100.0];
@@ -199,6 +233,7 @@ pub fn run_workload(index: usize) -> Option<f64> {
         14 => crate::approx::bench_pendulum(),
         15..=26 => worst_step(index - 15),
         27 => crate::approx::bench_pendulum_at(5.0, 1),
+        28..=34 => baseline_curve(BASELINES[index - 28]),
         _ => return None,
     })
 }

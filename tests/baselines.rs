@@ -114,9 +114,9 @@ fn bisected_weights(losses: &[f64], eta: f64) -> Vec<f64> {
 fn tsallis_inf_weights_sum_to_one_within_1e_12_and_match_bisection() {
     let cases: &[(&[f64], f64)] = &[
         (&Q10, 2.0),
-        (&Q10, tsallis_inf_eta(1000)),
+        (&Q10, tsallis_inf_eta(2.0, 1000)),
         (&[0.0, 0.0, 0.0], 1.0),
-        (&[0.0, 50.0, 120.0, 3.0], tsallis_inf_eta(400)),
+        (&[0.0, 50.0, 120.0, 3.0], tsallis_inf_eta(4.0, 400)),
         (&[1e-9, 0.0, 1e4, 7.5, 7.5], 0.05),
     ];
     for &(losses, eta) in cases {

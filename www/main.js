@@ -256,12 +256,13 @@ async function main() {
     syncGlobal();
     for (const p of [...order, panels.compare]) p.sync?.();
     if (name.startsWith('cc-')) panels.control.preset();
-    if (name === 'fig2' && !panels.regret.running()) panels.regret.run();
+    const regret = ['fig2', 'fig2-baselines', 'sutton-barto'].includes(name);
+    if (regret && !panels.regret.running()) panels.regret.run();
     if (name.startsWith('fig4')) {
       panels.grid.render(); // the run for the new environment, then its curves
       panels.grid.paperCurves();
     }
-    const target = { fig1: 'bandit', fig2: 'regret', figA1: 'divergence' }[name] ?? (name.startsWith('cc-') ? 'control' : 'grid');
+    const target = regret ? 'regret' : { fig1: 'bandit', figA1: 'divergence' }[name] ?? (name.startsWith('cc-') ? 'control' : 'grid');
     if (scroll) $(target).scrollIntoView({ behavior: 'smooth' });
   };
   for (const b of document.querySelectorAll('[data-preset]')) {

@@ -4,11 +4,13 @@
 // www/protocol.js, and scripts/dist.mjs can paste both into the single-file
 // build's classic worker.
 //
-// In:  {id, op: OP.RUNS, request, start, end}        the curves C_1 … C_T of runs start..end, flat, in run order
-//      {id, op: OP.FOLD, request, acc, runs, finish} acc ({mean, m2, runs}: Welford's state after runs 0..acc.runs,
-//                                                    null before the first) with the next runs' flat curves `runs`
-//                                                    folded in; with `finish`, the curve {mean, ci95} instead (when
-//                                                    every run is folded: the bits of one `regret` call)
+// In:  {id, op: OP.RUNS, request, start, end}        runs start..end, flat, in run order (per run C_1 … C_T,
+//                                                    the rewards, the best-arm indicators)
+//      {id, op: OP.FOLD, request, acc, runs, finish} acc ({mean, m2, reward, optimal, runs}: Welford's state and the
+//                                                    sums after runs 0..acc.runs, null before the first) with the
+//                                                    next runs `runs` folded in; with `finish`, the curves {mean,
+//                                                    ci95, average_reward, optimal_action} instead (when every run
+//                                                    is folded: the bits of one `regret` call)
 // Out: {id, type: REPLY.PROGRESS, done}, {id, type: REPLY.RESULT, value}, {id, type: REPLY.ERROR, message}.
 // Every Float64Array goes both ways transferred, not copied.
 import { OP, REPLY } from './protocol.js';
@@ -35,7 +37,7 @@ export function poolOp(wasm, data, post) {
     } else if (data.op === OP.FOLD) {
       const acc = wasm.regretFold(data.request, data.acc, data.runs);
       const value = data.finish ? wasm.regretFinish(data.request, acc) : acc;
-      post({ id, type: REPLY.RESULT, value }, [value.mean.buffer, (value.m2 ?? value.ci95).buffer]);
+      post({ id, type: REPLY.RESULT, value }, Object.values(value).filter((v) => v instanceof Float64Array).map((v) => v.buffer));
     } else {
       throw new Error(`unknown operation ${data.op}`);
     }

@@ -1,11 +1,11 @@
 // A pool of Web Workers, each with its own instance of the wasm module (no
 // SharedArrayBuffer, so no cross-origin isolation needed), splitting the runs
 // of regret experiments into pieces of consecutive runs. Each worker returns a
-// piece's curves C_1 … C_T in run order; as soon as a piece's predecessors are
-// folded, a worker folds it into its request's Welford accumulator (wasm
-// `regretFold`, `regretFinish`), so every curve has the same bits as one worker
-// computing all runs (`regret`), and a request holds its accumulator (2 × T
-// doubles) and a few pieces, never runs × T. The protocol is www/pool-ops.js's.
+// piece's runs in run order (C_1 … C_T, rewards, best-arm indicators); as soon
+// as a piece's predecessors are folded, a worker folds it into its request's
+// accumulator (wasm `regretFold`, `regretFinish`), so every curve has the same
+// bits as one worker computing all runs (`regret`), and a request holds its
+// accumulator (4 × T doubles) and a few pieces, never runs × T. The protocol is www/pool-ops.js's.
 //
 // const pool = createPool();                       // navigator.hardwareConcurrency, at most 8
 // const curves = await pool.regret(requests, { onProgress, onCurve });
@@ -102,10 +102,10 @@ export function createPool({
   }
 
   /**
-   * The regret curves of `requests` ({...config, alpha}; alpha null for UCB1), each split
+   * The regret curves of `requests` (settings of `regret`), each split
    * into pieces of runs over the workers. `onProgress(done, total)` counts runs over all
    * requests and workers; `onCurve(index, curve)` fires as each curve is finished.
-   * Resolves with the curves {mean, ci95} (Float64Arrays) in request order.
+   * Resolves with the curves {mean, ci95, average_reward, optimal_action} (Float64Arrays) in request order.
    */
   function regret(requests, { onProgress, onCurve } = {}) {
     const total = requests.reduce((s, r) => s + r.runs, 0);
@@ -114,17 +114,17 @@ export function createPool({
     // Every request in `size` pieces at least (two workers share even a sweep
     // of many α, so the last piece leaves little idle time; runs cost differ by
     // α), and at least 2 × size pieces in all, so a worker finishing early finds
-    // more; and pieces of at most max(1, ⌊pieceValues / T⌋) runs.
+    // more; and pieces of at most max(1, ⌊pieceValues / 3T⌋) runs (a run is 3T values).
     const spread = size === 1 ? 1 : Math.max(size, Math.ceil((2 * size) / requests.length));
     const pieces = []; // {r, k, start, end} in request order, then run order
     let largest = 0; // doubles of the largest piece or accumulator
     const folds = requests.map((request, r) => {
-      const cap = Math.max(1, Math.floor(pieceValues / request.horizon));
+      const cap = Math.max(1, Math.floor(pieceValues / (3 * request.horizon)));
       const ranges = splitRuns(request.runs, Math.max(spread, Math.ceil(request.runs / cap)));
       if (!ranges.length) ranges.push([0, request.runs]); // runs not a count: regretRuns says so
       ranges.forEach(([start, end], k) => {
         pieces.push({ r, k, start, end });
-        largest = Math.max(largest, (end - start) * request.horizon, 2 * request.horizon);
+        largest = Math.max(largest, (end - start) * 3 * request.horizon, 4 * request.horizon);
       });
       return { request, count: ranges.length, next: 0, acc: null, ready: new Map(), busy: false };
     });
@@ -151,7 +151,7 @@ export function createPool({
         f.ready.delete(f.next);
         f.busy = true;
         const finish = f.next === f.count - 1;
-        const transfer = [flat.buffer, ...(f.acc ? [f.acc.mean.buffer, f.acc.m2.buffer] : [])];
+        const transfer = [flat.buffer, ...Object.values(f.acc ?? {}).filter((v) => v instanceof Float64Array).map((v) => v.buffer)];
         // Folds jump the queue: they free memory, and each curve shows as soon as its runs are done.
         submit({ op: OP.FOLD, request: f.request, acc: f.acc, runs: flat, finish }, { transfer, first: true }).then((value) => {
           f.busy = false;

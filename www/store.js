@@ -7,7 +7,9 @@
 // The state: α and η (every view follows them), the presenter's slide and
 // the high-contrast theme at the top; each view's own settings in its group:
 //   bandit   arms, seed, iterations (Fig. 1's later column), q (arm values; null: from the seed)
-//   regret   alphas, ucb, arms, runs, horizon, updateEvery, eta0, decay, noise, seed,
+//   regret   alphas, ucb, learners (the baselines drawn, by name), epsilons (one
+//            ε-greedy curve each), tau, ucbC, protocol, measure (what the chart
+//            shows: MEASURES), arms, runs, horizon, updateEvery, eta0, decay, noise, seed,
 //            at (the step Fig. 3 reads), done (the curves shown belong to these settings)
 //   grid     env, mode, temperature, eta0, decay, epsilon, samples, fit, seed, iterations,
 //            speed, map, rewards, iteration (the one shown), kept (kept curves as JSON)
@@ -16,6 +18,16 @@
 
 /** The views' groups of the state. */
 export const GROUPS = ['bandit', 'regret', 'grid', 'compare', 'control'];
+
+/** What the regret chart can show: pseudo-regret, average reward, % optimal action. */
+export const MEASURES = ['regret', 'reward', 'optimal'];
+/** The regret experiment's learners, by name: `{describe, options}`. */
+export const LEARNERS = {};
+/** The names of the baselines the regret view lists with a checkbox each (all
+ * but the α learner and UCB, which have their own boxes). */
+export const BASELINES = [];
+/** The regret protocols' sizes, by name: `{arms, noise, runs, horizon}`. */
+export const PROTOCOLS = {};
 
 /** The state's defaults. */
 export const DEFAULTS = {};
@@ -37,10 +49,17 @@ export function loadCatalog(cat) {
   const d = cat.defaults, p = cat.presets, r = d.regret, pi = d.policy_iteration, fa = d.function_approximation;
   const envPreset = (b) => ({ eta0: b.eta0, decay: b.decay, samples: b.samples, iterations: b.iterations });
   for (const [name, b] of Object.entries(p.appendix_b)) ENV_PRESETS[name] = envPreset(b);
+  for (const l of p.learners) LEARNERS[l.name] = { describe: l.describe, options: l.options };
+  BASELINES.splice(0, BASELINES.length, ...p.learners.map((l) => l.name).filter((n) => n !== 'alpha' && n !== 'ucb'));
+  Object.assign(PROTOCOLS, p.protocols);
+  // A protocol's arms, runs and noise unless the settings give them.
   const regret = (g) => ({
-    arms: g.arms, runs: g.runs, horizon: g.horizon, updateEvery: g.update_every,
-    eta0: g.eta0, decay: g.decay, noise: g.noise, at: g.horizon,
+    protocol: g.protocol, arms: g.arms ?? PROTOCOLS[g.protocol].arms, runs: g.runs ?? PROTOCOLS[g.protocol].runs,
+    horizon: g.horizon, updateEvery: g.update_every,
+    eta0: g.eta0, decay: g.decay, noise: g.noise ?? PROTOCOLS[g.protocol].noise, at: g.horizon,
   });
+  const ld = p.learner_defaults;
+  const baselines = { learners: '', epsilons: String(ld.epsilon), tau: ld.tau, ucbC: ld.ucb_c, measure: 'regret' };
   for (const task of ['pendulum', 'lqr1', 'lqr2']) {
     const tr = fa[task].temperature.trust_region;
     CC_TASKS[task] = {
@@ -54,7 +73,7 @@ export function loadCatalog(cat) {
     slide: '',
     projector: false,
     bandit: { arms: d.arms.arms, seed: d.arms.seed, iterations: d.bandit_run.iterations, q: null },
-    regret: { alphas: p.fig2.alphas.join(','), ucb: p.fig2.ucb, ...regret(r), seed: r.seed, done: false },
+    regret: { alphas: p.fig2.alphas.join(','), ucb: p.fig2.ucb, ...baselines, ...regret(p.fig2.regret), seed: r.seed, done: false },
     grid: {
       env: pi.env.name, mode: pi.mode, temperature: 'schedule', ...ENV_PRESETS[pi.env.name], epsilon: p.epsilon,
       // sampled-mode policy fit: 'proximal' or 'ml' (src/tabular/policy_iteration.rs Fit)
@@ -71,7 +90,15 @@ export function loadCatalog(cat) {
   });
   Object.assign(PRESETS, {
     fig1: { alpha: p.fig1.step.alpha, eta: p.fig1.step.eta, bandit: { arms: d.arms.arms, seed: d.arms.seed, iterations: p.fig1.iterations, q: null } },
-    fig2: { regret: { alphas: p.fig2.alphas.join(','), ucb: p.fig2.ucb, ...regret(p.fig2.regret) } },
+    fig2: { regret: { alphas: p.fig2.alphas.join(','), ucb: p.fig2.ucb, ...baselines, ...regret(p.fig2.regret) } },
+    'fig2-baselines': { regret: { alphas: '0.5,1', ucb: true, ...baselines, learners: p.fig2.baselines.join(','), ...regret(p.fig2.regret) } },
+    // Sutton and Barto's Fig. 2.2 (ε-greedy, % optimal action) and 2.4 (UCB c = 2, shown by its average reward).
+    'sutton-barto': {
+      regret: {
+        alphas: '', ucb: true, ...baselines, ucbC: p.sutton_barto.ucb_c, learners: 'epsilon-greedy',
+        epsilons: p.sutton_barto.epsilons.join(','), measure: 'optimal', ...regret(p.sutton_barto.regret),
+      },
+    },
     figA1: { alpha: p.fig_a1_alpha },
     'cc-pendulum': ccPreset('pendulum'),
     'cc-lqr2': ccPreset('lqr2'),

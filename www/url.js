@@ -11,7 +11,7 @@
 // they still open, as do version 2's keys in such a link. Unknown keys are
 // ignored; a value its key does not accept falls back to its default and is
 // named in the link's notice, and the rest of the link applies.
-import { DEFAULTS, CC_TASKS, copyState } from './store.js';
+import { DEFAULTS, CC_TASKS, BASELINES, MEASURES, copyState } from './store.js';
 
 /** The version a link is written in. */
 export const VERSION = 2;
@@ -33,8 +33,9 @@ export const V1_KEYS = Object.freeze({
 
 /** What each key accepts, filled by loadSchema from the catalog's ranges:
  * `{kind, …}` with kind one of real, int (min, max, allowed), bool, choice
- * (choices: grid.env, grid.mode, …, slide), numbers (bandit.q), alphas
- * (regret.alphas), map, rewards (grid.rewards) and curves (grid.kept,
+ * (choices: grid.env, grid.mode, …, slide), numbers (bandit.q), list
+ * (regret.alphas, regret.epsilons: numbers in a range, kept as text), names
+ * (regret.learners: a subset of choices, kept as text), map, rewards (grid.rewards) and curves (grid.kept,
  * control.kept: kept curves as JSON). Links and boxes are checked against
  * this one table. */
 export const SCHEMA = {};
@@ -54,7 +55,7 @@ const SEED = int(0, 2 ** 32 - 1);
 
 /** Fills SCHEMA from `catalog()`; `slides` are the presenter's slide ids. */
 export function loadSchema(cat, { slides = [] } = {}) {
-  const r = cat.ranges.reals, c = cat.ranges.counts;
+  const r = cat.ranges.reals, c = cat.ranges.counts, l = cat.ranges.learners;
   const count = (k) => int(c[k].min, c[k].max);
   const choice = (...choices) => ({ kind: 'choice', choices, allowed: `one of ${choices.join(', ')}` });
   const bool = { kind: 'bool', allowed: '0 or 1' };
@@ -67,8 +68,12 @@ export function loadSchema(cat, { slides = [] } = {}) {
     // The bandit's boxes: up to 50 arms keep every chart legible.
     'bandit.arms': int(2, 50), 'bandit.seed': SEED, 'bandit.iterations': int(5, 1000),
     'bandit.q': { kind: 'numbers', minLength: 2, maxLength: 50, bound: 1e6, allowed: '2 to 50 finite numbers (|Q| ≤ 1e6), separated by commas' },
-    'regret.alphas': { kind: 'alphas', maxLength: 40, min: r.alpha.min, max: r.alpha.max, allowed: '1 to 40 numbers in [−100, 100], separated by commas' },
-    'regret.ucb': bool, 'regret.arms': count('regret_arms'), 'regret.runs': count('regret_runs'), 'regret.horizon': count('horizon'),
+    'regret.alphas': { kind: 'list', minLength: 0, maxLength: 40, min: r.alpha.min, max: r.alpha.max, allowed: 'at most 40 numbers in [−100, 100], separated by commas' },
+    'regret.ucb': bool,
+    'regret.learners': { kind: 'names', choices: BASELINES, allowed: `names among ${BASELINES.join(', ')}, separated by commas` },
+    'regret.epsilons': { kind: 'list', minLength: 1, maxLength: 10, min: l.epsilon.min, max: l.epsilon.max, allowed: '1 to 10 numbers in [0, 1], separated by commas' },
+    'regret.tau': real(l.tau), 'regret.ucbC': real(l.ucb_c),
+    'regret.protocol': choice(...Object.keys(cat.presets.protocols)), 'regret.measure': choice(...MEASURES), 'regret.arms': count('regret_arms'), 'regret.runs': count('regret_runs'), 'regret.horizon': count('horizon'),
     'regret.updateEvery': count('update_every'), 'regret.eta0': real(r.eta0), 'regret.decay': real(r.decay), 'regret.noise': real(r.noise),
     'regret.at': int(1, c.horizon.max), 'regret.seed': SEED, 'regret.done': bool,
     'grid.env': choice(...Object.keys(cat.presets.appendix_b)), 'grid.mode': choice('exact', 'sampled'),
@@ -130,10 +135,15 @@ function parse(k, raw) {
       if (q.length < sc.minLength || q.length > sc.maxLength || !q.every((v) => Number.isFinite(v) && Math.abs(v) <= sc.bound)) reject();
       return q.map((v) => v + 0);
     }
-    case 'alphas': {
+    case 'list': {
       const a = numbers(raw);
-      if (!a.length || a.length > sc.maxLength || !a.every((v) => Number.isFinite(v) && v >= sc.min && v <= sc.max)) reject();
-      return a.join(',');
+      if (a.length < sc.minLength || a.length > sc.maxLength || !a.every((v) => Number.isFinite(v) && v >= sc.min && v <= sc.max)) reject();
+      return a.map((v) => v + 0).join(',');
+    }
+    case 'names': {
+      const given = raw.split(',').map((n) => n.trim()).filter(Boolean);
+      if (!given.every((n) => sc.choices.includes(n))) reject();
+      return sc.choices.filter((n) => given.includes(n)).join(',');
     }
     case 'map': {
       const rows = raw.split('/');

@@ -98,9 +98,11 @@ pub fn unit_reward(r: f64, lo: f64, hi: f64) -> f64 {
     ((r - lo) / (hi - lo)).clamp(0.0, 1.0)
 }
 
-/// Tsallis-INF's learning rate at step `t ≥ 1`: `η_t = 2/√t`.
-pub fn tsallis_inf_eta(t: u64) -> f64 {
-    2.0 / (t as f64).sqrt()
+/// Tsallis-INF's learning rate at step `t ≥ 1`: `η_t = c/√t` (Zimmert and
+/// Seldin's Theorem 1: c = 2 with importance-weighted losses, 4 with the
+/// reduced-variance ones).
+pub fn tsallis_inf_eta(c: f64, t: u64) -> f64 {
+    c / (t as f64).sqrt()
 }
 
 /// The most Newton steps of the Tsallis-INF normalisation.

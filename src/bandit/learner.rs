@@ -67,7 +67,8 @@ impl LearnerName {
             LearnerName::Ucb => &["ucb_c"],
             LearnerName::Thompson => &["prior_mean", "prior_sd"],
             LearnerName::EpsilonGreedy => &["epsilon", "epsilon_c"],
-            LearnerName::Exp3 | LearnerName::TsallisInf => &["reward_bound"],
+            LearnerName::Exp3 => &["reward_bound"],
+            LearnerName::TsallisInf => &["reward_bound", "tsallis_rate"],
             LearnerName::KlUcb => &["kl_c"],
             LearnerName::Softmax => &["tau"],
         }
@@ -127,10 +128,13 @@ pub enum Learner {
         /// b.
         reward_bound: f64,
     },
-    /// Tsallis-INF on the losses `1 − x`, x the reward mapped from `[−b, b]` to `[0, 1]`.
+    /// Tsallis-INF on the losses `1 − x`, x the reward mapped from `[−b, b]`
+    /// to `[0, 1]`, with the learning rate `η_t = c/√t`.
     TsallisInf {
         /// b.
         reward_bound: f64,
+        /// c.
+        rate: f64,
     },
     /// KL-UCB with the budget `ln t + c ln ln t`.
     KlUcb {
@@ -263,8 +267,8 @@ impl Player {
                 rule::exp3_policy(&self.stats, gamma, &mut self.policy);
                 self.draw(rng)
             }
-            Learner::TsallisInf { .. } => {
-                self.eta = rule::tsallis_inf_eta(t as u64 + 1);
+            Learner::TsallisInf { rate, .. } => {
+                self.eta = rule::tsallis_inf_eta(rate, t as u64 + 1);
                 // Bisection keeps the root bracketed: after its 100 steps at
                 // most the weights sum to 1 ± 1e-13 or lie 2⁻¹⁰⁰ of the bracket
                 // from it, and `categorical` draws from them as weights either way.
@@ -315,7 +319,7 @@ impl Player {
                 let x = rule::unit_reward(reward, -reward_bound, reward_bound);
                 rule::exp3_update(&mut self.stats, a, x, self.policy[a], gamma);
             }
-            Learner::TsallisInf { reward_bound } => {
+            Learner::TsallisInf { reward_bound, .. } => {
                 let loss = 1.0 - rule::unit_reward(reward, -reward_bound, reward_bound);
                 rule::tsallis_inf_update(&mut self.stats, &self.policy, self.eta, a, loss);
             }

@@ -141,6 +141,9 @@ pub struct Regret {
     /// Exp3's and Tsallis-INF's bound b: rewards mapped from [-b, b] to [0, 1] [default: 4].
     #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub reward_bound: Option<f64>,
+    /// Tsallis-INF's c in the learning rate c/sqrt(t) [default: 2; Zimmert and Seldin tune the reduced-variance estimate at 4].
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
+    pub tsallis_rate: Option<f64>,
     /// KL-UCB's c in the budget ln t + c ln ln t [default: 0].
     #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub kl_c: Option<f64>,
@@ -172,6 +175,7 @@ impl Default for Regret {
             epsilon: None,
             epsilon_c: None,
             reward_bound: None,
+            tsallis_rate: None,
             kl_c: None,
             tau: None,
             seed: 0,
@@ -179,10 +183,24 @@ impl Default for Regret {
     }
 }
 
+/// Every baseline option's default, by JSON name (UCB's c is UCB1's √2;
+/// `epsilon_c` has none: without it ε is fixed).
+pub const LEARNER_DEFAULTS: [(&str, f64); 8] = [
+    ("ucb_c", std::f64::consts::SQRT_2),
+    ("prior_mean", 0.0),
+    ("prior_sd", 1.0),
+    ("epsilon", DEFAULT_EPSILON),
+    ("reward_bound", DEFAULT_REWARD_BOUND),
+    ("tsallis_rate", DEFAULT_TSALLIS_RATE),
+    ("kl_c", 0.0),
+    ("tau", DEFAULT_TAU),
+];
 /// ε-greedy's ε.
 pub const DEFAULT_EPSILON: f64 = 0.1;
 /// Softmax's τ.
 pub const DEFAULT_TAU: f64 = 0.1;
+/// Tsallis-INF's c in `η_t = c/√t`.
+pub const DEFAULT_TSALLIS_RATE: f64 = 2.0;
 /// The bound b of the map `[−b, b] → [0, 1]` (4 sd of the rewards of either protocol's arms, clipped beyond).
 pub const DEFAULT_REWARD_BOUND: f64 = 4.0;
 
@@ -222,6 +240,7 @@ impl Regret {
         r.epsilon = own("epsilon", r.epsilon);
         r.epsilon_c = own("epsilon_c", r.epsilon_c);
         r.reward_bound = own("reward_bound", r.reward_bound);
+        r.tsallis_rate = own("tsallis_rate", r.tsallis_rate);
         r.kl_c = own("kl_c", r.kl_c);
         r.tau = own("tau", r.tau);
         r
@@ -249,7 +268,7 @@ impl Regret {
     }
 
     /// The baselines' options, by JSON name, for [`ranges::LEARNER_REALS`].
-    fn learner_options(&self) -> [(&'static str, Option<f64>); 8] {
+    fn learner_options(&self) -> [(&'static str, Option<f64>); 9] {
         [
             ("ucb_c", self.ucb_c),
             ("prior_mean", self.prior_mean),
@@ -257,6 +276,7 @@ impl Regret {
             ("epsilon", self.epsilon),
             ("epsilon_c", self.epsilon_c),
             ("reward_bound", self.reward_bound),
+            ("tsallis_rate", self.tsallis_rate),
             ("kl_c", self.kl_c),
             ("tau", self.tau),
         ]
@@ -287,7 +307,13 @@ impl Regret {
             }
             range.check(v)?;
         }
-        let bound = self.reward_bound.unwrap_or(DEFAULT_REWARD_BOUND);
+        let or_default = |v: Option<f64>, key: &str| {
+            v.unwrap_or_else(|| {
+                let d = LEARNER_DEFAULTS.iter().find(|d| d.0 == key);
+                d.expect("every option but epsilon_c has a default").1
+            })
+        };
+        let bound = or_default(self.reward_bound, "reward_bound");
         Ok(match name {
             LearnerName::Alpha => {
                 let alpha = self.alpha.ok_or(Error::Settings {
@@ -302,11 +328,11 @@ impl Regret {
                 }
             }
             LearnerName::Ucb => Learner::Ucb {
-                c: self.ucb_c.unwrap_or(std::f64::consts::SQRT_2),
+                c: or_default(self.ucb_c, "ucb_c"),
             },
             LearnerName::Thompson => Learner::Thompson {
-                prior_mean: self.prior_mean.unwrap_or(0.0),
-                prior_sd: self.prior_sd.unwrap_or(1.0),
+                prior_mean: or_default(self.prior_mean, "prior_mean"),
+                prior_sd: or_default(self.prior_sd, "prior_sd"),
             },
             LearnerName::EpsilonGreedy => {
                 if self.epsilon.is_some() && self.epsilon_c.is_some() {
@@ -318,7 +344,7 @@ impl Regret {
                     });
                 }
                 Learner::EpsilonGreedy {
-                    epsilon: self.epsilon.unwrap_or(DEFAULT_EPSILON),
+                    epsilon: or_default(self.epsilon, "epsilon"),
                     epsilon_c: self.epsilon_c,
                 }
             }
@@ -327,12 +353,13 @@ impl Regret {
             },
             LearnerName::TsallisInf => Learner::TsallisInf {
                 reward_bound: bound,
+                rate: or_default(self.tsallis_rate, "tsallis_rate"),
             },
             LearnerName::KlUcb => Learner::KlUcb {
-                c: self.kl_c.unwrap_or(0.0),
+                c: or_default(self.kl_c, "kl_c"),
             },
             LearnerName::Softmax => Learner::Softmax {
-                tau: self.tau.unwrap_or(DEFAULT_TAU),
+                tau: or_default(self.tau, "tau"),
             },
         })
     }
@@ -769,6 +796,6 @@ fn play(player: &mut Player, seed: u64, r: u64, arms: usize, noise: f64, out: &m
         c += q_max - q[a];
         regret[t] = c;
         rewards[t] = reward;
-        optimal[t] = if q[a] == q_max { 1.0 } else { 0.0 };
+        optimal[t] = if q[a] >= q_max { 1.0 } else { 0.0 };
     }
 }

@@ -178,13 +178,14 @@ pub const VARIANCE_FLOOR: Real = range("variance_floor", 1e-9, 1e3, "finite, in 
 /// The softmax actor's ridge toward its previous parameters.
 pub const SOFTMAX_RIDGE: Real = range("softmax_ridge", 1e-12, 1.0, "finite, in [1e-12, 1]");
 /// The bandit baselines' real options (`eppo regret --learner`), by JSON name.
-pub const LEARNER_REALS: [Real; 8] = [
+pub const LEARNER_REALS: [Real; 9] = [
     range("ucb_c", 0.0, 1e6, "finite, in [0, 1e6]"),
     range("prior_mean", -1e6, 1e6, "finite, in [-1e6, 1e6]"),
     range("prior_sd", 1e-6, 1e6, "finite, in [1e-6, 1e6]"),
     range("epsilon", 0.0, 1.0, "finite, in [0, 1]"),
     range("epsilon_c", 0.0, 1e6, "finite, in [0, 1e6]"),
     range("reward_bound", 1e-6, 1e6, "finite, in [1e-6, 1e6]"),
+    range("tsallis_rate", 1e-6, 1e6, "finite, in [1e-6, 1e6]"),
     range("kl_c", 0.0, 1e6, "finite, in [0, 1e6]"),
     range("tau", 1e-6, 1e6, "finite, in [1e-6, 1e6]"),
 ];

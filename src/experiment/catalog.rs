@@ -3,7 +3,7 @@
 
 use crate::approx::{self, TaskName};
 use crate::bandit::learner::LearnerName;
-use crate::bandit::regret::{Protocol, ProtocolSizes};
+use crate::bandit::regret::{Protocol, ProtocolSizes, LEARNER_DEFAULTS};
 use crate::core::ranges::{self};
 use crate::tabular::envs::{EnvName, Preset};
 use serde::Serialize;
@@ -113,6 +113,8 @@ pub struct Presets {
     pub protocols: std::collections::BTreeMap<&'static str, ProtocolSizes>,
     /// The regret experiment's learners.
     pub learners: Vec<LearnerInfo>,
+    /// The baselines' options' defaults, by JSON name.
+    pub learner_defaults: std::collections::BTreeMap<&'static str, f64>,
     /// Figure 4, per environment (α = 0.5).
     pub fig4: Vec<PolicyIteration>,
     /// Figure 4's curves: one α each.
@@ -196,6 +198,7 @@ pub fn catalog() -> Catalog {
                     options: name.options(),
                 })
                 .collect(),
+            learner_defaults: LEARNER_DEFAULTS.into_iter().collect(),
             fig4: EnvName::ALL
                 .iter()
                 .map(|&n| PolicyIteration::fig4(n, FIGA1_ALPHA))

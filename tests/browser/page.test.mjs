@@ -215,6 +215,64 @@ test('the page\'s regret sweep runs on the worker pool, with the bits of one cal
   await p.close();
 });
 
+test('the regret view runs the field\'s baselines beside the α learners, each with the bits of one call, and opens Sutton and Barto\'s testbed', async () => {
+  const p = await open(`${base}/index.html`);
+  // One checkbox per baseline, each with its one-line explanation.
+  const listed = await p.$$eval('#regret-learners input[data-learner]', (els) => els.map((el) => [el.dataset.learner, el.closest('label').textContent]));
+  assert.deepEqual(listed.map((l) => l[0]), ['thompson', 'epsilon-greedy', 'exp3', 'tsallis-inf', 'kl-ucb', 'softmax']);
+  assert.ok(listed.every(([, text]) => text.length > 40), JSON.stringify(listed));
+  for (const [id, v] of [['regret-alphas', '0.5'], ['regret-ucb', true], ['regret-runs', '30'], ['regret-horizon', '200'], ['regret-epsilons', '0,0.1'], ['regret-at', '200']]) await set(p, id, v);
+  for (const name of ['thompson', 'epsilon-greedy', 'tsallis-inf']) await p.check(`input[data-learner=${name}]`);
+  await p.click('#regret-run');
+  await p.waitForFunction(() => document.getElementById('status').textContent.startsWith('Regret: done'), null, { timeout: 60000 });
+  const r = await p.evaluate(() => {
+    const { api, state, panels } = window.eppo;
+    const s = state.regret;
+    const config = { arms: s.arms, horizon: s.horizon, runs: s.runs, update_every: s.updateEvery, eta0: s.eta0, decay: s.decay, noise: s.noise, seed: s.seed };
+    const one = {
+      Thompson: { learner: 'thompson' }, 'ε-greedy ε = 0.1': { learner: 'epsilon-greedy', epsilon: 0.1 }, 'Tsallis-INF': { learner: 'tsallis-inf' },
+    };
+    const same = panels.regret.curves().filter((c) => one[c.label]).map((c) => {
+      const d = api.regret({ ...config, ...one[c.label] }, null);
+      return ['mean', 'ci95', 'average_reward', 'optimal_action'].every((k) => d[k].every((v, i) => Object.is(v, c[k][i])));
+    });
+    return { same, labels: panels.regret.curves().map((c) => c.label), link: location.hash };
+  });
+  assert.deepEqual(r.labels, ['α = 0.5', 'UCB1', 'Thompson', 'ε-greedy ε = 0', 'ε-greedy ε = 0.1', 'Tsallis-INF']);
+  assert.deepEqual(r.same, [true, true, true], 'pool curves differ from one call');
+  assert.match(r.link, /regret\.learners=thompson%2Cepsilon-greedy%2Ctsallis-inf/);
+  assert.match(r.link, /regret\.epsilons=0%2C0\.1/);
+  // The measure shown: % optimal action, in the chart and in its CSV.
+  await set(p, 'regret-measure', 'optimal');
+  assert.match(await p.textContent('#fig-regret'), /% optimal action/);
+  const csv = await exportCsv(p, 'fig-regret');
+  assert.equal(csv[0].length, 1 + 6);
+  assert.match(csv[0][3], /% optimal action Thompson/);
+  assert.ok(csv.slice(1).every((row) => row.slice(1).every((v) => Number(v) >= 0 && Number(v) <= 100)));
+  // The link reopens the same choices.
+  const p2 = await open(`${base}/index.html${r.link}`);
+  assert.deepEqual(await p2.$$eval('#regret-learners input[data-learner]:checked', (els) => els.map((el) => el.dataset.learner)), ['thompson', 'epsilon-greedy', 'tsallis-inf']);
+  await p2.close();
+
+  // Sutton and Barto's testbed: 10 arms, noise 1, 2000 runs; ε-greedy 0.1 ends near the book's 1.4 and 80%.
+  await p.click('#presets-menu summary');
+  await p.click('[data-preset="sutton-barto"]');
+  await p.waitForFunction(() => document.getElementById('status').textContent.startsWith('Regret: done'), null, { timeout: 120000 });
+  const sb = await p.evaluate(() => {
+    const { state, panels } = window.eppo;
+    const last100 = (v) => v.slice(-100).reduce((a, b) => a + b, 0) / 100;
+    const e01 = panels.regret.curves().find((c) => c.label === 'ε-greedy ε = 0.1');
+    const s = state.regret;
+    return { sizes: [s.protocol, s.arms, s.noise, s.runs, s.measure], labels: panels.regret.curves().map((c) => c.label), reward: last100(e01.average_reward), optimal: last100(e01.optimal_action) };
+  });
+  assert.deepEqual(sb.sizes, ['sutton-barto', 10, 1, 2000, 'optimal']);
+  assert.deepEqual(sb.labels, ['UCB c = 2', 'ε-greedy ε = 0', 'ε-greedy ε = 0.01', 'ε-greedy ε = 0.1']);
+  assert.ok(Math.abs(sb.reward - 1.4) < 0.1 && Math.abs(sb.optimal - 0.8) < 0.05, JSON.stringify(sb));
+  figures.push(`Sutton and Barto's testbed, epsilon-greedy 0.1, last 100 steps: average reward ${sb.reward.toFixed(3)}, optimal action ${(100 * sb.optimal).toFixed(1)}%`);
+  await p.locator('#regret').screenshot({ path: path.join(SHOTS, 'regret-sutton-barto.png') });
+  await p.close();
+});
+
 /** The CSV that figure `id`'s Export menu downloads, as rows of cells. */
 async function exportCsv(p, id) {
   await p.click(`#${id} details.export summary`);

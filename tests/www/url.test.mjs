@@ -21,7 +21,8 @@ function sample(k) {
     case 'bool': return d ? '0' : '1';
     case 'choice': return sc.choices.find((c) => c !== d);
     case 'numbers': return '1,-2,3';
-    case 'alphas': return '0,1';
+    case 'list': return d === '0,1' ? '0.5' : '0,1';
+    case 'names': return sc.choices.slice(0, 2).join(',');
     case 'map': return 'SF/FG';
     case 'rewards': return '0:1,3:-2';
     case 'curves': return '[{"l":"a","s":{"alpha":1},"n":2,"r":1}]';
@@ -59,7 +60,10 @@ test('a version 2 link names each value by its path in the state', () => {
 
 test('every version 1 key opens as its version 2 key, alone and all together', () => {
   assert.deepEqual(Object.values(U.V1_KEYS).filter((k) => !Object.hasOwn(U.SCHEMA, k)), [], 'V1_KEYS maps onto the table');
-  assert.deepEqual(paths(S.DEFAULTS).filter((k) => k.includes('.') && !Object.values(U.V1_KEYS).includes(k)), [], 'every grouped key had a version 1 name');
+  // The regret view's baselines came after version 1.
+  const since2 = ['regret.learners', 'regret.epsilons', 'regret.tau', 'regret.ucbC', 'regret.measure', 'regret.protocol'];
+  assert.deepEqual(paths(S.DEFAULTS).filter((k) => k.includes('.') && !Object.values(U.V1_KEYS).includes(k) && !since2.includes(k)), [],
+    'every grouped key but the later ones had a version 1 name');
   const all1 = [], all2 = [];
   for (const [old, key] of Object.entries(U.V1_KEYS)) {
     const raw = sample(key);
@@ -102,7 +106,9 @@ test('values outside their range, fractional counts, unknown choices and empty b
   for (const [k, raw] of [['bandit.arms', '2.5'], ['bandit.arms', '1000'], ['bandit.seed', '-1'], ['bandit.seed', '1e300'], ['grid.iterations', '1e9'],
     ['grid.iterations', '0'], ['grid.iteration', '1e9'], ['alpha', '1e308'], ['compare.alpha', 'NaN'], ['eta', 'Infinity'],
     ['control.task', '__proto__'], ['control.task', 'toString'], ['grid.env', 'constructor'], ['grid.temperature', 'bogus'],
-    ['bandit.q', '1e308,-1e308'], ['bandit.q', '1'], ['regret.alphas', ''], ['grid.map', 'FF/F<'], ['grid.map', 'FFF/FF'],
+    ['bandit.q', '1e308,-1e308'], ['bandit.q', '1'], ['regret.alphas', '200'], ['regret.alphas', '1,x'],
+    ['regret.learners', 'bandit'], ['regret.learners', 'alpha'], ['regret.learners', 'thompson,__proto__'], ['regret.epsilons', '1.5'],
+    ['regret.epsilons', ''], ['regret.tau', '0'], ['regret.ucbC', '-1'], ['regret.protocol', 'casino'], ['regret.measure', 'toString'], ['grid.map', 'FF/F<'], ['grid.map', 'FFF/FF'],
     ['grid.rewards', '1:2,x:3'], ['grid.kept', '{"l":1}'], ['grid.kept', '[{"l":"a","s":{},"n":1e9,"r":1}]'], ['projector', 'yes']]) {
     const r = U.check(k, raw);
     assert.ok(r.error, `${k}=${raw} was accepted as ${JSON.stringify(r.value)}`);
@@ -113,6 +119,10 @@ test('values outside their range, fractional counts, unknown choices and empty b
   assert.deepEqual(U.check('bandit.q', '1, -2 3'), { value: [1, -2, 3] });
   assert.ok(Object.is(U.check('bandit.q', '-0,1').value[0], 0) && Object.is(U.check('alpha', '-0').value, 0), '−0 reads as 0');
   assert.deepEqual(U.check('grid.map', 'SF/FG'), { value: ['SF', 'FG'] });
+  // Baselines in the catalog's order, once each; no α learner is nothing to draw but not an error.
+  assert.deepEqual(U.check('regret.learners', 'softmax, thompson,softmax'), { value: 'thompson,softmax' });
+  assert.deepEqual(U.check('regret.alphas', ''), { value: '' });
+  assert.deepEqual(U.check('regret.epsilons', '0 0.01,0.1'), { value: '0,0.01,0.1' });
   assert.match(U.check('grid.kept', `[${Array(17).fill('{"l":"a","s":{},"n":1,"r":1}').join(',')}]`).error, /at most 16 kept curves/);
   assert.ok(U.check('grid.kept', `[{"l":"a","s":{"x":[[[[[1]]]]]},"n":1,"r":1}]`).error, 'settings nested 5 deep');
   assert.ok(U.check('grid.iterations', '1'.repeat(20001)).error, 'a value longer than a link may carry');
