@@ -1,11 +1,15 @@
 //! The baseline bandit rules against their closed forms and defining
-//! properties, natively and under Node.
+//! properties, and the regret runs they play against the literature's
+//! figures, natively and under Node.
 
 use eppo::bandit::baselines::{
     epsilon_greedy_policy, epsilon_schedule, exp3_gamma, exp3_policy, exp3_update,
     gaussian_posterior, kl_ucb_gaussian, softmax_policy, thompson_choice, tsallis_inf_eta,
     tsallis_inf_policy, tsallis_inf_update, unit_reward,
 };
+use eppo::bandit::learner::LearnerName;
+use eppo::bandit::regret::{Curve, Protocol, Regret};
+use eppo::core::parallel::Execution;
 use eppo::core::termination::Termination;
 use wasm_bindgen_test::wasm_bindgen_test;
 
@@ -36,6 +40,13 @@ fn the_gaussian_posterior_is_the_sequential_bayes_update() {
     // A flat prior leaves the sample mean with variance σ²/n.
     let (m, v) = gaussian_posterior(0.0, 1e300, 0.25, 4, 2.0);
     assert!((m - 0.5).abs() < 1e-15 && (v - 0.0625).abs() < 1e-15);
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn without_noise_the_posterior_is_the_sample_mean_with_no_spread() {
+    assert_eq!(gaussian_posterior(0.0, 1.0, 0.0, 4, 2.0), (0.5, 0.0));
+    // Before the first reward it is the prior, noise or not.
+    assert_eq!(gaussian_posterior(0.3, 2.0, 0.0, 0, 0.0), (0.3, 2.0));
 }
 
 #[wasm_bindgen_test(unsupported = test)]
@@ -212,4 +223,106 @@ fn softmax_ratios_are_exp_of_value_gaps_over_tau() {
     assert_eq!(p, [1.0, 0.0, 0.0]);
     softmax_policy(&[0.1, 0.2, 0.0], 1e-6, &mut p);
     assert_eq!(p, [0.0, 1.0, 0.0]);
+}
+
+/// The regret runs of `learner` with `f` applied to its settings.
+fn curve(learner: LearnerName, protocol: Protocol, runs: usize, f: impl Fn(&mut Regret)) -> Curve {
+    let mut r = Regret {
+        protocol,
+        ..Regret::with_learner(learner, runs, 11)
+    };
+    f(&mut r);
+    r.run(&mut Execution::new()).unwrap().curve
+}
+
+fn last100(v: &[f64]) -> f64 {
+    v[v.len() - 100..].iter().sum::<f64>() / 100.0
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn epsilon_greedy_on_sutton_and_bartos_testbed_ends_near_their_figure_2_2() {
+    // Their Fig. 2.2, ε = 0.1, 2000 runs: ≈ 1.4 average reward and ≈ 80% optimal action by step 1000.
+    let c = curve(
+        LearnerName::EpsilonGreedy,
+        Protocol::SuttonBarto,
+        2000,
+        |_| {},
+    );
+    let (reward, optimal) = (last100(&c.average_reward), last100(&c.optimal_action));
+    assert!((reward - 1.4).abs() < 0.08, "{reward}");
+    assert!((optimal - 0.8).abs() < 0.04, "{optimal}");
+    // Greedy (ε = 0) sticks to its first good arm: about a third of the runs find the best.
+    let g = curve(
+        LearnerName::EpsilonGreedy,
+        Protocol::SuttonBarto,
+        2000,
+        |r| r.epsilon = Some(0.0),
+    );
+    assert!((last100(&g.optimal_action) - 0.35).abs() < 0.06);
+    assert!(c.optimal_action.iter().all(|f| (0.0..=1.0).contains(f)));
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn gaussian_kl_ucb_with_unit_noise_and_no_log_log_term_plays_ucb1s_arms() {
+    // n·(m − q)²/2 ≤ ln t gives q = m + √(2 ln t / n): UCB1's index when σ = 1.
+    let kl = curve(LearnerName::KlUcb, Protocol::SuttonBarto, 50, |_| {});
+    let ucb = curve(LearnerName::Ucb, Protocol::SuttonBarto, 50, |_| {});
+    assert_eq!(kl, ucb);
+    // With the paper's σ = 0.5 the index is tighter, and the regret lower.
+    let kl = curve(LearnerName::KlUcb, Protocol::Paper, 200, |_| {});
+    let ucb = curve(LearnerName::Ucb, Protocol::Paper, 200, |_| {});
+    assert!(kl.mean[999] + kl.ci95[999] < ucb.mean[999] - ucb.ci95[999]);
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn on_the_papers_arms_thompson_regrets_least_and_exp3_most() {
+    let at_end = |l| {
+        let c = curve(l, Protocol::Paper, 200, |_| {});
+        (c.mean[999], c.ci95[999])
+    };
+    let (thompson, ucb, exp3) = (
+        at_end(LearnerName::Thompson),
+        at_end(LearnerName::Ucb),
+        at_end(LearnerName::Exp3),
+    );
+    // Bands apart: Thompson < UCB1 < Exp3 (made for adversarial rewards, it explores γ ≈ 19% of the time).
+    assert!(
+        thompson.0 + thompson.1 < ucb.0 - ucb.1,
+        "{thompson:?} {ucb:?}"
+    );
+    assert!(ucb.0 + ucb.1 < exp3.0 - exp3.1, "{ucb:?} {exp3:?}");
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn a_learner_keeps_its_own_options_and_drops_the_others() {
+    let all = Regret {
+        epsilon: Some(0.2),
+        tau: Some(0.3),
+        ucb_c: Some(1.0),
+        ..Regret::default()
+    };
+    assert!(all.check().is_err(), "the α learner has none of them");
+    let softmax = all.for_learner(LearnerName::Softmax);
+    assert_eq!(
+        (softmax.tau, softmax.epsilon, softmax.ucb_c),
+        (Some(0.3), None, None)
+    );
+    assert_eq!(
+        softmax.check().unwrap().learner(),
+        eppo::bandit::learner::Learner::Softmax { tau: 0.3 }
+    );
+    // `ucb` is the UCB learner, whatever its α.
+    let ucb = Regret {
+        ucb: true,
+        ..Regret::default()
+    };
+    assert_eq!(ucb.learner_name(), LearnerName::Ucb);
+    assert_eq!(
+        Regret {
+            alpha: None,
+            ..Regret::default()
+        }
+        .learner_name(),
+        LearnerName::Ucb
+    );
 }

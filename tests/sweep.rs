@@ -260,3 +260,48 @@ fn a_protocol_takes_the_defaults_of_the_fields_it_leaves_out() {
             .unwrap();
     assert_eq!(g.regret.unwrap().protocol, Regret::default());
 }
+
+#[wasm_bindgen_test(unsupported = test)]
+fn the_baselines_follow_ucb1_once_per_seed_each_with_its_own_options() {
+    let g: Grid = serde_json::from_str(
+        r#"{"alphas": [0.5], "seeds": [1, 2],
+            "regret": {"protocol": {"protocol": "sutton-barto", "runs": 4, "horizon": 30, "epsilon": 0.05},
+                       "schedules": [{"eta0": 1.0, "decay": 0.8}], "ucb": true,
+                       "learners": ["thompson", "epsilon-greedy"]}}"#,
+    )
+    .unwrap();
+    g.check().unwrap();
+    let cells: Vec<serde_json::Value> = g
+        .cells()
+        .unwrap()
+        .iter()
+        .map(|c| serde_json::to_value(c).unwrap())
+        .collect();
+    let learners: Vec<&str> = cells
+        .iter()
+        .map(|c| c["learner"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        learners,
+        [
+            "alpha",
+            "alpha",
+            "ucb",
+            "ucb",
+            "thompson",
+            "thompson",
+            "epsilon-greedy",
+            "epsilon-greedy"
+        ]
+    );
+    // The protocol's ε is ε-greedy's; the others leave it out.
+    assert!(cells[4]["config"]["epsilon"].is_null());
+    assert_eq!(cells[6]["config"]["epsilon"], 0.05);
+    assert_eq!(cells[7]["config"]["seed"], 2);
+    let out = lines(&g, "6/8".parse().unwrap(), 1);
+    let line: serde_json::Value = serde_json::from_str(&out[0]).unwrap();
+    assert_eq!(
+        line["result"]["optimal_action"].as_array().unwrap().len(),
+        30
+    );
+}

@@ -16,10 +16,13 @@ use crate::numerics::fastmath;
 
 /// The posterior `N(m, v)` of an arm's mean under the prior `N(μ₀, σ₀²)`
 /// after `n` rewards of known noise variance `σ²` summing to `s`:
-/// `1/v = 1/σ₀² + n/σ²` and `m = v (μ₀/σ₀² + s/σ²)`; without noise (σ = 0)
-/// one reward is the mean: `(s/n, 0)`.
+/// `1/v = 1/σ₀² + n/σ²` and `m = v (μ₀/σ₀² + s/σ²)`; the prior before the
+/// first reward, and without noise (σ = 0) the sample mean: `(s/n, 0)`.
 pub fn gaussian_posterior(mu0: f64, var0: f64, noise_var: f64, n: u64, sum: f64) -> (f64, f64) {
-    if noise_var <= 0.0 && n > 0 {
+    if n == 0 {
+        return (mu0, var0);
+    }
+    if noise_var <= 0.0 {
         return (sum / n as f64, 0.0);
     }
     let precision = 1.0 / var0 + n as f64 / noise_var;

@@ -568,7 +568,7 @@ impl ValidRegret {
                 name: "runs",
                 reason: VectorReason::NotWholeRuns {
                     values: flat.len(),
-                    horizon: width,
+                    horizon,
                     runs,
                     folded: acc.runs,
                 },

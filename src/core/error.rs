@@ -290,7 +290,7 @@ impl fmt::Display for VectorReason {
                 folded,
             } => write!(
                 f,
-                "{values} values do not complete whole runs of {horizon} steps within the {runs} runs of the experiment ({folded} folded already)"
+                "{values} values do not complete whole runs of {horizon} steps (3 values a step) within the {runs} runs of the experiment ({folded} folded already)"
             ),
             RunsMissing { folded, runs } => write!(f, "{folded} of {runs} runs folded"),
             CurveLength { len, of, expected } => {

@@ -236,7 +236,84 @@ fn progress_false_cancels_and_a_throwing_callback_is_its_own_error() {
 
 #[wasm_bindgen_test]
 fn regret_pieces_folded_across_the_boundary_give_the_bits_of_one_call() {
-    let settings = js("{alpha: 0.5, arms: 10, horizon: 40, runs: 9, update_every: 5, eta0: 1, decay: 0.8, noise: 0.5, seed: 3}");
+    let alpha = js("{alpha: 0.5, arms: 10, horizon: 40, runs: 9, update_every: 5, eta0: 1, decay: 0.8, noise: 0.5, seed: 3}");
+    let thompson = js("{learner: 'thompson', prior_sd: 2, alpha: null, arms: 10, horizon: 40, runs: 9, noise: 0.5, seed: 3}");
+    for settings in [thompson, alpha.clone()] {
+        pieces_give_the_bits_of_one_call(&settings);
+    }
+    refuses(
+        "an option of another learner",
+        wasm::regret(
+            js("{learner: 'thompson', tau: 0.5, runs: 2}"),
+            JsValue::UNDEFINED,
+        ),
+        "tau: is not an option of the thompson learner (its options: prior_mean, prior_sd)",
+    );
+    refuses(
+        "an unknown learner",
+        wasm::regret(js("{learner: 'bandit', runs: 2}"), JsValue::UNDEFINED),
+        "bandit",
+    );
+    let settings = alpha;
+    let mut acc = JsValue::NULL;
+    for (start, end) in [(0.0, 4.0), (4.0, 9.0)] {
+        let flat = wasm::regret_runs(settings.clone(), start, end, JsValue::UNDEFINED).unwrap();
+        acc = wasm::regret_fold(settings.clone(), acc, &flat).unwrap();
+    }
+    refuses(
+        "too many runs",
+        wasm::regret_fold(settings.clone(), acc.clone(), &[0.0; 120]),
+        "within the 9 runs",
+    );
+    refuses(
+        "part of a run",
+        wasm::regret_fold(settings.clone(), JsValue::NULL, &[0.0; 121]),
+        "whole runs of 40 steps (3 values a step)",
+    );
+    refuses(
+        "runs missing",
+        wasm::regret_finish(settings.clone(), JsValue::NULL),
+        "0 of 9 runs folded",
+    );
+    refuses(
+        "a plain array",
+        wasm::regret_fold(
+            settings.clone(),
+            js("{mean: [0], m2: [0], reward: [0], optimal: [0], runs: 1}"),
+            &[],
+        ),
+        "the accumulator's mean must be a Float64Array",
+    );
+    refuses(
+        "no reward sums",
+        wasm::regret_fold(
+            settings.clone(),
+            js("{mean: new Float64Array(40), m2: new Float64Array(40), optimal: new Float64Array(40), runs: 1}"),
+            &[],
+        ),
+        "the accumulator's reward must be a Float64Array",
+    );
+    refuses(
+        "another horizon",
+        wasm::regret_fold(
+            settings.clone(),
+            js("{mean: new Float64Array(3), m2: new Float64Array(3), reward: new Float64Array(3), optimal: new Float64Array(3), runs: 1}"),
+            &[],
+        ),
+        "3 values for a horizon of 40",
+    );
+    refuses(
+        "a fractional count",
+        wasm::regret_finish(
+            settings,
+            js("{mean: new Float64Array(40), m2: new Float64Array(40), reward: new Float64Array(40), optimal: new Float64Array(40), runs: 1.5}"),
+        ),
+        "runs must be a whole number",
+    );
+}
+
+/// Runs `settings` in four pieces folded across the boundary, against one call.
+fn pieces_give_the_bits_of_one_call(settings: &JsValue) {
     let whole = wasm::regret(settings.clone(), JsValue::UNDEFINED).unwrap();
     let mut acc = JsValue::NULL;
     for (start, end) in [(0.0, 4.0), (4.0, 4.0), (4.0, 5.0), (5.0, 9.0)] {
@@ -245,7 +322,7 @@ fn regret_pieces_folded_across_the_boundary_give_the_bits_of_one_call() {
         assert_eq!(get(&acc, "runs").as_f64(), Some(end));
     }
     let curve = wasm::regret_finish(settings.clone(), acc.clone()).unwrap();
-    for key in ["mean", "ci95"] {
+    for key in ["mean", "ci95", "average_reward", "optimal_action"] {
         let got = js_sys::Float64Array::from(get(&curve, key)).to_vec();
         let want: Vec<f64> = js_sys::Array::from(&get(&whole, key))
             .iter()
@@ -259,43 +336,6 @@ fn regret_pieces_folded_across_the_boundary_give_the_bits_of_one_call() {
             "{key}"
         );
     }
-    refuses(
-        "too many runs",
-        wasm::regret_fold(settings.clone(), acc.clone(), &[0.0; 40]),
-        "within the 9 runs",
-    );
-    refuses(
-        "part of a run",
-        wasm::regret_fold(settings.clone(), JsValue::NULL, &[0.0; 41]),
-        "whole runs of 40 steps",
-    );
-    refuses(
-        "runs missing",
-        wasm::regret_finish(settings.clone(), JsValue::NULL),
-        "0 of 9 runs folded",
-    );
-    refuses(
-        "a plain array",
-        wasm::regret_fold(settings.clone(), js("{mean: [0], m2: [0], runs: 1}"), &[]),
-        "the accumulator's mean must be a Float64Array",
-    );
-    refuses(
-        "another horizon",
-        wasm::regret_fold(
-            settings.clone(),
-            js("{mean: new Float64Array(3), m2: new Float64Array(3), runs: 1}"),
-            &[],
-        ),
-        "3 values for a horizon of 40",
-    );
-    refuses(
-        "a fractional count",
-        wasm::regret_finish(
-            settings,
-            js("{mean: new Float64Array(40), m2: new Float64Array(40), runs: 1.5}"),
-        ),
-        "runs must be a whole number",
-    );
 }
 
 /// SplitMix64, for reproducible fuzz cases.
