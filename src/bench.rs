@@ -117,13 +117,27 @@ pub const WORKLOADS: &[Workload] = &[
         unit: "iteration",
         target_ms: 20.0,
     },
-    baseline_row("regret protocol, ucb (20 arms, 400 runs, T=1000)"),
-    baseline_row("regret protocol, thompson (20 arms, 400 runs, T=1000)"),
-    baseline_row("regret protocol, epsilon-greedy (20 arms, 400 runs, T=1000)"),
-    baseline_row("regret protocol, exp3 (20 arms, 400 runs, T=1000)"),
-    baseline_row("regret protocol, tsallis-inf (20 arms, 400 runs, T=1000)"),
-    baseline_row("regret protocol, kl-ucb (20 arms, 400 runs, T=1000)"),
-    baseline_row("regret protocol, softmax (20 arms, 400 runs, T=1000)"),
+    baseline_row("regret protocol, ucb (20 arms, 400 runs, T=1000)", 100.0),
+    // A Gaussian draw per arm per step.
+    baseline_row(
+        "regret protocol, thompson (20 arms, 400 runs, T=1000)",
+        250.0,
+    ),
+    baseline_row(
+        "regret protocol, epsilon-greedy (20 arms, 400 runs, T=1000)",
+        100.0,
+    ),
+    baseline_row("regret protocol, exp3 (20 arms, 400 runs, T=1000)", 100.0),
+    // A Newton solve of the normaliser per step.
+    baseline_row(
+        "regret protocol, tsallis-inf (20 arms, 400 runs, T=1000)",
+        250.0,
+    ),
+    baseline_row("regret protocol, kl-ucb (20 arms, 400 runs, T=1000)", 100.0),
+    baseline_row(
+        "regret protocol, softmax (20 arms, 400 runs, T=1000)",
+        100.0,
+    ),
 ];
 
 /// The learners of workloads 28–34, in [`LearnerName::ALL`]'s order after the α learner.
@@ -137,12 +151,12 @@ const BASELINES: [LearnerName; 7] = [
     LearnerName::Softmax,
 ];
 
-const fn baseline_row(name: &'static str) -> Workload {
+const fn baseline_row(name: &'static str, target_ms: f64) -> Workload {
     Workload {
         name,
         ops: 1,
         unit: "run",
-        target_ms: 100.0,
+        target_ms,
     }
 }
 

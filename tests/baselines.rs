@@ -4,8 +4,8 @@
 
 use eppo::bandit::baselines::{
     epsilon_greedy_policy, epsilon_schedule, exp3_gamma, exp3_policy, exp3_update,
-    gaussian_posterior, kl_ucb_gaussian, softmax_policy, thompson_choice, tsallis_inf_eta,
-    tsallis_inf_policy, tsallis_inf_update, unit_reward,
+    gaussian_posterior, kl_ucb_budget, kl_ucb_gaussian, softmax_policy, thompson_choice,
+    tsallis_inf_eta, tsallis_inf_policy, tsallis_inf_update, unit_reward,
 };
 use eppo::bandit::learner::LearnerName;
 use eppo::bandit::regret::{Curve, Protocol, Regret};
@@ -200,10 +200,13 @@ fn the_gaussian_kl_ucb_index_is_the_largest_q_within_the_budget() {
                 hi = mid;
             }
         }
-        let q = kl_ucb_gaussian(mean, n, t, sigma, c);
+        let q = kl_ucb_gaussian(mean, n, kl_ucb_budget(t, c), sigma);
         assert!((q - lo).abs() < 1e-12, "{mean} {n} {t}: {q} vs {lo}");
     }
-    assert_eq!(kl_ucb_gaussian(0.0, 0, 10, 1.0, 0.0), f64::INFINITY);
+    assert_eq!(
+        kl_ucb_gaussian(0.0, 0, kl_ucb_budget(10, 0.0), 1.0),
+        f64::INFINITY
+    );
 }
 
 #[wasm_bindgen_test(unsupported = test)]

@@ -160,17 +160,21 @@ pub fn tsallis_inf_update(losses: &mut [f64], w: &[f64], eta: f64, arm: usize, l
     }
 }
 
+/// KL-UCB's exploration budget at `t` pulls: `ln t + c ln ln t`, the
+/// `ln ln t` term left out below t = e (where it is negative), floored at 0.
+pub fn kl_ucb_budget(t: u64, c: f64) -> f64 {
+    let lt = fastmath::ln(t as f64);
+    (lt + if lt > 1.0 { c * fastmath::ln(lt) } else { 0.0 }).max(0.0)
+}
+
 /// KL-UCB's index for Gaussian rewards of known noise σ (Garivier and Cappé
-/// 2011): the largest q with `n·KL(μ̂, q) ≤ ln t + c ln ln t`, where
-/// `KL(μ̂, q) = (q − μ̂)²/(2σ²)`, so `q = μ̂ + σ √(2 (ln t + c ln ln t)/n)`. An
-/// arm not yet pulled has index +∞; the exploration term is floored at 0
-/// (`ln ln t < 0` for t < e).
-pub fn kl_ucb_gaussian(mean: f64, n: u64, t: u64, sigma: f64, c: f64) -> f64 {
+/// 2011): the largest q with `n·KL(μ̂, q) ≤ budget` ([`kl_ucb_budget`]),
+/// where `KL(μ̂, q) = (q − μ̂)²/(2σ²)`, so `q = μ̂ + σ √(2·budget/n)`. An arm
+/// not yet pulled has index +∞.
+pub fn kl_ucb_gaussian(mean: f64, n: u64, budget: f64, sigma: f64) -> f64 {
     if n == 0 {
         return f64::INFINITY;
     }
-    let lt = fastmath::ln(t as f64);
-    let budget = (lt + if lt > 1.0 { c * fastmath::ln(lt) } else { 0.0 }).max(0.0);
     mean + sigma * (2.0 * budget / n as f64).sqrt()
 }
 

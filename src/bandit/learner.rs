@@ -181,8 +181,10 @@ pub(crate) struct Player {
     cdf: Vec<f64>,
     /// Exp3's log-weights, or Tsallis-INF's cumulative loss estimates.
     stats: Vec<f64>,
-    /// Thompson's draws; the α learner's current η; Tsallis-INF's η_t.
+    /// Thompson's draws, and each arm's posterior mean and standard deviation.
     draws: Vec<f64>,
+    posterior: Vec<(f64, f64)>,
+    /// The α learner's current η; Tsallis-INF's η_t.
     eta: f64,
 }
 
@@ -208,6 +210,7 @@ impl Player {
             cdf: vec![0.0; arms],
             stats: vec![0.0; arms],
             draws: vec![0.0; arms],
+            posterior: vec![(0.0, 0.0); arms],
             eta: 0.0,
         }
     }
@@ -224,6 +227,23 @@ impl Player {
         if let Learner::Alpha { eta0, .. } = self.learner {
             self.eta = eta0;
         }
+        for a in 0..self.posterior.len() {
+            self.update_posterior(a);
+        }
+    }
+
+    /// Thompson's posterior of arm `a` from its pulls and reward sum.
+    fn update_posterior(&mut self, a: usize) {
+        if let Learner::Thompson {
+            prior_mean,
+            prior_sd,
+        } = self.learner
+        {
+            let (var0, noise_var) = (prior_sd * prior_sd, self.noise * self.noise);
+            let (pulls, sum) = (u64::from(self.pulls[a]), self.sum[a]);
+            let (m, v) = rule::gaussian_posterior(prior_mean, var0, noise_var, pulls, sum);
+            self.posterior[a] = (m, v.sqrt());
+        }
     }
 
     /// The arm of step `t` (0-based: `t` pulls made so far).
@@ -232,28 +252,20 @@ impl Player {
             Learner::Alpha { .. } => categorical(&self.cdf, rng),
             Learner::Ucb { .. } => self.ucb_choice(t),
             Learner::KlUcb { c } => {
-                let sigma = self.noise;
+                let (sigma, budget) = (self.noise, rule::kl_ucb_budget(t as u64, c));
                 argmax(
                     self.estimate
                         .iter()
                         .zip(&self.pulls)
-                        .map(|(&m, &n)| rule::kl_ucb_gaussian(m, u64::from(n), t as u64, sigma, c)),
+                        .map(|(&m, &n)| rule::kl_ucb_gaussian(m, u64::from(n), budget, sigma)),
                 )
             }
             Learner::Thompson {
                 prior_mean,
                 prior_sd,
             } => {
-                let (var0, noise_var) = (prior_sd * prior_sd, self.noise * self.noise);
-                for (a, d) in self.draws.iter_mut().enumerate() {
-                    let (m, v) = rule::gaussian_posterior(
-                        prior_mean,
-                        var0,
-                        noise_var,
-                        u64::from(self.pulls[a]),
-                        self.sum[a],
-                    );
-                    *d = m + v.sqrt() * gauss.sample(rng);
+                for (d, &(m, sd)) in self.draws.iter_mut().zip(&self.posterior) {
+                    *d = m + sd * gauss.sample(rng);
                 }
                 argmax(self.draws.iter().copied())
             }
@@ -292,6 +304,7 @@ impl Player {
         self.pulls[a] += 1;
         self.sum[a] += reward;
         self.estimate[a] += (reward - self.estimate[a]) / f64::from(self.pulls[a]);
+        self.update_posterior(a);
         match self.learner {
             Learner::Alpha {
                 alpha,
