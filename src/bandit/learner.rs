@@ -260,10 +260,7 @@ impl Player {
                         .map(|(&m, &n)| rule::kl_ucb_gaussian(m, u64::from(n), budget, sigma)),
                 )
             }
-            Learner::Thompson {
-                prior_mean,
-                prior_sd,
-            } => {
+            Learner::Thompson { .. } => {
                 for (d, &(m, sd)) in self.draws.iter_mut().zip(&self.posterior) {
                     *d = m + sd * gauss.sample(rng);
                 }
