@@ -329,3 +329,29 @@ fn a_learner_keeps_its_own_options_and_drops_the_others() {
         LearnerName::Ucb
     );
 }
+
+#[wasm_bindgen_test(unsupported = test)]
+fn tsallis_inf_weights_are_one_alpha_half_step_from_uniform_on_the_negated_cumulative_losses() {
+    // f*′(y) = (1 − y/2)⁻² at α = ½, so π₀ f*′((Q − λ)/η) from π₀ = 1/K with Q = −L̂
+    // is 4η²/(K (L̂ − x)²): Tsallis-INF's 4/(η_t (L̂ − x))² when η = √K/η_t.
+    let mut x = 0x2545_f491_4f6c_dd1d_u64;
+    for t in [1u64, 10, 400] {
+        let losses: Vec<f64> = (0..20)
+            .map(|_| {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                (x >> 11) as f64 / (1u64 << 53) as f64 * 3.0 * t as f64 / 10.0
+            })
+            .collect();
+        let eta_t = tsallis_inf_eta(2.0, t);
+        let mut w = vec![0.0; 20];
+        assert!(tsallis_inf_policy(&losses, eta_t, &mut w).converged());
+        let q: Vec<f64> = losses.iter().map(|l| -l).collect();
+        let step = eppo::bandit::improve(&eppo::bandit::uniform(20), &q, 0.5, 20f64.sqrt() / eta_t)
+            .unwrap();
+        for (a, b) in w.iter().zip(&step.policy) {
+            assert!((a - b).abs() < 1e-12, "t = {t}: {a} vs {b}");
+        }
+    }
+}
