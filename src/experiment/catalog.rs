@@ -233,6 +233,21 @@ mod tests {
         BanditRun::default().check().unwrap();
         BanditRun::fig1(-50.0).check().unwrap();
         Regret::default().check().unwrap();
+        let c = catalog();
+        c.presets.fig2.regret.check().unwrap();
+        c.presets.sutton_barto.regret.check().unwrap();
+        for l in &c.presets.learners {
+            // Each learner's options are named in the ranges (the α learner's in the main table).
+            for o in l.options {
+                assert!(
+                    c.ranges.learners.contains_key(o)
+                        || c.ranges.reals.contains_key(o)
+                        || c.ranges.counts.contains_key(o),
+                    "{o}"
+                );
+            }
+            Regret::with_learner(l.name, 10, 0).check().unwrap();
+        }
         PolicyIteration::default().check().unwrap();
         for n in EnvName::ALL {
             PolicyIteration::fig4(n, 0.5).check().unwrap();
