@@ -48,7 +48,7 @@ test('pooled curves have the bits of one regret call for 1, 2 and 4 workers', as
     await wasm.default();
     const requests = [-2, 0.5, 10, null].map((alpha) => ({ ...config, alpha }));
     // Bit patterns, so that -0 and NaN could not hide a difference.
-    const bits = (c) => [...new Uint32Array(Float64Array.from([...c.mean, ...c.ci95]).buffer)].join(',');
+    const bits = (c) => [...new Uint32Array(Float64Array.from([...c.mean, ...c.ci95, ...c.average_reward, ...c.optimal_action]).buffer)].join(',');
     const reference = requests.map((r) => bits(wasm.regret(r, () => true)));
     const result = {};
     for (const size of [1, 2, 4]) {
@@ -76,7 +76,7 @@ test('pieces finishing out of order fold in run order into the bits of one regre
     const wasm = await import('/pkg/eppo.js');
     await wasm.default();
     const requests = [-2, 10, null].map((alpha) => ({ ...config, alpha }));
-    const bits = (c) => [...new Uint32Array(Float64Array.from([...c.mean, ...c.ci95]).buffer)].join(',');
+    const bits = (c) => [...new Uint32Array(Float64Array.from([...c.mean, ...c.ci95, ...c.average_reward, ...c.optimal_action]).buffer)].join(',');
     const reference = requests.map((r) => bits(wasm.regret(r, () => true)));
     // Workers whose pieces' results arrive after a delay that varies from
     // piece to piece, so later pieces often arrive first.
@@ -98,8 +98,8 @@ test('pieces finishing out of order fold in run order into the bits of one regre
         },
       };
     };
-    // 600 values: pieces of 3 runs, 13 per request.
-    const pool = createPool({ size: 3, spawn, pieceValues: 3 * config.horizon });
+    // Pieces of 3 runs (3 values a step each), 13 per request.
+    const pool = createPool({ size: 3, spawn, pieceValues: 3 * 3 * config.horizon });
     const curves = await pool.regret(requests);
     const late = arrived.filter(([a, s], i) => arrived.slice(i + 1).some(([b, t]) => b === a && t < s)).length;
     return { same: curves.map((c, i) => bits(c) === reference[i]), pieces: arrived.length, late, workers: pool.workers };
@@ -115,7 +115,7 @@ test('after a run of large pieces the idle workers end, and the next run starts 
   const out = await page.evaluate(async (config) => {
     const { createPool } = await import('/www/pool.js');
     const pool = createPool({ size: 2 });
-    // 2 × T = 2^19 doubles (4 MB) per accumulator: large.
+    // 4 × T = 2^20 doubles (8 MB) per accumulator: large.
     const big = { ...config, horizon: 2 ** 18, runs: 2, update_every: 1000, alpha: 1 };
     await pool.regret([big]);
     const after = pool.workers;
