@@ -265,7 +265,7 @@ LEARNERS = {
 }
 DEFAULTS = {"ucb_c": math.sqrt(2.0), "prior_mean": 0.0, "prior_sd": 1.0,
             "epsilon": 0.1, "epsilon_c": None, "reward_bound": 4.0,
-            "tsallis_rate": 2.0, "kl_c": 0.0, "tau": 0.1}
+            "tsallis_rate": 4.0, "kl_c": 0.0, "tau": 0.1}
 
 
 # --- experiment -------------------------------------------------------------

@@ -4,8 +4,8 @@
 
 use eppo::bandit::baselines::{
     epsilon_greedy_policy, epsilon_schedule, exp3_gamma, exp3_policy, exp3_update,
-    gaussian_posterior, kl_ucb_budget, kl_ucb_gaussian, softmax_policy, thompson_choice,
-    tsallis_inf_eta, tsallis_inf_policy, tsallis_inf_update, unit_reward,
+    gaussian_posterior, kl_ucb_budget, kl_ucb_gaussian, softmax_policy, tsallis_inf_eta,
+    tsallis_inf_policy, tsallis_inf_update, unit_reward,
 };
 use eppo::bandit::learner::LearnerName;
 use eppo::bandit::regret::{Curve, Protocol, Regret};
@@ -45,20 +45,14 @@ fn the_gaussian_posterior_is_the_sequential_bayes_update() {
 #[wasm_bindgen_test(unsupported = test)]
 fn without_noise_the_posterior_is_the_sample_mean_with_no_spread() {
     assert_eq!(gaussian_posterior(0.0, 1.0, 0.0, 4, 2.0), (0.5, 0.0));
+    // Noise too small for 1/σ² (σ = 1e-160): the sample mean, not NaN.
+    let (m, v) = gaussian_posterior(0.0, 1.0, 1e-320, 4, 2.0);
+    assert!(
+        (m - 0.5).abs() < 1e-15 && (0.0..1e-300).contains(&v),
+        "{m} {v}"
+    );
     // Before the first reward it is the prior, noise or not.
     assert_eq!(gaussian_posterior(0.3, 2.0, 0.0, 0, 0.0), (0.3, 2.0));
-}
-
-#[wasm_bindgen_test(unsupported = test)]
-fn thompson_picks_the_largest_posterior_draw() {
-    let vars = [0.0; 10];
-    assert_eq!(thompson_choice(&Q10, &vars, &[5.0; 10]), 2);
-    // A wide arm with a large draw beats the best mean.
-    let mut vars = [0.01; 10];
-    vars[6] = 9.0;
-    let mut z = [0.0; 10];
-    z[6] = 2.0;
-    assert_eq!(thompson_choice(&Q10, &vars, &z), 6);
 }
 
 #[wasm_bindgen_test(unsupported = test)]
@@ -352,6 +346,40 @@ fn tsallis_inf_weights_are_one_alpha_half_step_from_uniform_on_the_negated_cumul
             .unwrap();
         for (a, b) in w.iter().zip(&step.policy) {
             assert!((a - b).abs() < 1e-12, "t = {t}: {a} vs {b}");
+        }
+    }
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn the_tsallis_inf_normaliser_converges_at_every_step_across_the_rates_range() {
+    let range = eppo::core::ranges::LEARNER_REALS
+        .iter()
+        .find(|r| r.name == "tsallis_rate")
+        .unwrap();
+    let mut x = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut uniform = || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for rate in [range.min, 0.1, 2.0, 4.0, range.max] {
+        // A 20-armed run of 2000 steps whose arm 0 loses least.
+        let mut losses = vec![0.0; 20];
+        let mut w = vec![0.0; 20];
+        for t in 1..=2000 {
+            let eta = tsallis_inf_eta(rate, t);
+            assert!(
+                tsallis_inf_policy(&losses, eta, &mut w).converged(),
+                "rate {rate}, t {t}"
+            );
+            let (u, mut a, mut cdf) = (uniform(), 0, w[0]);
+            while cdf < u && a < 19 {
+                a += 1;
+                cdf += w[a];
+            }
+            let loss = if a == 0 { 0.3 } else { 0.6 } * uniform() * 2.0;
+            tsallis_inf_update(&mut losses, &w, eta, a, loss.min(1.0));
         }
     }
 }

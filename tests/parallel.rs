@@ -331,8 +331,8 @@ fn results_are_pinned_and_the_same_on_every_target() {
         0xfdf013e1345d492b, // regret EpsilonGreedy ci95
         0x41d1be7e9b033db1, // regret Exp3 mean
         0xc04e307dbf85f6f3, // regret Exp3 ci95
-        0x9036d60f63499d16, // regret TsallisInf mean
-        0x30e0490266454919, // regret TsallisInf ci95
+        0x9f6704ba4bcbd9c6, // regret TsallisInf mean (η_t = 4/√t)
+        0x26dffdf96b3478d1, // regret TsallisInf ci95
         0x15aa8dc1f3cbe66e, // regret KlUcb mean
         0x6e4bccd3d03c6a77, // regret KlUcb ci95
         0x498d701e52519baf, // regret Softmax mean

@@ -305,3 +305,23 @@ fn the_baselines_follow_ucb1_once_per_seed_each_with_its_own_options() {
         30
     );
 }
+
+#[wasm_bindgen_test(unsupported = test)]
+fn a_grid_lists_each_baseline_once_and_never_the_alpha_learner() {
+    let grid = |learners: &str, ucb: bool| {
+        let text = format!(
+            r#"{{"alphas": [1], "seeds": [0], "regret": {{"schedules": [], "ucb": {ucb}, "learners": {learners}}}}}"#
+        );
+        let g: Grid = serde_json::from_str(&text).unwrap();
+        g.check().map_err(|e| e.to_string())
+    };
+    assert!(grid(r#"["thompson", "softmax"]"#, true).is_ok());
+    for (learners, ucb, why) in [
+        (r#"["thompson", "thompson"]"#, false, "each learner once"),
+        (r#"["ucb"]"#, true, "each learner once"),
+        (r#"["alpha"]"#, false, "swept by alphas"),
+    ] {
+        let e = grid(learners, ucb).unwrap_err();
+        assert!(e.contains("regret.learners") && e.contains(why), "{e}");
+    }
+}

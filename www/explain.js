@@ -103,7 +103,7 @@ export const TEXT = {
   fig2: (s) => ({
     title: 'Fig. 2 — regret over time',
     body: html`<p>Mean pseudo-regret Cₙ = n·Q_max − Σ Q(aₜ) over ${s.regret.runs} runs of a ${s.regret.arms}-armed Gaussian bandit (noise sd ${s.regret.noise}), with 95% bands. The policy is updated every ${s.regret.updateEvery} steps from the arms' sample means.</p>
-      <p>Extreme α accumulate more regret but flatten out once they commit to one arm; moderate α regret less but keep exploring longer. The dashed curves are the field's learners: UCB1 in black, and the baselines chosen below (Thompson sampling regrets least on these arms). "show" switches to the average reward or the % of runs pulling a best arm, the measures of Sutton and Barto's Figs. 2.2 and 2.4.</p>`,
+      <p>Extreme α accumulate more regret but flatten out once they commit to one arm; moderate α regret less but keep exploring longer. The dashed curves are the field's learners: UCB1 in black, and the baselines chosen below (on the paper's arms Thompson sampling and KL-UCB regret least, Exp3 and Tsallis-INF, made for adversarial rewards, most). "show" switches to the average reward or the % of runs pulling a best arm, the measures of Sutton and Barto's Figs. 2.2 and 2.4.</p>`,
     rule: scheduleRule(s.regret.eta0, s.regret.decay),
   }),
   fig3: (s) => ({

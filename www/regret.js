@@ -212,10 +212,13 @@ export function createRegret(ctx) {
     }
     const T = curves[0].mean.length;
     const values = (cv) => cv[m.field];
+    // The range of the average rewards by a loop: a spread of T × curves values would overflow the stack.
+    let lo = 0, hi = 1;
+    for (const cv of curves) for (const v of values(cv)) { if (v < lo) lo = v; if (v > hi) hi = v; }
     const ymax = state.regret.measure === 'regret'
       ? Math.max(...curves.map((c) => c.mean[T - 1] + c.ci95[T - 1])) * 1.05 || 1
-      : state.regret.measure === 'optimal' ? 100 : Math.max(1, ...curves.flatMap((cv) => [...values(cv)])) * 1.05;
-    const ymin = state.regret.measure === 'reward' ? Math.min(0, ...curves.flatMap((cv) => [...values(cv)])) : 0;
+      : state.regret.measure === 'optimal' ? 100 : hi * 1.05;
+    const ymin = state.regret.measure === 'reward' ? lo : 0;
     // The legend's margin fits its longest label (about 7 units a character).
     const right = Math.max(96, 24 + 7 * Math.max(...curves.map((cv) => cv.label.length)));
     const c = new Chart({ ...size, margin: { r: right }, title: `${m.title}${staleCurves ? ' (old settings)' : ''}`, x: { min: 1, max: T, label: 'step n' }, y: { min: ymin, max: ymax, label: m.axis } });

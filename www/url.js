@@ -11,7 +11,10 @@
 // they still open, as do version 2's keys in such a link. Unknown keys are
 // ignored; a value its key does not accept falls back to its default and is
 // named in the link's notice, and the rest of the link applies.
-import { DEFAULTS, CC_TASKS, BASELINES, MEASURES, copyState } from './store.js';
+import { DEFAULTS, CC_TASKS, BASELINES, MEASURES, PROTOCOLS, copyState } from './store.js';
+
+/** The regret settings a protocol sets (a link leaves them out when they are its protocol's). */
+const PROTOCOL_SIZES = ['arms', 'runs', 'noise'];
 
 /** The version a link is written in. */
 export const VERSION = 2;
@@ -141,7 +144,7 @@ function parse(k, raw) {
       return a.map((v) => v + 0).join(',');
     }
     case 'names': {
-      const given = raw.split(',').map((n) => n.trim()).filter(Boolean);
+      const given = raw.split(/[,\s]+/).filter(Boolean);
       if (!given.every((n) => sc.choices.includes(n))) reject();
       return sc.choices.filter((n) => given.includes(n)).join(',');
     }
@@ -230,8 +233,10 @@ export function fromUrl(hash) {
     const r = check(k, raw, name);
     if ('error' in r) rejected.push(r.error); else put(s, k, r.value);
   }
-  // The continuous-control numbers a link leaves out are its task's own defaults.
+  // The continuous-control numbers a link leaves out are its task's own defaults, and the regret
+  // sizes it leaves out its protocol's.
   for (const [name, d] of Object.entries(CC_TASKS[s.control.task].settings)) if (!seen.has(`control.${name}`)) s.control[name] = d;
+  for (const name of PROTOCOL_SIZES) if (!seen.has(`regret.${name}`)) s.regret[name] = PROTOCOLS[s.regret.protocol][name];
   return { state: s, rejected };
 }
 
@@ -249,9 +254,11 @@ function text(k, v) {
 export function toUrl(s) {
   const p = new URLSearchParams();
   const cc = CC_TASKS[s.control.task]?.settings ?? {};
+  const sizes = PROTOCOLS[s.regret.protocol] ?? {};
   for (const k of Object.keys(SCHEMA)) {
     const [group, name] = k.split('.');
-    const d = group === 'control' && Object.hasOwn(cc, name) ? cc[name] : get(DEFAULTS, k);
+    const d = group === 'control' && Object.hasOwn(cc, name) ? cc[name]
+      : group === 'regret' && PROTOCOL_SIZES.includes(name) ? sizes[name] : get(DEFAULTS, k);
     const v = get(s, k);
     if (v === d || v == null) continue;
     p.set(k, text(k, v));

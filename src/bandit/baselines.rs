@@ -16,31 +16,16 @@ use crate::numerics::fastmath;
 
 /// The posterior `N(m, v)` of an arm's mean under the prior `N(μ₀, σ₀²)`
 /// after `n` rewards of known noise variance `σ²` summing to `s`:
-/// `1/v = 1/σ₀² + n/σ²` and `m = v (μ₀/σ₀² + s/σ²)`; the prior before the
-/// first reward, and without noise (σ = 0) the sample mean: `(s/n, 0)`.
+/// `1/v = 1/σ₀² + n/σ²` and `m = v (μ₀/σ₀² + s/σ²)`, computed as
+/// `m = (μ₀σ² + sσ₀²)/(σ² + nσ₀²)`, `v = σ₀²σ²/(σ² + nσ₀²)`, which has no
+/// `1/σ²` to overflow: without noise (σ = 0) it is the sample mean `(s/n, 0)`.
+/// Before the first reward it is the prior.
 pub fn gaussian_posterior(mu0: f64, var0: f64, noise_var: f64, n: u64, sum: f64) -> (f64, f64) {
     if n == 0 {
         return (mu0, var0);
     }
-    if noise_var <= 0.0 {
-        return (sum / n as f64, 0.0);
-    }
-    let precision = 1.0 / var0 + n as f64 / noise_var;
-    let v = 1.0 / precision;
-    (v * (mu0 / var0 + sum / noise_var), v)
-}
-
-/// Thompson sampling's choice: the arm whose posterior draw `m_a + √v_a z_a`
-/// is largest, for standard normals `z` (the first such arm on ties).
-pub fn thompson_choice(means: &[f64], vars: &[f64], z: &[f64]) -> usize {
-    let mut best = (0, f64::NEG_INFINITY);
-    for (a, ((&m, &v), &z)) in means.iter().zip(vars).zip(z).enumerate() {
-        let draw = m + v.sqrt() * z;
-        if draw > best.1 {
-            best = (a, draw);
-        }
-    }
-    best.0
+    let d = noise_var + n as f64 * var0;
+    ((mu0 * noise_var + sum * var0) / d, var0 * noise_var / d)
 }
 
 /// ε-greedy's policy: `ε/K` on every arm plus `(1 − ε)/|G|` on each of the

@@ -116,10 +116,10 @@ pub enum Learner {
         /// σ₀.
         prior_sd: f64,
     },
-    /// ε-greedy, with `ε_t = min(1, c/t)` when `epsilon_c` is given.
+    /// ε-greedy with a fixed ε, or `ε_t = min(1, c/t)`: one of the two is given.
     EpsilonGreedy {
         /// The fixed ε.
-        epsilon: f64,
+        epsilon: Option<f64>,
         /// The schedule's c.
         epsilon_c: Option<f64>,
     },
@@ -171,7 +171,8 @@ pub(crate) struct Player {
     /// `c²` of UCB (exactly 2 for UCB1, so that its bonus is `√(2 ln t / n)`).
     ucb_c2: f64,
     noise: f64,
-    horizon: usize,
+    /// Exp3's uniform share γ for the horizon.
+    gamma: f64,
     estimate: Vec<f64>,
     pulls: Vec<u32>,
     sum: Vec<f64>,
@@ -201,7 +202,7 @@ impl Player {
             learner,
             ucb_c2,
             noise,
-            horizon,
+            gamma: rule::exp3_gamma(arms, horizon),
             estimate: vec![0.0; arms],
             pulls: vec![0; arms],
             sum: vec![0.0; arms],
@@ -267,21 +268,26 @@ impl Player {
                 argmax(self.draws.iter().copied())
             }
             Learner::EpsilonGreedy { epsilon, epsilon_c } => {
-                let e = epsilon_c.map_or(epsilon, |c| rule::epsilon_schedule(c, t as u64 + 1));
+                let e = match (epsilon, epsilon_c) {
+                    (_, Some(c)) => rule::epsilon_schedule(c, t as u64 + 1),
+                    (e, None) => e.unwrap_or(0.0),
+                };
                 rule::epsilon_greedy_policy(&self.estimate, e, &mut self.policy);
                 self.draw(rng)
             }
             Learner::Exp3 { .. } => {
-                let gamma = rule::exp3_gamma(self.estimate.len(), self.horizon);
-                rule::exp3_policy(&self.stats, gamma, &mut self.policy);
+                rule::exp3_policy(&self.stats, self.gamma, &mut self.policy);
                 self.draw(rng)
             }
             Learner::TsallisInf { rate, .. } => {
                 self.eta = rule::tsallis_inf_eta(rate, t as u64 + 1);
-                // Bisection keeps the root bracketed: after its 100 steps at
-                // most the weights sum to 1 ± 1e-13 or lie 2⁻¹⁰⁰ of the bracket
-                // from it, and `categorical` draws from them as weights either way.
-                rule::tsallis_inf_policy(&self.stats, self.eta, &mut self.policy);
+                // The rate's range keeps the solve converging (a test sweeps it);
+                // weights short of 1e-13 are still within the bracket's last
+                // bisection of the root, and are played normalised.
+                if !rule::tsallis_inf_policy(&self.stats, self.eta, &mut self.policy).converged() {
+                    let total: f64 = self.policy.iter().sum();
+                    self.policy.iter_mut().for_each(|w| *w /= total);
+                }
                 self.draw(rng)
             }
             Learner::Softmax { tau } => {
@@ -325,9 +331,8 @@ impl Player {
                 self.eta = fastmath::max(self.eta * decay, ranges::SOLVE_ETA.min);
             }
             Learner::Exp3 { reward_bound } => {
-                let gamma = rule::exp3_gamma(self.estimate.len(), self.horizon);
                 let x = rule::unit_reward(reward, -reward_bound, reward_bound);
-                rule::exp3_update(&mut self.stats, a, x, self.policy[a], gamma);
+                rule::exp3_update(&mut self.stats, a, x, self.policy[a], self.gamma);
             }
             Learner::TsallisInf { reward_bound, .. } => {
                 let loss = 1.0 - rule::unit_reward(reward, -reward_bound, reward_bound);

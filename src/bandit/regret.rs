@@ -75,9 +75,11 @@ impl Protocol {
 /// The regret experiment's parameters (`eppo regret`, the page's regret run,
 /// a sweep's protocol); [`Default`] is the paper's protocol (Fig. 2) with the
 /// KL learner. `arms`, `noise` and `runs` left out are the protocol's; the
-/// learners' options left out are their defaults, and an option of another
-/// learner is refused. `alpha: null` with the α learner is UCB1, as before
-/// learners had names. [`Regret::check`] validates it once into the
+/// learners' options left out are their defaults, and a baseline's option
+/// given to another learner is refused (the α learner's `eta0`, `decay` and
+/// `update_every` have defaults, and are checked but unused by the others).
+/// Without `learner`, `alpha: null` is UCB1, as before learners had names.
+/// [`Regret::check`] validates it once into the
 /// [`ValidRegret`] that the runs take.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "clap", derive(clap::Args))]
@@ -141,7 +143,7 @@ pub struct Regret {
     /// Exp3's and Tsallis-INF's bound b: rewards mapped from [-b, b] to [0, 1] [default: 4].
     #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub reward_bound: Option<f64>,
-    /// Tsallis-INF's c in the learning rate c/sqrt(t) [default: 2; Zimmert and Seldin tune the reduced-variance estimate at 4].
+    /// Tsallis-INF's c in the learning rate c/sqrt(t) [default: 4, Zimmert and Seldin's tuning for the reduced-variance estimate].
     #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub tsallis_rate: Option<f64>,
     /// KL-UCB's c in the budget ln t + c ln ln t [default: 0].
@@ -199,9 +201,10 @@ pub const LEARNER_DEFAULTS: [(&str, f64); 8] = [
 pub const DEFAULT_EPSILON: f64 = 0.1;
 /// Softmax's τ.
 pub const DEFAULT_TAU: f64 = 0.1;
-/// Tsallis-INF's c in `η_t = c/√t`.
-pub const DEFAULT_TSALLIS_RATE: f64 = 2.0;
-/// The bound b of the map `[−b, b] → [0, 1]` (4 sd of the rewards of either protocol's arms, clipped beyond).
+/// Tsallis-INF's c in `η_t = c/√t`: Zimmert and Seldin's Theorem 1 for the
+/// reduced-variance estimate.
+pub const DEFAULT_TSALLIS_RATE: f64 = 4.0;
+/// The bound b of the map `[−b, b] → [0, 1]` (4 sd of either protocol's arm values Q; rewards beyond are clipped).
 pub const DEFAULT_REWARD_BOUND: f64 = 4.0;
 
 impl Regret {
@@ -215,7 +218,7 @@ impl Regret {
         }
     }
 
-    /// `learner` on the paper's protocol (α 1 unless the learner is the α learner given by `alpha`).
+    /// `learner` on the paper's protocol with `runs` runs (the α learner at the default α = 1).
     pub fn with_learner(learner: LearnerName, runs: usize, seed: u64) -> Regret {
         Regret {
             learner: Some(learner),
@@ -290,11 +293,7 @@ impl Regret {
         ranges::ETA0.check(self.eta0)?;
         ranges::DECAY.check(self.decay)?;
         ranges::UPDATE_EVERY.check(self.update_every)?;
-        for ((key, value), range) in self
-            .learner_options()
-            .into_iter()
-            .zip(&ranges::LEARNER_REALS)
-        {
+        for (key, value) in self.learner_options() {
             let Some(v) = value else { continue };
             if !name.options().contains(&key) {
                 return Err(Error::Settings {
@@ -305,7 +304,8 @@ impl Regret {
                     },
                 });
             }
-            range.check(v)?;
+            let range = ranges::LEARNER_REALS.iter().find(|r| r.name == key);
+            range.expect("every baseline option has a range").check(v)?;
         }
         let or_default = |v: Option<f64>, key: &str| {
             v.unwrap_or_else(|| {
@@ -344,7 +344,10 @@ impl Regret {
                     });
                 }
                 Learner::EpsilonGreedy {
-                    epsilon: or_default(self.epsilon, "epsilon"),
+                    epsilon: self
+                        .epsilon_c
+                        .is_none()
+                        .then(|| or_default(self.epsilon, "epsilon")),
                     epsilon_c: self.epsilon_c,
                 }
             }

@@ -185,7 +185,7 @@ pub const LEARNER_REALS: [Real; 9] = [
     range("epsilon", 0.0, 1.0, "finite, in [0, 1]"),
     range("epsilon_c", 0.0, 1e6, "finite, in [0, 1e6]"),
     range("reward_bound", 1e-6, 1e6, "finite, in [1e-6, 1e6]"),
-    range("tsallis_rate", 1e-6, 1e6, "finite, in [1e-6, 1e6]"),
+    range("tsallis_rate", 1e-3, 100.0, "finite, in [0.001, 100]"),
     range("kl_c", 0.0, 1e6, "finite, in [0, 1e6]"),
     range("tau", 1e-6, 1e6, "finite, in [1e-6, 1e6]"),
 ];

@@ -20,7 +20,7 @@
 
 use crate::bandit::learner::LearnerName;
 use crate::bandit::regret::{self, Regret};
-use crate::core::error::{printable, Error};
+use crate::core::error::{printable, Error, SettingsReason};
 use crate::core::parallel::Execution;
 use crate::core::ranges::product;
 use crate::core::temperature::Temperature;
@@ -180,6 +180,28 @@ impl Grid {
         }
         let mut out = Vec::with_capacity(n as usize);
         if let Some(r) = &self.regret {
+            let named = |l: &LearnerName| (*l == LearnerName::Ucb && r.ucb) as usize;
+            let twice = r
+                .learners
+                .iter()
+                .enumerate()
+                .any(|(i, l)| r.learners[..i].contains(l));
+            if twice || r.learners.iter().map(named).sum::<usize>() > 0 {
+                return Err(Error::Settings {
+                    path: "regret.learners".into(),
+                    reason: SettingsReason::Rule(
+                        "each learner once (UCB1 either as \"ucb\": true or in learners)",
+                    ),
+                });
+            }
+            if r.learners.contains(&LearnerName::Alpha) {
+                return Err(Error::Settings {
+                    path: "regret.learners".into(),
+                    reason: SettingsReason::Rule(
+                        "the α learner is swept by alphas and schedules, not listed in learners",
+                    ),
+                });
+            }
             for &seed in &self.seeds {
                 for s in &r.schedules {
                     for &alpha in &self.alphas {

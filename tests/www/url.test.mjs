@@ -138,6 +138,14 @@ test('a link\'s notice names each refused key as the link wrote it, and the rest
   assert.equal(two.state.alpha, 2);
 });
 
+test('a link\'s regret protocol sets the arms, runs and noise it leaves out, and its link leaves them out', () => {
+  const { state, rejected } = U.fromUrl('#v=2&regret.protocol=sutton-barto&regret.runs=50');
+  assert.deepEqual(rejected, []);
+  assert.deepEqual([state.regret.arms, state.regret.noise, state.regret.runs], [S.PROTOCOLS['sutton-barto'].arms, S.PROTOCOLS['sutton-barto'].noise, 50]);
+  assert.equal(U.toUrl(state), '#v=2&regret.protocol=sutton-barto&regret.runs=50');
+  assert.deepEqual(U.fromUrl(U.toUrl(state)).state, state);
+});
+
 test('kept curves are stored as normalised JSON, their labels as plain text', () => {
   const { state, rejected } = U.fromUrl(`#kc=${encodeURIComponent('[{"l":"a\u202Eb","s":{"alpha":1},"n":2,"r":1,"extra":3}]')}`);
   assert.deepEqual(rejected, []);
