@@ -2,19 +2,19 @@
 //!
 //! Every many-run experiment in eppo draws run `r` from its own random stream
 //! (see [`crate::numerics::random::stream`]), so runs are independent and their results
-//! do not depend on which thread computes them. [`map_runs`] computes
-//! `f(0), f(1), …, f(n−1)` on up to `threads` threads and returns them in run
-//! order; [`fold_runs`] feeds them, in run order, to a fold on the calling
-//! thread. Any reduction done in that order (a Welford mean, a sum) is then the
-//! same floating-point computation as the serial loop: bit-identical results for
-//! every thread count.
+//! do not depend on which thread computes them. [`fold_runs`] computes
+//! `f(0), f(1), …, f(n−1)` on up to `threads` threads and feeds them, in run
+//! order, to a fold on the calling thread. Any reduction done in that order (a
+//! Welford mean, a sum) is then the same floating-point computation as the
+//! serial loop: bit-identical results for every thread count.
 //!
-//! Natively the threads are a rayon pool of the requested size; on wasm32 (one
-//! thread per wasm instance) the same functions are a plain serial loop, and the
-//! page parallelises across Web Workers instead (`www/pool.js`).
+//! Natively (with the default `parallel` feature) the threads are scoped
+//! standard-library threads claiming runs in order; without the feature, and on
+//! wasm32 (one thread per wasm instance), the same function is a plain serial
+//! loop, and the page parallelises across Web Workers instead (`www/pool.js`).
 
 use crate::Error;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// A map stopped before every run was done.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -118,30 +118,6 @@ impl<'a> Execution<'a> {
     }
 }
 
-/// Progress and cancellation shared between the runs and whoever watches
-/// them (another thread may poll [`Control::done`] and call [`Control::cancel`]).
-#[derive(Debug, Default)]
-pub struct Control {
-    done: AtomicUsize,
-    cancelled: AtomicBool,
-}
-
-impl Control {
-    /// Runs finished so far.
-    pub fn done(&self) -> usize {
-        self.done.load(Ordering::Relaxed)
-    }
-    /// Asks the map to stop: runs not yet started are skipped and the map
-    /// returns [`Cancelled`].
-    pub fn cancel(&self) {
-        self.cancelled.store(true, Ordering::Relaxed);
-    }
-    /// Whether [`Control::cancel`] was called.
-    pub fn is_cancelled(&self) -> bool {
-        self.cancelled.load(Ordering::Relaxed)
-    }
-}
-
 /// The number of threads `threads` asks for: itself, or all cores for 0.
 pub fn resolve_threads(threads: usize) -> usize {
     if threads > 0 {
@@ -149,24 +125,6 @@ pub fn resolve_threads(threads: usize) -> usize {
     } else {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     }
-}
-
-/// `[f(0), …, f(n−1)]`, computed on `threads` threads (0: all cores), in run
-/// order. `control` counts finished runs and can cancel the map.
-///
-/// # Errors
-/// [`Cancelled`] when `control` was cancelled before every run finished.
-pub fn map_runs<T, F>(
-    n: usize,
-    threads: usize,
-    control: &Control,
-    f: F,
-) -> Result<Vec<T>, Cancelled>
-where
-    T: Send,
-    F: Fn(usize) -> T + Sync,
-{
-    Pool::new(threads).map(0..n, control, &f)
 }
 
 /// Feeds `f(0), …, f(n−1)` in run order to `fold` on the calling thread,
@@ -193,8 +151,8 @@ where
     F: Fn(usize) -> T + Sync,
     G: FnMut(usize, T) -> bool,
 {
-    // One thread, or wasm32 (one thread per instance): the serial loop.
-    #[cfg(not(target_arch = "wasm32"))]
+    // One thread, wasm32 (one thread per instance) or no `parallel` feature: the serial loop.
+    #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
     {
         let threads = resolve_threads(threads).min(n);
         if threads > 1 {
@@ -202,7 +160,7 @@ where
             return pipeline::fold(n, threads, window, &f, fold);
         }
     }
-    #[cfg(target_arch = "wasm32")]
+    #[cfg(any(not(feature = "parallel"), target_arch = "wasm32"))]
     let _ = (threads, block_per_thread);
     for r in 0..n {
         if !fold(r, f(r)) {
@@ -244,94 +202,13 @@ where
     }
 }
 
-/// The runs one after the other on the calling thread.
-fn serial<T>(
-    runs: std::ops::Range<usize>,
-    control: &Control,
-    f: &impl Fn(usize) -> T,
-) -> Result<Vec<T>, Cancelled> {
-    runs.map(|r| one(r, control, f))
-        .collect::<Option<Vec<T>>>()
-        .ok_or(Cancelled)
-}
-
-/// One run, unless cancelled.
-fn one<T>(r: usize, control: &Control, f: &impl Fn(usize) -> T) -> Option<T> {
-    if control.is_cancelled() {
-        return None;
-    }
-    let t = f(r);
-    control.done.fetch_add(1, Ordering::Relaxed);
-    Some(t)
-}
-
-/// The threads of one map or fold: a rayon pool natively (none for one
-/// thread), nothing on wasm32.
-struct Pool {
-    #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
-    pool: Option<rayon::ThreadPool>,
-}
-
-#[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
-impl Pool {
-    fn new(threads: usize) -> Pool {
-        let threads = resolve_threads(threads);
-        // No threads to be had: the serial loop gives the same results.
-        let pool = (threads > 1)
-            .then(|| {
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .ok()
-            })
-            .flatten();
-        Pool { pool }
-    }
-}
-
-#[cfg(any(not(feature = "parallel"), target_arch = "wasm32"))]
-impl Pool {
-    fn new(_threads: usize) -> Pool {
-        Pool {}
-    }
-}
-
-impl Pool {
-    /// `f` of each run, in run order: on the pool when there is one and more
-    /// than one run, else on the calling thread.
-    fn map<T, F>(
-        &self,
-        runs: std::ops::Range<usize>,
-        control: &Control,
-        f: &F,
-    ) -> Result<Vec<T>, Cancelled>
-    where
-        T: Send,
-        F: Fn(usize) -> T + Sync,
-    {
-        #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
-        if let Some(pool) = self.pool.as_ref().filter(|_| runs.len() > 1) {
-            use rayon::prelude::*;
-            // `collect` on an indexed parallel iterator keeps the input order.
-            let out: Vec<Option<T>> = pool.install(|| {
-                runs.into_par_iter()
-                    .with_max_len(1)
-                    .map(|r| one(r, control, f))
-                    .collect()
-            });
-            return out.into_iter().collect::<Option<Vec<T>>>().ok_or(Cancelled);
-        }
-        serial(runs, control, f)
-    }
-}
-
 /// The native pipeline of [`fold_runs`]: the calling thread and `threads − 1`
 /// scoped workers claim runs in order from a shared counter; the workers send
 /// `(run, result)` to the calling thread, which between its own runs folds
 /// whatever has arrived, in run order. No thread waits for a block to end,
 /// and none is woken per result (the calling thread looks at the channel
 /// between its runs and only blocks on it when it has nothing to run).
-#[cfg(not(target_arch = "wasm32"))]
+#[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
 mod pipeline {
     use super::Cancelled;
     use std::collections::BTreeMap;
@@ -483,21 +360,29 @@ mod pipeline {
 mod tests {
     use super::*;
 
+    use std::sync::atomic::AtomicUsize;
+
     #[test]
     fn results_come_back_in_run_order_for_any_thread_count() {
         for threads in [1, 2, 3, 0] {
-            let c = Control::default();
-            let v = map_runs(37, threads, &c, |r| r * r).unwrap();
+            let mut v = Vec::new();
+            fold_runs(
+                37,
+                threads,
+                2,
+                |r| r * r,
+                |_, x| {
+                    v.push(x);
+                    true
+                },
+            )
+            .unwrap();
             assert_eq!(v, (0..37).map(|r| r * r).collect::<Vec<_>>());
-            assert_eq!(c.done(), 37);
         }
     }
 
     #[test]
-    fn a_cancelled_map_says_so() {
-        let c = Control::default();
-        c.cancel();
-        assert_eq!(map_runs(5, 2, &c, |r| r), Err(Cancelled));
+    fn a_cancelled_fold_says_so() {
         let mut seen = Vec::new();
         let r = fold_runs(
             10,
