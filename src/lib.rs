@@ -5,20 +5,23 @@
 //! update from ε-greedy (α → −∞) through KL (α = 1) and Pearson χ² (α = 2) to
 //! ε-elimination (α → +∞); η is the temperature.
 //!
-//! The folders, each using only those above it:
+//! The folders, from the foundations up: each builds on those above it, and
+//! the two foundations use each other (`numerics` reports `core`'s errors,
+//! `core`'s solvers use `numerics`' fastmath; the range table also names the
+//! MDP size limit of `tabular`):
 //!
 //! * [`core`]: `f_α`, its conjugate and `D_α(p‖q)` ([`core::divergence`]), the
 //!   normaliser λ every update shares ([`core::lambda`]), why a solver stopped,
 //!   the error type and the one table of accepted ranges;
 //! * [`numerics`]: table-driven `exp`, `ln`, `sin_cos` with the same bits on
 //!   every target, seeded random streams, dense linear algebra;
-//! * [`bandit`]: the bandit improvement (§5.1, Fig. 1) and the regret protocol
-//!   with UCB1 (Figs. 2, 3);
+//! * [`bandit`]: the bandit improvement (§5.1, Fig. 1) and the regret
+//!   experiment (Figs. 2, 3) with the field's baselines beside the α learner;
 //! * [`tabular`]: MDPs, the paper's environments, one policy-iteration step
 //!   (eq. 6) with its dual and primal solvers, exact and sampled policy iteration;
 //! * [`approx`]: Algorithm 1 with function approximation (LQR, the pendulum);
 //! * [`experiment`]: one settings type per experiment, the paper's presets, the
-//!   catalog the page reads, sweeps and the parallel runs.
+//!   catalog the page reads, and sweeps (the parallel runs are [`core::parallel`]).
 //!
 //! The maths is pure Rust with no JS or CLI dependency: the `eppo` binary
 //! (crates/cli) and the wasm boundary (crates/wasm) are crates of their own.

@@ -12,7 +12,6 @@ use crate::approx::algorithm::{Checked, Iteration, Runner, Settings};
 use crate::approx::tasks::{Pendulum, Task};
 use crate::core::error::{Error, SettingsReason};
 use crate::core::parallel::{resolve_threads, try_fold_runs, Execution};
-use crate::core::ranges;
 use crate::core::termination::Termination;
 use crate::numerics::random::{stream, Gauss};
 use crate::tabular::policy_iteration::mean_ci95;
@@ -198,10 +197,10 @@ fn assemble(settings: &Settings, runs: Vec<OneRun>) -> Report {
 /// iteration, on several after each run.
 ///
 /// # Errors
-/// `exec`'s threads out of [`ranges::THREADS`]; a Riccati solve that fails;
+/// `exec`'s threads out of [`crate::core::ranges::THREADS`]; a Riccati solve that fails;
 /// of several failing runs, the first in run order; [`Error::Cancelled`].
 pub fn run(settings: &Checked, exec: &mut Execution) -> Result<Report, Error> {
-    let threads = ranges::THREADS.check(exec.thread_count())?;
+    let threads = exec.thread_count()?;
     let n_it = settings.iterations;
     let runs = if resolve_threads(threads).min(settings.runs) <= 1 {
         (0..settings.runs)

@@ -67,12 +67,10 @@ impl TaskName {
         TaskName::ALL
             .into_iter()
             .find(|t| t.as_str() == s)
-            .ok_or_else(|| Error::Vector {
-                name: "task",
-                reason: VectorReason::UnknownTask {
-                    given: printable(s),
-                    expected: "lqr1, lqr2, pendulum, chain, cliffwalking or frozenlake",
-                },
+            .ok_or_else(|| Error::UnknownName {
+                kind: "task",
+                name: printable(s),
+                expected: "lqr1, lqr2, pendulum, chain, cliffwalking or frozenlake",
             })
     }
 

@@ -418,8 +418,8 @@ impl Regret {
     /// ```
     pub fn run(&self, exec: &mut Execution) -> Result<RegretReport, Error> {
         let valid = self.check()?;
-        ranges::THREADS.check(exec.thread_count())?;
-        Ok(valid.report(valid.curve(exec)?))
+        let threads = exec.thread_count()?;
+        Ok(valid.report(valid.curve(threads, exec)?))
     }
 }
 
@@ -497,7 +497,7 @@ impl ValidRegret {
 
     /// All runs on `exec`'s threads, folded in run order; `exec.report(done)`
     /// after each run is the fold's go-on test.
-    fn curve(&self, exec: &mut Execution) -> Result<Curve, Error> {
+    fn curve(&self, threads: usize, exec: &mut Execution) -> Result<Curve, Error> {
         let horizon = self.sizes.horizon;
         let mut acc = CurveAccumulator::new(horizon);
         // At most 3 M values waiting per thread (and at most 64 runs):
@@ -505,7 +505,7 @@ impl ValidRegret {
         let block = (1 << 20) / horizon;
         crate::core::parallel::fold_runs(
             self.sizes.runs,
-            exec.thread_count(),
+            threads,
             block.clamp(1, 64),
             |r| self.play_one(r),
             |r, c| {

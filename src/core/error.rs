@@ -232,13 +232,6 @@ pub enum VectorReason {
         /// That length.
         expected: usize,
     },
-    /// A task name that is not one of the known ones.
-    UnknownTask {
-        /// The name given, printable.
-        given: String,
-        /// The names accepted.
-        expected: &'static str,
-    },
     /// A fixed requirement the vector does not meet, in words.
     Rule(&'static str),
 }
@@ -295,9 +288,6 @@ impl fmt::Display for VectorReason {
             RunsMissing { folded, runs } => write!(f, "{folded} of {runs} runs folded"),
             CurveLength { len, of, expected } => {
                 write!(f, "{len} values for {of} of {expected}")
-            }
-            UnknownTask { given, expected } => {
-                write!(f, "unknown task '{given}': expected {expected}")
             }
             Rule(rule) => f.write_str(rule),
         }

@@ -61,7 +61,7 @@ impl Default for Execution<'_> {
 impl std::fmt::Debug for Execution<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Execution")
-            .field("threads", &self.thread_count())
+            .field("threads", &self.threads)
             .field("observed", &self.observer.is_some())
             .field("cancelled", &self.is_cancelled())
             .finish()
@@ -100,8 +100,11 @@ impl<'a> Execution<'a> {
     }
 
     /// The threads asked for (0 for all cores).
-    pub fn thread_count(&self) -> usize {
-        self.threads
+    ///
+    /// # Errors
+    /// A count outside [`crate::core::ranges::THREADS`].
+    pub fn thread_count(&self) -> Result<usize, Error> {
+        crate::core::ranges::THREADS.check(self.threads)
     }
 
     /// Whether the cancel flag is set.

@@ -189,8 +189,6 @@ pub const LEARNER_REALS: [Real; 9] = [
     range("kl_c", 0.0, 1e6, "finite, in [0, 1e6]"),
     range("tau", 1e-6, 1e6, "finite, in [1e-6, 1e6]"),
 ];
-/// The policy-iteration trust region's search range for η: the accepted η.
-pub const PI_TRUST_ETA: Real = ETA;
 /// The critic's trust-region search range for the standardised η (the
 /// rewards divided by their spread): wider than the accepted η, since it is
 /// in other units.

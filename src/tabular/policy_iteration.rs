@@ -230,7 +230,8 @@ impl Runner {
                 (eta, sol)
             }
             Step::TrustRegion(epsilon) => {
-                let search = (ranges::PI_TRUST_ETA.min, ranges::PI_TRUST_ETA.max);
+                // The trust region searches the η a schedule may have: [`ranges::ETA`].
+                let search = (ranges::ETA.min, ranges::ETA.max);
                 dual.solve_trust_region(alpha, epsilon, &self.warm, search, self.eta)
             }
         };
@@ -495,7 +496,7 @@ pub struct Runs {
 /// `exec`'s threads out of [`ranges::THREADS`]; a step's error (of several
 /// failing runs, the first in run order); [`Error::Cancelled`].
 pub fn run(cfg: &Checked, exec: &mut Execution) -> Result<Runs, Error> {
-    let threads = ranges::THREADS.check(exec.thread_count())?;
+    let threads = exec.thread_count()?;
     let (iterations, runs) = (cfg.iterations, cfg.runs);
     // Run r: its gain per iteration, and every iteration for run 0.
     let one = |r: usize| -> Result<(Vec<f64>, Vec<Iteration>), Error> {
