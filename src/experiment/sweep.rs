@@ -303,8 +303,14 @@ impl Grid {
     /// # Errors
     /// No cell, more than [`MAX_CELLS`], or the first invalid cell's error.
     pub fn check(&self) -> Result<(), Error> {
-        for cell in self.cells()? {
-            match &cell {
+        self.checked_cells().map(drop)
+    }
+
+    /// The cells, each one's settings checked.
+    fn checked_cells(&self) -> Result<Vec<Cell>, Error> {
+        let cells = self.cells()?;
+        for cell in &cells {
+            match cell {
                 Cell::Regret { config, .. } => {
                     config.check()?;
                 }
@@ -313,7 +319,7 @@ impl Grid {
                 }
             }
         }
-        Ok(())
+        Ok(cells)
     }
 }
 
@@ -423,8 +429,7 @@ pub fn run_lines(
     threads: usize,
     mut write_line: impl FnMut(&str) -> std::io::Result<()>,
 ) -> Result<usize, Error> {
-    grid.check()?;
-    let cells = grid.cells()?;
+    let cells = grid.checked_cells()?;
     let of = cells.len();
     let mut written = 0;
     for (cell, settings) in cells.into_iter().enumerate() {

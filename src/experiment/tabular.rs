@@ -291,10 +291,12 @@ impl PolicyIteration {
                 decay,
                 epsilon_min,
             } if decay == 1.0 && epsilon_min <= epsilon => (None, None, Some(epsilon)),
-            Temperature::TrustRegion { .. } => {
-                return Err(Error::settings(SettingsReason::Rule(
-                    "policy iteration's trust region has no decay: give decay 1",
-                )))
+            Temperature::TrustRegion { decay, .. } => {
+                return Err(Error::settings(SettingsReason::Rule(if decay == 1.0 {
+                    "policy iteration's trust region keeps its epsilon: give epsilon_min at most epsilon"
+                } else {
+                    "policy iteration's trust region has no decay: give decay 1"
+                })))
             }
         };
         Ok(PolicyIteration {

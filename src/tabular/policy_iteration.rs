@@ -22,7 +22,6 @@ use crate::core::parallel::Execution;
 use crate::core::ranges;
 use crate::core::temperature::{Step, Temperature};
 use crate::core::termination::Termination;
-use crate::numerics::linalg::max_abs;
 use crate::numerics::random::{categorical, Stream};
 use crate::tabular::mdp::{Mdp, Outcome};
 use crate::tabular::step::{Dual, Pair, Solution};
@@ -256,13 +255,7 @@ impl Runner {
             rho[p.state * a_n + p.action] = r;
         }
         // Flow balance of ρ under the dual's model, recomputed from ρ itself.
-        let mut flow = vec![0.0; s_n];
-        for (p, &r) in dual.pairs().iter().zip(&rho_pairs) {
-            flow[p.state] += r;
-            for &(q, t) in &p.next {
-                flow[t] -= r * q;
-            }
-        }
+        let (flow_residual, normalization_residual) = dual.residuals(&rho_pairs);
         Ok(Iteration {
             eta,
             lambda: self.lambda,
@@ -273,8 +266,8 @@ impl Runner {
             average_reward: self.cfg.mdp.gain(&self.policy)?,
             newton_steps: sol.newton_steps,
             evaluations: sol.evaluations,
-            flow_residual: max_abs(&flow),
-            normalization_residual: (rho_pairs.iter().sum::<f64>() - 1.0).abs(),
+            flow_residual,
+            normalization_residual,
             converged: applied,
             termination: sol.termination,
             applied,

@@ -393,8 +393,7 @@ pub fn learning_curve(settings: JsValue, progress: JsValue) -> Result<JsValue, J
 #[wasm_bindgen(js_name = faRun)]
 pub fn fa_run(settings: JsValue, progress: JsValue) -> Result<JsValue, JsError> {
     let s: experiment::FunctionApproximation = from_js("faRun", settings)?;
-    let s = s.check()?;
-    to_js(&with_progress(&progress, |exec| approx::run(&s, exec))?)
+    to_js(&with_progress(&progress, |exec| s.run(exec))?)
 }
 
 /// A running function-approximation experiment (its first run), stepped by
