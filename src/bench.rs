@@ -140,16 +140,8 @@ pub const WORKLOADS: &[Workload] = &[
     ),
 ];
 
-/// The learners of workloads 28–34, in [`LearnerName::ALL`]'s order after the α learner.
-const BASELINES: [LearnerName; 7] = [
-    LearnerName::Ucb,
-    LearnerName::Thompson,
-    LearnerName::EpsilonGreedy,
-    LearnerName::Exp3,
-    LearnerName::TsallisInf,
-    LearnerName::KlUcb,
-    LearnerName::Softmax,
-];
+/// The learners of workloads 28–34: [`LearnerName::ALL`] after the α learner.
+const BASELINES: &[LearnerName] = LearnerName::ALL.split_at(1).1;
 
 const fn baseline_row(name: &'static str, target_ms: f64) -> Workload {
     Workload {

@@ -20,15 +20,9 @@ pub const SWEEP_ALPHAS: [f64; 13] = [
 ];
 /// Figure 2's learners (with UCB1).
 pub const FIG2_ALPHAS: [f64; 7] = [-10.0, -1.0, 0.0, 0.5, 1.0, 2.0, 10.0];
-/// Figure 2's baselines panel: the field's learners beside UCB1.
-pub const FIG2_BASELINES: [LearnerName; 6] = [
-    LearnerName::Thompson,
-    LearnerName::EpsilonGreedy,
-    LearnerName::Exp3,
-    LearnerName::TsallisInf,
-    LearnerName::KlUcb,
-    LearnerName::Softmax,
-];
+/// Figure 2's baselines panel: the field's learners beside UCB1 (all but the
+/// α learner and UCB).
+pub const FIG2_BASELINES: &[LearnerName] = LearnerName::ALL.split_at(2).1;
 /// Sutton and Barto's Figure 2.2: ε-greedy's ε per curve.
 pub const SB_EPSILONS: [f64; 3] = [0.0, 0.01, 0.1];
 /// Sutton and Barto's Figure 2.4: UCB's c (against ε-greedy 0.1).
