@@ -114,7 +114,8 @@ export function createBandit(ctx) {
     const k = q.length;
     cols.forEach((n, j) => { svgEl('text', { x: left + cw * (j + 0.5), y: 32, 'text-anchor': 'middle', 'font-weight': 600 }, g).textContent = `π${subscript(n)}`; });
     svgEl('text', { x: W - right + 12, y: 32, 'font-weight': 600 }, g).textContent = `regime at π${subscript(state.bandit.iterations)}`;
-    const rowsCsv = [['alpha', 'iteration', ...q.map((_, i) => `arm ${i}`), 'regime']];
+    // Array.from: q may be a Float64Array, whose map would turn the names into NaN.
+    const rowsCsv = [['alpha', 'iteration', ...Array.from(q, (_, i) => `arm ${i}`), 'regime']];
     FIGURES.fig1Alphas.forEach((a, r) => {
       const y0 = top + r * rowH;
       const run = runs[r];

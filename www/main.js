@@ -177,7 +177,8 @@ async function main() {
   $('share').addEventListener('click', async () => {
     history.replaceState(null, '', toUrl(state));
     const what = [state.regret.done && 'the regret curves', state.grid.kept && 'the kept curves', state.control.kept && 'the kept control curves', state.control.iteration && 'the control run'].filter(Boolean);
-    const note = what.length ? ` (${what.join(' and ')} are recomputed on open, with the same seeds)` : '';
+    const verb = what.length === 1 && what[0] === 'the control run' ? 'is' : 'are';
+    const note = what.length ? ` (${what.join(' and ')} ${verb} recomputed on open, with the same seeds)` : '';
     try {
       await navigator.clipboard.writeText(location.href);
       setStatus(`Link copied: it reopens this state${note}.`);

@@ -80,7 +80,7 @@ impl Gaussian {
         check_finite_vec("K", &gain)?;
         check_finite_vec("Sigma", &cov)?;
         let m = offset.len();
-        if cov.len() != m * m || gain.len() % m != 0 {
+        if cov.len() != m * m || !gain.len().is_multiple_of(m) {
             return Err(Error::Vector {
                 name: "Sigma",
                 reason: VectorReason::ActorShapes { actions: m },

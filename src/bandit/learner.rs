@@ -314,7 +314,7 @@ impl Player {
                 decay,
                 update_every,
                 ..
-            } if (t + 1) % update_every == 0 => {
+            } if (t + 1).is_multiple_of(update_every) => {
                 // A step whose λ solve did not converge is not taken: the policy stays.
                 let l = improve_into(
                     &self.policy,

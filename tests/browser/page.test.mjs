@@ -273,6 +273,32 @@ test('the regret view runs the field\'s baselines beside the α learners, each w
   await p.close();
 });
 
+test('the header stays on screen when the page scrolls, Fig. 1\'s CSV names its columns, and the focus ring stands out', async () => {
+  const p = await open(`${base}/index.html`);
+  await p.evaluate(() => window.scrollTo(0, 2000));
+  await frames(p);
+  const r = await p.evaluate(() => {
+    const box = document.getElementById('alpha-range').getBoundingClientRect();
+    return { y: window.scrollY, top: box.top, bottom: box.bottom, height: innerHeight };
+  });
+  assert.ok(r.y >= 1900, `the page scrolled to ${r.y}`);
+  assert.ok(r.top >= 0 && r.bottom <= r.height, JSON.stringify(r));
+  const csv = await exportCsv(p, 'fig-bandit-rows');
+  assert.deepEqual(csv[0], ['"alpha"', '"iteration"', ...Array.from({ length: 10 }, (_, i) => `"arm ${i}"`), '"regime"']);
+  // The focus ring's contrast against the white page (WCAG 1.4.11: ≥ 3:1).
+  await p.focus('#play');
+  await p.keyboard.press('Shift+Tab');
+  await p.keyboard.press('Tab');
+  const ratio = await p.evaluate(() => {
+    const c = getComputedStyle(document.activeElement).outlineColor.match(/\d+(\.\d+)?/g).slice(0, 3).map(Number);
+    const lum = c.map((v) => v / 255).map((v) => (v <= 0.03928 ? v / 12.92 : ((v + 0.055) / 1.055) ** 2.4));
+    const l = 0.2126 * lum[0] + 0.7152 * lum[1] + 0.0722 * lum[2];
+    return 1.05 / (l + 0.05);
+  });
+  assert.ok(ratio >= 3, `focus ring contrast ${ratio.toFixed(2)}:1`);
+  await p.close();
+});
+
 /** The CSV that figure `id`'s Export menu downloads, as rows of cells. */
 async function exportCsv(p, id) {
   await p.click(`#${id} details.export summary`);
