@@ -566,7 +566,10 @@ impl ValidRegret {
         let width = VALUES_PER_STEP * horizon;
         acc.check_horizon(horizon)?;
         // Compared without adding: acc.runs comes from the caller (the page's workers).
-        if !flat.len().is_multiple_of(width) || acc.runs > runs || flat.len() / width > runs - acc.runs {
+        if !flat.len().is_multiple_of(width)
+            || acc.runs > runs
+            || flat.len() / width > runs - acc.runs
+        {
             return Err(Error::Vector {
                 name: "runs",
                 reason: VectorReason::NotWholeRuns {
