@@ -278,9 +278,14 @@ async function main() {
   panels.presenter = createPresenter(ctx, panels);
   $('present').addEventListener('click', () => panels.presenter.open(state.slide || 'fig1'));
 
+  // The keys' list: ? opens and closes it, Esc closes it (the dialog's own cancel), and no other key acts while it is open.
+  const help = $('keys');
+  $('keys-close').addEventListener('click', () => help.close());
   document.addEventListener('keydown', (ev) => {
     const t = ev.target;
     if (ev.ctrlKey || ev.metaKey || ev.altKey) return;
+    if (ev.key === '?' && !typing(t)) { ev.preventDefault(); if (help.open) help.close(); else help.showModal(); return; }
+    if (help.open) return;
     if (panels.presenter.active() && panels.presenter.key(ev)) { ev.preventDefault(); return; }
     if (typing(t)) return;
     const range = t instanceof HTMLInputElement && t.type === 'range';

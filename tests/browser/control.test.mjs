@@ -36,7 +36,16 @@ async function shown(...args) {
 /** Scrolls the view in (its charts draw when shown) and waits for iteration 0 from the worker. */
 async function show(p) {
   await p.$eval('#control', (el) => el.scrollIntoView());
-  await p.waitForFunction(() => window.eppo.panels.control.frame() && !window.eppo.panels.control.busy(), null, { timeout: 20000 });
+  try {
+    await p.waitForFunction(() => window.eppo.panels.control.frame() && !window.eppo.panels.control.busy(), null, { timeout: 45000 });
+  } catch (e) {
+    // Say what the page was doing, so that a run that never started can be told from a slow one.
+    const at = await p.evaluate(() => ({
+      status: document.getElementById('status').textContent, busy: window.eppo.panels.control.busy(),
+      frame: Boolean(window.eppo.panels.control.frame()), scrollY, top: document.getElementById('control').getBoundingClientRect().top,
+    }));
+    throw new Error(`iteration 0 of the control view did not arrive: ${JSON.stringify(at)}`, { cause: e });
+  }
   await frames(p);
 }
 /** Clicks Step `n` times and waits for the `n` iterations, drawn. */

@@ -299,6 +299,33 @@ test('the header stays on screen when the page scrolls, Fig. 1\'s CSV names its 
   await p.close();
 });
 
+test('? opens the list of keys, on the page and in presenter mode, and Esc closes it before it leaves the slides', async () => {
+  const p = await open(`${base}/index.html`);
+  const helpOpen = () => p.$eval('#keys', (d) => d.open);
+  await p.keyboard.press('?');
+  assert.equal(await helpOpen(), true);
+  const text = await p.textContent('#keys');
+  for (const key of ['Space', 'PageDown', 'Esc', '[']) assert.ok(text.includes(key), key);
+  // Keys other than Esc do nothing while it is open.
+  const alpha = await p.evaluate(() => window.eppo.state.alpha);
+  await p.keyboard.press(']');
+  assert.equal(await p.evaluate(() => window.eppo.state.alpha), alpha);
+  await p.keyboard.press('Escape');
+  assert.equal(await helpOpen(), false);
+  await p.screenshot({ path: path.join(SHOTS, 'page-before-help.png') });
+  await p.click('#present');
+  await p.waitForFunction(() => window.eppo.state.slide === 'fig1', null, { timeout: 30000 });
+  await p.keyboard.press('?');
+  assert.equal(await helpOpen(), true);
+  await p.screenshot({ path: path.join(SHOTS, 'help-in-presenter.png') });
+  await p.keyboard.press('Escape');
+  assert.equal(await helpOpen(), false);
+  assert.equal(await p.evaluate(() => window.eppo.state.slide), 'fig1', 'Esc closed the list, not the slides');
+  await p.keyboard.press('Escape');
+  assert.equal(await p.evaluate(() => window.eppo.state.slide), '');
+  await p.close();
+});
+
 /** The CSV that figure `id`'s Export menu downloads, as rows of cells. */
 async function exportCsv(p, id) {
   await p.click(`#${id} details.export summary`);
