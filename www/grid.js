@@ -241,8 +241,12 @@ export function createGrid(ctx) {
       map[r] = map[r].slice(0, c) + tool + map[r].slice(c + 1);
       next.map = map;
     }
-    if (!guard('Grid map', () => api.envView(envSpec(next)))) return;
+    const checked = guard('Grid map', () => api.envView(envSpec(next)));
+    if (!checked) return;
     store.update({ grid: next });
+    // The view just built is the new environment's (the redraw comes on the next frame): not built twice.
+    view = checked;
+    viewKey = envKey();
     ctx.setStatus(tool === 'reward' ? `Cell (${r}, ${c}) now rewards ${state.grid.rewards.split(',').pop().split(':')[1]} on entry.` : `Cell (${r}, ${c}) is now ${CELL_NAME[tool] ?? 'free'}.`);
   }
 
