@@ -13,7 +13,7 @@
 //                                                    is folded: the bits of one `regret` call)
 // Out: {id, type: REPLY.PROGRESS, done}, {id, type: REPLY.RESULT, value}, {id, type: REPLY.ERROR, message}.
 // Every Float64Array goes both ways transferred, not copied.
-import { OP, REPLY } from './protocol.js';
+import { OP, REPLY, buffers } from './protocol.js';
 
 /** True for a message of the pool's protocol. */
 export const isPoolOp = (data) => typeof data?.op === 'string';
@@ -37,7 +37,7 @@ export function poolOp(wasm, data, post) {
     } else if (data.op === OP.FOLD) {
       const acc = wasm.regretFold(data.request, data.acc, data.runs);
       const value = data.finish ? wasm.regretFinish(data.request, acc) : acc;
-      post({ id, type: REPLY.RESULT, value }, Object.values(value).filter((v) => v instanceof Float64Array).map((v) => v.buffer));
+      post({ id, type: REPLY.RESULT, value }, buffers(value));
     } else {
       throw new Error(`unknown operation ${data.op}`);
     }

@@ -11,7 +11,7 @@
 // const curves = await pool.regret(requests, { onProgress, onCurve });
 // pool.cancel();                                   // terminates every worker; pending calls reject
 
-import { OP, REPLY } from './protocol.js';
+import { OP, REPLY, buffers } from './protocol.js';
 
 /** Workers for this machine: its logical cores, between 1 and `cap`. */
 export function defaultSize(cap = 8) {
@@ -151,7 +151,7 @@ export function createPool({
         f.ready.delete(f.next);
         f.busy = true;
         const finish = f.next === f.count - 1;
-        const transfer = [flat.buffer, ...Object.values(f.acc ?? {}).filter((v) => v instanceof Float64Array).map((v) => v.buffer)];
+        const transfer = [flat.buffer, ...buffers(f.acc)];
         // Folds jump the queue: they free memory, and each curve shows as soon as its runs are done.
         submit({ op: OP.FOLD, request: f.request, acc: f.acc, runs: flat, finish }, { transfer, first: true }).then((value) => {
           f.busy = false;

@@ -63,3 +63,8 @@ export const NOTE = Object.freeze({
   /** `{id, index, count, title, next}`: the slide shown. */
   SLIDE: 'eppo-slide',
 });
+
+/** The buffers of an object's Float64Arrays: the transfer list of a pool message, so that its arrays move rather than copy. */
+export function buffers(o) {
+  return Object.values(o ?? {}).filter((v) => v instanceof Float64Array).map((v) => v.buffer);
+}

@@ -148,22 +148,6 @@ pub enum Learner {
     },
 }
 
-impl Learner {
-    /// The learner's name.
-    pub fn name(&self) -> LearnerName {
-        match self {
-            Learner::Alpha { .. } => LearnerName::Alpha,
-            Learner::Ucb { .. } => LearnerName::Ucb,
-            Learner::Thompson { .. } => LearnerName::Thompson,
-            Learner::EpsilonGreedy { .. } => LearnerName::EpsilonGreedy,
-            Learner::Exp3 { .. } => LearnerName::Exp3,
-            Learner::TsallisInf { .. } => LearnerName::TsallisInf,
-            Learner::KlUcb { .. } => LearnerName::KlUcb,
-            Learner::Softmax { .. } => LearnerName::Softmax,
-        }
-    }
-}
-
 /// One run's learner state: the statistics every learner keeps (pulls,
 /// sample means, reward sums) and its own (policy, weights, losses).
 pub(crate) struct Player {

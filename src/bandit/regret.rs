@@ -236,16 +236,11 @@ impl Regret {
             ucb: false,
             ..self.clone()
         };
-        let own = |key: &str, v: Option<f64>| v.filter(|_| learner.options().contains(&key));
-        r.ucb_c = own("ucb_c", r.ucb_c);
-        r.prior_mean = own("prior_mean", r.prior_mean);
-        r.prior_sd = own("prior_sd", r.prior_sd);
-        r.epsilon = own("epsilon", r.epsilon);
-        r.epsilon_c = own("epsilon_c", r.epsilon_c);
-        r.reward_bound = own("reward_bound", r.reward_bound);
-        r.tsallis_rate = own("tsallis_rate", r.tsallis_rate);
-        r.kl_c = own("kl_c", r.kl_c);
-        r.tau = own("tau", r.tau);
+        for (key, value) in r.learner_options_mut() {
+            if !learner.options().contains(&key) {
+                *value = None;
+            }
+        }
         r
     }
 
@@ -270,18 +265,18 @@ impl Regret {
         }
     }
 
-    /// The baselines' options, by JSON name, for [`ranges::LEARNER_REALS`].
-    fn learner_options(&self) -> [(&'static str, Option<f64>); 9] {
+    /// The baselines' options, by JSON name (those of [`ranges::LEARNER_REALS`]).
+    fn learner_options_mut(&mut self) -> [(&'static str, &mut Option<f64>); 9] {
         [
-            ("ucb_c", self.ucb_c),
-            ("prior_mean", self.prior_mean),
-            ("prior_sd", self.prior_sd),
-            ("epsilon", self.epsilon),
-            ("epsilon_c", self.epsilon_c),
-            ("reward_bound", self.reward_bound),
-            ("tsallis_rate", self.tsallis_rate),
-            ("kl_c", self.kl_c),
-            ("tau", self.tau),
+            ("ucb_c", &mut self.ucb_c),
+            ("prior_mean", &mut self.prior_mean),
+            ("prior_sd", &mut self.prior_sd),
+            ("epsilon", &mut self.epsilon),
+            ("epsilon_c", &mut self.epsilon_c),
+            ("reward_bound", &mut self.reward_bound),
+            ("tsallis_rate", &mut self.tsallis_rate),
+            ("kl_c", &mut self.kl_c),
+            ("tau", &mut self.tau),
         ]
     }
 
@@ -293,8 +288,8 @@ impl Regret {
         ranges::ETA0.check(self.eta0)?;
         ranges::DECAY.check(self.decay)?;
         ranges::UPDATE_EVERY.check(self.update_every)?;
-        for (key, value) in self.learner_options() {
-            let Some(v) = value else { continue };
+        for (key, value) in self.clone().learner_options_mut() {
+            let Some(v) = *value else { continue };
             if !name.options().contains(&key) {
                 return Err(Error::Settings {
                     path: key.to_string(),

@@ -180,13 +180,12 @@ impl Grid {
         }
         let mut out = Vec::with_capacity(n as usize);
         if let Some(r) = &self.regret {
-            let named = |l: &LearnerName| (*l == LearnerName::Ucb && r.ucb) as usize;
             let twice = r
                 .learners
                 .iter()
                 .enumerate()
                 .any(|(i, l)| r.learners[..i].contains(l));
-            if twice || r.learners.iter().map(named).sum::<usize>() > 0 {
+            if twice || (r.ucb && r.learners.contains(&LearnerName::Ucb)) {
                 return Err(Error::Settings {
                     path: "regret.learners".into(),
                     reason: SettingsReason::Rule(

@@ -613,47 +613,43 @@ fn draw_sb_epsilon(f: &Figures, root: &Area) -> Result<(), Error> {
     );
     let panels = titled_grid(root, &title, 26, (2, 1))?;
     let t = f.sb_ucb.mean.len();
-    let curves = || SB_EPSILONS.iter().zip(&f.sb_epsilon).enumerate();
     let top = f
         .sb_epsilon
         .iter()
         .flat_map(|c| c.average_reward.iter().copied())
         .fold(1.0, f64::max)
         * 1.05;
-    let mut reward = titled_chart(
-        &panels[0],
-        &PANEL,
-        "Average reward",
-        (1f64..t as f64, 0f64..top),
-        ("steps", "average reward"),
-    )?;
-    for (i, (&e, c)) in curves() {
-        step_line(
-            &mut reward,
-            &c.average_reward,
+    // Per panel: its caption and axis, the curve's values, their scale and the axis' top.
+    type Values = fn(&Curve) -> &[f64];
+    let measures: [(&str, &str, Values, f64, f64); 2] = [
+        (
+            "Average reward",
+            "average reward",
+            |c| &c.average_reward,
             1.0,
-            COLORS[i],
-            format!("ε = {e}"),
-        )?;
-    }
-    legend(&mut reward, SeriesLabelPosition::LowerRight, 17)?;
-    let mut optimal = titled_chart(
-        &panels[1],
-        &PANEL,
-        "% optimal action",
-        (1f64..t as f64, 0f64..100.0),
-        ("steps", "% optimal action"),
-    )?;
-    for (i, (&e, c)) in curves() {
-        step_line(
-            &mut optimal,
-            &c.optimal_action,
+            top,
+        ),
+        (
+            "% optimal action",
+            "% optimal action",
+            |c| &c.optimal_action,
             100.0,
-            COLORS[i],
-            format!("ε = {e}"),
+            100.0,
+        ),
+    ];
+    for ((caption, axis, values, scale, ymax), area) in measures.into_iter().zip(panels.iter()) {
+        let mut chart = titled_chart(
+            area,
+            &PANEL,
+            caption,
+            (1f64..t as f64, 0f64..ymax),
+            ("steps", axis),
         )?;
+        for (i, (&e, c)) in SB_EPSILONS.iter().zip(&f.sb_epsilon).enumerate() {
+            step_line(&mut chart, values(c), scale, COLORS[i], format!("ε = {e}"))?;
+        }
+        legend(&mut chart, SeriesLabelPosition::LowerRight, 17)?;
     }
-    legend(&mut optimal, SeriesLabelPosition::LowerRight, 17)?;
     Ok(())
 }
 
