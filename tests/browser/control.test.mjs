@@ -37,7 +37,14 @@ async function shown(...args) {
 async function show(p) {
   await p.$eval('#control', (el) => el.scrollIntoView());
   try {
-    await p.waitForFunction(() => window.eppo.panels.control.frame() && !window.eppo.panels.control.busy(), null, { timeout: 45000 });
+    // Sections above draw their charts as they pass through view and can push this one below the
+    // screen again (then it never starts: it starts on first sight), so it is scrolled back until seen.
+    await p.waitForFunction(() => {
+      const el = document.getElementById('control');
+      const box = el.getBoundingClientRect();
+      if (box.top > innerHeight || box.bottom < 0) el.scrollIntoView();
+      return window.eppo.panels.control.frame() && !window.eppo.panels.control.busy();
+    }, null, { timeout: 45000, polling: 100 });
   } catch (e) {
     // Say what the page was doing, so that a run that never started can be told from a slow one.
     const at = await p.evaluate(() => ({
