@@ -240,6 +240,9 @@ test('the regret view runs the field\'s baselines beside the α learners, each w
   });
   assert.deepEqual(r.labels, ['α = 0.5', 'UCB1', 'Thompson', 'ε-greedy ε = 0', 'ε-greedy ε = 0.1', 'Tsallis-INF']);
   assert.deepEqual(r.same, [true, true, true], 'pool curves differ from one call');
+  // The link is written after the settings change, not at once: wait for it.
+  await p.waitForFunction(() => location.hash.includes('regret.learners='), null, { timeout: 10000 });
+  r.link = await p.evaluate(() => location.hash);
   assert.match(r.link, /regret\.learners=thompson%2Cepsilon-greedy%2Ctsallis-inf/);
   assert.match(r.link, /regret\.epsilons=0%2C0\.1/);
   // The measure shown: % optimal action, in the chart and in its CSV.
