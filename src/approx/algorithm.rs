@@ -85,6 +85,11 @@ pub struct Settings {
     /// The softmax actor's ridge ν toward its previous θ
     /// ([`crate::approx::actor::Softmax::fit`]).
     pub softmax_ridge: f64,
+    /// Pendulum only: episodes of gymnasium's Pendulum-v1 protocol on which
+    /// the final mean policy is scored ([`crate::approx::evaluation`]); `None`
+    /// scores nothing.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub evaluate: Option<usize>,
 }
 
 /// [`Settings`] checked against [`crate::core::ranges`]: what [`Runner::new`]
@@ -131,6 +136,7 @@ impl Settings {
             model_expectation: false,
             whole_cycles: false,
             softmax_ridge: SOFTMAX_RIDGE,
+            evaluate: None,
         };
         match task {
             TaskName::Pendulum => base,
@@ -239,6 +245,9 @@ impl Settings {
                 });
             }
             _ => {}
+        }
+        if let Some(episodes) = self.evaluate {
+            crate::approx::evaluation::check(self.task, self.features, episodes)?;
         }
         let (runs, iterations, samples, features) = (
             self.runs as u64,
@@ -423,6 +432,10 @@ impl Runner {
     /// The current actor π_θ.
     pub fn actor(&self) -> &Actor {
         &self.actor
+    }
+    /// The critic's features φ (on the pendulum and the tabular tasks also the actor's ψ).
+    pub fn features(&self) -> &Features {
+        &self.critic_features
     }
     /// The critic's weights w (`V^w = wᵀφ`).
     pub fn critic_weights(&self) -> &[f64] {

@@ -189,6 +189,19 @@ impl Features {
         self.input
     }
 
+    /// Random Fourier features' parts `(ω, b, √(2/D))`, ω stored by input
+    /// dimension (`ω_jk` at `k·D + j`); `None` for the other kinds.
+    pub fn fourier_parts(&self) -> Option<(&[f64], &[f64], f64)> {
+        match &self.kind {
+            Kind::Fourier {
+                omega,
+                phase,
+                scale,
+            } => Some((omega, phase, *scale)),
+            _ => None,
+        }
+    }
+
     /// Writes φ(o) into `out` (length [`Features::len`]). For one-hot, `o[0]`
     /// is the state index (an index out of range gives all zeros).
     pub fn eval(&self, o: &[f64], out: &mut [f64]) {

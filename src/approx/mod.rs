@@ -9,6 +9,8 @@
 //! * [`tasks`]: LQR with its Riccati and Lyapunov certificates, the pendulum, the tabular tasks;
 //! * [`algorithm`]: the iteration, its settings and temperature control;
 //! * [`report`]: a whole experiment as one serialisable result ([`run`]);
+//! * [`evaluation`]: the pendulum's final mean policy on gymnasium's
+//!   Pendulum-v1 protocol, and the policy exported as numbers;
 //! * the small dense linear algebra they share is `crate::numerics::linalg`.
 
 // Dense matrix code reads best with explicit indices (`a[i * n + j]`).
@@ -17,6 +19,7 @@
 pub mod actor;
 pub mod algorithm;
 pub mod critic;
+pub mod evaluation;
 pub mod features;
 pub mod report;
 pub mod tasks;

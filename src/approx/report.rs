@@ -6,9 +6,13 @@
 //! rewards against `J*`); with several runs, the mean and 95% half-width
 //! (`1.96·sd/√runs`) per iteration; and a 200-step rollout of the first run's
 //! final mean policy from a fixed start, listing state, action and reward per
-//! step so that it can be replayed in another simulator.
+//! step so that it can be replayed in another simulator. On the pendulum, the
+//! first run's final policy is also exported as numbers and, when asked
+//! (`evaluate`), scored on gymnasium's Pendulum-v1 protocol
+//! ([`crate::approx::evaluation`]).
 
 use crate::approx::algorithm::{Checked, Iteration, Runner, Settings};
+use crate::approx::evaluation::{self, Evaluation, ExportedPolicy};
 use crate::approx::tasks::{Pendulum, Task};
 use crate::core::error::{Error, SettingsReason};
 use crate::core::parallel::{resolve_threads, try_fold_runs, Execution};
@@ -105,6 +109,13 @@ pub struct Report {
     pub summary: Runs,
     /// The final mean policy's rollout ([`ROLLOUT_STEPS`] steps).
     pub rollout: Rollout,
+    /// Pendulum: the first run's final policy as numbers ([`evaluation::export`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub policy: Option<ExportedPolicy>,
+    /// Pendulum with `evaluate` set: the first run's final mean policy on
+    /// gymnasium's Pendulum-v1 protocol ([`evaluation::evaluate`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub evaluation: Option<Evaluation>,
 }
 
 /// One run's record: per iteration the batch's average reward and the exact
@@ -154,7 +165,7 @@ fn one_run(
 }
 
 /// Merges the runs, given in run order, into the report.
-fn assemble(settings: &Settings, runs: Vec<OneRun>) -> Report {
+fn assemble(settings: &Settings, runs: Vec<OneRun>) -> Result<Report, Error> {
     let n_it = settings.iterations;
     let mut batch = vec![Vec::with_capacity(runs.len()); n_it];
     let mut exact = batch.clone();
@@ -174,7 +185,13 @@ fn assemble(settings: &Settings, runs: Vec<OneRun>) -> Report {
     }
     let (iterations, r) = first.expect("run 0 is always kept");
     let ric = r.riccati();
-    Report {
+    let pendulum = matches!(r.task(), Task::Pendulum(_));
+    let policy = pendulum.then(|| evaluation::export(&r)).transpose()?;
+    let evaluation = settings
+        .evaluate
+        .map(|n| evaluation::evaluate(&r, settings.seed, n))
+        .transpose()?;
+    Ok(Report {
         settings: settings.clone(),
         optimal_average_reward: ric.map(|x| x.optimal_average_reward),
         optimal_gain: ric.map(|x| x.gain.clone()),
@@ -188,7 +205,9 @@ fn assemble(settings: &Settings, runs: Vec<OneRun>) -> Report {
             unconverged_critic_iterations: unconverged,
         },
         rollout: rollout(&r, settings.seed),
-    }
+        policy,
+        evaluation,
+    })
 }
 
 /// Runs the experiment of `settings` on `exec`'s threads, merged in run
@@ -220,7 +239,7 @@ pub fn run(settings: &Checked, exec: &mut Execution) -> Result<Report, Error> {
         )?;
         runs
     };
-    Ok(assemble(settings, runs))
+    assemble(settings, runs)
 }
 
 /// The final mean policy for [`ROLLOUT_STEPS`] steps from a fixed start:

@@ -27,6 +27,7 @@
 //! | function-approximation batch | samples × features | 2·10⁷ |
 //! | function-approximation work | runs × iterations × samples × features² | 2·10¹¹ |
 //! | function-approximation output | iterations × (features + 1) × actions | 2 000 000 |
+//! | pendulum evaluation | episodes × 200 steps × features | 2·10⁹ |
 
 use crate::core::error::Error;
 use serde::Serialize;
@@ -167,6 +168,9 @@ pub const THREADS: Count = range("threads", 0, 1024, "an integer in [0, 1024]");
 pub const FA_SAMPLES: Count = range("samples", 10, 1_000_000, "an integer in [10, 1000000]");
 /// Random Fourier features of the pendulum's critic and actor.
 pub const FA_FEATURES: Count = range("features", 1, 1000, "an integer in [1, 1000]");
+/// Episodes of the pendulum's evaluation on gymnasium's Pendulum-v1
+/// protocol (`eppo fa --evaluate`).
+pub const EVALUATE: Count = range("evaluate", 1, 100_000, "an integer in [1, 100000]");
 /// The function-approximation trust region's ε (and its floor `epsilon_min`).
 pub const FA_EPSILON: Real = range("epsilon", 1e-6, 10.0, "finite, in [1e-6, 10]");
 /// The restart probability per step of the function-approximation tasks.
@@ -258,8 +262,16 @@ pub const FA_OUTPUT: Budget = budget(
     2_000_000,
 );
 
+/// The pendulum's evaluation: each of its 200-step episodes evaluates the
+/// features once per step (about 10⁹ features per second natively).
+pub const FA_EVALUATION: Budget = budget(
+    "pendulum evaluation",
+    "episodes × 200 steps × features",
+    2_000_000_000,
+);
+
 /// Every budget, for the catalog and the README.
-pub const BUDGETS: [Budget; 11] = [
+pub const BUDGETS: [Budget; 12] = [
     BANDIT_OUTPUT,
     REGRET_PULLS,
     REGRET_ARM_STEPS,
@@ -271,6 +283,7 @@ pub const BUDGETS: [Budget; 11] = [
     FA_BATCH,
     FA_WORK,
     FA_OUTPUT,
+    FA_EVALUATION,
 ];
 
 /// Every range, for the catalog (keyed by name there, so [`FA_EPSILON`], an
@@ -290,7 +303,7 @@ pub const REALS: [Real; 11] = [
     SOFTMAX_RIDGE,
 ];
 /// Every integer range, for the catalog (keyed by purpose, since names repeat).
-pub const COUNTS: [(&str, Count); 13] = [
+pub const COUNTS: [(&str, Count); 14] = [
     ("arms", ARMS),
     ("regret_arms", REGRET_ARMS),
     ("length", LENGTH),
@@ -303,6 +316,7 @@ pub const COUNTS: [(&str, Count); 13] = [
     ("samples", SAMPLES),
     ("fa_samples", FA_SAMPLES),
     ("fa_features", FA_FEATURES),
+    ("fa_evaluate", EVALUATE),
     ("threads", THREADS),
 ];
 

@@ -89,6 +89,12 @@ pub struct FunctionApproximation {
     /// The softmax actor's ridge toward its previous parameters (discrete actions) [default: 1e-7].
     #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub softmax_ridge: Option<f64>,
+    /// Pendulum: score the final mean policy on N episodes of gymnasium's Pendulum-v1 protocol (starts theta ~ U[-pi, pi], thdot ~ U[-1, 1]; 200 steps; no exploration noise).
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "N", allow_negative_numbers = true)
+    )]
+    pub evaluate: Option<usize>,
 }
 
 /// Parses a task name for clap.
@@ -119,6 +125,7 @@ impl Default for FunctionApproximation {
             model_expectation: false,
             whole_cycles: false,
             softmax_ridge: None,
+            evaluate: None,
         }
     }
 }
@@ -224,6 +231,7 @@ impl FunctionApproximation {
             model_expectation: self.model_expectation,
             whole_cycles: self.whole_cycles,
             softmax_ridge: self.softmax_ridge.unwrap_or(d.softmax_ridge),
+            evaluate: self.evaluate,
             ..d
         }
     }
