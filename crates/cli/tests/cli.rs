@@ -261,6 +261,70 @@ fn fa_pendulum_rollout_replays_in_the_published_dynamics() {
     }
 }
 
+/// `--evaluate N` adds the Pendulum-v1 scores of the exported policy: N
+/// starts in gymnasium's reset box, each return replayed here from the
+/// printed `policy` alone, and the mean and std of the returns; without it
+/// there is no `evaluation`, and the training is the same.
+#[test]
+fn fa_pendulum_evaluates_its_exported_policy_on_request() {
+    let args = ["--features", "12", "--runs", "1", "--seed", "2"];
+    let plain = fa("pendulum", &args);
+    assert!(plain.get("evaluation").is_none());
+    let mut more = args.to_vec();
+    more.extend(["--evaluate", "4"]);
+    let r = fa("pendulum", &more);
+    assert_eq!(r["iterations"], plain["iterations"]);
+    assert_eq!(r["policy"], plain["policy"]);
+    let ev = &r["evaluation"];
+    assert_eq!(ev["episodes"], 4);
+    let p = &r["policy"];
+    let nums = |v: &Value| floats(v);
+    let (a, b) = (
+        p["features"]["amplitude"].as_f64().unwrap(),
+        nums(&p["features"]["offsets"]),
+    );
+    let (k, bias) = (nums(&p["mean"]["gain"][0]), nums(&p["mean"]["bias"])[0]);
+    let w: Vec<Vec<f64>> = p["features"]["weights"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(nums)
+        .collect();
+    assert_eq!((w.len(), b.len(), k.len()), (12, 12, 12));
+    let act = |th: f64, dot: f64| -> f64 {
+        let o = [th.cos(), th.sin(), dot];
+        let phi =
+            (0..12).map(|j| a * (w[j][0] * o[0] + w[j][1] * o[1] + w[j][2] * o[2] + b[j]).cos());
+        (phi.zip(&k).map(|(f, k)| f * k).sum::<f64>() + bias).clamp(-2.0, 2.0)
+    };
+    let pi = std::f64::consts::PI;
+    let mut returns = Vec::new();
+    for (s, want) in ev["starts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(nums(&ev["returns"]))
+    {
+        let (mut th, mut dot) = (s[0].as_f64().unwrap(), s[1].as_f64().unwrap());
+        assert!((-pi..=pi).contains(&th) && (-1.0..=1.0).contains(&dot));
+        let mut g = 0.0;
+        for _ in 0..200 {
+            let u = act(th, dot);
+            let n = (th + pi).rem_euclid(2.0 * pi) - pi;
+            g -= n * n + 0.1 * dot * dot + 0.001 * u * u;
+            dot = (dot + (15.0 * th.sin() + 3.0 * u) * 0.05).clamp(-8.0, 8.0);
+            th += dot * 0.05;
+        }
+        assert!((g - want).abs() < 1e-6 * want.abs(), "{g} vs {want}");
+        returns.push(want);
+    }
+    let mean = returns.iter().sum::<f64>() / 4.0;
+    let sd = (returns.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / 4.0).sqrt();
+    assert!((ev["mean_return"].as_f64().unwrap() - mean).abs() < 1e-9 * mean.abs());
+    assert!((ev["std_return"].as_f64().unwrap() - sd).abs() < 1e-9 * (1.0 + sd));
+    assert!(fa("lqr1", &[]).get("policy").is_none());
+}
+
 #[test]
 fn fa_temperatures_and_tabular_tasks() {
     let f = fa("chain", &["--alpha", "0", "--eta", "2"]);

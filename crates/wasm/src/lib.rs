@@ -397,7 +397,8 @@ pub fn fa_run(settings: JsValue, progress: JsValue) -> Result<JsValue, JsError> 
 }
 
 /// A running function-approximation experiment (its first run), stepped by
-/// the page: iterations, the mean policy's rollout, and the pendulum's heat maps.
+/// the page: iterations, the mean policy's rollout, and the pendulum's heat
+/// maps, Pendulum-v1 score and exported policy.
 #[wasm_bindgen]
 pub struct FaRun {
     inner: approx::Runner,
@@ -452,6 +453,19 @@ impl FaRun {
     pub fn grid(&self, n: f64) -> Result<JsValue, JsError> {
         let n = run_index("n", n)?;
         to_js(&approx::pendulum_grid(&self.inner, n)?)
+    }
+
+    /// Pendulum only: the current mean policy on `episodes` episodes of
+    /// gymnasium's Pendulum-v1 protocol, `{episodes, starts, mean_return,
+    /// std_return, returns}` (what `eppo fa --evaluate` reports).
+    pub fn evaluate(&self, episodes: f64) -> Result<JsValue, JsError> {
+        let n = run_index("episodes", episodes)?;
+        to_js(&approx::evaluation::evaluate(&self.inner, self.seed, n)?)
+    }
+
+    /// Pendulum only: the current policy as numbers (the `policy` of `eppo fa`).
+    pub fn policy(&self) -> Result<JsValue, JsError> {
+        to_js(&approx::evaluation::export(&self.inner)?)
     }
 }
 

@@ -557,10 +557,34 @@ fn function_approximation_round_trips() {
         Some(std::f64::consts::PI)
     );
     refuses("grid size", h.grid(1.0).map(drop), "n = 1");
+    // The Pendulum-v1 score: the report's, for the same settings and iterate.
+    let ev = h.evaluate(4.0).unwrap();
+    assert_eq!(js_sys::Array::from(&get(&ev, "returns")).length(), 4);
+    let one = with(
+        &with(&cheap("pendulum"), "features", 10.into()),
+        "evaluate",
+        4.into(),
+    );
+    let rep = wasm::fa_run(with(&one, "iterations", 1.into()), JsValue::UNDEFINED).unwrap();
+    assert_eq!(
+        get(&ev, "mean_return").as_f64(),
+        get(&rep, "evaluation.mean_return").as_f64()
+    );
+    assert_eq!(
+        js_sys::Array::from(&get(&h.policy().unwrap(), "features.weights")).length(),
+        10
+    );
+    refuses("no episodes", h.evaluate(0.0).map(drop), "evaluate = 0");
+    refuses("half an episode", h.evaluate(1.5).map(drop), "episodes");
     let lqr = wasm::FaRun::new(cheap("lqr1")).unwrap();
     refuses(
         "grid off the pendulum",
         lqr.grid(5.0).map(drop),
+        "pendulum only",
+    );
+    refuses(
+        "evaluation off the pendulum",
+        lqr.evaluate(5.0).map(drop),
         "pendulum only",
     );
 
