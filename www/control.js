@@ -5,7 +5,8 @@
 // www/stepped-run.js): this view draws what comes back — the learning curve, for
 // LQR each iterate's exact J against J* and its gain against K*, for the
 // pendulum the heat maps of V^w and of the mean action over (θ, θ̇), and the
-// mean policy's rollout, animated with requestAnimationFrame.
+// mean policy's rollout, animated with requestAnimationFrame; on the pendulum
+// the mean policy's score on gymnasium's Pendulum-v1 protocol.
 import { Chart, figure, fmt, PALETTE, svgEl, colorBar, heat } from './plot.js';
 import { CC_TASKS, PENDULUM } from './store.js';
 import { check } from './url.js';
@@ -19,6 +20,8 @@ import { UNCONVERGED } from './grid.js';
 const $ = (id) => document.getElementById(id);
 /** Cells per side of the pendulum's heat maps. */
 export const GRID_N = 40;
+/** Episodes of the pendulum's Pendulum-v1 score (100 × 200 steps: a few ms per iterate in the worker). */
+export const SCORE_N = 100;
 /** Seeds of the "Runs over 10 seeds" button. */
 export const CC_RUNS = 10;
 const TASK_NAME = { pendulum: 'pendulum swing-up', lqr1: 'LQR 1-D', lqr2: 'LQR 2-D' };
@@ -55,15 +58,16 @@ export function createControl(ctx) {
   /** What the frames depend on (the iteration count only bounds them). */
   const keyOf = (s) => JSON.stringify({ ...s, iterations: 0 });
   const gridN = () => (state.control.task === 'pendulum' ? GRID_N : 0);
+  const scoreN = () => (state.control.task === 'pendulum' ? SCORE_N : 0);
   const iterations = () => state.control.iterations;
   const isLqr = () => state.control.task !== 'pendulum';
   const say = runStatus(ctx.setStatus);
-  // A frame is what the worker sent of an iterate ({it, rollout, grid}); iteration 0's is STARTED's, with the LQR optimum.
+  // A frame is what the worker sent of an iterate ({it, rollout, grid, score}); iteration 0's is STARTED's, with the LQR optimum.
   const run = createSteppedRun({
-    start: () => ({ job: JOB.FA_START, settings: settings(), gridN: gridN() }),
-    stepTo: (to) => ({ job: JOB.FA_TO, to, gridN: gridN() }),
+    start: () => ({ job: JOB.FA_START, settings: settings(), gridN: gridN(), scoreN: scoreN() }),
+    stepTo: (to) => ({ job: JOB.FA_TO, to, gridN: gridN(), scoreN: scoreN() }),
     limit: iterations,
-    keep: ({ it, rollout, grid }) => ({ it, rollout, grid }),
+    keep: ({ it, rollout, grid, score }) => ({ it, rollout, grid, score }),
     initial: true,
     onChange: () => later(),
     onPlaying: playButton($('cc-play')),
@@ -505,6 +509,9 @@ export function createControl(ctx) {
       set('cc-kstar', `[${optimum().optimal_gain.map((k) => fmt(k, 4)).join(', ')}]`);
     }
     set('cc-sigma', last ? `[${last.actor.Sigma.map((v) => fmt(v, 3)).join(', ')}]` : '–');
+    const score = isLqr() ? null : frameAt(run.shown())?.score;
+    $('cc-score-readout').hidden = !score;
+    if (score) set('cc-score', `mean return ${fmt(score.mean, 4)} ± ${fmt(score.std, 3)} (sd) over ${score.episodes} episodes (gymnasium's protocol)`);
   }
 
   const later = nextFrame(() => draw());

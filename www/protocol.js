@@ -14,9 +14,9 @@ export const JOB = Object.freeze({
   GRID_START: 'grid-start',
   /** `{to}`: step the grid run until it has done `to` iterations. */
   GRID_TO: 'grid-to',
-  /** `{settings, gridN}`: a new continuous-control run (a FaRun handle). */
+  /** `{settings, gridN, scoreN}`: a new continuous-control run (a FaRun handle). */
   FA_START: 'fa-start',
-  /** `{to, gridN}`: step the continuous-control run to `to` iterations. */
+  /** `{to, gridN, scoreN}`: step the continuous-control run to `to` iterations. */
   FA_TO: 'fa-to',
   /** `{items: [{key, settings, iterations, runs}]}`: continuous-control curves. */
   FA_CURVES: 'fa-curves',

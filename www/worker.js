@@ -113,15 +113,22 @@ self.onmessage = async ({ data }) => {
 // ---- Continuous control (www/control.js): Algorithm 1 with function
 // approximation. One FaRun handle per worker, stepped on request; each
 // iteration is posted with the mean policy's rollout and, on the pendulum,
-// the (θ, θ̇) grid of V^w and the mean action. The runs over seeds are
+// the (θ, θ̇) grid of V^w and the mean action and the mean policy's score on
+// gymnasium's Pendulum-v1 protocol. The runs over seeds are
 // faRun's report (mean and 95% band), with progress.
 import { faRun, FaRun } from '../pkg/eppo.js';
 
 let faRunner = null;
 
+/** The current mean policy's Pendulum-v1 score over `n` episodes: {episodes, mean, std}. */
+function faScore(n) {
+  const e = faRunner.evaluate(n);
+  return { episodes: e.episodes, mean: e.mean_return, std: e.std_return };
+}
+
 /** What the page draws of the current iterate. */
-function faFrame(gridN) {
-  return { rollout: faRunner.rollout(), grid: gridN ? faRunner.grid(gridN) : null };
+function faFrame(gridN, scoreN) {
+  return { rollout: faRunner.rollout(), grid: gridN ? faRunner.grid(gridN) : null, score: scoreN ? faScore(scoreN) : null };
 }
 
 /** One run's learning curve: per iteration what the page plots. */
@@ -140,7 +147,7 @@ const faJobs = {
     faRunner?.free();
     faRunner = null;
     faRunner = new FaRun(data.settings);
-    self.postMessage({ type: REPLY.STARTED, optimum: faRunner.optimum(), ...faFrame(data.gridN) });
+    self.postMessage({ type: REPLY.STARTED, optimum: faRunner.optimum(), ...faFrame(data.gridN, data.scoreN) });
   },
   /** Steps until `to` iterations are done, posting each. */
   [JOB.FA_TO](data) {
@@ -148,7 +155,7 @@ const faJobs = {
       const t0 = performance.now();
       const it = faRunner.step();
       const ms = performance.now() - t0;
-      self.postMessage({ type: REPLY.ITERATION, index: faRunner.iteration, ms, it, ...faFrame(data.gridN) });
+      self.postMessage({ type: REPLY.ITERATION, index: faRunner.iteration, ms, it, ...faFrame(data.gridN, data.scoreN) });
     }
     self.postMessage({ type: REPLY.IDLE });
   },

@@ -107,6 +107,12 @@ test('pendulum: 3 iterations in the worker update the curve and heat maps; the a
   const long = await p.evaluate(() => window.ccLong);
   figures.push(`pendulum view: one full redraw (2 heat maps of 40 × 40, curve, pendulum) ${draws.toFixed(1)} ms; long tasks while stepping: ${long.length ? long.map((d) => d.toFixed(0)).join(', ') + ' ms' : 'none'}`);
   // (Reported, not asserted: on 2 shared cores wall-clock bounds flake.)
+  // The readout's Pendulum-v1 score: the current iterate's, over 100 episodes.
+  const score = await p.evaluate(() => window.eppo.panels.control.frame().score);
+  assert.equal(score.episodes, 100);
+  assert.ok(Number.isFinite(score.mean) && score.mean < 0 && score.std >= 0, JSON.stringify(score));
+  assert.equal(await p.$eval('#cc-score-readout', (el) => el.hidden), false, 'the score is shown on the pendulum');
+  assert.match(await p.$eval('#cc-score', (el) => el.textContent), /^mean return −[\d.]+ ± [\d.]+ \(sd\) over 100 episodes \(gymnasium's protocol\)$/);
   figures.push(`pendulum: 3 iterations (N = 5000, 100 features) in ${Date.now() - t0} ms; per iteration in the worker ${(await p.evaluate(() => window.eppo.panels.control.stepTimes.map((t) => t.toFixed(0)).join(', ')))} ms`);
   await frames(p);
   assert.equal(await p.textContent('#cc-iteration'), '3');
@@ -147,6 +153,7 @@ test('pendulum: 3 iterations in the worker update the curve and heat maps; the a
 
 test('lqr1: J* and K* are drawn, kept curves and the 10-seed band belong to their task', async () => {
   const p = await shown('#ctask=lqr1');
+  assert.equal(await p.$eval('#cc-score-readout', (el) => el.hidden), true, 'no Pendulum-v1 score off the pendulum');
   await stepTimes(p, 4);
   const opt = await p.evaluate(() => window.eppo.panels.control.optimum());
   assert.equal(opt.riccati_termination, 'converged');
