@@ -812,3 +812,70 @@ fn threaded_runs_equal_the_serial_report_and_the_grid_has_its_axes() {
     let l = Runner::new(&s.check().unwrap(), 0).unwrap();
     assert!(eppo::approx::pendulum_grid(&l, 3).is_err());
 }
+
+/// Every α class on a real batch: the pendulum's and lqr2's first batches
+/// (N = 5000) under the trust region ε = 0.1. At α ≪ 0 the best samples
+/// take their weight from a gap of 10⁻³⁰ to the domain edge, at α ≫ 1
+/// samples sit beside the κ kinks; the solve must converge anyway, and its
+/// answer is checked here from ρ alone, in the batch's own units: D = ε,
+/// Σρ = 1, the stationarity of G in w (`Σ ρ_t Δφ_t/σ_j + ν w_j σ_j/σ_r = 0`
+/// per standardised column), and eq. (7) `ρ_t = b f*'((A_t − λ)/η)` on the
+/// side of the base weight where that map is well conditioned
+/// (`|d ln f*'/dy| ≤ 1`: y ≤ 0 for α < 1, y ≥ 0 for α > 1), with `κ ≥ 0`
+/// (y at or below the kink) on the clamped samples.
+#[wasm_bindgen_test(unsupported = test)]
+fn the_critic_converges_at_every_alpha_class_and_rho_certifies_it() {
+    use eppo::approx::critic::{CRITIC_RIDGE, GRAD_TOL};
+    for task in [TaskName::Pendulum, TaskName::Lqr2] {
+        let s = Settings::for_task(task);
+        let mut r = Runner::new(&s.check().unwrap(), 0).unwrap();
+        let b = r.sample();
+        let n = b.rewards.len();
+        let d = b.dphi.len() / n;
+        let nf = n as f64;
+        let sd = |v: &dyn Fn(usize) -> f64| {
+            let m = (0..n).map(v).sum::<f64>() / nf;
+            ((0..n).map(|t| (v(t) - m).powi(2)).sum::<f64>() / nf).sqrt()
+        };
+        let sr = sd(&|t| b.rewards[t]);
+        for alpha in [-100.0, -10.0, -3.0, 10.0, 100.0] {
+            let mut dual = SampleDual::new(&b.dphi, &b.rewards, d).unwrap();
+            let sol = dual.solve(alpha, Step::TrustRegion(0.1), &vec![0.0; d], None);
+            let at = format!("{task:?}, α = {alpha}");
+            assert!(sol.termination.converged(), "{at}: {:?}", sol.termination);
+            assert!(sol.gradient_norm <= GRAD_TOL, "{at}: {}", sol.gradient_norm);
+            assert!(
+                (sol.divergence - 0.1).abs() <= 1e-9,
+                "{at}: D = {}",
+                sol.divergence
+            );
+            assert!((sol.rho.iter().sum::<f64>() - 1.0).abs() <= 1e-12, "{at}");
+            assert!(sol.rho.iter().all(|&p| p >= 0.0), "{at}");
+            for j in 0..d {
+                let sj = sd(&|t| b.dphi[t * d + j]);
+                let flow: f64 = (0..n).map(|t| sol.rho[t] * b.dphi[t * d + j]).sum();
+                let g = flow / sj + CRITIC_RIDGE * sol.w[j] * sj / sr;
+                assert!(g.abs() <= 1e-8, "{at}: ∂G/∂w̃_{j} = {g:e}");
+            }
+            let mut checked = 0;
+            for t in 0..n {
+                let a: f64 =
+                    b.rewards[t] + (0..d).map(|j| sol.w[j] * b.dphi[t * d + j]).sum::<f64>();
+                let y = (a - sol.lambda) / sol.eta;
+                if sol.rho[t] == 0.0 {
+                    let kink = -1.0 / (alpha - 1.0);
+                    assert!(alpha > 1.0 && y <= kink + 1e-9, "{at}: clamped at y = {y}");
+                } else if (alpha < 1.0) == (y <= 0.0) {
+                    let want = eppo::core::divergence::conj_prime(alpha, y) / nf;
+                    assert!(
+                        (sol.rho[t] - want).abs() <= 1e-6 * want,
+                        "{at}: ρ_{t} = {:e} against {want:e}",
+                        sol.rho[t]
+                    );
+                    checked += 1;
+                }
+            }
+            assert!(checked > n / 10, "{at}: only {checked} samples checked");
+        }
+    }
+}

@@ -16,8 +16,9 @@
 //! * `∂G/∂w = Σ_t ρ_t Δφ_t + νw`, `∂G/∂η = ε − D_α(ρ‖b)`;
 //! * the full Hessian of g in `(w, λ, η)` is `(1/η) Σ_t b_t f*″(y_t) v_t v_tᵀ`
 //!   with `v_t = (Δφ_t, −1, −y_t)`; eliminating λ (a Schur complement) leaves the
-//!   weighted covariance `Σ u_t v′_t v′_tᵀ − m mᵀ/Σu` of `v′_t = (Δφ_t, −y_t)`
-//!   with `u_t = ρ_t/(η(1 + (α−1)y_t))` and `m = Σ u_t v′_t`, plus `νI` on w.
+//!   weighted covariance `Σ u_t c_t c_tᵀ` of `v′_t = (Δφ_t, −y_t)` centred on
+//!   its mean, `c_t = v′_t − Σ u v′/Σu`, with `u_t = ρ_t/(η(1 + (α−1)y_t))`,
+//!   plus `νI` on w.
 //!
 //! Both are sums of rank-one terms over the samples, built in one pass
 //! without allocation (`numerics::linalg::rank_one_upper`).
@@ -38,19 +39,21 @@
 use crate::core::divergence::divergence_unchecked;
 use crate::core::error::{check_finite_vec, Error, VectorReason};
 use crate::core::lambda::{self, Lambda};
+use crate::core::primal::{self, Primal, Problem, Rows, Start};
 use crate::core::ranges::CRITIC_TRUST_ETA as ETA_SEARCH;
 use crate::core::temperature::Step;
 use crate::core::termination::Termination;
 use crate::numerics::fastmath;
 use crate::numerics::linalg::{cholesky_solve, dot, factor_damped, mirror_upper, rank_one_upper};
 use serde::Serialize;
+use std::cell::{Cell, RefCell};
 
 /// The ridge ν on the standardised critic weights: keeps the dual strictly
 /// convex when features are collinear (one-hot features sum to 1, so their
 /// differences have a null direction).
-pub(crate) const CRITIC_RIDGE: f64 = 1e-6;
+pub const CRITIC_RIDGE: f64 = 1e-6;
 /// Converged when `max |∇G| ≤ GRAD_TOL` (standardised units)...
-pub(crate) const GRAD_TOL: f64 = 1e-9;
+pub const GRAD_TOL: f64 = 1e-9;
 /// ...or when half the squared Newton decrement is below `DECREMENT_TOL·(1 + |G|)`
 /// (or G's rounding) while `max |∇G| ≤ DECREMENT_GRAD_MAX`.
 pub(crate) const DECREMENT_TOL: f64 = 1e-14;
@@ -72,6 +75,19 @@ pub(crate) const CG_MAX: usize = 8;
 pub(crate) const CG_FORCING: f64 = 0.1;
 /// The shortest line-search step tried (2⁻⁵⁰ of the Newton step).
 pub(crate) const MIN_STEP: f64 = 8.881_784_197_001_252e-16;
+/// The α range where Newton on the dual runs first, the primal in the
+/// weights being its fallback; outside it the order is reversed.
+pub const DUAL_FIRST: (f64, f64) = (-2.0, 5.0);
+/// Newton steps of one primal solve.
+pub(crate) const PRIMAL_STEPS: u32 = 200;
+/// Objective evaluations (line-search trials) of one primal solve.
+pub(crate) const PRIMAL_EVALUATIONS: u32 = 2000;
+/// Primal solves of one trust-region search before it reports `IterationCap`.
+pub(crate) const TRUST_SOLVES: u32 = 40;
+/// The search over η stops at `|D_α(ρ‖b) − ε| ≤ TRUST_TOL` (below [`GRAD_TOL`]).
+pub(crate) const TRUST_TOL: f64 = 5e-10;
+/// The trust-region search widens its bracket by at most this step in `ln η` (a factor 4).
+pub(crate) const TRUST_WIDEN: f64 = 1.386_294_361_119_890_6;
 
 /// The solved critic, in the rewards' and features' own units.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -131,10 +147,10 @@ pub struct SampleDual {
     /// `x_t·p_w` of the last Hessian–vector product (the step's `XΔw` is
     /// accumulated from them for the line search).
     xp: Vec<f64>,
-    /// `m = Σ u_t v′_t` of the prepared curvature (filled by the first product).
-    m: Vec<f64>,
-    /// `Σ u_t` of the prepared curvature.
-    total: f64,
+    /// The rows `c_t = v′_t − v̄` of the prepared curvature, `N × k`.
+    centred: Vec<f64>,
+    /// Their u-weighted mean `v̄` (length k).
+    mean: Vec<f64>,
     /// The Cholesky factor of the last Hessian built in this solve (the
     /// preconditioner of the conjugate-gradient steps).
     factor: Vec<f64>,
@@ -186,8 +202,8 @@ impl SampleDual {
             scratch: Vec::new(),
             y: Vec::new(),
             xp: Vec::new(),
-            m: Vec::new(),
-            total: 0.0,
+            centred: Vec::new(),
+            mean: Vec::new(),
             factor: Vec::new(),
         };
         dual.refill(dphi, rewards, d)?;
@@ -398,65 +414,33 @@ impl SampleDual {
         }
     }
 
-    /// `∇²G` at the last evaluated point, row-major `k × k`.
+    /// `∇²G` at the last evaluated point, row-major `k × k`: `Σ_t u_t c_t c_tᵀ + νI`
+    /// over the centred rows of [`SampleDual::prepare_curvature`].
     pub fn hessian(&mut self, u: Unknowns, h: &mut [f64]) {
-        let d = self.d;
         let k = self.unknowns(u);
-        // u_t, y_t and Σu, as for the Hessian–vector products.
-        if !self.prepare_curvature() {
+        if !self.prepare_curvature(u) {
             h.fill(f64::NAN);
             return;
         }
         h.fill(0.0);
-        // Σ u x xᵀ into the leading d × d block (its own row stride k).
-        if k == d {
-            rank_one_upper(&self.x, d, &self.u, h);
-        } else {
-            self.scratch.clear();
-            self.scratch.resize(d * d, 0.0);
-            rank_one_upper(&self.x, d, &self.u, &mut self.scratch);
-            for j in 0..d {
-                h[j * k..j * k + d].copy_from_slice(&self.scratch[j * d..(j + 1) * d]);
-            }
-        }
-        let total = self.total;
-        let mut m = vec![0.0; k];
-        let (mut xy, mut yy, mut my) = (vec![0.0; d], 0.0, 0.0);
-        for ((row, &ut), &y) in self.x.chunks_exact(d).zip(&self.u).zip(&self.y) {
-            if ut == 0.0 {
-                continue;
-            }
-            for j in 0..d {
-                m[j] += ut * row[j];
-                xy[j] -= ut * y * row[j];
-            }
-            my -= ut * y;
-            yy += ut * y * y;
-        }
-        if k > d {
-            m[d] = my;
-            for j in 0..d {
-                h[j * k + d] = xy[j];
-            }
-            h[d * k + d] = yy;
-        }
-        if total > 0.0 {
-            for j in 0..k {
-                for l in j..k {
-                    h[j * k + l] -= m[j] * m[l] / total;
-                }
-            }
-        }
+        rank_one_upper(&self.centred, k, &self.u, h);
         mirror_upper(h, k);
-        for j in 0..d {
+        for j in 0..self.d {
             h[j * k + j] += CRITIC_RIDGE;
         }
     }
 
     /// Prepares the curvature at the last evaluated point for [`SampleDual::hessian`]
-    /// and the Hessian–vector products: `u_t`, `y_t` and `Σ u_t` (O(N); `m` follows in the first product).
-    /// `false` if there is no evaluated point.
-    fn prepare_curvature(&mut self) -> bool {
+    /// and the Hessian–vector products: `u_t`, `y_t` and the rows `v′_t = (Δφ_t[, −y_t])`
+    /// centred on their u-weighted mean, `c_t = v′_t − v̄` (O(N·k)). `false` if
+    /// there is no evaluated point.
+    ///
+    /// The mean is measured from the heaviest sample j, `v̄ = v′_j + Σ u_t (v′_t − v′_j)/Σu`,
+    /// and the covariance formed as `Σ u c cᵀ`, a sum of positive terms: at α ≪ 0
+    /// the best sample sits beside the domain edge with `u_j ~ 10²⁹ Σ_{t≠j} u_t`,
+    /// where the one-pass form `Σ u v′v′ᵀ − m mᵀ/Σu` cancels to rounding noise
+    /// of size `u_j ε_mach` and is not even positive semidefinite.
+    fn prepare_curvature(&mut self, unknowns: Unknowns) -> bool {
         let Some(lam) = self.lam else {
             return false;
         };
@@ -475,59 +459,82 @@ impl SampleDual {
             };
             *yt = (a - lam.lambda) / eta;
         }
-        self.total = self.u.iter().sum();
-        self.m.clear();
+        let (d, k) = (self.d, self.unknowns(unknowns));
+        let total: f64 = self.u.iter().sum();
+        let heaviest = self
+            .u
+            .iter()
+            .enumerate()
+            .fold(
+                (0, 0.0),
+                |best, (t, &w)| if w > best.1 { (t, w) } else { best },
+            )
+            .0;
+        let row = |x: &[f64], y: &[f64], t: usize, out: &mut [f64]| {
+            out[..d].copy_from_slice(&x[t * d..(t + 1) * d]);
+            if k > d {
+                out[d] = -y[t];
+            }
+        };
+        let mut anchor = std::mem::take(&mut self.mean);
+        anchor.resize(k, 0.0);
+        row(&self.x, &self.y, heaviest, &mut anchor);
+        self.centred.resize(self.x.len() / d * k, 0.0);
+        let mut shift = std::mem::take(&mut self.scratch);
+        shift.clear();
+        shift.resize(k, 0.0);
+        for (t, c) in self.centred.chunks_exact_mut(k).enumerate() {
+            row(&self.x, &self.y, t, c);
+            for (cj, &aj) in c.iter_mut().zip(&anchor) {
+                *cj -= aj;
+            }
+            if self.u[t] > 0.0 {
+                for (sj, &cj) in shift.iter_mut().zip(c.iter()) {
+                    *sj += self.u[t] * cj;
+                }
+            }
+        }
+        if total > 0.0 {
+            for s in shift.iter_mut() {
+                *s /= total;
+            }
+        }
+        for c in self.centred.chunks_exact_mut(k) {
+            for (cj, &sj) in c.iter_mut().zip(&shift) {
+                *cj -= sj;
+            }
+        }
+        for (a, &s) in anchor.iter_mut().zip(&shift) {
+            *a += s;
+        }
+        self.mean = anchor;
+        self.scratch = shift;
         true
     }
 
     /// `out = ∇²G p` at the prepared point without forming the Hessian: one
-    /// pass over the samples, `Σ_t u_t v′_t (v′_tᵀp) − m (mᵀp)/Σu + ν p_w`
-    /// with `v′_t = (Δφ_t, −y_t)` (2·N·d multiply-adds; the first product
-    /// also accumulates `m`). Leaves `x_t·p_w` in `self.xp`.
+    /// pass over the samples, `Σ_t u_t c_t (c_tᵀp) + ν p_w` (2·N·k
+    /// multiply-adds). Leaves `x_t·p_w = c_t·p_w + v̄·p_w` in `self.xp`.
     fn hessian_vector(&mut self, u: Unknowns, p: &[f64], out: &mut [f64]) {
         let d = self.d;
         let k = self.unknowns(u);
-        let pe = if k > d { p[d] } else { 0.0 };
-        let first = self.m.is_empty();
-        if first {
-            self.m.resize(k, 0.0);
-        }
+        let offset = dot(&self.mean[..d], &p[..d]);
         out.fill(0.0);
-        let (mut out_e, mut my) = (0.0, 0.0);
-        for (((row, &ut), &yt), xp) in self
-            .x
-            .chunks_exact(d)
+        for ((c, &ut), xp) in self
+            .centred
+            .chunks_exact(k)
             .zip(&self.u)
-            .zip(&self.y)
             .zip(self.xp.iter_mut())
         {
-            let q = dot(row, &p[..d]);
-            *xp = q;
+            let qw = dot(&c[..d], &p[..d]);
+            *xp = qw + offset;
             if ut == 0.0 {
                 continue;
             }
-            let c = ut * (q - yt * pe);
-            for (o, &x) in out[..d].iter_mut().zip(row) {
-                *o += c * x;
-            }
-            out_e -= c * yt;
-            if first {
-                for (mj, &x) in self.m[..d].iter_mut().zip(row) {
-                    *mj += ut * x;
-                }
-                my -= ut * yt;
-            }
-        }
-        if k > d {
-            out[d] = out_e;
-            if first {
-                self.m[d] = my;
-            }
-        }
-        if self.total > 0.0 {
-            let mp = dot(&self.m, p) / self.total;
-            for (o, &mj) in out.iter_mut().zip(&self.m) {
-                *o -= mj * mp;
+            let q = if k > d { qw + c[d] * p[d] } else { qw };
+            let a = ut * q;
+            for (o, &cj) in out.iter_mut().zip(c) {
+                *o += a * cj;
             }
         }
         for j in 0..d {
@@ -608,6 +615,323 @@ impl SampleDual {
         (z, eta / self.reward_scale)
     }
 
+    /// Minimises G over w (and η under the trust region) from `w0` (own
+    /// units) and `eta0` (own units; `None`: the Pearson estimate `σ_r/√(2ε)`),
+    /// by two solvers, each the fallback of the other:
+    ///
+    /// * Newton on the dual itself (below), fast from the last batch's w; it
+    ///   runs first inside [`DUAL_FIRST`];
+    /// * the primal of eq. (6) over the batch in the weights `r = ρ/b`
+    ///   (`core::primal`), whose multipliers are w and λ, with the ridge; η
+    ///   of the trust region by a bracketed search on `ln D − ln ε`.
+    ///
+    /// Why both: at α ≪ 0 the best samples carry their weight from a gap to
+    /// the domain edge of 10⁻³⁰ (`f*′ = (1 + (α−1)y)^{1/(α−1)}` is nearly flat
+    /// elsewhere), and at α ≫ 1 samples sit beside the κ kinks where f*″ is
+    /// unbounded: there G is nearly piecewise linear in w and Newton's
+    /// quadratic model holds over steps of 10⁻⁵. The primal is smooth in the
+    /// weights (its curvature `η f_α″(r)` vanishes where the dual's explodes,
+    /// and the flat samples stay unknowns of its Newton system), so it
+    /// converges in tens of steps at every α; inside `DUAL_FIRST` the dual is
+    /// several times faster.
+    ///
+    /// The first solver's result stands if it converged with its gradient,
+    /// from ρ itself, at most [`GRAD_TOL`]: `Σ ρ_t Δφ_t + νw` (and
+    /// `ε − D_α(ρ‖b)`); otherwise the other solver runs, and the result is
+    /// the first that meets that, else the first that converged (the
+    /// dual's convergence at G's rounding floor allows a gradient up to
+    /// [`DECREMENT_GRAD_MAX`]), else the first solver's.
+    pub fn solve(
+        &mut self,
+        alpha: f64,
+        step: Step,
+        w0: &[f64],
+        eta0: Option<f64>,
+    ) -> CriticSolution {
+        let dual_first = (DUAL_FIRST.0..=DUAL_FIRST.1).contains(&alpha);
+        let clean = |s: &CriticSolution| s.termination.converged() && s.gradient_norm <= GRAD_TOL;
+        let first = if dual_first {
+            self.solve_dual(alpha, step, w0, eta0)
+        } else {
+            self.solve_primal(alpha, step, w0, eta0)
+        };
+        if clean(&first) {
+            return first;
+        }
+        let second = if dual_first {
+            self.solve_primal(alpha, step, w0, eta0)
+        } else {
+            self.solve_dual(alpha, step, w0, eta0)
+        };
+        let (steps, hessians, products) = (
+            first.newton_steps + second.newton_steps,
+            first.hessians + second.hessians,
+            first.hessian_products + second.hessian_products,
+        );
+        // The second if it is clean, or if it converged where the first did
+        // not (the dual's rounding-floor convergence, `DECREMENT_GRAD_MAX`).
+        let mut out = if clean(&second)
+            || (second.termination.converged() && !first.termination.converged())
+        {
+            second
+        } else {
+            first
+        };
+        out.newton_steps = steps;
+        out.hessians = hessians;
+        out.hessian_products = products;
+        out
+    }
+
+    /// The primal of eq. (6) over the batch (module docs of `core::primal`)
+    /// at the standardised `eta`.
+    fn primal_at(&self, alpha: f64, eta: f64, start: Start) -> Primal {
+        let problem = Problem {
+            base: &self.base,
+            reward: &self.r,
+            rows: Rows::Dense(&self.x),
+            m: self.d,
+            ridge: CRITIC_RIDGE,
+            steep_roots: true,
+        };
+        primal::solve(
+            &problem,
+            alpha,
+            eta,
+            start,
+            PRIMAL_STEPS,
+            PRIMAL_EVALUATIONS,
+        )
+    }
+
+    /// [`SampleDual::solve`] by the primal: at the given η, or under the trust
+    /// region by regula falsi (Illinois) on `ln D_α(ρ_η‖b) − ln ε` over `ln η`
+    /// (D falls as η grows), bracketed from the start η by secant steps
+    /// (at most a factor 4 each) within the critic's η range; at a range end where D stays on one side
+    /// of ε, that end (η's bound is then the active constraint).
+    fn solve_primal(
+        &mut self,
+        alpha: f64,
+        step: Step,
+        w0: &[f64],
+        eta0: Option<f64>,
+    ) -> CriticSolution {
+        let (steps, solves) = (Cell::new(0), Cell::new(0));
+        // The first solve starts from the dual's weights at (w0, η0) (the
+        // last batch's critic), each later one from the last converged weights.
+        let eta_start = match step {
+            Step::Eta(eta) => eta,
+            Step::TrustRegion(epsilon) => {
+                eta0.unwrap_or(self.reward_scale / (2.0 * epsilon).sqrt())
+            }
+        };
+        let (z0, e0) = self.standardise(w0, eta_start);
+        let start = self
+            .value(&z0, alpha, Unknowns::Weights { eta: e0 })
+            .is_finite()
+            .then(|| {
+                let n = self.base.len() as f64;
+                let r: Vec<f64> = self.rho.iter().map(|p| p * n).collect();
+                (r, f64::INFINITY)
+            });
+        let warm: RefCell<Option<(Vec<f64>, f64)>> = RefCell::new(start);
+        let at = |x: f64| {
+            let start = warm.borrow().clone();
+            let mut out = match &start {
+                // Within 1% of the last η its clamped set is nearly right.
+                Some((r, x0)) if (x - x0).abs() <= 0.01 => {
+                    self.primal_at(alpha, fastmath::exp(x), Start::ActiveSet(r))
+                }
+                // For α > 1 the barrier restarts poorly from weights far off.
+                Some((r, x0)) if alpha <= 1.0 || (x - x0).abs() <= 0.1 => {
+                    self.primal_at(alpha, fastmath::exp(x), Start::Interior(r))
+                }
+                _ => self.primal_at(alpha, fastmath::exp(x), Start::Cold),
+            };
+            if start.is_some() && !out.termination.converged() {
+                // A start far from this η's weights can lead Newton astray: from r = 1.
+                steps.set(steps.get() + out.newton_steps);
+                out = self.primal_at(alpha, fastmath::exp(x), Start::Cold);
+            }
+            if out.termination.converged() {
+                *warm.borrow_mut() = Some((out.r.clone(), x));
+            }
+            steps.set(steps.get() + out.newton_steps);
+            solves.set(solves.get() + 1);
+            let rho: Vec<f64> = out.r.iter().zip(&self.base).map(|(r, b)| r * b).collect();
+            let dv = divergence_unchecked(alpha, &rho, &self.base);
+            (out, dv)
+        };
+        let (x, out, epsilon) = match step {
+            Step::Eta(_) => {
+                let x = fastmath::ln(e0);
+                (x, at(x).0, None)
+            }
+            Step::TrustRegion(epsilon) => {
+                let (lo_end, hi_end) = (fastmath::ln(ETA_SEARCH.min), fastmath::ln(ETA_SEARCH.max));
+                let x0 = fastmath::ln(e0).clamp(lo_end, hi_end);
+                let f = |dv: f64| fastmath::ln(dv.max(1e-300)) - fastmath::ln(epsilon);
+                let (out0, d0) = at(x0);
+                let (x, out) = 'search: {
+                    if !out0.termination.converged() || (d0 - epsilon).abs() <= TRUST_TOL {
+                        break 'search (x0, out0);
+                    }
+                    let f0 = f(d0);
+                    let dir = if f0 > 0.0 { 1.0 } else { -1.0 };
+                    let (mut xa, mut fa) = (x0, f0);
+                    let (mut xb, mut fb, mut ob) = (x0, f0, out0);
+                    while fb.signum() == f0.signum() {
+                        let end = if dir > 0.0 { hi_end } else { lo_end };
+                        if xb.to_bits() == end.to_bits() {
+                            break 'search (xb, ob);
+                        }
+                        if solves.get() >= TRUST_SOLVES {
+                            ob.termination = Termination::IterationCap;
+                            break 'search (xb, ob);
+                        }
+                        // The secant through the last two points, overshot
+                        // by a fifth to bracket the root; from one point,
+                        // D ≈ σ²/(2η²) (Pearson's small steps). At most a factor 4.
+                        let reach = if xb.to_bits() == xa.to_bits() {
+                            0.5 * fb.abs()
+                        } else {
+                            1.2 * (fb * (xb - xa) / (fb - fa)).abs()
+                        };
+                        let reach = reach.clamp(0.05, TRUST_WIDEN);
+                        (xa, fa) = (xb, fb);
+                        xb = (xb + dir * reach).clamp(lo_end, hi_end);
+                        let (o, dv) = at(xb);
+                        if !o.termination.converged() || (dv - epsilon).abs() <= TRUST_TOL {
+                            break 'search (xb, o);
+                        }
+                        (fb, ob) = (f(dv), o);
+                    }
+                    let (mut lo, mut flo, mut hi, mut fhi) = if dir > 0.0 {
+                        (xa, fa, xb, fb)
+                    } else {
+                        (xb, fb, xa, fa)
+                    };
+                    let (mut x, mut best) = (xb, ob);
+                    let mut side = 0;
+                    loop {
+                        if solves.get() >= TRUST_SOLVES {
+                            best.termination = Termination::IterationCap;
+                            break;
+                        }
+                        x = (lo * fhi - hi * flo) / (fhi - flo);
+                        let (o, dv) = at(x);
+                        best = o;
+                        let fx = f(dv);
+                        if !best.termination.converged()
+                            || (dv - epsilon).abs() <= TRUST_TOL
+                            || hi - lo <= 1e-15 * (1.0 + x.abs())
+                        {
+                            break;
+                        }
+                        // Illinois: halve the stale end's value when a side repeats.
+                        if fx > 0.0 {
+                            (lo, flo) = (x, fx);
+                            if side == 1 {
+                                fhi *= 0.5;
+                            }
+                            side = 1;
+                        } else {
+                            (hi, fhi) = (x, fx);
+                            if side == -1 {
+                                flo *= 0.5;
+                            }
+                            side = -1;
+                        }
+                    }
+                    (x, best)
+                };
+                (x, out, Some(epsilon))
+            }
+        };
+        self.primal_solution(alpha, out, fastmath::exp(x), epsilon, w0, steps.get())
+    }
+
+    /// The [`CriticSolution`] of a primal solve at the standardised η, with
+    /// its gradient measured from ρ itself (η's component projected onto the
+    /// search range, whose bound may be active).
+    fn primal_solution(
+        &mut self,
+        alpha: f64,
+        out: Primal,
+        eta: f64,
+        epsilon: Option<f64>,
+        w0: &[f64],
+        steps: u32,
+    ) -> CriticSolution {
+        let d = self.d;
+        for ((p, &r), &b) in self.rho.iter_mut().zip(&out.r).zip(&self.base) {
+            *p = r * b;
+        }
+        self.lam = None;
+        let mut z = out.y[..d].to_vec();
+        let unknowns = match epsilon {
+            None => Unknowns::Weights { eta },
+            Some(epsilon) => {
+                z.push(eta);
+                Unknowns::WeightsAndEta { epsilon }
+            }
+        };
+        let mut g = vec![0.0; z.len()];
+        self.gradient(&z, alpha, unknowns, &mut g);
+        if epsilon.is_some() {
+            // ∂G/∂η = ε − D: at the lower bound with D < ε (or the upper with
+            // D > ε) the bound holds η, and the projected gradient is 0.
+            let at_min = eta <= ETA_SEARCH.min * (1.0 + 1e-12) && g[d] > 0.0;
+            let at_max = eta >= ETA_SEARCH.max * (1.0 - 1e-12) && g[d] < 0.0;
+            if at_min || at_max {
+                g[d] = 0.0;
+            }
+        }
+        let gradient_norm = max_abs(&g);
+        let termination = match out.termination {
+            Termination::Converged if gradient_norm.is_nan() || gradient_norm > GRAD_TOL => {
+                Termination::LineSearchFailed
+            }
+            t => t,
+        };
+        let sr = self.reward_scale;
+        let divergence = self.divergence(alpha);
+        let gain: f64 = self.rho.iter().zip(&self.r).map(|(p, r)| p * r).sum();
+        let ridge = CRITIC_RIDGE * z[..d].iter().map(|v| v * v).sum::<f64>();
+        let sum_sq: f64 = self.rho.iter().map(|p| p * p).sum();
+        CriticSolution {
+            w: self.own_units(&z[..d], w0),
+            eta: eta * sr,
+            lambda: out.y[d] * sr,
+            dual: (gain - eta * divergence - ridge) * sr,
+            divergence,
+            effective_sample_size: 1.0 / sum_sq,
+            clamped: out.clamped,
+            rho: self.rho.clone(),
+            newton_steps: steps,
+            hessians: steps,
+            hessian_products: 0,
+            gradient_norm,
+            termination,
+        }
+    }
+
+    /// Weights in their own units from standardised ones (a column left
+    /// out keeps its weight from `w0`).
+    fn own_units(&self, z: &[f64], w0: &[f64]) -> Vec<f64> {
+        let sr = self.reward_scale;
+        (0..self.d)
+            .map(|j| {
+                let s = self.col_scale[j];
+                if s > 0.0 {
+                    z[j] * sr / s
+                } else {
+                    w0[j]
+                }
+            })
+            .collect()
+    }
+
     /// Minimises G by Newton's method with a backtracking (Armijo) line search
     /// from `w0` (own units) and, for the trust region, `eta0` (own units;
     /// `None`: the Pearson estimate `σ_r/√(2ε)`).
@@ -625,7 +949,7 @@ impl SampleDual {
     /// inexact step is below G's rounding (so no value can confirm it) takes
     /// the step if it cuts `max|∇G|`. The reported point is re-evaluated
     /// exactly.
-    pub fn solve(
+    fn solve_dual(
         &mut self,
         alpha: f64,
         step: Step,
@@ -685,7 +1009,7 @@ impl SampleDual {
                 }
                 cholesky_solve(&self.factor, k, &mut step);
             } else {
-                if !self.prepare_curvature() {
+                if !self.prepare_curvature(unknowns) {
                     termination = Termination::NotFinite;
                     break;
                 }
@@ -801,16 +1125,7 @@ impl SampleDual {
         let lam = self.lam.map_or(f64::NAN, |l| l.lambda);
         let eta = self.eta_of(&z, unknowns);
         let sr = self.reward_scale;
-        let w = (0..d)
-            .map(|j| {
-                let s = self.col_scale[j];
-                if s > 0.0 {
-                    z[j] * sr / s
-                } else {
-                    w0[j]
-                }
-            })
-            .collect();
+        let w = self.own_units(&z[..d], w0);
         let ridge = 0.5 * CRITIC_RIDGE * z[..d].iter().map(|v| v * v).sum::<f64>();
         let tr = match unknowns {
             Unknowns::Weights { .. } => 0.0,
@@ -870,24 +1185,22 @@ mod tests {
                 }
                 let mut h = vec![0.0; k * k];
                 dual.hessian(u, &mut h);
-                assert!(dual.prepare_curvature());
+                assert!(dual.prepare_curvature(u));
                 for seed in [5, 6] {
                     let p = normals(k, seed);
                     let mut hp = vec![0.0; k];
                     dual.hessian_vector(u, &p, &mut hp);
-                    // The size of the terms that cancel in H (m mᵀ/Σu
-                    // against Σ u v vᵀ): the rounding of both sides scales with it.
-                    let v = |t: usize, j: usize| if j < d { dual.x[t * d + j] } else { -dual.y[t] };
-                    let vp: Vec<f64> = (0..n)
-                        .map(|t| (0..k).map(|l| v(t, l) * p[l]).sum::<f64>().abs())
+                    // The size of the summed terms: the rounding of both sides scales with it.
+                    let cp: Vec<f64> = dual
+                        .centred
+                        .chunks_exact(k)
+                        .map(|c| c.iter().zip(&p).map(|(a, b)| a * b).sum::<f64>().abs())
                         .collect();
-                    let mp: f64 = (0..k).map(|l| (dual.m[l] * p[l]).abs()).sum();
                     for j in 0..k {
                         let want: f64 = (0..k).map(|l| h[j * k + l] * p[l]).sum();
                         let bound: f64 = (0..n)
-                            .map(|t| dual.u[t] * v(t, j).abs() * vp[t])
+                            .map(|t| dual.u[t] * dual.centred[t * k + j].abs() * cp[t])
                             .sum::<f64>()
-                            + dual.m[j].abs() * mp / dual.total
                             + (0..k).map(|l| (h[j * k + l] * p[l]).abs()).sum::<f64>();
                         assert!(
                             (hp[j] - want).abs() <= 1e-13 * bound,

@@ -6,6 +6,7 @@ pub mod divergence;
 pub mod error;
 pub mod lambda;
 pub mod parallel;
+pub(crate) mod primal;
 pub mod ranges;
 pub mod temperature;
 pub mod termination;

@@ -6,7 +6,7 @@
 //! balance, `Σ_a ρ(s', a) = Σᵢ ρᵢ P(s'|i)`, and sum to 1. Two solvers share the
 //! work, and [`Dual::solve`] chains them:
 //!
-//! * the primal (`primal.rs`): interior-point Newton in the weights `r = ρ/ρ₀`,
+//! * the primal (`core::primal`): interior-point Newton in the weights `r = ρ/ρ₀`,
 //!   whose multipliers are V and λ;
 //! * the dual in V (`dual.rs`): damped Newton on the λ-eliminated dual
 //!   `G(V) = min_λ η Σ ρ₀ᵢ f*_+((A_V(i) − λ)/η) + λ` with
@@ -22,12 +22,12 @@
 //! [`Derivatives`], and the work bounds a caller may report or check.
 
 mod dual;
-mod primal;
 mod trust_region;
 
 pub use dual::Derivatives;
 
 use crate::core::divergence::divergence_unchecked;
+use crate::core::primal;
 use crate::core::termination::Termination;
 use crate::numerics::linalg::max_abs;
 
@@ -182,7 +182,7 @@ impl Dual {
     }
 
     /// Solves paper eq. (6) for this list of pairs by the primal-dual Newton
-    /// method of `primal.rs` (the weights `r = ρ/ρ₀` are the unknowns;
+    /// method of `core::primal` (the weights `r = ρ/ρ₀` are the unknowns;
     /// V and λ are its multipliers), and certifies the result from ρ itself.
     /// The primal starts from `r = 1`, feasible in exact mode; if it does not
     /// converge, the dual in V is minimised from `v0` (`solve_in_v`) and used
@@ -228,7 +228,7 @@ impl Dual {
         )
     }
 
-    /// The primal solve (`primal.rs`) on the merged pairs.
+    /// The primal solve (`core::primal`) on the merged pairs.
     #[allow(clippy::needless_range_loop)] // parallel per-pair arrays
     fn solve_primal(&self, alpha: f64, eta: f64) -> Solution {
         // Pairs with the same state, reward and outcomes (a move into a wall
@@ -264,10 +264,19 @@ impl Dual {
         let problem = primal::Problem {
             base: &base,
             reward: &reward,
-            rows: &rows,
+            rows: primal::Rows::Sparse(&rows),
             m: self.unknowns,
+            ridge: 0.0,
+            steep_roots: false,
         };
-        let out = primal::solve(&problem, alpha, eta, MAX_NEWTON, MAX_EVALUATIONS);
+        let out = primal::solve(
+            &problem,
+            alpha,
+            eta,
+            primal::Start::Cold,
+            MAX_NEWTON,
+            MAX_EVALUATIONS,
+        );
         let values: Vec<f64> = (0..self.states)
             .map(|s| match self.unknown[s] {
                 usize::MAX => 0.0,

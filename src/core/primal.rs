@@ -1,12 +1,17 @@
 //! The primal of paper eq. (6), solved in the weights `r = ρ/ρ₀` by a
-//! primal-dual (infeasible-start) Newton method whose multipliers are V and λ.
+//! primal-dual (infeasible-start) Newton method whose multipliers are the
+//! values (V in a table, or the critic's weights w) and λ. The tabular step
+//! and the sample-based critic of §3.4 share it.
 //!
-//! Over pairs `i` with base mass `bᵢ = ρ₀ᵢ > 0`, reward `Rᵢ` and
+//! Over pairs (or samples) `i` with base mass `bᵢ = ρ₀ᵢ > 0`, reward `Rᵢ` and
 //! `qᵢ = (∂A(i)/∂V, −1)` (the advantage's coefficients on the unknown values
-//! and on λ, so `A_V(i) − λ = Rᵢ + qᵢ·y` with `y = (V, λ)`):
+//! and on λ, so `A_V(i) − λ = Rᵢ + qᵢ·y` with `y = (V, λ)`; for the critic
+//! `∂A(i)/∂w = Δφᵢ`) and a ridge `ν ≥ 0` on the values:
 //!
 //! `maximise Φ(r) = Σ bᵢ rᵢ Rᵢ − η Σ bᵢ f_α(rᵢ)`
-//! `subject to h(r) = Σ bᵢ rᵢ qᵢ + e_λ = 0` (flow balance and `Σ ρ = 1`), `r ≥ 0`.
+//! `subject to h(r, y) = Σ bᵢ rᵢ qᵢ + e_λ + ν (V, 0) = 0` (flow balance and
+//! `Σ ρ = 1`; with ν > 0 this is the optimality in V of the dual with the
+//! ridge `(ν/2)‖V‖²`), `r ≥ 0`.
 //!
 //! Its KKT conditions are paper eq. (7): `η f_α'(rᵢ) = A_V(i) − λ + κᵢ` with
 //! `κᵢ ≥ 0`, `κᵢ rᵢ = 0`. For α ≤ 1 the bound never binds (`f_α' → −∞` at 0,
@@ -34,15 +39,19 @@
 use crate::core::divergence::{conj_prime, f, f_prime, f_second};
 use crate::core::termination::Termination;
 use crate::numerics::fastmath;
-use crate::numerics::linalg::{max_abs, max_scaled, Lu};
+use crate::numerics::linalg::{max_abs, max_scaled, rank_one_upper_bordered, Lu};
 
 /// `η/dᵢ` (the inverse relative curvature, 1 at `r = 1` without barrier)
 /// above which a pair is kept as an unknown of the Newton system.
 const FLAT_RATIO: f64 = 1e3;
+/// The most flat pairs kept as unknowns with dense rows (see `direction`).
+const FLAT_MAX: usize = 64;
 /// Fraction of the distance to `r = 0` a step may go (fraction to boundary).
 const TO_BOUNDARY: f64 = 0.995;
 /// The first barrier weight, relative to η (α > 1).
 const MU_START: f64 = 1e-1;
+/// The first barrier weight from a start near the solution.
+const MU_START_WARM: f64 = 1e-5;
 /// The barrier weight's reduction per centring.
 const MU_FACTOR: f64 = 0.05;
 /// The last barrier weight, relative to η, before the polish.
@@ -69,6 +78,14 @@ const KAPPA_TOL: f64 = 1e-9;
 /// crawl at the fraction to the boundary for moderate α < 0 but costs steps
 /// for α ≤ −10, where f*' is nearly flat and the reset lands far off.
 const ROOT_RESET_MIN_ALPHA: f64 = -5.0;
+/// The relative miss of Newton's model beyond which a pair on the steep
+/// side of r = 1 is sent to its root (see `line_search`).
+const ROOT_MISS: f64 = 0.1;
+/// The largest flow residual at which pairs are sent to their roots.
+const ROOT_FEASIBLE: f64 = 1e-8;
+/// Where a start's zero weights begin (a start must be interior): about
+/// where the first warm barrier centres a clamped pair, `r ≈ μ/κ`.
+const START_LIFT: f64 = MU_START_WARM;
 /// Rounds of iterative refinement of one Newton system at most.
 const MAX_REFINE: u32 = 6;
 /// Rounds of the polish (clamping pairs that Newton drives to 0, releasing
@@ -77,20 +94,48 @@ const MAX_POLISH: u32 = 8;
 
 /// The problem data (see the module docs).
 #[derive(Debug, Clone)]
-pub(super) struct Problem<'a> {
+pub(crate) struct Problem<'a> {
     /// `ρ₀ᵢ > 0` per pair, summing to 1.
     pub base: &'a [f64],
     /// The expected reward `Rᵢ` per pair.
     pub reward: &'a [f64],
-    /// `∂A(i)/∂V` over the `m` unknown values, sparse per pair (λ's −1 implied).
-    pub rows: &'a [Vec<(usize, f64)>],
+    /// `∂A(i)/∂V` over the `m` unknown values per pair (λ's −1 implied).
+    pub rows: Rows<'a>,
     /// The number of unknown values.
     pub m: usize,
+    /// The ridge ν on the values.
+    pub ridge: f64,
+    /// Send pairs on the steep side of r = 1 to their roots of eq. (7) when
+    /// Newton's model falls short of them (see `line_search`).
+    pub steep_roots: bool,
+}
+
+/// The coefficients `∂A(i)/∂V` of every pair.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Rows<'a> {
+    /// `(unknown, coefficient)` lists (a table: a few values per pair).
+    Sparse(&'a [Vec<(usize, f64)>]),
+    /// Row-major `n × m` (features: every value in every row).
+    Dense(&'a [f64]),
+}
+
+impl Problem<'_> {
+    /// Calls `f(j, ∂A(i)/∂V_j)` for the nonzero coefficients of pair i.
+    fn row(&self, i: usize, mut f: impl FnMut(usize, f64)) {
+        match self.rows {
+            Rows::Sparse(rows) => rows[i].iter().for_each(|&(j, c)| f(j, c)),
+            Rows::Dense(x) => x[i * self.m..(i + 1) * self.m]
+                .iter()
+                .enumerate()
+                .filter(|e| *e.1 != 0.0)
+                .for_each(|(j, &c)| f(j, c)),
+        }
+    }
 }
 
 /// A primal solve's result.
 #[derive(Debug, Clone, PartialEq)]
-pub(super) struct Primal {
+pub(crate) struct Primal {
     /// `rᵢ = ρᵢ/ρ₀ᵢ`, exactly 0 on clamped pairs.
     pub r: Vec<f64>,
     /// `(V over the unknowns, λ)`.
@@ -111,28 +156,55 @@ pub(super) struct Primal {
     pub termination: Termination,
 }
 
-/// Solves the primal from `r = 1` (feasible in exact mode, where ρ₀ is
-/// stationary; infeasible start otherwise), with at most `max_steps` Newton
-/// steps and `max_evaluations` evaluations of Φ.
-pub(super) fn solve(
+/// Solves the primal from `start` (infeasible start where the flow does not
+/// balance), with at most `max_steps` Newton steps and `max_evaluations`
+/// evaluations of Φ.
+pub(crate) fn solve(
     p: &Problem,
     alpha: f64,
     eta: f64,
+    start: Start,
     max_steps: u32,
     max_evaluations: u32,
 ) -> Primal {
     let n = p.base.len();
+    let (r, zero) = match start {
+        Start::Cold => (vec![1.0; n], vec![false; n]),
+        Start::Interior(r0) => (
+            r0.iter()
+                .map(|&x| {
+                    if x > 0.0 && x.is_finite() {
+                        x
+                    } else {
+                        START_LIFT
+                    }
+                })
+                .collect(),
+            vec![false; n],
+        ),
+        Start::ActiveSet(r0) => (
+            r0.iter()
+                .map(|&x| if x.is_finite() { x.max(0.0) } else { 1.0 })
+                .collect(),
+            r0.iter().map(|&x| x == 0.0).collect(),
+        ),
+    };
     let mut s = Solver {
         p,
         alpha,
         eta,
-        r: vec![1.0; n],
+        r,
         y: vec![0.0; p.m + 1],
-        zero: vec![false; n],
+        zero,
         steps: 0,
         evaluations: 0,
         max_steps,
         max_evaluations,
+        mu_start: match start {
+            Start::Cold => MU_START,
+            _ => MU_START_WARM,
+        },
+        polish_only: matches!(start, Start::ActiveSet(_)) && alpha > 1.0,
     };
     let termination = s.run();
     let constraint_residual = max_abs(&s.constraint());
@@ -172,6 +244,23 @@ struct Solver<'a, 'b> {
     evaluations: u32,
     max_steps: u32,
     max_evaluations: u32,
+    /// The first barrier weight, relative to η (α > 1).
+    mu_start: f64,
+    /// Start at the polish from the start's clamped set (α > 1).
+    polish_only: bool,
+}
+
+/// Where a solve starts.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Start<'a> {
+    /// `r = 1` (feasible in exact mode, where ρ₀ is stationary).
+    Cold,
+    /// The weights of a nearby problem, zeros lifted to `START_LIFT`; for
+    /// α > 1 the barrier starts at `MU_START_WARM`.
+    Interior(&'a [f64]),
+    /// The weights of a very nearby problem with its clamped set: for α > 1
+    /// straight to the polish (which clamps and releases pairs).
+    ActiveSet(&'a [f64]),
 }
 
 /// One Newton direction.
@@ -205,21 +294,25 @@ impl Solver<'_, '_> {
             };
         }
         // α > 1: path following on the barrier, then the polish at μ = 0.
-        let mut mu = MU_START * self.eta;
-        loop {
-            if let Centre::Stop(t) = self.centre(mu, true) {
-                return t;
+        let mut mu = self.mu_start * self.eta;
+        if self.polish_only {
+            mu = MU_END * self.eta;
+        } else {
+            loop {
+                if let Centre::Stop(t) = self.centre(mu, true) {
+                    return t;
+                }
+                if mu <= MU_END * self.eta {
+                    break;
+                }
+                mu = (mu * MU_FACTOR).max(MU_END * self.eta);
             }
-            if mu <= MU_END * self.eta {
-                break;
-            }
-            mu = (mu * MU_FACTOR).max(MU_END * self.eta);
-        }
-        // At the centre, κᵢ = μ/rᵢ; a pair is clamped when κᵢ > η rᵢ.
-        for i in 0..self.r.len() {
-            if self.r[i] * self.r[i] < mu / self.eta {
-                self.zero[i] = true;
-                self.r[i] = 0.0;
+            // At the centre, κᵢ = μ/rᵢ; a pair is clamped when κᵢ > η rᵢ.
+            for i in 0..self.r.len() {
+                if self.r[i] * self.r[i] < mu / self.eta {
+                    self.zero[i] = true;
+                    self.r[i] = 0.0;
+                }
             }
         }
         for _ in 0..MAX_POLISH {
@@ -251,9 +344,13 @@ impl Solver<'_, '_> {
     /// clamped pairs, `V(s) ≥ (Rᵢ + Σ_{j≠s} aᵢⱼVⱼ − λ + η/(α−1))/(−aᵢₛ)`
     /// (a few sweeps, for chains of such states).
     fn lift_unvisited(&mut self) {
+        // Dense rows involve every value in every pair.
+        let Rows::Sparse(rows) = self.p.rows else {
+            return;
+        };
         let m = self.p.m;
         let mut free = vec![false; m];
-        for (i, row) in self.p.rows.iter().enumerate() {
+        for (i, row) in rows.iter().enumerate() {
             if !self.zero[i] {
                 for &(j, _) in row {
                     free[j] = true;
@@ -265,7 +362,7 @@ impl Solver<'_, '_> {
         }
         let lam = self.y[m];
         for _ in 0..4 {
-            for (i, row) in self.p.rows.iter().enumerate() {
+            for (i, row) in rows.iter().enumerate() {
                 // The pair's own state is its coefficient −1 + P(s|s, a) < 0.
                 let Some(&(s, a_s)) = row.iter().find(|e| !free[e.0] && e.1 < 0.0) else {
                     continue;
@@ -297,22 +394,23 @@ impl Solver<'_, '_> {
     fn qy(&self, i: usize, y: &[f64]) -> (f64, f64) {
         let lam = y[self.p.m];
         let (mut s, mut mag) = (-lam, lam.abs());
-        for &(j, c) in &self.p.rows[i] {
+        self.p.row(i, |j, c| {
             s += c * y[j];
             mag += (c * y[j]).abs();
-        }
+        });
         (s, mag)
     }
 
-    /// `h(r)`: flow over the unknowns, then `1 − Σ bᵢrᵢ`.
+    /// `h(r, y)`: flow over the unknowns (plus the ridge), then `1 − Σ bᵢrᵢ`.
     fn constraint(&self) -> Vec<f64> {
         let m = self.p.m;
-        let mut h = vec![0.0; m + 1];
+        let mut h: Vec<f64> = self.y[..m].iter().map(|v| self.p.ridge * v).collect();
+        h.push(0.0);
         let mut total = Neumaier::default();
         for (i, &ri) in self.r.iter().enumerate() {
             let rho = self.p.base[i] * ri;
-            for &(j, c) in &self.p.rows[i] {
-                h[j] += rho * c;
+            if rho != 0.0 {
+                self.p.row(i, |j, c| h[j] += rho * c);
             }
             total.add(rho);
         }
@@ -409,6 +507,40 @@ impl Solver<'_, '_> {
                     );
                     if w.is_finite() && w > 0.0 && w < self.r[i] {
                         *x = w - self.r[i];
+                    }
+                }
+            }
+        }
+        if self.p.steep_roots && step.infeasibility <= ROOT_FEASIBLE {
+            // On the steep side of r = 1 (below for α < 1, above for α > 1),
+            // Newton's linear model of `f_α' = (r^{α−1} − 1)/(α−1)` moves r
+            // by only a factor `1 ± 1/|α−1|` per step, while the root of
+            // eq. (7) is well conditioned there (`|d ln f*'/dy| ≤ 1` on that
+            // side). Once the flow nearly balances, a pair whose model falls
+            // short of its root by more than `ROOT_MISS` goes to the root, or
+            // to r = 1 if the root lies on the other side.
+            let below = self.alpha < 1.0;
+            for (i, x) in dr.iter_mut().enumerate() {
+                let target = self.r[i] + *x;
+                if self.zero[i] || (below && target >= 1.0) || (!below && target <= 1.0) {
+                    continue;
+                }
+                let w = conj_prime(
+                    self.alpha,
+                    (self.p.reward[i] + self.qy(i, &step.y).0) / self.eta,
+                );
+                if w.is_nan() {
+                    continue;
+                }
+                if below {
+                    let goal = w.min(1.0);
+                    if goal > self.r[i] && target < (1.0 - ROOT_MISS) * goal {
+                        *x = goal - self.r[i];
+                    }
+                } else {
+                    let goal = w.max(1.0);
+                    if goal < self.r[i] && target > (1.0 + ROOT_MISS) * goal {
+                        *x = goal - self.r[i];
                     }
                 }
             }
@@ -515,6 +647,21 @@ impl Solver<'_, '_> {
                 flat.push(i);
             }
         }
+        if matches!(p.rows, Rows::Dense(_)) && flat.len() > FLAT_MAX {
+            // The augmented system's LU costs (m + flat)³: keep the flattest
+            // (NaN ratios first), the others join the Schur block.
+            let ratio = |i: usize| {
+                let q = self.eta / d[i];
+                if q.is_nan() {
+                    f64::INFINITY
+                } else {
+                    q
+                }
+            };
+            flat.sort_by(|&a, &b| ratio(b).total_cmp(&ratio(a)));
+            flat.truncate(FLAT_MAX);
+            flat.sort_unstable();
+        }
         // The system is solved for the change Δy of the multipliers, with
         // the residual of eq. (7) at the current y, `gᵢ = cᵢ + qᵢ·y`, on the
         // right: solved for y⁺ itself, the LU's rounding scales with |y⁺|
@@ -538,31 +685,87 @@ impl Solver<'_, '_> {
         for (o, &i) in flat.iter().enumerate() {
             col[i] = m1 + o;
         }
-        let mut q: Vec<(usize, f64)> = Vec::new();
-        for i in 0..n {
-            if self.zero[i] {
-                continue;
-            }
-            q.clear();
-            q.extend_from_slice(&p.rows[i]);
-            q.push((p.m, -1.0));
-            if col[i] == usize::MAX {
-                let u = p.base[i] / d[i];
-                for &(j, a) in &q {
-                    rhs[j] -= u * g[i] * a;
-                    for &(l, b) in &q {
-                        k[j * size + l] += u * a * b;
+        match p.rows {
+            Rows::Sparse(rows) => {
+                let mut q: Vec<(usize, f64)> = Vec::new();
+                for i in 0..n {
+                    if self.zero[i] {
+                        continue;
+                    }
+                    q.clear();
+                    q.extend_from_slice(&rows[i]);
+                    q.push((p.m, -1.0));
+                    if col[i] == usize::MAX {
+                        let u = p.base[i] / d[i];
+                        for &(j, a) in &q {
+                            rhs[j] -= u * g[i] * a;
+                            for &(l, b) in &q {
+                                k[j * size + l] += u * a * b;
+                            }
+                        }
+                    } else {
+                        let o = col[i];
+                        for &(j, a) in &q {
+                            k[j * size + o] += a;
+                            k[o * size + j] += a;
+                        }
+                        k[o * size + o] = -d[i] / p.base[i];
+                        rhs[o] = -g[i];
                     }
                 }
-            } else {
-                let o = col[i];
-                for &(j, a) in &q {
-                    k[j * size + o] += a;
-                    k[o * size + j] += a;
-                }
-                k[o * size + o] = -d[i] / p.base[i];
-                rhs[o] = -g[i];
             }
+            Rows::Dense(x) => {
+                // The Schur block `Σ (bᵢ/dᵢ) qᵢqᵢᵀ` over rows `(xᵢ, 1)` in one
+                // blocked pass; λ's coefficient is −1, so its cross terms flip sign.
+                let m = p.m;
+                let u: Vec<f64> = (0..n)
+                    .map(|i| {
+                        if self.zero[i] || col[i] != usize::MAX {
+                            0.0
+                        } else {
+                            p.base[i] / d[i]
+                        }
+                    })
+                    .collect();
+                let mut schur = vec![0.0; m1 * m1];
+                rank_one_upper_bordered(x, m, &u, &mut schur);
+                for j in 0..m1 {
+                    for l in j..m1 {
+                        let v = if (j == m) == (l == m) {
+                            schur[j * m1 + l]
+                        } else {
+                            -schur[j * m1 + l]
+                        };
+                        k[j * size + l] += v;
+                        if l != j {
+                            k[l * size + j] += v;
+                        }
+                    }
+                }
+                for (i, row) in x.chunks_exact(m).enumerate() {
+                    if u[i] != 0.0 {
+                        let ug = u[i] * g[i];
+                        for (r, &a) in rhs.iter_mut().zip(row) {
+                            *r -= ug * a;
+                        }
+                        rhs[m] += ug;
+                    }
+                }
+                for &i in &flat {
+                    let o = col[i];
+                    for (j, &a) in x[i * m..(i + 1) * m].iter().enumerate() {
+                        k[j * size + o] += a;
+                        k[o * size + j] += a;
+                    }
+                    k[m * size + o] -= 1.0;
+                    k[o * size + m] -= 1.0;
+                    k[o * size + o] = -d[i] / p.base[i];
+                    rhs[o] = -g[i];
+                }
+            }
+        }
+        for j in 0..p.m {
+            k[j * size + j] += p.ridge;
         }
         // A value that no free pair involves (a state left with no mass and
         // no inflow once its pairs are clamped) is not determined by the
