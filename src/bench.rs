@@ -138,6 +138,20 @@ pub const WORKLOADS: &[Workload] = &[
         "regret protocol, softmax (20 arms, 400 runs, T=1000)",
         100.0,
     ),
+    // Outside the dual's range the critic solves the primal in the 5000
+    // sample weights, its trust-region η by a search over solves.
+    Workload {
+        name: "approx iteration, pendulum (N=5000, 100 features, alpha=-10; the first 3)",
+        ops: 3,
+        unit: "iteration",
+        target_ms: 2000.0,
+    },
+    Workload {
+        name: "approx iteration, pendulum (N=5000, 100 features, alpha=10; the first 3)",
+        ops: 3,
+        unit: "iteration",
+        target_ms: 2000.0,
+    },
 ];
 
 /// The learners of workloads 28–34: [`LearnerName::ALL`] after the α learner.
@@ -240,6 +254,8 @@ pub fn run_workload(index: usize) -> Option<f64> {
         15..=26 => worst_step(index - 15),
         27 => crate::approx::bench_pendulum_at(5.0, 1),
         28..=34 => baseline_curve(BASELINES[index - 28]),
+        35 => crate::approx::bench_pendulum_at(-10.0, 3),
+        36 => crate::approx::bench_pendulum_at(10.0, 3),
         _ => return None,
     })
 }

@@ -75,6 +75,9 @@ pub(crate) const CG_MAX: usize = 8;
 pub(crate) const CG_FORCING: f64 = 0.1;
 /// The shortest line-search step tried (2⁻⁵⁰ of the Newton step).
 pub(crate) const MIN_STEP: f64 = 8.881_784_197_001_252e-16;
+/// The relative precision the one-pass curvature sums may lose to the
+/// heaviest sample before they are measured from its row.
+const ANCHOR_LOSS: f64 = 1e-12;
 /// The α range where Newton on the dual runs first, the primal in the
 /// weights being its fallback; outside it the order is reversed.
 pub const DUAL_FIRST: (f64, f64) = (-2.0, 5.0);
@@ -147,10 +150,17 @@ pub struct SampleDual {
     /// `x_t·p_w` of the last Hessian–vector product (the step's `XΔw` is
     /// accumulated from them for the line search).
     xp: Vec<f64>,
-    /// The rows `c_t = v′_t − v̄` of the prepared curvature, `N × k`.
+    /// `m = Σ u_t v′_t` of the prepared curvature (filled by the first product).
+    m: Vec<f64>,
+    /// `Σ u_t` of the prepared curvature.
+    total: f64,
+    /// Whether the rows are measured from the heaviest sample's (see
+    /// [`SampleDual::prepare_curvature`]); its `Δφ_j` (else 0) and `y_j` (else 0).
+    anchored: bool,
+    anchor: Vec<f64>,
+    y_anchor: f64,
+    /// `Δφ_t − Δφ_j` when anchored, `N × d`.
     centred: Vec<f64>,
-    /// Their u-weighted mean `v̄` (length k).
-    mean: Vec<f64>,
     /// The Cholesky factor of the last Hessian built in this solve (the
     /// preconditioner of the conjugate-gradient steps).
     factor: Vec<f64>,
@@ -202,8 +212,12 @@ impl SampleDual {
             scratch: Vec::new(),
             y: Vec::new(),
             xp: Vec::new(),
+            m: Vec::new(),
+            total: 0.0,
+            anchored: false,
+            anchor: Vec::new(),
+            y_anchor: 0.0,
             centred: Vec::new(),
-            mean: Vec::new(),
             factor: Vec::new(),
         };
         dual.refill(dphi, rewards, d)?;
@@ -414,33 +428,82 @@ impl SampleDual {
         }
     }
 
-    /// `∇²G` at the last evaluated point, row-major `k × k`: `Σ_t u_t c_t c_tᵀ + νI`
-    /// over the centred rows of [`SampleDual::prepare_curvature`].
+    /// `∇²G` at the last evaluated point, row-major `k × k`: the u-weighted
+    /// covariance `Σ u v′v′ᵀ − m mᵀ/Σu` of the rows `v′_t = (Δφ_t[, −y_t])`,
+    /// measured from the anchor of [`SampleDual::prepare_curvature`].
     pub fn hessian(&mut self, u: Unknowns, h: &mut [f64]) {
+        let d = self.d;
         let k = self.unknowns(u);
-        if !self.prepare_curvature(u) {
+        // u_t, y_t and Σu, as for the Hessian–vector products.
+        if !self.prepare_curvature() {
             h.fill(f64::NAN);
             return;
         }
         h.fill(0.0);
-        rank_one_upper(&self.centred, k, &self.u, h);
+        let rows = if self.anchored {
+            &self.centred
+        } else {
+            &self.x
+        };
+        // Σ u x xᵀ into the leading d × d block (its own row stride k).
+        if k == d {
+            rank_one_upper(rows, d, &self.u, h);
+        } else {
+            self.scratch.clear();
+            self.scratch.resize(d * d, 0.0);
+            rank_one_upper(rows, d, &self.u, &mut self.scratch);
+            for j in 0..d {
+                h[j * k..j * k + d].copy_from_slice(&self.scratch[j * d..(j + 1) * d]);
+            }
+        }
+        let total = self.total;
+        let mut m = vec![0.0; k];
+        let (mut xe, mut ee, mut me) = (vec![0.0; d], 0.0, 0.0);
+        for ((row, &ut), &y) in rows.chunks_exact(d).zip(&self.u).zip(&self.y) {
+            if ut == 0.0 {
+                continue;
+            }
+            let e = self.y_anchor - y;
+            for j in 0..d {
+                m[j] += ut * row[j];
+                xe[j] += ut * e * row[j];
+            }
+            me += ut * e;
+            ee += ut * e * e;
+        }
+        if k > d {
+            m[d] = me;
+            for j in 0..d {
+                h[j * k + d] = xe[j];
+            }
+            h[d * k + d] = ee;
+        }
+        if total > 0.0 {
+            for j in 0..k {
+                for l in j..k {
+                    h[j * k + l] -= m[j] * m[l] / total;
+                }
+            }
+        }
         mirror_upper(h, k);
-        for j in 0..self.d {
+        for j in 0..d {
             h[j * k + j] += CRITIC_RIDGE;
         }
     }
 
     /// Prepares the curvature at the last evaluated point for [`SampleDual::hessian`]
-    /// and the Hessian–vector products: `u_t`, `y_t` and the rows `v′_t = (Δφ_t[, −y_t])`
-    /// centred on their u-weighted mean, `c_t = v′_t − v̄` (O(N·k)). `false` if
-    /// there is no evaluated point.
+    /// and the Hessian–vector products: `u_t`, `y_t` and `Σ u_t` (O(N); `m`
+    /// follows in the first product), and the anchor the rows are measured from.
+    /// `false` if there is no evaluated point.
     ///
-    /// The mean is measured from the heaviest sample j, `v̄ = v′_j + Σ u_t (v′_t − v′_j)/Σu`,
-    /// and the covariance formed as `Σ u c cᵀ`, a sum of positive terms: at α ≪ 0
-    /// the best sample sits beside the domain edge with `u_j ~ 10²⁹ Σ_{t≠j} u_t`,
-    /// where the one-pass form `Σ u v′v′ᵀ − m mᵀ/Σu` cancels to rounding noise
-    /// of size `u_j ε_mach` and is not even positive semidefinite.
-    fn prepare_curvature(&mut self, unknowns: Unknowns) -> bool {
+    /// The one-pass covariance `Σ u v′v′ᵀ − m mᵀ/Σu` is exact for any anchor
+    /// but cancels in proportion to the heaviest sample's share: at α ≪ 0 the
+    /// best sample sits beside the domain edge with `u_j ~ 10²⁹ Σ_{t≠j} u_t`,
+    /// and from 0 the sums cancel to noise that is not even positive
+    /// semidefinite. Where `u_j` would cost them more than `ANCHOR_LOSS` of
+    /// their precision, the rows are measured from `v′_j` (`c_t = v′_t − v′_j`,
+    /// formed element by element in O(N·d), so `c_j = 0` exactly).
+    fn prepare_curvature(&mut self) -> bool {
         let Some(lam) = self.lam else {
             return false;
         };
@@ -459,82 +522,86 @@ impl SampleDual {
             };
             *yt = (a - lam.lambda) / eta;
         }
-        let (d, k) = (self.d, self.unknowns(unknowns));
-        let total: f64 = self.u.iter().sum();
-        let heaviest = self
-            .u
-            .iter()
-            .enumerate()
-            .fold(
+        self.total = self.u.iter().sum();
+        self.m.clear();
+        let (j, uj) =
+            self.u.iter().enumerate().fold(
                 (0, 0.0),
                 |best, (t, &w)| if w > best.1 { (t, w) } else { best },
-            )
-            .0;
-        let row = |x: &[f64], y: &[f64], t: usize, out: &mut [f64]| {
-            out[..d].copy_from_slice(&x[t * d..(t + 1) * d]);
-            if k > d {
-                out[d] = -y[t];
-            }
-        };
-        let mut anchor = std::mem::take(&mut self.mean);
-        anchor.resize(k, 0.0);
-        row(&self.x, &self.y, heaviest, &mut anchor);
-        self.centred.resize(self.x.len() / d * k, 0.0);
-        let mut shift = std::mem::take(&mut self.scratch);
-        shift.clear();
-        shift.resize(k, 0.0);
-        for (t, c) in self.centred.chunks_exact_mut(k).enumerate() {
-            row(&self.x, &self.y, t, c);
-            for (cj, &aj) in c.iter_mut().zip(&anchor) {
-                *cj -= aj;
-            }
-            if self.u[t] > 0.0 {
-                for (sj, &cj) in shift.iter_mut().zip(c.iter()) {
-                    *sj += self.u[t] * cj;
+            );
+        self.anchored = uj > ANCHOR_LOSS / f64::EPSILON * (self.total - uj);
+        let d = self.d;
+        self.anchor.clear();
+        if self.anchored {
+            self.anchor.extend_from_slice(&self.x[j * d..(j + 1) * d]);
+            self.y_anchor = self.y[j];
+            self.centred.resize(self.x.len(), 0.0);
+            for (c, row) in self.centred.chunks_exact_mut(d).zip(self.x.chunks_exact(d)) {
+                for ((cj, &x), &a) in c.iter_mut().zip(row).zip(&self.anchor) {
+                    *cj = x - a;
                 }
             }
+        } else {
+            self.anchor.resize(d, 0.0);
+            self.y_anchor = 0.0;
         }
-        if total > 0.0 {
-            for s in shift.iter_mut() {
-                *s /= total;
-            }
-        }
-        for c in self.centred.chunks_exact_mut(k) {
-            for (cj, &sj) in c.iter_mut().zip(&shift) {
-                *cj -= sj;
-            }
-        }
-        for (a, &s) in anchor.iter_mut().zip(&shift) {
-            *a += s;
-        }
-        self.mean = anchor;
-        self.scratch = shift;
         true
     }
 
     /// `out = ∇²G p` at the prepared point without forming the Hessian: one
-    /// pass over the samples, `Σ_t u_t c_t (c_tᵀp) + ν p_w` (2·N·k
-    /// multiply-adds). Leaves `x_t·p_w = c_t·p_w + v̄·p_w` in `self.xp`.
+    /// pass over the samples, `Σ_t u_t v′_t (v′_tᵀp) − m (mᵀp)/Σu + ν p_w`
+    /// with `v′_t` measured from the anchor (2·N·d multiply-adds; the first
+    /// product also accumulates `m`). Leaves `x_t·p_w` in `self.xp`.
     fn hessian_vector(&mut self, u: Unknowns, p: &[f64], out: &mut [f64]) {
         let d = self.d;
         let k = self.unknowns(u);
-        let offset = dot(&self.mean[..d], &p[..d]);
+        let pe = if k > d { p[d] } else { 0.0 };
+        let first = self.m.is_empty();
+        if first {
+            self.m.resize(k, 0.0);
+        }
+        let anchor_p = dot(&self.anchor, &p[..d]);
+        let rows = if self.anchored {
+            &self.centred
+        } else {
+            &self.x
+        };
         out.fill(0.0);
-        for ((c, &ut), xp) in self
-            .centred
-            .chunks_exact(k)
+        let (mut out_e, mut me) = (0.0, 0.0);
+        for (((row, &ut), &yt), xp) in rows
+            .chunks_exact(d)
             .zip(&self.u)
+            .zip(&self.y)
             .zip(self.xp.iter_mut())
         {
-            let qw = dot(&c[..d], &p[..d]);
-            *xp = qw + offset;
+            let q = dot(row, &p[..d]);
+            *xp = q + anchor_p;
             if ut == 0.0 {
                 continue;
             }
-            let q = if k > d { qw + c[d] * p[d] } else { qw };
-            let a = ut * q;
-            for (o, &cj) in out.iter_mut().zip(c) {
-                *o += a * cj;
+            let e = self.y_anchor - yt;
+            let c = ut * (q + e * pe);
+            for (o, &x) in out[..d].iter_mut().zip(row) {
+                *o += c * x;
+            }
+            out_e += c * e;
+            if first {
+                for (mj, &x) in self.m[..d].iter_mut().zip(row) {
+                    *mj += ut * x;
+                }
+                me += ut * e;
+            }
+        }
+        if k > d {
+            out[d] = out_e;
+            if first {
+                self.m[d] = me;
+            }
+        }
+        if self.total > 0.0 {
+            let mp = dot(&self.m, p) / self.total;
+            for (o, &mj) in out.iter_mut().zip(&self.m) {
+                *o -= mj * mp;
             }
         }
         for j in 0..d {
@@ -635,12 +702,11 @@ impl SampleDual {
     /// converges in tens of steps at every α; inside `DUAL_FIRST` the dual is
     /// several times faster.
     ///
-    /// The first solver's result stands if it converged with its gradient,
-    /// from ρ itself, at most [`GRAD_TOL`]: `Σ ρ_t Δφ_t + νw` (and
-    /// `ε − D_α(ρ‖b)`); otherwise the other solver runs, and the result is
-    /// the first that meets that, else the first that converged (the
-    /// dual's convergence at G's rounding floor allows a gradient up to
-    /// [`DECREMENT_GRAD_MAX`]), else the first solver's.
+    /// The first solver's result stands if it converged, otherwise the
+    /// other's if that converged, otherwise the first's. The primal converges
+    /// only with its gradient, from ρ itself, at most [`GRAD_TOL`]
+    /// (`Σ ρ_t Δφ_t + νw` and `ε − D_α(ρ‖b)`); the dual also at G's rounding
+    /// floor with a gradient up to [`DECREMENT_GRAD_MAX`].
     pub fn solve(
         &mut self,
         alpha: f64,
@@ -649,13 +715,12 @@ impl SampleDual {
         eta0: Option<f64>,
     ) -> CriticSolution {
         let dual_first = (DUAL_FIRST.0..=DUAL_FIRST.1).contains(&alpha);
-        let clean = |s: &CriticSolution| s.termination.converged() && s.gradient_norm <= GRAD_TOL;
         let first = if dual_first {
             self.solve_dual(alpha, step, w0, eta0)
         } else {
             self.solve_primal(alpha, step, w0, eta0)
         };
-        if clean(&first) {
+        if first.termination.converged() {
             return first;
         }
         let second = if dual_first {
@@ -668,11 +733,7 @@ impl SampleDual {
             first.hessians + second.hessians,
             first.hessian_products + second.hessian_products,
         );
-        // The second if it is clean, or if it converged where the first did
-        // not (the dual's rounding-floor convergence, `DECREMENT_GRAD_MAX`).
-        let mut out = if clean(&second)
-            || (second.termination.converged() && !first.termination.converged())
-        {
+        let mut out = if second.termination.converged() {
             second
         } else {
             first
@@ -1009,7 +1070,7 @@ impl SampleDual {
                 }
                 cholesky_solve(&self.factor, k, &mut step);
             } else {
-                if !self.prepare_curvature(unknowns) {
+                if !self.prepare_curvature() {
                     termination = Termination::NotFinite;
                     break;
                 }
@@ -1162,13 +1223,17 @@ mod tests {
 
     /// The Hessian–vector product of the conjugate-gradient steps is the
     /// dense Hessian times the vector, for every α (κ-clamped samples at
-    /// α > 1) and both sets of unknowns; the line search's `X s` is `X s_w`.
+    /// α > 1; at α = −10 one sample so far ahead that the rows are measured
+    /// from it) and both sets of unknowns; the line search's `X s` is `X s_w`.
     #[wasm_bindgen_test(unsupported = test)]
     fn hessian_vector_products_are_the_dense_hessian_times_the_vector() {
         let (d, n) = (5, 200);
         let dphi = normals(n * d, 3);
-        let rewards: Vec<f64> = normals(n, 4).iter().map(|r| 2.0 * r).collect();
-        for alpha in [-2.0, 0.5, 1.0, 2.0, 5.0] {
+        let mut rewards: Vec<f64> = normals(n, 4).iter().map(|r| 2.0 * r).collect();
+        let mut kinds = [0, 0];
+        for (case, alpha) in [-10.0, -2.0, 0.5, 1.0, 2.0, 5.0].into_iter().enumerate() {
+            // At α = −10, one sample far ahead of the rest.
+            rewards[0] = if case == 0 { 200.0 } else { 0.0 };
             for u in [
                 Unknowns::Weights { eta: 0.4 },
                 Unknowns::WeightsAndEta { epsilon: 0.2 },
@@ -1180,27 +1245,45 @@ mod tests {
                     z.push(0.4);
                 }
                 assert!(dual.value(&z, alpha, u).is_finite());
+                assert!(dual.prepare_curvature());
+                if case == 0 {
+                    assert!(dual.anchored);
+                }
+                kinds[usize::from(dual.anchored)] += 1;
                 if alpha > 1.0 {
                     assert!(dual.weights().contains(&0.0), "α {alpha}");
                 }
                 let mut h = vec![0.0; k * k];
                 dual.hessian(u, &mut h);
-                assert!(dual.prepare_curvature(u));
+                assert!(dual.prepare_curvature());
                 for seed in [5, 6] {
                     let p = normals(k, seed);
                     let mut hp = vec![0.0; k];
                     dual.hessian_vector(u, &p, &mut hp);
-                    // The size of the summed terms: the rounding of both sides scales with it.
-                    let cp: Vec<f64> = dual
-                        .centred
-                        .chunks_exact(k)
-                        .map(|c| c.iter().zip(&p).map(|(a, b)| a * b).sum::<f64>().abs())
+                    // The size of the terms that cancel in H (m mᵀ/Σu
+                    // against Σ u v vᵀ): the rounding of both sides scales with it.
+                    let rows = if dual.anchored {
+                        &dual.centred
+                    } else {
+                        &dual.x
+                    };
+                    let v = |t: usize, j: usize| {
+                        if j < d {
+                            rows[t * d + j]
+                        } else {
+                            dual.y_anchor - dual.y[t]
+                        }
+                    };
+                    let vp: Vec<f64> = (0..n)
+                        .map(|t| (0..k).map(|l| v(t, l) * p[l]).sum::<f64>().abs())
                         .collect();
+                    let mp: f64 = (0..k).map(|l| (dual.m[l] * p[l]).abs()).sum();
                     for j in 0..k {
                         let want: f64 = (0..k).map(|l| h[j * k + l] * p[l]).sum();
                         let bound: f64 = (0..n)
-                            .map(|t| dual.u[t] * dual.centred[t * k + j].abs() * cp[t])
+                            .map(|t| dual.u[t] * v(t, j).abs() * vp[t])
                             .sum::<f64>()
+                            + dual.m[j].abs() * mp / dual.total
                             + (0..k).map(|l| (h[j * k + l] * p[l]).abs()).sum::<f64>();
                         assert!(
                             (hp[j] - want).abs() <= 1e-13 * bound,
@@ -1215,5 +1298,9 @@ mod tests {
                 }
             }
         }
+        assert!(
+            kinds[0] > 0 && kinds[1] > 0,
+            "both forms are checked: {kinds:?}"
+        );
     }
 }
