@@ -31,7 +31,10 @@ const NUMBERS = [['epsilon', 'cc-epsilon'], ['samples', 'cc-samples'], ['feature
 /** Why an iteration kept the old policy ('' when it updated it): the
  * critic's dual or the actor's fit did not converge. */
 export function policyKept(it) {
-  if (it.critic_termination !== 'converged') return `the critic's dual stopped without converging (${String(it.critic_termination).replace(/_/g, ' ')})`;
+  if (it.critic_termination !== 'converged') {
+    return typeof it.critic_reason === 'string' ? it.critic_reason
+      : `the critic's dual stopped without converging (${String(it.critic_termination).replace(/_/g, ' ')})`;
+  }
   if (it.policy_updated === false) return `the policy fit did not converge (${String(it.actor_fit?.termination ?? 'no fit').replace(/_/g, ' ')})`;
   return '';
 }

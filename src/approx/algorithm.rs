@@ -25,7 +25,7 @@
 //! (`policy_updated = false` with the critic's termination).
 
 use crate::approx::actor::{Fit, Gaussian, Softmax, SOFTMAX_RIDGE};
-use crate::approx::critic::SampleDual;
+use crate::approx::critic::{CriticSolution, SampleDual};
 use crate::approx::features::Features;
 use crate::approx::tasks::{ActionSpace, Riccati, Task, TaskName};
 use crate::core::error::{Error, VectorReason};
@@ -303,6 +303,9 @@ pub struct Iteration {
     pub critic_gradient_norm: f64,
     /// Why the critic's solve stopped; an unconverged critic is not used.
     pub critic_termination: Termination,
+    /// Why the critic did not converge, in words, with how many samples
+    /// carried its weights (`None` when it converged).
+    pub critic_reason: Option<String>,
     /// The fit's outcome (`None` when the critic did not converge and no fit was made).
     pub actor_fit: Option<Fit>,
     /// Whether the policy changed: only after a converged critic and a successful fit.
@@ -725,6 +728,7 @@ impl Runner {
             critic_hessian_products: sol.hessian_products,
             critic_gradient_norm: sol.gradient_norm,
             critic_termination: sol.termination,
+            critic_reason: (!converged).then(|| unconverged_reason(&sol, rewards.len())),
             actor_fit,
             policy_updated,
             actor: self.actor.clone(),
@@ -790,4 +794,27 @@ impl Runner {
             _ => Ok((None, None)),
         }
     }
+}
+
+/// A sentence on why the critic's solve stopped short, and how many of the
+/// batch's n samples its last weights rested on.
+fn unconverged_reason(sol: &CriticSolution, n: usize) -> String {
+    let why = match sol.termination {
+        Termination::IterationCap => "ran out of Newton steps",
+        Termination::LineSearchFailed => "found no step that lowers the dual further",
+        Termination::NotFinite => "met numbers too large or too small for doubles",
+        Termination::Cancelled => "was cancelled",
+        Termination::Converged => "converged",
+    };
+    let ess = sol.effective_sample_size;
+    let thin = if ess.is_finite() && ess < 0.02 * n as f64 {
+        ": the batch can hardly support this step"
+    } else {
+        ""
+    };
+    format!(
+        "the critic {why}; its last weights rest on about {:.0} of {n} samples ({} at weight 0){thin}",
+        if ess.is_finite() { ess } else { 0.0 },
+        sol.clamped
+    )
 }

@@ -234,17 +234,22 @@ test('bad settings give a clear message', async () => {
   await p.close();
 });
 
-test('an iteration whose critic did not converge is marked, and keeps the policy', async () => {
-  // α = 100 at η = 1e-6 on lqr1: the dual overflows (not finite), then its Newton
-  // decrement vanishes beside a large gradient (not converged either): the policy must stay.
+test('an iteration whose critic did not converge is marked, says why, and keeps the policy', async () => {
+  // α = 100 at η = 1e-6 on lqr1: beside the κ kinks the second iteration's
+  // solvers run out of Newton steps; its policy must stay.
   const p = await shown('#ctask=lqr1&alpha=100&ctemp=fixed&eta=0.000001');
   await stepTimes(p, 2);
-  const h = await p.evaluate(() => window.eppo.panels.control.history().map((it) => [it.critic_termination, it.policy_updated, it.actor.K[0]]));
-  assert.ok(h.every(([t, u]) => t !== 'converged' && u === false), JSON.stringify(h));
-  assert.equal(h[1][2], h[0][2], 'the gain did not move');
-  assert.equal(await p.$eval('#fig-cc-curve', (el) => el.dataset.unconverged), '[1,2]');
-  assert.equal(await p.$$eval('#fig-cc-curve path.unconverged', (els) => els.length), 2);
-  assert.match(await p.textContent('#status'), /iteration 2: the critic's dual stopped without converging \([a-z ]+\); the policy was kept/);
+  const h = await p.evaluate(() => window.eppo.panels.control.history().map((it) => [it.critic_termination, it.policy_updated, it.actor.K[0], it.critic_reason]));
+  const failed = h.flatMap(([t], i) => (t === 'converged' ? [] : [i + 1]));
+  assert.ok(failed.includes(2), JSON.stringify(h));
+  for (const i of failed) {
+    assert.equal(h[i - 1][1], false, `iteration ${i} kept the policy`);
+    if (i > 1) assert.equal(h[i - 1][2], h[i - 2][2], `the gain did not move at iteration ${i}`);
+    assert.match(h[i - 1][3], /^the critic [a-z ]+; its last weights rest on about \d+ of 1000 samples/);
+  }
+  assert.equal(await p.$eval('#fig-cc-curve', (el) => el.dataset.unconverged), JSON.stringify(failed));
+  assert.equal(await p.$$eval('#fig-cc-curve path.unconverged', (els) => els.length), failed.length);
+  assert.match(await p.textContent('#status'), /iteration 2: the critic [a-z ]+; its last weights rest on about \d+ of 1000 samples \(\d+ at weight 0\)[^;]*; the policy was kept/);
   assert.equal(await p.$eval('#status', (el) => el.className), 'warn');
   assert.ok(await p.$eval('#cc-newton', (el) => el.classList.contains('bad')));
   await p.close();
