@@ -44,6 +44,7 @@ use crate::core::ranges::CRITIC_TRUST_ETA as ETA_SEARCH;
 use crate::core::temperature::Step;
 use crate::core::termination::Termination;
 use crate::numerics::fastmath;
+use crate::numerics::illinois::illinois;
 use crate::numerics::linalg::{cholesky_solve, dot, factor_damped, mirror_upper, rank_one_upper};
 use serde::Serialize;
 use std::cell::{Cell, RefCell};
@@ -867,43 +868,29 @@ impl SampleDual {
                         }
                         (fb, ob) = (f(dv), o);
                     }
-                    let (mut lo, mut flo, mut hi, mut fhi) = if dir > 0.0 {
+                    let (lo, flo, hi, fhi) = if dir > 0.0 {
                         (xa, fa, xb, fb)
                     } else {
                         (xb, fb, xa, fa)
                     };
-                    let (mut x, mut best) = (xb, ob);
-                    let mut side = 0;
-                    loop {
-                        if solves.get() >= TRUST_SOLVES {
-                            best.termination = Termination::IterationCap;
-                            break;
-                        }
-                        x = (lo * fhi - hi * flo) / (fhi - flo);
-                        let (o, dv) = at(x);
-                        best = o;
-                        let fx = f(dv);
-                        if !best.termination.converged()
-                            || (dv - epsilon).abs() <= TRUST_TOL
-                            || hi - lo <= 1e-15 * (1.0 + x.abs())
-                        {
-                            break;
-                        }
-                        // Illinois: halve the stale end's value when a side repeats.
-                        if fx > 0.0 {
-                            (lo, flo) = (x, fx);
-                            if side == 1 {
-                                fhi *= 0.5;
-                            }
-                            side = 1;
-                        } else {
-                            (hi, fhi) = (x, fx);
-                            if side == -1 {
-                                flo *= 0.5;
-                            }
-                            side = -1;
-                        }
+                    let best = RefCell::new(ob);
+                    let (last, capped) = illinois(
+                        (lo, flo),
+                        (hi, fhi),
+                        1e-14,
+                        || solves.get() < TRUST_SOLVES,
+                        |x| {
+                            let (o, dv) = at(x);
+                            let go = o.termination.converged() && (dv - epsilon).abs() > TRUST_TOL;
+                            *best.borrow_mut() = o;
+                            go.then(|| f(dv))
+                        },
+                    );
+                    let mut best = best.into_inner();
+                    if capped {
+                        best.termination = Termination::IterationCap;
                     }
+                    let x = last.unwrap_or(xb);
                     (x, best)
                 };
                 (x, out, Some(epsilon))

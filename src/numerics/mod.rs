@@ -6,5 +6,6 @@
 //! linear algebra is the crate's own.
 
 pub mod fastmath;
+pub(crate) mod illinois;
 pub(crate) mod linalg;
 pub mod random;

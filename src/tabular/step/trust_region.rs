@@ -4,12 +4,13 @@
 use super::{Dual, Solution, MAX_TRUST_EVALS, MAX_TRUST_EVALUATIONS};
 use crate::core::termination::Termination;
 use crate::numerics::fastmath;
+use crate::numerics::illinois::illinois;
 
 impl Dual {
     /// The η whose solution has `D_α(ρ_η‖ρ₀) = ε` (the trust-region form: the
     /// dual gains `+ηε` and η ≥ 0 is optimised; `∂/∂η = ε − D`, D falls as η
     /// grows). From `eta_start` the bracket is widened by factors of 10 within
-    /// `eta_range`, then regula falsi (Illinois) on `ln D − ln ε` over `ln η`.
+    /// `eta_range`, then regula falsi (Illinois, `numerics::illinois`) on `ln D − ln ε` over `ln η`.
     /// If even `η_min` keeps D below ε, `η_min` is taken; if `η_max` still has
     /// D above ε, `η_max`. The search stops at the first inner solve that does
     /// not converge (its D is not a certified value) and returns it with its
@@ -73,39 +74,29 @@ impl Dual {
                 (fb, sb) = (f, s);
             }
             // Now f(lo) > 0 > f(hi).
-            let (mut lo, mut flo, mut hi, mut fhi) = if dir > 0.0 {
+            let (lo, flo, hi, fhi) = if dir > 0.0 {
                 (xa, fa, xb, fb)
             } else {
                 (xb, fb, xa, fa)
             };
-            let (mut x, mut best) = (xb, sb);
-            let mut side = 0;
-            loop {
-                if evals.get() >= MAX_TRUST_EVALS || work.get() >= MAX_TRUST_EVALUATIONS {
-                    best.termination = Termination::IterationCap;
-                    break;
-                }
-                x = (lo * fhi - hi * flo) / (fhi - flo);
-                let (fx, sol) = at(x);
-                best = sol;
-                if !best.converged() || fx.abs() < 1e-10 || hi - lo < 1e-12 {
-                    break;
-                }
-                // Illinois: halve the stale end's value when a side repeats.
-                if fx > 0.0 {
-                    (lo, flo) = (x, fx);
-                    if side == 1 {
-                        fhi *= 0.5;
-                    }
-                    side = 1;
-                } else {
-                    (hi, fhi) = (x, fx);
-                    if side == -1 {
-                        flo *= 0.5;
-                    }
-                    side = -1;
-                }
+            let best = std::cell::RefCell::new(sb);
+            let (last, capped) = illinois(
+                (lo, flo),
+                (hi, fhi),
+                1e-12,
+                || evals.get() < MAX_TRUST_EVALS && work.get() < MAX_TRUST_EVALUATIONS,
+                |x| {
+                    let (fx, sol) = at(x);
+                    let go = sol.converged() && fx.abs() >= 1e-10;
+                    *best.borrow_mut() = sol;
+                    go.then_some(fx)
+                },
+            );
+            let mut best = best.into_inner();
+            if capped {
+                best.termination = Termination::IterationCap;
             }
+            let x = last.unwrap_or(xb);
             (x, best)
         };
         best.newton_steps = newton.get();
