@@ -106,7 +106,8 @@ pub(crate) struct Problem<'a> {
     /// The ridge ν on the values.
     pub ridge: f64,
     /// Send pairs on the steep side of r = 1 to their roots of eq. (7) when
-    /// Newton's model falls short of them (see `line_search`).
+    /// Newton's model falls short of them, instead of sending pairs whose
+    /// step crosses 0 to theirs (see `line_search`).
     pub steep_roots: bool,
 }
 
@@ -491,14 +492,16 @@ impl Solver<'_, '_> {
         let mut t_max = 1.0f64;
         let mut blocked = Vec::new();
         let mut dr = step.dr.clone();
-        if (ROOT_RESET_MIN_ALPHA..=1.0).contains(&self.alpha) {
+        if (ROOT_RESET_MIN_ALPHA..=1.0).contains(&self.alpha) && !self.p.steep_roots {
             // A pair whose linearised step crosses 0 (f' is steep near 0, so
             // the linear model overshoots) goes to the root of its own
             // stationarity equation with the new multipliers instead,
             // `r = f*'((Rᵢ + qᵢ·y⁺)/η)` (eq. 7, always > 0 in the domain),
             // rather than shrinking every pair's step to the fraction to the
             // boundary. The flow error this makes is repaired by the next
-            // (infeasible-start) step.
+            // (infeasible-start) step. Not with `steep_roots` (samples): there
+            // the reset pairs' flow error grew from 0.03 to 43 in one step at
+            // α = −3 on the pendulum, and the solve diverged.
             for (i, x) in dr.iter_mut().enumerate() {
                 if self.r[i] + *x <= 0.0 {
                     let w = conj_prime(
