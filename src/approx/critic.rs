@@ -16,12 +16,19 @@
 //! * `∂G/∂w = Σ_t ρ_t Δφ_t + νw`, `∂G/∂η = ε − D_α(ρ‖b)`;
 //! * the full Hessian of g in `(w, λ, η)` is `(1/η) Σ_t b_t f*″(y_t) v_t v_tᵀ`
 //!   with `v_t = (Δφ_t, −1, −y_t)`; eliminating λ (a Schur complement) leaves the
-//!   weighted covariance `Σ u_t c_t c_tᵀ` of `v′_t = (Δφ_t, −y_t)` centred on
-//!   its mean, `c_t = v′_t − Σ u v′/Σu`, with `u_t = ρ_t/(η(1 + (α−1)y_t))`,
-//!   plus `νI` on w.
+//!   weighted covariance `Σ u v′v′ᵀ − m mᵀ/Σu` of `v′_t = (Δφ_t, −y_t)`
+//!   with `u_t = ρ_t/(η(1 + (α−1)y_t))` and `m = Σ u_t v′_t`, plus `νI` on w.
+//!   It holds for rows measured from any origin; they are measured from the
+//!   heaviest sample's where its share `u_j/Σ_{t≠j} u_t` would cost the
+//!   one-pass sums more than 1e-12 of their precision (at α ≪ 0 it reaches
+//!   10²⁹, and from 0 the sums cancel to noise).
 //!
 //! Both are sums of rank-one terms over the samples, built in one pass
 //! without allocation (`numerics::linalg::rank_one_upper`).
+//!
+//! Newton on G is one of two solvers: outside [`DUAL_FIRST`] the primal of
+//! eq. (6) over the batch (`core::primal`) runs first, each the other's
+//! fallback ([`SampleDual::solve`]).
 //!
 //! The dual is solved in standardised units: each column of Δφ is divided by
 //! its standard deviation over the batch and the rewards by theirs (η and λ
@@ -431,7 +438,8 @@ impl SampleDual {
 
     /// `∇²G` at the last evaluated point, row-major `k × k`: the u-weighted
     /// covariance `Σ u v′v′ᵀ − m mᵀ/Σu` of the rows `v′_t = (Δφ_t[, −y_t])`,
-    /// measured from the anchor of [`SampleDual::prepare_curvature`].
+    /// measured from the heaviest sample's row where its share would cost the
+    /// one-pass sums precision (see the module docs).
     pub fn hessian(&mut self, u: Unknowns, h: &mut [f64]) {
         let d = self.d;
         let k = self.unknowns(u);
