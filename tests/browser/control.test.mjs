@@ -245,11 +245,11 @@ test('an iteration whose critic did not converge is marked, says why, and keeps 
   for (const i of failed) {
     assert.equal(h[i - 1][1], false, `iteration ${i} kept the policy`);
     if (i > 1) assert.equal(h[i - 1][2], h[i - 2][2], `the gain did not move at iteration ${i}`);
-    assert.match(h[i - 1][3], /^the critic [a-z ]+; its last weights rest on about \d+ of 1000 samples/);
+    assert.match(h[i - 1][3], /^the critic [A-Za-z ]+; its last weights rest on about \d+ of 1000 samples/);
   }
   assert.equal(await p.$eval('#fig-cc-curve', (el) => el.dataset.unconverged), JSON.stringify(failed));
   assert.equal(await p.$$eval('#fig-cc-curve path.unconverged', (els) => els.length), failed.length);
-  assert.match(await p.textContent('#status'), /iteration 2: the critic [a-z ]+; its last weights rest on about \d+ of 1000 samples \(\d+ at weight 0\)[^;]*; the policy was kept/);
+  assert.match(await p.textContent('#status'), /iteration 2: the critic [A-Za-z ]+; its last weights rest on about \d+ of 1000 samples \(\d+ at weight 0\)[^;]*; the policy was kept/);
   assert.equal(await p.$eval('#status', (el) => el.className), 'warn');
   assert.ok(await p.$eval('#cc-newton', (el) => el.classList.contains('bad')));
   await p.close();
