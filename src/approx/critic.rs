@@ -787,8 +787,10 @@ impl SampleDual {
         eta0: Option<f64>,
     ) -> CriticSolution {
         let (steps, solves) = (Cell::new(0), Cell::new(0));
-        // The first solve starts from the dual's weights at (w0, η0) (the
-        // last batch's critic), each later one from the last converged weights.
+        // For α ≤ 1 the first solve starts from the dual's weights at
+        // (w0, η0) (the last batch's critic); the barrier of α > 1 restarts
+        // poorly from weights far off, so it starts cold. Later solves start
+        // from the last converged weights and their ln η.
         let eta_start = match step {
             Step::Eta(eta) => eta,
             Step::TrustRegion(epsilon) => {
@@ -796,35 +798,34 @@ impl SampleDual {
             }
         };
         let (z0, e0) = self.standardise(w0, eta_start);
-        let start = self
-            .value(&z0, alpha, Unknowns::Weights { eta: e0 })
-            .is_finite()
-            .then(|| {
-                let n = self.base.len() as f64;
-                let r: Vec<f64> = self.rho.iter().map(|p| p * n).collect();
-                (r, f64::INFINITY)
-            });
-        let warm: RefCell<Option<(Vec<f64>, f64)>> = RefCell::new(start);
+        let start = (alpha <= 1.0
+            && self
+                .value(&z0, alpha, Unknowns::Weights { eta: e0 })
+                .is_finite())
+        .then(|| {
+            let n = self.base.len() as f64;
+            let r: Vec<f64> = self.rho.iter().map(|p| p * n).collect();
+            (r, None)
+        });
+        let warm: RefCell<Option<(Vec<f64>, Option<f64>)>> = RefCell::new(start);
         let at = |x: f64| {
-            let start = warm.borrow().clone();
-            let mut out = match &start {
+            let warm_start = warm.borrow().clone();
+            let start = match &warm_start {
                 // Within 1% of the last η its clamped set is nearly right.
-                Some((r, x0)) if (x - x0).abs() <= 0.01 => {
-                    self.primal_at(alpha, fastmath::exp(x), Start::ActiveSet(r))
+                Some((r, Some(x0))) if (x - x0).abs() <= 0.01 => Start::ActiveSet(r),
+                Some((r, x0)) if alpha <= 1.0 || x0.is_some_and(|x0| (x - x0).abs() <= 0.1) => {
+                    Start::Interior(r)
                 }
-                // For α > 1 the barrier restarts poorly from weights far off.
-                Some((r, x0)) if alpha <= 1.0 || (x - x0).abs() <= 0.1 => {
-                    self.primal_at(alpha, fastmath::exp(x), Start::Interior(r))
-                }
-                _ => self.primal_at(alpha, fastmath::exp(x), Start::Cold),
+                _ => Start::Cold,
             };
-            if start.is_some() && !out.termination.converged() {
+            let mut out = self.primal_at(alpha, fastmath::exp(x), start);
+            if !matches!(start, Start::Cold) && !out.termination.converged() {
                 // A start far from this η's weights can lead Newton astray: from r = 1.
                 steps.set(steps.get() + out.newton_steps);
                 out = self.primal_at(alpha, fastmath::exp(x), Start::Cold);
             }
             if out.termination.converged() {
-                *warm.borrow_mut() = Some((out.r.clone(), x));
+                *warm.borrow_mut() = Some((out.r.clone(), Some(x)));
             }
             steps.set(steps.get() + out.newton_steps);
             solves.set(solves.get() + 1);
