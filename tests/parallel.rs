@@ -351,7 +351,8 @@ fn results_are_pinned_and_the_same_on_every_target() {
         // ≤ 1e-7 relative, within the solve's tolerance; later batches are
         // sampled under those slightly different policies.
         0x64e0153bb98027f9, // fa Pendulum alpha=1
-        0x98e8095d7db134d3, // fa Lqr1 alpha=0.5
+        // lqr1's trust region shrinks from the second iteration on (ε·0.95ⁱ).
+        0x6599442d9b09da98, // fa Lqr1 alpha=0.5
     ];
     let table: Vec<String> = got
         .iter()

@@ -142,6 +142,8 @@ impl Settings {
             TaskName::Pendulum => base,
             TaskName::Lqr1 => Settings {
                 features: 2,
+                // A shrinking step: at α ≤ −3 a fixed ε = 0.1 left J/J* at 1.14–1.41.
+                temperature: tr(0.1, 0.95, 0.01),
                 bandwidth: vec![],
                 samples: 1000,
                 restart: 0.05,

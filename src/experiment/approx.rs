@@ -53,6 +53,12 @@ pub struct FunctionApproximation {
     /// Trust region D(rho||rho0) <= EPS (eta optimised with the critic).
     #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub epsilon: Option<f64>,
+    /// The floor of the decayed trust region, EPS * decay^i >= EPS_MIN [default: the task's, at most EPS].
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, allow_negative_numbers = true, conflicts_with_all = ["eta", "eta0"])
+    )]
+    pub epsilon_min: Option<f64>,
     /// Random Fourier features (pendulum; the other tasks fix their own count).
     #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub features: Option<usize>,
@@ -113,6 +119,7 @@ impl Default for FunctionApproximation {
             eta0: None,
             decay: None,
             epsilon: None,
+            epsilon_min: None,
             features: None,
             bandwidth: None,
             samples: None,
@@ -138,11 +145,17 @@ impl FunctionApproximation {
     pub fn settings(&self) -> Result<approx::Settings, Error> {
         use Temperature as T;
         let d = approx::Settings::for_task(self.task);
-        let flags = [self.eta, self.eta0, self.decay, self.epsilon];
+        let flags = [
+            self.eta,
+            self.eta0,
+            self.decay,
+            self.epsilon,
+            self.epsilon_min,
+        ];
         if let Some(t) = self.temperature {
             if flags.iter().any(Option::is_some) {
                 return Err(Error::settings(SettingsReason::Rule(
-                    "give temperature or eta/eta0/decay/epsilon, not both",
+                    "give temperature or eta/eta0/decay/epsilon/epsilon_min, not both",
                 )));
             }
             return Ok(approx::Settings {
@@ -161,6 +174,11 @@ impl FunctionApproximation {
             )));
         }
         let temperature = match (self.eta, self.eta0, self.epsilon) {
+            (Some(_), _, _) | (_, Some(_), _) if self.epsilon_min.is_some() => {
+                return Err(Error::settings(SettingsReason::Rule(
+                    "epsilon_min floors a trust region: give epsilon with it",
+                )))
+            }
             (Some(_), _, _) if self.decay.is_some() => {
                 return Err(Error::settings(SettingsReason::Rule(
                     "a fixed eta has no decay: give eta0 and decay for a schedule",
@@ -184,10 +202,27 @@ impl FunctionApproximation {
                 T::TrustRegion {
                     epsilon,
                     decay: self.decay.unwrap_or(decay),
-                    epsilon_min: floor.min(epsilon),
+                    epsilon_min: self.epsilon_min.unwrap_or(floor.min(epsilon)),
                 }
             }
             (None, None, None) => match (d.temperature, self.decay) {
+                (
+                    T::TrustRegion {
+                        epsilon,
+                        decay,
+                        epsilon_min,
+                    },
+                    _,
+                ) => T::TrustRegion {
+                    epsilon,
+                    decay: self.decay.unwrap_or(decay),
+                    epsilon_min: self.epsilon_min.unwrap_or(epsilon_min),
+                },
+                (_, _) if self.epsilon_min.is_some() => {
+                    return Err(Error::settings(SettingsReason::Rule(
+                        "epsilon_min floors a trust region: give epsilon with it",
+                    )))
+                }
                 (t, None) => t,
                 (T::Fixed { .. }, Some(_)) => {
                     return Err(Error::settings(SettingsReason::Rule(
@@ -195,18 +230,6 @@ impl FunctionApproximation {
                     )))
                 }
                 (T::Schedule { eta0, .. }, Some(decay)) => T::Schedule { eta0, decay },
-                (
-                    T::TrustRegion {
-                        epsilon,
-                        epsilon_min,
-                        ..
-                    },
-                    Some(decay),
-                ) => T::TrustRegion {
-                    epsilon,
-                    decay,
-                    epsilon_min,
-                },
             },
         };
         Ok(approx::Settings {

@@ -333,15 +333,30 @@ fn fa_temperatures_and_tabular_tasks() {
     assert!(f["iterations"][0]["actor"]["theta"].is_array());
     let s = fa("chain", &["--eta0", "4", "--decay", "0.5"]);
     assert_eq!(s["iterations"][1]["eta"], 2.0);
-    let t = fa("lqr1", &["--epsilon", "0.05"]);
-    let tr = &t["settings"]["temperature"]["trust_region"];
-    assert_eq!(tr["epsilon"], 0.05);
-    assert_eq!(tr["epsilon_min"], 0.05);
-    for it in t["iterations"].as_array().unwrap() {
-        if it["policy_updated"] == true {
-            assert!(it["divergence"].as_f64().unwrap() <= 0.05 * (1.0 + 1e-6));
+    // lqr1's trust region shrinks, ε_i = max(ε·0.95ⁱ, 0.01), unless told otherwise.
+    for (extra, decay, floor) in [
+        (&[][..], 0.95_f64, 0.01_f64),
+        (&["--epsilon-min", "0.05"][..], 0.95, 0.05),
+        (&["--decay", "1"][..], 1.0, 0.01),
+    ] {
+        let t = fa("lqr1", &[&["--epsilon", "0.05"][..], extra].concat());
+        let tr = &t["settings"]["temperature"]["trust_region"];
+        assert_eq!(tr["epsilon"], 0.05);
+        assert_eq!(tr["decay"], decay);
+        assert_eq!(tr["epsilon_min"], floor);
+        for (i, it) in t["iterations"].as_array().unwrap().iter().enumerate() {
+            let bound = (0.05 * decay.powi(i as i32)).max(floor);
+            assert!((it["epsilon"].as_f64().unwrap() - bound).abs() <= 1e-12 * bound);
+            if it["policy_updated"] == true {
+                assert!(it["divergence"].as_f64().unwrap() <= bound * (1.0 + 1e-6));
+            }
         }
     }
+    let d = fa("lqr1", &["--epsilon-min", "0.02"]);
+    assert_eq!(
+        d["settings"]["temperature"]["trust_region"]["epsilon_min"],
+        0.02
+    );
 }
 
 /// Bad input to the function-approximation commands, as [`BAD_INPUT`].
