@@ -879,3 +879,29 @@ fn the_critic_converges_at_every_alpha_class_and_rho_certifies_it() {
         }
     }
 }
+
+/// lqr1 at α = −100 on seeds where flat samples (r ≫ 1, f'' ≈ 0) once
+/// outnumbered the constraints and left the primal's Newton system singular.
+#[wasm_bindgen_test(unsupported = test)]
+fn lqr1_at_alpha_minus_100_converges_in_every_iteration() {
+    use eppo::approx::critic::DECREMENT_GRAD_MAX;
+    for (alpha, seed) in [(-100.0, 2), (-100.0, 4)] {
+        let s = Settings {
+            alpha,
+            seed,
+            ..Settings::for_task(TaskName::Lqr1)
+        };
+        let mut run = Runner::new(&s.check().unwrap(), 0).unwrap();
+        for i in 0..s.iterations {
+            let it = run.step().unwrap();
+            let at = format!("α = {alpha}, seed {seed}, iteration {i}");
+            assert!(
+                it.critic_termination.converged(),
+                "{at}: {:?}",
+                it.critic_termination
+            );
+            assert!(it.policy_updated, "{at}");
+            assert!(it.critic_gradient_norm <= DECREMENT_GRAD_MAX, "{at}");
+        }
+    }
+}

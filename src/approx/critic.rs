@@ -90,7 +90,7 @@ const ANCHOR_LOSS: f64 = 1e-12;
 /// weights being its fallback; outside it the order is reversed.
 pub const DUAL_FIRST: (f64, f64) = (-2.0, 5.0);
 /// Newton steps of one primal solve.
-pub(crate) const PRIMAL_STEPS: u32 = 200;
+pub(crate) const PRIMAL_STEPS: u32 = 400;
 /// Objective evaluations (line-search trials) of one primal solve.
 pub(crate) const PRIMAL_EVALUATIONS: u32 = 2000;
 /// Primal solves of one trust-region search before it reports `IterationCap`.

@@ -48,6 +48,9 @@ const FLAT_RATIO: f64 = 1e3;
 const FLAT_MAX: usize = 64;
 /// Fraction of the distance to `r = 0` a step may go (fraction to boundary).
 const TO_BOUNDARY: f64 = 0.995;
+/// With `steep_roots` and α < 1, the fraction of its weight a step may take
+/// from a sample (see `line_search`).
+const STEEP_SHRINK: f64 = 0.5;
 /// The first barrier weight, relative to η (α > 1).
 const MU_START: f64 = 1e-1;
 /// The first barrier weight from a start near the solution.
@@ -81,11 +84,16 @@ const ROOT_RESET_MIN_ALPHA: f64 = -5.0;
 /// The relative miss of Newton's model beyond which a pair on the steep
 /// side of r = 1 is sent to its root (see `line_search`).
 const ROOT_MISS: f64 = 0.1;
-/// The largest flow residual at which pairs are sent to their roots.
+/// The largest flow residual at which pairs are sent to their roots (α < 1).
 const ROOT_FEASIBLE: f64 = 1e-8;
 /// Where a start's zero weights begin (a start must be interior): about
 /// where the first warm barrier centres a clamped pair, `r ≈ μ/κ`.
 const START_LIFT: f64 = MU_START_WARM;
+/// The floor on `f''` of a second try at a Newton system that the first
+/// could not factor: flat pairs (`f'' ≈ 0`, r ≫ 1 at α ≪ 0) outnumbering
+/// the constraints leave it singular. A proximal term on the path only:
+/// convergence is still measured on eq. (7) itself.
+const CURVATURE_FLOOR: f64 = 1e-8;
 /// Rounds of iterative refinement of one Newton system at most.
 const MAX_REFINE: u32 = 6;
 /// Rounds of the polish (clamping pairs that Newton drives to 0, releasing
@@ -446,7 +454,10 @@ impl Solver<'_, '_> {
         let mut stalls = 0;
         let mut last = f64::INFINITY;
         loop {
-            let Some(step) = self.direction(mu) else {
+            let Some(step) = self
+                .direction(mu, 0.0)
+                .or_else(|| self.direction(mu, CURVATURE_FLOOR))
+            else {
                 return Centre::Stop(Termination::NotFinite);
             };
             let feasible = step.infeasibility <= CONSTRAINT_TOL;
@@ -514,14 +525,17 @@ impl Solver<'_, '_> {
                 }
             }
         }
-        if self.p.steep_roots && step.infeasibility <= ROOT_FEASIBLE {
+        if self.p.steep_roots && (step.infeasibility <= ROOT_FEASIBLE || self.alpha > 1.0) {
             // On the steep side of r = 1 (below for α < 1, above for α > 1),
             // Newton's linear model of `f_α' = (r^{α−1} − 1)/(α−1)` moves r
             // by only a factor `1 ± 1/|α−1|` per step, while the root of
             // eq. (7) is well conditioned there (`|d ln f*'/dy| ≤ 1` on that
-            // side). Once the flow nearly balances, a pair whose model falls
-            // short of its root by more than `ROOT_MISS` goes to the root, or
-            // to r = 1 if the root lies on the other side.
+            // side). A pair whose model falls short of its root by more than
+            // `ROOT_MISS` goes to the root, or to r = 1 if the root lies on
+            // the other side: for α > 1 at every step (the first step from
+            // r = 1 overshoots the roots above 1, and r^{α−2} then holds the
+            // pair there), for α < 1 once the flow nearly balances (raising
+            // pairs from an unbalanced flow diverged at α = −100).
             let below = self.alpha < 1.0;
             for (i, x) in dr.iter_mut().enumerate() {
                 let target = self.r[i] + *x;
@@ -553,7 +567,15 @@ impl Solver<'_, '_> {
                 if r + d <= 0.0 {
                     blocked.push(i);
                 }
-                t_max = fastmath::min(t_max, TO_BOUNDARY * r / -d);
+                // Below r = 1 the linear model of `f_α'` overshoots most:
+                // at α = −100 one full step sent r from 0.61 to 0.0066,
+                // where f'' = r^{α−2} ≈ 1e222 freezes it for good.
+                let reach = if self.p.steep_roots && self.alpha < 1.0 {
+                    STEEP_SHRINK
+                } else {
+                    TO_BOUNDARY
+                };
+                t_max = fastmath::min(t_max, reach * r / -d);
             }
         }
         if !barrier && self.alpha > 1.0 && !blocked.is_empty() {
@@ -627,7 +649,7 @@ impl Solver<'_, '_> {
 
     /// The Newton direction at r (module docs); `None` if the system is singular.
     #[allow(clippy::needless_range_loop)] // parallel per-pair arrays
-    fn direction(&self, mu: f64) -> Option<Step> {
+    fn direction(&self, mu: f64, floor: f64) -> Option<Step> {
         let p = self.p;
         let m1 = p.m + 1;
         let n = self.r.len();
@@ -641,7 +663,8 @@ impl Solver<'_, '_> {
             }
             let r = self.r[i];
             c[i] = p.reward[i] - self.eta * f_prime(self.alpha, r);
-            d[i] = self.eta * f_second(self.alpha, r);
+            let f2 = f_second(self.alpha, r);
+            d[i] = self.eta * if f2 < floor { floor } else { f2 };
             if mu > 0.0 {
                 c[i] += mu / r;
                 d[i] += mu / (r * r);
