@@ -882,7 +882,6 @@ impl SampleDual {
                     } else {
                         (xb, fb, xa, fa)
                     };
-                    let best = RefCell::new(ob);
                     let (last, capped) = illinois(
                         (lo, flo),
                         (hi, fhi),
@@ -891,15 +890,13 @@ impl SampleDual {
                         |x| {
                             let (o, dv) = at(x);
                             let go = o.termination.converged() && (dv - epsilon).abs() > TRUST_TOL;
-                            *best.borrow_mut() = o;
-                            go.then(|| f(dv))
+                            (go.then(|| f(dv)), o)
                         },
                     );
-                    let mut best = best.into_inner();
+                    let (x, mut best) = last.unwrap_or((xb, ob));
                     if capped {
                         best.termination = Termination::IterationCap;
                     }
-                    let x = last.unwrap_or(xb);
                     (x, best)
                 };
                 (x, out, Some(epsilon))

@@ -562,19 +562,19 @@ impl Solver<'_, '_> {
                 }
             }
         }
+        // Below r = 1 the linear model of `f_α'` overshoots most: at
+        // α = −100 one full step sent a sample's r from 0.61 to 0.0066, where
+        // f'' = r^{α−2} ≈ 1e222 froze it for good.
+        let reach = if self.p.steep_roots && self.alpha < 1.0 {
+            STEEP_SHRINK
+        } else {
+            TO_BOUNDARY
+        };
         for (i, (&r, &d)) in self.r.iter().zip(&dr).enumerate() {
             if !self.zero[i] && d < 0.0 {
                 if r + d <= 0.0 {
                     blocked.push(i);
                 }
-                // Below r = 1 the linear model of `f_α'` overshoots most:
-                // at α = −100 one full step sent r from 0.61 to 0.0066,
-                // where f'' = r^{α−2} ≈ 1e222 freezes it for good.
-                let reach = if self.p.steep_roots && self.alpha < 1.0 {
-                    STEEP_SHRINK
-                } else {
-                    TO_BOUNDARY
-                };
                 t_max = fastmath::min(t_max, reach * r / -d);
             }
         }
@@ -647,7 +647,8 @@ impl Solver<'_, '_> {
         (sum.sum(), mag)
     }
 
-    /// The Newton direction at r (module docs); `None` if the system is singular.
+    /// The Newton direction at r (module docs), with `f''` taken at least
+    /// `floor`; `None` if the system is singular.
     #[allow(clippy::needless_range_loop)] // parallel per-pair arrays
     fn direction(&self, mu: f64, floor: f64) -> Option<Step> {
         let p = self.p;

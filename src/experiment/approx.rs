@@ -173,12 +173,14 @@ impl FunctionApproximation {
                 "give one of eta (fixed), eta0/decay (schedule) or epsilon (trust region)",
             )));
         }
+        let trust_region = self.epsilon.is_some()
+            || (self.eta.is_none() && self.eta0.is_none() && d.temperature.is_trust_region());
+        if self.epsilon_min.is_some() && !trust_region {
+            return Err(Error::settings(SettingsReason::Rule(
+                "epsilon_min floors a trust region: give epsilon with it",
+            )));
+        }
         let temperature = match (self.eta, self.eta0, self.epsilon) {
-            (Some(_), _, _) | (_, Some(_), _) if self.epsilon_min.is_some() => {
-                return Err(Error::settings(SettingsReason::Rule(
-                    "epsilon_min floors a trust region: give epsilon with it",
-                )))
-            }
             (Some(_), _, _) if self.decay.is_some() => {
                 return Err(Error::settings(SettingsReason::Rule(
                     "a fixed eta has no decay: give eta0 and decay for a schedule",
@@ -218,11 +220,6 @@ impl FunctionApproximation {
                     decay: self.decay.unwrap_or(decay),
                     epsilon_min: self.epsilon_min.unwrap_or(epsilon_min),
                 },
-                (_, _) if self.epsilon_min.is_some() => {
-                    return Err(Error::settings(SettingsReason::Rule(
-                        "epsilon_min floors a trust region: give epsilon with it",
-                    )))
-                }
                 (t, None) => t,
                 (T::Fixed { .. }, Some(_)) => {
                     return Err(Error::settings(SettingsReason::Rule(

@@ -5,17 +5,18 @@
 /// Searches a bracket `f(lo) > 0 > f(hi)`: each trial is the secant root
 /// `x = (lo·f(hi) − hi·f(lo))/(f(hi) − f(lo))`, and when the same side moves
 /// twice running the stale end's value is halved (Illinois), which makes the
-/// convergence superlinear. `eval(x)` returns `Some(f(x))` to go on and
-/// `None` to stop at x; `more()` is asked before each trial. Stops also
-/// when `hi − lo < width`. Returns the last trial (`None` if none was made)
-/// and whether `more()` ended the search.
-pub(crate) fn illinois(
+/// convergence superlinear. `eval(x)` returns `(Some(f(x)), t)` to go on
+/// and `(None, t)` to stop at x, with t what the trial computed; `more()` is
+/// asked before each trial. Stops also when `hi − lo < width`. Returns the
+/// last trial and its t (`None` if none was made) and whether `more()`
+/// ended the search.
+pub(crate) fn illinois<T>(
     (mut lo, mut flo): (f64, f64),
     (mut hi, mut fhi): (f64, f64),
     width: f64,
     mut more: impl FnMut() -> bool,
-    mut eval: impl FnMut(f64) -> Option<f64>,
-) -> (Option<f64>, bool) {
+    mut eval: impl FnMut(f64) -> (Option<f64>, T),
+) -> (Option<(f64, T)>, bool) {
     let mut last = None;
     let mut side = 0;
     loop {
@@ -23,8 +24,9 @@ pub(crate) fn illinois(
             return (last, true);
         }
         let x = (lo * fhi - hi * flo) / (fhi - flo);
-        last = Some(x);
-        let Some(fx) = eval(x) else { break };
+        let (fx, t) = eval(x);
+        last = Some((x, t));
+        let Some(fx) = fx else { break };
         if hi - lo < width {
             break;
         }
@@ -64,11 +66,12 @@ mod tests {
             |x| {
                 trials.set(trials.get() + 1);
                 let fx = 2.0 - x.exp();
-                (fx.abs() > 1e-15).then_some(fx)
+                ((fx.abs() > 1e-15).then_some(fx), ())
             },
         )
         .0
-        .unwrap();
+        .unwrap()
+        .0;
         assert!((x - std::f64::consts::LN_2).abs() < 1e-14, "{x}");
         assert!(trials.get() < 20, "{} trials", trials.get());
     }

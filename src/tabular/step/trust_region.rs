@@ -79,7 +79,6 @@ impl Dual {
             } else {
                 (xb, fb, xa, fa)
             };
-            let best = std::cell::RefCell::new(sb);
             let (last, capped) = illinois(
                 (lo, flo),
                 (hi, fhi),
@@ -88,15 +87,13 @@ impl Dual {
                 |x| {
                     let (fx, sol) = at(x);
                     let go = sol.converged() && fx.abs() >= 1e-10;
-                    *best.borrow_mut() = sol;
-                    go.then_some(fx)
+                    (go.then_some(fx), sol)
                 },
             );
-            let mut best = best.into_inner();
+            let (x, mut best) = last.unwrap_or((xb, sb));
             if capped {
                 best.termination = Termination::IterationCap;
             }
-            let x = last.unwrap_or(xb);
             (x, best)
         };
         best.newton_steps = newton.get();
