@@ -94,6 +94,8 @@ const START_LIFT: f64 = MU_START_WARM;
 /// the constraints leave it singular. A proximal term on the path only:
 /// convergence is still measured on eq. (7) itself.
 const CURVATURE_FLOOR: f64 = 1e-8;
+/// Halvings of a step with root moves (α > 1) before Newton's own step.
+const MERIT_HALVINGS: u32 = 4;
 /// Rounds of iterative refinement of one Newton system at most.
 const MAX_REFINE: u32 = 6;
 /// Rounds of the polish (clamping pairs that Newton drives to 0, releasing
@@ -214,6 +216,7 @@ pub(crate) fn solve(
             _ => MU_START_WARM,
         },
         polish_only: matches!(start, Start::ActiveSet(_)) && alpha > 1.0,
+        nu: 0.0,
     };
     let termination = s.run();
     let constraint_residual = max_abs(&s.constraint());
@@ -257,6 +260,8 @@ struct Solver<'a, 'b> {
     mu_start: f64,
     /// Start at the polish from the start's clamped set (α > 1).
     polish_only: bool,
+    /// The merit's penalty weight, never lowered within a centring.
+    nu: f64,
 }
 
 /// Where a solve starts.
@@ -412,11 +417,16 @@ impl Solver<'_, '_> {
 
     /// `h(r, y)`: flow over the unknowns (plus the ridge), then `1 − Σ bᵢrᵢ`.
     fn constraint(&self) -> Vec<f64> {
+        self.constraint_at(&self.r)
+    }
+
+    /// `h` at the weights `r` (see [`Solver::constraint`]).
+    fn constraint_at(&self, r: &[f64]) -> Vec<f64> {
         let m = self.p.m;
         let mut h: Vec<f64> = self.y[..m].iter().map(|v| self.p.ridge * v).collect();
         h.push(0.0);
         let mut total = Neumaier::default();
-        for (i, &ri) in self.r.iter().enumerate() {
+        for (i, &ri) in r.iter().enumerate() {
             let rho = self.p.base[i] * ri;
             if rho != 0.0 {
                 self.p.row(i, |j, c| h[j] += rho * c);
@@ -451,6 +461,7 @@ impl Solver<'_, '_> {
     /// Newton steps on Φ_μ until the decrement is small (`barrier`: centred,
     /// `Λ² ≤ CENTRED·μ`; otherwise converged, see [`DECREMENT_TOL`]).
     fn centre(&mut self, mu: f64, barrier: bool) -> Centre {
+        self.nu = 0.0;
         let mut stalls = 0;
         let mut last = f64::INFINITY;
         loop {
@@ -500,8 +511,6 @@ impl Solver<'_, '_> {
     /// length t shrinks h by the factor 1 − t). In the polish (no barrier), a
     /// free pair that a full step would take below 0 is clamped instead.
     fn line_search(&mut self, step: &Step, mu: f64, barrier: bool) -> bool {
-        let mut t_max = 1.0f64;
-        let mut blocked = Vec::new();
         let mut dr = step.dr.clone();
         if (ROOT_RESET_MIN_ALPHA..=1.0).contains(&self.alpha) && !self.p.steep_roots {
             // A pair whose linearised step crosses 0 (f' is steep near 0, so
@@ -525,43 +534,83 @@ impl Solver<'_, '_> {
                 }
             }
         }
-        if self.p.steep_roots && (step.infeasibility <= ROOT_FEASIBLE || self.alpha > 1.0) {
-            // On the steep side of r = 1 (below for α < 1, above for α > 1),
-            // Newton's linear model of `f_α' = (r^{α−1} − 1)/(α−1)` moves r
-            // by only a factor `1 ± 1/|α−1|` per step, while the root of
-            // eq. (7) is well conditioned there (`|d ln f*'/dy| ≤ 1` on that
-            // side). A pair whose model falls short of its root by more than
-            // `ROOT_MISS` goes to the root, or to r = 1 if the root lies on
-            // the other side: for α > 1 at every step (the first step from
-            // r = 1 overshoots the roots above 1, and r^{α−2} then holds the
-            // pair there), for α < 1 once the flow nearly balances (raising
-            // pairs from an unbalanced flow diverged at α = −100).
-            let below = self.alpha < 1.0;
+        if self.p.steep_roots && self.alpha < 1.0 && step.infeasibility <= ROOT_FEASIBLE {
+            // Below r = 1 Newton's linear model of `f_α' = (r^{α−1} − 1)/(α−1)`
+            // moves r by only a factor `1 + 1/|α−1|` per step, while the root
+            // of eq. (7) is well conditioned there (`|d ln f*'/dy| ≤ 1`). A
+            // sample whose model falls short of its root by more than
+            // `ROOT_MISS` goes to the root (or to r = 1 if the root lies
+            // above), once the flow nearly balances: raising samples from an
+            // unbalanced flow diverged at α = −100.
             for (i, x) in dr.iter_mut().enumerate() {
                 let target = self.r[i] + *x;
-                if self.zero[i] || (below && target >= 1.0) || (!below && target <= 1.0) {
+                if target >= 1.0 {
                     continue;
                 }
-                let w = conj_prime(
-                    self.alpha,
-                    (self.p.reward[i] + self.qy(i, &step.y).0) / self.eta,
-                );
-                if w.is_nan() {
-                    continue;
-                }
-                if below {
-                    let goal = w.min(1.0);
-                    if goal > self.r[i] && target < (1.0 - ROOT_MISS) * goal {
-                        *x = goal - self.r[i];
-                    }
-                } else {
-                    let goal = w.max(1.0);
-                    if goal < self.r[i] && target > (1.0 + ROOT_MISS) * goal {
-                        *x = goal - self.r[i];
-                    }
+                let a = self.p.reward[i] + self.qy(i, &step.y).0;
+                let root = conj_prime(self.alpha, a / self.eta);
+                let goal = root.min(1.0);
+                if !root.is_nan() && goal > self.r[i] && target < (1.0 - ROOT_MISS) * goal {
+                    *x = goal - self.r[i];
                 }
             }
         }
+        if self.p.steep_roots && self.alpha > 1.0 {
+            // Above r = 1 the model of `f_α'` overshoots the root of eq. (7)
+            // (with its barrier term μ/r), and `f'' = r^{α−2}` then holds a
+            // sample there, Newton bringing it down by a factor `1 − 1/(α−1)`
+            // per step: a sample whose target exceeds its root (or 1, if the
+            // root lies below) by more than `ROOT_MISS` goes there. In the
+            // barrier, a sample whose step crosses 0 (f'' ≈ 0 below r = 1, so
+            // `Δr ≈ gᵢ r²/μ`) goes to its root in (0, r) instead of cutting
+            // every sample's step to the fraction to the boundary: at α = 100
+            // on the pendulum that cut steps to ~10⁻² for hundreds of steps.
+            for (i, x) in dr.iter_mut().enumerate() {
+                let (r, target) = (self.r[i], self.r[i] + *x);
+                if self.zero[i] || (target > 0.0 && target <= 1.0) || (target <= 0.0 && mu == 0.0) {
+                    continue;
+                }
+                let a = self.p.reward[i] + self.qy(i, &step.y).0;
+                if target <= 0.0 {
+                    // G(r) < 0, and `f' ≥ f'(r)` below r puts G ≥ 0 at lo.
+                    let lo = mu / (self.eta * f_prime(self.alpha, r) - a);
+                    if lo > 0.0 && lo < r {
+                        *x = self.barrier_root(a, mu, lo, r) - r;
+                    }
+                    continue;
+                }
+                let root = if mu == 0.0 {
+                    conj_prime(self.alpha, a / self.eta)
+                } else if a + mu <= 0.0 {
+                    1.0 // G(1) = a + μ ≤ 0: the root lies below 1.
+                } else {
+                    let hi = conj_prime(self.alpha, (a + mu) / self.eta);
+                    self.barrier_root(a, mu, 1.0, hi)
+                };
+                let goal = root.max(1.0);
+                if !root.is_nan() && target > (1.0 + ROOT_MISS) * goal {
+                    *x = goal - r;
+                }
+            }
+        }
+        // Root steps ignore how the others' moves shift y: at α = 100 they
+        // can cycle (the flow residual stuck at 0.1 for 400 steps), so they
+        // must raise the merit, or the step falls back to Newton's own.
+        if self.p.steep_roots && self.alpha > 1.0 && dr != step.dr {
+            if self.search(step, &dr, mu, barrier, true) {
+                return true;
+            }
+            dr.clone_from(&step.dr);
+        }
+        self.search(step, &dr, mu, barrier, false)
+    }
+
+    /// The line search of [`Solver::line_search`] along `dr`; with `merit`, a
+    /// few halvings from the longest step, each tested for an increase of the
+    /// merit `Φ_μ − ν‖h‖₁`.
+    fn search(&mut self, step: &Step, dr: &[f64], mu: f64, barrier: bool, merit: bool) -> bool {
+        let mut t_max = 1.0f64;
+        let mut blocked = Vec::new();
         // Below r = 1 the linear model of `f_α'` overshoots most: at
         // α = −100 one full step sent a sample's r from 0.61 to 0.0066, where
         // f'' = r^{α−2} ≈ 1e222 froze it for good.
@@ -570,7 +619,7 @@ impl Solver<'_, '_> {
         } else {
             TO_BOUNDARY
         };
-        for (i, (&r, &d)) in self.r.iter().zip(&dr).enumerate() {
+        for (i, (&r, &d)) in self.r.iter().zip(dr).enumerate() {
             if !self.zero[i] && d < 0.0 {
                 if r + d <= 0.0 {
                     blocked.push(i);
@@ -588,14 +637,17 @@ impl Solver<'_, '_> {
         let feasible = step.infeasibility <= CONSTRAINT_TOL;
         let (phi0, mag) = self.objective(&self.r, mu);
         let slack = 1e-14 * mag;
+        self.nu = fastmath::max(self.nu, 2.0 * max_abs(&step.y));
+        let nu = self.nu;
+        let merit0 = phi0 - nu * self.constraint().iter().map(|v| v.abs()).sum::<f64>();
         let mut t = t_max;
         let mut trial = self.r.clone();
-        for _ in 0..60 {
+        for _ in 0..if merit { MERIT_HALVINGS } else { 60 } {
             if self.evaluations >= self.max_evaluations {
                 return false;
             }
             self.evaluations += 1;
-            for (x, (&r, &d)) in trial.iter_mut().zip(self.r.iter().zip(&dr)) {
+            for (x, (&r, &d)) in trial.iter_mut().zip(self.r.iter().zip(dr)) {
                 *x = r + t * d;
             }
             let (phi, _) = self.objective(&trial, mu);
@@ -606,7 +658,10 @@ impl Solver<'_, '_> {
             // positive, while Φ_μ's own slope `Λ² + y⁺·h` is negative when
             // restoring a residual h of rounding size costs more than the
             // decrement (see [`Step::penalty`]).
-            let ok = if feasible && dr == step.dr {
+            let ok = if merit {
+                let h: f64 = self.constraint_at(&trial).iter().map(|v| v.abs()).sum();
+                phi - nu * h >= merit0 - slack
+            } else if feasible && dr == step.dr {
                 gain + t * step.penalty >= 1e-4 * t * (step.slope + step.penalty).max(0.0) - slack
             } else {
                 gain.is_finite()
@@ -620,6 +675,32 @@ impl Solver<'_, '_> {
             t *= 0.5;
         }
         false
+    }
+
+    /// The root in `[lo, hi]` of `G(x) = a − η f'(x) + μ/x` (decreasing,
+    /// `G(lo) ≥ 0 ≥ G(hi)`): safeguarded Newton in `ln x`.
+    fn barrier_root(&self, a: f64, mu: f64, mut lo: f64, mut hi: f64) -> f64 {
+        let g = |x: f64| a - self.eta * f_prime(self.alpha, x) + mu / x;
+        let mut x = hi;
+        for _ in 0..60 {
+            let gx = g(x);
+            if gx == 0.0 || hi - lo <= 1e-14 * hi {
+                break;
+            }
+            if gx > 0.0 {
+                lo = x;
+            } else {
+                hi = x;
+            }
+            let slope = -(self.eta * f_second(self.alpha, x) * x + mu / x);
+            let next = x * fastmath::exp(-gx / slope);
+            x = if next > lo && next < hi {
+                next
+            } else {
+                (lo * hi).sqrt()
+            };
+        }
+        x
     }
 
     /// Φ_μ(r) summed over pairs (with compensation), and `Σ |terms|`.
@@ -908,5 +989,65 @@ impl Neumaier {
     }
     fn sum(&self) -> f64 {
         self.sum + self.comp
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wasm_bindgen_test::wasm_bindgen_test;
+
+    /// The barrier's root of `a − η f'(x) + μ/x = 0` on both brackets the
+    /// line search gives it: above 1, `[1, f*'((a + μ)/η)]`; below a sample's
+    /// r whose step crossed 0, `[μ/(η f'(r) − a), r]`.
+    #[wasm_bindgen_test(unsupported = test)]
+    fn barrier_roots_solve_their_equation_on_either_side_of_one() {
+        let p = Problem {
+            base: &[1.0],
+            reward: &[0.0],
+            rows: Rows::Dense(&[0.0]),
+            m: 1,
+            ridge: 0.0,
+            steep_roots: true,
+        };
+        let (eta, mu) = (0.3, 0.03);
+        for alpha in [1.5, 2.0, 3.0, 10.0, 100.0] {
+            let s = Solver {
+                p: &p,
+                alpha,
+                eta,
+                r: vec![1.0],
+                y: vec![0.0; 2],
+                zero: vec![false],
+                steps: 0,
+                evaluations: 0,
+                max_steps: 0,
+                max_evaluations: 0,
+                mu_start: MU_START,
+                polish_only: false,
+                nu: 0.0,
+            };
+            let g = |a: f64, x: f64| a - eta * f_prime(alpha, x) + mu / x;
+            let scale = |a: f64, x: f64| a.abs() + eta * f_prime(alpha, x).abs() + mu / x;
+            for a in [-0.02, 0.0, 0.05, 0.5] {
+                let hi = conj_prime(alpha, (a + mu) / eta);
+                let x = s.barrier_root(a, mu, 1.0, hi);
+                assert!(
+                    (1.0..=hi).contains(&x),
+                    "α = {alpha}, a = {a}: {x} ∉ [1, {hi}]"
+                );
+                assert!(g(a, x).abs() <= 1e-12 * scale(a, x), "α = {alpha}, a = {a}");
+            }
+            for (a, r) in [(-0.5, 0.9), (-5.0, 0.5), (-50.0, 0.99)] {
+                let lo = mu / (eta * f_prime(alpha, r) - a);
+                assert!(lo > 0.0 && lo < r && g(a, r) < 0.0 && g(a, lo) >= 0.0);
+                let x = s.barrier_root(a, mu, lo, r);
+                assert!(
+                    (lo..=r).contains(&x),
+                    "α = {alpha}, a = {a}: {x} ∉ [{lo}, {r}]"
+                );
+                assert!(g(a, x).abs() <= 1e-12 * scale(a, x), "α = {alpha}, a = {a}");
+            }
+        }
     }
 }
