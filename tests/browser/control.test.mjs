@@ -235,21 +235,23 @@ test('bad settings give a clear message', async () => {
 });
 
 test('an iteration whose critic did not converge is marked, says why, and keeps the policy', async () => {
-  // α = 100 at η = 1e-6 on lqr1: beside the κ kinks the second iteration's
-  // solvers run out of Newton steps; its policy must stay.
-  const p = await shown('#ctask=lqr1&alpha=100&ctemp=fixed&eta=0.000001');
-  await stepTimes(p, 2);
+  // α = 100 at η = 1e-6 on lqr2: beside the κ kinks both solvers run out of
+  // Newton steps in every iteration; the policy must stay.
+  const p = await shown('#ctask=lqr2&alpha=100&ctemp=fixed&eta=0.000001');
+  for (let i = 0; i < 2; i++) await p.click('#cc-step');
+  await idle(p, 2, 180000); // each solve runs to its caps: about 10 s an iteration natively
+  await frames(p);
   const h = await p.evaluate(() => window.eppo.panels.control.history().map((it) => [it.critic_termination, it.policy_updated, it.actor.K[0], it.critic_reason]));
   const failed = h.flatMap(([t], i) => (t === 'converged' ? [] : [i + 1]));
   assert.ok(failed.includes(2), JSON.stringify(h));
   for (const i of failed) {
     assert.equal(h[i - 1][1], false, `iteration ${i} kept the policy`);
     if (i > 1) assert.equal(h[i - 1][2], h[i - 2][2], `the gain did not move at iteration ${i}`);
-    assert.match(h[i - 1][3], /^the critic [A-Za-z ]+; its last weights rest on about \d+ of 1000 samples/);
+    assert.match(h[i - 1][3], /^the critic [A-Za-z ]+; its last weights rest on about \d+ of 5000 samples/);
   }
   assert.equal(await p.$eval('#fig-cc-curve', (el) => el.dataset.unconverged), JSON.stringify(failed));
   assert.equal(await p.$$eval('#fig-cc-curve path.unconverged', (els) => els.length), failed.length);
-  assert.match(await p.textContent('#status'), /iteration 2: the critic [A-Za-z ]+; its last weights rest on about \d+ of 1000 samples \(\d+ at weight 0\)[^;]*; the policy was kept/);
+  assert.match(await p.textContent('#status'), /iteration 2: the critic [A-Za-z ]+; its last weights rest on about \d+ of 5000 samples \(\d+ at weight 0\)[^;]*; the policy was kept/);
   assert.equal(await p.$eval('#status', (el) => el.className), 'warn');
   assert.ok(await p.$eval('#cc-newton', (el) => el.classList.contains('bad')));
   await p.close();
