@@ -2,7 +2,8 @@
 # Runs the benchmark workloads natively and in wasm under Node in one go and
 # prints a table (medians; the wasm/native ratio of one run is the figure
 # that counts on a noisy machine), then the thread scaling natively and of
-# the worker pool in headless Chromium. Benchmarks print; they never fail CI.
+# the worker pool in headless Chromium, and frames while α and η are dragged.
+# Benchmarks print; they never fail CI.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # Release wasm builds run binaryen's wasm-opt from npm (Cargo.toml, scripts/setup.sh).
@@ -20,3 +21,5 @@ echo "native threads (bit-identical results checked):"
 target/release/eppo-bench --scaling
 echo
 node scripts/bench-browser.mjs || true
+echo
+node scripts/bench-drag.mjs || true

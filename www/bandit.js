@@ -110,6 +110,7 @@ export function createBandit(ctx) {
     const cw = (W - left - right) / cols.length;
     const c = new Chart({ width: W, height: H, x: { min: 0, max: 1 }, y: { min: 0, max: 1 }, axes: false, margin: { l: 0, r: 0, t: 0, b: 0 } });
     c.svg.setAttribute('font-size', 28);
+    c.svg.setAttribute('aria-label', `Fig. 1: the policies of ${FIGURES.fig1Alphas.length} values of α after 1–4 and ${state.bandit.iterations} updates`);
     const g = c.layer();
     const k = q.length;
     cols.forEach((n, j) => { svgEl('text', { x: left + cw * (j + 0.5), y: 32, 'text-anchor': 'middle', 'font-weight': 600 }, g).textContent = `π${subscript(n)}`; });

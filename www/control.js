@@ -216,14 +216,14 @@ export function createControl(ctx) {
   // ---- drawing ----
 
   /** On the presenter's control slides the charts take the stage's shape
-   * (two side by side): a viewBox of (box size / STAGE_SCALE) keeps 12-unit
-   * text at ≥ 24 px. */
-  const STAGE_SCALE = 2.1;
+   * (two side by side): a viewBox of (box size / scale) puts 12-unit text at
+   * 2.2% of the screen's height (24 px at 1080p, 16 px at 720p). */
   function stageBox() {
     if (!document.body.classList.contains('present') || !ctx.presenting?.().startsWith('control')) return null;
     const stage = $('slide-figs');
     if (!(stage.clientWidth > 0)) return null;
-    const w = Math.round((stage.clientWidth - 16) / 2 / STAGE_SCALE), h = Math.round(stage.clientHeight / STAGE_SCALE) - 4;
+    const scale = Math.max(1, (0.0225 * innerHeight) / 12);
+    const w = Math.round((stage.clientWidth - 16) / 2 / scale), h = Math.round(stage.clientHeight / scale) - 4;
     return w >= 150 && h >= 150 ? { w, h } : null; // a stage not laid out yet: the page's sizes
   }
 

@@ -251,6 +251,13 @@ async function main() {
     return true;
   }
 
+  /** Applies a (partial) state and brings every control and view to it. */
+  ctx.applyState = (patch) => {
+    if (!Object.keys(patch).length) return;
+    store.update(patch);
+    syncGlobal();
+    for (const p of [...order, panels.compare]) p.sync?.();
+  };
   /** A paper preset: its settings, and whatever it needs computed. */
   ctx.preset = (name, { scroll = true } = {}) => {
     store.update(PRESETS[name]);
@@ -308,10 +315,8 @@ async function main() {
   };
   window.addEventListener('hashchange', () => {
     const next = fromUrl(location.hash);
-    store.update(next.state);
+    ctx.applyState(next.state);
     linkNotice(next.rejected);
-    syncGlobal();
-    for (const p of [...order, panels.compare]) p.sync?.();
     panels.presenter.fromState();
   });
   syncGlobal();

@@ -17,6 +17,16 @@ function el(name, attrs = {}, parent = null) {
   return e;
 }
 
+/** `title` as one line, or as two split at the space nearest its middle when
+ * its estimated width (0.6 em a character, bold) exceeds `width`. */
+function titleLines(title, width, fontSize) {
+  if (!title || 0.6 * fontSize * title.length <= width - 8) return title ? [title] : [];
+  const spaces = [...title.matchAll(/ /g)].map((m) => m.index);
+  if (!spaces.length) return [title];
+  const cut = spaces.reduce((a, b) => (Math.abs(b - title.length / 2) < Math.abs(a - title.length / 2) ? b : a));
+  return [title.slice(0, cut), title.slice(cut + 1)];
+}
+
 /** Round, human ticks covering [lo, hi]. */
 export function ticks(lo, hi, count = 5) {
   if (!(hi > lo)) return [lo];
@@ -42,7 +52,9 @@ export class Chart {
     const { width = 380, height = 230, title = '', x, y, margin, axes = true, fontSize = 12 } = opts;
     this.w = width;
     this.h = height;
-    this.m = { l: 52, r: 12, t: title ? 24 : 10, b: 40, ...margin };
+    // A title wider than the chart (a narrow slide column) takes two lines.
+    const lines = titleLines(title, width, fontSize);
+    this.m = { l: 52, r: 12, t: title ? 24 + (lines.length - 1) * (fontSize + 2) : 10, b: 40, ...margin };
     this.x = x;
     this.y = y;
     this.svg = el('svg', {
@@ -50,9 +62,9 @@ export class Chart {
       'font-family': 'system-ui, sans-serif', 'font-size': fontSize, role: 'img', 'aria-label': title,
     });
     el('rect', { x: 0, y: 0, width, height, fill: '#fff' }, this.svg);
-    if (title) {
-      el('text', { x: width / 2, y: fontSize + 4, 'text-anchor': 'middle', 'font-weight': 600 }, this.svg).textContent = title;
-    }
+    lines.forEach((line, i) => {
+      el('text', { x: width / 2, y: fontSize + 4 + i * (fontSize + 2), 'text-anchor': 'middle', 'font-weight': 600 }, this.svg).textContent = line;
+    });
     if (axes) this.axes();
     this.plot = el('g', {}, this.svg);
   }

@@ -4,8 +4,9 @@
 // them back when it ends, so everything stays interactive and in one place.
 // `N` opens the speaker notes in a second window (www/notes.js).
 import { explain, TEXT } from './explain.js';
-import { PRESETS, withPatch } from './store.js';
+import { DEFAULTS, GROUPS, PRESETS, copyState, withPatch } from './store.js';
 import { createNotesLink } from './notes.js';
+import { qrSvg } from './qr.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -31,9 +32,39 @@ export const SLIDES = [
   { id: 'control-maps', figs: ['fig-cc-value', 'fig-cc-action'], text: 'controlMaps', preset: 'cc-pendulum', live: 'control', play: 'control' },
 ];
 
+/** What a view has reached rather than what it is set to: kept as it is. */
+const PROGRESS = new Set(['iteration', 'kept', 'done']);
+
+/** A slide's own settings: the page's defaults with its preset, the same
+ * forwards, backwards and from its link; the continuous-control run only
+ * where the preset sets one (that run is costly to redo). */
+export function slideState(slide) {
+  const s = withPatch(DEFAULTS, PRESETS[slide.preset] ?? {});
+  const own = { alpha: s.alpha, eta: s.eta };
+  for (const g of GROUPS) if (g !== 'control' || PRESETS[slide.preset]?.control) own[g] = s[g];
+  return own;
+}
+
+/** The part of `settings` that differs from state `s` (progress fields left out). */
+function changes(s, settings) {
+  const patch = {};
+  for (const [k, v] of Object.entries(settings)) {
+    if (!GROUPS.includes(k)) {
+      if (s[k] !== v) patch[k] = v;
+      continue;
+    }
+    const g = {};
+    for (const [f, x] of Object.entries(v)) if (!PROGRESS.has(f) && JSON.stringify(s[k][f]) !== JSON.stringify(x)) g[f] = x;
+    if (Object.keys(g).length) patch[k] = g;
+  }
+  return patch;
+}
+
 export function createPresenter(ctx, panels) {
   const { state, store } = ctx;
   let current = null;
+  let qrLink = null; // the link the QR code shows; null: hidden
+  let home = null; // the page's own state, restored when the slides end
   const borrowed = []; // [figure, its home parent, the node after it]
   let live = {};
 
@@ -82,24 +113,50 @@ export function createPresenter(ctx, panels) {
     progress();
   }
 
+  /** The QR code of the slide's link (key Q), redrawn when the link changes. */
+  function qr() {
+    const box = $('slide-qr');
+    box.hidden = qrLink === null;
+    if (qrLink === null || qrLink === location.href) return;
+    qrLink = location.href;
+    let code = null;
+    try {
+      code = ctx.api.qr(qrLink);
+    } catch (e) {
+      $('qr-code').replaceChildren();
+      $('qr-link').textContent = `This slide's link (${qrLink.length} characters) is too long for a QR code: ${e.message ?? e}`;
+      return;
+    }
+    const px = Math.floor(Math.min(innerHeight * 0.7, innerWidth * 0.6));
+    const svg = qrSvg(code, px);
+    svg.setAttribute('aria-label', `QR code of this slide's link`);
+    $('qr-code').replaceChildren(svg);
+    $('qr-link').textContent = qrLink;
+  }
+
   function text(l = live) {
     live = l;
     if (!current) return;
+    qr();
     const which = current.live ? live[current.live] : ['fig4', 'grid', 'compare'].includes(current.text) ? live.grid : live.bandit;
     explain($('slide-text'), current.text, state, which ?? { alpha: state.alpha, eta: current.live ? NaN : state.eta });
     $('slide-title').textContent = $('slide-text').querySelector('h3')?.textContent ?? '';
     const i = SLIDES.indexOf(current);
     const after = SLIDES[i + 1];
     // The next slide's title with its preset applied (as it will read).
-    const next = after && TEXT[after.text]?.(withPatch(state, PRESETS[after.preset] ?? {}), { alpha: state.alpha, eta: state.eta }).title;
+    const afterState = after && withPatch(state, slideState(after));
+    const next = after && TEXT[after.text]?.(afterState, { alpha: afterState.alpha, eta: afterState.eta }).title;
     notes.tell({ id: current.id, index: i, count: SLIDES.length, title: $('slide-title').textContent, next: next ?? '' });
   }
 
-  function show(id) {
+  /** Shows slide `id`; with `own`, in its own settings (a link's state is kept). */
+  function show(id, { own = true } = {}) {
     const i = Math.max(0, SLIDES.findIndex((s) => s.id === id));
     const slide = SLIDES[i];
     giveBack();
+    if (!current) home = copyState(state);
     current = slide;
+    if (own) ctx.applyState(changes(state, slideState(slide)));
     document.body.classList.add('present');
     $('stage').hidden = false;
     $('slide-count').textContent = `${i + 1} / ${SLIDES.length}`;
@@ -126,9 +183,13 @@ export function createPresenter(ctx, panels) {
       clearInterval(ticker);
       panels.grid.showLast(false);
       current = null;
+      qrLink = null;
+      qr();
       document.body.classList.remove('present');
       $('stage').hidden = true;
       store.update({ slide: '' });
+      if (home) ctx.applyState(changes(state, Object.fromEntries(['alpha', 'eta', ...GROUPS].map((k) => [k, home[k]]))));
+      home = null;
     },
     next(d) {
       const i = SLIDES.findIndex((s) => s.id === current.id) + d;
@@ -136,7 +197,7 @@ export function createPresenter(ctx, panels) {
     },
     /** The slide in the state (a link, or the hash changed). */
     fromState() {
-      if (state.slide && state.slide !== current?.id) show(state.slide);
+      if (state.slide && state.slide !== current?.id) show(state.slide, { own: false });
       else if (!state.slide && current) panel.close();
     },
     /** Presenter keys; true when the key was used. */
@@ -146,6 +207,7 @@ export function createPresenter(ctx, panels) {
       if (k === 'PageUp' || k === 'ArrowLeft') { panel.next(-1); return true; }
       if (k === 'Escape') { panel.close(); return true; }
       if (k === 'n' || k === 'N') { notes.open(); return true; }
+      if (k === 'q' || k === 'Q') { qrLink = qrLink === null ? '' : null; qr(); return true; }
       if (k === '[' || k === ']') { ctx.snapAlpha(k === ']' ? 1 : -1); return true; }
       if (k === ' ') { panels[current.play ?? 'grid'].togglePlay(); return true; }
       if (k === 'ArrowUp' || k === 'ArrowDown') { ctx.snapAlpha(k === 'ArrowUp' ? 1 : -1); return true; }

@@ -6,6 +6,8 @@ import fs from 'node:fs';
 import path from 'node:path';
 import os from 'node:os';
 import { ROOT, collectProblems, distHtml, launch, serve } from './static-server.mjs';
+import jsQR from 'jsqr';
+import { PNG } from 'pngjs';
 
 const SHOTS = path.join(ROOT, 'test-output', 'screenshots');
 
@@ -326,6 +328,143 @@ test('? opens the list of keys, on the page and in presenter mode, and Esc close
   assert.equal(await p.evaluate(() => window.eppo.state.slide), 'fig1', 'Esc closed the list, not the slides');
   await p.keyboard.press('Escape');
   assert.equal(await p.evaluate(() => window.eppo.state.slide), '');
+  await p.close();
+});
+
+test('each slide shows its own settings forwards, backwards and by its link, and Esc gives the page its own state back', async () => {
+  const p = await open(`${base}/index.html`);
+  await set(p, 'alpha-number', '0.37');
+  await set(p, 'env', 'frozenlake');
+  const page0 = await p.evaluate(() => ({ alpha: window.eppo.state.alpha, env: window.eppo.state.grid.env }));
+  assert.deepEqual(page0, { alpha: 0.37, env: 'frozenlake' });
+  const seen = async (id) => {
+    await p.waitForFunction((s) => window.eppo.state.slide === s && document.getElementById('slide-title').textContent, id, { timeout: 30000 });
+    return p.evaluate(() => ({
+      title: document.getElementById('slide-title').textContent, alpha: window.eppo.state.alpha,
+      env: window.eppo.state.grid.env, second: window.eppo.state.compare.alpha, link: location.hash,
+    }));
+  };
+  const step = async (d, id) => { await p.keyboard.press(d > 0 ? 'PageDown' : 'PageUp'); return seen(id); };
+  await p.evaluate(() => window.eppo.panels.presenter.open('weight'));
+  const forwards = { weight: await seen('weight') };
+  for (const id of ['bandit', 'grid', 'compare', 'control']) forwards[id] = await step(1, id);
+  // The pendulum preset sets α = 1; back again, every slide reads as it did.
+  for (const id of ['compare', 'grid', 'bandit', 'weight']) {
+    const back = await step(-1, id);
+    const { link: _l, ...a } = back, { link: _f, ...b } = forwards[id];
+    assert.deepEqual(a, b, `${id} backwards`);
+  }
+  // None of them is the page's α or environment.
+  assert.notEqual(forwards.compare.alpha, 0.37);
+  assert.notEqual(forwards.grid.env, 'frozenlake');
+  // A slide's link shows what the deck shows.
+  const q = await open(`${base}/index.html${forwards.compare.link}`);
+  await q.waitForFunction(() => window.eppo.state.slide === 'compare' && document.getElementById('slide-title').textContent, null, { timeout: 30000 });
+  assert.equal(await q.textContent('#slide-title'), forwards.compare.title);
+  await q.close();
+  await p.keyboard.press('Escape');
+  await p.waitForFunction(() => window.eppo.state.slide === '', null, { timeout: 10000 });
+  assert.deepEqual(await p.evaluate(() => ({ alpha: window.eppo.state.alpha, env: window.eppo.state.grid.env })), page0);
+  assert.equal(await p.$eval('#alpha-number', (el) => el.value), '0.37');
+  assert.equal(await p.$eval('#env', (el) => el.value), 'frozenlake');
+  await p.close();
+});
+
+/** WCAG contrast of each selector's text against the first opaque background behind it (min over matches). */
+async function contrasts(p, selectors) {
+  return p.evaluate((sels) => {
+    const rgb = (c) => (c.match(/[\d.]+/g) ?? []).map(Number);
+    const lum = ([r, g, b]) => {
+      const f = (v) => { v /= 255; return v <= 0.03928 ? v / 12.92 : ((v + 0.055) / 1.055) ** 2.4; };
+      return 0.2126 * f(r) + 0.7152 * f(g) + 0.0722 * f(b);
+    };
+    const behind = (el) => {
+      for (let e = el; e; e = e.parentElement) {
+        const c = rgb(getComputedStyle(e).backgroundColor);
+        if (c.length === 3 || (c.length === 4 && c[3] > 0.9)) return c.slice(0, 3);
+      }
+      return rgb(getComputedStyle(document.documentElement).backgroundColor).slice(0, 3);
+    };
+    const out = {};
+    for (const sel of sels) {
+      let worst = Infinity;
+      for (const el of document.querySelectorAll(sel)) {
+        if (!el.getClientRects().length || !el.textContent.trim()) continue;
+        const a = lum(rgb(getComputedStyle(el).color)), b = lum(behind(el));
+        worst = Math.min(worst, (Math.max(a, b) + 0.05) / (Math.min(a, b) + 0.05));
+      }
+      out[sel] = worst;
+    }
+    return out;
+  }, selectors);
+}
+
+test('the dark theme follows the system: dark chrome with readable text, light charts, and light slides', async () => {
+  const p = await browser.newPage({ viewport: { width: 1400, height: 1000 }, colorScheme: 'dark' });
+  collectProblems(p, problems);
+  await p.goto(`${base}/index.html`);
+  await p.waitForFunction(() => window.eppo && document.querySelector('#fig-bandit-later svg'), null, { timeout: 20000 });
+  const bg = await p.evaluate(() => getComputedStyle(document.body).backgroundColor);
+  assert.equal(bg, 'rgb(18, 18, 18)');
+  const c = await contrasts(p, ['h1', 'h2', 'section label', '.hint', 'output', 'button', 'figcaption', '#status', '.explain p', 'footer']);
+  for (const [sel, ratio] of Object.entries(c)) assert.ok(ratio >= 4.5, `${sel}: ${ratio.toFixed(2)}:1`);
+  // Charts keep their light card, so their colours mean what they mean in print.
+  assert.equal(await p.$eval('#fig-bandit-later svg rect', (r) => r.getAttribute('fill')), '#fff');
+  await p.screenshot({ path: path.join(SHOTS, 'page-dark.png') });
+  figures.push(`dark theme, lowest text contrast: ${Math.min(...Object.values(c)).toFixed(2)}:1`);
+  await p.click('#present');
+  await p.waitForFunction(() => window.eppo.state.slide === 'fig1', null, { timeout: 30000 });
+  assert.equal(await p.evaluate(() => getComputedStyle(document.getElementById('stage')).backgroundColor), 'rgb(255, 255, 255)');
+  const s = await contrasts(p, ['#slide-text p', '#slide-head h2', '#slide-keys']);
+  for (const [sel, ratio] of Object.entries(s)) assert.ok(ratio >= 4.5, `slide ${sel}: ${ratio.toFixed(2)}:1`);
+  await p.close();
+});
+
+/** axe-core's violations on page `p` (injected through the debugger, which the page's CSP does not govern). */
+async function axeViolations(p) {
+  await p.evaluate(fs.readFileSync(path.join(ROOT, 'node_modules/axe-core/axe.min.js'), 'utf8'));
+  return p.evaluate(async () => (await window.axe.run(document, { resultTypes: ['violations'] })).violations
+    .map((v) => `${v.id} (${v.impact}, ${v.nodes.length}×: ${v.nodes.slice(0, 3).map((n) => n.target.join(' ')).join(', ')})`));
+}
+
+test('axe-core finds nothing on the page, in the dark theme, on a slide and on a phone', async () => {
+  const places = [
+    ['page', { viewport: { width: 1400, height: 1000 } }, ''],
+    ['dark page', { viewport: { width: 1400, height: 1000 }, colorScheme: 'dark' }, ''],
+    ['slide', { viewport: { width: 1920, height: 1080 } }, '#slide=fig4-chain'],
+    ['phone', { viewport: { width: 390, height: 844 }, isMobile: true, hasTouch: true }, ''],
+  ];
+  for (const [name, options, hash] of places) {
+    const p = await browser.newPage(options);
+    collectProblems(p, problems);
+    await p.goto(`${base}/index.html${hash}`);
+    await p.waitForFunction(() => window.eppo && document.querySelector('#fig-bandit-later svg'), null, { timeout: 20000 });
+    if (hash) await p.waitForFunction(() => document.getElementById('slide-figs').dataset.waiting === 'false', null, { timeout: 60000 });
+    await frames(p);
+    assert.deepEqual(await axeViolations(p), [], name);
+    await p.close();
+  }
+});
+
+test('Q on a slide shows a QR code that reads back as the slide\'s link, and follows the slides', async () => {
+  const p = await open(`${base}/index.html#slide=weight`, { width: 1280, height: 720 });
+  await p.waitForFunction(() => document.getElementById('slide-title').textContent, null, { timeout: 30000 });
+  const read = async () => {
+    const png = PNG.sync.read(await p.locator('#qr-code svg').screenshot());
+    return jsQR(new Uint8ClampedArray(png.data), png.width, png.height)?.data;
+  };
+  await p.keyboard.press('q');
+  assert.equal(await p.$eval('#slide-qr', (f) => f.hidden), false);
+  assert.equal(await read(), p.url());
+  assert.equal(await p.textContent('#qr-link'), p.url());
+  await p.screenshot({ path: path.join(SHOTS, 'slide-qr-1280x720.png') });
+  await p.keyboard.press('PageDown');
+  await p.waitForFunction(() => window.eppo.state.slide === 'bandit', null, { timeout: 30000 });
+  await frames(p);
+  assert.match(p.url(), /slide=bandit/);
+  assert.equal(await read(), p.url(), 'the code follows to the next slide');
+  await p.keyboard.press('Q');
+  assert.equal(await p.$eval('#slide-qr', (f) => f.hidden), true);
   await p.close();
 });
 
@@ -710,6 +849,45 @@ test('presenter mode at 1920×1080: every slide renders with chart text ≥ 24 p
   await p.close();
 });
 
+test('slides fit every projector from 1024×768 to 4K: the corner clear of the title and counter, nothing cut, chart text measured', async () => {
+  const slides = await page.evaluate(async () => (await import('./www/presenter.js')).SLIDES.map((s) => s.id));
+  const sizes = [[1024, 768], [1280, 720], [1920, 1080], [3840, 2160]];
+  const smallest = [];
+  for (const [width, height] of sizes) {
+    const p = await open(`${base}/index.html#slide=${slides[0]}`, { width, height });
+    let least = Infinity;
+    for (let i = 0; i < slides.length; i++) {
+      if (i > 0) await p.keyboard.press('PageDown');
+      await p.waitForFunction((id) => document.getElementById('slide-figs').dataset.slide === id && document.getElementById('slide-figs').dataset.waiting === 'false'
+        && !window.eppo.panels.grid.busy() && !window.eppo.panels.regret.running() && !window.eppo.panels.compare.busy() && !window.eppo.panels.control.busy(), slides[i], { timeout: 120000 });
+      await frames(p);
+      const g = await p.evaluate(() => {
+        const box = (id) => document.getElementById(id).getBoundingClientRect();
+        const meet = (a, b) => a.left < b.right && b.left < a.right && a.top < b.bottom && b.top < a.bottom;
+        const text = document.getElementById('slide-text');
+        const stage = box('stage');
+        const out = (r) => r.left < stage.left - 1 || r.right > stage.right + 1 || r.top < stage.top - 1 || r.bottom > stage.bottom + 1;
+        return {
+          overlap: meet(box('overlay'), box('slide-title')) || meet(box('overlay'), box('slide-count')),
+          textCut: text.scrollHeight - text.clientHeight,
+          formulaCut: Math.max(0, ...[...text.querySelectorAll('.rule, math')].map((m) => m.scrollWidth - m.clientWidth)),
+          figureOut: [...document.querySelectorAll('#slide-figs svg')].filter((svg) => svg.getClientRects().length && out(svg.getBoundingClientRect())).length,
+        };
+      });
+      const where = `${slides[i]} at ${width}×${height}`;
+      assert.equal(g.overlap, false, `${where}: the α/η corner covers the title or counter`);
+      assert.ok(g.textCut <= 1, `${where}: the explanation is cut by ${g.textCut} px`);
+      assert.ok(g.formulaCut <= 1, `${where}: a formula is cut by ${g.formulaCut} px`);
+      assert.equal(g.figureOut, 0, `${where}: a chart reaches past the stage`);
+      least = Math.min(least, await minTextPx(p, '#slide-figs'));
+      if (slides[i] === 'fig4-chain' || slides[i] === 'compare') await p.screenshot({ path: path.join(SHOTS, `slide-${slides[i]}-${width}x${height}.png`) });
+    }
+    smallest.push(`${width}×${height} ${least.toFixed(1)} px (${((100 * least) / height).toFixed(2)}% of the height)`);
+    await p.close();
+  }
+  figures.push(`smallest chart text over the slides: ${smallest.join(', ')}`);
+});
+
 test('speaker notes: N opens a second window that follows the slides, with the next title and a clock', async () => {
   const p = await open(`${base}/index.html#slide=fig2`, { width: 1920, height: 1080 });
   await p.waitForFunction(() => document.getElementById('slide-title').textContent.startsWith('Fig. 2'), null, { timeout: 30000 });
@@ -895,13 +1073,20 @@ test('the notes window builds its page under Trusted Types (require-trusted-type
   await p.close();
 });
 
-test('390 px phone: no horizontal overflow, header at most 20% of the screen', async () => {
+test('390 px phone: no horizontal overflow, header at most 20% of the screen, no control under 24 px', async () => {
   const p = await open(`${base}/index.html`, { width: 390, height: 844 });
   const m = await p.evaluate(() => ({ sw: document.documentElement.scrollWidth, header: document.querySelector('header').getBoundingClientRect().height }));
   figures.push(`390×844: page ${m.sw} px wide, header ${m.header.toFixed(0)} px (${((100 * m.header) / 844).toFixed(0)}%)`);
   assert.ok(m.sw <= 390, `page is ${m.sw} px wide`);
   assert.ok(m.header <= 0.2 * 844, `header ${m.header} px`);
   await p.screenshot({ path: path.join(SHOTS, 'phone-390.png') });
+  // Every control a finger may need is at least 24 × 24 px (WCAG 2.5.8).
+  const small = await p.evaluate(() => [...document.querySelectorAll('button, input, select, summary, a[href]')]
+    .filter((e) => e.getClientRects().length && getComputedStyle(e).visibility !== 'hidden' && !e.closest('[hidden], dialog:not([open])'))
+    .map((e) => [e.id || e.textContent.trim().slice(0, 20) || e.type, e.getBoundingClientRect()])
+    .filter(([, r]) => r.width < 24 || r.height < 24)
+    .map(([n, r]) => `${n} ${r.width.toFixed(0)}×${r.height.toFixed(0)}`));
+  assert.deepEqual(small, [], 'controls under 24 px');
   await p.close();
 });
 

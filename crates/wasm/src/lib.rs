@@ -163,6 +163,31 @@ pub fn random_seed() -> u32 {
     eppo::numerics::random::os_seed() as u32
 }
 
+/// A QR code of `text`, error correction M.
+#[derive(Serialize)]
+struct Qr {
+    /// Modules per side (quiet zone not included).
+    size: usize,
+    /// Row-major, 1 = dark.
+    modules: Vec<u8>,
+}
+
+/// `text` (a link) → `{size, modules}`, its QR code (ISO/IEC 18004, level M).
+#[wasm_bindgen]
+pub fn qr(text: &str) -> Result<JsValue, JsError> {
+    let code = qrcode::QrCode::with_error_correction_level(text, qrcode::EcLevel::M)
+        .map_err(|e| JsError::new(&format!("qr: no QR code holds this text: {e}")))?;
+    let modules = code
+        .to_colors()
+        .iter()
+        .map(|&c| u8::from(c == qrcode::Color::Dark))
+        .collect();
+    to_js(&Qr {
+        size: code.width(),
+        modules,
+    })
+}
+
 /// `{arms, seed}` → `arms` values `Q(a) ~ N(0, 1)` (stream 0 of the seed).
 #[wasm_bindgen(js_name = armValues)]
 pub fn arm_values(settings: JsValue) -> Result<Vec<f64>, JsError> {
