@@ -662,3 +662,36 @@ fn fa_run_optimum_is_the_reports_certificate() {
     let pend = with(&cheap("pendulum"), "features", 10.into());
     assert!(wasm::FaRun::new(pend).unwrap().optimum().unwrap().is_null());
 }
+
+/// A slide's link becomes a QR code: a square of 17 + 4v modules (version v)
+/// with the three finder patterns of ISO/IEC 18004 in its corners; a text no
+/// version holds is refused with a message.
+#[wasm_bindgen_test]
+fn qr_codes_have_the_standards_shape_and_refuse_what_no_version_holds() {
+    let link = "http://192.168.1.20:8000/index.html#v=2&slide=fig4-chain&alpha=0.5";
+    let code = wasm::qr(link).unwrap();
+    let size = get(&code, "size").as_f64().unwrap() as usize;
+    let modules: Vec<u8> = js_sys::Uint8Array::new(&get(&code, "modules")).to_vec();
+    assert!(size >= 21 && (size - 17).is_multiple_of(4), "size {size}");
+    assert_eq!(modules.len(), size * size);
+    assert!(modules.iter().all(|&m| m <= 1));
+    let dark = |x: usize, y: usize| modules[y * size + x] == 1;
+    for (x0, y0) in [(0, 0), (size - 7, 0), (0, size - 7)] {
+        for y in 0..7 {
+            for x in 0..7 {
+                // A dark ring, a light ring, a dark 3×3 core.
+                let ring = x == 0 || x == 6 || y == 0 || y == 6;
+                let core = (2..=4).contains(&x) && (2..=4).contains(&y);
+                assert_eq!(
+                    dark(x0 + x, y0 + y),
+                    ring || core,
+                    "finder at ({x0}, {y0}): ({x}, {y})"
+                );
+            }
+        }
+    }
+    let long = "x".repeat(3000);
+    let msg = message(wasm::qr(&long).unwrap_err());
+    assert!(msg.starts_with("qr: no QR code holds this text"), "{msg}");
+    readable("qr", &msg);
+}
