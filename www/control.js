@@ -92,13 +92,36 @@ export function createControl(ctx) {
     $('cc-features').disabled = state.control.task !== 'pendulum';
   }
 
+  // On a slide, Space at the end replays the computed run from iteration 0,
+  // one iteration per REPLAY_MS (the worker's play shows them all at once).
+  const REPLAY_MS = 150;
+  let replaying = 0;
   /** The settings changed: a new run, replayed to iteration `n`. */
   function restart(n) {
+    clearInterval(replaying);
+    replaying = 0;
     run.restart(keyOf(settings()), n);
     draw();
   }
 
   panel.togglePlay = () => {
+    if (replaying) {
+      clearInterval(replaying);
+      replaying = 0;
+      return;
+    }
+    if (run.shown() >= iterations() && ctx.presenting?.().startsWith('control')) {
+      run.rewind();
+      draw();
+      replaying = setInterval(() => {
+        if (!run.step()) {
+          clearInterval(replaying);
+          replaying = 0;
+        }
+        draw();
+      }, REPLAY_MS);
+      return;
+    }
     if (!run.playing && run.shown() >= iterations()) {
       ctx.setStatus(`Continuous control: at the last iteration (${iterations()}); raise the iteration count to go on, or Reset.`);
       return;
@@ -125,6 +148,8 @@ export function createControl(ctx) {
     ctx.setStatus(`Continuous control: cancelled at iteration ${done()}.`);
   };
   panel.busy = () => run.computing() || keptPending > 0;
+  /** The share of the asked-for iterations computed (the slide's progress bar). */
+  panel.progress = () => Math.min(1, run.history.length / Math.max(1, iterations()));
   panel.history = () => run.history.slice(0, run.shown()).map((f) => f.it);
   panel.frame = () => frameAt(run.shown());
   panel.optimum = optimum;

@@ -81,6 +81,7 @@ export function createPresenter(ctx, panels) {
       return total > 0 && done < total ? done / total : null;
     }
     if (current.preset?.startsWith('fig4')) return panels.grid.busy() ? Number($('grid-progress').value) : null;
+    if (current.live === 'control') return panels.control.busy() ? panels.control.progress() : null;
     return null;
   }
   /** The slide's progress bar, while its figure is computed. */

@@ -294,6 +294,19 @@ const minTextPx = (p, sel) => p.$$eval(`${sel} svg text`, (els) => {
   return min;
 });
 
+test('the pendulum slide shows its progress while the run computes, and Space at the end replays the run', async () => {
+  const p = await open('#slide=control', { width: 1280, height: 720 });
+  // The progress bar is on screen while the worker computes the 30 iterations.
+  await p.waitForFunction(() => !document.getElementById('slide-busy').hidden && Number(document.getElementById('slide-progress').value) > 0, null, { timeout: 60000, polling: 50 });
+  await p.waitForFunction(() => !window.eppo.panels.control.busy() && window.eppo.panels.control.history().length === 30, null, { timeout: 180000 });
+  await p.waitForFunction(() => document.getElementById('slide-busy').hidden, null, { timeout: 5000 });
+  await p.keyboard.press(' ');
+  // From iteration 0 again, and on to the end.
+  await p.waitForFunction(() => window.eppo.panels.control.history().length < 5, null, { timeout: 5000, polling: 20 });
+  await p.waitForFunction(() => window.eppo.panels.control.history().length === 30, null, { timeout: 60000 });
+  await p.close();
+});
+
 test('presenter slide at 1920×1080 and the 390 px phone', async () => {
   const p = await open('#slide=control', { width: 1920, height: 1080 });
   await p.waitForFunction(() => document.getElementById('slide-figs').dataset.slide === 'control' && document.getElementById('slide-figs').dataset.waiting === 'false', null, { timeout: 30000 });
