@@ -96,28 +96,27 @@ export function createControl(ctx) {
   // one iteration per REPLAY_MS (the worker's play shows them all at once).
   const REPLAY_MS = 150;
   let replaying = 0;
-  /** The settings changed: a new run, replayed to iteration `n`. */
-  function restart(n) {
+  function stopReplay() {
     clearInterval(replaying);
     replaying = 0;
+  }
+  /** The settings changed: a new run, replayed to iteration `n`. */
+  function restart(n) {
+    stopReplay();
     run.restart(keyOf(settings()), n);
     draw();
   }
 
   panel.togglePlay = () => {
     if (replaying) {
-      clearInterval(replaying);
-      replaying = 0;
+      stopReplay();
       return;
     }
     if (run.shown() >= iterations() && ctx.presenting?.().startsWith('control')) {
       run.rewind();
       draw();
       replaying = setInterval(() => {
-        if (!run.step()) {
-          clearInterval(replaying);
-          replaying = 0;
-        }
+        if (!run.step()) stopReplay();
         draw();
       }, REPLAY_MS);
       return;

@@ -260,9 +260,7 @@ async function main() {
   };
   /** A paper preset: its settings, and whatever it needs computed. */
   ctx.preset = (name, { scroll = true } = {}) => {
-    store.update(PRESETS[name]);
-    syncGlobal();
-    for (const p of [...order, panels.compare]) p.sync?.();
+    ctx.applyState(PRESETS[name]);
     if (name.startsWith('cc-')) panels.control.preset();
     const regret = ['fig2', 'fig2-baselines', 'sutton-barto'].includes(name);
     if (regret && !panels.regret.running()) panels.regret.run();

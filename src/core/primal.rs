@@ -639,7 +639,12 @@ impl Solver<'_, '_> {
         let slack = 1e-14 * mag;
         self.nu = fastmath::max(self.nu, 2.0 * max_abs(&step.y));
         let nu = self.nu;
-        let merit0 = phi0 - nu * self.constraint().iter().map(|v| v.abs()).sum::<f64>();
+        // ‖h‖₁ costs a pass over the samples: only the merit test needs it.
+        let merit0 = if merit {
+            phi0 - nu * self.constraint().iter().map(|v| v.abs()).sum::<f64>()
+        } else {
+            0.0
+        };
         let mut t = t_max;
         let mut trial = self.r.clone();
         for _ in 0..if merit { MERIT_HALVINGS } else { 60 } {
