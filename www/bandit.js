@@ -1,6 +1,6 @@
 // Bandit view (paper Fig. 1): the paper's α rows as small multiples, Q, the
 // first iterations and a later one at the current α, and the weight f*′.
-import { Chart, figure, fmt, PALETTE, svgEl } from './plot.js';
+import { Chart, chartBox, figure, fixedBox, fmt, PALETTE, svgEl } from './plot.js';
 import { weight, weightEdge } from './explain.js';
 import { FIGURES } from './store.js';
 import { check } from './url.js';
@@ -99,29 +99,34 @@ export function createBandit(ctx) {
   }
   function drawRows(q) {
     // α matters only through the highlighted row, which is moved, not redrawn.
-    const key = JSON.stringify([q, state.eta, state.bandit.iterations]);
+    const [W, rowH] = [1500, 92];
+    // The labels' columns grow with the type where the figure is small on screen.
+    const { fit, font } = fixedBox('fig-bandit-rows', W, 44 + rowH * FIGURES.fig1Alphas.length + 6, $('bandit-rows'));
+    const size = font(28);
+    const top = Math.max(44, size + 16);
+    const H = top + rowH * FIGURES.fig1Alphas.length + 6;
+    const key = JSON.stringify([q, state.eta, state.bandit.iterations, fit]);
     if (key === rowsKey) { markRow(); return; }
     const runs = FIGURES.fig1Alphas.map((a) => fullRun(a, q));
     if (runs.some((r) => !r)) return;
     rowsKey = key;
     const cols = [...FIG1_FIRST, state.bandit.iterations];
-    const [W, top, rowH, left, right] = [1500, 44, 92, 150, 330];
-    const H = top + rowH * FIGURES.fig1Alphas.length + 6;
+    const [left, right] = [150, 330].map((m) => (m * size) / 28);
     const cw = (W - left - right) / cols.length;
-    const c = new Chart({ width: W, height: H, x: { min: 0, max: 1 }, y: { min: 0, max: 1 }, axes: false, margin: { l: 0, r: 0, t: 0, b: 0 } });
-    c.svg.setAttribute('font-size', 28);
+    const c = new Chart({ width: W, height: H, scale: fit, x: { min: 0, max: 1 }, y: { min: 0, max: 1 }, axes: false, margin: { l: 0, r: 0, t: 0, b: 0 } });
+    c.svg.setAttribute('font-size', size);
     c.svg.setAttribute('aria-label', `Fig. 1: the policies of ${FIGURES.fig1Alphas.length} values of α after 1–4 and ${state.bandit.iterations} updates`);
     const g = c.layer();
     const k = q.length;
-    cols.forEach((n, j) => { svgEl('text', { x: left + cw * (j + 0.5), y: 32, 'text-anchor': 'middle', 'font-weight': 600 }, g).textContent = `π${subscript(n)}`; });
-    svgEl('text', { x: W - right + 12, y: 32, 'font-weight': 600 }, g).textContent = `regime at π${subscript(state.bandit.iterations)}`;
+    cols.forEach((n, j) => { svgEl('text', { x: left + cw * (j + 0.5), y: top - 12, 'text-anchor': 'middle', 'font-weight': 600 }, g).textContent = `π${subscript(n)}`; });
+    svgEl('text', { x: W - right + 12, y: top - 12, 'font-weight': 600 }, g).textContent = `regime at π${subscript(state.bandit.iterations)}`;
     // Array.from: q may be a Float64Array, whose map would turn the names into NaN.
     const rowsCsv = [['alpha', 'iteration', ...Array.from(q, (_, i) => `arm ${i}`), 'regime']];
     FIGURES.fig1Alphas.forEach((a, r) => {
       const y0 = top + r * rowH;
       const run = runs[r];
       const ymax = Math.max(...cols.flatMap((n) => run.policies[n]));
-      svgEl('text', { x: left - 14, y: y0 + rowH / 2 + 10, 'text-anchor': 'end', class: 'row-label', 'data-alpha': a }, g).textContent = `α = ${fmt(a)}`;
+      svgEl('text', { x: left - 14, y: y0 + rowH / 2 + 0.36 * size, 'text-anchor': 'end', class: 'row-label', 'data-alpha': a }, g).textContent = `α = ${fmt(a)}`;
       svgEl('rect', { x: 2, y: y0 + 2, width: W - 4, height: rowH - 4, fill: 'none', stroke: PALETTE[1], 'stroke-width': 3, class: 'row-mark', 'data-alpha': a, visibility: 'hidden' }, g);
       cols.forEach((n, j) => {
         const p = run.policies[n];
@@ -138,12 +143,12 @@ export function createBandit(ctx) {
         rowsCsv.push([a, n, ...p, run.regimes[n]]);
       });
       const label = run.regimes[state.bandit.iterations];
-      const t = svgEl('text', { x: W - right + 12, y: y0 + rowH / 2 + 10, class: 'regime' }, g);
+      const t = svgEl('text', { x: W - right + 12, y: y0 + rowH / 2 + 0.36 * size, class: 'regime' }, g);
       const [first, second] = label.split(' (');
       t.textContent = first;
       if (second) {
-        t.setAttribute('y', y0 + rowH / 2 - 6);
-        svgEl('tspan', { x: W - right + 12, dy: 32 }, t).textContent = `(${second}`;
+        t.setAttribute('y', y0 + rowH / 2 - 0.22 * size);
+        svgEl('tspan', { x: W - right + 12, dy: 1.15 * size }, t).textContent = `(${second}`;
       }
       t.dataset.alpha = a;
     });
@@ -160,7 +165,8 @@ export function createBandit(ctx) {
   function drawWeight(q, run) {
     const a = state.alpha;
     const ys = Array.from({ length: 201 }, (_, i) => -4 + i * 0.04);
-    const c = new Chart({ width: 480, height: 300, margin: { r: 130 }, title: `weight f*′(y) at α = ${fmt(a)}`, x: { min: -4, max: 4, label: 'y = (Q(a) − λ)/η' }, y: { min: 0, max: 4, label: 'weight f*′(y)' } });
+    const b = chartBox('fig-weight', 480, 300, box);
+    const c = new Chart({ width: b.w, height: b.h, scale: b.scale, margin: { r: 130 }, title: `weight f*′(y) at α = ${fmt(a)}`, x: { min: -4, max: 4, label: 'y = (Q(a) − λ)/η' }, y: { min: 0, max: 4, label: 'weight f*′(y)' } });
     c.line(ys.map((y) => [y, Math.exp(y)]), { color: '#777', width: 1.5, dash: '5 4' });
     const e = weightEdge(a);
     if (e && e.y >= -4 && e.y <= 4) {
@@ -186,18 +192,22 @@ export function createBandit(ctx) {
 
   let lastQ = '';
   let weightTimer = 0;
+  let rowsTimer = 0;
   panel.render = () => {
     const t0 = performance.now();
     const q = qValues();
     // Off screen, only the numbers (regime, λ) follow; the charts wait.
     const visible = ctx.shows('bandit');
-    if (visible) drawRows(q);
+    // Fig. 1's rows (9 α, ~500 nodes when η moves) in a task of their own, as the weight chart.
+    clearTimeout(rowsTimer);
+    if (visible) rowsTimer = setTimeout(() => drawRows(q), 0);
     const run = fullRun(state.alpha, q);
     if (!run) return;
     panel.lastRun = run;
     const label = run.regimes[state.bandit.iterations];
     $('regime').textContent = label;
     $('regime').dataset.regime = label;
+    ctx.setRegime?.(label);
     if (!visible) {
       const later = document.getElementById('fig-bandit-later');
       if (later) later.dataset.policy = JSON.stringify(run.policies[state.bandit.iterations]);
@@ -205,13 +215,13 @@ export function createBandit(ctx) {
     }
     const k = q.length;
     const qlim = Math.max(1, ...q.map(Math.abs)) * 1.1;
-    const size = { width: 300, height: 200 };
+    const size = (id) => { const b = chartBox(id, 300, 200, box); return { width: b.w, height: b.h, scale: b.scale }; };
     // Q and the uniform π₀ do not depend on α or η: redraw them only when Q changes.
-    const qKey = JSON.stringify(q);
+    const qKey = JSON.stringify([q, size('fig-bandit-q')]);
     const redrawQ = qKey !== lastQ;
     lastQ = qKey;
     const qc = redrawQ && new Chart({
-      ...size, title: 'Q (drag the bars)',
+      ...size('fig-bandit-q'), title: 'Q (drag the bars)',
       x: { min: -0.5, max: k - 0.5, label: 'arm', ticks: k <= 12 ? [...Array(k).keys()] : undefined },
       y: { min: -qlim, max: qlim, label: 'Q' },
     });
@@ -226,13 +236,13 @@ export function createBandit(ctx) {
     shown.forEach((n, j) => {
       const p = run.policies[n];
       const lam = n > 0 ? `, λ = ${fmt(run.lambdas[n - 1])}` : ' (uniform)';
+      const id = j === 5 ? 'fig-bandit-later' : `fig-bandit-pi${n}`;
       const c = new Chart({
-        ...size, title: `π${subscript(n)}${lam}`,
+        ...size(id), title: `π${subscript(n)}${lam}`,
         x: { min: -0.5, max: k - 0.5, label: 'arm', ticks: k <= 12 ? [...Array(k).keys()] : undefined },
         y: { min: 0, max: ymax, label: 'probability' },
       });
       c.bars(p, { color: PALETTE[j === 5 ? 1 : 0] });
-      const id = j === 5 ? 'fig-bandit-later' : `fig-bandit-pi${n}`;
       const f = figure(box, id, `Policy after ${n} iteration${n === 1 ? '' : 's'} — ${run.regimes[n]}`);
       f.show(c.svg, [['arm', 'Q', 'probability'], ...p.map((v, i) => [i, q[i], v])]);
       f.element.dataset.policy = JSON.stringify(p);

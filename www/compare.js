@@ -1,7 +1,7 @@
 // Two α side by side on the same environment, seed and iteration: the grid
 // panel's run (α) next to a second run (α₂) stepped in its own worker
 // (www/stepped-run.js) as far as the grid's is shown.
-import { figure, fmt, svgEl } from './plot.js';
+import { figure, fixedBox, fmt, onStage, svgEl } from './plot.js';
 import { check } from './url.js';
 import { nextFrame } from './dom.js';
 import { JOB } from './protocol.js';
@@ -55,29 +55,51 @@ export function createCompare(ctx, grid) {
     return svg;
   }
 
-  let pair = null; // {view, a, b, right}: the two world charts in one SVG, for `view`
+  let pair = null; // {view, fit, a, b, right}: the two world charts in one SVG, for `view` at scale `fit`
   let shownPair = null; // what the pair shows (for its CSV)
-  function makePair(view) {
-    const [a, b] = [grid.worldChart(), grid.worldChart()];
-    // One SVG holding both worlds, so the pair scales (and exports) together:
-    // side by side, or stacked when that leaves them larger on a 3:2 stage.
-    const [w1, h] = [a.chart.w, a.chart.h];
-    const side = Math.min(3 / (2 * w1 + 20), 2 / h) >= Math.min(3 / w1, 2 / (2 * h + 20));
-    const [W, H] = side ? [2 * w1 + 20, h] : [w1, 2 * h + 20];
-    const svg = svgEl('svg', { xmlns: 'http://www.w3.org/2000/svg', viewBox: `0 0 ${W} ${H}`, width: W, height: H, 'font-family': 'system-ui, sans-serif', 'font-size': 16, role: 'img', 'aria-label': 'two α side by side' });
+  /** The pair's layout: side by side (a phone stacks them), and its scale. */
+  function layout() {
+    const a = grid.worldSize(false), b = grid.worldSize(true);
+    const side = onStage('fig-compare') || innerWidth > 700;
+    const [W, H] = side ? [a.W + 20 + b.W, a.H] : [b.W, 2 * a.H + 20];
+    return { side, W, H, ...fixedBox('fig-compare', W, H, box) };
+  }
+  function makePair(view, { side, W, H, fit, font }) {
+    // One SVG holding both worlds, so the pair scales (and exports) together;
+    // one colour bar, on the right, for both.
+    const [a, b] = [grid.worldChart({ bar: false, fit, font }), grid.worldChart({ bar: true, fit, font })];
+    const svg = svgEl('svg', { xmlns: 'http://www.w3.org/2000/svg', viewBox: `0 0 ${W} ${H}`, width: Math.round(W * fit), height: Math.round(H * fit), 'font-family': 'system-ui, sans-serif', 'font-size': font(16), role: 'img', 'aria-label': 'two α side by side' });
     const left = svgEl('g', {}, svg);
-    const right = svgEl('g', { transform: side ? `translate(${w1 + 20},0)` : `translate(0,${h + 20})` }, svg);
-    for (const c of [a.chart.svg, b.chart.svg]) {
-      c.setAttribute('width', w1);
-      c.setAttribute('height', h);
+    const right = svgEl('g', { transform: side ? `translate(${a.chart.w + 20},0)` : `translate(0,${a.chart.h + 20})` }, svg);
+    for (const c of [a.chart, b.chart]) {
+      c.svg.setAttribute('width', c.w);
+      c.svg.setAttribute('height', c.h);
     }
     left.appendChild(a.chart.svg);
     // The CSV rows are built on export only.
     const rowsFn = () => {
-      const { it1, it2, alpha, alpha2 } = shownPair;
-      return [['state', `V alpha=${alpha}`, `V alpha=${alpha2}`], ...Array.from({ length: view.states }, (_, s) => [s, it1?.values[s] ?? 0, it2?.values[s] ?? ''])];
+      const { it1, it2, alpha, alpha2, differs } = shownPair;
+      return [['state', `V alpha=${alpha}`, `V alpha=${alpha2}`, 'greedy actions differ'],
+        ...Array.from({ length: view.states }, (_, s) => [s, it1?.values[s] ?? 0, it2?.values[s] ?? '', differs.has(s) ? 'yes' : ''])];
     };
-    return { view, a, b, right, svg, rowsFn };
+    return { view, fit, a, b, right, svg, rowsFn };
+  }
+
+  /** The states (not holes, goals, cliffs or walls) whose greedy actions under the two policies share none. */
+  function differing(view, chart, p1, p2) {
+    const k = view.actions;
+    const best = (p, s) => {
+      const row = p.slice(s * k, (s + 1) * k);
+      const top = Math.max(...row);
+      return row.map((x, a) => (x >= top - 1e-9 ? a : -1)).filter((a) => a >= 0);
+    };
+    const out = [];
+    for (let s = 0; s < view.states; s++) {
+      if (!chart.occupied(s)) continue;
+      const b2 = new Set(best(p2, s));
+      if (!best(p1, s).some((a) => b2.has(a))) out.push(s);
+    }
+    return out;
   }
 
   function draw() {
@@ -86,25 +108,35 @@ export function createCompare(ctx, grid) {
     const n = grid.shown();
     const done = Math.min(history().length, n);
     const error = run.error;
-    const k = JSON.stringify([grid.key(), run.key, n, done, error, state.alpha, state.compare.alpha, state.grid.env, state.grid.seed]);
+    const shape = layout();
+    const k = JSON.stringify([grid.key(), run.key, n, done, error, state.alpha, state.compare.alpha, state.grid.env, state.grid.seed, shape]);
     if (k === drawn) return;
     drawn = k;
     panel.draws++;
     const [alpha, alpha2] = [state.alpha, state.compare.alpha];
     const it1 = grid.last();
     const it2 = done === n && !error ? history()[n - 1] ?? null : null;
-    shownPair = { it1, it2, alpha, alpha2 };
-    const fresh = pair?.view !== view;
-    if (fresh) pair = makePair(view);
-    pair.a.update(it1, `α = ${fmt(alpha)}, iteration ${n}`);
+    const fresh = pair?.view !== view || pair.fit !== shape.fit;
+    if (fresh) pair = makePair(view, shape);
+    // One colour scale for both: equal colours are equal values.
+    const occupiedValues = (it) => (it ? it.values.filter((_, s) => pair.a.occupied(s)) : [0]);
+    const both = [...occupiedValues(it1), ...(it2 ? occupiedValues(it2) : [])];
+    const range = { lo: Math.min(...both), hi: Math.max(...both) };
+    const differs = it1 && it2 ? differing(view, pair.a, it1.policy, it2.policy) : [];
+    shownPair = { it1, it2, alpha, alpha2, differs: new Set(differs) };
+    pair.a.update(it1, `α = ${fmt(alpha)}, iteration ${n}`, range);
+    pair.a.mark(differs);
     if (error) {
-      const { w, h } = pair.a.chart;
+      const { w, h } = pair.b.chart;
       pair.right.replaceChildren(failedChart(w, h, `α₂ = ${fmt(alpha2)}: ${error}`));
     } else {
-      pair.b.update(it2, done === n ? `α = ${fmt(alpha2)}, iteration ${n}` : `α = ${fmt(alpha2)}: computing ${done}/${n}…`);
+      pair.b.update(it2, done === n ? `α = ${fmt(alpha2)}, iteration ${n}` : `α = ${fmt(alpha2)}: computing ${done}/${n}…`, range);
+      pair.b.mark(differs);
       if (pair.b.chart.svg.parentNode !== pair.right) pair.right.replaceChildren(pair.b.chart.svg);
     }
-    const f = figure(box, 'fig-compare', `Left α = ${fmt(alpha)}, right α = ${fmt(alpha2)}: same ${state.grid.env}, seed ${state.grid.seed}, iteration ${n}; each with its own colour bar.`);
+    const which = it2 ? `; dashed frames: the ${differs.length} cell${differs.length === 1 ? '' : 's'} whose greedy action differs` : '';
+    const f = figure(box, 'fig-compare', `Left α = ${fmt(alpha)}, right α = ${fmt(alpha2)}: same ${state.grid.env}, seed ${state.grid.seed}, iteration ${n}; one colour scale for both (the bar on the right)${which}.`);
+    f.element.dataset.differs = JSON.stringify(differs);
     if (fresh) f.show(pair.svg, pair.rowsFn);
     ctx.emit?.('compare-drawn');
   }
@@ -129,6 +161,8 @@ export function createCompare(ctx, grid) {
   panel.busy = () => !run.failed && history().length < grid.shown();
   /** Why the second run failed ('' when it did not). */
   panel.error = () => run.error;
+  /** The second run's iterations. */
+  panel.history = history;
   panel.sync = () => { $('alpha2').value = state.compare.alpha; };
   panel.sync();
   return panel;

@@ -7,7 +7,7 @@
 // pendulum the heat maps of V^w and of the mean action over (θ, θ̇), and the
 // mean policy's rollout, animated with requestAnimationFrame; on the pendulum
 // the mean policy's score on gymnasium's Pendulum-v1 protocol.
-import { Chart, figure, fmt, PALETTE, svgEl, colorBar, heat } from './plot.js';
+import { Chart, chartBox, figure, fmt, PALETTE, svgEl, colorBar, heat, stageScale } from './plot.js';
 import { CC_TASKS, PENDULUM } from './store.js';
 import { check } from './url.js';
 import { createJobs } from './jobs.js';
@@ -240,15 +240,17 @@ export function createControl(ctx) {
   // ---- drawing ----
 
   /** On the presenter's control slides the charts take the stage's shape
-   * (two side by side): a viewBox of (box size / scale) puts 12-unit text at
-   * 2.2% of the screen's height (24 px at 1080p, 16 px at 720p). */
+   * (two side by side, or stacked on a 4:3 screen): a viewBox of (box size /
+   * scale) puts 12-unit text at 2.25% of the screen's height. */
   function stageBox() {
     if (!document.body.classList.contains('present') || !ctx.presenting?.().startsWith('control')) return null;
     const stage = $('slide-figs');
     if (!(stage.clientWidth > 0)) return null;
-    const scale = Math.max(1, (0.0225 * innerHeight) / 12);
-    const w = Math.round((stage.clientWidth - 16) / 2 / scale), h = Math.round(stage.clientHeight / scale) - 4;
-    return w >= 150 && h >= 150 ? { w, h } : null; // a stage not laid out yet: the page's sizes
+    const scale = stageScale();
+    const stacked = getComputedStyle(stage).flexDirection === 'column';
+    const w = Math.round((stage.clientWidth - (stacked ? 0 : 16)) / (stacked ? 1 : 2) / scale);
+    const h = Math.round((stage.clientHeight - (stacked ? 16 : 0)) / (stacked ? 2 : 1) / scale) - 4;
+    return w >= 150 && h >= 150 ? { w, h, scale } : null; // a stage not laid out yet: the page's sizes
   }
 
   /** A legend under the plot (never over data): rows of [name, colour, dash]. */
@@ -302,12 +304,12 @@ export function createControl(ctx) {
     const bad = [];
     h.forEach((it, j) => { if (policyKept(it)) bad.push(j + 1); });
     if (bad.length) entries.push(['× not converged (policy kept)', UNCONVERGED]);
-    const W = size?.w ?? 620;
+    const { w: W, scale } = size ?? chartBox('fig-cc-curve', 620, 0, box);
     const rows = legendRows(entries, W);
     const H = size?.h ?? 300 + 16 * rows;
     const title = lqr ? 'Exact J / J* per iteration (log scale)' : 'Batch average reward per iteration';
     const c = new Chart({
-      width: W, height: H, title, margin: { b: 50 + 16 * rows, l: 58, r: 14 },
+      width: W, height: H, scale, title, margin: { b: 50 + 16 * rows, l: 58, r: 14 },
       x: { min: 0, max: n, label: 'iteration' },
       y: lqr ? { min: 0, max: hi + pad, label: 'J / J*', ticks: decades(hi + pad), tickFormat: (t) => fmt(10 ** t) }
         : { min: lo - pad, max: hi + pad, label: 'average reward' },
@@ -367,9 +369,10 @@ export function createControl(ctx) {
     const lo = Math.min(...vals, 0), hi = Math.max(...vals, 0);
     const pad = (hi - lo) * 0.08 || 0.5;
     const entries = kStar.flatMap((k, e) => [[`K${kStar.length > 1 ? `[${e + 1}]` : ''} (this run)`, PALETTE[e]], [`K*${kStar.length > 1 ? `[${e + 1}]` : ''} = ${fmt(k, 4)}`, PALETTE[e], '6 4']]);
-    const rows = legendRows(entries, 620);
+    const { w: W, scale } = chartBox('fig-cc-gain', 620, 0, box);
+    const rows = legendRows(entries, W);
     const H = 280 + 16 * rows;
-    const c = new Chart({ width: 620, height: H, title: 'Gain K per iteration against K*', margin: { b: 50 + 16 * rows, l: 58 },
+    const c = new Chart({ width: W, height: H, scale, title: 'Gain K per iteration against K*', margin: { b: 50 + 16 * rows, l: 58 },
       x: { min: 0, max: state.control.iterations, label: 'iteration' }, y: { min: lo - pad, max: hi + pad, label: 'gain' } });
     kStar.forEach((k, e) => {
       c.hline(k, { color: PALETTE[e] });
@@ -394,10 +397,11 @@ export function createControl(ctx) {
     const csv = [['step', ...steps[0].state.map((_, i) => (isLqr() ? `x${i + 1}` : ['theta', 'theta_dot'][i])), ...steps[0].action.map((_, i) => `u${i + 1}`), 'reward'],
       ...steps.map((s, i) => [i, ...s.state, ...s.action, s.reward])];
     if (!isLqr()) {
-      const px = size ? Math.min(size.w, size.h) : 300;
-      if (!pend || pend.size !== px) {
-        pend = createPendulumChart({ size: px, title: '' });
-        pend.size = px;
+      const { w, scale } = size ?? chartBox('fig-cc-motion', 300, 300, box);
+      const px = size ? Math.min(size.w, size.h) : w;
+      if (!pend || pend.size !== px || pend.scale !== scale) {
+        pend = createPendulumChart({ size: px, scale, title: '' });
+        Object.assign(pend, { size: px, scale });
         pend.rollout = null;
       }
       if (pend.rollout !== fr.rollout) { pend.set(fr.rollout); pend.rollout = fr.rollout; }
@@ -412,11 +416,11 @@ export function createControl(ctx) {
     const vals = steps.flatMap((s) => [...s.state, ...s.action]);
     const lo = Math.min(...vals), hi = Math.max(...vals);
     const pad = (hi - lo) * 0.08 || 0.5;
-    const W = size?.w ?? 620;
+    const { w: W, scale } = size ?? chartBox('fig-cc-motion', 620, 0, box);
     const entries = [...steps[0].state.map((_, i) => [`x${dims > 1 ? i + 1 : ''}`, PALETTE[i]]), ...steps[0].action.map((_, i) => [`u${steps[0].action.length > 1 ? i + 1 : ''}`, PALETTE[4 + i], '5 3'])];
     const rows = legendRows(entries, W);
     const H = size?.h ?? 240 + 16 * rows;
-    const c = new Chart({ width: W, height: H, title: `Rollout of the mean policy, iteration ${run.shown()}`, margin: { b: 50 + 16 * rows, l: 58 },
+    const c = new Chart({ width: W, height: H, scale, title: `Rollout of the mean policy, iteration ${run.shown()}`, margin: { b: 50 + 16 * rows, l: 58 },
       x: { min: 0, max: T, label: 'step' }, y: { min: lo - pad, max: hi + pad, label: 'state, action' } });
     for (let i = 0; i < dims; i++) c.line(steps.map((s, t) => [t, s.state[i]]), { color: PALETTE[i], width: 2.5 });
     steps[0].action.forEach((_, i) => c.line(steps.map((s, t) => [t, s.action[i]]), { color: PALETTE[4 + i], width: 2, dash: '5 3' }));
@@ -428,10 +432,11 @@ export function createControl(ctx) {
   function heatMap(id, grid, values, { title, label, lo, hi, clipNote, caption }, size) {
     const n = grid.theta.length;
     const ml = 58, mt = 30, barW = 96;
-    // On a slide the map shrinks in units so that its text grows on screen.
-    const cell = size ? Math.max(3, Math.min(7, (size.w - ml - barW) / n, (size.h - mt - 44) / n)) : 7;
+    // On a slide (or a phone) the map shrinks in units so that its text stays large on screen.
+    const { w, h, scale } = size ?? chartBox(id, ml + 7 * n + barW, Infinity, box);
+    const cell = Math.max(3, Math.min(7, (w - ml - barW) / n, (h - mt - 44) / n));
     const W = ml + n * cell + barW, H = mt + n * cell + 44;
-    const c = new Chart({ width: W, height: H, title, x: { min: -Math.PI, max: Math.PI, label: 'θ, rad (0 upright, ±π hanging)', ticks: [-3, -2, -1, 0, 1, 2, 3] },
+    const c = new Chart({ width: W, height: H, scale, title, x: { min: -Math.PI, max: Math.PI, label: 'θ, rad (0 upright, ±π hanging)', ticks: [-3, -2, -1, 0, 1, 2, 3] },
       y: { min: grid.theta_dot[0], max: grid.theta_dot[n - 1], label: 'θ̇, rad/s', ticks: [-8, -4, 0, 4, 8] }, margin: { l: ml, r: barW, t: mt, b: 44 } });
     const g = c.layer();
     const mid = (hi + lo) / 2, half = (hi - lo) / 2 || 1;
@@ -589,7 +594,7 @@ export function createControl(ctx) {
       restart(sameTask ? Math.max(run.shown(), run.wanted) : linked());
     });
     if (restarted) return;
-    const size = JSON.stringify(stageBox());
+    const size = JSON.stringify([stageBox(), chartBox('fig-cc-curve', 620, 0, box)]);
     if (chartsStale && ctx.shows('control')) draw();
     else if (size !== lastSize) draw();
     lastSize = size;

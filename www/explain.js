@@ -125,7 +125,7 @@ export const TEXT = {
   }),
   compare: (s, live) => ({
     title: `α = ${fmt(s.alpha)} and α = ${fmt(s.compare.alpha)} side by side`,
-    body: html`<p>The same environment, seed and iteration for two α, so the policies can be compared cell by cell. Press Space to play both.</p>`,
+    body: html`<p>The same environment, seed and iteration for two α on one colour scale, so the policies and values can be compared cell by cell; dashed frames mark the cells whose greedy action differs. Press Space to play both.</p>`,
     rule: gridRule(live),
   }),
   figA1: (s) => ({

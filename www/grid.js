@@ -2,8 +2,8 @@
 // arrows, played step by step, and learning curves against the optimum.
 // Every iteration runs in a worker (a PolicyIteration handle living there,
 // stepped by www/stepped-run.js): this view draws what comes back.
-import { Chart, figure, fmt, PALETTE, svgEl, colorBar, heat, stageHeight, onStage } from './plot.js';
-import { ENV_PRESETS, FIGURES } from './store.js';
+import { Chart, chartBox, figure, fixedBox, fmt, PALETTE, svgEl, colorBar, heat, onStage } from './plot.js';
+import { ENV_PRESETS, FIGURES, gridSpec, parseRewards } from './store.js';
 import { check } from './url.js';
 import { createJobs } from './jobs.js';
 import { nextFrame } from './dom.js';
@@ -17,14 +17,8 @@ const CHOICES = [['mode', 'mode'], ['temperature', 'temp'], ['fit', 'fit']];
 const CELL_FILL = { S: '#c7e9c0', G: '#fdd835', H: '#1a237e', C: '#6d2c1c', '#': '#9e9e9e' };
 const CELL_NAME = { S: 'start', G: 'goal', H: 'hole', C: 'cliff', '#': 'wall' };
 /** The sampled runs of each of the paper's Fig. 4 curves (their α are the catalog's). */
-const FIG4_RUNS = 10;
 /** Marks an iteration whose solver did not converge. */
 export const UNCONVERGED = '#d00000';
-
-/** Parses the reward overrides "cell:reward,…". */
-function parseRewards(text) {
-  return text ? text.split(',').map((p) => p.split(':').map(Number)).filter(([i, r]) => Number.isInteger(i) && Number.isFinite(r)) : [];
-}
 
 /** Why a solve stopped, for people. */
 function stopped(it) {
@@ -47,14 +41,7 @@ export function createGrid(ctx) {
   /** The environment of the state's grid settings, or of a map and rewards being tried. */
   const envSpec = ({ map, rewards } = state.grid) => ({ name: state.grid.env, map, rewards: parseRewards(rewards) });
   const envKey = () => JSON.stringify(envSpec());
-  function runSpec(alpha = state.alpha) {
-    const spec = { env: envSpec(), alpha, mode: state.grid.mode, samples: state.grid.samples, seed: state.grid.seed };
-    if (state.grid.mode === 'sampled') spec.fit = state.grid.fit;
-    if (state.grid.temperature === 'tr') spec.epsilon = state.grid.epsilon;
-    else if (state.grid.temperature === 'fixed') Object.assign(spec, { eta0: state.eta, decay: 1 });
-    else Object.assign(spec, { eta0: state.grid.eta0, decay: state.grid.decay });
-    return spec;
-  }
+  const runSpec = (alpha = state.alpha) => gridSpec(state, alpha);
   const iterations = () => state.grid.iterations;
   const say = runStatus(ctx.setStatus);
   const run = createSteppedRun({
@@ -209,8 +196,8 @@ export function createGrid(ctx) {
   /** The paper's Fig. 4 for the current environment: its α set, 10 runs each. */
   panel.paperCurves = () => {
     const have = new Set(kept.filter((k) => k.env === envKey()).map((k) => k.label));
-    const todo = FIGURES.fig4Alphas.map((a) => ({ alpha: a, runs: FIG4_RUNS, label: `α = ${fmt(a)}` })).filter((c) => !have.has(c.label));
-    if (todo.length) computeCurves(todo, `Fig. 4 (${state.grid.env}): ${FIGURES.fig4Alphas.length} α × ${FIG4_RUNS} sampled runs in a worker`);
+    const todo = FIGURES.fig4Alphas.map((a) => ({ alpha: a, runs: FIGURES.fig4Runs, label: `α = ${fmt(a)}` })).filter((c) => !have.has(c.label));
+    if (todo.length) computeCurves(todo, `Fig. 4 (${state.grid.env}): ${FIGURES.fig4Alphas.length} α × ${FIGURES.fig4Runs} sampled runs in a worker`);
   };
   /** Restores the kept curves of a link. */
   panel.restoreKept = () => {
@@ -250,21 +237,30 @@ export function createGrid(ctx) {
     ctx.setStatus(tool === 'reward' ? `Cell (${r}, ${c}) now rewards ${state.grid.rewards.split(',').pop().split(':')[1]} on entry.` : `Cell (${r}, ${c}) is now ${CELL_NAME[tool] ?? 'free'}.`);
   }
 
-  /** The world of the current view as a chart, `update(it, title)` redrawing
-   * it in place at iteration `it` (null: the uniform start): only the fills
-   * that changed, the arrows and the colour bar's labels are touched, so a
-   * frame restyles a few dozen nodes instead of building thousands. */
-  function worldChart(onClick) {
+  /** The world's size in units: its cells, and a colour bar unless `bar` is false. */
+  function worldSize(bar = true) {
+    const isGrid = !!view.map;
+    const [rows, cols] = isGrid ? [view.map.length, view.map[0].length] : [1, view.states];
+    const cell = Math.min(56, Math.floor(520 / cols));
+    const barW = bar ? 96 : 0;
+    return { rows, cols, cell, barW, W: Math.max(cols * cell + 20, 340) + barW, H: rows * cell + 44 + (isGrid ? 0 : 30) };
+  }
+
+  /** The world of the current view as a chart in figure `id`, `update(it,
+   * title, range)` redrawing it in place at iteration `it` (null: the uniform
+   * start; `range` {lo, hi}: the colour scale, else its own values'): only the
+   * fills that changed, the arrows and the colour bar's labels are touched, so a
+   * frame restyles a few dozen nodes instead of building thousands. `fit`
+   * (screen px per unit) and `font` size it as the figure shows it. */
+  function worldChart({ onClick = null, bar = true, fit = null, font = null } = {}) {
     const v = view;
     const k = v.actions;
     const isGrid = !!v.map;
-    const rows = isGrid ? v.map.length : 1;
-    const cols = isGrid ? v.map[0].length : v.states;
-    const cell = Math.min(56, Math.floor(520 / cols));
-    const barW = 96;
-    const W = Math.max(cols * cell + 20, 340) + barW, H = rows * cell + 44 + (isGrid ? 0 : 30);
-    // (font 16: the world stays legible when two share a slide)
-    const chart = new Chart({ width: W, height: H, title: '', x: { min: 0, max: 1, hideTicks: true }, y: { min: 0, max: 1, ticks: [] }, margin: { l: 10, r: 10, t: 26, b: 18 }, axes: false, fontSize: 16 });
+    const { rows, cols, cell, barW, W, H } = worldSize(bar);
+    // (font 16 at least: the world stays legible when two share a slide)
+    if (!fit) ({ fit, font } = fixedBox('fig-grid-world', W, H, box));
+    const chart = new Chart({ width: W, height: H, scale: fit, title: '', x: { min: 0, max: 1, hideTicks: true }, y: { min: 0, max: 1, ticks: [] }, margin: { l: 10, r: 10, t: 26, b: 18 }, axes: false, fontSize: font(16) });
+    chart.fit = fit;
     // The title centred over the cells, clear of the colour bar.
     const heading = svgEl('text', { x: (W - barW) / 2, y: 20, fill: '#222', 'text-anchor': 'middle', 'font-weight': 600 }, chart.svg);
     const g = chart.layer();
@@ -273,7 +269,7 @@ export function createGrid(ctx) {
     // The arrows: one path per shaft width (probability to 0.1) and one for
     // all heads, a few dozen nodes instead of two per arrow (2 000 on 16×16).
     const arrows = svgEl('g', {}, marks);
-    const kinds = [], cells = [], fills = [], centres = [];
+    const kinds = [], cells = [], fills = [], centres = [], corners = [];
     const x0 = (W - barW - cols * cell) / 2;
     for (let s = 0; s < v.states; s++) {
       const [r, c] = [Math.floor(s / cols), s % cols];
@@ -285,11 +281,15 @@ export function createGrid(ctx) {
       cells.push(rect);
       svgEl('title', {}, rect);
       centres.push([x + cell / 2 - 1, y + cell / 2 - 1]);
+      corners.push([x, y]);
       if (kind in CELL_NAME && kind !== 'S') {
-        svgEl('text', { x: x + cell / 2 - 1, y: y + cell / 2 + 5, 'text-anchor': 'middle', fill: kind === 'G' ? '#000' : '#fff', 'font-size': 18, 'font-weight': 700 }, marks).textContent = kind;
-      } else if (!isGrid) svgEl('text', { x: x + cell / 2 - 1, y: y + cell + 16, 'text-anchor': 'middle', 'font-size': 16 }, marks).textContent = `s${s}`;
+        svgEl('text', { x: x + cell / 2 - 1, y: y + cell / 2 + 5, 'text-anchor': 'middle', fill: kind === 'G' ? '#000' : '#fff', 'font-size': font(18), 'font-weight': 700 }, marks).textContent = kind;
+      } else if (!isGrid) svgEl('text', { x: x + cell / 2 - 1, y: y + cell + 16, 'text-anchor': 'middle', 'font-size': font(16) }, marks).textContent = `s${s}`;
     }
     g.appendChild(marks);
+    // Cells singled out (the pair's differing greedy actions): a thick dashed frame.
+    const outlines = svgEl('g', { class: 'differs', fill: 'none', stroke: '#000', 'stroke-width': 4, 'stroke-dasharray': '7 4', 'pointer-events': 'none' }, g);
+    const mark = (states) => outlines.replaceChildren(...states.map((s) => svgEl('rect', { x: corners[s][0] + 2, y: corners[s][1] + 2, width: cell - 6, height: cell - 6 })));
     // A cell's tip is written when the pointer reaches it.
     g.addEventListener('mouseover', (ev) => {
       const s = ev.target?.dataset?.cell;
@@ -304,14 +304,14 @@ export function createGrid(ctx) {
     const occupied = (s) => !'HGC#'.includes(kinds[s]);
     const moves = isGrid ? v.moves : [[0, 1], [0, -1]];
     const xy = (x, y) => `${Math.round(x * 10) / 10},${Math.round(y * 10) / 10}`;
-    let policy, values, bar = '';
-    function update(it, title) {
+    let policy, values, barText = '';
+    function update(it, title, range = null) {
       policy = it ? it.policy : Array(v.states * k).fill(1 / k);
       values = it ? it.values : Array(v.states).fill(0);
       heading.textContent = title;
       chart.svg.setAttribute('aria-label', title);
       const vs = values.filter((_, s) => occupied(s));
-      const vmin = Math.min(...vs), vmax = Math.max(...vs);
+      const vmin = range?.lo ?? Math.min(...vs), vmax = range?.hi ?? Math.max(...vs);
       const vmid = (vmax + vmin) / 2;
       const vspan = (vmax - vmin) / 2 || 1;
       const shafts = new Map();
@@ -337,8 +337,8 @@ export function createGrid(ctx) {
       arrows.replaceChildren(...[...shafts].map(([q, d]) => svgEl('path', { d, fill: 'none', stroke: '#111', 'stroke-width': 1 + 2.5 * q, 'stroke-linecap': 'round' })));
       if (heads) svgEl('path', { d: heads, fill: '#111' }, arrows);
       const labels = [vmin, (vmin + vmax) / 2, vmax].map((x) => fmt(x, 2)).join(' ');
-      if (labels !== bar) {
-        bar = labels;
+      if (bar && labels !== barText) {
+        barText = labels;
         chart.svg.querySelector('.colorbar')?.remove();
         colorBar(chart, { x: W - barW + 6, y: 30, h: rows * cell - 8, lo: vmin, hi: vmax, label: 'V' });
       }
@@ -346,7 +346,7 @@ export function createGrid(ctx) {
     // The CSV rows (of the iteration drawn last) are built on export only.
     const rowsFn = () => [['state', 'value', ...Array.from({ length: k }, (_, a) => `pi(a=${a})`)],
       ...Array.from({ length: v.states }, (_, s) => [s, values[s], ...policy.slice(s * k, (s + 1) * k)])];
-    return { chart, view: v, update, rowsFn };
+    return { chart, view: v, update, rowsFn, mark, occupied };
   }
 
   /** Whether figure `id` is in sight: on the stage when presenting (one not
@@ -359,23 +359,24 @@ export function createGrid(ctx) {
 
   let world = null; // the world chart, for `view`
   function drawWorld(n) {
-    const k = JSON.stringify([run.key, n, viewKey, state.grid.env, state.alpha]);
+    const { W, H } = worldSize();
+    const { fit } = fixedBox('fig-grid-world', W, H, box);
+    const k = JSON.stringify([run.key, n, viewKey, state.grid.env, state.alpha, fit]);
     if (k === drawn.world || !seen('fig-grid-world')) return;
     drawn.world = k;
     panel.draws.world++;
-    if (world?.view !== view) {
-      world = worldChart(editCell);
+    if (world?.view !== view || world.chart.fit !== fit) {
+      world = worldChart({ onClick: editCell });
       figure(box, 'fig-grid-world', view.map ? 'Start: green border; G goal, H hole, C cliff, grey wall. Colour: value V (colour bar); arrow length: action probability.' : 'Chain: forward (→) and back (←) probabilities; colour = value V (colour bar).').show(world.chart.svg, world.rowsFn);
     }
     world.update(history()[n - 1], `${state.grid.env}, α = ${fmt(state.alpha)}, iteration ${n}`);
   }
 
   function drawCurve(n) {
-    // On a presenter slide the chart takes the stage's shape (620 units wide
-    // keep its text ≥ 24 px at 1920×1080); on the page, 620×330.
-    const height = stageHeight('fig-grid-curve', 620, 330);
+    // On a presenter slide the chart fills the stage; on the page, 620×330.
+    const size = chartBox('fig-grid-curve', 620, 330, box);
     const staged = onStage('fig-grid-curve');
-    const k = JSON.stringify([run.key, n, viewKey, state.alpha, state.grid.iterations, keptVersion, height, staged]);
+    const k = JSON.stringify([run.key, n, viewKey, state.alpha, state.grid.iterations, keptVersion, size, staged]);
     if (k === drawn.curve || !seen('fig-grid-curve')) return;
     drawn.curve = k;
     panel.draws.curve++;
@@ -387,7 +388,7 @@ export function createGrid(ctx) {
     const hi = Math.max(opt, ...cur, ...mine.flatMap((c) => c.mean));
     const pad = (hi - lo) * 0.08 || Math.abs(hi) * 0.5 || 1;
     const len = Math.max(state.grid.iterations, ...mine.map((c) => c.mean.length));
-    const c = new Chart({ width: 620, height, title: 'Average reward J(π) per iteration', margin: { r: staged ? 140 : 180 }, x: { min: 0, max: len, label: 'iteration' }, y: { min: lo - pad, max: hi + pad, label: 'average reward J(π)' } });
+    const c = new Chart({ width: size.w, height: size.h, scale: size.scale, title: 'Average reward J(π) per iteration', margin: { r: staged ? 140 : 180 }, x: { min: 0, max: len, label: 'iteration' }, y: { min: lo - pad, max: hi + pad, label: 'average reward J(π)' } });
     c.hline(opt, { label: `optimum ${fmt(opt, 4)}`, color: '#000' });
     const colour = (i) => PALETTE[(i + 1) % PALETTE.length];
     mine.forEach((kc, i) => {
@@ -457,7 +458,8 @@ export function createGrid(ctx) {
     if (!restarted) { ensureView(); later(); }
   };
   /** A world chart of the current view (for the side-by-side pair). */
-  panel.worldChart = () => (view ? worldChart(null) : null);
+  panel.worldChart = (opts) => (view ? worldChart(opts) : null);
+  panel.worldSize = (bar) => (view ? worldSize(bar) : null);
   panel.seen = seen;
   /** The iteration shown (its number, and it: null before the first). */
   panel.shown = run.shown;

@@ -15,7 +15,8 @@ import { createPresenter, SLIDES } from './presenter.js';
 import { notesWindow } from './notes.js';
 import { NAMED, SNAP, ALPHA_STOPS, alphaName } from './names.js';
 import { explain } from './explain.js';
-import { fmt } from './plot.js';
+import { fmt, watchWidths } from './plot.js';
+import { nextFrame } from './dom.js';
 
 const $ = (id) => document.getElementById(id);
 const status = $('status');
@@ -51,6 +52,27 @@ function typing(t) {
   if (t instanceof HTMLInputElement) return !['range', 'checkbox', 'radio', 'button', 'submit'].includes(t.type);
   return t instanceof HTMLTextAreaElement || t instanceof HTMLSelectElement || t?.isContentEditable;
 }
+
+/** The Theme button: the system's colour theme, or dark or light forced (data-theme on <html>),
+ * kept in localStorage, which may throw (file://, privacy modes): then it lasts this visit only.
+ * Set before the solver loads, so the page shows the chosen theme from the start. */
+const THEMES = ['system', 'dark', 'light'];
+function themeButton() {
+  const button = $('theme');
+  let theme = 'system';
+  const show = (t) => {
+    theme = THEMES.includes(t) ? t : 'system';
+    if (theme === 'system') delete document.documentElement.dataset.theme;
+    else document.documentElement.dataset.theme = theme;
+    button.textContent = `Theme: ${theme}`;
+  };
+  try { show(localStorage.getItem('eppo-theme')); } catch { show('system'); }
+  button.addEventListener('click', () => {
+    show(THEMES[(THEMES.indexOf(theme) + 1) % THEMES.length]);
+    try { localStorage.setItem('eppo-theme', theme); } catch { /* this visit only */ }
+  });
+}
+themeButton();
 
 /** Whether the solver has loaded (what a failure of main() says). */
 let loaded = false;
@@ -102,7 +124,8 @@ async function main() {
     /** Events for the presenter and the tests (`eppo:name` on window). */
     emit(name) {
       if (name === 'grid-drawn') guard('Side by side', () => panels.compare?.render());
-      if (name === 'grid-drawn' || name === 'compare-drawn' || name === 'curves-done' || name === 'regret-done' || name === 'cc-drawn') panels.presenter?.place();
+      const drawnEvent = ['grid-drawn', 'compare-drawn', 'curves-done', 'regret-done', 'cc-drawn'].includes(name);
+      if (drawnEvent && panels.presenter?.place()) renderAll(); // moved onto the stage: redrawn at its size
       window.dispatchEvent(new CustomEvent(`eppo:${name}`));
     },
   };
@@ -133,20 +156,34 @@ async function main() {
   function syncGlobal() {
     // The slider shows the nearest stop; the number field holds the exact α.
     alphaRange.value = sliderFromAlpha(state.alpha);
-    alphaRange.setAttribute('aria-valuetext', `α = ${state.alpha}${alphaName(state.alpha) ? `, ${alphaName(state.alpha)}` : ''}`);
+    alphaRange.setAttribute('aria-valuetext', [`α = ${state.alpha}`, alphaName(state.alpha)].filter(Boolean).join(', '));
     alphaNumber.value = state.alpha;
     etaRange.value = sliderFromEta(state.eta);
     etaNumber.value = state.eta;
-    $('alpha-name').textContent = alphaName(state.alpha);
+    alphaLabel();
     document.body.classList.toggle('projector', state.projector);
     $('projector').setAttribute('aria-pressed', String(state.projector));
     overlay();
   }
+  /** Beside α: its named divergence and the regime the solver names for the bandit's later policy (the page's "Regime" readout). */
+  let regime = '';
+  function alphaLabel() {
+    $('alpha-name').textContent = [alphaName(state.alpha), regime && `bandit: ${regime}`].filter(Boolean).join(' · ');
+  }
+  ctx.setRegime = (label) => {
+    if (label === regime) return;
+    regime = label;
+    alphaLabel();
+    overlay();
+  };
   /** The presenter's α/η overlay. The Fig. 4, grid and compare slides run
    * policy iteration with the schedule η_i = η₀·aⁱ (Appendix B), not the bandit's η: show that. */
   function overlay() {
-    $('ov-alpha').textContent = `α = ${fmt(state.alpha)}${alphaName(state.alpha) ? ` (${alphaName(state.alpha)})` : ''}`;
     const slide = panels.presenter?.current() ?? '';
+    // The bandit's slides name its policy's regime too; elsewhere it is not what is shown.
+    const bandit = ['fig1', 'weight', 'bandit'].includes(slide);
+    const name = [alphaName(state.alpha), bandit && regime].filter(Boolean).join(', ');
+    $('ov-alpha').textContent = `α = ${fmt(state.alpha)}${name ? ` (${name})` : ''}`;
     const fig4 = /^(fig4|grid|compare)/.test(slide) && state.grid.temperature === 'schedule';
     const trustRegion = slide.startsWith('control') && state.control.temperature === 'tr';
     const eps = trustRegion ? panels.control.history().at(-1)?.epsilon ?? state.control.epsilon : 0;
@@ -231,7 +268,7 @@ async function main() {
   function renderAll() {
     const token = ++renderToken;
     // The explanations (MathML, text shaping) follow once α stops moving.
-    const steps = [...order.map((p, i) => [sections[i], () => p.render()]), ['Explanations', ctx.textLater], ['Presenter', () => { panels.presenter?.place(); overlay(); }]];
+    const steps = [...order.map((p, i) => [sections[i], () => p.render()]), ['Explanations', ctx.textLater], ['Presenter', () => { overlay(); if (panels.presenter?.place()) renderAll(); }]];
     const next = (i) => {
       if (token !== renderToken || i >= steps.length) return;
       guard(...steps[i]);
@@ -241,6 +278,7 @@ async function main() {
     next(0);
   }
   ctx.renderText = () => { lastText = ''; renderText(); };
+  ctx.redraw = renderAll;
   /** False when nothing the explanations show has changed. */
   function textKey() {
     const h = panels.grid.history();
@@ -317,6 +355,11 @@ async function main() {
     linkNotice(next.rejected);
     panels.presenter.fromState();
   });
+  // Charts are sized from their section's width (www/plot.js chartBox): a new width
+  // (the window, High contrast's type, a scroll bar) redraws them; a new height does not.
+  const redraw = nextFrame(renderAll);
+  watchWidths(document.querySelectorAll('main > section'), redraw);
+  window.addEventListener('resize', redraw);
   syncGlobal();
   renderAll();
   panels.loadMs = performance.now() - t0;

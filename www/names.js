@@ -13,9 +13,8 @@ export const ALPHA_STOPS = [
   5, 6, 7, 8, 9, 10, 15, 20, 30, 40, 50, 75, 100,
 ];
 
-/** The name of α, or where it leads. */
+/** The named divergence at α ('' for the others). A policy's regime is the
+ * solver's to name (src/bandit/mod.rs `regime`), never guessed from α. */
 export function alphaName(a) {
-  const named = NAMED.find(([x]) => x === a);
-  if (named) return named[1];
-  return a <= -5 ? 'toward ε-greedy' : a >= 5 ? 'toward ε-elimination' : '';
+  return NAMED.find(([x]) => x === a)?.[1] ?? '';
 }

@@ -77,8 +77,9 @@ export const NOTES = {
     'Space plays the run from the start; an iteration whose solver did not converge is marked ×.',
   ],
   compare: [
-    'The same environment, seed and iteration for two α, side by side: compare the policies cell by cell.',
-    'Point at cells where α > 1 keeps a single arrow (other actions clamped to zero) and α < 1 still spreads some mass.',
+    'The same environment, seed and iteration for two α, side by side on one colour scale: equal colours are equal values.',
+    'Point at the dashed frames: the cells whose greedy (longest) arrow differs between the two.',
+    'Near the goal α = 10 already keeps a single arrow (the others clamped to exactly zero); far from it every action is still alive and equal, so its values are lower (bluer) than α = 0\'s, which spreads its mass by value everywhere.',
     'Change the second α on the page, or α with [ and ], and the slide recomputes both runs to the same iteration.',
   ],
   control: [

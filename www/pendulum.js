@@ -41,8 +41,8 @@ export function torqueArc(u, r, cx, cy) {
  * steps shown ({steps: [{state: [θ, θ̇], action: [u], reward}]}); `frame(now)`
  * draws the step due at time `now` (ms) and returns its index.
  */
-export function createPendulumChart({ size = 300, title = '' } = {}) {
-  const chart = new Chart({ width: size, height: size, title, x: { min: 0, max: 1, hideTicks: true }, y: { min: 0, max: 1, ticks: [] }, axes: false, margin: { l: 0, r: 0, t: 0, b: 0 } });
+export function createPendulumChart({ size = 300, scale = 1, title = '' } = {}) {
+  const chart = new Chart({ width: size, height: size, scale, title, x: { min: 0, max: 1, hideTicks: true }, y: { min: 0, max: 1, ticks: [] }, axes: false, margin: { l: 0, r: 0, t: 0, b: 0 } });
   chart.svg.setAttribute('aria-label', title || 'the pendulum under the mean policy');
   const cx = size / 2, cy = size / 2 + 8, r = size * 0.3;
   const g = chart.layer();

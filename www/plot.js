@@ -46,10 +46,13 @@ export function fmt(v, digits = 3) {
   return (+v.toPrecision(digits)).toString().replace('-', '−');
 }
 
-/** A chart: `new Chart(figure, {width, height, x: {min, max, label}, y: {...}})`. */
+/**
+ * A chart: `new Chart({width, height, x: {min, max, label}, y: {...}})`, in
+ * chart units (12-unit text); `scale` is the screen pixels per unit.
+ */
 export class Chart {
   constructor(opts) {
-    const { width = 380, height = 230, title = '', x, y, margin, axes = true, fontSize = 12 } = opts;
+    const { width = 380, height = 230, scale = 1, title = '', x, y, margin, axes = true, fontSize = 12 } = opts;
     this.w = width;
     this.h = height;
     // A title wider than the chart (a narrow slide column) takes two lines.
@@ -58,7 +61,7 @@ export class Chart {
     this.x = x;
     this.y = y;
     this.svg = el('svg', {
-      xmlns: NS, viewBox: `0 0 ${width} ${height}`, width, height,
+      xmlns: NS, viewBox: `0 0 ${width} ${height}`, width: Math.round(width * scale), height: Math.round(height * scale),
       'font-family': 'system-ui, sans-serif', 'font-size': fontSize, role: 'img', 'aria-label': title,
     });
     el('rect', { x: 0, y: 0, width, height, fill: '#fff' }, this.svg);
@@ -230,15 +233,67 @@ export function onStage(id) {
   return !!(stage && fig && stage.contains(fig) && document.body.classList.contains('present') && stage.clientWidth > 0);
 }
 
+/** Screen pixels per chart unit on a slide: 12-unit text at 2.25% of the screen's height (24 px at 1080p, 17 px at 768). */
+export const stageScale = () => Math.max(1, (0.0225 * innerHeight) / 12);
+
+/** Each section's content width, as its ResizeObserver last saw it: charts
+ * read it while they are built, and reading layout there would force it. */
+const widths = new WeakMap();
+function roomOf(section) {
+  if (!widths.has(section)) {
+    const css = getComputedStyle(section);
+    widths.set(section, section.clientWidth - parseFloat(css.paddingLeft) - parseFloat(css.paddingRight));
+  }
+  return widths.get(section);
+}
+/** Follows the content widths of `sections`, calling `onChange` when one changes (charts are sized from them). */
+export function watchWidths(sections, onChange) {
+  const ro = new ResizeObserver((entries) => {
+    let changed = false;
+    for (const e of entries) {
+      const w = e.contentRect.width;
+      changed ||= widths.has(e.target) && Math.abs(widths.get(e.target) - w) >= 0.5;
+      widths.set(e.target, w);
+    }
+    if (changed) onChange();
+  });
+  for (const s of sections) ro.observe(s);
+}
+
 /**
- * The height of a chart `width` units wide in the figure `id`: on a presenter
- * slide (the figure on the stage) the stage's shape, so the chart fills it,
- * within [min, max]; on the page, `fallback`.
+ * The size in chart units `{w, h, scale}` of the chart in figure `id`, whose
+ * natural size is `w` × `h`, drawn into `where` (its container, for a figure
+ * not made yet). On a slide the figure's box on the stage, so the
+ * chart fills it at `stageScale()`; on the page 14-px text (18 px in High
+ * contrast), with fewer units where the section is narrower (on a phone at
+ * 12 px).
  */
-export function stageHeight(id, width, fallback, { min = fallback, max = width } = {}) {
-  if (!onStage(id)) return fallback;
-  const stage = document.getElementById('slide-figs');
-  return Math.round(Math.min(max, Math.max(min, (width * stage.clientHeight) / stage.clientWidth)));
+export function chartBox(id, w, h, where = null) {
+  const fig = document.getElementById(id);
+  if (onStage(id) && fig.clientWidth > 0) {
+    const scale = stageScale();
+    return { w: Math.floor(fig.clientWidth / scale), h: Math.floor(fig.clientHeight / scale) - 4, scale };
+  }
+  const scale = document.body.classList.contains('projector') ? 1.5 : 14 / 12;
+  const section = (fig ?? where)?.closest('section');
+  const room = section ? roomOf(section) : Infinity;
+  // (a section not laid out, as behind the slides, has no width to fit)
+  if (w * scale <= room || !(room > 0)) return { w, h, scale };
+  // Too wide for its column: fewer units at the same scale; on a phone (the page's narrow layout) 12-px text.
+  const s = innerWidth > 700 ? scale : 1;
+  return { w: Math.floor(room / s), h, scale: s };
+}
+
+/**
+ * A chart of fixed shape `W` × `H` in figure `id` (cells, small multiples; `where` as for `chartBox`):
+ * `fit`, its screen pixels per unit (filling its box on a slide, else as wide
+ * as `chartBox` allows), and `font(units)`, a font size no smaller on screen
+ * than `chartBox`'s 12-unit text.
+ */
+export function fixedBox(id, W, H, where = null) {
+  const b = chartBox(id, W, H, where);
+  const fit = b.scale * Math.min(b.w / W, onStage(id) ? b.h / H : 1);
+  return { fit, font: (units) => Math.max(units, Math.ceil((12 * b.scale) / fit)) };
 }
 
 /** A diverging blue-white-red colour for t in [-1, 1]. */

@@ -24,7 +24,8 @@ export const SLIDES = [
   { id: 'bandit', figs: ['fig-bandit-later'], text: 'bandit' },
   // last: the run opens at its last iteration, computed in the worker.
   { id: 'grid', figs: ['fig-grid-world'], text: 'grid', last: true },
-  { id: 'compare', figs: ['fig-compare'], text: 'compare', last: true },
+  // wide: the pair takes the stage's width, its explanation below it.
+  { id: 'compare', figs: ['fig-compare'], text: 'compare', preset: 'compare', last: true, wide: true },
   // Continuous control (www/control.js): its own play key and live values.
   { id: 'control', figs: ['fig-cc-motion', 'fig-cc-curve'], text: 'control', preset: 'cc-pendulum', live: 'control', play: 'control' },
   // The same run's critic and mean action over (θ, θ̇); the preset changes
@@ -97,21 +98,25 @@ export function createPresenter(ctx, panels) {
     for (const [fig, parent, next] of borrowed.splice(0)) parent.insertBefore(fig, next && next.parentNode === parent ? next : null);
   }
 
-  /** Moves the slide's figures onto the stage (they may appear later: a run). */
+  /** Moves the slide's figures onto the stage (they may appear later: a
+   * run); true when it moved one, which is then redrawn at the stage's size. */
   function place() {
-    if (!current) return;
+    if (!current) return false;
     const box = $('slide-figs');
+    let moved = false;
     for (const id of current.figs) {
       const fig = document.getElementById(id);
       if (fig && fig.parentNode !== box) {
         borrowed.push([fig, fig.parentNode, fig.nextSibling]);
         box.appendChild(fig);
+        moved = true;
       }
     }
     const missing = current.figs.filter((id) => !document.getElementById(id));
     $('slide-figs').dataset.waiting = missing.length ? 'true' : 'false';
     $('slide-figs').dataset.slide = current.id;
     progress();
+    return moved;
   }
 
   /** The QR code of the slide's link (key Q), redrawn when the link changes. */
@@ -160,6 +165,7 @@ export function createPresenter(ctx, panels) {
     if (own) ctx.applyState(changes(state, slideState(slide)));
     document.body.classList.add('present');
     $('stage').hidden = false;
+    $('stage').dataset.wide = String(!!slide.wide);
     $('slide-count').textContent = `${i + 1} / ${SLIDES.length}`;
     store.update({ slide: slide.id });
     if (slide.preset) ctx.preset(slide.preset, { scroll: false });
@@ -191,6 +197,7 @@ export function createPresenter(ctx, panels) {
       store.update({ slide: '' });
       if (home) ctx.applyState(changes(state, Object.fromEntries(['alpha', 'eta', ...GROUPS].map((k) => [k, home[k]]))));
       home = null;
+      ctx.redraw(); // the figures given back, at the page's sizes
     },
     next(d) {
       const i = SLIDES.findIndex((s) => s.id === current.id) + d;

@@ -2,7 +2,7 @@
 // Sutton and Barto's testbed), computed by a pool of Web Workers (www/pool.js:
 // the runs of each learner split over the cores and folded in run order as
 // they finish, bit-identical to one worker).
-import { Chart, figure, fmt, PALETTE, stageHeight } from './plot.js';
+import { Chart, chartBox, figure, fmt, PALETTE } from './plot.js';
 import { createPool, Cancelled } from './pool.js';
 import { newWorker } from './wasm.js';
 import { check } from './url.js';
@@ -195,15 +195,14 @@ export function createRegret(ctx) {
 
   let drawn = '';
   panel.render = () => {
-    // On a presenter slide each chart takes the stage's shape (560 units
-    // wide keep its text ≥ 24 px at 1920×1080); on the page, 560×320.
-    const over = stageHeight('fig-regret', 560, 320);
-    const against = stageHeight('fig-regret-alpha', 560, 320);
+    // On a presenter slide each chart fills the stage; on the page, 560×320.
+    const over = chartBox('fig-regret', 560, 320, box);
+    const against = chartBox('fig-regret-alpha', 560, 320, box);
     // Redraw only when the data or what is shown of it changed.
     const key = JSON.stringify([curves.length, state.regret.at, state.regret.horizon, state.regret.measure, state.alpha, staleCurves, over, against]);
     if (key === drawn) return;
     drawn = key;
-    const size = { width: 560, height: over };
+    const size = { width: over.w, height: over.h, scale: over.scale };
     const m = MEASURE[state.regret.measure];
     if (!curves.length) {
       const c = new Chart({ ...size, title: `${m.title} (press Run)`, x: { min: 0, max: state.regret.horizon, label: 'step n' }, y: { min: 0, max: 1, label: m.axis } });
@@ -258,13 +257,13 @@ export function createRegret(ctx) {
     const pts = curves.filter((cv) => cv.alpha !== null);
     const others = curves.map((cv, i) => [cv, i]).filter(([cv]) => cv.alpha === null);
     if (!pts.length) {
-      const r = new Chart({ width: 560, height: against, title: 'Regret against α: no α values chosen', x: { min: -1, max: 1, label: 'α' }, y: { min: 0, max: 1, label: 'regret' } });
+      const r = new Chart({ width: against.w, height: against.h, scale: against.scale, title: 'Regret against α: no α values chosen', x: { min: -1, max: 1, label: 'α' }, y: { min: 0, max: 1, label: 'regret' } });
       figure(box, 'fig-regret-alpha', 'Regret at a fixed horizon as a function of α').show(r.svg, []);
     } else {
       const amin = Math.min(...pts.map((p) => p.alpha)), amax = Math.max(...pts.map((p) => p.alpha));
       const top = Math.max(...curves.map((cv) => cv.mean[at] + cv.ci95[at])) * 1.1 || 1;
       const pad = (amax - amin) * 0.05 || 1;
-      const r = new Chart({ width: 560, height: against, title: `Regret after ${at + 1} steps against α`, x: { min: amin - pad, max: amax + pad, label: 'α' }, y: { min: 0, max: top, label: `regret C${at + 1}` } });
+      const r = new Chart({ width: against.w, height: against.h, scale: against.scale, title: `Regret after ${at + 1} steps against α`, x: { min: amin - pad, max: amax + pad, label: 'α' }, y: { min: 0, max: top, label: `regret C${at + 1}` } });
       r.line(pts.map((p) => [p.alpha, p.mean[at]]), { color: PALETTE[0] });
       for (const p of pts) {
         r.line([[p.alpha, p.mean[at] - p.ci95[at]], [p.alpha, p.mean[at] + p.ci95[at]]], { color: PALETTE[0], width: 1.5 });

@@ -39,7 +39,7 @@ export const ENV_PRESETS = {};
  * from `catalog().defaults.function_approximation`: its `control` settings,
  * and the task's own trust-region schedule. */
 export const CC_TASKS = {};
-/** The α of Fig. 1's rows and of Fig. 4's curves. */
+/** The α of Fig. 1's rows and of Fig. 4's curves, and the runs each of those curves averages. */
 export const FIGURES = {};
 /** The pendulum's time step `dt` (s) and torque bound `maxTorque`. */
 export const PENDULUM = {};
@@ -102,14 +102,34 @@ export function loadCatalog(cat) {
     figA1: { alpha: p.fig_a1_alpha },
     'cc-pendulum': ccPreset('pendulum'),
     'cc-lqr2': ccPreset('lqr2'),
+    // The side-by-side slide: cliffwalking after 10 exact iterations, where α = 0 and α = 10 still differ in half the cells.
+    compare: { alpha: 0, compare: { alpha: 10 }, grid: { env: 'cliffwalking', mode: 'exact', ...ENV_PRESETS.cliffwalking, iterations: 10, temperature: 'schedule', map: null, rewards: '' } },
   });
   for (const f of p.fig4) {
     PRESETS[`fig4-${f.env.name}`] = {
       alpha: f.alpha, grid: { env: f.env.name, mode: f.mode, ...envPreset(f), temperature: 'schedule', map: null, rewards: '' },
     };
   }
-  Object.assign(FIGURES, { fig1Alphas: p.fig1_alphas, fig4Alphas: p.fig4_alphas });
+  Object.assign(FIGURES, { fig1Alphas: p.fig1_alphas, fig4Alphas: p.fig4_alphas, fig4Runs: p.fig4[0].runs });
   Object.assign(PENDULUM, { dt: d.pendulum.dt, maxTorque: d.pendulum.max_torque });
+}
+
+/** Parses the reward overrides "cell:reward,…" (grid.rewards). */
+export function parseRewards(text) {
+  return text ? text.split(',').map((p) => p.split(':').map(Number)).filter(([i, r]) => Number.isInteger(i) && Number.isFinite(r)) : [];
+}
+
+/** The solver's settings of a grid run at `alpha` under state `s`: what the
+ * grid view runs and keeps, and what a link's named set of kept curves
+ * (www/url.js) is rebuilt from. */
+export function gridSpec(s, alpha) {
+  const g = s.grid;
+  const spec = { env: { name: g.env, map: g.map, rewards: parseRewards(g.rewards) }, alpha, mode: g.mode, samples: g.samples, seed: g.seed };
+  if (g.mode === 'sampled') spec.fit = g.fit;
+  if (g.temperature === 'tr') spec.epsilon = g.epsilon;
+  else if (g.temperature === 'fixed') Object.assign(spec, { eta0: s.eta, decay: 1 });
+  else Object.assign(spec, { eta0: g.eta0, decay: g.decay });
+  return spec;
 }
 
 /** A copy of state `s` (its groups copied, not shared). */

@@ -6,12 +6,15 @@
 // view's setting under its group, e.g.
 //   #v=2&alpha=0.5&regret.arms=5&grid.env=frozenlake&grid.iterations=30
 // Only values that differ from their defaults are written; booleans are 0 or
-// 1, Q is comma-separated, a map's rows are joined by /, kept curves are JSON.
+// 1, Q is comma-separated, a map's rows are joined by /, kept curves are JSON
+// (short: see keptText) or, when they are the paper's Fig. 4 set under the
+// link's grid settings, its name `paper` (a QR code holds ~2 000 characters).
 // A link without `v` is version 1, whose keys were abbreviations (V1_KEYS):
 // they still open, as do version 2's keys in such a link. Unknown keys are
 // ignored; a value its key does not accept falls back to its default and is
 // named in the link's notice, and the rest of the link applies.
-import { DEFAULTS, CC_TASKS, BASELINES, MEASURES, PROTOCOLS, copyState } from './store.js';
+import { DEFAULTS, CC_TASKS, BASELINES, MEASURES, PROTOCOLS, FIGURES, copyState, gridSpec } from './store.js';
+import { fmt } from './plot.js';
 
 /** The regret settings a protocol sets (a link leaves them out when they are its protocol's). */
 const PROTOCOL_SIZES = ['arms', 'runs', 'noise'];
@@ -39,8 +42,8 @@ export const V1_KEYS = Object.freeze({
  * (choices: grid.env, grid.mode, …, slide), numbers (bandit.q), list
  * (regret.alphas, regret.epsilons: numbers in a range, kept as text), names
  * (regret.learners: a subset of choices, kept as text), map, rewards (grid.rewards) and curves (grid.kept,
- * control.kept: kept curves as JSON). Links and boxes are checked against
- * this one table. */
+ * control.kept: kept curves as JSON, or the name of a set: `names`). Links
+ * and boxes are checked against this one table. */
 export const SCHEMA = {};
 
 /** The longest value of one key a link may carry (a 16×16 map is ~270). */
@@ -63,7 +66,7 @@ export function loadSchema(cat, { slides = [] } = {}) {
   const choice = (...choices) => ({ kind: 'choice', choices, allowed: `one of ${choices.join(', ')}` });
   const bool = { kind: 'bool', allowed: '0 or 1' };
   const cells = cat.ranges.budgets.find((b) => b.name === 'map').limit;
-  const curves = { kind: 'curves', allowed: `a list of at most ${MAX_KEPT} kept curves` };
+  const curves = (...names) => ({ kind: 'curves', names, allowed: `${names.map((n) => `${n} or `).join('')}a list of at most ${MAX_KEPT} kept curves` });
   Object.assign(SCHEMA, {
     alpha: real(r.alpha), eta: real(r.eta),
     slide: { kind: 'choice', choices: ['', ...slides], allowed: 'a slide of the presentation' },
@@ -85,12 +88,12 @@ export function loadSchema(cat, { slides = [] } = {}) {
     'grid.iterations': count('iterations'), 'grid.seed': SEED, 'grid.speed': int(1, 60), 'grid.iteration': int(0, c.iterations.max),
     'grid.map': { kind: 'map', cells, allowed: `rows of S, F, H, G, C or # of equal length joined by /, at most ${cells} cells` },
     'grid.rewards': { kind: 'rewards', cells, bound: 1e6, allowed: `cell:reward pairs (cells in [0, ${cells - 1}], |reward| ≤ 1e6) separated by commas` },
-    'grid.kept': curves,
+    'grid.kept': curves(PAPER),
     'compare.alpha': real(r.alpha),
     'control.task': choice('pendulum', 'lqr1', 'lqr2'), 'control.temperature': choice('tr', 'fixed'), 'control.seed': SEED,
     'control.epsilon': real(cat.ranges.fa_epsilon), 'control.samples': count('fa_samples'), 'control.features': count('fa_features'),
     'control.iterations': count('iterations'), 'control.iteration': int(0, c.iterations.max),
-    'control.kept': curves,
+    'control.kept': curves(),
   });
 }
 
@@ -161,7 +164,7 @@ function parse(k, raw) {
         && Number.isFinite(p[1]) && Math.abs(p[1]) <= sc.bound)) reject();
       return pairs.map(([i, v]) => `${i}:${v}`).join(',');
     }
-    case 'curves': return raw === '' ? '' : keptCurves(raw);
+    case 'curves': return raw === '' || sc.names.includes(raw) ? raw : keptCurves(raw);
     default: return reject();
   }
 }
@@ -176,15 +179,56 @@ const shallow = (v, depth) => v === null || typeof v !== 'object'
 
 /** Kept curves `[{l, s, n, r}]` (label, solver settings, iterations, runs) as
  * normalised JSON. The settings are a plain object the solver checks in full
- * when it recomputes the curve. */
+ * when it recomputes the curve. A curve after the first may be written short
+ * (keptText): `d`, what its settings change of the previous curve's, in place
+ * of `s`, and no `n` or `r` where they are the previous curve's. */
 function keptCurves(raw) {
   let list;
   try { list = JSON.parse(raw); } catch { reject(); }
-  const ok = (c) => plain(c) && typeof c.l === 'string' && c.l.length <= MAX_LABEL && plain(c.s) && shallow(c.s, MAX_DEPTH)
+  const ok = (c) => typeof c.l === 'string' && c.l.length <= MAX_LABEL && plain(c.s) && shallow(c.s, MAX_DEPTH)
     && Number.isInteger(c.n) && c.n >= 1 && c.n <= SCHEMA['grid.iterations'].max
     && Number.isInteger(c.r) && c.r >= 1 && c.r <= MAX_KEPT_RUNS;
-  if (!Array.isArray(list) || list.length > MAX_KEPT || !list.every(ok)) reject();
-  return list.length ? JSON.stringify(list.map((c) => ({ l: plainText(c.l), s: c.s, n: c.n, r: c.r }))) : '';
+  if (!Array.isArray(list) || list.length > MAX_KEPT) reject();
+  let prev;
+  const full = list.map((c) => {
+    if (!plain(c)) reject();
+    // What a curve written short leaves out is the previous curve's.
+    const own = (key, short) => (Object.hasOwn(c, key) ? c[key] : short);
+    const s = own('s', prev && plain(c.d) ? { ...prev.s, ...c.d } : undefined);
+    const curve = { l: c.l, s, n: own('n', prev?.n), r: own('r', prev?.r) };
+    if (!ok(curve)) reject();
+    return (prev = { ...curve, l: plainText(c.l) });
+  });
+  const text = list.length ? JSON.stringify(full) : '';
+  // Written short, curves may not read back to more than a link may carry in full.
+  if (text.length > MAX_RAW) reject();
+  return text;
+}
+
+/** The name of the paper's Fig. 4 set of kept curves. */
+const PAPER = 'paper';
+/** The paper's Fig. 4 curves under state `s` as kept-curve JSON: what the grid
+ * view's "Paper α set" keeps (its α, runs and labels, in its order). */
+const paperCurves = (s) => JSON.stringify(FIGURES.fig4Alphas.map((a) => ({ l: `α = ${fmt(a)}`, s: gridSpec(s, a), n: s.grid.iterations, r: FIGURES.fig4Runs })));
+
+/** The link text of kept curves `json` (key `k`) under state `s`: the set's
+ * name if they are exactly the paper's set, else the JSON with every curve
+ * after the first written short (see keptCurves) where that reads back as the
+ * same curve. */
+function keptText(k, json, s) {
+  if (SCHEMA[k].names.includes(PAPER) && json === paperCurves(s)) return PAPER;
+  const list = JSON.parse(json);
+  const same = (a, b) => JSON.stringify(a) === JSON.stringify(b);
+  return JSON.stringify(list.map((c, i) => {
+    const prev = list[i - 1];
+    if (!prev) return c;
+    const d = Object.fromEntries(Object.entries(c.s).filter(([key, v]) => !same(v, prev.s[key])));
+    if (!same({ ...prev.s, ...d }, c.s)) return c;
+    const short = { l: c.l, d };
+    if (c.n !== prev.n) short.n = c.n;
+    if (c.r !== prev.r) short.r = c.r;
+    return short;
+  }));
 }
 
 /** `text` without control characters or bidirectional overrides (for
@@ -237,15 +281,18 @@ export function fromUrl(hash) {
   // sizes it leaves out its protocol's.
   for (const [name, d] of Object.entries(CC_TASKS[s.control.task].settings)) if (!seen.has(`control.${name}`)) s.control[name] = d;
   for (const name of PROTOCOL_SIZES) if (!seen.has(`regret.${name}`)) s.regret[name] = PROTOCOLS[s.regret.protocol][name];
+  // A named set of kept curves is its curves under the link's own settings (so the state holds JSON only).
+  if (s.grid.kept === PAPER) s.grid.kept = paperCurves(s);
   return { state: s, rejected };
 }
 
-/** The text of value `v` of key `k` in a link. */
-function text(k, v) {
+/** The text of value `v` of key `k` of state `s` in a link. */
+function text(k, v, s) {
   switch (SCHEMA[k].kind) {
     case 'bool': return v ? '1' : '0';
     case 'numbers': return v.join(',');
     case 'map': return v.join('/');
+    case 'curves': return keptText(k, v, s);
     default: return String(v);
   }
 }
@@ -261,7 +308,7 @@ export function toUrl(s) {
       : group === 'regret' && PROTOCOL_SIZES.includes(name) ? sizes[name] : get(DEFAULTS, k);
     const v = get(s, k);
     if (v === d || v == null) continue;
-    p.set(k, text(k, v));
+    p.set(k, text(k, v, s));
   }
   const q = p.toString();
   return q ? `#v=${VERSION}&${q}` : '#';

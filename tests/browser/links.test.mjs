@@ -145,6 +145,98 @@ test('kept curves whose settings nest deep are refused by name, and the page sta
   await p.close();
 });
 
+/** The kept curves shown, grid's and control's, as [label, iterations]. */
+const keptCurves = (p) => p.evaluate(() => {
+  const { grid, control } = window.eppo.panels;
+  return [...grid.kept().map((k) => [k.label, k.mean.length]), ...control.kept().map((k) => [k.label, k.series.length])];
+});
+/** Waits until nothing computes, `n` curves are kept (if given), and the link says so. */
+async function settled(p, n = null) {
+  await p.evaluate(async () => { window.__toUrl = (await import('./www/url.js')).toUrl; });
+  await p.waitForFunction((want) => {
+    const { grid, regret, control } = window.eppo.panels;
+    return !grid.busy() && !regret.running() && !control.busy() && (want === null || grid.kept().length + control.kept().length === want)
+      && (location.hash || '#') === window.__toUrl(window.eppo.state);
+  }, n, { timeout: 180000 });
+}
+
+test('every paper preset\'s link is at most 2 000 characters and reopens with the same kept curves', async () => {
+  const { p: menu } = await newPage();
+  await menu.goto(`${base}/index.html`);
+  await started(menu);
+  const presets = await menu.$$eval('[data-preset]', (bs) => bs.map((b) => b.dataset.preset));
+  await menu.close();
+  assert.ok(presets.includes('fig4-chain'), presets.join());
+  for (const name of presets) {
+    const { p, seen } = await newPage();
+    await p.goto(`${base}/index.html`);
+    await started(p);
+    await p.click('#presets-menu summary');
+    await p.click(`[data-preset="${name}"]`);
+    await settled(p);
+    const href = await p.evaluate(() => location.href);
+    const kept = await keptCurves(p);
+    assert.ok(href.length <= 2000, `${name}: ${href.length} characters`);
+    // The Fig. 4 presets keep the paper's α set, which the link names.
+    if (name.startsWith('fig4')) {
+      assert.equal(kept.length, 6, name);
+      assert.match(href, /[#&]grid\.kept=paper(&|$)/, name);
+    }
+    const { p: again, seen: seenAgain } = await newPage();
+    await again.goto(href);
+    await started(again);
+    await settled(again, kept.length);
+    assert.deepEqual(await keptCurves(again), kept, name);
+    // … recomputed from the same settings and seeds.
+    const specs = () => window.eppo.state.grid.kept + window.eppo.state.control.kept;
+    assert.equal(await again.evaluate(specs), await p.evaluate(specs), name);
+    assert.equal(await again.evaluate(() => location.href), href, `${name}: the reopened page writes the same link`);
+    assert.ok(await again.$eval('#link-notice', (el) => el.hidden), name);
+    await unharmed(p, seen, name);
+    await unharmed(again, seenAgain, `${name} reopened`);
+    await p.close();
+    await again.close();
+  }
+});
+
+test('a link with kept curves in version 2\'s full JSON opens them, and its next link is shorter and means the same', async () => {
+  const spec = (alpha) => ({ env: { name: 'chain', map: null, rewards: [] }, alpha, mode: 'exact', samples: 1000, seed: 3, eta0: 15, decay: 0.9 });
+  const json = JSON.stringify([{ l: 'α = 1', s: spec(1), n: 6, r: 1 }, { l: 'α = 2', s: spec(2), n: 6, r: 1 }]);
+  const { p, seen } = await newPage();
+  for (const link of [`#v=2&grid.env=chain&grid.kept=${encodeURIComponent(json)}`, `#env=chain&kc=${encodeURIComponent(json)}`]) {
+    await p.goto('about:blank');
+    await p.goto(`${base}/index.html${link}`);
+    await started(p);
+    await settled(p, 2);
+    assert.deepEqual(await keptCurves(p), [['α = 1', 6], ['α = 2', 6]], link);
+    assert.ok(await p.$eval('#link-notice', (el) => el.hidden), link);
+    const next = await p.evaluate(async () => {
+      const { fromUrl } = await import('./www/url.js');
+      return { hash: location.hash, kept: fromUrl(location.hash).state.grid.kept };
+    });
+    assert.ok(next.hash.length < link.length, next.hash);
+    assert.equal(next.kept, json, next.hash);
+    await unharmed(p, seen, link);
+  }
+  await p.close();
+});
+
+test('a kept-curves name the link does not know is refused by name in the notice, and no curves are kept', async () => {
+  const { p, seen } = await newPage();
+  for (const [link, name] of [['#v=2&grid.kept=papers', 'grid.kept'], ['#kc=Paper', 'kc'], ['#v=2&control.kept=paper', 'control.kept']]) {
+    await p.goto('about:blank');
+    await p.goto(`${base}/index.html${link}`);
+    await started(p);
+    const notice = await p.textContent('#link-notice');
+    const named = name === 'control.kept' ? '' : 'paper or ';
+    assert.ok(notice.includes(`${name} must be ${named}a list of at most 16 kept curves`), notice);
+    assert.deepEqual(await keptCurves(p), [], link);
+    assert.equal(await p.evaluate(() => window.eppo.state.grid.kept + window.eppo.state.control.kept), '', link);
+    await unharmed(p, seen, link);
+  }
+  await p.close();
+});
+
 test('seeded link fuzzer: payloads in every key on every slide path run no script and never break the page', async () => {
   const { keys, choices } = await schema();
   const random = rng(20261221);

@@ -420,6 +420,47 @@ test('the dark theme follows the system: dark chrome with readable text, light c
   await p.close();
 });
 
+/** Clicks the Theme button until the page's theme is `theme` ('system', 'dark' or 'light'); returns what the page shows. */
+async function forceTheme(p, theme) {
+  const look = () => p.evaluate(() => ({
+    theme: document.documentElement.dataset.theme ?? 'system', label: document.getElementById('theme').textContent,
+    bg: getComputedStyle(document.body).backgroundColor,
+  }));
+  for (let i = 0; i < 3 && (await look()).theme !== theme; i++) await p.click('#theme');
+  return look();
+}
+
+test('the Theme button forces dark on a light system and light on a dark system, the choice survives a reload, and a page without storage still switches', async () => {
+  const DARK = 'rgb(18, 18, 18)', LIGHT = 'rgb(250, 250, 250)';
+  for (const [system, forced, own, bg] of [['light', 'dark', LIGHT, DARK], ['dark', 'light', DARK, LIGHT]]) {
+    const p = await browser.newPage({ viewport: { width: 1400, height: 1000 }, colorScheme: system });
+    collectProblems(p, problems);
+    await p.goto(`${base}/index.html`);
+    await p.waitForFunction(() => window.eppo && document.querySelector('#fig-bandit-later svg'), null, { timeout: 20000 });
+    assert.deepEqual(await forceTheme(p, 'system'), { theme: 'system', label: 'Theme: system', bg: own }, `${system} system`);
+    assert.deepEqual(await forceTheme(p, forced), { theme: forced, label: `Theme: ${forced}`, bg }, `${forced} on a ${system} system`);
+    const c = await contrasts(p, ['h1', 'section label', '.hint', 'output', 'button', 'figcaption', '#status', '.explain p', 'footer']);
+    for (const [sel, ratio] of Object.entries(c)) assert.ok(ratio >= 4.5, `${forced} on a ${system} system, ${sel}: ${ratio.toFixed(2)}:1`);
+    // Charts stay light cards.
+    assert.equal(await p.$eval('#fig-bandit-later svg rect', (r) => r.getAttribute('fill')), '#fff');
+    if (forced === 'dark') await p.screenshot({ path: path.join(SHOTS, 'page-forced-dark.png') });
+    await p.reload();
+    await p.waitForFunction(() => window.eppo, null, { timeout: 20000 });
+    assert.deepEqual(await forceTheme(p, forced), { theme: forced, label: `Theme: ${forced}`, bg }, 'after a reload');
+    assert.deepEqual(await forceTheme(p, 'system'), { theme: 'system', label: 'Theme: system', bg: own }, 'back to the system\'s');
+    await p.close();
+  }
+  // Where localStorage throws (privacy modes, some file:// pages) the button works for the visit.
+  const p = await browser.newPage({ colorScheme: 'light' });
+  const errs = collectProblems(p);
+  await p.addInitScript(() => Object.defineProperty(window, 'localStorage', { get() { throw new DOMException('refused', 'SecurityError'); } }));
+  await p.goto(`${base}/index.html`);
+  await p.waitForFunction(() => window.eppo, null, { timeout: 20000 });
+  assert.deepEqual(await forceTheme(p, 'dark'), { theme: 'dark', label: 'Theme: dark', bg: DARK });
+  assert.deepEqual(errs, []);
+  await p.close();
+});
+
 /** axe-core's violations on page `p` (injected through the debugger, which the page's CSP does not govern). */
 async function axeViolations(p) {
   await p.evaluate(fs.readFileSync(path.join(ROOT, 'node_modules/axe-core/axe.min.js'), 'utf8'));
@@ -427,21 +468,32 @@ async function axeViolations(p) {
     .map((v) => `${v.id} (${v.impact}, ${v.nodes.length}×: ${v.nodes.slice(0, 3).map((n) => n.target.join(' ')).join(', ')})`));
 }
 
-test('axe-core finds nothing on the page, in the dark theme, on a slide and on a phone', async () => {
+test('axe-core finds nothing on the page, in the dark theme (the system\'s and forced), in high contrast, on a slide, in the speaker notes and on a phone', async () => {
+  const desk = { width: 1400, height: 1000 };
   const places = [
-    ['page', { viewport: { width: 1400, height: 1000 } }, ''],
-    ['dark page', { viewport: { width: 1400, height: 1000 }, colorScheme: 'dark' }, ''],
+    ['page', { viewport: desk }, ''],
+    ['dark page', { viewport: desk, colorScheme: 'dark' }, ''],
+    ['forced dark page', { viewport: desk, colorScheme: 'light' }, '', async (p) => { await forceTheme(p, 'dark'); return p; }],
+    ['high contrast', { viewport: desk }, '', async (p) => { await p.click('#projector'); return p; }],
     ['slide', { viewport: { width: 1920, height: 1080 } }, '#slide=fig4-chain'],
+    ['speaker notes', { viewport: { width: 1920, height: 1080 } }, '#slide=fig4-chain', async (p) => {
+      const [notes] = await Promise.all([p.context().waitForEvent('page'), p.keyboard.press('n')]);
+      await notes.waitForFunction(() => document.body.dataset.slide === 'fig4-chain', null, { timeout: 10000 });
+      return notes;
+    }],
     ['phone', { viewport: { width: 390, height: 844 }, isMobile: true, hasTouch: true }, ''],
   ];
-  for (const [name, options, hash] of places) {
+  // Each setup returns the page to check (the notes are a window of their own).
+  for (const [name, options, hash, setup = async (p) => p] of places) {
     const p = await browser.newPage(options);
     collectProblems(p, problems);
     await p.goto(`${base}/index.html${hash}`);
     await p.waitForFunction(() => window.eppo && document.querySelector('#fig-bandit-later svg'), null, { timeout: 20000 });
     if (hash) await p.waitForFunction(() => document.getElementById('slide-figs').dataset.waiting === 'false', null, { timeout: 60000 });
-    await frames(p);
-    assert.deepEqual(await axeViolations(p), [], name);
+    const q = await setup(p);
+    await frames(q);
+    assert.deepEqual(await axeViolations(q), [], name);
+    if (q !== p) await q.close();
     await p.close();
   }
 });
@@ -849,7 +901,7 @@ test('presenter mode at 1920×1080: every slide renders with chart text ≥ 24 p
   await p.close();
 });
 
-test('slides fit every projector from 1024×768 to 4K: the corner clear of the title and counter, nothing cut, chart text measured', async () => {
+test('slides fit every projector from 1024×768 to 4K: the corner clear of the title and counter, nothing cut, chart text at least 2.2% of the height', async () => {
   const slides = await page.evaluate(async () => (await import('./www/presenter.js')).SLIDES.map((s) => s.id));
   const sizes = [[1024, 768], [1280, 720], [1920, 1080], [3840, 2160]];
   const smallest = [];
@@ -879,7 +931,9 @@ test('slides fit every projector from 1024×768 to 4K: the corner clear of the t
       assert.ok(g.textCut <= 1, `${where}: the explanation is cut by ${g.textCut} px`);
       assert.ok(g.formulaCut <= 1, `${where}: a formula is cut by ${g.formulaCut} px`);
       assert.equal(g.figureOut, 0, `${where}: a chart reaches past the stage`);
-      least = Math.min(least, await minTextPx(p, '#slide-figs'));
+      const px = await minTextPx(p, '#slide-figs');
+      assert.ok(px >= 0.022 * height, `${where}: chart text ${px.toFixed(1)} px, under 2.2% of the height`);
+      least = Math.min(least, px);
       if (slides[i] === 'fig4-chain' || slides[i] === 'compare') await p.screenshot({ path: path.join(SHOTS, `slide-${slides[i]}-${width}x${height}.png`) });
     }
     smallest.push(`${width}×${height} ${least.toFixed(1)} px (${((100 * least) / height).toFixed(2)}% of the height)`);
@@ -1087,6 +1141,33 @@ test('390 px phone: no horizontal overflow, header at most 20% of the screen, no
     .filter(([, r]) => r.width < 24 || r.height < 24)
     .map(([n, r]) => `${n} ${r.width.toFixed(0)}×${r.height.toFixed(0)}`));
   assert.deepEqual(small, [], 'controls under 24 px');
+  await p.close();
+});
+
+test('390×844 phone: the header is a sticky bar, so 2000 px down the page the α slider and Play are on screen and uncovered', async () => {
+  const p = await browser.newPage({ viewport: { width: 390, height: 844 }, isMobile: true, hasTouch: true });
+  collectProblems(p, problems);
+  await p.goto(`${base}/index.html`);
+  await p.waitForFunction(() => window.eppo && document.querySelector('#fig-bandit-later svg'), null, { timeout: 20000 });
+  await p.evaluate(() => window.scrollTo(0, 2000));
+  await frames(p);
+  const r = await p.evaluate(() => {
+    const seen = (id) => {
+      const e = document.getElementById(id), b = e.getBoundingClientRect();
+      const top = document.elementFromPoint(b.left + b.width / 2, b.top + b.height / 2);
+      return { left: b.left, top: b.top, right: b.right, bottom: b.bottom, hit: top === e || e.contains(top) };
+    };
+    return { y: scrollY, header: document.querySelector('header').getBoundingClientRect().height, sw: document.documentElement.scrollWidth, alpha: seen('alpha-range'), play: seen('play') };
+  });
+  assert.ok(r.y >= 1900, `the page scrolled to ${r.y}`);
+  for (const id of ['alpha', 'play']) {
+    const b = r[id];
+    assert.ok(b.top >= 0 && b.left >= 0 && b.bottom <= 844 && b.right <= 390 && b.hit, `${id}: ${JSON.stringify(b)}`);
+  }
+  assert.ok(r.header <= 0.2 * 844, `header ${r.header} px`);
+  assert.ok(r.sw <= 390, `page is ${r.sw} px wide`);
+  figures.push(`390×844 scrolled ${r.y} px: sticky header ${r.header.toFixed(0)} px (${((100 * r.header) / 844).toFixed(0)}%)`);
+  await p.screenshot({ path: path.join(SHOTS, 'phone-390-scrolled.png') });
   await p.close();
 });
 
