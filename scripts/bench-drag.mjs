@@ -60,6 +60,8 @@ async function main() {
         const p = await browser.newPage({ viewport: { width: 1920, height: 1080 } });
         await p.goto(`${base}/index.html${HASH}`);
         await p.waitForFunction(() => window.eppo && document.getElementById('grid-iteration').textContent === '40', null, { timeout: 120000 });
+        // The page's load ends with its explanations' first layout (MathML, ~100 ms): a drag starts after it.
+        await p.waitForTimeout(1500);
         const { tasks, frames } = await drag(p, id);
         rows.push({ id, longest: Math.max(0, ...tasks), tasks: tasks.length, p95: pct(frames, 0.95), over50: frames.filter((f) => f > 50).length, n: frames.length });
         await p.close();
