@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Installs what is missing: the wasm target, wasm-pack, the wasm-bindgen CLI of
+# Installs what is missing: the wasm target (and clippy, rustfmt), wasm-pack, the wasm-bindgen CLI of
 # the version in Cargo.lock, binaryen's wasm-opt and playwright-core from npm
 # (package-lock.json; the release wasm builds run node_modules/.bin/wasm-opt,
 # which the scripts put on PATH), and (with --browser) Chromium.
@@ -8,10 +8,15 @@ cd "$(dirname "$0")/.."
 
 say() { echo "setup: $*"; }
 
+# What rust-toolchain.toml names, on its channel: the wasm target (needed), clippy and rustfmt
+# (for development; the suite runs without them).
 if ! rustup target list --installed | grep -qx wasm32-unknown-unknown; then
   say "adding the wasm32-unknown-unknown target"
   rustup target add wasm32-unknown-unknown
 fi
+for c in clippy rustfmt; do
+  rustup component list --installed | grep -q "^$c" || rustup component add "$c" || say "could not add $c; the suite does not need it"
+done
 
 install_crate() { # name version
   # --locked first; some registry mirrors lack a locked transitive version,
