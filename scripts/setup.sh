@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Installs what is missing: the wasm target (and clippy, rustfmt), wasm-pack, the wasm-bindgen CLI of
-# the version in Cargo.lock, binaryen's wasm-opt and playwright-core from npm
-# (package-lock.json; the release wasm builds run node_modules/.bin/wasm-opt,
-# which the scripts put on PATH), and (with --browser) Chromium.
+# the version in Cargo.lock, binaryen's wasm-opt, esbuild (scripts/dist.mjs's
+# bundler) and playwright-core from npm (package-lock.json; the release wasm
+# builds run node_modules/.bin/wasm-opt, which the scripts put on PATH), and
+# (with --browser) Chromium.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -45,7 +46,7 @@ if [ "${1:-}" = "--browser" ]; then
   fi
 fi
 
-if [ ! -x node_modules/.bin/wasm-opt ] || [ ! -d node_modules/playwright-core ]; then
-  say "installing binaryen (wasm-opt) and playwright-core (npm ci)"
+if [ ! -x node_modules/.bin/wasm-opt ] || [ ! -d node_modules/esbuild ] || [ ! -d node_modules/playwright-core ]; then
+  say "installing binaryen (wasm-opt), esbuild and playwright-core (npm ci)"
   npm ci --no-audit --no-fund
 fi
