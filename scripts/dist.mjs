@@ -1,5 +1,6 @@
 // Writes the offline builds: dist/eppo/ (the page, www/ and the wasm package,
-// for any static host) and dist/eppo.html, one file that works from file://:
+// for any static host), dist/lecture/ (the reveal.js deck of examples/lecture/
+// framing it) and dist/eppo.html, one file that works from file://:
 // the stylesheet, the page's modules bundled by esbuild into one inline module
 // script, the worker (www/worker.js and what it imports) bundled into one
 // classic script that the page starts from a blob: URL, and the wasm (base64),
@@ -30,7 +31,19 @@ fs.copyFileSync(path.join(ROOT, 'index.html'), path.join(folder, 'index.html'));
 for (const f of fs.readdirSync(path.join(ROOT, 'www'))) fs.copyFileSync(path.join(ROOT, 'www', f), path.join(folder, 'www', f));
 for (const f of ['eppo.js', 'eppo_bg.wasm']) fs.copyFileSync(path.join(ROOT, 'pkg', f), path.join(folder, 'pkg', f));
 
-// 2. The single file.
+// 2. The lecture deck (examples/lecture/), framing dist/eppo/, with reveal.js beside it.
+const lecture = path.join(OUT, 'lecture');
+const reveal = path.join(ROOT, 'node_modules/reveal.js/dist');
+if (!fs.existsSync(reveal)) throw new Error('reveal.js is missing: run npm ci (scripts/setup.sh does)');
+for (const f of ['reveal.css', 'reveal.esm.js', 'theme/white.css', 'theme/fonts/source-sans-pro']) {
+  fs.cpSync(path.join(reveal, f), path.join(lecture, 'reveal', f), { recursive: true });
+}
+for (const f of fs.readdirSync(path.join(ROOT, 'examples/lecture'))) {
+  const text = read(`examples/lecture/${f}`).replaceAll('../../node_modules/reveal.js/dist/', './reveal/').replaceAll('"../../index.html"', '"../eppo/index.html"');
+  fs.writeFileSync(path.join(lecture, f), text);
+}
+
+// 3. The single file.
 /** `entry` and everything it imports as one minified script: {text, inputs}. */
 async function bundle(entry, options) {
   const r = await esbuild.build({
@@ -69,4 +82,4 @@ if (!meta.test(html)) throw new Error('index.html: its Content-Security-Policy m
 html = html.replace(meta, () => `<meta http-equiv="Content-Security-Policy" content="${csp}">`);
 fs.writeFileSync(path.join(OUT, 'eppo.html'), html);
 const kB = (s) => `${Math.round(Buffer.byteLength(s) / 1e3)} kB`;
-console.log(`dist/eppo/ (static host) and dist/eppo.html (${kB(html)}: page ${kB(page.text)} from ${page.inputs.length} modules, worker ${kB(worker.text)}, wasm ${kB(wasm)} in base64)`);
+console.log(`dist/eppo/ (static host), dist/lecture/ (its deck) and dist/eppo.html (${kB(html)}: page ${kB(page.text)} from ${page.inputs.length} modules, worker ${kB(worker.text)}, wasm ${kB(wasm)} in base64)`);

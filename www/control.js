@@ -132,6 +132,7 @@ export function createControl(ctx) {
     run.step();
     draw();
   };
+  panel.playing = () => run.playing;
   /** Back to the initial policy: a fresh run (the same settings give the same iterations). */
   panel.reset = () => {
     run.play(false);

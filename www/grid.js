@@ -104,6 +104,7 @@ export function createGrid(ctx) {
     atLast = false;
     run.step();
   };
+  panel.playing = () => run.playing;
   panel.reset = () => { atLast = false; run.rewind(); };
   panel.cancel = () => {
     if (!run.computing() && !keptPending) return;

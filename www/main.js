@@ -12,6 +12,7 @@ import { createCompare } from './compare.js';
 import { createDivergence } from './divergence.js';
 import { createControl } from './control.js';
 import { createPresenter, SLIDES } from './presenter.js';
+import { openEmbed } from './embed.js';
 import { notesWindow } from './notes.js';
 import { NAMED, SNAP, ALPHA_STOPS, alphaName } from './names.js';
 import { explain } from './explain.js';
@@ -80,6 +81,9 @@ let loaded = false;
 async function main() {
   // The speaker notes window (presenter mode's N) is this page with ?notes.
   if (new URLSearchParams(location.search).has('notes')) { notesWindow(); return; }
+  // ?embed=VIEW: one view for a frame (www/embed.js), laid out before the solver loads.
+  const embed = openEmbed();
+  if (embed?.failed) return;
   const t0 = performance.now();
   const api = await loadSolver();
   loaded = true;
@@ -168,7 +172,9 @@ async function main() {
   /** Beside α: its named divergence and the regime the solver names for the bandit's later policy (the page's "Regime" readout). */
   let regime = '';
   function alphaLabel() {
-    $('alpha-name').textContent = [alphaName(state.alpha), regime && `bandit: ${regime}`].filter(Boolean).join(' · ');
+    // An embedded view other than the bandit's does not show the policy that regime names.
+    const bandit = !embed || embed.section === 'bandit';
+    $('alpha-name').textContent = [alphaName(state.alpha), bandit && regime && `bandit: ${regime}`].filter(Boolean).join(' · ');
   }
   ctx.setRegime = (label) => {
     if (label === regime) return;
@@ -332,10 +338,10 @@ async function main() {
     if (panels.presenter.active() && panels.presenter.key(ev)) { ev.preventDefault(); return; }
     if (typing(t)) return;
     const range = t instanceof HTMLInputElement && t.type === 'range';
-    // With focus in the continuous-control view, Space and → drive its run.
-    const view = t instanceof Element && t.closest('#control') ? panels.control : panels.grid;
-    if (ev.key === ' ') { ev.preventDefault(); view.togglePlay(); }
-    else if (ev.key === 'ArrowRight' && !range) { ev.preventDefault(); view.stepOnce(); }
+    // With focus in the continuous-control view, Space and → drive its run; an embedded view drives its own, if it has one.
+    const view = embed ? embed.player : t instanceof Element && t.closest('#control') ? panels.control : panels.grid;
+    if (ev.key === ' ' && view) { ev.preventDefault(); view.togglePlay(); }
+    else if (ev.key === 'ArrowRight' && !range && view) { ev.preventDefault(); view.stepOnce(); }
     else if (ev.key === '[' || ev.key === ']') { ev.preventDefault(); ctx.snapAlpha(ev.key === ']' ? 1 : -1); }
   });
   // Space on a button must not also click it (it would re-run the last preset).
@@ -353,7 +359,7 @@ async function main() {
     const next = fromUrl(location.hash);
     ctx.applyState(next.state);
     linkNotice(next.rejected);
-    panels.presenter.fromState();
+    if (!embed) panels.presenter.fromState(); // an embed shows its one view, never the slides
   });
   // Charts are sized from their section's width (www/plot.js chartBox): a new width
   // (the window, High contrast's type, a scroll bar) redraws them; a new height does not.
@@ -369,7 +375,8 @@ async function main() {
   if (state.regret.done) panels.regret.run();
   guard('Kept curves', () => panels.grid.restoreKept());
   guard('Kept control curves', () => panels.control.restoreKept());
-  panels.presenter.fromState();
+  if (!embed) panels.presenter.fromState();
+  embed?.connect(ctx, panels);
   window.eppo = { state, store, api, panels, ctx };
 }
 

@@ -278,21 +278,35 @@ export function chartBox(id, w, h, where = null) {
   const section = (fig ?? where)?.closest('section');
   const room = section ? roomOf(section) : Infinity;
   // (a section not laid out, as behind the slides, has no width to fit)
-  if (w * scale <= room || !(room > 0)) return { w, h, scale };
+  if (w * scale <= room || !(room > 0)) return inFrame({ w, h, scale }, fig ?? where);
   // Too wide for its column: fewer units at the same scale; on a phone (the page's narrow layout) 12-px text.
   const s = innerWidth > 700 ? scale : 1;
-  return { w: Math.floor(room / s), h, scale: s };
+  return inFrame({ w: Math.floor(room / s), h, scale: s }, fig ?? where);
+}
+
+/** The fewest units of height a chart is given in a short frame. */
+const MIN_FRAME_H = 150;
+/** Box `b` of a chart in `el` (its figure or container); embedded (www/embed.js), no taller than the
+ * room from its row of charts down to the frame's bottom, less its caption, so a lecturer's frame
+ * shows it whole (but never below MIN_FRAME_H units: a shorter chart would be all margins). */
+function inFrame(b, el) {
+  const row = document.body.classList.contains('embed') ? el?.closest('.charts') : null;
+  if (!row) return b;
+  const caption = row.querySelector('figcaption');
+  const room = innerHeight - (row.getBoundingClientRect().top + scrollY) - (caption ? caption.offsetHeight + 8 : 40);
+  return { ...b, h: Math.min(b.h, Math.max(MIN_FRAME_H, Math.floor(room / b.scale))) };
 }
 
 /**
  * A chart of fixed shape `W` × `H` in figure `id` (cells, small multiples; `where` as for `chartBox`):
  * `fit`, its screen pixels per unit (filling its box on a slide, else as wide
- * as `chartBox` allows), and `font(units)`, a font size no smaller on screen
- * than `chartBox`'s 12-unit text.
+ * as `chartBox` allows, and as tall: on the page that is `H`, embedded the
+ * frame's room), and `font(units)`, a font size no smaller on screen than
+ * `chartBox`'s 12-unit text.
  */
 export function fixedBox(id, W, H, where = null) {
   const b = chartBox(id, W, H, where);
-  const fit = b.scale * Math.min(b.w / W, onStage(id) ? b.h / H : 1);
+  const fit = b.scale * Math.min(b.w / W, b.h / H);
   return { fit, font: (units) => Math.max(units, Math.ceil((12 * b.scale) / fit)) };
 }
 

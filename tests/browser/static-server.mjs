@@ -40,12 +40,14 @@ export function launch() {
   });
 }
 
-/** dist/eppo.html, rebuilt by scripts/dist.mjs when the page, www/ or the
- * wasm package is newer than it. Resolves to its path. */
+/** dist/eppo.html (and the rest of dist/), rebuilt by scripts/dist.mjs when
+ * the page, www/, the lecture deck, the wasm package or the script itself is
+ * newer than it. Resolves to its path. */
 export function distHtml() {
   const html = path.join(ROOT, 'dist', 'eppo.html');
   const built = fs.existsSync(html) ? fs.statSync(html).mtimeMs : 0;
-  const inputs = ['pkg/eppo_bg.wasm', 'pkg/eppo.js', 'index.html', ...fs.readdirSync(path.join(ROOT, 'www')).map((f) => `www/${f}`)];
+  const dir = (d) => fs.readdirSync(path.join(ROOT, d)).map((f) => `${d}/${f}`);
+  const inputs = ['pkg/eppo_bg.wasm', 'pkg/eppo.js', 'index.html', 'scripts/dist.mjs', ...dir('www'), ...dir('examples/lecture')];
   if (inputs.some((f) => fs.statSync(path.join(ROOT, f)).mtimeMs > built)) execFileSync('node', [path.join(ROOT, 'scripts', 'dist.mjs')]);
   return html;
 }
