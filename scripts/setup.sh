@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs what is missing: the wasm target (and clippy, rustfmt), wasm-pack, the wasm-bindgen CLI of
 # the version in Cargo.lock, binaryen's wasm-opt, esbuild (scripts/dist.mjs's
-# bundler) and playwright-core from npm (package-lock.json; the release wasm
+# bundler), reveal.js (the lecture deck) and playwright-core from npm (package-lock.json; the release wasm
 # builds run node_modules/.bin/wasm-opt, which the scripts put on PATH), and
 # (with --browser) Chromium.
 set -euo pipefail
@@ -46,7 +46,7 @@ if [ "${1:-}" = "--browser" ]; then
   fi
 fi
 
-if [ ! -x node_modules/.bin/wasm-opt ] || [ ! -d node_modules/esbuild ] || [ ! -d node_modules/playwright-core ]; then
-  say "installing binaryen (wasm-opt), esbuild and playwright-core (npm ci)"
+if [ ! -x node_modules/.bin/wasm-opt ] || [ ! -d node_modules/esbuild ] || [ ! -d node_modules/reveal.js ] || [ ! -d node_modules/playwright-core ]; then
+  say "installing binaryen (wasm-opt), esbuild, reveal.js and playwright-core (npm ci)"
   npm ci --no-audit --no-fund
 fi
