@@ -146,6 +146,9 @@ export function openEmbed() {
   const keep = spec.bar.map(part);
   for (const c of document.querySelectorAll('.bar > *, .transport > *')) if (!keep.some((k) => c.contains(k))) off(c);
   off($('help'));
+  const title = document.querySelector('h1');
+  title.classList.remove('embed-off');
+  title.classList.add('embed-title');
   for (const n of q.hide) for (const id of CONTROLS[n]) off(part(id));
   if (q.refused.length) $('link-notice').after(el('p', { id: 'embed-notice', className: 'warn', textContent: `Embed: ${q.refused.join('; ')}.` }));
   const embed = { view: q.view, section: spec.section, origins: q.origins, player: null, failed: false };

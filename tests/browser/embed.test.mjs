@@ -80,7 +80,8 @@ const measure = (f, id) => f.evaluate((fig) => {
   const first = [...document.querySelectorAll('main figure svg')].find(shown)?.getBoundingClientRect();
   return {
     W, past, figure: svg && { w: svg.width, h: svg.height, right: svg.right }, firstTop: first?.top ?? Infinity, H: innerHeight,
-    chrome: [...document.querySelectorAll('h1, footer, main > section, #presets-menu, #share')].filter(shown).map((e) => e.id || e.tagName.toLowerCase()),
+    // (the page's heading stays for screen readers, one pixel and clipped: not shown)
+    chrome: [...document.querySelectorAll('h1:not(.embed-title), footer, main > section, #presets-menu, #share')].filter(shown).map((e) => e.id || e.tagName.toLowerCase()),
   };
 }, id);
 
@@ -207,5 +208,22 @@ test('a parent on another origin changes nothing and hears nothing unless origin
   } finally {
     await p.close();
   }
+  assert.deepEqual(problems, []);
+});
+
+test('axe-core finds nothing in any embedded view', async () => {
+  const axe = fs.readFileSync(path.join(ROOT, 'node_modules/axe-core/axe.min.js'), 'utf8');
+  const p = await browser.newPage({ viewport: { width: 640, height: 360 } });
+  collectProblems(p, problems);
+  for (const [view, fig] of Object.entries(VIEWS)) {
+    await p.goto(`${base}/index.html?embed=${view}`);
+    await p.waitForFunction((id) => window.eppo && document.querySelector(`#${id} svg`), fig, { timeout: 60000 });
+    // (injected through the debugger, which the page's CSP does not govern)
+    await p.evaluate(axe);
+    const found = await p.evaluate(async () => (await window.axe.run(document, { resultTypes: ['violations'] })).violations
+      .map((v) => `${v.id} (${v.impact}, ${v.nodes.length}×: ${v.nodes.slice(0, 3).map((n) => n.target.join(' ')).join(', ')})`));
+    assert.deepEqual(found, [], view);
+  }
+  await p.close();
   assert.deepEqual(problems, []);
 });
