@@ -3,7 +3,7 @@
 //   <script type="module" src="https://example.org/eppo/www/eppo-view.js"></script>
 //   <eppo-view view="grid" alpha="0.5" env="cliffwalking"></eppo-view>
 // The element frames the page's embed mode (index.html?embed=VIEW, beside
-// this module) and speaks its message API (www/embed.js): the attributes
+// this module, or the explorer its `src` attribute names) and speaks its message API (www/embed.js): the attributes
 // alpha, eta, seed and env are sent to the view when they change, and follow
 // it when it changes them itself (its own slider, a key); `hide` and `hash`
 // (more state, as a link's) apply when the view loads. Events (on the
@@ -19,9 +19,10 @@ const KEYS = { seed: { bandit: 'bandit.seed', fig1: 'bandit.seed', regret: 'regr
   env: { grid: 'grid.env', compare: 'grid.env', control: 'control.task' } };
 
 class EppoView extends HTMLElement {
-  static observedAttributes = [...LIVE, 'view', 'hide', 'hash'];
+  static observedAttributes = [...LIVE, 'view', 'hide', 'hash', 'src'];
 
   #frame = null;
+  #page = PAGE; // the explorer framed
   #ready = false;
   #state = null;
   #echo = false; // attributes being set from the view's own state: not sent back
@@ -32,7 +33,7 @@ class EppoView extends HTMLElement {
 
   attributeChangedCallback(name, old, value) {
     if (!this.#frame || old === value || this.#echo) return;
-    if (name === 'view' || name === 'hide' || name === 'hash') this.#load();
+    if (name === 'view' || name === 'hide' || name === 'hash' || name === 'src') this.#load();
     else if (this.#ready) this.#send({ type: 'set', [name]: name === 'env' ? value : Number(value) });
   }
 
@@ -45,7 +46,8 @@ class EppoView extends HTMLElement {
   /** (Re)loads the frame from the attributes. */
   #load() {
     const view = this.getAttribute('view') ?? 'bandit';
-    const url = new URL(PAGE);
+    this.#page = new URL(this.getAttribute('src') ?? PAGE, document.baseURI);
+    const url = new URL(this.#page);
     url.searchParams.set('embed', view);
     if (this.hasAttribute('hide')) url.searchParams.set('hide', this.getAttribute('hide'));
     // The frame answers this page only (its allow-list), whichever origin serves it.
@@ -72,7 +74,7 @@ class EppoView extends HTMLElement {
   }
 
   #send(m) {
-    if (this.#ready) this.#frame.contentWindow.postMessage({ eppo: 1, ...m }, PAGE.origin === 'null' ? '*' : PAGE.origin);
+    if (this.#ready) this.#frame.contentWindow.postMessage({ eppo: 1, ...m }, this.#page.origin === 'null' ? '*' : this.#page.origin);
   }
 
   /** A message from this element's frame: its state mirrored into the attributes, and re-sent as an event. */

@@ -5,7 +5,7 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { collectProblems, launch, serve } from './static-server.mjs';
 
-let server, base, browser;
+let server, base, other, browser;
 const problems = [];
 /** A course page with two live figures, as a lecturer would write it. */
 const COURSE = `<!doctype html><html lang="en"><head><meta charset="utf-8"><title>A course page</title><link rel="icon" href="data:,">
@@ -20,11 +20,13 @@ before(async () => {
     res.writeHead(200, { 'content-type': 'text/html' }).end(COURSE);
     return true;
   }));
+  other = await serve(); // an explorer on another origin, for src=
   browser = await launch();
 });
 after(async () => {
   await browser?.close();
   server?.close();
+  other?.server.close();
 });
 
 test('two <eppo-view> elements on one page show their views; attributes reach the view and follow it, with events, play and step', async () => {
@@ -55,6 +57,27 @@ test('two <eppo-view> elements on one page show their views; attributes reach th
   await p.evaluate(() => document.getElementById('b').setAttribute('alpha', 'lots'));
   await p.waitForTimeout(300);
   assert.equal(await div.evaluate(() => window.eppo.state.alpha), 2);
+  assert.deepEqual(problems, []);
+  await p.close();
+});
+
+test('src= frames an explorer on another origin, which takes the element\'s attributes', async () => {
+  const p = await browser.newPage({ viewport: { width: 1000, height: 600 } });
+  collectProblems(p, problems);
+  await p.goto(`${base}/course.html`);
+  await p.evaluate((src) => new Promise((ok) => {
+    const e = document.createElement('eppo-view');
+    e.id = 'c';
+    e.setAttribute('src', src);
+    e.setAttribute('view', 'divergence');
+    e.setAttribute('alpha', '-1');
+    e.addEventListener('eppo-ready', ok, { once: true });
+    document.body.append(e);
+  }), `${other.base}/index.html`);
+  const f = p.frames().find((x) => x.url().startsWith(other.base));
+  assert.equal(await f.evaluate(() => window.eppo.state.alpha), -1);
+  await p.evaluate(() => document.getElementById('c').setAttribute('alpha', '0.5'));
+  await f.waitForFunction(() => window.eppo.state.alpha === 0.5, null, { timeout: 10000 });
   assert.deepEqual(problems, []);
   await p.close();
 });
