@@ -343,6 +343,8 @@ test('dist/eppo.html from file:// runs the control view', async () => {
   await idle(p, 2);
   await show(p);
   assert.equal(await p.textContent('#cc-iteration'), '2');
+  // The charts draw in the frames after the iteration's numbers.
+  await p.waitForSelector('#fig-cc-gain svg', { timeout: 20000 });
   assert.equal(await p.$eval('#fig-cc-gain', (el) => el.hidden), false);
   assert.deepEqual(errs, []);
   await p.close();
