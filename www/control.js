@@ -7,7 +7,7 @@
 // pendulum the heat maps of V^w and of the mean action over (θ, θ̇), and the
 // mean policy's rollout, animated with requestAnimationFrame; on the pendulum
 // the mean policy's score on gymnasium's Pendulum-v1 protocol.
-import { Chart, chartBox, figure, fmt, PALETTE, svgEl, colorBar, heat, stageScale } from './plot.js';
+import { Chart, chartBox, figure, fmt, PALETTE, svgEl, colorBar, heat, onStage } from './plot.js';
 import { CC_TASKS, PENDULUM } from './store.js';
 import { check } from './url.js';
 import { createJobs } from './jobs.js';
@@ -240,18 +240,14 @@ export function createControl(ctx) {
 
   // ---- drawing ----
 
-  /** On the presenter's control slides the charts take the stage's shape
-   * (two side by side, or stacked on a 4:3 screen): a viewBox of (box size /
-   * scale) puts 12-unit text at 2.25% of the screen's height. */
+  /** On the presenter's control slides the charts take the box of a figure
+   * on the stage (two side by side, or stacked on a 4:3 screen; both the same
+   * size), in units of `chartBox`'s stage scale. */
   function stageBox() {
-    if (!document.body.classList.contains('present') || !ctx.presenting?.().startsWith('control')) return null;
-    const stage = $('slide-figs');
-    if (!(stage.clientWidth > 0)) return null;
-    const scale = stageScale();
-    const stacked = getComputedStyle(stage).flexDirection === 'column';
-    const w = Math.round((stage.clientWidth - (stacked ? 0 : 16)) / (stacked ? 1 : 2) / scale);
-    const h = Math.round((stage.clientHeight - (stacked ? 16 : 0)) / (stacked ? 2 : 1) / scale) - 4;
-    return w >= 150 && h >= 150 ? { w, h, scale } : null; // a stage not laid out yet: the page's sizes
+    const id = ['fig-cc-motion', 'fig-cc-value'].find(onStage);
+    if (!id) return null;
+    const b = chartBox(id, 0, 0, box);
+    return b.w >= 150 && b.h >= 150 ? b : null; // a stage not laid out yet: the page's sizes
   }
 
   /** A legend under the plot (never over data): rows of [name, colour, dash]. */

@@ -234,7 +234,7 @@ export function onStage(id) {
 }
 
 /** Screen pixels per chart unit on a slide: 12-unit text at 2.25% of the screen's height (24 px at 1080p, 17 px at 768). */
-export const stageScale = () => Math.max(1, (0.0225 * innerHeight) / 12);
+const stageScale = () => Math.max(1, (0.0225 * innerHeight) / 12);
 
 /** Each section's content width, as its ResizeObserver last saw it: charts
  * read it while they are built, and reading layout there would force it. */
