@@ -2,22 +2,19 @@
 // headless Chromium: stepping in the worker, the pendulum's animation and
 // heat maps, LQR's certificates, bad input, the URL, the presenter slide.
 // Screenshots go to test-output/screenshots/ (cc-*.png).
-import { test, before, after } from 'node:test';
+import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
-import { ROOT, collectProblems, distHtml, launch, serve } from './static-server.mjs';
+import { SHOTS, collectProblems, distHtml, useBrowser } from './static-server.mjs';
 
-const SHOTS = path.join(ROOT, 'test-output', 'screenshots');
-
-let server, base, browser;
 const problems = [];
 const figures = [];
 
 async function open(hash = '', viewport = { width: 1366, height: 768 }) {
-  const p = await browser.newPage({ viewport, acceptDownloads: true });
+  const p = await web.browser.newPage({ viewport, acceptDownloads: true });
   collectProblems(p, problems);
-  await p.goto(`${base}/index.html${hash}`);
+  await p.goto(`${web.base}/index.html${hash}`);
   await p.waitForFunction(() => window.eppo?.panels?.control, null, { timeout: 20000 });
   return p;
 }
@@ -65,17 +62,7 @@ const idle = (p, n, timeout = 30000) => p.waitForFunction((k) => window.eppo.pan
 /** A heat map's picture (its image) and its CSV's shape. */
 const heatOf = (p, id) => p.$eval(`#${id}`, (el) => ({ href: el.querySelector('svg image.heat')?.getAttribute('href'), rows: el.rows.length, cols: el.rows[1].length }));
 
-before(async () => {
-  fs.mkdirSync(SHOTS, { recursive: true });
-  ({ server, base } = await serve());
-  browser = await launch();
-});
-
-after(async () => {
-  await browser?.close();
-  server?.close();
-  console.log('\ncontrol view figures:\n' + figures.map((f) => `  ${f}`).join('\n'));
-});
+const web = useBrowser({ title: 'control view figures', figures });
 
 test('pendulum: 3 iterations in the worker update the curve and heat maps; the animation draws', async () => {
   const p = await shown();
@@ -269,7 +256,7 @@ test('the URL replays the run: task, α, η, iteration, kept curves', async () =
   assert.match(url, /control\.iteration=3/);
   const before = await p.evaluate(() => window.eppo.panels.control.history().map((it) => [it.eta, it.lambda, it.exact_average_reward_mean]));
   assert.ok(before.every(([eta]) => Math.abs(eta - 2) < 1e-12), `fixed η is the global slider: ${JSON.stringify(before)}`);
-  const p2 = await browser.newPage({ viewport: { width: 1366, height: 768 } });
+  const p2 = await web.browser.newPage({ viewport: { width: 1366, height: 768 } });
   p2.on('pageerror', (e) => problems.push(`pageerror: ${e.message}`));
   await p2.goto(url);
   await p2.waitForFunction(() => window.eppo?.panels?.control, null, { timeout: 20000 });
@@ -336,7 +323,7 @@ test('presenter slide at 1920×1080 and the 390 px phone', async () => {
 
 test('dist/eppo.html from file:// runs the control view', async () => {
   const html = distHtml();
-  const p = await browser.newPage({ viewport: { width: 1366, height: 768 } });
+  const p = await web.browser.newPage({ viewport: { width: 1366, height: 768 } });
   const errs = collectProblems(p);
   await p.goto(`file://${html}#ctask=lqr2&ci=2`);
   await p.waitForFunction(() => window.eppo?.panels?.control, null, { timeout: 20000 });

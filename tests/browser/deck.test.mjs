@@ -2,25 +2,14 @@
 // dist/lecture/) in headless Chromium: each slide's live view gets the
 // slide's α from the deck, and a run pauses when its slide leaves and
 // resumes when it comes back. Screenshots go to test-output/screenshots/.
-import { test, before, after } from 'node:test';
+import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import fs from 'node:fs';
 import path from 'node:path';
-import { ROOT, collectProblems, distHtml, launch, serve } from './static-server.mjs';
+import { SHOTS, collectProblems, distHtml, useBrowser } from './static-server.mjs';
 
-const SHOTS = path.join(ROOT, 'test-output', 'screenshots');
-let server, base, browser;
 const problems = [];
 
-before(async () => {
-  fs.mkdirSync(SHOTS, { recursive: true });
-  ({ server, base } = await serve());
-  browser = await launch();
-});
-after(async () => {
-  await browser?.close();
-  server?.close();
-});
+const web = useBrowser();
 
 /** The frame showing embed view `view`. */
 const frameOf = (p, view) => p.frames().find((f) => new URL(f.url()).searchParams.get('embed') === view);
@@ -29,9 +18,9 @@ const grid = (f) => f.evaluate(() => ({ n: window.eppo.panels.grid.history().len
 for (const where of ['examples/lecture', 'dist/lecture']) {
   test(`the deck in ${where} sends each slide's α to its view, and a run pauses with its slide and resumes with it`, async () => {
     if (where.startsWith('dist')) distHtml();
-    const p = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+    const p = await web.browser.newPage({ viewport: { width: 1280, height: 800 } });
     collectProblems(p, problems);
-    await p.goto(`${base}/${where}/index.html`);
+    await p.goto(`${web.base}/${where}/index.html`);
     await p.waitForFunction(() => document.querySelectorAll('iframe[data-view]').length === 5, null, { timeout: 20000 });
     const fig1 = async () => frameOf(p, 'fig1')?.evaluate(() => window.eppo?.state.alpha);
     for (let i = 0; i < 100 && (await fig1().catch(() => undefined)) !== -10; i++) await p.waitForTimeout(200);

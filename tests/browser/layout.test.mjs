@@ -2,38 +2,24 @@
 // Chromium: chart text on the desktop page, in High contrast and on a phone;
 // the pair on one colour scale with its differing cells framed; one name for
 // a policy's regime. Screenshots go to test-output/screenshots/ (layout-*.png).
-import { test, before, after } from 'node:test';
+import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import fs from 'node:fs';
 import path from 'node:path';
-import { ROOT, collectProblems, launch, serve } from './static-server.mjs';
+import { SHOTS, collectProblems, useBrowser } from './static-server.mjs';
 
-const SHOTS = path.join(ROOT, 'test-output', 'screenshots');
-
-let server, base, browser;
 const problems = [];
 const figures = [];
 
 async function open(hash = '', options = { viewport: { width: 1920, height: 1080 } }) {
-  const p = await browser.newPage(options);
+  const p = await web.browser.newPage(options);
   collectProblems(p, problems);
-  await p.goto(`${base}/index.html${hash}`);
+  await p.goto(`${web.base}/index.html${hash}`);
   await p.waitForFunction(() => window.eppo && document.querySelector('#fig-bandit-later svg'), null, { timeout: 20000 });
   return p;
 }
 const frames = (p) => p.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
 
-before(async () => {
-  fs.mkdirSync(SHOTS, { recursive: true });
-  ({ server, base } = await serve());
-  browser = await launch();
-});
-
-after(async () => {
-  await browser?.close();
-  server?.close();
-  console.log('\nlayout figures:\n' + figures.map((f) => `  ${f}`).join('\n'));
-});
+const web = useBrowser({ title: 'layout figures', figures });
 
 /** The smallest chart text of each figure on the page (font size × the SVG's screen scale, CSS px), each scrolled into view first. */
 async function chartText(p) {

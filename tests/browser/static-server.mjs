@@ -6,9 +6,12 @@ import fs from 'node:fs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { execFileSync } from 'node:child_process';
+import { before, after } from 'node:test';
 import { chromium } from 'playwright-core';
 
 export const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
+/** Where the browser tests' screenshots go. */
+export const SHOTS = path.join(ROOT, 'test-output', 'screenshots');
 const TYPES = { '.html': 'text/html', '.js': 'text/javascript', '.css': 'text/css', '.wasm': 'application/wasm', '.json': 'application/json' };
 
 /** Starts the server; `special(pathname, res)` may answer a request first
@@ -57,4 +60,25 @@ export function collectProblems(p, into = []) {
   p.on('console', (m) => { if (m.type() === 'error' || m.type() === 'warning') into.push(`${m.type()}: ${m.text()}`); });
   p.on('pageerror', (e) => into.push(`pageerror: ${e.message}`));
   return into;
+}
+
+/**
+ * A browser test file's frame: before its tests a static server (`special`
+ * as for `serve`) and Chromium, after them both closed and `figures` (lines
+ * the tests measured) printed under `title`. Returns `{server, base,
+ * browser}`, filled once they have started.
+ */
+export function useBrowser({ special, title = '', figures = [] } = {}) {
+  const web = {};
+  before(async () => {
+    fs.mkdirSync(SHOTS, { recursive: true });
+    Object.assign(web, await serve(special));
+    web.browser = await launch();
+  });
+  after(async () => {
+    await web.browser?.close();
+    web.server?.close();
+    if (title) console.log(`\n${title}:\n${figures.map((f) => `  ${f}`).join('\n')}`);
+  });
+  return web;
 }
